@@ -1,0 +1,13 @@
+"""Exceptions raised by morph_app."""
+
+
+class InputError(ValueError):
+    """A user mistake: bad curve data, an out-of-range landmark, an unreadable file.
+
+    The message says what is wrong in words a user can act on. The CLI turns it into
+    one line on stderr and exit code 2; the app shows it in a dialog.
+    """
+
+
+class Cancelled(Exception):
+    """A solve was stopped through its ``cancel`` event before it finished."""

@@ -1,0 +1,117 @@
+"""Landmark (feature point) terms of the functional (paper eq. 21, Remarks 9, 16, 17, §2.4)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+
+from .errors import InputError
+
+__all__ = ["LandmarkKind", "LandmarkTerm", "as_landmark_array", "circle_residual",
+           "crossing_pairs"]
+
+
+class LandmarkKind(str, Enum):
+    """How a landmark pair's mismatch is measured."""
+
+    PARAMETER = "parameter"  # λ dist(φ(s0), s1)² in the target's reference parameter
+    POINT = "point"          # λ |c1(φ(s0)) − c1(s1)|² on the unit-length target (Remark 17)
+
+
+@dataclass(frozen=True)
+class LandmarkTerm:
+    """The feature term: pairs, weight and kind.
+
+    Attributes
+    ----------
+    s0, s1 : (L,) arrays
+        Source and target reference parameters of each pair.
+    lam : float
+        Weight λ ≥ 0 (on unit-length curves, DESIGN §2).
+    kind : LandmarkKind
+    symmetric : bool
+        Add the mirrored term of §2.4: dist(φ⁻¹(s1), s0)² (or the point version on c0).
+    circular : bool
+        Parameters live on the circle (closed curves): residuals wrap.
+    """
+
+    s0: np.ndarray
+    s1: np.ndarray
+    lam: float = 0.0
+    kind: LandmarkKind = LandmarkKind.PARAMETER
+    symmetric: bool = False
+    circular: bool = False
+
+    @property
+    def count(self) -> int:
+        return len(self.s0)
+
+    @property
+    def active(self) -> bool:
+        return self.count > 0 and self.lam > 0.0
+
+
+def as_landmark_array(landmarks) -> np.ndarray:
+    """Validate landmark pairs and return an ``(L, 2)`` float array."""
+    if landmarks is None:
+        return np.zeros((0, 2))
+    try:
+        arr = np.array(landmarks, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("landmarks must be a list of (s0, s1) number pairs") from None
+    if arr.size == 0:
+        return np.zeros((0, 2))
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise InputError(f"landmarks must be (s0, s1) pairs; got an array of shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError("landmark parameters must be finite numbers")
+    bad = np.argwhere((arr < 0.0) | (arr > 1.0))
+    if len(bad):
+        i, j = bad[0]
+        raise InputError(
+            f"landmark {i + 1} has {'s0' if j == 0 else 's1'} = {arr[i, j]:g}, "
+            "outside the reference parameter range [0, 1]"
+        )
+    return arr
+
+
+def circle_residual(x, y):
+    """Signed distance from ``y`` to ``x`` on the circle of circumference 1, in [-0.5, 0.5)."""
+    return np.mod(np.asarray(x) - np.asarray(y) + 0.5, 1.0) - 0.5
+
+
+def crossing_pairs(pairs: np.ndarray, closed: bool = False) -> list[tuple[int, int]]:
+    """Index pairs (i, j) of landmark pairs that cross: no increasing φ honours both.
+
+    For open curves, pairs cross when ``s0`` and ``s1`` are ordered differently. For closed
+    curves, the pairs must appear in the same cyclic order on both curves.
+    """
+    pairs = np.asarray(pairs, dtype=float).reshape(-1, 2)
+    out = []
+    n = len(pairs)
+    if not closed:
+        for i in range(n):
+            for j in range(i + 1, n):
+                d0 = pairs[j, 0] - pairs[i, 0]
+                d1 = pairs[j, 1] - pairs[i, 1]
+                if d0 * d1 < 0 or (d0 == 0) != (d1 == 0):
+                    out.append((i, j))
+        return out
+    if n < 3:
+        # two points on a circle can always be matched in order; equal s0 with distinct s1 cannot
+        for i in range(n):
+            for j in range(i + 1, n):
+                if (pairs[i, 0] == pairs[j, 0]) != (pairs[i, 1] == pairs[j, 1]):
+                    out.append((i, j))
+        return out
+    order = np.argsort(pairs[:, 0], kind="stable")
+    s1 = pairs[order, 1]
+    # rotate so the first landmark's target is the origin; then s1 must increase
+    rel = np.mod(s1 - s1[0], 1.0)
+    for a in range(1, n):
+        for b in range(a + 1, n):
+            if rel[b] <= rel[a]:
+                out.append((int(order[a]), int(order[b])))
+    return out

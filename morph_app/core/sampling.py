@@ -1,0 +1,83 @@
+"""Curves prepared for matching: sampled on a grid, scaled to unit length, with SRVs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .curve import Curve, uniform_params
+from .srv import srv_transform
+
+__all__ = ["SampledCurve", "sample_for_matching", "matching_grid"]
+
+
+@dataclass(frozen=True)
+class SampledCurve:
+    """A curve on a parameter grid, translated to start at the origin and scaled to length 1.
+
+    Attributes
+    ----------
+    params : (M + 1,) array
+        Grid from 0 to 1 (a closed curve's last node is its first point again, at 1).
+    points : (M + 1, d) array
+        Unit-length polyline through the grid points.
+    q : (M, d) array
+        Its piecewise-constant SRV (``∫ |q|² = 1``).
+    scale : float
+        Length of the grid polyline before scaling.
+    offset : (d,) array
+        Its first point before translation.
+    closed : bool
+    """
+
+    params: np.ndarray
+    points: np.ndarray
+    q: np.ndarray
+    scale: float
+    offset: np.ndarray
+    closed: bool
+
+    def position(self, s) -> np.ndarray:
+        """Unit-length points at parameters ``s`` (periodic when closed)."""
+        s = np.asarray(s, dtype=float)
+        s = np.mod(s, 1.0) if self.closed else np.clip(s, 0.0, 1.0)
+        return np.stack([np.interp(s, self.params, self.points[:, k])
+                         for k in range(self.points.shape[1])], axis=-1)
+
+
+def matching_grid(n_samples: int, closed: bool, extra=()) -> np.ndarray:
+    """Grid from 0 to 1: ``n_samples`` evenly spaced reference parameters plus ``extra``.
+
+    Values of ``extra`` (hard-landmark parameters) that fall within 1e-9 of a grid node
+    replace that node, so a landmark is always exactly a node.
+    """
+    base = uniform_params(n_samples, closed)
+    grid = np.append(base, 1.0) if closed else base.copy()
+    extra = np.asarray(extra, dtype=float).reshape(-1)
+    if extra.size:
+        extra = np.mod(extra, 1.0) if closed else extra
+        h = 1.0 / (len(grid) - 1)
+        keep = np.ones(len(grid), dtype=bool)
+        for e in extra:
+            near = np.abs(grid - e) < 0.25 * h
+            near[0] = near[-1] = False  # the ends stay
+            keep &= ~near
+        grid = np.unique(np.concatenate([grid[keep], extra]))
+    return grid
+
+
+def sample_for_matching(curve: Curve, grid: np.ndarray) -> SampledCurve:
+    """Sample ``curve`` at its reference parameters ``grid`` and normalize (DESIGN §2)."""
+    pts = curve.sample(grid)
+    if curve.closed:
+        pts[-1] = pts[0]
+    offset = pts[0].copy()
+    pts = pts - offset
+    scale = float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
+    if scale <= 0.0:
+        scale = 1.0
+    pts = pts / scale
+    return SampledCurve(params=np.asarray(grid, dtype=float), points=pts,
+                        q=srv_transform(pts, grid), scale=scale, offset=offset,
+                        closed=curve.closed)
