@@ -71,6 +71,8 @@ class Curve:
             bad = int(np.argwhere(~np.isfinite(pts))[0, 0])
             raise InputError(f"curve point {bad} is not finite (NaN or infinity)")
         closed = bool(closed)
+        if closed and params is None and len(pts) > 2 and np.array_equal(pts[-1], pts[0]):
+            pts = pts[:-1]  # a closed outline written with its first point repeated
         n = len(pts)
         if params is None:
             par = uniform_params(max(n, 2), closed)[:n]
@@ -94,7 +96,7 @@ class Curve:
         self._points.setflags(write=False)
         self._params.setflags(write=False)
         if self.length() <= 0.0:
-            raise InputError("the curve has zero length")
+            raise InputError("the curve has zero length (all points coincide)")
 
     # -- basic properties -------------------------------------------------------------
     @property

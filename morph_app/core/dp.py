@@ -138,20 +138,14 @@ def _landmark_cost(t, u, k, l, i, j, slope, lm_s0, lm_s1, lam, point_kind, symme
 
 
 @njit(cache=True, nogil=True)
-def _dp_fill(t, u, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta, st_w,
-             lm_s0, lm_s1, lam, point_kind, symmetric, circular, p0, p1, ref0, ref1,
-             row_forced, col_forced, row_bar, col_bar, H, pred):
-    """Fill the value table H and predecessor steps (eq. 29).
-
-    With a stencil (``st_start[-1] > 0``, uniform grids) the cross term of step ``s`` is
-    ``Σ st_w[p] · gram[k + st_alpha[p], l + st_beta[p]]`` over its fixed pieces; otherwise
-    the pieces are found by merging the grids.
-    """
+def _dp_fill(t, u, gram, a_sum, b_sum, steps, lm_s0, lm_s1, lam, point_kind, symmetric,
+             circular, p0, p1, ref0, ref1, row_forced, col_forced, row_bar, col_bar, H, pred):
+    """Fill the value table H and predecessor steps (eq. 29) on any grids, with hard
+    constraints; the pieces of each step are found by merging the grids."""
     m_nodes = t.shape[0]
     n_nodes = u.shape[0]
     buf = np.zeros(p0.shape[1])
     use_lm = lam > 0.0 and lm_s0.shape[0] > 0
-    use_stencil = st_start[st_start.shape[0] - 1] > 0
     n_steps = steps.shape[0]
     H[:, :] = _INF
     pred[:, :] = -1
@@ -178,15 +172,8 @@ def _dp_fill(t, u, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta, st_w,
                 if row_bar[i - 1] - row_bar[k] != 0 or col_bar[j - 1] - col_bar[l] != 0:
                     continue
                 cost = h_prev + (a_sum[i] - a_sum[k]) + (b_sum[j] - b_sum[l])
-                if use_stencil:
-                    for p in range(st_start[s_idx], st_start[s_idx + 1]):
-                        cost += st_w[p] * gram[k + st_alpha[p], l + st_beta[p]]
-                    if cost >= best and not use_lm:
-                        continue
-                    slope = (u[j] - u[l]) / (t[i] - t[k])
-                else:
-                    slope = (u[j] - u[l]) / (t[i] - t[k])
-                    cost -= 2.0 * sqrt(slope) * _cross_term(t, u, gram, k, l, i, j, slope)
+                slope = (u[j] - u[l]) / (t[i] - t[k])
+                cost -= 2.0 * sqrt(slope) * _cross_term(t, u, gram, k, l, i, j, slope)
                 if use_lm:
                     cost += _landmark_cost(t, u, k, l, i, j, slope, lm_s0, lm_s1, lam,
                                            point_kind, symmetric, circular, p0, p1, ref0,
@@ -196,6 +183,71 @@ def _dp_fill(t, u, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta, st_w,
                     arg = s_idx
             H[i, j] = best
             pred[i, j] = arg
+
+
+@njit(cache=True, nogil=True)
+def _dp_fill_rows(t, u, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta, st_w,
+                  lm_s0, lm_s1, lam, point_kind, symmetric, circular, p0, p1, ref0, ref1,
+                  col_hit, H, pred):
+    """Uniform grids without hard constraints: row ``i`` depends only on earlier rows, so
+    each step's cross terms for a whole row are shifted rows of ``gram`` (contiguous,
+    vectorized) and the minimum over steps is taken row-wide."""
+    m_nodes = t.shape[0]
+    n_nodes = u.shape[0]
+    buf = np.zeros(p0.shape[1])
+    use_lm = lam > 0.0 and lm_s0.shape[0] > 0
+    H[:, :] = _INF
+    pred[:, :] = -1
+    H[0, 0] = 0.0
+    cross = np.zeros(n_nodes)
+    for i in range(1, m_nodes):
+        best = H[i]
+        arg = pred[i]
+        for s_idx in range(steps.shape[0]):
+            a = steps[s_idx, 0]
+            b = steps[s_idx, 1]
+            k = i - a
+            if k < 0 or b >= n_nodes:
+                continue
+            prev = H[k]
+            base = a_sum[i] - a_sum[k]
+            for j in range(b, n_nodes):
+                cross[j] = base + (b_sum[j] - b_sum[j - b])
+            for p in range(st_start[s_idx], st_start[s_idx + 1]):
+                w = st_w[p]
+                g_row = gram[k + st_alpha[p]]
+                off = st_beta[p] - b
+                for j in range(b, n_nodes):
+                    cross[j] += w * g_row[j + off]
+            if use_lm:
+                row_hit = False
+                for m in range(lm_s0.shape[0]):
+                    s0 = lm_s0[m]
+                    if (s0 > t[k] and s0 <= t[i]) or (k == 0 and s0 <= t[0]):
+                        row_hit = True
+                if row_hit or symmetric:
+                    for j in range(b, n_nodes):
+                        if row_hit or col_hit[s_idx, j]:
+                            l = j - b
+                            slope = (u[j] - u[l]) / (t[i] - t[k])
+                            cross[j] += _landmark_cost(t, u, k, l, i, j, slope, lm_s0, lm_s1,
+                                                       lam, point_kind, symmetric, circular,
+                                                       p0, p1, ref0, ref1, buf)
+            for j in range(b, n_nodes):
+                c = prev[j - b] + cross[j]
+                if c < best[j]:
+                    best[j] = c
+                    arg[j] = s_idx
+
+
+def _column_hits(steps: np.ndarray, u: np.ndarray, s1: np.ndarray) -> np.ndarray:
+    """``hit[s, j]``: some target landmark lies in the piece ``(u[j - b_s], u[j]]``."""
+    hit = np.zeros((len(steps), len(u)), dtype=np.bool_)
+    for s_idx, (_, b) in enumerate(steps):
+        for j in range(b, len(u)):
+            lo, hi = u[j - b], u[j]
+            hit[s_idx, j] = bool(np.any(((s1 > lo) & (s1 <= hi)) | ((j - b == 0) & (s1 <= lo))))
+    return hit
 
 
 def _stencils(steps: np.ndarray, ht: float, hu: float):
@@ -320,16 +372,18 @@ def solve_dp(t: np.ndarray, u: np.ndarray, q0: np.ndarray, q1: np.ndarray, *,
     gram = np.ascontiguousarray(q0 @ q1.T)
     a_sum = np.concatenate([[0.0], np.cumsum(np.sum(q0 * q0, axis=1) * np.diff(t))])
     b_sum = np.concatenate([[0.0], np.cumsum(np.sum(q1 * q1, axis=1) * np.diff(u))])
-    if _is_uniform(t) and _is_uniform(u):
-        stencil = _stencils(steps, t[1] - t[0], u[1] - u[0])
-    else:
-        stencil = (np.zeros(len(steps) + 1, dtype=np.int64), np.zeros(0, dtype=np.int64),
-                   np.zeros(0, dtype=np.int64), np.zeros(0))
     H = np.empty((len(t), len(u)))
     pred = np.empty((len(t), len(u)), dtype=np.int64)
-    _dp_fill(t, u, gram, a_sum, b_sum, steps, *stencil, lm_s0, lm_s1, lam, point_kind,
-             symmetric, circular, p0, p1, ref0, ref1, row_forced, col_forced, row_bar,
-             col_bar, H, pred)
+    if _is_uniform(t) and _is_uniform(u) and not np.any(row_forced >= 0):
+        stencil = _stencils(steps, t[1] - t[0], u[1] - u[0])
+        col_hit = (_column_hits(steps, u, lm_s1) if symmetric
+                   else np.zeros((len(steps), len(u)), dtype=np.bool_))
+        _dp_fill_rows(t, u, gram, a_sum, b_sum, steps, *stencil, lm_s0, lm_s1, lam,
+                      point_kind, symmetric, circular, p0, p1, ref0, ref1, col_hit, H, pred)
+    else:
+        _dp_fill(t, u, gram, a_sum, b_sum, steps, lm_s0, lm_s1, lam, point_kind,
+                 symmetric, circular, p0, p1, ref0, ref1, row_forced, col_forced, row_bar,
+                 col_bar, H, pred)
     ii, jj = _backtrack(pred, steps)
     if len(ii) == 0:
         raise InputError(

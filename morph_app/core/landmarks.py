@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 
@@ -13,7 +13,7 @@ __all__ = ["LandmarkKind", "LandmarkTerm", "as_landmark_array", "circle_residual
            "crossing_pairs"]
 
 
-class LandmarkKind(str, Enum):
+class LandmarkKind(StrEnum):
     """How a landmark pair's mismatch is measured."""
 
     PARAMETER = "parameter"  # λ dist(φ(s0), s1)² in the target's reference parameter

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -22,13 +22,13 @@ from .warp import Warp
 __all__ = ["match", "MatchResult", "Method", "LandmarkMode", "MatchProblem"]
 
 
-class Method(str, Enum):
+class Method(StrEnum):
     DP = "dp"
     GRADIENT = "gradient"
     DP_GRADIENT = "dp+gradient"
 
 
-class LandmarkMode(str, Enum):
+class LandmarkMode(StrEnum):
     SOFT = "soft"
     HARD = "hard"
 

@@ -1,0 +1,178 @@
+"""The exact evaluator and the numba DP against plain references."""
+
+import itertools
+from math import gcd
+
+import numpy as np
+import pytest
+
+import morph_app as ma
+from morph_app.core.dp import solve_dp, step_set
+from morph_app.core.energy import evaluate_energy
+from morph_app.core.landmarks import LandmarkKind, LandmarkTerm
+from morph_app.core.sampling import matching_grid, sample_for_matching
+
+
+def _prepared(pts0, pts1, n):
+    g = matching_grid(n, False)
+    return (sample_for_matching(ma.Curve(pts0), g), sample_for_matching(ma.Curve(pts1), g))
+
+
+def _dense_energy(src, tgt, warp, rot=None, m=400_000):
+    """Midpoint-rule quadrature of ∫|q0 − √φ' O q1∘φ|² on a very fine grid."""
+    t = (np.arange(m) + 0.5) / m
+    h = 1e-7
+    slope = (warp(np.minimum(t + h, 1)) - warp(np.maximum(t - h, 0))) / (
+        np.minimum(t + h, 1) - np.maximum(t - h, 0))
+    i0 = np.clip(np.searchsorted(src.params, t, side="right") - 1, 0, len(src.q) - 1)
+    i1 = np.clip(np.searchsorted(tgt.params, warp(t), side="right") - 1, 0, len(tgt.q) - 1)
+    q1 = tgt.q[i1] if rot is None else tgt.q[i1] @ rot.T
+    diff = src.q[i0] - np.sqrt(np.maximum(slope, 0))[:, None] * q1
+    return np.mean(np.sum(diff**2, axis=1))
+
+
+def test_evaluator_matches_dense_quadrature(make_curve, rng):
+    src, tgt = _prepared(make_curve(n=40), make_curve(n=55), 23)
+    t = np.linspace(0, 1, 8)
+    v = np.concatenate([[0], np.cumsum(rng.uniform(0.2, 1.0, 7))])
+    warp = ma.Warp(t, v / v[-1])
+    exact = evaluate_energy(src, tgt, warp).elastic
+    assert exact == pytest.approx(_dense_energy(src, tgt, warp), rel=2e-4)
+
+
+def test_evaluator_identity_of_same_curve_is_zero(make_curve):
+    pts = make_curve(n=60)
+    src, tgt = _prepared(pts, pts, 60)
+    assert evaluate_energy(src, tgt, ma.Warp.identity()).elastic == pytest.approx(0, abs=1e-14)
+
+
+def test_landmark_part(make_curve):
+    src, tgt = _prepared(make_curve(n=30), make_curve(n=30), 30)
+    warp = ma.Warp([0, 0.5, 1], [0, 0.3, 1])
+    term = LandmarkTerm(s0=np.array([0.25, 0.5]), s1=np.array([0.2, 0.5]), lam=3.0)
+    parts = evaluate_energy(src, tgt, warp, landmarks=term)
+    assert parts.landmark == pytest.approx(3.0 * ((0.15 - 0.2) ** 2 + (0.3 - 0.5) ** 2))
+    circ = LandmarkTerm(s0=np.array([0.5]), s1=np.array([0.95]), lam=1.0, circular=True)
+    w = ma.Warp([0, 1], [0.55, 1.55], closed=True)  # φ(0.5) = 1.05 ≡ 0.05
+    from morph_app.core.energy import landmark_energy
+
+    assert landmark_energy(src, tgt, w, circ) == pytest.approx(0.1**2)
+
+
+# -- plain reference DP ------------------------------------------------------------------
+def _piece_cost(src, tgt, k, l, i, j, term):
+    """Exact cost of one linear piece, by plain merging (independent of the kernel)."""
+    t, u = src.params, tgt.params
+    slope = (u[j] - u[l]) / (t[i] - t[k])
+    pts = sorted(set(t[k:i + 1]) | {t[k] + (x - u[l]) / slope for x in u[l:j + 1]})
+    cost = 0.0
+    for a, b in itertools.pairwise(pts):
+        if b - a <= 1e-15:
+            continue
+        mid = 0.5 * (a + b)
+        q0 = src.q[min(np.searchsorted(t, mid, side="right") - 1, len(src.q) - 1)]
+        um = u[l] + slope * (mid - t[k])
+        q1 = tgt.q[min(np.searchsorted(u, um, side="right") - 1, len(tgt.q) - 1)]
+        cost += (b - a) * np.sum((q0 - np.sqrt(slope) * q1) ** 2)
+    if term is not None:
+        for s0, s1 in zip(term.s0, term.s1, strict=True):
+            if t[k] < s0 <= t[i] or (k == 0 and s0 == 0):
+                cost += term.lam * (u[l] + slope * (s0 - t[k]) - s1) ** 2
+    return cost
+
+
+def _reference_dp(src, tgt, nbhd, term=None):
+    m, n = len(src.params), len(tgt.params)
+    steps = [(a, b) for a in range(1, nbhd + 1) for b in range(1, nbhd + 1) if gcd(a, b) == 1]
+    H = np.full((m, n), np.inf)
+    H[0, 0] = 0.0
+    pred = {}
+    for i in range(1, m):
+        for j in range(1, n):
+            for a, b in steps:
+                k, l = i - a, j - b
+                if k < 0 or l < 0 or not np.isfinite(H[k, l]):
+                    continue
+                c = H[k, l] + _piece_cost(src, tgt, k, l, i, j, term)
+                if c < H[i, j]:
+                    H[i, j] = c
+                    pred[i, j] = (k, l)
+    path = [(m - 1, n - 1)]
+    while path[-1] != (0, 0):
+        path.append(pred[path[-1]])
+    path = path[::-1]
+    return H[-1, -1], np.array([src.params[p[0]] for p in path]), np.array(
+        [tgt.params[p[1]] for p in path])
+
+
+@pytest.mark.parametrize("use_landmarks", [False, True])
+def test_kernel_matches_reference_dp(make_curve, use_landmarks):
+    src, tgt = _prepared(make_curve(n=40), make_curve(n=40), 14)
+    term = (LandmarkTerm(s0=np.array([0.3, 0.71]), s1=np.array([0.55, 0.8]), lam=5.0)
+            if use_landmarks else None)
+    cost, t_ref, u_ref = _reference_dp(src, tgt, 4, term)
+    res = solve_dp(src.params, tgt.params, src.q, tgt.q, neighborhood=4, landmarks=term)
+    assert res.cost == pytest.approx(cost, rel=1e-10, abs=1e-12)
+    np.testing.assert_allclose(res.t, t_ref)
+    np.testing.assert_allclose(res.u, u_ref)
+    # and the DP's cost is the evaluator's energy of its warp
+    parts = evaluate_energy(src, tgt, ma.Warp(res.t, res.u), landmarks=term)
+    assert parts.total == pytest.approx(res.cost, rel=1e-10)
+
+
+def _all_paths(m, n, steps):
+    """Every grid path from (0, 0) to (m-1, n-1) with the given steps."""
+    out = []
+
+    def walk(i, j, acc):
+        if (i, j) == (m - 1, n - 1):
+            out.append(list(acc))
+            return
+        for a, b in steps:
+            if i + a < m and j + b < n:
+                acc.append((i + a, j + b))
+                walk(i + a, j + b, acc)
+                acc.pop()
+
+    walk(0, 0, [(0, 0)])
+    return out
+
+
+def test_dp_equals_brute_force_optimum(make_curve):
+    src, tgt = _prepared(make_curve(n=30, modes=3), make_curve(n=30, modes=3), 8)
+    steps = [tuple(s) for s in step_set(3)]
+    term = LandmarkTerm(s0=np.array([0.5]), s1=np.array([0.35]), lam=2.0)
+    best = min(
+        evaluate_energy(src, tgt, ma.Warp(src.params[[p[0] for p in path]],
+                                           tgt.params[[p[1] for p in path]]),
+                        landmarks=term).total
+        for path in _all_paths(8, 8, steps))
+    res = solve_dp(src.params, tgt.params, src.q, tgt.q, neighborhood=3, landmarks=term)
+    assert res.cost == pytest.approx(best, rel=1e-10)
+
+
+def test_point_landmark_term_is_reported_exactly(make_curve):
+    src, tgt = _prepared(make_curve(n=50), make_curve(n=50), 40)
+    term = LandmarkTerm(s0=np.array([0.4]), s1=np.array([0.6]), lam=50.0,
+                        kind=LandmarkKind.POINT, symmetric=True)
+    res = solve_dp(src.params, tgt.params, src.q, tgt.q, neighborhood=5, landmarks=term,
+                   p0=src.points, p1=tgt.points)
+    parts = evaluate_energy(src, tgt, ma.Warp(res.t, res.u), landmarks=term)
+    assert parts.total == pytest.approx(res.cost, rel=1e-9)
+    free = solve_dp(src.params, tgt.params, src.q, tgt.q, neighborhood=5)
+    free_parts = evaluate_energy(src, tgt, ma.Warp(free.t, free.u), landmarks=term)
+    assert parts.landmark < free_parts.landmark
+
+
+def test_hard_landmarks_force_nodes(make_curve):
+    pts0, pts1 = make_curve(n=50), make_curve(n=50)
+    res = ma.match(pts0, pts1, landmarks=[(0.33, 0.61), (0.7, 0.77)], landmark_mode="hard",
+                   n_samples=60)
+    np.testing.assert_allclose(res.warp([0.33, 0.7]), [0.61, 0.77], atol=1e-12)
+    assert res.landmark_energy == pytest.approx(0.0, abs=1e-20)
+
+
+def test_hard_crossing_pairs_are_an_input_error(make_curve):
+    with pytest.raises(ma.InputError, match="pairs 1 and 2"):
+        ma.match(make_curve(n=30), make_curve(n=30), landmarks=[(0.2, 0.6), (0.5, 0.3)],
+                 landmark_mode="hard")
