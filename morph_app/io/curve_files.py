@@ -20,7 +20,8 @@ from . import svg as _svg
 from .atomic import atomic_target, atomic_write_text
 from .table import parse_table
 
-__all__ = ["load_curve", "save_curve", "curve_to_dict", "curve_from_dict", "CURVE_SUFFIXES"]
+__all__ = ["load_curve", "save_curve", "curve_to_dict", "curve_from_dict", "parse_json_bytes",
+           "CURVE_SUFFIXES"]
 
 CURVE_SUFFIXES = (".csv", ".txt", ".npy", ".json", ".svg")
 
@@ -68,7 +69,7 @@ def load_curve(path, *, svg_element=None, svg_samples: int = 200,
         elif suffix == ".npy":
             curve = _curve_from_npy(data)
         elif suffix == ".json":
-            curve = curve_from_dict(_parse_json(data))
+            curve = curve_from_dict(parse_json_bytes(data))
         else:
             pts = parse_table(data)
             curve = _curve_from_points(pts)
@@ -224,7 +225,7 @@ def _check_npy_size(data: bytes) -> None:
                          f"the file holds {len(data) - fh.tell()}")
 
 
-def _parse_json(data: bytes):
+def parse_json_bytes(data: bytes):
     try:
         return json.loads(data.decode("utf-8-sig"))
     except UnicodeDecodeError as exc:

@@ -1,0 +1,31 @@
+"""Files in and out: curve formats, project files and the Qt-free export encoders.
+
+Never imports Qt (an import-linter contract): the offscreen renderer lives in
+``morph_app.gui.render`` and hands plain image arrays to the encoders here.
+"""
+
+from .curve_files import CURVE_SUFFIXES, load_curve, save_curve
+from .encoders import (
+    save_path_data,
+    write_gif,
+    write_mp4,
+    write_png_sequence,
+    write_svg_frames,
+)
+from .project import FORMAT_VERSION, Project, load_project, recovery_path, save_project
+
+__all__ = [
+    "CURVE_SUFFIXES",
+    "FORMAT_VERSION",
+    "Project",
+    "load_curve",
+    "load_project",
+    "recovery_path",
+    "save_curve",
+    "save_path_data",
+    "save_project",
+    "write_gif",
+    "write_mp4",
+    "write_png_sequence",
+    "write_svg_frames",
+]

@@ -1,0 +1,176 @@
+"""Qt-free encoders: image arrays to PNG sequences, GIF and MP4; the path as data.
+
+Images are ``(H, W, 4)`` RGBA or ``(H, W, 3)`` RGB ``uint8`` arrays, all the same size, as
+the gui's offscreen renderer produces them. Single files are written atomically (a failed
+export leaves an earlier file untouched); nothing is overwritten unless ``overwrite``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+from ..core.errors import InputError
+from .atomic import atomic_target, atomic_write_text, check_output_file
+from .sequence import check_fps, check_times, frame_name, prepare_folder, write_frames_json
+from .svg_frames import write_svg_frames
+
+__all__ = ["write_png_sequence", "write_gif", "write_mp4", "write_svg_frames",
+           "save_path_data", "check_images", "gif_durations"]
+
+MIN_GIF_MS = 20  # browsers slow down anything shorter
+
+
+def check_images(images) -> list[np.ndarray]:
+    """Validate a non-empty list of equal-size ``uint8`` RGB/RGBA images."""
+    imgs = [np.asarray(im) for im in images]
+    if not imgs:
+        raise InputError("there are no frames to write")
+    first = imgs[0].shape
+    for k, im in enumerate(imgs):
+        if im.dtype != np.uint8 or im.ndim != 3 or im.shape[2] not in (3, 4):
+            raise InputError(f"frame {k} must be an (H, W, 3|4) uint8 image, "
+                             f"got {im.dtype} {im.shape}")
+        if im.shape != first:
+            raise InputError(f"frame {k} is {im.shape}, frame 0 is {first}")
+    return imgs
+
+
+def write_png_sequence(folder, images, *, times=None, fps: float = 25.0,
+                       overwrite: bool = False) -> list[Path]:
+    """``folder/frame_0000.png …`` plus ``folder/frames.json``.
+
+    Returns the frame paths followed by the ``frames.json`` path.
+    """
+    imgs = check_images(images)
+    fps, times = check_fps(fps), check_times(times, len(imgs))
+    folder = prepare_folder(folder, ".png", overwrite=overwrite)
+    files = []
+    for k, im in enumerate(imgs):
+        path = folder / frame_name(k, ".png")
+        Image.fromarray(im).save(path, format="PNG")
+        files.append(path)
+    size = (imgs[0].shape[1], imgs[0].shape[0])
+    index = write_frames_json(folder, files, times=times, fps=fps, size=size)
+    return [*files, index]
+
+
+def gif_durations(n: int, fps: float, *, pingpong: bool = False,
+                  hold_end_s: float = 0.0) -> list[int]:
+    """Per-frame GIF durations in ms (multiples of 10: GIF stores centiseconds).
+
+    The hold is added to the target frame (the last, or the middle one with ping-pong)
+    and, with ping-pong, to the source frame where the loop turns again.
+    """
+    base = max(MIN_GIF_MS, 10 * round(100.0 / fps))
+    hold = 10 * round(100.0 * max(float(hold_end_s), 0.0))
+    order = _order(n, pingpong)
+    out = [base] * len(order)
+    out[n - 1] += hold
+    if pingpong and n > 1:
+        out[0] += hold
+    return out
+
+
+def _order(n: int, pingpong: bool) -> list[int]:
+    return list(range(n)) + (list(range(n - 2, 0, -1)) if pingpong else [])
+
+
+def _to_palette(im: np.ndarray) -> Image.Image:
+    """An RGB(A) frame as a palette image; index 255 is transparency when alpha < 128."""
+    rgb = Image.fromarray(np.ascontiguousarray(im[..., :3]))
+    pal = rgb.quantize(colors=255, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
+    if im.shape[2] == 4 and np.any(im[..., 3] < 128):
+        idx = np.array(pal)
+        idx[im[..., 3] < 128] = 255
+        palette = pal.getpalette()[: 255 * 3]
+        palette += [0] * (768 - len(palette))
+        pal = Image.fromarray(idx, mode="P")
+        pal.putpalette(palette)
+        pal.info["transparency"] = 255
+    return pal
+
+
+def write_gif(path, images, *, fps: float, pingpong: bool = False, hold_end_s: float = 0.0,
+              overwrite: bool = False) -> Path:
+    """An animated GIF that loops forever (Pillow).
+
+    Durations are ``max(20 ms, 1000/fps)`` rounded to centiseconds; ``pingpong`` plays the
+    frames forward then back; ``hold_end_s`` lingers on the target. Frames are disposed to
+    the background, so transparent frames do not smear over each other.
+    """
+    imgs = check_images(images)
+    fps = check_fps(fps)
+    if not np.isfinite(hold_end_s) or hold_end_s < 0:
+        raise InputError(f"hold_end_s must be >= 0, got {hold_end_s}")
+    path = check_output_file(path, overwrite=overwrite)
+    frames = [_to_palette(imgs[k]) for k in _order(len(imgs), pingpong)]
+    durations = gif_durations(len(imgs), fps, pingpong=pingpong, hold_end_s=hold_end_s)
+    with atomic_target(path) as tmp:
+        frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:],
+                       duration=durations, loop=0, disposal=2, optimize=False)
+    return path
+
+
+def write_mp4(path, images, *, fps: float, pingpong: bool = False, hold_end_s: float = 0.0,
+              overwrite: bool = False) -> Path:
+    """An H.264 MP4 (yuv420p) through imageio-ffmpeg's bundled ffmpeg.
+
+    Odd sizes are padded to even ones (yuv420p needs them) by repeating the edge pixels;
+    RGBA frames are composited over white (MP4 has no alpha).
+    """
+    import imageio_ffmpeg
+
+    imgs = check_images(images)
+    fps = check_fps(fps)
+    path = check_output_file(path, overwrite=overwrite)
+    order = _order(len(imgs), pingpong) + [len(imgs) - 1] * int(round(hold_end_s * fps))
+    h, w = imgs[0].shape[:2]
+    hp, wp = h + h % 2, w + w % 2
+    with atomic_target(path) as tmp:
+        writer = imageio_ffmpeg.write_frames(
+            str(tmp), (wp, hp), fps=fps, codec="libx264", pix_fmt_in="rgb24",
+            pix_fmt_out="yuv420p", macro_block_size=1, ffmpeg_log_level="error",
+            output_params=["-movflags", "+faststart"])
+        writer.send(None)
+        try:
+            for k in order:
+                rgb = _over_white(imgs[k])
+                rgb = np.pad(rgb, ((0, hp - h), (0, wp - w), (0, 0)), mode="edge")
+                writer.send(np.ascontiguousarray(rgb).tobytes())
+        finally:
+            writer.close()
+    return path
+
+
+def _over_white(im: np.ndarray) -> np.ndarray:
+    if im.shape[2] == 3:
+        return im
+    a = im[..., 3:4].astype(np.float32) / 255.0
+    return np.round(im[..., :3] * a + 255.0 * (1.0 - a)).astype(np.uint8)
+
+
+def save_path_data(path, frames, *, overwrite: bool = False) -> Path:
+    """The path as data: ``.npy`` ``(K, n, d)`` or ``.csv`` (frame, point, x, y[, z…])."""
+    from .frame_geometry import check_frames
+
+    arr = check_frames(frames, need_2d=False)
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".npy", ".csv"):
+        raise InputError(f"{path}: path data is written as .npy or .csv, not {suffix!r}")
+    check_output_file(path, overwrite=overwrite)
+    if suffix == ".npy":
+        with atomic_target(path) as tmp, open(tmp, "wb") as fh:
+            np.save(fh, arr, allow_pickle=False)
+        return path
+    k, n, d = arr.shape
+    cols = ["x", "y", "z"][:d] if d <= 3 else [f"x{j}" for j in range(d)]
+    idx = np.indices((k, n)).reshape(2, -1).T
+    lines = [",".join(["frame", "point", *cols])]
+    lines += [f"{f},{p}," + ",".join(repr(float(v)) for v in row)
+              for (f, p), row in zip(idx.tolist(), arr.reshape(-1, d).tolist(), strict=True)]
+    atomic_write_text(path, "\n".join(lines) + "\n")
+    return path

@@ -1,0 +1,251 @@
+"""Project files (``.morph.json``): both curves, landmarks, solver settings, a version.
+
+Layout of format 1::
+
+    {"format": "morph_app project", "version": 1, "name": "...",
+     "source": {"points": [[x, y], ...], "closed": false, "params": [...]} | null,
+     "target": {...} | null,
+     "landmarks": [[s0, s1], ...],
+     "settings": {"method": "dp", "lam": 0.5, ...}}
+
+Format 0 (the layout before versions were written; still read and migrated): no
+``"version"`` key, curves under ``"curve_a"``/``"curve_b"``, landmarks as
+``{"source": s0, "target": s1}`` objects and settings under ``"solver"``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..core.curve import Curve
+from ..core.errors import InputError
+from .atomic import atomic_write_text
+from .curve_files import curve_from_dict, curve_to_dict, parse_json_bytes
+
+__all__ = ["FORMAT_VERSION", "Project", "load_project", "save_project", "recovery_path",
+           "recovery_available", "PROJECT_SUFFIX"]
+
+FORMAT_VERSION = 1
+PROJECT_SUFFIX = ".morph.json"
+_FORMAT_TAG = "morph_app project"
+
+
+@dataclass
+class Project:
+    """Everything a user's work consists of, independent of the app.
+
+    Attributes
+    ----------
+    source, target : Curve or None
+        The two curves, with their reference parameters (so landmarks stay valid).
+    landmarks : list of (s0, s1)
+        Landmark pairs in the curves' reference parameters, each in [0, 1].
+    settings : dict
+        Solver settings as JSON scalars: method, lam, landmark_mode, n_samples,
+        neighborhood, rotation, allow_reversal, max_iter, tol (others are kept as given).
+    name : str
+        A display name.
+    description : str
+        A line about the project (the bundled examples carry one).
+    """
+
+    source: Curve | None = None
+    target: Curve | None = None
+    landmarks: list[tuple[float, float]] = field(default_factory=list)
+    settings: dict = field(default_factory=dict)
+    name: str = ""
+    description: str = ""
+
+
+def save_project(path, project: Project) -> Path:
+    """Write ``project`` to ``path`` atomically (an interrupted save keeps the old file)."""
+    if not isinstance(project, Project):
+        raise InputError(f"save_project needs a Project, got {type(project).__name__}")
+    doc = {
+        "format": _FORMAT_TAG,
+        "version": FORMAT_VERSION,
+        "name": str(project.name),
+        "description": str(project.description),
+        "source": None if project.source is None else curve_to_dict(project.source),
+        "target": None if project.target is None else curve_to_dict(project.target),
+        "landmarks": [list(p) for p in _landmarks(project.landmarks)],
+        "settings": _settings(project.settings),
+    }
+    text = json.dumps(doc, indent=1, allow_nan=False)
+    return atomic_write_text(Path(path), text + "\n")
+
+
+def load_project(path) -> Project:
+    """Read a project file, migrating older formats; refuses newer ones.
+
+    Raises
+    ------
+    InputError
+        Missing or corrupt file, a format newer than this morph_app reads, bad curves,
+        landmarks or settings; the message names the file.
+    """
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise InputError(f"{path}: file not found") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a folder, not a project file") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    try:
+        doc = parse_json_bytes(data)
+        if not isinstance(doc, dict):
+            raise InputError("not a morph_app project (expected a JSON object)")
+        doc = _migrate(doc)
+        return _from_doc(doc)
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}") from None
+
+
+def recovery_path(project_path=None) -> Path:
+    """Where the app autosaves ``project_path`` (``None``: an untitled project).
+
+    A saved project's recovery file sits beside it as ``.NAME.autosave``; an untitled one
+    goes to the per-user state folder (``$MORPH_APP_RECOVERY_DIR`` overrides it), which is
+    created when missing.
+    """
+    if project_path is not None:
+        p = Path(project_path)
+        return p.with_name(f".{p.name}.autosave")
+    folder = _state_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder / f"untitled{PROJECT_SUFFIX}.autosave"
+
+
+def recovery_available(project_path=None) -> Path | None:
+    """The recovery file if one exists that is newer than the project, else ``None``."""
+    rec = recovery_path(project_path)
+    if not rec.is_file():
+        return None
+    if project_path is not None and Path(project_path).is_file():
+        if rec.stat().st_mtime <= Path(project_path).stat().st_mtime:
+            return None
+    return rec
+
+
+# -- validation and migration -----------------------------------------------------------
+def _state_dir() -> Path:
+    if os.environ.get("MORPH_APP_RECOVERY_DIR"):
+        return Path(os.environ["MORPH_APP_RECOVERY_DIR"])
+    if sys.platform == "win32":
+        base = Path(os.environ.get("LOCALAPPDATA", Path.home() / "AppData" / "Local"))
+    elif sys.platform == "darwin":
+        base = Path.home() / "Library" / "Application Support"
+    else:
+        base = Path(os.environ.get("XDG_STATE_HOME", Path.home() / ".local" / "state"))
+    return base / "morph_app"
+
+
+def _migrate_0_to_1(doc: dict) -> dict:
+    landmarks = []
+    for k, lm in enumerate(doc.get("landmarks", [])):
+        if not isinstance(lm, dict) or "source" not in lm or "target" not in lm:
+            raise InputError(f"format-0 landmark {k} must be an object with "
+                             "'source' and 'target'")
+        landmarks.append([lm["source"], lm["target"]])
+    return {
+        "format": _FORMAT_TAG,
+        "version": 1,
+        "name": doc.get("name", ""),
+        "description": doc.get("description", ""),
+        "source": doc.get("curve_a"),
+        "target": doc.get("curve_b"),
+        "landmarks": landmarks,
+        "settings": doc.get("solver", {}),
+    }
+
+
+_MIGRATIONS = {0: _migrate_0_to_1}
+
+
+def _migrate(doc: dict) -> dict:
+    version = doc.get("version", 0)
+    if isinstance(version, bool) or not isinstance(version, int) or version < 0:
+        raise InputError(f"'version' must be a non-negative integer, got {version!r}")
+    if version > FORMAT_VERSION:
+        raise InputError(f"made by a newer morph_app (format {version}, this one reads up "
+                         f"to {FORMAT_VERSION}); please update morph_app")
+    while version < FORMAT_VERSION:
+        doc = _MIGRATIONS[version](doc)
+        version = doc["version"]
+    if doc.get("format", _FORMAT_TAG) != _FORMAT_TAG:
+        raise InputError(f"not a morph_app project (format tag {doc.get('format')!r})")
+    return doc
+
+
+def _from_doc(doc: dict) -> Project:
+    curves = {}
+    for key in ("source", "target"):
+        value = doc.get(key)
+        try:
+            curves[key] = None if value is None else curve_from_dict(value)
+        except InputError as exc:
+            raise InputError(f"{key} curve: {exc}") from None
+    name, description = doc.get("name", ""), doc.get("description", "")
+    for key, value in (("name", name), ("description", description)):
+        if not isinstance(value, str):
+            raise InputError(f"'{key}' must be text, got {value!r:.40}")
+    landmarks = doc.get("landmarks", [])
+    if not isinstance(landmarks, list):
+        raise InputError("'landmarks' must be a list of [s0, s1] pairs")
+    settings = doc.get("settings", {})
+    return Project(source=curves["source"], target=curves["target"],
+                   landmarks=_landmarks(landmarks), settings=_settings(settings), name=name,
+                   description=description)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _landmarks(items) -> list[tuple[float, float]]:
+    out = []
+    for k, pair in enumerate(items):
+        if not isinstance(pair, list | tuple) or len(pair) != 2 \
+                or not all(_is_number(v) for v in pair):
+            raise InputError(f"landmark {k} must be a pair of numbers [s0, s1], "
+                             f"got {pair!r:.60}")
+        s0, s1 = float(pair[0]), float(pair[1])
+        if not (0.0 <= s0 <= 1.0 and 0.0 <= s1 <= 1.0):
+            raise InputError(f"landmark {k} ({s0}, {s1}) must lie in [0, 1]")
+        out.append((s0, s1))
+    return out
+
+
+_SETTING_TYPES = {
+    "method": str, "landmark_mode": str, "lam": float, "tol": float,
+    "n_samples": int, "neighborhood": int, "max_iter": int,
+    "rotation": (bool, type(None)), "allow_reversal": bool,
+}
+
+
+def _settings(settings) -> dict:
+    if not isinstance(settings, dict):
+        raise InputError("'settings' must be an object of name: value pairs")
+    out = {}
+    for key, value in settings.items():
+        if not isinstance(key, str):
+            raise InputError(f"setting name {key!r} must be text")
+        if not (value is None or isinstance(value, str | bool | int | float)):
+            raise InputError(f"setting {key!r} must be a number, text, true/false or null")
+        want = _SETTING_TYPES.get(key)
+        if want is float and _is_number(value):
+            value = float(value)
+        if want is not None and not isinstance(value, want) \
+                or (want is int and isinstance(value, bool)):
+            raise InputError(f"setting {key!r} has the wrong type: {value!r:.40}")
+        if isinstance(value, float) and not math.isfinite(value):
+            raise InputError(f"setting {key!r} must be finite, got {value}")
+        out[key] = value
+    return out

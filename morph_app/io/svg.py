@@ -1,0 +1,186 @@
+"""SVG shapes in and out, with svgelements.
+
+Import applies group and element transforms and the root viewBox (svgelements composes
+them into each shape's matrix), reads ``path``, ``polyline``, ``polygon``, ``circle``,
+``ellipse``, ``rect`` and ``line``, and negates y (``y ↦ −y``, no offset) so that a shape
+drawn upright in SVG's y-down page stands upright in the curve's y-up coordinates. A shape
+made only of straight segments keeps exactly its vertices; one with curved segments is
+sampled uniformly in arc length, each sample evaluated on the true curve.
+"""
+
+from __future__ import annotations
+
+import io
+import warnings
+
+import numpy as np
+import svgelements as se
+
+from ..core.curve import Curve
+from ..core.errors import InputError
+from .svg_safety import check_svg_bytes
+
+__all__ = ["curve_from_svg", "curve_to_svg", "svg_shapes"]
+
+# the marker our writer puts on <svg>: coordinates are the curve's own, the viewBox is only
+# a frame around them, so the loader undoes the viewBox translation (exact round trips)
+_MARKER = "data-morph-app-coordinates"
+_CLOSED_TYPES = (se.Polygon, se.Circle, se.Ellipse, se.Rect)
+
+
+def svg_shapes(data: bytes) -> list:
+    """The drawable shapes of an SVG document (after the safety pass), in document order."""
+    root = check_svg_bytes(data)
+    try:
+        doc = se.SVG.parse(io.BytesIO(data), reify=True, on_error="ignore")
+        shapes = [e for e in doc.elements() if isinstance(e, se.Shape)]
+    except Exception as exc:  # noqa: BLE001 (svgelements raises many kinds on bad input)
+        raise InputError(f"cannot read the SVG ({type(exc).__name__}: {exc})") from None
+    shapes = [s for s in shapes if _drawing_segments(s)]
+    if _MARKER in root.attributes:
+        _undo_viewbox_offset(shapes, root.attributes.get("viewBox", ""))
+    return shapes
+
+
+def curve_from_svg(data: bytes, *, element=None, samples: int = 200) -> Curve:
+    """Read one shape of an SVG document as a Curve (see the module docstring).
+
+    Parameters
+    ----------
+    data : bytes
+        The SVG file's contents.
+    element : str or int, optional
+        The shape's ``id`` or its index among the document's shapes; default the first.
+    samples : int
+        Number of points, uniform in arc length, for shapes with curved segments.
+    """
+    samples = int(samples)
+    if samples < 3:
+        raise InputError(f"svg_samples must be at least 3, got {samples}")
+    shapes = svg_shapes(data)
+    if not shapes:
+        raise InputError("no shapes (path, polyline, polygon, circle, ellipse, rect) in the SVG")
+    shape = _choose(shapes, element)
+    segments = _drawing_segments(shape)
+    n_moves = sum(isinstance(s, se.Move) for s in se.Path(shape).segments(transformed=False))
+    if n_moves > 1:
+        warnings.warn(f"SVG shape {shape.id or ''!r} has {n_moves} subpaths; using the first",
+                      stacklevel=3)
+    closed = isinstance(shape, _CLOSED_TYPES) or any(isinstance(s, se.Close) for s in segments)
+    segments = [s for s in segments if not (isinstance(s, se.Close) and s.start == s.end)]
+    if all(isinstance(s, se.Linear) for s in segments):
+        pts = np.array([segments[0].start] + [s.end for s in segments], dtype=float)
+    else:
+        pts = _sample_uniform(segments, samples, closed)
+    pts[:, 1] = -pts[:, 1]
+    return Curve(pts, closed=closed)
+
+
+def curve_to_svg(curve: Curve) -> str:
+    """One ``<path>`` (y negated back) in an ``<svg>`` whose viewBox fits it with a margin."""
+    if curve.dim != 2:
+        raise InputError(f"SVG holds 2-D curves only; this curve is {curve.dim}-D")
+    pts = curve.points * np.array([1.0, -1.0])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    margin = 0.05 * max(float(np.max(hi - lo)), 1e-9)
+    lo, size = (lo - margin).tolist(), ((hi - lo) + 2 * margin).tolist()
+    d = "M " + " L ".join(f"{x!r} {y!r}" for x, y in pts.tolist())
+    if curve.closed:
+        d += " Z"
+    stroke = max(max(size) / 200.0, 1e-12)
+    return (
+        '<?xml version="1.0" encoding="UTF-8"?>\n'
+        f'<svg xmlns="http://www.w3.org/2000/svg" {_MARKER}="user" '
+        f'viewBox="{lo[0]!r} {lo[1]!r} {size[0]!r} {size[1]!r}" '
+        f'width="{size[0]!r}" height="{size[1]!r}">\n'
+        f'  <path id="curve" fill="none" stroke="black" stroke-width="{stroke!r}" d="{d}"/>\n'
+        "</svg>\n"
+    )
+
+
+# -- helpers --------------------------------------------------------------------------
+def _drawing_segments(shape) -> list:
+    """The segments of the shape's first subpath (transformed), without Move segments."""
+    try:
+        segs = list(se.Path(shape).segments(transformed=True))
+    except Exception:  # noqa: BLE001 (a degenerate shape: skip it)
+        return []
+    out = []
+    for s in segs:
+        if isinstance(s, se.Move):
+            if out:
+                break
+            continue
+        if s.start is None or s.end is None:
+            continue
+        out.append(s)
+    pts = np.array([[*s.start] for s in out] + [[*s.end] for s in out[-1:]], dtype=float)
+    if len(pts) < 2 or not np.all(np.isfinite(pts)):
+        return []
+    return out
+
+
+def _choose(shapes: list, element):
+    if element is None:
+        return shapes[0]
+    if isinstance(element, bool) or not isinstance(element, int | str):
+        raise InputError(f"svg_element must be an id (str) or an index (int), got {element!r}")
+    if isinstance(element, int):
+        if not -len(shapes) <= element < len(shapes):
+            raise InputError(f"shape index {element} out of range: the SVG has "
+                             f"{len(shapes)} shape(s)")
+        return shapes[element]
+    for s in shapes:
+        if s.id == element:
+            return s
+    ids = [s.id for s in shapes if s.id]
+    listed = ", ".join(repr(i) for i in ids[:20]) or "none have an id"
+    raise InputError(f"no shape with id {element!r}; available ids: {listed}")
+
+
+def _sample_uniform(segments: list, samples: int, closed: bool) -> np.ndarray:
+    """``samples`` points uniform in arc length, each evaluated on its true segment.
+
+    A dense polyline (nodes at known segment parameters) gives the arc length; each target
+    arc length is located on it and mapped back to its segment's own parameter.
+    """
+    lengths = np.array([float(s.length()) for s in segments])
+    total = lengths.sum()
+    if not np.isfinite(total) or total <= 0:
+        raise InputError("the SVG shape has zero length")
+    seg_idx, seg_t = [], []
+    for k, (s, ell) in enumerate(zip(segments, lengths, strict=True)):
+        m = 1 if isinstance(s, se.Linear) else int(np.clip(np.ceil(8 * samples * ell / total),
+                                                           16, 4000))
+        seg_idx.append(np.full(m, k))
+        seg_t.append(np.arange(m) / m)
+    seg_idx.append([len(segments) - 1])
+    seg_t.append([1.0])
+    seg_idx, seg_t = np.concatenate(seg_idx).astype(int), np.concatenate(seg_t)
+    dense = _evaluate(segments, seg_idx, seg_t)
+    cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
+    targets = np.linspace(0.0, cum[-1], samples, endpoint=not closed)
+    j = np.clip(np.searchsorted(cum, targets, side="right") - 1, 0, len(cum) - 2)
+    span = cum[j + 1] - cum[j]
+    frac = np.where(span > 0, (targets - cum[j]) / np.where(span > 0, span, 1.0), 0.0)
+    same = seg_idx[j + 1] == seg_idx[j]
+    t_end = np.where(same, seg_t[j + 1], 1.0)
+    t = seg_t[j] + frac * (t_end - seg_t[j])
+    return _evaluate(segments, seg_idx[j], t)
+
+
+def _evaluate(segments: list, idx: np.ndarray, t: np.ndarray) -> np.ndarray:
+    out = np.empty((len(idx), 2))
+    for k in np.unique(idx):
+        sel = idx == k
+        out[sel] = np.asarray(segments[k].npoint(t[sel]), dtype=float)
+    return out
+
+
+def _undo_viewbox_offset(shapes: list, viewbox: str) -> None:
+    try:
+        min_x, min_y = (float(v) for v in viewbox.replace(",", " ").split()[:2])
+    except ValueError:
+        return
+    for s in shapes:
+        s *= se.Matrix(f"translate({min_x!r}, {min_y!r})")

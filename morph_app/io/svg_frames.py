@@ -1,0 +1,116 @@
+"""The geodesic as SVG frames: one file per frame, the curve as coloured path segments.
+
+Each frame holds one ``<path>`` per colour (the segments of one parametrization-colour
+bin), landmark markers with their labels, and shares one viewBox with every other frame
+(fitted to the whole path), so the frames line up when stepped through.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from xml.sax.saxutils import escape, quoteattr
+
+import numpy as np
+
+from ..core.errors import InputError
+from .atomic import atomic_write_text
+from .frame_geometry import ViewBox, check_frames, check_params, fit_view_box, landmark_points
+from .sequence import check_fps, check_times, frame_name, prepare_folder, write_frames_json
+
+__all__ = ["write_svg_frames", "frame_svg"]
+
+
+def _labels(m: int) -> list[str]:
+    out = []
+    for i in range(m):
+        s, j = "", i + 1
+        while j:
+            j, r = divmod(j - 1, 26)
+            s = chr(97 + r) + s
+        out.append(s)
+    return out
+
+
+def write_svg_frames(folder, frames, *, params, landmark_params=(), closed: bool,
+                     size=(640, 480), times=None, fps: float = 25.0, segment_colors=None,
+                     overwrite: bool = False, line_width: float = 3.0,
+                     transparent: bool = False) -> list[Path]:
+    """``folder/frame_0000.svg …`` plus ``folder/frames.json``.
+
+    Parameters
+    ----------
+    frames : (K, n, 2) array
+        The path, point k of every frame at source parameter ``params[k]``.
+    params : (n,) array
+    landmark_params : sequence of float
+        Source parameters of the landmarks, drawn as labelled markers (a, b, c …).
+    closed : bool
+    size : (width, height)
+        Pixel size written on each ``<svg>``.
+    transparent : bool
+        Leave out the white background rectangle.
+    segment_colors : (n_segments, 3 or 4) float array, optional
+        RGB(A) in [0, 1] of each segment (``n - 1`` open, ``n`` closed): the
+        parametrization colours (``morph_app.gui.palette``). Default: all dark grey.
+
+    Returns
+    -------
+    list of Path
+        The frame files followed by ``frames.json``.
+    """
+    arr = check_frames(frames, need_2d=True)
+    k, n, _ = arr.shape
+    par = check_params(params, n)
+    fps, times = check_fps(fps), check_times(times, k)
+    n_seg = n if closed else n - 1
+    if segment_colors is None:
+        colors = np.tile([0.2, 0.2, 0.2], (n_seg, 1))
+    else:
+        colors = np.asarray(segment_colors, dtype=float)
+        if colors.ndim != 2 or colors.shape[0] != n_seg or colors.shape[1] not in (3, 4):
+            raise InputError(f"segment_colors must be ({n_seg}, 3|4), got {colors.shape}")
+    folder = prepare_folder(folder, ".svg", overwrite=overwrite)
+    box = fit_view_box(arr, size)
+    files = []
+    for j in range(k):
+        path = folder / frame_name(j, ".svg")
+        atomic_write_text(path, frame_svg(arr[j], box, par, landmark_params, closed, colors,
+                                          line_width=line_width, transparent=transparent))
+        files.append(path)
+    return [*files, write_frames_json(folder, files, times=times, fps=fps, size=size)]
+
+
+def frame_svg(frame: np.ndarray, box: ViewBox, params: np.ndarray, landmark_params,
+              closed: bool, colors: np.ndarray, *, line_width: float = 3.0,
+              transparent: bool = False) -> str:
+    """The SVG text of one ``(n, 2)`` frame drawn in ``box`` (shared by all frames)."""
+    width, height = box.width, box.height
+    px = box.to_pixels(frame)
+    if closed:
+        px = np.vstack([px, px[:1]])
+    hexes = ["#" + "".join(f"{int(round(v * 255)):02x}" for v in np.clip(c[:3], 0, 1))
+             for c in colors]
+    body = [] if transparent else [f'  <rect width="{width}" height="{height}" fill="white"/>']
+    # one <path> per colour: each maximal run of same-coloured segments is a subpath
+    runs: dict[str, list[str]] = {}
+    start = 0
+    for s in range(1, len(hexes) + 1):
+        if s == len(hexes) or hexes[s] != hexes[start]:
+            pts = px[start:s + 1]
+            runs.setdefault(hexes[start], []).append(
+                "M " + " L ".join(f"{x:.3f} {y:.3f}" for x, y in pts))
+            start = s
+    for colour, parts in runs.items():
+        body.append(f'  <path class="segment" fill="none" stroke="{colour}" '
+                    f'stroke-width="{line_width:g}" stroke-linecap="round" '
+                    f'stroke-linejoin="round" d="{" ".join(parts)}"/>')
+    marks = landmark_points(frame, params, landmark_params, closed)
+    for label, (x, y) in zip(_labels(len(marks)), box.to_pixels(marks).tolist(), strict=True):
+        body.append(f'  <g class="landmark" id={quoteattr("landmark-" + label)}>'
+                    f'<circle cx="{x:.3f}" cy="{y:.3f}" r="5" fill="white" stroke="#1a1a1a" '
+                    f'stroke-width="1.5"/><text x="{x + 7:.3f}" y="{y - 7:.3f}" '
+                    f'font-family="sans-serif" font-size="13" fill="#1a1a1a">'
+                    f"{escape(label)}</text></g>")
+    return ('<?xml version="1.0" encoding="UTF-8"?>\n'
+            f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
+            f'viewBox="0 0 {width} {height}">\n' + "\n".join(body) + "\n</svg>\n")
