@@ -8,7 +8,8 @@ landmarks ``(s0, s1)`` are reference parameters of the curves exactly as stored.
 Examples
 --------
 - ``fig3-*``: the paper's Fig. 3, an open curve with three extrema against one with two,
-  with no landmarks and with three different landmark sets.
+  with no landmarks (``fig3-elastic``) and with three landmark sets (``fig3-merge-last``,
+  ``fig3-first-to-middle``, ``fig3-first-and-last``).
 - ``hands-*``: the paper's Fig. 4, two closed hand outlines (fingers together, fingers
   spread with the little finger bent), without landmarks, with the right fingertip
   landmarks and with wrong ones (thumb sent between index and middle finger).
@@ -27,7 +28,7 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 N_POINTS = 200
-FORMAT = "morph_app.project"
+FORMAT = "morph_app project"  # the tag morph_app.io.project writes
 VERSION = 1
 
 
@@ -242,8 +243,8 @@ def build() -> list[dict]:
         "Fig. 3: first extremum kept, middle extremum of the first sent to the second's last",
         src, tgt, False, [(es[0], et[0]), (es[1], et[1])], lam=200.0))
     out.append(project(
-        "fig3-all-extrema",
-        "Fig. 3: each extremum of the first curve paired (first, middle+last merged)",
+        "fig3-first-and-last",
+        "Fig. 3: first and last extrema paired with the second curve's two; the middle vanishes",
         src, tgt, False, [(es[0], et[0]), (es[2], et[1])], lam=200.0))
 
     h1, tips1 = hand("together")

@@ -1,0 +1,125 @@
+"""Starting the app: ``run_app(files, example, screenshot)`` (called by ``morph-app``)."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+__all__ = ["run_app", "make_app", "SCREENSHOT_SIZE"]
+
+SCREENSHOT_SIZE = (1280, 800)
+SCREENSHOT_TIMEOUT_S = 300.0
+
+
+def make_app():
+    """The QApplication (created once)."""
+    from PySide6.QtWidgets import QApplication
+
+    # the solver thread runs Python between its numba kernels; a shorter GIL switch
+    # interval (default 5 ms) hands the UI thread the GIL sooner, so the window stays smooth
+    sys.setswitchinterval(0.001)
+    app = QApplication.instance()
+    if app is None:
+        app = QApplication(sys.argv[:1])
+        app.setApplicationName("morph-app")
+        app.setOrganizationName("morph_app")
+    return app
+
+
+def _fail(message: str) -> int:
+    print(f"morph-app: {message}", file=sys.stderr)
+    return 2
+
+
+def run_app(files: list[str], example: str | None = None, screenshot: str | None = None) -> int:
+    """Open the window (optionally with files or an example) and run until it closes.
+
+    With ``screenshot``: open the window at 1280×800, solve to completion, write the
+    window to that PNG and return 0; on any failure print one line and return non-zero
+    (2 for a user mistake such as a bad file, 1 otherwise).
+    """
+    if screenshot and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+    files = list(files or [])
+    if example and files:
+        return _fail("give either files or --example, not both")
+    if screenshot:
+        from pathlib import Path
+
+        out = Path(screenshot)
+        if not out.parent.is_dir():
+            return _fail(f"{out}: the folder {out.parent} does not exist")
+        if not files and not example:
+            return _fail("--screenshot needs curve/project files or --example NAME")
+    app = make_app()
+    from .main_window import MainWindow
+
+    win = MainWindow()
+    win.no_prompts = bool(screenshot)
+    win.resize(*SCREENSHOT_SIZE)
+    win.show()
+    if example:
+        ok = win.open_example(example)
+    elif files:
+        ok = win.open_paths(files)
+    else:
+        ok = True
+        win.offer_recovery()
+    if not ok:
+        msg = win.last_error or "could not open the input"
+        if screenshot:
+            win.close()
+            return _fail(msg)
+        # interactive: the error dialog is showing; keep the window open
+    if not screenshot:
+        return app.exec()
+    return _screenshot(app, win, screenshot)
+
+
+def _screenshot(app, win, path: str) -> int:
+    """Solve, wait for the result (the event loop keeps running), grab the window."""
+    from PySide6.QtCore import QEventLoop, QTimer
+
+    win.resize(*SCREENSHOT_SIZE)
+    done = {"out": None, "err": None}
+    win.sigSolved.connect(lambda o: done.__setitem__("out", o))
+    win.sigSolveFailed.connect(lambda m: done.__setitem__("err", m))
+    if win.doc.problem() is not None:
+        msg = win.doc.problem()
+        win.close()
+        return _fail(f"cannot solve: {msg}")
+    win._solve_timer.stop()
+    win.solve()
+    loop = QEventLoop()
+    t0 = time.perf_counter()
+    timer = QTimer()
+    timer.setInterval(20)
+    timer.timeout.connect(lambda: (done["out"] is not None or done["err"] is not None
+                                   or time.perf_counter() - t0 > SCREENSHOT_TIMEOUT_S)
+                          and loop.quit())
+    timer.start()
+    loop.exec()
+    timer.stop()
+    # let a re-solve triggered by loading settle, then show the morph halfway, strobe on
+    while win.controller.busy and time.perf_counter() - t0 < SCREENSHOT_TIMEOUT_S:
+        app.processEvents(QEventLoop.ProcessEventsFlag.AllEvents, 50)
+    if done["out"] is None and win.doc.output is None:
+        msg = done["err"] or "the solve did not finish in time"
+        win.close()
+        print(f"morph-app: solve failed: {msg}", file=sys.stderr)
+        return 1
+    win.morph_view.strobe.setChecked(True)
+    win.morph_view.set_time(0.5)
+    win.morph_view.fit_view()
+    win.canvas.fit_view()
+    for _ in range(5):
+        app.processEvents()
+    image = win.grab()
+    ok = not image.isNull() and image.save(path, "PNG")
+    win.close()
+    if not ok:
+        print(f"morph-app: could not write the screenshot to {path}", file=sys.stderr)
+        return 1
+    print(path)
+    return 0

@@ -1,0 +1,413 @@
+"""The editing canvas: draw curves, move/rotate/scale them, place and drag landmarks.
+
+The view observes the :class:`~morph_app.gui.document.Document` and owns no state of its
+own beyond the current tool. Mouse events of its ``ViewBox`` become
+:class:`~morph_app.gui.mouse.MouseEvent` values in data coordinates and go through a
+:class:`~morph_app.gui.mouse.MouseDispatcher`; the edits the interactions make are pushed
+on the undo stack.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtGui import QAction, QActionGroup, QKeySequence
+from PySide6.QtWidgets import (
+    QButtonGroup,
+    QCheckBox,
+    QDoubleSpinBox,
+    QHBoxLayout,
+    QLabel,
+    QRadioButton,
+    QSpinBox,
+    QToolBar,
+    QVBoxLayout,
+    QWidget,
+)
+
+from . import edits, palette
+from .document import Document
+from .mouse import MouseDispatcher, MouseEvent
+from .style import make_plot, pen, qcolor
+
+__all__ = ["CanvasWidget", "EditViewBox"]
+
+_TOOL_INFO = [
+    # tool, text, shortcut, tooltip
+    ("edit", "Edit", "E", "Drag landmarks along their curves; drag empty space to pan"),
+    ("draw", "Draw", "D", "Drag to draw the selected curve freehand"),
+    ("polyline", "Click-draw", "P",
+     "Click points one by one; double-click, Enter or a click on the first point ends"),
+    ("landmark", "Landmark", "L",
+     "Click on the source to add a landmark pair; its partner appears where the match "
+     "puts it on the target"),
+    ("move", "Move", "M", "Drag a curve to move it"),
+    ("rotate", "Rotate", "R", "Drag around a curve's centre to rotate it"),
+    ("scale", "Scale", "S", "Drag away from / towards a curve's centre to scale it"),
+    ("start", "Set start", "T", "Click on a closed curve to make that point its start"),
+]
+
+
+class EditViewBox(pg.ViewBox):
+    """A ViewBox that offers left-button presses to the canvas before panning."""
+
+    def __init__(self, canvas: CanvasWidget):
+        super().__init__()
+        self._canvas = canvas
+        self._ours = False
+
+    def _pos(self, p) -> tuple[float, float]:
+        q = self.mapToView(p)
+        return float(q.x()), float(q.y())
+
+    def mouseDragEvent(self, ev, axis=None):  # noqa: N802 (pyqtgraph's name)
+        if ev.button() != Qt.MouseButton.LeftButton:
+            return super().mouseDragEvent(ev, axis)
+        disp = self._canvas.dispatcher
+        if ev.isStart():
+            self._ours = disp.press(MouseEvent("press", self._pos(ev.buttonDownPos())))
+            if self._ours:
+                disp.move(MouseEvent("move", self._pos(ev.pos())))
+        if not self._ours:
+            return super().mouseDragEvent(ev, axis)
+        ev.accept()
+        if ev.isFinish():
+            disp.release(MouseEvent("release", self._pos(ev.pos())))
+            self._ours = False
+        elif not ev.isStart():
+            disp.move(MouseEvent("move", self._pos(ev.pos())))
+
+    def mouseClickEvent(self, ev):  # noqa: N802
+        if ev.button() != Qt.MouseButton.LeftButton:
+            return super().mouseClickEvent(ev)
+        pos = self._pos(ev.pos())
+        disp = self._canvas.dispatcher
+        if disp.press(MouseEvent("press", pos, double=ev.double())):
+            disp.release(MouseEvent("release", pos))
+            ev.accept()
+        else:
+            super().mouseClickEvent(ev)
+
+
+class CanvasWidget(QWidget):
+    """The editing view with its tool bar.
+
+    Parameters
+    ----------
+    doc : Document
+    push : callable
+        ``push(edit)`` puts an :class:`~morph_app.gui.edits.Edit` on the undo stack.
+
+    Signals
+    -------
+    sigMessage(str) : something to tell the user in the status bar.
+    """
+
+    sigMessage = Signal(str)
+
+    def __init__(self, doc: Document, push: Callable[[edits.Edit], None], parent=None):
+        super().__init__(parent)
+        self.doc = doc
+        self._push = push
+        self.tool = "edit"
+        self.role = "source"
+        self.dispatcher = MouseDispatcher(self)
+        self.show_lines = True
+
+        self.view_box = EditViewBox(self)
+        self.plot = make_plot(self.view_box)
+        self.plot.setToolTip("Editing canvas: pick a tool above; wheel zooms, drag pans")
+        item = self.plot.getPlotItem()
+        item.setTitle("Curves and landmarks")
+        self._legend = item.addLegend(offset=(8, 8))
+        self._src_item = pg.PlotCurveItem(pen=pen(palette.SOURCE_COLOR, 2.5), name="source")
+        self._tgt_item = pg.PlotCurveItem(pen=pen(palette.TARGET_COLOR, 2.5), name="target")
+        self._preview = pg.PlotCurveItem(pen=pen((0.3, 0.3, 0.3, 1.0), 1.5, dash=True))
+        self._starts = pg.ScatterPlotItem(size=9, pxMode=True)
+        self._lines = pg.PlotCurveItem(pen=pen((0.35, 0.35, 0.35, 1.0), 1.0, alpha=0.6,
+                                               dash=True), connect="pairs")
+        self._markers = pg.ScatterPlotItem(size=13, pxMode=True)
+        for it in (self._src_item, self._tgt_item, self._lines, self._preview, self._starts,
+                   self._markers):
+            item.addItem(it)
+        self._labels: list[pg.TextItem] = []
+
+        self.toolbar = self._make_toolbar()
+        lay = QVBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.addWidget(self.toolbar)
+        lay.addWidget(self._make_options())
+        lay.addWidget(self.plot, 1)
+
+        for ev in (doc.events.source, doc.events.target):
+            ev.connect(self._on_doc)
+        # markers only: a landmark drag must not redraw the curves
+        doc.events.landmarks.connect(lambda _v: self._draw_landmarks())
+        doc.events.output.connect(self._on_output)
+        doc.events.source.connect(self._on_curve_changed)
+        doc.events.target.connect(self._on_curve_changed)
+        self._had_curves = False
+        self._on_doc(None)
+
+    # -- CanvasContext (see mouse.py) -----------------------------------------------------
+    @property
+    def closed(self) -> bool:
+        return self.closed_box.isChecked()
+
+    @property
+    def n_points(self) -> int:
+        return self.points_spin.value()
+
+    @property
+    def smoothing(self) -> float:
+        return self.smooth_spin.value() / 100.0
+
+    @property
+    def pick_radius(self) -> float:
+        px = self.view_box.viewPixelSize()
+        return 9.0 * max(float(px[0]), float(px[1]), 1e-9)
+
+    def push(self, edit: edits.Edit) -> None:
+        self._push(edit)
+
+    def preview(self, points) -> None:
+        if points is None or len(points) == 0:
+            self._preview.setData([], [])
+            return
+        p = np.asarray(points, dtype=float)
+        self._preview.setData(p[:, 0], p[:, 1])
+
+    def report(self, message: str) -> None:
+        self.sigMessage.emit(message)
+
+    def marker_positions(self) -> list[tuple[int, int, np.ndarray]]:
+        """``(pair, side, point)`` of every marker drawn."""
+        out = []
+        for i in range(len(self.doc.landmarks)):
+            s0, s1 = self.doc.pair_params(i)
+            for side, (c, s) in enumerate(((self.doc.source, s0), (self.doc.target, s1))):
+                if c is not None:
+                    out.append((i, side, c.sample([s])[0]))
+        return out
+
+    def hit_marker(self, pos) -> tuple[int, int] | None:
+        best, best_d = None, self.pick_radius
+        for i, side, p in self.marker_positions():
+            d = float(np.linalg.norm(p - np.asarray(pos, dtype=float)))
+            if d <= best_d:
+                best, best_d = (i, side), d
+        return best
+
+    # -- widgets --------------------------------------------------------------------------
+    def _make_toolbar(self) -> QToolBar:
+        tb = QToolBar("Tools", self)
+        group = QActionGroup(self)
+        group.setExclusive(True)
+        self.tool_actions: dict[str, QAction] = {}
+        for tool, text, key, tip in _TOOL_INFO:
+            act = QAction(text, self)
+            act.setCheckable(True)
+            act.setShortcut(QKeySequence(key))
+            act.setShortcutContext(Qt.ShortcutContext.WindowShortcut)
+            act.setToolTip(f"{tip} ({key})")
+            act.triggered.connect(lambda _=False, t=tool: self.set_tool(t))
+            group.addAction(act)
+            tb.addAction(act)
+            self.tool_actions[tool] = act
+        self.tool_actions["edit"].setChecked(True)
+        tb.addSeparator()
+        self.reverse_action = tb.addAction("Reverse", lambda: self._curve_edit("reverse"))
+        self.reverse_action.setToolTip("Traverse the selected curve the other way round")
+        self.fit_action = tb.addAction("Fit", self.fit_view)
+        self.fit_action.setToolTip("Zoom to show both curves")
+        return tb
+
+    def _make_options(self) -> QWidget:
+        w = QWidget(self)
+        lay = QHBoxLayout(w)
+        lay.setContentsMargins(6, 0, 6, 0)
+        lay.addWidget(QLabel("Curve:"))
+        self.role_group = QButtonGroup(self)
+        self.src_radio = QRadioButton("Source")
+        self.tgt_radio = QRadioButton("Target")
+        self.src_radio.setChecked(True)
+        self.src_radio.setToolTip("Draw and edit the source curve (blue)")
+        self.tgt_radio.setToolTip("Draw and edit the target curve (orange)")
+        for k, rb in enumerate((self.src_radio, self.tgt_radio)):
+            self.role_group.addButton(rb, k)
+            lay.addWidget(rb)
+        self.role_group.idToggled.connect(self._on_role)
+        self.closed_box = QCheckBox("Closed")
+        self.closed_box.setToolTip("Draw closed curves; toggling it opens/closes the selected "
+                                   "curve")
+        self.closed_box.clicked.connect(self._on_closed_clicked)
+        lay.addWidget(self.closed_box)
+        lay.addWidget(QLabel("Points:"))
+        self.points_spin = QSpinBox()
+        self.points_spin.setRange(8, 2000)
+        self.points_spin.setValue(200)
+        self.points_spin.setToolTip("Drawn curves are resampled evenly in arc length to this "
+                                    "many points")
+        lay.addWidget(self.points_spin)
+        self.resample_btn = pg.QtWidgets.QPushButton("Resample")
+        self.resample_btn.setToolTip("Resample the selected curve evenly to that many points")
+        self.resample_btn.clicked.connect(lambda: self._curve_edit("resample"))
+        lay.addWidget(self.resample_btn)
+        lay.addWidget(QLabel("Smoothing %:"))
+        self.smooth_spin = QDoubleSpinBox()
+        self.smooth_spin.setRange(0.0, 10.0)
+        self.smooth_spin.setSingleStep(0.5)
+        self.smooth_spin.setValue(1.0)
+        self.smooth_spin.setToolTip("Gaussian smoothing of freehand strokes, in % of the "
+                                    "stroke length")
+        lay.addWidget(self.smooth_spin)
+        self.lines_box = QCheckBox("Lines")
+        self.lines_box.setChecked(True)
+        self.lines_box.setToolTip("Show lines between landmark partners")
+        self.lines_box.toggled.connect(self._on_lines)
+        lay.addWidget(self.lines_box)
+        lay.addStretch(1)
+        return w
+
+    # -- actions --------------------------------------------------------------------------
+    def set_tool(self, tool: str) -> None:
+        self.dispatcher.polyline.cancel()
+        self.tool = tool
+        if tool in self.tool_actions:
+            self.tool_actions[tool].setChecked(True)
+        tips = {t: tip for t, _, _, tip in _TOOL_INFO}
+        self.report(tips.get(tool, ""))
+
+    def set_role(self, role: str) -> None:
+        (self.src_radio if role == "source" else self.tgt_radio).setChecked(True)
+
+    def _on_role(self, button_id: int, checked: bool) -> None:
+        if checked:
+            self.role = "source" if button_id == 0 else "target"
+            c = self.doc.curve(self.role)
+            if c is not None:
+                self.closed_box.setChecked(c.closed)
+
+    def _on_closed_clicked(self, checked: bool) -> None:
+        c = self.doc.curve(self.role)
+        if c is not None and c.closed != checked:
+            self._curve_edit("closed")
+
+    def _on_lines(self, on: bool) -> None:
+        self.show_lines = on
+        self._draw_landmarks()
+
+    def _curve_edit(self, what: str) -> None:
+        c = self.doc.curve(self.role)
+        if c is None:
+            self.report(f"there is no {self.role} curve yet: draw or load one")
+            return
+        from ..core.errors import InputError
+
+        try:
+            if what == "reverse":
+                ed = edits.reverse_curve(self.doc, self.role)
+            elif what == "closed":
+                ed = edits.set_closed(self.doc, self.role, self.closed_box.isChecked())
+            else:
+                ed = edits.set_curve(self.doc, self.role, c.resampled(self.n_points),
+                                     f"Resample {self.role}")
+        except InputError as exc:
+            self.report(str(exc))
+            return
+        self.push(ed)
+
+    def keyPressEvent(self, ev):  # noqa: N802
+        if self.tool == "polyline" and ev.key() in (Qt.Key.Key_Return, Qt.Key.Key_Enter):
+            self.dispatcher.polyline.finish()
+        elif ev.key() == Qt.Key.Key_Escape:
+            self.dispatcher.polyline.cancel()
+        else:
+            super().keyPressEvent(ev)
+
+    def fit_view(self) -> None:
+        pts = [c.points for c in (self.doc.source, self.doc.target) if c is not None]
+        if not pts:
+            return
+        allp = np.vstack(pts)
+        lo, hi = allp.min(axis=0), allp.max(axis=0)
+        pad = 0.08 * max(float(np.max(hi - lo)), 1e-6)
+        self.view_box.setRange(xRange=(lo[0] - pad, hi[0] + pad),
+                               yRange=(lo[1] - pad, hi[1] + pad), padding=0)
+
+    # -- drawing --------------------------------------------------------------------------
+    def _on_curve_changed(self, _value) -> None:
+        c = self.doc.curve(self.role)
+        if c is not None:
+            self.closed_box.setChecked(c.closed)
+        have = self.doc.source is not None or self.doc.target is not None
+        if have and not self._had_curves:
+            self.fit_view()
+        self._had_curves = have
+
+    def _on_output(self, _value) -> None:
+        if any(not p.matched for p in self.doc.landmarks):  # predicted partners move
+            self._draw_landmarks()
+
+    def _on_doc(self, _value) -> None:
+        starts, brushes = [], []
+        for item, c, col in ((self._src_item, self.doc.source, palette.SOURCE_COLOR),
+                             (self._tgt_item, self.doc.target, palette.TARGET_COLOR)):
+            if c is None:
+                item.setData([], [])
+                continue
+            pts, _ = c.nodes()
+            item.setData(pts[:, 0], pts[:, 1])
+            starts.append(c.points[0])
+            brushes.append(pg.mkBrush(qcolor(col)))
+        if starts:
+            sp = np.asarray(starts)
+            self._starts.setData(pos=sp, brush=brushes, symbol="s",
+                                 pen=pg.mkPen("k", width=1))
+        else:
+            self._starts.setData([])
+        self._draw_landmarks()
+
+    def _draw_landmarks(self) -> None:
+        doc = self.doc
+        crossing = doc.crossing()
+        spots, pairs = [], []
+        n_labels = 0
+        for i, side, p in self.marker_positions():
+            pair = doc.landmarks[i]
+            matched = pair.matched or side == 0
+            edge = (0.85, 0.05, 0.05, 1.0) if i in crossing else palette.LANDMARK_EDGE
+            spots.append({
+                "pos": (float(p[0]), float(p[1])),
+                "symbol": "o" if side == 0 else ("t" if matched else "t1"),
+                "brush": pg.mkBrush(qcolor(palette.SOURCE_COLOR if side == 0
+                                           else palette.TARGET_COLOR)) if matched
+                else pg.mkBrush(255, 255, 255, 200),
+                "pen": pen(edge, 2.5 if i in crossing else 1.5, dash=not matched),
+                "data": (i, side),
+            })
+            if n_labels >= len(self._labels):
+                ti = pg.TextItem(anchor=(-0.3, 1.1), color=(20, 20, 20))
+                self.plot.getPlotItem().addItem(ti)
+                self._labels.append(ti)
+            lbl = self._labels[n_labels]
+            text = palette.label_for(i) + ("" if matched else "?") + ("!" if i in crossing else "")
+            lbl.setText(text)
+            lbl.setPos(float(p[0]), float(p[1]))
+            lbl.setVisible(True)
+            n_labels += 1
+        for lbl in self._labels[n_labels:]:
+            lbl.setVisible(False)
+        self._markers.setData(spots)
+        if self.show_lines and doc.source is not None and doc.target is not None:
+            for i in range(len(doc.landmarks)):
+                s0, s1 = doc.pair_params(i)
+                pairs.extend([doc.source.sample([s0])[0], doc.target.sample([s1])[0]])
+        if pairs:
+            pp = np.asarray(pairs)
+            self._lines.setData(pp[:, 0], pp[:, 1], connect="pairs")
+        else:
+            self._lines.setData([], [])

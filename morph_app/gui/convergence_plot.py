@@ -1,0 +1,72 @@
+"""The convergence plot: energy per gradient-descent step, updated live from the worker."""
+
+from __future__ import annotations
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtWidgets import QVBoxLayout, QWidget
+
+from . import palette
+from .style import make_plot, pen
+
+__all__ = ["ConvergencePlot"]
+
+
+class ConvergencePlot(QWidget):
+    """Energy against step for the running solve (log scale); cleared at every new solve."""
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.plot = make_plot(aspect=False)
+        item = self.plot.getPlotItem()
+        item.setTitle("Convergence")
+        item.setLabel("bottom", "gradient step")
+        item.setLabel("left", "energy E(φ)")
+        item.setLogMode(y=True)
+        self.curve = item.plot([], [], pen=pen(palette.TARGET_COLOR, 2), symbol="o",
+                               symbolSize=4)
+        self.plot.setToolTip("The functional E(φ) at each gradient-descent step of the "
+                             "current solve (DP solves report no steps)")
+        self.hint = pg.TextItem("gradient descent reports its steps here\n(a DP solve has none)",
+                                color=(110, 110, 110), anchor=(0.5, 0.5))
+        item.addItem(self.hint)
+        self.hint.setPos(0.5, 0.5)
+        self.steps: list[int] = []
+        self.energies: list[float] = []
+        lay = QVBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.addWidget(self.plot)
+
+    def clear(self, _rid=None) -> None:
+        self.steps, self.energies = [], []
+        self.curve.setData([], [])
+        self.hint.setVisible(True)
+
+    def add_points(self, _rid: int, batch) -> None:
+        """Append ``(step, energy)`` pairs reported by the worker."""
+        for step, energy in batch:
+            if self.steps and step <= self.steps[-1]:
+                continue  # a new descent phase restarts its count: keep one monotone trace
+            if not (energy > 0 and np.isfinite(energy)):
+                continue
+            self.steps.append(int(step))
+            self.energies.append(float(energy))
+        if len(self.steps) > 1:  # one point alone says nothing (and scales the axes oddly)
+            self.hint.setVisible(False)
+            self.curve.setData(np.array(self.steps, dtype=float), np.array(self.energies))
+
+    def set_history(self, history) -> None:
+        """The full trace of a finished solve (``result.history``: energies per step)."""
+        e = []
+        for h in history or []:
+            v = h[-1] if isinstance(h, tuple | list) else h
+            try:
+                e.append(float(v))
+            except (TypeError, ValueError):
+                return
+        e = [v for v in e if v > 0 and np.isfinite(v)]
+        if len(e) > 1:  # a DP solve has a single energy: nothing to plot
+            self.steps = list(range(1, len(e) + 1))
+            self.energies = e
+            self.hint.setVisible(False)
+            self.curve.setData(np.array(self.steps, dtype=float), np.array(e))

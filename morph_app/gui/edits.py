@@ -1,0 +1,195 @@
+"""Edits of the document as plain values (Qt-free).
+
+Every user action builds an :class:`Edit`: the new values of some document fields, a
+name for the Edit menu, and an optional ``merge_key`` (all edits of one drag share it, so
+the undo stack merges them into one step). :mod:`morph_app.gui.commands` turns an Edit
+into a ``QUndoCommand``; tests apply them straight to a :class:`Document`.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from ..core.curve import Curve
+from ..core.errors import InputError
+from .document import Document, LandmarkPair
+
+__all__ = [
+    "Edit",
+    "new_merge_key",
+    "set_curve",
+    "transform_curve",
+    "reverse_curve",
+    "set_start",
+    "set_closed",
+    "add_landmark",
+    "move_landmark",
+    "set_landmark",
+    "remove_landmark",
+    "clear_landmarks",
+    "change_settings",
+    "load_project",
+]
+
+_keys = itertools.count(1)
+
+
+def new_merge_key() -> int:
+    """A fresh key for the edits of one drag."""
+    return next(_keys)
+
+
+@dataclass(frozen=True)
+class Edit:
+    """New values for document fields.
+
+    Attributes
+    ----------
+    kind : str
+        Which command class wraps it (``"curve"``, ``"add_landmark"``, ``"move_landmark"``,
+        ``"remove_landmark"``, ``"set_landmark"``, ``"settings"``, ``"project"``).
+    text : str
+        Shown in the Edit menu ("Undo Move landmark b").
+    changes : dict
+        Field name -> new value, as :meth:`Document.apply` takes them.
+    merge_key : object or None
+        Edits with equal non-None keys merge into one undo step.
+    """
+
+    kind: str
+    text: str
+    changes: dict[str, Any]
+    merge_key: Any = None
+
+
+def _label(i: int) -> str:
+    from .palette import label_for
+
+    return label_for(i)
+
+
+def _need(doc: Document, role: str) -> Curve:
+    c = doc.curve(role)
+    if c is None:
+        raise InputError(f"there is no {role} curve yet")
+    return c
+
+
+# -- curves --------------------------------------------------------------------------------
+def set_curve(doc: Document, role: str, curve: Curve | None, text: str | None = None) -> Edit:
+    """Replace a curve (drawn, loaded, resampled); landmarks keep their parameters."""
+    return Edit("curve", text or f"Set {role}", {role: curve})
+
+
+def transform_curve(doc: Document, role: str, base: Curve, matrix=None, offset=None,
+                    text: str = "Transform", merge_key=None) -> Edit:
+    """``base`` moved/rotated/scaled (``points @ matrix.T + offset``); parameters kept.
+
+    A drag passes the curve as it was at the press as ``base`` each time, so the merged
+    edit is one transform of the original.
+    """
+    return Edit("curve", f"{text} {role}", {role: base.transformed(matrix, offset)},
+                merge_key)
+
+
+def rotation_about(center, angle: float, scale: float = 1.0):
+    """``(matrix, offset)`` rotating by ``angle`` (radians) and scaling about ``center``."""
+    c, s = np.cos(angle), np.sin(angle)
+    m = scale * np.array([[c, -s], [s, c]])
+    center = np.asarray(center, dtype=float)
+    return m, center - m @ center
+
+
+def _remap(doc: Document, role: str, fn) -> tuple[LandmarkPair, ...]:
+    side = 0 if role == "source" else 1
+    out = []
+    for p in doc.landmarks:
+        if side == 0:
+            out.append(LandmarkPair(float(fn(p.s0)), p.s1))
+        else:
+            out.append(LandmarkPair(p.s0, None if p.s1 is None else float(fn(p.s1))))
+    return tuple(out)
+
+
+def reverse_curve(doc: Document, role: str) -> Edit:
+    """Traverse a curve backwards; its landmarks follow (``s -> 1 - s``)."""
+    c = _need(doc, role)
+    if c.closed:
+        def fn(s):
+            return (1.0 - s) % 1.0
+    else:
+        def fn(s):
+            return 1.0 - s
+    return Edit("curve", f"Reverse {role}",
+                {role: c.reversed(), "landmarks": _remap(doc, role, fn)})
+
+
+def set_start(doc: Document, role: str, s: float) -> Edit:
+    """Make parameter ``s`` the start of a closed curve; landmarks follow."""
+    c = _need(doc, role)
+    if not c.closed:
+        raise InputError("only a closed curve has a start point to move; this one is open")
+    s = float(s) % 1.0
+    return Edit("curve", f"Set start of {role}",
+                {role: c.with_start(s), "landmarks": _remap(doc, role, lambda u: (u - s) % 1.0)})
+
+
+def set_closed(doc: Document, role: str, closed: bool) -> Edit:
+    """Open or close a curve: the same points, evenly re-spaced in arc length."""
+    c = _need(doc, role)
+    new = Curve(c.points, closed=bool(closed)).resampled(len(c))
+    # on a closed curve parameter 1 is parameter 0
+    lms = _remap(doc, role, (lambda u: u % 1.0) if closed else (lambda u: u))
+    return Edit("curve", ("Close " if closed else "Open ") + role, {role: new, "landmarks": lms})
+
+
+# -- landmarks -----------------------------------------------------------------------------
+def add_landmark(doc: Document, s0: float, s1: float | None = None) -> Edit:
+    """A new pair; ``s1=None`` leaves it unmatched (partner at the predicted φ(s0))."""
+    pair = LandmarkPair(float(s0), None if s1 is None else float(s1))
+    i = len(doc.landmarks)
+    return Edit("add_landmark", f"Add landmark {_label(i)}",
+                {"landmarks": doc.landmarks + (pair,)})
+
+
+def move_landmark(doc: Document, i: int, side: int, s: float, merge_key=None) -> Edit:
+    """Move marker ``side`` (0 source, 1 target) of pair ``i`` to parameter ``s``.
+
+    Moving the target marker of an unmatched pair matches it.
+    """
+    p = doc.landmarks[i]
+    new = LandmarkPair(float(s), p.s1) if side == 0 else LandmarkPair(p.s0, float(s))
+    lms = doc.landmarks[:i] + (new,) + doc.landmarks[i + 1:]
+    return Edit("move_landmark", f"Move landmark {_label(i)}", {"landmarks": lms}, merge_key)
+
+
+def set_landmark(doc: Document, i: int, s0: float, s1: float | None) -> Edit:
+    """Set both parameters of pair ``i`` (the side list's editable cells)."""
+    new = LandmarkPair(float(s0), None if s1 is None else float(s1))
+    lms = doc.landmarks[:i] + (new,) + doc.landmarks[i + 1:]
+    return Edit("set_landmark", f"Edit landmark {_label(i)}", {"landmarks": lms})
+
+
+def remove_landmark(doc: Document, i: int) -> Edit:
+    lms = doc.landmarks[:i] + doc.landmarks[i + 1:]
+    return Edit("remove_landmark", f"Delete landmark {_label(i)}", {"landmarks": lms})
+
+
+def clear_landmarks(doc: Document) -> Edit:
+    return Edit("remove_landmark", "Delete all landmarks", {"landmarks": ()})
+
+
+# -- settings and projects -----------------------------------------------------------------
+def change_settings(doc: Document, merge_key=None, **changes) -> Edit:
+    """New solver settings (validated: a bad value raises InputError)."""
+    new = replace(doc.settings, **changes)
+    names = ", ".join(sorted(changes))
+    return Edit("settings", f"Change {names}", {"settings": new}, merge_key)
+
+
+def load_project(doc: Document, project, text: str = "Open project") -> Edit:
+    return Edit("project", text, doc.project_changes(project))

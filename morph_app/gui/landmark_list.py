@@ -1,0 +1,146 @@
+"""The side list of landmark pairs: parameters (editable), matched state, crossings."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtGui import QBrush, QColor
+from PySide6.QtWidgets import (
+    QAbstractItemView,
+    QHBoxLayout,
+    QHeaderView,
+    QPushButton,
+    QTableWidget,
+    QTableWidgetItem,
+    QVBoxLayout,
+    QWidget,
+)
+
+from . import edits, palette
+from .document import Document
+
+__all__ = ["LandmarkList"]
+
+_COLS = ("pair", "source s0", "target s1", "state")
+
+
+class LandmarkList(QWidget):
+    """A table of the document's landmark pairs.
+
+    Editing an ``s0``/``s1`` cell pushes an edit; a bad number is refused with a message
+    (``sigMessage``) and the cell goes back. Crossing pairs are shown in red: hard
+    landmarks cannot honour them. Unmatched pairs show the predicted partner in grey.
+    """
+
+    sigMessage = Signal(str)
+
+    def __init__(self, doc: Document, push: Callable[[edits.Edit], None], parent=None):
+        super().__init__(parent)
+        self.doc = doc
+        self._push = push
+        self._updating = False
+        self._row_keys: list[tuple] = []
+        self.table = QTableWidget(0, len(_COLS), self)
+        self.table.setHorizontalHeaderLabels(list(_COLS))
+        self.table.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeMode.Stretch)
+        self.table.verticalHeader().setVisible(False)
+        self.table.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)
+        self.table.setToolTip("Landmark pairs in the curves' reference parameters [0, 1]; "
+                              "double-click a number to type a new one")
+        self.table.itemChanged.connect(self._on_item_changed)
+        self.delete_btn = QPushButton("Delete")
+        self.delete_btn.setToolTip("Delete the selected pair (Del)")
+        self.delete_btn.clicked.connect(self.delete_selected)
+        self.clear_btn = QPushButton("Delete all")
+        self.clear_btn.clicked.connect(self._clear)
+        buttons = QHBoxLayout()
+        buttons.addWidget(self.delete_btn)
+        buttons.addWidget(self.clear_btn)
+        buttons.addStretch(1)
+        lay = QVBoxLayout(self)
+        lay.setContentsMargins(2, 2, 2, 2)
+        lay.addWidget(self.table)
+        lay.addLayout(buttons)
+        doc.events.landmarks.connect(self._refresh)
+        doc.events.output.connect(self._refresh)
+        doc.events.source.connect(self._refresh)
+        self._refresh()
+
+    def _refresh(self, _value=None) -> None:
+        self._updating = True
+        try:
+            doc = self.doc
+            n = len(doc.landmarks)
+            if self.table.rowCount() != n:
+                self.table.setRowCount(n)
+            self._row_keys = self._row_keys[:n]
+            crossing = doc.crossing()
+            for i, pair in enumerate(doc.landmarks):
+                s0, s1 = doc.pair_params(i)
+                state = "matched" if pair.matched else "unmatched (predicted)"
+                if i in crossing:
+                    state = "crossing!"
+                cells = [palette.label_for(i), f"{s0:.4f}", f"{s1:.4f}", state]
+                key = (tuple(cells), i in crossing, pair.matched)
+                if i < len(self._row_keys) and self._row_keys[i] == key:
+                    continue  # unchanged row: keep it (a drag changes one row)
+                self._row_keys[i:i + 1] = [key]
+                for col, text in enumerate(cells):
+                    it = QTableWidgetItem(text)
+                    flags = Qt.ItemFlag.ItemIsSelectable | Qt.ItemFlag.ItemIsEnabled
+                    if col in (1, 2):
+                        flags |= Qt.ItemFlag.ItemIsEditable
+                    it.setFlags(flags)
+                    if i in crossing:
+                        it.setForeground(QBrush(QColor(200, 0, 0)))
+                        it.setToolTip("This pair is out of order with another pair: no "
+                                      "increasing warp honours both (hard mode cannot)")
+                    elif col == 2 and not pair.matched:
+                        it.setForeground(QBrush(QColor(130, 130, 130)))
+                        it.setToolTip("Predicted by the current match; drag the marker or "
+                                      "type a value to match it")
+                    self.table.setItem(i, col, it)
+        finally:
+            self._updating = False
+
+    def _on_item_changed(self, item: QTableWidgetItem) -> None:
+        if self._updating:
+            return
+        i, col = item.row(), item.column()
+        if i >= len(self.doc.landmarks) or col not in (1, 2):
+            return
+        try:
+            value = float(item.text())
+        except ValueError:
+            self.sigMessage.emit(f"landmark {palette.label_for(i)}: {item.text()!r} is not a "
+                                 "number")
+            self._refresh()
+            return
+        if not 0.0 <= value <= 1.0:
+            self.sigMessage.emit(f"landmark {palette.label_for(i)}: parameters lie in [0, 1], "
+                                 f"got {value}")
+            self._refresh()
+            return
+        s0, s1 = self.doc.pair_params(i)
+        if col == 1:
+            s0 = value
+            s1 = self.doc.landmarks[i].s1  # editing s0 keeps an unmatched pair unmatched
+        else:
+            s1 = value
+        self._push(edits.set_landmark(self.doc, i, s0, s1))
+
+    def selected_rows(self) -> list[int]:
+        return sorted({ix.row() for ix in self.table.selectedIndexes()})
+
+    def delete_selected(self) -> None:
+        rows = self.selected_rows()
+        if not rows:
+            self.sigMessage.emit("select a landmark pair in the list to delete it")
+            return
+        for i in reversed(rows):
+            self._push(edits.remove_landmark(self.doc, i))
+
+    def _clear(self) -> None:
+        if self.doc.landmarks:
+            self._push(edits.clear_landmarks(self.doc))

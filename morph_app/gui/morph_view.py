@@ -1,0 +1,379 @@
+"""The morph view: the geodesic with a time slider, playback, strobe and colouring.
+
+pyqtgraph has one colour per item, so parametrization colouring bins the segments by
+colour (:func:`morph_app.gui.palette.color_bins`) and draws one ``PlotCurveItem`` per bin
+with ``connect="pairs"``: a bin's segments of every shape shown (one frame, or the k
+strobe shapes side by side like the paper's Figs. 3–4 rows) go into one ``setData``.
+Landmarks are carried along: each frame shows the point at the landmark's source
+parameter.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import QElapsedTimer, Qt, QTimer, Signal
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QDoubleSpinBox,
+    QHBoxLayout,
+    QLabel,
+    QPushButton,
+    QSlider,
+    QSpinBox,
+    QVBoxLayout,
+    QWidget,
+)
+
+from . import palette
+from .document import Document, SolveOutput
+from .style import make_plot, pen, qcolor
+
+__all__ = ["MorphView", "frame_at", "segment_pairs", "strobe_offsets", "landmark_points"]
+
+N_BINS = 24
+_SLIDER_STEPS = 1000
+LINEAR_COLOR = (0.45, 0.45, 0.45, 1.0)
+BASELINE_COLOR = (0.55, 0.15, 0.65, 1.0)
+
+
+def frame_at(frames: np.ndarray, t: float) -> np.ndarray:
+    """The shape at time ``t`` in [0, 1], linear between stored frames. (n, d) array."""
+    k = len(frames)
+    x = min(max(float(t), 0.0), 1.0) * (k - 1)
+    i = min(int(np.floor(x)), k - 2) if k > 1 else 0
+    if k == 1:
+        return frames[0]
+    u = x - i
+    return (1.0 - u) * frames[i] + u * frames[i + 1]
+
+
+def segment_pairs(points: np.ndarray, segments: np.ndarray, closed: bool) -> np.ndarray:
+    """Endpoints of the given segments, interleaved for ``connect="pairs"``: (2m, d)."""
+    n = len(points)
+    j = np.asarray(segments, dtype=int)
+    nxt = (j + 1) % n if closed else np.minimum(j + 1, n - 1)
+    out = np.empty((2 * len(j), points.shape[1]))
+    out[0::2] = points[j]
+    out[1::2] = points[nxt]
+    return out
+
+
+def strobe_offsets(frames: np.ndarray, k: int, aspect: float = 16 / 9) -> np.ndarray:
+    """Offsets that lay ``k`` shapes out in reading order, without overlap: (k, 2).
+
+    The number of columns is the one that shows the shapes largest in a view of the given
+    width/height ``aspect`` (a wide view gets one row, like the paper's figures).
+    """
+    w = float(np.max(frames[..., 0].max(axis=1) - frames[..., 0].min(axis=1)))
+    h = float(np.max(frames[..., 1].max(axis=1) - frames[..., 1].min(axis=1)))
+    sw, sh = 1.15 * max(w, 1e-9), 1.15 * max(h, 1e-9)
+    best_cols, best_scale = 1, -1.0
+    for cols in range(1, k + 1):
+        rows = -(-k // cols)
+        scale = min(aspect / (cols * sw), 1.0 / (rows * sh))
+        if scale > best_scale * (1 + 1e-9):
+            best_cols, best_scale = cols, scale
+    idx = np.arange(k)
+    off = np.zeros((k, 2))
+    off[:, 0] = sw * (idx % best_cols)
+    off[:, 1] = -sh * (idx // best_cols)
+    return off
+
+
+def landmark_points(shape: np.ndarray, params: np.ndarray, s0s, closed: bool) -> np.ndarray:
+    """Points of ``shape`` (sampled at source ``params``) at landmark parameters ``s0s``."""
+    s0s = np.asarray(list(s0s), dtype=float)
+    if len(s0s) == 0:
+        return np.zeros((0, shape.shape[1]))
+    p, pts = np.asarray(params, dtype=float), shape
+    if closed:
+        p = np.append(p, p[0] + 1.0)
+        pts = np.vstack([pts, pts[:1]])
+        s0s = np.mod(s0s - p[0], 1.0) + p[0]
+    return np.stack([np.interp(s0s, p, pts[:, k]) for k in range(pts.shape[1])], axis=1)
+
+
+class MorphView(QWidget):
+    """Shows the document's last :class:`SolveOutput` as an animated morph.
+
+    Signals
+    -------
+    sigTime(float) : the shown time changed.
+    """
+
+    sigTime = Signal(float)
+
+    def __init__(self, doc: Document, parent=None):
+        super().__init__(parent)
+        self.doc = doc
+        self.output: SolveOutput | None = None
+        self.t = 0.0
+        self._direction = 1.0
+        self._bins: list[tuple[np.ndarray, np.ndarray]] = []
+
+        self.plot = make_plot()
+        self.plot.getPlotItem().setTitle("Morph")
+        self.plot.setToolTip("The geodesic between the curves; colours follow the "
+                             "parametrization, so equal colours are matched points")
+        item = self.plot.getPlotItem()
+        self._src_overlay = pg.PlotCurveItem(pen=pen(palette.SOURCE_COLOR, 1.5, alpha=0.25))
+        self._tgt_overlay = pg.PlotCurveItem(pen=pen(palette.TARGET_COLOR, 1.5, alpha=0.25))
+        self._linear = pg.PlotCurveItem(pen=pen(LINEAR_COLOR, 1.5, dash=True), connect="pairs")
+        self._baseline = pg.PlotCurveItem(pen=pen(BASELINE_COLOR, 1.5, dash=True),
+                                          connect="pairs")
+        self._plain = pg.PlotCurveItem(pen=pen((0.1, 0.1, 0.1, 1.0), 2.5), connect="pairs")
+        self._landmarks = pg.ScatterPlotItem(size=9, pen=pg.mkPen("k", width=1.2),
+                                             brush=pg.mkBrush(255, 255, 255), pxMode=True)
+        for it in (self._src_overlay, self._tgt_overlay, self._linear, self._baseline,
+                   self._plain):
+            item.addItem(it)
+        self.bin_items: list[pg.PlotCurveItem] = []
+        self._labels: list[pg.TextItem] = []
+        self._empty = pg.TextItem("Draw or load two curves, then Solve", color=(90, 90, 90),
+                                  anchor=(0.5, 0.5))
+        item.addItem(self._empty)
+
+        self.slider = QSlider(Qt.Orientation.Horizontal)
+        self.slider.setRange(0, _SLIDER_STEPS)
+        self.slider.setToolTip("Time along the morph: 0 = source, 1 = target")
+        self.play_btn = QPushButton("Play")
+        self.play_btn.setCheckable(True)
+        self.play_btn.setToolTip("Play / pause (Space)")
+        self.loop = QComboBox()
+        self.loop.addItems(["Once", "Loop", "Ping-pong"])
+        self.loop.setCurrentIndex(2)
+        self.loop.setToolTip("What playback does at the end")
+        self.speed = QDoubleSpinBox()
+        self.speed.setRange(0.05, 10.0)
+        self.speed.setValue(1.0)
+        self.speed.setSingleStep(0.25)
+        self.speed.setSuffix("×")
+        self.speed.setToolTip("Playback speed (1× = 2 s from source to target)")
+        self.strobe = QCheckBox("Strobe")
+        self.strobe.setToolTip("Show k intermediate shapes side by side (the paper's rows)")
+        self.strobe_k = QSpinBox()
+        self.strobe_k.setRange(2, 15)
+        self.strobe_k.setValue(6)
+        self.colour = QCheckBox("Colours")
+        self.colour.setChecked(True)
+        self.colour.setToolTip("Colour along the curve by parameter, carried along the morph")
+        self.overlays = QCheckBox("Overlays")
+        self.overlays.setChecked(True)
+        self.overlays.setToolTip("Faint source and target behind the morph")
+        self.show_linear = QCheckBox("Linear blend")
+        self.show_linear.setToolTip("Compare: naive point-to-point linear blend (grey dashes)")
+        self.show_baseline = QCheckBox("No landmarks")
+        self.show_baseline.setToolTip("Compare: the morph without landmarks, λ = 0 "
+                                      "(purple dashes)")
+        self.time_label = QLabel("t = 0.00")
+
+        row1 = QHBoxLayout()
+        row1.addWidget(self.play_btn)
+        row1.addWidget(self.slider, 1)
+        row1.addWidget(self.time_label)
+        row2 = QHBoxLayout()
+        for w in (self.loop, self.speed, self.strobe, self.strobe_k, self.colour, self.overlays,
+                  self.show_linear, self.show_baseline):
+            row2.addWidget(w)
+        row2.addStretch(1)
+        lay = QVBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.addWidget(self.plot, 1)
+        lay.addLayout(row1)
+        lay.addLayout(row2)
+
+        self.timer = QTimer(self)
+        self.timer.setInterval(30)
+        self.timer.timeout.connect(self._tick)
+        self._clock = QElapsedTimer()
+        self.slider.valueChanged.connect(lambda v: self.set_time(v / _SLIDER_STEPS, False))
+        self.play_btn.toggled.connect(self.set_playing)
+        for w in (self.strobe, self.colour, self.overlays, self.show_linear, self.show_baseline):
+            w.toggled.connect(lambda _=False: self.redraw(fit=True))
+        self.strobe_k.valueChanged.connect(lambda _: self.redraw(fit=True))
+        doc.events.output.connect(self._on_output)
+        doc.events.landmarks.connect(self._on_landmarks)
+        self._s0s: tuple = ()
+
+    # -- playback -------------------------------------------------------------------------
+    def set_playing(self, on: bool) -> None:
+        if self.play_btn.isChecked() != on:
+            self.play_btn.setChecked(on)
+            return
+        self.play_btn.setText("Pause" if on else "Play")
+        if on:
+            if self.t >= 1.0 and self.loop.currentIndex() == 0:
+                self.set_time(0.0)
+            self._clock.start()
+            self.timer.start()
+        else:
+            self.timer.stop()
+
+    def toggle_play(self) -> None:
+        self.set_playing(not self.play_btn.isChecked())
+
+    def _tick(self) -> None:
+        dt = self._clock.restart() / 1000.0
+        t = self.t + self._direction * dt * self.speed.value() / 2.0
+        mode = self.loop.currentIndex()
+        if t > 1.0 or t < 0.0:
+            if mode == 0:
+                t = min(max(t, 0.0), 1.0)
+                self.set_time(t)
+                self.set_playing(False)
+                return
+            if mode == 1:
+                t = t % 1.0
+            else:
+                self._direction = -self._direction
+                t = 2.0 - t if t > 1.0 else -t
+        self.set_time(t)
+
+    def set_time(self, t: float, move_slider: bool = True) -> None:
+        self.t = min(max(float(t), 0.0), 1.0)
+        if move_slider:
+            self.slider.blockSignals(True)
+            self.slider.setValue(round(self.t * _SLIDER_STEPS))
+            self.slider.blockSignals(False)
+        self.time_label.setText(f"t = {self.t:.2f}")
+        self.redraw()
+        self.sigTime.emit(self.t)
+
+    # -- drawing --------------------------------------------------------------------------
+    def _on_output(self, output: SolveOutput | None) -> None:
+        first = self.output is None
+        self.output = output
+        if output is not None:
+            closed = output.request.source.closed
+            self._bins = palette.color_bins(output.frame_params, N_BINS, closed=closed)
+            while len(self.bin_items) < len(self._bins):
+                it = pg.PlotCurveItem(connect="pairs")
+                self.plot.getPlotItem().addItem(it)
+                self.bin_items.append(it)
+            for it, (col, _segs) in zip(self.bin_items, self._bins, strict=False):
+                it.setPen(pen(col, 2.5))
+        self.redraw(fit=first)
+
+    def _on_landmarks(self, pairs) -> None:
+        # dragging a target marker leaves every s0 alone: nothing on the morph moves
+        s0s = tuple(p.s0 for p in pairs)
+        if s0s != self._s0s:
+            self.redraw()
+
+    def shown_times(self) -> np.ndarray:
+        if self.strobe.isChecked():
+            return np.linspace(0.0, 1.0, self.strobe_k.value())
+        return np.array([self.t])
+
+    def redraw(self, fit: bool = False) -> None:
+        out = self.output
+        self._empty.setVisible(out is None)
+        if out is None:
+            for it in (self._src_overlay, self._tgt_overlay, self._linear, self._baseline,
+                       self._plain, *self.bin_items):
+                it.setData([], [])
+            self._landmarks.setData([])
+            return
+        closed = out.request.source.closed
+        times = self.shown_times()
+        offsets = self._offsets(out, len(times))
+        shapes = [frame_at(out.frames, t) + off for t, off in zip(times, offsets, strict=True)]
+        n = len(out.frame_params)
+        all_segs = np.arange(n if closed else n - 1)
+
+        colour = self.colour.isChecked()
+        for k, it in enumerate(self.bin_items):
+            if colour and k < len(self._bins):
+                segs = self._bins[k][1]
+                pp = np.vstack([segment_pairs(s, segs, closed) for s in shapes])
+                it.setData(pp[:, 0], pp[:, 1], connect="pairs")
+            else:
+                it.setData([], [])
+        if colour:
+            self._plain.setData([], [])
+        else:
+            pp = np.vstack([segment_pairs(s, all_segs, closed) for s in shapes])
+            self._plain.setData(pp[:, 0], pp[:, 1], connect="pairs")
+
+        for item, frames, box in ((self._linear, out.linear_frames, self.show_linear),
+                                  (self._baseline, out.baseline_frames, self.show_baseline)):
+            if box.isChecked() and frames is not None:
+                cmp = [frame_at(frames, t) + off for t, off in zip(times, offsets, strict=True)]
+                pp = np.vstack([segment_pairs(s, all_segs, closed) for s in cmp])
+                item.setData(pp[:, 0], pp[:, 1], connect="pairs")
+            else:
+                item.setData([], [])
+
+        if self.overlays.isChecked():
+            for item, frame, off in ((self._src_overlay, out.frames[0], offsets[0]),
+                                     (self._tgt_overlay, out.frames[-1], offsets[-1])):
+                f = np.vstack([frame, frame[:1]]) if closed else frame
+                item.setData(f[:, 0] + off[0], f[:, 1] + off[1])
+        else:
+            self._src_overlay.setData([], [])
+            self._tgt_overlay.setData([], [])
+
+        s0s = [p.s0 for p in self.doc.landmarks]
+        self._s0s = tuple(s0s)
+        if s0s:
+            pts = np.vstack([landmark_points(s, out.frame_params, s0s, closed) for s in shapes])
+            brushes = []
+            for _s in shapes:
+                for i in range(len(s0s)):
+                    col = palette.parameter_colors([s0s[i]], closed)[0]
+                    brushes.append(pg.mkBrush(qcolor(col)))
+            self._landmarks.setData(pos=pts, brush=brushes)
+            self._set_labels(pts[:len(s0s)])  # labels on the first shape shown
+        else:
+            self._landmarks.setData([])
+            self._set_labels(np.zeros((0, 2)))
+        if self._landmarks.scene() is None:
+            self.plot.getPlotItem().addItem(self._landmarks)
+        if fit:
+            self.fit_view()
+
+    def _set_labels(self, pts: np.ndarray) -> None:
+        while len(self._labels) < len(pts):
+            ti = pg.TextItem(anchor=(-0.3, 1.1), color=(20, 20, 20))
+            self.plot.getPlotItem().addItem(ti)
+            self._labels.append(ti)
+        for i, lbl in enumerate(self._labels):
+            if i < len(pts):
+                lbl.setText(palette.label_for(i))
+                lbl.setPos(float(pts[i, 0]), float(pts[i, 1]))
+                lbl.setVisible(True)
+            else:
+                lbl.setVisible(False)
+
+    def _offsets(self, out: SolveOutput, k: int) -> np.ndarray:
+        if k <= 1:
+            return np.zeros((1, 2))
+        vb = self.plot.getPlotItem().getViewBox()
+        r = vb.boundingRect()
+        aspect = r.width() / r.height() if r.height() > 10 else 16 / 9
+        return strobe_offsets(out.frames, k, aspect)
+
+    def fit_view(self) -> None:
+        out = self.output
+        if out is None:
+            return
+        times = self.shown_times()
+        offsets = self._offsets(out, len(times))
+        lo0 = out.frames.min(axis=(0, 1))
+        hi0 = out.frames.max(axis=(0, 1))
+        lo = lo0 + offsets.min(axis=0)
+        hi = hi0 + offsets.max(axis=0)
+        pad = 0.06 * float(np.max(hi - lo))
+        self.plot.getPlotItem().getViewBox().setRange(
+            xRange=(lo[0] - pad, hi[0] + pad), yRange=(lo[1] - pad, hi[1] + pad), padding=0)
+
+    def current_shapes(self) -> list[np.ndarray]:
+        """The shapes drawn now (for tests and export): list of (n, d) arrays."""
+        out = self.output
+        if out is None:
+            return []
+        times = self.shown_times()
+        offsets = self._offsets(out, len(times))
+        return [frame_at(out.frames, t) + off for t, off in zip(times, offsets, strict=True)]

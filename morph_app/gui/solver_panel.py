@@ -1,0 +1,239 @@
+"""The solver panel: method, λ, landmark mode, DP and gradient options, Solve / Cancel."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QDoubleSpinBox,
+    QFormLayout,
+    QGroupBox,
+    QHBoxLayout,
+    QProgressBar,
+    QPushButton,
+    QSlider,
+    QSpinBox,
+    QVBoxLayout,
+    QWidget,
+)
+
+from ..core.errors import InputError
+from . import edits
+from .document import Document, SolverSettings
+
+__all__ = ["SolverPanel", "lam_to_slider", "slider_to_lam"]
+
+_LAM_MIN_EXP, _LAM_MAX_EXP, _SLIDER_MAX = -2.0, 4.0, 120
+
+
+def slider_to_lam(v: int) -> float:
+    """Slider position -> λ: 0 is λ = 0, then log-spaced from 1e-2 to 1e4."""
+    if v <= 0:
+        return 0.0
+    e = _LAM_MIN_EXP + (v - 1) * (_LAM_MAX_EXP - _LAM_MIN_EXP) / (_SLIDER_MAX - 1)
+    return 10.0 ** e
+
+
+def lam_to_slider(lam: float) -> int:
+    if lam <= 0:
+        return 0
+    e = min(max(math.log10(lam), _LAM_MIN_EXP), _LAM_MAX_EXP)
+    return 1 + round((e - _LAM_MIN_EXP) * (_SLIDER_MAX - 1) / (_LAM_MAX_EXP - _LAM_MIN_EXP))
+
+
+class SolverPanel(QWidget):
+    """Edits :class:`SolverSettings` through the undo stack and starts/stops solves.
+
+    Signals
+    -------
+    sigSolve() : the Solve button.
+    sigCancel() : the Cancel button.
+    sigMessage(str)
+    """
+
+    sigSolve = Signal()
+    sigCancel = Signal()
+    sigMessage = Signal(str)
+
+    def __init__(self, doc: Document, push: Callable[[edits.Edit], None], parent=None):
+        super().__init__(parent)
+        self.doc = doc
+        self._push = push
+        self._syncing = False
+        self._slider_key = None
+
+        self.method = QComboBox()
+        self.method.addItem("Dynamic programming", "dp")
+        self.method.addItem("Gradient descent", "gradient")
+        self.method.addItem("DP + gradient", "dp+gradient")
+        self.method.setToolTip("DP: global optimum on the grid (paper §3.2). Gradient: "
+                               "descent from the identity (§3.1). DP + gradient: DP, then "
+                               "sub-grid refinement")
+        self.lam_slider = QSlider(Qt.Orientation.Horizontal)
+        self.lam_slider.setRange(0, _SLIDER_MAX)
+        self.lam_slider.setToolTip("Landmark weight λ, log scale (far left: λ = 0)")
+        self.lam_spin = QDoubleSpinBox()
+        self.lam_spin.setRange(0.0, 1e6)
+        self.lam_spin.setDecimals(3)
+        self.lam_spin.setToolTip("Landmark weight λ (0 = purely elastic)")
+        self.mode = QComboBox()
+        self.mode.addItem("Soft", "soft")
+        self.mode.addItem("Hard", "hard")
+        self.mode.setToolTip("Soft: landmarks pull with weight λ. Hard: the warp passes "
+                             "exactly through every landmark (pairs must not cross)")
+        self.samples = QSpinBox()
+        self.samples.setRange(3, 2000)
+        self.samples.setToolTip("Grid size of the solver (points per curve)")
+        self.neighborhood = QSpinBox()
+        self.neighborhood.setRange(1, 30)
+        self.neighborhood.setToolTip("DP slope neighbourhood (paper Fig. 1): larger is more "
+                                     "exact and slower")
+        self.max_iter = QSpinBox()
+        self.max_iter.setRange(1, 100000)
+        self.max_iter.setToolTip("Gradient descent: most iterations")
+        self.tol = QDoubleSpinBox()
+        self.tol.setDecimals(10)
+        self.tol.setRange(1e-12, 1.0)
+        self.tol.setSingleStep(1e-6)
+        self.tol.setToolTip("Gradient descent: stop when the relative decrease is below this")
+        self.rotation = QCheckBox("Factor out rotation")
+        self.rotation.setToolTip("Closed curves: align the target's rotation optimally")
+        self.reversal = QCheckBox("Allow reversal")
+        self.reversal.setToolTip("Closed curves: also try the target traversed backwards")
+        self.auto = QCheckBox("Re-solve automatically")
+        self.auto.setToolTip("Every edit re-solves in the background (latest edit wins)")
+
+        self.solve_btn = QPushButton("Solve")
+        self.solve_btn.setToolTip("Match the curves now (F5)")
+        self.cancel_btn = QPushButton("Cancel")
+        self.cancel_btn.setToolTip("Stop the running solve (Esc)")
+        self.cancel_btn.setEnabled(False)
+        self.progress = QProgressBar()
+        self.progress.setRange(0, 1)
+        self.progress.setValue(0)
+        self.progress.setTextVisible(True)
+        self.progress.setFormat("idle")
+
+        lam_row = QHBoxLayout()
+        lam_row.addWidget(self.lam_slider, 1)
+        lam_row.addWidget(self.lam_spin)
+        form = QFormLayout()
+        form.addRow("Method", self.method)
+        form.addRow("λ", lam_row)
+        form.addRow("Landmarks", self.mode)
+        form.addRow("Samples", self.samples)
+        form.addRow("DP neighbourhood", self.neighborhood)
+        grad = QGroupBox("Gradient descent")
+        gform = QFormLayout(grad)
+        gform.addRow("Iterations", self.max_iter)
+        gform.addRow("Tolerance", self.tol)
+        closed = QGroupBox("Closed curves")
+        cl = QVBoxLayout(closed)
+        cl.addWidget(self.rotation)
+        cl.addWidget(self.reversal)
+        buttons = QHBoxLayout()
+        buttons.addWidget(self.solve_btn)
+        buttons.addWidget(self.cancel_btn)
+        lay = QVBoxLayout(self)
+        lay.addLayout(form)
+        lay.addWidget(grad)
+        lay.addWidget(closed)
+        lay.addWidget(self.auto)
+        lay.addLayout(buttons)
+        lay.addWidget(self.progress)
+        lay.addStretch(1)
+
+        self.method.currentIndexChanged.connect(
+            lambda _: self._set(method=self.method.currentData()))
+        self.mode.currentIndexChanged.connect(
+            lambda _: self._set(landmark_mode=self.mode.currentData()))
+        self.lam_slider.sliderPressed.connect(self._on_slider_pressed)
+        self.lam_slider.sliderReleased.connect(self._on_slider_released)
+        self.lam_slider.valueChanged.connect(self._on_slider)
+        self.lam_spin.valueChanged.connect(lambda v: self._set(lam=float(v)))
+        self.samples.valueChanged.connect(lambda v: self._set(n_samples=int(v)))
+        self.neighborhood.valueChanged.connect(lambda v: self._set(neighborhood=int(v)))
+        self.max_iter.valueChanged.connect(lambda v: self._set(max_iter=int(v)))
+        self.tol.valueChanged.connect(lambda v: self._set(tol=float(v)))
+        self.rotation.toggled.connect(lambda v: self._set(rotation=bool(v)))
+        self.reversal.toggled.connect(lambda v: self._set(allow_reversal=bool(v)))
+        self.auto.toggled.connect(lambda v: self._set(auto_solve=bool(v)))
+        self.solve_btn.clicked.connect(self.sigSolve)
+        self.cancel_btn.clicked.connect(self.sigCancel)
+        doc.events.settings.connect(self._sync)
+        doc.events.source.connect(self._on_curves)
+        self._sync(doc.settings)
+        self._on_curves(None)
+
+    # -- document -> widgets --------------------------------------------------------------
+    def _sync(self, s: SolverSettings) -> None:
+        self._syncing = True
+        try:
+            self.method.setCurrentIndex(self.method.findData(s.method))
+            self.mode.setCurrentIndex(self.mode.findData(s.landmark_mode))
+            if not self.lam_slider.isSliderDown():
+                self.lam_slider.setValue(lam_to_slider(s.lam))
+            self.lam_spin.setValue(s.lam)
+            self.samples.setValue(s.n_samples)
+            self.neighborhood.setValue(s.neighborhood)
+            self.max_iter.setValue(s.max_iter)
+            self.tol.setValue(s.tol)
+            self.rotation.setChecked(s.rotation)
+            self.reversal.setChecked(s.allow_reversal)
+            self.auto.setChecked(s.auto_solve)
+            grad = s.method != "dp"
+            self.max_iter.setEnabled(grad)
+            self.tol.setEnabled(grad)
+            self.neighborhood.setEnabled(s.method != "gradient")
+        finally:
+            self._syncing = False
+
+    def _on_curves(self, _value) -> None:
+        closed = self.doc.source is not None and self.doc.source.closed
+        self.rotation.setEnabled(closed)
+        self.reversal.setEnabled(closed)
+
+    # -- widgets -> document --------------------------------------------------------------
+    def _set(self, merge_key=None, **changes) -> None:
+        if self._syncing:
+            return
+        current = self.doc.settings
+        if all(getattr(current, k) == v for k, v in changes.items()):
+            return
+        try:
+            self._push(edits.change_settings(self.doc, merge_key=merge_key, **changes))
+        except InputError as exc:
+            self.sigMessage.emit(str(exc))
+            self._sync(self.doc.settings)
+
+    def _on_slider_pressed(self) -> None:
+        self._slider_key = edits.new_merge_key()  # one slider drag = one undo step
+
+    def _on_slider_released(self) -> None:
+        self._slider_key = None
+
+    def _on_slider(self, v: int) -> None:
+        if self._syncing:
+            return
+        self._set(merge_key=self._slider_key, lam=round(slider_to_lam(v), 6))
+
+    # -- solve state ----------------------------------------------------------------------
+    def set_busy(self, busy: bool) -> None:
+        self.cancel_btn.setEnabled(busy)
+        if busy:
+            self.progress.setRange(0, 0)  # busy indicator until steps are reported
+            self.progress.setFormat("solving…")
+        else:
+            self.progress.setRange(0, 1)
+            self.progress.setValue(1)
+            self.progress.setFormat("done")
+
+    def set_progress(self, step: int, energy: float) -> None:
+        total = max(self.doc.settings.max_iter, 1)
+        self.progress.setRange(0, total)
+        self.progress.setValue(min(step, total))
+        self.progress.setFormat(f"step {step}/{total}  E = {energy:.5g}")

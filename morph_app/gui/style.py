@@ -1,0 +1,42 @@
+"""Small shared look-and-feel helpers for the pyqtgraph views."""
+
+from __future__ import annotations
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import Qt
+from PySide6.QtGui import QColor
+
+__all__ = ["qcolor", "pen", "configure_pyqtgraph", "make_plot"]
+
+
+def qcolor(rgba, alpha: float | None = None) -> QColor:
+    """A QColor from RGB(A) floats in [0, 1]."""
+    r, g, b, a = (list(np.clip(np.asarray(rgba, dtype=float), 0.0, 1.0)) + [1.0])[:4]
+    return QColor.fromRgbF(float(r), float(g), float(b), float(a if alpha is None else alpha))
+
+
+def pen(rgba, width: float = 2.0, alpha: float | None = None, dash: bool = False):
+    p = pg.mkPen(qcolor(rgba, alpha), width=width)
+    if dash:
+        p.setStyle(Qt.PenStyle.DashLine)
+    p.setCosmetic(True)
+    return p
+
+
+def configure_pyqtgraph() -> None:
+    """White plots with dark axes, antialiased (readable in screenshots and on paper)."""
+    pg.setConfigOptions(background="w", foreground="k", antialias=True)
+
+
+def make_plot(view_box=None, aspect: bool = True) -> pg.PlotWidget:
+    """A PlotWidget with our defaults: equal axes for shapes, light grid, no context menu."""
+    configure_pyqtgraph()
+    w = pg.PlotWidget(viewBox=view_box)
+    w.setBackground("w")
+    item = w.getPlotItem()
+    item.showGrid(x=True, y=True, alpha=0.15)
+    item.setMenuEnabled(False)
+    if aspect:
+        item.getViewBox().setAspectLocked(True)
+    return w

@@ -1,0 +1,88 @@
+"""The warp plot: φ against t, the identity, and the landmark targets as crosses."""
+
+from __future__ import annotations
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtWidgets import QVBoxLayout, QWidget
+
+from . import palette
+from .document import Document
+from .style import make_plot, pen
+
+__all__ = ["WarpPlot", "unwrapped_targets"]
+
+
+def unwrapped_targets(warp, pairs, closed: bool) -> np.ndarray:
+    """Landmark ``(s0, s1)`` as points of the plot: ``s1`` moved by whole turns next to
+    φ(s0) on a circle map (stored unwrapped, DESIGN §2). (L, 2) array."""
+    pts = np.asarray(pairs, dtype=float).reshape(-1, 2).copy()
+    if closed and len(pts) and warp is not None:
+        phi = np.asarray(warp(pts[:, 0]), dtype=float)
+        pts[:, 1] += np.round(phi - pts[:, 1])
+    return pts
+
+
+class WarpPlot(QWidget):
+    """φ of the last result (and of the λ = 0 comparison, faint) with landmark targets."""
+
+    def __init__(self, doc: Document, parent=None):
+        super().__init__(parent)
+        self.doc = doc
+        self.plot = make_plot(aspect=False)
+        item = self.plot.getPlotItem()
+        # a legend would sit on the data somewhere; the title says what is what instead
+        item.setTitle("Warp φ <span style='color:#296fcc'>━ φ</span> "
+                      "<span style='color:#808080'>┅ identity</span> "
+                      "<span style='color:#8c26a6'>━ λ = 0</span> "
+                      "<span style='color:#ff0000'>✖ landmarks</span>", size="9pt")
+        item.setLabel("bottom", "source parameter t")
+        item.setLabel("left", "target parameter φ(t)")
+        self.identity = item.plot([0, 1], [0, 1], pen=pen((0.5, 0.5, 0.5, 1), 1, dash=True),
+                                  name="identity")
+        self.baseline = item.plot([], [], pen=pen((0.55, 0.15, 0.65, 1), 1.2, alpha=0.5),
+                                  name="λ = 0")
+        self.curve = item.plot([], [], pen=pen(palette.SOURCE_COLOR, 2.2), name="φ")
+        self.targets = pg.ScatterPlotItem(symbol="x", size=13, pen=pg.mkPen("r", width=2),
+                                          brush=pg.mkBrush("r"), name="landmarks")
+        self.predicted = pg.ScatterPlotItem(symbol="o", size=9, pen=pg.mkPen((120, 120, 120)),
+                                            brush=None)
+        item.addItem(self.targets)
+        item.addItem(self.predicted)
+        self.plot.setToolTip("φ maps source parameters to target parameters; crosses are the "
+                             "landmark targets (s0, s1)")
+        lay = QVBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.addWidget(self.plot)
+        doc.events.output.connect(self._refresh)
+        doc.events.landmarks.connect(self._refresh)
+        self._refresh()
+
+    def _refresh(self, _value=None) -> None:
+        out = self.doc.output
+        closed = bool(self.doc.source is not None and self.doc.source.closed)
+        warp = None
+        if out is None:
+            self.curve.setData([], [])
+            self.baseline.setData([], [])
+            self.identity.setData([0, 1], [0, 1])
+        else:
+            warp = out.result.warp
+            self.curve.setData(np.asarray(warp.t), np.asarray(warp.values))
+            v0 = float(warp.values[0]) if closed else 0.0
+            self.identity.setData([0, 1], [v0, v0 + 1])
+            if out.baseline_result is not None:
+                b = out.baseline_result.warp
+                vals = np.asarray(b.values)
+                if closed:  # show it on the same turn as φ
+                    vals = vals + np.round(v0 - vals[0])
+                self.baseline.setData(np.asarray(b.t), vals)
+            else:
+                self.baseline.setData([], [])
+        matched = [(p.s0, p.s1) for p in self.doc.landmarks if p.matched]
+        pts = unwrapped_targets(warp, matched, closed)
+        self.targets.setData(pos=pts if len(pts) else np.zeros((0, 2)))
+        unmatched = [self.doc.pair_params(i) for i, p in enumerate(self.doc.landmarks)
+                     if not p.matched]
+        upts = unwrapped_targets(warp, unmatched, closed)
+        self.predicted.setData(pos=upts if len(upts) else np.zeros((0, 2)))

@@ -1,0 +1,248 @@
+"""The app's model, edits and mouse interactions without Qt."""
+
+
+import numpy as np
+import pytest
+
+from morph_app import Curve, InputError
+from morph_app.gui import edits
+from morph_app.gui.document import (
+    Document,
+    LandmarkPair,
+    SolverSettings,
+    crossing_pairs,
+    stroke_to_curve,
+)
+from morph_app.gui.mouse import MouseDispatcher, MouseEvent
+from morph_app.gui.palette import label_for
+
+
+class Ctx:
+    """A fake canvas: edits go straight to the document, reports are collected."""
+
+    def __init__(self, doc):
+        self.doc = doc
+        self.tool = "edit"
+        self.role = "source"
+        self.closed = False
+        self.n_points = 80
+        self.smoothing = 0.0
+        self.pick_radius = 0.05
+        self.pushed = []
+        self.previews = []
+        self.reports = []
+
+    def push(self, edit):
+        self.pushed.append(edit)
+        self.doc.apply(edit.changes)
+
+    def preview(self, pts):
+        self.previews.append(None if pts is None else list(pts))
+
+    def hit_marker(self, pos):
+        for i in range(len(self.doc.landmarks)):
+            s0, s1 = self.doc.pair_params(i)
+            for side, (c, s) in enumerate(((self.doc.source, s0), (self.doc.target, s1))):
+                if c is not None and np.linalg.norm(c.sample([s])[0] - pos) < self.pick_radius:
+                    return i, side
+        return None
+
+    def report(self, msg):
+        self.reports.append(msg)
+
+
+def line(y=0.0, n=50):
+    x = np.linspace(0, 1, n)
+    return Curve(np.stack([x, np.full(n, y)], axis=1))
+
+
+def test_qt_is_not_imported():
+    import morph_app.gui.document as d
+    import morph_app.gui.edits as e
+    import morph_app.gui.mouse as m
+
+    for mod in (d, e, m):
+        src = open(mod.__file__, encoding="utf-8").read()
+        assert "PySide6" not in src and "pyqtgraph" not in src and "superqt" not in src
+
+
+def test_apply_emits_once_per_changed_field_and_returns_old_values():
+    doc = Document()
+    seen = []
+    doc.events.source.connect(lambda v: seen.append(("source", v)))
+    doc.events.landmarks.connect(lambda v: seen.append(("landmarks", v)))
+    doc.events.changed.connect(lambda names: seen.append(("changed", names)))
+    c = line()
+    old = doc.apply({"source": c, "landmarks": (LandmarkPair(0.5),)})
+    assert old == {"source": None, "landmarks": ()}
+    assert seen == [("source", c), ("landmarks", (LandmarkPair(0.5),)),
+                    ("changed", {"source", "landmarks"})]
+    rev = doc.revision
+    doc.apply({"source": c})  # no change: no event, no revision bump
+    assert len(seen) == 3 and doc.revision == rev
+
+
+def test_apply_rejects_out_of_range_landmarks():
+    doc = Document()
+    with pytest.raises(InputError, match="outside"):
+        doc.apply({"landmarks": (LandmarkPair(1.5),)})
+    assert doc.landmarks == ()
+
+
+def test_settings_validation_and_project_round_trip():
+    with pytest.raises(InputError, match="unknown method"):
+        SolverSettings(method="magic")
+    with pytest.raises(InputError, match="lambda"):
+        SolverSettings(lam=-1.0)
+    s = SolverSettings(method="gradient", lam=3.5, n_samples=90, rotation=False)
+    back = SolverSettings.from_project_dict(s.to_project_dict())
+    assert back == s
+    assert "auto_solve" not in s.to_project_dict()
+    with pytest.raises(InputError, match="n_samples"):
+        SolverSettings.from_project_dict({"n_samples": "many"})
+    assert SolverSettings.from_project_dict({"rotation": None}).rotation is True
+
+
+def test_solve_request_needs_two_compatible_curves_and_passes_matched_pairs_only():
+    doc = Document()
+    with pytest.raises(InputError, match="source and a target"):
+        doc.solve_request()
+    doc.apply({"source": line(), "target": Curve([[0, 0], [1, 0], [1, 1]], closed=True)})
+    with pytest.raises(InputError, match="both open or both closed"):
+        doc.solve_request()
+    doc.apply({"target": line(1.0), "landmarks": (LandmarkPair(0.2, 0.3), LandmarkPair(0.6))})
+    req = doc.solve_request()
+    assert req.landmarks == ((0.2, 0.3),)
+    assert req.revision == doc.revision
+
+
+def test_unmatched_partner_is_predicted_by_the_warp():
+    from morph_app import Warp
+    from morph_app.gui.document import SolveOutput
+
+    class Res:
+        warp = Warp([0, 0.5, 1], [0, 0.8, 1])
+        reversed = False
+
+    doc = Document()
+    doc.apply({"source": line(), "target": line(1.0), "landmarks": (LandmarkPair(0.25),)})
+    assert doc.pair_params(0) == (0.25, 0.25)  # no result yet: identity
+    req = doc.solve_request()
+    frames = np.zeros((2, 3, 2))
+    doc.set_output(SolveOutput(1, req, Res(), frames, np.zeros(3), frames))
+    assert doc.pair_params(0) == pytest.approx((0.25, 0.4))
+
+
+def test_crossing_pairs_open_and_closed():
+    assert crossing_pairs([(0.2, 0.2), (0.5, 0.6), (0.8, 0.9)], closed=False) == set()
+    assert crossing_pairs([(0.2, 0.7), (0.5, 0.3), (0.8, 0.9)], closed=False) == {0, 1}
+    # cyclic shift of the target order is not a crossing on a closed curve
+    assert crossing_pairs([(0.1, 0.6), (0.4, 0.9), (0.7, 0.2)], closed=True) == set()
+    assert crossing_pairs([(0.1, 0.6), (0.4, 0.2), (0.7, 0.9)], closed=True) != set()
+
+
+def test_stroke_to_curve_is_uniform_in_arc_length_and_smooths():
+    rng = np.random.default_rng(3)
+    t = np.linspace(0, 1, 300) ** 2  # very uneven spacing
+    pts = np.stack([np.cos(2 * np.pi * t), np.sin(2 * np.pi * t)], axis=1)
+    c = stroke_to_curve(pts[:-1], closed=True, n=64, smoothing=0.0)
+    seg = c.segment_lengths()
+    assert len(c) == 64 and c.closed
+    assert np.max(np.abs(seg - seg.mean())) < 1e-3 * seg.mean()
+    noisy = np.stack([np.linspace(0, 1, 400), 0.02 * rng.normal(size=400)], axis=1)
+    rough = stroke_to_curve(noisy, closed=False, n=100, smoothing=0.0)
+    smooth = stroke_to_curve(noisy, closed=False, n=100, smoothing=0.02)
+    assert smooth.length() < 0.6 * rough.length()
+    assert np.allclose(smooth.points[0], noisy[0]) and np.allclose(smooth.points[-1], noisy[-1])
+    with pytest.raises(InputError):
+        stroke_to_curve([[0, 0], [0, 0]], closed=False, n=10)
+
+
+def test_reverse_and_set_start_carry_landmarks():
+    doc = Document()
+    circ = Curve(np.stack([np.cos(np.linspace(0, 2 * np.pi, 40, endpoint=False)),
+                           np.sin(np.linspace(0, 2 * np.pi, 40, endpoint=False))], 1), closed=True)
+    doc.apply({"source": circ, "target": circ, "landmarks": (LandmarkPair(0.25, 0.5),)})
+    p_before = doc.source.sample([0.25])[0]
+    doc.apply(edits.set_start(doc, "source", 0.1).changes)
+    assert doc.landmarks[0].s0 == pytest.approx(0.15)
+    assert np.allclose(doc.source.sample([doc.landmarks[0].s0])[0], p_before)
+    q_before = doc.target.sample([0.5])[0]
+    doc.apply(edits.reverse_curve(doc, "target").changes)
+    assert doc.landmarks[0].s1 == pytest.approx(0.5)
+    assert np.allclose(doc.target.sample([doc.landmarks[0].s1])[0], q_before)
+    with pytest.raises(InputError, match="open"):
+        doc.apply({"source": line()})
+        edits.set_start(doc, "source", 0.3)
+
+
+def test_label_for():
+    assert [label_for(i) for i in (0, 1, 25, 26, 27)] == ["a", "b", "z", "aa", "ab"]
+
+
+# -- mouse interactions with fake events ---------------------------------------------------
+def drag(disp, points):
+    disp.press(MouseEvent("press", points[0]))
+    for p in points[1:]:
+        disp.move(MouseEvent("move", p))
+    disp.release(MouseEvent("release", points[-1]))
+
+
+def test_freehand_draw_makes_a_resampled_curve():
+    doc = Document()
+    ctx = Ctx(doc)
+    ctx.tool = "draw"
+    xs = np.linspace(0, 1, 30)
+    drag(MouseDispatcher(ctx), [(x, x**2) for x in xs])
+    assert doc.source is not None and len(doc.source) == 80 and not doc.source.closed
+    assert np.allclose(doc.source.points[:, 1], doc.source.points[:, 0] ** 2, atol=2e-3)
+    assert ctx.previews[-1] is None  # the preview is cleared at the release
+
+
+def test_add_landmark_then_drag_target_marker_matches_it_in_one_edit_key():
+    doc = Document()
+    doc.apply({"source": line(0.0), "target": line(1.0)})
+    ctx = Ctx(doc)
+    ctx.tool = "landmark"
+    disp = MouseDispatcher(ctx)
+    drag(disp, [(0.3, 0.01), (0.35, 0.0), (0.4, 0.0)])
+    assert len(doc.landmarks) == 1 and not doc.landmarks[0].matched
+    assert doc.landmarks[0].s0 == pytest.approx(0.4)
+    assert len({e.merge_key for e in ctx.pushed}) == 1  # add + slide = one undo step
+    ctx.tool = "edit"
+    ctx.pushed.clear()
+    drag(disp, [(0.4, 1.0), (0.5, 1.02), (0.7, 1.0)])  # the predicted partner sits at 0.4
+    assert doc.landmarks[0].matched and doc.landmarks[0].s1 == pytest.approx(0.7)
+    assert len(ctx.pushed) == 2 and len({e.merge_key for e in ctx.pushed}) == 1
+    ctx.tool = "landmark"
+    disp.press(MouseEvent("press", (0.5, 0.5)))  # off the curve: a message, not a pair
+    assert len(doc.landmarks) == 1 and "click on the source" in ctx.reports[-1]
+
+
+def test_rotate_and_move_drags_transform_from_the_press_state():
+    doc = Document()
+    sq = Curve([[0, 0], [1, 0], [1, 1], [0, 1]], closed=True)
+    doc.apply({"source": sq})
+    ctx = Ctx(doc)
+    ctx.tool = "rotate"
+    ctx.pick_radius = 0.2
+    c = sq.centroid()
+    drag(MouseDispatcher(ctx), [(1.0, 0.5), (c[0] + 0.3, c[1] + 0.3), (0.5, 1.0)])  # 90 degrees
+    expected = (sq.points - c) @ np.array([[0, -1], [1, 0]]).T + c
+    assert np.max(np.abs(doc.source.points - expected)) < 1e-12
+    ctx.tool = "move"
+    drag(MouseDispatcher(ctx), [(0.5, 1.0), (0.7, 1.0), (0.5, 2.0)])
+    assert np.max(np.abs(doc.source.points - (expected + [0, 1]))) < 1e-12
+
+
+def test_polyline_clicks_close_on_first_point():
+    doc = Document()
+    ctx = Ctx(doc)
+    ctx.tool = "polyline"
+    ctx.role = "target"
+    disp = MouseDispatcher(ctx)
+    for p in [(0, 0), (1, 0), (1, 1), (0, 1), (0.01, 0.01)]:
+        disp.press(MouseEvent("press", p))
+        disp.release(MouseEvent("release", p))
+    assert doc.target is not None and doc.target.closed and len(doc.target) == 80
+    assert doc.target.length() == pytest.approx(4.0, rel=1e-3)
