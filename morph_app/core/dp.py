@@ -11,6 +11,7 @@ piecewise-linear warps with vertices on the grid and slopes in the step set.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from math import gcd, sqrt
 
 import numpy as np
@@ -250,6 +251,12 @@ def _column_hits(steps: np.ndarray, u: np.ndarray, s1: np.ndarray) -> np.ndarray
     return hit
 
 
+@lru_cache(maxsize=64)
+def _stencils_cached(neighborhood: int, ht: float, hu: float):
+    # the stencils depend only on the step set and grid spacings: reuse them across solves
+    return _stencils(step_set(neighborhood), ht, hu)
+
+
 def _stencils(steps: np.ndarray, ht: float, hu: float):
     """Fixed pieces of each step on uniform grids: offsets and weights ``-2 √slope · length``."""
     starts, alphas, betas, weights = [0], [], [], []
@@ -375,7 +382,7 @@ def solve_dp(t: np.ndarray, u: np.ndarray, q0: np.ndarray, q1: np.ndarray, *,
     H = np.empty((len(t), len(u)))
     pred = np.empty((len(t), len(u)), dtype=np.int64)
     if _is_uniform(t) and _is_uniform(u) and not np.any(row_forced >= 0):
-        stencil = _stencils(steps, t[1] - t[0], u[1] - u[0])
+        stencil = _stencils_cached(int(neighborhood), float(t[1] - t[0]), float(u[1] - u[0]))
         col_hit = (_column_hits(steps, u, lm_s1) if symmetric
                    else np.zeros((len(steps), len(u)), dtype=np.bool_))
         _dp_fill_rows(t, u, gram, a_sum, b_sum, steps, *stencil, lm_s0, lm_s1, lam,

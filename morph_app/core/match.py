@@ -279,7 +279,8 @@ def _match_open_best(problem: MatchProblem) -> MatchResult:
         other = _match_open(problem, reversed_target=True)
         if other.energy < result.energy:
             result = other
-    problem.report(max(result.iterations, 0), result.energy)
+    if result.iterations == 0:
+        problem.report(0, result.energy)  # DP reports once, at the end
     return result
 
 
@@ -290,8 +291,15 @@ def _grids(problem: MatchProblem, s1: np.ndarray):
             matching_grid(problem.n_samples, False, hard1))
 
 
+@dataclass
+class _WarpSolve:
+    warp: Warp
+    iterations: int = 0
+    history: list = field(default_factory=list)
+
+
 def _solve_warp(problem: MatchProblem, src: SampledCurve, tgt: SampledCurve,
-                rot: np.ndarray, term: LandmarkTerm | None, hard_pairs) -> Warp:
+                rot: np.ndarray, term: LandmarkTerm | None, hard_pairs) -> _WarpSolve:
     """One DP solve (and gradient refinement, where asked) for a fixed rotation."""
     q1 = tgt.q @ rot.T
     if problem.method is Method.GRADIENT:
@@ -303,10 +311,11 @@ def _solve_warp(problem: MatchProblem, src: SampledCurve, tgt: SampledCurve,
     if problem.method is not Method.DP and not problem.hard:
         from .gradient import gradient_descent
 
-        warp = gradient_descent(src, tgt, warp, rotation=rot, landmarks=term,
-                                max_iter=problem.max_iter, tol=problem.tol,
-                                callback=problem.callback, cancel=problem.cancel).warp
-    return warp
+        out = gradient_descent(src, tgt, warp, rotation=rot, landmarks=term,
+                               max_iter=problem.max_iter, tol=problem.tol,
+                               callback=problem.callback, cancel=problem.cancel)
+        return _WarpSolve(out.warp, out.iterations, list(out.history))
+    return _WarpSolve(warp)
 
 
 def _match_open(problem: MatchProblem, reversed_target: bool) -> MatchResult:
@@ -320,22 +329,28 @@ def _match_open(problem: MatchProblem, reversed_target: bool) -> MatchResult:
     hard_pairs = np.column_stack([pairs[:, 0], s1]) if problem.hard else None
     d = src.q.shape[1]
     rot = np.eye(d)
-    warp = _solve_warp(problem, src, tgt, rot, term, hard_pairs)
-    parts = evaluate_energy(src, tgt, warp, rotation=rot, landmarks=term)
+    solve = _solve_warp(problem, src, tgt, rot, term, hard_pairs)
+    parts = evaluate_energy(src, tgt, solve.warp, rotation=rot, landmarks=term)
+    iterations, history = solve.iterations, solve.history
     if problem.rotation and d > 1:
         # alternate Procrustes and warp until the energy settles
         for _ in range(8):
             problem.check_cancel()
-            new_rot = optimal_rotation(src, tgt, warp)
-            new_warp = _solve_warp(problem, src, tgt, new_rot, term, hard_pairs)
-            new_parts = evaluate_energy(src, tgt, new_warp, rotation=new_rot, landmarks=term)
+            new_rot = optimal_rotation(src, tgt, solve.warp)
+            new_solve = _solve_warp(problem, src, tgt, new_rot, term, hard_pairs)
+            new_parts = evaluate_energy(src, tgt, new_solve.warp, rotation=new_rot,
+                                        landmarks=term)
             if new_parts.total >= parts.total - 1e-12:
                 break
             improved = parts.total - new_parts.total
-            rot, warp, parts = new_rot, new_warp, new_parts
+            rot, solve, parts = new_rot, new_solve, new_parts
+            iterations += solve.iterations
+            history.extend(solve.history)
             if improved < 1e-9 * max(parts.total, 1e-12):
                 break
-    return _open_result(problem, target, reversed_target, warp, rot, parts, t_grid)
+    result = _open_result(problem, target, reversed_target, solve.warp, rot, parts, t_grid)
+    result.iterations, result.history = iterations, history
+    return result
 
 
 def _open_result(problem: MatchProblem, target: Curve, reversed_target: bool, warp: Warp,

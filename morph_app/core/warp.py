@@ -93,11 +93,11 @@ class Warp:
             if hi <= lo:
                 raise InputError("a constant warp has no inverse")
             # values may repeat (flat pieces): nudge to strictly increasing breakpoints
-            vv, tt = _strictly_increasing(v, t)
+            vv, tt = _jump_nodes(v, t)
             return Warp((vv - lo) / (hi - lo), tt)
         # circle map: u = φ(t) on one turn; extend periodically and read off u in [0, 1]
         k = np.floor(v[0])
-        vv, tt = _strictly_increasing(v - k, t)
+        vv, tt = _jump_nodes(v - k, t)
         ext_u = np.concatenate([vv[:-1] - 1.0, vv[:-1], vv[:-1] + 1.0, [vv[-1] + 1.0]])
         ext_t = np.concatenate([tt[:-1] - 1.0, tt[:-1], tt[:-1] + 1.0, [tt[-1] + 1.0]])
         inner = ext_u[(ext_u > 0.0) & (ext_u < 1.0)]
@@ -131,6 +131,19 @@ def _preimages(w: Warp, targets: np.ndarray) -> np.ndarray:
     targets = targets[(targets >= w.values[0]) & (targets <= w.values[-1])]
     vv, tt = _strictly_increasing(w.values, w.t)
     return np.interp(targets, vv, tt)
+
+
+def _jump_nodes(v: np.ndarray, t: np.ndarray, eps: float = 1e-12):
+    """Nodes of the inverse graph ``(v, t)`` with every node kept.
+
+    A flat piece of φ is a jump of φ⁻¹: the repeated value is nudged up by ``eps`` per
+    repeat so the inverse takes the run's first node at the value and its last just above.
+    """
+    vv = v.astype(float).copy()
+    for i in range(1, len(vv)):
+        if vv[i] <= vv[i - 1]:
+            vv[i] = vv[i - 1] + eps
+    return vv, t
 
 
 def _strictly_increasing(v: np.ndarray, t: np.ndarray):

@@ -1,0 +1,198 @@
+"""Closed curves against fdasrsf, and the paper's Table 1 (hand outlines, Fig. 4).
+
+1. Seed + rotation + warp: ours ``ma.match(..., closed)`` against fdasrsf's
+   ``curve_functions.find_rotation_and_seed_coord(beta1, beta2, closed=1)`` (every 4th seed,
+   one full DP each). fdasrsf's seed, rotation and warp are read back and evaluated with our
+   exact evaluator on the same grid, so the energies compare like for like.
+2. Geodesic: our path straightening against the loop of
+   ``fdasrsf.geodesic.path_straightening`` (its helpers, run on our aligned end SRVs: called
+   on curves it redoes its own resampling and open-curve alignment, and its end frames are
+   then far from the inputs); both paths are measured by the same L² length.
+3. Table 1 of the paper: two hand outlines at 100/200/400 points, no landmarks, the right
+   fingertips, the wrong ones; match plus a 20-frame geodesic, next to the paper's times.
+
+Run: ``python benchmarks/bench_closed.py [--quick]`` (``--quick`` skips fdasrsf at N=400,
+which takes about a minute).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+from _common import machine, median_time, quiet, table
+
+import morph_app as ma
+from morph_app.core.closed_geodesic import path_straighten
+from morph_app.core.energy import evaluate_energy
+from morph_app.core.sampling import matching_grid, sample_for_matching
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "resources" / "examples"
+PAPER = {  # Table 1 of the paper: seconds (iterations)
+    100: ("17 s (6)", "11 s (3)", "22 s (6)"),
+    200: ("32 s (6)", "22 s (3)", "50 s (6)"),
+    400: ("67 s (6)", "48 s (3)", "95 s (8)"),
+}
+
+
+def load(name):
+    data = json.loads((EXAMPLES / f"{name}.morph.json").read_text())
+
+    def curve(key):
+        c = data[key]
+        return ma.Curve(c["points"], closed=bool(c["closed"]), params=c.get("params"))
+
+    return curve("source"), curve("target"), data["landmarks"], data["settings"]
+
+
+def closing_samples(curve, n):
+    """(2, n + 1) fdasrsf layout: n points at k/n and the first one repeated."""
+    pts = curve.sample(np.arange(n + 1) / n)
+    pts[-1] = pts[0]
+    return np.ascontiguousarray(pts.T)
+
+
+def fdasrsf_match(src, tgt, n):
+    import fdasrsf.curve_functions as cf
+
+    b1, b2 = closing_samples(src, n), closing_samples(tgt, n)
+    best, _, rot, gam_inv = cf.find_rotation_and_seed_coord(b1, b2, closed=1)
+    return b1, b2, best, rot, gam_inv
+
+
+def fdasrsf_warp(b2, best, rot, gam_inv, n):
+    """Recover fdasrsf's seed: beta2best = R · shift_f(beta2, τ) ∘ γ⁻¹, so φ = γ⁻¹ − τ/n."""
+    import fdasrsf.curve_functions as cf
+
+    grid = np.linspace(0.0, 1.0, n + 1)
+    errs = []
+    for tau in range(0, n + 1, 4):
+        moved = cf.group_action_by_gamma_coord(rot @ cf.shift_f(b2, tau), gam_inv)
+        errs.append((np.abs(moved - best).max(), tau))
+    tau = min(errs)[1]
+    values = np.maximum.accumulate(np.asarray(gam_inv, dtype=float)) - tau / n
+    values -= np.floor(values[0])
+    return ma.Warp(grid, values, closed=True)
+
+
+def our_energy(src, tgt, warp, rot, n):
+    grid = matching_grid(n, True)
+    return evaluate_energy(sample_for_matching(src, grid), sample_for_matching(tgt, grid),
+                           warp, rotation=rot).elastic
+
+
+def bench_match(quick):
+    src, tgt, _, _ = load("hands-elastic")
+    rows = []
+    for n in (100, 200, 400):
+        ours_t, res = median_time(lambda n=n: ma.match(src, tgt, n_samples=n), repeats=5)
+        if quick and n == 400:
+            rows.append([n, f"{ours_t * 1e3:.0f} ms", "skipped", "", f"{res.energy:.5f}", ""])
+            continue
+        fd_t, fd = median_time(lambda n=n: fdasrsf_match(src, tgt, n),
+                               repeats=3 if n == 100 else 1)
+        b1, b2, best, rot, gam_inv = fd
+        warp = fdasrsf_warp(b2, best, rot, gam_inv, n)
+        fd_e = our_energy(src, tgt, warp, rot, n)
+        rows.append([n, f"{ours_t * 1e3:.0f} ms", f"{fd_t:.2f} s", f"{ours_t / fd_t:.3f}",
+                     f"{res.energy:.5f}", f"{fd_e:.5f} ({res.energy / fd_e:.3f})"])
+    print("\n## Closed matching (seed, rotation, warp): hands, no landmarks\n")
+    print(table(["N", "ours", "fdasrsf", "time ratio", "our energy", "fdasrsf energy (ratio)"],
+                rows))
+
+
+def fdasrsf_straighten(q0, q1, k, maxit=20):
+    """fdasrsf's path-straightening loop (``geodesic.path_straightening``) run on our
+    aligned end SRVs: its end frames are then the same shapes as ours (called on curves it
+    redoes its own seed search and resampling first). Returns the SRV path (k, n, d)."""
+    import fdasrsf.curve_functions as cf
+    import fdasrsf.geodesic as g
+
+    def layout(q):  # per-segment (n, d) -> fdasrsf's per-point (d, n + 1)
+        return np.ascontiguousarray(np.vstack([q, q[:1]]).T)
+
+    a0, a1 = layout(q0), layout(q1)
+    n_pts = a0.shape[1]
+    alpha = np.zeros((2, n_pts, k))
+    taus = np.linspace(0.0, 1.0, k)
+    for j, tau in enumerate(taus):
+        alpha[:, :, j] = cf.project_curve((1 - tau) * a0 + tau * a1)
+    alpha[:, :, 0], alpha[:, :, -1] = a0, a1
+    beta = np.zeros_like(alpha)
+    for _ in range(maxit):
+        basis = g.find_basis_normal_path(alpha, k)
+        alphadot = g.calc_alphadot(alpha, basis, n_pts, k)
+        u1 = g.cov_integral(alpha, alphadot, basis, n_pts, k)
+        utilde = g.back_parallel_transport(u1[:, :, -1], alpha, basis, n_pts, k)
+        grad, normgrad = g.calculate_gradE(u1, utilde, n_pts, k)
+        alpha, beta = g.update_path(alpha, beta, grad, 0.5, n_pts, k)
+        if np.linalg.norm(normgrad) < 1e-2:
+            break
+    return np.moveaxis(alpha, 2, 0).transpose(0, 2, 1)[:, :-1, :]
+
+
+def srv_length(qs, grid):
+    h = np.diff(grid)
+    return float(sum(np.sqrt(np.sum(np.sum((b - a) ** 2, axis=1) * h))
+                     for a, b in zip(qs[:-1], qs[1:], strict=True)))
+
+
+def bench_geodesic():
+    src, tgt, _, _ = load("hands-elastic")
+    rows = []
+    for n in (100, 200, 400):
+        res = ma.match(src, tgt, n_samples=n)
+        q0, q1 = res.geodesic.endpoint_srvs
+        grid = np.append(res.frame_params, 1.0)
+        ours_t, path = median_time(
+            lambda q0=q0, q1=q1, grid=grid: path_straighten(q0, q1, grid, n_steps=16), 5)
+        fd_t, fd_path = median_time(lambda q0=q0, q1=q1: fdasrsf_straighten(q0, q1, 17), 1)
+        fd_len = srv_length(fd_path, grid)
+        line_len = srv_length(np.array([q0, q1]), grid)
+        rows.append([n, f"{ours_t * 1e3:.1f} ms ({path.iterations} it)", f"{fd_t:.2f} s",
+                     f"{ours_t / fd_t:.4f}", f"{path.length:.5f}",
+                     f"{fd_len:.5f} ({path.length / fd_len:.3f})", f"{line_len:.5f}"])
+    print("\n## Path straightening, 17 curves, same aligned ends (hands)\n")
+    print("Both paths measured by the same L² length; fdasrsf's loop also keeps unit length "
+          "(the preshape sphere), ours only closure (Theorem 2's codimension-d manifold).\n")
+    print(table(["N", "ours", "fdasrsf loop", "time ratio", "our length",
+                 "fdasrsf length (ratio)", "L² chord"], rows))
+
+
+def bench_table1():
+    cases = [("hands-elastic", "elastic"), ("hands-fingertips", "correct features"),
+             ("hands-wrong", "incorrect features")]
+    rows = []
+    for n in (100, 200, 400):
+        row = [n]
+        for k, (name, _) in enumerate(cases):
+            src, tgt, lm, st = load(name)
+
+            def run(src=src, tgt=tgt, lm=lm, st=st, n=n):
+                res = ma.match(src, tgt, landmarks=lm, lam=st["lam"], n_samples=n,
+                               neighborhood=st["neighborhood"])
+                res.path(20)
+                return res
+
+            seconds, res = median_time(run, repeats=3)
+            row.append(f"{seconds:.2f} s, E={res.energy:.4f} | paper {PAPER[n][k]}")
+        rows.append(row)
+    print("\n## Table 1 (paper Fig. 4): match + 20-frame geodesic, median of 3\n")
+    print(table(["points"] + [c for _, c in cases], rows))
+
+
+def main():
+    quiet()
+    quick = "--quick" in sys.argv
+    print(f"machine: {machine()}")
+    src, tgt, _, _ = load("hands-elastic")
+    ma.match(src, tgt, n_samples=40).path(3)  # compile the kernels first
+    bench_table1()
+    bench_match(quick)
+    bench_geodesic()
+
+
+if __name__ == "__main__":
+    main()
