@@ -37,7 +37,7 @@ def angle(rot):
 
 def related_pair(rng, n):
     """A random smooth closed curve and a rolled, warped, rotated, perturbed copy."""
-    from conftest import smooth_random_curve
+    from curve_factory import smooth_random_curve
 
     a = smooth_random_curve(rng, n=n, d=2, modes=3, closed=True)
     noise = smooth_random_curve(rng, n=n, d=2, modes=3, closed=True)

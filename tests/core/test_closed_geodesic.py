@@ -18,7 +18,7 @@ from morph_app.core.srv import srv_inverse, srv_transform
 
 
 def closed_srv(rng, n=120, d=2, modes=4):
-    from conftest import smooth_random_curve
+    from curve_factory import smooth_random_curve
 
     pts = smooth_random_curve(rng, n=n, d=d, modes=modes, closed=True)
     pts = np.vstack([pts, pts[:1]])
@@ -113,7 +113,7 @@ def test_path_between_equal_shapes_is_constant(rng):
 
 
 def test_closed_geodesic_frames_start_and_end_on_the_inputs(rng):
-    from conftest import smooth_random_curve
+    from curve_factory import smooth_random_curve
 
     a = ma.Curve(smooth_random_curve(rng, n=80, closed=True), closed=True)
     b = ma.Curve(5.0 * smooth_random_curve(rng, n=80, closed=True) + 3.0, closed=True)
