@@ -18,17 +18,22 @@ def make_app():
 
     # the solver thread runs Python between its numba kernels; a shorter GIL switch
     # interval (default 5 ms) hands the UI thread the GIL sooner, so the window stays smooth
-    sys.setswitchinterval(0.001)
+    sys.setswitchinterval(0.0002)
     app = QApplication.instance()
     if app is None:
         app = QApplication(sys.argv[:1])
         app.setApplicationName("morph-app")
         app.setOrganizationName("morph_app")
+        from ..core.warmup import warm_up
+
+        # load every numba kernel now (~0.5 s): loading holds the GIL, so doing it on the
+        # first solve instead would freeze the window mid-interaction
+        warm_up()
     return app
 
 
 def _fail(message: str) -> int:
-    print(f"morph-app: {message}", file=sys.stderr)
+    print(f"morph-app: error: {message}", file=sys.stderr)
     return 2
 
 

@@ -132,11 +132,11 @@ class SolveJob(QThread):
         _LIVE.add(self)
 
     def _callback(self, step, energy) -> None:
-        # every step is kept, but sent in batches ~50 times a second: one queued signal
-        # per gradient step would flood the UI thread
+        # every step is kept, but sent in batches ~10 times a second: one queued signal
+        # per gradient step (each a plot repaint) would flood the UI thread
         self._steps.append((int(step), float(energy)))
         now = time.perf_counter()
-        if now - self._last_emit >= 0.02:
+        if now - self._last_emit >= 0.1:
             self._flush()
             self._last_emit = now
 
