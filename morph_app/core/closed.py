@@ -56,6 +56,8 @@ FINE_MOVES = 4
 CLIMB_MARGIN = 1.25
 #: alternations of Procrustes and DP at full resolution
 MAX_ROUNDS = 6
+#: half-width (target samples) of the DP band around a nearby solution on fine grids
+BAND_SAMPLES = 12
 #: relative gain below which rotation and warp count as settled
 _SETTLED = 1e-6
 
@@ -203,7 +205,8 @@ class _Level:
         grid = matching_grid(self.n, True, rel if self.hard else ())
         return sample_rolled(self.target, seed, grid)
 
-    def _dp(self, tgt: SampledCurve, seed: float, rot: np.ndarray):
+    def _dp(self, tgt: SampledCurve, seed: float, rot: np.ndarray,
+            guide: _Candidate | None = None):
         rel = np.mod(self.s1 - seed, 1.0)
         # a pair whose target is the seed itself sits at the seam: relative s1 is 0, not 1
         rel = np.where(rel > 1.0 - 1e-12, 0.0, rel)
@@ -211,11 +214,21 @@ class _Level:
         hard_pairs = np.column_stack([self.s0, rel]) if self.hard else None
         self.problem.check_cancel()
         self.solves += 1
+        band = 0
+        if guide is not None and self.n > COARSE_SAMPLES and not self.hard:
+            # a nearby solution (coarser grid or neighbouring seed): search a band around
+            # it, re-expressed relative to this seed (solve_dp widens to the full grid
+            # where the band binds)
+            band = BAND_SAMPLES + int(round(abs(circle_residual(seed, guide.seed)) * self.n))
+            gu = np.clip(guide.u + circle_residual(guide.seed, seed), 0.0, 1.0)
+            guide_path = (guide.t, np.maximum.accumulate(gu))
         return solve_dp(self.src.params, tgt.params, self.src.q, tgt.q @ rot.T,
                         neighborhood=self.neighborhood, landmarks=term,
-                        hard_pairs=hard_pairs, p0=self.src.points, p1=tgt.points)
+                        hard_pairs=hard_pairs, p0=self.src.points, p1=tgt.points,
+                        guide=guide_path if band else None, band=band)
 
-    def solve(self, seed: float, rot: np.ndarray | None = None, rounds: int = 1) -> _Candidate:
+    def solve(self, seed: float, rot: np.ndarray | None = None, rounds: int = 1,
+              guide: _Candidate | None = None) -> _Candidate:
         """DP at ``seed``, then up to ``rounds`` alternations of Procrustes and DP."""
         tgt = self.rolled(seed)
         d = self.src.q.shape[1]
@@ -223,7 +236,7 @@ class _Level:
             rot = np.eye(d)
         elif rot is None:
             rot = optimal_rotation(self.src, tgt, Warp.identity())
-        dp = self._dp(tgt, seed, rot)
+        dp = self._dp(tgt, seed, rot, guide)
         cand = _Candidate(seed=seed, t=dp.t, u=dp.u, rotation=rot, cost=dp.cost)
         return self.alternate(cand, rounds, tgt)
 
@@ -237,7 +250,7 @@ class _Level:
             new_rot = optimal_rotation(self.src, tgt, Warp(cand.t, cand.u))
             if np.allclose(new_rot, cand.rotation, atol=1e-12):
                 return replace(cand, settled=True)
-            dp = self._dp(tgt, cand.seed, new_rot)
+            dp = self._dp(tgt, cand.seed, new_rot, cand)
             if dp.cost >= cand.cost - 1e-13:
                 return replace(cand, rounds=cand.rounds + 1, settled=True)
             gain = cand.cost - dp.cost
@@ -384,7 +397,7 @@ def _search(problem, target: Curve, s1: np.ndarray, reversed_target: bool) -> _O
     coarse = levels[0]
     solved: dict[tuple[int, int], _Candidate] = {}
 
-    def at(level, m, rot=None, rounds=1):
+    def at(level, m, rot=None, rounds=1, guide=None):
         m %= n
         if not allowed[m]:
             return None
@@ -396,14 +409,14 @@ def _search(problem, target: Curve, s1: np.ndarray, reversed_target: bool) -> _O
             return cand
         if rot is None and rotate:
             rot = scores.rotation[m]
-        cand = solved[key] = level.solve(seeds[m], rot, rounds)
+        cand = solved[key] = level.solve(seeds[m], rot, rounds, guide)
         return cand
 
     def climb(level, best, best_m, reach, rounds, max_moves):
         """Move the seed by single full-grid samples while a neighbour is better."""
         for _ in range(max_moves):
             for off in [k for r in range(1, reach + 1) for k in (-r, r)]:
-                cand = at(level, best_m + off, best.rotation, min(rounds, 1))
+                cand = at(level, best_m + off, best.rotation, min(rounds, 1), guide=best)
                 if cand is not None and rounds > 1 and cand.cost < CLIMB_MARGIN * best.cost:
                     cand = at(level, best_m + off, rounds=rounds)   # settle the rotation
                 if cand is not None and cand.cost < best.cost - 1e-13:
@@ -424,7 +437,7 @@ def _search(problem, target: Curve, s1: np.ndarray, reversed_target: bool) -> _O
     # 3. refine on each finer grid: the winner, then ±1 sample (moving on a few times)
     for level in levels[1:]:
         best = coarse.alternate(best, MAX_ROUNDS) if level is levels[1] else best
-        best = at(level, best_m, best.rotation, rounds=0)
+        best = at(level, best_m, best.rotation, rounds=0, guide=best)
         best, best_m = climb(level, best, best_m, 1, 0, FINE_MOVES)
     best = fine.alternate(best, MAX_ROUNDS)
     out = _finish(problem, fine, best, target, reversed_target)

@@ -189,10 +189,11 @@ def _dp_fill(t, u, gram, a_sum, b_sum, steps, lm_s0, lm_s1, lam, point_kind, sym
 @njit(cache=True, nogil=True)
 def _dp_fill_rows(t, u, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta, st_w,
                   lm_s0, lm_s1, lam, point_kind, symmetric, circular, p0, p1, ref0, ref1,
-                  col_hit, H, pred):
+                  col_hit, band_lo, band_hi, H, pred):
     """Uniform grids without hard constraints: row ``i`` depends only on earlier rows, so
     each step's cross terms for a whole row are shifted rows of ``gram`` (contiguous,
-    vectorized) and the minimum over steps is taken row-wide."""
+    vectorized) and the minimum over steps is taken row-wide. Row ``i`` is filled only for
+    columns ``band_lo[i] <= j <= band_hi[i]``."""
     m_nodes = t.shape[0]
     n_nodes = u.shape[0]
     buf = np.zeros(p0.shape[1])
@@ -211,14 +212,16 @@ def _dp_fill_rows(t, u, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta, 
             if k < 0 or b >= n_nodes:
                 continue
             prev = H[k]
+            j_lo = max(b, band_lo[i])
+            j_hi = min(n_nodes, band_hi[i] + 1)
             base = a_sum[i] - a_sum[k]
-            for j in range(b, n_nodes):
+            for j in range(j_lo, j_hi):
                 cross[j] = base + (b_sum[j] - b_sum[j - b])
             for p in range(st_start[s_idx], st_start[s_idx + 1]):
                 w = st_w[p]
                 g_row = gram[k + st_alpha[p]]
                 off = st_beta[p] - b
-                for j in range(b, n_nodes):
+                for j in range(j_lo, j_hi):
                     cross[j] += w * g_row[j + off]
             if use_lm:
                 row_hit = False
@@ -227,18 +230,38 @@ def _dp_fill_rows(t, u, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta, 
                     if (s0 > t[k] and s0 <= t[i]) or (k == 0 and s0 <= t[0]):
                         row_hit = True
                 if row_hit or symmetric:
-                    for j in range(b, n_nodes):
+                    for j in range(j_lo, j_hi):
                         if row_hit or col_hit[s_idx, j]:
                             l = j - b
                             slope = (u[j] - u[l]) / (t[i] - t[k])
                             cross[j] += _landmark_cost(t, u, k, l, i, j, slope, lm_s0, lm_s1,
                                                        lam, point_kind, symmetric, circular,
                                                        p0, p1, ref0, ref1, buf)
-            for j in range(b, n_nodes):
+            for j in range(j_lo, j_hi):
                 c = prev[j - b] + cross[j]
                 if c < best[j]:
                     best[j] = c
                     arg[j] = s_idx
+
+
+def _band(t: np.ndarray, u: np.ndarray, guide, width: int):
+    """Per-row column limits within ``width`` target samples of the guide warp."""
+    gt, gu = (np.asarray(g, dtype=float) for g in guide)
+    centre = np.interp(np.interp(t, gt, gu), u, np.arange(len(u)))
+    lo = np.clip(np.floor(centre) - width, 0, len(u) - 1).astype(np.int64)
+    hi = np.clip(np.ceil(centre) + width, 0, len(u) - 1).astype(np.int64)
+    lo[0], hi[-1] = 0, len(u) - 1
+    return lo, hi
+
+
+def _touches_band(pred, steps, lo, hi, n_cols) -> bool:
+    """Whether the optimal path has an interior vertex on an edge of the band."""
+    ii, jj = _backtrack(pred, steps)
+    if len(ii) == 0:
+        return True
+    inner = slice(1, len(ii) - 1)
+    i, j = ii[inner], jj[inner]
+    return bool(np.any(((j <= lo[i]) & (lo[i] > 0)) | ((j >= hi[i]) & (hi[i] < n_cols - 1))))
 
 
 def _column_hits(steps: np.ndarray, u: np.ndarray, s1: np.ndarray) -> np.ndarray:
@@ -313,7 +336,9 @@ def _forced_nodes(grid: np.ndarray, values: np.ndarray) -> np.ndarray:
 def solve_dp(t: np.ndarray, u: np.ndarray, q0: np.ndarray, q1: np.ndarray, *,
              neighborhood: int = 7, landmarks: LandmarkTerm | None = None,
              hard_pairs: np.ndarray | None = None,
-             p0: np.ndarray | None = None, p1: np.ndarray | None = None) -> DPResult:
+             p0: np.ndarray | None = None, p1: np.ndarray | None = None,
+             guide: tuple[np.ndarray, np.ndarray] | None = None,
+             band: int = 0) -> DPResult:
     """Minimise the functional over grid paths from (0, 0) to (1, 1).
 
     Parameters
@@ -330,6 +355,13 @@ def solve_dp(t: np.ndarray, u: np.ndarray, q0: np.ndarray, q1: np.ndarray, *,
         Pairs ``(s0, s1)`` that must be path vertices; both must be grid nodes and in order.
     p0, p1 : (M + 1, d), (N + 1, d) arrays, optional
         Unit-length node positions, needed for point-distance landmark terms.
+    guide : ((P,) array, (P,) array), optional
+        A nearby warp ``(t, u)`` (e.g. the optimum of a coarser grid or a neighbouring seed).
+        With ``band > 0`` only columns within ``band`` target samples of it are searched;
+        if the optimum touches the band's edge the full grid is solved instead, so the
+        answer is the banded one only where the band did not bind.
+    band : int
+        Half-width of that band in target samples (0: the full grid).
 
     Returns
     -------
@@ -385,8 +417,13 @@ def solve_dp(t: np.ndarray, u: np.ndarray, q0: np.ndarray, q1: np.ndarray, *,
         stencil = _stencils_cached(int(neighborhood), float(t[1] - t[0]), float(u[1] - u[0]))
         col_hit = (_column_hits(steps, u, lm_s1) if symmetric
                    else np.zeros((len(steps), len(u)), dtype=np.bool_))
-        _dp_fill_rows(t, u, gram, a_sum, b_sum, steps, *stencil, lm_s0, lm_s1, lam,
-                      point_kind, symmetric, circular, p0, p1, ref0, ref1, col_hit, H, pred)
+        args = (t, u, gram, a_sum, b_sum, steps, *stencil, lm_s0, lm_s1, lam, point_kind,
+                symmetric, circular, p0, p1, ref0, ref1, col_hit)
+        full = (np.zeros(len(t), dtype=np.int64), np.full(len(t), len(u) - 1, dtype=np.int64))
+        lo, hi = _band(t, u, guide, band) if guide is not None and band > 0 else full
+        _dp_fill_rows(*args, lo, hi, H, pred)
+        if lo is not full[0] and _touches_band(pred, steps, lo, hi, len(u)):
+            _dp_fill_rows(*args, *full, H, pred)
     else:
         _dp_fill(t, u, gram, a_sum, b_sum, steps, lm_s0, lm_s1, lam, point_kind,
                  symmetric, circular, p0, p1, ref0, ref1, row_forced, col_forced, row_bar,

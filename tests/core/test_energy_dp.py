@@ -176,3 +176,15 @@ def test_hard_crossing_pairs_are_an_input_error(make_curve):
     with pytest.raises(ma.InputError, match="pairs 1 and 2"):
         ma.match(make_curve(n=30), make_curve(n=30), landmarks=[(0.2, 0.6), (0.5, 0.3)],
                  landmark_mode="hard")
+
+
+def test_banded_dp_equals_full_or_falls_back(make_curve):
+    src, tgt = _prepared(make_curve(n=80), make_curve(n=80), 120)
+    full = solve_dp(src.params, tgt.params, src.q, tgt.q)
+    near = solve_dp(src.params, tgt.params, src.q, tgt.q, guide=(full.t, full.u), band=4)
+    assert near.cost == pytest.approx(full.cost, rel=1e-12)
+    np.testing.assert_allclose(near.u, full.u)
+    # a guide far from the optimum binds the band: the full grid is solved instead
+    wrong = (np.array([0.0, 0.5, 1.0]), np.array([0.0, 0.05, 1.0]))
+    far = solve_dp(src.params, tgt.params, src.q, tgt.q, guide=wrong, band=2)
+    assert far.cost == pytest.approx(full.cost, rel=1e-12)
