@@ -177,7 +177,7 @@ def bench_table1():
                 return res
 
             seconds, res = median_time(run, repeats=3)
-            row.append(f"{seconds:.2f} s, E={res.energy:.4f} | paper {PAPER[n][k]}")
+            row.append(f"{seconds:.2f} s, E={res.energy:.4f} (paper {PAPER[n][k]})")
         rows.append(row)
     print("\n## Table 1 (paper Fig. 4): match + 20-frame geodesic, median of 3\n")
     print(table(["points"] + [c for _, c in cases], rows))

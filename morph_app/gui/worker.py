@@ -135,6 +135,9 @@ class SolveJob(QThread):
         # every step is kept, but sent in batches ~10 times a second: one queued signal
         # per gradient step (each a plot repaint) would flood the UI thread
         self._steps.append((int(step), float(energy)))
+        # gradient descent runs Python between its kernels and so holds the GIL; a short
+        # sleep per step lets the UI thread's many short Python calls (painting) through
+        time.sleep(0.001)
         now = time.perf_counter()
         if now - self._last_emit >= 0.1:
             self._flush()
