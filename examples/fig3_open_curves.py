@@ -15,7 +15,7 @@ import morph_app as ma
 from morph_app.examples import load_example
 from morph_app.gui.render import render_frames
 
-NAMES = ["fig3-elastic", "fig3-merge-last", "fig3-first-to-middle", "fig3-all-extrema"]
+NAMES = ["fig3-elastic", "fig3-merge-last", "fig3-first-to-middle", "fig3-first-and-last"]
 N_SHAPES = 5
 
 rows = []

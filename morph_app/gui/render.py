@@ -10,6 +10,8 @@ source and target as faint overlays.
 
 from __future__ import annotations
 
+import os
+import sys
 from collections.abc import Callable
 
 import numpy as np
@@ -44,6 +46,10 @@ def ensure_gui_app():
     """The running Qt application, or a new ``QGuiApplication`` when there is none."""
     app = QGuiApplication.instance()
     if app is None:
+        if sys.platform.startswith("linux") and not (
+                os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+            # headless (CLI export, CI, a server): no window is needed to draw frames
+            os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
         app = QGuiApplication([])
     return app
 
