@@ -120,4 +120,4 @@ def _check_folder(folder: Path, suffix: str, overwrite: bool) -> None:
     count = existing_frames(folder, suffix)
     if count and not overwrite:
         raise InputError(f"{folder}: holds {count} earlier frame file(s) "
-                         "(pass overwrite to replace them)")
+                         "(allow overwriting, e.g. --overwrite, to replace them)")

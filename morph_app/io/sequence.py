@@ -34,7 +34,7 @@ def prepare_folder(folder, suffix: str, *, overwrite: bool) -> Path:
     old = sorted(folder.glob(f"frame_*{suffix}"))
     if old and not overwrite:
         raise InputError(f"{folder}: holds {len(old)} earlier frame file(s) "
-                         "(pass overwrite to replace them)")
+                         "(allow overwriting, e.g. --overwrite, to replace them)")
     if overwrite:
         for f in old:
             f.unlink()
