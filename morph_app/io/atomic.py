@@ -33,7 +33,8 @@ def check_output_file(path, *, overwrite: bool) -> Path:
     if not path.parent.is_dir():
         raise InputError(f"{path}: the folder {path.parent} does not exist")
     if path.exists() and not overwrite:
-        raise InputError(f"{path}: file exists (allow overwriting, e.g. --overwrite, to replace it)")
+        raise InputError(
+            f"{path}: file exists (allow overwriting, e.g. --overwrite, to replace it)")
     return path
 
 
