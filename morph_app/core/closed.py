@@ -34,8 +34,7 @@ from .energy import EnergyParts, evaluate_energy
 from .errors import InputError
 from .landmarks import LandmarkTerm, circle_residual
 from .rotation import optimal_rotation
-from .sampling import SampledCurve, matching_grid, sample_for_matching
-from .srv import srv_transform
+from .sampling import SampledCurve, matching_grid, normalized_samples, sample_for_matching
 from .warp import Warp
 
 __all__ = ["SeedScores", "seed_scores", "sample_rolled", "landmark_seed", "match_closed"]
@@ -132,16 +131,7 @@ def sample_rolled(curve: Curve, start: float, grid: np.ndarray) -> SampledCurve:
     ``params`` is ``grid`` itself, so a warp against it is relative to the roll.
     """
     grid = np.asarray(grid, dtype=float)
-    pts = curve.sample(start + grid)
-    pts[-1] = pts[0]
-    offset = pts[0].copy()
-    pts = pts - offset
-    scale = float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
-    if scale <= 0.0:
-        scale = 1.0
-    pts = pts / scale
-    return SampledCurve(params=grid, points=pts, q=srv_transform(pts, grid), scale=scale,
-                        offset=offset, closed=True)
+    return normalized_samples(curve.sample(start + grid), grid, closed=True)
 
 
 def landmark_seed(pairs: np.ndarray) -> float | None:

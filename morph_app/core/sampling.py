@@ -9,7 +9,7 @@ import numpy as np
 from .curve import Curve, uniform_params
 from .srv import srv_transform
 
-__all__ = ["SampledCurve", "sample_for_matching", "matching_grid"]
+__all__ = ["SampledCurve", "sample_for_matching", "normalized_samples", "matching_grid"]
 
 
 @dataclass(frozen=True)
@@ -69,8 +69,16 @@ def matching_grid(n_samples: int, closed: bool, extra=()) -> np.ndarray:
 
 def sample_for_matching(curve: Curve, grid: np.ndarray) -> SampledCurve:
     """Sample ``curve`` at its reference parameters ``grid`` and normalize (DESIGN §2)."""
-    pts = curve.sample(grid)
-    if curve.closed:
+    return normalized_samples(curve.sample(grid), grid, curve.closed)
+
+
+def normalized_samples(pts: np.ndarray, grid: np.ndarray, closed: bool) -> SampledCurve:
+    """Points on ``grid`` translated to start at the origin, scaled to length 1, with SRVs.
+
+    ``pts`` is ``(len(grid), d)``; for a closed curve its last row is set to the first.
+    """
+    pts = np.array(pts, dtype=float)
+    if closed:
         pts[-1] = pts[0]
     offset = pts[0].copy()
     pts = pts - offset
@@ -80,4 +88,4 @@ def sample_for_matching(curve: Curve, grid: np.ndarray) -> SampledCurve:
     pts = pts / scale
     return SampledCurve(params=np.asarray(grid, dtype=float), points=pts,
                         q=srv_transform(pts, grid), scale=scale, offset=offset,
-                        closed=curve.closed)
+                        closed=closed)

@@ -442,19 +442,23 @@ class MainWindow(QMainWindow):
             return self.save()
         return True
 
-    def open_project(self, path: str, *, as_untitled: bool = False) -> bool:
-        if not self._maybe_save():
-            return False
+    def _read_project(self, path, title: str):
+        """The document changes a project file asks for, or None after an error dialog."""
         from ..io import load_project
 
         try:
-            project = load_project(path)
-            changes = self.doc.project_changes(project)
+            return self.doc.project_changes(load_project(path))
         except InputError as exc:
-            self.show_error("Cannot open project", str(exc))
+            self.show_error(title, str(exc))
+        except Exception as exc:  # a bug reading a file must not lose the open work
+            self.show_error(title, f"{path}: {type(exc).__name__}: {exc}")
+        return None
+
+    def open_project(self, path: str, *, as_untitled: bool = False) -> bool:
+        if not self._maybe_save():
             return False
-        except Exception as exc:
-            self.show_error("Cannot open project", f"{path}: {type(exc).__name__}: {exc}")
+        changes = self._read_project(path, "Cannot open project")
+        if changes is None:
             return False
         self._load_changes(changes, None if as_untitled else str(path))
         if not as_untitled:
@@ -653,13 +657,8 @@ class MainWindow(QMainWindow):
         if not self.ask(f"morph-app did not close cleanly. Restore the autosaved work from "
                         f"{rec}?"):
             return False
-        from ..io import load_project
-
-        try:
-            project = load_project(rec)
-            changes = self.doc.project_changes(project)
-        except InputError as exc:
-            self.show_error("Cannot restore", str(exc))
+        changes = self._read_project(rec, "Cannot restore")
+        if changes is None:
             return False
         self._load_changes(changes, None)
         # restored work is unsaved work: mark it so (and keep it in the recovery file)
