@@ -19,7 +19,6 @@ from PySide6.QtWidgets import (
     QButtonGroup,
     QCheckBox,
     QDoubleSpinBox,
-    QHBoxLayout,
     QLabel,
     QRadioButton,
     QSpinBox,
@@ -226,9 +225,10 @@ class CanvasWidget(QWidget):
         return tb
 
     def _make_options(self) -> QWidget:
-        w = QWidget(self)
-        lay = QHBoxLayout(w)
-        lay.setContentsMargins(6, 0, 6, 0)
+        # a tool bar, not a plain row: on a narrow screen it folds into a "»" menu instead
+        # of forcing the window wider than the screen
+        w = QToolBar("Curve options", self)
+        lay = w
         lay.addWidget(QLabel("Curve:"))
         self.role_group = QButtonGroup(self)
         self.src_radio = QRadioButton("Source")
@@ -269,7 +269,6 @@ class CanvasWidget(QWidget):
         self.lines_box.setToolTip("Show lines between landmark partners")
         self.lines_box.toggled.connect(self._on_lines)
         lay.addWidget(self.lines_box)
-        lay.addStretch(1)
         return w
 
     # -- actions --------------------------------------------------------------------------

@@ -22,6 +22,7 @@ from PySide6.QtWidgets import (
     QPushButton,
     QSlider,
     QSpinBox,
+    QToolBar,
     QVBoxLayout,
     QWidget,
 )
@@ -173,16 +174,15 @@ class MorphView(QWidget):
         row1.addWidget(self.play_btn)
         row1.addWidget(self.slider, 1)
         row1.addWidget(self.time_label)
-        row2 = QHBoxLayout()
+        row2 = QToolBar("Morph options", self)  # folds into "»" when the view is narrow
         for w in (self.loop, self.speed, self.strobe, self.strobe_k, self.colour, self.overlays,
                   self.show_linear, self.show_baseline):
             row2.addWidget(w)
-        row2.addStretch(1)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.addWidget(self.plot, 1)
         lay.addLayout(row1)
-        lay.addLayout(row2)
+        lay.addWidget(row2)
 
         self.timer = QTimer(self)
         self.timer.setInterval(30)
