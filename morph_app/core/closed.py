@@ -43,12 +43,14 @@ __all__ = ["SeedScores", "seed_scores", "sample_rolled", "landmark_seed", "match
 COARSE_SAMPLES = 100
 #: DP candidates taken from each ranking of the shift scores (distinct peaks)
 N_CANDIDATES = 5
-#: seeds (and grid size) of the coarse sweep run when soft landmarks are given
+#: seeds (and grid size) of the coarse sweep run with soft landmarks or far-apart shapes
 SWEEP_SAMPLES = 48
+#: unwarped energy of the best shift above which the shapes count as far apart (sweep too)
+ROUGH_SCORE = 0.3
 #: DP neighbourhood of that sweep
 SWEEP_NEIGHBORHOOD = 3
 #: DP candidates from each landmark-aware ranking
-N_LANDMARK_CANDIDATES = 2
+N_LANDMARK_CANDIDATES = 3
 #: samples of the full grid the seed may move from the coarse winner
 FINE_MOVES = 4
 #: a neighbour within this factor of the best after one alternation is settled fully
@@ -357,8 +359,10 @@ def _search(problem, target: Curve, s1: np.ndarray, reversed_target: bool) -> _O
                            rotation=scores.rotation[m], cost=np.nan)
         return _finish(problem, fine, start, target, reversed_target)
 
-    if term is not None and term.active and not hard and len(s0) > 0:
-        # landmarks make the seed landscape rough: sweep every seed of a very coarse grid
+    landmarked = term is not None and term.active and len(s0) > 0
+    if not hard and (landmarked or float(np.min(scores.energy)) > ROUGH_SCORE):
+        # the score ignores warping; landmarks, or shapes far apart, make the seed landscape
+        # rough: then also sweep every seed of a very coarse grid with a small DP
         predictors.append(_sweep(problem, target, s1, term, seeds, scores))
     candidates: list[int] = []
     ranked = [_peaks(predictors[0], allowed, N_CANDIDATES, max(1, n // 20))]

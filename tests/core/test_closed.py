@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from curve_factory import smooth_random_curve
 
 import morph_app as ma
 from morph_app.core.closed import landmark_seed, seed_scores
@@ -37,7 +38,6 @@ def angle(rot):
 
 def related_pair(rng, n):
     """A random smooth closed curve and a rolled, warped, rotated, perturbed copy."""
-    from curve_factory import smooth_random_curve
 
     a = smooth_random_curve(rng, n=n, d=2, modes=3, closed=True)
     noise = smooth_random_curve(rng, n=n, d=2, modes=3, closed=True)
@@ -266,3 +266,15 @@ def test_gradient_alone_starts_from_the_scored_seed():
     assert abs(circle_residual(res.warp(0.0), 0.13)) < 1e-6
     assert res.energy < 1e-10
     assert abs(angle(res.rotation) - 50.0) < 1e-4
+
+
+@pytest.mark.parametrize("trial", range(6))
+def test_fast_seed_search_equals_exhaustive_on_unrelated_shapes(trial):
+    # far-apart shapes make the seed landscape rough: the coarse sweep must catch the basin
+    rng = np.random.default_rng(500 + trial)
+    n = 32 if trial % 2 else 40
+    src = ma.Curve(smooth_random_curve(rng, n=n, closed=True), closed=True)
+    tgt = ma.Curve(smooth_random_curve(rng, n=n, closed=True), closed=True)
+    res = ma.match(src, tgt, n_samples=n)
+    ref = exhaustive(src, tgt, n)
+    assert res.energy <= ref + 1e-9 * max(ref, 1.0)
