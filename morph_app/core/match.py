@@ -300,9 +300,13 @@ class _WarpSolve:
 
 def _solve_warp(problem: MatchProblem, src: SampledCurve, tgt: SampledCurve,
                 rot: np.ndarray, term: LandmarkTerm | None, hard_pairs) -> _WarpSolve:
-    """One DP solve (and gradient refinement, where asked) for a fixed rotation."""
+    """One DP solve (and gradient refinement, where asked) for a fixed rotation.
+
+    Hard landmarks are constraints only the DP can hold exactly, so with them every method
+    is the DP (gradient descent would move the warp off the landmark nodes).
+    """
     q1 = tgt.q @ rot.T
-    if problem.method is Method.GRADIENT:
+    if problem.method is Method.GRADIENT and not problem.hard:
         warp = Warp.identity()
     else:
         dp = solve_dp(src.params, tgt.params, src.q, q1, neighborhood=problem.neighborhood,

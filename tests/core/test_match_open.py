@@ -190,3 +190,10 @@ def test_property_random_smooth_curves(ca, cb, lam, s0, s1):
     assert v[0] == 0.0 and v[-1] == 1.0
     assert res.energy >= 0 and np.isfinite(res.energy)
     assert np.all(np.isfinite(res.path(3)))
+
+
+@pytest.mark.parametrize("method", ["gradient", "dp+gradient"])
+def test_hard_landmarks_hold_for_every_method(make_curve, method):
+    res = ma.match(make_curve(n=60), make_curve(n=60), landmarks=[(0.4, 0.7)],
+                   landmark_mode="hard", method=method, n_samples=60)
+    assert res.warp(0.4) == pytest.approx(0.7, abs=1e-12)
