@@ -403,7 +403,15 @@ def _search(problem, target: Curve, s1: np.ndarray, reversed_target: bool) -> _O
             return cand
         if rot is None and rotate:
             rot = scores.rotation[m]
-        cand = solved[key] = level.solve(seeds[m], rot, rounds, guide)
+        try:
+            cand = level.solve(seeds[m], rot, rounds, guide)
+        except InputError:
+            if not hard:
+                raise
+            # hard landmarks this seed cannot reach with the allowed slopes: rule it out
+            allowed[m] = False
+            return None
+        solved[key] = cand
         return cand
 
     def climb(level, best, best_m, reach, rounds, max_moves):
@@ -424,6 +432,11 @@ def _search(problem, target: Curve, s1: np.ndarray, reversed_target: bool) -> _O
     final = coarse is fine
     rounds = MAX_ROUNDS if final else 1
     results = [(at(coarse, m, rounds=1 if final else 0), m) for m in candidates]
+    results = [r for r in results if r[0] is not None]
+    if not results:
+        raise InputError(
+            "no admissible warp: no start point lets the hard landmarks be honoured with this "
+            "neighbourhood (try a larger neighbourhood or more samples)")
     best, best_m = min(results, key=lambda r: r[0].cost)
     best = coarse.alternate(best, rounds) if final else best
     best, best_m = climb(coarse, best, best_m, 2, rounds, n)
@@ -431,8 +444,11 @@ def _search(problem, target: Curve, s1: np.ndarray, reversed_target: bool) -> _O
     # 3. refine on each finer grid: the winner, then ±1 sample (moving on a few times)
     for level in levels[1:]:
         best = coarse.alternate(best, MAX_ROUNDS) if level is levels[1] else best
-        best = at(level, best_m, best.rotation, rounds=0, guide=best)
-        best, best_m = climb(level, best, best_m, 1, 0, FINE_MOVES)
+        finer = at(level, best_m, best.rotation, rounds=0, guide=best)
+        if finer is None:
+            raise InputError("no admissible warp for the hard landmarks on the full grid "
+                             "(try a larger neighbourhood)")
+        best, best_m = climb(level, finer, best_m, 1, 0, FINE_MOVES)
     best = fine.alternate(best, MAX_ROUNDS)
     out = _finish(problem, fine, best, target, reversed_target)
     out.solves += sum(level.solves for level in levels[:-1])
@@ -516,12 +532,18 @@ def match_closed(problem):
     s1 = problem.pairs[:, 1]
     out = _search(problem, problem.target, s1, reversed_target=False)
     if problem.allow_reversal:
-        other = _search(problem, problem.target.reversed(), np.mod(1.0 - s1, 1.0),
-                        reversed_target=True)
-        if other.parts.total < out.parts.total:
+        try:
+            other = _search(problem, problem.target.reversed(), np.mod(1.0 - s1, 1.0),
+                            reversed_target=True)
+        except InputError:
+            if not problem.hard:
+                raise
+            other = None  # the hard landmarks cannot be honoured backwards: keep forwards
+        if other is not None and other.parts.total < out.parts.total:
             other.solves += out.solves
             out = other
-    frame_params = uniform_params(problem.n_samples, True)
+    # the solver's source grid (hard landmarks are nodes of it), without the closing node
+    frame_params = np.asarray(out.src.params[:-1], dtype=float)
     geo = ClosedGeodesic(problem.source, out.target, out.warp, out.rotation, frame_params,
                          cancel=problem.cancel)
     problem.check_cancel()

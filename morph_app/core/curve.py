@@ -95,7 +95,12 @@ class Curve:
         self._closed = closed
         self._points.setflags(write=False)
         self._params.setflags(write=False)
-        if self.length() <= 0.0:
+        with np.errstate(over="ignore", invalid="ignore"):
+            length = self.length()
+        if not np.isfinite(length):
+            raise InputError("the curve's coordinates are too large to measure its length; "
+                             "scale it down")
+        if length <= 0.0:
             raise InputError("the curve has zero length (all points coincide)")
 
     # -- basic properties -------------------------------------------------------------

@@ -99,19 +99,20 @@ def crossing_pairs(pairs: np.ndarray, closed: bool = False) -> list[tuple[int, i
                 if d0 * d1 < 0 or (d0 == 0) != (d1 == 0):
                     out.append((i, j))
         return out
+    for i in range(n):
+        for j in range(i + 1, n):
+            # one source point cannot go to two target points, nor two to one
+            if (pairs[i, 0] == pairs[j, 0]) != (pairs[i, 1] == pairs[j, 1]):
+                out.append((i, j))
     if n < 3:
-        # two points on a circle can always be matched in order; equal s0 with distinct s1 cannot
-        for i in range(n):
-            for j in range(i + 1, n):
-                if (pairs[i, 0] == pairs[j, 0]) != (pairs[i, 1] == pairs[j, 1]):
-                    out.append((i, j))
-        return out
+        return out  # two distinct pairs on a circle are always in cyclic order
     order = np.argsort(pairs[:, 0], kind="stable")
     s1 = pairs[order, 1]
     # rotate so the first landmark's target is the origin; then s1 must increase
     rel = np.mod(s1 - s1[0], 1.0)
     for a in range(1, n):
         for b in range(a + 1, n):
-            if rel[b] <= rel[a]:
-                out.append((int(order[a]), int(order[b])))
+            pair = tuple(sorted((int(order[a]), int(order[b]))))
+            if rel[b] <= rel[a] and pair not in out and rel[a] > 0 and rel[b] > 0:
+                out.append(pair)
     return out

@@ -154,6 +154,18 @@ def _as_curve(c, name) -> Curve:
         raise InputError(f"{name}: {exc}") from None
 
 
+def _int_option(name: str, value, lo: int, hi: int) -> int:
+    """An integer keyword in [lo, hi]; anything else is the user's mistake, said in words."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer | float | np.floating):
+        raise InputError(f"{name} must be a whole number, got {value!r}")
+    if not np.isfinite(value) or value != int(value):
+        raise InputError(f"{name} must be a whole number, got {value!r}")
+    value = int(value)
+    if not lo <= value <= hi:
+        raise InputError(f"{name} must be between {lo} and {hi}, got {value}")
+    return value
+
+
 def _problem(source, target, landmarks, lam, method, landmark_mode, n_samples, neighborhood,
              rotation, allow_reversal, landmark_kind, symmetric, max_iter, tol, callback,
              cancel) -> MatchProblem:
@@ -169,18 +181,19 @@ def _problem(source, target, landmarks, lam, method, landmark_mode, n_samples, n
         raise InputError(f"lam must be a number, got {lam!r}") from None
     if not np.isfinite(lam) or lam < 0:
         raise InputError(f"lam must be a finite number >= 0, got {lam}")
-    n_samples = int(n_samples)
-    if n_samples < 4 or n_samples > 20000:
-        raise InputError(f"n_samples must be between 4 and 20000, got {n_samples}")
-    neighborhood = int(neighborhood)
-    if neighborhood < 1 or neighborhood > 30:
-        raise InputError(f"neighborhood must be between 1 and 30, got {neighborhood}")
-    max_iter = int(max_iter)
-    if max_iter < 0:
-        raise InputError(f"max_iter must be >= 0, got {max_iter}")
-    tol = float(tol)
+    n_samples = _int_option("n_samples", n_samples, 4, 20000)
+    neighborhood = _int_option("neighborhood", neighborhood, 1, 30)
+    max_iter = _int_option("max_iter", max_iter, 0, 10**7)
+    try:
+        tol = float(tol)
+    except (TypeError, ValueError):
+        raise InputError(f"tol must be a number, got {tol!r}") from None
     if not np.isfinite(tol) or tol < 0:
         raise InputError(f"tol must be a finite number >= 0, got {tol}")
+    for name, flag in (("rotation", rotation), ("allow_reversal", allow_reversal),
+                       ("symmetric", symmetric)):
+        if flag is not None and not isinstance(flag, bool | np.bool_):
+            raise InputError(f"{name} must be True or False, got {flag!r}")
     if cancel is not None and not hasattr(cancel, "is_set"):
         raise InputError("cancel must have an is_set() method (e.g. threading.Event)")
     if callback is not None and not callable(callback):
@@ -276,9 +289,12 @@ def match(source, target, landmarks=None, lam: float = 0.0, method: str = "dp",
 def _match_open_best(problem: MatchProblem) -> MatchResult:
     result = _match_open(problem, reversed_target=False)
     if problem.allow_reversal:
-        other = _match_open(problem, reversed_target=True)
-        if other.energy < result.energy:
-            result = other
+        backwards = np.column_stack([problem.pairs[:, 0], 1.0 - problem.pairs[:, 1]])
+        # hard pairs reversed run against the source's order: then only forwards can hold
+        if not (problem.hard and crossing_pairs(backwards)):
+            other = _match_open(problem, reversed_target=True)
+            if other.energy < result.energy:
+                result = other
     if result.iterations == 0:
         problem.report(0, result.energy)  # DP reports once, at the end
     return result
@@ -333,6 +349,10 @@ def _match_open(problem: MatchProblem, reversed_target: bool) -> MatchResult:
     hard_pairs = np.column_stack([pairs[:, 0], s1]) if problem.hard else None
     d = src.q.shape[1]
     rot = np.eye(d)
+    if problem.rotation and d > 1:
+        # start from the best rotation for the unwarped curves: from the identity, a large
+        # rotation gives a poor first warp whose Procrustes step never recovers
+        rot = optimal_rotation(src, tgt, Warp.identity())
     solve = _solve_warp(problem, src, tgt, rot, term, hard_pairs)
     parts = evaluate_energy(src, tgt, solve.warp, rotation=rot, landmarks=term)
     iterations, history = solve.iterations, solve.history

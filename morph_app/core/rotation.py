@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import expm, logm
+from scipy.linalg import schur
 
 from .energy import merged_breakpoints
 from .sampling import SampledCurve
@@ -46,7 +46,12 @@ def optimal_rotation(source: SampledCurve, target: SampledCurve, warp: Warp) -> 
 
 
 def rotation_power(rot: np.ndarray, s: float) -> np.ndarray:
-    """``rot ** s`` along the geodesic of SO(d) from the identity (s in [0, 1])."""
+    """``rot ** s`` along the geodesic of SO(d) from the identity (s in [0, 1]).
+
+    Uses the real Schur form ``rot = Z T Zᵀ`` (T block diagonal: plane rotations and ±1),
+    which, unlike a matrix logarithm, stays valid for rotations by π.
+    """
+    rot = np.asarray(rot, dtype=float)
     d = rot.shape[0]
     if d == 1 or np.allclose(rot, np.eye(d)):
         return np.eye(d)
@@ -54,6 +59,20 @@ def rotation_power(rot: np.ndarray, s: float) -> np.ndarray:
         ang = np.arctan2(rot[1, 0], rot[0, 0]) * s
         c, si = np.cos(ang), np.sin(ang)
         return np.array([[c, -si], [si, c]])
-    gen = np.real(logm(rot))
-    gen = 0.5 * (gen - gen.T)
-    return np.real(expm(s * gen))
+    T, Z = schur(rot, output="real")
+    out = np.eye(d)
+    minus = []  # -1 eigenvalues come in pairs (det = +1): each pair is a half turn
+    i = 0
+    while i < d:
+        if i + 1 < d and abs(T[i + 1, i]) > 1e-12:
+            ang = np.arctan2(T[i + 1, i], T[i, i]) * s
+            out[i:i + 2, i:i + 2] = [[np.cos(ang), -np.sin(ang)], [np.sin(ang), np.cos(ang)]]
+            i += 2
+            continue
+        if T[i, i] < 0:
+            minus.append(i)
+        i += 1
+    for a, b in zip(minus[0::2], minus[1::2], strict=False):
+        c, si = np.cos(np.pi * s), np.sin(np.pi * s)
+        out[a, a], out[a, b], out[b, a], out[b, b] = c, -si, si, c
+    return Z @ out @ Z.T

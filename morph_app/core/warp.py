@@ -97,9 +97,11 @@ class Warp:
             return Warp((vv - lo) / (hi - lo), tt)
         # circle map: u = φ(t) on one turn; extend periodically and read off u in [0, 1]
         k = np.floor(v[0])
-        vv, tt = _jump_nodes(v - k, t)
+        vv, tt = v - k, t
         ext_u = np.concatenate([vv[:-1] - 1.0, vv[:-1], vv[:-1] + 1.0, [vv[-1] + 1.0]])
         ext_t = np.concatenate([tt[:-1] - 1.0, tt[:-1], tt[:-1] + 1.0, [tt[-1] + 1.0]])
+        # flat pieces (also one across the seam) become jumps of the inverse
+        ext_u, ext_t = _jump_nodes(ext_u, ext_t)
         inner = ext_u[(ext_u > 0.0) & (ext_u < 1.0)]
         grid = np.concatenate([[0.0], inner, [1.0]])
         vals = np.interp(grid, ext_u, ext_t)

@@ -278,3 +278,18 @@ def test_fast_seed_search_equals_exhaustive_on_unrelated_shapes(trial):
     res = ma.match(src, tgt, n_samples=n)
     ref = exhaustive(src, tgt, n)
     assert res.energy <= ref + 1e-9 * max(ref, 1.0)
+
+
+def test_hard_landmarks_skip_infeasible_seeds_and_reversal():
+    th = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    circle = ma.Curve(np.c_[np.cos(th), np.sin(th)], closed=True)
+    blob = ma.Curve(np.c_[np.cos(th) * (1 + 0.3 * np.cos(3 * th)), np.sin(th)], closed=True)
+    for pairs in ([(0.5, 0.0)], [(0.99, 0.01)], [(0.2, 0.1), (0.4, 0.3), (0.6, 0.5)]):
+        res = ma.match(circle, blob, landmarks=pairs, landmark_mode="hard", n_samples=40)
+        got = res.warp(np.array(pairs)[:, 0])
+        assert np.max(np.abs(circle_residual(got, np.array(pairs)[:, 1]))) < 1e-9
+        assert np.all(np.isin(np.round(np.array(pairs)[:, 0], 12),
+                              np.round(res.frame_params, 12)))
+    res = ma.match(circle, blob, landmarks=[(0.95, 0.05), (0.05, 0.15)], landmark_mode="hard",
+                   allow_reversal=True, n_samples=40)
+    assert not res.reversed

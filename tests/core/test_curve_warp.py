@@ -106,3 +106,37 @@ def test_circle_warp_inverse(rng):
     assert 0 <= inv.values[0] < 1
     s = rng.uniform(0, 1, 40)
     np.testing.assert_allclose(np.mod(inv(w(s)) - s + 0.5, 1) - 0.5, 0, atol=1e-12)
+
+
+@pytest.mark.parametrize("angle", [0.3, 2.5, np.pi])
+def test_rotation_power_is_a_geodesic_even_at_a_half_turn(angle, rng):
+    from scipy.spatial.transform import Rotation
+
+    from morph_app.core.rotation import rotation_power
+
+    axis = rng.normal(size=3)
+    rot = Rotation.from_rotvec(axis / np.linalg.norm(axis) * angle).as_matrix()
+    half = rotation_power(rot, 0.5)
+    np.testing.assert_allclose(rotation_power(rot, 1.0), rot, atol=1e-12)
+    np.testing.assert_allclose(half @ half, rot, atol=1e-12)
+    np.testing.assert_allclose(half @ half.T, np.eye(3), atol=1e-12)
+    q, _ = np.linalg.qr(rng.normal(size=(5, 5)))
+    q *= np.sign(np.linalg.det(q))
+    h5 = rotation_power(q, 0.5)
+    np.testing.assert_allclose(h5 @ h5, q, atol=1e-12)
+
+
+def test_closed_crossing_pairs():
+    from morph_app.core.landmarks import crossing_pairs
+
+    assert crossing_pairs(np.array([(0.2, 0.3), (0.5, 0.3), (0.7, 0.6)]), True) == [(0, 1)]
+    assert crossing_pairs(np.array([(0.2, 0.3), (0.2, 0.4), (0.7, 0.6)]), True) == [(0, 1)]
+    assert crossing_pairs(np.array([(0.1, 0.9), (0.5, 0.2), (0.8, 0.1)]), True) == [(1, 2)]
+    assert crossing_pairs(np.array([(0.9, 0.05), (0.1, 0.3), (0.5, 0.6)]), True) == []
+
+
+def test_circle_warp_inverse_with_a_flat_piece_at_the_seam():
+    w = ma.Warp([0, 0.2, 0.4, 1], [0.56, 1.26, 1.56, 1.56], closed=True)
+    inv = w.inverse()
+    s = np.linspace(0, 1, 11)
+    np.testing.assert_allclose(np.mod(w(inv(s)) - s + 0.5, 1) - 0.5, 0, atol=1e-9)

@@ -197,3 +197,33 @@ def test_hard_landmarks_hold_for_every_method(make_curve, method):
     res = ma.match(make_curve(n=60), make_curve(n=60), landmarks=[(0.4, 0.7)],
                    landmark_mode="hard", method=method, n_samples=60)
     assert res.warp(0.4) == pytest.approx(0.7, abs=1e-12)
+
+
+def test_hard_landmarks_with_reversal_keep_the_feasible_orientation(make_curve):
+    res = ma.match(make_curve(n=50), make_curve(n=50), landmarks=[(0.3, 0.4), (0.6, 0.7)],
+                   landmark_mode="hard", allow_reversal=True, n_samples=50)
+    assert not res.reversed
+    np.testing.assert_allclose(res.warp([0.3, 0.6]), [0.4, 0.7], atol=1e-12)
+
+
+@pytest.mark.parametrize("angle", [0.5, 2.5, 3.0])
+def test_open_rotation_recovered_at_large_angles(angle):
+    u = np.linspace(0, 1, 200)
+    c, s = np.cos(angle), np.sin(angle)
+    rot = np.array([[c, -s], [s, c]])
+    src = ma.Curve(_f(u))
+    tgt = ma.Curve(_f(u**1.5) @ rot.T)
+    res = ma.match(src, tgt, rotation=True)
+    assert res.elastic_energy < 5e-3
+    np.testing.assert_allclose(res.rotation, rot.T, atol=0.02)
+
+
+@pytest.mark.parametrize("bad", ["abc", None, float("inf"), float("nan"), 4.5, True])
+def test_numeric_options_are_input_errors(make_curve, bad):
+    with pytest.raises(ma.InputError, match="n_samples"):
+        ma.match(make_curve(n=20), make_curve(n=20), n_samples=bad)
+
+
+def test_huge_coordinates_are_an_input_error():
+    with pytest.raises(ma.InputError, match="too large"):
+        ma.Curve([[0.0, 0.0], [1e200, 1e200], [2e200, 0.0]])
