@@ -49,14 +49,17 @@ class SampledCurve:
 def matching_grid(n_samples: int, closed: bool, extra=()) -> np.ndarray:
     """Grid from 0 to 1: ``n_samples`` evenly spaced reference parameters plus ``extra``.
 
-    Values of ``extra`` (hard-landmark parameters) that fall within 1e-9 of a grid node
-    replace that node, so a landmark is always exactly a node.
+    A value of ``extra`` (a hard-landmark parameter) within a quarter spacing of an interior
+    grid node replaces that node, so a landmark is always exactly a node and no piece is
+    tiny; values within 1e-9 of the ends are the ends themselves.
     """
     base = uniform_params(n_samples, closed)
     grid = np.append(base, 1.0) if closed else base.copy()
     extra = np.asarray(extra, dtype=float).reshape(-1)
     if extra.size:
         extra = np.mod(extra, 1.0) if closed else extra
+        extra = extra[(extra > 1e-9) & (extra < 1.0 - 1e-9)]
+    if extra.size:
         h = 1.0 / (len(grid) - 1)
         keep = np.ones(len(grid), dtype=bool)
         for e in extra:
