@@ -76,6 +76,18 @@ def _run_match(args) -> int:
     from .core.curve import Curve
     from .core.match import match
 
+    if args.frames:
+        from .export import check_export_options
+
+        # a typo in the export options must not cost a solve (nor leave a --json behind)
+        if args.n_frames < 2:
+            raise InputError(f"--n-frames must be at least 2, got {args.n_frames}")
+        check_export_options(args.frames, fmt=args.format, fps=args.fps, size=args.size,
+                             overwrite=args.overwrite)
+    if args.json and args.json != "-":
+        from .io.atomic import check_output_file
+
+        check_output_file(args.json, overwrite=True)
     src = mio.load_curve(args.source)
     tgt = mio.load_curve(args.target)
     if args.closed:
@@ -110,7 +122,9 @@ def _run_match(args) -> int:
             landmark_params=tuple(np.asarray(res.landmarks)[:, 0]) if len(res.landmarks) else (),
             fps=args.fps, size=args.size, transparent=args.transparent,
             pingpong=args.pingpong, overwrite=args.overwrite)
-        print(f"wrote {len(written)} file(s) to {args.frames}")
+        # with --json - stdout carries only the JSON
+        print(f"wrote {len(written)} file(s) to {args.frames}",
+              file=sys.stderr if args.json == "-" else sys.stdout)
     return 0
 
 
@@ -164,8 +178,16 @@ def _dispatch(argv: list[str]) -> int:
     return run_app(args.files, args.example, args.screenshot)
 
 
+def _one_line_warning(message, category, filename, lineno, file=None, line=None):
+    # a warning for the user (a resampled huge file, an SVG subpath skipped) is one line
+    print(f"morph-app: warning: {message}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    import warnings
+
+    warnings.showwarning = _one_line_warning
     try:
         return _dispatch(argv)
     except InputError as exc:

@@ -25,6 +25,30 @@ EXPORT_FORMATS = ("png", "gif", "mp4", "svg", "npy", "csv")
 FOLDER_FORMATS = ("png", "svg")
 
 
+def check_export_options(out, *, fmt: str, fps=25.0, size=(640, 480),
+                         overwrite: bool = False, hold_end_s: float = 0.0):
+    """Validate an export's format, options and destination before anything is computed.
+
+    Returns ``(fmt, out, fps, size)`` normalized; raises :class:`InputError` otherwise. The
+    CLI calls this before solving, so a typo in ``--format`` costs no solve.
+    """
+    fmt = str(fmt).lower().lstrip(".")
+    if fmt not in EXPORT_FORMATS:
+        raise InputError(f"unknown export format {fmt!r}; use one of {', '.join(EXPORT_FORMATS)}")
+    fps = check_fps(fps)
+    size = check_size(size)
+    if not np.isfinite(hold_end_s) or hold_end_s < 0:
+        raise InputError(f"hold_end_s must be >= 0, got {hold_end_s}")
+    out = Path(out)
+    if fmt in FOLDER_FORMATS:
+        _check_folder(out, f".{fmt}", overwrite)
+    else:
+        if out.suffix.lower() != f".{fmt}":
+            raise InputError(f"{out}: a {fmt} export needs a file name ending in .{fmt}")
+        check_output_file(out, overwrite=overwrite)
+    return fmt, out, fps, size
+
+
 def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_params=(),
                     fps: float = 25.0, size=(640, 480), transparent: bool = False,
                     pingpong: bool = False, overwrite: bool = False, hold_end_s: float = 0.0,
@@ -65,26 +89,14 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
     InputError
         Anything wrong with the arguments or the destination, before any file is written.
     """
-    fmt = str(fmt).lower().lstrip(".")
-    if fmt not in EXPORT_FORMATS:
-        raise InputError(f"unknown export format {fmt!r}; use one of {', '.join(EXPORT_FORMATS)}")
+    fmt, out, fps, size = check_export_options(out, fmt=fmt, fps=fps, size=size,
+                                               overwrite=overwrite, hold_end_s=hold_end_s)
     arr = check_frames(frames, need_2d=fmt not in ("npy", "csv"))
     k, n, _ = arr.shape
     par = check_params(params, n)
-    fps = check_fps(fps)
-    size = check_size(size)
     lms = np.asarray(landmark_params, dtype=float).reshape(-1)
     if np.any(~np.isfinite(lms)) or np.any((lms < 0) | (lms > 1)):
         raise InputError("landmark parameters must lie in [0, 1]")
-    if not np.isfinite(hold_end_s) or hold_end_s < 0:
-        raise InputError(f"hold_end_s must be >= 0, got {hold_end_s}")
-    out = Path(out)
-    if fmt in FOLDER_FORMATS:
-        _check_folder(out, f".{fmt}", overwrite)
-    else:
-        if out.suffix.lower() != f".{fmt}":
-            raise InputError(f"{out}: a {fmt} export needs a file name ending in .{fmt}")
-        check_output_file(out, overwrite=overwrite)
     times = np.linspace(0.0, 1.0, k) if k > 1 else np.zeros(1)
 
     if fmt in ("npy", "csv"):

@@ -80,7 +80,8 @@ class Curve:
             par = np.array(params, dtype=float).reshape(-1)
             if len(par) != n:
                 raise InputError(f"{len(par)} parameters given for {n} points")
-            if n and (np.any(np.diff(par) <= 0) or par[0] != 0.0
+            if n and (not np.all(np.isfinite(par)) or np.any(np.diff(par) <= 0)
+                      or par[0] != 0.0
                       or (closed and par[-1] >= 1.0) or (not closed and par[-1] != 1.0)):
                 raise InputError(
                     "curve parameters must increase strictly from 0 to 1 (below 1 when closed)"

@@ -12,6 +12,20 @@ SCREENSHOT_SIZE = (1280, 800)
 SCREENSHOT_TIMEOUT_S = 300.0
 
 
+_QT_NOISE = ("propagateSizeHints",)
+
+
+def _quiet_qt_noise() -> None:
+    """Drop Qt's known harmless platform chatter; pass every other message through."""
+    from PySide6.QtCore import qInstallMessageHandler
+
+    def handler(_mode, _context, message):
+        if not any(n in message for n in _QT_NOISE):
+            print(message, file=sys.stderr)
+
+    qInstallMessageHandler(handler)
+
+
 def make_app():
     """The QApplication (created once)."""
     from PySide6.QtWidgets import QApplication
@@ -21,6 +35,7 @@ def make_app():
     sys.setswitchinterval(0.0002)
     app = QApplication.instance()
     if app is None:
+        _quiet_qt_noise()
         app = QApplication(sys.argv[:1])
         app.setApplicationName("morph-app")
         app.setOrganizationName("morph_app")
@@ -53,6 +68,10 @@ def run_app(files: list[str], example: str | None = None, screenshot: str | None
         from pathlib import Path
 
         out = Path(screenshot)
+        if out.is_dir():
+            return _fail(f"{out} is a folder; give the screenshot a file name")
+        if out.suffix.lower() not in (".png", ".jpg", ".jpeg", ".bmp"):
+            return _fail(f"{out}: the screenshot needs a .png, .jpg or .bmp name")
         if not out.parent.is_dir():
             return _fail(f"{out}: the folder {out.parent} does not exist")
         if not files and not example:
@@ -121,7 +140,7 @@ def _screenshot(app, win, path: str) -> int:
     for _ in range(5):
         app.processEvents()
     image = win.grab()
-    ok = not image.isNull() and image.save(path, "PNG")
+    ok = not image.isNull() and image.save(path)  # the format follows the suffix
     win.close()
     if not ok:
         print(f"morph-app: could not write the screenshot to {path}", file=sys.stderr)

@@ -112,8 +112,8 @@ class SolverSettings:
             raise InputError(f"unknown landmark mode {self.landmark_mode!r}; use soft or hard")
         if not (math.isfinite(self.lam) and self.lam >= 0):
             raise InputError(f"lambda must be a number >= 0, got {self.lam}")
-        if self.n_samples < 3:
-            raise InputError(f"the solver needs at least 3 samples, got {self.n_samples}")
+        if self.n_samples < 4:
+            raise InputError(f"the solver needs at least 4 samples, got {self.n_samples}")
         if self.neighborhood < 1:
             raise InputError(f"the DP neighbourhood must be >= 1, got {self.neighborhood}")
         if self.max_iter < 1:

@@ -139,11 +139,26 @@ def set_start(doc: Document, role: str, s: float) -> Edit:
 
 
 def set_closed(doc: Document, role: str, closed: bool) -> Edit:
-    """Open or close a curve: the same points, evenly re-spaced in arc length."""
+    """Open or close a curve: the same points (closing adds the chord back to the start,
+    opening removes it), so closing and opening again gives the curve back. Landmarks stay
+    on the same material points: a parameter between points k and k+1 keeps its place on
+    that segment."""
     c = _need(doc, role)
-    new = Curve(c.points, closed=bool(closed)).resampled(len(c))
-    # on a closed curve parameter 1 is parameter 0
-    lms = _remap(doc, role, (lambda u: u % 1.0) if closed else (lambda u: u))
+    closed = bool(closed)
+    if closed == c.closed:
+        return Edit("curve", ("Close " if closed else "Open ") + role, {role: c})
+    new = Curve(c.points, closed=closed)
+    old_nodes = c.nodes()[1]
+    new_nodes = new.nodes()[1]
+    if closed:
+        # open [0, 1] becomes the first N-1 segments of the closed curve
+        def fn(u):
+            return float(np.interp(u, old_nodes, new_nodes[:-1]))
+    else:
+        # the closing segment disappears: landmarks on it go to the new end point
+        def fn(u):
+            return float(np.interp(min(u % 1.0, old_nodes[-2]), old_nodes[:-1], new_nodes))
+    lms = _remap(doc, role, fn)
     return Edit("curve", ("Close " if closed else "Open ") + role, {role: new, "landmarks": lms})
 
 

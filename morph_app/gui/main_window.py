@@ -319,6 +319,11 @@ class MainWindow(QMainWindow):
     def _on_doc_changed(self, names: set) -> None:
         if not names & {"source", "target", "landmarks", "settings"}:
             return
+        st = self.doc.settings
+        if "landmarks" in names and self.doc.landmarks and st.lam == 0.0 \
+                and st.landmark_mode == "soft":
+            self.status("λ is 0, so soft landmarks have no effect yet: raise λ in the Solver "
+                        "panel (or choose hard landmarks)", 8000)
         if names == {"settings"} and not self.doc.settings.auto_solve:
             return
         if self.doc.settings.auto_solve and not self._solve_timer.isActive():
@@ -375,7 +380,9 @@ class MainWindow(QMainWindow):
         self.sigSolved.emit(out)
 
     def _on_failed(self, _rid: int, message: str) -> None:
-        self.result_label.setText("solve failed")
+        # the views keep the last good result; say plainly that it is not the current one
+        shown = " (the views show the previous result)" if self.doc.output is not None else ""
+        self.result_label.setText(f"solve failed: {message}{shown}")
         if self._explicit_solve:
             self.show_error("Solve failed", message)
         else:

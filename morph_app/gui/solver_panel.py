@@ -86,7 +86,7 @@ class SolverPanel(QWidget):
         self.mode.setToolTip("Soft: landmarks pull with weight λ. Hard: the warp passes "
                              "exactly through every landmark (pairs must not cross)")
         self.samples = QSpinBox()
-        self.samples.setRange(3, 2000)
+        self.samples.setRange(4, 2000)
         self.samples.setToolTip("Grid size of the solver (points per curve)")
         self.neighborhood = QSpinBox()
         self.neighborhood.setRange(1, 30)

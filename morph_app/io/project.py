@@ -170,7 +170,8 @@ _MIGRATIONS = {0: _migrate_0_to_1}
 
 
 def _migrate(doc: dict) -> dict:
-    version = doc.get("version", 0)
+    # no version: format 0, unless the file already has the current layout's curves
+    version = doc.get("version", 1 if ("source" in doc or "target" in doc) else 0)
     if isinstance(version, bool) or not isinstance(version, int) or version < 0:
         raise InputError(f"'version' must be a non-negative integer, got {version!r}")
     if version > FORMAT_VERSION:

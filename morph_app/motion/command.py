@@ -44,12 +44,18 @@ def add_motion_parser(subparsers) -> argparse.ArgumentParser:
                    help="weigh the feature times with --lam instead of forcing them")
     p.add_argument("--out", metavar="BLEND.bvh", help="write the blend as BVH")
     p.add_argument("--frames", metavar="DIR", help="write side-view PNG frames into DIR")
-    p.add_argument("--overwrite", action="store_true", help="replace existing frames in DIR")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing --out file or earlier frames in DIR")
     return p
 
 
 def run_motion(args) -> int:
     """Run the subcommand; ``InputError`` propagates (the CLI makes it exit 2)."""
+    if args.out:
+        from ..io.atomic import check_output_file
+
+        # refuse before solving: never replace a file (an input clip, say) unasked
+        check_output_file(args.out, overwrite=args.overwrite)
     a, b = read_bvh(args.a), read_bvh(args.b)
     res = blend_motions(a, b, args.t, args.method, args.features, lam=args.lam,
                         landmark_mode="soft" if args.soft else "hard")

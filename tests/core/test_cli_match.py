@@ -84,3 +84,32 @@ def test_real_process_exit_code(tmp_path, curve_files):
                            str(curve_files[1])], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_json_stdout_stays_valid_with_an_export(curve_files, tmp_path, capsys):
+    a, b = curve_files
+    rc = main(["match", str(a), str(b), "--samples", "40", "--json", "-",
+               "--frames", str(tmp_path / "path.npy"), "--format", "npy", "--n-frames", "3"])
+    captured = capsys.readouterr()
+    assert rc == 0
+    assert json.loads(captured.out)["method"] == "dp"
+    assert np.load(tmp_path / "path.npy").shape == (3, 40, 2)
+
+
+def test_export_options_are_checked_before_solving(curve_files, tmp_path, capsys):
+    a, b = curve_files
+    out = tmp_path / "r.json"
+    for extra in (["--format", "xyz"], ["--fps", "-1"], ["--size", "0x0"], ["--n-frames", "1"]):
+        rc = main(["match", str(a), str(b), "--json", str(out), "--frames",
+                   str(tmp_path / "f"), *extra])
+        assert rc == 2
+    assert not out.exists()  # nothing written for a rejected export
+    assert "energy" not in capsys.readouterr().out
+
+
+def test_a_folder_as_output_file_is_a_user_mistake(curve_files, tmp_path, capsys):
+    a, b = curve_files
+    folder = tmp_path / "dir.json"
+    folder.mkdir()
+    assert main(["match", str(a), str(b), "--json", str(folder)]) == 2
+    assert "folder" in capsys.readouterr().err

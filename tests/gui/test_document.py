@@ -246,3 +246,18 @@ def test_polyline_clicks_close_on_first_point():
         disp.release(MouseEvent("release", p))
     assert doc.target is not None and doc.target.closed and len(doc.target) == 80
     assert doc.target.length() == pytest.approx(4.0, rel=1e-3)
+
+
+def test_closing_and_opening_gives_the_curve_back_and_landmarks_stay_put():
+    doc = Document()
+    x = np.linspace(0, 1, 60)
+    wave = Curve(np.stack([x, np.sin(3 * np.pi * x)], axis=1))
+    doc.apply({"source": wave, "target": line(), "landmarks": (LandmarkPair(0.5, 0.4),)})
+    before = doc.source.sample([0.5])[0]
+    doc.apply(edits.set_closed(doc, "source", True).changes)
+    assert doc.source.closed
+    np.testing.assert_allclose(doc.source.sample([doc.landmarks[0].s0])[0], before, atol=1e-12)
+    doc.apply(edits.set_closed(doc, "source", False).changes)
+    assert not doc.source.closed
+    np.testing.assert_allclose(doc.source.points, wave.points)
+    assert doc.landmarks[0].s0 == pytest.approx(0.5)

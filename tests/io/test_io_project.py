@@ -177,3 +177,25 @@ def test_recovery_paths(tmp_path, monkeypatch, project):
     assert recovery_available(proj) == recovery_path(proj)
     assert load_project(recovery_available(proj)).name == "unsaved work"
     assert recovery_available(None) is None
+
+
+def test_current_layout_without_version_loads_its_curves(tmp_path):
+    import json
+
+    from morph_app.io import load_project
+
+    doc = {"source": {"points": [[0, 0], [1, 0], [1, 1]], "closed": False},
+           "target": {"points": [[0, 0], [0, 1], [1, 1]], "closed": False},
+           "landmarks": [[0.5, 0.5]]}
+    p = tmp_path / "nov.morph.json"
+    p.write_text(json.dumps(doc))
+    project = load_project(p)
+    assert project.source is not None and len(project.source) == 3
+    assert project.landmarks == [(0.5, 0.5)]
+
+
+def test_nan_curve_parameters_are_refused():
+    import morph_app as ma
+
+    with pytest.raises(ma.InputError, match="parameters"):
+        ma.Curve([[0, 0], [1, 0], [2, 0]], params=[0, float("nan"), 1])

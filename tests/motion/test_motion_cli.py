@@ -63,3 +63,17 @@ def test_bad_bvh_exits_2_with_line(tmp_path, capsys):
     assert main(["motion", A, str(bad)]) == 2
     err = capsys.readouterr().err
     assert "bad.bvh, line" in err and "truncated" in err
+
+
+def test_out_never_replaces_a_file_unasked(tmp_path, capsys):
+    import shutil
+
+    from morph_app.cli import main
+    from morph_app.motion.make_clips import _resources
+
+    a = tmp_path / "a.bvh"
+    shutil.copy(_resources() / "walk_a.bvh", a)
+    before = a.read_bytes()
+    rc = main(["motion", str(a), str(_resources() / "walk_b_delayed.bvh"), "--out", str(a)])
+    assert rc == 2 and a.read_bytes() == before
+    assert "exists" in capsys.readouterr().err
