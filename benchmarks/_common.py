@@ -9,17 +9,9 @@ import warnings
 
 import numpy as np
 
+from morph_app.core.synthetic import random_smooth_curve
 
-def smooth_curve(rng, n, d=2, modes=4, closed=False):
-    t = np.linspace(0.0, 1.0, n, endpoint=not closed)
-    pts = np.zeros((n, d))
-    for k in range(1, modes + 1):
-        a = rng.normal(size=d) / k**1.5
-        b = rng.normal(size=d) / k**1.5
-        pts += np.outer(np.cos(2 * np.pi * k * t), a) + np.outer(np.sin(2 * np.pi * k * t), b)
-    if not closed:
-        pts += np.outer(t, rng.normal(size=d) * 2.0)
-    return pts
+smooth_curve = random_smooth_curve  # the library's generator, shared with the tests
 
 
 def median_time(fn, repeats=5):

@@ -26,6 +26,7 @@ import morph_app as ma
 from morph_app.core.curve import Curve
 from morph_app.core.energy import evaluate_energy
 from morph_app.core.sampling import matching_grid, sample_for_matching
+from morph_app.core.synthetic import random_smooth_function
 from morph_app.core.warp import Warp
 
 try:
@@ -34,17 +35,7 @@ except ImportError:  # pragma: no cover - the benchmark needs it, the package do
     cf = None
 
 
-def fourier_curve(rng, d=2, modes=4):
-    k = np.arange(1, modes + 1)
-    a = rng.normal(size=(modes, d)) / k[:, None] ** 1.5
-    b = rng.normal(size=(modes, d)) / k[:, None] ** 1.5
-    drift = rng.normal(size=d) * 2.0
-
-    def curve(t):
-        t = np.asarray(t, dtype=float)[:, None]
-        return np.cos(2 * np.pi * k * t) @ a + np.sin(2 * np.pi * k * t) @ b + t * drift
-
-    return curve
+fourier_curve = random_smooth_function  # shared with the library's tests
 
 
 def problem(rng, n, family):

@@ -17,6 +17,7 @@ from morph_app.core.gradient import (
 from morph_app.core.landmarks import LandmarkKind, LandmarkTerm
 from morph_app.core.match import match
 from morph_app.core.sampling import matching_grid, sample_for_matching
+from morph_app.core.synthetic import random_smooth_function
 from morph_app.core.warp import Warp
 
 FD_STEP = 1e-6
@@ -24,19 +25,7 @@ FD_TOL = 2e-6   # central differences of a piecewise-smooth function: O(step²) 
 
 
 # -- helpers ---------------------------------------------------------------------------------
-def fourier_curve(rng, d=2, modes=4, closed=False):
-    """A smooth random curve as a function of its parameter (evaluable anywhere)."""
-    k = np.arange(1, modes + 1)
-    a = rng.normal(size=(modes, d)) / k[:, None] ** 1.5
-    b = rng.normal(size=(modes, d)) / k[:, None] ** 1.5
-    drift = rng.normal(size=d) * 2.0
-
-    def curve(t):
-        t = np.asarray(t, dtype=float)[:, None]
-        pts = np.cos(2 * np.pi * k * t) @ a + np.sin(2 * np.pi * k * t) @ b
-        return pts if closed else pts + t * drift
-
-    return curve
+fourier_curve = random_smooth_function  # shared with the library's tests
 
 
 def similar_pair(rng, n=300, amp=0.25, eps=0.2):
