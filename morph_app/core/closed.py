@@ -59,6 +59,8 @@ CLIMB_MARGIN = 1.25
 MAX_ROUNDS = 6
 #: half-width (target samples) of the DP band around a nearby solution on fine grids
 BAND_SAMPLES = 12
+#: grids at least this fine use the band (coarser ones are cheap in full)
+BAND_MIN_SAMPLES = 64
 #: relative gain below which rotation and warp count as settled
 _SETTLED = 1e-6
 
@@ -207,7 +209,7 @@ class _Level:
         self.problem.check_cancel()
         self.solves += 1
         band = 0
-        if guide is not None and self.n > COARSE_SAMPLES and not self.hard:
+        if guide is not None and self.n >= BAND_MIN_SAMPLES and not self.hard:
             # a nearby solution (coarser grid or neighbouring seed): search a band around
             # it, re-expressed relative to this seed (solve_dp widens to the full grid
             # where the band binds)
