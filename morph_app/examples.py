@@ -18,10 +18,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .core.errors import InputError
+from .resources import resource_dir
 
 __all__ = ["Example", "EXAMPLES_DIR", "list_examples", "load_example", "example_path"]
 
-EXAMPLES_DIR = Path(__file__).resolve().parent.parent / "resources" / "examples"
+EXAMPLES_DIR = resource_dir("examples")
 _SUFFIX = ".morph.json"
 
 

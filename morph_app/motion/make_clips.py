@@ -32,7 +32,9 @@ FIG6 = ("obstacle_low", "obstacle_high")
 
 
 def _resources() -> Path:
-    return Path(__file__).resolve().parents[2] / "resources" / "motion"
+    from ..resources import resource_dir
+
+    return resource_dir("motion")
 
 
 def clip_path(name: str) -> Path:
