@@ -506,11 +506,16 @@ def _gradient(problem, fine: _Level, tgt: SampledCurve, warp: Warp, rot: np.ndar
 
 
 def _normalize_seed(warp: Warp) -> Warp:
-    """The same circle map with φ(0) in [0, 1)."""
-    base = np.floor(warp.values[0])
-    if base == 0.0:
+    """The same circle map with φ(0) in [0, 1) (a seed a rounding error below an integer
+    is that integer, so a start at the seam reads 0, not 1)."""
+    v0 = warp.values[0]
+    base = np.floor(v0 + 1e-12)
+    values = warp.values - base
+    if abs(values[0]) < 1e-12:
+        values = values - values[0]
+    if base == 0.0 and values[0] == v0:
         return warp
-    return Warp(warp.t, warp.values - base, closed=True)
+    return Warp(warp.t, values, closed=True)
 
 
 # -- driver ----------------------------------------------------------------------------------

@@ -13,7 +13,10 @@ __all__ = ["ConvergencePlot"]
 
 
 class ConvergencePlot(QWidget):
-    """Energy against step for the running solve (log scale); cleared at every new solve."""
+    """Energy against step for the running solve; cleared at every new solve.
+
+    A linear axis: refinements often change E(φ) by well under a decade, where a log axis
+    has no labels at all."""
 
     def __init__(self, parent=None):
         super().__init__(parent)
@@ -22,7 +25,7 @@ class ConvergencePlot(QWidget):
         item.setTitle("Convergence")
         item.setLabel("bottom", "gradient step")
         item.setLabel("left", "energy E(φ)")
-        item.setLogMode(y=True)
+
         self.curve = item.plot([], [], pen=pen(palette.TARGET_COLOR, 2), symbol="o",
                                symbolSize=4)
         self.plot.setToolTip("The functional E(φ) at each gradient-descent step of the "
@@ -30,17 +33,27 @@ class ConvergencePlot(QWidget):
         self.hint = pg.TextItem("gradient descent reports its steps here\n(a DP solve has none)",
                                 color=(110, 110, 110), anchor=(0.5, 0.5))
         item.addItem(self.hint)
-        self.hint.setPos(0.5, 0.5)
         self.steps: list[int] = []
         self.energies: list[float] = []
         lay = QVBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.addWidget(self.plot)
+        self.clear()
 
     def clear(self, _rid=None) -> None:
         self.steps, self.energies = [], []
         self.curve.setData([], [])
+        # an empty plot keeps a fixed, readable frame (steps 0-10, energies 0-1)
+        item = self.plot.getPlotItem()
+        item.disableAutoRange()
+        item.setRange(xRange=(0, 10), yRange=(0, 1), padding=0)
+        self.hint.setPos(5, 0.5)
         self.hint.setVisible(True)
+
+    def _show(self) -> None:
+        self.hint.setVisible(False)
+        self.plot.getPlotItem().enableAutoRange()
+        self.curve.setData(np.array(self.steps, dtype=float), np.array(self.energies))
 
     def add_points(self, _rid: int, batch) -> None:
         """Append ``(step, energy)`` pairs reported by the worker."""
@@ -52,8 +65,7 @@ class ConvergencePlot(QWidget):
             self.steps.append(int(step))
             self.energies.append(float(energy))
         if len(self.steps) > 1:  # one point alone says nothing (and scales the axes oddly)
-            self.hint.setVisible(False)
-            self.curve.setData(np.array(self.steps, dtype=float), np.array(self.energies))
+            self._show()
 
     def set_history(self, history) -> None:
         """The full trace of a finished solve (``result.history``: energies per step)."""
@@ -68,5 +80,4 @@ class ConvergencePlot(QWidget):
         if len(e) > 1:  # a DP solve has a single energy: nothing to plot
             self.steps = list(range(1, len(e) + 1))
             self.energies = e
-            self.hint.setVisible(False)
-            self.curve.setData(np.array(self.steps, dtype=float), np.array(e))
+            self._show()

@@ -6,6 +6,7 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtWidgets import QVBoxLayout, QWidget
 
+from ..core.warp import Warp
 from . import palette
 from .document import Document
 from .style import make_plot, pen
@@ -68,6 +69,10 @@ class WarpPlot(QWidget):
             self.identity.setData([0, 1], [0, 1])
         else:
             warp = out.result.warp
+            if closed and warp.values[0] > 0.5:
+                # a seed just below the seam (φ(0) = 0.99…) is drawn one turn down, near
+                # the identity, instead of as a line from 1 to 2
+                warp = Warp(warp.t, warp.values - 1.0, closed=True)
             self.curve.setData(np.asarray(warp.t), np.asarray(warp.values))
             v0 = float(warp.values[0]) if closed else 0.0
             self.identity.setData([0, 1], [v0, v0 + 1])
