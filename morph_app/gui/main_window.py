@@ -118,6 +118,8 @@ class MainWindow(QMainWindow):
                              Qt.Orientation.Horizontal)
         self.resizeDocks([self.docks["Landmarks"], self.docks["Warp"],
                           self.docks["Convergence"]], [330, 420, 330], Qt.Orientation.Horizontal)
+        self._docks_shown: dict[str, bool] = {}
+        self.tabs.currentChanged.connect(self._on_tab_changed)
         self.resizeDocks([self.docks["Warp"]], [190], Qt.Orientation.Vertical)
         self.resizeDocks([self.docks["Solver"]], [290], Qt.Orientation.Horizontal)
 
@@ -167,6 +169,17 @@ class MainWindow(QMainWindow):
         self.status("Draw a source curve (D), a target (select Target, D), add landmarks (L)")
 
     # -- pieces ---------------------------------------------------------------------------
+    def _on_tab_changed(self, index: int) -> None:
+        """The curve docks belong to the Curves mode: hide them in Motion mode, then restore."""
+        motion = self.motion_panel is not None and self.tabs.widget(index) is self.motion_panel
+        if motion:
+            self._docks_shown = {n: d.isVisible() for n, d in self.docks.items()}
+            for d in self.docks.values():
+                d.hide()
+        else:
+            for n, d in self.docks.items():
+                d.setVisible(self._docks_shown.get(n, True))
+
     def _make_motion_panel(self):
         try:
             from .motion_panel import MotionPanel  # the motion engineer's panel, if present

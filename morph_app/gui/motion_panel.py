@@ -85,7 +85,7 @@ class _ClipView:
         self.view = pg.PlotWidget(title=f"clip {name}")
         self.view.setAspectLocked(True)
         self.view.hideButtons()
-        self.bones = self.view.plot([], [], pen=pg.mkPen((225, 225, 225), width=3), connect="pairs")
+        self.bones = self.view.plot([], [], pen=pg.mkPen((55, 55, 65), width=3), connect="pairs")
         self.timeline = pg.PlotWidget()
         self.timeline.setMaximumHeight(110)
         self.timeline.setLabel("bottom", "time (s)")
@@ -204,7 +204,7 @@ class MotionPanel(QWidget):
         self.blend_view = pg.PlotWidget(title="blend")
         self.blend_view.setAspectLocked(True)
         self.blend_view.hideButtons()
-        self.blend_bones = self.blend_view.plot([], [], pen=pg.mkPen((225, 225, 225), width=3),
+        self.blend_bones = self.blend_view.plot([], [], pen=pg.mkPen((55, 55, 65), width=3),
                                                 connect="pairs")
         self.foot_plot = pg.PlotWidget(title="foot trajectories of the blend")
         self.foot_plot.setLabel("bottom", "forward")

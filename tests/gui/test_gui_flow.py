@@ -245,3 +245,13 @@ def test_unsaved_changes_are_asked_about_on_close(window, qtbot, curves):
     window.close()
     assert asked and window.isVisible()  # cancelled: still open
     window.ask_unsaved = lambda: "discard"
+
+
+def test_motion_mode_hides_the_curve_docks_and_curves_mode_restores_them(window):
+    if window.motion_panel is None:
+        pytest.skip("no motion panel")
+    assert window.docks["Solver"].isVisible()
+    window.tabs.setCurrentWidget(window.motion_panel)
+    assert not any(d.isVisible() for d in window.docks.values())
+    window.tabs.setCurrentIndex(0)
+    assert all(d.isVisible() for d in window.docks.values())
