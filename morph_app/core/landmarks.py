@@ -10,7 +10,7 @@ import numpy as np
 from .errors import InputError
 
 __all__ = ["LandmarkKind", "LandmarkTerm", "as_landmark_array", "circle_residual",
-           "crossing_pairs"]
+           "crossing_pairs", "crossing_indices"]
 
 
 class LandmarkKind(StrEnum):
@@ -116,3 +116,34 @@ def crossing_pairs(pairs: np.ndarray, closed: bool = False) -> list[tuple[int, i
             if rel[b] <= rel[a] and pair not in out and rel[a] > 0 and rel[b] > 0:
                 out.append(pair)
     return out
+
+
+def crossing_indices(pairs, closed: bool = False) -> set[int]:
+    """Indices of the landmark pairs to flag as out of order (the app's landmark list).
+
+    Open curves: pairs ``i, j`` cross when ``(s0_i - s0_j) (s1_i - s1_j) < 0`` (no
+    nondecreasing φ honours both). Closed curves: orders are cyclic, so each pair is tried
+    as the cut point and the cut with the fewest crossing pairs is reported.
+    """
+    pairs = [(float(a), float(b)) for a, b in pairs]
+    n = len(pairs)
+    if n < 2:
+        return set()
+
+    def open_crossings(pp):
+        bad = set()
+        for i in range(n):
+            for j in range(i + 1, n):
+                if (pp[i][0] - pp[j][0]) * (pp[i][1] - pp[j][1]) < 0:
+                    bad.update((i, j))
+        return bad
+
+    if not closed:
+        return open_crossings(pairs)
+    best = None
+    for a0, a1 in pairs:
+        shifted = [((s0 - a0) % 1.0, (s1 - a1) % 1.0) for s0, s1 in pairs]
+        bad = open_crossings(shifted)
+        if best is None or len(bad) < len(best):
+            best = bad
+    return best

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..core.curve import Curve
 from ..core.errors import InputError
+from ..core.landmarks import crossing_indices as crossing_pairs
 
 __all__ = [
     "Emitter",
@@ -385,37 +386,6 @@ def _validate(name: str, value) -> None:
                     raise InputError(f"landmark parameter {s} is outside [0, 1]")
     elif name == "settings" and not isinstance(value, SolverSettings):
         raise TypeError("settings must be SolverSettings")
-
-
-def crossing_pairs(pairs, closed: bool) -> set[int]:
-    """Indices of landmark pairs ``(s0, s1)`` that are out of order with another pair.
-
-    Open curves: pairs ``i, j`` cross when ``(s0_i - s0_j) (s1_i - s1_j) < 0`` (no
-    nondecreasing φ honours both). Closed curves: orders are cyclic, so each pair is tried
-    as the cut point and the cut with the fewest crossing pairs is reported.
-    """
-    pairs = [(float(a), float(b)) for a, b in pairs]
-    n = len(pairs)
-    if n < 2:
-        return set()
-
-    def open_crossings(pp):
-        bad = set()
-        for i in range(n):
-            for j in range(i + 1, n):
-                if (pp[i][0] - pp[j][0]) * (pp[i][1] - pp[j][1]) < 0:
-                    bad.update((i, j))
-        return bad
-
-    if not closed:
-        return open_crossings(pairs)
-    best = None
-    for a0, a1 in pairs:
-        shifted = [((s0 - a0) % 1.0, (s1 - a1) % 1.0) for s0, s1 in pairs]
-        bad = open_crossings(shifted)
-        if best is None or len(bad) < len(best):
-            best = bad
-    return best
 
 
 def stroke_to_curve(points, closed: bool, n: int, smoothing: float = 0.01) -> Curve:
