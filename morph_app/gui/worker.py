@@ -33,6 +33,10 @@ from .document import SolveOutput, SolveRequest
 __all__ = ["SolveJob", "SolveController", "compute_output", "default_solve", "live_jobs"]
 
 _LIVE: weakref.WeakSet = weakref.WeakSet()
+# the last landmark-free comparison solve (curves are immutable: identity is a sound key;
+# the curves themselves are kept so an id is never reused for another curve meanwhile)
+_BASELINE: dict = {}
+_BASELINE_LOCK = threading.Lock()
 
 
 def live_jobs() -> list[SolveJob]:
@@ -75,9 +79,22 @@ def compute_output(request_id: int, request: SolveRequest, solve_fn: Callable = 
         base_kw = dict(kwargs, lam=0.0, landmark_mode="soft")
         if base_kw["method"] != "dp":
             base_kw["method"] = "dp"
-        base = solve_fn(request.source, request.target, landmarks=[], cancel=cancel, **base_kw)
-        out.baseline_result = base
-        out.baseline_frames = _frames_at(base, params, request.n_frames)
+        key = (id(request.source), id(request.target), solve_fn, request.n_frames,
+               tuple(sorted(base_kw.items())), params.tobytes())
+        with _BASELINE_LOCK:
+            cached = _BASELINE.get("key") == key and _BASELINE.get("curves") == (
+                request.source, request.target)
+            if cached:
+                out.baseline_result, out.baseline_frames = _BASELINE["value"]
+        if not cached:
+            # it does not depend on the landmarks: while one is dragged it is solved once
+            base = solve_fn(request.source, request.target, landmarks=[], cancel=cancel,
+                            **base_kw)
+            frames = _frames_at(base, params, request.n_frames)
+            out.baseline_result, out.baseline_frames = base, frames
+            with _BASELINE_LOCK:
+                _BASELINE.update(key=key, curves=(request.source, request.target),
+                                 value=(base, frames))
     return out
 
 

@@ -255,3 +255,27 @@ def test_motion_mode_hides_the_curve_docks_and_curves_mode_restores_them(window)
     assert not any(d.isVisible() for d in window.docks.values())
     window.tabs.setCurrentIndex(0)
     assert all(d.isVisible() for d in window.docks.values())
+
+
+def test_landmark_free_comparison_is_solved_once_while_landmarks_change():
+    import morph_app as ma
+    from morph_app.gui.document import Document, LandmarkPair
+    from morph_app.gui.worker import compute_output
+
+    calls = []
+
+    def counting(*args, **kwargs):
+        calls.append(kwargs.get("lam"))
+        return ma.match(*args, **kwargs)
+
+    x = np.linspace(0, 1, 60)
+    doc = Document()
+    doc.apply({"source": ma.Curve(np.c_[x, np.sin(3 * np.pi * x)]),
+               "target": ma.Curve(np.c_[x, np.sin(2 * np.pi * x)])})
+    doc.apply({"settings": doc.settings.__class__(**{**doc.settings.__dict__, "lam": 5.0,
+                                                      "n_samples": 60})})
+    for s1 in (0.4, 0.5, 0.6):
+        doc.apply({"landmarks": (LandmarkPair(0.5, s1),)})
+        out = compute_output(1, doc.solve_request(with_baseline=True), solve_fn=counting)
+        assert out.baseline_result.landmark_energy == 0.0
+    assert calls.count(0.0) == 1 and calls.count(5.0) == 3
