@@ -375,7 +375,9 @@ class CanvasWidget(QWidget):
         crossing = doc.crossing()
         spots, pairs = [], []
         n_labels = 0
-        for i, side, p in self.marker_positions():
+        markers = list(self.marker_positions())
+        where = {(i, side): np.asarray(p, dtype=float) for i, side, p in markers}
+        for i, side, p in markers:
             pair = doc.landmarks[i]
             matched = pair.matched or side == 0
             edge = (0.85, 0.05, 0.05, 1.0) if i in crossing else palette.LANDMARK_EDGE
@@ -395,6 +397,10 @@ class CanvasWidget(QWidget):
             lbl = self._labels[n_labels]
             text = palette.label_for(i) + ("" if matched else "?") + ("!" if i in crossing else "")
             lbl.setText(text)
+            # the label sits on the side away from the partner marker, so partners close
+            # together (a landmark on nearly the same spot of both curves) stay readable
+            away = where[(i, side)] - where.get((i, 1 - side), where[(i, side)] - 1.0)
+            lbl.setAnchor((-0.3 if away[0] >= 0 else 1.3, 1.1 if away[1] >= 0 else -0.1))
             lbl.setPos(float(p[0]), float(p[1]))
             lbl.setVisible(True)
             n_labels += 1
