@@ -154,6 +154,17 @@ def _as_curve(c, name) -> Curve:
         raise InputError(f"{name}: {exc}") from None
 
 
+def _nonnegative_option(name: str, value) -> float:
+    """A finite number >= 0 (λ, a tolerance); anything else said in words."""
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a number, got {value!r}") from None
+    if not np.isfinite(value) or value < 0:
+        raise InputError(f"{name} must be a finite number >= 0, got {value}")
+    return value
+
+
 def _int_option(name: str, value, lo: int, hi: int) -> int:
     """An integer keyword in [lo, hi]; anything else is the user's mistake, said in words."""
     if isinstance(value, bool) or not isinstance(value, int | np.integer | float | np.floating):
@@ -175,21 +186,11 @@ def _problem(source, target, landmarks, lam, method, landmark_mode, n_samples, n
         raise InputError(f"the source is {source.dim}-D and the target {target.dim}-D")
     if source.closed != target.closed:
         raise InputError("one curve is closed and the other open; match like with like")
-    try:
-        lam = float(lam)
-    except (TypeError, ValueError):
-        raise InputError(f"lam must be a number, got {lam!r}") from None
-    if not np.isfinite(lam) or lam < 0:
-        raise InputError(f"lam must be a finite number >= 0, got {lam}")
+    lam = _nonnegative_option("lam", lam)
     n_samples = _int_option("n_samples", n_samples, 4, 20000)
     neighborhood = _int_option("neighborhood", neighborhood, 1, 30)
     max_iter = _int_option("max_iter", max_iter, 0, 10**7)
-    try:
-        tol = float(tol)
-    except (TypeError, ValueError):
-        raise InputError(f"tol must be a number, got {tol!r}") from None
-    if not np.isfinite(tol) or tol < 0:
-        raise InputError(f"tol must be a finite number >= 0, got {tol}")
+    tol = _nonnegative_option("tol", tol)
     for name, flag in (("rotation", rotation), ("allow_reversal", allow_reversal),
                        ("symmetric", symmetric)):
         if flag is not None and not isinstance(flag, bool | np.bool_):

@@ -62,7 +62,7 @@ def load_curve(path, *, svg_element=None, svg_samples: int = 200,
             f"{path}: unknown curve file type {suffix or '(none)'!r}; "
             f"use one of {', '.join(CURVE_SUFFIXES)}"
         )
-    data = _read_bytes(path)
+    data = read_input_bytes(path)
     try:
         if suffix == ".svg":
             curve = _svg.curve_from_svg(data, element=svg_element, samples=svg_samples)
@@ -145,13 +145,15 @@ def curve_from_dict(doc) -> Curve:
 
 
 # -- helpers --------------------------------------------------------------------------
-def _read_bytes(path: Path) -> bytes:
+def read_input_bytes(path, what: str = "file") -> bytes:
+    """The bytes of a user's input file; every failure an :class:`InputError` naming it."""
+    path = Path(path)
     try:
         data = path.read_bytes()
     except FileNotFoundError:
         raise InputError(f"{path}: file not found") from None
     except IsADirectoryError:
-        raise InputError(f"{path}: is a folder, not a file") from None
+        raise InputError(f"{path}: is a folder, not a {what}") from None
     except OSError as exc:
         raise InputError(f"{path}: cannot read ({exc.strerror or exc})") from None
     if not data.strip():

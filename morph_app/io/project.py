@@ -25,7 +25,7 @@ from pathlib import Path
 from ..core.curve import Curve
 from ..core.errors import InputError
 from .atomic import atomic_write_text
-from .curve_files import curve_from_dict, curve_to_dict, parse_json_bytes
+from .curve_files import curve_from_dict, curve_to_dict, parse_json_bytes, read_input_bytes
 
 __all__ = ["FORMAT_VERSION", "Project", "load_project", "save_project", "recovery_path",
            "recovery_available", "PROJECT_SUFFIX"]
@@ -90,14 +90,7 @@ def load_project(path) -> Project:
         landmarks or settings; the message names the file.
     """
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise InputError(f"{path}: file not found") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a folder, not a project file") from None
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    data = read_input_bytes(path, "project file")
     try:
         doc = parse_json_bytes(data)
         if not isinstance(doc, dict):
