@@ -75,8 +75,9 @@ def _gram(q, h, out):
 
 
 @njit(cache=True, nogil=True)
-def _add_normal(q, coef, step, out):
-    """``out = q + step · Σ_i coef_i U_i(q)`` with ``Σ_i c_i U_i = |q| c + (q·c) q / |q|``."""
+def _add_normal(q, coef, step, base, out):
+    """``out = base + step · Σ_i coef_i U_i(q)`` with ``Σ_i c_i U_i = |q| c + (q·c) q / |q|``
+    (Theorem 2's normal basis at ``q``)."""
     d = q.shape[1]
     for k in range(q.shape[0]):
         r2 = 0.0
@@ -87,7 +88,7 @@ def _add_normal(q, coef, step, out):
         r = np.sqrt(r2)
         inv = 1.0 / r if r > _TINY else 0.0
         for c in range(d):
-            out[k, c] = q[k, c] + step * (r * coef[c] + qc * q[k, c] * inv)
+            out[k, c] = base[k, c] + step * (r * coef[c] + qc * q[k, c] * inv)
 
 
 @njit(cache=True, nogil=True)
@@ -111,7 +112,7 @@ def _project_one(q, h, tol, max_iter, out):
         step = 1.0
         accepted = False
         for _ in range(30):
-            _add_normal(out, coef, step, trial)
+            _add_normal(out, coef, step, out, trial)
             _closure(trial, h, g_try)
             r_try = np.sqrt(np.sum(g_try * g_try))
             if r_try < res:
@@ -157,17 +158,7 @@ def _tangent_batch(qs, vs, h, out):
             for c in range(d):
                 b[c] += h[k] * (r * v[k, c] + q[k, c] * qv * inv)
         coef = np.linalg.solve(J, b)
-        out[j, :, :] = v
-        for k in range(n):
-            r2 = 0.0
-            qc = 0.0
-            for c in range(d):
-                r2 += q[k, c] * q[k, c]
-                qc += q[k, c] * coef[c]
-            r = np.sqrt(r2)
-            inv = 1.0 / r if r > _TINY else 0.0
-            for c in range(d):
-                out[j, k, c] -= r * coef[c] + qc * q[k, c] * inv
+        _add_normal(q, coef, -1.0, v, out[j])
 
 
 # -- projection ------------------------------------------------------------------------------
