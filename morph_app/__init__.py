@@ -4,12 +4,21 @@ After Bauer, Eslitzbichler and Grasmair, *Landmark-Guided Elastic Shape Analysis
 Character Motions*. ``import morph_app as ma``; DESIGN §4 is the contract.
 """
 
-from .core import Cancelled, Curve, InputError, MatchResult, Warp, match
+from .core import (
+    Cancelled,
+    Curve,
+    InputError,
+    InternalError,
+    MatchResult,
+    SolveOptions,
+    Warp,
+    match,
+)
 
 __version__ = "0.1.0"
 
-__all__ = ["Curve", "Warp", "InputError", "Cancelled", "match", "MatchResult", "io",
-           "__version__"]
+__all__ = ["Curve", "Warp", "InputError", "InternalError", "Cancelled", "match", "MatchResult",
+           "SolveOptions", "io", "__version__"]
 
 
 def __getattr__(name):

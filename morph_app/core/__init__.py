@@ -2,10 +2,12 @@
 
 from .curve import Curve
 from .energy import EnergyParts, evaluate_energy
-from .errors import Cancelled, InputError
-from .match import LandmarkMode, MatchResult, Method, match
+from .errors import Cancelled, InputError, InternalError
+from .match import MatchResult, match
+from .options import LandmarkKind, LandmarkMode, Method, SolveOptions
 from .srv import srv_inverse, srv_transform
 from .warp import Warp
 
-__all__ = ["Curve", "Warp", "InputError", "Cancelled", "match", "MatchResult", "Method",
-           "LandmarkMode", "EnergyParts", "evaluate_energy", "srv_transform", "srv_inverse"]
+__all__ = ["Curve", "Warp", "InputError", "InternalError", "Cancelled", "match", "MatchResult",
+           "Method", "LandmarkMode", "LandmarkKind", "SolveOptions", "EnergyParts",
+           "evaluate_energy", "srv_transform", "srv_inverse"]

@@ -11,3 +11,11 @@ class InputError(ValueError):
 
 class Cancelled(Exception):
     """A solve was stopped through its ``cancel`` event before it finished."""
+
+
+class InternalError(RuntimeError):
+    """A condition only a bug can reach (not the user's mistake).
+
+    The CLI reports it in one line with exit code 1 (the traceback with ``--debug`` or
+    ``MORPH_APP_DEBUG=1``); the app shows it as an internal error.
+    """

@@ -3,21 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import StrEnum
 
 import numpy as np
 
 from .errors import InputError
+from .options import LandmarkKind  # defined once, with the other choices
 
 __all__ = ["LandmarkKind", "LandmarkTerm", "as_landmark_array", "circle_residual",
            "crossing_pairs", "crossing_indices"]
-
-
-class LandmarkKind(StrEnum):
-    """How a landmark pair's mismatch is measured."""
-
-    PARAMETER = "parameter"  # λ dist(φ(s0), s1)² in the target's reference parameter
-    POINT = "point"          # λ |c1(φ(s0)) − c1(s1)|² on the unit-length target (Remark 17)
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -14,31 +13,13 @@ from .dp import solve_dp
 from .energy import EnergyParts, evaluate_energy
 from .errors import Cancelled, InputError
 from .geodesic import OpenGeodesic
-from .landmarks import LandmarkKind, LandmarkTerm, as_landmark_array, crossing_pairs
+from .landmarks import LandmarkTerm, as_landmark_array, crossing_pairs
+from .options import MAX_LANDMARKS, LandmarkKind, LandmarkMode, Method, SolveOptions
 from .rotation import optimal_rotation
 from .sampling import SampledCurve, matching_grid, sample_for_matching
 from .warp import Warp
 
 __all__ = ["match", "MatchResult", "Method", "LandmarkMode", "MatchProblem"]
-
-
-class Method(StrEnum):
-    DP = "dp"
-    GRADIENT = "gradient"
-    DP_GRADIENT = "dp+gradient"
-
-
-class LandmarkMode(StrEnum):
-    SOFT = "soft"
-    HARD = "hard"
-
-
-def _enum(kind, value, what):
-    try:
-        return kind(value)
-    except ValueError:
-        allowed = ", ".join(repr(m.value) for m in kind)
-        raise InputError(f"unknown {what} {value!r}; choose one of {allowed}") from None
 
 
 @dataclass(frozen=True)
@@ -61,6 +42,7 @@ class MatchProblem:
     tol: float
     callback: Any = None
     cancel: Any = None
+    exact: bool = False
 
     @property
     def closed(self) -> bool:
@@ -154,31 +136,7 @@ def _as_curve(c, name) -> Curve:
         raise InputError(f"{name}: {exc}") from None
 
 
-def _nonnegative_option(name: str, value) -> float:
-    """A finite number >= 0 (λ, a tolerance); anything else said in words."""
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a number, got {value!r}") from None
-    if not np.isfinite(value) or value < 0:
-        raise InputError(f"{name} must be a finite number >= 0, got {value}")
-    return value
-
-
-def _int_option(name: str, value, lo: int, hi: int) -> int:
-    """An integer keyword in [lo, hi]; anything else is the user's mistake, said in words."""
-    if isinstance(value, bool) or not isinstance(value, int | np.integer | float | np.floating):
-        raise InputError(f"{name} must be a whole number, got {value!r}")
-    if not np.isfinite(value) or value != int(value):
-        raise InputError(f"{name} must be a whole number, got {value!r}")
-    value = int(value)
-    if not lo <= value <= hi:
-        raise InputError(f"{name} must be between {lo} and {hi}, got {value}")
-    return value
-
-
-def _problem(source, target, landmarks, lam, method, landmark_mode, n_samples, neighborhood,
-             rotation, allow_reversal, landmark_kind, symmetric, max_iter, tol, callback,
+def _problem(source, target, landmarks, options: SolveOptions, callback,
              cancel) -> MatchProblem:
     source = _as_curve(source, "source")
     target = _as_curve(target, "target")
@@ -186,41 +144,36 @@ def _problem(source, target, landmarks, lam, method, landmark_mode, n_samples, n
         raise InputError(f"the source is {source.dim}-D and the target {target.dim}-D")
     if source.closed != target.closed:
         raise InputError("one curve is closed and the other open; match like with like")
-    lam = _nonnegative_option("lam", lam)
-    n_samples = _int_option("n_samples", n_samples, 4, 20000)
-    neighborhood = _int_option("neighborhood", neighborhood, 1, 30)
-    max_iter = _int_option("max_iter", max_iter, 0, 10**7)
-    tol = _nonnegative_option("tol", tol)
-    for name, flag in (("rotation", rotation), ("allow_reversal", allow_reversal),
-                       ("symmetric", symmetric)):
-        if flag is not None and not isinstance(flag, bool | np.bool_):
-            raise InputError(f"{name} must be True or False, got {flag!r}")
     if cancel is not None and not hasattr(cancel, "is_set"):
         raise InputError("cancel must have an is_set() method (e.g. threading.Event)")
     if callback is not None and not callable(callback):
         raise InputError("callback must be callable as f(step, energy)")
     pairs = as_landmark_array(landmarks)
-    mode = _enum(LandmarkMode, landmark_mode, "landmark_mode")
+    if len(pairs) > MAX_LANDMARKS:
+        raise InputError(f"at most {MAX_LANDMARKS} landmark pairs, got {len(pairs)}")
+    mode = options.landmark_mode
     if mode is LandmarkMode.HARD and len(pairs):
         crossed = crossing_pairs(pairs, closed=source.closed)
         if crossed:
             names = ", ".join(f"{i + 1} and {j + 1}" for i, j in crossed)
             raise InputError(f"hard landmarks cannot cross: pairs {names} are out of order")
+    rotation = options.rotation
     return MatchProblem(
-        source=source, target=target, pairs=pairs, lam=lam,
-        method=_enum(Method, method, "method"), landmark_mode=mode,
-        landmark_kind=_enum(LandmarkKind, landmark_kind, "landmark_kind"),
-        symmetric=bool(symmetric), n_samples=n_samples, neighborhood=neighborhood,
+        source=source, target=target, pairs=pairs, lam=options.lam,
+        method=options.method, landmark_mode=mode, landmark_kind=options.landmark_kind,
+        symmetric=options.symmetric, n_samples=options.n_samples,
+        neighborhood=options.neighborhood,
         rotation=bool(source.closed if rotation is None else rotation),
-        allow_reversal=bool(allow_reversal), max_iter=max_iter, tol=tol,
-        callback=callback, cancel=cancel)
+        allow_reversal=options.allow_reversal, max_iter=options.max_iter, tol=options.tol,
+        callback=callback, cancel=cancel, exact=options.exact)
 
 
 def match(source, target, landmarks=None, lam: float = 0.0, method: str = "dp",
           landmark_mode: str = "soft", *, n_samples: int = 200, neighborhood: int = 7,
           rotation: bool | None = None, allow_reversal: bool = False,
           landmark_kind: str = "parameter", symmetric: bool = False, max_iter: int = 200,
-          tol: float = 1e-6, callback=None, cancel=None) -> MatchResult:
+          tol: float = 1e-6, exact: bool = False, callback=None, cancel=None,
+          options: SolveOptions | None = None) -> MatchResult:
     """Elastically match ``target`` to ``source`` with landmark guidance.
 
     Minimises ``E(φ) = ∫ |q0 − √φ' O (q1 ∘ φ)|² + λ Σ dist(φ(s0), s1)²`` over warps φ
@@ -252,10 +205,15 @@ def match(source, target, landmarks=None, lam: float = 0.0, method: str = "dp",
         Add the symmetric feature term of §2.4.
     max_iter, tol : int, float
         Gradient descent: iteration limit and relative-decrease stopping tolerance.
+    exact : bool
+        Force the full DP grid (no coarse-to-fine band).
     callback : callable, optional
         ``callback(step, energy)`` after each accepted step (DP: once, at the end).
     cancel : object with ``is_set()``, optional
         Once set, the solve raises :class:`Cancelled` within one iteration.
+    options : SolveOptions, optional
+        All the settings above at once; when given, the keyword settings are ignored.
+        Bounds and messages of every setting are those of :class:`SolveOptions`.
 
     Returns
     -------
@@ -272,9 +230,15 @@ def match(source, target, landmarks=None, lam: float = 0.0, method: str = "dp",
     True
     """
     started = time.perf_counter()
-    problem = _problem(source, target, landmarks, lam, method, landmark_mode, n_samples,
-                       neighborhood, rotation, allow_reversal, landmark_kind, symmetric,
-                       max_iter, tol, callback, cancel)
+    if options is None:
+        options = SolveOptions(
+            method=method, lam=lam, landmark_mode=landmark_mode, landmark_kind=landmark_kind,
+            symmetric=symmetric, n_samples=n_samples, neighborhood=neighborhood,
+            rotation=rotation, allow_reversal=allow_reversal, max_iter=max_iter, tol=tol,
+            exact=exact)
+    elif not isinstance(options, SolveOptions):
+        raise InputError(f"options must be a SolveOptions, got {type(options).__name__}")
+    problem = _problem(source, target, landmarks, options, callback, cancel)
     problem.check_cancel()
     if problem.closed:
         from .closed import match_closed  # the closed-curve driver (seed, rotation, geodesic)
