@@ -3,9 +3,11 @@
 Each row is one landmark set from the bundled ``fig3-*`` examples: the geodesic (eq. 9) at
 five times, coloured by parametrization, with the landmarks carried along. The top row is
 purely elastic; in the others the landmark pairs decide which extrema merge.
-Run: ``python examples/fig3_open_curves.py`` (writes ``examples/figures/fig3.png``).
+Run: ``python examples/fig3_open_curves.py`` (writes ``examples/figures/fig3.png``;
+  a folder given as the first argument replaces `examples/figures`).
 """
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +33,9 @@ for name in NAMES:
                            size=(260, 200), overlay_source=False, overlay_target=False)
     rows.append(np.hstack(images))
 
-out = Path(__file__).resolve().parent / "figures" / "fig3.png"
-out.parent.mkdir(exist_ok=True)
+# an output folder may be given (the test suite runs every example into a temporary one)
+folder = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).resolve().parent / "figures"
+out = folder / "fig3.png"
+out.parent.mkdir(parents=True, exist_ok=True)
 Image.fromarray(np.vstack(rows)).save(out)
 print(f"wrote {out}")

@@ -3,9 +3,11 @@
 Closed curves: the seed (start point) and rotation are searched, the geodesic is computed by
 path straightening, and colours show the parametrization carried along. The wrong landmarks
 (the thumb sent between two fingers) make a finger grow out of the palm, as in the paper.
-Run: ``python examples/fig4_hands.py`` (writes ``examples/figures/fig4.png``).
+Run: ``python examples/fig4_hands.py`` (writes ``examples/figures/fig4.png``;
+  a folder given as the first argument replaces `examples/figures`).
 """
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -34,7 +36,9 @@ for name in NAMES:
                            line_width=2.5)
     rows.append(np.hstack(images))
 
-out = Path(__file__).resolve().parent / "figures" / "fig4.png"
-out.parent.mkdir(exist_ok=True)
+# an output folder may be given (the test suite runs every example into a temporary one)
+folder = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).resolve().parent / "figures"
+out = folder / "fig4.png"
+out.parent.mkdir(parents=True, exist_ok=True)
 Image.fromarray(np.vstack(rows)).save(out)
 print(f"wrote {out}")

@@ -4,8 +4,10 @@
 # a delay. We blend them halfway with linear Euler-angle interpolation, elastic matching
 # without and with reparametrization, and elastic matching with the feature times (the first
 # three times the left knee passes the right knee), then draw the feet's trajectories.
-# Run: ``python examples/motion_blend.py`` (writes ``examples/figures/fig5_motion.png``).
+# Run: ``python examples/motion_blend.py`` (writes ``examples/figures/fig5_motion.png``;
+#   a folder given as the first argument replaces `examples/figures`).
 
+import sys
 from pathlib import Path
 
 import matplotlib
@@ -37,7 +39,9 @@ for ax in axes[-1]:
 for ax in axes[:, 0]:
     ax.set_ylabel("ankle height (cm)")
 fig.tight_layout()
-out = Path(__file__).resolve().parent / "figures" / "fig5_motion.png"
-out.parent.mkdir(exist_ok=True)
+# an output folder may be given (the test suite runs every example into a temporary one)
+folder = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).resolve().parent / "figures"
+out = folder / "fig5_motion.png"
+out.parent.mkdir(parents=True, exist_ok=True)
 fig.savefig(out, dpi=100)
 print("saved", out.resolve())
