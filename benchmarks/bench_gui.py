@@ -51,7 +51,7 @@ def _window(**settings):
 def _wait_idle(win, timeout=60.0):
     app = _app()
     t0 = time.perf_counter()
-    while (win.controller.busy or win._solve_timer.isActive()) and \
+    while (not win.scheduler.idle) and \
             time.perf_counter() - t0 < timeout:
         app.processEvents()
         time.sleep(0.001)
@@ -63,7 +63,7 @@ def drag_rate(duration_s=3.0, moves_per_s=120.0, preview_samples="app", **settin
     ``preview_samples``: the grid used during the drag ("app": the app's default, None:
     the full grid throughout).
     """
-    from morph_app.gui.mouse import MouseEvent
+    from morph_app.model.mouse import MouseEvent
 
     app = _app()
     win, p = _window(**settings)

@@ -1,135 +1,17 @@
-"""Export of a geodesic: the one orchestration used by the CLI and the app.
+"""Moved to :mod:`morph_app.gui.export` (it draws frames with the gui's renderer).
 
-Everything is validated before anything is written (format, frames, fps, size, the
-destination); images are drawn by the gui's offscreen renderer and handed to the Qt-free
-encoders in :mod:`morph_app.io`. Qt is imported only for the image formats.
+A thin lazy shim so ``from morph_app.export import export_geodesic`` keeps working; new code
+imports :mod:`morph_app.gui.export`. Nothing below ``gui`` may import this module.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from pathlib import Path
-
-import numpy as np
-
-from .core.errors import InputError
-from .io.atomic import check_output_file
-from .io.encoders import save_path_data, write_gif, write_mp4, write_png_sequence
-from .io.frame_geometry import check_frames, check_params, check_size
-from .io.sequence import check_fps, existing_frames
-from .io.svg_frames import write_svg_frames
-
-__all__ = ["export_geodesic", "EXPORT_FORMATS", "FOLDER_FORMATS"]
-
-EXPORT_FORMATS = ("png", "gif", "mp4", "svg", "npy", "csv")
-FOLDER_FORMATS = ("png", "svg")
+_NAMES = ("export_geodesic", "check_export_options", "EXPORT_FORMATS", "FOLDER_FORMATS")
 
 
-def check_export_options(out, *, fmt: str, fps=25.0, size=(640, 480),
-                         overwrite: bool = False, hold_end_s: float = 0.0):
-    """Validate an export's format, options and destination before anything is computed.
+def __getattr__(name):
+    if name in _NAMES:
+        from .gui import export
 
-    Returns ``(fmt, out, fps, size)`` normalized; raises :class:`InputError` otherwise. The
-    CLI calls this before solving, so a typo in ``--format`` costs no solve.
-    """
-    fmt = str(fmt).lower().lstrip(".")
-    if fmt not in EXPORT_FORMATS:
-        raise InputError(f"unknown export format {fmt!r}; use one of {', '.join(EXPORT_FORMATS)}")
-    fps = check_fps(fps)
-    size = check_size(size)
-    if not np.isfinite(hold_end_s) or hold_end_s < 0:
-        raise InputError(f"hold_end_s must be >= 0, got {hold_end_s}")
-    out = Path(out)
-    if fmt in FOLDER_FORMATS:
-        _check_folder(out, f".{fmt}", overwrite)
-    else:
-        if out.suffix.lower() != f".{fmt}":
-            raise InputError(f"{out}: a {fmt} export needs a file name ending in .{fmt}")
-        check_output_file(out, overwrite=overwrite)
-    return fmt, out, fps, size
-
-
-def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_params=(),
-                    fps: float = 25.0, size=(640, 480), transparent: bool = False,
-                    pingpong: bool = False, overwrite: bool = False, hold_end_s: float = 0.0,
-                    progress: Callable[[int, int], None] | None = None) -> list[Path]:
-    """Write the frames of a geodesic as images, an animation or data.
-
-    Parameters
-    ----------
-    frames : (K, n, d) array
-        ``res.path(K)``; ``d`` must be 2 except for ``npy``/``csv``.
-    out : str or Path
-        A folder for ``png`` and ``svg`` (``frame_0000.* …`` plus ``frames.json``), a file
-        for ``gif``, ``mp4``, ``npy`` and ``csv``.
-    fmt : {"png", "gif", "mp4", "svg", "npy", "csv"}
-    params : (n,) array
-        ``res.frame_params``: the source parameter of point k of every frame.
-    closed : bool
-    landmark_params : sequence of float
-        The landmarks' source parameters ``s0``, drawn on every frame.
-    fps : float
-    size : (width, height)
-        Image size in pixels (at least 16 a side; odd sizes are padded for MP4).
-    transparent, pingpong, hold_end_s
-        Transparent background (png, gif, svg); play forward then back (gif, mp4);
-        linger on the target for this many seconds (gif, mp4).
-    overwrite : bool
-        Replace an existing file, or the earlier frames in a folder.
-    progress : callable, optional
-        ``progress(done, total)`` while frames are drawn.
-
-    Returns
-    -------
-    list of Path
-        Every file written.
-
-    Raises
-    ------
-    InputError
-        Anything wrong with the arguments or the destination, before any file is written.
-    """
-    fmt, out, fps, size = check_export_options(out, fmt=fmt, fps=fps, size=size,
-                                               overwrite=overwrite, hold_end_s=hold_end_s)
-    arr = check_frames(frames, need_2d=fmt not in ("npy", "csv"))
-    k, n, _ = arr.shape
-    par = check_params(params, n)
-    lms = np.asarray(landmark_params, dtype=float).reshape(-1)
-    if np.any(~np.isfinite(lms)) or np.any((lms < 0) | (lms > 1)):
-        raise InputError("landmark parameters must lie in [0, 1]")
-    times = np.linspace(0.0, 1.0, k) if k > 1 else np.zeros(1)
-
-    if fmt in ("npy", "csv"):
-        return [save_path_data(out, arr, overwrite=overwrite)]
-    if fmt == "svg":
-        from .gui import palette
-
-        colors = np.zeros((n if closed else n - 1, 4))
-        for colour, segs in palette.color_bins(par, closed=closed):
-            colors[segs] = colour
-        return write_svg_frames(out, arr, params=par, landmark_params=lms, closed=closed,
-                                size=size, times=times, fps=fps, segment_colors=colors,
-                                overwrite=overwrite, transparent=transparent)
-
-    from .gui.render import render_frames  # Qt only for the image formats
-
-    images = render_frames(arr, params=par, closed=closed, landmark_params=lms, size=size,
-                           transparent=transparent and fmt != "mp4", progress=progress)
-    if fmt == "png":
-        return write_png_sequence(out, images, times=times, fps=fps, overwrite=overwrite)
-    if fmt == "gif":
-        return [write_gif(out, images, fps=fps, pingpong=pingpong, hold_end_s=hold_end_s,
-                          overwrite=overwrite)]
-    return [write_mp4(out, images, fps=fps, pingpong=pingpong, hold_end_s=hold_end_s,
-                      overwrite=overwrite)]
-
-
-def _check_folder(folder: Path, suffix: str, overwrite: bool) -> None:
-    if folder.exists() and not folder.is_dir():
-        raise InputError(f"{folder}: exists and is not a folder")
-    if not folder.exists() and not folder.parent.is_dir():
-        raise InputError(f"{folder}: the folder {folder.parent} does not exist")
-    count = existing_frames(folder, suffix)
-    if count and not overwrite:
-        raise InputError(f"{folder}: holds {count} earlier frame file(s) "
-                         "(allow overwriting, e.g. --overwrite, to replace them)")
+        return getattr(export, name)
+    raise AttributeError(f"module 'morph_app.export' has no attribute {name!r}")

@@ -1,7 +1,10 @@
-"""The desktop app (PySide6 + pyqtgraph). ``run_app`` opens the window (see ``app.py``).
+"""The desktop app (PySide6 + pyqtgraph): the only layer where Qt lives.
 
-Importing this package imports no Qt: ``document``, ``edits``, and ``mouse`` are
-Qt-free and tested without a QApplication; the widgets live in their own modules.
+The widgets observe the Qt-free models of :mod:`morph_app.model` (the curves document,
+Motion mode) and push edits on an undo stack; ``main_window`` wires them, ``files`` and
+``scheduler`` are its controllers, ``jobs`` is the one worker mechanism (solves, exports,
+motion blends), ``render`` and ``export`` draw and write export frames. Importing this
+package imports no Qt; ``run_app`` opens the window (see ``app.py``).
 """
 
 __all__ = ["run_app"]

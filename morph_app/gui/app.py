@@ -113,7 +113,6 @@ def _screenshot(app, win, path: str) -> int:
         msg = win.doc.problem()
         win.close()
         return _fail(f"cannot solve: {msg}")
-    win._solve_timer.stop()
     win.solve()
     loop = QEventLoop()
     t0 = time.perf_counter()

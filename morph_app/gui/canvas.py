@@ -1,9 +1,9 @@
 """The editing canvas: draw curves, move/rotate/scale them, place and drag landmarks.
 
-The view observes the :class:`~morph_app.gui.document.Document` and owns no state of its
+The view observes the :class:`~morph_app.model.document.Document` and owns no state of its
 own beyond the current tool. Mouse events of its ``ViewBox`` become
-:class:`~morph_app.gui.mouse.MouseEvent` values in data coordinates and go through a
-:class:`~morph_app.gui.mouse.MouseDispatcher`; the edits the interactions make are pushed
+:class:`~morph_app.model.mouse.MouseEvent` values in data coordinates and go through a
+:class:`~morph_app.model.mouse.MouseDispatcher`; the edits the interactions make are pushed
 on the undo stack.
 """
 
@@ -27,9 +27,9 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from . import edits, palette
-from .document import Document
-from .mouse import MouseDispatcher, MouseEvent
+from ..model import edits, palette
+from ..model.document import Document
+from ..model.mouse import MouseDispatcher, MouseEvent
 from .style import make_plot, pen, qcolor
 
 __all__ = ["CanvasWidget", "EditViewBox"]
@@ -98,7 +98,7 @@ class CanvasWidget(QWidget):
     ----------
     doc : Document
     push : callable
-        ``push(edit)`` puts an :class:`~morph_app.gui.edits.Edit` on the undo stack.
+        ``push(edit)`` puts an :class:`~morph_app.model.edits.Edit` on the undo stack.
 
     Signals
     -------
@@ -218,7 +218,7 @@ class CanvasWidget(QWidget):
             self.tool_actions[tool] = act
         self.tool_actions["edit"].setChecked(True)
         tb.addSeparator()
-        self.reverse_action = tb.addAction("Reverse", lambda: self._curve_edit("reverse"))
+        self.reverse_action = tb.addAction("Reverse", lambda: self.curve_edit("reverse"))
         self.reverse_action.setToolTip("Traverse the selected curve the other way round")
         self.fit_action = tb.addAction("Fit", self.fit_view)
         self.fit_action.setToolTip("Zoom to show both curves")
@@ -254,7 +254,7 @@ class CanvasWidget(QWidget):
         lay.addWidget(self.points_spin)
         self.resample_btn = pg.QtWidgets.QPushButton("Resample")
         self.resample_btn.setToolTip("Resample the selected curve evenly to that many points")
-        self.resample_btn.clicked.connect(lambda: self._curve_edit("resample"))
+        self.resample_btn.clicked.connect(lambda: self.curve_edit("resample"))
         lay.addWidget(self.resample_btn)
         lay.addWidget(QLabel("Smoothing %:"))
         self.smooth_spin = QDoubleSpinBox()
@@ -293,13 +293,13 @@ class CanvasWidget(QWidget):
     def _on_closed_clicked(self, checked: bool) -> None:
         c = self.doc.curve(self.role)
         if c is not None and c.closed != checked:
-            self._curve_edit("closed")
+            self.curve_edit("closed")
 
     def _on_lines(self, on: bool) -> None:
         self.show_lines = on
         self._draw_landmarks()
 
-    def _curve_edit(self, what: str) -> None:
+    def curve_edit(self, what: str) -> None:
         c = self.doc.curve(self.role)
         if c is None:
             self.report(f"there is no {self.role} curve yet: draw or load one")

@@ -1,4 +1,4 @@
-"""Undo commands: every :class:`~morph_app.gui.edits.Edit` becomes a ``QUndoCommand``.
+"""Undo commands: every :class:`~morph_app.model.edits.Edit` becomes a ``QUndoCommand``.
 
 A command stores the document fields before and after; ``redo`` applies the after state,
 ``undo`` the before state. Edits of one drag share a ``merge_key``, and all commands share
@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from PySide6.QtGui import QUndoCommand, QUndoStack
 
-from .document import Document
-from .edits import Edit
+from ..model.document import Document
+from ..model.edits import Edit
 
 __all__ = [
     "DocumentCommand",

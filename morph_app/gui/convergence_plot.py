@@ -6,7 +6,7 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtWidgets import QVBoxLayout, QWidget
 
-from . import palette
+from ..model import palette
 from .style import make_plot, pen
 
 __all__ = ["ConvergencePlot"]

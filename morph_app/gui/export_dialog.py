@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from PySide6.QtCore import QThread, Signal
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
@@ -22,10 +21,10 @@ from PySide6.QtWidgets import (
     QVBoxLayout,
 )
 
-from ..core.errors import InputError
-from .document import SolveOutput
+from ..model.solve import SolveOutput
+from .jobs import JobContext, JobRunner
 
-__all__ = ["ExportDialog", "ExportJob", "ExportOptions", "destination_has_files"]
+__all__ = ["ExportDialog", "ExportOptions", "destination_has_files", "export_job"]
 
 _FORMATS = [("png", "PNG frames (folder)"), ("gif", "GIF animation"), ("mp4", "MP4 video"),
             ("svg", "SVG frames (folder)"), ("npy", "NumPy data (.npy)"), ("csv", "CSV data")]
@@ -49,44 +48,31 @@ class ExportOptions:
         self.hold_end_s = hold_end_s
 
 
-class ExportJob(QThread):
-    """Runs :func:`morph_app.export.export_geodesic` in a thread.
+def export_job(output: SolveOutput, landmark_params, opts: ExportOptions,
+               overwrite: bool):
+    """The job body exporting ``output`` with ``opts`` (runs on a :class:`JobRunner`).
 
-    Signals
-    -------
-    sigProgress(int, int) : frames done, total.
-    sigDone(list) : the paths written.
-    sigFailed(str) : what went wrong.
+    Progress items are ``(frames done, total)``; a cancel stops between two frames.
     """
+    landmark_params = list(landmark_params)
 
-    sigProgress = Signal(int, int)
-    sigDone = Signal(list)
-    sigFailed = Signal(str)
+    def body(ctx: JobContext) -> list[str]:
+        from .export import export_geodesic
 
-    def __init__(self, output: SolveOutput, landmark_params, opts: ExportOptions,
-                 overwrite: bool, parent=None):
-        super().__init__(parent)
-        self.output, self.landmark_params, self.opts = output, list(landmark_params), opts
-        self.overwrite = overwrite
+        def progress(done, total):
+            ctx.check()
+            ctx.progress((done, total))
 
-    def run(self) -> None:
-        try:
-            from ..export import export_geodesic
+        frames = output.result.path(int(opts.n_frames))
+        paths = export_geodesic(
+            frames, opts.out, fmt=opts.fmt, params=output.frame_params,
+            closed=output.request.source.closed, landmark_params=landmark_params,
+            fps=opts.fps, size=opts.size, transparent=opts.transparent,
+            pingpong=opts.pingpong, overwrite=overwrite, hold_end_s=opts.hold_end_s,
+            progress=progress)
+        return [str(p) for p in paths]
 
-            o = self.opts
-            frames = self.output.result.path(int(o.n_frames))
-            paths = export_geodesic(
-                frames, o.out, fmt=o.fmt, params=self.output.frame_params,
-                closed=self.output.request.source.closed,
-                landmark_params=self.landmark_params, fps=o.fps, size=o.size,
-                transparent=o.transparent, pingpong=o.pingpong, overwrite=self.overwrite,
-                hold_end_s=o.hold_end_s, progress=lambda d, t: self.sigProgress.emit(d, t))
-        except InputError as exc:
-            self.sigFailed.emit(str(exc))
-        except Exception as exc:  # shown in the dialog, never a crash
-            self.sigFailed.emit(f"{type(exc).__name__}: {exc}")
-        else:
-            self.sigDone.emit([str(p) for p in paths])
+    return body
 
 
 class ExportDialog(QDialog):
@@ -99,7 +85,7 @@ class ExportDialog(QDialog):
         self.output = output
         self.landmark_params = list(landmark_params)
         self.ask = ask
-        self.job: ExportJob | None = None
+        self.runner = JobRunner("export", parent=self)
         self.written: list[str] = []
         self.error: str | None = None
 
@@ -156,6 +142,12 @@ class ExportDialog(QDialog):
         lay.addWidget(self.progress)
         lay.addWidget(self.status)
         lay.addWidget(self.buttons)
+        r = self.runner
+        r.sigProgress.connect(lambda _rid, batch: self._on_progress(*batch[-1]))
+        r.sigResult.connect(lambda _rid, paths: self._on_done(paths))
+        r.sigFailed.connect(lambda _rid, message: self._fail(message))
+        r.sigCancelled.connect(lambda _rid: self._fail("cancelled"))
+        r.sigBusy.connect(lambda busy: self.export_btn.setEnabled(not busy))
 
     def options(self) -> ExportOptions:
         return ExportOptions(out=self.path.text().strip(), fmt=self.fmt.currentData(),
@@ -176,7 +168,7 @@ class ExportDialog(QDialog):
 
     def start(self) -> bool:
         """Validate, ask before replacing earlier files, then export in a thread."""
-        if self.job is not None and self.job.isRunning():
+        if self.runner.busy:
             return False
         o = self.options()
         if not o.out:
@@ -192,13 +184,7 @@ class ExportDialog(QDialog):
         self.error = None
         self.progress.setValue(0)
         self.status.setText("exporting…")
-        self.export_btn.setEnabled(False)
-        self.job = ExportJob(self.output, self.landmark_params, o, overwrite, self)
-        self.job.sigProgress.connect(self._on_progress)
-        self.job.sigDone.connect(self._on_done)
-        self.job.sigFailed.connect(self._fail)
-        self.job.finished.connect(lambda: self.export_btn.setEnabled(True))
-        self.job.start()
+        self.runner.submit(export_job(self.output, self.landmark_params, o, overwrite))
         return True
 
     def _on_progress(self, done: int, total: int) -> None:
@@ -215,7 +201,8 @@ class ExportDialog(QDialog):
         self.status.setText(f"<b>Export failed:</b> {message}")
 
     def wait(self, ms: int = 60000) -> bool:
-        return self.job is None or self.job.wait(ms)
+        """Wait for a running export to finish (closing the window lets it complete)."""
+        return self.runner.wait(ms / 1000.0)
 
     def done(self, r: int) -> None:  # closing waits for a running export
         self.wait()

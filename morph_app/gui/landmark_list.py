@@ -17,8 +17,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from . import edits, palette
-from .document import Document
+from ..model import edits, palette
+from ..model.document import Document
 
 __all__ = ["LandmarkList"]
 
@@ -75,14 +75,15 @@ class LandmarkList(QWidget):
             if self.table.rowCount() != n:
                 self.table.setRowCount(n)
             self._row_keys = self._row_keys[:n]
-            crossing = doc.crossing()
+            found = doc.crossings()  # exactly what the core refuses as hard landmarks
+            crossing = found.indices
             for i, pair in enumerate(doc.landmarks):
                 s0, s1 = doc.pair_params(i)
                 state = "matched" if pair.matched else "unmatched (predicted)"
                 if i in crossing:
                     state = "crossing!"
                 cells = [palette.label_for(i), f"{s0:.4f}", f"{s1:.4f}", state]
-                key = (tuple(cells), i in crossing, pair.matched)
+                key = (tuple(cells), i in crossing, pair.matched, found.message)
                 if i < len(self._row_keys) and self._row_keys[i] == key:
                     continue  # unchanged row: keep it (a drag changes one row)
                 self._row_keys[i:i + 1] = [key]
@@ -94,8 +95,8 @@ class LandmarkList(QWidget):
                     it.setFlags(flags)
                     if i in crossing:
                         it.setForeground(QBrush(QColor(200, 0, 0)))
-                        it.setToolTip("This pair is out of order with another pair: no "
-                                      "increasing warp honours both (hard mode cannot)")
+                        it.setToolTip(f"{found.message}: no increasing warp honours "
+                                      "them all (soft landmarks pull as far as they can)")
                     elif col == 2 and not pair.matched:
                         it.setForeground(QBrush(QColor(130, 130, 130)))
                         it.setToolTip("Predicted by the current match; drag the marker or "

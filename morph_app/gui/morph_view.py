@@ -1,7 +1,7 @@
 """The morph view: the geodesic with a time slider, playback, strobe and colouring.
 
 pyqtgraph has one colour per item, so parametrization colouring bins the segments by
-colour (:func:`morph_app.gui.palette.color_bins`) and draws one ``PlotCurveItem`` per bin
+colour (:func:`morph_app.model.palette.color_bins`) and draws one ``PlotCurveItem`` per bin
 with ``connect="pairs"``: a bin's segments of every shape shown (one frame, or the k
 strobe shapes side by side like the paper's Figs. 3–4 rows) go into one ``setData``.
 Landmarks are carried along: each frame shows the point at the landmark's source
@@ -27,8 +27,9 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from . import palette
-from .document import Document, SolveOutput
+from ..model import palette
+from ..model.document import Document
+from ..model.solve import SolveOutput
 from .style import make_plot, pen, qcolor
 
 __all__ = ["MorphView", "frame_at", "segment_pairs", "strobe_offsets", "landmark_points"]

@@ -35,7 +35,7 @@ from ..io.frame_geometry import (
     fit_view_box,
     landmark_points,
 )
-from . import palette
+from ..model import palette
 
 __all__ = ["render_frames", "ensure_gui_app"]
 

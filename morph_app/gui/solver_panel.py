@@ -22,8 +22,9 @@ from PySide6.QtWidgets import (
 )
 
 from ..core.errors import InputError
-from . import edits
-from .document import Document, SolverSettings
+from ..core.options import BOUNDS, SolveOptions
+from ..model import edits
+from ..model.document import Document
 
 __all__ = ["SolverPanel", "lam_to_slider", "slider_to_lam"]
 
@@ -46,7 +47,7 @@ def lam_to_slider(lam: float) -> int:
 
 
 class SolverPanel(QWidget):
-    """Edits :class:`SolverSettings` through the undo stack and starts/stops solves.
+    """Edits the document's :class:`SolveOptions` through the undo stack; Solve / Cancel.
 
     Signals
     -------
@@ -86,14 +87,14 @@ class SolverPanel(QWidget):
         self.mode.setToolTip("Soft: landmarks pull with weight λ. Hard: the warp passes "
                              "exactly through every landmark (pairs must not cross)")
         self.samples = QSpinBox()
-        self.samples.setRange(4, 2000)
+        self.samples.setRange(*BOUNDS["n_samples"])
         self.samples.setToolTip("Grid size of the solver (points per curve)")
         self.neighborhood = QSpinBox()
-        self.neighborhood.setRange(1, 30)
+        self.neighborhood.setRange(*BOUNDS["neighborhood"])
         self.neighborhood.setToolTip("DP slope neighbourhood (paper Fig. 1): larger is more "
                                      "exact and slower")
         self.max_iter = QSpinBox()
-        self.max_iter.setRange(1, 100000)
+        self.max_iter.setRange(max(BOUNDS["max_iter"][0], 1), BOUNDS["max_iter"][1])
         self.max_iter.setToolTip("Gradient descent: most iterations")
         self.tol = QDoubleSpinBox()
         self.tol.setDecimals(10)
@@ -161,20 +162,21 @@ class SolverPanel(QWidget):
         self.tol.valueChanged.connect(lambda v: self._set(tol=float(v)))
         self.rotation.toggled.connect(lambda v: self._set(rotation=bool(v)))
         self.reversal.toggled.connect(lambda v: self._set(allow_reversal=bool(v)))
-        self.auto.toggled.connect(lambda v: self._set(auto_solve=bool(v)))
+        self.auto.toggled.connect(self._on_auto)
         self.solve_btn.clicked.connect(self.sigSolve)
         self.cancel_btn.clicked.connect(self.sigCancel)
         doc.events.settings.connect(self._sync)
+        doc.events.auto_solve.connect(lambda _v: self._sync(self.doc.settings))
         doc.events.source.connect(self._on_curves)
         self._sync(doc.settings)
         self._on_curves(None)
 
     # -- document -> widgets --------------------------------------------------------------
-    def _sync(self, s: SolverSettings) -> None:
+    def _sync(self, s: SolveOptions) -> None:
         self._syncing = True
         try:
-            self.method.setCurrentIndex(self.method.findData(s.method))
-            self.mode.setCurrentIndex(self.mode.findData(s.landmark_mode))
+            self.method.setCurrentIndex(self.method.findData(s.method.value))
+            self.mode.setCurrentIndex(self.mode.findData(s.landmark_mode.value))
             if not self.lam_slider.isSliderDown():
                 self.lam_slider.setValue(lam_to_slider(s.lam))
             self.lam_spin.setValue(s.lam)
@@ -182,9 +184,9 @@ class SolverPanel(QWidget):
             self.neighborhood.setValue(s.neighborhood)
             self.max_iter.setValue(s.max_iter)
             self.tol.setValue(s.tol)
-            self.rotation.setChecked(s.rotation)
+            self.rotation.setChecked(s.rotation is not False)  # None: on for closed curves
             self.reversal.setChecked(s.allow_reversal)
-            self.auto.setChecked(s.auto_solve)
+            self.auto.setChecked(self.doc.auto_solve)
             grad = s.method != "dp"
             self.max_iter.setEnabled(grad)
             self.tol.setEnabled(grad)
@@ -204,6 +206,13 @@ class SolverPanel(QWidget):
         current = self.doc.settings
         if all(getattr(current, k) == v for k, v in changes.items()):
             return
+        self._push_settings(merge_key, **changes)
+
+    def _on_auto(self, on: bool) -> None:
+        if not self._syncing and bool(on) != self.doc.auto_solve:
+            self._push_settings(None, auto_solve=bool(on))
+
+    def _push_settings(self, merge_key=None, **changes) -> None:
         try:
             self._push(edits.change_settings(self.doc, merge_key=merge_key, **changes))
         except InputError as exc:

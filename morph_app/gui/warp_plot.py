@@ -7,8 +7,8 @@ import pyqtgraph as pg
 from PySide6.QtWidgets import QVBoxLayout, QWidget
 
 from ..core.warp import Warp
-from . import palette
-from .document import Document
+from ..model import palette
+from ..model.document import Document
 from .style import make_plot, pen
 
 __all__ = ["WarpPlot", "unwrapped_targets"]
@@ -16,7 +16,7 @@ __all__ = ["WarpPlot", "unwrapped_targets"]
 
 def unwrapped_targets(warp, pairs, closed: bool) -> np.ndarray:
     """Landmark ``(s0, s1)`` as points of the plot: ``s1`` moved by whole turns next to
-    φ(s0) on a circle map (stored unwrapped, DESIGN §2). (L, 2) array."""
+    φ(s0) on a circle map (stored unwrapped, docs/design.md "Conventions"). (L, 2) array."""
     pts = np.asarray(pairs, dtype=float).reshape(-1, 2).copy()
     if closed and len(pts) and warp is not None:
         phi = np.asarray(warp(pts[:, 0]), dtype=float)

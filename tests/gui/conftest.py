@@ -17,16 +17,16 @@ def _no_thread_left(request):
     from PySide6.QtCore import QThreadPool
     from PySide6.QtWidgets import QApplication
 
-    from morph_app.gui.worker import live_jobs
+    from morph_app.gui.jobs import live_jobs
 
     app = QApplication.instance()
     if app is not None:
         app.processEvents()
     left = live_jobs()
     for job in left:  # stop them so one leak does not cascade into later tests
-        job.cancel_event.set()
-        job.wait(30000)
-    assert not left, f"{len(left)} solve thread(s) still running after the test"
+        job.cancel.set()
+        job.join(30)
+    assert not left, f"{len(left)} worker thread(s) still running after the test"
     assert QThreadPool.globalInstance().activeThreadCount() == 0
 
 

@@ -9,13 +9,13 @@ from PySide6.QtGui import QDropEvent
 from PySide6.QtWidgets import QMessageBox
 
 from morph_app.examples import list_examples, load_example
-from morph_app.gui import edits
+from morph_app.model import edits
 
 SOLVE_MS = 30000
 
 
 def _settle(qtbot, win):
-    qtbot.waitUntil(lambda: not win.controller.busy and not win._solve_timer.isActive(),
+    qtbot.waitUntil(lambda: win.scheduler.idle,
                     timeout=SOLVE_MS)
 
 

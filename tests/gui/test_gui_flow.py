@@ -7,15 +7,15 @@ from PySide6.QtGui import QMouseEvent
 from PySide6.QtWidgets import QApplication
 
 import morph_app as ma
-from morph_app.gui import edits
-from morph_app.gui.mouse import MouseEvent
+from morph_app.model import edits
+from morph_app.model.mouse import MouseEvent
 
 SOLVE_MS = 20000
 
 
 def _settle(qtbot, win):
     """Wait until no solve is running or scheduled."""
-    qtbot.waitUntil(lambda: not win.controller.busy and not win._solve_timer.isActive(),
+    qtbot.waitUntil(lambda: win.scheduler.idle,
                     timeout=SOLVE_MS)
 
 
@@ -218,8 +218,8 @@ def test_dragging_keeps_results_coming_and_ends_on_the_final_state(window, qtbot
 
 def test_close_during_a_solve_stops_the_thread(qtbot, tmp_path, monkeypatch, curves):
     monkeypatch.setenv("MORPH_APP_RECOVERY_DIR", str(tmp_path))
+    from morph_app.gui.jobs import live_jobs
     from morph_app.gui.main_window import MainWindow
-    from morph_app.gui.worker import live_jobs
 
     win = MainWindow()
     qtbot.addWidget(win)
@@ -233,8 +233,7 @@ def test_close_during_a_solve_stops_the_thread(qtbot, tmp_path, monkeypatch, cur
     win.solve()
     assert live_jobs()
     win.close()
-    assert not live_jobs()
-    assert not win.controller.busy or not win.controller._job.isRunning()
+    assert not live_jobs()  # cancelled and joined by the close
 
 
 def test_unsaved_changes_are_asked_about_on_close(window, qtbot, curves):
@@ -259,23 +258,24 @@ def test_motion_mode_hides_the_curve_docks_and_curves_mode_restores_them(window)
 
 def test_landmark_free_comparison_is_solved_once_while_landmarks_change():
     import morph_app as ma
-    from morph_app.gui.document import Document, LandmarkPair
-    from morph_app.gui.worker import compute_output
+    from morph_app.model.document import Document, LandmarkPair
+    from morph_app.model.solve import ComparisonCache, compute_output
 
     calls = []
 
     def counting(*args, **kwargs):
-        calls.append(kwargs.get("lam"))
+        calls.append(kwargs["options"].lam)
         return ma.match(*args, **kwargs)
 
     x = np.linspace(0, 1, 60)
     doc = Document()
     doc.apply({"source": ma.Curve(np.c_[x, np.sin(3 * np.pi * x)]),
                "target": ma.Curve(np.c_[x, np.sin(2 * np.pi * x)])})
-    doc.apply({"settings": doc.settings.__class__(**{**doc.settings.__dict__, "lam": 5.0,
-                                                      "n_samples": 60})})
+    doc.apply({"settings": doc.settings.replace(lam=5.0, n_samples=60)})
+    cache = ComparisonCache()
     for s1 in (0.4, 0.5, 0.6):
         doc.apply({"landmarks": (LandmarkPair(0.5, s1),)})
-        out = compute_output(1, doc.solve_request(with_baseline=True), solve_fn=counting)
+        out = compute_output(1, doc.solve_request(with_baseline=True), solve_fn=counting,
+                             cache=cache)
         assert out.baseline_result.landmark_energy == 0.0
     assert calls.count(0.0) == 1 and calls.count(5.0) == 3

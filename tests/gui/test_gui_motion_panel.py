@@ -109,6 +109,6 @@ def test_play_advances_frames(qtbot, panel):
     _settle(qtbot, panel)
     x0 = panel.blend_bones.getData()[0].copy()
     panel.set_playing(True)
-    qtbot.waitUntil(lambda: panel._frame >= 5, timeout=5000)
+    qtbot.waitUntil(lambda: panel.model.frame >= 5, timeout=5000)
     panel.set_playing(False)
     assert not np.allclose(panel.blend_bones.getData()[0], x0)

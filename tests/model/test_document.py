@@ -1,20 +1,20 @@
-"""The app's model, edits and mouse interactions without Qt."""
+"""The app's model (document, edits, mouse interactions, stroke, crossings) without Qt."""
 
 
 import numpy as np
 import pytest
 
-from morph_app import Curve, InputError
-from morph_app.gui import edits
-from morph_app.gui.document import (
+from morph_app import Curve, InputError, SolveOptions
+from morph_app.model import edits
+from morph_app.model.document import (
     Document,
     LandmarkPair,
-    SolverSettings,
-    crossing_pairs,
-    stroke_to_curve,
+    settings_from_project,
+    settings_to_project,
 )
-from morph_app.gui.mouse import MouseDispatcher, MouseEvent
-from morph_app.gui.palette import label_for
+from morph_app.model.mouse import MouseDispatcher, MouseEvent
+from morph_app.model.palette import label_for
+from morph_app.model.stroke import stroke_to_curve
 
 
 class Ctx:
@@ -56,14 +56,20 @@ def line(y=0.0, n=50):
     return Curve(np.stack([x, np.full(n, y)], axis=1))
 
 
-def test_qt_is_not_imported():
-    import morph_app.gui.document as d
-    import morph_app.gui.edits as e
-    import morph_app.gui.mouse as m
+def test_the_model_imports_no_qt():
+    """In a fresh interpreter: importing every model module loads no Qt at all."""
+    import subprocess
+    import sys
 
-    for mod in (d, e, m):
-        src = open(mod.__file__, encoding="utf-8").read()
-        assert "PySide6" not in src and "pyqtgraph" not in src and "superqt" not in src
+    code = ("import sys, pkgutil, importlib, morph_app.model as m; "
+            "[importlib.import_module('morph_app.model.' + i.name) "
+            "for i in pkgutil.iter_modules(m.__path__)]; "
+            "bad = [k for k in sys.modules if k.split('.')[0] in "
+            "('PySide6', 'pyqtgraph', 'superqt') or k.startswith('morph_app.gui')]; "
+            "print(bad); sys.exit(1 if bad else 0)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stdout + out.stderr
 
 
 def test_apply_emits_once_per_changed_field_and_returns_old_values():
@@ -89,18 +95,27 @@ def test_apply_rejects_out_of_range_landmarks():
     assert doc.landmarks == ()
 
 
-def test_settings_validation_and_project_round_trip():
+def test_settings_are_solve_options_and_round_trip_through_a_project():
+    doc = Document()
+    assert isinstance(doc.settings, SolveOptions)
     with pytest.raises(InputError, match="unknown method"):
-        SolverSettings(method="magic")
-    with pytest.raises(InputError, match="lambda"):
-        SolverSettings(lam=-1.0)
-    s = SolverSettings(method="gradient", lam=3.5, n_samples=90, rotation=False)
-    back = SolverSettings.from_project_dict(s.to_project_dict())
-    assert back == s
-    assert "auto_solve" not in s.to_project_dict()
+        edits.change_settings(doc, method="magic")
+    with pytest.raises(InputError, match="lam must be a finite number >= 0"):
+        edits.change_settings(doc, lam=-1.0)
+    # the bounds are SolveOptions' (the same words as match)
+    with pytest.raises(InputError, match="n_samples must be between 4 and"):
+        edits.change_settings(doc, n_samples=3)
+    s = SolveOptions(method="gradient", lam=3.5, n_samples=90, rotation=False)
+    assert settings_from_project(settings_to_project(s)) == s
+    assert "auto_solve" not in settings_to_project(s)
     with pytest.raises(InputError, match="n_samples"):
-        SolverSettings.from_project_dict({"n_samples": "many"})
-    assert SolverSettings.from_project_dict({"rotation": None}).rotation is True
+        settings_from_project({"n_samples": "many"})
+    assert settings_from_project({"rotation": None}).rotation is None
+    assert settings_from_project({"future_key": 1, "lam": 2}).lam == 2.0
+    # auto-solve is the app's preference beside the options, changed by the same edit
+    ed = edits.change_settings(doc, auto_solve=False, lam=1.0)
+    doc.apply(ed.changes)
+    assert doc.auto_solve is False and doc.settings.lam == 1.0
 
 
 def test_solve_request_needs_two_compatible_curves_and_passes_matched_pairs_only():
@@ -118,7 +133,7 @@ def test_solve_request_needs_two_compatible_curves_and_passes_matched_pairs_only
 
 def test_unmatched_partner_is_predicted_by_the_warp():
     from morph_app import Warp
-    from morph_app.gui.document import SolveOutput
+    from morph_app.model.solve import SolveOutput
 
     class Res:
         warp = Warp([0, 0.5, 1], [0, 0.8, 1])
@@ -133,12 +148,53 @@ def test_unmatched_partner_is_predicted_by_the_warp():
     assert doc.pair_params(0) == pytest.approx((0.25, 0.4))
 
 
-def test_crossing_pairs_open_and_closed():
-    assert crossing_pairs([(0.2, 0.2), (0.5, 0.6), (0.8, 0.9)], closed=False) == set()
-    assert crossing_pairs([(0.2, 0.7), (0.5, 0.3), (0.8, 0.9)], closed=False) == {0, 1}
-    # cyclic shift of the target order is not a crossing on a closed curve
-    assert crossing_pairs([(0.1, 0.6), (0.4, 0.9), (0.7, 0.2)], closed=True) == set()
-    assert crossing_pairs([(0.1, 0.6), (0.4, 0.2), (0.7, 0.9)], closed=True) != set()
+def _core_refusal(pairs, closed):
+    """What ``match`` says about ``pairs`` as hard landmarks (None: it accepts them)."""
+    import morph_app as ma
+
+    t = np.linspace(0, 1, 40, endpoint=not closed)
+    pts = np.c_[np.cos(2 * np.pi * t), np.sin(2 * np.pi * t)] if closed else np.c_[t, t * t]
+    c = ma.Curve(pts, closed=closed)
+    try:
+        ma.match(c, c, landmarks=pairs, landmark_mode="hard", n_samples=20, neighborhood=3)
+    except InputError as exc:
+        return str(exc)
+    return None
+
+
+@pytest.mark.parametrize("pairs, closed, flagged", [
+    ([(0.2, 0.2), (0.5, 0.6), (0.8, 0.9)], False, set()),
+    ([(0.2, 0.7), (0.5, 0.3), (0.8, 0.9)], False, {0, 1}),
+    ([(0.2, 0.5), (0.2, 0.6)], False, {0, 1}),  # one source point, two targets
+    ([(0.3, 0.5), (0.6, 0.5)], False, {0, 1}),  # two source points, one target
+    # closed: a cyclic shift of the target order is no crossing, across the seam too
+    ([(0.1, 0.6), (0.4, 0.9), (0.7, 0.2)], True, set()),
+    ([(0.1, 0.3), (0.5, 0.6), (0.9, 0.1)], True, set()),
+    ([(0.9, 0.1), (0.1, 0.3)], True, set()),
+    ([(0.1, 0.3), (0.5, 0.1), (0.9, 0.6)], True, {1, 2}),
+    ([(0.1, 0.6), (0.4, 0.2), (0.7, 0.9)], True, {1, 2}),
+])
+def test_the_app_flags_exactly_what_the_core_refuses_in_its_words(pairs, closed, flagged):
+    doc = Document()
+    t = np.linspace(0, 1, 30, endpoint=not closed)
+    c = Curve(np.c_[np.cos(2 * np.pi * t), np.sin(2 * np.pi * t)] if closed else np.c_[t, t],
+              closed=closed)
+    doc.apply({"source": c, "target": c,
+               "landmarks": tuple(LandmarkPair(a, b) for a, b in pairs)})
+    found = doc.crossings()
+    assert doc.crossing() == flagged
+    refusal = _core_refusal(pairs, closed)
+    assert (refusal is None) == (not flagged)
+    assert found.message == refusal
+
+
+def test_unmatched_pairs_are_not_checked_for_crossings():
+    doc = Document()
+    doc.apply({"source": line(), "target": line(1.0),
+               "landmarks": (LandmarkPair(0.2, 0.5), LandmarkPair(0.2), LandmarkPair(0.4, 0.1))})
+    found = doc.crossings()
+    assert found.indices == {0, 2} and found.pairs == ((0, 2),)
+    assert "pairs 1 and 2" in found.message  # numbered among the matched pairs, as solved
 
 
 def test_stroke_to_curve_is_uniform_in_arc_length_and_smooths():

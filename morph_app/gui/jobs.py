@@ -1,0 +1,281 @@
+"""The one worker mechanism: solves, exports and motion blends run off the UI thread.
+
+A :class:`JobRunner` runs one job at a time in a background thread; every job gets an id:
+
+- ``submit(fn, supersede=True)`` (Solve, a settings change, a new curve): a running job is
+  cancelled and its result dropped; the new job runs next.
+- ``submit(fn, supersede=False)`` (while dragging): the running job finishes and its
+  result is shown; the new job waits as the single pending one, replacing an older
+  pending job. So results keep coming during a drag, and the last is the final state.
+
+A result is shown only if it is newer than the last shown one and was not superseded.
+The job body is a plain function ``fn(ctx)`` of a :class:`JobContext`: it reads
+``ctx.cancel`` (a ``threading.Event`` handed to ``match(..., cancel=)``) and reports
+``ctx.progress(item)``, sent to the UI thread in batches about ten times a second.
+:meth:`JobRunner.shutdown` (window close) cancels everything and joins the thread for at
+most a second. The threads are daemon threads and no ``QThread`` is involved, so a
+kernel that overruns its cancel check can delay nothing at exit and cannot abort the app.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+import traceback
+import weakref
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from PySide6.QtCore import QObject, Signal
+
+from ..core.errors import Cancelled, InputError
+
+__all__ = ["JobRunner", "JobContext", "describe_failure", "live_jobs"]
+
+_LIVE: weakref.WeakSet = weakref.WeakSet()
+
+
+def live_jobs() -> list[_Job]:
+    """Jobs whose thread is still running (tests check none is left behind)."""
+    return [j for j in list(_LIVE) if j.thread is not None and j.thread.is_alive()]
+
+
+class JobContext:
+    """What a job body gets: the cancel flag and a progress reporter.
+
+    Parameters
+    ----------
+    job_id : int
+    cancel : threading.Event
+    report : callable
+        ``report(batch)`` sends a list of progress items to the UI thread.
+    interval : float
+        Seconds between two reports (one queued signal per solver step, each a repaint,
+        would flood the UI thread).
+    """
+
+    def __init__(self, job_id: int, cancel: threading.Event, report: Callable[[list], None],
+                 interval: float = 0.1):
+        self.job_id = job_id
+        self.cancel = cancel
+        self._report = report
+        self._interval = interval
+        self._batch: list = []
+        self._last = 0.0
+
+    @property
+    def cancelled(self) -> bool:
+        return self.cancel.is_set()
+
+    def check(self) -> None:
+        """Raise :class:`Cancelled` once the job was cancelled."""
+        if self.cancel.is_set():
+            raise Cancelled("cancelled")
+
+    def progress(self, item) -> None:
+        self._batch.append(item)
+        now = time.perf_counter()
+        if now - self._last >= self._interval:
+            self.flush()
+            self._last = now
+
+    def flush(self) -> None:
+        if self._batch:
+            batch, self._batch = self._batch, []
+            self._report(batch)
+
+
+@dataclass(eq=False)
+class _Job:
+    id: int
+    fn: Callable[[JobContext], Any]
+    cancel: threading.Event = field(default_factory=threading.Event)
+    superseded: bool = False
+    thread: threading.Thread | None = None
+
+    def join(self, timeout: float | None = None) -> bool:
+        if self.thread is not None:
+            self.thread.join(timeout)
+            return not self.thread.is_alive()
+        return True
+
+
+class _Bridge(QObject):
+    """Signals emitted from the job thread, delivered queued in the UI thread."""
+
+    progress = Signal(int, object)
+    done = Signal(int, object)
+    failed = Signal(int, str, bool)
+    finished = Signal(int)
+
+
+class JobRunner(QObject):
+    """Runs jobs one at a time, newest wins (see the module docstring).
+
+    Signals
+    -------
+    sigStarted(int) : a job started.
+    sigProgress(int, object) : job id, list of progress items (current job only).
+    sigResult(int, object) : job id, what ``fn`` returned (newest shown job only).
+    sigFailed(int, str) : job id, message (the newest job only).
+    sigCancelled(int) : the newest job was cancelled by :meth:`cancel`.
+    sigBusy(bool) : whether a job is running.
+    """
+
+    sigStarted = Signal(int)
+    sigProgress = Signal(int, object)
+    sigResult = Signal(int, object)
+    sigFailed = Signal(int, str)
+    sigCancelled = Signal(int)
+    sigBusy = Signal(bool)
+
+    def __init__(self, name: str = "job", parent: QObject | None = None,
+                 progress_interval: float = 0.1,
+                 describe: Callable[[BaseException], str] | None = None):
+        super().__init__(parent)
+        self.name = name
+        self.describe = describe or describe_failure
+        self.progress_interval = progress_interval
+        self._bridge = _Bridge()
+        self._bridge.progress.connect(self._on_progress)
+        self._bridge.done.connect(self._on_done)
+        self._bridge.failed.connect(self._on_failed)
+        self._bridge.finished.connect(self._on_finished)
+        self._next_id = 1
+        self._job: _Job | None = None
+        self._pending: _Job | None = None
+        self._closed = False
+        self.last_shown_id = 0
+        self.latest_id = 0
+
+    @property
+    def busy(self) -> bool:
+        return self._job is not None
+
+    @property
+    def idle(self) -> bool:
+        return self._job is None and self._pending is None
+
+    def submit(self, fn: Callable[[JobContext], Any], supersede: bool = True) -> int:
+        """Queue ``fn``; returns its id (0 after :meth:`shutdown`: nothing runs)."""
+        if self._closed:
+            return 0
+        job = _Job(self._next_id, fn)
+        self._next_id += 1
+        self.latest_id = job.id
+        if self._job is None:
+            self._start(job)
+            return job.id
+        if supersede:
+            self._job.superseded = True
+            self._job.cancel.set()
+        self._pending = job
+        return job.id
+
+    def cancel(self) -> None:
+        """Stop the running job (at its next cancel check) and drop the pending one."""
+        self._pending = None
+        if self._job is not None:
+            self._job.cancel.set()
+
+    def wait(self, timeout_s: float | None = None) -> bool:
+        """Join the running job's thread; True if none is left running."""
+        job = self._job
+        return job is None or job.join(timeout_s)
+
+    def shutdown(self, timeout_s: float = 1.0) -> bool:
+        """Cancel everything, accept no more jobs, join for at most ``timeout_s``.
+
+        Returns whether the thread stopped in time (a daemon thread left running cannot
+        hold the process at exit).
+        """
+        self._closed = True
+        self.cancel()
+        return self.wait(timeout_s)
+
+    # -- internals (UI thread) --------------------------------------------------------
+    def _start(self, job: _Job) -> None:
+        bridge = self._bridge
+        def report(batch, rid=job.id):
+            bridge.progress.emit(rid, batch)
+
+        ctx = JobContext(job.id, job.cancel, report, self.progress_interval)
+        job.thread = threading.Thread(target=_run, args=(job, ctx, bridge, self.describe),
+                                      name=f"morph-app {self.name} {job.id}", daemon=True)
+        self._job = job
+        _LIVE.add(job)
+        self.sigBusy.emit(True)
+        self.sigStarted.emit(job.id)
+        job.thread.start()
+
+    def _current(self, rid: int) -> bool:
+        return self._job is not None and self._job.id == rid and not self._job.superseded
+
+    def _wanted(self, rid: int) -> bool:
+        if self._closed:
+            return False
+        job = self._job
+        if job is not None and job.id == rid and job.superseded:
+            return False
+        return rid > self.last_shown_id
+
+    def _on_progress(self, rid: int, batch) -> None:
+        if self._current(rid) and not self._closed:
+            self.sigProgress.emit(rid, batch)
+
+    def _on_done(self, rid: int, value) -> None:
+        if self._wanted(rid):
+            self.last_shown_id = rid
+            self.sigResult.emit(rid, value)
+
+    def _on_failed(self, rid: int, message: str, cancelled: bool) -> None:
+        if not self._wanted(rid):
+            return
+        if cancelled:
+            self.sigCancelled.emit(rid)
+        else:
+            self.sigFailed.emit(rid, message)
+
+    def _on_finished(self, rid: int) -> None:
+        if self._job is None or self._job.id != rid:
+            return
+        self._job = None
+        if self._pending is not None and not self._closed:
+            job, self._pending = self._pending, None
+            self._start(job)
+        else:
+            self.sigBusy.emit(False)
+
+
+def describe_failure(exc: BaseException) -> str:
+    """A job's failure in words: the user's mistake or the file system's, else the type."""
+    if isinstance(exc, InputError):
+        return str(exc)
+    if isinstance(exc, OSError):
+        where = f"{exc.filename}: " if exc.filename else ""
+        return f"{where}{exc.strerror or exc}"
+    return f"internal error: {type(exc).__name__}: {exc}"
+
+
+def _run(job: _Job, ctx: JobContext, bridge: _Bridge,
+         describe: Callable[[BaseException], str]) -> None:
+    """The job thread: run the body, report exactly one outcome, then ``finished``."""
+    try:
+        try:
+            value = job.fn(ctx)
+        except Cancelled:
+            ctx.flush()
+            bridge.failed.emit(job.id, "cancelled", True)
+        except (InputError, OSError) as exc:  # what a user's input or disk can cause
+            bridge.failed.emit(job.id, describe(exc), False)
+        except Exception as exc:  # noqa: BLE001 - the thread boundary: a bug, reported
+            traceback.print_exc(file=sys.stderr)
+            bridge.failed.emit(job.id, describe(exc), False)
+        else:
+            ctx.flush()
+            bridge.done.emit(job.id, value)
+        bridge.finished.emit(job.id)
+    except RuntimeError:
+        pass  # the window (and the bridge's C++ object) is gone: nobody is listening

@@ -1,0 +1,119 @@
+"""The main window's menus, built from the window's public slots."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from PySide6.QtGui import QAction, QKeySequence
+from PySide6.QtWidgets import QMenu, QMessageBox
+
+__all__ = ["Menus", "install_menus", "SHORTCUTS_TEXT"]
+
+SHORTCUTS_TEXT = (
+    "Ctrl+O open · Ctrl+S save · Ctrl+Shift+S save as · Ctrl+E export\n"
+    "Ctrl+Z undo · Ctrl+Shift+Z / Ctrl+Y redo · Del delete landmark\n"
+    "E edit · D draw · P click-draw · L add landmark · M move · R rotate · "
+    "S scale · T set start\nF5 solve · Esc cancel · Space play/pause · F fit")
+
+
+@dataclass
+class Menus:
+    """The actions other code (and tests) refer to."""
+
+    open: QAction
+    save: QAction
+    export: QAction
+    undo: QAction
+    redo: QAction
+    solve: QAction
+    cancel: QAction
+    play: QAction
+    examples: QMenu
+    recent: QMenu
+
+
+def _action(win, menu, text, slot, shortcut=None, tip=None) -> QAction:
+    act = QAction(text, win)
+    if shortcut is not None:
+        act.setShortcut(shortcut if isinstance(shortcut, QKeySequence)
+                        else QKeySequence(shortcut))
+    if tip:
+        act.setStatusTip(tip)
+        act.setToolTip(tip)
+    act.triggered.connect(lambda _=False: slot())
+    menu.addAction(act)
+    return act
+
+
+def install_menus(win) -> Menus:
+    """File, Edit, Solve, View and Help menus of ``win`` (a MainWindow)."""
+    from ..examples import list_examples
+
+    key = QKeySequence.StandardKey
+    mb = win.menuBar()
+    f = mb.addMenu("&File")
+    act_open = _action(win, f, "&Open…", win.open_dialog, key.Open,
+                       "Open a project or curve files")
+    _action(win, f, "Open curve as &source…", lambda: win.open_curve_dialog("source"))
+    _action(win, f, "Open curve as &target…", lambda: win.open_curve_dialog("target"))
+    examples = f.addMenu("&Examples")
+    for ex in list_examples():
+        act = examples.addAction(ex.name)
+        act.setToolTip(ex.description)
+        act.setStatusTip(ex.description)
+        act.triggered.connect(lambda _=False, n=ex.name: win.open_example(n))
+    recent = f.addMenu("&Recent")
+    f.addSeparator()
+    act_save = _action(win, f, "&Save", win.save, key.Save)
+    _action(win, f, "Save &as…", win.save_as_dialog, key.SaveAs)
+    _action(win, f, "Save selected &curve…", win.save_curve_dialog)
+    act_export = _action(win, f, "&Export…", win.export_dialog, "Ctrl+E",
+                         "Export the morph as frames, GIF, MP4, SVG or data")
+    f.addSeparator()
+    _action(win, f, "&Quit", win.close, key.Quit)
+
+    e = mb.addMenu("&Edit")
+    undo = win.undo_stack.createUndoAction(win, "&Undo")
+    undo.setShortcut(key.Undo)
+    redo = win.undo_stack.createRedoAction(win, "&Redo")
+    redo.setShortcuts([QKeySequence(key.Redo), QKeySequence("Ctrl+Y")])
+    e.addAction(undo)
+    e.addAction(redo)
+    e.addSeparator()
+    _action(win, e, "Add &landmark (tool)", lambda: win.canvas.set_tool("landmark"), None,
+            "Click on the source to add a landmark pair (L)")
+    _action(win, e, "&Delete landmark", win.landmark_list.delete_selected, key.Delete)
+    _action(win, e, "Reverse selected curve", lambda: win.canvas.curve_edit("reverse"))
+
+    s = mb.addMenu("&Solve")
+    act_solve = _action(win, s, "&Solve", win.solve, "F5", "Match the curves now")
+    act_cancel = _action(win, s, "&Cancel", win.cancel_solve, "Esc", "Stop the running solve")
+
+    v = mb.addMenu("&View")
+    act_play = _action(win, v, "&Play / pause", win.morph_view.toggle_play, "Space")
+    _action(win, v, "&Fit curves", win.canvas.fit_view, "F")
+    _action(win, v, "Fit &morph", win.morph_view.fit_view)
+    for dock in win.docks.values():
+        v.addAction(dock.toggleViewAction())
+
+    h = mb.addMenu("&Help")
+    _action(win, h, "&Keyboard shortcuts", lambda: _show_shortcuts(win))
+    return Menus(open=act_open, save=act_save, export=act_export, undo=undo, redo=redo,
+                 solve=act_solve, cancel=act_cancel, play=act_play, examples=examples,
+                 recent=recent)
+
+
+def _show_shortcuts(win) -> None:
+    box = QMessageBox(QMessageBox.Icon.Information, "Keyboard shortcuts", SHORTCUTS_TEXT,
+                      QMessageBox.StandardButton.Ok, win)
+    box.open()
+
+
+def rebuild_recent(menu: QMenu, paths: list[str], open_path) -> None:
+    """The File ▸ Recent entries (``open_path(path)`` on a click)."""
+    menu.clear()
+    if not paths:
+        menu.addAction("(none)").setEnabled(False)
+    for p in paths:
+        act = menu.addAction(p)
+        act.triggered.connect(lambda _=False, q=p: open_path(q))

@@ -1,0 +1,169 @@
+"""When to solve: the auto re-solve throttle, drag previews, explicit solves, results.
+
+:class:`SolveScheduler` watches the document and hands requests to the
+:class:`~morph_app.gui.worker.SolveController`; it puts results into the document and
+says what happened through signals (the window shows them).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from PySide6.QtCore import QObject, QTimer, Signal
+
+from ..core.errors import InputError
+from ..model.document import Document
+from ..model.solve import SolveOutput
+from .worker import SolveController
+
+__all__ = ["SolveScheduler", "DRAG_PREVIEW_SAMPLES", "describe_result"]
+
+DRAG_PREVIEW_SAMPLES = 80  # solver grid while a drag is in progress
+_THROTTLE_MS = 12
+
+
+def describe_result(out: SolveOutput) -> str:
+    """The status bar's summary of a result."""
+    r = out.result
+    return (f"E = {r.energy:.5g} (elastic {r.elastic_energy:.5g} + landmark "
+            f"{r.landmark_energy:.5g})   distance {r.distance:.4g}   "
+            f"{r.method}, {r.seconds * 1000:.0f} ms" + ("   reversed" if r.reversed else ""))
+
+
+class SolveScheduler(QObject):
+    """Solves the document in the background as it changes.
+
+    Parameters
+    ----------
+    doc : Document
+    dragging : callable
+        Whether the user is dragging right now (results during a drag are coarse
+        previews and never cancel the running solve).
+    solve_fn : callable, optional
+        Replaces :func:`morph_app.match` (tests).
+
+    Signals
+    -------
+    sigSolved(object) : a result was put into the document (a SolveOutput).
+    sigSolveFailed(str, bool) : the newest solve failed: message, whether the user had
+        asked for it explicitly (then it deserves a dialog).
+    sigResultText(str) : the one-line summary for the status bar.
+    sigStatus(str) : a passing message.
+    """
+
+    sigSolved = Signal(object)
+    sigSolveFailed = Signal(str, bool)
+    sigResultText = Signal(str)
+    sigStatus = Signal(str)
+
+    def __init__(self, doc: Document, dragging: Callable[[], bool], solve_fn=None,
+                 parent: QObject | None = None):
+        super().__init__(parent)
+        self.doc = doc
+        self._dragging = dragging
+        self.controller = SolveController(**({"solve_fn": solve_fn} if solve_fn else {}),
+                                          parent=self)
+        self.controller.preview_samples = DRAG_PREVIEW_SAMPLES
+        self._explicit = False
+        self._stopped = False
+        # a throttle (not a debounce), so dragging keeps producing results
+        self._timer = QTimer(self)
+        self._timer.setSingleShot(True)
+        self._timer.setInterval(_THROTTLE_MS)
+        self._timer.timeout.connect(self._auto_solve)
+        doc.events.changed.connect(self._on_doc_changed)
+        c = self.controller
+        c.sigResult.connect(self._on_result)
+        c.sigFailed.connect(self._on_failed)
+        c.sigCancelled.connect(lambda _rid: self.sigStatus.emit("solve cancelled"))
+
+    @property
+    def pending(self) -> bool:
+        """An automatic solve is scheduled but not submitted yet."""
+        return self._timer.isActive()
+
+    @property
+    def idle(self) -> bool:
+        """Nothing is running or scheduled."""
+        return not self.controller.busy and not self._timer.isActive()
+
+    # -- requests ---------------------------------------------------------------------
+    def _on_doc_changed(self, names: set) -> None:
+        if self._stopped or not names & {"source", "target", "landmarks", "settings",
+                                          "auto_solve"}:
+            return
+        st = self.doc.settings
+        if "landmarks" in names and self.doc.landmarks and st.lam == 0.0 \
+                and st.landmark_mode == "soft":
+            self.sigStatus.emit("λ is 0, so soft landmarks have no effect yet: raise λ in the "
+                                "Solver panel (or choose hard landmarks)")
+        if names <= {"settings", "auto_solve"} and not self.doc.auto_solve:
+            return
+        if self.doc.auto_solve and not self._timer.isActive():
+            self._timer.start()
+
+    def _auto_solve(self) -> None:
+        if self._stopped or not self.doc.auto_solve:
+            return
+        why = self.doc.problem()
+        if why is not None:
+            self.sigStatus.emit(why)
+            return
+        self._submit(supersede=not self._dragging())
+
+    def drag_finished(self) -> None:
+        """Results during the drag may be coarse previews: finish with the full grid."""
+        if self.controller.previewing and self.doc.auto_solve and not self._stopped:
+            self._timer.stop()
+            self._submit(supersede=True)
+
+    def solve(self) -> int | None:
+        """Solve now (the Solve button, F5), superseding a running solve.
+
+        Raises
+        ------
+        InputError
+            There is nothing to solve (the message says why).
+        """
+        why = self.doc.problem()
+        if why is not None:
+            raise InputError(why)
+        self._timer.stop()
+        self._explicit = True
+        return self._submit(supersede=True)
+
+    def _submit(self, supersede: bool) -> int | None:
+        try:
+            req = self.doc.solve_request(with_baseline=True)
+        except InputError as exc:
+            self.sigStatus.emit(str(exc))
+            return None
+        return self.controller.submit(req, supersede=supersede)
+
+    def cancel(self) -> None:
+        self.controller.cancel()
+
+    def reset(self) -> None:
+        """A new document: stop the running solve and forget the scheduled one."""
+        self._timer.stop()
+        self.controller.cancel()
+
+    def stop(self, timeout_s: float = 1.0) -> bool:
+        """Window close: no more solves; cancel and join the running one."""
+        self._stopped = True
+        self._timer.stop()
+        return self.controller.shutdown(timeout_s)
+
+    # -- results ----------------------------------------------------------------------
+    def _on_result(self, out: SolveOutput) -> None:
+        self.doc.set_output(out)
+        self.sigResultText.emit(describe_result(out))
+        self._explicit = False
+        self.sigSolved.emit(out)
+
+    def _on_failed(self, _rid: int, message: str) -> None:
+        # the views keep the last good result; say plainly that it is not the current one
+        shown = " (the views show the previous result)" if self.doc.output is not None else ""
+        self.sigResultText.emit(f"solve failed: {message}{shown}")
+        explicit, self._explicit = self._explicit, False
+        self.sigSolveFailed.emit(message, explicit)

@@ -1,0 +1,115 @@
+"""Colours shared by the morph view, the offscreen renderer and SVG export (numpy only).
+
+Parametrization colouring maps the reference parameter to a hue on a circle of constant
+lightness and chroma in OKLab (Ottosson 2020), so equal steps in parameter look like equal
+steps in colour and no part of the curve stands out by brightness. Closed curves use the
+whole hue circle (parameter 1 ≡ 0 gets the same colour: the wrap is seamless); open curves
+use 85 % of it, so their two ends are told apart.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "parameter_colors", "color_bins", "segment_params", "label_for", "to_hex",
+    "SOURCE_COLOR", "TARGET_COLOR", "LANDMARK_COLOR", "LANDMARK_EDGE",
+]
+
+SOURCE_COLOR = (0.16, 0.44, 0.80, 1.0)   # blue
+TARGET_COLOR = (0.85, 0.33, 0.10, 1.0)   # orange
+LANDMARK_COLOR = (1.0, 1.0, 1.0, 1.0)
+LANDMARK_EDGE = (0.10, 0.10, 0.10, 1.0)
+
+_LIGHTNESS = 0.68
+_CHROMA = 0.13
+_OPEN_SPAN = 0.85
+_HUE0 = 0.35  # radians: starts near red-orange
+
+_OKLAB_TO_LMS = np.array([[1.0, 0.3963377774, 0.2158037573],
+                          [1.0, -0.1055613458, -0.0638541728],
+                          [1.0, -0.0894841775, -1.2914855480]])
+_LMS_TO_RGB = np.array([[4.0767416621, -3.3077115913, 0.2309699292],
+                        [-1.2684380046, 2.6097574011, -0.3413193965],
+                        [-0.0041960863, -0.7034186147, 1.7076147010]])
+
+
+def _oklch_to_srgb(hue: np.ndarray) -> np.ndarray:
+    lab = np.stack([np.full_like(hue, _LIGHTNESS), _CHROMA * np.cos(hue),
+                    _CHROMA * np.sin(hue)], axis=-1)
+    lin = (lab @ _OKLAB_TO_LMS.T) ** 3 @ _LMS_TO_RGB.T
+    lin = np.clip(lin, 0.0, 1.0)
+    return np.where(lin <= 0.0031308, 12.92 * lin, 1.055 * lin ** (1 / 2.4) - 0.055)
+
+
+def parameter_colors(params, closed: bool = False) -> np.ndarray:
+    """RGBA colour of each reference parameter.
+
+    Parameters
+    ----------
+    params : (n,) array_like
+        Reference parameters in [0, 1].
+    closed : bool
+        Closed curves wrap the full hue circle (seamless at 1 ≡ 0).
+
+    Returns
+    -------
+    (n, 4) float array
+        RGBA in [0, 1], alpha 1.
+    """
+    t = np.asarray(params, dtype=float).reshape(-1)
+    span = 1.0 if closed else _OPEN_SPAN
+    rgb = _oklch_to_srgb(_HUE0 + 2 * np.pi * span * t)
+    return np.concatenate([rgb, np.ones((len(t), 1))], axis=1)
+
+
+def segment_params(params, closed: bool = False) -> np.ndarray:
+    """Midpoint parameter of each segment: ``n - 1`` for open curves, ``n`` for closed.
+
+    Segment ``j`` joins point ``j`` to ``j + 1``; a closed curve's segment ``n - 1`` joins
+    the last point back to the first (ending at parameter 1).
+    """
+    t = np.asarray(params, dtype=float).reshape(-1)
+    ends = np.append(t[1:], 1.0) if closed else t[1:]
+    return 0.5 * (t[: len(ends)] + ends)
+
+
+def color_bins(params, n_bins: int = 24, closed: bool = False) -> list[tuple[np.ndarray,
+                                                                             np.ndarray]]:
+    """Segments grouped by colour, so a view can draw one item per colour.
+
+    pyqtgraph (and an SVG path) has one colour per item; grouping the segments into
+    ``n_bins`` equal parameter bins keeps the item count small.
+
+    Returns
+    -------
+    list of (color, segments)
+        ``color`` a (4,) RGBA float array (the bin centre's colour), ``segments`` the
+        int array of segment indices in that bin (see :func:`segment_params`); empty
+        bins are left out.
+    """
+    n_bins = max(int(n_bins), 1)
+    mids = segment_params(params, closed)
+    which = np.clip((mids * n_bins).astype(int), 0, n_bins - 1)
+    centres = parameter_colors((np.arange(n_bins) + 0.5) / n_bins, closed)
+    return [(centres[b], np.flatnonzero(which == b)) for b in range(n_bins)
+            if np.any(which == b)]
+
+
+def label_for(i: int) -> str:
+    """Landmark label: 0 → 'a', 25 → 'z', 26 → 'aa', 27 → 'ab', … (like spreadsheet columns)."""
+    i = int(i)
+    if i < 0:
+        raise ValueError(f"landmark index must be >= 0, got {i}")
+    out = ""
+    i += 1
+    while i:
+        i, r = divmod(i - 1, 26)
+        out = chr(ord("a") + r) + out
+    return out
+
+
+def to_hex(color) -> str:
+    """``#rrggbb`` of an RGB(A) float colour in [0, 1]."""
+    c = np.clip(np.asarray(color, dtype=float)[:3], 0.0, 1.0)
+    return "#" + "".join(f"{int(round(v * 255)):02x}" for v in c)

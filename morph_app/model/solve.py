@@ -1,0 +1,247 @@
+"""What the app asks a solver and what it shows: requests, outputs, the comparison cache.
+
+A :class:`SolveRequest` is an immutable snapshot of the document, so a worker thread can
+read it freely; :func:`compute_output` turns it into a :class:`SolveOutput` (the match,
+its geodesic frames, the naive linear blend and the landmark-free comparison). The Qt
+side only decides *when* to run it (:mod:`morph_app.gui.scheduler`).
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from ..core.curve import Curve
+from ..core.errors import Cancelled, InputError, InternalError
+from ..core.options import LandmarkMode, Method, SolveOptions
+
+__all__ = [
+    "SolveRequest",
+    "SolveOutput",
+    "ComparisonCache",
+    "compute_output",
+    "default_solve",
+    "describe_error",
+    "linear_blend",
+    "preview_request",
+    "request_options",
+]
+
+
+@dataclass(frozen=True)
+class SolveRequest:
+    """A snapshot of what to solve.
+
+    Attributes
+    ----------
+    revision : int
+        The document revision it was taken at.
+    source, target : Curve
+    landmarks : tuple of (s0, s1)
+        Matched pairs only (an unmatched pair does not constrain the solve).
+    settings : SolveOptions
+        As the user set them (see :func:`request_options` for what ``match`` gets).
+    n_frames : int
+        Frames of the geodesic to compute.
+    with_baseline : bool
+        Also solve without landmarks (the comparison view).
+    preview : bool
+        A coarse solve while the user drags (see :func:`preview_request`).
+    """
+
+    revision: int
+    source: Curve
+    target: Curve
+    landmarks: tuple[tuple[float, float], ...]
+    settings: SolveOptions
+    n_frames: int = 41
+    with_baseline: bool = True
+    preview: bool = False
+
+
+def request_options(request: SolveRequest) -> SolveOptions:
+    """The options ``match`` runs with: rotation and reversal are closed-curve settings."""
+    opts = request.settings
+    if not request.source.closed:
+        opts = opts.replace(rotation=None, allow_reversal=False)
+    return opts
+
+
+def preview_request(request: SolveRequest, samples: int) -> SolveRequest:
+    """``request`` on at most ``samples`` grid points and without the comparison solve.
+
+    While a landmark is dragged the results must keep up with the mouse; the request after
+    the release uses the full grid.
+    """
+    if request.settings.n_samples <= samples:
+        return request
+    return replace(request, settings=request.settings.replace(n_samples=samples),
+                   with_baseline=False, preview=True)
+
+
+@dataclass
+class SolveOutput:
+    """What a solve hands back: the match result and everything the views draw.
+
+    Attributes
+    ----------
+    request_id : int
+    request : SolveRequest
+    result : MatchResult
+    frames : (n_frames, n, d) array
+        The geodesic, frame 0 = source, last = target ∘ φ.
+    frame_params : (n,) array
+        Source reference parameters of the frames' points.
+    linear_frames : (n_frames, n, d) array
+        The naive point-to-point linear blend at the same parameters.
+    baseline_frames : (n_frames, n, d) array or None
+        The morph without landmarks (λ = 0), when requested and there are landmarks.
+    baseline_result : MatchResult or None
+    """
+
+    request_id: int
+    request: SolveRequest
+    result: Any
+    frames: np.ndarray
+    frame_params: np.ndarray
+    linear_frames: np.ndarray
+    baseline_frames: np.ndarray | None = None
+    baseline_result: Any = None
+
+    def partner_param(self, s0: float) -> float:
+        """Target parameter (of the target as given) that the match pairs with ``s0``."""
+        res = self.result
+        v = float(res.warp(s0))
+        if self.request.target.closed:
+            v %= 1.0
+            if res.reversed:
+                v = (1.0 - v) % 1.0
+        return min(max(v, 0.0), 1.0)
+
+
+def default_solve(*args, **kwargs):
+    """``morph_app.match``, looked up at call time (so tests may swap it)."""
+    from ..core.match import match
+
+    return match(*args, **kwargs)
+
+
+def linear_blend(request: SolveRequest, params: np.ndarray, n_frames: int) -> np.ndarray:
+    """The naive blend: point k of the source to the target point at the same parameter.
+
+    Returns
+    -------
+    (n_frames, n, d) array
+    """
+    a = request.source.sample(params)
+    b = request.target.sample(params)
+    t = np.linspace(0.0, 1.0, n_frames)[:, None, None]
+    return (1.0 - t) * a[None] + t * b[None]
+
+
+@dataclass(frozen=True)
+class _Comparison:
+    result: Any
+    frames: np.ndarray
+
+
+class ComparisonCache:
+    """The last landmark-free comparison solve, reused while only landmarks change.
+
+    It does not depend on the landmarks, so while one is dragged it is solved once. Curves
+    are immutable: identity is a sound key, and the curves are kept so an id is never
+    reused for another curve meanwhile. Thread-safe (the worker fills it).
+    """
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._key: tuple | None = None
+        self._curves: tuple | None = None
+        self._value: _Comparison | None = None
+
+    @staticmethod
+    def _make_key(request, options, solve_fn, params) -> tuple:
+        return (id(request.source), id(request.target), solve_fn, request.n_frames, options,
+                params.tobytes())
+
+    def get(self, request, options, solve_fn, params) -> _Comparison | None:
+        key = self._make_key(request, options, solve_fn, params)
+        with self._lock:
+            if self._key == key and self._curves == (request.source, request.target):
+                return self._value
+        return None
+
+    def put(self, request, options, solve_fn, params, value: _Comparison) -> None:
+        key = self._make_key(request, options, solve_fn, params)
+        with self._lock:
+            self._key, self._curves, self._value = key, (request.source, request.target), value
+
+
+def compute_output(request_id: int, request: SolveRequest, solve_fn: Callable = default_solve,
+                   callback: Callable | None = None, cancel: threading.Event | None = None,
+                   cache: ComparisonCache | None = None) -> SolveOutput:
+    """Solve ``request`` and build everything the views draw (runs in the worker thread).
+
+    ``solve_fn`` is called like :func:`morph_app.match` with ``options=``; ``cache``
+    keeps the landmark-free comparison between calls (a fresh one when None).
+
+    Raises
+    ------
+    Cancelled
+        ``cancel`` was set.
+    InputError
+        The solver refused the request (e.g. crossing hard landmarks).
+    """
+    options = request_options(request)
+    res = solve_fn(request.source, request.target, landmarks=list(request.landmarks),
+                   callback=callback, cancel=cancel, options=options)
+    frames = np.asarray(res.path(request.n_frames), dtype=float)
+    params = np.asarray(res.frame_params, dtype=float)
+    out = SolveOutput(request_id=request_id, request=request, result=res, frames=frames,
+                      frame_params=params,
+                      linear_frames=linear_blend(request, params, request.n_frames))
+    if not (request.with_baseline and request.landmarks):
+        return out
+    if cancel is not None and cancel.is_set():
+        raise Cancelled("the solve was cancelled")
+    # the comparison without landmarks: a DP solve (fast) on the same grid
+    base_opts = options.replace(lam=0.0, landmark_mode=LandmarkMode.SOFT, method=Method.DP)
+    cache = cache if cache is not None else ComparisonCache()
+    hit = cache.get(request, base_opts, solve_fn, params)
+    if hit is None:
+        base = solve_fn(request.source, request.target, landmarks=[], cancel=cancel,
+                        options=base_opts)
+        hit = _Comparison(base, _frames_at(base, params, request.n_frames))
+        cache.put(request, base_opts, solve_fn, params, hit)
+    out.baseline_result, out.baseline_frames = hit.result, hit.frames
+    return out
+
+
+def _frames_at(res, params: np.ndarray, n_frames: int) -> np.ndarray:
+    """``res.path`` resampled at ``params`` if its grid differs (both are source params)."""
+    frames = np.asarray(res.path(n_frames), dtype=float)
+    own = np.asarray(res.frame_params, dtype=float)
+    if own.shape == params.shape and np.allclose(own, params):
+        return frames
+    out = np.empty((n_frames, len(params), frames.shape[2]))
+    for k in range(frames.shape[2]):
+        for f in range(n_frames):
+            out[f, :, k] = np.interp(params, own, frames[f, :, k])
+    return out
+
+
+def describe_error(exc: BaseException) -> str:
+    """A message for the status bar or a dialog: the user's mistake in words, else the type."""
+    if isinstance(exc, InputError):
+        return str(exc)
+    if isinstance(exc, InternalError):
+        return f"internal error (please report it): {exc}"
+    if isinstance(exc, NotImplementedError):
+        return f"not available yet: {exc}" if str(exc) else "not available yet"
+    if isinstance(exc, ImportError):
+        return f"this solver is not installed yet ({exc})"
+    return f"the solver failed: {type(exc).__name__}: {exc}"
