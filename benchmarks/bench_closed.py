@@ -9,10 +9,14 @@
    on curves it redoes its own resampling and open-curve alignment, and its end frames are
    then far from the inputs); both paths are measured by the same L² length.
 3. Table 1 of the paper: two hand outlines at 100/200/400 points, no landmarks, the right
-   fingertips, the wrong ones; match plus a 20-frame geodesic, next to the paper's times.
+   fingertips, the wrong ones; match plus a 20-frame geodesic, next to the paper's times
+   (target: under 0.5 s at N=400 with landmarks).
+4. The seed search against the exhaustive one (issue 11): the test families of
+   ``tests/core/closed_families.py`` (strong warps, nearly symmetric shapes, unrelated
+   shapes, soft and hard landmarks), worst energy ratio (at most 1) and times.
 
 Run: ``python benchmarks/bench_closed.py [--quick]`` (``--quick`` skips fdasrsf at N=400,
-which takes about a minute).
+which takes about a minute, and the exhaustive comparison). Timings need a quiet machine.
 """
 
 from __future__ import annotations
@@ -183,6 +187,35 @@ def bench_table1():
     print(table(["points"] + [c for _, c in cases], rows))
 
 
+def bench_exhaustive(n_pairs=10):
+    """Worst ratio of our energy to the exhaustive search's, per family (N = 48 and 64)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "core"))
+    import closed_families as fam
+
+    rows = []
+    for name in fam.FAMILIES:
+        ratios, ours_t, ref_t = [], [], []
+        for k in range(n_pairs):
+            rng = np.random.default_rng(7000 + k + 100 * fam.FAMILIES.index(name))
+            n = 48 if k % 2 else 64
+            src, tgt, lm, kw = fam.family(name, rng, n)
+            seconds, res = median_time(
+                lambda src=src, tgt=tgt, lm=lm, kw=kw, n=n: ma.match(
+                    src, tgt, landmarks=lm, n_samples=n, **kw), repeats=1)
+            ref_seconds, ref = median_time(
+                lambda src=src, tgt=tgt, lm=lm, kw=kw, n=n: fam.exhaustive(
+                    src, tgt, n, lm, kw.get("lam", 0.0), kw.get("landmark_mode", "soft")),
+                repeats=1)
+            ratios.append(res.energy / ref)
+            ours_t.append(seconds)
+            ref_t.append(ref_seconds)
+        rows.append([name, n_pairs, f"{max(ratios):.6f}", f"{min(ratios):.4f}",
+                     f"{np.median(ours_t) * 1e3:.0f} ms", f"{np.median(ref_t) * 1e3:.0f} ms"])
+    print("\n## Seed search against the exhaustive search (N = 48, 64)\n")
+    print(table(["family", "pairs", "worst energy / exhaustive", "best", "ours (median)",
+                 "exhaustive (median)"], rows))
+
+
 def main():
     quiet()
     quick = "--quick" in sys.argv
@@ -192,6 +225,8 @@ def main():
     bench_table1()
     bench_match(quick)
     bench_geodesic()
+    if not quick:
+        bench_exhaustive()
 
 
 if __name__ == "__main__":

@@ -1,38 +1,135 @@
-"""DP speed and quality against fdasrsf, like for like: curves in, warp out.
+"""DP speed and quality against fdasrsf's two curve DPs, like for like: same SRVs in, warp out.
 
-fdasrsf's curve DP (``optimum_reparam_curve(..., "DP")``, slopes up to 10) is timed with its
-SRV step (``curve_to_q``) counted; fdasrsf 2.7 has no exact-integration DP2 for curves (DP2
-exists only for functions). Both warps are evaluated by our exact evaluator on the same
-grid. Run: ``python benchmarks/bench_dp.py``.
+* **DP2** — ``optimum_reparamN2.coptimum_reparam_curve(q1, time, q2, lam1, nbhd_dim, pen)``:
+  fdasrsf's exact-integration curve DP (every linear piece integrated exactly over merged
+  breakpoints, the same coprime step set as ours). It is not reachable through
+  ``curve_functions.optimum_reparam_curve``, which calls the ``optimum_reparam_N`` module.
+  Fed our piecewise-constant SRVs (the last column repeated, ``time`` our grid) it returns our
+  full-grid warp, so its energy is the reference for ours.
+* **DP** — ``curve_functions.optimum_reparam_curve(q1, q2, 0.0, "DP")``: the approximate DP
+  that ``optimum_reparam_curve`` uses (fixed neighbourhood, its own grid ``linspace(0, 1, N)``).
+
+All three get the same SRVs on the same grid of ``N`` nodes (what ``match(..., n_samples=N)``
+builds) and the timings are interleaved in one process (wall time, median of the repeats).
+Every warp is scored by our exact evaluator. "ours" is ``solve_dp`` as ``match`` calls it
+(coarse to fine from 400 nodes, all cores for large full grids); "ours, full grid" is
+``exact=True`` and "full grid, one core" adds ``parallel=False``.
+Run: ``python benchmarks/bench_dp.py [--quick]``; ``--cancel`` times how soon a cancelled solve
+stops at N = 6000, neighbourhood 30 (issue 10: within 0.2 s).
 """
 
 from __future__ import annotations
 
+import argparse
 import subprocess
 import sys
 import time
 
 import numpy as np
-from _common import machine, median_time, quiet, smooth_curve, table
+from _common import machine, quiet, smooth_curve, table
 
 import morph_app as ma
+from morph_app.core.dp import solve_dp
 from morph_app.core.energy import evaluate_energy
 from morph_app.core.sampling import matching_grid, sample_for_matching
 
+TARGETS = {200: 0.1, 1000: 0.03}  # ours / DP2 time (issue 12); energy equal to DP2's to 1e-6
 
-def fdasrsf_dp(a, b):
+
+def _fdasrsf_inputs(src, tgt):
+    """Our segment SRVs as fdasrsf's (d, N) node samples: the last segment repeated."""
+    q1 = np.ascontiguousarray(np.vstack([src.q, src.q[-1:]]).T)
+    q2 = np.ascontiguousarray(np.vstack([tgt.q, tgt.q[-1:]]).T)
+    return q1, q2
+
+
+def _energy(src, tgt, gamma):
+    gamma = np.maximum.accumulate(np.asarray(gamma, dtype=float))
+    gamma = (gamma - gamma[0]) / (gamma[-1] - gamma[0])
+    return evaluate_energy(src, tgt, ma.Warp(src.params, gamma)).elastic
+
+
+def _time(fn):
+    t0 = time.perf_counter()
+    out = fn()
+    return time.perf_counter() - t0, out
+
+
+def run_case(rng, n, nbhd, reps, with_dp):
     import fdasrsf.curve_functions as cf
+    import optimum_reparamN2
 
-    q1 = cf.curve_to_q(a.T)[0]
-    q2 = cf.curve_to_q(b.T)[0]
-    return cf.optimum_reparam_curve(q1, q2, 0.0, "DP")
+    grid = matching_grid(n, False)
+    src = sample_for_matching(ma.Curve(smooth_curve(rng, n)), grid)
+    tgt = sample_for_matching(ma.Curve(smooth_curve(rng, n)), grid)
+    q1, q2 = _fdasrsf_inputs(src, tgt)
+    solvers = {
+        "ours": lambda: solve_dp(src.params, tgt.params, src.q, tgt.q, neighborhood=nbhd),
+        "full": lambda: solve_dp(src.params, tgt.params, src.q, tgt.q, neighborhood=nbhd,
+                                 exact=True),
+        "full1": lambda: solve_dp(src.params, tgt.params, src.q, tgt.q, neighborhood=nbhd,
+                                  exact=True, parallel=False),
+        "DP2": lambda: optimum_reparamN2.coptimum_reparam_curve(q1, src.params.copy(), q2,
+                                                                0.0, nbhd, 0),
+    }
+    if with_dp:
+        solvers["DP"] = lambda: cf.optimum_reparam_curve(q1, q2, 0.0, "DP")
+    for fn in solvers.values():  # compile / warm caches
+        fn()
+    times = {k: [] for k in solvers}
+    outs = {}
+    for _ in range(reps):  # interleaved: load changes hit every solver alike
+        for name, fn in solvers.items():
+            dt, outs[name] = _time(fn)
+            times[name].append(dt)
+    med = {k: float(np.median(v)) for k, v in times.items()}
+    energy = {"ours": evaluate_energy(src, tgt, ma.Warp(outs["ours"].t, outs["ours"].u)).elastic,
+              "full": evaluate_energy(src, tgt, ma.Warp(outs["full"].t, outs["full"].u)).elastic,
+              "DP2": _energy(src, tgt, outs["DP2"])}
+    if with_dp:
+        energy["DP"] = _energy(src, tgt, outs["DP"])
+    return med, energy
 
 
-def ours_energy_of(gamma, a, b, n):
-    g = matching_grid(n, False)
-    src = sample_for_matching(ma.Curve(a), g)
-    tgt = sample_for_matching(ma.Curve(b), g)
-    return evaluate_energy(src, tgt, ma.Warp(np.linspace(0, 1, n), gamma)).elastic
+def cancel_latencies(n=6000, nbhd=30, delays=(0.1, 0.5, 2.0)):
+    """Seconds from setting the cancel event to ``Cancelled`` (issue 10: at most 0.2 s)."""
+    import threading
+
+    from morph_app.core.errors import Cancelled
+
+    rng = np.random.default_rng(3)
+    a, b = smooth_curve(rng, n), smooth_curve(rng, n)
+    uniform = matching_grid(n, False)
+    cases = {
+        "full grid": (uniform, uniform, dict(exact=True)),
+        "coarse to fine": (uniform, uniform, {}),
+        "hard landmark": (matching_grid(n, False, [0.4]), matching_grid(n, False, [0.55]),
+                          dict(hard_pairs=np.array([[0.4, 0.55]]))),
+    }
+    tiny = np.linspace(0.0, 1.0, 11)
+    solve_dp(tiny, tiny, np.ones((10, 2)), np.ones((10, 2)))  # load the kernels (warm-up)
+    rows = []
+    for name, (g0, g1, kw) in cases.items():
+        src = sample_for_matching(ma.Curve(a), g0)
+        tgt = sample_for_matching(ma.Curve(b), g1)
+        for delay in delays:
+            event, stamp = threading.Event(), {}
+
+            def fire(event=event, stamp=stamp, delay=delay):
+                time.sleep(delay)
+                stamp["t"] = time.perf_counter()
+                event.set()
+
+            timer = threading.Thread(target=fire)
+            timer.start()
+            try:
+                solve_dp(src.params, tgt.params, src.q, tgt.q, neighborhood=nbhd, cancel=event,
+                         **kw)
+                rows.append([name, delay, "finished first"])
+            except Cancelled:
+                rows.append([name, delay, f"{time.perf_counter() - stamp['t']:.3f}"])
+            timer.join()
+    return table(["path", "cancel after s", "stopped after s"], rows)
 
 
 def cold_start_seconds() -> float:
@@ -46,24 +143,43 @@ def cold_start_seconds() -> float:
 
 
 def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="N = 200 and 1000 only")
+    parser.add_argument("--cancel", action="store_true",
+                        help="only the stop latency of a cancel at N = 6000, neighbourhood 30")
+    args = parser.parse_args()
     quiet()
+    if args.cancel:
+        print(f"machine: {machine()}")
+        print(cancel_latencies())
+        return
     rng = np.random.default_rng(7)
-    rows = []
-    for n in (100, 200, 400, 1000):
-        a, b = smooth_curve(rng, n), smooth_curve(rng, n)
-        ma.match(a, b, n_samples=n)  # compile / warm
-        reps = 5 if n <= 400 else 3
-        t_theirs, gam = median_time(lambda a=a, b=b: fdasrsf_dp(a, b), reps)
-        e_theirs = ours_energy_of(gam, a, b, n)
-        for nb in (7, 12):
-            t_ours, res = median_time(lambda a=a, b=b, n=n, nb=nb: ma.match(
-                a, b, n_samples=n, neighborhood=nb), reps)
-            rows.append([n, nb, f"{t_ours * 1000:.1f}", f"{t_theirs * 1000:.1f}",
-                         f"{t_ours / t_theirs:.2f}", f"{res.energy:.4f}", f"{e_theirs:.4f}",
-                         f"{res.energy / e_theirs:.3f}"])
+    cases = [(200, 7), (1000, 7)] if args.quick else [
+        (100, 7), (200, 7), (400, 7), (1000, 7), (2000, 7), (200, 12), (1000, 12)]
+    rows, verdicts = [], []
+    for n, nbhd in cases:
+        reps = 7 if n <= 400 else 3
+        med, en = run_case(rng, n, nbhd, reps, with_dp=nbhd == 7)
+        ratio = med["ours"] / med["DP2"]
+        rel = abs(en["ours"] - en["DP2"]) / en["DP2"]
+        dp_ms = f"{med['DP'] * 1e3:.1f}" if "DP" in med else "—"
+        dp_ratio = f"{med['ours'] / med['DP']:.3f}" if "DP" in med else "—"
+        dp_energy = f"{en['DP']:.6f}" if "DP" in en else "—"
+        rows.append([n, nbhd, f"{med['ours'] * 1e3:.2f}", f"{med['full'] * 1e3:.2f}",
+                     f"{med['full1'] * 1e3:.2f}",
+                     f"{med['DP2'] * 1e3:.1f}", dp_ms, f"{ratio:.3f}", dp_ratio,
+                     f"{en['ours']:.6f}", f"{en['DP2']:.6f}", dp_energy, f"{rel:.1e}"])
+        if n in TARGETS and nbhd == 7:
+            ok = ratio <= TARGETS[n] and (n != 200 or rel <= 1e-6)
+            verdicts.append(f"N={n}: ours/DP2 = {ratio:.3f} (target <= {TARGETS[n]}), "
+                            f"energy differs by {rel:.1e} -> {'met' if ok else 'NOT met'}")
     print(f"machine: {machine()}")
-    print(table(["N", "neighbourhood", "ours ms", "fdasrsf DP ms", "time ratio",
-                 "our energy", "fdasrsf energy", "energy ratio"], rows))
+    print(table(["N", "nbhd", "ours ms", "ours, full grid ms", "full grid, one core ms",
+                 "DP2 ms", "DP ms", "ours/DP2", "ours/DP", "our energy", "DP2 energy",
+                 "DP energy", "|ours − DP2| / DP2"],
+                rows))
+    print()
+    print("\n".join(verdicts))
     t0 = time.perf_counter()
     cold = cold_start_seconds()
     print(f"\nnew process, import + first match at N=200 (numba cache warm): {cold:.2f} s "

@@ -9,7 +9,10 @@ back a warp; every warp is scored with our evaluator (``core/energy.py``) on the
 Two problem families: *similar* shapes (a smooth curve against a smoothly deformed and
 reparametrized copy, where descent from the identity is in the right basin) and *distinct*
 random shapes (where any local method, fdasrsf's RBFGS included, can stop in a local
-minimum and the DP start matters). Medians over problems and repeats.
+minimum and the DP start matters). Medians over problems and repeats; the last column is the
+worst ratio to our DP over the problems (``gradient`` from the identity: at most 1.05 on
+distinct shapes, issue 11, thanks to the several-starts coarse-to-fine schedule of
+``core/gradient_start.py``).
 
 Run: ``python benchmarks/bench_gradient.py [--sizes 100 200 400 1000] [--problems 5]``
 """
@@ -112,8 +115,8 @@ def run(sizes, n_problems, repeats, families):
 def table(rows):
     lines = [
         "| shapes | N | solver | median time (s) | median energy | energy / fdasrsf DP "
-        "| time / RBFGS | energy / ours dp |",
-        "|---|---|---|---|---|---|---|---|",
+        "| time / RBFGS | energy / ours dp | worst energy / ours dp |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for family, n, times, energies in rows:
         ref_e = np.array(energies["fdasrsf DP"])
@@ -125,7 +128,7 @@ def table(rows):
             lines.append(
                 f"| {family} | {n} | {name} | {np.median(t):.4f} | {np.median(e):.5f} "
                 f"| {np.median(e / ref_e):.3f} | {np.median(t / ref_t):.3f} "
-                f"| {np.median(e / dp_e):.3f} |")
+                f"| {np.median(e / dp_e):.3f} | {np.max(e / dp_e):.3f} |")
     return "\n".join(lines)
 
 

@@ -477,7 +477,11 @@ class ClosedGeodesic:
         n_frames = int(n_frames)
         if n_frames < 2:
             raise InputError(f"a path needs at least 2 frames, got {n_frames}")
-        taus = np.linspace(0.0, 1.0, n_frames)
+        return self.frames_at(np.linspace(0.0, 1.0, n_frames))
+
+    def frames_at(self, taus: np.ndarray) -> np.ndarray:
+        """``(K, n, d)`` closed frames at path times ``taus`` in [0, 1]."""
+        taus = np.asarray(taus, dtype=float).reshape(-1)
         placed = place_frames(self.shapes(taus), taus, self._start, self._end,
                               self._rotation.T)
         return placed[:, :-1]

@@ -7,7 +7,7 @@ import numpy as np
 from .errors import InputError
 from .warp import Warp
 
-__all__ = ["Curve", "uniform_params"]
+__all__ = ["Curve", "uniform_params", "MIN_EXTENT", "MAX_EXTENT"]
 
 
 def uniform_params(n: int, closed: bool) -> np.ndarray:
@@ -37,7 +37,9 @@ class Curve:
     Raises
     ------
     InputError
-        Wrong shape, non-finite values, fewer than 2 distinct points or zero length.
+        Wrong shape, non-finite values, fewer than 2 distinct points, or an extent
+        (largest side of the bounding box) outside [``MIN_EXTENT``, ``MAX_EXTENT``] =
+        [1e-100, 1e100], where squared coordinates would underflow or overflow.
 
     Notes
     -----
@@ -91,17 +93,13 @@ class Curve:
         pts, par = _drop_duplicates(pts, par, closed)
         if len(pts) < 2:
             raise InputError("a curve needs at least 2 distinct points; all points coincide")
+        _check_extent(pts)
         self._points = pts
         self._params = par
         self._closed = closed
         self._points.setflags(write=False)
         self._params.setflags(write=False)
-        with np.errstate(over="ignore", invalid="ignore"):
-            length = self.length()
-        if not np.isfinite(length):
-            raise InputError("the curve's coordinates are too large to measure its length; "
-                             "scale it down")
-        if length <= 0.0:
+        if not self.length() > 0.0:
             raise InputError("the curve has zero length (all points coincide)")
 
     # -- basic properties -------------------------------------------------------------
@@ -141,6 +139,7 @@ class Curve:
         return self._points, self._params
 
     def segment_lengths(self) -> np.ndarray:
+        """(M,) lengths of the polyline's segments (M = N, or N - 1 when open)."""
         pts, _ = self.nodes()
         return np.linalg.norm(np.diff(pts, axis=0), axis=1)
 
@@ -241,6 +240,25 @@ class Curve:
             pts = np.vstack([self.sample([s]), pts])
             par = np.concatenate([[0.0], par])
         return Curve(pts, closed=True, params=par)
+
+
+# The extent (largest side of the bounding box) a curve may have: squares of its
+# coordinates, which lengths, energies and the solver's geometry take, stay far from
+# underflow and overflow, so distinct points are never measured as coinciding.
+MIN_EXTENT, MAX_EXTENT = 1e-100, 1e100
+
+
+def _check_extent(pts: np.ndarray) -> None:
+    with np.errstate(over="ignore", invalid="ignore"):
+        extent = float(np.max(np.ptp(pts, axis=0)))
+    if extent > MAX_EXTENT or not np.isfinite(extent):
+        raise InputError(f"the curve's coordinates are too large to measure (extent "
+                         f"{extent:.3g}, at most {MAX_EXTENT:g}); scale it down")
+    if extent == 0.0:
+        raise InputError("the curve has zero length (all points coincide)")
+    if extent < MIN_EXTENT:
+        raise InputError(f"the curve's coordinates are too small to measure (extent "
+                         f"{extent:.3g}, at least {MIN_EXTENT:g}); scale it up")
 
 
 def _drop_duplicates(pts: np.ndarray, par: np.ndarray, closed: bool):

@@ -110,6 +110,10 @@ class OpenGeodesic:
         n_frames = int(n_frames)
         if n_frames < 2:
             raise InputError(f"a path needs at least 2 frames, got {n_frames}")
-        taus = np.linspace(0.0, 1.0, n_frames)
+        return self.frames_at(np.linspace(0.0, 1.0, n_frames))
+
+    def frames_at(self, taus: np.ndarray) -> np.ndarray:
+        """``(K, n, d)`` frames at path times ``taus`` in [0, 1], in user coordinates."""
+        taus = np.asarray(taus, dtype=float).reshape(-1)
         return place_frames(self.shapes(taus), taus, self._start, self._end,
                             self._rotation.T)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import schur
 
 from .energy import merged_breakpoints
 from .sampling import SampledCurve
@@ -20,6 +19,12 @@ def kabsch(cross: np.ndarray) -> np.ndarray:
     cross : (d, d) array
         ``∫ q1 q0ᵀ``-type cross-covariance (target first, source second).
     """
+    if cross.shape == (2, 2):
+        # trace(R(θ) C) = cos θ (C00 + C11) + sin θ (C01 − C10): the maximiser in closed
+        # form (the closed-curve search calls this hundreds of times per match)
+        ang = np.arctan2(cross[0, 1] - cross[1, 0], cross[0, 0] + cross[1, 1])
+        c, si = np.cos(ang), np.sin(ang)
+        return np.array([[c, -si], [si, c]])
     u, _, vt = np.linalg.svd(cross)
     # trace(O C) with C = U S Vᵀ is maximised by O = V Uᵀ (sign-fixed for det = +1)
     fix = np.eye(cross.shape[0])
@@ -59,6 +64,9 @@ def rotation_power(rot: np.ndarray, s: float) -> np.ndarray:
         ang = np.arctan2(rot[1, 0], rot[0, 0]) * s
         c, si = np.cos(ang), np.sin(ang)
         return np.array([[c, -si], [si, c]])
+    # scipy.linalg costs a quarter of the package's import time: load it only here
+    from scipy.linalg import schur
+
     T, Z = schur(rot, output="real")
     out = np.eye(d)
     minus = []  # -1 eigenvalues come in pairs (det = +1): each pair is a half turn

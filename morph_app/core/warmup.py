@@ -1,25 +1,36 @@
 """Load every numba kernel once on tiny problems.
 
 numba compiles (first run) or loads from its cache (later runs) each kernel when it is first
-called, holding the GIL meanwhile. The app calls :func:`warm_up` before its window shows, so
-that the first solve of each kind never freezes the window (napari warms its kernels the
-same way).
+called, holding the GIL meanwhile. The app runs :func:`warm_up` in the background as its
+window shows (``morph_app.gui.solver_warmup``), so that the first solve of each kind never
+freezes the window mid-interaction (napari warms its kernels the same way). On an empty
+cache (:func:`cache_is_cold`) it first compiles in a child process, whose GIL is not the
+window's.
 """
 
 from __future__ import annotations
 
+import importlib
+import os
 import time
 
 import numpy as np
 
+from .crossings import in_between_crossings, self_crossings
 from .curve import Curve
 from .match import match
 
-__all__ = ["warm_up"]
+__all__ = ["warm_up", "cache_is_cold", "KERNEL_MODULES"]
+
+# the modules whose kernels a solve, its frames and the crossing check call
+KERNEL_MODULES = ("closed", "closed_geodesic", "closed_search", "crossings", "dp_band",
+                  "dp_cancel", "dp_fill", "dp_kernels", "dp_multires", "dp_parallel",
+                  "dp_pieces", "dp_prepare", "energy", "geodesic", "gradient",
+                  "gradient_terms", "rotation", "srv", "warp")
 
 
 def warm_up() -> float:
-    """Run one tiny solve of each kind; returns the seconds it took."""
+    """Run one tiny solve of each kind and a crossing check; returns the seconds it took."""
     started = time.perf_counter()
     x = np.linspace(0.0, 1.0, 12)
     a = Curve(np.c_[x, np.sin(3 * x)])
@@ -33,4 +44,24 @@ def warm_up() -> float:
         match(c, d, landmarks=lm, lam=1.0, method=method, n_samples=12).path(3)
     match(a, b, landmarks=lm, landmark_mode="hard", n_samples=12)
     match(a, b, landmarks=lm, lam=1.0, landmark_kind="point", symmetric=True, n_samples=12)
+    bow = np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]])
+    for closed in (False, True):
+        self_crossings(bow, closed)
+        in_between_crossings(np.stack([bow[[0, 2, 1, 3]], bow, bow[[0, 2, 1, 3]]]), closed)
     return time.perf_counter() - started
+
+
+def cache_is_cold() -> bool:
+    """Whether some kernel has no numba cache index yet (its first call would compile).
+
+    An index can exist for other argument types; then that kernel still compiles on its
+    first call, in the caller's process (slower, never wrong).
+    """
+    for name in KERNEL_MODULES:
+        module = importlib.import_module(f"{__package__}.{name}")
+        for value in vars(module).values():
+            cache = getattr(value, "_cache", None)
+            index = getattr(getattr(cache, "_cache_file", None), "_index_path", None)
+            if isinstance(index, str) and not os.path.exists(index):
+                return True
+    return False

@@ -86,6 +86,16 @@ def test_seed_scores_match_direct_cross_covariance(rng):
         assert abs(np.linalg.det(sc.rotation[m]) - 1.0) < 1e-12
 
 
+def test_kabsch_closed_form_in_the_plane_equals_the_svd_solution(rng):
+    for cross in [rng.normal(size=(2, 2)) for _ in range(50)] + [np.diag([1.0, -1.0])]:
+        u, _, vt = np.linalg.svd(cross)
+        fix = np.diag([1.0, np.sign(np.linalg.det(vt.T @ u.T)) or 1.0])
+        ref = vt.T @ fix @ u.T
+        got = kabsch(cross)
+        assert abs(np.linalg.det(got) - 1.0) < 1e-12
+        assert np.trace(got @ cross) >= np.trace(ref @ cross) - 1e-12
+
+
 def test_landmark_seed_single_and_wrapped_pairs():
     assert abs(landmark_seed([[0.2, 0.5]]) - 0.3) < 1e-12
     assert abs(landmark_seed([[0.9, 0.1]]) - 0.2) < 1e-12
@@ -206,6 +216,21 @@ def test_every_frame_closed_and_regular_at_the_seam(rng):
         near = 0.5 * (seg[-2] + seg[0])
         assert 0.5 < seam / near < 2.0      # no spike or gap at the seam
         assert seg.min() > 0.0
+
+
+def test_closed_path_at_equals_path(rng):
+    src, tgt = related_pair(rng, 50)
+    res = ma.match(src, tgt, n_samples=50)
+    np.testing.assert_allclose(res.path(6), res.path_at(np.linspace(0, 1, 6)), atol=1e-12)
+    taus = np.array([0.0, 0.05, 0.5, 0.95, 1.0]) ** 2
+    frames = res.path_at(taus)
+    assert frames.shape == (5, 50, 2)
+    np.testing.assert_allclose(frames[0], src.sample(res.frame_params), atol=1e-9)
+    np.testing.assert_allclose(frames[-1], tgt.sample(res.warp(res.frame_params)), atol=1e-9)
+    # a time between the straightened path's curves: interpolated and closed again
+    mid = res.path_at([0.37])[0]
+    shape = res.geodesic.shapes([0.37])[0]
+    assert np.linalg.norm(shape[-1] - shape[0]) < 1e-9 * np.ptp(mid, axis=0).max()
 
 
 # -- landmarks on the circle -----------------------------------------------------------------

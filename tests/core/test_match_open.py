@@ -227,3 +227,26 @@ def test_numeric_options_are_input_errors(make_curve, bad):
 def test_huge_coordinates_are_an_input_error():
     with pytest.raises(ma.InputError, match="too large"):
         ma.Curve([[0.0, 0.0], [1e200, 1e200], [2e200, 0.0]])
+
+
+# -- frames at arbitrary path times ------------------------------------------------------------
+def test_path_at_equals_path_and_takes_any_times(make_curve):
+    a, b = make_curve(n=90), make_curve(n=70) * 2.0 + 1.0
+    res = ma.match(a, b, n_samples=60, rotation=True)
+    np.testing.assert_allclose(res.path(7), res.path_at(np.linspace(0, 1, 7)), atol=1e-12)
+    eased = 0.5 - 0.5 * np.cos(np.pi * np.linspace(0, 1, 5))      # ease in and out
+    frames = res.path_at(eased)
+    assert frames.shape == (5, 60, 2)
+    np.testing.assert_allclose(frames[0], ma.Curve(a).sample(res.frame_params), atol=1e-9)
+    # any order, repeats: frame k is the frame at times[k]
+    again = res.path_at([0.3, 0.0, 0.3])
+    np.testing.assert_allclose(again[0], again[2], atol=1e-15)
+    np.testing.assert_allclose(again[1], frames[0], atol=1e-12)
+    np.testing.assert_allclose(res.path_at([0.3])[0], again[0], atol=1e-12)
+
+
+@pytest.mark.parametrize("bad", [[1.5], [-0.1], [np.nan], [], [[0.1, 0.2]], ["a"]])
+def test_path_at_bad_times_are_input_errors(make_curve, bad):
+    res = ma.match(make_curve(n=40), make_curve(n=40), n_samples=30)
+    with pytest.raises(ma.InputError, match="path times"):
+        res.path_at(bad)

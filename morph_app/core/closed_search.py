@@ -1,0 +1,633 @@
+"""The seed and rotation search for closed curves (one orientation of the target).
+
+For a fixed seed ``u0`` the closed problem is the open one against the target rolled to
+start at ``u0``. The exhaustive search on the discrete problem solves it at every seed
+``m / n`` of the sample grid (rotation started from the unwarped Procrustes solution and
+alternated with the DP while it gains) and keeps the best. :class:`SeedSearch` returns a
+result at least as good as that, much faster:
+
+1. **Screen** ``SCREEN_SEEDS`` evenly spaced seeds (every seed of grids up to that size)
+   with the DP on a coarse grid (``SCREEN_SAMPLES``) and ``SCREEN_ROUNDS`` alternations of
+   Procrustes and DP from each seed's unwarped Procrustes rotation (scored for all shifts
+   at once by FFT, :func:`seed_scores`). Unlike the unwarped score, this value follows the
+   warp, so a strong reparametrization cannot hide the right seed.
+2. **Keep every basin within a generous margin**: the local minima of the screened values
+   around the circle of seeds whose value is at most ``best + max(SCREEN_RATIO * best,
+   SCREEN_GAP)``, and refine each on a ladder of finer grids (halving down from the full
+   one): solved at its seed, guided by its coarser warp, then moved by single samples of
+   the level while a neighbour is better, pruned by the (narrowing) margin at each level.
+3. **Settle at full resolution**: each survivor alternates Procrustes and DP until no round
+   gains; the winner's neighbours ``±1`` are solved from its rotation, and it and they
+   from their unwarped Procrustes rotations (the exhaustive search's start), moving on
+   while one is better.
+
+The bound, stated plainly: the result is at least as good as the exhaustive optimum
+whenever the basin of the exhaustive optimal seed screens within the margin of the best
+screened value and its climbs reach that seed. The margins are twice what the test
+families needed (see ``SCREEN_GAP``); ``tests/core/test_closed_search.py`` checks the
+families of issue 11 against the exhaustive search (strong warps with φ' in [1/3, 3],
+nearly symmetric stars, gears and polygons, unrelated shapes, soft landmarks across the
+seam, hard landmarks), 10 pairs each, and 30 more each under ``-m slow``. With
+``exact=True`` the search *is* the exhaustive one (every seed at full resolution, the
+full-grid DP), exact by construction.
+
+Infeasible seeds (hard landmarks the roll would put out of order, or that the step set
+cannot reach, :func:`hard_path_exists`) are plain ``None`` results of :meth:`Level.solve`,
+decided before any DP. Every loop checks the cancel flag before each DP (which checks it
+while it fills its grid), so a cancelled solve stops within one DP.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .curve import Curve, uniform_params
+from .dp import DPResult, solve_dp
+from .errors import InputError
+from .landmarks import LandmarkTerm, circle_residual
+from .problem import MatchProblem
+from .rotation import optimal_rotation
+from .sampling import SampledCurve, matching_grid, normalized_samples, sample_for_matching
+from .tolerances import COST_TIE, ROTATION_SAME, SEAM, SETTLED
+from .warp import Warp
+
+__all__ = ["SeedScores", "seed_scores", "sample_rolled", "landmark_seed", "Solved", "Level",
+           "SeedSearch", "hard_path_exists"]
+
+#: grid size of the screening DP
+SCREEN_SAMPLES = 32
+#: seeds screened (every seed of the target grid when it has at most this many)
+SCREEN_SEEDS = 48
+#: alternations of Procrustes and DP per screened seed (fewer once a round gains less
+#: than SCREEN_SETTLED of the value)
+SCREEN_ROUNDS = 2
+SCREEN_SETTLED = 1e-2
+#: a screened basin survives when its value is at most best + max(RATIO * best, GAP).
+#: On the test families (tests/core/closed_families.py, 200 pairs at N = 40-80) the
+#: exhaustive optimum's basin needed at most 0.034 above the best screened value (sharp,
+#: nearly symmetric shapes: the coarse grid aliases their corners differently at each seed)
+#: and at most 11 % of it on smooth ones; these margins are about twice that.
+SCREEN_RATIO = 0.3
+SCREEN_GAP = 0.07
+#: the margin on a finer level of the ladder with L samples: RATIO and GAP times
+#: sqrt(SCREEN_SAMPLES / L) (a finer grid's values are closer to the full problem's)
+LEVEL_RATIO = 0.3
+LEVEL_GAP = 0.07
+#: smallest intermediate grid of the ladder
+LADDER_MIN = 64
+#: alternations of Procrustes and DP at full resolution (stops earlier once no round gains)
+MAX_ROUNDS = 10
+#: half-width (target samples) of the DP band around a nearby solution on fine grids
+BAND_SAMPLES = 12
+#: grids at least this fine use the band (coarser ones are cheap in full)
+BAND_MIN_SAMPLES = 96
+
+
+# -- scoring every shift ---------------------------------------------------------------------
+@dataclass(frozen=True)
+class SeedScores:
+    """Unwarped match of the source against every cyclic shift of the target.
+
+    Attributes
+    ----------
+    cross : (n, d, d) array
+        ``M(m) = (1/n) Σ_k q1[(k + m) mod n] q0[k]ᵀ`` (target first, as ``kabsch`` takes it).
+    score : (n,) array
+        ``max_O trace(O M(m))`` over rotations (``trace M(m)`` without rotation).
+    rotation : (n, d, d) array
+        The maximising ``O`` per shift.
+    """
+
+    cross: np.ndarray
+    score: np.ndarray
+    rotation: np.ndarray
+
+    @property
+    def energy(self) -> np.ndarray:
+        """Elastic energy of the unwarped match at each shift, for unit-length curves."""
+        return 2.0 - 2.0 * self.score
+
+
+def seed_scores(q0: np.ndarray, q1: np.ndarray, rotation: bool = True) -> SeedScores:
+    """Score all cyclic shifts of ``q1`` against ``q0`` by FFT, with rotation folded in.
+
+    Parameters
+    ----------
+    q0, q1 : (n, d) arrays
+        SRVs on the same uniform closed grid (``n`` segments of width ``1/n``).
+    rotation : bool
+        Maximise over rotations (det +1, any d) per shift.
+
+    Returns
+    -------
+    SeedScores
+    """
+    q0 = np.asarray(q0, dtype=float)
+    q1 = np.asarray(q1, dtype=float)
+    if q0.shape != q1.shape or q0.ndim != 2:
+        raise InputError(f"seed scores need two (n, d) SRVs of one shape, got {q0.shape} "
+                         f"and {q1.shape}")
+    n, d = q0.shape
+    f0 = np.fft.rfft(q0, axis=0)
+    f1 = np.fft.rfft(q1, axis=0)
+    # corr_ij(m) = Σ_k q1[k + m, i] q0[k, j]  (circular cross-correlation)
+    cross = np.fft.irfft(f1[:, :, None] * np.conj(f0[:, None, :]), n=n, axis=0) / n
+    if not rotation or d == 1:
+        rot = np.broadcast_to(np.eye(d), (n, d, d)).copy()
+        return SeedScores(cross=cross, score=np.trace(cross, axis1=1, axis2=2), rotation=rot)
+    u, s, vt = np.linalg.svd(cross)
+    sign = np.sign(np.linalg.det(u) * np.linalg.det(vt))
+    sign[sign == 0] = 1.0
+    fix = np.ones((n, d))
+    fix[:, -1] = sign
+    score = np.sum(s * fix, axis=1)
+    # trace(O C) with C = U S Vᵀ is maximised by O = V diag(fix) Uᵀ
+    rot = np.einsum("nji,nj,nkj->nik", vt, fix, u)
+    return SeedScores(cross=cross, score=score, rotation=rot)
+
+
+def sample_rolled(curve: Curve, start: float, grid: np.ndarray) -> SampledCurve:
+    """A closed curve sampled at ``start + grid``: the target rolled to begin at ``start``.
+
+    Normalized like :func:`sample_for_matching` (first point at the origin, unit length);
+    ``params`` is ``grid`` itself, so a warp against it is relative to the roll.
+    """
+    grid = np.asarray(grid, dtype=float)
+    return normalized_samples(curve.sample(start + grid), grid, closed=True)
+
+
+def landmark_seed(pairs: np.ndarray) -> float | None:
+    """Seed φ(0) of the piecewise-linear circle map through the landmark pairs.
+
+    With one pair ``(s0, s1)`` this is ``s1 − s0`` (slope one); with several, φ(0) lies on
+    the link from the last pair (by ``s0``) to the first one a turn later.
+    """
+    pairs = np.asarray(pairs, dtype=float).reshape(-1, 2)
+    if len(pairs) == 0:
+        return None
+    order = np.argsort(np.mod(pairs[:, 0], 1.0), kind="stable")
+    s0 = np.mod(pairs[order, 0], 1.0)
+    s1 = pairs[order, 1]
+    s1u = s1[0] + np.concatenate([[0.0], np.cumsum(np.mod(np.diff(s1), 1.0))])
+    span0 = s0[0] + 1.0 - s0[-1]
+    span1 = s1u[0] + 1.0 - s1u[-1]
+    slope = span1 / span0 if span0 > 0 and span1 > 0 else 1.0
+    return float(np.mod(s1u[0] - slope * s0[0], 1.0))
+
+
+def hard_path_exists(rows: np.ndarray, cols: np.ndarray, n_rows: int, n_cols: int,
+                     neighborhood: int) -> bool:
+    """Whether a DP path through the forced nodes ``(rows[k], cols[k])`` exists.
+
+    The steps are the coprime pairs ``(a, b)``, ``1 <= a, b <= neighborhood``; between two
+    forced nodes ``Δi`` rows and ``Δj`` columns apart, steps ``(1, b)`` (or ``(a, 1)``)
+    reach them exactly when ``Δj <= K Δi`` and ``Δi <= K Δj``. ``rows``/``cols`` are
+    interior node indices in increasing order; the ends (0, 0) and (n_rows-1, n_cols-1) are
+    added here.
+    """
+    i = np.concatenate([[0], np.asarray(rows, dtype=np.int64), [n_rows - 1]])
+    j = np.concatenate([[0], np.asarray(cols, dtype=np.int64), [n_cols - 1]])
+    di, dj = np.diff(i), np.diff(j)
+    k = int(neighborhood)
+    return bool(np.all(di >= 1) and np.all(dj >= 1) and np.all(dj <= k * di)
+                and np.all(di <= k * dj))
+
+
+# -- solving one seed on one grid ------------------------------------------------------------
+@dataclass(frozen=True)
+class Solved:
+    """A solved seed: the warp relative to the roll, its rotation and functional value.
+
+    Attributes
+    ----------
+    index : int
+        The seed as a sample of the full target grid (seed ``index / n``), or -1 for a seed
+        off the grid (implied by hard landmarks).
+    seed : float
+        φ(0) in [0, 1).
+    t, u : (P,) arrays
+        The DP path, ``u`` relative to the seed.
+    rotation : (d, d) array
+    cost : float
+        The functional's value (DP cost on this level's grid).
+    settled_at : float
+        The relative gain the last alternation of Procrustes and DP fell below (0: no round
+        gains at all; inf: not settled yet).
+    """
+
+    index: int
+    seed: float
+    t: np.ndarray
+    u: np.ndarray
+    rotation: np.ndarray
+    cost: float
+    settled_at: float = np.inf
+
+    def warp(self) -> Warp:
+        """The circle map against the unrolled target (φ(0) = seed)."""
+        return Warp(self.t, self.u + self.seed, closed=True)
+
+
+class Level:
+    """Source and landmark data on one grid size; the DP for a given seed.
+
+    Parameters
+    ----------
+    problem : MatchProblem
+    target : Curve
+        The target in this orientation.
+    s1 : (L,) array
+        Landmark targets for this orientation.
+    n : int
+        Grid size (samples per curve).
+    term : LandmarkTerm or None
+    band : bool
+        Allow the DP band around a nearby solution (fine grids, soft problems, not exact).
+    """
+
+    def __init__(self, problem: MatchProblem, target: Curve, s1: np.ndarray, n: int,
+                 term: LandmarkTerm | None, band: bool = True):
+        self.problem = problem
+        self.target = target
+        self.n = n
+        self.s0 = np.mod(problem.pairs[:, 0], 1.0)
+        self.s1 = np.mod(s1, 1.0)
+        self.hard = problem.hard
+        self.grid = matching_grid(n, True, self.s0 if self.hard else ())
+        self.src = sample_for_matching(problem.source, self.grid)
+        self.term = term
+        self.rotate = problem.rotation and problem.source.dim > 1
+        self.band = band and n >= BAND_MIN_SAMPLES and not self.hard and not problem.exact
+        self.solves = 0
+
+    def relative_s1(self, seed: float) -> np.ndarray:
+        rel = np.mod(self.s1 - seed, 1.0)
+        # a pair whose target is the seed itself sits at the seam: relative s1 is 0, not 1
+        return np.where(rel > 1.0 - SEAM, 0.0, rel)
+
+    def rolled(self, seed: float) -> SampledCurve:
+        grid = matching_grid(self.n, True, self.relative_s1(seed) if self.hard else ())
+        return sample_rolled(self.target, seed, grid)
+
+    def feasible(self, tgt: SampledCurve, seed: float) -> bool:
+        """Hard landmarks: the roll keeps them in order and the steps can reach them."""
+        if not self.hard:
+            return True
+        rel = self.relative_s1(seed)
+        inner = (self.s0 > SEAM) & (self.s0 < 1.0 - SEAM)
+        if not np.all(inner):
+            # a pair at the source's start: only the seed at its target honours it
+            at_start = ~inner
+            return bool(np.all(np.abs(rel[at_start]) < SEAM)) and self._reachable(
+                tgt, self.s0[inner], rel[inner])
+        if np.any(rel < SEAM):
+            return False                   # an interior source point sent to the seam
+        return self._reachable(tgt, self.s0, rel)
+
+    def _reachable(self, tgt: SampledCurve, s0: np.ndarray, rel: np.ndarray) -> bool:
+        order = np.argsort(s0, kind="stable")
+        rows = np.searchsorted(self.grid, s0[order] - SEAM)
+        cols = np.searchsorted(tgt.params, rel[order] - SEAM)
+        return hard_path_exists(rows, cols, len(self.grid), len(tgt.params),
+                                self.problem.neighborhood)
+
+    def dp(self, tgt: SampledCurve, seed: float, rot: np.ndarray,
+           guide: Solved | None = None) -> DPResult:
+        """The DP against ``tgt`` (the roll to ``seed``) with rotation ``rot``."""
+        rel = self.relative_s1(seed)
+        term = replace(self.term, s1=rel) if self.term is not None else None
+        hard_pairs = np.column_stack([self.s0, rel]) if self.hard else None
+        self.problem.check_cancel()
+        self.solves += 1
+        band = 0
+        guide_path = None
+        if guide is not None and self.band:
+            # a nearby solution (coarser grid or neighbouring seed): search a band around
+            # it, re-expressed relative to this seed (solve_dp widens to the full grid
+            # where the band binds)
+            band = BAND_SAMPLES + int(round(abs(circle_residual(seed, guide.seed)) * self.n))
+            gu = np.clip(guide.u + circle_residual(guide.seed, seed), 0.0, 1.0)
+            guide_path = (guide.t, np.maximum.accumulate(gu))
+        return solve_dp(self.src.params, tgt.params, self.src.q, tgt.q @ rot.T,
+                        neighborhood=self.problem.neighborhood, landmarks=term,
+                        hard_pairs=hard_pairs, p0=self.src.points, p1=tgt.points,
+                        guide=guide_path, band=band, cancel=self.problem.cancel,
+                        exact=self.problem.exact)
+
+    def start_rotation(self, tgt: SampledCurve) -> np.ndarray:
+        """The unwarped Procrustes rotation against the roll (identity without rotation)."""
+        if not self.rotate:
+            return np.eye(self.src.q.shape[1])
+        return optimal_rotation(self.src, tgt, Warp.identity())
+
+    def solve(self, index: int, seed: float, rot: np.ndarray | None, rounds: int,
+              guide: Solved | None = None, settle: float = SETTLED) -> Solved | None:
+        """DP at ``seed``, then up to ``rounds`` alternations (until one gains less than
+        ``settle`` of the value); None where infeasible."""
+        tgt = self.rolled(seed)
+        if not self.feasible(tgt, seed):
+            return None
+        if rot is None or not self.rotate:
+            rot = self.start_rotation(tgt)
+        dp = self.dp(tgt, seed, rot, guide)
+        cand = Solved(index=index, seed=seed, t=dp.t, u=dp.u, rotation=rot, cost=dp.cost)
+        return self.alternate(cand, rounds, tgt, settle=settle)
+
+    def alternate(self, cand: Solved, rounds: int, tgt: SampledCurve | None = None,
+                  settle: float = SETTLED) -> Solved:
+        """Alternate Procrustes and DP from a solved seed while a round gains more than
+        ``settle`` relative to the value."""
+        if not self.rotate or cand.settled_at <= settle:
+            return replace(cand, settled_at=0.0) if not self.rotate else cand
+        tgt = self.rolled(cand.seed) if tgt is None else tgt
+        for _ in range(rounds):
+            new_rot = optimal_rotation(self.src, tgt, Warp(cand.t, cand.u))
+            if np.max(np.abs(new_rot - cand.rotation)) <= ROTATION_SAME:
+                return replace(cand, settled_at=0.0)
+            dp = self.dp(tgt, cand.seed, new_rot, cand)
+            if dp.cost >= cand.cost - COST_TIE:
+                return replace(cand, settled_at=0.0)
+            gain = cand.cost - dp.cost
+            settled = gain <= settle * max(dp.cost, 1e-12)
+            cand = Solved(index=cand.index, seed=cand.seed, t=dp.t, u=dp.u, rotation=new_rot,
+                          cost=dp.cost, settled_at=settle if settled else np.inf)
+            if settled:
+                break
+        return cand
+
+
+# -- the search ------------------------------------------------------------------------------
+def _admissible(seeds: np.ndarray, s0: np.ndarray, s1: np.ndarray) -> np.ndarray:
+    """Seeds whose roll keeps hard pairs in cyclic order and off the seam."""
+    if len(s0) == 0:
+        return np.ones(len(seeds), dtype=bool)
+    order = np.argsort(s0, kind="stable")
+    rel = np.mod(s1[order][None, :] - seeds[:, None], 1.0)
+    ok = np.all(rel > SEAM, axis=1) & np.all(rel < 1.0 - SEAM, axis=1)
+    if len(s0) > 1:
+        ok &= np.all(np.diff(rel, axis=1) > 0.0, axis=1)
+    return ok
+
+
+def _ring_minima(values: np.ndarray) -> list[int]:
+    """Positions of the finite local minima of ``values`` around the circle (plateaus
+    count once, at their first position)."""
+    n = len(values)
+    if n == 0:
+        return []
+    out = []
+    for i in range(n):
+        v = values[i]
+        if not np.isfinite(v):
+            continue
+        left, right = values[(i - 1) % n], values[(i + 1) % n]
+        if v < left and v <= right or (n == 1) or (v == left and v <= right and i == 0):
+            out.append(i)
+    if not out:  # every value equal (a circle): any seed is a basin
+        finite = np.flatnonzero(np.isfinite(values))
+        out = [int(finite[0])] if len(finite) else []
+    return out
+
+
+def _survivors(cands: list[Solved], ratio: float, gap: float) -> list[Solved]:
+    """The candidates within ``max(ratio * best, gap)`` of the best, best first, one per
+    seed."""
+    if not cands:
+        return []
+    best = min(c.cost for c in cands)
+    limit = best + max(ratio * max(best, 0.0), gap)
+    kept: dict[int, Solved] = {}
+    for c in sorted(cands, key=lambda c: c.cost):
+        if c.cost <= limit and c.index not in kept:
+            kept[c.index] = c
+    return list(kept.values())
+
+
+class SeedSearch:
+    """Seed, rotation and warp for one orientation of the target (see the module notes).
+
+    Parameters
+    ----------
+    problem : MatchProblem
+    target : Curve
+        The target in this orientation (reversed where reversal is tried).
+    s1 : (L,) array
+        Landmark targets for this orientation.
+    """
+
+    def __init__(self, problem: MatchProblem, target: Curve, s1: np.ndarray):
+        self.problem = problem
+        self.target = target
+        self.s1 = np.asarray(s1, dtype=float)
+        self.n = problem.n_samples
+        self.term = problem.term(self.s1)
+        self.fine = Level(problem, target, self.s1, self.n, self.term)
+        self.levels: list[Level] = [self.fine]
+        uniform = uniform_params(self.n, True)
+        src_u = sample_for_matching(problem.source, np.append(uniform, 1.0))
+        tgt_u = sample_for_matching(target, np.append(uniform, 1.0))
+        self.scores = seed_scores(src_u.q, tgt_u.q, rotation=self.fine.rotate)
+        self.allowed = (_admissible(uniform, self.fine.s0, self.fine.s1) if problem.hard
+                        else np.ones(self.n, dtype=bool))
+
+    # -- public ------------------------------------------------------------------------------
+    def forced_seed(self) -> float | None:
+        """The seed a hard pair at the source's start fixes (None without one)."""
+        if not self.problem.hard:
+            return None
+        at_start = np.abs(circle_residual(self.fine.s0, 0.0)) < SEAM
+        return float(self.fine.s1[np.argmax(at_start)]) if np.any(at_start) else None
+
+    def gradient_start(self) -> Solved:
+        """The start of gradient descent alone: the best unwarped shift (and soft landmarks
+        for a slope of one), with its rotation; an identity warp relative to the seed."""
+        value = self.scores.energy.copy()
+        if self.term is not None and self.term.active:
+            res = circle_residual(uniform_params(self.n, True)[:, None] + self.fine.s0[None, :],
+                                  self.fine.s1[None, :])
+            value = value + self.term.lam * np.sum(res * res, axis=1)
+        m = int(np.argmin(np.where(self.allowed, value, np.inf)))
+        return Solved(index=m, seed=m / self.n, t=np.array([0.0, 1.0]),
+                      u=np.array([0.0, 1.0]), rotation=self.scores.rotation[m], cost=np.nan)
+
+    def run(self) -> Solved | None:
+        """The best seed at full resolution; None when no seed is feasible (hard landmarks
+        the step set cannot honour from any start)."""
+        forced = self.forced_seed()
+        if forced is not None:
+            best = self.fine.solve(-1, forced, None, MAX_ROUNDS)
+            return None if best is None else self.fine.alternate(best, MAX_ROUNDS, settle=0.0)
+        if self.problem.exact:
+            return self._exhaustive()
+        survivors = self._screen(self._screen_level())
+        for level in self._ladder() if survivors else []:
+            shrink = np.sqrt(SCREEN_SAMPLES / level.n)
+            survivors = self._refine(level, survivors, LEVEL_RATIO * shrink, LEVEL_GAP * shrink)
+        if not survivors and self.problem.hard and self.n > SCREEN_SAMPLES:
+            # hard landmarks that the coarse grids cannot place (pairs closer than their
+            # spacing): screen every admissible seed on the full grid instead
+            survivors = self._screen(self.fine)
+        return self._settle(survivors) if survivors else self._implied()
+
+    @property
+    def solves(self) -> int:
+        return sum(level.solves for level in self.levels)
+
+    # -- stages ------------------------------------------------------------------------------
+    def _seed(self, m: int) -> float:
+        return (m % self.n) / self.n
+
+    def _start(self, m: int) -> np.ndarray | None:
+        # the unwarped Procrustes rotation of the uniform grids (None: the level computes it
+        # on its own grid, as hard-landmark grids are not uniform)
+        return None if self.problem.hard else self.scores.rotation[m % self.n]
+
+    def _level(self, n: int) -> Level:
+        level = Level(self.problem, self.target, self.s1, n, self.term)
+        self.levels.append(level)
+        return level
+
+    def _exhaustive(self) -> Solved | None:
+        """Every seed of the grid at full resolution (the reference search itself)."""
+        best = None
+        for m in np.flatnonzero(self.allowed):
+            self.problem.check_cancel()
+            cand = self.fine.solve(int(m), self._seed(m), self._start(m), MAX_ROUNDS)
+            if cand is not None:
+                cand = self.fine.alternate(cand, MAX_ROUNDS, settle=0.0)
+                if best is None or cand.cost < best.cost:
+                    best = cand
+        return best
+
+    def _screen_level(self) -> Level:
+        return self.fine if self.n <= SCREEN_SAMPLES else self._level(SCREEN_SAMPLES)
+
+    def _screen(self, level: Level) -> list[Solved]:
+        """DP on ``level`` at every screening seed (every seed on the full grid); the basins
+        within the margin."""
+        count = self.n if level is self.fine else min(self.n, SCREEN_SEEDS)
+        ring = list(dict.fromkeys(int(round(k * self.n / count)) % self.n
+                                  for k in range(count)))
+        values = np.full(len(ring), np.inf)
+        solved: list[Solved | None] = [None] * len(ring)
+        extra = []
+        for pos, m in enumerate(ring + [m for m in self._implied_indices() if m not in ring]):
+            if not self.allowed[m]:
+                continue
+            self.problem.check_cancel()
+            cand = level.solve(m, self._seed(m), self._start(m), SCREEN_ROUNDS,
+                               settle=SCREEN_SETTLED)
+            if cand is None:
+                continue
+            if pos < len(ring):
+                values[pos], solved[pos] = cand.cost, cand
+            else:
+                extra.append(cand)
+        # the bottom of each basin along the ring of seeds (its neighbours are reached by
+        # the climbs of the finer levels), and the landmark-implied seeds; hard landmarks
+        # make the landscape jump where pairs snap to other nodes, so there every screened
+        # seed within the margin goes on
+        bottoms = (np.flatnonzero(np.isfinite(values)) if self.problem.hard
+                   else _ring_minima(values))
+        basins = [solved[p] for p in bottoms] + extra
+        survivors = _survivors(basins, SCREEN_RATIO, SCREEN_GAP)
+        if level is not self.fine:
+            return survivors
+        # the screen ran at full size: climb between the screened seeds there
+        return self._refine(level, survivors, SCREEN_RATIO, SCREEN_GAP, step=1,
+                            solved_here=True)
+
+    def _implied_indices(self) -> list[int]:
+        """Grid seeds next to the seed the landmark pairs imply."""
+        if len(self.fine.s0) == 0:
+            return []
+        implied = landmark_seed(np.column_stack([self.fine.s0, self.fine.s1]))
+        return [int(np.floor(implied * self.n)) % self.n, int(np.ceil(implied * self.n)) % self.n]
+
+    def _implied(self) -> Solved | None:
+        """No grid seed is admissible (hard pairs close together): the implied seed."""
+        if len(self.fine.s0) == 0:
+            return None
+        implied = landmark_seed(np.column_stack([self.fine.s0, self.fine.s1]))
+        return self.fine.solve(-1, implied, None, MAX_ROUNDS)
+
+    def _ladder(self) -> list[Level]:
+        """Grids between the screen and the full one (halving down from full), coarsest
+        first, ending with the full grid; empty when the screen ran at full size."""
+        if self.n <= SCREEN_SAMPLES:
+            return []
+        sizes = [self.n]
+        while sizes[-1] // 2 >= max(LADDER_MIN, SCREEN_SAMPLES + 1):
+            sizes.append(sizes[-1] // 2)
+        return [self._level(k) for k in reversed(sizes[1:])] + [self.fine]
+
+    def _refine(self, level: Level, cands: list[Solved], ratio: float, gap: float,
+                step: int | None = None, solved_here: bool = False) -> list[Solved]:
+        """Each candidate on ``level``: solved at its seed (guided by its coarser solution,
+        unless ``solved_here``), moved by ``step`` samples while a neighbour is better; then
+        the margin prunes."""
+        step = max(1, int(round(self.n / level.n))) if step is None else step
+        out: dict[int, Solved] = {}
+        for cand in cands:
+            self.problem.check_cancel()
+            here = cand if solved_here else level.solve(cand.index, cand.seed, cand.rotation,
+                                                        1, guide=cand)
+            if here is None:
+                continue
+            if here.index >= 0:
+                here = self._climb(level, here, step)
+            if here.index not in out or here.cost < out[here.index].cost:
+                out[here.index] = here
+        return _survivors(list(out.values()), ratio, gap)
+
+    def _climb(self, level: Level, best: Solved, step: int) -> Solved:
+        """Move the seed by ``±step`` samples while a neighbour is better (each neighbour
+        with one alternation from the current rotation)."""
+        tried = {best.index}
+        for _ in range(self.n):
+            moved = False
+            for off in (-step, step):
+                m = (best.index + off) % self.n
+                if m in tried or not self.allowed[m]:
+                    continue
+                tried.add(m)
+                cand = level.solve(m, self._seed(m), best.rotation, 1, guide=best)
+                if cand is not None and cand.cost < best.cost - COST_TIE:
+                    best, moved = cand, True
+                    break
+            if not moved:
+                break
+        return best
+
+    def _settle(self, cands: list[Solved]) -> Solved | None:
+        """Full resolution: each survivor alternated until no round gains; then, from the
+        winner, its neighbours ``±1`` from its rotation, and it and they from their unwarped
+        Procrustes rotations (the exhaustive search's start), settled the same way, moving
+        on while one is better; the best of all."""
+        settled = [self.fine.alternate(c, MAX_ROUNDS, settle=0.0) for c in cands]
+        if not settled:
+            return None
+        best = min(settled, key=lambda c: c.cost)
+        tried: set[tuple[int, bool]] = set()
+        while best.index >= 0:
+            centre = best
+            near = [(centre.index + off) % self.n for off in (0, -1, 1)]
+            tries = [(m, False) for m in near[1:]]
+            tries += [(m, True) for m in near] if self.fine.rotate else []
+            for m, unwarped in tries:
+                if (m, unwarped) in tried or not self.allowed[m]:
+                    continue
+                tried.add((m, unwarped))
+                self.problem.check_cancel()
+                rot = self._start(m) if unwarped else centre.rotation
+                got = self.fine.solve(m, self._seed(m), rot, MAX_ROUNDS, guide=centre,
+                                      settle=0.0)
+                if got is None:
+                    continue
+                if got.cost < best.cost - COST_TIE:
+                    best = got
+            if best is centre:
+                break
+        return best

@@ -1,0 +1,101 @@
+"""Bands around a guide warp and the coarse grid that supplies one (coarse-to-fine DP).
+
+A banded fill searches, in row ``i``, only the columns within ``width`` target samples of the
+guide warp; it equals the full-grid optimum when the full optimum lies inside the band. The
+caller checks the banded path against the band's edges (:func:`touches_band`) and solves the
+full grid where it binds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .dp_kernels import backtrack
+
+__all__ = ["Band", "CoarseGrid", "band_around", "coarse_grid", "touches_band"]
+
+
+@dataclass(frozen=True)
+class Band:
+    """Per-row column limits: row ``i`` searches ``lo[i] <= j <= hi[i]``; each (M + 1,)."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+
+    @classmethod
+    def full(cls, n_rows: int, n_cols: int) -> Band:
+        return cls(np.zeros(n_rows, dtype=np.int64), np.full(n_rows, n_cols - 1, dtype=np.int64))
+
+    def cells(self) -> int:
+        return int(np.sum(self.hi - self.lo + 1))
+
+
+def band_around(t: np.ndarray, u: np.ndarray, guide, width: int) -> Band:
+    """The columns within ``width`` target samples of the guide warp ``(gt, gu)`` in each row."""
+    gt, gu = (np.asarray(g, dtype=float) for g in guide)
+    centre = np.interp(np.interp(t, gt, gu), u, np.arange(len(u)))
+    lo = np.clip(np.floor(centre) - width, 0, len(u) - 1).astype(np.int64)
+    hi = np.clip(np.ceil(centre) + width, 0, len(u) - 1).astype(np.int64)
+    lo[0], hi[-1] = 0, len(u) - 1
+    return Band(lo, hi)
+
+
+def touches_band(pred: np.ndarray, steps: np.ndarray, band: Band) -> bool:
+    """Whether the banded optimal path has an interior vertex on an edge of the band
+    (or no path exists), so that the full grid might hold a better one."""
+    ii, jj = backtrack(pred, steps)
+    if len(ii) == 0:
+        return True
+    n_cols = pred.shape[1]
+    i, j = ii[1:-1], jj[1:-1]
+    lo, hi = band.lo[i], band.hi[i]
+    return bool(np.any(((j <= lo) & (lo > 0)) | ((j >= hi) & (hi < n_cols - 1))))
+
+
+@dataclass(frozen=True)
+class CoarseGrid:
+    """A uniform grid ``factor`` times coarser, with both curves' SRVs on it."""
+
+    t: np.ndarray    # (Mc + 1,)
+    u: np.ndarray    # (Nc + 1,)
+    q0: np.ndarray   # (Mc, d)
+    q1: np.ndarray   # (Nc, d)
+    p0: np.ndarray   # (Mc + 1, d) node positions (for point-distance landmarks)
+    p1: np.ndarray   # (Nc + 1, d)
+
+
+def _nodes_from_srv(grid: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Polyline nodes (P + 1, d) from its SRV segments (P, d): velocity ``v = q |q|``."""
+    v = q * np.linalg.norm(q, axis=1)[:, None]
+    steps = v * np.diff(grid)[:, None]
+    return np.vstack([np.zeros((1, q.shape[1])), np.cumsum(steps, axis=0)])
+
+
+def _srv_of_nodes(grid: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+    v = np.diff(nodes, axis=0) / np.diff(grid)[:, None]
+    speed = np.linalg.norm(v, axis=1)
+    scale = np.zeros_like(speed)
+    moving = speed > 0
+    scale[moving] = 1.0 / np.sqrt(speed[moving])
+    return v * scale[:, None]
+
+
+def _resample(grid: np.ndarray, pts: np.ndarray, coarse: np.ndarray) -> np.ndarray:
+    return np.column_stack([np.interp(coarse, grid, pts[:, c]) for c in range(pts.shape[1])])
+
+
+def coarse_grid(t, u, q0, q1, p0, p1, factor: int) -> CoarseGrid:
+    """Both polylines resampled at ``factor`` times fewer uniform nodes.
+
+    The SRVs are rebuilt from the resampled polylines (the fine polylines are recovered from
+    ``q0``, ``q1`` up to translation), so the coarse problem is the same functional on the
+    coarser curves; ``p0``, ``p1`` (node positions, or zeros) are resampled alike.
+    """
+    tc = np.linspace(0.0, 1.0, max(2, (len(t) - 1) // factor + 1))
+    uc = np.linspace(0.0, 1.0, max(2, (len(u) - 1) // factor + 1))
+    nodes0 = _resample(t, _nodes_from_srv(t, q0), tc)
+    nodes1 = _resample(u, _nodes_from_srv(u, q1), uc)
+    return CoarseGrid(t=tc, u=uc, q0=_srv_of_nodes(tc, nodes0), q1=_srv_of_nodes(uc, nodes1),
+                      p0=_resample(t, p0, tc), p1=_resample(u, p1, uc))

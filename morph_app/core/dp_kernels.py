@@ -1,0 +1,259 @@
+"""The DP's value-table kernels (paper §3.2, eq. 29), the Gram matrix and the backtrack.
+
+Two fills of ``H[i, j]`` (the least cost of a grid path from (0, 0) to (i, j)) and
+``pred[i, j]`` (the index of its last step):
+
+* :func:`fill_uniform` — uniform grids without hard constraints. Every step's pieces then sit
+  at fixed offsets, so a step's cost over a run of columns is a weighted sum of shifted rows
+  of ``gram``: contiguous slices (no per-element index arithmetic), four pieces per pass,
+  accumulated in an L1-sized buffer and folded into the running minimum and argmin right
+  after, step by step. The table is walked in tiles (``TILE_ROWS`` × ``TILE_COLS``) so that
+  the rows of ``gram`` and ``H`` a tile reads stay in cache; any rectangle whose upper and
+  left neighbours are filled can be filled, which is what :mod:`dp_parallel` uses.
+* :func:`fill_general` — any grids, hard landmark rows and columns: each piece is found by
+  merging the grids (:func:`dp_pieces.cross_term`).
+
+Every fill polls ``flag[0]`` (set by :class:`dp_cancel.CancelFlag`) once per row of a tile
+(per cell in the general fill) and returns early when it is set; the caller then raises
+``Cancelled``. Only the multiply-adds of the piece sums may be contracted to FMAs
+(:func:`_add_pieces_fma`, ``fastmath={"contract"}``, nothing else of fastmath);
+``contract=False`` runs the same sums uncontracted, the reference the tests compare against
+(the tables differ by about 5e-16 relative).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .dp_pieces import cross_term, landmark_cost
+
+TILE_ROWS = 32
+TILE_COLS = 128  # a tile row's buffers (acc, H and gram slices) stay in L1
+
+_INF = np.inf
+
+
+# -- uniform grids ---------------------------------------------------------------------------
+@njit(cache=True, nogil=True, fastmath={"contract"})
+def _add_pieces_fma(gram, k, l0, width, alpha, beta, weight, p_lo, p_hi, acc):
+    """``acc[:width] += Σ_p weight[p] · gram[k + alpha[p], l0 + beta[p] :]`` (contracted)."""
+    p = p_lo
+    while p + 4 <= p_hi:
+        g0 = gram[k + alpha[p], l0 + beta[p]:]
+        g1 = gram[k + alpha[p + 1], l0 + beta[p + 1]:]
+        g2 = gram[k + alpha[p + 2], l0 + beta[p + 2]:]
+        g3 = gram[k + alpha[p + 3], l0 + beta[p + 3]:]
+        w0, w1, w2, w3 = weight[p], weight[p + 1], weight[p + 2], weight[p + 3]
+        for jj in range(width):
+            acc[jj] += w0 * g0[jj] + w1 * g1[jj] + w2 * g2[jj] + w3 * g3[jj]
+        p += 4
+    while p < p_hi:
+        g0 = gram[k + alpha[p], l0 + beta[p]:]
+        w0 = weight[p]
+        for jj in range(width):
+            acc[jj] += w0 * g0[jj]
+        p += 1
+
+
+@njit(cache=True, nogil=True)
+def _add_pieces_exact(gram, k, l0, width, alpha, beta, weight, p_lo, p_hi, acc):
+    """The same sums as :func:`_add_pieces_fma`, every product rounded (no contraction)."""
+    p = p_lo
+    while p + 4 <= p_hi:
+        g0 = gram[k + alpha[p], l0 + beta[p]:]
+        g1 = gram[k + alpha[p + 1], l0 + beta[p + 1]:]
+        g2 = gram[k + alpha[p + 2], l0 + beta[p + 2]:]
+        g3 = gram[k + alpha[p + 3], l0 + beta[p + 3]:]
+        w0, w1, w2, w3 = weight[p], weight[p + 1], weight[p + 2], weight[p + 3]
+        for jj in range(width):
+            acc[jj] += w0 * g0[jj] + w1 * g1[jj] + w2 * g2[jj] + w3 * g3[jj]
+        p += 4
+    while p < p_hi:
+        g0 = gram[k + alpha[p], l0 + beta[p]:]
+        w0 = weight[p]
+        for jj in range(width):
+            acc[jj] += w0 * g0[jj]
+        p += 1
+
+
+@njit(cache=True, nogil=True)
+def _row_segment(i, lo, hi, t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, contract,
+                 H, pred, acc, buf):
+    """Fill ``H[i, lo:hi]`` and ``pred[i, lo:hi]`` (already ∞ and -1) over every step."""
+    steps, st_start, st_alpha, st_beta, st_w = stencil
+    lm_s0, lm_s1, p0, p1, ref0, ref1, col_hit = marks
+    lam, point_kind, symmetric, circular = lm_flags
+    use_lm = lam > 0.0 and lm_s0.shape[0] > 0
+    a_i = a_sum[i]
+    for s in range(steps.shape[0]):
+        a = steps[s, 0]
+        b = steps[s, 1]
+        k = i - a
+        if k < 0:
+            continue
+        jl = lo if lo >= b else b
+        if jl >= hi:
+            continue
+        width = hi - jl
+        base = a_i - a_sum[k]
+        b_hi = b_sum[jl:hi]
+        b_lo = b_sum[jl - b:hi - b]
+        for jj in range(width):
+            acc[jj] = base + (b_hi[jj] - b_lo[jj])
+        if contract:
+            _add_pieces_fma(gram, k, jl - b, width, st_alpha, st_beta, st_w, st_start[s],
+                            st_start[s + 1], acc)
+        else:
+            _add_pieces_exact(gram, k, jl - b, width, st_alpha, st_beta, st_w, st_start[s],
+                              st_start[s + 1], acc)
+        if use_lm:
+            row_hit = False
+            for m in range(lm_s0.shape[0]):
+                s0 = lm_s0[m]
+                if (s0 > t[k] and s0 <= t[i]) or (k == 0 and s0 <= t[0]):
+                    row_hit = True
+            if row_hit or symmetric:
+                for jj in range(width):
+                    j = jl + jj
+                    if row_hit or col_hit[s, j]:
+                        l = j - b
+                        slope = (u[j] - u[l]) / (t[i] - t[k])
+                        acc[jj] += landmark_cost(t, u, k, l, i, j, slope, lm_s0, lm_s1, lam,
+                                                 point_kind, symmetric, circular, p0, p1,
+                                                 ref0, ref1, buf)
+        prev = H[k, jl - b:hi - b]
+        best = H[i, jl:hi]
+        arg = pred[i, jl:hi]
+        for jj in range(width):
+            c = prev[jj] + acc[jj]
+            if c < best[jj]:
+                best[jj] = c
+                arg[jj] = s
+
+
+@njit(cache=True, nogil=True)
+def fill_uniform(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, band_hi,
+                 contract, flag, H, pred, i0, i1, j0, j1):
+    """Fill rows ``i0 <= i < i1`` and columns ``j0 <= j < j1`` of ``H`` (M + 1, N + 1) and
+    ``pred`` within the band ``band_lo[i] <= j <= band_hi[i]``, tile by tile in row order.
+
+    Rows before ``i0`` and, in these rows, columns before ``j0`` must be filled already.
+    ``H`` must hold ∞ and ``pred`` -1 where not filled, and ``H[0, 0] = 0``. ``stencil`` is
+    ``(steps, start, alpha, beta, weight)`` (see ``dp._stencils``); ``marks`` the landmark
+    arrays ``(s0, s1, p0, p1, ref0, ref1, col_hit)``; ``lm_flags``
+    ``(lam, point_kind, symmetric, circular)``.
+    """
+    acc = np.empty(TILE_COLS)
+    buf = np.empty(marks[2].shape[1])
+    i0 = max(i0, 1)  # row 0 holds only the start node
+    for r0 in range(i0, i1, TILE_ROWS):
+        r1 = min(i1, r0 + TILE_ROWS)
+        for c0 in range(j0, j1, TILE_COLS):
+            c1 = min(j1, c0 + TILE_COLS)
+            for i in range(r0, r1):
+                if flag[0] != 0:
+                    return
+                lo = max(c0, band_lo[i])
+                hi = min(c1, band_hi[i] + 1)
+                if lo < hi:
+                    _row_segment(i, lo, hi, t, u, gram, a_sum, b_sum, stencil, marks,
+                                 lm_flags, contract, H, pred, acc, buf)
+
+
+# -- any grids, hard constraints -------------------------------------------------------------
+@njit(cache=True, nogil=True)
+def fill_general(t, u, gram, a_sum, b_sum, steps, marks, lm_flags, row_forced, col_forced,
+                 row_bar, col_bar, flag, H, pred):
+    """Fill ``H`` and ``pred`` on any grids with hard constraints (prepared as for
+    :func:`fill_uniform`).
+
+    ``row_forced[i]``: the only column row ``i`` may use (-1: any), ``col_forced`` likewise;
+    ``row_bar``, ``col_bar``: running counts of forced rows and columns, so that a piece that
+    would jump over a hard landmark's row or column is refused.
+    """
+    lm_s0, lm_s1, p0, p1, ref0, ref1, _ = marks
+    lam, point_kind, symmetric, circular = lm_flags
+    m_nodes = t.shape[0]
+    n_nodes = u.shape[0]
+    buf = np.zeros(p0.shape[1])
+    use_lm = lam > 0.0 and lm_s0.shape[0] > 0
+    n_steps = steps.shape[0]
+    for i in range(1, m_nodes):
+        rf = row_forced[i]
+        for j in range(1, n_nodes):
+            if flag[0] != 0:  # a row at 6000 samples, neighbourhood 30, takes ~0.2 s
+                return
+            if rf >= 0 and rf != j:
+                continue
+            cf = col_forced[j]
+            if cf >= 0 and cf != i:
+                continue
+            best = _INF
+            arg = -1
+            for s_idx in range(n_steps):
+                k = i - steps[s_idx, 0]
+                l = j - steps[s_idx, 1]
+                if k < 0 or l < 0:
+                    continue
+                h_prev = H[k, l]
+                if h_prev == _INF:
+                    continue
+                if row_bar[i - 1] - row_bar[k] != 0 or col_bar[j - 1] - col_bar[l] != 0:
+                    continue
+                cost = h_prev + (a_sum[i] - a_sum[k]) + (b_sum[j] - b_sum[l])
+                slope = (u[j] - u[l]) / (t[i] - t[k])
+                cost -= 2.0 * np.sqrt(slope) * cross_term(t, u, gram, k, l, i, j, slope)
+                if use_lm:
+                    cost += landmark_cost(t, u, k, l, i, j, slope, lm_s0, lm_s1, lam,
+                                          point_kind, symmetric, circular, p0, p1, ref0,
+                                          ref1, buf)
+                if cost < best:
+                    best = cost
+                    arg = s_idx
+            H[i, j] = best
+            pred[i, j] = arg
+
+
+# -- Gram matrix -----------------------------------------------------------------------------
+@njit(cache=True, nogil=True)
+def gram_rows(q0, q1, r0, r1, out):
+    """``out[a, b] = <q0[a], q1[b]>`` for rows ``r0 <= a < r1``; ``q0`` (M, d), ``q1`` (N, d).
+
+    BLAS is slow for the inner dimension d = 2 or 3 (about 9x this loop).
+    """
+    d = q0.shape[1]
+    q1t = np.ascontiguousarray(q1.T)
+    for a in range(r0, r1):
+        row = out[a]
+        row[:] = 0.0
+        for c in range(d):
+            x = q0[a, c]
+            col = q1t[c]
+            for b in range(row.shape[0]):
+                row[b] += x * col[b]
+
+
+# -- path ------------------------------------------------------------------------------------
+@njit(cache=True, nogil=True)
+def backtrack(pred, steps):
+    """Node indices ``(i, j)`` of the optimal path from (0, 0) to the last node, each (P,);
+    empty when the last node is unreachable."""
+    i = pred.shape[0] - 1
+    j = pred.shape[1] - 1
+    out_i = np.empty(i + j + 2, dtype=np.int64)
+    out_j = np.empty(i + j + 2, dtype=np.int64)
+    n = 0
+    out_i[n] = i
+    out_j[n] = j
+    n += 1
+    while i > 0 or j > 0:
+        s_idx = pred[i, j]
+        if s_idx < 0:
+            return out_i[:0], out_j[:0]
+        i -= steps[s_idx, 0]
+        j -= steps[s_idx, 1]
+        out_i[n] = i
+        out_j[n] = j
+        n += 1
+    return out_i[:n][::-1].copy(), out_j[:n][::-1].copy()

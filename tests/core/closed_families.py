@@ -1,0 +1,166 @@
+"""Closed-curve test families of issue 11 and the plain exhaustive seed search.
+
+Used by ``tests/core/test_closed_search.py`` and ``benchmarks/bench_closed.py``. Every
+family returns ``(source, target, landmarks, options)`` for ``ma.match``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import morph_app as ma
+from morph_app.core.dp import solve_dp
+from morph_app.core.errors import InputError
+from morph_app.core.landmarks import LandmarkTerm
+from morph_app.core.rotation import optimal_rotation
+from morph_app.core.sampling import matching_grid, sample_for_matching
+from morph_app.core.synthetic import random_smooth_function
+
+
+def rot2(deg):
+    a = np.radians(deg)
+    return np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+
+
+def circle_warp(rng, lo, hi, modes=2):
+    """A random circle diffeomorphism γ of [0, 1] with γ' between ``lo`` and ``hi``
+    (log γ' a few Fourier modes scaled into [log lo, log hi], then normalised)."""
+    fine = np.linspace(0.0, 1.0, 4001)
+    g = np.zeros_like(fine)
+    for k in range(1, modes + 1):
+        g += rng.normal() * np.cos(2 * np.pi * k * fine + rng.uniform(0, 2 * np.pi)) / k
+    g = (g - g.min()) / max(np.ptp(g), 1e-12)
+    speed = np.exp(np.log(lo) + g * (np.log(hi) - np.log(lo)))
+    gam = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(fine))])
+    gam /= gam[-1]
+
+    def gamma(u):
+        u = np.asarray(u, dtype=float)
+        base = np.floor(u)
+        return base + np.interp(u - base, fine, gam)
+
+    return gamma
+
+
+def _polar(radius):
+    def shape(s):
+        th = 2 * np.pi * np.asarray(s, dtype=float)
+        r = radius(th)
+        return np.c_[r * np.cos(th), r * np.sin(th)]
+    return shape
+
+
+def star(lobes=5, depth=0.3, defect=0.05, harmonic=2):
+    return _polar(lambda th: 1.0 + depth * np.cos(lobes * th) + defect * np.cos(harmonic * th))
+
+
+def gear(teeth=8, defect=0.08):
+    def radius(th):
+        r = 1.0 + 0.12 * np.tanh(4.0 * np.cos(teeth * th))
+        return r + defect * np.exp(-((np.mod(th - 1.0, 2 * np.pi) - np.pi) ** 2) / 0.05)
+    return _polar(radius)
+
+
+def polygon(sides=6, defect=0.12):
+    corners = np.c_[np.cos(2 * np.pi * np.arange(sides) / sides),
+                    np.sin(2 * np.pi * np.arange(sides) / sides)]
+    corners[0] *= 1.0 + defect
+    loop = np.vstack([corners, corners[:1]])
+    seg = np.linalg.norm(np.diff(loop, axis=0), axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg)]) / seg.sum()
+
+    def shape(s):
+        s = np.mod(np.asarray(s, dtype=float), 1.0)
+        return np.c_[np.interp(s, cum, loop[:, 0]), np.interp(s, cum, loop[:, 1])]
+    return shape
+
+
+def moved_copy(rng, shape, n, lo, hi, noise=0.0):
+    """``shape`` sampled at n points, and a copy reparametrized by γ (γ' in [lo, hi]),
+    reseeded, rotated, scaled and moved (plus a little smooth noise)."""
+    u = np.arange(n) / n
+    gamma = circle_warp(rng, lo, hi)
+    shift = rng.uniform()
+    pts = shape(shift + gamma(u))
+    if noise:
+        pts = pts + noise * random_smooth_function(rng, modes=3, closed=True)(u)
+    pts = rng.uniform(0.3, 3.0) * pts @ rot2(rng.uniform(0, 360)).T + rng.normal(size=2)
+    return ma.Curve(shape(u), closed=True), ma.Curve(pts, closed=True)
+
+
+def family(name, rng, n):
+    """One random pair of a family: (source, target, landmarks, match keywords)."""
+    if name == "warped":
+        f = random_smooth_function(rng, modes=3, closed=True)
+        src, tgt = moved_copy(rng, f, n, 1 / 3, 3.0, noise=0.05)
+        return src, tgt, None, {}
+    if name == "symmetric":
+        kind = rng.integers(3)
+        shape = (star(int(rng.integers(4, 7)), defect=rng.uniform(0.03, 0.08)) if kind == 0
+                 else gear(int(rng.integers(6, 10))) if kind == 1
+                 else polygon(int(rng.integers(5, 8))))
+        src, tgt = moved_copy(rng, shape, n, 0.6, 1.4)
+        return src, tgt, None, {}
+    if name == "unrelated":
+        a = random_smooth_function(rng, modes=4, closed=True)
+        b = random_smooth_function(rng, modes=4, closed=True)
+        u = np.arange(n) / n
+        return ma.Curve(a(u), closed=True), ma.Curve(b(u), closed=True), None, {}
+    if name == "landmarks":
+        f = random_smooth_function(rng, modes=3, closed=True)
+        src, tgt = moved_copy(rng, f, n, 0.5, 2.0, noise=0.15)
+        # one pair across the seam and one anywhere
+        pairs = [[rng.uniform(0.9, 1.0), rng.uniform(0.0, 0.1)], [rng.uniform(), rng.uniform()]]
+        return src, tgt, pairs, {"lam": float(rng.choice([1.0, 10.0, 100.0]))}
+    if name == "hard":
+        f = random_smooth_function(rng, modes=3, closed=True)
+        src, tgt = moved_copy(rng, f, n, 0.5, 2.0, noise=0.15)
+        s0 = np.sort(rng.uniform(0.0, 1.0, 2))
+        s1 = np.mod(rng.uniform() + np.array([0.0, s0[1] - s0[0]]), 1.0)
+        return src, tgt, np.c_[s0, s1].tolist(), {"landmark_mode": "hard"}
+    raise ValueError(name)
+
+
+FAMILIES = ("warped", "symmetric", "unrelated", "landmarks", "hard")
+
+
+def exhaustive(source, target, n, landmarks=None, lam=0.0, landmark_mode="soft",
+               neighborhood=7, rounds=10):
+    """The plain reference: at every seed m/n the target rolled to it, the DP from the
+    unwarped Procrustes rotation, then Procrustes and DP alternated while they gain.
+    Returns the best functional value (inf when no seed is feasible)."""
+    pairs = np.asarray(landmarks if landmarks is not None else [], dtype=float).reshape(-1, 2)
+    hard = landmark_mode == "hard" and len(pairs) > 0
+    s0 = np.mod(pairs[:, 0], 1.0)
+    grid = matching_grid(n, True, s0 if hard else ())
+    src = sample_for_matching(source, grid)
+    best = np.inf
+    for m in range(n):
+        u0 = m / n
+        rel = np.mod(pairs[:, 1] - u0, 1.0)
+        rel = np.where(rel > 1.0 - 1e-12, 0.0, rel)
+        tgrid = matching_grid(n, True, rel if hard else ())
+        tgt = sample_for_matching(target.with_start(u0), tgrid)
+        term = None
+        if len(pairs) and (lam > 0 or hard):
+            term = LandmarkTerm(pairs[:, 0], rel, lam=lam, circular=True)
+        hard_pairs = np.c_[s0, rel] if hard else None
+
+        def dp(rot, tgt=tgt, tgrid=tgrid, term=term, hard_pairs=hard_pairs):
+            return solve_dp(grid, tgrid, src.q, tgt.q @ rot.T, neighborhood=neighborhood,
+                            landmarks=term, hard_pairs=hard_pairs, p0=src.points,
+                            p1=tgt.points, exact=True)
+
+        try:
+            rot = optimal_rotation(src, tgt, ma.Warp.identity())
+            res = dp(rot)
+            for _ in range(rounds):
+                new_rot = optimal_rotation(src, tgt, ma.Warp(res.t, res.u))
+                new = dp(new_rot)
+                if new.cost >= res.cost - 1e-13:
+                    break
+                res, rot = new, new_rot
+        except InputError:
+            continue  # hard landmarks this seed cannot honour
+        best = min(best, res.cost)
+    return best

@@ -1,0 +1,80 @@
+"""Gradient descent from the identity: several smooth starts, coarse to fine (issue 11)."""
+
+import numpy as np
+import pytest
+
+import morph_app as ma
+from morph_app.core.energy import evaluate_energy
+from morph_app.core.gradient import gradient_descent
+from morph_app.core.gradient_start import coarse_levels, descend_from_identity, start_warps
+from morph_app.core.sampling import matching_grid, sample_for_matching
+from morph_app.core.synthetic import random_smooth_function
+from morph_app.core.warp import Warp
+
+
+def distinct_pair(rng, n):
+    u = np.linspace(0.0, 1.0, n)
+    return random_smooth_function(rng)(u), random_smooth_function(rng)(u)
+
+
+@pytest.mark.parametrize("k", range(10))
+def test_gradient_from_identity_within_5_percent_of_dp_on_distinct_shapes(k):
+    rng = np.random.default_rng(50 + k + 100)       # the bench_gradient "distinct" family
+    a, b = distinct_pair(rng, 100)
+    dp = ma.match(a, b, n_samples=100)
+    grad = ma.match(a, b, n_samples=100, method="gradient")
+    assert grad.energy <= 1.05 * dp.energy
+    # the reported number is the evaluator's on the problem's own grids
+    g = matching_grid(100, False)
+    src, tgt = sample_for_matching(ma.Curve(a), g), sample_for_matching(ma.Curve(b), g)
+    assert evaluate_energy(src, tgt, grad.warp).total == pytest.approx(grad.energy, rel=1e-12)
+
+
+def test_plain_descent_from_identity_stalls_where_the_schedule_does_not():
+    # the reason for the schedule: on this pair one descent from the identity stops in a
+    # local minimum well above the DP's value
+    rng = np.random.default_rng(50 + 3 + 100)
+    a, b = distinct_pair(rng, 100)
+    g = matching_grid(100, False)
+    src, tgt = sample_for_matching(ma.Curve(a), g), sample_for_matching(ma.Curve(b), g)
+    dp = ma.match(a, b, n_samples=100).energy
+    plain = gradient_descent(src, tgt, Warp.identity(), relax=False).energy.total
+    scheduled = descend_from_identity(src, tgt).energy.total
+    assert plain > 1.1 * dp
+    assert scheduled <= 1.05 * dp
+
+
+def test_start_warps_are_increasing_and_keep_the_ends():
+    base = Warp(np.array([0.0, 1.0]), np.array([0.3, 1.3]), closed=True)
+    for warp in start_warps(base):
+        v = warp.values
+        assert np.all(np.diff(v) > 0)
+        assert abs(v[0] - 0.3) < 1e-12 and abs(v[-1] - 1.3) < 1e-12
+    assert coarse_levels(100, 16) == [16, 32]
+    assert coarse_levels(100, 8) == [8, 16, 32]
+    assert coarse_levels(20, 16) == []
+
+
+def test_never_worse_than_the_start_and_callback_nonincreasing(rng):
+    a, b = distinct_pair(rng, 80)
+    seen = []
+    res = ma.match(a, b, n_samples=80, method="gradient",
+                   callback=lambda step, e: seen.append((step, e)))
+    g = matching_grid(80, False)
+    src, tgt = sample_for_matching(ma.Curve(a), g), sample_for_matching(ma.Curve(b), g)
+    assert res.energy <= evaluate_energy(src, tgt, Warp.identity()).total
+    steps = [s for s, _ in seen]
+    energies = [e for _, e in seen]
+    assert steps == sorted(steps) and len(set(steps)) == len(steps)
+    assert all(e2 <= e1 for e1, e2 in zip(energies, energies[1:], strict=False))
+
+
+def test_closed_gradient_alone_with_the_schedule(rng):
+    th = np.arange(80) / 80
+    a = random_smooth_function(rng, closed=True)(th)
+    b = random_smooth_function(rng, closed=True)(th)
+    dp = ma.match(ma.Curve(a, closed=True), ma.Curve(b, closed=True), n_samples=80)
+    grad = ma.match(ma.Curve(a, closed=True), ma.Curve(b, closed=True), n_samples=80,
+                    method="gradient")
+    assert grad.warp.closed and 0.0 <= grad.warp.values[0] < 1.0
+    assert np.isfinite(grad.energy) and grad.energy < 2.0 * dp.energy
