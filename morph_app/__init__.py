@@ -2,29 +2,73 @@
 
 After Bauer, Eslitzbichler and Grasmair, *Landmark-Guided Elastic Shape Analysis of Human
 Character Motions*. ``import morph_app as ma``; DESIGN §4 is the contract.
+
+Every public name loads on first use (PEP 562): ``import morph_app`` itself costs next to
+nothing, and the command line prints its help and its argument errors without importing
+numba or scipy.
 """
 
-from .core import (
-    Cancelled,
-    Curve,
-    InputError,
-    InternalError,
-    MatchResult,
-    SolveOptions,
-    Warp,
-    match,
-)
+from __future__ import annotations
+
+import importlib
+import importlib.machinery
+import importlib.util
+import sys
 
 __version__ = "0.1.0"
 
-__all__ = ["Curve", "Warp", "InputError", "InternalError", "Cancelled", "match", "MatchResult",
-           "SolveOptions", "io", "__version__"]
+# public name -> module that defines it (relative to this package)
+_CORE_NAMES = ("Curve", "Warp", "InputError", "InternalError", "Cancelled", "match",
+               "MatchResult", "SolveOptions")
+_OPTIONAL = {
+    "audit_landmarks": ".core.audit",
+    "suggest_landmarks": ".core.suggest",
+    "self_crossings": ".core.crossings",
+    "distance_matrix": ".collections",
+    "nearest": ".collections",
+    "elastic_mean": ".collections",
+    "shape_modes": ".collections",
+}
 
 
-def __getattr__(name):
-    # ``ma.io`` without importing file formats (svgelements, Pillow) for every core user
-    if name == "io":
-        import importlib
+def _module_available(name: str) -> bool:
+    """Whether the module ``name`` (absolute, or relative to this package) exists.
 
-        return importlib.import_module(".io", __name__)
+    Found on disk without importing it or its parent packages, whose ``__init__`` may be
+    costly (``morph_app.motion`` loads numba).
+    """
+    if name.startswith("."):
+        name = __name__ + name
+    if name in sys.modules:
+        return True
+    parts = name.split(".")
+    spec = importlib.util.find_spec(parts[0])
+    for k in range(2, len(parts) + 1):
+        if spec is None or spec.submodule_search_locations is None:
+            return False
+        spec = importlib.machinery.PathFinder.find_spec(
+            ".".join(parts[:k]), list(spec.submodule_search_locations))
+    return spec is not None
+
+
+# core names resolve through morph_app.core (itself lazy), wherever it keeps them
+_EXPORTS = {name: ".core" for name in _CORE_NAMES}
+_EXPORTS.update({name: mod for name, mod in _OPTIONAL.items() if _module_available(mod)})
+
+__all__ = [*_EXPORTS, "io", "__version__"]
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is not None:
+        value = getattr(importlib.import_module(module, __name__), name)
+        globals()[name] = value  # later look-ups skip this function
+        return value
+    # a subpackage reached as an attribute: ``ma.io``, ``ma.core``, ``ma.motion``
+    if not name.startswith("_") and _module_available(f".{name}"):
+        return importlib.import_module(f".{name}", __name__)
     raise AttributeError(f"module 'morph_app' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

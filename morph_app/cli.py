@@ -1,20 +1,84 @@
 """The ``morph-app`` command: the GUI launcher and headless subcommands (DESIGN §4).
 
 Exit codes: 0 success, 2 a user mistake (one line on stderr, no traceback), 1 an internal
-error.
+error (one line; the traceback with ``--debug`` or ``MORPH_APP_DEBUG=1``).
+
+Subcommands are pluggable: a :class:`Subcommand` names a module and its ``add_parser(sub)``
+and ``run(args)`` functions, and the module is imported only when that subcommand runs.
+So ``morph-app --help``, ``morph-app examples``, ``morph-app match --help`` and every
+argument error print without importing numba or scipy.
+
+Every subcommand checks its arguments, then its inputs, then its outputs, and only then
+does the heavy work. Outputs follow :mod:`morph_app.io.atomic`: an existing file is
+replaced only with ``--overwrite``, never when it is one of the command's inputs.
 """
 
 from __future__ import annotations
 
 import argparse
+import errno
+import importlib
 import json
 import os
 import sys
+import traceback
+from dataclasses import dataclass
 from pathlib import Path
 
-from .core.errors import InputError
+from . import _module_available
+from .core.errors import InputError, InternalError
 
-SUBCOMMANDS = ("match", "examples", "motion")
+__all__ = ["main", "Subcommand", "register_subcommand", "available_subcommands"]
+
+DEBUG_FLAG = "--debug"
+DEBUG_ENV = "MORPH_APP_DEBUG"
+
+
+@dataclass(frozen=True)
+class Subcommand:
+    """A subcommand supplied by a module, looked up lazily.
+
+    Attributes
+    ----------
+    name : str
+        The word after ``morph-app``.
+    module : str
+        Absolute module name; imported only when the subcommand is used.
+    add_parser : str
+        Name of the module's ``add_parser(subparsers) -> ArgumentParser`` function.
+    run : str
+        Name of its ``run(args) -> int`` function (``InputError`` means exit 2).
+    help : str
+        One line for ``morph-app --help``.
+    """
+
+    name: str
+    module: str
+    add_parser: str
+    run: str
+    help: str = ""
+
+    def available(self) -> bool:
+        """Whether the module is installed (found without importing it or its parents)."""
+        return _module_available(self.module)
+
+    def function(self, attr: str):
+        return getattr(importlib.import_module(self.module), attr)
+
+
+_REGISTRY: dict[str, Subcommand] = {}
+
+
+def register_subcommand(command: Subcommand) -> None:
+    """Add (or replace) a subcommand; its module is imported only when it runs."""
+    if not isinstance(command, Subcommand):
+        raise InternalError(f"register_subcommand needs a Subcommand, got {command!r}")
+    _REGISTRY[command.name] = command
+
+
+def available_subcommands() -> list[Subcommand]:
+    """The registered subcommands whose modules exist, in registration order."""
+    return [c for c in _REGISTRY.values() if c.available()]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -24,12 +88,13 @@ class _Parser(argparse.ArgumentParser):
         raise InputError(f"{self.prog}: {message} (see --help)")
 
 
+# -- match ---------------------------------------------------------------------------------
 def _landmark(text: str) -> tuple[float, float]:
     try:
         a, b = text.split(":")
         return float(a), float(b)
     except ValueError:
-        raise InputError(f"--landmark expects S0:S1 (two numbers), got {text!r}") from None
+        raise InputError(f"--landmark expects S0:S1 (two numbers), got {text!r:.60}") from None
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -37,70 +102,177 @@ def _size(text: str) -> tuple[int, int]:
         w, h = text.lower().split("x")
         return int(w), int(h)
     except ValueError:
-        raise InputError(f"--size expects WxH in pixels, e.g. 640x480, got {text!r}") from None
+        # argparse words this as "argument --size: ..."
+        raise argparse.ArgumentTypeError(
+            f"expects WxH in pixels, e.g. 640x480, got {text!r:.60}") from None
 
 
-def _match_parser(sub) -> None:
-    p = sub.add_parser("match", help="match two curves headless and report or export")
+def add_match_parser(sub) -> argparse.ArgumentParser:
+    """Add ``match SOURCE TARGET [options]``; the bounds in the help are those enforced."""
+    from .core.options import BOUNDS, MAX_LANDMARKS
+    from .io.frame_geometry import MAX_SIZE, MIN_SIZE
+    from .io.sequence import MAX_FPS, MAX_FRAME_PIXELS, MAX_FRAMES
+
+    def bounds(name):
+        return "{}-{}".format(*BOUNDS[name])
+
+    p = sub.add_parser(
+        "match", help="match two curves headless and report or export",
+        description="Match two curves (landmark-guided elastic matching) and report the "
+                    "energies, optionally writing the result as JSON and the geodesic as "
+                    "frames. Arguments are checked first, then the input files, then the "
+                    "outputs, before any solving.")
     p.add_argument("source", help="source curve file (.csv .txt .npy .json .svg)")
     p.add_argument("target", help="target curve file")
     p.add_argument("--closed", action="store_true", help="treat both curves as closed")
     p.add_argument("--method", default="dp", help="dp | gradient | dp+gradient")
     p.add_argument("--lam", type=float, default=None,
-                   help="landmark weight λ (default 0, or 10 when landmarks are given)")
+                   help="landmark weight λ >= 0 (default 0, or 10 when landmarks are given)")
     p.add_argument("--landmark", action="append", default=[], metavar="S0:S1",
-                   help="a landmark pair in reference parameters; repeat for more")
+                   help=f"a landmark pair in reference parameters; repeat for more "
+                        f"(at most {MAX_LANDMARKS})")
     p.add_argument("--hard", action="store_true", help="honour the landmarks exactly")
-    p.add_argument("--samples", type=int, default=200, help="grid size per curve")
-    p.add_argument("--neighborhood", type=int, default=7, help="largest DP step")
+    p.add_argument("--samples", type=int, default=200,
+                   help=f"grid size per curve ({bounds('n_samples')}, default 200)")
+    p.add_argument("--neighborhood", type=int, default=7,
+                   help=f"largest DP step ({bounds('neighborhood')}, default 7)")
     p.add_argument("--no-rotation", action="store_true",
                    help="closed curves: do not factor out rotation")
     p.add_argument("--reversal", action="store_true", help="also try the reversed target")
-    p.add_argument("--max-iter", type=int, default=200, help="gradient descent iterations")
-    p.add_argument("--tol", type=float, default=1e-6, help="gradient descent tolerance")
+    p.add_argument("--max-iter", type=int, default=200,
+                   help=f"gradient descent iterations ({bounds('max_iter')}, default 200)")
+    p.add_argument("--tol", type=float, default=1e-6,
+                   help="gradient descent tolerance >= 0 (default 1e-6)")
     p.add_argument("--json", metavar="OUT|-", help="write the result as JSON ('-' = stdout)")
     p.add_argument("--frames", metavar="OUT", help="export the geodesic (folder or file)")
-    p.add_argument("--n-frames", type=int, default=30, help="number of frames to export")
+    p.add_argument("--n-frames", type=int, default=30,
+                   help=f"number of frames to export (2-{MAX_FRAMES}; images: at most "
+                        f"{MAX_FRAME_PIXELS // 2**20} Mpixel in all; default 30)")
     p.add_argument("--format", default="png", help="png | gif | mp4 | svg | npy | csv")
-    p.add_argument("--fps", type=float, default=25.0)
-    p.add_argument("--size", type=_size, default=(640, 480), metavar="WxH")
+    p.add_argument("--fps", type=float, default=25.0,
+                   help=f"frames per second (at most {MAX_FPS:g}, default 25)")
+    p.add_argument("--size", type=_size, default=(640, 480), metavar="WxH",
+                   help=f"image size, {MIN_SIZE}-{MAX_SIZE} pixels a side (default 640x480)")
     p.add_argument("--transparent", action="store_true")
     p.add_argument("--pingpong", action="store_true")
-    p.add_argument("--overwrite", action="store_true")
+    p.add_argument("--easing", default="linear",
+                   help="the morph's timing in --frames: linear | ease-in | ease-out | "
+                        "ease-in-out (frames.json records each frame's t and time_s)")
+    p.add_argument("--hold-start", type=int, default=0, metavar="K",
+                   help="K frames of the source before the morph (frames in all: see --n-frames)")
+    p.add_argument("--hold-end", type=int, default=0, metavar="K",
+                   help="K frames of the target after the morph")
+    p.add_argument("--lines", type=int, default=0, metavar="K",
+                   help="draw correspondence lines through every K-th point in image exports")
+    p.add_argument("--audit", action="store_true",
+                   help="audit the landmarks (what each pair costs, which contradict): "
+                        "printed, and added to --json as 'audit'")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace existing output files (never an input)")
+    return p
 
 
-def _run_match(args) -> int:
-    import numpy as np
+def _timing(args):
+    """The --easing/--hold-* settings as a Timing (checked before any solve)."""
+    from .core.timing import Timing
+
+    if args.easing == "custom":
+        raise InputError("--easing custom needs control points: edit it in the app")
+    try:
+        return Timing(args.easing, args.hold_start, args.hold_end)
+    except InputError as exc:
+        text = str(exc).replace("hold_start", "--hold-start").replace("hold_end", "--hold-end")
+        raise InputError(text.replace("unknown easing", "unknown --easing")) from None
+
+
+# SolveOptions names its fields in its messages; the user typed the option
+_OPTION_NAMES = {"n_samples": "--samples", "neighborhood": "--neighborhood",
+                 "max_iter": "--max-iter", "lam": "--lam", "tol": "--tol"}
+
+
+def _match_options(args, n_landmarks: int):
+    from .core.options import SolveOptions
+
+    lam = args.lam if args.lam is not None else (10.0 if n_landmarks else 0.0)
+    try:
+        return SolveOptions(method=args.method, lam=lam,
+                            landmark_mode="hard" if args.hard else "soft",
+                            n_samples=args.samples, neighborhood=args.neighborhood,
+                            rotation=False if args.no_rotation else None,
+                            allow_reversal=args.reversal, max_iter=args.max_iter,
+                            tol=args.tol)
+    except InputError as exc:
+        text = str(exc)
+        field = text.split(" ", 1)[0]
+        if field in _OPTION_NAMES:
+            text = _OPTION_NAMES[field] + text[len(field):]
+        raise InputError(text) from None
+
+
+def _check_frames_output(args, inputs) -> None:
+    """The export's format, size options and destination, before anything is solved."""
+    from .gui.export import FOLDER_FORMATS, check_export_options
+    from .io.atomic import check_not_input, check_output_file
+    from .io.sequence import check_n_frames, check_output_folder
+
+    fmt, out, _, size = check_export_options(args.frames, fmt=args.format, fps=args.fps,
+                                             size=args.size, overwrite=args.overwrite)
+    check_n_frames(args.n_frames)
+    total = args.n_frames + max(args.hold_start, 0) + max(args.hold_end, 0)  # holds are frames
+    check_n_frames(total, image_size=size if fmt in ("png", "gif", "mp4") else None)
+    if args.json and args.json != "-":
+        try:
+            check_not_input(out, [args.json])
+        except InputError:
+            raise InputError(f"--json and --frames both name {out}; give two outputs") from None
+    if fmt in FOLDER_FORMATS:
+        check_output_folder(out, f".{fmt}", overwrite=args.overwrite, inputs=inputs)
+    else:
+        check_output_file(out, overwrite=args.overwrite, inputs=inputs)
+
+
+def run_match(args) -> int:
+    """Run ``morph-app match``: arguments, inputs, outputs, then the solve and the writes."""
+    from .core.landmarks import as_landmark_array
+    from .core.options import MAX_LANDMARKS
+
+    if len(args.landmark) > MAX_LANDMARKS:
+        raise InputError(f"at most {MAX_LANDMARKS} landmark pairs, got {len(args.landmark)}")
+    landmarks = [_landmark(t) for t in args.landmark]
+    as_landmark_array(landmarks)  # finite, in [0, 1]
+    options = _match_options(args, len(landmarks))
+    timing = _timing(args)
+    if not 0 <= args.lines <= 1000:
+        raise InputError(f"--lines must be between 0 and 1000, got {args.lines}")
+    if args.audit and not landmarks:
+        raise InputError("--audit needs landmarks (--landmark S0:S1)")
 
     from . import io as mio
     from .core.curve import Curve
-    from .core.match import match
 
+    src = mio.load_curve(args.source)
+    tgt = mio.load_curve(args.target)
+    inputs = (args.source, args.target)
     if args.frames:
-        from .export import check_export_options
-
-        # a typo in the export options must not cost a solve (nor leave a --json behind)
-        if args.n_frames < 2:
-            raise InputError(f"--n-frames must be at least 2, got {args.n_frames}")
-        check_export_options(args.frames, fmt=args.format, fps=args.fps, size=args.size,
-                             overwrite=args.overwrite)
+        _check_frames_output(args, inputs)
     if args.json and args.json != "-":
         from .io.atomic import check_output_file
 
-        check_output_file(args.json, overwrite=True)
-    src = mio.load_curve(args.source)
-    tgt = mio.load_curve(args.target)
+        check_output_file(args.json, overwrite=args.overwrite, inputs=inputs)
     if args.closed:
         src = src if src.closed else Curve(src.points, closed=True)
         tgt = tgt if tgt.closed else Curve(tgt.points, closed=True)
-    landmarks = [_landmark(t) for t in args.landmark]
-    lam = args.lam if args.lam is not None else (10.0 if landmarks else 0.0)
-    res = match(src, tgt, landmarks=landmarks, lam=lam, method=args.method,
-                landmark_mode="hard" if args.hard else "soft", n_samples=args.samples,
-                neighborhood=args.neighborhood,
-                rotation=False if args.no_rotation else None,
-                allow_reversal=args.reversal, max_iter=args.max_iter, tol=args.tol)
+
+    from .core.match import match
+
+    res = match(src, tgt, landmarks=landmarks, options=options)
     summary = res.as_dict()
+    audit = None
+    if args.audit:
+        from .core.audit import audit_landmarks
+
+        audit = audit_landmarks(src, tgt, landmarks, options=options)
+        summary["audit"] = audit.as_dict()
     if args.json == "-":
         json.dump(summary, sys.stdout, indent=1)
         sys.stdout.write("\n")
@@ -108,27 +280,41 @@ def _run_match(args) -> int:
         if args.json:
             from .io.atomic import atomic_write_text
 
-            atomic_write_text(args.json, json.dumps(summary, indent=1))
+            atomic_write_text(args.json, json.dumps(summary, indent=1) + "\n")
         print(f"energy {res.energy:.6g} (elastic {res.elastic_energy:.6g} + landmark "
               f"{res.landmark_energy:.6g}), distance {res.distance:.6g}, "
               f"{res.seconds * 1000:.1f} ms, method {res.method}"
               + (", closed" if res.closed else "") + (", reversed" if res.reversed else ""))
+    if audit is not None:
+        # with --json - stdout carries only the JSON
+        print(audit.table(), file=sys.stderr if args.json == "-" else sys.stdout)
     if args.frames:
-        from .export import export_geodesic
+        import numpy as np
 
-        frames = res.path(args.n_frames)
+        from .gui.export import export_geodesic
+
+        schedule = timing.schedule(args.n_frames, args.fps)
+        frames = res.path_at(schedule.t)
         written = export_geodesic(
             frames, args.frames, fmt=args.format, params=res.frame_params, closed=res.closed,
             landmark_params=tuple(np.asarray(res.landmarks)[:, 0]) if len(res.landmarks) else (),
             fps=args.fps, size=args.size, transparent=args.transparent,
-            pingpong=args.pingpong, overwrite=args.overwrite)
+            pingpong=args.pingpong, overwrite=args.overwrite, times=schedule.t,
+            correspondence_step=args.lines)
         # with --json - stdout carries only the JSON
         print(f"wrote {len(written)} file(s) to {args.frames}",
               file=sys.stderr if args.json == "-" else sys.stdout)
     return 0
 
 
-def _run_examples(args) -> int:
+# -- examples ------------------------------------------------------------------------------
+def add_examples_parser(sub) -> argparse.ArgumentParser:
+    return sub.add_parser("examples", help="list the bundled examples",
+                          description="List the bundled example projects (open one with "
+                                      "morph-app --example NAME).")
+
+
+def run_examples(args) -> int:
     from .examples import list_examples
 
     for ex in list_examples():
@@ -136,40 +322,58 @@ def _run_examples(args) -> int:
     return 0
 
 
-def _build_sub_parser() -> argparse.ArgumentParser:
+register_subcommand(Subcommand("match", __name__, "add_match_parser", "run_match",
+                               "match two curves headless and report or export"))
+register_subcommand(Subcommand("examples", __name__, "add_examples_parser", "run_examples",
+                               "list the bundled examples"))
+register_subcommand(Subcommand("motion", "morph_app.motion.command", "add_motion_parser",
+                               "run_motion", "blend two BVH motions"))
+register_subcommand(Subcommand("distances", "morph_app.collections.command",
+                               "add_distances_parser", "run_distances",
+                               "elastic distances between many curves"))
+register_subcommand(Subcommand("nearest", "morph_app.collections.command",
+                               "add_nearest_parser", "run_nearest",
+                               "the curves of a collection nearest to a query"))
+
+
+# -- dispatch ------------------------------------------------------------------------------
+def _build_sub_parser(command: Subcommand) -> argparse.ArgumentParser:
+    """A parser holding only ``command`` (so no other subcommand's module is imported)."""
     parser = _Parser(prog="morph-app", description="Landmark-guided elastic morphing.")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
-    _match_parser(sub)
-    sub.add_parser("examples", help="list the bundled examples")
-    from .motion.command import add_motion_parser
-
-    add_motion_parser(sub)
+    p = command.function(command.add_parser)(sub)
+    if not isinstance(p, argparse.ArgumentParser):
+        p = sub.choices[command.name]
+    p.add_argument(DEBUG_FLAG, action="store_true",
+                   help=f"show the traceback of an internal error (or set {DEBUG_ENV}=1)")
     return parser
 
 
-def _build_app_parser() -> argparse.ArgumentParser:
+def _build_app_parser(commands: list[Subcommand]) -> argparse.ArgumentParser:
+    listing = "; ".join(f"{c.name} ({c.help})" if c.help else c.name for c in commands)
     parser = _Parser(
         prog="morph-app",
         description="Landmark-guided elastic morphing of curves. Opens the app; "
-                    "subcommands: match, examples, motion (morph-app match --help).")
-    parser.add_argument("files", nargs="*", help="curve files (source, target) or a project")
+                    f"subcommands: {listing}. See morph-app SUBCOMMAND --help.")
+    parser.add_argument("files", nargs="*",
+                        help="curve files (source, target), a project, two BVH clips (Motion "
+                             "mode), or a folder of curve files (Collection mode)")
     parser.add_argument("--example", metavar="NAME", help="open a bundled example")
     parser.add_argument("--screenshot", metavar="PNG",
-                        help="solve, render the window to PNG and exit")
+                        help="solve (or blend, or compute a folder's map and mean), render the "
+                             "window to PNG and exit")
+    parser.add_argument(DEBUG_FLAG, action="store_true",
+                        help=f"show the traceback of an internal error (or set {DEBUG_ENV}=1)")
     return parser
 
 
 def _dispatch(argv: list[str]) -> int:
-    if argv and argv[0] in SUBCOMMANDS:
-        args = _build_sub_parser().parse_args(argv)
-        if args.command == "match":
-            return _run_match(args)
-        if args.command == "examples":
-            return _run_examples(args)
-        from .motion.command import run_motion
-
-        return run_motion(args)
-    args = _build_app_parser().parse_args(argv)
+    commands = {c.name: c for c in available_subcommands()}
+    if argv and argv[0] in commands:
+        command = commands[argv[0]]
+        args = _build_sub_parser(command).parse_args(argv)
+        return command.function(command.run)(args)
+    args = _build_app_parser(list(commands.values())).parse_args(argv)
     for f in args.files:
         if not Path(f).exists():
             raise InputError(f"no such file: {f}")
@@ -178,34 +382,76 @@ def _dispatch(argv: list[str]) -> int:
     return run_app(args.files, args.example, args.screenshot)
 
 
+def _debug_requested(argv: list[str]) -> bool:
+    options = argv[: argv.index("--")] if "--" in argv else argv
+    return DEBUG_FLAG in options or os.environ.get(DEBUG_ENV, "") not in ("", "0")
+
+
 def _one_line_warning(message, category, filename, lineno, file=None, line=None):
     # a warning for the user (a resampled huge file, an SVG subpath skipped) is one line
     print(f"morph-app: warning: {message}", file=sys.stderr)
 
 
+def _one_line(exc: BaseException, most: int = 400) -> str:
+    # one line, and not a screenful (argparse quotes a 5000-digit argument in full)
+    text = " ".join(str(exc).split())
+    return text if len(text) <= most else text[: most - 1] + "…"
+
+
+def _internal(exc: BaseException, debug: bool) -> int:
+    if debug:
+        traceback.print_exception(exc)
+    else:
+        print(f"morph-app: internal error: {type(exc).__name__}: {_one_line(exc)} (run with "
+              f"{DEBUG_FLAG} or {DEBUG_ENV}=1 for the traceback)", file=sys.stderr)
+    return 1
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit code (0, 1 internal error, 2 user mistake)."""
     argv = list(sys.argv[1:] if argv is None else argv)
+    debug = _debug_requested(argv)
     import warnings
 
     warnings.showwarning = _one_line_warning
     try:
-        return _dispatch(argv)
+        code = _dispatch(argv)
+        sys.stdout.flush()  # a full disk or closed pipe on stdout shows up here, not at exit
+        return code
     except InputError as exc:
-        print(f"morph-app: error: {exc}", file=sys.stderr)
+        print(f"morph-app: error: {_one_line(exc)}", file=sys.stderr)
         return 2
+    except SystemExit as exc:  # argparse's --help
+        return exc.code if isinstance(exc.code, int) else 0
     except KeyboardInterrupt:
         print("morph-app: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
         # the reader of our output went away (e.g. `| head`): not an error of ours
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        _silence_stdout()
         return 0
-    except Exception as exc:  # an internal error: say so in one line, details on request
-        if os.environ.get("MORPH_APP_DEBUG"):
-            raise
-        print(f"morph-app: internal error: {type(exc).__name__}: {exc} "
-              "(set MORPH_APP_DEBUG=1 for the traceback)", file=sys.stderr)
-        return 1
+    except OSError as exc:
+        if exc.errno not in _ENVIRONMENT_ERRNOS:
+            return _internal(exc, debug)
+        # a full disk, a quota or an I/O error: the machine's state, not a bug of ours
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"morph-app: error: {where or 'the output: '}cannot write ({exc.strerror or exc})",
+              file=sys.stderr)
+        _silence_stdout()
+        return 2
+    except Exception as exc:  # noqa: BLE001 - the one place every other failure becomes exit 1
+        return _internal(exc, debug)
+
+
+_ENVIRONMENT_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EFBIG, errno.EROFS}
+
+
+def _silence_stdout() -> None:
+    # the interpreter flushes stdout at exit: after a failed write that would fail again
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError):  # stdout is not a real file (tests capture it)
+        pass
 
 
 if __name__ == "__main__":

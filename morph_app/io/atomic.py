@@ -1,41 +1,116 @@
-"""Atomic file writes: a temporary file in the same folder, fsync, then ``os.replace``.
+"""Safe file writes: nothing a user made is replaced unasked, and never half-written.
 
-A crash or an exception at any point leaves either the old file or the new one, never a
-half-written file: the rename is atomic on POSIX and Windows when source and destination
-share a folder, which is why the temporary file is created beside the destination.
+A regular file is written atomically: a temporary file in the same folder, fsync, then
+``os.replace`` (atomic on POSIX and Windows when both share a folder, which is why the
+temporary file sits beside the destination). A crash or an exception at any point leaves
+either the old file or the new one.
+
+A character device or a FIFO (``/dev/null``, ``/dev/stdout``, a named pipe) holds nothing
+that could be lost, so it is written in place, never replaced by a rename (which would put a
+plain file where the device node was). Sockets, block devices and other special files are
+refused. An output that is one of the command's own inputs is refused even when overwriting
+is allowed. Every failure of the operating system while writing (a full disk, a read-only
+folder, ``/dev/full``) is an :class:`InputError` naming the path.
 """
 
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
 from ..core.errors import InputError
 
-__all__ = ["atomic_target", "atomic_write_bytes", "atomic_write_text", "check_output_file"]
+__all__ = ["atomic_target", "atomic_write_bytes", "atomic_write_text", "check_output_file",
+           "check_not_input", "is_stream", "os_errors"]
 
 
-def check_output_file(path, *, overwrite: bool) -> Path:
-    """Validate a destination file before anything is written.
+def is_stream(path) -> bool:
+    """Whether ``path`` is a character device or a FIFO (written in place, not replaced)."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return False
+    return stat.S_ISCHR(mode) or stat.S_ISFIFO(mode)
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return os.path.samefile(a, b)  # hard links and symbolic links included
+    except OSError:  # one of them does not exist (yet): compare the resolved names
+        return os.path.normcase(os.path.realpath(a)) == os.path.normcase(os.path.realpath(b))
+
+
+def check_not_input(path, inputs: Iterable = ()) -> None:
+    """Refuse an output ``path`` that is one of ``inputs`` (whatever ``--overwrite`` says).
 
     Raises
     ------
     InputError
-        The folder does not exist, the path is a folder, or the file exists and
-        ``overwrite`` is false.
+        "would replace the input NAME".
     """
     path = Path(path)
-    if path.is_dir():
+    for inp in inputs:
+        if inp is not None and _same_file(path, Path(inp)):
+            raise InputError(f"{path}: would replace the input {inp}; choose another output")
+
+
+def _check_special(path: Path) -> None:
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return
+    if stat.S_ISDIR(mode):
         raise InputError(f"{path}: is a folder, expected a file name")
+    if not (stat.S_ISREG(mode) or stat.S_ISCHR(mode) or stat.S_ISFIFO(mode)):
+        kind = ("a socket" if stat.S_ISSOCK(mode) else
+                "a block device" if stat.S_ISBLK(mode) else "a special file")
+        raise InputError(f"{path}: is {kind}; cannot write a file there")
+
+
+def check_output_file(path, *, overwrite: bool, inputs: Iterable = ()) -> Path:
+    """Validate a destination file before anything is computed or written.
+
+    Parameters
+    ----------
+    path : str or Path
+    overwrite : bool
+        Whether an existing regular file may be replaced. Character devices and FIFOs are
+        written in place and need no permission (nothing in them can be lost).
+    inputs : iterable of paths
+        The command's input files; an output that is one of them is always refused.
+
+    Raises
+    ------
+    InputError
+        The output is an input, a folder, a socket or block device; its folder is missing or
+        not writable; or the file exists and ``overwrite`` is false.
+    """
+    path = Path(path)
+    check_not_input(path, inputs)
+    _check_special(path)
+    if is_stream(path):
+        return path
     if not path.parent.is_dir():
         raise InputError(f"{path}: the folder {path.parent} does not exist")
     if path.exists() and not overwrite:
         raise InputError(
             f"{path}: file exists (allow overwriting, e.g. --overwrite, to replace it)")
+    if not os.access(path.parent, os.W_OK | os.X_OK):
+        raise InputError(f"{path}: the folder {path.parent} is not writable")
     return path
+
+
+@contextmanager
+def os_errors(path, action: str = "write") -> Iterator[None]:
+    """Turn an ``OSError`` raised inside the block into an :class:`InputError` naming ``path``."""
+    try:
+        yield
+    except OSError as exc:
+        raise InputError(f"{path}: cannot {action} ({exc.strerror or exc})") from None
 
 
 def _default_mode() -> int:
@@ -63,11 +138,20 @@ def _fsync_dir(folder: Path) -> None:
 
 @contextmanager
 def atomic_target(path) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; on success it replaces ``path``.
+    """Yield a path to write; on success the result is at ``path``.
 
-    The temporary name keeps the destination's suffix, so tools that pick a format by
-    extension (ffmpeg, Pillow) write the right thing. On any exception the temporary
-    file is removed and ``path`` is left as it was.
+    For a regular (or not yet existing) file the yielded path is a temporary file beside
+    ``path`` that replaces it on success; it keeps the destination's suffix, so tools that
+    pick a format by extension (ffmpeg, Pillow) write the right thing. A symbolic link is
+    followed (the file it points to is replaced, the link stays). For a character device or
+    FIFO the yielded path is ``path`` itself, written in place.
+
+    Raises
+    ------
+    InputError
+        The destination cannot take a file (see :func:`check_output_file`), or writing
+        failed (``OSError`` inside the block): the temporary file is removed and ``path`` is
+        left as it was.
 
     Examples
     --------
@@ -75,25 +159,29 @@ def atomic_target(path) -> Iterator[Path]:
     ...     image.save(tmp)
     """
     path = Path(path)
+    _check_special(path)
+    if is_stream(path):
+        with os_errors(path):
+            yield path
+        return
+    if path.is_symlink():
+        path = Path(os.path.realpath(path))
     if not path.parent.is_dir():
         raise InputError(f"{path}: the folder {path.parent} does not exist")
-    if path.is_dir():
-        raise InputError(f"{path} is a folder; give a file name to write")
-    try:
+    with os_errors(path.parent, "write in the folder"):
         fd, tmp_name = tempfile.mkstemp(
             dir=path.parent, prefix=f".{path.name}.", suffix=".tmp" + path.suffix
         )
-    except OSError as exc:
-        raise InputError(f"{path}: cannot write in {path.parent} ({exc.strerror})") from None
     os.close(fd)
     tmp = Path(tmp_name)
     try:
-        yield tmp
-        mode = path.stat().st_mode & 0o777 if path.exists() else _default_mode()
-        os.chmod(tmp, mode)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
+        with os_errors(path):
+            yield tmp
+            mode = path.stat().st_mode & 0o777 if path.exists() else _default_mode()
+            os.chmod(tmp, mode)
+            with open(tmp, "rb+") as fh:
+                os.fsync(fh.fileno())
+            os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
@@ -101,7 +189,7 @@ def atomic_target(path) -> Iterator[Path]:
 
 
 def atomic_write_bytes(path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically; returns the path."""
+    """Write ``data`` to ``path`` atomically (a device or FIFO in place); returns the path."""
     with atomic_target(path) as tmp, open(tmp, "wb") as fh:
         fh.write(data)
     return Path(path)

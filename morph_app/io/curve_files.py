@@ -16,14 +16,17 @@ import numpy as np
 
 from ..core.curve import Curve
 from ..core.errors import InputError
+from ..core.options import check_int
 from . import svg as _svg
 from .atomic import atomic_target, atomic_write_text
 from .table import parse_table
 
 __all__ = ["load_curve", "save_curve", "curve_to_dict", "curve_from_dict", "parse_json_bytes",
-           "CURVE_SUFFIXES"]
+           "read_input_bytes", "as_floats", "CURVE_SUFFIXES", "MAX_INPUT_BYTES"]
 
 CURVE_SUFFIXES = (".csv", ".txt", ".npy", ".json", ".svg")
+MAX_SVG_SAMPLES = _svg.MAX_SVG_SAMPLES
+MAX_POINTS = 10_000_000
 
 
 def load_curve(path, *, svg_element=None, svg_samples: int = 200,
@@ -40,10 +43,11 @@ def load_curve(path, *, svg_element=None, svg_samples: int = 200,
     svg_element : str or int, optional
         For SVG files: the id or the index of the shape to read (default: the first).
     svg_samples : int
-        For SVG shapes with curved segments: number of points, uniform in arc length.
+        For SVG shapes with curved segments: number of points, uniform in arc length
+        (3 to ``MAX_SVG_SAMPLES`` = 100 000).
     max_points : int
         Larger curves are resampled to this many points (uniform in arc length) with a
-        warning, so an enormous file never stalls the solver.
+        warning, so an enormous file never stalls the solver (2 to ``MAX_POINTS``).
 
     Returns
     -------
@@ -56,6 +60,8 @@ def load_curve(path, *, svg_element=None, svg_samples: int = 200,
         where numbers belong, non-finite values.
     """
     path = Path(path)
+    svg_samples = check_int("svg_samples", svg_samples, 3, MAX_SVG_SAMPLES)
+    max_points = check_int("max_points", max_points, 2, MAX_POINTS)
     suffix = path.suffix.lower()
     if suffix not in CURVE_SUFFIXES:
         raise InputError(
@@ -75,7 +81,6 @@ def load_curve(path, *, svg_element=None, svg_samples: int = 200,
             curve = _curve_from_points(pts)
     except InputError as exc:
         raise InputError(f"{path}: {exc}") from None
-    max_points = int(max_points)
     if len(curve) > max_points:
         warnings.warn(
             f"{path}: {len(curve)} points resampled to {max_points} (uniform in arc length)",
@@ -140,22 +145,34 @@ def curve_from_dict(doc) -> Curve:
     if params is not None:
         if not isinstance(params, list) or not all(_is_number(v) for v in params):
             raise InputError("'params' must be a list of numbers")
-        params = np.array(params, dtype=float)
+        params = as_floats(params, "params")
     return Curve(pts, closed=closed, params=params)
 
 
 # -- helpers --------------------------------------------------------------------------
+# Larger input files are refused before they are read whole: no curve or project needs them
+# (a million-point CSV is about 40 MiB), and a link to /dev/zero must not fill the memory.
+MAX_INPUT_BYTES = 64 * 2**20
+
+
 def read_input_bytes(path, what: str = "file") -> bytes:
-    """The bytes of a user's input file; every failure an :class:`InputError` naming it."""
+    """The bytes of a user's input file; every failure an :class:`InputError` naming it.
+
+    At most ``MAX_INPUT_BYTES`` are read: a larger file (or an endless device) is refused.
+    """
     path = Path(path)
     try:
-        data = path.read_bytes()
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_INPUT_BYTES + 1)
     except FileNotFoundError:
         raise InputError(f"{path}: file not found") from None
     except IsADirectoryError:
         raise InputError(f"{path}: is a folder, not a {what}") from None
     except OSError as exc:
         raise InputError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    if len(data) > MAX_INPUT_BYTES:
+        raise InputError(f"{path}: larger than {MAX_INPUT_BYTES // 2**20} MiB, "
+                         f"too large for a {what}")
     if not data.strip():
         raise InputError(f"{path}: the file is empty")
     return data
@@ -227,9 +244,22 @@ def _check_npy_size(data: bytes) -> None:
                          f"the file holds {len(data) - fh.tell()}")
 
 
+# Python refuses to convert integers longer than this (a guard against slow conversions);
+# say so in words instead of letting its ValueError through.
+_MAX_INT_DIGITS = 4300
+
+
+def _parse_int(text: str) -> int:
+    digits = len(text.lstrip("-"))
+    if digits > _MAX_INT_DIGITS:
+        raise InputError(f"holds an integer with {digits} digits (at most {_MAX_INT_DIGITS})")
+    return int(text)
+
+
 def parse_json_bytes(data: bytes):
+    """Parse UTF-8 JSON; every problem an :class:`InputError` with line and column."""
     try:
-        return json.loads(data.decode("utf-8-sig"))
+        return json.loads(data.decode("utf-8-sig"), parse_int=_parse_int)
     except UnicodeDecodeError as exc:
         raise InputError(f"not UTF-8 text (byte {exc.start})") from None
     except json.JSONDecodeError as exc:
@@ -237,6 +267,14 @@ def parse_json_bytes(data: bytes):
                          f"{exc.msg}") from None
     except RecursionError:
         raise InputError("JSON nested too deeply") from None
+
+
+def as_floats(values, what: str) -> np.ndarray:
+    """JSON numbers as a float array; an integer beyond the float range said in words."""
+    try:
+        return np.array(values, dtype=float)
+    except OverflowError:
+        raise InputError(f"'{what}' holds a number too large for a float") from None
 
 
 def _is_number(v) -> bool:
@@ -256,10 +294,7 @@ def _number_rows(rows, what: str) -> np.ndarray:
                 raise InputError(f"{what}[0] has {width} coordinates; need at least 2")
         elif len(row) != width:
             raise InputError(f"{what}[{k}] has {len(row)} coordinates, {what}[0] has {width}")
-    try:
-        pts = np.array(rows, dtype=float)
-    except OverflowError:
-        raise InputError(f"'{what}' holds a number too large for a float") from None
+    pts = as_floats(rows, what)
     if not np.all(np.isfinite(pts)):
         bad = int(np.argwhere(~np.isfinite(pts))[0, 0])
         raise InputError(f"{what}[{bad}] is not finite (NaN or infinity)")

@@ -13,7 +13,7 @@ import numpy as np
 from PIL import Image
 
 from ..core.errors import InputError
-from .atomic import atomic_target, atomic_write_text, check_output_file
+from .atomic import atomic_target, atomic_write_text, check_output_file, os_errors
 from .sequence import check_fps, check_times, frame_name, prepare_folder, write_frames_json
 from .svg_frames import write_svg_frames
 
@@ -50,7 +50,8 @@ def write_png_sequence(folder, images, *, times=None, fps: float = 25.0,
     files = []
     for k, im in enumerate(imgs):
         path = folder / frame_name(k, ".png")
-        Image.fromarray(im).save(path, format="PNG")
+        with os_errors(path):
+            Image.fromarray(im).save(path, format="PNG")
         files.append(path)
     size = (imgs[0].shape[1], imgs[0].shape[0])
     index = write_frames_json(folder, files, times=times, fps=fps, size=size)

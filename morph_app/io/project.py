@@ -24,8 +24,15 @@ from pathlib import Path
 
 from ..core.curve import Curve
 from ..core.errors import InputError
+from ..core.options import MAX_LANDMARKS, SolveOptions
 from .atomic import atomic_write_text
-from .curve_files import curve_from_dict, curve_to_dict, parse_json_bytes, read_input_bytes
+from .curve_files import (
+    as_floats,
+    curve_from_dict,
+    curve_to_dict,
+    parse_json_bytes,
+    read_input_bytes,
+)
 
 __all__ = ["FORMAT_VERSION", "Project", "load_project", "save_project", "recovery_path",
            "recovery_available", "PROJECT_SUFFIX"]
@@ -47,7 +54,9 @@ class Project:
         Landmark pairs in the curves' reference parameters, each in [0, 1].
     settings : dict
         Solver settings as JSON scalars: method, lam, landmark_mode, n_samples,
-        neighborhood, rotation, allow_reversal, max_iter, tol (others are kept as given).
+        neighborhood, rotation, allow_reversal, max_iter, tol, ... — every name of
+        :class:`~morph_app.core.options.SolveOptions`, validated by it (same bounds and
+        messages as ``match``); other names are kept as given.
     name : str
         A display name.
     description : str
@@ -142,7 +151,10 @@ def _state_dir() -> Path:
 
 def _migrate_0_to_1(doc: dict) -> dict:
     landmarks = []
-    for k, lm in enumerate(doc.get("landmarks", [])):
+    old = doc.get("landmarks", [])
+    if not isinstance(old, list):
+        raise InputError("format-0 'landmarks' must be a list of {'source', 'target'} objects")
+    for k, lm in enumerate(old):
         if not isinstance(lm, dict) or "source" not in lm or "target" not in lm:
             raise InputError(f"format-0 landmark {k} must be an object with "
                              "'source' and 'target'")
@@ -204,42 +216,41 @@ def _is_number(v) -> bool:
 
 
 def _landmarks(items) -> list[tuple[float, float]]:
+    if len(items) > MAX_LANDMARKS:
+        raise InputError(f"at most {MAX_LANDMARKS} landmark pairs, got {len(items)}")
     out = []
     for k, pair in enumerate(items):
         if not isinstance(pair, list | tuple) or len(pair) != 2 \
                 or not all(_is_number(v) for v in pair):
             raise InputError(f"landmark {k} must be a pair of numbers [s0, s1], "
                              f"got {pair!r:.60}")
-        s0, s1 = float(pair[0]), float(pair[1])
+        s0, s1 = (float(v) for v in as_floats(pair, f"landmark {k}"))
         if not (0.0 <= s0 <= 1.0 and 0.0 <= s1 <= 1.0):
-            raise InputError(f"landmark {k} ({s0}, {s1}) must lie in [0, 1]")
+            raise InputError(f"landmark {k} ({s0:g}, {s1:g}) must lie in [0, 1]")
         out.append((s0, s1))
     return out
 
 
-_SETTING_TYPES = {
-    "method": str, "landmark_mode": str, "lam": float, "tol": float,
-    "n_samples": int, "neighborhood": int, "max_iter": int,
-    "rotation": (bool, type(None)), "allow_reversal": bool,
-}
-
-
 def _settings(settings) -> dict:
+    """Solver settings checked by :class:`SolveOptions`, in its canonical types.
+
+    Only the keys given are kept (a missing one means "the default"); keys SolveOptions
+    does not know (the app's own) are kept as given when they are JSON scalars.
+    """
     if not isinstance(settings, dict):
         raise InputError("'settings' must be an object of name: value pairs")
-    out = {}
     for key, value in settings.items():
         if not isinstance(key, str):
             raise InputError(f"setting name {key!r} must be text")
         if not (value is None or isinstance(value, str | bool | int | float)):
             raise InputError(f"setting {key!r} must be a number, text, true/false or null")
-        want = _SETTING_TYPES.get(key)
-        if want is float and _is_number(value):
-            value = float(value)
-        if want is not None and not isinstance(value, want) \
-                or (want is int and isinstance(value, bool)):
-            raise InputError(f"setting {key!r} has the wrong type: {value!r:.40}")
         if isinstance(value, float) and not math.isfinite(value):
             raise InputError(f"setting {key!r} must be finite, got {value}")
-        out[key] = value
-    return out
+    known = {k: v for k, v in settings.items() if k in SolveOptions.names()}
+    if "rotation" in known and known["rotation"] is None:
+        del known["rotation"]  # null: the default (on for closed curves)
+    try:
+        canonical = SolveOptions.from_mapping(known).as_dict()
+    except InputError as exc:
+        raise InputError(f"setting {exc}") from None
+    return {k: canonical[k] if k in known else v for k, v in settings.items()}

@@ -3,43 +3,106 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
 
 from ..core.errors import InputError
-from .atomic import atomic_write_text
+from .atomic import atomic_write_text, check_not_input, os_errors
 
-__all__ = ["prepare_folder", "existing_frames", "frame_name", "write_frames_json",
-           "check_times", "check_fps", "INDEX_NAME"]
+__all__ = ["prepare_folder", "check_output_folder", "existing_frames", "frame_name",
+           "write_frames_json", "check_times", "check_fps", "INDEX_NAME", "MAX_FPS",
+           "MAX_FRAMES", "MAX_FRAME_PIXELS", "check_n_frames"]
 
 INDEX_NAME = "frames.json"
+# Documented limits of an export (docs/design.md): they bound its time and memory, and are
+# checked before any solve. Images are held in memory as RGBA until written, so the frame
+# count times the pixels per frame is bounded too (2**28 pixels: 1 GiB).
+MAX_FPS = 1000.0
+MAX_FRAMES = 2000  # the export dialog offers the same range
+MAX_FRAME_PIXELS = 2**28
 
 
-def prepare_folder(folder, suffix: str, *, overwrite: bool) -> Path:
-    """Make ``folder`` ready for ``frame_NNNN{suffix}`` files.
+def check_output_folder(folder, suffix: str, *, overwrite: bool, inputs=()) -> Path:
+    """Validate a frame folder before anything is computed or written.
 
-    A missing folder is created (its parent must exist). A folder that already holds
-    ``frame_*{suffix}`` files is refused unless ``overwrite``, in which case the old
-    frames and index are removed first, so no stale frame survives a shorter export.
+    Parameters
+    ----------
+    folder : str or Path
+        The folder for ``frame_NNNN{suffix}`` files and ``frames.json``; created when
+        missing (its parent must exist and be writable).
+    suffix : str
+        The frames' suffix, e.g. ``".png"``.
+    overwrite : bool
+        Whether earlier frames in the folder may be replaced.
+    inputs : iterable of paths
+        The command's input files: none of them may be a file the export would replace
+        or remove (a frame file or ``frames.json`` in the folder), whatever ``overwrite``.
+
+    Raises
+    ------
+    InputError
+        Not a folder, missing or read-only parent, earlier frames without ``overwrite``,
+        or an input among the files to be replaced.
     """
     folder = Path(folder)
+    check_not_input(folder, inputs)
     if folder.exists() and not folder.is_dir():
         raise InputError(f"{folder}: exists and is not a folder")
     if not folder.exists():
         if not folder.parent.is_dir():
             raise InputError(f"{folder}: the folder {folder.parent} does not exist")
-        folder.mkdir()
+        if not os.access(folder.parent, os.W_OK | os.X_OK):
+            raise InputError(f"{folder}: the folder {folder.parent} is not writable")
         return folder
-    old = sorted(folder.glob(f"frame_*{suffix}"))
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise InputError(f"{folder}: the folder is not writable")
+    for inp in inputs:
+        if inp is not None and _replaced_by_export(Path(inp), folder, suffix):
+            raise InputError(f"{folder}: the export would replace the input {inp}; "
+                             "choose another folder")
+    old = _old_frames(folder, suffix)
     if old and not overwrite:
         raise InputError(f"{folder}: holds {len(old)} earlier frame file(s) "
                          "(allow overwriting, e.g. --overwrite, to replace them)")
-    if overwrite:
-        for f in old:
-            f.unlink()
-        (folder / INDEX_NAME).unlink(missing_ok=True)
     return folder
+
+
+def prepare_folder(folder, suffix: str, *, overwrite: bool, inputs=()) -> Path:
+    """Make ``folder`` ready for ``frame_NNNN{suffix}`` files.
+
+    Checks it with :func:`check_output_folder`. A missing folder is created (its parent
+    must exist). A folder that already holds ``frame_*{suffix}`` files is refused unless
+    ``overwrite``, in which case the old frames and index are removed first, so no stale
+    frame survives a shorter export.
+    """
+    folder = check_output_folder(folder, suffix, overwrite=overwrite, inputs=inputs)
+    with os_errors(folder, "create or clear the folder"):
+        if not folder.exists():
+            folder.mkdir()
+            return folder
+        if overwrite:
+            for f in _old_frames(folder, suffix):
+                f.unlink()
+            (folder / INDEX_NAME).unlink(missing_ok=True)
+    return folder
+
+
+def _replaced_by_export(inp: Path, folder: Path, suffix: str) -> bool:
+    """Whether ``inp`` is a file that a frame export into ``folder`` writes or removes."""
+    real = Path(os.path.realpath(inp))
+    name = real.name
+    if not (name == INDEX_NAME or (name.startswith("frame_") and name.endswith(suffix))):
+        return False
+    try:
+        return os.path.samefile(real.parent, folder)
+    except OSError:
+        return False
+
+
+def _old_frames(folder: Path, suffix: str) -> list[Path]:
+    return sorted(folder.glob(f"frame_*{suffix}"))
 
 
 def existing_frames(folder, suffix: str) -> int:
@@ -53,13 +116,39 @@ def frame_name(k: int, suffix: str) -> str:
 
 
 def check_fps(fps) -> float:
+    """A frame rate in (0, ``MAX_FPS``] frames per second."""
     try:
         fps = float(fps)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise InputError(f"fps must be a number, got {fps!r}") from None
-    if not np.isfinite(fps) or fps <= 0:
-        raise InputError(f"fps must be positive, got {fps}")
+    if not np.isfinite(fps) or fps <= 0 or fps > MAX_FPS:
+        raise InputError(f"fps must be positive and at most {MAX_FPS:g}, got {fps:g}")
     return fps
+
+
+def check_n_frames(n_frames, *, image_size: tuple[int, int] | None = None) -> int:
+    """A frame count in [2, ``MAX_FRAMES``]; with ``image_size`` also within the pixel budget.
+
+    Parameters
+    ----------
+    n_frames : int
+    image_size : (width, height), optional
+        For image exports: ``n_frames * width * height`` may not exceed
+        ``MAX_FRAME_PIXELS`` (the frames are held in memory until written).
+    """
+    if isinstance(n_frames, bool) or not isinstance(n_frames, int | np.integer):
+        raise InputError(f"the number of frames must be a whole number, got {n_frames!r}")
+    n_frames = int(n_frames)
+    if not 2 <= n_frames <= MAX_FRAMES:
+        raise InputError(f"the number of frames must be between 2 and {MAX_FRAMES}, "
+                         f"got {n_frames}")
+    if image_size is not None:
+        w, h = image_size
+        if n_frames * w * h > MAX_FRAME_PIXELS:
+            most = max(MAX_FRAME_PIXELS // (w * h), 1)
+            raise InputError(f"{n_frames} frames of {w}x{h} pixels are too many to hold; "
+                             f"at most {most} frames at that size")
+    return n_frames
 
 
 def check_times(times, k: int) -> np.ndarray:

@@ -18,14 +18,16 @@ import svgelements as se
 
 from ..core.curve import Curve
 from ..core.errors import InputError
+from ..core.options import check_int
 from .svg_safety import check_svg_bytes
 
-__all__ = ["curve_from_svg", "curve_to_svg", "svg_shapes"]
+__all__ = ["curve_from_svg", "curve_to_svg", "svg_shapes", "MAX_SVG_SAMPLES"]
 
 # the marker our writer puts on <svg>: coordinates are the curve's own, the viewBox is only
 # a frame around them, so the loader undoes the viewBox translation (exact round trips)
 _MARKER = "data-morph-app-coordinates"
 _CLOSED_TYPES = (se.Polygon, se.Circle, se.Ellipse, se.Rect)
+MAX_SVG_SAMPLES = 100_000  # points sampled on a curved shape
 
 
 def svg_shapes(data: bytes) -> list:
@@ -54,9 +56,7 @@ def curve_from_svg(data: bytes, *, element=None, samples: int = 200) -> Curve:
     samples : int
         Number of points, uniform in arc length, for shapes with curved segments.
     """
-    samples = int(samples)
-    if samples < 3:
-        raise InputError(f"svg_samples must be at least 3, got {samples}")
+    samples = check_int("svg_samples", samples, 3, MAX_SVG_SAMPLES)
     shapes = svg_shapes(data)
     if not shapes:
         raise InputError("no shapes (path, polyline, polygon, circle, ellipse, rect) in the SVG")
@@ -68,6 +68,9 @@ def curve_from_svg(data: bytes, *, element=None, samples: int = 200) -> Curve:
                       stacklevel=3)
     closed = isinstance(shape, _CLOSED_TYPES) or any(isinstance(s, se.Close) for s in segments)
     segments = [s for s in segments if not (isinstance(s, se.Close) and s.start == s.end)]
+    if not segments:  # e.g. "M 10 10 Z": a point closed onto itself
+        which = f"shape {shape.id!r}" if shape.id else "shape"
+        raise InputError(f"the SVG {which} is a single point, not a curve")
     if all(isinstance(s, se.Linear) for s in segments):
         pts = np.array([segments[0].start] + [s.end for s in segments], dtype=float)
     else:
@@ -144,7 +147,7 @@ def _sample_uniform(segments: list, samples: int, closed: bool) -> np.ndarray:
     A dense polyline (nodes at known segment parameters) gives the arc length; each target
     arc length is located on it and mapped back to its segment's own parameter.
     """
-    lengths = np.array([float(s.length()) for s in segments])
+    lengths = _segment_lengths(segments)
     total = lengths.sum()
     if not np.isfinite(total) or total <= 0:
         raise InputError("the SVG shape has zero length")
@@ -159,6 +162,8 @@ def _sample_uniform(segments: list, samples: int, closed: bool) -> np.ndarray:
     seg_idx, seg_t = np.concatenate(seg_idx).astype(int), np.concatenate(seg_t)
     dense = _evaluate(segments, seg_idx, seg_t)
     cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
+    if not (np.isfinite(cum[-1]) and cum[-1] > 0):
+        raise InputError("the SVG shape has zero length")
     targets = np.linspace(0.0, cum[-1], samples, endpoint=not closed)
     j = np.clip(np.searchsorted(cum, targets, side="right") - 1, 0, len(cum) - 2)
     span = cum[j + 1] - cum[j]
@@ -169,11 +174,32 @@ def _sample_uniform(segments: list, samples: int, closed: bool) -> np.ndarray:
     return _evaluate(segments, seg_idx[j], t)
 
 
+_PROBE_T = np.linspace(0.0, 1.0, 17)
+
+
+def _segment_lengths(segments: list) -> np.ndarray:
+    """Lengths of the segments: exact for lines, a 16-chord polyline for curves.
+
+    They only share out the dense samples among segments; svgelements' own ``length()``
+    integrates adaptively and costs milliseconds a segment (minutes for a large drawing).
+    """
+    out = np.empty(len(segments))
+    for k, s in enumerate(segments):
+        if isinstance(s, se.Linear):
+            out[k] = float(np.hypot(s.end[0] - s.start[0], s.end[1] - s.start[1]))
+        else:
+            pts = np.asarray(s.npoint(_PROBE_T), dtype=float)
+            out[k] = float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
+    return out
+
+
 def _evaluate(segments: list, idx: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Points ``segments[idx[i]]`` at ``t[i]``; ``idx`` runs through each segment in turn."""
     out = np.empty((len(idx), 2))
-    for k in np.unique(idx):
-        sel = idx == k
-        out[sel] = np.asarray(segments[k].npoint(t[sel]), dtype=float)
+    starts = np.flatnonzero(np.r_[True, idx[1:] != idx[:-1]])
+    ends = np.r_[starts[1:], len(idx)]
+    for a, b in zip(starts.tolist(), ends.tolist(), strict=True):
+        out[a:b] = np.asarray(segments[idx[a]].npoint(t[a:b]), dtype=float)
     return out
 
 

@@ -34,7 +34,7 @@ def _labels(m: int) -> list[str]:
 def write_svg_frames(folder, frames, *, params, landmark_params=(), closed: bool,
                      size=(640, 480), times=None, fps: float = 25.0, segment_colors=None,
                      overwrite: bool = False, line_width: float = 3.0,
-                     transparent: bool = False) -> list[Path]:
+                     transparent: bool = False, overlays=()) -> list[Path]:
     """``folder/frame_0000.svg …`` plus ``folder/frames.json``.
 
     Parameters
@@ -51,7 +51,10 @@ def write_svg_frames(folder, frames, *, params, landmark_params=(), closed: bool
         Leave out the white background rectangle.
     segment_colors : (n_segments, 3 or 4) float array, optional
         RGB(A) in [0, 1] of each segment (``n - 1`` open, ``n`` closed): the
-        parametrization colours (``morph_app.gui.palette``). Default: all dark grey.
+        parametrization colours (``morph_app.model.palette``). Default: all dark grey.
+    overlays : sequence of ((n, 2) array, rgba), optional
+        Curves drawn faintly under every frame (the source and the target, as in the PNG,
+        GIF and MP4 exports), in the same view box.
 
     Returns
     -------
@@ -69,20 +72,25 @@ def write_svg_frames(folder, frames, *, params, landmark_params=(), closed: bool
         colors = np.asarray(segment_colors, dtype=float)
         if colors.ndim != 2 or colors.shape[0] != n_seg or colors.shape[1] not in (3, 4):
             raise InputError(f"segment_colors must be ({n_seg}, 3|4), got {colors.shape}")
+    faint = [(np.asarray(c, dtype=float), rgba) for c, rgba in overlays]
+    for curve, _ in faint:
+        if curve.ndim != 2 or curve.shape[1] != 2:
+            raise InputError(f"an overlay must be an (m, 2) array, got {curve.shape}")
     folder = prepare_folder(folder, ".svg", overwrite=overwrite)
     box = fit_view_box(arr, size)
     files = []
     for j in range(k):
         path = folder / frame_name(j, ".svg")
         atomic_write_text(path, frame_svg(arr[j], box, par, landmark_params, closed, colors,
-                                          line_width=line_width, transparent=transparent))
+                                          line_width=line_width, transparent=transparent,
+                                          overlays=faint))
         files.append(path)
     return [*files, write_frames_json(folder, files, times=times, fps=fps, size=size)]
 
 
 def frame_svg(frame: np.ndarray, box: ViewBox, params: np.ndarray, landmark_params,
               closed: bool, colors: np.ndarray, *, line_width: float = 3.0,
-              transparent: bool = False) -> str:
+              transparent: bool = False, overlays=()) -> str:
     """The SVG text of one ``(n, 2)`` frame drawn in ``box`` (shared by all frames)."""
     width, height = box.width, box.height
     px = box.to_pixels(frame)
@@ -91,6 +99,14 @@ def frame_svg(frame: np.ndarray, box: ViewBox, params: np.ndarray, landmark_para
     hexes = ["#" + "".join(f"{int(round(v * 255)):02x}" for v in np.clip(c[:3], 0, 1))
              for c in colors]
     body = [] if transparent else [f'  <rect width="{width}" height="{height}" fill="white"/>']
+    for curve, rgba in overlays:
+        # faint and thinner, like the image exports' overlay (gui/render.py)
+        pts = box.to_pixels(curve)
+        d = "M " + " L ".join(f"{x:.3f} {y:.3f}" for x, y in pts) + (" Z" if closed else "")
+        colour = "#" + "".join(f"{int(round(v * 255)):02x}" for v in np.clip(rgba[:3], 0, 1))
+        body.append(f'  <path class="overlay" fill="none" stroke="{colour}" '
+                    f'stroke-opacity="0.28" stroke-width="{0.7 * line_width:g}" '
+                    f'stroke-linecap="round" stroke-linejoin="round" d="{d}"/>')
     # one <path> per colour: each maximal run of same-coloured segments is a subpath
     runs: dict[str, list[str]] = {}
     start = 0

@@ -86,7 +86,8 @@ def test_interrupted_save_keeps_old_file(tmp_path, project, monkeypatch, where):
 
         monkeypatch.setattr("builtins.open", lambda p, mode="r", *a, **k: HalfWriter(
             real_open(p, mode, *a, **k)) if "w" in mode else real_open(p, mode, *a, **k))
-    with pytest.raises(OSError, match="simulated"):
+    # a failed write is the user's environment, not a bug: one InputError naming the file
+    with pytest.raises(ma.InputError, match="simulated"):
         save_project(path, changed)
     monkeypatch.undo()
     assert path.read_bytes() == before
