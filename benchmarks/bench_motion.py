@@ -1,125 +1,133 @@
-"""Figs. 5–6 made quantitative: blend quality and solve time for the four methods.
+"""Blend quality and cost of the four methods, on real capture and on procedural walks.
 
-For the bundled clip pairs (Fig. 5: two walks with different step counts, rhythm and a
-delayed start; Fig. 6: walks over a low and a high obstacle) and each method, blends at
-t = 0.1 … 0.9 are analysed: foot-strike alternation errors (one foot striking twice while
-the other stands), foot sliding (mean horizontal ankle speed while a foot is in contact) and
-the solve time (median of several runs). Prints a markdown table and saves the
-foot-trajectory figures to ``benchmarks/out/``.
+For each case and method (t = 0.5) it reports:
 
-Run: ``python benchmarks/bench_motion.py``
+- **warp error**: median and largest |φ − truth| in frames of B, where the truth is known
+  (two offset takes of one recording; a clip against itself through a known time warp;
+  for the Fig. 5 pair the generator's knee-crossing times);
+- **acc ratio**: the blend's largest joint angular acceleration over the larger of the
+  inputs' (``metrics.acceleration_report``; above 2 is a pop);
+- **drift**: the blend's largest deviation (°) from the inputs where they agree within
+  0.5° (above 1° is drift);
+- **displacement**: the root's net horizontal (X, Z) travel of the blend and, in
+  brackets, of the two inputs over the aligned span;
+- **contacts**: share of foot-frames in contact, blend (inputs);
+- **align / blend s**: median wall times (noisy on a shared machine: rerun on a quiet one).
+
+Run: ``python benchmarks/bench_motion.py`` (prints markdown; ``--quick`` runs one repeat).
 """
 
 from __future__ import annotations
 
-import statistics
 import sys
-import time
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import machine, median_time, table  # noqa: E402
 
-from morph_app.motion import align_motions, analyze_gait, blend_motions, foot_tracks  # noqa: E402
+from morph_app.motion import align_motions, blend_motions  # noqa: E402
 from morph_app.motion.bvh import read_bvh  # noqa: E402
-from morph_app.motion.make_clips import FIG5, FIG6, clip_path  # noqa: E402
+from morph_app.motion.contacts import detect_contacts  # noqa: E402
+from morph_app.motion.make_clips import CLIPS, FIG5, clip_path  # noqa: E402
+from morph_app.motion.metrics import (  # noqa: E402
+    acceleration_report,
+    net_displacement,
+    pose_difference,
+)
+from morph_app.motion.pose import align_to, pose_track, retime, sample_quats  # noqa: E402
+from morph_app.motion.skeleton import Motion  # noqa: E402
+from morph_app.motion.walkgen import generate_walk  # noqa: E402
 
 METHODS = ["linear", "elastic", "reparam", "features"]
-TS = np.round(np.linspace(0.1, 0.9, 9), 2)
-OUT = Path(__file__).resolve().parent / "out"
-COLORS = {"L": "tab:blue", "R": "tab:orange"}
+CMU = Path(__file__).resolve().parents[1] / "tests" / "data" / "cmu_07_01_walk_30fps.bvh"
 
 
-def measure(pair, repeats=5):
-    a, b = (read_bvh(clip_path(n)) for n in pair)
+def _segment(m: Motion, lo: int, hi: int) -> Motion:
+    return Motion(m.skeleton, m.channels[lo:hi], m.frame_time)
+
+
+def cases():
+    """(name, a, b, options, truth) with truth(a_frames) → B frames (NaN: unknown)."""
+    cmu = read_bvh(CMU)
+    yield ("real: offset takes (CMU 07_01, 0.5 s apart)", _segment(cmu, 0, 60),
+           _segment(cmu, 15, 79), {"free_ends": True}, lambda fa: fa - 15)
+
+    def gamma(u):
+        return u + 0.07 * np.sin(2 * np.pi * u)
+    u = np.linspace(0, 1, 90)
+    b = retime(cmu, gamma(u))
+    inv = lambda fa: np.interp(fa / (cmu.n_frames - 1), gamma(u), u) * 89  # noqa: E731
+    yield "real: known time warp (CMU 07_01)", cmu, b, {}, inv
+
+    walk = read_bvh(clip_path("walk_a"))
+    ub = np.linspace(0, 1, 170)
+    bw = retime(walk, gamma(ub))
+    inv_w = lambda fa: np.interp(fa / (walk.n_frames - 1), gamma(ub), ub) * 169  # noqa: E731
+    yield "procedural: known time warp (walk_a)", walk, bw, {}, inv_w
+
+    a, b = (read_bvh(clip_path(n)) for n in FIG5)
+    ka = generate_walk(CLIPS[FIG5[0]]).truth.knee_crossings
+    kb = generate_walk(CLIPS[FIG5[1]]).truth.knee_crossings
+    n = min(len(ka), len(kb))
+    knees = (ka[:n] / a.frame_time, kb[:n] / b.frame_time)
+    yield ("procedural: Fig. 5 pair (truth: knee crossings)", a, b, {},
+           lambda fa: np.interp(fa, *knees, left=np.nan, right=np.nan))
+
+
+def _aligned(res, a, b):
+    qa = sample_quats(pose_track(a).rotations, res.frames_a)
+    qb = sample_quats(align_to(pose_track(b).rotations, pose_track(a).rotations),
+                      res.frames_b)
+    return qa, qb
+
+
+def measure(name, a, b, options, truth, repeats):
     rows = []
-    blends = {}
     for m in METHODS:
-        secs = []
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            al = align_motions(a, b, m)
-            secs.append(time.perf_counter() - t0)
-        gaits = []
-        for t in TS:
-            res = blend_motions(a, b, float(t), alignment=al)
-            gaits.append(analyze_gait(res.motion))
-            if t == 0.5:
-                blends[m] = res.motion
-        mid = gaits[list(TS).index(0.5)]
-        rows.append({
-            "method": m,
-            "errors_mid": mid.alternation_errors,
-            "seq_mid": mid.sequence,
-            "errors_sweep": sum(g.alternation_errors for g in gaits),
-            "bad_blends": sum(g.alternation_errors > 0 for g in gaits),
-            "sliding": float(np.mean([g.sliding for g in gaits])),
-            "solve": statistics.median(secs),
-        })
-    return a, b, rows, blends
+        opts = dict(options) if m != "linear" else {}
+        t_align, al = median_time(lambda m=m, o=opts: align_motions(a, b, m, **o), repeats)
+        t_blend, res = median_time(lambda al=al: blend_motions(a, b, 0.5, alignment=al),
+                                   repeats)
+        fa, fb = al.frames_a(), al.frames_b()
+        err = np.abs(fb - truth(fa))  # NaN where the truth is not known
+        err = err[np.isfinite(err)]
+        qa, qb = _aligned(res, a, b)
+        q = pose_track(res.motion).rotations
+        agree = pose_difference(qa[:, 1:], qb[:, 1:]) < 0.5
+        dev = np.maximum(pose_difference(q[:, 1:], qa[:, 1:]),
+                         pose_difference(q[:, 1:], qb[:, 1:]))
+        ia = np.clip(np.round(res.frames_a[[0, -1]]).astype(int), 0, a.n_frames - 1)
+        ib = np.clip(np.round(res.frames_b[[0, -1]]).astype(int), 0, b.n_frames - 1)
+        sa, sb = _segment(a, ia[0], ia[1] + 1), _segment(b, ib[0], ib[1] + 1)
+        da, db, d = net_displacement(sa), net_displacement(sb), net_displacement(res.motion)
+        ca, cb = detect_contacts(sa).fraction, detect_contacts(sb).fraction
+        cont = res.contacts.fraction if res.contacts is not None else float("nan")
+        rows.append([
+            m,
+            f"{np.median(err):.2f} / {err.max():.2f}" if err.size else "-",
+            f"{acceleration_report(res.motion, a, b).ratio:.2f}",
+            f"{dev[agree].max():.2f}" if agree.any() else "-",
+            f"({d[0]:.1f}, {d[1]:.1f}) [({da[0]:.1f}, {da[1]:.1f}), ({db[0]:.1f}, {db[1]:.1f})]",
+            f"{cont:.2f} ({ca:.2f}, {cb:.2f})",
+            f"{t_align:.3f}", f"{t_blend:.3f}",
+        ])
+    return rows
 
 
-def table(title, a, b, rows) -> str:
-    ga, gb = analyze_gait(a), analyze_gait(b)
-    lines = [f"**{title}** — inputs: A {ga.sequence} ({a.n_frames} frames), "
-             f"B {gb.sequence} ({b.n_frames} frames); input sliding "
-             f"{ga.sliding:.1f} / {gb.sliding:.1f} cm/s", "",
-             "| method | strikes at t=0.5 | alternation errors at t=0.5 | "
-             "errors over t=0.1…0.9 (blends with any) | foot sliding (cm/s, mean) | "
-             "solve (s, median) |",
-             "|---|---|---|---|---|---|"]
-    for r in rows:
-        lines.append(f"| {r['method']} | {r['seq_mid']} | {r['errors_mid']} | "
-                     f"{r['errors_sweep']} ({r['bad_blends']}/{len(TS)}) | "
-                     f"{r['sliding']:.1f} | {r['solve']:.3f} |")
-    return "\n".join(lines)
-
-
-def figure(title, a, b, blends, path):
-    panels = [("A (t = 0)", a), ("B (t = 1)", b)] + [(f"{m}, t = 0.5", blends[m])
-                                                      for m in METHODS]
-    fig, axes = plt.subplots(3, 2, figsize=(11, 7.5), sharex=True, sharey=True)
-    for ax, (name, motion) in zip(axes.flat, panels, strict=True):
-        tracks = foot_tracks(motion, floor="clip")
-        gait = analyze_gait(motion)
-        for foot, tr in tracks.items():
-            ax.plot(tr.ankle[:, 2], tr.ankle[:, 1], color=COLORS[foot],
-                    label="left foot" if foot == "L" else "right foot")
-        for tsec, foot in gait.strikes:
-            k = min(int(round(tsec / motion.frame_time)), motion.n_frames - 1)
-            ax.plot(tracks[foot].ankle[k, 2], tracks[foot].ankle[k, 1], "v",
-                    color=COLORS[foot], ms=5)
-        ax.set_title(f"{name}: strikes {gait.sequence}, {gait.alternation_errors} "
-                     f"alternation errors", fontsize=9)
-        ax.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize=8, loc="upper left")
-    for ax in axes[-1]:
-        ax.set_xlabel("forward (cm)")
-    for ax in axes[:, 0]:
-        ax.set_ylabel("ankle height (cm)")
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def main() -> int:
-    OUT.mkdir(parents=True, exist_ok=True)
-    texts = []
-    for title, pair, name in (("Fig. 5: walks with different step counts and a delay", FIG5,
-                               "motion_fig5.png"),
-                              ("Fig. 6: stepping over a low and a high obstacle", FIG6,
-                               "motion_fig6.png")):
-        a, b, rows, blends = measure(pair)
-        texts.append(table(title, a, b, rows))
-        figure(title, a, b, blends, OUT / name)
-    print("\n\n".join(texts))
-    print(f"\nfigures: {OUT / 'motion_fig5.png'}, {OUT / 'motion_fig6.png'}", file=sys.stderr)
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    repeats = 1 if "--quick" in argv else 3
+    print(f"# Motion blends\n\n{machine()}\n")
+    header = ["method", "warp err (med / max, frames)", "acc ratio", "drift °",
+              "displacement blend [inputs]", "contacts blend (inputs)", "align s", "blend s"]
+    for name, a, b, options, truth in cases():
+        print(f"## {name}\n")
+        print(table(header, measure(name, a, b, options, truth, repeats)))
+        print()
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(main())

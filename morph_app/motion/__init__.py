@@ -1,36 +1,51 @@
-"""Skeletal motion (paper §4.2): BVH files, kinematics, joint-space curves, blends.
+"""Skeletal motion (paper §4.2): BVH files, rotations, alignment, blends, contacts.
 
-Qt-free; imports ``morph_app.core``. ``from morph_app import motion`` then e.g.
+Qt-free. ``from morph_app import motion`` then e.g.
 ``motion.blend_motions(motion.read_bvh(a), motion.read_bvh(b), 0.5, "features")``.
+
+Names load on first use (PEP 562), so ``morph-app motion --help`` and reading a BVH file
+import neither the solver (numba) nor scipy.
 """
 
-from .analysis import FootTrack, GaitAnalysis, analyze_gait, foot_tracks
-from .blend import (
-    Alignment,
-    BlendMethod,
-    BlendResult,
-    align_motions,
-    blend_motions,
-    check_compatible,
-    parse_feature_spec,
-    resolve_features,
-    srv_geodesic,
-)
-from .bvh import format_bvh, parse_bvh, read_bvh, write_bvh
-from .features import FeatureTimes, detect_knee_crossings, knee_signal
-from .kinematics import Kinematics, forward_kinematics
-from .representation import JointSpaceCurve, from_joint_space, to_joint_space, unwrap_degrees
-from .skeleton import Joint, Motion, Skeleton
-from .walkgen import GeneratedWalk, WalkParams, WalkTruth, generate_walk, walk_skeleton
+from __future__ import annotations
 
-__all__ = [
-    "Joint", "Skeleton", "Motion",
-    "read_bvh", "parse_bvh", "write_bvh", "format_bvh",
-    "Kinematics", "forward_kinematics",
-    "JointSpaceCurve", "to_joint_space", "from_joint_space", "unwrap_degrees",
-    "FeatureTimes", "detect_knee_crossings", "knee_signal",
-    "FootTrack", "GaitAnalysis", "analyze_gait", "foot_tracks",
-    "BlendMethod", "Alignment", "BlendResult", "align_motions", "blend_motions",
-    "check_compatible", "parse_feature_spec", "resolve_features", "srv_geodesic",
-    "WalkParams", "WalkTruth", "GeneratedWalk", "generate_walk", "walk_skeleton",
-]
+import importlib
+
+_EXPORTS = {
+    "skeleton": ("Joint", "Skeleton", "Motion", "strip_namespace"),
+    "bvh": ("read_bvh", "parse_bvh", "write_bvh", "format_bvh"),
+    "kinematics": ("Kinematics", "forward_kinematics"),
+    "rotations": ("euler_to_quat", "quat_to_euler", "slerp", "quat_angle",
+                  "hemisphere_continuous"),
+    "pose": ("PoseTrack", "pose_track"),
+    "rig": ("Leg", "Legs", "find_legs", "parse_feet_spec"),
+    "representation": ("JointSpaceCurve", "to_joint_space", "from_joint_space",
+                       "unwrap_degrees", "srv_geodesic"),
+    "features": ("FeatureTimes", "detect_knee_crossings", "knee_signal", "feature_times"),
+    "contacts": ("FootContact", "Contacts", "detect_contacts", "contact_fraction"),
+    "metrics": ("angular_speed", "angular_acceleration", "max_angular_acceleration",
+                "net_displacement", "pose_difference", "AccelerationReport",
+                "acceleration_report"),
+    "analysis": ("FootTrack", "GaitAnalysis", "analyze_gait", "foot_tracks"),
+    "alignment": ("BlendMethod", "Alignment", "align_motions", "check_compatible",
+                  "parse_feature_spec", "resolve_features"),
+    "blend": ("BlendResult", "blend_motions"),
+    "locking": ("lock_feet",),
+    "walkgen": ("GeneratedWalk", "WalkParams", "WalkTruth", "generate_walk", "walk_skeleton"),
+}
+_WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
+
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str):
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value  # later lookups skip this hook
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -13,14 +13,11 @@ import numpy as np
 
 from ..core.errors import InputError
 from .kinematics import Kinematics, forward_kinematics
+from .rig import find_legs
 from .skeleton import Motion
 
 __all__ = ["FootTrack", "GaitAnalysis", "foot_tracks", "analyze_gait"]
 
-_FEET = {"L": ("LeftFoot", "LeftAnkle", "lfoot", "l_foot"),
-         "R": ("RightFoot", "RightAnkle", "rfoot", "r_foot")}
-_TOES = {"L": ("LeftToeBase", "LeftToe", "ltoes", "l_toes"),
-         "R": ("RightToeBase", "RightToe", "rtoes", "r_toes")}
 
 
 @dataclass(frozen=True, eq=False)
@@ -74,8 +71,8 @@ class GaitAnalysis:
         return "".join(f for _, f in self.strikes)
 
 
-def foot_tracks(motion: Motion, kin: Kinematics | None = None, floor: str = "lowest-foot"
-                ) -> dict[str, FootTrack]:
+def foot_tracks(motion: Motion, kin: Kinematics | None = None, floor: str = "lowest-foot",
+                feet=None) -> dict[str, FootTrack]:
     """Ankle positions and foot heights of both feet.
 
     Parameters
@@ -85,22 +82,22 @@ def foot_tracks(motion: Motion, kin: Kinematics | None = None, floor: str = "low
         same frame, i.e. the character is grounded by its lowest foot, as a game engine
         would place it; a blend whose pelvis floats or sinks is still read step by step.
         ``"clip"``: the lowest foot point over the whole clip.
+    feet : (left, right) or "LEFT,RIGHT", optional
+        Ankle joints, for rigs whose feet are not recognised by name (:mod:`.rig`).
     """
     sk = motion.skeleton
     kin = forward_kinematics(motion) if kin is None else kin
     low = {}
     ankles = {}
-    for f in ("L", "R"):
-        a = sk.find(*_FEET[f])
+    for leg in find_legs(sk, feet):
+        f, a = leg.side, leg.foot
         pts = [kin.positions[:, a, 1]]
-        try:
-            t = sk.find(*_TOES[f])
-            pts.append(kin.positions[:, t, 1])
-            if sk.joints[t].end_site is not None:
-                pts.append(kin.end_sites[:, t, 1])
-        except InputError:
-            if sk.joints[a].end_site is not None:
-                pts.append(kin.end_sites[:, a, 1])
+        if leg.toe is not None:
+            pts.append(kin.positions[:, leg.toe, 1])
+            if sk.joints[leg.toe].end_site is not None:
+                pts.append(kin.end_sites[:, leg.toe, 1])
+        elif sk.joints[a].end_site is not None:
+            pts.append(kin.end_sites[:, a, 1])
         low[f] = np.min(np.stack(pts), axis=0)
         ankles[f] = kin.positions[:, a]
     if floor == "lowest-foot":
@@ -112,26 +109,45 @@ def foot_tracks(motion: Motion, kin: Kinematics | None = None, floor: str = "low
     return {f: FootTrack(f, ankles[f], low[f] - ground) for f in ("L", "R")}
 
 
-def analyze_gait(motion: Motion, contact: float = 2.0, lift: float = 5.0,
-                 kin: Kinematics | None = None) -> GaitAnalysis:
+CONTACT_FRACTION = 0.025  # of the leg length: 2 cm on a 86 cm leg
+LIFT_FRACTION = 0.06      # 5 cm on a 86 cm leg
+
+
+def _leg_length(motion: Motion, feet) -> float:
+    sk = motion.skeleton
+    lengths = [sum(float(np.linalg.norm(sk.joints[k].offset)) for k in (leg.knee, leg.foot))
+               for leg in find_legs(sk, feet)]
+    return max(float(np.mean(lengths)), 1e-9)
+
+
+def analyze_gait(motion: Motion, contact: float | None = None, lift: float | None = None,
+                 kin: Kinematics | None = None, feet=None) -> GaitAnalysis:
     """Foot strikes, alternation errors and sliding of ``motion``.
 
     Parameters
     ----------
-    contact : float
+    contact : float, optional
         A foot is in contact when its lowest point is within this height of the floor
-        (skeleton units; 2 cm suits a centimetre skeleton).
-    lift : float
+        (skeleton units); default ``CONTACT_FRACTION`` of the leg length, so inch and
+        centimetre rigs read alike.
+    lift : float, optional
         A foot has stepped when it rose above this height since its last contact; the next
-        contact is then a strike (hysteresis, so shuffles and jitter are no steps).
+        contact is then a strike (hysteresis, so shuffles and jitter are no steps); default
+        ``LIFT_FRACTION`` of the leg length.
+    feet : (left, right) or "LEFT,RIGHT", optional
+        Ankle joints, for rigs whose feet are not recognised by name.
 
     Returns
     -------
     GaitAnalysis
     """
+    if contact is None or lift is None:
+        leg = _leg_length(motion, feet)
+        contact = CONTACT_FRACTION * leg if contact is None else contact
+        lift = LIFT_FRACTION * leg if lift is None else lift
     if not 0 < contact < lift:
         raise InputError("need 0 < contact < lift")
-    tracks = foot_tracks(motion, kin)
+    tracks = foot_tracks(motion, kin, feet=feet)
     ft = motion.frame_time
     strikes = []
     speeds, n_contact = [], 0

@@ -1,17 +1,19 @@
 """Read and write BVH motion files (Biovision hierarchy, the CMU database's common form).
 
-Our own reader rather than pybvh's: pybvh requires exactly three rotation channels per
-joint (no one-axis knees, no position channels below the root), reorders root channels on
-read, rounds to six decimals on write and snaps the frame time, and reports malformed rows
-without their line number. This reader keeps every channel in file order, any subset and
-order of the six channel kinds per joint, End Sites, and the exact frame time, so
-read → write → read gives identical values; every error names the line.
+Our own reader rather than pybvh's (checked against pybvh 0.9): pybvh requires exactly
+three rotation channels per joint and six on the root (no one-axis knees, no position
+channels below the root), reorders root channels on read, writes six decimals and snaps
+a frame time near 1/N to 1/N, and raises bare ``ValueError`` without the line number.
+This reader keeps every channel in file order, any subset and order of the six channel
+kinds per joint, End Sites, and the exact frame time, so read → write → read gives
+identical values; every error names the line. The hierarchy
+is parsed with an explicit stack (no recursion) and bounded (``MAX_DEPTH``,
+``MAX_JOINTS``), and ``Frames:`` is checked against the rows before anything is allocated.
 """
 
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -79,42 +81,45 @@ class _Tokens:
         return out
 
 
-def _parse_joint(tk: _Tokens, parent: int, joints: list[dict], line: int) -> None:
-    name_parts = tk.rest_of_line(line)
-    if not name_parts:
-        raise tk.error("a joint needs a name", line)
-    name = " ".join(name_parts)
-    tk.expect("{")
-    index = len(joints)
-    joint = {"name": name, "parent": parent, "offset": None, "channels": None,
-             "end_site": None, "line": line}
-    joints.append(joint)
-    while True:
+MAX_DEPTH = 256        # joints nested deeper than this are refused (real rigs: < 40)
+MAX_JOINTS = 10_000    # the largest hand/face rigs have a few hundred
+
+
+def _parse_hierarchy(tk: _Tokens, root_line: int) -> list[dict]:
+    """All joints below ``ROOT``, parents first, parsed with an explicit stack.
+
+    Iterative rather than recursive, so a file of thousands of nested joints is a clean
+    ``InputError`` (``MAX_DEPTH``) instead of Python's ``RecursionError``.
+    """
+    joints: list[dict] = []
+    stack: list[int] = []  # indices of the open joints, innermost last
+
+    def open_joint(line: int) -> None:
+        if len(stack) >= MAX_DEPTH:
+            raise tk.error(f"the hierarchy nests joints more than {MAX_DEPTH} deep", line)
+        if len(joints) >= MAX_JOINTS:
+            raise tk.error(f"the hierarchy has more than {MAX_JOINTS} joints", line)
+        name_parts = tk.rest_of_line(line)
+        if not name_parts:
+            raise tk.error("a joint needs a name", line)
+        name = " ".join(name_parts)
+        tk.expect("{")
+        joints.append({"name": name, "parent": stack[-1] if stack else -1, "offset": None,
+                       "channels": None, "end_site": None, "line": line})
+        stack.append(len(joints) - 1)
+
+    open_joint(root_line)
+    while stack:
+        joint = joints[stack[-1]]
+        name = joint["name"]
         tok, tline = tk.next(f"'}}' closing joint {name!r}")
         key = tok.upper()
         if key == "OFFSET":
             joint["offset"] = np.array([tk.number("OFFSET value") for _ in range(3)])
         elif key == "CHANNELS":
-            count_tok, cline = tk.next("the channel count")
-            try:
-                count = int(count_tok)
-            except ValueError:
-                raise tk.error(f"CHANNELS count must be an integer, found {count_tok!r}",
-                               cline) from None
-            if not 0 <= count <= 6:
-                raise tk.error(f"CHANNELS count must be 0 to 6, found {count}", cline)
-            chans = []
-            for _ in range(count):
-                ctok, cl = tk.next("a channel name")
-                if ctok.lower() not in _CHANNEL_NAMES:
-                    raise tk.error(f"unknown channel {ctok!r} (expected e.g. Zrotation, "
-                                   "Xposition)", cl)
-                chans.append(_CHANNEL_NAMES[ctok.lower()])
-            if len(set(chans)) != len(chans):
-                raise tk.error(f"joint {name!r} lists a channel twice", cline)
-            joint["channels"] = tuple(chans)
+            joint["channels"] = _channels(tk, name)
         elif key == "JOINT":
-            _parse_joint(tk, index, joints, tline)
+            open_joint(tline)
         elif key == "END":
             tk.expect("Site")
             tk.expect("{")
@@ -122,13 +127,34 @@ def _parse_joint(tk: _Tokens, parent: int, joints: list[dict], line: int) -> Non
             joint["end_site"] = np.array([tk.number("End Site OFFSET value") for _ in range(3)])
             tk.expect("}")
         elif key == "}":
-            break
+            if joint["offset"] is None:
+                raise tk.error(f"joint {name!r} has no OFFSET", joint["line"])
+            if joint["channels"] is None:
+                joint["channels"] = ()
+            stack.pop()
         else:
             raise tk.error(f"unexpected {tok!r} inside joint {name!r}", tline)
-    if joint["offset"] is None:
-        raise tk.error(f"joint {name!r} has no OFFSET", line)
-    if joint["channels"] is None:
-        joint["channels"] = ()
+    return joints
+
+
+def _channels(tk: _Tokens, name: str) -> tuple[str, ...]:
+    count_tok, cline = tk.next("the channel count")
+    try:
+        count = int(count_tok)
+    except ValueError:
+        raise tk.error(f"CHANNELS count must be an integer, found {count_tok!r}", cline) \
+            from None
+    if not 0 <= count <= 6:
+        raise tk.error(f"CHANNELS count must be 0 to 6, found {count}", cline)
+    chans = []
+    for _ in range(count):
+        ctok, cl = tk.next("a channel name")
+        if ctok.lower() not in _CHANNEL_NAMES:
+            raise tk.error(f"unknown channel {ctok!r} (expected e.g. Zrotation, Xposition)", cl)
+        chans.append(_CHANNEL_NAMES[ctok.lower()])
+    if len(set(chans)) != len(chans):
+        raise tk.error(f"joint {name!r} lists a channel twice", cline)
+    return tuple(chans)
 
 
 def parse_bvh(text: str, where: str = "BVH") -> Motion:
@@ -155,8 +181,7 @@ def parse_bvh(text: str, where: str = "BVH") -> Motion:
         raise tk.error("a BVH file starts with HIERARCHY", first[1] if first else 1)
     tk.pos += 1
     root_line = tk.expect("ROOT")
-    joints: list[dict] = []
-    _parse_joint(tk, -1, joints, root_line)
+    joints = _parse_hierarchy(tk, root_line)
     if (extra := tk.peek()) is not None:
         raise tk.error(f"unexpected {extra[0]!r} after the root joint (one ROOT per file)",
                        extra[1])
@@ -194,6 +219,12 @@ def parse_bvh(text: str, where: str = "BVH") -> Motion:
         raise InputError(f"{where}: Frame Time must be positive, found {frame_time}")
 
     n_ch = skeleton.n_channels
+    # check the claim against the data before allocating: "Frames: 999999999999" over a
+    # few rows is a truncated file, not a request for terabytes
+    available = sum(1 for line in lines[k:] if line.strip())
+    if available < n_frames:
+        raise InputError(f"{where}, line {len(lines)}: the file is truncated: Frames says "
+                         f"{n_frames}, but only {available} rows follow")
     data = np.empty((n_frames, n_ch))
     row = 0
     while row < n_frames:
@@ -289,19 +320,10 @@ def format_bvh(motion: Motion, decimals: int | None = None) -> str:
 
 
 def write_bvh(path: str | os.PathLike, motion: Motion, decimals: int | None = None) -> None:
-    """Write ``motion`` to ``path`` atomically (temporary file, then rename)."""
-    p = Path(path)
+    """Write ``motion`` to ``path`` atomically (temporary file, then rename; a device or
+    FIFO is written in place), errors as ``InputError``."""
+    from ..io.atomic import atomic_write_text, os_errors
+
     text = format_bvh(motion, decimals)
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")
-    except OSError as exc:
-        raise InputError(f"cannot write {p}: {exc.strerror or exc}") from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            f.write(text)
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600; a saved clip should read like any file
-        os.replace(tmp, p)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with os_errors(path):
+        atomic_write_text(path, text)

@@ -1,12 +1,20 @@
-"""The ``morph-app motion`` subcommand: blend two BVH clips headless."""
+"""The ``morph-app motion`` subcommand: blend two BVH clips headless.
+
+Building the parser and checking arguments needs only argparse and the standard library;
+reading the clips needs numpy; the solver (numba) and scipy load inside :func:`run_motion`
+only once a blend really runs. So ``--help``, a bad option, a missing file and two clips
+with different skeletons are all reported at once. Inputs are checked before outputs
+(a missing clip is named before an existing ``--out``), outputs never replace an existing
+file without ``--overwrite``, and an output that is one of the inputs is always refused.
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
 
-from .analysis import analyze_gait
-from .blend import BlendMethod, blend_motions
-from .bvh import read_bvh, write_bvh
+from .methods import BlendMethod
 
 __all__ = ["add_motion_parser", "run_motion"]
 
@@ -17,20 +25,32 @@ def _unit(text: str) -> float:
     except ValueError:
         raise argparse.ArgumentTypeError(f"--t expects a number in [0, 1], got {text!r}") \
             from None
-    if not 0.0 <= v <= 1.0:
+    if not (math.isfinite(v) and 0.0 <= v <= 1.0):
         raise argparse.ArgumentTypeError(f"--t must be in [0, 1], got {v:g}")
     return v
 
 
+def _fraction(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expects a number in [0.05, 1], got {text!r}") \
+            from None
+    if not (math.isfinite(v) and 0.05 <= v <= 1.0):
+        raise argparse.ArgumentTypeError(f"must be in [0.05, 1], got {v:g}")
+    return v
+
+
 def add_motion_parser(subparsers) -> argparse.ArgumentParser:
-    """Add ``motion A.bvh B.bvh [--t T] [--method M] [--features F] [--out] [--frames]``."""
+    """Add ``motion A.bvh B.bvh [options]`` to ``subparsers``."""
     p = subparsers.add_parser(
         "motion", help="blend two BVH motions (time-aligned with feature times)",
-        description="Interpolate two BVH motions at blend weight t (paper §4.2). Methods: "
-                    "linear (Euler angles frame by frame), elastic (SRV geodesic, no "
-                    "reparametrization), reparam (with DP time alignment), features (DP "
+        description="Interpolate two BVH motions at blend weight t (paper §4.2), joint "
+                    "rotations on SO(3), root motion in the heading frame. Methods: linear "
+                    "(frame by frame on normalized time), elastic (identity alignment, "
+                    "elastic energy reported), reparam (DP time alignment), features (DP "
                     "with feature times as landmarks: by default the first three times the "
-                    "left knee passes the right knee).")
+                    "left knee passes the right knee; without them, reparam).")
     p.add_argument("a", help="first clip (.bvh); t = 0")
     p.add_argument("b", help="second clip (.bvh); t = 1")
     p.add_argument("--t", type=_unit, default=0.5, help="blend weight in [0, 1] (default 0.5)")
@@ -38,41 +58,134 @@ def add_motion_parser(subparsers) -> argparse.ArgumentParser:
                    choices=[m.value for m in BlendMethod], help="default: features")
     p.add_argument("--features", default="auto", metavar="auto|T,T,T:T,T,T",
                    help="feature times in seconds, clip A then clip B (default: auto-detect)")
+    p.add_argument("--feet", metavar="LEFT,RIGHT",
+                   help="the ankle joints, when the rig's feet are not named like LeftFoot")
     p.add_argument("--lam", type=float, default=10.0,
                    help="landmark weight with --soft (default 10)")
     p.add_argument("--soft", action="store_true",
                    help="weigh the feature times with --lam instead of forcing them")
+    p.add_argument("--neighborhood", type=int, default=7,
+                   help="largest DP step: slopes up to it are reachable (default 7)")
+    p.add_argument("--samples", type=int, default=None,
+                   help="solver grid size (default: the larger frame count, at most 240)")
+    p.add_argument("--free-ends", action="store_true",
+                   help="partial overlap: the alignment may start and end inside the "
+                        "other clip")
+    p.add_argument("--min-overlap", type=_fraction, default=0.5, metavar="F",
+                   help="with --free-ends: least overlap, a fraction of the shorter clip "
+                        "(default 0.5)")
+    p.add_argument("--cyclic", action="store_true",
+                   help="both clips are loops: align them as closed curves")
+    p.add_argument("--lock-feet", action="store_true",
+                   help="pin planted feet (contacts of the inputs) to remove skating")
+    p.add_argument("--report", action="store_true",
+                   help="print the foot-strike report of the blend")
     p.add_argument("--out", metavar="BLEND.bvh", help="write the blend as BVH")
+    p.add_argument("--json", metavar="FILE",
+                   help="write the time warp, feature times, contacts and energy as JSON")
     p.add_argument("--frames", metavar="DIR", help="write side-view PNG frames into DIR")
     p.add_argument("--overwrite", action="store_true",
-                   help="replace an existing --out file or earlier frames in DIR")
+                   help="replace existing output files (never an input)")
     return p
+
+
+def _check_options(args) -> None:
+    """Solver settings through ``SolveOptions`` (bounds and messages defined once there)."""
+    from ..core.options import SolveOptions
+
+    settings = {"lam": args.lam, "neighborhood": args.neighborhood}
+    if args.samples is not None:
+        settings["n_samples"] = args.samples
+    SolveOptions(**settings)
+    if args.free_ends and args.cyclic:
+        from ..core.errors import InputError
+
+        raise InputError("--free-ends and --cyclic exclude each other")
+    if args.feet is not None:
+        from .rig import parse_feet_spec
+
+        parse_feet_spec(args.feet)
+
+
+def _check_outputs(args) -> None:
+    from pathlib import Path
+
+    from ..core.errors import InputError
+    from ..io.atomic import check_not_input, check_output_file
+
+    inputs = [args.a, args.b]
+    files = [p for p in (args.out, args.json) if p]
+    if len(files) == 2 and Path(files[0]).resolve() == Path(files[1]).resolve():
+        raise InputError(f"{files[0]}: --out and --json name the same file")
+    for path in files:
+        check_output_file(path, overwrite=args.overwrite, inputs=inputs)
+    if args.frames:
+        check_not_input(args.frames, inputs)
+        if Path(args.frames).exists() and not Path(args.frames).is_dir():
+            raise InputError(f"{args.frames}: --frames needs a folder, this is a file")
+
+
+def _report(motion, feet) -> str:
+    from ..core.errors import InputError
+    from .analysis import analyze_gait
+
+    try:
+        gait = analyze_gait(motion, feet=feet)
+    except InputError as exc:
+        return f"foot-strike report unavailable: {exc}"
+    return (f"foot strikes {gait.sequence or '-'}: {gait.alternation_errors} alternation "
+            f"errors, sliding {gait.sliding:.2f} units/s")
 
 
 def run_motion(args) -> int:
     """Run the subcommand; ``InputError`` propagates (the CLI makes it exit 2)."""
-    if args.out:
-        from ..io.atomic import check_output_file
+    _check_options(args)
+    from .alignment import check_compatible
+    from .bvh import read_bvh
 
-        # refuse before solving: never replace a file (an input clip, say) unasked
-        check_output_file(args.out, overwrite=args.overwrite)
-    a, b = read_bvh(args.a), read_bvh(args.b)
-    res = blend_motions(a, b, args.t, args.method, args.features, lam=args.lam,
-                        landmark_mode="soft" if args.soft else "hard")
-    gait = analyze_gait(res.motion)
+    a, b = read_bvh(args.a), read_bvh(args.b)  # inputs first ...
+    check_compatible(a, b)
+    if args.feet is not None:
+        from .rig import find_legs
+
+        find_legs(a.skeleton, args.feet)
+    _check_outputs(args)                        # ... then outputs, all before solving
+
+    from .blend import blend_motions  # the solver and scipy load from here on
+
+    res = blend_motions(a, b, args.t, args.method, args.features, feet=args.feet,
+                        lam=args.lam, landmark_mode="soft" if args.soft else "hard",
+                        n_samples=args.samples, neighborhood=args.neighborhood,
+                        free_ends=args.free_ends, min_overlap=args.min_overlap,
+                        cyclic=args.cyclic, lock_feet=args.lock_feet)
     al = res.alignment
+    energy = "" if al.energy is None else f", energy {al.energy:.4g}"
     print(f"method {res.method.value}, t = {res.t:g}: {res.motion.n_frames} frames, "
           f"{res.motion.duration:.3f} s (A {a.duration:.3f} s, B {b.duration:.3f} s); "
-          f"solve {al.seconds:.3f} s")
+          f"solve {al.seconds:.3f} s{energy}")
     if al.features is not None:
         fa, fb = al.features
         print("feature times A: " + ", ".join(f"{x:.3f}" for x in fa.times)
               + " s; B: " + ", ".join(f"{x:.3f}" for x in fb.times) + " s")
-    print(f"foot strikes {gait.sequence or '-'}: {gait.alternation_errors} alternation "
-          f"errors, sliding {gait.sliding:.2f} units/s")
+    if args.free_ends:
+        ov = al.as_dict()["overlap"]
+        print("overlap A {:.3f}–{:.3f} s, B {:.3f}–{:.3f} s".format(*ov["a_seconds"],
+                                                                    *ov["b_seconds"]))
+    if res.contacts is not None:
+        print(f"feet in contact {100 * res.contacts.fraction:.0f} % of the time")
+    if args.report:
+        print(_report(res.motion, args.feet))
     if args.out:
+        from .bvh import write_bvh
+
         write_bvh(args.out, res.motion)
         print(f"wrote {args.out}")
+    if args.json:
+        from ..io.atomic import atomic_write_text, os_errors
+
+        with os_errors(args.json):
+            atomic_write_text(args.json, json.dumps(res.as_dict(), indent=1) + "\n")
+        print(f"wrote {args.json}")
     if args.frames:
         from ..io.encoders import write_png_sequence
         from .render import render_side_frames

@@ -15,16 +15,12 @@ import numpy as np
 
 from ..core.errors import InputError
 from .kinematics import Kinematics, forward_kinematics
+from .rig import find_legs
 from .skeleton import Motion
 
-__all__ = ["FeatureTimes", "knee_signal", "detect_knee_crossings", "UP"]
+__all__ = ["FeatureTimes", "knee_signal", "detect_knee_crossings", "feature_times", "UP"]
 
 UP = np.array([0.0, 1.0, 0.0])  # BVH convention: Y is up
-
-_LEFT_KNEE = ("LeftLeg", "LeftKnee", "lknee", "l_knee", "LeftLowLeg")
-_RIGHT_KNEE = ("RightLeg", "RightKnee", "rknee", "r_knee", "RightLowLeg")
-_LEFT_HIP = ("LeftUpLeg", "LeftHip", "lhip", "l_hip", "LeftUpperLeg", "LHipJoint")
-_RIGHT_HIP = ("RightUpLeg", "RightHip", "rhip", "r_hip", "RightUpperLeg", "RHipJoint")
 
 
 @dataclass(frozen=True)
@@ -46,12 +42,16 @@ class FeatureTimes:
         return len(self.times)
 
 
-def knee_signal(motion: Motion, kin: Kinematics | None = None) -> np.ndarray:
-    """(F,) signed forward distance of the left knee ahead of the right knee."""
-    sk = motion.skeleton
+def knee_signal(motion: Motion, kin: Kinematics | None = None, feet=None) -> np.ndarray:
+    """(F,) signed forward distance of the left knee ahead of the right knee.
+
+    Knees and hips are the feet's parents and grandparents (:func:`.rig.find_legs`), so
+    any rig whose feet are recognised, or given as ``feet``, works.
+    """
+    legs = find_legs(motion.skeleton, feet)
     kin = forward_kinematics(motion) if kin is None else kin
-    lk, rk = sk.find(*_LEFT_KNEE), sk.find(*_RIGHT_KNEE)
-    lh, rh = sk.find(*_LEFT_HIP), sk.find(*_RIGHT_HIP)
+    lk, rk = legs.left.knee, legs.right.knee
+    lh, rh = legs.left.hip, legs.right.hip
     lateral = kin.positions[:, lh] - kin.positions[:, rh]
     forward = np.cross(lateral, UP)
     forward -= np.outer(forward @ UP, UP)
@@ -61,7 +61,7 @@ def knee_signal(motion: Motion, kin: Kinematics | None = None) -> np.ndarray:
 
 
 def detect_knee_crossings(motion: Motion, count: int | None = 3, hysteresis: float = 0.1,
-                          kin: Kinematics | None = None) -> FeatureTimes:
+                          kin: Kinematics | None = None, feet=None) -> FeatureTimes:
     """The first ``count`` times the left knee passes the right knee going forward.
 
     Parameters
@@ -75,6 +75,8 @@ def detect_knee_crossings(motion: Motion, count: int | None = 3, hysteresis: flo
         ``s`` in between, linearly interpolated between frames.
     kin : Kinematics, optional
         Precomputed forward kinematics.
+    feet : (left, right) or "LEFT,RIGHT", optional
+        Ankle joints, when the rig's are not recognised by name.
 
     Returns
     -------
@@ -83,7 +85,7 @@ def detect_knee_crossings(motion: Motion, count: int | None = 3, hysteresis: flo
     """
     if motion.n_frames < 2:
         raise InputError("feature detection needs at least 2 frames")
-    s = knee_signal(motion, kin)
+    s = knee_signal(motion, kin, feet)
     h = hysteresis * float(np.max(np.abs(s)))
     if h <= 0:
         return FeatureTimes(np.zeros(0), np.zeros(0))
@@ -103,3 +105,14 @@ def detect_knee_crossings(motion: Motion, count: int | None = 3, hysteresis: flo
             state = 1
     f = np.asarray(frames, dtype=float)
     return FeatureTimes(f * motion.frame_time, f / (motion.n_frames - 1))
+
+
+def feature_times(motion: Motion, count: int | None = 3, feet=None) -> FeatureTimes:
+    """Automatic feature times: knee crossings; none (empty) when the clip has no legs
+    that can be found or no crossings, so the caller can fall back."""
+    try:
+        return detect_knee_crossings(motion, count, feet=feet)
+    except InputError:
+        if feet is not None:
+            raise  # the user named the feet: a wrong name is their mistake to hear about
+        return FeatureTimes(np.zeros(0), np.zeros(0))

@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 from PIL import Image, ImageDraw
 
+from ..core.errors import InputError
 from .analysis import foot_tracks
 from .kinematics import forward_kinematics
 from .skeleton import Motion
@@ -26,7 +27,10 @@ def render_side_frames(motion: Motion, size: tuple[int, int] = (640, 360),
     w, h = size
     kin = forward_kinematics(motion)
     pos = kin.positions
-    tracks = foot_tracks(motion, kin)
+    try:
+        tracks = foot_tracks(motion, kin)
+    except InputError:
+        tracks = {}  # a rig whose feet are not known is drawn without foot trajectories
     z, y = pos[..., 2], pos[..., 1]
     zmin, zmax, ymin, ymax = z.min(), z.max(), min(y.min(), 0.0), y.max()
     scale = min((1 - 2 * margin) * w / max(zmax - zmin, 1e-9),

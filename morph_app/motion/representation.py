@@ -16,7 +16,8 @@ from ..core.curve import Curve
 from ..core.errors import InputError
 from .skeleton import Motion, Skeleton
 
-__all__ = ["JointSpaceCurve", "to_joint_space", "from_joint_space", "unwrap_degrees"]
+__all__ = ["JointSpaceCurve", "to_joint_space", "from_joint_space", "unwrap_degrees",
+           "srv_geodesic"]
 
 
 def unwrap_degrees(angles: np.ndarray) -> np.ndarray:
@@ -100,3 +101,44 @@ def from_joint_space(skeleton: Skeleton, angles: np.ndarray, translations: np.nd
     rows[:, rot] = np.rad2deg(angles)
     rows[:, pos] = translations
     return Motion(skeleton, rows, frame_time)
+
+
+def srv_geodesic(c0: np.ndarray, c1: np.ndarray, t: float, s: np.ndarray | None = None
+                 ) -> np.ndarray:
+    """Point ``t`` of the SRV geodesic (eq. 9) between two curves sampled on one grid.
+
+    Parameters
+    ----------
+    c0, c1 : (n, d) arrays
+        Both curves at the same reference parameters ``s``.
+    t : float
+    s : (n,) array, optional
+        Increasing grid from 0 to 1 (default: uniform).
+
+    Returns
+    -------
+    (n, d) array
+        ``Q⁻¹((1 − t) Q(ĉ0) + t Q(ĉ1))`` on the unit-length curves ĉ, scaled by the
+        interpolated length and started at the interpolated first point; exactly ``c0`` at
+        ``t = 0`` and ``c1`` at ``t = 1`` (the polylines' SRVs are piecewise constant).
+    """
+    n = len(c0)
+    s = np.linspace(0.0, 1.0, n) if s is None else np.asarray(s, dtype=float)
+    ds = np.diff(s)[:, None]
+    d0, d1 = np.diff(c0, axis=0) / ds, np.diff(c1, axis=0) / ds
+    len0 = float((np.linalg.norm(d0, axis=1, keepdims=True) * ds).sum())
+    len1 = float((np.linalg.norm(d1, axis=1, keepdims=True) * ds).sum())
+
+    def srv(v, length):
+        if length <= 0:
+            return np.zeros_like(v)
+        v = v / length
+        speed = np.linalg.norm(v, axis=1, keepdims=True)
+        return np.where(speed > 0, v / np.sqrt(np.where(speed > 0, speed, 1.0)), 0.0)
+
+    q = (1 - t) * srv(d0, len0) + t * srv(d1, len1)
+    vel = np.linalg.norm(q, axis=1, keepdims=True) * q * ((1 - t) * len0 + t * len1)
+    out = np.empty_like(c0)
+    out[0] = (1 - t) * c0[0] + t * c1[0]
+    out[1:] = out[0] + np.cumsum(vel * ds, axis=0)
+    return out

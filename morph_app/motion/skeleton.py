@@ -8,10 +8,23 @@ import numpy as np
 
 from ..core.errors import InputError
 
-__all__ = ["Joint", "Skeleton", "Motion", "ROTATION_CHANNELS", "POSITION_CHANNELS"]
+__all__ = ["Joint", "Skeleton", "Motion", "ROTATION_CHANNELS", "POSITION_CHANNELS",
+           "strip_namespace"]
 
 ROTATION_CHANNELS = ("Xrotation", "Yrotation", "Zrotation")
 POSITION_CHANNELS = ("Xposition", "Yposition", "Zposition")
+
+
+def strip_namespace(name: str) -> str:
+    """A joint name without its namespace or path: ``"mixamorig:LeftFoot"`` → ``"LeftFoot"``.
+
+    Exporters prefix names with a namespace (Mixamo's ``mixamorig:``, Maya's ``ns:``) or
+    a DAG path (``Root|Hips``); two rigs that differ only in that prefix are the same rig.
+    """
+    for sep in (":", "|"):
+        if sep in name:
+            name = name.rsplit(sep, 1)[1]
+    return name.strip() or name
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,19 +95,30 @@ class Skeleton:
     def n_channels(self) -> int:
         return int(sum(len(j.channels) for j in self.joints))
 
+    @property
+    def plain_names(self) -> list[str]:
+        """Joint names without namespace prefixes (see :func:`strip_namespace`)."""
+        return [strip_namespace(j.name) for j in self.joints]
+
     def index(self, name: str) -> int:
-        """Index of the joint called ``name`` (``InputError`` if there is none)."""
+        """Index of the joint called ``name``, exactly or without namespaces (``InputError``
+        if there is none)."""
         for k, j in enumerate(self.joints):
             if j.name == name:
+                return k
+        plain = strip_namespace(name)
+        for k, n in enumerate(self.plain_names):
+            if n == plain:
                 return k
         raise InputError(f"the skeleton has no joint called {name!r}")
 
     def find(self, *candidates: str) -> int:
-        """Index of the first joint whose name is one of ``candidates`` (case-insensitive)."""
-        lower = {j.name.lower(): k for k, j in enumerate(self.joints)}
+        """Index of the first joint whose name, without namespace, is one of ``candidates``
+        (case-insensitive)."""
+        lower = {n.lower(): k for k, n in enumerate(self.plain_names)}
         for c in candidates:
-            if c.lower() in lower:
-                return lower[c.lower()]
+            if strip_namespace(c).lower() in lower:
+                return lower[strip_namespace(c).lower()]
         raise InputError(f"the skeleton has none of the joints {', '.join(candidates)}")
 
     def channel_labels(self) -> list[tuple[str, str]]:
@@ -110,10 +134,11 @@ class Skeleton:
     def difference(self, other: Skeleton) -> str | None:
         """How ``other`` differs from this skeleton, in words; ``None`` if they match.
 
-        Offsets (bone lengths) may differ; names, hierarchy and channel layout may not,
-        since a blend interpolates channel columns one by one.
+        Offsets (bone lengths) may differ, and names are compared without namespace
+        prefixes (``mixamorig:Hips`` is ``Hips``); the joint set, the hierarchy and each
+        joint's channels may not differ, since a blend pairs joints one by one.
         """
-        a, b = self.names, other.names
+        a, b = self.plain_names, other.plain_names
         if len(a) != len(b):
             only_a = [n for n in a if n not in b]
             only_b = [n for n in b if n not in a]
@@ -124,9 +149,15 @@ class Skeleton:
                 extra.append(f"only in the second: {', '.join(only_b[:5])}")
             detail = f" ({'; '.join(extra)})" if extra else ""
             return f"the skeletons have {len(a)} and {len(b)} joints{detail}"
-        for ja, jb in zip(self.joints, other.joints, strict=True):
-            if ja.name != jb.name:
-                return f"joint names differ: {ja.name!r} in the first, {jb.name!r} in the second"
+        if set(a) != set(b):
+            only_a = [n for n in a if n not in b]
+            only_b = [n for n in b if n not in a]
+            return (f"joint names differ: only in the first: {', '.join(only_a[:5])}; "
+                    f"only in the second: {', '.join(only_b[:5])}")
+        for ja, jb, na, nb in zip(self.joints, other.joints, a, b, strict=True):
+            if na != nb:
+                return (f"joints are listed in a different order: {ja.name!r} in the first, "
+                        f"{jb.name!r} in the second")
             if ja.parent != jb.parent:
                 return f"joint {ja.name!r} has a different parent in the two skeletons"
             if ja.channels != jb.channels:

@@ -1,5 +1,8 @@
 """``morph-app motion``: writes a BVH that reads back; user mistakes exit 2 with one line."""
 
+import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +14,7 @@ from morph_app.motion import read_bvh
 RES = Path(__file__).resolve().parents[2] / "resources" / "motion"
 A, B = str(RES / "walk_a.bvh"), str(RES / "walk_b_delayed.bvh")
 SNIPPET = str(Path(__file__).with_name("cgspeed_snippet.bvh"))
+CMU = str(Path(__file__).resolve().parents[1] / "data" / "cmu_07_01_walk_30fps.bvh")
 
 
 def test_motion_writes_a_bvh_that_reads_back(tmp_path, capsys):
@@ -76,4 +80,98 @@ def test_out_never_replaces_a_file_unasked(tmp_path, capsys):
     before = a.read_bytes()
     rc = main(["motion", str(a), str(_resources() / "walk_b_delayed.bvh"), "--out", str(a)])
     assert rc == 2 and a.read_bytes() == before
-    assert "exists" in capsys.readouterr().err
+    assert "would replace the input" in capsys.readouterr().err
+    # not even with --overwrite
+    rc = main(["motion", str(a), str(_resources() / "walk_b_delayed.bvh"), "--out", str(a),
+               "--overwrite"])
+    assert rc == 2 and a.read_bytes() == before
+
+
+def test_existing_output_needs_overwrite(tmp_path, capsys):
+    out = tmp_path / "blend.bvh"
+    out.write_text("keep me")
+    assert main(["motion", A, B, "--method", "linear", "--out", str(out)]) == 2
+    assert "exists" in capsys.readouterr().err and out.read_text() == "keep me"
+    assert main(["motion", A, B, "--method", "linear", "--out", str(out), "--overwrite"]) == 0
+    assert read_bvh(out).n_frames > 1
+
+
+def test_missing_input_is_reported_before_an_existing_output(tmp_path, capsys):
+    out = tmp_path / "existing.bvh"
+    out.write_text("x")
+    assert main(["motion", A, str(tmp_path / "missing.bvh"), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "missing.bvh" in err and "exists" not in err
+
+
+def test_json_report_and_feet_on_real_capture(tmp_path, capsys):
+    js = tmp_path / "blend.json"
+    assert main(["motion", CMU, CMU, "--method", "reparam", "--free-ends", "--report",
+                 "--json", str(js), "--feet", "LeftFoot,RightFoot", "--neighborhood",
+                 "10"]) == 0
+    out = capsys.readouterr().out
+    assert "foot strikes" in out and "overlap A" in out and "in contact" in out
+    d = json.loads(js.read_text())
+    w = d["alignment"]["warp"]
+    assert len(w["frames_a"]) == len(w["times_b"]) > 10
+    assert set(d["contacts"]) == {"L", "R"} and d["energy"] is not None
+
+
+def test_report_never_fails_on_a_rig_without_named_feet(tmp_path, capsys):
+    text = Path(CMU).read_text().replace("LeftFoot", "Pes_L1").replace("RightFoot", "Pes_R1")
+    odd = tmp_path / "odd.bvh"
+    odd.write_text(text)
+    assert main(["motion", str(odd), str(odd), "--method", "linear", "--report"]) == 0
+    assert "foot-strike report unavailable" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["motion", A, B, "--neighborhood", "31"], "neighborhood"),
+    (["motion", A, B, "--samples", "2"], "n_samples"),
+    (["motion", A, B, "--feet", "LeftFoot"], "--feet expects two joint names"),
+    (["motion", A, B, "--free-ends", "--cyclic"], "exclude each other"),
+    (["motion", A, B, "--min-overlap", "2"], "--min-overlap"),
+    (["motion", A, B, "--feet", "Nope,Nada", "--method", "features"], "Nope"),
+])
+def test_bad_options_exit_2(argv, words, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert words in err and len(err.splitlines()) == 1
+
+
+_PROBE = """
+import json, sys, contextlib, io
+from morph_app.cli import main
+err = io.StringIO()
+with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+    try:
+        rc = main(json.loads(sys.argv[1]))
+    except SystemExit as exc:
+        rc = exc.code
+print(json.dumps({"rc": rc, "err": err.getvalue(),
+                  "heavy": [m for m in ("numba", "scipy") if m in sys.modules]}))
+"""
+
+
+@pytest.mark.parametrize("argv, rc", [
+    (["motion", "--help"], 0),
+    (["motion", A, SNIPPET], 2),
+    (["motion", A, "missing.bvh"], 2),
+])
+def test_help_and_input_errors_import_neither_numba_nor_scipy(argv, rc):
+    proc = subprocess.run([sys.executable, "-c", _PROBE, json.dumps(argv)],
+                          capture_output=True, text=True, timeout=120)
+    res = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert res["rc"] == rc, res
+    assert res["heavy"] == [], res
+
+
+def test_features_fall_back_with_one_warning_line(tmp_path, capsys):
+    text = Path(CMU).read_text().replace("LeftFoot", "Pes_L1").replace("RightFoot", "Pes_R1")
+    odd = tmp_path / "odd.bvh"
+    odd.write_text(text)
+    assert main(["motion", str(odd), CMU, "--method", "features"]) == 2
+    capsys.readouterr()  # different joint names: refused, as it should be
+    assert main(["motion", str(odd), str(odd), "--method", "features"]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "warning" in err[0] and "reparam" in err[0]

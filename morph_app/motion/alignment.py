@@ -1,0 +1,440 @@
+"""Time alignment of two clips: identity, elastic (DP), landmarks, free ends and loops.
+
+The clips are curves of joint rotations over time (:meth:`.pose.PoseTrack.
+matching_features`: quaternion components, hemisphere-continuous, B put on A's side, the
+root's heading left out), parametrized by time over duration (Remark 9). An alignment maps
+A's reference parameter s to B's, φ(s), via ``morph_app.match(..., method="dp")``:
+
+- ``linear`` and ``elastic``: φ = identity on normalized time;
+- ``reparam``: the elastic (SRV) optimum;
+- ``features``: the same with the feature times as landmarks (hard by default);
+- ``free_ends``: the overlap of the two clips is searched first (B may start and end
+  inside A or the other way round, with a minimum overlap), then matched elastically;
+- ``cyclic``: both clips are loops; the closed-curve machinery of ``morph_app.match``
+  (``Curve(closed=True)``, rotation off) finds φ and the phase offset at once.
+"""
+
+from __future__ import annotations
+
+import time as _time
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.errors import InputError
+from .features import FeatureTimes, feature_times
+from .methods import BlendMethod
+from .pose import PoseTrack, align_to, pose_track
+from .skeleton import Motion
+
+__all__ = ["BlendMethod", "Alignment", "align_motions", "check_compatible",
+           "parse_feature_spec", "resolve_features", "loop_frames", "MIN_OVERLAP"]
+
+MIN_OVERLAP = 0.5  # free ends: the overlap covers at least half of the shorter clip
+
+
+@dataclass(frozen=True, eq=False)
+class Alignment:
+    """A time alignment of clip B to clip A.
+
+    Attributes
+    ----------
+    method : BlendMethod
+    grid : (n,) array
+        Reference parameters s of clip A (time / duration) where φ is sampled; they span
+        A's part of the overlap (all of [0, 1] unless ``free_ends``).
+    warp : (n,) array
+        φ(s), B's reference parameters; nondecreasing. For ``cyclic`` alignments it is
+        unwrapped (may pass 1; B's parameter is φ mod 1) and spans exactly one period.
+    features : (FeatureTimes, FeatureTimes) or None
+        Feature times used as landmarks (``features`` method).
+    match : object or None
+        The ``morph_app.match`` result, when a solver ran.
+    seconds : float
+        Solve time (0 for the identity alignments).
+    cyclic : bool
+    energy : float or None
+        The matching functional at the optimum (elastic plus landmark terms), or the
+        elastic energy of the identity warp for ``elastic``; None for ``linear``.
+    frames : (int, int)
+        Frame counts of A and B (as aligned: loops without a closing duplicate frame).
+    frame_times : (float, float)
+        Seconds per frame of A and B.
+    """
+
+    method: BlendMethod
+    grid: np.ndarray
+    warp: np.ndarray
+    features: tuple[FeatureTimes, FeatureTimes] | None
+    match: object | None
+    seconds: float
+    cyclic: bool = False
+    energy: float | None = None
+    frames: tuple[int, int] = (0, 0)
+    frame_times: tuple[float, float] = (1.0, 1.0)
+
+    def landmark_residuals(self) -> np.ndarray:
+        """(n,) |φ(s0_i) − s1_i| at the feature landmarks (empty without features)."""
+        if self.features is None:
+            return np.zeros(0)
+        fa, fb = self.features
+        return np.abs(np.interp(fa.params, self.grid, self.warp) - fb.params)
+
+    def _span(self, k: int) -> float:
+        n = self.frames[k]
+        return float(n if self.cyclic else max(n - 1, 1))
+
+    def frames_a(self) -> np.ndarray:
+        """(n,) the grid as fractional frame indices of A."""
+        return self.grid * self._span(0)
+
+    def frames_b(self) -> np.ndarray:
+        """(n,) φ as fractional frame indices of B (unwrapped for loops)."""
+        return self.warp * self._span(1)
+
+    def b_frame_at(self, a_frames: np.ndarray) -> np.ndarray:
+        """Fractional B frames aligned to the given A frames (inside the overlap)."""
+        return np.interp(np.asarray(a_frames, float), self.frames_a(), self.frames_b())
+
+    def as_dict(self) -> dict:
+        """JSON-ready: the warp as frames of A against times (seconds) of B, and more."""
+        fa, fb = self.frame_times
+        out = {
+            "method": self.method.value, "cyclic": self.cyclic, "energy": self.energy,
+            "solve_seconds": self.seconds,
+            "warp": {"frames_a": self.frames_a().tolist(),
+                     "times_b": (self.frames_b() * fb).tolist(),
+                     "times_a": (self.frames_a() * fa).tolist()},
+            "overlap": {"a_seconds": [float(self.frames_a()[0] * fa),
+                                      float(self.frames_a()[-1] * fa)],
+                        "b_seconds": [float(self.frames_b()[0] * fb),
+                                      float(self.frames_b()[-1] * fb)]},
+        }
+        if self.features is not None:
+            out["features"] = {"a_seconds": self.features[0].times.tolist(),
+                               "b_seconds": self.features[1].times.tolist()}
+        return out
+
+
+def check_compatible(a: Motion, b: Motion) -> None:
+    """``InputError`` saying how the two clips' skeletons differ, if they do (joint names
+    are compared without namespace prefixes)."""
+    diff = a.skeleton.difference(b.skeleton)
+    if diff is not None:
+        raise InputError(f"the two clips have different skeletons: {diff}")
+
+
+def parse_feature_spec(spec: str) -> tuple[list[float], list[float]]:
+    """``"T,T,T:T,T,T"`` (seconds in clip A, then clip B) → two lists of times."""
+    if spec.count(":") != 1:
+        raise InputError(f"feature times must look like 0.9,2.1,3.2:1.4,2.3,3.1; got {spec!r}")
+    sides = []
+    for part in spec.split(":"):
+        try:
+            sides.append([float(x) for x in part.split(",") if x.strip()])
+        except ValueError:
+            raise InputError(f"feature times must be numbers (seconds), got {part!r}") from None
+    return sides[0], sides[1]
+
+
+def _given_times(motion: Motion, times, which: str) -> FeatureTimes:
+    t = np.asarray(times, dtype=float).reshape(-1)
+    if len(t) == 0:
+        raise InputError(f"no feature times for clip {which}")
+    if np.any(~np.isfinite(t)) or np.any(t < 0) or np.any(t > motion.duration):
+        raise InputError(f"feature times of clip {which} must lie in [0, {motion.duration:g}] s")
+    if np.any(np.diff(t) <= 0):
+        raise InputError(f"feature times of clip {which} must increase")
+    return FeatureTimes(t, t / motion.duration)
+
+
+def resolve_features(a: Motion, b: Motion, features="auto", count: int = 3, feet=None
+                     ) -> tuple[FeatureTimes, FeatureTimes]:
+    """Feature times of both clips: detected (``"auto"``) or given ``(times_a, times_b)``.
+
+    Raises
+    ------
+    InputError
+        Given times out of range or unpaired; or, for ``"auto"``, no features found in a
+        clip (the caller may fall back, see :func:`align_motions`).
+    """
+    if isinstance(features, str):
+        if features != "auto":
+            features = parse_feature_spec(features)
+        else:
+            fa, fb = feature_times(a, count, feet=feet), feature_times(b, count, feet=feet)
+            n = min(len(fa), len(fb))
+            if n == 0:
+                which = "A" if len(fa) == 0 else "B"
+                raise InputError(f"no knee crossings found in clip {which}")
+            return (FeatureTimes(fa.times[:n], fa.params[:n]),
+                    FeatureTimes(fb.times[:n], fb.params[:n]))
+    ta, tb = features
+    fa, fb = _given_times(a, ta, "A"), _given_times(b, tb, "B")
+    if len(fa) != len(fb):
+        raise InputError(f"clip A has {len(fa)} feature times, clip B {len(fb)}: "
+                         "they pair up one to one")
+    return fa, fb
+
+
+def _method(method) -> BlendMethod:
+    try:
+        return BlendMethod(method)
+    except ValueError:
+        names = ", ".join(m.value for m in BlendMethod)
+        raise InputError(f"unknown blend method {method!r}; choose one of {names}") from None
+
+
+def loop_frames(track: PoseTrack, tol_deg: float = 1.0) -> int:
+    """Frames of one period of a loop: all, or all but the last when it repeats the first
+    (exporters write loops both ways)."""
+    from .rotations import quat_angle
+
+    d = np.rad2deg(quat_angle(track.rotations[0], track.rotations[-1])).max()
+    return track.n_frames - 1 if d <= tol_deg and track.n_frames > 2 else track.n_frames
+
+
+def _features_pair(ta: PoseTrack, tb: PoseTrack) -> tuple[np.ndarray, np.ndarray]:
+    fa = ta.matching_features()
+    qb = tb.rotations.copy()
+    qb[:, 0] = tb.tilt
+    qa = ta.rotations.copy()
+    qa[:, 0] = ta.tilt
+    fb = align_to(qb, qa).reshape(len(qb), -1)
+    return fa, fb
+
+
+@dataclass(frozen=True)
+class _Window:
+    """An overlap: A's frames ``a0``–``a1`` show B's ``b0``–``b1`` (fractional)."""
+
+    a0: float
+    a1: float
+    b0: float
+    b1: float
+    cost: float = np.inf
+
+
+def _window(fa: np.ndarray, fb: np.ndarray, r: float, lag: float, span_min: float,
+            stride: int = 1) -> _Window | None:
+    """Mean squared pose distance when B frame = r·(A frame − lag), over the overlap."""
+    na, nb = len(fa), len(fb)
+    a0, a1 = max(0.0, lag), min(na - 1.0, lag + (nb - 1) / r)
+    if a1 - a0 < max(span_min, 2.0):
+        return None
+    ia = np.arange(np.ceil(a0), np.floor(a1) + 1, stride).astype(int)
+    jb = np.clip(r * (ia - lag), 0.0, nb - 1.0)
+    j0 = np.minimum(np.floor(jb).astype(int), nb - 2)
+    w = (jb - j0)[:, None]
+    sampled = (1 - w) * fb[j0] + w * fb[j0 + 1]
+    cost = float(np.mean(np.sum((fa[ia] - sampled) ** 2, axis=1)))
+    return _Window(a0, a1, r * (a0 - lag), r * (a1 - lag), cost)
+
+
+def _overlap(fa: np.ndarray, fb: np.ndarray, rate_ab: float, min_overlap: float) -> _Window:
+    """Best overlap for free ends, in fractional frames.
+
+    Searches B frame = r·(A frame − lag) over speed ratios r within 25 % of the clips'
+    nominal rate and over lags, keeping overlaps of at least ``min_overlap`` of the
+    shorter clip, for the least mean squared pose distance: first on every ``step``-th
+    frame (long clips), then frame by frame around the best coarse lag.
+    """
+    na, nb = len(fa), len(fb)
+    span_min = min_overlap * min(na - 1, (nb - 1) / rate_ab)
+    step = max(1, int(np.ceil(max(na, nb) / 150)))
+    best = _Window(0.0, na - 1.0, 0.0, nb - 1.0)
+    best_r, best_lag = rate_ab, 0.0
+    rates = rate_ab * np.geomspace(1 / 1.25, 1.25, 7)
+    for r in rates:
+        for lag in np.arange(-(nb - 1) / r, na, float(step)):
+            win = _window(fa, fb, r, lag, span_min, step)
+            if win is not None and win.cost < best.cost:
+                best, best_r, best_lag = win, r, lag
+    if step > 1:
+        for r in best_r * np.geomspace(1 / 1.04, 1.04, 5):
+            for lag in np.arange(best_lag - step, best_lag + step + 1e-9, 1.0):
+                win = _window(fa, fb, r, lag, span_min)
+                if win is not None and win.cost < best.cost:
+                    best = win
+    return best
+
+
+def align_motions(a: Motion, b: Motion, method: BlendMethod | str = "features",
+                  features="auto", *, lam: float = 10.0, landmark_mode: str = "hard",
+                  n_samples: int | None = None, neighborhood: int = 7, cancel=None,
+                  feet=None, free_ends: bool = False, min_overlap: float = MIN_OVERLAP,
+                  cyclic: bool = False) -> Alignment:
+    """Time alignment φ of clip B to clip A for ``method``.
+
+    Parameters
+    ----------
+    a, b : Motion
+        Same skeleton (names without namespaces, hierarchy, channels); offsets may differ.
+    method : BlendMethod or str
+    features : "auto", "T,T:T,T" or (times_a, times_b)
+        Feature times in seconds for the ``features`` method. When none can be detected,
+        the alignment falls back to ``reparam`` with a warning.
+    lam, landmark_mode
+        Landmark weight and mode for ``morph_app.match`` (``"hard"`` forces φ through the
+        landmarks; ``"soft"`` weighs them with ``lam``).
+    n_samples : int, optional
+        Solver grid; defaults to the larger frame count (at most 240). Bounds are those
+        of ``SolveOptions``.
+    neighborhood : int
+        Largest DP step (slopes up to it are reachable; ``SolveOptions`` bounds it).
+    cancel : threading.Event, optional
+    feet : (left, right) or "LEFT,RIGHT", optional
+        Ankle joints for feature detection on rigs whose feet are not recognised.
+    free_ends : bool
+        Let the alignment start and end inside the other clip (partial overlap).
+    min_overlap : float
+        With ``free_ends``: the least overlap, as a fraction of the shorter clip.
+    cyclic : bool
+        Both clips are loops: align them as closed curves (phase found too).
+
+    Returns
+    -------
+    Alignment
+    """
+    method = _method(method)
+    check_compatible(a, b)
+    if free_ends and cyclic:
+        raise InputError("free ends and cyclic alignment exclude each other")
+    if not 0.05 <= float(min_overlap) <= 1.0:
+        raise InputError(f"the minimum overlap must be in [0.05, 1], got {min_overlap}")
+    if feet is not None:
+        from .rig import find_legs
+
+        find_legs(a.skeleton, feet)  # named feet that are not there: the user hears it
+    ta, tb = pose_track(a), pose_track(b)
+    if min(ta.n_frames, tb.n_frames) < 2:
+        raise InputError("both clips need at least 2 frames")
+    fa, fb = _features_pair(ta, tb)
+    na, nb = ta.n_frames, tb.n_frames
+    if cyclic:
+        na, nb = loop_frames(ta), loop_frames(tb)
+        fa, fb = fa[:na], fb[:nb]
+    info = dict(cyclic=cyclic, frames=(na, nb), frame_times=(a.frame_time, b.frame_time))
+    from ..core.options import BOUNDS
+
+    n = n_samples or max(BOUNDS["n_samples"][0], min(max(na, nb), 240))
+
+    if method in (BlendMethod.LINEAR, BlendMethod.ELASTIC):
+        # no reparametrization: φ is affine (the identity on normalized time, or on the
+        # overlap that free ends found)
+        start = _time.perf_counter()
+        win = _Window(0.0, na - 1.0, 0.0, nb - 1.0)
+        if free_ends and method is BlendMethod.ELASTIC:
+            win = _overlap(fa, fb, a.frame_time / b.frame_time, min_overlap)
+        g = np.linspace(0.0, 1.0, n)
+        grid = (win.a0 + g * (win.a1 - win.a0)) / _span(na, cyclic)
+        warp = (win.b0 + g * (win.b1 - win.b0)) / _span(nb, cyclic)
+        if cyclic:
+            grid, warp = g, g.copy()
+        energy = None
+        if method is BlendMethod.ELASTIC:
+            energy = _identity_energy(_window_curve(fa, win.a0, win.a1, n),
+                                      _window_curve(fb, win.b0, win.b1, n), cyclic) \
+                if not cyclic else _identity_energy(fa, fb, cyclic)
+        return Alignment(method, grid, warp, None, None, _time.perf_counter() - start,
+                         energy=energy, **info)
+
+    import morph_app as ma  # the solver; imported here so reading BVH stays light
+
+    feats = None
+    landmarks: list[tuple[float, float]] = []
+    if method is BlendMethod.FEATURES:
+        try:
+            feats = resolve_features(a, b, features, feet=feet)
+        except InputError as exc:
+            if not (isinstance(features, str) and features == "auto"):
+                raise
+            warnings.warn(f"{exc}; aligning without features (reparam)", stacklevel=2)
+            feats = None
+        if feats is not None:
+            landmarks = [(float(s0), float(s1)) for s0, s1 in
+                         zip(feats[0].params, feats[1].params, strict=True)]
+
+    if cyclic and feats is not None:  # a loop's parameter is time over its period
+        landmarks = [(float(x) % 1.0, float(y) % 1.0) for x, y in zip(
+            feats[0].times / (na * a.frame_time), feats[1].times / (nb * b.frame_time),
+            strict=True)]
+    window = _Window(0.0, na - 1.0, 0.0, nb - 1.0)
+    if free_ends:
+        rate = a.frame_time / b.frame_time  # B frames per A frame at equal speed
+        window = _overlap(fa, fb, rate, min_overlap)
+        landmarks = _landmarks_in_window(landmarks, window, na, nb)
+    start = _time.perf_counter()
+    if cyclic:
+        grid, warp, res = _match_cyclic(ma, fa, fb, landmarks, lam, landmark_mode, n,
+                                        neighborhood, cancel)
+    else:
+        grid, warp, res = _match_window(ma, fa, fb, window, na, nb, landmarks, lam,
+                                        landmark_mode, n, neighborhood, cancel)
+    seconds = _time.perf_counter() - start
+    energy = float(getattr(res, "energy", np.nan))
+    return Alignment(method, grid, warp, feats, res, seconds, energy=energy, **info)
+
+
+def _span(n: int, cyclic: bool) -> float:
+    return float(n if cyclic else n - 1)
+
+
+def _identity_energy(fa: np.ndarray, fb: np.ndarray, cyclic: bool) -> float:
+    """Elastic (SRV) energy of the identity warp, as ``morph_app.core.energy`` defines it."""
+    from ..core.curve import Curve
+    from ..core.energy import evaluate_energy
+    from ..core.sampling import matching_grid, sample_for_matching
+    from ..core.warp import Warp
+
+    grid = matching_grid(min(max(len(fa), len(fb)), 240), cyclic)
+    src = sample_for_matching(Curve(fa, closed=cyclic), grid)
+    tgt = sample_for_matching(Curve(fb, closed=cyclic), grid)
+    return float(evaluate_energy(src, tgt, Warp.identity(closed=cyclic)).total)
+
+
+def _landmarks_in_window(landmarks, window: _Window, na, nb):
+    a0, a1, b0, b1 = window.a0, window.a1, window.b0, window.b1
+    out = []
+    for s0, s1 in landmarks:
+        x, y = s0 * (na - 1), s1 * (nb - 1)
+        if a0 <= x <= a1 and b0 <= y <= b1:
+            out.append(((x - a0) / (a1 - a0), (y - b0) / (b1 - b0)))
+    return out
+
+
+def _window_curve(f: np.ndarray, lo: float, hi: float, m: int) -> np.ndarray:
+    x = np.linspace(lo, hi, m)
+    idx = np.arange(len(f))
+    return np.stack([np.interp(x, idx, f[:, c]) for c in range(f.shape[1])], axis=1)
+
+
+def _match_window(ma, fa, fb, window, na, nb, landmarks, lam, mode, n, neighborhood,
+                  cancel):
+    a0, a1, b0, b1 = window.a0, window.a1, window.b0, window.b1
+    ma_n = max(int(round(a1 - a0)) + 1, 2)
+    mb_n = max(int(round(b1 - b0)) + 1, 2)
+    ca = ma.Curve(_window_curve(fa, a0, a1, ma_n), closed=False)
+    cb = ma.Curve(_window_curve(fb, b0, b1, mb_n), closed=False)
+    res = ma.match(ca, cb, landmarks=landmarks, lam=lam if landmarks else 0.0, method="dp",
+                   landmark_mode=mode if landmarks else "soft", n_samples=n,
+                   neighborhood=neighborhood, cancel=cancel)
+    g = np.linspace(0.0, 1.0, n)
+    w = np.clip(np.maximum.accumulate(np.asarray(res.warp(g), dtype=float)), 0.0, 1.0)
+    w[0], w[-1] = 0.0, 1.0
+    grid = (a0 + g * (a1 - a0)) / (na - 1)
+    warp = (b0 + w * (b1 - b0)) / (nb - 1)
+    return grid, warp, res
+
+
+def _match_cyclic(ma, fa, fb, landmarks, lam, mode, n, neighborhood, cancel):
+    ca = ma.Curve(fa, closed=True)
+    cb = ma.Curve(fb, closed=True)
+    res = ma.match(ca, cb, landmarks=landmarks, lam=lam if landmarks else 0.0, method="dp",
+                   landmark_mode=mode if landmarks else "soft", n_samples=n,
+                   neighborhood=neighborhood, rotation=False, cancel=cancel)
+    grid = np.linspace(0.0, 1.0, n)
+    warp = np.maximum.accumulate(np.asarray(res.warp(grid), dtype=float))
+    warp[-1] = warp[0] + 1.0  # one full period of B against one of A
+    return grid, warp, res
