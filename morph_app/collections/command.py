@@ -1,0 +1,340 @@
+"""The ``morph-app distances`` and ``morph-app nearest`` subcommands (issue 18).
+
+Parsers are built without importing numpy, numba or scipy; the ``run_*`` functions check
+their arguments, then read the inputs, then check the outputs, and only then solve. Outputs
+never replace an existing file without ``--overwrite`` (nor ever an input) and are written
+atomically (``morph_app.io.atomic``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from ..core.errors import InputError
+
+__all__ = ["add_distances_parser", "run_distances", "add_nearest_parser", "run_nearest",
+           "collection_files"]
+
+CLIP_SUFFIX = ".bvh"
+OUT_SUFFIXES = (".csv", ".npy")
+# SolveOptions names its fields in its messages; the user typed the option
+_OPTION_NAMES = {"n_samples": "--samples", "neighborhood": "--neighborhood", "lam": "--lam"}
+
+
+def _solver_arguments(p: argparse.ArgumentParser) -> None:
+    from ..core.options import BOUNDS
+
+    def bounds(name):
+        return "{}-{}".format(*BOUNDS[name])
+
+    p.add_argument("--closed", action="store_true", help="treat the curves as closed")
+    p.add_argument("--method", default="dp", help="dp | gradient | dp+gradient (default dp)")
+    p.add_argument("--lam", type=float, default=None,
+                   help="landmark weight λ >= 0 (default 0, or 10 with --landmarks)")
+    p.add_argument("--hard", action="store_true", help="honour the landmarks exactly")
+    p.add_argument("--samples", type=int, default=200,
+                   help=f"grid size per curve ({bounds('n_samples')}, default 200)")
+    p.add_argument("--neighborhood", type=int, default=7,
+                   help=f"largest DP step ({bounds('neighborhood')}, default 7)")
+    p.add_argument("--no-rotation", action="store_true",
+                   help="closed curves: do not factor out rotation")
+    p.add_argument("--reversal", action="store_true", help="also try each reversed target")
+    p.add_argument("--landmarks", metavar="FILE",
+                   help='JSON {"file name": {"label": parameter, ...}, ...}; a pair uses '
+                        "the labels both curves carry")
+    p.add_argument("--jobs", type=int, default=None,
+                   help="local worker processes (default: all cores; 1: serial)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run on a Dask cluster (tcp://host:8786; needs morph-app[cluster])")
+    p.add_argument("--cache", metavar="PATH",
+                   help="resumable store of solved pairs (created, then reused and extended)")
+
+
+def add_distances_parser(sub) -> argparse.ArgumentParser:
+    """Add ``distances FILES_OR_FOLDER... --out D.csv|D.npy [options]``."""
+    p = sub.add_parser(
+        "distances", help="elastic distances between many curves or clips",
+        description="The elastic distance matrix of a collection: curve files (.csv .txt "
+                    ".npy .json .svg) or BVH clips, listed or as folders. Entry (i, j), "
+                    "i < j, is the distance of 'morph-app match' with file i as the source. "
+                    "CSV output has the file names as header and first column.")
+    p.add_argument("inputs", nargs="+", metavar="FILES_OR_FOLDER",
+                   help="curve files, .bvh clips or folders of them")
+    p.add_argument("--out", required=True, metavar="D.csv|D.npy", help="the matrix")
+    _solver_arguments(p)
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing output file (never an input)")
+    return p
+
+
+def add_nearest_parser(sub) -> argparse.ArgumentParser:
+    """Add ``nearest QUERY FILES_OR_FOLDER... [-k K] [--json OUT|-] [options]``."""
+    p = sub.add_parser(
+        "nearest", help="the curves of a collection nearest to a query",
+        description="The k members of a collection nearest to a query curve or clip in "
+                    "elastic distance (the query is the source of every match), as a table "
+                    "or as JSON.")
+    p.add_argument("query", help="the query curve file or .bvh clip")
+    p.add_argument("inputs", nargs="+", metavar="FILES_OR_FOLDER",
+                   help="the collection: curve files, .bvh clips or folders of them")
+    p.add_argument("-k", type=int, default=5, help="how many (default 5)")
+    p.add_argument("--json", metavar="OUT|-", help="write the hits as JSON ('-' = stdout)")
+    _solver_arguments(p)
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing --json file (never an input)")
+    return p
+
+
+# -- inputs ----------------------------------------------------------------------------------
+def collection_files(inputs) -> list[Path]:
+    """Files of a collection: listed files as given, folders' curve or clip files by name."""
+    from ..io import CURVE_SUFFIXES
+
+    suffixes = tuple(CURVE_SUFFIXES) + (CLIP_SUFFIX,)
+    files: list[Path] = []
+    for item in inputs:
+        path = Path(item)
+        if path.is_dir():
+            found = sorted(p for p in path.iterdir()
+                           if p.is_file() and not p.name.startswith(".")
+                           and p.suffix.lower() in suffixes)
+            if not found:
+                raise InputError(f"{path}: no curve files ({', '.join(suffixes)}) in this "
+                                 "folder")
+            files.extend(found)
+        elif path.exists():
+            files.append(path)
+        else:
+            raise InputError(f"{path}: no such file or folder")
+    return files
+
+
+def _names(files: list[Path]) -> list[str]:
+    names = [f.name for f in files]
+    if len(set(names)) < len(names):
+        names = [str(f) for f in files]
+    return names
+
+
+def _load(path: Path, closed: bool):
+    from ..core.curve import Curve
+
+    if path.suffix.lower() == CLIP_SUFFIX:
+        from ..motion.bvh import read_bvh
+
+        return read_bvh(path)
+    from ..io import load_curve
+
+    curve = load_curve(path)
+    if closed and not curve.closed:
+        curve = Curve(curve.points, closed=True)
+    return curve
+
+
+def _read_landmarks(path, names: list[str], files: list[Path]) -> list[dict]:
+    from ..io.curve_files import parse_json_bytes, read_input_bytes
+
+    doc = parse_json_bytes(read_input_bytes(path, "landmarks file"))
+    if not isinstance(doc, dict):
+        raise InputError(f"{path}: expected a JSON object {{\"file name\": {{\"label\": "
+                         "parameter}}}}")
+    lookup = {}
+    for k, (name, f) in enumerate(zip(names, files, strict=True)):
+        for key in {name, f.name, str(f)}:
+            lookup.setdefault(key, k)
+    out: list[dict] = [{} for _ in files]
+    for key, labels in doc.items():
+        if key not in lookup:
+            raise InputError(f"{path}: landmarks for {key!r}, which is not one of the inputs")
+        if not isinstance(labels, dict):
+            raise InputError(f"{path}: landmarks of {key!r} must be an object "
+                             "{\"label\": parameter}")
+        out[lookup[key]] = labels
+    return out
+
+
+def _options(args, has_landmarks: bool):
+    from ..core.options import SolveOptions
+
+    lam = args.lam if args.lam is not None else (10.0 if has_landmarks else 0.0)
+    try:
+        return SolveOptions(method=args.method, lam=lam,
+                            landmark_mode="hard" if args.hard else "soft",
+                            n_samples=args.samples, neighborhood=args.neighborhood,
+                            rotation=False if args.no_rotation else None,
+                            allow_reversal=args.reversal)
+    except InputError as exc:
+        text = str(exc)
+        field = text.split(" ", 1)[0]
+        if field in _OPTION_NAMES:
+            text = _OPTION_NAMES[field] + text[len(field):]
+        raise InputError(text) from None
+
+
+def _check_jobs(args) -> None:
+    from .workers import check_jobs
+
+    if args.jobs is not None and args.scheduler:
+        raise InputError("give either --jobs (local processes) or --scheduler, not both")
+    if args.jobs is not None:
+        try:
+            check_jobs(args.jobs, None)
+        except InputError as exc:
+            raise InputError(f"--{exc}") from None
+
+
+class _Client:
+    """A Dask client for ``--scheduler`` (or none), closed on exit."""
+
+    def __init__(self, address: str | None):
+        self.address = address
+        self.client = None
+
+    def __enter__(self):
+        if not self.address:
+            return None
+        try:
+            from distributed import Client
+        except ImportError:
+            raise InputError("--scheduler needs dask.distributed: pip install "
+                             "'morph-app[cluster]'") from None
+        try:
+            self.client = Client(self.address, timeout="10s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise InputError(f"--scheduler: cannot reach the Dask scheduler at "
+                             f"{self.address} ({exc})") from None
+        return self.client
+
+    def __exit__(self, *exc):
+        if self.client is not None:
+            self.client.close()
+
+
+class _ProgressBar:
+    """``progress(done, total)`` drawn on stderr when it is a terminal."""
+
+    def __init__(self, what: str):
+        self.what = what
+        self.active = sys.stderr.isatty()
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.active or total == 0:
+            return
+        width = 30
+        full = int(width * done / total)
+        sys.stderr.write(f"\r{self.what} [{'#' * full}{'.' * (width - full)}] {done}/{total}")
+        if done >= total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def _prepare(args, files: list[Path], names: list[str]):
+    """Arguments, then inputs: options, loaded items and landmarks."""
+    _check_jobs(args)
+    options = _options(args, bool(args.landmarks))
+    items = [_load(f, args.closed) for f in files]
+    landmarks = _read_landmarks(args.landmarks, names, files) if args.landmarks else None
+    return options, items, landmarks
+
+
+# -- distances -------------------------------------------------------------------------------
+def _matrix_csv(D, names: list[str]) -> str:
+    import csv
+    import io as _io
+
+    buf = _io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(["name", *names])
+    for name, row in zip(names, D, strict=True):
+        writer.writerow([name, *(repr(float(v)) for v in row)])
+    return buf.getvalue()
+
+
+def run_distances(args) -> int:
+    """Run ``morph-app distances``: arguments, inputs, output check, then the matrix."""
+    out = Path(args.out)
+    if out.suffix.lower() not in OUT_SUFFIXES:
+        raise InputError(f"--out must end in .csv or .npy, got {out.name}")
+    files = collection_files(args.inputs)
+    if len(files) < 2:
+        raise InputError(f"a distance matrix needs at least 2 curves, got {len(files)}")
+    names = _names(files)
+    options, items, landmarks = _prepare(args, files, names)
+    from ..io.atomic import atomic_target, atomic_write_text, check_not_input, check_output_file
+
+    check_output_file(out, overwrite=args.overwrite, inputs=files)
+    if args.cache:
+        check_not_input(args.cache, files + [out])
+
+    from .distances import distance_matrix
+
+    started = time.perf_counter()
+    with _Client(args.scheduler) as client:
+        D = distance_matrix(items, landmarks=landmarks, closed=args.closed or None,
+                            jobs=args.jobs if client is None else None, client=client,
+                            cache=args.cache, progress=_ProgressBar("distances"),
+                            options=options)
+    seconds = time.perf_counter() - started
+    if out.suffix.lower() == ".csv":
+        atomic_write_text(out, _matrix_csv(D, names))
+    else:
+        import numpy as np
+
+        with atomic_target(out) as tmp, open(tmp, "wb") as fh:
+            np.save(fh, D, allow_pickle=False)
+    n = len(names)
+    print(f"wrote {out}: {n} curves, {n * (n - 1) // 2} pairs in {seconds:.1f} s")
+    return 0
+
+
+# -- nearest ---------------------------------------------------------------------------------
+def run_nearest(args) -> int:
+    """Run ``morph-app nearest``: arguments, inputs, output check, then the search."""
+    from .retrieval import MAX_K
+
+    if not 1 <= args.k <= MAX_K:
+        raise InputError(f"-k must be between 1 and {MAX_K}, got {args.k}")
+    query_file = Path(args.query)
+    if not query_file.is_file():
+        raise InputError(f"{query_file}: no such file")
+    files = collection_files(args.inputs)
+    names = [query_file.name] + _names(files)
+    options, items, landmarks = _prepare(args, [query_file] + files, names)
+    if args.json and args.json != "-":
+        from ..io.atomic import check_output_file
+
+        check_output_file(args.json, overwrite=args.overwrite, inputs=[query_file] + files)
+    if args.cache:
+        from ..io.atomic import check_not_input
+
+        check_not_input(args.cache, [query_file] + files)
+
+    from .retrieval import nearest
+
+    with _Client(args.scheduler) as client:
+        hits = nearest(items[0], items[1:], k=args.k,
+                       landmarks=landmarks[1:] if landmarks else None,
+                       query_landmarks=landmarks[0] if landmarks else None,
+                       closed=args.closed or None, jobs=args.jobs if client is None else None,
+                       client=client, cache=args.cache, progress=_ProgressBar("nearest"),
+                       options=options)
+    member_names = names[1:]
+    rows = [{"rank": r + 1, "index": h.index, "name": member_names[h.index],
+             "distance": h.distance} for r, h in enumerate(hits)]
+    if args.json:
+        text = json.dumps({"query": names[0], "hits": rows}, indent=1) + "\n"
+        if args.json == "-":
+            sys.stdout.write(text)
+            return 0
+        from ..io.atomic import atomic_write_text
+
+        atomic_write_text(args.json, text)
+    width = max(len(r["name"]) for r in rows)
+    print(f"{'rank':>4}  {'distance':>10}  {'name':<{width}}")
+    for r in rows:
+        print(f"{r['rank']:>4}  {r['distance']:>10.6f}  {r['name']:<{width}}")
+    return 0

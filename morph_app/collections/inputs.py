@@ -1,0 +1,240 @@
+"""A collection of curves or clips, validated once before any pair is solved.
+
+Every collection function (distances, retrieval, means) starts here: each item becomes a
+:class:`~morph_app.Curve` once (arrays with the collection's ``closed`` flag, clips through
+their joint-space curve, ``collections/motions.py``), the per-curve landmarks are checked,
+and the solver settings become one :class:`~morph_app.core.options.SolveOptions`, so a bad
+collection or a bad option fails before any work starts.
+
+Landmark rule (DESIGN §4, issue 18): ``landmarks[i]`` maps a label to a reference parameter
+of curve ``i``; a pair of curves uses the labels **both** curves carry, as ``(s_i, s_j)``
+pairs in the order of the source curve's parameters. A curve without labels is matched
+without landmarks.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.curve import Curve
+from ..core.errors import InputError
+from ..core.landmarks import crossing_pairs
+from ..core.options import MAX_LANDMARKS, LandmarkMode, SolveOptions
+
+__all__ = ["Collection", "as_collection", "solve_options", "pair_landmarks", "curve_key",
+           "check_hard_pairs"]
+
+
+def solve_options(options: Mapping) -> SolveOptions:
+    """One validated :class:`SolveOptions` from ``match``'s keyword settings.
+
+    Unknown names and bad values raise :class:`InputError` with ``SolveOptions``' words.
+    """
+    if "options" in options:
+        given = options["options"]
+        if len(options) > 1:
+            raise InputError("give either options=SolveOptions(...) or keyword settings, "
+                             "not both")
+        if not isinstance(given, SolveOptions):
+            raise InputError(f"options must be a SolveOptions, got {type(given).__name__}")
+        return given
+    return SolveOptions.from_mapping(dict(options), strict=True)
+
+
+@dataclass(frozen=True, eq=False)
+class Collection:
+    """Validated curves of one kind, with their labels and content keys.
+
+    Attributes
+    ----------
+    curves : tuple of Curve
+        All open or all closed, one dimension ``d``.
+    labels : tuple of dict
+        ``labels[i]``: label → reference parameter of ``curves[i]`` (possibly empty).
+    keys : tuple of str
+        A content hash per curve (points, parameters, closedness, labels): the cache key.
+    names : tuple of str
+        What messages call each item (``"curve 3"``, or a file name).
+    clips : bool
+        Whether the items were motion clips (their joint-space curves are in ``curves``).
+    """
+
+    curves: tuple
+    labels: tuple
+    keys: tuple
+    names: tuple
+    clips: bool = False
+
+    def __len__(self) -> int:
+        return len(self.curves)
+
+    @property
+    def closed(self) -> bool:
+        return self.curves[0].closed
+
+    @property
+    def dim(self) -> int:
+        return self.curves[0].dim
+
+    def common_labels(self) -> list[str]:
+        """Labels every curve carries, sorted."""
+        common = set(self.labels[0])
+        for lab in self.labels[1:]:
+            common &= set(lab)
+        return sorted(common)
+
+
+def curve_key(curve: Curve, labels: Mapping[str, float]) -> str:
+    """Hash of a curve's data and labels (hex, 32 characters): equal data, equal key."""
+    h = hashlib.blake2b(digest_size=16)
+    h.update(b"closed" if curve.closed else b"open")
+    h.update(np.int64(curve.dim).tobytes())
+    h.update(np.ascontiguousarray(curve.points, dtype="<f8").tobytes())
+    h.update(np.ascontiguousarray(curve.params, dtype="<f8").tobytes())
+    for name in sorted(labels):
+        h.update(name.encode("utf-8") + b"\0" + np.float64(labels[name]).tobytes())
+    return h.hexdigest()
+
+
+def _is_clip(item) -> bool:
+    from ..motion.skeleton import Motion
+
+    return isinstance(item, Motion)
+
+
+def _as_curve(item, closed: bool | None, name: str) -> Curve:
+    if isinstance(item, Curve):
+        if closed is not None and item.closed != closed:
+            kind = "closed" if item.closed else "open"
+            raise InputError(f"{name} is {kind} but closed={closed} was asked for")
+        return item
+    try:
+        return Curve(item, closed=bool(closed))
+    except InputError as exc:
+        raise InputError(f"{name}: {exc}") from None
+
+
+def _check_labels(labels, curve: Curve, name: str) -> dict[str, float]:
+    if labels is None:
+        return {}
+    if not isinstance(labels, Mapping):
+        raise InputError(f"landmarks of {name} must map labels to parameters, e.g. "
+                         f"{{'nose': 0.25}}; got {type(labels).__name__}")
+    if len(labels) > MAX_LANDMARKS:
+        raise InputError(f"{name}: at most {MAX_LANDMARKS} landmarks, got {len(labels)}")
+    out = {}
+    top = "1)" if curve.closed else "1]"
+    for label, value in labels.items():
+        if not isinstance(label, str) or not label:
+            raise InputError(f"landmark labels of {name} must be non-empty strings, "
+                             f"got {label!r}")
+        try:
+            s = float(value)
+        except (TypeError, ValueError):
+            raise InputError(f"landmark {label!r} of {name} must be a number, got "
+                             f"{value!r}") from None
+        if not math.isfinite(s) or s < 0.0 or s > 1.0 or (curve.closed and s >= 1.0):
+            raise InputError(f"landmark {label!r} of {name} is {value!r}, outside the "
+                             f"reference parameter range [0, {top}")
+        out[label] = s
+    return out
+
+
+def as_collection(items, *, landmarks=None, closed: bool | None = None, min_size: int = 1,
+                  names: Sequence[str] | None = None, what: str = "collection") -> Collection:
+    """Validate ``items`` (curves, ``(N, d)`` arrays or motion clips) as one collection.
+
+    Parameters
+    ----------
+    items : sequence of Curve, (N, d) array_like or Motion
+    landmarks : sequence of mapping or None, optional
+        One ``{label: parameter}`` (or None) per item.
+    closed : bool, optional
+        Closedness for array items; a Curve that disagrees is an error. Default: open.
+    min_size : int
+        Fewest items accepted.
+    names : sequence of str, optional
+        Item names for messages (file names in the CLI).
+    what : str
+        What the collection is called in messages.
+
+    Raises
+    ------
+    InputError
+        Empty or too small, mixed open and closed, mixed dimensions, mixed clips and curves,
+        clips on different skeletons, bad landmarks.
+    """
+    if isinstance(items, np.ndarray) and items.ndim == 3:
+        items = list(items)
+    if isinstance(items, Curve | str | bytes) or not isinstance(items, Sequence):
+        raise InputError(f"the {what} must be a sequence (list) of curves or clips, got "
+                         f"{type(items).__name__}")
+    items = list(items)
+    if not items:
+        raise InputError(f"the {what} is empty")
+    if len(items) < min_size:
+        raise InputError(f"the {what} needs at least {min_size} curves, got {len(items)}")
+    names = tuple(names) if names is not None else tuple(f"curve {i}" for i in
+                                                         range(len(items)))
+    if len(names) != len(items):
+        raise InputError(f"{len(names)} names given for {len(items)} items")
+    if landmarks is not None:
+        if isinstance(landmarks, Mapping) or not isinstance(landmarks, Sequence):
+            raise InputError("landmarks must be a list with one {label: parameter} mapping "
+                             "(or None) per curve")
+        if len(landmarks) != len(items):
+            raise InputError(f"landmarks are given for {len(landmarks)} curves but the "
+                             f"{what} has {len(items)}")
+    clip_flags = [_is_clip(item) for item in items]
+    clips = all(clip_flags)
+    if any(clip_flags) and not clips:
+        raise InputError(f"the {what} mixes motion clips and curves; use one kind")
+    if clips:
+        if closed:
+            raise InputError("motion clips are open curves in joint space; drop closed=True")
+        from .motions import clip_curves
+
+        curves = clip_curves(items, names)
+    else:
+        curves = [_as_curve(item, closed, name) for item, name in zip(items, names,
+                                                                     strict=True)]
+    first = curves[0]
+    for curve, name in zip(curves, names, strict=True):
+        if curve.closed != first.closed:
+            raise InputError(f"the {what} mixes open and closed curves ({names[0]} is "
+                             f"{'closed' if first.closed else 'open'}, {name} is not)")
+        if curve.dim != first.dim:
+            raise InputError(f"the {what} mixes dimensions: {names[0]} is {first.dim}-D, "
+                             f"{name} is {curve.dim}-D")
+    given = landmarks if landmarks is not None else [None] * len(curves)
+    labels = tuple(_check_labels(lab, c, name)
+                   for lab, c, name in zip(given, curves, names, strict=True))
+    keys = tuple(curve_key(c, lab) for c, lab in zip(curves, labels, strict=True))
+    return Collection(curves=tuple(curves), labels=labels, keys=keys, names=names,
+                      clips=clips)
+
+
+def pair_landmarks(source: Mapping[str, float], target: Mapping[str, float]) -> np.ndarray:
+    """``(L, 2)`` pairs ``(s_source, s_target)`` for the labels both carry, by ``s_source``."""
+    common = [k for k in source if k in target]
+    if not common:
+        return np.zeros((0, 2))
+    pairs = np.array([(source[k], target[k]) for k in common], dtype=float)
+    return pairs[np.argsort(pairs[:, 0], kind="stable")]
+
+
+def check_hard_pairs(collection: Collection, options: SolveOptions, pairs) -> None:
+    """Hard landmarks must not cross in any pair to be solved: said before any work."""
+    if options.landmark_mode is not LandmarkMode.HARD:
+        return
+    for i, j in pairs:
+        lm = pair_landmarks(collection.labels[i], collection.labels[j])
+        if len(lm) > 1 and crossing_pairs(lm, closed=collection.closed):
+            raise InputError(f"hard landmarks of {collection.names[i]} and "
+                             f"{collection.names[j]} are in different orders, so no warp "
+                             "honours them all; use soft landmarks or fix the labels")
