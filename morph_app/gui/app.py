@@ -36,14 +36,12 @@ def make_app():
     app = QApplication.instance()
     if app is None:
         _quiet_qt_noise()
+        from .skeleton_view3d import share_gl_contexts
+
+        share_gl_contexts()  # before the QApplication, or only the first 3-D view draws
         app = QApplication(sys.argv[:1])
         app.setApplicationName("morph-app")
         app.setOrganizationName("morph_app")
-        from ..core.warmup import warm_up
-
-        # load every numba kernel now (~0.5 s): loading holds the GIL, so doing it on the
-        # first solve instead would freeze the window mid-interaction
-        warm_up()
     return app
 
 
@@ -75,14 +73,21 @@ def run_app(files: list[str], example: str | None = None, screenshot: str | None
         if not out.parent.is_dir():
             return _fail(f"{out}: the folder {out.parent} does not exist")
         if not files and not example:
-            return _fail("--screenshot needs curve/project files or --example NAME")
+            return _fail("--screenshot needs curve/project files, two BVH clips, a folder "
+                         "of curve files or --example NAME")
     app = make_app()
     from .main_window import MainWindow
 
-    win = MainWindow()
+    # a screenshot never reads (or writes) the saved window layout: it renders the same
+    # whatever the last interactive session left
+    win = MainWindow(restore_window_state=not screenshot)
     win.no_prompts = bool(screenshot)
     win.resize(*SCREENSHOT_SIZE)
     win.show()
+    # the kernels load (or, on an empty numba cache, compile) in the background; solves
+    # asked for meanwhile wait for them. Loading them on the first solve instead would
+    # freeze the window mid-interaction
+    win.scheduler.start_warm_up()
     if example:
         ok = win.open_example(example)
     elif files:
@@ -98,6 +103,14 @@ def run_app(files: list[str], example: str | None = None, screenshot: str | None
         # interactive: the error dialog is showing; keep the window open
     if not screenshot:
         return app.exec()
+    if win.in_motion_mode:
+        from .motion_screenshot import motion_screenshot
+
+        return motion_screenshot(app, win, screenshot, SCREENSHOT_TIMEOUT_S)
+    if win.in_collection_mode:
+        from .collection_screenshot import collection_screenshot
+
+        return collection_screenshot(app, win, screenshot, SCREENSHOT_TIMEOUT_S)
     return _screenshot(app, win, screenshot)
 
 

@@ -13,13 +13,12 @@ from collections.abc import Callable
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import QPointF, Qt, Signal
 from PySide6.QtGui import QAction, QActionGroup, QKeySequence
 from PySide6.QtWidgets import (
     QButtonGroup,
     QCheckBox,
     QDoubleSpinBox,
-    QLabel,
     QRadioButton,
     QSpinBox,
     QToolBar,
@@ -29,10 +28,16 @@ from PySide6.QtWidgets import (
 
 from ..model import edits, palette
 from ..model.document import Document
+from ..model.labels import place_labels
 from ..model.mouse import MouseDispatcher, MouseEvent
+from .option_bar import OptionBar
 from .style import make_plot, pen, qcolor
 
-__all__ = ["CanvasWidget", "EditViewBox"]
+__all__ = ["CanvasWidget", "EditViewBox", "EMPTY_BOX"]
+
+# what an empty canvas shows: room for a curve of unit size, like the bundled examples
+EMPTY_BOX = ((-0.25, 1.25), (-0.75, 0.75))
+MARKER_SIZE = 13  # landmark markers, pixels
 
 _TOOL_INFO = [
     # tool, text, shortcut, tooltip
@@ -41,8 +46,8 @@ _TOOL_INFO = [
     ("polyline", "Click-draw", "P",
      "Click points one by one; double-click, Enter or a click on the first point ends"),
     ("landmark", "Landmark", "L",
-     "Click on the source to add a landmark pair; its partner appears where the match "
-     "puts it on the target"),
+     "Click on the source to add a landmark pair (its partner appears where the match "
+     "puts it), then on the target to place the partner of the newest or selected pair"),
     ("move", "Move", "M", "Drag a curve to move it"),
     ("rotate", "Rotate", "R", "Drag around a curve's centre to rotate it"),
     ("scale", "Scale", "S", "Drag away from / towards a curve's centre to scale it"),
@@ -128,11 +133,13 @@ class CanvasWidget(QWidget):
         self._starts = pg.ScatterPlotItem(size=9, pxMode=True)
         self._lines = pg.PlotCurveItem(pen=pen((0.35, 0.35, 0.35, 1.0), 1.0, alpha=0.6,
                                                dash=True), connect="pairs")
-        self._markers = pg.ScatterPlotItem(size=13, pxMode=True)
+        self._markers = pg.ScatterPlotItem(size=MARKER_SIZE, pxMode=True)
         for it in (self._src_item, self._tgt_item, self._lines, self._preview, self._starts,
                    self._markers):
             item.addItem(it)
         self._labels: list[pg.TextItem] = []
+        self._label_at: list[np.ndarray] = []  # data point of the marker each label names
+        self.selected_landmark: int | None = None  # the pair selected in the side list
 
         self.toolbar = self._make_toolbar()
         lay = QVBoxLayout(self)
@@ -148,7 +155,15 @@ class CanvasWidget(QWidget):
         doc.events.output.connect(self._on_output)
         doc.events.source.connect(self._on_curve_changed)
         doc.events.target.connect(self._on_curve_changed)
-        self._had_curves = False
+        self._had_curves: set[str] = set()
+        # the view changes only when the user asks (Fit, wheel, pan): pyqtgraph's auto-range
+        # would re-zoom to a half-drawn stroke and distort the rest of it
+        self.view_box.disableAutoRange()
+        # pyqtgraph's "A" button would switch auto-range back on; Fit (F) is the way back
+        self.plot.getPlotItem().hideButtons()
+        self.view_box.sigTransformChanged.connect(self._layout_labels)
+        self.view_box.sigResized.connect(self._layout_labels)
+        self.fit_view()
         self._on_doc(None)
 
     # -- CanvasContext (see mouse.py) -----------------------------------------------------
@@ -225,11 +240,10 @@ class CanvasWidget(QWidget):
         return tb
 
     def _make_options(self) -> QWidget:
-        # a tool bar, not a plain row: on a narrow screen it folds into a "»" menu instead
-        # of forcing the window wider than the screen
-        w = QToolBar("Curve options", self)
-        lay = w
-        lay.addWidget(QLabel("Curve:"))
+        # on a narrow screen what does not fit folds into a "»" menu instead of forcing
+        # the window wider than the screen
+        w = OptionBar("Curve options", self)
+        self.options_bar = w
         self.role_group = QButtonGroup(self)
         self.src_radio = QRadioButton("Source")
         self.tgt_radio = QRadioButton("Target")
@@ -238,37 +252,35 @@ class CanvasWidget(QWidget):
         self.tgt_radio.setToolTip("Draw and edit the target curve (orange)")
         for k, rb in enumerate((self.src_radio, self.tgt_radio)):
             self.role_group.addButton(rb, k)
-            lay.addWidget(rb)
+            w.add_widget(rb, "Curve:" if k == 0 else None)
         self.role_group.idToggled.connect(self._on_role)
         self.closed_box = QCheckBox("Closed")
         self.closed_box.setToolTip("Draw closed curves; toggling it opens/closes the selected "
                                    "curve")
         self.closed_box.clicked.connect(self._on_closed_clicked)
-        lay.addWidget(self.closed_box)
-        lay.addWidget(QLabel("Points:"))
+        w.add_widget(self.closed_box)
         self.points_spin = QSpinBox()
         self.points_spin.setRange(8, 2000)
         self.points_spin.setValue(200)
         self.points_spin.setToolTip("Drawn curves are resampled evenly in arc length to this "
                                     "many points")
-        lay.addWidget(self.points_spin)
+        w.add_widget(self.points_spin, "Points:")
         self.resample_btn = pg.QtWidgets.QPushButton("Resample")
         self.resample_btn.setToolTip("Resample the selected curve evenly to that many points")
         self.resample_btn.clicked.connect(lambda: self.curve_edit("resample"))
-        lay.addWidget(self.resample_btn)
-        lay.addWidget(QLabel("Smoothing %:"))
+        w.add_widget(self.resample_btn)
         self.smooth_spin = QDoubleSpinBox()
         self.smooth_spin.setRange(0.0, 10.0)
         self.smooth_spin.setSingleStep(0.5)
         self.smooth_spin.setValue(1.0)
         self.smooth_spin.setToolTip("Gaussian smoothing of freehand strokes, in % of the "
                                     "stroke length")
-        lay.addWidget(self.smooth_spin)
+        w.add_widget(self.smooth_spin, "Smoothing %:")
         self.lines_box = QCheckBox("Lines")
         self.lines_box.setChecked(True)
         self.lines_box.setToolTip("Show lines between landmark partners")
         self.lines_box.toggled.connect(self._on_lines)
-        lay.addWidget(self.lines_box)
+        w.add_widget(self.lines_box)
         return w
 
     # -- actions --------------------------------------------------------------------------
@@ -328,8 +340,11 @@ class CanvasWidget(QWidget):
             super().keyPressEvent(ev)
 
     def fit_view(self) -> None:
+        """Zoom to both curves; on an empty canvas, the default box (:data:`EMPTY_BOX`)."""
         pts = [c.points for c in (self.doc.source, self.doc.target) if c is not None]
         if not pts:
+            (x0, x1), (y0, y1) = EMPTY_BOX
+            self.view_box.setRange(xRange=(x0, x1), yRange=(y0, y1), padding=0)
             return
         allp = np.vstack(pts)
         lo, hi = allp.min(axis=0), allp.max(axis=0)
@@ -342,10 +357,23 @@ class CanvasWidget(QWidget):
         c = self.doc.curve(self.role)
         if c is not None:
             self.closed_box.setChecked(c.closed)
-        have = self.doc.source is not None or self.doc.target is not None
-        if have and not self._had_curves:
+        shown = {r for r in ("source", "target") if self.doc.curve(r) is not None}
+        # a curve that appears outside the view (an edit from the list, a script) is
+        # brought into view; a drawn one is inside it already, and the view stays put, so
+        # the next stroke is drawn at the scale the user sees
+        if shown - self._had_curves and not self._all_in_view():
             self.fit_view()
-        self._had_curves = have
+        self._had_curves = shown
+
+    def _all_in_view(self) -> bool:
+        (x0, x1), (y0, y1) = self.view_box.viewRange()
+        for c in (self.doc.source, self.doc.target):
+            if c is None:
+                continue
+            lo, hi = c.points.min(axis=0), c.points.max(axis=0)
+            if lo[0] < x0 or hi[0] > x1 or lo[1] < y0 or hi[1] > y1:
+                return False
+        return True
 
     def _on_output(self, _value) -> None:
         if any(not p.matched for p in self.doc.landmarks):  # predicted partners move
@@ -370,13 +398,53 @@ class CanvasWidget(QWidget):
             self._starts.setData([])
         self._draw_landmarks()
 
+    def _layout_labels(self, *_args) -> None:
+        """Put every label where it overlaps no marker and no other label (in pixels).
+
+        Runs after every zoom and pan too: the free spots depend on the scale.
+        """
+        pts = self._label_at
+        if not pts:
+            return
+        vb = self.view_box
+        px = np.array([[q.x(), q.y()] for q in
+                       (vb.mapViewToScene(QPointF(float(p[0]), float(p[1]))) for p in pts)])
+        labels = self._labels[:len(pts)]
+        sizes = np.array([[max(r.width(), 1.0), max(r.height(), 1.0)]
+                          for r in (lbl.boundingRect() for lbl in labels)])
+        if not (np.all(np.isfinite(px))):
+            return  # the view has no size yet
+        # the curves' start squares are markers too
+        starts = [c.points[0] for c in (self.doc.source, self.doc.target) if c is not None]
+        others = np.array([[q.x(), q.y()] for q in
+                           (vb.mapViewToScene(QPointF(float(p[0]), float(p[1])))
+                            for p in starts)]).reshape(-1, 2)
+        corners = place_labels(px, sizes, MARKER_SIZE / 2, other_markers=others)
+        for lbl, (x, y) in zip(labels, corners.tolist(), strict=True):
+            q = vb.mapSceneToView(QPointF(x, y))
+            lbl.setPos(q.x(), q.y())
+
+    def label_boxes(self) -> list[tuple[float, float, float, float]]:
+        """Pixel boxes ``(x, y, w, h)`` of the labels shown (tests check they never overlap)."""
+        out = []
+        for lbl in self._labels[:len(self._label_at)]:
+            r = lbl.mapRectToScene(lbl.boundingRect())
+            out.append((r.x(), r.y(), r.width(), r.height()))
+        return out
+
+    def marker_pixels(self) -> np.ndarray:
+        """Marker centres in scene pixels: (m, 2) array."""
+        vb = self.view_box
+        return np.array([[q.x(), q.y()] for q in
+                         (vb.mapViewToScene(QPointF(float(p[0]), float(p[1])))
+                          for p in self._label_at)]).reshape(-1, 2)
+
     def _draw_landmarks(self) -> None:
         doc = self.doc
         crossing = doc.crossing()
         spots, pairs = [], []
         n_labels = 0
         markers = list(self.marker_positions())
-        where = {(i, side): np.asarray(p, dtype=float) for i, side, p in markers}
         for i, side, p in markers:
             pair = doc.landmarks[i]
             matched = pair.matched or side == 0
@@ -391,22 +459,19 @@ class CanvasWidget(QWidget):
                 "data": (i, side),
             })
             if n_labels >= len(self._labels):
-                ti = pg.TextItem(anchor=(-0.3, 1.1), color=(20, 20, 20))
+                ti = pg.TextItem(anchor=(0, 0), color=(20, 20, 20))
                 self.plot.getPlotItem().addItem(ti)
                 self._labels.append(ti)
             lbl = self._labels[n_labels]
             text = palette.label_for(i) + ("" if matched else "?") + ("!" if i in crossing else "")
             lbl.setText(text)
-            # the label sits on the side away from the partner marker, so partners close
-            # together (a landmark on nearly the same spot of both curves) stay readable
-            away = where[(i, side)] - where.get((i, 1 - side), where[(i, side)] - 1.0)
-            lbl.setAnchor((-0.3 if away[0] >= 0 else 1.3, 1.1 if away[1] >= 0 else -0.1))
-            lbl.setPos(float(p[0]), float(p[1]))
             lbl.setVisible(True)
             n_labels += 1
         for lbl in self._labels[n_labels:]:
             lbl.setVisible(False)
+        self._label_at = [np.asarray(p, dtype=float) for _i, _side, p in markers]
         self._markers.setData(spots)
+        self._layout_labels()
         if self.show_lines and doc.source is not None and doc.target is not None:
             for i in range(len(doc.landmarks)):
                 s0, s1 = doc.pair_params(i)

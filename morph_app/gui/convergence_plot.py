@@ -6,7 +6,9 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtWidgets import QVBoxLayout, QWidget
 
+from ..core.options import Method
 from ..model import palette
+from ..model.words import method_words
 from .style import make_plot, pen
 
 __all__ = ["ConvergencePlot"]
@@ -38,10 +40,14 @@ class ConvergencePlot(QWidget):
         lay = QVBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.addWidget(self.plot)
+        self._clear = False  # whether the plot shows its empty frame
         self.clear()
 
     def clear(self, _rid=None) -> None:
         self.steps, self.energies = [], []
+        if self._clear:
+            return  # already empty: resetting the range again would repaint the axes
+        self._clear = True
         self.curve.setData([], [])
         # an empty plot keeps a fixed, readable frame (steps 0-10, energies 0-1)
         item = self.plot.getPlotItem()
@@ -50,7 +56,19 @@ class ConvergencePlot(QWidget):
         self.hint.setPos(5, 0.5)
         self.hint.setVisible(True)
 
+    def set_method(self, method: Method, hard: bool = False) -> None:
+        """Say which method the solve runs (the status bar names the same one)."""
+        method = Method(method)
+        words = method_words(method)
+        if method is Method.DP:
+            why = "hard landmarks make this a DP solve" if hard else "a DP solve"
+            self.hint.setText(f"{why}:\nno gradient steps to show")
+        else:
+            self.hint.setText("gradient descent reports its steps here")
+        self.plot.getPlotItem().setTitle(f"Convergence ({words})")
+
     def _show(self) -> None:
+        self._clear = False
         self.hint.setVisible(False)
         self.plot.getPlotItem().enableAutoRange()
         self.curve.setData(np.array(self.steps, dtype=float), np.array(self.energies))

@@ -16,7 +16,8 @@ __all__ = ["error_box", "ask_yes_no", "ask_unsaved", "ask_recovery", "choose_ope
 
 CURVE_FILTER = "Curves (*.csv *.txt *.npy *.json *.svg);;All files (*)"
 PROJECT_FILTER = "morph_app projects (*.morph.json);;All files (*)"
-OPEN_FILTER = ("Projects and curves (*.morph.json *.csv *.txt *.npy *.json *.svg);;"
+OPEN_FILTER = ("Projects, curves and BVH clips "
+               "(*.morph.json *.csv *.txt *.npy *.json *.svg *.bvh);;"
                "All files (*)")
 
 

@@ -54,6 +54,7 @@ def check_export_options(out, *, fmt: str, fps=25.0, size=(640, 480),
 def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_params=(),
                     fps: float = 25.0, size=(640, 480), transparent: bool = False,
                     pingpong: bool = False, overwrite: bool = False, hold_end_s: float = 0.0,
+                    times=None, correspondence_step: int = 0, mark_crossings: bool = False,
                     progress: Callable[[int, int], None] | None = None) -> list[Path]:
     """Write the frames of a geodesic as images, an animation or data.
 
@@ -78,6 +79,13 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
         linger on the target for this many seconds (gif, mp4).
     overwrite : bool
         Replace an existing file, or the earlier frames in a folder.
+    times : (K,) array_like, optional
+        Each frame's geodesic parameter ``t`` (an eased schedule with holds:
+        ``Timing.schedule(...).t``), recorded in ``frames.json``; default uniform in [0, 1].
+    correspondence_step : int
+        Above 0: correspondence lines at every k-th point (png, gif, mp4).
+    mark_crossings : bool
+        Mark where an in-between crosses itself while neither key does (png, gif, mp4).
     progress : callable, optional
         ``progress(done, total)`` while frames are drawn.
 
@@ -99,7 +107,15 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
     lms = np.asarray(landmark_params, dtype=float).reshape(-1)
     if np.any(~np.isfinite(lms)) or np.any((lms < 0) | (lms > 1)):
         raise InputError("landmark parameters must lie in [0, 1]")
-    times = np.linspace(0.0, 1.0, k) if k > 1 else np.zeros(1)
+    if times is None:
+        times = np.linspace(0.0, 1.0, k) if k > 1 else np.zeros(1)
+    times = np.asarray(times, dtype=float).reshape(-1)
+    if len(times) != k or not np.all(np.isfinite(times)) or np.any((times < 0) | (times > 1)):
+        raise InputError(f"times must be {k} path parameters in [0, 1], one per frame")
+    if isinstance(correspondence_step, bool) or not isinstance(
+            correspondence_step, int | np.integer) or not 0 <= correspondence_step <= n:
+        raise InputError(f"correspondence_step must be a whole number in 0 … {n}, "
+                         f"got {correspondence_step!r}")
 
     if fmt in ("npy", "csv"):
         return [save_path_data(out, arr, overwrite=overwrite)]
@@ -111,12 +127,22 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
             colors[segs] = colour
         return write_svg_frames(out, arr, params=par, landmark_params=lms, closed=closed,
                                 size=size, times=times, fps=fps, segment_colors=colors,
-                                overwrite=overwrite, transparent=transparent)
+                                overwrite=overwrite, transparent=transparent,
+                                overlays=((arr[0], palette.SOURCE_COLOR),
+                                          (arr[-1], palette.TARGET_COLOR)))
 
     from .render import render_frames  # Qt only for the image formats
 
+    marks = None
+    if mark_crossings:
+        from ..model.frame_overlays import crossing_report
+
+        report = crossing_report(arr, closed, times)
+        marks = {f: np.array([c.point for c in found]) for f, found in report.frames.items()}
     images = render_frames(arr, params=par, closed=closed, landmark_params=lms, size=size,
-                           transparent=transparent and fmt != "mp4", progress=progress)
+                           transparent=transparent and fmt != "mp4",
+                           correspondence_step=int(correspondence_step), crossings=marks,
+                           progress=progress)
     if fmt == "png":
         return write_png_sequence(out, images, times=times, fps=fps, overwrite=overwrite)
     if fmt == "gif":

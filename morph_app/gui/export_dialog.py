@@ -21,14 +21,40 @@ from PySide6.QtWidgets import (
     QVBoxLayout,
 )
 
+from ..core.timing import Timing
+from ..model.anchor import Anchor, anchor_frames
 from ..model.solve import SolveOutput
+from ..model.timing_state import eased_frames, timing_words
 from .jobs import JobContext, JobRunner
 
-__all__ = ["ExportDialog", "ExportOptions", "destination_has_files", "export_job"]
+__all__ = ["ExportDialog", "ExportOptions", "destination_has_files", "export_job",
+           "name_for_format"]
 
 _FORMATS = [("png", "PNG frames (folder)"), ("gif", "GIF animation"), ("mp4", "MP4 video"),
             ("svg", "SVG frames (folder)"), ("npy", "NumPy data (.npy)"), ("csv", "CSV data")]
 _FOLDER = {"png", "svg"}
+_FILE_SUFFIXES = tuple(f".{key}" for key, _ in _FORMATS if key not in _FOLDER)
+_DEFAULT_FOLDER, _DEFAULT_FILE = "morph_frames", "morph"
+
+
+def name_for_format(path: str, fmt: str) -> str:
+    """``path`` with the suffix ``fmt`` needs: a folder name for frames, ``.fmt`` for files.
+
+    The name the user typed is kept; only a known export suffix is replaced, so choosing
+    GIF after PNG never offers to overwrite the PNG folder, and SVG frames never go into a
+    folder named ``wave.mp4``.
+    """
+    p = Path(path.strip() or _DEFAULT_FOLDER)
+    stem = p.name
+    for suffix in _FILE_SUFFIXES:
+        if stem.lower().endswith(suffix):
+            stem = stem[: -len(suffix)]
+            break
+    if fmt in _FOLDER:
+        stem = _DEFAULT_FOLDER if stem in ("", _DEFAULT_FILE) else stem
+        return str(p.with_name(stem))
+    stem = _DEFAULT_FILE if stem in ("", _DEFAULT_FOLDER) else stem
+    return str(p.with_name(f"{stem}.{fmt}"))
 
 
 def destination_has_files(out: str, fmt: str) -> bool:
@@ -42,17 +68,24 @@ def destination_has_files(out: str, fmt: str) -> bool:
 class ExportOptions:
     """What the dialog collected (plain attributes, handed to ``export_geodesic``)."""
 
-    def __init__(self, out, fmt, n_frames, fps, size, transparent, pingpong, hold_end_s):
+    def __init__(self, out, fmt, n_frames, fps, size, transparent, pingpong, hold_end_s,
+                 timing=None, correspondence_step=0, mark_crossings=False):
         self.out, self.fmt, self.n_frames, self.fps = out, fmt, n_frames, fps
         self.size, self.transparent, self.pingpong = size, transparent, pingpong
         self.hold_end_s = hold_end_s
+        # the document's Timing (easing, held frames; None: linear), lines every k points
+        # (0: none), red marks on in-betweens that cross themselves
+        self.timing, self.correspondence_step = timing, correspondence_step
+        self.mark_crossings = mark_crossings
 
 
 def export_job(output: SolveOutput, landmark_params, opts: ExportOptions,
-               overwrite: bool):
+               overwrite: bool, anchor: Anchor = Anchor.CENTROID):
     """The job body exporting ``output`` with ``opts`` (runs on a :class:`JobRunner`).
 
-    Progress items are ``(frames done, total)``; a cancel stops between two frames.
+    ``anchor`` places the in-betweens as the morph view does
+    (:func:`~morph_app.model.anchor.anchor_frames`). Progress items are
+    ``(frames done, total)``; a cancel stops between two frames.
     """
     landmark_params = list(landmark_params)
 
@@ -63,13 +96,21 @@ def export_job(output: SolveOutput, landmark_params, opts: ExportOptions,
             ctx.check()
             ctx.progress((done, total))
 
-        frames = output.result.path(int(opts.n_frames))
+        closed = output.request.source.closed
+        times = None
+        if opts.timing is None or opts.timing == Timing():  # uniform: the path as it is
+            frames = anchor_frames(output.result.path(int(opts.n_frames)), anchor, closed)
+        else:  # the eased schedule: the geodesic at each frame's t, holds included
+            schedule = opts.timing.schedule(int(opts.n_frames), float(opts.fps))
+            frames = eased_frames(output.result, schedule, anchor, closed)
+            times = schedule.t
         paths = export_geodesic(
             frames, opts.out, fmt=opts.fmt, params=output.frame_params,
             closed=output.request.source.closed, landmark_params=landmark_params,
             fps=opts.fps, size=opts.size, transparent=opts.transparent,
             pingpong=opts.pingpong, overwrite=overwrite, hold_end_s=opts.hold_end_s,
-            progress=progress)
+            times=times, correspondence_step=int(opts.correspondence_step),
+            mark_crossings=bool(opts.mark_crossings), progress=progress)
         return [str(p) for p in paths]
 
     return body
@@ -79,8 +120,11 @@ class ExportDialog(QDialog):
     """Options, a progress bar, and Export. ``ask(question) -> bool`` confirms overwrites."""
 
     def __init__(self, output: SolveOutput, landmark_params, ask, default_dir: str = "",
-                 parent=None):
+                 parent=None, anchor: Anchor = Anchor.CENTROID, timing=None,
+                 correspondence_step: int = 0, mark_crossings: bool = False):
         super().__init__(parent)
+        self.anchor = Anchor(anchor)
+        self.timing = timing
         self.setWindowTitle("Export morph")
         self.output = output
         self.landmark_params = list(landmark_params)
@@ -132,6 +176,21 @@ class ExportDialog(QDialog):
         form.addRow("", self.transparent)
         form.addRow("", self.pingpong)
         form.addRow("Hold the target for", self.hold)
+        self.lines = QCheckBox("Correspondence lines (PNG, GIF, MP4), every")
+        self.lines.setChecked(correspondence_step > 0)
+        self.lines_step = QSpinBox()
+        self.lines_step.setRange(1, 100)
+        self.lines_step.setValue(correspondence_step or 8)
+        self.lines_step.setSuffix(" points")
+        lrow = QHBoxLayout()
+        lrow.addWidget(self.lines)
+        lrow.addWidget(self.lines_step)
+        form.addRow("", lrow)
+        self.crossings = QCheckBox("Mark in-betweens that cross themselves (PNG, GIF, MP4)")
+        self.crossings.setChecked(mark_crossings)
+        form.addRow("", self.crossings)
+        if timing is not None:
+            form.addRow("Timing", QLabel(timing_words(timing) + " (the Timing panel)"))
         self.buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Close)
         self.export_btn = self.buttons.addButton("Export",
                                                  QDialogButtonBox.ButtonRole.ActionRole)
@@ -142,6 +201,7 @@ class ExportDialog(QDialog):
         lay.addWidget(self.progress)
         lay.addWidget(self.status)
         lay.addWidget(self.buttons)
+        self.fmt.currentIndexChanged.connect(self._on_format)
         r = self.runner
         r.sigProgress.connect(lambda _rid, batch: self._on_progress(*batch[-1]))
         r.sigResult.connect(lambda _rid, paths: self._on_done(paths))
@@ -154,7 +214,14 @@ class ExportDialog(QDialog):
                              n_frames=self.n_frames.value(), fps=self.fps.value(),
                              size=(self.width_.value(), self.height_.value()),
                              transparent=self.transparent.isChecked(),
-                             pingpong=self.pingpong.isChecked(), hold_end_s=self.hold.value())
+                             pingpong=self.pingpong.isChecked(), hold_end_s=self.hold.value(),
+                             timing=self.timing,
+                             correspondence_step=(self.lines_step.value()
+                                                  if self.lines.isChecked() else 0),
+                             mark_crossings=self.crossings.isChecked())
+
+    def _on_format(self, _index: int) -> None:
+        self.path.setText(name_for_format(self.path.text(), self.fmt.currentData()))
 
     def _browse(self) -> None:
         fmt = self.fmt.currentData()
@@ -164,7 +231,7 @@ class ExportDialog(QDialog):
             path, _ = QFileDialog.getSaveFileName(self, "Export to file",
                                                   filter=f"*.{fmt}")
         if path:
-            self.path.setText(path)
+            self.path.setText(name_for_format(path, fmt))
 
     def start(self) -> bool:
         """Validate, ask before replacing earlier files, then export in a thread."""
@@ -184,7 +251,8 @@ class ExportDialog(QDialog):
         self.error = None
         self.progress.setValue(0)
         self.status.setText("exporting…")
-        self.runner.submit(export_job(self.output, self.landmark_params, o, overwrite))
+        self.runner.submit(export_job(self.output, self.landmark_params, o, overwrite,
+                                      self.anchor))
         return True
 
     def _on_progress(self, done: int, total: int) -> None:

@@ -185,6 +185,21 @@ class FilesController(QObject):
             self.undo_stack.resetClean()
         self.sigLoaded.emit()
 
+    def new_document(self) -> bool:
+        """An empty, untitled document with default settings; False if the user cancelled.
+
+        Not an undoable edit: like opening a file, it starts a new history.
+        """
+        if not self.maybe_save():
+            return False
+        from ..core.options import SolveOptions
+        from ..core.timing import Timing
+
+        self._load({"source": None, "target": None, "landmarks": (),
+                    "settings": SolveOptions(), "timing": Timing()}, None)
+        self.sigStatus.emit("new document")
+        return True
+
     def open_example(self, name: str) -> bool:
         if not self.maybe_save():
             return False

@@ -92,7 +92,6 @@ class _Job:
     id: int
     fn: Callable[[JobContext], Any]
     cancel: threading.Event = field(default_factory=threading.Event)
-    superseded: bool = False
     thread: threading.Thread | None = None
 
     def join(self, timeout: float | None = None) -> bool:
@@ -105,14 +104,19 @@ class _Job:
 class _Bridge(QObject):
     """Signals emitted from the job thread, delivered queued in the UI thread."""
 
+    started = Signal(int)
     progress = Signal(int, object)
     done = Signal(int, object)
     failed = Signal(int, str, bool)
-    finished = Signal(int)
+    idle = Signal()
 
 
 class JobRunner(QObject):
     """Runs jobs one at a time, newest wins (see the module docstring).
+
+    The job thread hands itself the pending job as soon as one finishes, so the next solve
+    runs while the UI thread draws the last result (a drag's results follow each other at
+    the solver's pace, not at solver + drawing).
 
     Signals
     -------
@@ -139,24 +143,32 @@ class JobRunner(QObject):
         self.describe = describe or describe_failure
         self.progress_interval = progress_interval
         self._bridge = _Bridge()
+        self._bridge.started.connect(self._on_started)
         self._bridge.progress.connect(self._on_progress)
         self._bridge.done.connect(self._on_done)
         self._bridge.failed.connect(self._on_failed)
-        self._bridge.finished.connect(self._on_finished)
+        self._bridge.idle.connect(self._on_idle)
         self._next_id = 1
+        # _job and _pending are shared with the job thread: read and written under the lock
+        self._lock = threading.Lock()
         self._job: _Job | None = None
         self._pending: _Job | None = None
         self._closed = False
+        self._busy = False        # as the UI thread knows it: until the last outcome arrived
+        self._drop_below = 0      # outcomes of older jobs were superseded
+        self._started_id = 0      # the job the UI thread last heard start
         self.last_shown_id = 0
         self.latest_id = 0
 
     @property
     def busy(self) -> bool:
-        return self._job is not None
+        """A job runs, or its outcome has not reached the UI thread yet."""
+        return self._busy
 
     @property
     def idle(self) -> bool:
-        return self._job is None and self._pending is None
+        with self._lock:
+            return not self._busy and self._pending is None
 
     def submit(self, fn: Callable[[JobContext], Any], supersede: bool = True) -> int:
         """Queue ``fn``; returns its id (0 after :meth:`shutdown`: nothing runs)."""
@@ -165,24 +177,31 @@ class JobRunner(QObject):
         job = _Job(self._next_id, fn)
         self._next_id += 1
         self.latest_id = job.id
-        if self._job is None:
-            self._start(job)
-            return job.id
         if supersede:
-            self._job.superseded = True
-            self._job.cancel.set()
-        self._pending = job
+            self._drop_below = job.id
+        with self._lock:
+            running = self._job
+            if running is None:
+                self._job = job
+            else:
+                if supersede:
+                    running.cancel.set()
+                self._pending = job  # replaces an older pending job, which never runs
+        if running is None:
+            self._start_thread(job)
         return job.id
 
     def cancel(self) -> None:
         """Stop the running job (at its next cancel check) and drop the pending one."""
-        self._pending = None
-        if self._job is not None:
-            self._job.cancel.set()
+        with self._lock:
+            self._pending = None
+            if self._job is not None:
+                self._job.cancel.set()
 
     def wait(self, timeout_s: float | None = None) -> bool:
         """Join the running job's thread; True if none is left running."""
-        job = self._job
+        with self._lock:
+            job = self._job
         return job is None or job.join(timeout_s)
 
     def shutdown(self, timeout_s: float = 1.0) -> bool:
@@ -195,31 +214,58 @@ class JobRunner(QObject):
         self.cancel()
         return self.wait(timeout_s)
 
-    # -- internals (UI thread) --------------------------------------------------------
-    def _start(self, job: _Job) -> None:
-        bridge = self._bridge
-        def report(batch, rid=job.id):
-            bridge.progress.emit(rid, batch)
-
-        ctx = JobContext(job.id, job.cancel, report, self.progress_interval)
-        job.thread = threading.Thread(target=_run, args=(job, ctx, bridge, self.describe),
-                                      name=f"morph-app {self.name} {job.id}", daemon=True)
-        self._job = job
+    # -- the job thread ---------------------------------------------------------------
+    def _start_thread(self, job: _Job) -> None:
+        thread = threading.Thread(target=self._loop, args=(job,),
+                                  name=f"morph-app {self.name}", daemon=True)
+        job.thread = thread
         _LIVE.add(job)
-        self.sigBusy.emit(True)
-        self.sigStarted.emit(job.id)
-        job.thread.start()
+        if not self._busy:
+            self._busy = True
+            self.sigBusy.emit(True)
+        self._on_started(job.id)
+        thread.start()
+
+    def _take_next(self) -> _Job | None:
+        """In the job thread, after a job: the pending one becomes current (or none)."""
+        with self._lock:
+            job = None if self._closed else self._pending
+            self._pending = None
+            self._job = job
+            if job is not None:
+                job.thread = threading.current_thread()
+                _LIVE.add(job)
+            return job
+
+    def _loop(self, job: _Job) -> None:
+        bridge, describe, interval = self._bridge, self.describe, self.progress_interval
+        try:
+            first = True
+            while job is not None:
+                if not first:
+                    bridge.started.emit(job.id)
+                first = False
+                ctx = JobContext(job.id, job.cancel,
+                                 lambda batch, rid=job.id: bridge.progress.emit(rid, batch),
+                                 interval)
+                _run(job, ctx, bridge, describe)
+                job = self._take_next()
+            bridge.idle.emit()
+        except RuntimeError:
+            with self._lock:
+                self._job = self._pending = None
+            # the window (and the bridge's C++ object) is gone: nobody is listening
+
+    # -- outcomes (UI thread) ---------------------------------------------------------
+    def _on_started(self, rid: int) -> None:
+        self._started_id = rid
+        self.sigStarted.emit(rid)
 
     def _current(self, rid: int) -> bool:
-        return self._job is not None and self._job.id == rid and not self._job.superseded
+        return rid == self._started_id and rid >= self._drop_below
 
     def _wanted(self, rid: int) -> bool:
-        if self._closed:
-            return False
-        job = self._job
-        if job is not None and job.id == rid and job.superseded:
-            return False
-        return rid > self.last_shown_id
+        return not self._closed and rid >= self._drop_below and rid > self.last_shown_id
 
     def _on_progress(self, rid: int, batch) -> None:
         if self._current(rid) and not self._closed:
@@ -238,15 +284,13 @@ class JobRunner(QObject):
         else:
             self.sigFailed.emit(rid, message)
 
-    def _on_finished(self, rid: int) -> None:
-        if self._job is None or self._job.id != rid:
-            return
-        self._job = None
-        if self._pending is not None and not self._closed:
-            job, self._pending = self._pending, None
-            self._start(job)
-        else:
-            self.sigBusy.emit(False)
+    def _on_idle(self) -> None:
+        with self._lock:
+            running = self._job is not None
+        if running or not self._busy:
+            return  # a job submitted since runs on a new thread and reports its own end
+        self._busy = False
+        self.sigBusy.emit(False)
 
 
 def describe_failure(exc: BaseException) -> str:
@@ -261,21 +305,17 @@ def describe_failure(exc: BaseException) -> str:
 
 def _run(job: _Job, ctx: JobContext, bridge: _Bridge,
          describe: Callable[[BaseException], str]) -> None:
-    """The job thread: run the body, report exactly one outcome, then ``finished``."""
+    """Run one job body and report exactly one outcome."""
     try:
-        try:
-            value = job.fn(ctx)
-        except Cancelled:
-            ctx.flush()
-            bridge.failed.emit(job.id, "cancelled", True)
-        except (InputError, OSError) as exc:  # what a user's input or disk can cause
-            bridge.failed.emit(job.id, describe(exc), False)
-        except Exception as exc:  # noqa: BLE001 - the thread boundary: a bug, reported
-            traceback.print_exc(file=sys.stderr)
-            bridge.failed.emit(job.id, describe(exc), False)
-        else:
-            ctx.flush()
-            bridge.done.emit(job.id, value)
-        bridge.finished.emit(job.id)
-    except RuntimeError:
-        pass  # the window (and the bridge's C++ object) is gone: nobody is listening
+        value = job.fn(ctx)
+    except Cancelled:
+        ctx.flush()
+        bridge.failed.emit(job.id, "cancelled", True)
+    except (InputError, OSError) as exc:  # what a user's input or disk can cause
+        bridge.failed.emit(job.id, describe(exc), False)
+    except Exception as exc:  # noqa: BLE001 - the thread boundary: a bug, reported
+        traceback.print_exc(file=sys.stderr)
+        bridge.failed.emit(job.id, describe(exc), False)
+    else:
+        ctx.flush()
+        bridge.done.emit(job.id, value)

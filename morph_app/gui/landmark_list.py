@@ -19,10 +19,12 @@ from PySide6.QtWidgets import (
 
 from ..model import edits, palette
 from ..model.document import Document
+from .landmark_audit import CostBarDelegate, cost_text, decorate_cost, state_words
 
 __all__ = ["LandmarkList"]
 
-_COLS = ("pair", "source s0", "target s1", "state")
+_COLS = ("pair", "source s0", "target s1", "state", "cost")
+_COST = _COLS.index("cost")
 
 
 class LandmarkList(QWidget):
@@ -31,6 +33,8 @@ class LandmarkList(QWidget):
     Editing an ``s0``/``s1`` cell pushes an edit; a bad number is refused with a message
     (``sigMessage``) and the cell goes back. Crossing pairs are shown in red: hard
     landmarks cannot honour them. Unmatched pairs show the predicted partner in grey.
+    The cost column shows the latest audit (:meth:`set_audit`): a bar of each pair's cost
+    (red for a pair that costs far more than the others), the numbers in its tooltip.
     """
 
     sigMessage = Signal(str)
@@ -41,6 +45,7 @@ class LandmarkList(QWidget):
         self._push = push
         self._updating = False
         self._row_keys: list[tuple] = []
+        self.audit = None  # the AuditView shown in the cost column (None: not audited)
         self.table = QTableWidget(0, len(_COLS), self)
         self.table.setHorizontalHeaderLabels(list(_COLS))
         self.table.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeMode.Stretch)
@@ -49,6 +54,7 @@ class LandmarkList(QWidget):
         self.table.setToolTip("Landmark pairs in the curves' reference parameters [0, 1]; "
                               "double-click a number to type a new one")
         self.table.itemChanged.connect(self._on_item_changed)
+        self.table.setItemDelegateForColumn(_COST, CostBarDelegate(self.table))
         self.delete_btn = QPushButton("Delete")
         self.delete_btn.setToolTip("Delete the selected pair (Del)")
         self.delete_btn.clicked.connect(self.delete_selected)
@@ -80,10 +86,13 @@ class LandmarkList(QWidget):
             for i, pair in enumerate(doc.landmarks):
                 s0, s1 = doc.pair_params(i)
                 state = "matched" if pair.matched else "unmatched (predicted)"
+                audited = self.audit.row(i) if self.audit is not None else None
+                state = state_words(audited) or state
                 if i in crossing:
                     state = "crossing!"
-                cells = [palette.label_for(i), f"{s0:.4f}", f"{s1:.4f}", state]
-                key = (tuple(cells), i in crossing, pair.matched, found.message)
+                cells = [palette.label_for(i), f"{s0:.4f}", f"{s1:.4f}", state,
+                         cost_text(audited)]
+                key = (tuple(cells), i in crossing, pair.matched, found.message, audited)
                 if i < len(self._row_keys) and self._row_keys[i] == key:
                     continue  # unchanged row: keep it (a drag changes one row)
                 self._row_keys[i:i + 1] = [key]
@@ -101,9 +110,16 @@ class LandmarkList(QWidget):
                         it.setForeground(QBrush(QColor(130, 130, 130)))
                         it.setToolTip("Predicted by the current match; drag the marker or "
                                       "type a value to match it")
+                    if col == _COST:
+                        decorate_cost(it, audited, self.audit.energy if audited else 0.0)
                     self.table.setItem(i, col, it)
         finally:
             self._updating = False
+
+    def set_audit(self, view) -> None:
+        """Show an :class:`~morph_app.model.audit_state.AuditView` (None clears the bars)."""
+        self.audit = view
+        self._refresh()
 
     def _on_item_changed(self, item: QTableWidgetItem) -> None:
         if self._updating:

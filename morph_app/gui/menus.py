@@ -7,10 +7,12 @@ from dataclasses import dataclass
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QMenu, QMessageBox
 
+from .help import show_about, show_getting_started
+
 __all__ = ["Menus", "install_menus", "SHORTCUTS_TEXT"]
 
 SHORTCUTS_TEXT = (
-    "Ctrl+O open · Ctrl+S save · Ctrl+Shift+S save as · Ctrl+E export\n"
+    "Ctrl+N new · Ctrl+O open · Ctrl+S save · Ctrl+Shift+S save as · Ctrl+E export\n"
     "Ctrl+Z undo · Ctrl+Shift+Z / Ctrl+Y redo · Del delete landmark\n"
     "E edit · D draw · P click-draw · L add landmark · M move · R rotate · "
     "S scale · T set start\nF5 solve · Esc cancel · Space play/pause · F fit")
@@ -20,6 +22,7 @@ SHORTCUTS_TEXT = (
 class Menus:
     """The actions other code (and tests) refer to."""
 
+    new: QAction
     open: QAction
     save: QAction
     export: QAction
@@ -52,10 +55,14 @@ def install_menus(win) -> Menus:
     key = QKeySequence.StandardKey
     mb = win.menuBar()
     f = mb.addMenu("&File")
+    act_new = _action(win, f, "&New", win.new_document, key.New,
+                      "Start an empty document (asks about unsaved changes)")
     act_open = _action(win, f, "&Open…", win.open_dialog, key.Open,
                        "Open a project or curve files")
     _action(win, f, "Open curve as &source…", lambda: win.open_curve_dialog("source"))
     _action(win, f, "Open curve as &target…", lambda: win.open_curve_dialog("target"))
+    _action(win, f, "Open &Folder…", win.open_folder_dialog, "Ctrl+Shift+O",
+            "Open a folder of curve files in Collection mode: map, mean and modes")
     examples = f.addMenu("&Examples")
     for ex in list_examples():
         act = examples.addAction(ex.name)
@@ -73,9 +80,9 @@ def install_menus(win) -> Menus:
     _action(win, f, "&Quit", win.close, key.Quit)
 
     e = mb.addMenu("&Edit")
-    undo = win.undo_stack.createUndoAction(win, "&Undo")
+    undo = win.undo_group.createUndoAction(win, "&Undo")  # the active mode's stack
     undo.setShortcut(key.Undo)
-    redo = win.undo_stack.createRedoAction(win, "&Redo")
+    redo = win.undo_group.createRedoAction(win, "&Redo")
     redo.setShortcuts([QKeySequence(key.Redo), QKeySequence("Ctrl+Y")])
     e.addAction(undo)
     e.addAction(redo)
@@ -83,6 +90,8 @@ def install_menus(win) -> Menus:
     _action(win, e, "Add &landmark (tool)", lambda: win.canvas.set_tool("landmark"), None,
             "Click on the source to add a landmark pair (L)")
     _action(win, e, "&Delete landmark", win.landmark_list.delete_selected, key.Delete)
+    _action(win, e, "S&uggest landmarks", win.suggest_landmarks, "Ctrl+G",
+            "Suggest pairs of salient points; accept or reject each ghost pair")
     _action(win, e, "Reverse selected curve", lambda: win.canvas.curve_edit("reverse"))
 
     s = mb.addMenu("&Solve")
@@ -90,15 +99,18 @@ def install_menus(win) -> Menus:
     act_cancel = _action(win, s, "&Cancel", win.cancel_solve, "Esc", "Stop the running solve")
 
     v = mb.addMenu("&View")
-    act_play = _action(win, v, "&Play / pause", win.morph_view.toggle_play, "Space")
+    act_play = _action(win, v, "&Play / pause", win.toggle_play, "Space")
     _action(win, v, "&Fit curves", win.canvas.fit_view, "F")
     _action(win, v, "Fit &morph", win.morph_view.fit_view)
     for dock in win.docks.values():
         v.addAction(dock.toggleViewAction())
 
     h = mb.addMenu("&Help")
+    _action(win, h, "&Getting started", lambda: show_getting_started(win), None,
+            "What to click first, with a picture")
     _action(win, h, "&Keyboard shortcuts", lambda: _show_shortcuts(win))
-    return Menus(open=act_open, save=act_save, export=act_export, undo=undo, redo=redo,
+    _action(win, h, "&About morph-app", lambda: show_about(win))
+    return Menus(new=act_new, open=act_open, save=act_save, export=act_export, undo=undo, redo=redo,
                  solve=act_solve, cancel=act_cancel, play=act_play, examples=examples,
                  recent=recent)
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QElapsedTimer, Qt, QTimer, Signal
+from PySide6.QtCore import QElapsedTimer, QPointF, Qt, QTimer, Signal
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
@@ -20,17 +20,21 @@ from PySide6.QtWidgets import (
     QHBoxLayout,
     QLabel,
     QPushButton,
-    QSlider,
     QSpinBox,
-    QToolBar,
     QVBoxLayout,
     QWidget,
 )
 
 from ..model import palette
+from ..model.anchor import ANCHOR_WORDS, Anchor, anchor_frames
 from ..model.document import Document
+from ..model.frame_overlays import stretch_bins
+from ..model.labels import place_labels
 from ..model.solve import SolveOutput
+from ..model.timing_state import Loop, PlaybackClock
+from .option_bar import OptionBar
 from .style import make_plot, pen, qcolor
+from .time_slider import JumpSlider
 
 __all__ = ["MorphView", "frame_at", "segment_pairs", "strobe_offsets", "landmark_points"]
 
@@ -38,6 +42,7 @@ N_BINS = 24
 _SLIDER_STEPS = 1000
 LINEAR_COLOR = (0.45, 0.45, 0.45, 1.0)
 BASELINE_COLOR = (0.55, 0.15, 0.65, 1.0)
+_MARKER_SIZE = 9  # landmark dots, pixels
 
 
 def frame_at(frames: np.ndarray, t: float) -> np.ndarray:
@@ -103,17 +108,27 @@ class MorphView(QWidget):
     Signals
     -------
     sigTime(float) : the shown time changed.
+    sigRedrawn() : the shapes were drawn again (overlays redraw with them).
     """
 
     sigTime = Signal(float)
+    sigRedrawn = Signal()
 
     def __init__(self, doc: Document, parent=None):
         super().__init__(parent)
         self.doc = doc
         self.output: SolveOutput | None = None
         self.t = 0.0
-        self._direction = 1.0
         self._bins: list[tuple[np.ndarray, np.ndarray]] = []
+        # "parameter" or "stretch" (|φ′|, gui/stretch.py offers the choice)
+        self.colouring = "parameter"
+        # playback's clock: easing and holds of the document's timing
+        self.playback = PlaybackClock(doc.timing)
+        self._played_t = 0.0
+        # the frames as shown: the output's geodesic placed by the anchor option
+        self.frames: np.ndarray | None = None
+        self._baseline_frames: np.ndarray | None = None
+        self._busy = False
 
         self.plot = make_plot()
         self.plot.getPlotItem().setTitle("Morph")
@@ -126,20 +141,28 @@ class MorphView(QWidget):
         self._baseline = pg.PlotCurveItem(pen=pen(BASELINE_COLOR, 1.5, dash=True),
                                           connect="pairs")
         self._plain = pg.PlotCurveItem(pen=pen((0.1, 0.1, 0.1, 1.0), 2.5), connect="pairs")
-        self._landmarks = pg.ScatterPlotItem(size=9, pen=pg.mkPen("k", width=1.2),
+        self._landmarks = pg.ScatterPlotItem(size=_MARKER_SIZE, pen=pg.mkPen("k", width=1.2),
                                              brush=pg.mkBrush(255, 255, 255), pxMode=True)
         for it in (self._src_overlay, self._tgt_overlay, self._linear, self._baseline,
                    self._plain):
             item.addItem(it)
         self.bin_items: list[pg.PlotCurveItem] = []
+        self._bin_colours: list[tuple | None] = []  # each bin item's pen colour
+        self._bins_key: tuple | None = None
+        self._bins_value: list = []
         self._labels: list[pg.TextItem] = []
+        self._label_pts = np.zeros((0, 2))
+        self._marker_pts = np.zeros((0, 2))
+        item.getViewBox().sigTransformChanged.connect(self._layout_labels)
         self._empty = pg.TextItem("Draw or load two curves, then Solve", color=(90, 90, 90),
                                   anchor=(0.5, 0.5))
         item.addItem(self._empty)
 
-        self.slider = QSlider(Qt.Orientation.Horizontal)
+        self.slider = JumpSlider(Qt.Orientation.Horizontal)
         self.slider.setRange(0, _SLIDER_STEPS)
-        self.slider.setToolTip("Time along the morph: 0 = source, 1 = target")
+        self.slider.setPageStep(_SLIDER_STEPS // 10)  # Page Up/Down: t ± 0.1
+        self.slider.setToolTip("Time along the morph: 0 = source, 1 = target; click to "
+                               "jump there, Page Up/Down steps by 0.1")
         self.play_btn = QPushButton("Play")
         self.play_btn.setCheckable(True)
         self.play_btn.setToolTip("Play / pause (Space)")
@@ -169,16 +192,27 @@ class MorphView(QWidget):
         self.show_baseline = QCheckBox("No landmarks")
         self.show_baseline.setToolTip("Compare: the morph without landmarks, λ = 0 "
                                       "(purple dashes)")
+        self.anchor = QComboBox()
+        for a in Anchor:
+            self.anchor.addItem(ANCHOR_WORDS[a], a.value)
+        self.anchor.setToolTip(
+            "Where the in-between shapes sit (their shapes do not change). Centroid: the "
+            "geodesic as computed, the centre moves on a straight line and open ends may "
+            "drift. First point: each in-between is shifted so its first point moves on a "
+            "straight line. Both ends (open curves): each is rotated, scaled and shifted so "
+            "both end points move on straight lines. Also used by File ▸ Export")
         self.time_label = QLabel("t = 0.00")
 
         row1 = QHBoxLayout()
         row1.addWidget(self.play_btn)
         row1.addWidget(self.slider, 1)
         row1.addWidget(self.time_label)
-        row2 = QToolBar("Morph options", self)  # folds into "»" when the view is narrow
+        row2 = OptionBar("Morph options", self)  # folds into "»" when the view is narrow
+        self.options_bar = row2
         for w in (self.loop, self.speed, self.strobe, self.strobe_k, self.colour, self.overlays,
                   self.show_linear, self.show_baseline):
-            row2.addWidget(w)
+            row2.add_widget(w)
+        row2.add_widget(self.anchor, "Anchor:")
         lay = QVBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.addWidget(self.plot, 1)
@@ -194,8 +228,11 @@ class MorphView(QWidget):
         for w in (self.strobe, self.colour, self.overlays, self.show_linear, self.show_baseline):
             w.toggled.connect(lambda _=False: self.redraw(fit=True))
         self.strobe_k.valueChanged.connect(lambda _: self.redraw(fit=True))
+        self.anchor.currentIndexChanged.connect(lambda _: self._place_frames(fit=True))
         doc.events.output.connect(self._on_output)
+        doc.events.timing.connect(self.playback.set_timing)
         doc.events.landmarks.connect(self._on_landmarks)
+        doc.events.changed.connect(lambda _names: self._update_empty())
         self._s0s: tuple = ()
 
     # -- playback -------------------------------------------------------------------------
@@ -205,8 +242,11 @@ class MorphView(QWidget):
             return
         self.play_btn.setText("Pause" if on else "Play")
         if on:
-            if self.t >= 1.0 and self.loop.currentIndex() == 0:
+            self.playback.seek(self.t)
+            if self.playback.at_end() and self.loop.currentIndex() == 0:
+                self.playback.seek(0.0)
                 self.set_time(0.0)
+            self._played_t = self.t
             self._clock.start()
             self.timer.start()
         else:
@@ -217,20 +257,13 @@ class MorphView(QWidget):
 
     def _tick(self) -> None:
         dt = self._clock.restart() / 1000.0
-        t = self.t + self._direction * dt * self.speed.value() / 2.0
-        mode = self.loop.currentIndex()
-        if t > 1.0 or t < 0.0:
-            if mode == 0:
-                t = min(max(t, 0.0), 1.0)
-                self.set_time(t)
-                self.set_playing(False)
-                return
-            if mode == 1:
-                t = t % 1.0
-            else:
-                self._direction = -self._direction
-                t = 2.0 - t if t > 1.0 else -t
-        self.set_time(t)
+        if self.t != self._played_t:  # the slider moved meanwhile: play on from there
+            self.playback.seek(self.t)
+        step = self.playback.advance(dt * self.speed.value(), Loop(self.loop.currentIndex()))
+        self.set_time(step.t)
+        self._played_t = self.t
+        if step.stopped:
+            self.set_playing(False)
 
     def set_time(self, t: float, move_slider: bool = True) -> None:
         self.t = min(max(float(t), 0.0), 1.0)
@@ -243,19 +276,61 @@ class MorphView(QWidget):
         self.sigTime.emit(self.t)
 
     # -- drawing --------------------------------------------------------------------------
+    @property
+    def anchor_mode(self) -> Anchor:
+        return Anchor(self.anchor.currentData())
+
+    def set_busy(self, busy: bool) -> None:
+        """A solve started or ended: an empty view says "solving…" meanwhile."""
+        self._busy = bool(busy)
+        self._update_empty()
+
+    def _update_empty(self) -> None:
+        if self.output is not None:
+            self._empty.setVisible(False)
+            return
+        solvable = self.doc.problem() is None
+        self._empty.setText("solving…" if solvable and (self._busy or self.doc.auto_solve)
+                            else "Draw or load two curves, then Solve")
+        (x0, x1), (y0, y1) = self.plot.getPlotItem().getViewBox().viewRange()
+        self._empty.setPos((x0 + x1) / 2, (y0 + y1) / 2)  # in the middle of what is shown
+        self._empty.setVisible(True)
+
+    def _place_frames(self, fit: bool = False) -> None:
+        out = self.output
+        if out is None:
+            self.frames = self._baseline_frames = None
+        else:
+            closed = out.request.source.closed
+            self.frames = anchor_frames(out.frames, self.anchor_mode, closed)
+            self._baseline_frames = (None if out.baseline_frames is None else
+                                     anchor_frames(out.baseline_frames, self.anchor_mode,
+                                                   closed))
+        self.redraw(fit=fit)
+
     def _on_output(self, output: SolveOutput | None) -> None:
-        first = self.output is None
+        old = self.output
         self.output = output
         if output is not None:
-            closed = output.request.source.closed
-            self._bins = palette.color_bins(output.frame_params, N_BINS, closed=closed)
+            self._bins = self._cached_bins(output)
             while len(self.bin_items) < len(self._bins):
                 it = pg.PlotCurveItem(connect="pairs")
                 self.plot.getPlotItem().addItem(it)
                 self.bin_items.append(it)
-            for it, (col, _segs) in zip(self.bin_items, self._bins, strict=False):
-                it.setPen(pen(col, 2.5))
-        self.redraw(fit=first)
+                self._bin_colours.append(None)
+            for k, (col, _segs) in enumerate(self._bins):
+                key = tuple(np.round(np.asarray(col, dtype=float), 6))
+                if self._bin_colours[k] != key:  # a new pen repaints: only when it changed
+                    self.bin_items[k].setPen(pen(col, 2.5))
+                    self._bin_colours[k] = key
+        # refit for other curves (a new example) or when part of the path is out of view;
+        # a drag's re-solves of the same curves keep the view steady
+        new_curves = (old is None or output is None
+                      or old.request.source is not output.request.source
+                      or old.request.target is not output.request.target)
+        self._place_frames(fit=False)
+        if output is not None and (new_curves or not self._path_in_view()):
+            self.fit_view()
 
     def _on_landmarks(self, pairs) -> None:
         # dragging a target marker leaves every s0 alone: nothing on the morph moves
@@ -270,17 +345,20 @@ class MorphView(QWidget):
 
     def redraw(self, fit: bool = False) -> None:
         out = self.output
-        self._empty.setVisible(out is None)
-        if out is None:
+        self._update_empty()
+        if out is None or self.frames is None:
             for it in (self._src_overlay, self._tgt_overlay, self._linear, self._baseline,
                        self._plain, *self.bin_items):
                 it.setData([], [])
             self._landmarks.setData([])
+            self._marker_pts = np.zeros((0, 2))
+            self._set_labels(np.zeros((0, 2)))
+            self.sigRedrawn.emit()
             return
         closed = out.request.source.closed
         times = self.shown_times()
         offsets = self._offsets(out, len(times))
-        shapes = [frame_at(out.frames, t) + off for t, off in zip(times, offsets, strict=True)]
+        shapes = [frame_at(self.frames, t) + off for t, off in zip(times, offsets, strict=True)]
         n = len(out.frame_params)
         all_segs = np.arange(n if closed else n - 1)
 
@@ -299,7 +377,8 @@ class MorphView(QWidget):
             self._plain.setData(pp[:, 0], pp[:, 1], connect="pairs")
 
         for item, frames, box in ((self._linear, out.linear_frames, self.show_linear),
-                                  (self._baseline, out.baseline_frames, self.show_baseline)):
+                                  (self._baseline, self._baseline_frames,
+                                   self.show_baseline)):
             if box.isChecked() and frames is not None:
                 cmp = [frame_at(frames, t) + off for t, off in zip(times, offsets, strict=True)]
                 pp = np.vstack([segment_pairs(s, all_segs, closed) for s in cmp])
@@ -308,8 +387,8 @@ class MorphView(QWidget):
                 item.setData([], [])
 
         if self.overlays.isChecked():
-            for item, frame, off in ((self._src_overlay, out.frames[0], offsets[0]),
-                                     (self._tgt_overlay, out.frames[-1], offsets[-1])):
+            for item, frame, off in ((self._src_overlay, self.frames[0], offsets[0]),
+                                     (self._tgt_overlay, self.frames[-1], offsets[-1])):
                 f = np.vstack([frame, frame[:1]]) if closed else frame
                 item.setData(f[:, 0] + off[0], f[:, 1] + off[1])
         else:
@@ -326,27 +405,80 @@ class MorphView(QWidget):
                     col = palette.parameter_colors([s0s[i]], closed)[0]
                     brushes.append(pg.mkBrush(qcolor(col)))
             self._landmarks.setData(pos=pts, brush=brushes)
+            self._marker_pts = pts
             self._set_labels(pts[:len(s0s)])  # labels on the first shape shown
         else:
             self._landmarks.setData([])
+            self._marker_pts = np.zeros((0, 2))
             self._set_labels(np.zeros((0, 2)))
         if self._landmarks.scene() is None:
             self.plot.getPlotItem().addItem(self._landmarks)
         if fit:
             self.fit_view()
+        self.sigRedrawn.emit()
+
+    def _cached_bins(self, output: SolveOutput) -> list[tuple[np.ndarray, np.ndarray]]:
+        # parameter colours depend on the grid alone: a drag's results share them
+        if self.colouring != "parameter":
+            return self.colour_bins(output)
+        key = (output.request.source.closed, output.frame_params.tobytes())
+        if self._bins_key != key:
+            self._bins_key, self._bins_value = key, self.colour_bins(output)
+        return self._bins_value
+
+    def colour_bins(self, output: SolveOutput) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Segments grouped by colour: by parameter, or by stretch |φ′| (``colouring``)."""
+        closed = output.request.source.closed
+        if self.colouring == "stretch":
+            return stretch_bins(output.result.warp, output.frame_params, closed)
+        return palette.color_bins(output.frame_params, N_BINS, closed=closed)
+
+    def set_colouring(self, mode: str) -> None:
+        """Colour by ``"parameter"`` or by ``"stretch"`` (|φ′| on a scale centred on 1)."""
+        if mode not in ("parameter", "stretch"):
+            raise ValueError(f"colouring is 'parameter' or 'stretch', not {mode!r}")
+        self.colouring = mode
+        if self.output is not None:
+            self._on_output(self.output)
 
     def _set_labels(self, pts: np.ndarray) -> None:
         while len(self._labels) < len(pts):
-            ti = pg.TextItem(anchor=(-0.3, 1.1), color=(20, 20, 20))
+            ti = pg.TextItem(anchor=(0, 0), color=(20, 20, 20))
             self.plot.getPlotItem().addItem(ti)
             self._labels.append(ti)
+        self._label_pts = np.asarray(pts, dtype=float).reshape(-1, 2)
         for i, lbl in enumerate(self._labels):
             if i < len(pts):
                 lbl.setText(palette.label_for(i))
-                lbl.setPos(float(pts[i, 0]), float(pts[i, 1]))
                 lbl.setVisible(True)
             else:
                 lbl.setVisible(False)
+        self._layout_labels()
+
+    def _layout_labels(self, *_args) -> None:
+        """Labels where they cover no marker (of any shape shown) and no other label."""
+        pts = self._label_pts
+        if not len(pts):
+            return
+        vb = self.plot.getPlotItem().getViewBox()
+
+        def to_px(arr):
+            return np.array([[q.x(), q.y()] for q in
+                             (vb.mapViewToScene(QPointF(float(x), float(y)))
+                              for x, y in arr[:, :2])]).reshape(-1, 2)
+
+        px = to_px(pts)
+        others = to_px(self._marker_pts[len(pts):]) if len(self._marker_pts) > len(pts) \
+            else None
+        if not np.all(np.isfinite(px)):
+            return  # no size yet
+        labels = self._labels[:len(pts)]
+        sizes = np.array([[max(r.width(), 1.0), max(r.height(), 1.0)]
+                          for r in (lbl.boundingRect() for lbl in labels)])
+        corners = place_labels(px, sizes, _MARKER_SIZE / 2, other_markers=others)
+        for lbl, (x, y) in zip(labels, corners.tolist(), strict=True):
+            q = vb.mapSceneToView(QPointF(x, y))
+            lbl.setPos(q.x(), q.y())
 
     def _offsets(self, out: SolveOutput, k: int) -> np.ndarray:
         if k <= 1:
@@ -354,19 +486,40 @@ class MorphView(QWidget):
         vb = self.plot.getPlotItem().getViewBox()
         r = vb.boundingRect()
         aspect = r.width() / r.height() if r.height() > 10 else 16 / 9
-        return strobe_offsets(out.frames, k, aspect)
+        return strobe_offsets(self.frames, k, aspect)
 
-    def fit_view(self) -> None:
+    def path_bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(lo, hi)`` of every shape the view can show: all frames of the path at every
+        time (and the comparisons when shown), at the strobe offsets. None if no result."""
         out = self.output
-        if out is None:
-            return
+        if out is None or self.frames is None:
+            return None
         times = self.shown_times()
         offsets = self._offsets(out, len(times))
-        lo0 = out.frames.min(axis=(0, 1))
-        hi0 = out.frames.max(axis=(0, 1))
-        lo = lo0 + offsets.min(axis=0)
-        hi = hi0 + offsets.max(axis=0)
-        pad = 0.06 * float(np.max(hi - lo))
+        sets = [self.frames]
+        if self.show_linear.isChecked():
+            sets.append(out.linear_frames)
+        if self.show_baseline.isChecked() and self._baseline_frames is not None:
+            sets.append(self._baseline_frames)
+        lo0 = np.min([f[..., :2].min(axis=(0, 1)) for f in sets], axis=0)
+        hi0 = np.max([f[..., :2].max(axis=(0, 1)) for f in sets], axis=0)
+        return lo0 + offsets.min(axis=0), hi0 + offsets.max(axis=0)
+
+    def _path_in_view(self) -> bool:
+        b = self.path_bounds()
+        if b is None:
+            return True
+        (x0, x1), (y0, y1) = self.plot.getPlotItem().getViewBox().viewRange()
+        lo, hi = b
+        return bool(lo[0] >= x0 and hi[0] <= x1 and lo[1] >= y0 and hi[1] <= y1)
+
+    def fit_view(self) -> None:
+        """Show the whole path: every in-between of it fits, not only the keys."""
+        b = self.path_bounds()
+        if b is None:
+            return
+        lo, hi = b
+        pad = 0.06 * max(float(np.max(hi - lo)), 1e-9)
         self.plot.getPlotItem().getViewBox().setRange(
             xRange=(lo[0] - pad, hi[0] + pad), yRange=(lo[1] - pad, hi[1] + pad), padding=0)
 
@@ -377,4 +530,4 @@ class MorphView(QWidget):
             return []
         times = self.shown_times()
         offsets = self._offsets(out, len(times))
-        return [frame_at(out.frames, t) + off for t, off in zip(times, offsets, strict=True)]
+        return [frame_at(self.frames, t) + off for t, off in zip(times, offsets, strict=True)]

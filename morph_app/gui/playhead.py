@@ -169,10 +169,14 @@ class TimeMap:
     local : (N,) array
         The clip's time at each of them, non-decreasing. Outside ``shared`` the map is
         constant (the first or last value).
+    period : float, optional
+        For a loop: ``local`` runs on unwrapped (a cyclic alignment's warp may pass the
+        loop's end) and the clip's time is taken modulo ``period`` seconds.
     """
 
     shared: np.ndarray
     local: np.ndarray
+    period: float | None = None
 
     def __post_init__(self):
         s = np.asarray(self.shared, dtype=float).reshape(-1)
@@ -186,6 +190,11 @@ class TimeMap:
             raise InputError("a time map must be increasing (a time warp never runs back)")
         object.__setattr__(self, "shared", s)
         object.__setattr__(self, "local", v)
+        if self.period is not None:
+            p = float(self.period)
+            if not (np.isfinite(p) and p > 0):
+                raise InputError(f"a loop's period must be > 0 s, got {self.period}")
+            object.__setattr__(self, "period", p)
 
     @classmethod
     def identity(cls, duration: float) -> TimeMap:
@@ -200,12 +209,18 @@ class TimeMap:
     def __call__(self, time):
         """Clip time(s) at playhead time(s) ``time`` (float or array)."""
         out = np.interp(time, self.shared, self.local)
+        if self.period is not None:
+            out = np.mod(out, self.period)
         return float(out) if np.ndim(out) == 0 else out
 
     def inverse(self, local_time: float) -> float:
         """The first playhead time at which the clip reaches ``local_time`` (for seeking
-        from a clip's timeline); clamped to the map's range."""
-        v = np.clip(float(local_time), self.local[0], self.local[-1])
+        from a clip's timeline); clamped to the map's range (for a loop: the first lap
+        that reaches it)."""
+        v = float(local_time)
+        if self.period is not None:  # the lap at or after the map's start
+            v = self.local[0] + np.mod(v - self.local[0], self.period)
+        v = np.clip(v, self.local[0], self.local[-1])
         k = int(np.searchsorted(self.local, v, side="left"))
         if k == 0:
             return float(self.shared[0])

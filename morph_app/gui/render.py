@@ -43,14 +43,20 @@ _OVERLAY_ALPHA = 0.28
 
 
 def ensure_gui_app():
-    """The running Qt application, or a new ``QGuiApplication`` when there is none."""
+    """The running Qt application, or a new one when there is none.
+
+    A ``QApplication`` (not just a ``QGuiApplication``): a window created later in the same
+    process (the app after a headless export, the GUI tests after the export tests) needs one.
+    """
     app = QGuiApplication.instance()
     if app is None:
         if sys.platform.startswith("linux") and not (
                 os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
             # headless (CLI export, CI, a server): no window is needed to draw frames
             os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
-        app = QGuiApplication([])
+        from PySide6.QtWidgets import QApplication
+
+        app = QApplication([])
     return app
 
 
@@ -71,6 +77,7 @@ def _polyline(px: np.ndarray, closed: bool) -> QPainterPath:
 def render_frames(frames, *, params, closed: bool, landmark_params=(), size=(640, 480),
                   transparent: bool = False, background="white", overlay_source: bool = True,
                   overlay_target: bool = True, line_width: float = 3.0,
+                  correspondence_step: int = 0, crossings=None,
                   progress: Callable[[int, int], None] | None = None) -> list[np.ndarray]:
     """Draw each frame of a path into an RGBA image.
 
@@ -88,6 +95,12 @@ def render_frames(frames, *, params, closed: bool, landmark_params=(), size=(640
         A transparent background instead of ``background``.
     background : str or (4,) float
         A colour name or RGBA.
+    correspondence_step : int
+        Above 0: correspondence lines (thin grey, under the curve) join every ``k``-th
+        material point of the source to the same point of the frame and on to the target.
+    crossings : dict, optional
+        Frame index → (m, 2) points where that frame crosses itself: drawn as red markers
+        (see :func:`~morph_app.model.frame_overlays.crossing_report`).
     progress : callable, optional
         ``progress(done, total)`` after each frame.
 
@@ -108,6 +121,9 @@ def render_frames(frames, *, params, closed: bool, landmark_params=(), size=(640
         overlays.append((box.to_pixels(arr[0]), palette.SOURCE_COLOR))
     if overlay_target:
         overlays.append((box.to_pixels(arr[-1]), palette.TARGET_COLOR))
+    if correspondence_step:
+        from ..model.frame_overlays import correspondence_segments
+    crossings = crossings or {}
     out = []
     for k, frame in enumerate(arr):
         image = QImage(w, h, QImage.Format.Format_ARGB32_Premultiplied)
@@ -122,7 +138,14 @@ def render_frames(frames, *, params, closed: bool, landmark_params=(), size=(640
                 pen.setJoinStyle(Qt.PenJoinStyle.RoundJoin)
                 painter.setPen(pen)
                 painter.drawPath(_polyline(px, closed))
+            if correspondence_step:
+                seg = correspondence_segments(np.stack([arr[0], frame, arr[-1]]),
+                                              int(correspondence_step))
+                _draw_lines(painter, box.to_pixels(seg), max(line_width / 3.0, 1.0))
             _draw_curve(painter, box.to_pixels(frame), bins, closed, line_width)
+            if len(crossings.get(k, ())):
+                _draw_crossings(painter, box.to_pixels(np.asarray(crossings[k], float)),
+                                line_width)
             _draw_landmarks(painter, box, frame, par, landmark_params, closed)
         finally:
             painter.end()
@@ -147,6 +170,26 @@ def _draw_curve(painter: QPainter, px: np.ndarray, bins, closed: bool, width: fl
             for j in run:
                 path.lineTo(*ends[j + 1])
         painter.drawPath(path)
+
+
+def _draw_lines(painter: QPainter, pairs: np.ndarray, width: float) -> None:
+    """Correspondence segments, end points interleaved ((2m, 2) pixels)."""
+    pen = QPen(_qcolor((0.35, 0.35, 0.35, 1.0), 0.45), width)
+    painter.setPen(pen)
+    for (x0, y0), (x1, y1) in zip(pairs[0::2].tolist(), pairs[1::2].tolist(), strict=True):
+        painter.drawLine(QPointF(x0, y0), QPointF(x1, y1))
+
+
+def _draw_crossings(painter: QPainter, points: np.ndarray, width: float) -> None:
+    """A red ring with a cross at each self-crossing of the frame."""
+    r = max(6.0, 2.5 * width)
+    pen = QPen(_qcolor((0.85, 0.05, 0.05, 1.0)), max(width * 0.7, 1.5))
+    painter.setPen(pen)
+    painter.setBrush(Qt.BrushStyle.NoBrush)
+    for x, y in points.tolist():
+        painter.drawEllipse(QPointF(x, y), r, r)
+        painter.drawLine(QPointF(x - r, y - r), QPointF(x + r, y + r))
+        painter.drawLine(QPointF(x - r, y + r), QPointF(x + r, y - r))
 
 
 def _draw_landmarks(painter: QPainter, box: ViewBox, frame, params, landmark_params,

@@ -13,21 +13,36 @@ from PySide6.QtCore import QObject, QTimer, Signal
 
 from ..core.errors import InputError
 from ..model.document import Document
-from ..model.solve import SolveOutput
+from ..model.solve import SolveOutput, method_run
+from ..model.words import method_words
+from .solver_warmup import SolverWarmUp
 from .worker import SolveController
 
-__all__ = ["SolveScheduler", "DRAG_PREVIEW_SAMPLES", "describe_result"]
+__all__ = ["SolveScheduler", "DRAG_PREVIEW_SAMPLES", "describe_result", "preview_words"]
 
 DRAG_PREVIEW_SAMPLES = 80  # solver grid while a drag is in progress
 _THROTTLE_MS = 12
 
 
 def describe_result(out: SolveOutput) -> str:
-    """The status bar's summary of a result."""
+    """The status bar's summary of a result, naming the method that ran."""
     r = out.result
+    req = out.request
+    ran = method_run(req.settings, bool(req.landmarks))
+    how = method_words(ran)
+    if ran is not req.settings.method:
+        how += " (hard landmarks)"
     return (f"E = {r.energy:.5g} (elastic {r.elastic_energy:.5g} + landmark "
             f"{r.landmark_energy:.5g})   distance {r.distance:.4g}   "
-            f"{r.method}, {r.seconds * 1000:.0f} ms" + ("   reversed" if r.reversed else ""))
+            f"{how}, {r.seconds * 1000:.0f} ms" + ("   reversed" if r.reversed else "")
+            + (preview_words(req) if req.preview else ""))
+
+
+def preview_words(req) -> str:
+    """What a drag preview is, for the status bar."""
+    full = f"the {req.full_samples}-sample solve" if req.full_samples else "the full solve"
+    return (f"   preview on {req.settings.n_samples} samples while dragging ({full} "
+            "follows the release)")
 
 
 class SolveScheduler(QObject):
@@ -49,8 +64,10 @@ class SolveScheduler(QObject):
         asked for it explicitly (then it deserves a dialog).
     sigResultText(str) : the one-line summary for the status bar.
     sigStatus(str) : a passing message.
+    sigPreparing(bool) : the solvers are being prepared (requests wait), or are ready.
     """
 
+    sigPreparing = Signal(bool)
     sigSolved = Signal(object)
     sigSolveFailed = Signal(str, bool)
     sigResultText = Signal(str)
@@ -66,6 +83,8 @@ class SolveScheduler(QObject):
         self.controller.preview_samples = DRAG_PREVIEW_SAMPLES
         self._explicit = False
         self._stopped = False
+        self._warm_up: SolverWarmUp | None = None
+        self._held = False  # a request came while the solvers were being prepared
         # a throttle (not a debounce), so dragging keeps producing results
         self._timer = QTimer(self)
         self._timer.setSingleShot(True)
@@ -84,8 +103,29 @@ class SolveScheduler(QObject):
 
     @property
     def idle(self) -> bool:
-        """Nothing is running or scheduled."""
-        return not self.controller.busy and not self._timer.isActive()
+        """Nothing is running, scheduled or waiting for the solvers."""
+        return not self.controller.busy and not self._timer.isActive() and not self._held
+
+    @property
+    def ready(self) -> bool:
+        """The solvers are prepared (always, unless :meth:`start_warm_up` runs)."""
+        return self._warm_up is None or self._warm_up.done
+
+    def start_warm_up(self) -> None:
+        """Prepare the solvers in the background; requests made meanwhile wait, then the
+        newest runs (the window shows at once, whatever the numba cache holds)."""
+        if self._warm_up is not None or self._stopped:
+            return
+        self._warm_up = SolverWarmUp(self)
+        self._warm_up.sigDone.connect(self._on_ready)
+        self.sigPreparing.emit(True)
+        self._warm_up.start()
+
+    def _on_ready(self, _seconds: float, _cold: bool) -> None:
+        self.sigPreparing.emit(False)
+        held, self._held = self._held, False
+        if held and not self._stopped and self.doc.problem() is None:
+            self._submit(supersede=True)
 
     # -- requests ---------------------------------------------------------------------
     def _on_doc_changed(self, names: set) -> None:
@@ -133,6 +173,9 @@ class SolveScheduler(QObject):
         return self._submit(supersede=True)
 
     def _submit(self, supersede: bool) -> int | None:
+        if not self.ready:
+            self._held = True  # the document as it is then is solved when they are ready
+            return None
         try:
             req = self.doc.solve_request(with_baseline=True)
         except InputError as exc:
@@ -146,12 +189,16 @@ class SolveScheduler(QObject):
     def reset(self) -> None:
         """A new document: stop the running solve and forget the scheduled one."""
         self._timer.stop()
+        self._held = False
         self.controller.cancel()
 
     def stop(self, timeout_s: float = 1.0) -> bool:
         """Window close: no more solves; cancel and join the running one."""
         self._stopped = True
         self._timer.stop()
+        self._held = False
+        if self._warm_up is not None:
+            self._warm_up.stop()
         return self.controller.shutdown(timeout_s)
 
     # -- results ----------------------------------------------------------------------

@@ -452,12 +452,14 @@ class _SkeletonViewBase(QWidget):
         self._layout.setContentsMargins(0, 0, 0, 0)
         self._layout.addLayout(self._bar)
 
-    def set_clips(self, clips: Sequence[SkeletonClip]) -> None:
-        """Show these clips (A, B, the blend, …) at the current time; the camera is reset."""
+    def set_clips(self, clips: Sequence[SkeletonClip], reset_camera: bool = True) -> None:
+        """Show these clips (A, B, the blend, …) at the current time; the camera is reset
+        unless ``reset_camera`` is false (a new blend of the same clips keeps the view)."""
         self.clips = list(clips)
         self._rebuild()
         self.show_time(self.time)
-        self.reset_camera()
+        if reset_camera:
+            self.reset_camera()
 
     def set_layout(self, layout: FigureLayout) -> None:
         """Side by side or overlaid (also what the *Overlay* button toggles)."""
@@ -534,8 +536,8 @@ class SkeletonView3D(_SkeletonViewBase):
     def reset_camera(self) -> None:
         """Frame all clips, or (following) the figures at the current time."""
         lo, hi = self.scene3d.bounds()
-        if self.follow:  # the figures' size, not the whole path
-            distance = _FOLLOW_DISTANCE * float(max(hi[1] - lo[1], hi[2] - lo[2]))
+        if self.follow:  # the figures' size (names included), not the whole path
+            distance = _FOLLOW_DISTANCE * float(max(hi[1] - lo[1], self._figure_extent()))
             centre = self._follow_centre()
         else:
             distance = _FRAME_DISTANCE * float(np.max(hi - lo))
@@ -551,8 +553,14 @@ class SkeletonView3D(_SkeletonViewBase):
         roots = [to_gl(c.positions[c.frame_at(sc.time), 0] + o)
                  for c, o in zip(sc.clips, sc.offsets, strict=True)]
         centre = np.mean(roots, axis=0)
-        centre[2] = sc.floor + sc.height / 2
+        centre[2] = sc.floor + self._figure_extent() / 2
         return centre
+
+    def _figure_extent(self) -> float:
+        """Height of the figures with their names above them (overlaid: one line each)."""
+        sc = self.scene3d
+        rows = len(sc.clips) + 1 if sc.layout is FigureLayout.OVERLAID else 2
+        return sc.height * (1.0 + rows * _LABEL_LIFT)
 
     def grab_frame(self):
         """The rendered picture (a QImage): ``grab()`` of a GL widget may come back blank."""

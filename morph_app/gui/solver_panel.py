@@ -22,13 +22,21 @@ from PySide6.QtWidgets import (
 )
 
 from ..core.errors import InputError
-from ..core.options import BOUNDS, SolveOptions
+from ..core.options import BOUNDS, LandmarkMode, Method, SolveOptions
 from ..model import edits
 from ..model.document import Document
+from ..model.solve import method_run
+from ..model.words import method_words
 
 __all__ = ["SolverPanel", "lam_to_slider", "slider_to_lam"]
 
 _LAM_MIN_EXP, _LAM_MAX_EXP, _SLIDER_MAX = -2.0, 4.0, 120
+_METHOD_TIP = ("DP: global optimum on the grid (paper §3.2). Gradient: descent from the "
+               "identity (§3.1). DP + gradient: DP, then sub-grid refinement")
+_METHOD_HARD_TIP = (". With hard landmarks every method is a DP solve: the warp is "
+                    "constrained to pass through them, and the gradient refinement does not run")
+_LAM_HARD_TIP = ("λ has no effect with hard landmarks: the warp passes exactly through them "
+                 "(choose Soft to weigh them with λ)")
 
 
 def slider_to_lam(v: int) -> float:
@@ -71,16 +79,14 @@ class SolverPanel(QWidget):
         self.method.addItem("Dynamic programming", "dp")
         self.method.addItem("Gradient descent", "gradient")
         self.method.addItem("DP + gradient", "dp+gradient")
-        self.method.setToolTip("DP: global optimum on the grid (paper §3.2). Gradient: "
-                               "descent from the identity (§3.1). DP + gradient: DP, then "
-                               "sub-grid refinement")
+        self.method.setToolTip(_METHOD_TIP)
         self.lam_slider = QSlider(Qt.Orientation.Horizontal)
         self.lam_slider.setRange(0, _SLIDER_MAX)
-        self.lam_slider.setToolTip("Landmark weight λ, log scale (far left: λ = 0)")
+        self.lam_slider.setProperty("soft_tip", "Landmark weight λ, log scale (far left: λ = 0)")
         self.lam_spin = QDoubleSpinBox()
         self.lam_spin.setRange(0.0, 1e6)
         self.lam_spin.setDecimals(3)
-        self.lam_spin.setToolTip("Landmark weight λ (0 = purely elastic)")
+        self.lam_spin.setProperty("soft_tip", "Landmark weight λ (0 = purely elastic)")
         self.mode = QComboBox()
         self.mode.addItem("Soft", "soft")
         self.mode.addItem("Hard", "hard")
@@ -168,6 +174,7 @@ class SolverPanel(QWidget):
         doc.events.settings.connect(self._sync)
         doc.events.auto_solve.connect(lambda _v: self._sync(self.doc.settings))
         doc.events.source.connect(self._on_curves)
+        doc.events.landmarks.connect(self._update_enabled)
         self._sync(doc.settings)
         self._on_curves(None)
 
@@ -187,12 +194,27 @@ class SolverPanel(QWidget):
             self.rotation.setChecked(s.rotation is not False)  # None: on for closed curves
             self.reversal.setChecked(s.allow_reversal)
             self.auto.setChecked(self.doc.auto_solve)
-            grad = s.method != "dp"
-            self.max_iter.setEnabled(grad)
-            self.tol.setEnabled(grad)
-            self.neighborhood.setEnabled(s.method != "gradient")
         finally:
             self._syncing = False
+        self._update_enabled()
+
+    def method_run(self) -> Method:
+        """The method a solve of the document runs now (hard landmarks: DP)."""
+        return method_run(self.doc.settings, any(p.matched for p in self.doc.landmarks))
+
+    def _update_enabled(self, _value=None) -> None:
+        """Grey out what has no effect on the next solve, and say why in the tooltip."""
+        s = self.doc.settings
+        ran = self.method_run()
+        hard = s.landmark_mode is LandmarkMode.HARD
+        grad = ran is not Method.DP
+        self.max_iter.setEnabled(grad)
+        self.tol.setEnabled(grad)
+        self.neighborhood.setEnabled(ran is not Method.GRADIENT)
+        for w in (self.lam_slider, self.lam_spin):
+            w.setEnabled(not hard)
+            w.setToolTip(_LAM_HARD_TIP if hard else w.property("soft_tip"))
+        self.method.setToolTip(_METHOD_TIP + (_METHOD_HARD_TIP if ran is not s.method else ""))
 
     def _on_curves(self, _value) -> None:
         closed = self.doc.source is not None and self.doc.source.closed
@@ -235,14 +257,23 @@ class SolverPanel(QWidget):
         self.cancel_btn.setEnabled(busy)
         if busy:
             self.progress.setRange(0, 0)  # busy indicator until steps are reported
-            self.progress.setFormat("solving…")
+            self.progress.setFormat(f"solving ({method_words(self.method_run())})…")
         else:
             self.progress.setRange(0, 1)
             self.progress.setValue(1)
             self.progress.setFormat("done")
 
     def set_progress(self, step: int, energy: float) -> None:
+        """A step reported by the solver; the text fits the method that runs.
+
+        Only gradient descent has numbered steps out of ``max_iter``; a DP solve reports
+        its energy once, and its progress stays a busy indicator.
+        """
+        if self.method_run() is Method.DP:
+            self.progress.setRange(0, 0)
+            self.progress.setFormat(f"DP  E = {energy:.5g}")
+            return
         total = max(self.doc.settings.max_iter, 1)
         self.progress.setRange(0, total)
         self.progress.setValue(min(step, total))
-        self.progress.setFormat(f"step {step}/{total}  E = {energy:.5g}")
+        self.progress.setFormat(f"gradient step {step}/{total}  E = {energy:.5g}")

@@ -7,7 +7,7 @@ import pyqtgraph as pg
 from PySide6.QtCore import Qt
 from PySide6.QtGui import QColor
 
-__all__ = ["qcolor", "pen", "configure_pyqtgraph", "make_plot"]
+__all__ = ["qcolor", "pen", "configure_pyqtgraph", "make_plot", "plain_axes", "plain_axes_in"]
 
 
 def qcolor(rgba, alpha: float | None = None) -> QColor:
@@ -37,6 +37,30 @@ def make_plot(view_box=None, aspect: bool = True) -> pg.PlotWidget:
     item = w.getPlotItem()
     item.showGrid(x=True, y=True, alpha=0.15)
     item.setMenuEnabled(False)
+    plain_axes(item)
     if aspect:
         item.getViewBox().setAspectLocked(True)
     return w
+
+
+def plain_axes(plot_item) -> None:
+    """Plain tick labels on every axis of ``plot_item``: no ×0.001 SI-prefix rescaling.
+
+    pyqtgraph rescales an axis by an SI prefix when its values are small or large, which
+    turns parameters in [0, 1] into ticks 0…1000 with a stray "0.001" by the label.
+    """
+    for name in ("left", "bottom", "right", "top"):
+        axis = plot_item.getAxis(name)
+        if axis is not None:
+            axis.enableAutoSIPrefix(False)
+
+
+def plain_axes_in(widget) -> int:
+    """:func:`plain_axes` on every plot inside ``widget`` (plots made without make_plot).
+
+    Returns how many plots it found.
+    """
+    plots = widget.findChildren(pg.PlotWidget)
+    for w in plots:
+        plain_axes(w.getPlotItem())
+    return len(plots)

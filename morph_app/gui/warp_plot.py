@@ -4,14 +4,21 @@ from __future__ import annotations
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtWidgets import QVBoxLayout, QWidget
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 from ..core.warp import Warp
 from ..model import palette
 from ..model.document import Document
 from .style import make_plot, pen
 
-__all__ = ["WarpPlot", "unwrapped_targets"]
+__all__ = ["WarpPlot", "unwrapped_targets", "LEGEND_HTML"]
+
+LEGEND_HTML = ("<b>Warp φ</b>&nbsp; <span style='color:#296fcc'>━&nbsp;φ</span> "
+               "<span style='color:#808080'>┅&nbsp;identity</span> "
+               "<span style='color:#8c26a6'>━&nbsp;λ&nbsp;=&nbsp;0</span> "
+               "<span style='color:#ff0000'>✖&nbsp;landmarks</span> "
+               "<span style='color:#787878'>○&nbsp;predicted</span>")
 
 
 def unwrapped_targets(warp, pairs, closed: bool) -> np.ndarray:
@@ -32,11 +39,12 @@ class WarpPlot(QWidget):
         self.doc = doc
         self.plot = make_plot(aspect=False)
         item = self.plot.getPlotItem()
-        # a legend would sit on the data somewhere; the title says what is what instead
-        item.setTitle("Warp φ <span style='color:#296fcc'>━ φ</span> "
-                      "<span style='color:#808080'>┅ identity</span> "
-                      "<span style='color:#8c26a6'>━ λ = 0</span> "
-                      "<span style='color:#ff0000'>✖ landmarks</span>", size="9pt")
+        # a legend would sit on the data somewhere, and a plot title is cut at the dock's
+        # width: a wrapping label above the plot says what is what, always in full
+        self.legend = QLabel(LEGEND_HTML)
+        self.legend.setWordWrap(True)
+        self.legend.setTextFormat(Qt.TextFormat.RichText)
+        self.legend.setAlignment(Qt.AlignmentFlag.AlignCenter)
         item.setLabel("bottom", "source parameter t")
         item.setLabel("left", "target parameter φ(t)")
         self.identity = item.plot([0, 1], [0, 1], pen=pen((0.5, 0.5, 0.5, 1), 1, dash=True),
@@ -54,7 +62,9 @@ class WarpPlot(QWidget):
                              "landmark targets (s0, s1)")
         lay = QVBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
-        lay.addWidget(self.plot)
+        lay.setSpacing(0)
+        lay.addWidget(self.legend)
+        lay.addWidget(self.plot, 1)
         doc.events.output.connect(self._refresh)
         doc.events.landmarks.connect(self._refresh)
         self._refresh()

@@ -14,5 +14,8 @@ stroke       a drawn stroke as a curve (:func:`stroke_to_curve`)
 crossing     which landmark pairs the core refuses as hard landmarks, and why
 solve        solve requests, what a solve hands the views, the comparison cache
 palette      colours shared by the views, the renderer and SVG export
+anchor       where the in-betweens of a morph sit (centroid, first point, both ends)
+labels       label placement that covers no marker and no other label
+words        human words for settings and methods (Edit menu, status bar)
 motion       Motion mode: two clips, feature times, blend settings, playhead, result
 """

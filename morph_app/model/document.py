@@ -14,21 +14,26 @@ from dataclasses import dataclass
 from ..core.curve import Curve
 from ..core.errors import InputError
 from ..core.options import SolveOptions
+from ..core.timing import Timing
 from .crossing import Crossings, find_crossings
 from .events import Emitter
 from .solve import SolveOutput, SolveRequest
+from .timing_state import timing_from_settings, timing_to_settings
 
 __all__ = [
     "CURVE_ROLES",
     "Document",
     "DocumentEvents",
     "LandmarkPair",
+    "PREDICTED_KEY",
+    "predicted_from_text",
+    "predicted_to_text",
     "settings_from_project",
     "settings_to_project",
 ]
 
 CURVE_ROLES = ("source", "target")
-_EDITABLE = ("source", "target", "landmarks", "settings", "auto_solve")
+_EDITABLE = ("source", "target", "landmarks", "settings", "auto_solve", "timing")
 
 
 class DocumentEvents:
@@ -40,6 +45,7 @@ class DocumentEvents:
         self.landmarks = Emitter()
         self.settings = Emitter()
         self.auto_solve = Emitter()
+        self.timing = Emitter()
         self.output = Emitter()
         self.file_path = Emitter()
         self.changed = Emitter()
@@ -69,6 +75,7 @@ class _State:
     landmarks: tuple[LandmarkPair, ...] = ()
     settings: SolveOptions = SolveOptions()
     auto_solve: bool = True  # an app preference, never saved in projects
+    timing: Timing = Timing()  # easing and holds of playback and export (saved)
     output: SolveOutput | None = None
     file_path: str | None = None
 
@@ -82,6 +89,7 @@ class Document:
     Events
     ------
     events.source, events.target, events.landmarks, events.settings, events.auto_solve,
+    events.timing,
     events.output, events.file_path : emitted with the new value after a change.
     events.changed : emitted with the set of changed field names after every apply.
     """
@@ -97,6 +105,7 @@ class Document:
     landmarks = property(lambda self: self._s.landmarks)
     settings = property(lambda self: self._s.settings)
     auto_solve = property(lambda self: self._s.auto_solve)
+    timing = property(lambda self: self._s.timing)
     output = property(lambda self: self._s.output)
     file_path = property(lambda self: self._s.file_path)
 
@@ -201,17 +210,29 @@ class Document:
         from ..io import Project
 
         lms = [self.pair_params(i) for i in range(len(self.landmarks))]
+        settings = settings_to_project(self.settings)
+        unmatched = [i for i, p in enumerate(self.landmarks) if not p.matched]
+        if unmatched:
+            settings[PREDICTED_KEY] = predicted_to_text(unmatched)
+        if self.timing != Timing():  # default timing: the file stays as before
+            settings.update(timing_to_settings(self.timing))
         return Project(source=self.source, target=self.target,
                        landmarks=[(float(a), float(b)) for a, b in lms],
-                       settings=settings_to_project(self.settings),
-                       name=_stem(self.file_path))
+                       settings=settings, name=_stem(self.file_path))
 
     def project_changes(self, project) -> dict:
-        """The :meth:`apply` changes that load ``project`` (validated first)."""
+        """The :meth:`apply` changes that load ``project`` (validated first).
+
+        Pairs listed under the settings' ``predicted_landmarks`` come back unmatched.
+        """
         settings = settings_from_project(project.settings)
-        pairs = tuple(LandmarkPair(float(a), float(b)) for a, b in project.landmarks)
+        unmatched = predicted_from_text((project.settings or {}).get(PREDICTED_KEY),
+                                        len(project.landmarks))
+        pairs = tuple(LandmarkPair(float(a), None if i in unmatched else float(b))
+                      for i, (a, b) in enumerate(project.landmarks))
         return {"source": project.source, "target": project.target,
-                "landmarks": pairs, "settings": settings}
+                "landmarks": pairs, "settings": settings,
+                "timing": timing_from_settings(project.settings)}
 
 
 def settings_to_project(options: SolveOptions) -> dict:
@@ -230,6 +251,41 @@ def settings_from_project(settings: dict | None) -> SolveOptions:
         return SolveOptions.from_mapping(given, strict=False)
     except InputError as exc:
         raise InputError(f"project settings: {exc}") from None
+
+
+# -- unmatched pairs in project files ------------------------------------------------------
+# A project's landmarks are (s0, s1) pairs, so other readers see every pair; an unmatched
+# pair is saved with its predicted partner and listed under this settings key (settings
+# keep JSON scalars, hence a text of indices), so it stays unmatched after a reopen.
+PREDICTED_KEY = "predicted_landmarks"
+
+
+def predicted_to_text(indices) -> str:
+    """``[0, 2]`` -> ``"0,2"`` (zero-based pair indices)."""
+    return ",".join(str(int(i)) for i in indices)
+
+
+def predicted_from_text(text, n_pairs: int) -> frozenset[int]:
+    """The pair indices in a ``predicted_landmarks`` value (None or "" -> none).
+
+    Raises
+    ------
+    InputError
+        Not a comma-separated list of pair indices in ``[0, n_pairs)``.
+    """
+    if text is None or text == "":
+        return frozenset()
+    if not isinstance(text, str):
+        raise InputError(f"project settings: {PREDICTED_KEY} must be text such as \"0,2\", "
+                         f"got {text!r}")
+    out = set()
+    for part in text.split(","):
+        part = part.strip()
+        if not part.isdigit() or int(part) >= n_pairs:
+            raise InputError(f"project settings: {PREDICTED_KEY} lists {part!r}, which is not "
+                             f"the index of one of the {n_pairs} landmark pair(s)")
+        out.add(int(part))
+    return frozenset(out)
 
 
 # -- helpers -------------------------------------------------------------------------------
@@ -263,3 +319,5 @@ def _validate(name: str, value) -> None:
         raise TypeError("settings must be SolveOptions")
     elif name == "auto_solve" and not isinstance(value, bool):
         raise TypeError("auto_solve must be True or False")
+    elif name == "timing" and not isinstance(value, Timing):
+        raise TypeError("timing must be a Timing")

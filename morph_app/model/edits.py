@@ -18,6 +18,7 @@ from ..core.curve import Curve
 from ..core.errors import InputError
 from .document import Document, LandmarkPair
 from .palette import label_for
+from .words import settings_text
 
 __all__ = [
     "Edit",
@@ -33,6 +34,7 @@ __all__ = [
     "remove_landmark",
     "clear_landmarks",
     "change_settings",
+    "set_timing",
     "load_project",
 ]
 
@@ -81,7 +83,7 @@ def _need(doc: Document, role: str) -> Curve:
 # -- curves --------------------------------------------------------------------------------
 def set_curve(doc: Document, role: str, curve: Curve | None, text: str | None = None) -> Edit:
     """Replace a curve (drawn, loaded, resampled); landmarks keep their parameters."""
-    return Edit("curve", text or f"Set {role}", {role: curve})
+    return Edit("curve", text or f"Set the {role} curve", {role: curve})
 
 
 def transform_curve(doc: Document, role: str, base: Curve, matrix=None, offset=None,
@@ -204,7 +206,7 @@ def change_settings(doc: Document, merge_key=None, **changes) -> Edit:
     ``auto_solve`` (re-solve after every edit) is the app's preference beside the options
     and may be changed in the same edit.
     """
-    names = ", ".join(sorted(changes))
+    names = set(changes)
     out = {}
     if "auto_solve" in changes:
         auto = changes.pop("auto_solve")
@@ -213,7 +215,23 @@ def change_settings(doc: Document, merge_key=None, **changes) -> Edit:
         out["auto_solve"] = auto
     if changes:
         out["settings"] = doc.settings.replace(**changes)
-    return Edit("settings", f"Change {names}", out, merge_key)
+    # the words use the validated values ("Set landmarks to hard")
+    shown = {n: out["auto_solve"] if n == "auto_solve" else getattr(out["settings"], n)
+             for n in names}
+    text = settings_text(shown)
+    return Edit("settings", text, out, merge_key)
+
+
+def set_timing(doc: Document, timing, merge_key=None) -> Edit:
+    """New easing and holds (a :class:`~morph_app.core.timing.Timing`); never re-solves.
+
+    A drag of a custom easing curve's point passes one ``merge_key``: one undo step.
+    """
+    from ..core.timing import Timing
+
+    if not isinstance(timing, Timing):
+        raise InputError(f"timing must be a Timing, got {type(timing).__name__}")
+    return Edit("settings", "Change timing", {"timing": timing}, merge_key)
 
 
 def load_project(doc: Document, project, text: str = "Open project") -> Edit:

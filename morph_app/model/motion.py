@@ -1,15 +1,14 @@
-"""Motion mode's model: two clips, their feature times, blend settings, playhead, result.
+"""Motion mode's model: two clips, their feature times, blend settings and the last blend.
 
 Qt-free, like the curves :class:`~morph_app.model.document.Document`: the Motion panel
 observes a :class:`MotionModel` through its events and changes it through its methods;
-:func:`run_blend` is the job body the worker runs (alignment, blend, kinematics).
+:func:`run_blend` is the job body the worker runs (alignment, blend, what the views draw).
+The playhead is the view's (:mod:`morph_app.gui.playhead`): it is no state of the blend.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
-
-import numpy as np
+from dataclasses import dataclass, replace
 
 from ..core.errors import InputError
 from ..motion import (
@@ -20,10 +19,19 @@ from ..motion import (
     align_motions,
     blend_motions,
     detect_knee_crossings,
+    find_legs,
     foot_tracks,
-    forward_kinematics,
 )
 from .events import Emitter
+from .motion_settings import MotionSettings
+from .motion_views import (
+    ClipFigure,
+    PlaybackTimes,
+    WarpCurve,
+    clip_figure,
+    playback_times,
+    warp_curve,
+)
 
 __all__ = ["CLIPS", "BlendRequest", "BlendOutput", "MotionModel", "MotionEvents", "run_blend"]
 
@@ -37,29 +45,35 @@ class BlendRequest:
     Attributes
     ----------
     a, b : Motion
-    t : float
-        Blend weight (0 gives ``a``).
-    method : BlendMethod
+    settings : MotionSettings
     features : (times_a, times_b)
         Feature times in seconds (used by the ``features`` method).
     alignment : Alignment or None
-        A cached alignment for these clips, method and features.
+        A cached alignment for these clips, settings and features.
     """
 
     a: Motion
     b: Motion
-    t: float
-    method: BlendMethod
+    settings: MotionSettings
     features: tuple[tuple[float, ...], tuple[float, ...]]
     alignment: Alignment | None = None
 
     @property
+    def t(self) -> float:
+        return self.settings.t
+
+    @property
+    def method(self) -> BlendMethod:
+        return self.settings.method
+
+    @property
     def key(self) -> tuple:
         """What the alignment depends on (not ``t``)."""
-        return (self.method, self.features if self.method is BlendMethod.FEATURES else None)
+        feats = self.features if self.method is BlendMethod.FEATURES else None
+        return (self.settings.alignment_key, feats)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class BlendOutput:
     """The blend and what its views draw.
 
@@ -68,125 +82,178 @@ class BlendOutput:
     request : BlendRequest
     alignment : Alignment
     result : BlendResult
-    positions : (n_frames, n_joints, 3) array
-        World positions of the blend's joints.
+    figure : ClipFigure
+        The blend's joints and contacts.
+    times : PlaybackTimes
+        Per blend frame, the instants of A and B it blends.
+    warp : WarpCurve
+        The alignment's time warp in seconds.
     tracks : dict
-        ``{"L": FootTrack, "R": FootTrack}`` measured from the clip's floor.
+        ``{"L": FootTrack, "R": FootTrack}`` measured from the clip's floor (empty where
+        the rig's feet are not known).
     """
 
     request: BlendRequest
     alignment: Alignment
     result: BlendResult
-    positions: np.ndarray
-    tracks: dict = field(repr=False)
+    figure: ClipFigure
+    times: PlaybackTimes
+    warp: WarpCurve
+    tracks: dict
+
+    @property
+    def positions(self):
+        """(F, J, 3) world positions of the blend's joints."""
+        return self.figure.positions
 
 
 def run_blend(request: BlendRequest, cancel=None) -> BlendOutput:
     """Align (unless cached) and blend ``request`` (runs in the worker thread)."""
+    s = request.settings
     alignment = request.alignment
     if alignment is None:
         features = [list(f) for f in request.features] \
-            if request.method is BlendMethod.FEATURES else "auto"
-        alignment = align_motions(request.a, request.b, request.method, features,
-                                  cancel=cancel)
-    result = blend_motions(request.a, request.b, request.t, alignment=alignment)
-    return BlendOutput(request=request, alignment=alignment, result=result,
-                       positions=forward_kinematics(result.motion).positions,
-                       tracks=foot_tracks(result.motion, floor="clip"))
+            if s.method is BlendMethod.FEATURES else "auto"
+        alignment = align_motions(request.a, request.b, s.method, features, cancel=cancel,
+                                  **s.align_kwargs())
+    result = blend_motions(request.a, request.b, s.t, alignment=alignment, feet=s.feet,
+                           lock_feet=s.lock_feet)
+    figure = clip_figure("blend", result.motion, feet=s.feet, contacts=result.contacts)
+    try:
+        tracks = foot_tracks(result.motion, floor="clip", feet=s.feet)
+    except InputError:
+        tracks = {}
+    return BlendOutput(request=request, alignment=alignment, result=result, figure=figure,
+                       times=playback_times(result), warp=warp_curve(alignment),
+                       tracks=tracks)
 
 
 class MotionEvents:
-    """``clips``, ``features`` (clip name), ``settings``, ``output`` and ``frame``."""
+    """``clips``, ``features`` (clip name), ``settings`` and ``output``."""
 
     def __init__(self):
         self.clips = Emitter()
         self.features = Emitter()
         self.settings = Emitter()
         self.output = Emitter()
-        self.frame = Emitter()
 
 
 class MotionModel:
-    """Two clips, feature times per clip, method and blend weight, playhead, last blend.
+    """Two clips, feature times per clip, blend settings, the last blend.
 
     Events
     ------
     events.clips : a clip changed (the clip name).
     events.features : a clip's feature times changed (the clip name).
-    events.settings : the method or ``t`` changed.
+    events.settings : the settings changed (the new :class:`MotionSettings`).
     events.output : a new :class:`BlendOutput` (or None).
-    events.frame : the playhead moved (the frame index).
     """
 
     def __init__(self):
         self.events = MotionEvents()
         self.clips: dict[str, Motion | None] = {n: None for n in CLIPS}
+        self.names: dict[str, str] = {n: "" for n in CLIPS}
         self._features: dict[str, tuple[float, ...]] = {n: () for n in CLIPS}
-        self.method = BlendMethod.FEATURES
-        self.t = 0.5
+        self._figures: dict[str, ClipFigure] = {}
+        self.settings = MotionSettings()
         self.output: BlendOutput | None = None
-        self.frame = 0
         self._alignments: dict[tuple, Alignment] = {}
 
     # -- clips and features -----------------------------------------------------------
-    def set_clip(self, name: str, motion: Motion) -> None:
+    def set_clip(self, name: str, motion: Motion, label: str = "") -> None:
         """Set clip ``name``; the other clip, if loaded, must have the same skeleton."""
         other = self.clips[_other(name)]
         if other is not None:
             diff = other.skeleton.difference(motion.skeleton)
             if diff is not None:
                 raise InputError(f"the two clips have different skeletons: {diff}")
+        self._check_feet(self.settings.feet, [motion])
         self.clips[name] = motion
+        self.names[name] = label
+        self._figures.pop(name, None)
         self._alignments.clear()
+        if self.output is not None:
+            self.output = None
+            self.events.output.emit(None)
         self.events.clips.emit(name)
         self.set_features(name, ())
 
-    def set_clips(self, a: Motion, b: Motion) -> None:
+    def set_clips(self, a: Motion, b: Motion, labels: tuple[str, str] = ("", "")) -> None:
         diff = a.skeleton.difference(b.skeleton)
         if diff is not None:
             raise InputError(f"the two clips have different skeletons: {diff}")
+        self._check_feet(self.settings.feet, [a, b])
         self.clips = {"A": None, "B": None}
-        self.set_clip("A", a)
-        self.set_clip("B", b)
+        self.set_clip("A", a, labels[0])
+        self.set_clip("B", b, labels[1])
+
+    def figure(self, name: str) -> ClipFigure | None:
+        """Clip ``name`` as the views draw it (computed once per clip and feet)."""
+        motion = self.clips[name]
+        if motion is None:
+            return None
+        if name not in self._figures:
+            self._figures[name] = clip_figure(name, motion, feet=self.settings.feet)
+        return self._figures[name]
 
     def features(self, name: str) -> tuple[float, ...]:
         return self._features[name]
 
-    def set_features(self, name: str, times) -> None:
+    def check_features(self, name: str, times) -> tuple[float, ...]:
+        """``times`` sorted, or ``InputError`` if they leave clip ``name``."""
         times = tuple(sorted(float(t) for t in times))
         motion = self.clips[name]
         if motion is not None and any(not 0.0 <= t <= motion.duration for t in times):
             raise InputError(f"clip {name}: feature times must lie in [0, {motion.duration:g}] s")
+        return times
+
+    def set_features(self, name: str, times) -> None:
+        times = self.check_features(name, times)
         if times != self._features[name]:
             self._features[name] = times
-            self._alignments = {k: v for k, v in self._alignments.items()
-                                if k[0] is not BlendMethod.FEATURES}
+            self._alignments = {k: v for k, v in self._alignments.items() if k[1] is None}
             self.events.features.emit(name)
+
+    def detected_features(self) -> dict[str, tuple[float, ...]]:
+        """The first three knee crossings of each loaded clip (not applied)."""
+        return {name: tuple(detect_knee_crossings(m, feet=self.settings.feet).times)
+                for name, m in self.clips.items() if m is not None}
 
     def detect_features(self) -> None:
         """Feature times at the first three knee crossings of each loaded clip."""
-        for name, motion in self.clips.items():
-            if motion is not None:
-                self.set_features(name, detect_knee_crossings(motion).times)
+        for name, times in self.detected_features().items():
+            self.set_features(name, times)
 
     # -- settings ---------------------------------------------------------------------
+    @property
+    def method(self) -> BlendMethod:
+        return self.settings.method
+
+    @property
+    def t(self) -> float:
+        return self.settings.t
+
+    def set_settings(self, settings: MotionSettings | None = None, **changes) -> None:
+        """New settings (a whole value, or changed fields); ``InputError`` leaves them."""
+        new = (settings or self.settings).replace(**changes)
+        if new.feet != self.settings.feet:
+            self._check_feet(new.feet, [m for m in self.clips.values() if m is not None])
+            self._figures.clear()  # contacts depend on the feet
+        if new != self.settings:
+            self.settings = new
+            self.events.settings.emit(new)
+
     def set_method(self, method) -> None:
-        try:
-            method = BlendMethod(method)
-        except ValueError:
-            names = ", ".join(m.value for m in BlendMethod)
-            raise InputError(f"unknown blend method {method!r}; choose one of {names}") from None
-        if method != self.method:
-            self.method = method
-            self.events.settings.emit(None)
+        self.set_settings(method=method)
 
     def set_t(self, t: float) -> None:
-        t = float(t)
-        if not 0.0 <= t <= 1.0:
-            raise InputError(f"the blend weight t must lie in [0, 1], got {t}")
-        if t != self.t:
-            self.t = t
-            self.events.settings.emit(None)
+        self.set_settings(t=t)
+
+    @staticmethod
+    def _check_feet(feet, motions) -> None:
+        if feet is not None:
+            for m in motions:
+                find_legs(m.skeleton, feet)  # a wrong joint name is an InputError now
 
     # -- solving ----------------------------------------------------------------------
     @property
@@ -197,33 +264,21 @@ class MotionModel:
         """What to blend now, or None until both clips are loaded."""
         if not self.ready:
             return None
-        req = BlendRequest(a=self.clips["A"], b=self.clips["B"], t=self.t, method=self.method,
+        req = BlendRequest(a=self.clips["A"], b=self.clips["B"], settings=self.settings,
                            features=(self._features["A"], self._features["B"]))
         cached = self._alignments.get(req.key)
         return req if cached is None else replace(req, alignment=cached)
 
-    def accept(self, output: BlendOutput) -> None:
-        """Show ``output`` (the worker's newest result) and cache its alignment."""
+    def accept(self, output: BlendOutput) -> bool:
+        """Show ``output`` (the worker's newest result) and cache its alignment; False
+        (nothing shown) when its clips were replaced meanwhile."""
         req = output.request
-        if req.a is self.clips["A"] and req.b is self.clips["B"]:
-            self._alignments[req.key] = output.alignment
+        if req.a is not self.clips["A"] or req.b is not self.clips["B"]:
+            return False
+        self._alignments[req.key] = output.alignment
         self.output = output
         self.events.output.emit(output)
-
-    # -- playhead ---------------------------------------------------------------------
-    @property
-    def n_frames(self) -> int:
-        return self.output.result.motion.n_frames if self.output is not None else 100
-
-    @property
-    def fraction(self) -> float:
-        """Playhead position in [0, 1] (clips are shown at the same fraction)."""
-        k = self.frame % max(self.n_frames, 1)
-        return k / max(self.n_frames - 1, 1)
-
-    def advance(self, frames: int = 1) -> None:
-        self.frame += int(frames)
-        self.events.frame.emit(self.frame)
+        return True
 
 
 def _other(name: str) -> str:

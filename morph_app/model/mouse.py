@@ -23,6 +23,7 @@ import numpy as np
 from ..core.errors import InputError
 from . import edits
 from .document import Document
+from .palette import label_for
 from .stroke import stroke_to_curve
 
 __all__ = [
@@ -34,6 +35,7 @@ __all__ = [
     "freehand_stroke",
     "drag_marker",
     "add_landmark_drag",
+    "partner_pair",
     "transform_drag",
 ]
 
@@ -59,6 +61,7 @@ class CanvasContext(Protocol):
     n_points: int
     smoothing: float
     pick_radius: float  # in data units
+    selected_landmark: int | None  # the pair selected in the list, if any
 
     def push(self, edit: edits.Edit) -> None: ...
 
@@ -134,14 +137,31 @@ def drag_marker(ctx: CanvasContext, event: MouseEvent, i: int, side: int) -> Int
         ctx.push(edits.move_landmark(ctx.doc, i, 1, s1, key))
 
 
+def partner_pair(ctx: CanvasContext) -> int | None:
+    """The pair a click on the target places the partner of: the selected, else the newest."""
+    n = len(ctx.doc.landmarks)
+    i = ctx.selected_landmark
+    if i is not None and 0 <= i < n:
+        return i
+    return n - 1 if n else None
+
+
 def add_landmark_drag(ctx: CanvasContext, event: MouseEvent) -> Interaction:
-    """Press on the source adds a pair there (partner predicted); dragging slides it."""
+    """Press on the source adds a pair there (partner predicted); dragging slides it.
+
+    A press on the target places (or moves) the partner of the selected pair, or of the
+    newest one, there; dragging slides it along the target.
+    """
     src = ctx.doc.source
     if src is None:
         ctx.report("add a source curve first, then click on it to place a landmark")
         return
+    if nearest_role(ctx, event.pos, prefer="source") == "target":
+        yield from _place_partner(ctx, event)
+        return
     if _dist_to_curve(src, event.pos) > ctx.pick_radius:
-        ctx.report("click on the source curve to place a landmark")
+        ctx.report("click on the source curve to place a landmark (then on the target to "
+                   "place its partner)")
         return
     key = edits.new_merge_key()
     ed = edits.add_landmark(ctx.doc, src.project(event.pos))
@@ -150,6 +170,22 @@ def add_landmark_drag(ctx: CanvasContext, event: MouseEvent) -> Interaction:
     event = yield
     while event.type == "move":
         ctx.push(edits.move_landmark(ctx.doc, i, 0, src.project(event.pos), key))
+        event = yield
+
+
+def _place_partner(ctx: CanvasContext, event: MouseEvent) -> Interaction:
+    tgt = ctx.doc.target
+    i = partner_pair(ctx)
+    if i is None:
+        ctx.report("click on the source first to place a landmark, then here on the target "
+                   "to place its partner")
+        return
+    key = edits.new_merge_key()
+    ed = edits.move_landmark(ctx.doc, i, 1, tgt.project(event.pos), key)
+    ctx.push(edits.Edit(ed.kind, f"Place partner of landmark {label_for(i)}", ed.changes, key))
+    event = yield
+    while event.type == "move":
+        ctx.push(edits.move_landmark(ctx.doc, i, 1, tgt.project(event.pos), key))
         event = yield
 
 

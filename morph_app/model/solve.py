@@ -18,6 +18,7 @@ import numpy as np
 from ..core.curve import Curve
 from ..core.errors import Cancelled, InputError, InternalError
 from ..core.options import LandmarkMode, Method, SolveOptions
+from .frame_overlays import crossing_report
 
 __all__ = [
     "SolveRequest",
@@ -27,6 +28,7 @@ __all__ = [
     "default_solve",
     "describe_error",
     "linear_blend",
+    "method_run",
     "preview_request",
     "request_options",
 ]
@@ -51,6 +53,8 @@ class SolveRequest:
         Also solve without landmarks (the comparison view).
     preview : bool
         A coarse solve while the user drags (see :func:`preview_request`).
+    full_samples : int or None
+        A preview's grid as the user set it (the solve after the release uses it).
     """
 
     revision: int
@@ -61,6 +65,7 @@ class SolveRequest:
     n_frames: int = 41
     with_baseline: bool = True
     preview: bool = False
+    full_samples: int | None = None
 
 
 def request_options(request: SolveRequest) -> SolveOptions:
@@ -69,6 +74,18 @@ def request_options(request: SolveRequest) -> SolveOptions:
     if not request.source.closed:
         opts = opts.replace(rotation=None, allow_reversal=False)
     return opts
+
+
+def method_run(settings: SolveOptions, has_landmarks: bool) -> Method:
+    """The method the solver actually runs.
+
+    Hard landmarks are honoured by the DP's constrained grid (paper §3.2); the gradient
+    refinement does not apply to them, so with matched pairs in hard mode every method is
+    a DP solve (λ has no effect either).
+    """
+    if settings.landmark_mode is LandmarkMode.HARD and has_landmarks:
+        return Method.DP
+    return settings.method
 
 
 def preview_request(request: SolveRequest, samples: int) -> SolveRequest:
@@ -80,7 +97,8 @@ def preview_request(request: SolveRequest, samples: int) -> SolveRequest:
     if request.settings.n_samples <= samples:
         return request
     return replace(request, settings=request.settings.replace(n_samples=samples),
-                   with_baseline=False, preview=True)
+                   with_baseline=False, preview=True,
+                   full_samples=request.settings.n_samples)
 
 
 @dataclass
@@ -101,6 +119,9 @@ class SolveOutput:
     baseline_frames : (n_frames, n, d) array or None
         The morph without landmarks (λ = 0), when requested and there are landmarks.
     baseline_result : MatchResult or None
+    crossings : CrossingReport or None
+        In-between frames that cross themselves while neither key does, found in the
+        worker (None: not checked; the view checks then).
     """
 
     request_id: int
@@ -111,6 +132,7 @@ class SolveOutput:
     linear_frames: np.ndarray
     baseline_frames: np.ndarray | None = None
     baseline_result: Any = None
+    crossings: Any = None
 
     def partner_param(self, s0: float) -> float:
         """Target parameter (of the target as given) that the match pairs with ``s0``."""
@@ -204,6 +226,8 @@ def compute_output(request_id: int, request: SolveRequest, solve_fn: Callable = 
     out = SolveOutput(request_id=request_id, request=request, result=res, frames=frames,
                       frame_params=params,
                       linear_frames=linear_blend(request, params, request.n_frames))
+    # here, not in the UI thread: checking every frame is the costliest part of showing one
+    out.crossings = crossing_report(frames, request.source.closed)
     if not (request.with_baseline and request.landmarks):
         return out
     if cancel is not None and cancel.is_set():

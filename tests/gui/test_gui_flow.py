@@ -163,7 +163,10 @@ def test_cancel_a_running_gradient_descent(window, qtbot, curves):
     progress = []
     window.controller.sigProgress.connect(lambda r, s, e: progress.append(s))
     window.solve()
-    qtbot.waitUntil(lambda: len(progress) > 0, timeout=SOLVE_MS)
+    # the descent reports steps of the full problem only, after its coarse levels (which
+    # take seconds on a busy machine): cancel once the solve runs, steps or not
+    qtbot.waitUntil(lambda: window.controller.busy, timeout=SOLVE_MS)
+    qtbot.wait(300)
     assert window.controller.busy and window.solver_panel.cancel_btn.isEnabled()
     with qtbot.waitSignal(window.controller.sigCancelled, timeout=SOLVE_MS):
         window.solver_panel.cancel_btn.click()

@@ -196,3 +196,16 @@ def test_bar_seeking_while_playing_keeps_playing(qtbot):
     bar.slider.setValue(750)
     assert ph.playing and ph.time == pytest.approx(3.0)
     ph.pause()
+
+
+def test_time_map_of_a_loop_wraps_and_inverts_on_the_first_lap():
+    # a loop of 1.5 s, entered at 0.5 s, played for two seconds at real speed
+    m = TimeMap(np.array([0.0, 2.0]), np.array([0.5, 2.5]), period=1.5)
+    assert m(0.0) == pytest.approx(0.5)
+    assert m(1.5) == pytest.approx(0.5)  # 2.0 s unwrapped: one lap on
+    np.testing.assert_allclose(m(np.array([0.25, 1.75])), [0.75, 0.75])
+    assert m.inverse(0.2) == pytest.approx(1.2)  # 0.2 s comes after the wrap
+    assert m.inverse(0.75) == pytest.approx(0.25)
+    for bad in (0.0, -1.0, np.nan):
+        with pytest.raises(InputError, match="period"):
+            TimeMap(np.array([0.0, 1.0]), np.array([0.0, 1.0]), period=bad)

@@ -351,3 +351,13 @@ def test_one_playhead_drives_the_views_and_the_timelines(side_view, qtbot):
     x, _ = side_view.bones[1].getData()
     assert np.allclose(x, bone_segments(side_view.clips[1].positions[15], PARENTS)[:, 2])
     assert [tl.cursor.value() for tl in timelines] == pytest.approx([1.0, 0.5])
+
+
+def test_new_clips_keep_the_view_when_asked(side_view):
+    vb = side_view.plot.getPlotItem().getViewBox()
+    vb.setRange(xRange=(10.0, 11.0), yRange=(0.0, 1.0), padding=0.0)
+    before = vb.viewRange()
+    side_view.set_clips([clip("A"), clip("B", lateral=0.2)], reset_camera=False)  # a blend
+    assert np.allclose(vb.viewRange(), before)
+    side_view.set_clips([clip("A"), clip("B", lateral=0.2)])  # new clips: framed again
+    assert not np.allclose(vb.viewRange(), before)

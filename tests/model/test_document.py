@@ -28,6 +28,7 @@ class Ctx:
         self.n_points = 80
         self.smoothing = 0.0
         self.pick_radius = 0.05
+        self.selected_landmark = None
         self.pushed = []
         self.previews = []
         self.reports = []

@@ -1,0 +1,149 @@
+"""The landmark audit in the app: a background job after each solve, cost bars in the list.
+
+:class:`AuditController` audits every full solve's matched pairs on its own
+:class:`~morph_app.gui.jobs.JobRunner` (latest wins; a new solve cancels a running audit)
+and emits an :class:`~morph_app.model.audit_state.AuditView`. :class:`CostBarDelegate`
+paints the bar in the landmark list's cost column: its length is the pair's cost over the
+largest cost, red for the flagged pair (the rule is in :mod:`morph_app.model.audit_state`:
+more than 3× the median of the other pairs' costs and more than 10 % of the energy).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+
+from PySide6.QtCore import QObject, QRectF, Qt, Signal
+from PySide6.QtGui import QColor, QPainter
+from PySide6.QtWidgets import QStyledItemDelegate
+
+from ..model.audit_state import AuditView, audit_request, run_audit
+from ..model.document import Document
+from .jobs import JobContext, JobRunner
+
+__all__ = ["AuditController", "CostBarDelegate", "BAR_ROLE", "FLAG_ROLE", "cost_text",
+           "decorate_cost", "state_words"]
+
+BAR_ROLE = int(Qt.ItemDataRole.UserRole) + 1    # float in [0, 1], or None: no bar
+FLAG_ROLE = int(Qt.ItemDataRole.UserRole) + 2   # bool: the flagged pair
+_BAR = QColor(90, 120, 170)
+_FLAG = QColor(200, 30, 30)
+# leave a core to the window and the solver thread
+_JOBS = max(1, (os.cpu_count() or 2) - 1)
+
+
+class AuditController(QObject):
+    """Audits the document's solves in the background.
+
+    Parameters
+    ----------
+    doc : Document
+    audit : callable, optional
+        Replaces :func:`morph_app.core.audit.audit_landmarks` (tests).
+
+    Signals
+    -------
+    sigAudit(object) : a fresh :class:`AuditView` (or None: the shown one is stale).
+    sigBusy(bool) : whether an audit runs.
+    """
+
+    sigAudit = Signal(object)
+    sigBusy = Signal(bool)
+
+    def __init__(self, doc: Document, audit: Callable | None = None, parent=None):
+        super().__init__(parent)
+        self.doc = doc
+        self._audit = audit
+        self.view: AuditView | None = None
+        self.runner = JobRunner("audit", parent=self)
+        self.runner.sigResult.connect(self._on_result)
+        self.runner.sigBusy.connect(self.sigBusy)
+        doc.events.landmarks.connect(self._on_landmarks)
+
+    def on_solve_started(self, _rid=None) -> None:
+        """A new solve supersedes the audit of the old one."""
+        self.runner.cancel()
+
+    def on_solved(self, output) -> int | None:
+        """Audit ``output`` (a SolveOutput) unless it is a preview or has no pairs."""
+        req = audit_request(output, self.doc.landmarks)
+        if req is None:
+            if not output.request.landmarks:
+                self._show(None)
+            return None
+        audit = self._audit or _threaded
+
+        def body(ctx: JobContext) -> AuditView:
+            return run_audit(req, cancel=ctx.cancel, audit=audit)
+
+        return self.runner.submit(body, supersede=True)
+
+    def shutdown(self, timeout_s: float = 1.0) -> bool:
+        return self.runner.shutdown(timeout_s)
+
+    def _on_landmarks(self, pairs) -> None:
+        # bars belong to the pairs audited: moved, added or removed pairs wait for the audit
+        if self.view is not None:
+            matched = tuple((p.s0, p.s1) for p in pairs if p.matched)
+            if matched != self.view.pairs:
+                self._show(None)
+
+    def _on_result(self, _rid: int, view: AuditView) -> None:
+        matched = tuple((p.s0, p.s1) for p in self.doc.landmarks if p.matched)
+        self._show(view if matched == view.pairs else None)
+
+    def _show(self, view: AuditView | None) -> None:
+        if view is self.view:
+            return
+        self.view = view
+        self.sigAudit.emit(view)
+
+
+def _threaded(*args, **kwargs):
+    from ..core.audit import audit_landmarks
+
+    return audit_landmarks(*args, jobs=_JOBS, **kwargs)
+
+
+class CostBarDelegate(QStyledItemDelegate):
+    """Paints ``BAR_ROLE`` as a horizontal bar (red when ``FLAG_ROLE``), then the text."""
+
+    def paint(self, painter: QPainter, option, index) -> None:
+        frac = index.data(BAR_ROLE)
+        if frac is not None:
+            painter.save()
+            r = QRectF(option.rect).adjusted(2, 3, -2, -3)
+            r.setWidth(max(r.width() * float(frac), 1.0))
+            colour = _FLAG if index.data(FLAG_ROLE) else _BAR
+            painter.fillRect(r, QColor(colour.red(), colour.green(), colour.blue(), 110))
+            painter.restore()
+        super().paint(painter, option, index)
+
+
+def decorate_cost(item, row, energy: float) -> None:
+    """Put an :class:`~morph_app.model.audit_state.AuditRow` (or None) on a cost cell."""
+    if row is None:
+        item.setData(BAR_ROLE, None)
+        item.setData(FLAG_ROLE, False)
+        item.setToolTip("The cost bar appears after the audit of the current solve (a "
+                        "background job after each solve)")
+        return
+    item.setData(BAR_ROLE, row.fraction)
+    item.setData(FLAG_ROLE, row.flagged)
+    item.setToolTip(row.tooltip(energy))
+
+
+def cost_text(row) -> str:
+    """The cost cell's text ("" before the audit)."""
+    return "" if row is None else f"{row.cost:.3g}"
+
+
+def state_words(row) -> str | None:
+    """What the state column says about an audited pair, or None (nothing to add)."""
+    if row is None:
+        return None
+    if row.flagged:
+        return "costs far more!"
+    if row.contradictory:
+        return "contradictory?"
+    return None

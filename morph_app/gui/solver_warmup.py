@@ -1,0 +1,91 @@
+"""Preparing the solvers in the background while the window is already shown.
+
+:class:`SolverWarmUp` runs :func:`morph_app.core.warmup.warm_up` in a daemon thread and
+says when it is done. On an empty numba cache (the first run after installing) it first
+compiles every kernel in a child Python process (tens of seconds of CPU, none of it holding
+the window's GIL), then loads them in this process from the cache it filled (under a
+second). The scheduler holds the solve requests made meanwhile and runs the newest then.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import threading
+import time
+
+from PySide6.QtCore import QObject, Signal
+
+__all__ = ["SolverWarmUp", "PREPARING_TEXT"]
+
+PREPARING_TEXT = "preparing solvers (first run only)…"
+_CHILD = "from morph_app.core.warmup import warm_up; warm_up()"
+
+
+class _Bridge(QObject):
+    done = Signal(float, bool)
+
+
+class SolverWarmUp(QObject):
+    """Loads (or first compiles) the numba kernels off the UI thread.
+
+    Signals
+    -------
+    sigDone(float, bool) : seconds it took, whether the cache was empty (kernels compiled).
+    """
+
+    sigDone = Signal(float, bool)
+
+    def __init__(self, parent: QObject | None = None):
+        super().__init__(parent)
+        self._bridge = _Bridge()
+        self._bridge.done.connect(self._on_done)
+        self._thread: threading.Thread | None = None
+        self._child: subprocess.Popen | None = None
+        self._stopped = threading.Event()
+        self.done = False
+        self.cold: bool | None = None  # known once the thread has looked at the cache
+
+    def start(self) -> None:
+        """Begin in the background (once)."""
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._run, name="morph-app warm-up",
+                                            daemon=True)
+            self._thread.start()
+
+    def stop(self) -> None:
+        """Window close: end the child compiler, if any, and forget the result (the daemon
+        thread is not joined: a kernel load cannot be interrupted and holds nothing)."""
+        self._stopped.set()
+        child = self._child
+        if child is not None and child.poll() is None:
+            child.kill()
+
+    def _run(self) -> None:
+        from ..core import warmup
+
+        started = time.perf_counter()
+        self.cold = warmup.cache_is_cold()
+        if self.cold and not self._stopped.is_set():
+            try:
+                self._child = subprocess.Popen([sys.executable, "-c", _CHILD],
+                                               stdout=subprocess.DEVNULL,
+                                               stderr=subprocess.DEVNULL)
+                if self._stopped.is_set():  # closed while it started
+                    self._child.kill()
+                self._child.wait()
+            except OSError:
+                pass  # no child process: the warm-up below compiles here instead
+        if self._stopped.is_set():
+            return
+        warmup.warm_up()  # from the cache the child filled (or compiling, if it could not)
+        try:
+            self._bridge.done.emit(time.perf_counter() - started, bool(self.cold))
+        except RuntimeError:
+            pass  # the window (and the bridge's C++ object) is gone
+
+    def _on_done(self, seconds: float, cold: bool) -> None:
+        if self._stopped.is_set():
+            return
+        self.done = True
+        self.sigDone.emit(seconds, cold)
