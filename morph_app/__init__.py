@@ -10,10 +10,11 @@ numba or scipy.
 
 from __future__ import annotations
 
-import importlib
 import importlib.machinery
 import importlib.util
 import sys
+
+from ._lazy import LazyExports
 
 __version__ = "0.1.0"
 
@@ -58,17 +59,7 @@ _EXPORTS.update({name: mod for name, mod in _OPTIONAL.items() if _module_availab
 __all__ = [*_EXPORTS, "io", "__version__"]
 
 
-def __getattr__(name: str):
-    module = _EXPORTS.get(name)
-    if module is not None:
-        value = getattr(importlib.import_module(module, __name__), name)
-        globals()[name] = value  # later look-ups skip this function
-        return value
-    # a subpackage reached as an attribute: ``ma.io``, ``ma.core``, ``ma.motion``
-    if not name.startswith("_") and _module_available(f".{name}"):
-        return importlib.import_module(f".{name}", __name__)
-    raise AttributeError(f"module 'morph_app' has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+# a subpackage may be reached as an attribute too: ``ma.io``, ``ma.core``, ``ma.motion``
+_LAZY = LazyExports(__name__, globals(), _EXPORTS, submodules=True)
+__getattr__ = _LAZY.getattr
+__dir__ = _LAZY.dir

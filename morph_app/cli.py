@@ -109,12 +109,10 @@ def _size(text: str) -> tuple[int, int]:
 
 def add_match_parser(sub) -> argparse.ArgumentParser:
     """Add ``match SOURCE TARGET [options]``; the bounds in the help are those enforced."""
-    from .core.options import BOUNDS, MAX_LANDMARKS
+    from .core.option_arguments import add_descent_arguments, add_solver_arguments
+    from .core.options import MAX_LANDMARKS
     from .io.frame_geometry import MAX_SIZE, MIN_SIZE
     from .io.sequence import MAX_FPS, MAX_FRAME_PIXELS, MAX_FRAMES
-
-    def bounds(name):
-        return "{}-{}".format(*BOUNDS[name])
 
     p = sub.add_parser(
         "match", help="match two curves headless and report or export",
@@ -124,25 +122,11 @@ def add_match_parser(sub) -> argparse.ArgumentParser:
                     "outputs, before any solving.")
     p.add_argument("source", help="source curve file (.csv .txt .npy .json .svg)")
     p.add_argument("target", help="target curve file")
-    p.add_argument("--closed", action="store_true", help="treat both curves as closed")
-    p.add_argument("--method", default="dp", help="dp | gradient | dp+gradient")
-    p.add_argument("--lam", type=float, default=None,
-                   help="landmark weight λ >= 0 (default 0, or 10 when landmarks are given)")
+    add_solver_arguments(p)
     p.add_argument("--landmark", action="append", default=[], metavar="S0:S1",
                    help=f"a landmark pair in reference parameters; repeat for more "
                         f"(at most {MAX_LANDMARKS})")
-    p.add_argument("--hard", action="store_true", help="honour the landmarks exactly")
-    p.add_argument("--samples", type=int, default=200,
-                   help=f"grid size per curve ({bounds('n_samples')}, default 200)")
-    p.add_argument("--neighborhood", type=int, default=7,
-                   help=f"largest DP step ({bounds('neighborhood')}, default 7)")
-    p.add_argument("--no-rotation", action="store_true",
-                   help="closed curves: do not factor out rotation")
-    p.add_argument("--reversal", action="store_true", help="also try the reversed target")
-    p.add_argument("--max-iter", type=int, default=200,
-                   help=f"gradient descent iterations ({bounds('max_iter')}, default 200)")
-    p.add_argument("--tol", type=float, default=1e-6,
-                   help="gradient descent tolerance >= 0 (default 1e-6)")
+    add_descent_arguments(p)
     p.add_argument("--json", metavar="OUT|-", help="write the result as JSON ('-' = stdout)")
     p.add_argument("--frames", metavar="OUT", help="export the geodesic (folder or file)")
     p.add_argument("--n-frames", type=int, default=30,
@@ -185,30 +169,6 @@ def _timing(args):
         raise InputError(text.replace("unknown easing", "unknown --easing")) from None
 
 
-# SolveOptions names its fields in its messages; the user typed the option
-_OPTION_NAMES = {"n_samples": "--samples", "neighborhood": "--neighborhood",
-                 "max_iter": "--max-iter", "lam": "--lam", "tol": "--tol"}
-
-
-def _match_options(args, n_landmarks: int):
-    from .core.options import SolveOptions
-
-    lam = args.lam if args.lam is not None else (10.0 if n_landmarks else 0.0)
-    try:
-        return SolveOptions(method=args.method, lam=lam,
-                            landmark_mode="hard" if args.hard else "soft",
-                            n_samples=args.samples, neighborhood=args.neighborhood,
-                            rotation=False if args.no_rotation else None,
-                            allow_reversal=args.reversal, max_iter=args.max_iter,
-                            tol=args.tol)
-    except InputError as exc:
-        text = str(exc)
-        field = text.split(" ", 1)[0]
-        if field in _OPTION_NAMES:
-            text = _OPTION_NAMES[field] + text[len(field):]
-        raise InputError(text) from None
-
-
 def _check_frames_output(args, inputs) -> None:
     """The export's format, size options and destination, before anything is solved."""
     from .gui.export import FOLDER_FORMATS, check_export_options
@@ -234,13 +194,15 @@ def _check_frames_output(args, inputs) -> None:
 def run_match(args) -> int:
     """Run ``morph-app match``: arguments, inputs, outputs, then the solve and the writes."""
     from .core.landmarks import as_landmark_array
+    from .core.option_arguments import solve_options_from_args
     from .core.options import MAX_LANDMARKS
 
     if len(args.landmark) > MAX_LANDMARKS:
         raise InputError(f"at most {MAX_LANDMARKS} landmark pairs, got {len(args.landmark)}")
     landmarks = [_landmark(t) for t in args.landmark]
     as_landmark_array(landmarks)  # finite, in [0, 1]
-    options = _match_options(args, len(landmarks))
+    options = solve_options_from_args(args, bool(landmarks), max_iter=args.max_iter,
+                                      tol=args.tol)
     timing = _timing(args)
     if not 0 <= args.lines <= 1000:
         raise InputError(f"--lines must be between 0 and 1000, got {args.lines}")

@@ -7,34 +7,26 @@ Imports ``core`` (and ``motion`` for clips), never Qt. The public names load on 
 
 from __future__ import annotations
 
-import importlib
+from .._lazy import LazyExports
 
 _EXPORTS = {
-    "distance_matrix": "distances",
-    "PairRule": "distances",
-    "nearest": "retrieval",
-    "Neighbor": "retrieval",
-    "elastic_mean": "mean",
-    "ElasticMean": "mean",
-    "shape_modes": "modes",
-    "ShapeModes": "modes",
-    "feature_landmarks": "motions",
-    "mean_clip": "motions",
-    "MeanClip": "motions",
-    "CacheWarning": "cache",
+    "distance_matrix": ".distances",
+    "PairRule": ".distances",
+    "nearest": ".retrieval",
+    "Neighbor": ".retrieval",
+    "elastic_mean": ".mean",
+    "ElasticMean": ".mean",
+    "shape_modes": ".modes",
+    "ShapeModes": ".modes",
+    "feature_landmarks": ".motions",
+    "mean_clip": ".motions",
+    "MeanClip": ".motions",
+    "CacheWarning": ".cache",
 }
 
 __all__ = list(_EXPORTS)
 
 
-def __getattr__(name: str):
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+_LAZY = LazyExports(__name__, globals(), _EXPORTS)
+__getattr__ = _LAZY.getattr
+__dir__ = _LAZY.dir

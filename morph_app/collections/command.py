@@ -15,34 +15,18 @@ import time
 from pathlib import Path
 
 from ..core.errors import InputError
+from ..core.option_arguments import add_solver_arguments, solve_options_from_args
 
 __all__ = ["add_distances_parser", "run_distances", "add_nearest_parser", "run_nearest",
            "collection_files"]
 
 CLIP_SUFFIX = ".bvh"
 OUT_SUFFIXES = (".csv", ".npy")
-# SolveOptions names its fields in its messages; the user typed the option
-_OPTION_NAMES = {"n_samples": "--samples", "neighborhood": "--neighborhood", "lam": "--lam"}
 
 
-def _solver_arguments(p: argparse.ArgumentParser) -> None:
-    from ..core.options import BOUNDS
-
-    def bounds(name):
-        return "{}-{}".format(*BOUNDS[name])
-
-    p.add_argument("--closed", action="store_true", help="treat the curves as closed")
-    p.add_argument("--method", default="dp", help="dp | gradient | dp+gradient (default dp)")
-    p.add_argument("--lam", type=float, default=None,
-                   help="landmark weight λ >= 0 (default 0, or 10 with --landmarks)")
-    p.add_argument("--hard", action="store_true", help="honour the landmarks exactly")
-    p.add_argument("--samples", type=int, default=200,
-                   help=f"grid size per curve ({bounds('n_samples')}, default 200)")
-    p.add_argument("--neighborhood", type=int, default=7,
-                   help=f"largest DP step ({bounds('neighborhood')}, default 7)")
-    p.add_argument("--no-rotation", action="store_true",
-                   help="closed curves: do not factor out rotation")
-    p.add_argument("--reversal", action="store_true", help="also try each reversed target")
+def _collection_arguments(p: argparse.ArgumentParser) -> None:
+    """The solver options every command shares, then landmarks, workers and the cache."""
+    add_solver_arguments(p)
     p.add_argument("--landmarks", metavar="FILE",
                    help='JSON {"file name": {"label": parameter, ...}, ...}; a pair uses '
                         "the labels both curves carry")
@@ -65,7 +49,7 @@ def add_distances_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("inputs", nargs="+", metavar="FILES_OR_FOLDER",
                    help="curve files, .bvh clips or folders of them")
     p.add_argument("--out", required=True, metavar="D.csv|D.npy", help="the matrix")
-    _solver_arguments(p)
+    _collection_arguments(p)
     p.add_argument("--overwrite", action="store_true",
                    help="replace an existing output file (never an input)")
     return p
@@ -83,7 +67,7 @@ def add_nearest_parser(sub) -> argparse.ArgumentParser:
                    help="the collection: curve files, .bvh clips or folders of them")
     p.add_argument("-k", type=int, default=5, help="how many (default 5)")
     p.add_argument("--json", metavar="OUT|-", help="write the hits as JSON ('-' = stdout)")
-    _solver_arguments(p)
+    _collection_arguments(p)
     p.add_argument("--overwrite", action="store_true",
                    help="replace an existing --json file (never an input)")
     return p
@@ -157,24 +141,6 @@ def _read_landmarks(path, names: list[str], files: list[Path]) -> list[dict]:
     return out
 
 
-def _options(args, has_landmarks: bool):
-    from ..core.options import SolveOptions
-
-    lam = args.lam if args.lam is not None else (10.0 if has_landmarks else 0.0)
-    try:
-        return SolveOptions(method=args.method, lam=lam,
-                            landmark_mode="hard" if args.hard else "soft",
-                            n_samples=args.samples, neighborhood=args.neighborhood,
-                            rotation=False if args.no_rotation else None,
-                            allow_reversal=args.reversal)
-    except InputError as exc:
-        text = str(exc)
-        field = text.split(" ", 1)[0]
-        if field in _OPTION_NAMES:
-            text = _OPTION_NAMES[field] + text[len(field):]
-        raise InputError(text) from None
-
-
 def _check_jobs(args) -> None:
     from .workers import check_jobs
 
@@ -235,7 +201,7 @@ class _ProgressBar:
 def _prepare(args, files: list[Path], names: list[str]):
     """Arguments, then inputs: options, loaded items and landmarks."""
     _check_jobs(args)
-    options = _options(args, bool(args.landmarks))
+    options = solve_options_from_args(args, bool(args.landmarks))
     items = [_load(f, args.closed) for f in files]
     landmarks = _read_landmarks(args.landmarks, names, files) if args.landmarks else None
     return options, items, landmarks

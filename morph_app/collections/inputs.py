@@ -24,7 +24,7 @@ import numpy as np
 from ..core.curve import Curve
 from ..core.errors import InputError
 from ..core.landmarks import crossing_pairs
-from ..core.options import MAX_LANDMARKS, LandmarkMode, SolveOptions
+from ..core.options import MAX_LANDMARKS, LandmarkMode, SolveOptions, resolve_options
 
 __all__ = ["Collection", "as_collection", "solve_options", "pair_landmarks", "curve_key",
            "check_hard_pairs"]
@@ -35,15 +35,8 @@ def solve_options(options: Mapping) -> SolveOptions:
 
     Unknown names and bad values raise :class:`InputError` with ``SolveOptions``' words.
     """
-    if "options" in options:
-        given = options["options"]
-        if len(options) > 1:
-            raise InputError("give either options=SolveOptions(...) or keyword settings, "
-                             "not both")
-        if not isinstance(given, SolveOptions):
-            raise InputError(f"options must be a SolveOptions, got {type(given).__name__}")
-        return given
-    return SolveOptions.from_mapping(dict(options), strict=True)
+    settings = dict(options)
+    return resolve_options(settings.pop("options", None), settings)
 
 
 @dataclass(frozen=True, eq=False)

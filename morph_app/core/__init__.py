@@ -6,47 +6,37 @@ The public names load on first use (PEP 562), so ``import morph_app.core.errors`
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
 import sys
 import types
 
+from .._lazy import LazyExports
+
 # public name -> submodule that defines it
 _EXPORTS = {
-    "Curve": "curve",
-    "Warp": "warp",
-    "InputError": "errors",
-    "InternalError": "errors",
-    "Cancelled": "errors",
-    "match": "match",
-    "MatchResult": "problem",
-    "Method": "options",
-    "LandmarkMode": "options",
-    "LandmarkKind": "options",
-    "SolveOptions": "options",
-    "EnergyParts": "energy",
-    "evaluate_energy": "energy",
-    "srv_transform": "srv",
-    "srv_inverse": "srv",
+    "Curve": ".curve",
+    "Warp": ".warp",
+    "InputError": ".errors",
+    "InternalError": ".errors",
+    "Cancelled": ".errors",
+    "match": ".match",
+    "MatchResult": ".problem",
+    "Method": ".options",
+    "LandmarkMode": ".options",
+    "LandmarkKind": ".options",
+    "SolveOptions": ".options",
+    "EnergyParts": ".energy",
+    "evaluate_energy": ".energy",
+    "srv_transform": ".srv",
+    "srv_inverse": ".srv",
 }
 
 __all__ = list(_EXPORTS)
 
 
-def __getattr__(name: str):
-    module = _EXPORTS.get(name)
-    if module is None:
-        # a submodule (``morph_app.core.landmarks``) reached as an attribute
-        if name.startswith("_") or importlib.util.find_spec(f"{__name__}.{name}") is None:
-            raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-        return importlib.import_module(f".{name}", __name__)
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value  # later look-ups skip this function
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+# a submodule (``morph_app.core.landmarks``) may be reached as an attribute too
+_LAZY = LazyExports(__name__, globals(), _EXPORTS, submodules=True)
+__getattr__ = _LAZY.getattr
+__dir__ = _LAZY.dir
 
 
 class _Package(types.ModuleType):

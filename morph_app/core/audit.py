@@ -18,12 +18,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .curve import Curve
 from .energy import landmark_energy
-from .errors import InputError
-from .landmarks import LandmarkTerm, as_landmark_array, circle_residual
+from .landmarks import LandmarkTerm, as_landmark_array, circle_residual, landmark_label
 from .match import match
-from .options import LandmarkMode, SolveOptions, check_int
+from .options import LandmarkMode, SolveOptions, check_int, resolve_options
+from .problem import as_curve
 from .sampling import matching_grid, sample_for_matching
 
 if TYPE_CHECKING:  # the result type only annotates here
@@ -182,7 +181,7 @@ class LandmarkAudit:
         lines = [head]
         for r in self.rows:
             flag = "contradictory" if r.contradictory else ""
-            lines.append(f"{_letter(r.index):<5}{r.s0:>8.4f}{r.s1:>8.4f}{r.cost:>11.5f}"
+            lines.append(f"{landmark_label(r.index):<5}{r.s0:>8.4f}{r.s1:>8.4f}{r.cost:>11.5f}"
                          f"{r.residual:>10.4f}{r.share:>8.1%}{r.residual_free:>10.4f}"
                          f"{r.cost_alone:>11.5f}  {flag}".rstrip())
         lines.append(f"energy {self.energy:.5f} (elastic {self.elastic_energy:.5f}, landmarks "
@@ -191,27 +190,6 @@ class LandmarkAudit:
                      f"cost alone > {self.cost_ratio_threshold:g} × the no-pair energy")
         lines.extend(f"warning: {w}" for w in self.warnings)
         return "\n".join(lines)
-
-
-def _letter(i: int) -> str:
-    """a … z, then aa, ab … (the app's landmark labels)."""
-    out = ""
-    i += 1
-    while i:
-        i, rem = divmod(i - 1, 26)
-        out = chr(ord("a") + rem) + out
-    return out
-
-
-def _options(options: SolveOptions | None, settings: dict) -> SolveOptions:
-    if options is not None:
-        if not isinstance(options, SolveOptions):
-            raise InputError(f"options must be a SolveOptions, got {type(options).__name__}")
-        if settings:
-            raise InputError("give either options=SolveOptions(...) or solver keywords, "
-                             "not both")
-        return options
-    return SolveOptions.from_mapping(settings)
 
 
 def _target_params(pairs: np.ndarray, result: MatchResult) -> np.ndarray:
@@ -310,12 +288,9 @@ def audit_landmarks(source, target, landmarks, *, options: SolveOptions | None =
     1
     """
     started = time.perf_counter()
-    opts = _options(options, settings)
+    opts = resolve_options(options, settings)
     pairs = as_landmark_array(landmarks)
-    if not isinstance(source, Curve):
-        source = Curve(source)
-    if not isinstance(target, Curve):
-        target = Curve(target)
+    source, target = as_curve(source, "source"), as_curve(target, "target")
     if jobs is not None:
         jobs = check_int("jobs", jobs, 1, _MAX_JOBS)
     n = len(pairs)
@@ -387,12 +362,12 @@ def _missed_optima(pairs, full, solved, without_keys, landmark, opts) -> tuple[s
         tol = _BOUND_SLACK * (1.0 + abs(full.energy))
         bound = full.energy - landmark[i]
         if loo.energy > bound + tol:
-            out.append(f"the solve without pair {_letter(i)} ended at {loo.energy:.5f}, above "
-                       f"{bound:.5f} that the full solve's warp reaches: it missed its "
-                       "optimum (try exact=True)")
+            out.append(f"the solve without pair {landmark_label(i)} ended at "
+                       f"{loo.energy:.5f}, above {bound:.5f} that the full solve's warp "
+                       "reaches: it missed its optimum (try exact=True)")
         with_i = loo.energy + float(_pair_terms(pairs[i:i + 1], loo, opts)[0])
         if full.energy > with_i + tol:
             out.append(f"the full solve ended at {full.energy:.5f}, above {with_i:.5f} that "
-                       f"the warp without pair {_letter(i)} reaches: it missed its optimum "
-                       "(try exact=True)")
+                       f"the warp without pair {landmark_label(i)} reaches: it missed its "
+                       "optimum (try exact=True)")
     return tuple(dict.fromkeys(out))

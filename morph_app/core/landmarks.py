@@ -10,7 +10,7 @@ from .errors import InputError
 from .options import LandmarkKind  # defined once, with the other choices
 
 __all__ = ["LandmarkKind", "LandmarkTerm", "as_landmark_array", "circle_residual",
-           "crossing_pairs", "crossing_indices"]
+           "crossing_pairs", "crossing_indices", "landmark_label"]
 
 
 @dataclass(frozen=True)
@@ -140,3 +140,17 @@ def crossing_indices(pairs, closed: bool = False) -> set[int]:
         if best is None or len(bad) < len(best):
             best = bad
     return best
+
+
+def landmark_label(i: int) -> str:
+    """Label of pair ``i``: 0 → 'a', 25 → 'z', 26 → 'aa', 27 → 'ab', … (like spreadsheet
+    columns); the app, its exports and the audit's table all name pairs this way."""
+    i = int(i)
+    if i < 0:
+        raise InputError(f"landmark index must be >= 0, got {i}")
+    out = ""
+    i += 1
+    while i:
+        i, r = divmod(i - 1, 26)
+        out = chr(ord("a") + r) + out
+    return out

@@ -16,7 +16,8 @@ import numpy as np
 from .errors import InputError
 
 __all__ = ["SolveOptions", "Method", "LandmarkMode", "LandmarkKind", "BOUNDS",
-           "MAX_LANDMARKS", "check_nonnegative", "check_int", "check_flag", "choose"]
+           "MAX_LANDMARKS", "check_nonnegative", "check_int", "check_flag", "choose",
+           "resolve_options"]
 
 
 class Method(StrEnum):
@@ -180,3 +181,18 @@ class SolveOptions:
             if isinstance(v, StrEnum):
                 out[k] = v.value
         return out
+
+
+def resolve_options(options: SolveOptions | None, settings: dict) -> SolveOptions:
+    """``options`` as given, or ``SolveOptions`` from solver keyword ``settings``; not both.
+
+    For functions taking ``options=SolveOptions(...)`` or ``**settings``: a wrong type, both
+    at once or an unknown keyword is an InputError.
+    """
+    if options is None:
+        return SolveOptions.from_mapping(settings)
+    if not isinstance(options, SolveOptions):
+        raise InputError(f"options must be a SolveOptions, got {type(options).__name__}")
+    if settings:
+        raise InputError("give either options=SolveOptions(...) or solver keywords, not both")
+    return options

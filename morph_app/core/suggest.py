@@ -15,11 +15,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .curve import Curve
-from .errors import InputError
 from .landmarks import as_landmark_array, crossing_pairs
 from .match import match
-from .options import SolveOptions, check_int
+from .options import SolveOptions, check_int, resolve_options
+from .problem import as_curve
 from .salient import DEFAULT_SCALE, SalientPoint, salient_points
 
 if TYPE_CHECKING:  # the result type only annotates here
@@ -121,17 +120,6 @@ def _nearest(arc: float, points: list[SalientPoint], allowed, closed: bool):
     return best, best_d
 
 
-def _options(options: SolveOptions | None, settings: dict) -> SolveOptions:
-    if options is not None:
-        if not isinstance(options, SolveOptions):
-            raise InputError(f"options must be a SolveOptions, got {type(options).__name__}")
-        if settings:
-            raise InputError("give either options=SolveOptions(...) or solver keywords, "
-                             "not both")
-        return options
-    return SolveOptions.from_mapping(settings)
-
-
 def suggest_landmarks(source, target, k: int = 4, existing=(), *,
                       options: SolveOptions | None = None, scale: float = DEFAULT_SCALE,
                       cancel=None, **settings) -> list[Suggestion]:
@@ -173,13 +161,10 @@ def suggest_landmarks(source, target, k: int = 4, existing=(), *,
         Most confident first; fewer than ``k`` (possibly none) when the shapes offer fewer
         features on which the match and both curves agree.
     """
-    opts = _options(options, settings)
+    opts = resolve_options(options, settings)
     k = check_int("k", k, 1, MAX_SUGGESTIONS)
     pairs = as_landmark_array(existing)
-    if not isinstance(source, Curve):
-        source = Curve(source)
-    if not isinstance(target, Curve):
-        target = Curve(target)
+    source, target = as_curve(source, "source"), as_curve(target, "target")
     result = match(source, target, pairs, options=opts, cancel=cancel)
     closed = result.closed
     frame = _Frame(result)

@@ -1,4 +1,4 @@
-"""Colours shared by the morph view, the offscreen renderer and SVG export (numpy only).
+"""Colours shared by the morph view, the offscreen renderer and SVG export (numpy, no Qt).
 
 Parametrization colouring maps the reference parameter to a hue on a circle of constant
 lightness and chroma in OKLab (Ottosson 2020), so equal steps in parameter look like equal
@@ -10,6 +10,8 @@ use 85 % of it, so their two ends are told apart.
 from __future__ import annotations
 
 import numpy as np
+
+from ..core.landmarks import landmark_label
 
 __all__ = [
     "parameter_colors", "color_bins", "segment_params", "label_for", "to_hex",
@@ -96,17 +98,8 @@ def color_bins(params, n_bins: int = 24, closed: bool = False) -> list[tuple[np.
             if np.any(which == b)]
 
 
-def label_for(i: int) -> str:
-    """Landmark label: 0 → 'a', 25 → 'z', 26 → 'aa', 27 → 'ab', … (like spreadsheet columns)."""
-    i = int(i)
-    if i < 0:
-        raise ValueError(f"landmark index must be >= 0, got {i}")
-    out = ""
-    i += 1
-    while i:
-        i, r = divmod(i - 1, 26)
-        out = chr(ord("a") + r) + out
-    return out
+# the audit's table names the pairs the same way
+label_for = landmark_label
 
 
 def to_hex(color) -> str:

@@ -9,7 +9,7 @@ import neither the solver (numba) nor scipy.
 
 from __future__ import annotations
 
-import importlib
+from .._lazy import LazyExports
 
 _EXPORTS = {
     "skeleton": ("Joint", "Skeleton", "Motion", "strip_namespace"),
@@ -33,19 +33,11 @@ _EXPORTS = {
     "locking": ("lock_feet",),
     "walkgen": ("GeneratedWalk", "WalkParams", "WalkTruth", "generate_walk", "walk_skeleton"),
 }
-_WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
+_WHERE = {name: f".{module}" for module, names in _EXPORTS.items() for name in names}
 
 __all__ = sorted(_WHERE)
 
 
-def __getattr__(name: str):
-    module = _WHERE.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value  # later lookups skip this hook
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+_LAZY = LazyExports(__name__, globals(), _WHERE)
+__getattr__ = _LAZY.getattr
+__dir__ = _LAZY.dir

@@ -19,26 +19,25 @@ from .methods import BlendMethod
 __all__ = ["add_motion_parser", "run_motion"]
 
 
-def _unit(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--t expects a number in [0, 1], got {text!r}") \
-            from None
-    if not (math.isfinite(v) and 0.0 <= v <= 1.0):
-        raise argparse.ArgumentTypeError(f"--t must be in [0, 1], got {v:g}")
-    return v
+def _number_in(lo: float, hi: float, who: str = ""):
+    """An argparse ``type``: a finite number in [lo, hi]; ``who`` starts its messages."""
+    span = f"[{lo:g}, {hi:g}]"
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{who}expects a number in {span}, got {text!r}") \
+                from None
+        if not (math.isfinite(v) and lo <= v <= hi):
+            raise argparse.ArgumentTypeError(f"{who}must be in {span}, got {v:g}")
+        return v
+
+    return parse
 
 
-def _fraction(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expects a number in [0.05, 1], got {text!r}") \
-            from None
-    if not (math.isfinite(v) and 0.05 <= v <= 1.0):
-        raise argparse.ArgumentTypeError(f"must be in [0.05, 1], got {v:g}")
-    return v
+_unit = _number_in(0.0, 1.0, "--t ")
+_fraction = _number_in(0.05, 1.0)
 
 
 def add_motion_parser(subparsers) -> argparse.ArgumentParser:

@@ -113,41 +113,41 @@ def pose_track(motion: Motion) -> PoseTrack:
     return PoseTrack(sk, motion.frame_time, rot, heading, tilt, root_pos, ch.copy())
 
 
+@dataclass(frozen=True)
+class _Between:
+    """Fractional frame indices as the frames either side and the weight of the later one."""
+
+    i0: np.ndarray  # (K,) int
+    i1: np.ndarray  # (K,) int
+    w: np.ndarray   # (K,) in [0, 1]
+
+
+def _between(n: int, x, cyclic: bool) -> _Between:
+    """Where fractional indices ``x`` fall among ``n`` frames (cyclic: frame n is frame 0)."""
+    x = np.asarray(x, float)
+    if cyclic:
+        x = np.mod(x, n)
+        i0 = np.floor(x).astype(int) % n
+        return _Between(i0, (i0 + 1) % n, x - np.floor(x))
+    x = np.clip(x, 0.0, n - 1)
+    i0 = np.minimum(np.floor(x).astype(int), max(n - 2, 0))
+    return _Between(i0, np.minimum(i0 + 1, n - 1), x - i0)
+
+
 def sample_rows(values: np.ndarray, x: np.ndarray, cyclic: bool = False) -> np.ndarray:
     """Rows of ``values`` (F, ...) at fractional frame indices ``x`` (linear between frames).
 
     With ``cyclic``, frame ``F`` is frame 0 again (a loop without its closing duplicate).
     """
-    n = len(values)
-    x = np.asarray(x, float)
-    if cyclic:
-        x = np.mod(x, n)
-        i0 = np.floor(x).astype(int) % n
-        i1 = (i0 + 1) % n
-    else:
-        x = np.clip(x, 0.0, n - 1)
-        i0 = np.minimum(np.floor(x).astype(int), max(n - 2, 0))
-        i1 = np.minimum(i0 + 1, n - 1)
-    w = (x - np.floor(x) if cyclic else x - i0).reshape((-1,) + (1,) * (values.ndim - 1))
-    return (1 - w) * values[i0] + w * values[i1]
+    at = _between(len(values), x, cyclic)
+    w = at.w.reshape((-1,) + (1,) * (values.ndim - 1))
+    return (1 - w) * values[at.i0] + w * values[at.i1]
 
 
 def sample_quats(q: np.ndarray, x: np.ndarray, cyclic: bool = False) -> np.ndarray:
     """Quaternions (F, ..., 4) at fractional frame indices ``x``: slerp between frames."""
-    n = len(q)
-    x = np.asarray(x, float)
-    if cyclic:
-        x = np.mod(x, n)
-        i0 = np.floor(x).astype(int) % n
-        i1 = (i0 + 1) % n
-        w = x - np.floor(x)
-    else:
-        x = np.clip(x, 0.0, n - 1)
-        i0 = np.minimum(np.floor(x).astype(int), max(n - 2, 0))
-        i1 = np.minimum(i0 + 1, n - 1)
-        w = x - i0
-    w = w.reshape((-1,) + (1,) * (q.ndim - 2))
-    return slerp(q[i0], q[i1], w)
+    at = _between(len(q), x, cyclic)
+    return slerp(q[at.i0], q[at.i1], at.w.reshape((-1,) + (1,) * (q.ndim - 2)))
 
 
 def channels_from_pose(skeleton: Skeleton, rotations: np.ndarray, root_position: np.ndarray,

@@ -57,3 +57,70 @@ def test_match_uses_the_same_bounds_and_accepts_options():
     many = np.column_stack([np.linspace(0.01, 0.99, MAX_LANDMARKS + 1)] * 2)
     with pytest.raises(ma.InputError, match=f"at most {MAX_LANDMARKS}"):
         ma.match(a, b, landmarks=many, lam=1.0)
+
+
+def test_resolve_options_takes_one_of_options_or_keywords():
+    from morph_app.core.options import resolve_options
+
+    given = SolveOptions(n_samples=50)
+    assert resolve_options(given, {}) is given
+    assert resolve_options(None, {"n_samples": 50, "lam": 2}) == SolveOptions(n_samples=50,
+                                                                              lam=2.0)
+    with pytest.raises(ma.InputError, match="not both"):
+        resolve_options(given, {"lam": 1.0})
+    with pytest.raises(ma.InputError, match="must be a SolveOptions, got dict"):
+        resolve_options({"lam": 1.0}, {})
+    with pytest.raises(ma.InputError, match="unknown solver setting"):
+        resolve_options(None, {"n_sample": 50})
+
+
+def _solver_parser():
+    import argparse
+
+    from morph_app.core.option_arguments import add_descent_arguments, add_solver_arguments
+
+    parser = argparse.ArgumentParser()
+    add_solver_arguments(parser)
+    add_descent_arguments(parser)
+    return parser
+
+
+def _from_argv(argv, has_landmarks=False):
+    from morph_app.core.option_arguments import solve_options_from_args
+
+    args = _solver_parser().parse_args(argv)
+    return solve_options_from_args(args, has_landmarks, max_iter=args.max_iter, tol=args.tol)
+
+
+def test_solver_arguments_default_to_solve_options_defaults():
+    assert _from_argv([]) == SolveOptions()
+    assert _from_argv([], has_landmarks=True) == SolveOptions(lam=10.0)
+    assert _from_argv(["--lam", "0"], has_landmarks=True).lam == 0.0
+
+
+def test_solver_arguments_map_to_their_fields():
+    opts = _from_argv(["--closed", "--method", "dp+gradient", "--lam", "3", "--hard",
+                       "--samples", "64", "--neighborhood", "5", "--no-rotation",
+                       "--reversal", "--max-iter", "9", "--tol", "0.5"])
+    assert opts == SolveOptions(method="dp+gradient", lam=3.0, landmark_mode="hard",
+                                n_samples=64, neighborhood=5, rotation=False,
+                                allow_reversal=True, max_iter=9, tol=0.5)
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--samples", "3"], "--samples must be between 4 and 10000"),
+    (["--neighborhood", "31"], "--neighborhood must be between"),
+    (["--max-iter", "-1"], "--max-iter must be between"),
+    (["--lam", "-1"], "--lam must be a finite number"),
+    (["--tol", "nan"], "--tol must be a finite number"),
+    (["--method", "newton"], "unknown method 'newton'"),
+])
+def test_refused_values_are_named_by_the_option_typed(argv, words):
+    with pytest.raises(ma.InputError, match="^" + words.replace("(", r"\(")):
+        _from_argv(argv)
+
+
+def test_solver_argument_help_quotes_the_enforced_bounds():
+    text = _solver_parser().format_help()
+    for name in ("n_samples", "neighborhood", "max_iter"):
+        assert "{}-{}".format(*BOUNDS[name]) in text

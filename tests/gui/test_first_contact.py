@@ -3,55 +3,16 @@
 import numpy as np
 import pyqtgraph as pg
 import pytest
+from app_driver import SOLVE_MS, click, load_pair, mouse, settle, to_data, to_pixel
 from PySide6.QtCore import QEvent, QPoint, QPointF, QSettings, Qt
-from PySide6.QtGui import QKeySequence, QMouseEvent
-from PySide6.QtWidgets import QApplication, QCheckBox, QDoubleSpinBox, QWidgetAction
+from PySide6.QtGui import QKeySequence
+from PySide6.QtWidgets import QCheckBox, QDoubleSpinBox, QWidgetAction
 
 from morph_app import Curve
 from morph_app.core.options import Method
 from morph_app.gui.canvas import EMPTY_BOX
 from morph_app.model import edits
 from morph_app.model.document import LandmarkPair
-
-SOLVE_MS = 30000
-
-
-def _settle(qtbot, win):
-    qtbot.waitUntil(lambda: win.scheduler.idle, timeout=SOLVE_MS)
-
-
-def load_pair(qtbot, win, src, tgt, **settings):
-    settings.setdefault("n_samples", 60)
-    win.push(edits.change_settings(win.doc, **settings))
-    with qtbot.waitSignal(win.sigSolved, timeout=SOLVE_MS):
-        win.push(edits.set_curve(win.doc, "source", src))
-        win.push(edits.set_curve(win.doc, "target", tgt))
-    _settle(qtbot, win)
-    win.canvas.fit_view()
-    qtbot.wait(20)
-
-
-def _mouse(widget, kind, pos, buttons):
-    button = (Qt.MouseButton.NoButton if kind == QEvent.Type.MouseMove
-              else Qt.MouseButton.LeftButton)
-    ev = QMouseEvent(kind, QPointF(pos), QPointF(widget.mapToGlobal(pos)), button, buttons,
-                     Qt.KeyboardModifier.NoModifier)
-    QApplication.sendEvent(widget, ev)
-
-
-def _click(widget, pos):
-    _mouse(widget, QEvent.Type.MouseButtonPress, pos, Qt.MouseButton.LeftButton)
-    _mouse(widget, QEvent.Type.MouseButtonRelease, pos, Qt.MouseButton.NoButton)
-
-
-def _to_data(canvas, pixel: QPoint) -> np.ndarray:
-    p = canvas.view_box.mapSceneToView(canvas.plot.mapToScene(pixel))
-    return np.array([p.x(), p.y()])
-
-
-def _to_pixel(canvas, xy) -> QPoint:
-    scene = canvas.view_box.mapViewToScene(QPointF(float(xy[0]), float(xy[1])))
-    return canvas.plot.mapFromScene(scene)
 
 
 # -- 1: the first stroke on an empty canvas keeps its shape ------------------------------
@@ -68,14 +29,14 @@ def test_the_first_stroke_on_an_empty_canvas_keeps_its_shape(window, qtbot):
     angles = np.linspace(0, 2 * np.pi, 41)
     pixels = [QPoint(c.x() + round(70 * np.cos(a)), c.y() + round(70 * np.sin(a)))
               for a in angles]
-    expected = np.array([_to_data(canvas, p) for p in pixels])  # before any event
+    expected = np.array([to_data(canvas, p) for p in pixels])  # before any event
     ranges = []
-    _mouse(vp, QEvent.Type.MouseButtonPress, pixels[0], Qt.MouseButton.LeftButton)
+    mouse(vp, QEvent.Type.MouseButtonPress, pixels[0], Qt.MouseButton.LeftButton)
     for p in pixels[1:]:
         qtbot.wait(20)  # pyqtgraph's scene drops moves faster than its rate limit
-        _mouse(vp, QEvent.Type.MouseMove, p, Qt.MouseButton.LeftButton)
+        mouse(vp, QEvent.Type.MouseMove, p, Qt.MouseButton.LeftButton)
         ranges.append(canvas.view_box.viewRange())
-    _mouse(vp, QEvent.Type.MouseButtonRelease, pixels[-1], Qt.MouseButton.NoButton)
+    mouse(vp, QEvent.Type.MouseButtonRelease, pixels[-1], Qt.MouseButton.NoButton)
     qtbot.wait(20)
     assert not any(canvas.view_box.autoRangeEnabled())  # nothing re-zooms by itself
     assert not canvas.plot.getPlotItem().autoBtn.isVisible()
@@ -85,7 +46,7 @@ def test_the_first_stroke_on_an_empty_canvas_keeps_its_shape(window, qtbot):
     assert src is not None and len(src) == 100
     centre = expected[:-1].mean(axis=0)
     radius = np.linalg.norm(expected[0] - centre)
-    px = float(np.linalg.norm(_to_data(canvas, QPoint(1, 0)) - _to_data(canvas, QPoint(0, 0))))
+    px = float(np.linalg.norm(to_data(canvas, QPoint(1, 0)) - to_data(canvas, QPoint(0, 0))))
     # every point on the drawn circle (a 40-gon), to within a few pixels
     d = np.abs(np.linalg.norm(src.points - centre, axis=1) - radius)
     assert np.max(d) < 4 * px
@@ -198,17 +159,17 @@ def test_a_click_on_the_target_places_the_partner(window, qtbot, curves):
     canvas.set_tool("landmark")
     vp = canvas.plot.viewport()
     qtbot.wait(20)
-    _click(vp, _to_pixel(canvas, src.sample([0.3])[0]))
+    click(vp, to_pixel(canvas, src.sample([0.3])[0]))
     assert len(window.doc.landmarks) == 1 and not window.doc.landmarks[0].matched
     tgt_now = window.doc.target
-    _click(vp, _to_pixel(canvas, tgt_now.sample([0.6])[0]))
+    click(vp, to_pixel(canvas, tgt_now.sample([0.6])[0]))
     pair = window.doc.landmarks[0]
     assert pair.matched and pair.s1 == pytest.approx(0.6, abs=0.02)
     assert window.undo_stack.undoText() == "Place partner of landmark a"
     # with two pairs, the one selected in the list gets the partner
-    _click(vp, _to_pixel(canvas, src.sample([0.7])[0]))
+    click(vp, to_pixel(canvas, src.sample([0.7])[0]))
     window.landmark_list.table.selectRow(0)
-    _click(vp, _to_pixel(canvas, tgt_now.sample([0.4])[0]))
+    click(vp, to_pixel(canvas, tgt_now.sample([0.4])[0]))
     assert window.doc.landmarks[0].s1 == pytest.approx(0.4, abs=0.02)
     assert not window.doc.landmarks[1].matched
 
@@ -218,12 +179,12 @@ def test_predicted_stays_predicted_after_save_and_reopen(window, qtbot, curves, 
     load_pair(qtbot, window, *curves)
     window.push(edits.add_landmark(window.doc, 0.3, 0.4))
     window.push(edits.add_landmark(window.doc, 0.6))
-    _settle(qtbot, window)
+    settle(qtbot, window)
     path = tmp_path / "work.morph.json"
     assert window.save_to(str(path))
     window.new_document()
     assert window.open_project(str(path))
-    _settle(qtbot, window)
+    settle(qtbot, window)
     lms = window.doc.landmarks
     assert lms[0] == LandmarkPair(0.3, 0.4) and not lms[1].matched
     assert window.landmark_list.table.item(1, 3).text() == "unmatched (predicted)"
@@ -239,7 +200,7 @@ def test_labels_overlap_neither_each_other_nor_the_markers(window, qtbot, curves
     # partners on nearly the same spots, pairs close together: "c" over "b?" before
     for s0, s1 in ((0.40, 0.41), (0.42, None), (0.44, 0.43), (0.46, None), (0.0, 0.0)):
         window.push(edits.add_landmark(window.doc, s0, s1))
-    _settle(qtbot, window)
+    settle(qtbot, window)
     canvas = window.canvas
     for zoom in (1.0, 0.3):
         canvas.view_box.scaleBy((1 / zoom, 1 / zoom))
@@ -273,7 +234,7 @@ def test_progress_and_status_name_the_method_that_runs(window, qtbot, curves):
     assert not panel.lam_slider.isEnabled() and panel.max_iter.isEnabled()
     with qtbot.waitSignal(window.sigSolved, timeout=SOLVE_MS):
         window.push(edits.add_landmark(window.doc, 0.5, 0.6))
-    _settle(qtbot, window)
+    settle(qtbot, window)
     assert panel.method_run() is Method.DP
     assert not panel.lam_slider.isEnabled() and not panel.lam_spin.isEnabled()
     assert not panel.max_iter.isEnabled() and "no effect" in panel.lam_spin.toolTip()
@@ -319,7 +280,7 @@ def test_the_morph_view_shows_the_whole_path_and_anchors_pin_the_ends(window, qt
 def test_loading_an_example_clears_the_views_and_says_solving(window, qtbot, curves):
     load_pair(qtbot, window, *curves)
     window.push(edits.add_landmark(window.doc, 0.5, 0.5))
-    _settle(qtbot, window)
+    settle(qtbot, window)
     assert window.open_example("fig3-merge-last")
     # before any event runs: no old result, label or energy on screen
     assert window.doc.output is None and window.morph_view.output is None
@@ -328,7 +289,7 @@ def test_loading_an_example_clears_the_views_and_says_solving(window, qtbot, cur
     assert window.result_label.text() == "solving…"
     assert not any(lbl.isVisible() for lbl in window.morph_view._labels)
     assert window.convergence.steps == []
-    _settle(qtbot, window)
+    settle(qtbot, window)
 
 
 # -- 12: the time slider jumps to the click ------------------------------------------------
@@ -337,7 +298,7 @@ def test_a_click_on_the_time_slider_groove_jumps_there(window, qtbot, curves):
     sl = window.morph_view.slider
     target = sl.value_at(0.75 * sl.width(), sl.height() / 2)
     assert target == pytest.approx(750, abs=25)
-    _click(sl, QPoint(round(0.75 * sl.width()), sl.height() // 2))
+    click(sl, QPoint(round(0.75 * sl.width()), sl.height() // 2))
     assert sl.value() == pytest.approx(750, abs=25)
     assert window.morph_view.t == pytest.approx(0.75, abs=0.025)
     assert sl.pageStep() == 100
@@ -457,7 +418,7 @@ def test_morph_view_labels_cover_no_dot_of_any_shape(window, qtbot, curves):
     load_pair(qtbot, window, *curves)
     for s0 in (0.30, 0.32, 0.34):
         window.push(edits.add_landmark(window.doc, s0, s0))
-    _settle(qtbot, window)
+    settle(qtbot, window)
     mv = window.morph_view
     mv.strobe.setChecked(True)
     qtbot.wait(30)

@@ -4,19 +4,13 @@ import json
 
 import numpy as np
 import pytest
+from app_driver import SOLVE_MS, settle
 from PySide6.QtCore import QMimeData, QPointF, Qt, QUrl
 from PySide6.QtGui import QDropEvent
 from PySide6.QtWidgets import QMessageBox
 
 from morph_app.examples import list_examples, load_example
 from morph_app.model import edits
-
-SOLVE_MS = 30000
-
-
-def _settle(qtbot, win):
-    qtbot.waitUntil(lambda: win.scheduler.idle,
-                    timeout=SOLVE_MS)
 
 
 def test_every_example_opens_and_solves(window, qtbot):
@@ -27,7 +21,7 @@ def test_every_example_opens_and_solves(window, qtbot):
         project = load_example(name)
         with qtbot.waitSignal(window.sigSolved, timeout=SOLVE_MS):
             assert window.open_example(name)
-        _settle(qtbot, window)
+        settle(qtbot, window)
         doc = window.doc
         assert doc.source.closed == project.source.closed
         assert np.array_equal(doc.source.points, project.source.points)
@@ -104,7 +98,7 @@ def test_drop_two_curve_files_sets_source_and_target(window, qtbot, tmp_path, cu
     assert np.max(np.abs(window.doc.target.points - tgt.points)) < 1e-9
     window.undo_stack.undo()  # one macro for both
     assert window.doc.source is None and window.doc.target is None
-    _settle(qtbot, window)
+    settle(qtbot, window)
 
 
 def test_autosave_and_recovery(window, qtbot, tmp_path, curves):
@@ -133,7 +127,7 @@ def test_autosave_and_recovery(window, qtbot, tmp_path, curves):
 def test_export_png_frames_asks_before_overwriting(window, qtbot, tmp_path):
     with qtbot.waitSignal(window.sigSolved, timeout=SOLVE_MS):
         window.open_example("fig3-elastic")
-    _settle(qtbot, window)
+    settle(qtbot, window)
     dlg = window.export_dialog()
     out = tmp_path / "frames"
     dlg.path.setText(str(out))

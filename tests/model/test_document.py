@@ -3,6 +3,7 @@
 
 import numpy as np
 import pytest
+from fake_canvas import FakeCanvas, line
 
 from morph_app import Curve, InputError, SolveOptions
 from morph_app.model import edits
@@ -15,46 +16,6 @@ from morph_app.model.document import (
 from morph_app.model.mouse import MouseDispatcher, MouseEvent
 from morph_app.model.palette import label_for
 from morph_app.model.stroke import stroke_to_curve
-
-
-class Ctx:
-    """A fake canvas: edits go straight to the document, reports are collected."""
-
-    def __init__(self, doc):
-        self.doc = doc
-        self.tool = "edit"
-        self.role = "source"
-        self.closed = False
-        self.n_points = 80
-        self.smoothing = 0.0
-        self.pick_radius = 0.05
-        self.selected_landmark = None
-        self.pushed = []
-        self.previews = []
-        self.reports = []
-
-    def push(self, edit):
-        self.pushed.append(edit)
-        self.doc.apply(edit.changes)
-
-    def preview(self, pts):
-        self.previews.append(None if pts is None else list(pts))
-
-    def hit_marker(self, pos):
-        for i in range(len(self.doc.landmarks)):
-            s0, s1 = self.doc.pair_params(i)
-            for side, (c, s) in enumerate(((self.doc.source, s0), (self.doc.target, s1))):
-                if c is not None and np.linalg.norm(c.sample([s])[0] - pos) < self.pick_radius:
-                    return i, side
-        return None
-
-    def report(self, msg):
-        self.reports.append(msg)
-
-
-def line(y=0.0, n=50):
-    x = np.linspace(0, 1, n)
-    return Curve(np.stack([x, np.full(n, y)], axis=1))
 
 
 def test_the_model_imports_no_qt():
@@ -247,7 +208,7 @@ def drag(disp, points):
 
 def test_freehand_draw_makes_a_resampled_curve():
     doc = Document()
-    ctx = Ctx(doc)
+    ctx = FakeCanvas(doc)
     ctx.tool = "draw"
     xs = np.linspace(0, 1, 30)
     drag(MouseDispatcher(ctx), [(x, x**2) for x in xs])
@@ -259,7 +220,7 @@ def test_freehand_draw_makes_a_resampled_curve():
 def test_add_landmark_then_drag_target_marker_matches_it_in_one_edit_key():
     doc = Document()
     doc.apply({"source": line(0.0), "target": line(1.0)})
-    ctx = Ctx(doc)
+    ctx = FakeCanvas(doc)
     ctx.tool = "landmark"
     disp = MouseDispatcher(ctx)
     drag(disp, [(0.3, 0.01), (0.35, 0.0), (0.4, 0.0)])
@@ -280,7 +241,7 @@ def test_rotate_and_move_drags_transform_from_the_press_state():
     doc = Document()
     sq = Curve([[0, 0], [1, 0], [1, 1], [0, 1]], closed=True)
     doc.apply({"source": sq})
-    ctx = Ctx(doc)
+    ctx = FakeCanvas(doc)
     ctx.tool = "rotate"
     ctx.pick_radius = 0.2
     c = sq.centroid()
@@ -294,7 +255,7 @@ def test_rotate_and_move_drags_transform_from_the_press_state():
 
 def test_polyline_clicks_close_on_first_point():
     doc = Document()
-    ctx = Ctx(doc)
+    ctx = FakeCanvas(doc)
     ctx.tool = "polyline"
     ctx.role = "target"
     disp = MouseDispatcher(ctx)

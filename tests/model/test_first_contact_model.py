@@ -3,6 +3,7 @@ in project files, undo words, the partner click and the method that runs."""
 
 import numpy as np
 import pytest
+from fake_canvas import FakeCanvas, line
 
 from morph_app import Curve, InputError, SolveOptions
 from morph_app.core.options import Method
@@ -15,37 +16,12 @@ from morph_app.model.solve import method_run
 from morph_app.model.words import SETTING_WORDS
 
 
-class Ctx:
-    """A fake canvas (as in test_document): edits go straight to the document."""
-
-    def __init__(self, doc):
-        self.doc = doc
-        self.tool = "edit"
-        self.role = "source"
-        self.closed = False
-        self.n_points = 80
-        self.smoothing = 0.0
-        self.pick_radius = 0.05
-        self.selected_landmark = None
-        self.pushed, self.reports = [], []
-
-    def push(self, edit):
-        self.pushed.append(edit)
-        self.doc.apply(edit.changes)
-
-    def preview(self, pts):
-        pass
+class Ctx(FakeCanvas):
+    """test_document's fake canvas, with no marker under the mouse: every click reaches
+    the tool."""
 
     def hit_marker(self, pos):
         return None
-
-    def report(self, msg):
-        self.reports.append(msg)
-
-
-def line(y=0.0, n=50):
-    x = np.linspace(0, 1, n)
-    return Curve(np.stack([x, np.full(n, y)], axis=1))
 
 
 # -- anchors ------------------------------------------------------------------------------
