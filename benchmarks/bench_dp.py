@@ -15,7 +15,9 @@ Every warp is scored by our exact evaluator. "ours" is ``solve_dp`` as ``match``
 (coarse to fine from 400 nodes, all cores for large full grids); "ours, full grid" is
 ``exact=True`` and "full grid, one core" adds ``parallel=False``.
 Run: ``python benchmarks/bench_dp.py [--quick]``; ``--cancel`` times how soon a cancelled solve
-stops at N = 6000, neighbourhood 30 (issue 10: within 0.2 s).
+stops at N = 6000, neighbourhood 30 (issue 10: within 0.2 s); ``--lean`` times the closed
+search's small solves (``LeanDP.solve``, ``LeanDP.solve_many``) against ``solve_dp`` on the
+same inputs, per solve.
 """
 
 from __future__ import annotations
@@ -142,13 +144,63 @@ def cold_start_seconds() -> float:
     return float(out.stdout.strip())
 
 
+def _lean_times(src, tgt, band, reps):
+    """Seconds per solve of solve_dp, LeanDP.solve and LeanDP.solve_many (48 at once)."""
+    from morph_app.core.dp_lean import LeanDP
+
+    res = solve_dp(src.params, tgt.params, src.q, tgt.q, exact=True)
+    guide = (res.t, res.u) if band else None
+    lean = LeanDP(src.params, src.q, src.points, tgt.params, 7)
+    q1s = np.repeat(tgt.q[None], 48, axis=0)
+    p1s = np.repeat(tgt.points[None], 48, axis=0)
+    runs = {
+        "solve_dp": (lambda: solve_dp(src.params, tgt.params, src.q, tgt.q, p0=src.points,
+                                      p1=tgt.points, guide=guide, band=band), 1),
+        "LeanDP.solve": (lambda: lean.solve(tgt.q, tgt.points, guide=guide, band=band), 1),
+    }
+    if not band:
+        runs["solve_many"] = (lambda: lean.solve_many(q1s, p1s), 48)
+    times = {}
+    for name, (fn, per) in runs.items():
+        fn()
+        count = max(1, reps // per)
+        t0 = time.perf_counter()
+        for _ in range(count):
+            fn()
+        times[name] = (time.perf_counter() - t0) / (count * per)
+    return times
+
+
+def lean_overhead(reps=200):
+    """Per-solve time of solve_dp, LeanDP.solve and LeanDP.solve_many (batches of 48) on the
+    closed search's grids: the 32-sample screen and 100/200 samples in a 12-sample band."""
+    rng = np.random.default_rng(3)
+    rows = []
+    for n, band in ((32, 0), (100, 12), (200, 12)):
+        grid = matching_grid(n, True)
+        src = sample_for_matching(ma.Curve(smooth_curve(rng, 80), closed=True), grid)
+        tgt = sample_for_matching(ma.Curve(smooth_curve(rng, 80), closed=True), grid)
+        times = _lean_times(src, tgt, band, reps)
+        many = f"{times['solve_many'] * 1e6:.0f}" if "solve_many" in times else "—"
+        rows.append([n, band or "full", f"{times['solve_dp'] * 1e6:.0f}",
+                     f"{times['LeanDP.solve'] * 1e6:.0f}", many])
+    print("\n## Small solves of the closed search, µs per solve\n")
+    print(table(["N", "band", "solve_dp", "LeanDP.solve", "solve_many (batch of 48)"], rows))
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="N = 200 and 1000 only")
     parser.add_argument("--cancel", action="store_true",
                         help="only the stop latency of a cancel at N = 6000, neighbourhood 30")
+    parser.add_argument("--lean", action="store_true",
+                        help="only the per-solve cost of the closed search's small solves")
     args = parser.parse_args()
     quiet()
+    if args.lean:
+        print(f"machine: {machine()}")
+        lean_overhead()
+        return
     if args.cancel:
         print(f"machine: {machine()}")
         print(cancel_latencies())

@@ -1,8 +1,13 @@
 """GUI responsiveness: results per second while dragging, event-loop blocking, cold start.
 
-Run by hand (``python benchmarks/bench_gui.py``); it prints a table. Targets (issue 5):
-≥ 30 results/s dragging a landmark on N = 200 open curves with auto re-solve, no
-event-loop block over 50 ms during a solve, cold start to a shown window under 3 s.
+Run by hand (``python benchmarks/bench_gui.py``); it prints a table. Targets (issues 5,
+15): ≥ 30 results/s dragging a landmark on N = 200 open curves with auto re-solve, no
+event-loop block over 50 ms during a solve (DP, gradient descent, closed curves), a shown
+window under 3 s from launch, with the numba cache as it is and with an empty one (then
+the solvers compile in the background behind a "preparing solvers" note).
+
+The in-process measures start after the solvers are prepared, as the app's background
+warm-up leaves them (:func:`morph_app.core.warmup.warm_up`).
 
 The drag is simulated at 120 mouse moves per second through the canvas's interaction
 generators (the same path a real drag takes after pyqtgraph's event handling); the
@@ -17,17 +22,25 @@ import statistics
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 os.environ.setdefault("MORPH_APP_NO_SETTINGS", "1")
 
 import numpy as np  # noqa: E402
 
+_WARM = []
+
 
 def _app():
     from morph_app.gui.app import make_app
 
-    return make_app()
+    app = make_app()
+    if not _WARM:  # what the app's background warm-up does before the first solve
+        from morph_app.core.warmup import warm_up
+
+        _WARM.append(warm_up())
+    return app
 
 
 def _window(**settings):
@@ -57,7 +70,17 @@ def _wait_idle(win, timeout=60.0):
         time.sleep(0.001)
 
 
-def drag_rate(duration_s=3.0, moves_per_s=120.0, preview_samples="app", **settings):
+@dataclass(frozen=True)
+class DragFigures:
+    """A simulated drag: results shown per second, and seconds from the release to the
+    final (full-grid) result on screen."""
+
+    rate: float
+    release_to_final_s: float
+
+
+def drag_rate(duration_s=3.0, moves_per_s=120.0, preview_samples="app",
+              **settings) -> DragFigures:
     """Results shown per second while a landmark's target marker is dragged.
 
     ``preview_samples``: the grid used during the drag ("app": the app's default, None:
@@ -71,7 +94,8 @@ def drag_rate(duration_s=3.0, moves_per_s=120.0, preview_samples="app", **settin
         win.controller.preview_samples = preview_samples
     tgt = p.target
     shown = []
-    win.controller.sigResult.connect(lambda o: shown.append(time.perf_counter()))
+    win.controller.sigResult.connect(
+        lambda o: shown.append((time.perf_counter(), o.request.preview)))
     disp = win.canvas.dispatcher
     win.canvas.set_tool("edit")
     disp.press(MouseEvent("press", tuple(tgt.sample([0.5])[0])))
@@ -87,14 +111,25 @@ def drag_rate(duration_s=3.0, moves_per_s=120.0, preview_samples="app", **settin
             time.sleep(0.0005)
     t1 = time.perf_counter()
     disp.release(MouseEvent("release", tuple(tgt.sample([s])[0])))
-    n = sum(1 for t in shown if t0 <= t <= t1)
+    n = sum(1 for t, _prev in shown if t0 <= t <= t1)
     _wait_idle(win)
+    final = [t for t, prev in shown if t > t1 and not prev]
     win.close()
-    return n / (t1 - t0)
+    return DragFigures(n / (t1 - t0), (final[-1] - t1) if final else float("nan"))
 
 
-def longest_block(example="hands-fingertips", repeats=3, **settings):
-    """Largest gap (ms) between firings of a 1 ms QTimer while solves run."""
+def _settle(win, seconds):
+    app = _app()
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        app.processEvents()
+        time.sleep(0.001)
+
+
+def longest_block(example="hands-fingertips", repeats=3, after_s=0.5, **settings):
+    """Largest gap (ms) between firings of a 1 ms QTimer from Solve until ``after_s`` past
+    the result: the solve, the result's handling and painting, and the landmark audit that
+    starts after it. Each repeat starts from a settled window (no audit running)."""
     from PySide6.QtCore import QTimer
 
     from morph_app.gui import edits
@@ -120,12 +155,17 @@ def longest_block(example="hands-fingertips", repeats=3, **settings):
     timer.timeout.connect(probe)
     worst = 0.0
     for _ in range(repeats):
+        _wait_idle(win)
+        while win.audit.runner.busy:
+            app.processEvents()
+        _settle(win, 0.1)
         gaps.clear()
         win.solve()
         last[0] = time.perf_counter()
         timer.start()
         while win.controller.busy:
             app.processEvents()
+        _settle(win, after_s)
         timer.stop()
         if gaps:
             worst = max(worst, max(gaps))
@@ -140,46 +180,72 @@ os.environ.setdefault("MORPH_APP_NO_SETTINGS", "1")
 from morph_app.gui.app import make_app
 app = make_app()
 from morph_app.gui.main_window import MainWindow
-w = MainWindow(); w.ask_unsaved = lambda: "discard"; w.show(); app.processEvents()
+w = MainWindow(); w.ask_unsaved = lambda: "discard"; w.show()
+w.scheduler.start_warm_up()  # as run_app does
+app.processEvents()
 print("shown", flush=True)
+if "--ready" in sys.argv:
+    while not w.scheduler.ready:
+        app.processEvents()
+        time.sleep(0.005)
+    print("ready", flush=True)
 w.close()
 """
 
 
-def cold_start(repeats=3) -> float:
-    """Seconds from launching a fresh Python to a shown main window (median)."""
-    times = []
+def cold_start(repeats=3, empty_cache=False) -> tuple[float, float | None]:
+    """Seconds from launching a fresh Python to a shown main window (median) and, with
+    ``empty_cache``, to solvers ready (median; numba compiles everything: NUMBA_CACHE_DIR
+    points at an empty folder)."""
+    import tempfile
+
+    shown, ready = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        proc = subprocess.Popen([sys.executable, "-c", _COLD], stdout=subprocess.PIPE,
-                                stderr=subprocess.DEVNULL, text=True)
-        for line in proc.stdout:
-            if line.startswith("shown"):
-                times.append(time.perf_counter() - t0)
-                break
-        proc.wait()
-    return statistics.median(times)
+        env = dict(os.environ)
+        args = [sys.executable, "-c", _COLD]
+        with tempfile.TemporaryDirectory() as cache:
+            if empty_cache:
+                env["NUMBA_CACHE_DIR"] = cache
+                args.append("--ready")
+            t0 = time.perf_counter()
+            proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                                    text=True, env=env)
+            for line in proc.stdout:
+                if line.startswith("shown"):
+                    shown.append(time.perf_counter() - t0)
+                elif line.startswith("ready"):
+                    ready.append(time.perf_counter() - t0)
+            proc.wait()
+    return statistics.median(shown), (statistics.median(ready) if ready else None)
 
 
 def main() -> None:
     _app()
     rows = []
     from morph_app.gui.main_window import DRAG_PREVIEW_SAMPLES as prev
+    from morph_app.model.solve import PREVIEW_FRAMES as frames
 
-    r = drag_rate(n_samples=200)
-    rows.append((f"drag: results/s, DP 200 samples (app: {prev}-sample preview while dragging)",
-                 f"{r:.1f}", ">= 30"))
-    r = drag_rate(n_samples=200, preview_samples=None)
-    rows.append(("drag: results/s, DP 200 samples, full grid while dragging", f"{r:.1f}",
+    d = drag_rate(n_samples=200)
+    rows.append((f"drag: results/s, DP 200 samples (app: {prev}-sample, {frames}-frame preview)",
+                 f"{d.rate:.1f}", ">= 30"))
+    rows.append(("drag: release to the final 200-sample result [s]",
+                 f"{d.release_to_final_s:.2f}", "< 1"))
+    d = drag_rate(n_samples=200, preview_samples=None)
+    rows.append(("drag: results/s, DP 200 samples, full grid while dragging", f"{d.rate:.1f}",
                  "(reference)"))
     b = longest_block(method="dp")
-    rows.append(("longest UI block during a DP solve (hands) [ms]", f"{b:.1f}", "< 50"))
+    rows.append(("longest UI block, DP solve + audit (hands, closed) [ms]", f"{b:.1f}", "< 50"))
     b = longest_block(method="gradient", max_iter=300)
-    rows.append(("longest UI block during gradient descent (hands) [ms]", f"{b:.1f}", "< 50"))
+    rows.append(("longest UI block, gradient descent + audit (hands, closed) [ms]", f"{b:.1f}",
+                 "< 50"))
     b = longest_block(example="fig3-merge-last", method="dp")
-    rows.append(("longest UI block during a DP solve (fig3, 200) [ms]", f"{b:.1f}", "< 50"))
-    c = cold_start()
+    rows.append(("longest UI block, DP solve + audit (fig3, open, 200) [ms]", f"{b:.1f}", "< 50"))
+    c, _ = cold_start()
     rows.append(("cold start to a shown window [s]", f"{c:.2f}", "< 3"))
+    c, r = cold_start(repeats=1, empty_cache=True)
+    rows.append(("cold start, empty numba cache, to a shown window [s]", f"{c:.2f}", "< 3"))
+    rows.append(("cold start, empty numba cache, to solvers ready [s]", f"{r:.1f}",
+                 "(reference)"))
     w = max(len(a) for a, _, _ in rows)
     print(f"{'measure'.ljust(w)}  {'value':>8}  target")
     for a, v, t in rows:

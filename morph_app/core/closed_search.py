@@ -35,6 +35,14 @@ Infeasible seeds (hard landmarks the roll would put out of order, or that the st
 cannot reach, :func:`hard_path_exists`) are plain ``None`` results of :meth:`Level.solve`,
 decided before any DP. Every loop checks the cancel flag before each DP (which checks it
 while it fills its grid), so a cancelled solve stops within one DP.
+
+Speed, without changing a single value: on uniform grids (no hard landmarks) each level
+keeps one :class:`~morph_app.core.dp_lean.LeanDP` (stencils, prefix sums and tables
+prepared once; the same kernels as ``solve_dp``, so the same costs and paths), samples each
+roll once, and the screen runs each round of its alternations for all seeds as one batch
+(:meth:`Level.solve_many`: one kernel call for the DPs, one for the Procrustes integrals).
+A batch is a few milliseconds of work, so the cancel flag is checked between batches; hard
+landmarks take the seed-by-seed path through ``solve_dp``.
 """
 
 from __future__ import annotations
@@ -45,11 +53,18 @@ import numpy as np
 
 from .curve import Curve, uniform_params
 from .dp import DPResult, solve_dp
+from .dp_lean import LeanDP
 from .errors import InputError
 from .landmarks import LandmarkTerm, circle_residual
 from .problem import MatchProblem
-from .rotation import optimal_rotation
-from .sampling import SampledCurve, matching_grid, normalized_samples, sample_for_matching
+from .rotation import optimal_rotation, path_rotation, path_rotations
+from .sampling import (
+    SampledCurve,
+    matching_grid,
+    normalized_many,
+    normalized_samples,
+    sample_for_matching,
+)
 from .tolerances import COST_TIE, ROTATION_SAME, SEAM, SETTLED
 from .warp import Warp
 
@@ -83,6 +98,8 @@ MAX_ROUNDS = 10
 BAND_SAMPLES = 12
 #: grids at least this fine use the band (coarser ones are cheap in full)
 BAND_MIN_SAMPLES = 96
+#: rolled targets kept per level (a screen's seeds; bounded for the exhaustive search)
+ROLL_CACHE = 2 * SCREEN_SEEDS
 
 
 # -- scoring every shift ---------------------------------------------------------------------
@@ -261,6 +278,12 @@ class Level:
         self.rotate = problem.rotation and problem.source.dim > 1
         self.band = band and n >= BAND_MIN_SAMPLES and not self.hard and not problem.exact
         self.solves = 0
+        # uniform grids (no hard landmarks): one prepared DP for every solve of this level,
+        # and each roll sampled once
+        self.lean = (None if self.hard else
+                     LeanDP(self.src.params, self.src.q, self.src.points, self.grid,
+                            problem.neighborhood))
+        self._rolls: dict[float, SampledCurve] = {}
 
     def relative_s1(self, seed: float) -> np.ndarray:
         rel = np.mod(self.s1 - seed, 1.0)
@@ -268,8 +291,29 @@ class Level:
         return np.where(rel > 1.0 - SEAM, 0.0, rel)
 
     def rolled(self, seed: float) -> SampledCurve:
-        grid = matching_grid(self.n, True, self.relative_s1(seed) if self.hard else ())
-        return sample_rolled(self.target, seed, grid)
+        if self.hard:
+            return sample_rolled(self.target, seed,
+                                 matching_grid(self.n, True, self.relative_s1(seed)))
+        if seed not in self._rolls:
+            self._remember(seed, sample_rolled(self.target, seed, self.grid))
+        return self._rolls[seed]
+
+    def _remember(self, seed: float, rolled: SampledCurve) -> None:
+        if len(self._rolls) >= ROLL_CACHE:  # the exhaustive search visits every seed
+            del self._rolls[next(iter(self._rolls))]
+        self._rolls[seed] = rolled
+
+    def prefetch(self, seeds) -> None:
+        """Sample the rolls to ``seeds`` at once (uniform grids only; others on demand)."""
+        if self.hard:
+            return
+        seeds = [s for s in dict.fromkeys(float(s) for s in seeds) if s not in self._rolls]
+        if not seeds:
+            return
+        where = (np.asarray(seeds)[:, None] + self.grid[None, :]).ravel()
+        pts = self.target.sample(where).reshape(len(seeds), len(self.grid), -1)
+        for seed, rolled in zip(seeds, normalized_many(pts, self.grid, True), strict=True):
+            self._remember(seed, rolled)
 
     def feasible(self, tgt: SampledCurve, seed: float) -> bool:
         """Hard landmarks: the roll keeps them in order and the steps can reach them."""
@@ -310,11 +354,73 @@ class Level:
             band = BAND_SAMPLES + int(round(abs(circle_residual(seed, guide.seed)) * self.n))
             gu = np.clip(guide.u + circle_residual(guide.seed, seed), 0.0, 1.0)
             guide_path = (guide.t, np.maximum.accumulate(gu))
+        if self.lean is not None:
+            return self.lean.solve(tgt.q @ rot.T, tgt.points, term=term, guide=guide_path,
+                                   band=band, exact=self.problem.exact,
+                                   cancel=self.problem.cancel)
         return solve_dp(self.src.params, tgt.params, self.src.q, tgt.q @ rot.T,
                         neighborhood=self.problem.neighborhood, landmarks=term,
                         hard_pairs=hard_pairs, p0=self.src.points, p1=tgt.points,
                         guide=guide_path, band=band, cancel=self.problem.cancel,
                         exact=self.problem.exact)
+
+    def dp_many(self, tgts: list[SampledCurve], seeds: list[float],
+                rots: list[np.ndarray]) -> list[DPResult]:
+        """:meth:`dp` without a guide for many seeds in one batch (uniform grids only)."""
+        self.problem.check_cancel()
+        self.solves += len(tgts)
+        terms = None
+        if self.term is not None:
+            terms = [replace(self.term, s1=self.relative_s1(seed)) for seed in seeds]
+        q1s = np.stack([tgt.q @ rot.T for tgt, rot in zip(tgts, rots, strict=True)])
+        p1s = np.stack([tgt.points for tgt in tgts])
+        return self.lean.solve_many(q1s, p1s, terms=terms, cancel=self.problem.cancel)
+
+    def solve_many(self, indices: list[int], seeds: list[float],
+                   rots: list[np.ndarray | None], rounds: int,
+                   settle: float = SETTLED) -> list[Solved | None]:
+        """:meth:`solve` (without a guide) at many seeds, each round's DPs in one batch."""
+        if self.lean is None or self.band:
+            return [self.solve(m, seed, rot, rounds, settle=settle)
+                    for m, seed, rot in zip(indices, seeds, rots, strict=True)]
+        self.prefetch(seeds)
+        tgts = [self.rolled(seed) for seed in seeds]
+        rots = [self.start_rotation(tgt) if rot is None or not self.rotate else rot
+                for tgt, rot in zip(tgts, rots, strict=True)]
+        cands = [Solved(index=m, seed=seed, t=dp.t, u=dp.u, rotation=rot, cost=dp.cost)
+                 for m, seed, rot, dp in zip(indices, seeds, rots,
+                                             self.dp_many(tgts, seeds, rots), strict=True)]
+        if not self.rotate:
+            return [replace(c, settled_at=0.0) for c in cands]
+        active = list(range(len(cands)))
+        for _ in range(rounds):
+            # one alternation of every seed still gaining, as in alternate()
+            moving, new_rots = [], []
+            found = path_rotations(self.src, [tgts[p] for p in active],
+                                   [(cands[p].t, cands[p].u) for p in active])
+            for p, new_rot in zip(active, found, strict=True):
+                c = cands[p]
+                if np.max(np.abs(new_rot - c.rotation)) <= ROTATION_SAME:
+                    cands[p] = replace(c, settled_at=0.0)
+                else:
+                    moving.append(p)
+                    new_rots.append(new_rot)
+            if not moving:
+                break
+            dps = self.dp_many([tgts[p] for p in moving], [cands[p].seed for p in moving],
+                               new_rots)
+            active = []
+            for p, new_rot, dp in zip(moving, new_rots, dps, strict=True):
+                c = cands[p]
+                if dp.cost >= c.cost - COST_TIE:
+                    cands[p] = replace(c, settled_at=0.0)
+                    continue
+                settled = c.cost - dp.cost <= settle * max(dp.cost, 1e-12)
+                cands[p] = Solved(index=c.index, seed=c.seed, t=dp.t, u=dp.u, rotation=new_rot,
+                                  cost=dp.cost, settled_at=settle if settled else np.inf)
+                if not settled:
+                    active.append(p)
+        return cands
 
     def start_rotation(self, tgt: SampledCurve) -> np.ndarray:
         """The unwarped Procrustes rotation against the roll (identity without rotation)."""
@@ -343,7 +449,7 @@ class Level:
             return replace(cand, settled_at=0.0) if not self.rotate else cand
         tgt = self.rolled(cand.seed) if tgt is None else tgt
         for _ in range(rounds):
-            new_rot = optimal_rotation(self.src, tgt, Warp(cand.t, cand.u))
+            new_rot = path_rotation(self.src, tgt, cand.t, cand.u)
             if np.max(np.abs(new_rot - cand.rotation)) <= ROTATION_SAME:
                 return replace(cand, settled_at=0.0)
             dp = self.dp(tgt, cand.seed, new_rot, cand)
@@ -513,12 +619,14 @@ class SeedSearch:
         values = np.full(len(ring), np.inf)
         solved: list[Solved | None] = [None] * len(ring)
         extra = []
-        for pos, m in enumerate(ring + [m for m in self._implied_indices() if m not in ring]):
-            if not self.allowed[m]:
-                continue
-            self.problem.check_cancel()
-            cand = level.solve(m, self._seed(m), self._start(m), SCREEN_ROUNDS,
+        todo = [(pos, m) for pos, m in enumerate(
+            ring + [m for m in dict.fromkeys(self._implied_indices()) if m not in ring])
+            if self.allowed[m]]
+        self.problem.check_cancel()
+        got = level.solve_many([m for _, m in todo], [self._seed(m) for _, m in todo],
+                               [self._start(m) for _, m in todo], SCREEN_ROUNDS,
                                settle=SCREEN_SETTLED)
+        for (pos, _), cand in zip(todo, got, strict=True):
             if cand is None:
                 continue
             if pos < len(ring):

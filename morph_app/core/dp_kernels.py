@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .dp_pieces import cross_term, landmark_cost
+from .dp_pieces import cross_term, landmark_cost, residual2
 
 TILE_ROWS = 32
 TILE_COLS = 128  # a tile row's buffers (acc, H and gram slices) stay in L1
@@ -78,6 +78,22 @@ def _add_pieces_exact(gram, k, l0, width, alpha, beta, weight, p_lo, p_hi, acc):
 
 
 @njit(cache=True, nogil=True)
+def _parameter_marks(t, u, k, i, jl, b, width, lm_s0, lm_s1, lam, circular, acc):
+    """``acc[:width] +=`` the parameter-distance landmark term of the pieces from row ``k``
+    to row ``i`` ending in columns ``jl ..``, step width ``b`` (as :func:`landmark_cost`)."""
+    for jj in range(width):
+        j = jl + jj
+        l = j - b
+        slope = (u[j] - u[l]) / (t[i] - t[k])
+        cost = 0.0
+        for m in range(lm_s0.shape[0]):
+            s0 = lm_s0[m]
+            if (s0 > t[k] and s0 <= t[i]) or (k == 0 and s0 <= t[0]):
+                cost += lam * residual2(u[l] + slope * (s0 - t[k]), lm_s1[m], circular)
+        acc[jj] += cost
+
+
+@njit(cache=True, nogil=True)
 def _row_segment(i, lo, hi, t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, contract,
                  H, pred, acc, buf):
     """Fill ``H[i, lo:hi]`` and ``pred[i, lo:hi]`` (already ∞ and -1) over every step."""
@@ -113,7 +129,11 @@ def _row_segment(i, lo, hi, t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, 
                 s0 = lm_s0[m]
                 if (s0 > t[k] and s0 <= t[i]) or (k == 0 and s0 <= t[0]):
                     row_hit = True
-            if row_hit or symmetric:
+            if row_hit and not (point_kind or symmetric):
+                # the parameter term inline: the same sums as landmark_cost, without a call
+                # per cell (a call with this many array arguments cost ~5x the fill)
+                _parameter_marks(t, u, k, i, jl, b, width, lm_s0, lm_s1, lam, circular, acc)
+            elif row_hit or symmetric:
                 for jj in range(width):
                     j = jl + jj
                     if row_hit or col_hit[s, j]:

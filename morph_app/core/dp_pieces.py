@@ -66,12 +66,22 @@ def _position(nodes, pts, s, circular, out):
 
 
 @njit(cache=True, nogil=True)
-def _residual2(x, y, circular):
+def residual2(x, y, circular):
     r = x - y
     if circular:
         r = r + 0.5
         r = r - np.floor(r) - 0.5
     return r * r
+
+
+@njit(cache=True, nogil=True)
+def _point_distance2(nodes, pts, s, ref, circular, buf):
+    """|polyline(s) − ref|² with ``ref`` (d,); ``buf`` (d,) is scratch."""
+    _position(nodes, pts, s, circular, buf)
+    r2 = 0.0
+    for c in range(buf.shape[0]):
+        r2 += (buf[c] - ref[c]) ** 2
+    return r2
 
 
 @njit(cache=True, nogil=True)
@@ -88,23 +98,60 @@ def landmark_cost(t, u, k, l, i, j, slope, lm_s0, lm_s1, lam, point_kind, symmet
         if (s0 > t[k] and s0 <= t[i]) or (k == 0 and s0 <= t[0]):
             ph = u[l] + slope * (s0 - t[k])
             if point_kind:
-                _position(u, p1, ph, circular, buf)
-                r2 = 0.0
-                for c in range(buf.shape[0]):
-                    r2 += (buf[c] - ref1[m, c]) ** 2
-                cost += lam * r2
+                cost += lam * _point_distance2(u, p1, ph, ref1[m], circular, buf)
             else:
-                cost += lam * _residual2(ph, lm_s1[m], circular)
+                cost += lam * residual2(ph, lm_s1[m], circular)
         if symmetric:
             s1 = lm_s1[m]
             if (s1 > u[l] and s1 <= u[j]) or (l == 0 and s1 <= u[0]):
                 back = t[k] + (s1 - u[l]) / slope
                 if point_kind:
-                    _position(t, p0, back, circular, buf)
-                    r2 = 0.0
-                    for c in range(buf.shape[0]):
-                        r2 += (buf[c] - ref0[m, c]) ** 2
-                    cost += lam * r2
+                    cost += lam * _point_distance2(t, p0, back, ref0[m], circular, buf)
                 else:
-                    cost += lam * _residual2(back, lm_s0[m], circular)
+                    cost += lam * residual2(back, lm_s0[m], circular)
     return cost
+
+
+@njit(cache=True, nogil=True)
+def path_cross(t, u, q0, q1, rows, cols, out):
+    """``out = Σ_pieces √φ' dt q1[b] q0[a]ᵀ`` (d, d) along a grid path (Procrustes' matrix).
+
+    ``rows``, ``cols`` (P,): the path's node indices on ``t`` and ``u``, both increasing;
+    ``q0`` (M, d), ``q1`` (N, d). The pieces of each link are merged as in
+    :func:`cross_term`.
+    """
+    d = q0.shape[1]
+    out[:, :] = 0.0
+    for p in range(rows.shape[0] - 1):
+        k, l, i, j = rows[p], cols[p], rows[p + 1], cols[p + 1]
+        slope = (u[j] - u[l]) / (t[i] - t[k])
+        root = np.sqrt(slope)
+        inv = 1.0 / slope
+        x = t[k]
+        a = k
+        b = l
+        while a < i and b < j:
+            ta = t[a + 1]
+            tb = t[k] + (u[b + 1] - u[l]) * inv
+            nxt = ta if ta < tb else tb
+            w = root * (nxt - x)
+            for r in range(d):
+                for c in range(d):
+                    out[r, c] += w * q1[b, r] * q0[a, c]
+            x = nxt
+            if abs(ta - tb) <= _EPS:
+                a += 1
+                b += 1
+            elif ta < tb:
+                a += 1
+            else:
+                b += 1
+
+
+@njit(cache=True, nogil=True)
+def path_cross_many(t, u, q0, q1s, rows, cols, lengths, out):
+    """:func:`path_cross` for ``B`` paths: target ``b`` is ``q1s[b]`` (N, d), its path
+    ``rows[b, :lengths[b]]``, ``cols[b, :lengths[b]]``; ``out`` (B, d, d)."""
+    for b in range(q1s.shape[0]):
+        n = lengths[b]
+        path_cross(t, u, q0, q1s[b], rows[b, :n], cols[b, :n], out[b])

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from .dp_pieces import path_cross, path_cross_many
 from .energy import merged_breakpoints
 from .sampling import SampledCurve
 from .warp import Warp
 
-__all__ = ["kabsch", "optimal_rotation", "rotation_power"]
+__all__ = ["kabsch", "optimal_rotation", "path_rotation", "path_rotations", "rotation_power"]
 
 
 def kabsch(cross: np.ndarray) -> np.ndarray:
@@ -48,6 +49,65 @@ def optimal_rotation(source: SampledCurve, target: SampledCurve, warp: Warp) -> 
     w = (np.sqrt(np.maximum(slope, 0.0)) * dt)[:, None]
     cross = (target.q[i1] * w).T @ source.q[i0]
     return kabsch(cross)
+
+
+def _path_nodes(t_grid: np.ndarray, u_grid: np.ndarray, t: np.ndarray,
+                u: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Node indices (P,) of a path's vertices on the grids; None when one is off them."""
+    rows = np.searchsorted(t_grid, t)
+    cols = np.searchsorted(u_grid, u)
+    if rows.max(initial=0) >= len(t_grid) or cols.max(initial=0) >= len(u_grid):
+        return None
+    if not (np.array_equal(t_grid[rows], t) and np.array_equal(u_grid[cols], u)):
+        return None
+    if np.any(np.diff(rows) <= 0) or np.any(np.diff(cols) <= 0):
+        return None
+    return rows, cols
+
+
+def path_rotation(source: SampledCurve, target: SampledCurve, t: np.ndarray,
+                  u: np.ndarray) -> np.ndarray:
+    """:func:`optimal_rotation` for a DP path: vertices ``(t, u)`` (P,) on grid nodes.
+
+    The same integral, summed link by link in a kernel (the closed-curve search runs it
+    hundreds of times per match); a path off the grids takes :func:`optimal_rotation`.
+    """
+    nodes = _path_nodes(source.params, target.params, t, u)
+    if nodes is None:
+        return optimal_rotation(source, target, Warp(t, u))
+    d = source.q.shape[1]
+    cross = np.empty((d, d))
+    path_cross(source.params, target.params, np.ascontiguousarray(source.q),
+               np.ascontiguousarray(target.q), nodes[0], nodes[1], cross)
+    return kabsch(cross)
+
+
+def path_rotations(source: SampledCurve, targets: list[SampledCurve], paths: list) -> list:
+    """:func:`path_rotation` for many targets on one grid, the integrals in one kernel call.
+
+    ``targets``: sampled on one grid; ``paths``: one ``(t, u)`` pair of (P,) arrays each.
+    Returns a list of (d, d) rotations.
+    """
+    if not targets:
+        return []
+    grid = targets[0].params
+    nodes = [_path_nodes(source.params, grid, t, u) for t, u in paths]
+    if any(n is None for n in nodes) or any(not np.array_equal(tgt.params, grid)
+                                            for tgt in targets[1:]):
+        return [path_rotation(source, tgt, t, u)
+                for tgt, (t, u) in zip(targets, paths, strict=True)]
+    lengths = np.array([len(r) for r, _ in nodes], dtype=np.int64)
+    rows = np.zeros((len(nodes), lengths.max()), dtype=np.int64)
+    cols = np.zeros_like(rows)
+    for b, (r, c) in enumerate(nodes):
+        rows[b, :len(r)] = r
+        cols[b, :len(c)] = c
+    d = source.q.shape[1]
+    cross = np.empty((len(nodes), d, d))
+    path_cross_many(source.params, grid, np.ascontiguousarray(source.q),
+                    np.ascontiguousarray(np.stack([tgt.q for tgt in targets])), rows, cols,
+                    lengths, cross)
+    return [kabsch(c) for c in cross]
 
 
 def rotation_power(rot: np.ndarray, s: float) -> np.ndarray:

@@ -7,9 +7,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .curve import Curve, uniform_params
+from .errors import InternalError
 from .srv import srv_transform
 
-__all__ = ["SampledCurve", "sample_for_matching", "normalized_samples", "matching_grid"]
+__all__ = ["SampledCurve", "sample_for_matching", "normalized_samples", "normalized_many",
+           "matching_grid"]
 
 
 @dataclass(frozen=True)
@@ -92,3 +94,31 @@ def normalized_samples(pts: np.ndarray, grid: np.ndarray, closed: bool) -> Sampl
     return SampledCurve(params=np.asarray(grid, dtype=float), points=pts,
                         q=srv_transform(pts, grid), scale=scale, offset=offset,
                         closed=closed)
+
+
+def normalized_many(pts: np.ndarray, grid: np.ndarray, closed: bool) -> list[SampledCurve]:
+    """:func:`normalized_samples` of ``B`` point sets on one grid at once.
+
+    ``pts`` is ``(B, len(grid), d)``; the same operations row by row, vectorized (the
+    closed search samples dozens of rolls of one target per grid).
+    """
+    pts = np.array(pts, dtype=float)
+    if pts.ndim != 3 or pts.shape[1] != len(grid):
+        raise InternalError(f"points {pts.shape} do not fit a grid of {len(grid)} nodes")
+    if closed:
+        pts[:, -1] = pts[:, 0]
+    offset = pts[:, 0].copy()
+    pts = pts - offset[:, None, :]
+    scale = np.linalg.norm(np.diff(pts, axis=1), axis=2).sum(axis=1)
+    scale[scale <= 0.0] = 1.0
+    pts = pts / scale[:, None, None]
+    grid = np.asarray(grid, dtype=float)
+    dt = np.diff(grid)
+    v = np.diff(pts, axis=1) / dt[None, :, None]
+    speed = np.linalg.norm(v, axis=2)
+    root = np.zeros_like(speed)
+    moving = speed > 0.0
+    root[moving] = 1.0 / np.sqrt(speed[moving])
+    q = v * root[:, :, None]
+    return [SampledCurve(params=grid, points=pts[b], q=q[b], scale=float(scale[b]),
+                         offset=offset[b], closed=closed) for b in range(len(pts))]

@@ -24,7 +24,8 @@ __all__ = ["warm_up", "cache_is_cold", "KERNEL_MODULES"]
 
 # the modules whose kernels a solve, its frames and the crossing check call
 KERNEL_MODULES = ("closed", "closed_geodesic", "closed_search", "crossings", "dp_band",
-                  "dp_cancel", "dp_fill", "dp_kernels", "dp_multires", "dp_parallel",
+                  "dp_cancel", "dp_fill", "dp_kernels", "dp_lean", "dp_many", "dp_multires",
+                  "dp_parallel",
                   "dp_pieces", "dp_prepare", "energy", "geodesic", "gradient",
                   "gradient_terms", "rotation", "srv", "warp")
 

@@ -13,7 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QPointF, Qt, Signal
+from PySide6.QtCore import QPointF, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QActionGroup, QKeySequence
 from PySide6.QtWidgets import (
     QButtonGroup,
@@ -38,6 +38,7 @@ __all__ = ["CanvasWidget", "EditViewBox", "EMPTY_BOX"]
 # what an empty canvas shows: room for a curve of unit size, like the bundled examples
 EMPTY_BOX = ((-0.25, 1.25), (-0.75, 0.75))
 MARKER_SIZE = 13  # landmark markers, pixels
+_FRAME_MS = 16  # a display frame at 60 Hz
 
 _TOOL_INFO = [
     # tool, text, shortcut, tooltip
@@ -151,7 +152,12 @@ class CanvasWidget(QWidget):
         for ev in (doc.events.source, doc.events.target):
             ev.connect(self._on_doc)
         # markers only: a landmark drag must not redraw the curves
-        doc.events.landmarks.connect(lambda _v: self._draw_landmarks())
+        doc.events.landmarks.connect(self._on_landmarks)
+        # while dragging, at most one marker redraw per display frame (moves come faster)
+        self._marker_timer = QTimer(self)
+        self._marker_timer.setSingleShot(True)
+        self._marker_timer.setInterval(_FRAME_MS)
+        self._marker_timer.timeout.connect(self._draw_landmarks)
         doc.events.output.connect(self._on_output)
         doc.events.source.connect(self._on_curve_changed)
         doc.events.target.connect(self._on_curve_changed)
@@ -374,6 +380,14 @@ class CanvasWidget(QWidget):
             if lo[0] < x0 or hi[0] > x1 or lo[1] < y0 or hi[1] > y1:
                 return False
         return True
+
+    def _on_landmarks(self, _value) -> None:
+        if self.dispatcher.busy:
+            if not self._marker_timer.isActive():
+                self._marker_timer.start()
+            return
+        self._marker_timer.stop()
+        self._draw_landmarks()
 
     def _on_output(self, _value) -> None:
         if any(not p.matched for p in self.doc.landmarks):  # predicted partners move

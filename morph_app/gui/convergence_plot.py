@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pyqtgraph as pg
+from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import QVBoxLayout, QWidget
 
 from ..core.options import Method
@@ -12,6 +13,8 @@ from ..model.words import method_words
 from .style import make_plot, pen
 
 __all__ = ["ConvergencePlot"]
+
+_LIVE_MS = 250
 
 
 class ConvergencePlot(QWidget):
@@ -41,10 +44,15 @@ class ConvergencePlot(QWidget):
         lay.setContentsMargins(0, 0, 0, 0)
         lay.addWidget(self.plot)
         self._clear = False  # whether the plot shows its empty frame
+        self._live = QTimer(self)
+        self._live.setSingleShot(True)
+        self._live.setInterval(_LIVE_MS)
+        self._live.timeout.connect(self._show)
         self.clear()
 
     def clear(self, _rid=None) -> None:
         self.steps, self.energies = [], []
+        self._live.stop()
         if self._clear:
             return  # already empty: resetting the range again would repaint the axes
         self._clear = True
@@ -68,6 +76,9 @@ class ConvergencePlot(QWidget):
         self.plot.getPlotItem().setTitle(f"Convergence ({words})")
 
     def _show(self) -> None:
+        self._live.stop()
+        if len(self.steps) < 2:
+            return
         self._clear = False
         self.hint.setVisible(False)
         self.plot.getPlotItem().enableAutoRange()
@@ -82,8 +93,10 @@ class ConvergencePlot(QWidget):
                 continue
             self.steps.append(int(step))
             self.energies.append(float(energy))
-        if len(self.steps) > 1:  # one point alone says nothing (and scales the axes oddly)
-            self._show()
+        # one point alone says nothing (and scales the axes oddly); a redraw rescales the
+        # axes, so while the solve runs the trace is redrawn at most every _LIVE_MS
+        if len(self.steps) > 1 and not self._live.isActive():
+            self._live.start()
 
     def set_history(self, history) -> None:
         """The full trace of a finished solve (``result.history``: energies per step)."""

@@ -22,7 +22,7 @@ from ..model.document import Document
 from .jobs import JobContext, JobRunner
 
 __all__ = ["AuditController", "CostBarDelegate", "BAR_ROLE", "FLAG_ROLE", "cost_text",
-           "decorate_cost", "state_words"]
+           "decorate_cost", "state_words", "AUDIT_DELAY_S"]
 
 BAR_ROLE = int(Qt.ItemDataRole.UserRole) + 1    # float in [0, 1], or None: no bar
 FLAG_ROLE = int(Qt.ItemDataRole.UserRole) + 2   # bool: the flagged pair
@@ -30,6 +30,8 @@ _BAR = QColor(90, 120, 170)
 _FLAG = QColor(200, 30, 30)
 # leave a core to the window and the solver thread
 _JOBS = max(1, (os.cpu_count() or 2) - 1)
+# an audit waits this long after its solve's result (a new solve meanwhile cancels it)
+AUDIT_DELAY_S = 0.25
 
 
 class AuditController(QObject):
@@ -74,6 +76,9 @@ class AuditController(QObject):
         audit = self._audit or _threaded
 
         def body(ctx: JobContext) -> AuditView:
+            # let the UI thread draw the result first: the audit's solves share its GIL
+            ctx.cancel.wait(AUDIT_DELAY_S)
+            ctx.check()
             return run_audit(req, cancel=ctx.cancel, audit=audit)
 
         return self.runner.submit(body, supersede=True)

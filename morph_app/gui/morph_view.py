@@ -149,6 +149,8 @@ class MorphView(QWidget):
         self.bin_items: list[pg.PlotCurveItem] = []
         self._bin_colours: list[tuple | None] = []  # each bin item's pen colour
         self._bins_key: tuple | None = None
+        self._brush_key: tuple | None = None
+        self._brush_list: list = []
         self._bins_value: list = []
         self._labels: list[pg.TextItem] = []
         self._label_pts = np.zeros((0, 2))
@@ -383,7 +385,7 @@ class MorphView(QWidget):
                 cmp = [frame_at(frames, t) + off for t, off in zip(times, offsets, strict=True)]
                 pp = np.vstack([segment_pairs(s, all_segs, closed) for s in cmp])
                 item.setData(pp[:, 0], pp[:, 1], connect="pairs")
-            else:
+            elif item.xData is None or len(item.xData):  # empty already: no update
                 item.setData([], [])
 
         if self.overlays.isChecked():
@@ -399,12 +401,8 @@ class MorphView(QWidget):
         self._s0s = tuple(s0s)
         if s0s:
             pts = np.vstack([landmark_points(s, out.frame_params, s0s, closed) for s in shapes])
-            brushes = []
-            for _s in shapes:
-                for i in range(len(s0s)):
-                    col = palette.parameter_colors([s0s[i]], closed)[0]
-                    brushes.append(pg.mkBrush(qcolor(col)))
-            self._landmarks.setData(pos=pts, brush=brushes)
+            self._landmarks.setData(pos=pts, brush=self._brushes(tuple(s0s), closed,
+                                                                 len(shapes)))
             self._marker_pts = pts
             self._set_labels(pts[:len(s0s)])  # labels on the first shape shown
         else:
@@ -416,6 +414,14 @@ class MorphView(QWidget):
         if fit:
             self.fit_view()
         self.sigRedrawn.emit()
+
+    def _brushes(self, s0s: tuple, closed: bool, copies: int) -> list:
+        # the markers' colours follow s0 alone: a drag of their partners keeps the brushes
+        key = (s0s, closed)
+        if self._brush_key != key:
+            cols = palette.parameter_colors(list(s0s), closed)
+            self._brush_key, self._brush_list = key, [pg.mkBrush(qcolor(c)) for c in cols]
+        return self._brush_list * copies
 
     def _cached_bins(self, output: SolveOutput) -> list[tuple[np.ndarray, np.ndarray]]:
         # parameter colours depend on the grid alone: a drag's results share them

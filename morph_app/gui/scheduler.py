@@ -41,8 +41,8 @@ def describe_result(out: SolveOutput) -> str:
 def preview_words(req) -> str:
     """What a drag preview is, for the status bar."""
     full = f"the {req.full_samples}-sample solve" if req.full_samples else "the full solve"
-    return (f"   preview on {req.settings.n_samples} samples while dragging ({full} "
-            "follows the release)")
+    return (f"   preview while dragging: {req.settings.n_samples} samples, {req.n_frames} "
+            f"frames ({full} follows the release)")
 
 
 class SolveScheduler(QObject):
@@ -111,12 +111,14 @@ class SolveScheduler(QObject):
         """The solvers are prepared (always, unless :meth:`start_warm_up` runs)."""
         return self._warm_up is None or self._warm_up.done
 
-    def start_warm_up(self) -> None:
+    def start_warm_up(self, warm_up: SolverWarmUp | None = None) -> None:
         """Prepare the solvers in the background; requests made meanwhile wait, then the
-        newest runs (the window shows at once, whatever the numba cache holds)."""
+        newest runs (the window shows at once, whatever the numba cache holds).
+
+        ``warm_up`` replaces the default :class:`SolverWarmUp` (tests)."""
         if self._warm_up is not None or self._stopped:
             return
-        self._warm_up = SolverWarmUp(self)
+        self._warm_up = warm_up or SolverWarmUp(self)
         self._warm_up.sigDone.connect(self._on_ready)
         self.sigPreparing.emit(True)
         self._warm_up.start()

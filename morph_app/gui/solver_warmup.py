@@ -13,6 +13,9 @@ import subprocess
 import sys
 import threading
 import time
+import traceback
+from collections.abc import Callable
+from typing import Any
 
 from PySide6.QtCore import QObject, Signal
 
@@ -36,8 +39,12 @@ class SolverWarmUp(QObject):
 
     sigDone = Signal(float, bool)
 
-    def __init__(self, parent: QObject | None = None):
+    def __init__(self, parent: QObject | None = None, warm_up: Callable[[], Any] | None = None,
+                 cache_is_cold: Callable[[], bool] | None = None):
+        """``warm_up`` and ``cache_is_cold`` replace the core's (tests)."""
         super().__init__(parent)
+        self._warm_fn = warm_up
+        self._cold_fn = cache_is_cold
         self._bridge = _Bridge()
         self._bridge.done.connect(self._on_done)
         self._thread: threading.Thread | None = None
@@ -62,10 +69,23 @@ class SolverWarmUp(QObject):
             child.kill()
 
     def _run(self) -> None:
+        started = time.perf_counter()
+        try:
+            self._prepare()
+        except Exception:  # noqa: BLE001 - the thread boundary: a bug, reported
+            # the solves still run (compiling on their first call): never hold them forever
+            traceback.print_exc(file=sys.stderr)
+        if self._stopped.is_set():
+            return
+        try:
+            self._bridge.done.emit(time.perf_counter() - started, bool(self.cold))
+        except RuntimeError:
+            pass  # the window (and the bridge's C++ object) is gone
+
+    def _prepare(self) -> None:
         from ..core import warmup
 
-        started = time.perf_counter()
-        self.cold = warmup.cache_is_cold()
+        self.cold = (self._cold_fn or warmup.cache_is_cold)()
         if self.cold and not self._stopped.is_set():
             try:
                 self._child = subprocess.Popen([sys.executable, "-c", _CHILD],
@@ -76,13 +96,8 @@ class SolverWarmUp(QObject):
                 self._child.wait()
             except OSError:
                 pass  # no child process: the warm-up below compiles here instead
-        if self._stopped.is_set():
-            return
-        warmup.warm_up()  # from the cache the child filled (or compiling, if it could not)
-        try:
-            self._bridge.done.emit(time.perf_counter() - started, bool(self.cold))
-        except RuntimeError:
-            pass  # the window (and the bridge's C++ object) is gone
+        if not self._stopped.is_set():
+            (self._warm_fn or warmup.warm_up)()  # from the cache the child filled
 
     def _on_done(self, seconds: float, cold: bool) -> None:
         if self._stopped.is_set():

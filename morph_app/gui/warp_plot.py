@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import Qt
+from PySide6.QtCore import Qt, QTimer
 from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 from ..core.warp import Warp
@@ -13,6 +13,8 @@ from ..model.document import Document
 from .style import make_plot, pen
 
 __all__ = ["WarpPlot", "unwrapped_targets", "LEGEND_HTML"]
+
+_LATER_MS = 30
 
 LEGEND_HTML = ("<b>Warp φ</b>&nbsp; <span style='color:#296fcc'>━&nbsp;φ</span> "
                "<span style='color:#808080'>┅&nbsp;identity</span> "
@@ -65,11 +67,24 @@ class WarpPlot(QWidget):
         lay.setSpacing(0)
         lay.addWidget(self.legend)
         lay.addWidget(self.plot, 1)
-        doc.events.output.connect(self._refresh)
-        doc.events.landmarks.connect(self._refresh)
+        doc.events.output.connect(self._on_output)
+        # a landmark drag moves the crosses at mouse rate: redraw at most every _LATER_MS
+        self._later = QTimer(self)
+        self._later.setSingleShot(True)
+        self._later.setInterval(_LATER_MS)
+        self._later.timeout.connect(self._refresh)
+        doc.events.landmarks.connect(lambda _v: self._later.isActive() or self._later.start())
+        self._refresh()
+
+    def _on_output(self, out) -> None:
+        if out is not None and out.request.preview:  # a drag's previews: at most every 30 ms
+            if not self._later.isActive():
+                self._later.start()
+            return
         self._refresh()
 
     def _refresh(self, _value=None) -> None:
+        self._later.stop()
         out = self.doc.output
         closed = bool(self.doc.source is not None and self.doc.source.closed)
         warp = None

@@ -30,6 +30,7 @@ __all__ = [
     "linear_blend",
     "method_run",
     "preview_request",
+    "PREVIEW_FRAMES",
     "request_options",
 ]
 
@@ -88,16 +89,23 @@ def method_run(settings: SolveOptions, has_landmarks: bool) -> Method:
     return settings.method
 
 
-def preview_request(request: SolveRequest, samples: int) -> SolveRequest:
-    """``request`` on at most ``samples`` grid points and without the comparison solve.
+PREVIEW_FRAMES = 11  # geodesic frames of a drag preview (the view interpolates between)
 
-    While a landmark is dragged the results must keep up with the mouse; the request after
-    the release uses the full grid.
+
+def preview_request(request: SolveRequest, samples: int,
+                    frames: int = PREVIEW_FRAMES) -> SolveRequest:
+    """``request`` on at most ``samples`` grid points and ``frames`` geodesic frames, without
+    the comparison solve.
+
+    While a landmark is dragged the results must keep up with the mouse: on 80 samples the
+    match takes a few ms, and the frames and their crossing check (Python per frame) would
+    cost more than the match; the request after the release uses the full grid and frames.
     """
-    if request.settings.n_samples <= samples:
+    if request.settings.n_samples <= samples and request.n_frames <= frames:
         return request
-    return replace(request, settings=request.settings.replace(n_samples=samples),
-                   with_baseline=False, preview=True,
+    return replace(request, settings=request.settings.replace(
+                       n_samples=min(samples, request.settings.n_samples)),
+                   n_frames=min(frames, request.n_frames), with_baseline=False, preview=True,
                    full_samples=request.settings.n_samples)
 
 

@@ -11,6 +11,8 @@ from morph_app.core import closed_search
 from morph_app.core.closed_search import _ring_minima, hard_path_exists
 from morph_app.core.dp import step_set
 from morph_app.core.errors import Cancelled
+from morph_app.core.options import SolveOptions
+from morph_app.core.problem import build_problem
 
 
 def angle(rot):
@@ -133,11 +135,24 @@ def test_cancel_is_checked_before_every_dp(monkeypatch):
     src, tgt, lm, kw = family("landmarks", rng, 64)
     events = []
     real = closed_search.solve_dp
+    real_lean = closed_search.LeanDP.solve
 
     def counting(*args, **kwargs):
         events.append("dp")
         kwargs["cancel"] = None       # only the search's own checks are counted
         return real(*args, **kwargs)
+
+    def counting_lean(self, *args, **kwargs):
+        events.append("dp")
+        kwargs["cancel"] = None
+        return real_lean(self, *args, **kwargs)
+
+    real_many = closed_search.LeanDP.solve_many
+
+    def counting_many(self, *args, **kwargs):
+        events.append("dp")           # a batch of screening solves (a few ms in all)
+        kwargs["cancel"] = None
+        return real_many(self, *args, **kwargs)
 
     class Flag:
         def __init__(self, after):
@@ -150,6 +165,8 @@ def test_cancel_is_checked_before_every_dp(monkeypatch):
             return self.calls > self.after
 
     monkeypatch.setattr(closed_search, "solve_dp", counting)
+    monkeypatch.setattr(closed_search.LeanDP, "solve", counting_lean)
+    monkeypatch.setattr(closed_search.LeanDP, "solve_many", counting_many)
     ma.match(src, tgt, landmarks=lm, n_samples=64, cancel=Flag(10 ** 9), **kw)
     dps = [i for i, e in enumerate(events) if e == "dp"]
     assert len(dps) > 20
@@ -159,3 +176,22 @@ def test_cancel_is_checked_before_every_dp(monkeypatch):
     with pytest.raises(Cancelled):
         ma.match(src, tgt, landmarks=lm, n_samples=64, cancel=flag, **kw)
     assert events.count("dp") <= flag.after
+
+
+@pytest.mark.parametrize("name", ["warped", "landmarks"])
+def test_batched_screen_equals_seed_by_seed(name):
+    # Level.solve_many (each round's DPs in one kernel call) is Level.solve at every seed
+    rng = np.random.default_rng(12)
+    src, tgt, lm, kw = family(name, rng, 64)
+    problem = build_problem(src, tgt, lm, SolveOptions(n_samples=64, **kw))
+    search = closed_search.SeedSearch(problem, problem.target, problem.pairs[:, 1])
+    level = search._screen_level()
+    ms = list(range(0, 64, 3))
+    seeds = [m / 64 for m in ms]
+    rots = [search.scores.rotation[m] for m in ms]
+    many = level.solve_many(ms, seeds, rots, 2, settle=closed_search.SCREEN_SETTLED)
+    for m, seed, rot, got in zip(ms, seeds, rots, many, strict=True):
+        ref = level.solve(m, seed, rot, 2, settle=closed_search.SCREEN_SETTLED)
+        assert got.cost == ref.cost and got.settled_at == ref.settled_at
+        np.testing.assert_array_equal(got.rotation, ref.rotation)
+        np.testing.assert_array_equal(got.u, ref.u)

@@ -5,11 +5,10 @@ Paths: uniform grids (serial, pipelined over column blocks, banded), the general
 sided and symmetric; and the contracted (FMA) piece sums against the uncontracted ones.
 """
 
-import itertools
-from math import gcd
 
 import numpy as np
 import pytest
+from dp_reference import all_paths, reference_dp
 
 import morph_app as ma
 from morph_app.core import dp_fill, dp_parallel, dp_prepare
@@ -19,78 +18,6 @@ from morph_app.core.dp_kernels import backtrack
 from morph_app.core.energy import evaluate_energy
 from morph_app.core.landmarks import LandmarkKind, LandmarkTerm
 from morph_app.core.sampling import matching_grid, sample_for_matching
-
-
-# -- the reference: plain merging, plain loops -----------------------------------------------
-def _at(params, pts, s):
-    return np.array([np.interp(s, params, pts[:, c]) for c in range(pts.shape[1])])
-
-
-def _elastic_piece(src, tgt, k, l, i, j):
-    t, u = src.params, tgt.params
-    slope = (u[j] - u[l]) / (t[i] - t[k])
-    pts = sorted(set(t[k:i + 1]) | {t[k] + (x - u[l]) / slope for x in u[l:j + 1]})
-    cost = 0.0
-    for a, b in itertools.pairwise(pts):
-        if b - a <= 1e-15:
-            continue
-        mid = 0.5 * (a + b)
-        q0 = src.q[min(np.searchsorted(t, mid, side="right") - 1, len(src.q) - 1)]
-        um = u[l] + slope * (mid - t[k])
-        q1 = tgt.q[min(np.searchsorted(u, um, side="right") - 1, len(tgt.q) - 1)]
-        cost += (b - a) * np.sum((q0 - np.sqrt(slope) * q1) ** 2)
-    return cost
-
-
-def _landmark_piece(src, tgt, k, l, i, j, term):
-    """λ times the squared distances of the pairs this piece decides (eq. 28)."""
-    t, u = src.params, tgt.params
-    slope = (u[j] - u[l]) / (t[i] - t[k])
-    point = term.kind is LandmarkKind.POINT
-    cost = 0.0
-    for s0, s1 in zip(term.s0, term.s1, strict=True):
-        if t[k] < s0 <= t[i] or (k == 0 and s0 <= t[0]):
-            ph = u[l] + slope * (s0 - t[k])
-            r = (_at(u, tgt.points, ph) - _at(u, tgt.points, s1)) if point else ph - s1
-            cost += term.lam * np.sum(np.square(r))
-        if term.symmetric and (u[l] < s1 <= u[j] or (l == 0 and s1 <= u[0])):
-            back = t[k] + (s1 - u[l]) / slope
-            r = (_at(t, src.points, back) - _at(t, src.points, s0)) if point else back - s0
-            cost += term.lam * np.sum(np.square(r))
-    return cost
-
-
-def _reference_dp(src, tgt, nbhd, term=None, forced=()):
-    """Least cost and path; ``forced`` node pairs ``(r, c)`` must be vertices, and no piece
-    may jump over a forced row or column."""
-    m, n = len(src.params), len(tgt.params)
-    rows = {r: c for r, c in forced}
-    cols = {c: r for r, c in forced}
-    steps = [(a, b) for a in range(1, nbhd + 1) for b in range(1, nbhd + 1) if gcd(a, b) == 1]
-    H = np.full((m, n), np.inf)
-    H[0, 0] = 0.0
-    pred = {}
-    for i in range(1, m):
-        for j in range(1, n):
-            if rows.get(i, j) != j or cols.get(j, i) != i:
-                continue
-            for a, b in steps:
-                k, l = i - a, j - b
-                if k < 0 or l < 0 or not np.isfinite(H[k, l]):
-                    continue
-                if any(k < r < i for r in rows) or any(l < c < j for c in cols):
-                    continue
-                c = H[k, l] + _elastic_piece(src, tgt, k, l, i, j)
-                if term is not None:
-                    c += _landmark_piece(src, tgt, k, l, i, j, term)
-                if c < H[i, j]:
-                    H[i, j] = c
-                    pred[i, j] = (k, l)
-    path = [(m - 1, n - 1)]
-    while path[-1] != (0, 0):
-        path.append(pred[path[-1]])
-    path = np.array(path[::-1])
-    return H[-1, -1], src.params[path[:, 0]], tgt.params[path[:, 1]]
 
 
 # -- problems --------------------------------------------------------------------------------
@@ -144,7 +71,7 @@ def _assert_same(res, ref, src, tgt, term):
 def test_uniform_kernel_matches_reference(make_curve, name):
     src, tgt = _uniform(make_curve, 15)
     term = _term(name)
-    ref = _reference_dp(src, tgt, 4, term)
+    ref = reference_dp(src, tgt, 4, term)
     _assert_same(_solve(src, tgt, 4, term, parallel=False), ref, src, tgt, term)
     _assert_same(_solve(src, tgt, 4, term, parallel=True), ref, src, tgt, term)
 
@@ -153,7 +80,7 @@ def test_uniform_kernel_matches_reference(make_curve, name):
 def test_banded_uniform_kernel_matches_reference(make_curve, name):
     src, tgt = _uniform(make_curve, 17)
     term = _term(name)
-    ref = _reference_dp(src, tgt, 3, term)
+    ref = reference_dp(src, tgt, 3, term)
     res = _solve(src, tgt, 3, term, guide=(ref[1], ref[2]), band=2)
     _assert_same(res, ref, src, tgt, term)
 
@@ -162,7 +89,7 @@ def test_landmark_at_the_start_is_taken_by_the_first_piece(make_curve):
     src, tgt = _uniform(make_curve, 13)
     term = LandmarkTerm(s0=np.array([0.0, 0.5]), s1=np.array([0.2, 0.0]), lam=3.0,
                         symmetric=True)
-    _assert_same(_solve(src, tgt, 3, term), _reference_dp(src, tgt, 3, term), src, tgt, term)
+    _assert_same(_solve(src, tgt, 3, term), reference_dp(src, tgt, 3, term), src, tgt, term)
 
 
 @pytest.mark.parametrize("name", ["none", "point-symmetric"])
@@ -171,7 +98,7 @@ def test_pipelined_fill_matches_reference(make_curve, monkeypatch, name):
     monkeypatch.setattr(dp_parallel, "MIN_BLOCK_COLS", 4)
     src, tgt = _uniform(make_curve, 15)
     term = _term(name)
-    _assert_same(_solve(src, tgt, 4, term, parallel=True), _reference_dp(src, tgt, 4, term),
+    _assert_same(_solve(src, tgt, 4, term, parallel=True), reference_dp(src, tgt, 4, term),
                  src, tgt, term)
 
 
@@ -193,7 +120,7 @@ def test_pipelined_fill_equals_serial_fill(make_curve, monkeypatch, name):
 def test_nonuniform_kernel_matches_reference(make_curve, rng, name):
     src, tgt = _nonuniform(make_curve, rng, 14)
     term = _term(name)
-    _assert_same(_solve(src, tgt, 4, term), _reference_dp(src, tgt, 4, term), src, tgt, term)
+    _assert_same(_solve(src, tgt, 4, term), reference_dp(src, tgt, 4, term), src, tgt, term)
 
 
 @pytest.mark.parametrize("name", ["none", "parameter-symmetric", "point"])
@@ -204,27 +131,10 @@ def test_hard_landmark_kernel_matches_reference(make_curve, name):
     forced = [(int(np.argmin(abs(src.params - a))), int(np.argmin(abs(tgt.params - b))))
               for a, b in hard]
     term = _term(name, s0=(0.5,), s1=(0.2,))
-    ref = _reference_dp(src, tgt, 4, term, forced)
+    ref = reference_dp(src, tgt, 4, term, forced)
     res = _solve(src, tgt, 4, term, hard_pairs=hard)
     _assert_same(res, ref, src, tgt, term)
     assert set(zip(res.t, res.u, strict=True)) >= {tuple(p) for p in hard}
-
-
-def _all_paths(m, n, steps):
-    out = []
-
-    def walk(i, j, acc):
-        if (i, j) == (m - 1, n - 1):
-            out.append(np.array(acc))
-            return
-        for a, b in steps:
-            if i + a < m and j + b < n:
-                acc.append((i + a, j + b))
-                walk(i + a, j + b, acc)
-                acc.pop()
-
-    walk(0, 0, [(0, 0)])
-    return out
 
 
 @pytest.mark.parametrize("grids", ["uniform", "nonuniform"])
@@ -234,7 +144,7 @@ def test_dp_equals_brute_force_with_point_symmetric_term(make_curve, rng, grids)
     term = _term("point-symmetric", s0=(0.5,), s1=(0.35,), lam=2.0)
     best = min(evaluate_energy(src, tgt, ma.Warp(src.params[p[:, 0]], tgt.params[p[:, 1]]),
                                landmarks=term).total
-               for p in _all_paths(8, 8, [tuple(s) for s in step_set(3)]))
+               for p in all_paths(8, 8, [tuple(s) for s in step_set(3)]))
     assert _solve(src, tgt, 3, term).cost == pytest.approx(best, rel=1e-10)
 
 

@@ -1,10 +1,9 @@
 """The exact evaluator and the numba DP against plain references."""
 
-import itertools
-from math import gcd
 
 import numpy as np
 import pytest
+from dp_reference import all_paths, reference_dp
 
 import morph_app as ma
 from morph_app.core.dp import solve_dp, step_set
@@ -59,58 +58,12 @@ def test_landmark_part(make_curve):
     assert landmark_energy(src, tgt, w, circ) == pytest.approx(0.1**2)
 
 
-# -- plain reference DP ------------------------------------------------------------------
-def _piece_cost(src, tgt, k, l, i, j, term):
-    """Exact cost of one linear piece, by plain merging (independent of the kernel)."""
-    t, u = src.params, tgt.params
-    slope = (u[j] - u[l]) / (t[i] - t[k])
-    pts = sorted(set(t[k:i + 1]) | {t[k] + (x - u[l]) / slope for x in u[l:j + 1]})
-    cost = 0.0
-    for a, b in itertools.pairwise(pts):
-        if b - a <= 1e-15:
-            continue
-        mid = 0.5 * (a + b)
-        q0 = src.q[min(np.searchsorted(t, mid, side="right") - 1, len(src.q) - 1)]
-        um = u[l] + slope * (mid - t[k])
-        q1 = tgt.q[min(np.searchsorted(u, um, side="right") - 1, len(tgt.q) - 1)]
-        cost += (b - a) * np.sum((q0 - np.sqrt(slope) * q1) ** 2)
-    if term is not None:
-        for s0, s1 in zip(term.s0, term.s1, strict=True):
-            if t[k] < s0 <= t[i] or (k == 0 and s0 == 0):
-                cost += term.lam * (u[l] + slope * (s0 - t[k]) - s1) ** 2
-    return cost
-
-
-def _reference_dp(src, tgt, nbhd, term=None):
-    m, n = len(src.params), len(tgt.params)
-    steps = [(a, b) for a in range(1, nbhd + 1) for b in range(1, nbhd + 1) if gcd(a, b) == 1]
-    H = np.full((m, n), np.inf)
-    H[0, 0] = 0.0
-    pred = {}
-    for i in range(1, m):
-        for j in range(1, n):
-            for a, b in steps:
-                k, l = i - a, j - b
-                if k < 0 or l < 0 or not np.isfinite(H[k, l]):
-                    continue
-                c = H[k, l] + _piece_cost(src, tgt, k, l, i, j, term)
-                if c < H[i, j]:
-                    H[i, j] = c
-                    pred[i, j] = (k, l)
-    path = [(m - 1, n - 1)]
-    while path[-1] != (0, 0):
-        path.append(pred[path[-1]])
-    path = path[::-1]
-    return H[-1, -1], np.array([src.params[p[0]] for p in path]), np.array(
-        [tgt.params[p[1]] for p in path])
-
-
 @pytest.mark.parametrize("use_landmarks", [False, True])
-def test_kernel_matches_reference_dp(make_curve, use_landmarks):
+def test_kernel_matchesreference_dp(make_curve, use_landmarks):
     src, tgt = _prepared(make_curve(n=40), make_curve(n=40), 14)
     term = (LandmarkTerm(s0=np.array([0.3, 0.71]), s1=np.array([0.55, 0.8]), lam=5.0)
             if use_landmarks else None)
-    cost, t_ref, u_ref = _reference_dp(src, tgt, 4, term)
+    cost, t_ref, u_ref = reference_dp(src, tgt, 4, term)
     res = solve_dp(src.params, tgt.params, src.q, tgt.q, neighborhood=4, landmarks=term)
     assert res.cost == pytest.approx(cost, rel=1e-10, abs=1e-12)
     np.testing.assert_allclose(res.t, t_ref)
@@ -118,24 +71,6 @@ def test_kernel_matches_reference_dp(make_curve, use_landmarks):
     # and the DP's cost is the evaluator's energy of its warp
     parts = evaluate_energy(src, tgt, ma.Warp(res.t, res.u), landmarks=term)
     assert parts.total == pytest.approx(res.cost, rel=1e-10)
-
-
-def _all_paths(m, n, steps):
-    """Every grid path from (0, 0) to (m-1, n-1) with the given steps."""
-    out = []
-
-    def walk(i, j, acc):
-        if (i, j) == (m - 1, n - 1):
-            out.append(list(acc))
-            return
-        for a, b in steps:
-            if i + a < m and j + b < n:
-                acc.append((i + a, j + b))
-                walk(i + a, j + b, acc)
-                acc.pop()
-
-    walk(0, 0, [(0, 0)])
-    return out
 
 
 def test_dp_equals_brute_force_optimum(make_curve):
@@ -146,7 +81,7 @@ def test_dp_equals_brute_force_optimum(make_curve):
         evaluate_energy(src, tgt, ma.Warp(src.params[[p[0] for p in path]],
                                            tgt.params[[p[1] for p in path]]),
                         landmarks=term).total
-        for path in _all_paths(8, 8, steps))
+        for path in all_paths(8, 8, steps))
     res = solve_dp(src.params, tgt.params, src.q, tgt.q, neighborhood=3, landmarks=term)
     assert res.cost == pytest.approx(best, rel=1e-10)
 

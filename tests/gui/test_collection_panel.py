@@ -52,8 +52,10 @@ def test_the_map_fills_in_progressively_then_the_mean_shows(qtbot, panel, folder
     qtbot.waitUntil(lambda: _placed(panel) >= 3, timeout=60000)
     qtbot.waitUntil(lambda: panel.model.result is not None and not panel.busy,
                     timeout=120000)
-    # the map grew one shape at a time: 1, 2, …, 5 placed
-    assert counts[0] == 1 and sorted(set(counts)) == [1, 2, 3, 4, 5]
+    # the map grew shape by shape (rows finished together may arrive in one batch), never
+    # shrinking, from the first shape to all five, through at least one partial map
+    assert counts[0] <= 2 and counts[-1] == 5 and counts == sorted(counts)
+    assert any(1 < c < 5 for c in counts)
     assert panel.progress.value() == 10 and _placed(panel) == 5
     # pairs arrive in batches: a shape is drawn only once its row is known, and some map
     # was drawn while pairs were still unknown

@@ -1,0 +1,171 @@
+"""Responsiveness behaviour (issue 15): requests during warm-up wait then run, the job
+thread hands itself the pending job, drag previews say what they are, the crossing check
+runs in the worker. Speed itself is measured by benchmarks/bench_gui.py, never here."""
+
+import threading
+
+import numpy as np
+
+import morph_app as ma
+from morph_app.gui.jobs import JobRunner, live_jobs
+from morph_app.gui.scheduler import describe_result
+from morph_app.gui.solver_warmup import PREPARING_TEXT, SolverWarmUp
+from morph_app.model import edits
+from morph_app.model.document import Document, LandmarkPair
+from morph_app.model.frame_overlays import crossing_report
+from morph_app.model.solve import PREVIEW_FRAMES, compute_output, preview_request
+
+SOLVE_MS = 20000
+
+
+def _pair():
+    x = np.linspace(0, 1, 80)
+    a = ma.Curve(np.c_[x, 0.3 * np.sin(3 * np.pi * x)])
+    b = ma.Curve(np.c_[1.3 * x, 0.3 * np.sin(3 * np.pi * x ** 1.4)])
+    return a, b
+
+
+def test_requests_during_the_warm_up_wait_then_the_newest_runs(window, qtbot):
+    gate, calls = threading.Event(), []
+    warm = SolverWarmUp(window.scheduler, warm_up=lambda: gate.wait(10) and calls.append(1),
+                        cache_is_cold=lambda: False)
+    shown = []
+    window.scheduler.sigPreparing.connect(shown.append)
+    window.scheduler.start_warm_up(warm)
+    assert shown == [True] and not window.scheduler.ready
+    assert window.preparing_label.text() == PREPARING_TEXT
+    assert not window.preparing_label.isHidden()
+    a, b = _pair()
+    solved = []
+    window.sigSolved.connect(solved.append)
+    window.push(edits.change_settings(window.doc, n_samples=40))
+    window.push(edits.set_curve(window.doc, "source", a))
+    window.push(edits.set_curve(window.doc, "target", b))
+    window.push(edits.add_landmark(window.doc, 0.5, 0.55))
+    qtbot.wait(150)  # the auto-solve throttle fired: the request waits
+    assert not window.controller.busy and window.controller.latest_id == 0
+    assert not window.scheduler.idle and solved == []
+    gate.set()
+    qtbot.waitUntil(lambda: bool(solved) and window.scheduler.idle, timeout=SOLVE_MS)
+    assert calls == [1] and shown == [True, False] and window.preparing_label.isHidden()
+    # one solve, of the document as it was when the solvers were ready
+    assert len(solved) == 1 and solved[0].request.landmarks == ((0.5, 0.55),)
+    assert not solved[0].request.preview
+
+
+def test_an_explicit_solve_during_the_warm_up_runs_after_it(window, qtbot):
+    gate = threading.Event()
+    warm = SolverWarmUp(window.scheduler, warm_up=lambda: gate.wait(10),
+                        cache_is_cold=lambda: False)
+    a, b = _pair()
+    window.push(edits.change_settings(window.doc, n_samples=40, auto_solve=False))
+    window.scheduler.start_warm_up(warm)
+    window.push(edits.set_curve(window.doc, "source", a))
+    window.push(edits.set_curve(window.doc, "target", b))
+    assert window.solve() is None  # held
+    with qtbot.waitSignal(window.sigSolved, timeout=SOLVE_MS):
+        gate.set()
+    qtbot.waitUntil(lambda: window.scheduler.idle, timeout=SOLVE_MS)
+
+
+def test_closing_during_the_warm_up_runs_nothing(window, qtbot):
+    gate = threading.Event()
+    warm = SolverWarmUp(window.scheduler, warm_up=lambda: gate.wait(10),
+                        cache_is_cold=lambda: False)
+    window.scheduler.start_warm_up(warm)
+    a, b = _pair()
+    window.push(edits.change_settings(window.doc, n_samples=40))
+    window.push(edits.set_curve(window.doc, "source", a))
+    window.push(edits.set_curve(window.doc, "target", b))
+    qtbot.wait(50)
+    window.scheduler.stop()
+    gate.set()
+    qtbot.wait(100)
+    assert window.controller.latest_id == 0 and window.doc.output is None
+
+
+def test_the_job_thread_hands_itself_the_newest_pending_job(qtbot):
+    runner = JobRunner("test")
+    busy, started, results = [], [], []
+    runner.sigBusy.connect(busy.append)
+    runner.sigStarted.connect(started.append)
+    runner.sigResult.connect(lambda rid, v: results.append((rid, v)))
+    gate = threading.Event()
+    threads = []
+
+    def body(value):
+        def fn(ctx):
+            threads.append(threading.current_thread())
+            return value
+        return fn
+
+    r1 = runner.submit(lambda ctx: (threads.append(threading.current_thread()),
+                                    gate.wait(5))[1] and "first")
+    runner.submit(body("replaced"), supersede=False)
+    r3 = runner.submit(body("last"), supersede=False)
+    gate.set()
+    qtbot.waitUntil(lambda: runner.idle and len(results) == 2, timeout=5000)
+    assert results == [(r1, "first"), (r3, "last")]
+    assert started == [r1, r3]
+    assert busy == [True, False]  # one busy spell: the chained job needs no new thread
+    assert len(threads) == 2 and threads[0] is threads[1]
+    runner.shutdown(5.0)
+    qtbot.waitUntil(lambda: not live_jobs(), timeout=5000)
+
+
+def test_a_superseded_job_that_ignores_its_cancel_is_never_shown(qtbot):
+    runner = JobRunner("test")
+    results = []
+    runner.sigResult.connect(lambda rid, v: results.append((rid, v)))
+    gate = threading.Event()
+    runner.submit(lambda ctx: gate.wait(5) and "old")  # ignores its cancel flag
+    r2 = runner.submit(lambda ctx: "new")
+    gate.set()
+    qtbot.waitUntil(lambda: runner.idle and bool(results), timeout=5000)
+    qtbot.wait(20)
+    assert results == [(r2, "new")]
+    runner.shutdown(5.0)
+
+
+def test_a_preview_is_coarser_and_says_so():
+    doc = Document()
+    a, b = _pair()
+    doc.apply({"source": a, "target": b, "landmarks": (LandmarkPair(0.5, 0.6),),
+               "settings": doc.settings.replace(lam=5.0, n_samples=200)})
+    req = doc.solve_request()
+    prev = preview_request(req, 80)
+    assert prev.preview and prev.settings.n_samples == 80 and not prev.with_baseline
+    assert prev.n_frames == PREVIEW_FRAMES < req.n_frames and prev.full_samples == 200
+    out = compute_output(1, prev)
+    assert out.frames.shape[0] == PREVIEW_FRAMES
+    text = describe_result(out)
+    assert "preview while dragging: 80 samples" in text and "200-sample solve" in text
+    assert "preview" not in describe_result(compute_output(2, req))
+
+
+def test_the_crossing_check_of_a_result_is_the_frames_own():
+    doc = Document()
+    th = np.linspace(0, 2 * np.pi, 60, endpoint=False)
+    a = ma.Curve(np.c_[np.cos(th), np.sin(th)], closed=True)
+    b = ma.Curve(np.c_[np.cos(th), np.sin(2 * th) * 0.4 + 0.1 * np.sin(th)], closed=True)
+    doc.apply({"source": a, "target": b, "settings": doc.settings.replace(n_samples=60)})
+    out = compute_output(1, doc.solve_request())
+    again = crossing_report(out.frames, True)
+    assert out.crossings.keys_cross == again.keys_cross
+    assert sorted(out.crossings.frames) == sorted(again.frames)
+
+
+def test_a_failing_warm_up_still_lets_the_solves_run(window, qtbot, capsys):
+    def broken():
+        raise RuntimeError("no such kernel module")
+
+    warm = SolverWarmUp(window.scheduler, warm_up=broken, cache_is_cold=lambda: False)
+    window.scheduler.start_warm_up(warm)
+    a, b = _pair()
+    window.push(edits.change_settings(window.doc, n_samples=40))
+    with qtbot.waitSignal(window.sigSolved, timeout=SOLVE_MS):
+        window.push(edits.set_curve(window.doc, "source", a))
+        window.push(edits.set_curve(window.doc, "target", b))
+    qtbot.waitUntil(lambda: window.scheduler.idle, timeout=SOLVE_MS)
+    assert window.scheduler.ready and window.preparing_label.isHidden()
+    assert "no such kernel module" in capsys.readouterr().err
