@@ -1,7 +1,7 @@
 """morph_app: landmark-guided elastic morphing of curves and motions.
 
 After Bauer, Eslitzbichler and Grasmair, *Landmark-Guided Elastic Shape Analysis of Human
-Character Motions*. ``import morph_app as ma``; DESIGN §4 is the contract.
+Character Motions*. ``import morph_app as ma``; docs/design.md §4 is the contract.
 
 Every public name loads on first use (PEP 562): ``import morph_app`` itself costs next to
 nothing, and the command line prints its help and its argument errors without importing

@@ -1,4 +1,4 @@
-"""The ``morph-app`` command: the GUI launcher and headless subcommands (DESIGN §4).
+"""The ``morph-app`` command: the GUI launcher and headless subcommands (docs/design.md §4).
 
 Exit codes: 0 success, 2 a user mistake (one line on stderr, no traceback), 1 an internal
 error (one line; the traceback with ``--debug`` or ``MORPH_APP_DEBUG=1``).

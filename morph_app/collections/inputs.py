@@ -6,7 +6,7 @@ their joint-space curve, ``collections/motions.py``), the per-curve landmarks ar
 and the solver settings become one :class:`~morph_app.core.options.SolveOptions`, so a bad
 collection or a bad option fails before any work starts.
 
-Landmark rule (DESIGN §4, issue 18): ``landmarks[i]`` maps a label to a reference parameter
+Landmark rule (docs/design.md §4, issue 18): ``landmarks[i]`` maps a label to a reference parameter
 of curve ``i``; a pair of curves uses the labels **both** curves carry, as ``(s_i, s_j)``
 pairs in the order of the source curve's parameters. A curve without labels is matched
 without landmarks.

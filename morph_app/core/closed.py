@@ -1,7 +1,7 @@
 """Matching closed curves: seed (start point), rotation and warp over the circle group.
 
-Paper eq. (22) with DESIGN §2–3: φ is a circle map stored unwrapped, ``φ(0) ∈ [0, 1)`` is the
-seed and ``φ(1) = φ(0) + 1``. For a fixed seed ``u0`` the problem is the open one against the
+Paper eq. (22) with docs/design.md §2–3: φ is a circle map stored unwrapped,
+``φ(0) ∈ [0, 1)`` is the seed and ``φ(1) = φ(0) + 1``. For a fixed seed ``u0`` the problem is the open one against the
 target rolled to start at ``u0``; :class:`~morph_app.core.closed_search.SeedSearch` finds
 the seed and rotation (at least as good as the exhaustive search over the grid's seeds, see
 its notes), gradient descent refines where asked, and the geodesic and the distance come
@@ -87,7 +87,7 @@ def _orientation(problem: MatchProblem, target: Curve, s1: np.ndarray,
 def _gradient(problem: MatchProblem, src: SampledCurve, tgt: SampledCurve,
               term: LandmarkTerm | None, rotate: bool, start: Solved, parts: EnergyParts,
               from_identity: bool) -> _Refined:
-    """Gradient descent with the seed free (DESIGN §3), alternating with Procrustes.
+    """Gradient descent with the seed free (docs/design.md §3), alternating with Procrustes.
 
     ``from_identity``: the start is a seed without a warp, descended coarse to fine
     (:func:`~morph_app.core.gradient_start.descend_from_identity`).
@@ -140,7 +140,7 @@ def _feasible_backwards(problem: MatchProblem) -> bool:
 
 
 def match_closed(problem: MatchProblem) -> MatchResult:
-    """Solve a closed-curve :class:`~morph_app.core.problem.MatchProblem` (DESIGN §3).
+    """Solve a closed-curve :class:`~morph_app.core.problem.MatchProblem` (docs/design.md §3).
 
     Minimises the functional over the seed, the warp and (with ``problem.rotation``) the
     rotation; with ``problem.allow_reversal`` the reversed target is tried too. The distance

@@ -11,7 +11,7 @@ __all__ = ["Curve", "uniform_params", "MIN_EXTENT", "MAX_EXTENT"]
 
 
 def uniform_params(n: int, closed: bool) -> np.ndarray:
-    """Reference parameters of ``n`` evenly spaced points (DESIGN §2).
+    """Reference parameters of ``n`` evenly spaced points (docs/design.md §2).
 
     Open curves: ``k / (n - 1)``; closed curves: ``k / n`` (the closing segment runs from
     ``(n - 1) / n`` to 1 ≡ 0).
@@ -32,7 +32,7 @@ class Curve:
     params : (N,) array_like, optional
         Reference parameter of each point, strictly increasing in [0, 1]; open curves start
         at 0 and end at 1, closed curves start at 0 and stay below 1. Defaults to evenly
-        spaced parameters (DESIGN §2).
+        spaced parameters (docs/design.md §2).
 
     Raises
     ------

@@ -1,4 +1,4 @@
-"""The one functional every solver reports (DESIGN §2), evaluated exactly.
+"""The one functional every solver reports (docs/design.md §2), evaluated exactly.
 
 ``E(φ) = ∫₀¹ |q0(t) − √φ'(t) · O q1(φ(t))|² dt + λ Σᵢ dist(φ(s0ᵢ), s1ᵢ)²``
 
@@ -97,7 +97,7 @@ def landmark_energy(source: SampledCurve, target: SampledCurve, warp: Warp,
 def evaluate_energy(source: SampledCurve, target: SampledCurve, warp: Warp, *,
                     rotation: np.ndarray | None = None,
                     landmarks: LandmarkTerm | None = None) -> EnergyParts:
-    """Evaluate the functional of DESIGN §2 for a warp ``φ`` with ``target ∘ φ ≈ source``.
+    """Evaluate the functional of docs/design.md §2 for a warp ``φ`` with ``target ∘ φ ≈ source``.
 
     Parameters
     ----------

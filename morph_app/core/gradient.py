@@ -187,7 +187,7 @@ def gradient_descent(source: SampledCurve, target: SampledCurve, init: Warp, *, 
                      tol: float = 1e-6, callback: Callable[[int, float], None] | None = None,
                      cancel=None, free_seed: bool | None = None, n_nodes: int | None = None,
                      smoothing: float = _SOBOLEV, relax: bool | None = None) -> GradientResult:
-    """Minimise the functional of DESIGN §2 over warps, starting from ``init``.
+    """Minimise the functional of docs/design.md §2 over warps, starting from ``init``.
 
     φ lives on a node grid (the source grid, or ``n_nodes`` evenly spaced nodes, always
     merged with ``init``'s nodes so the start is exactly ``init``) in the ψ = √φ'

@@ -22,7 +22,7 @@ class LandmarkTerm:
     s0, s1 : (L,) arrays
         Source and target reference parameters of each pair.
     lam : float
-        Weight λ ≥ 0 (on unit-length curves, DESIGN §2).
+        Weight λ ≥ 0 (on unit-length curves, docs/design.md §2).
     kind : LandmarkKind
     symmetric : bool
         Add the mirrored term of §2.4: dist(φ⁻¹(s1), s0)² (or the point version on c0).

@@ -1,4 +1,4 @@
-"""The one entry point: ``match(source, target, ...)`` (DESIGN §4).
+"""The one entry point: ``match(source, target, ...)`` (docs/design.md §4).
 
 ``match`` validates its settings (:class:`~morph_app.core.options.SolveOptions`) and the
 inputs (:func:`~morph_app.core.problem.build_problem`), then hands the problem to the

@@ -33,7 +33,7 @@ MAX_ROUNDS = 8
 
 
 def match_open(problem: MatchProblem) -> MatchResult:
-    """Solve an open-curve :class:`~morph_app.core.problem.MatchProblem` (DESIGN §3)."""
+    """Solve an open-curve :class:`~morph_app.core.problem.MatchProblem` (docs/design.md §3)."""
     result = _match_open(problem, reversed_target=False)
     if problem.allow_reversal:
         backwards = np.column_stack([problem.pairs[:, 0], 1.0 - problem.pairs[:, 1]])

@@ -84,14 +84,14 @@ def check_times(times) -> np.ndarray:
 
 @dataclass
 class MatchResult:
-    """What ``match`` returns (DESIGN §4).
+    """What ``match`` returns (docs/design.md §4).
 
     Attributes
     ----------
     warp : Warp
         φ with ``target ∘ φ ≈ source``; landmark ``(s0, s1)`` asks ``φ(s0) ≈ s1``.
     energy, elastic_energy, landmark_energy : float
-        The functional of DESIGN §2 at ``warp`` (``core/energy.py``) and its two parts.
+        The functional of docs/design.md §2 at ``warp`` (``core/energy.py``) and its two parts.
     distance : float
         Open curves: ``sqrt(elastic_energy)``; closed: the length of the geodesic.
     seconds : float

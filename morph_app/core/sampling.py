@@ -73,7 +73,7 @@ def matching_grid(n_samples: int, closed: bool, extra=()) -> np.ndarray:
 
 
 def sample_for_matching(curve: Curve, grid: np.ndarray) -> SampledCurve:
-    """Sample ``curve`` at its reference parameters ``grid`` and normalize (DESIGN §2)."""
+    """Sample ``curve`` at its reference parameters ``grid`` and normalize (docs/design.md §2)."""
     return normalized_samples(curve.sample(grid), grid, curve.closed)
 
 

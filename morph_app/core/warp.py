@@ -20,7 +20,7 @@ class Warp:
         φ at the breakpoints, nondecreasing. For an open warp ``values[0] = 0`` and
         ``values[-1] = 1`` are expected (not enforced, so partial maps can be expressed);
         for a circle map (``closed=True``) ``values[-1] = values[0] + 1`` and φ extends
-        by ``φ(t + 1) = φ(t) + 1`` (DESIGN §2: stored unwrapped).
+        by ``φ(t + 1) = φ(t) + 1`` (docs/design.md §2: stored unwrapped).
     closed : bool
         Whether φ is a circle map.
 

@@ -1,4 +1,4 @@
-"""Curve files: ``.csv``/``.txt``, ``.npy``, ``.json`` and ``.svg`` (DESIGN §4).
+"""Curve files: ``.csv``/``.txt``, ``.npy``, ``.json`` and ``.svg`` (docs/design.md §4).
 
 Every reader turns every problem with the file into an :class:`InputError` that names the
 file and says what is wrong (with the line number where there is one). Text and NumPy
