@@ -2,8 +2,9 @@
 
 For pairs ``P = {p_1, …, p_L}`` and fixed solver settings, pair ``i`` *costs*
 ``cost_i = E*(P) − E*(P ∖ {p_i})``: how much the optimal value of the functional
-(docs/design.md §2, paper eq. 21/22) rises because the pair is there. A pair is judged *contradictory* against
-the shapes alone: the purely elastic match ``E*(∅)`` and the pair on its own ``E*({p_i})``.
+(docs/design.md §2, paper eq. 21/22) rises because the pair is there. A pair is judged
+*contradictory* against the shapes alone: the purely elastic match ``E*(∅)`` and the pair
+on its own ``E*({p_i})``.
 The solves are independent, so they run on threads (the numba kernels release the GIL);
 identical landmark sets (for two pairs, "all but one" is "the other alone") are solved once.
 """

@@ -1,11 +1,11 @@
 """Matching closed curves: seed (start point), rotation and warp over the circle group.
 
 Paper eq. (22) with docs/design.md §2–3: φ is a circle map stored unwrapped,
-``φ(0) ∈ [0, 1)`` is the seed and ``φ(1) = φ(0) + 1``. For a fixed seed ``u0`` the problem is the open one against the
-target rolled to start at ``u0``; :class:`~morph_app.core.closed_search.SeedSearch` finds
-the seed and rotation (at least as good as the exhaustive search over the grid's seeds, see
-its notes), gradient descent refines where asked, and the geodesic and the distance come
-from ``closed_geodesic.py``.
+``φ(0) ∈ [0, 1)`` is the seed and ``φ(1) = φ(0) + 1``. For a fixed seed ``u0`` the problem
+is the open one against the target rolled to start at ``u0``;
+:class:`~morph_app.core.closed_search.SeedSearch` finds the seed and rotation (at least as
+good as the exhaustive search over the grid's seeds, see its notes), gradient descent
+refines where asked, and the geodesic and the distance come from ``closed_geodesic.py``.
 """
 
 from __future__ import annotations
