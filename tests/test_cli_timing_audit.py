@@ -28,7 +28,8 @@ def test_eased_held_export_records_each_frames_t_and_time(curves, tmp_path, caps
     assert rc == 0
     doc = json.loads((out / "frames.json").read_text())
     expected = Timing("ease-in-out", 2, 3).schedule(6, 10.0)
-    records = doc["frames"] if isinstance(doc, dict) and "frames" in doc else doc
+    assert doc["count"] == 2 + 6 + 3  # the index the app's export writes too
+    records = doc["frames"]
     assert len(records) == 2 + 6 + 3
     ts = np.array([r["t"] for r in records])
     np.testing.assert_allclose(ts, expected.t, atol=1e-12)

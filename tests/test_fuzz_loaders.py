@@ -5,16 +5,17 @@ Loaders: curves (``.csv`` ``.txt`` ``.json`` ``.npy`` ``.svg``), projects and BV
 file of each kind; structure-aware mutations (JSON values swapped for hostile ones —
 5000-digit integers, 1e400, wrong types, deep nesting —, SVG path data from a grammar of
 commands and numbers, BVH headers with hostile counts). Anything but a loaded result or an
-:class:`InputError` fails the test, as does an example that takes minutes (a hang; the
-bound is generous CPU time, not a timing claim). ``tests/io/test_io_fuzz.py`` keeps the
-older, curve-only suite.
+:class:`InputError` fails the test, as does a hang: a CPU-time alarm far beyond any load
+interrupts a loader stuck in a loop (a guard, not a timing claim: no time is asserted).
+``tests/io/test_io_fuzz.py`` keeps the older, curve-only suite.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
+import signal
 import tempfile
-import time
 import warnings
 from pathlib import Path
 
@@ -68,8 +69,7 @@ def load(kind: str, data: bytes) -> None:
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / name
         path.write_bytes(data)
-        started = time.process_time()
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), _hang_guard(kind, data):
             warnings.simplefilter("ignore")
             try:
                 if kind == "project":
@@ -80,7 +80,33 @@ def load(kind: str, data: bytes) -> None:
                     load_curve(path, max_points=2000)
             except ma.InputError as exc:
                 assert str(exc).strip(), "an InputError must say what is wrong"
-        assert time.process_time() - started < HANG_CPU_S
+
+
+class LoaderHung(BaseException):
+    """Raised by the CPU-time alarm; a BaseException so no loader's handler can swallow it."""
+
+
+@contextlib.contextmanager
+def _hang_guard(kind: str, data: bytes):
+    """Interrupt a loader still running after HANG_CPU_S of CPU time.
+
+    Measuring the time after the call, as an assertion, cannot catch a loader that never
+    returns; an alarm can. Where there is no profiling timer (Windows) there is no guard.
+    """
+    if not hasattr(signal, "setitimer") or not hasattr(signal, "SIGPROF"):
+        yield
+        return
+
+    def hung(_signum, _frame):
+        raise LoaderHung(f"the {kind} loader hung on {len(data)} bytes: {data[:80]!r}")
+
+    previous = signal.signal(signal.SIGPROF, hung)
+    signal.setitimer(signal.ITIMER_PROF, HANG_CPU_S)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_PROF, 0.0)
+        signal.signal(signal.SIGPROF, previous)
 
 
 @st.composite

@@ -66,7 +66,9 @@ def test_distances_npy_cache_and_overwrite(folder, tmp_path, capsys):
             str(N), "--jobs", "1", "--cache", str(cache), "--out", str(out)]
     assert _main(args) == 0
     D = np.load(out)
-    assert D.shape == (3, 3) and cache.exists()
+    assert cache.exists()
+    np.testing.assert_allclose(D, distance_matrix(curves[:3], closed=True, n_samples=N,
+                                                  jobs=1), rtol=1e-12, atol=1e-15)
     assert _main(args) == 2  # the output exists
     assert "--overwrite" in capsys.readouterr().err
     assert _main(args + ["--overwrite"]) == 0
@@ -130,13 +132,16 @@ def test_nearest_table_and_json(folder, tmp_path, capsys):
 
 
 def test_functions_with_a_parser_built_here(folder, tmp_path):
-    d, _ = folder
+    d, curves = folder
     parser = argparse.ArgumentParser()
     sub = parser.add_subparsers(dest="command")
     command.add_distances_parser(sub)
     args = parser.parse_args(["distances", str(d), "--closed", "--samples", str(N),
                               "--jobs", "1", "--out", str(tmp_path / "D.npy")])
     assert command.run_distances(args) == 0
+    np.testing.assert_allclose(np.load(tmp_path / "D.npy"),
+                               distance_matrix(curves, closed=True, n_samples=N, jobs=1),
+                               rtol=1e-12, atol=1e-15)
     args = parser.parse_args(["distances", str(d), "--out", str(tmp_path / "D.npy")])
     with pytest.raises(InputError, match="exists"):
         command.run_distances(args)

@@ -45,9 +45,10 @@ def test_cluster_cancel(client, curves):
     with pytest.raises(Cancelled):
         distance_matrix(curves, closed=True, n_samples=N, client=client, progress=progress,
                         cancel=cancel)
-    # the cluster is still usable afterwards
-    D = distance_matrix(curves[:2], closed=True, n_samples=N, client=client)
-    assert D[0, 1] > 0
+    # the cluster is still usable afterwards, and gives the serial numbers
+    D = distance_matrix(curves[:3], closed=True, n_samples=N, client=client)
+    np.testing.assert_array_equal(D, distance_matrix(curves[:3], closed=True, n_samples=N,
+                                                     jobs=1))
 
 
 def test_jobs_and_client_exclude_each_other(client, curves):

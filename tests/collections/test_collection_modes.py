@@ -82,3 +82,8 @@ def test_other_curves_are_aligned_to_the_given_mean(family, mean):
     np.testing.assert_allclose(part, mean.shooting[:4], atol=1e-12)
     modes = shape_modes(family[:4], mean=mean, k=2, jobs=1)
     assert modes.scores.shape == (4, 2)
+    # the scores are those four tangent vectors, centred, projected on the modes
+    grid = Grid(params=mean.grid, closed=True)
+    v = part - part.mean(axis=0)
+    want = np.array([[inner(x, e, grid) for e in modes.components] for x in v])
+    np.testing.assert_allclose(modes.scores, want, atol=1e-10)

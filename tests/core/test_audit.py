@@ -73,7 +73,9 @@ def test_contradiction_rule_does_not_depend_on_lambdas_scale(scale):
 
 def test_fig4_hard_landmarks_costs_are_hard_leave_one_out_differences():
     project, opts = fig4("hands-wrong")
-    hard = opts.replace(landmark_mode="hard")
+    # a coarser grid: hard pairs on closed curves are solved seed by seed, without the
+    # banded search, and the identities checked here hold on any grid
+    hard = opts.replace(landmark_mode="hard", n_samples=50)
     audit = audit_landmarks(project.source, project.target, project.landmarks, options=hard)
     full = match(project.source, project.target, project.landmarks, options=hard)
     assert audit.energy == pytest.approx(full.energy, abs=1e-12)

@@ -164,7 +164,23 @@ def test_large_simple_curve_is_fast_enough_to_be_routine():
     spiral = np.c_[t * np.cos(t), t * np.sin(t)]
     assert self_crossings(spiral) == []
     spiral[150_000] = [0.0, 0.0]  # a spike back to the centre crosses many turns
-    assert len(self_crossings(spiral)) > 10
+    found = pairs_of(self_crossings(spiral))
+    # only the spike's two segments can meet anything: all pairs for those two, exactly,
+    # on the segments whose bounding box overlaps theirs (the others cannot touch them)
+    spike = (149_999, 150_000)
+    lo, hi = np.minimum(spiral[:-1], spiral[1:]), np.maximum(spiral[:-1], spiral[1:])
+    exact = [tuple(Fraction(float(c)) for c in p) for p in spiral[149_999:150_002]]
+    expected = set()
+    for k, (a, b) in zip(spike, ((exact[0], exact[1]), (exact[1], exact[2])), strict=True):
+        near = np.all((lo <= hi[k]) & (hi >= lo[k]), axis=1)
+        for m in np.flatnonzero(near):
+            if abs(int(m) - k) <= 1:
+                continue  # the neighbours share an end point, and do not fold back here
+            p, q = (tuple(Fraction(float(c)) for c in spiral[m + d]) for d in (0, 1))
+            if _meet(a, b, p, q):
+                expected.add((min(k, int(m)), max(k, int(m))))
+    assert len(expected) > 20  # about fifteen turns, crossed on the way in and out
+    assert found == sorted(expected)
 
 
 @pytest.mark.parametrize("points, words", [

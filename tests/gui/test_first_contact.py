@@ -127,9 +127,10 @@ def test_the_tool_bar_folds_plain_actions_which_its_own_menu_shows(window):
 def test_the_overflow_menu_holds_every_control_that_does_not_fit(window, qtbot, bar_of):
     bar = getattr(window, bar_of).options_bar
     window.splitter.setSizes([300, 300])
-    qtbot.wait(50)
+    # narrow: some fold away (once the resize has been laid out, however long that takes)
+    qtbot.waitUntil(lambda: bool(bar.hidden_controls()) and bar.more.isVisible(),
+                    timeout=5000)
     hidden = bar.hidden_controls()
-    assert hidden and bar.more.isVisible()  # narrow: some fold away
     bar._fill_menu()
     in_menu = [a.data() for a in bar.menu.actions()]
     assert set(map(id, in_menu)) == set(map(id, hidden))
@@ -147,7 +148,6 @@ def test_the_overflow_menu_holds_every_control_that_does_not_fit(window, qtbot, 
             spin.setValue(c.minimum() + c.singleStep())
             assert c.value() == pytest.approx(c.minimum() + c.singleStep())
     window.splitter.setSizes([2000, 2000])
-    qtbot.wait(50)
 
 
 # -- 5: a click on the target places the partner -----------------------------------------
@@ -347,13 +347,15 @@ def test_quitting_in_motion_mode_brings_curves_mode_back_whole(qtbot, tmp_path, 
         assert abs(d.width() - w) <= 2 and abs(d.height() - h) <= 2, n
     win.tabs.setCurrentWidget(win.motion_panel)
     win.close()  # quit while the Motion tab shows
+    motion_layout = win.window_state.state("motion")
+    assert motion_layout is not None and not motion_layout.isEmpty()
     again = MainWindow(settings=_settings(tmp_path))
     qtbot.addWidget(again)
     again.show()
     qtbot.waitExposed(again)
     assert again.tabs.currentIndex() == 0
     assert all(d.isVisible() for d in again.docks.values())  # Curves mode, whole
-    assert again.window_state.state("motion") is not None  # the Motion layout was kept
+    assert again.window_state.state("motion") == motion_layout  # the Motion layout was kept
     again.close()
 
 
@@ -365,17 +367,26 @@ def test_a_screenshot_window_never_reads_the_saved_layout(qtbot, tmp_path, monke
     win = MainWindow(settings=settings)
     qtbot.addWidget(win)
     win.show()
-    for d in win.docks.values():
-        d.hide()
+    qtbot.waitExposed(win)
+    win.docks["Convergence"].setFloating(True)  # a layout a screenshot must not inherit
     win.close()
-    assert settings.value("window/state/curves") is not None
+    saved = bytes(settings.value("window/state/curves"))
+    assert saved
     shot = MainWindow(settings=_settings(tmp_path), restore_window_state=False)
     qtbot.addWidget(shot)
     shot.show()
     qtbot.waitExposed(shot)
     assert all(d.isVisible() for d in shot.docks.values())
+    assert not shot.docks["Convergence"].isFloating()
     shot.close()
-    assert _settings(tmp_path).value("window/state/curves") is not None  # not overwritten
+    assert bytes(_settings(tmp_path).value("window/state/curves")) == saved  # not overwritten
+    # the saved layout is there to be read: an ordinary window does read it
+    again = MainWindow(settings=_settings(tmp_path))
+    qtbot.addWidget(again)
+    again.show()
+    qtbot.waitExposed(again)
+    assert again.docks["Convergence"].isFloating()
+    again.close()
 
 
 # -- 15: undo in words -----------------------------------------------------------------------

@@ -51,6 +51,7 @@ def test_many_small_ticks_equal_one_long_one():
     for _ in range(1000):
         small = small.advance(0.003)
     assert small.time == pytest.approx(s.advance(3.0).time, abs=1e-9)
+    assert small.time == pytest.approx((1.7 * 3.0) % 1.3, abs=1e-9)  # and both are right
 
 
 def test_seek_and_duration_clamp_the_time():

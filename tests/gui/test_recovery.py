@@ -10,7 +10,6 @@ import signal
 import subprocess
 import sys
 import textwrap
-import time
 from pathlib import Path
 
 import numpy as np
@@ -198,8 +197,7 @@ def test_close_cancels_and_joins_the_solve_thread(qtbot, tmp_path, monkeypatch, 
 
     def slow_match(*args, cancel=None, **kw):
         started.append(1)
-        while not cancel.is_set():  # a kernel that only stops when asked
-            time.sleep(0.005)
+        cancel.wait()  # a kernel that only stops when asked
         from morph_app import Cancelled
 
         raise Cancelled("cancelled")

@@ -213,8 +213,6 @@ def test_parameter_colours_wrap_for_closed_curves():
 
 
 def test_real_match_path(tmp_path, make_curve):
-    if not hasattr(ma, "match"):
-        pytest.skip("morph_app.match not available yet")
     src = ma.Curve(make_curve(n=60))
     tgt = ma.Curve(make_curve(n=70))
     res = ma.match(src, tgt, n_samples=40)

@@ -10,6 +10,7 @@ import pytest
 
 from morph_app.cli import main
 from morph_app.motion import read_bvh
+from morph_app.motion.contacts import detect_contacts
 
 RES = Path(__file__).resolve().parents[2] / "resources" / "motion"
 A, B = str(RES / "walk_a.bvh"), str(RES / "walk_b_delayed.bvh")
@@ -114,7 +115,16 @@ def test_json_report_and_feet_on_real_capture(tmp_path, capsys):
     d = json.loads(js.read_text())
     w = d["alignment"]["warp"]
     assert len(w["frames_a"]) == len(w["times_b"]) > 10
-    assert set(d["contacts"]) == {"L", "R"} and d["energy"] is not None
+    # a clip against itself: the identity warp at no cost, and the clip's own contacts
+    clip = read_bvh(CMU)
+    np.testing.assert_allclose(w["times_b"], np.array(w["frames_a"]) * clip.frame_time,
+                               atol=1e-9)
+    assert d["energy"] == pytest.approx(0.0, abs=1e-12)
+    own = detect_contacts(clip, feet="LeftFoot,RightFoot")
+    assert set(d["contacts"]) == {"L", "R"}
+    for side, ivs in own.intervals().items():
+        np.testing.assert_allclose(d["contacts"][side], ivs, atol=1e-9)
+    assert d["contact_fraction"] == pytest.approx(own.fraction)
 
 
 def test_report_never_fails_on_a_rig_without_named_feet(tmp_path, capsys):

@@ -49,8 +49,16 @@ def test_frames_claim_matching_the_rows_reads():
 @pytest.mark.parametrize("method", ["linear", "elastic", "reparam"])
 def test_two_frame_clips_blend(cmu_walk, method):
     from morph_app.motion import blend_motions
+    from morph_app.motion.kinematics import forward_kinematics
     from morph_app.motion.skeleton import Motion
 
     a = Motion(cmu_walk.skeleton, cmu_walk.channels[:2], cmu_walk.frame_time)
     b = Motion(cmu_walk.skeleton, cmu_walk.channels[5:8], cmu_walk.frame_time)
-    assert blend_motions(a, b, 0.3, method).motion.n_frames >= 2
+    mid = blend_motions(a, b, 0.3, method).motion
+    assert mid.n_frames >= 2 and np.all(np.isfinite(mid.channels))
+    # even this short, the ends of the blend are the clips themselves (joint positions)
+    for t, clip in ((0.0, a), (1.0, b)):
+        end = blend_motions(a, b, t, method).motion
+        assert end.n_frames == clip.n_frames, t
+        np.testing.assert_allclose(forward_kinematics(end).positions,
+                                   forward_kinematics(clip).positions, atol=1e-8)

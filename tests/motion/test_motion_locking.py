@@ -55,4 +55,8 @@ def test_clip_without_knee_crossings_falls_back_to_reparam(cmu_walk):
     stand = Motion(cmu_walk.skeleton, ch, cmu_walk.frame_time)
     with pytest.warns(UserWarning, match="without features"):
         res = blend_motions(stand, cmu_walk, 0.5, "features")
-    assert res.alignment.features is None and res.alignment.match is not None
+    assert res.alignment.features is None
+    # the fallback is the reparametrization blend itself, frame for frame
+    plain = blend_motions(stand, cmu_walk, 0.5, "reparam")
+    np.testing.assert_array_equal(res.motion.channels, plain.motion.channels)
+    assert res.alignment.energy == plain.alignment.energy

@@ -180,7 +180,13 @@ def test_namespaced_rig_blends_and_finds_its_features(cmu_walk):
     res = blend_motions(mixamo, cmu_walk, 0.5, "features")
     assert res.alignment.features is not None and len(res.alignment.features[0]) >= 1
     assert res.motion.skeleton.names[0] == "mixamorig:Hips"
-    assert res.contacts is not None
+    # the prefix changes nothing: the same blend, features and contacts as the plain rig's
+    plain = blend_motions(cmu_walk, cmu_walk, 0.5, "features")
+    np.testing.assert_array_equal(res.motion.channels, plain.motion.channels)
+    np.testing.assert_array_equal(res.alignment.features[0].times,
+                                  plain.alignment.features[0].times)
+    for got, want in zip(res.contacts, plain.contacts, strict=True):
+        np.testing.assert_array_equal(got.mask, want.mask)
 
 
 def test_unknown_feet_fall_back_with_a_warning(cmu_walk):
@@ -193,7 +199,13 @@ def test_unknown_feet_fall_back_with_a_warning(cmu_walk):
     for method in ("linear", "elastic", "reparam"):
         blend_motions(odd, b, 0.5, method)  # never need the feet
     named = blend_motions(odd, b, 0.5, "features", feet="Lft_Ank,Rgt_Ank")
-    assert named.alignment.features is not None and named.contacts is not None
+    # named feet: the blend the original names give, contacts included
+    plain = blend_motions(cmu_walk, time_warped(cmu_walk, lambda u: u ** 1.1, 79), 0.5,
+                          "features")
+    assert named.alignment.features is not None
+    np.testing.assert_array_equal(named.motion.channels, plain.motion.channels)
+    for got, want in zip(named.contacts, plain.contacts, strict=True):
+        np.testing.assert_array_equal(got.mask, want.mask)
 
 
 def test_different_joint_sets_are_refused_with_the_joints_named(cmu_walk):
