@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import sys
-import time
 
 __all__ = ["run_app", "make_app", "SCREENSHOT_SIZE"]
 
@@ -103,59 +102,6 @@ def run_app(files: list[str], example: str | None = None, screenshot: str | None
         # interactive: the error dialog is showing; keep the window open
     if not screenshot:
         return app.exec()
-    if win.in_motion_mode:
-        from .motion_screenshot import motion_screenshot
+    from .screenshot import take_screenshot
 
-        return motion_screenshot(app, win, screenshot, SCREENSHOT_TIMEOUT_S)
-    if win.in_collection_mode:
-        from .collection_screenshot import collection_screenshot
-
-        return collection_screenshot(app, win, screenshot, SCREENSHOT_TIMEOUT_S)
-    return _screenshot(app, win, screenshot)
-
-
-def _screenshot(app, win, path: str) -> int:
-    """Solve, wait for the result (the event loop keeps running), grab the window."""
-    from PySide6.QtCore import QEventLoop, QTimer
-
-    win.resize(*SCREENSHOT_SIZE)
-    done = {"out": None, "err": None}
-    win.sigSolved.connect(lambda o: done.__setitem__("out", o))
-    win.sigSolveFailed.connect(lambda m: done.__setitem__("err", m))
-    if win.doc.problem() is not None:
-        msg = win.doc.problem()
-        win.close()
-        return _fail(f"cannot solve: {msg}")
-    win.solve()
-    loop = QEventLoop()
-    t0 = time.perf_counter()
-    timer = QTimer()
-    timer.setInterval(20)
-    timer.timeout.connect(lambda: (done["out"] is not None or done["err"] is not None
-                                   or time.perf_counter() - t0 > SCREENSHOT_TIMEOUT_S)
-                          and loop.quit())
-    timer.start()
-    loop.exec()
-    timer.stop()
-    # let a re-solve triggered by loading settle, then show the morph halfway, strobe on
-    while win.controller.busy and time.perf_counter() - t0 < SCREENSHOT_TIMEOUT_S:
-        app.processEvents(QEventLoop.ProcessEventsFlag.AllEvents, 50)
-    if done["out"] is None and win.doc.output is None:
-        msg = done["err"] or "the solve did not finish in time"
-        win.close()
-        print(f"morph-app: solve failed: {msg}", file=sys.stderr)
-        return 1
-    win.morph_view.strobe.setChecked(True)
-    win.morph_view.set_time(0.5)
-    win.morph_view.fit_view()
-    win.canvas.fit_view()
-    for _ in range(5):
-        app.processEvents()
-    image = win.grab()
-    ok = not image.isNull() and image.save(path)  # the format follows the suffix
-    win.close()
-    if not ok:
-        print(f"morph-app: could not write the screenshot to {path}", file=sys.stderr)
-        return 1
-    print(path)
-    return 0
+    return take_screenshot(app, win, screenshot, SCREENSHOT_TIMEOUT_S)

@@ -290,6 +290,23 @@ class CanvasWidget(QWidget):
         return w
 
     # -- actions --------------------------------------------------------------------------
+    @property
+    def plot_item(self):
+        """The drawing plot's ``pg.PlotItem`` (for overlays such as suggested pairs)."""
+        return self.plot.getPlotItem()
+
+    def interacting(self) -> bool:
+        """True while a drag (drawing, placing or moving a landmark) is under way."""
+        return self.dispatcher.busy
+
+    def cancel_stroke(self) -> None:
+        """Drop a click-drawn polyline in progress (Esc)."""
+        self.dispatcher.polyline.cancel()
+
+    def on_interaction_finished(self, callback) -> None:
+        """Call ``callback()`` (no arguments) each time a drag ends."""
+        self.dispatcher.on_finish.append(callback)
+
     def set_tool(self, tool: str) -> None:
         self.dispatcher.polyline.cancel()
         self.tool = tool

@@ -112,3 +112,26 @@ class ConvergencePlot(QWidget):
             self.steps = list(range(1, len(e) + 1))
             self.energies = e
             self._show()
+
+    def follow(self, controller, solved, doc, method_run) -> None:
+        """Trace the solves that ``controller`` runs.
+
+        Cleared and labelled at each start (``method_run()`` is the method the solve runs;
+        hard landmarks when the document's mode is hard and a pair is matched), the steps
+        as they come, then the whole history when ``solved`` (a ``Signal(SolveOutput)``)
+        reports the result.
+        """
+        self._doc, self._method_run = doc, method_run
+        controller.sigStarted.connect(self.clear)
+        controller.sigStarted.connect(self._on_started)
+        controller.sigSteps.connect(self.add_points)
+        solved.connect(self._on_solved)
+
+    def _on_started(self, _rid=None) -> None:
+        hard = self._doc.settings.landmark_mode == "hard" and any(
+            p.matched for p in self._doc.landmarks)
+        self.set_method(self._method_run(), hard)
+
+    def _on_solved(self, out) -> None:
+        if out.result.history:
+            self.set_history(out.result.history)

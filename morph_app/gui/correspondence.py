@@ -86,6 +86,11 @@ class MorphOverlays(QObject):
         """k when lines are on, 0 when off (what an export takes)."""
         return self.step.value() if self.lines.isChecked() else 0
 
+    @property
+    def marks_crossings(self) -> bool:
+        """Whether crossings are marked (what an export takes)."""
+        return self.crossings.isChecked()
+
     def _on_output(self, output) -> None:
         if output is None:
             self.report = CrossingReport()

@@ -28,7 +28,7 @@ from ..model.timing_state import eased_frames, timing_words
 from .jobs import JobContext, JobRunner
 
 __all__ = ["ExportDialog", "ExportOptions", "destination_has_files", "export_job",
-           "name_for_format"]
+           "name_for_format", "open_export_dialog", "finish_exports"]
 
 _FORMATS = [("png", "PNG frames (folder)"), ("gif", "GIF animation"), ("mp4", "MP4 video"),
             ("svg", "SVG frames (folder)"), ("npy", "NumPy data (.npy)"), ("csv", "CSV data")]
@@ -275,3 +275,26 @@ class ExportDialog(QDialog):
     def done(self, r: int) -> None:  # closing waits for a running export
         self.wait()
         super().done(r)
+
+
+def open_export_dialog(win) -> ExportDialog | None:
+    """File ▸ Export for ``win`` (a MainWindow): the dialog, with the morph as it is shown
+    (anchor, timing, correspondence lines, crossings); None, said, if nothing is solved."""
+    doc = win.doc
+    if doc.output is None:
+        win.show_error("Nothing to export", "solve first: there is no morph to export")
+        return None
+    folder = str(Path(doc.file_path).parent) if doc.file_path else ""
+    overlays = win.morph_overlays
+    dlg = ExportDialog(doc.output, [p.s0 for p in doc.landmarks], win.ask,
+                       default_dir=folder, parent=win, anchor=win.morph_view.anchor_mode,
+                       timing=doc.timing, correspondence_step=overlays.correspondence_step,
+                       mark_crossings=overlays.marks_crossings)
+    dlg.open()
+    return dlg
+
+
+def finish_exports(parent) -> None:
+    """Wait for the exports that ``parent``'s dialogs are running (closing the window)."""
+    for dlg in parent.findChildren(ExportDialog):
+        dlg.wait()

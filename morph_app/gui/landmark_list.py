@@ -38,6 +38,7 @@ class LandmarkList(QWidget):
     """
 
     sigMessage = Signal(str)
+    sigSelectionChanged = Signal()  # the selected rows changed (see selected_rows)
 
     def __init__(self, doc: Document, push: Callable[[edits.Edit], None], parent=None):
         super().__init__(parent)
@@ -54,6 +55,7 @@ class LandmarkList(QWidget):
         self.table.setToolTip("Landmark pairs in the curves' reference parameters [0, 1]; "
                               "double-click a number to type a new one")
         self.table.itemChanged.connect(self._on_item_changed)
+        self.table.itemSelectionChanged.connect(self.sigSelectionChanged)
         self.table.setItemDelegateForColumn(_COST, CostBarDelegate(self.table))
         self.delete_btn = QPushButton("Delete")
         self.delete_btn.setToolTip("Delete the selected pair (Del)")

@@ -2,40 +2,43 @@
 
 The :class:`~morph_app.model.document.Document` is the model, the ``QUndoStack`` records
 every edit, :class:`~morph_app.gui.files.FilesController` opens, saves, autosaves and offers
-recovery, :class:`~morph_app.gui.scheduler.SolveScheduler` decides when to solve. The
-window owns no shape state and asks the user the questions the controllers raise.
+recovery, :class:`~morph_app.gui.scheduler.SolveScheduler` decides when to solve,
+:class:`~morph_app.gui.modes.Modes` follows the mode tabs and :func:`~morph_app.gui.docks.lay_out`
+places the views. The window owns no shape state and asks the user the questions the
+controllers raise.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from PySide6.QtCore import QSettings, Qt, QTimer, Signal
-from PySide6.QtGui import QUndoGroup, QUndoStack
-from PySide6.QtWidgets import QDockWidget, QLabel, QMainWindow, QSplitter, QTabWidget
+from PySide6.QtCore import QSettings, QTimer, Signal
+from PySide6.QtGui import QUndoStack
+from PySide6.QtWidgets import QMainWindow
 
 from ..core.errors import InputError
 from ..model import edits
-from ..model.collection import shared_landmarks
 from ..model.document import Document
 from ..model.recovery import RecoveryOffer
-from . import dialogs
+from . import dialogs, file_actions
 from .canvas import CanvasWidget
-from .collection_panel import CollectionPanel, choose_folder
+from .collection_panel import CollectionPanel
 from .commands import push_edit
 from .convergence_plot import ConvergencePlot
 from .correspondence import MorphOverlays
+from .docks import CurveDockWidgets, lay_out
 from .easing_editor import TimingPanel
-from .export_dialog import ExportDialog
+from .export_dialog import ExportDialog, finish_exports, open_export_dialog
 from .files import AUTOSAVE_MS, FilesController, settings_store
 from .landmark_audit import AuditController
 from .landmark_list import LandmarkList
 from .menus import install_menus, rebuild_recent
+from .modes import NO_RESULT, Modes
 from .morph_view import MorphView
-from .motion_panel import MotionPanel, is_motion_file
+from .motion_panel import MotionPanel
 from .scheduler import DRAG_PREVIEW_SAMPLES, SolveScheduler
 from .solver_panel import SolverPanel
-from .solver_warmup import PREPARING_TEXT
+from .solver_warmup import preparing_label
 from .stretch import ColouringChoice
 from .style import configure_pyqtgraph, plain_axes_in
 from .suggestions import GhostPairs, SuggestionPanel
@@ -87,24 +90,23 @@ class MainWindow(QMainWindow):
         # stretch colouring, timing
         self.audit = AuditController(self.doc, parent=self)
         self.suggestions = SuggestionPanel(self.doc, self.push,
-                                           GhostPairs(self.canvas.plot.getPlotItem()))
+                                           GhostPairs(self.canvas.plot_item))
         self.morph_overlays = MorphOverlays(self.morph_view)
         self.colouring = ColouringChoice(self.morph_view)
         self.timing_panel = TimingPanel(self.doc, self.push)
         self.motion_panel = MotionPanel()
         self.collection_panel = CollectionPanel()
-        # one Edit > Undo for both modes; each mode's edits live on its own stack
-        self.undo_group = QUndoGroup(self)
-        for stack in (self.undo_stack, self.motion_panel.undo_stack):
-            self.undo_group.addStack(stack)
-        self.undo_group.setActiveStack(self.undo_stack)
-        self._curve_result_text = "no result yet"
-        self._layout_views()
-        self.result_label = QLabel("no result yet")
-        self.statusBar().addPermanentWidget(self.result_label)
-        self.preparing_label = QLabel(PREPARING_TEXT)  # while the kernels load or compile
-        self.preparing_label.setVisible(False)
-        self.statusBar().addPermanentWidget(self.preparing_label)
+        layout = lay_out(self, self.canvas, self.morph_view, self.motion_panel,
+                         self.collection_panel, CurveDockWidgets(
+                             solver=self.solver_panel, landmarks=self.landmark_list,
+                             warp=self.warp_plot, convergence=self.convergence,
+                             suggest=self.suggestions, timing=self.timing_panel))
+        self.tabs, self.splitter, self.docks = layout.tabs, layout.curves, layout.docks
+        self.modes = Modes(self.tabs, self.splitter, self.motion_panel, self.collection_panel,
+                           self.undo_stack, self.statusBar(), parent=self)
+        self.result_label = self.modes.result_label
+        self.preparing_label = preparing_label(self.statusBar())
+        self.undo_group = self.modes.undo_group  # Edit ▸ Undo follows the mode
         self.setAcceptDrops(True)
         self.menus = install_menus(self)
         self.recent_menu = self.menus.recent
@@ -114,51 +116,14 @@ class MainWindow(QMainWindow):
         self.resize(1280, 800)
         plain_axes_in(self)  # plots made outside make_plot too
         self.window_state = WindowStates(self, self.settings, list(self.docks.values()))
+        self.modes.sigLayout.connect(self.window_state.switch_to)
         if self.keeps_window_state:
             self.window_state.restore()
         self._update_title()
         self.status("Draw a source curve (D), a target (select Target, D), add landmarks (L)")
 
     # -- wiring ---------------------------------------------------------------------------
-    def _layout_views(self) -> None:
-        self.splitter = QSplitter(Qt.Orientation.Horizontal)
-        self.splitter.addWidget(self.canvas)
-        self.splitter.addWidget(self.morph_view)
-        self.splitter.setSizes([500, 500])
-        self.tabs = QTabWidget()
-        self.tabs.addTab(self.splitter, "Curves")
-        self.tabs.addTab(self.motion_panel, "Motion")
-        self.tabs.addTab(self.collection_panel, "Collection")
-        self.setCentralWidget(self.tabs)
-        self.setDockNestingEnabled(True)
-        area = Qt.DockWidgetArea
-        self.docks: dict[str, QDockWidget] = {}
-        for name, widget, where in (("Solver", self.solver_panel, area.RightDockWidgetArea),
-                                    ("Landmarks", self.landmark_list, area.BottomDockWidgetArea),
-                                    ("Warp", self.warp_plot, area.BottomDockWidgetArea),
-                                    ("Convergence", self.convergence,
-                                     area.BottomDockWidgetArea),
-                                    ("Suggest", self.suggestions, area.BottomDockWidgetArea),
-                                    ("Timing", self.timing_panel, area.RightDockWidgetArea)):
-            dock = QDockWidget(name, self)
-            dock.setObjectName(f"dock_{name}")
-            dock.setWidget(widget)
-            self.addDockWidget(where, dock)
-            self.docks[name] = dock
-        d = self.docks
-        h = Qt.Orientation.Horizontal
-        self.splitDockWidget(d["Landmarks"], d["Warp"], h)
-        self.splitDockWidget(d["Warp"], d["Convergence"], h)
-        self.resizeDocks([d["Landmarks"], d["Warp"], d["Convergence"]], [330, 420, 330], h)
-        self.resizeDocks([d["Warp"]], [190], Qt.Orientation.Vertical)
-        self.resizeDocks([d["Solver"]], [290], h)
-        self.tabifyDockWidget(d["Landmarks"], d["Suggest"])
-        d["Landmarks"].raise_()
-        self.tabifyDockWidget(d["Solver"], d["Timing"])
-        d["Solver"].raise_()
-
     def _connect(self) -> None:
-        self.tabs.currentChanged.connect(self._on_tab_changed)
         self.doc.events.file_path.connect(lambda _p: self._update_title())
         # bound methods, not lambdas: Qt drops them when the window is destroyed
         self.undo_stack.cleanChanged.connect(self._update_title)
@@ -169,28 +134,24 @@ class MainWindow(QMainWindow):
             sig.connect(self.status)
         self.files.sigAboutToLoad.connect(self.scheduler.reset)
         self.files.sigAboutToLoad.connect(self._on_about_to_load)
-        self.landmark_list.table.itemSelectionChanged.connect(self._on_landmark_selected)
+        self.landmark_list.sigSelectionChanged.connect(self._on_landmark_selected)
         self.files.sigLoaded.connect(self._on_loaded)
         self.files.sigRecentChanged.connect(self._rebuild_recent)
-        self.canvas.dispatcher.on_finish.append(self.scheduler.drag_finished)
-        self.solver_panel.lam_slider.sliderReleased.connect(self.scheduler.drag_finished)
+        self.canvas.on_interaction_finished(self.scheduler.drag_finished)
+        self.solver_panel.sigLamReleased.connect(self.scheduler.drag_finished)
         self.solver_panel.sigSolve.connect(self.solve)
         self.solver_panel.sigCancel.connect(self.cancel_solve)
         s, c = self.scheduler, self.scheduler.controller
         c.sigBusy.connect(self.solver_panel.set_busy)
         c.sigBusy.connect(self.morph_view.set_busy)
-        c.sigStarted.connect(self.convergence.clear)
-        c.sigStarted.connect(self._on_solve_started)
+        self.convergence.follow(c, s.sigSolved, self.doc, self.solver_panel.method_run)
         c.sigStarted.connect(self.audit.on_solve_started)
         self.audit.sigAudit.connect(self.landmark_list.set_audit)
-        c.sigSteps.connect(self.convergence.add_points)
         c.sigProgress.connect(lambda _rid, step, e: self.solver_panel.set_progress(step, e))
-        s.sigResultText.connect(self._on_curve_result_text)
+        s.sigResultText.connect(self.modes.set_curve_result)
         s.sigPreparing.connect(self.preparing_label.setVisible)
-        self.motion_panel.sigStatus.connect(self._on_motion_status)
-        self.collection_panel.sigStatus.connect(self._on_collection_status)
         self.collection_panel.sigOpenPair.connect(self.open_pair_in_curves)
-        s.sigSolved.connect(self._on_solved)
+        s.sigSolved.connect(self.sigSolved)
         s.sigSolved.connect(self.audit.on_solved)
         s.sigSolveFailed.connect(self._on_solve_failed)
 
@@ -201,71 +162,32 @@ class MainWindow(QMainWindow):
 
     @property
     def in_motion_mode(self) -> bool:
-        return self.tabs.currentWidget() is self.motion_panel
+        return self.modes.in_motion
 
     @property
     def in_collection_mode(self) -> bool:
-        return self.tabs.currentWidget() is self.collection_panel
+        return self.modes.in_collection
 
     def _on_about_to_load(self) -> None:
         """A new document: the old result's words and traces go at once."""
         self.convergence.clear()
-        self._on_curve_result_text("solving…")
-
-    def _on_solve_started(self, _rid=None) -> None:
-        hard = self.doc.settings.landmark_mode == "hard" and any(
-            p.matched for p in self.doc.landmarks)
-        self.convergence.set_method(self.solver_panel.method_run(), hard)
+        self.modes.set_curve_result("solving…")
 
     def _on_landmark_selected(self) -> None:
         rows = self.landmark_list.selected_rows()
         self.canvas.selected_landmark = rows[-1] if rows else None
 
-    def _on_curve_result_text(self, text: str) -> None:
-        self._curve_result_text = text
-        if not (self.in_motion_mode or self.in_collection_mode):
-            self.result_label.setText(text)
-
-    def _on_motion_status(self, text: str) -> None:
-        if self.in_motion_mode:
-            self.result_label.setText(text)
-
-    def _on_collection_status(self, text: str) -> None:
-        if self.in_collection_mode:
-            self.result_label.setText(text)
-
-    def _on_tab_changed(self, index: int) -> None:
-        """The curve docks belong to the Curves mode: hide them in Motion mode, then restore.
-        Undo and the status bar's result follow the mode."""
-        motion = self.tabs.widget(index) is self.motion_panel
-        collection = self.tabs.widget(index) is self.collection_panel
-        # Collection mode makes no edits: Undo is off there rather than undoing unseen curves
-        self.undo_group.setActiveStack(self.motion_panel.undo_stack if motion
-                                       else None if collection else self.undo_stack)
-        self.result_label.setText(self.motion_panel.status_text if motion
-                                  else self.collection_panel.status_text if collection
-                                  else self._curve_result_text)
-        # each mode keeps its own layout; the curve docks belong to the Curves mode
-        # (Collection mode, dockless too, shares Motion mode's layout)
-        self.window_state.switch_to("motion" if motion or collection else "curves")
-        plain_axes_in(self.tabs.widget(index))  # plots a mode made since: no SI prefixes
-
     def _dragging(self) -> bool:
-        return self.canvas.dispatcher.busy or self.solver_panel.lam_slider.isSliderDown()
+        return self.canvas.interacting() or self.solver_panel.lam_dragging()
 
     def _on_loaded(self) -> None:
         if self.doc.problem() is not None:
-            self._on_curve_result_text("no result yet")
+            self.modes.set_curve_result(NO_RESULT)
         self.canvas.fit_view()
         self.canvas.set_role("source")
         self._update_title()
         if not self.doc.auto_solve and self.doc.problem() is None:
             self.solve()
-
-    def _on_solved(self, out) -> None:
-        if out.result.history:
-            self.convergence.set_history(out.result.history)
-        self.sigSolved.emit(out)
 
     def _on_solve_failed(self, message: str, explicit: bool) -> None:
         if explicit:
@@ -306,6 +228,10 @@ class MainWindow(QMainWindow):
         """Recover an autosave, open the saved version or cancel (tests replace this)."""
         return dialogs.ask_recovery(self, offer)
 
+    def save_as_dialog(self) -> bool:
+        """Ask where to save, then save (Save as; Save of an untitled project)."""
+        return file_actions.save_as_dialog(self)
+
     # -- edits and solving -----------------------------------------------------------------
     def push(self, edit: edits.Edit) -> None:
         try:
@@ -329,82 +255,30 @@ class MainWindow(QMainWindow):
         if self.controller.busy:
             self.scheduler.cancel()
         else:
-            self.canvas.dispatcher.polyline.cancel()
-
-    # -- files (see files.py) ----------------------------------------------------------------
-    def open_paths(self, paths, role: str | None = None) -> bool:
-        """Open a project, one/two curve files or one/two BVH clips (Motion mode) (command
-        line, drag-and-drop, menus)."""
-        paths = [str(p) for p in paths]
-        if any(Path(p).is_dir() for p in paths):
-            if len(paths) > 1:
-                self.show_error("Cannot open", "open one folder at a time (Collection mode), "
-                                "or up to two curve files")
-                return False
-            return self.open_folder(paths[0])
-        if any(is_motion_file(p) for p in paths):
-            return self.open_motion(paths)
-        return self.files.open_paths(paths, role, current_role=self.canvas.role)
-
-    def open_folder(self, folder) -> bool:
-        """Open a folder of curve files in Collection mode: map, distances, mean."""
-        self.tabs.setCurrentWidget(self.collection_panel)
-        try:
-            self.collection_panel.open_folder(folder)
-        except InputError as exc:
-            self.show_error("Cannot open folder", str(exc))
-            return False
-        self.files.add_recent(folder)
-        self.status(f"opened {Path(folder).name} in Collection mode: "
-                    f"{len(self.collection_panel.model)} shapes")
-        return True
-
-    def open_folder_dialog(self) -> None:
-        folder = choose_folder(self)
-        if folder:
-            self.open_folder(folder)
-
-    def open_pair_in_curves(self, source, target) -> bool:
-        """Two shapes picked in Collection mode become the source and the target, with the
-        labels both carry as landmark pairs (one undoable step)."""
-        self.tabs.setCurrentWidget(self.splitter)
-        self.undo_stack.beginMacro(f"Open {source.name} and {target.name} from the collection")
-        try:
-            ok = self.files.open_paths([str(source.path), str(target.path)])
-            if ok and self.doc.landmarks:  # the old pairs belong to the old curves
-                self.push(edits.clear_landmarks(self.doc))
-            for s0, s1 in shared_landmarks(source, target) if ok else ():
-                self.push(edits.add_landmark(self.doc, s0, s1))
-        finally:
-            self.undo_stack.endMacro()
-        return ok
-
-    def open_motion(self, paths) -> bool:
-        """Open one or two BVH clips in Motion mode (two: clips A and B)."""
-        paths = [str(p) for p in paths]
-        if not all(is_motion_file(p) for p in paths):
-            self.show_error("Cannot open", "open BVH clips (Motion mode) or curve files, "
-                            "not both at once")
-            return False
-        self.tabs.setCurrentWidget(self.motion_panel)
-        try:
-            self.motion_panel.open_clips(paths)
-        except InputError as exc:
-            self.show_error("Cannot open motion", str(exc))
-            return False
-        for p in paths:
-            self.files.add_recent(p)
-        self.status(f"opened {', '.join(Path(p).name for p in paths)} in Motion mode")
-        return True
+            self.canvas.cancel_stroke()
 
     def toggle_play(self) -> None:
         """Play / pause the mode's animation (Space)."""
-        if self.in_motion_mode:
-            self.motion_panel.toggle_play()
-        elif self.in_collection_mode:
-            self.collection_panel.toggle_play()
-        else:
-            self.morph_view.toggle_play()
+        self.modes.toggle_play(self.morph_view)
+
+    def suggest_landmarks(self) -> int | None:
+        """Edit ▸ Suggest landmarks: ghost pairs to accept or reject one by one."""
+        self.docks["Suggest"].show()
+        self.docks["Suggest"].raise_()
+        return self.suggestions.suggest()
+
+    def export_dialog(self) -> ExportDialog | None:
+        """File ▸ Export (see :func:`~morph_app.gui.export_dialog.open_export_dialog`)."""
+        return open_export_dialog(self)
+
+    # -- files (see files.py and file_actions.py) -------------------------------------------------
+    def open_paths(self, paths, role: str | None = None) -> bool:
+        """Open a project, one/two curve files, one/two BVH clips (Motion mode) or a folder
+        (Collection mode) (command line, drag-and-drop, menus)."""
+        return file_actions.open_paths(self, paths, role)
+
+    def open_pair_in_curves(self, source, target) -> bool:
+        return file_actions.open_pair_in_curves(self, source, target)
 
     def new_document(self) -> bool:
         """File ▸ New: an empty document (asks about unsaved changes first)."""
@@ -440,60 +314,13 @@ class MainWindow(QMainWindow):
         """At start: restore the untitled project's autosave if the user wants it."""
         return self.files.offer_untitled_recovery()
 
-    def save_as_dialog(self) -> bool:
-        path = dialogs.choose_save_project(self, self.doc.file_path)
-        return bool(path) and self.save_to(path)
-
-    def open_dialog(self) -> None:
-        paths = dialogs.choose_open_paths(self)
-        if paths:
-            self.open_paths(paths)
-
-    def open_curve_dialog(self, role: str) -> None:
-        path = dialogs.choose_curve(self, role)
-        if path:
-            self.open_paths([path], role=role)
-
-    def save_curve_dialog(self) -> None:
-        role = self.canvas.role
-        if self.doc.curve(role) is None:
-            self.show_error("Nothing to save", f"there is no {role} curve")
-            return
-        path = dialogs.choose_save_curve(self, role)
-        if path:
-            self.files.save_curve(path, role)
-
-    def suggest_landmarks(self) -> int | None:
-        """Edit ▸ Suggest landmarks: ghost pairs to accept or reject one by one."""
-        self.docks["Suggest"].show()
-        self.docks["Suggest"].raise_()
-        return self.suggestions.suggest()
-
-    def export_dialog(self) -> ExportDialog | None:
-        out = self.doc.output
-        if out is None:
-            self.show_error("Nothing to export", "solve first: there is no morph to export")
-            return None
-        folder = str(Path(self.doc.file_path).parent) if self.doc.file_path else ""
-        dlg = ExportDialog(out, [p.s0 for p in self.doc.landmarks], self.ask,
-                           default_dir=folder, parent=self,
-                           anchor=self.morph_view.anchor_mode, timing=self.doc.timing,
-                           correspondence_step=self.morph_overlays.correspondence_step,
-                           mark_crossings=self.morph_overlays.crossings.isChecked())
-        dlg.open()
-        return dlg
-
     # -- drag and drop, closing ----------------------------------------------------------
     def dragEnterEvent(self, ev):  # noqa: N802
-        if ev.mimeData().hasUrls() and all(u.isLocalFile() for u in ev.mimeData().urls()):
-            ev.acceptProposedAction()
-        else:
-            ev.ignore()
+        file_actions.accept_file_drag(ev)
 
     def dropEvent(self, ev):  # noqa: N802
-        paths = [u.toLocalFile() for u in ev.mimeData().urls() if u.isLocalFile()]
+        paths = file_actions.dropped_paths(ev)
         if paths:
-            ev.acceptProposedAction()
             # after the drop returns: a dialog inside a drop handler blocks the source app
             QTimer.singleShot(0, lambda: self.open_paths(paths))
 
@@ -503,12 +330,9 @@ class MainWindow(QMainWindow):
             return
         self.morph_view.set_playing(False)
         self.scheduler.stop(SHUTDOWN_S)
-        self.audit.shutdown(SHUTDOWN_S)
-        self.suggestions.shutdown(SHUTDOWN_S)
-        self.motion_panel.shutdown(SHUTDOWN_S)
-        self.collection_panel.shutdown(SHUTDOWN_S)
-        for dlg in self.findChildren(ExportDialog):  # a running export finishes first
-            dlg.wait()
+        for part in (self.audit, self.suggestions, self.motion_panel, self.collection_panel):
+            part.shutdown(SHUTDOWN_S)
+        finish_exports(self)  # a running export finishes first
         # saved or discarded on purpose: the recovery files are only for crashes
         self.files.shutdown()
         if self.keeps_window_state:

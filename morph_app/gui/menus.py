@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QMenu, QMessageBox
 
+from . import file_actions as fa
 from .help import show_about, show_getting_started
 
 __all__ = ["Menus", "install_menus", "SHORTCUTS_TEXT"]
@@ -57,11 +58,11 @@ def install_menus(win) -> Menus:
     f = mb.addMenu("&File")
     act_new = _action(win, f, "&New", win.new_document, key.New,
                       "Start an empty document (asks about unsaved changes)")
-    act_open = _action(win, f, "&Open…", win.open_dialog, key.Open,
+    act_open = _action(win, f, "&Open…", lambda: fa.open_dialog(win), key.Open,
                        "Open a project or curve files")
-    _action(win, f, "Open curve as &source…", lambda: win.open_curve_dialog("source"))
-    _action(win, f, "Open curve as &target…", lambda: win.open_curve_dialog("target"))
-    _action(win, f, "Open &Folder…", win.open_folder_dialog, "Ctrl+Shift+O",
+    _action(win, f, "Open curve as &source…", lambda: fa.open_curve_dialog(win, "source"))
+    _action(win, f, "Open curve as &target…", lambda: fa.open_curve_dialog(win, "target"))
+    _action(win, f, "Open &Folder…", lambda: fa.open_folder_dialog(win), "Ctrl+Shift+O",
             "Open a folder of curve files in Collection mode: map, mean and modes")
     examples = f.addMenu("&Examples")
     for ex in list_examples():
@@ -72,8 +73,8 @@ def install_menus(win) -> Menus:
     recent = f.addMenu("&Recent")
     f.addSeparator()
     act_save = _action(win, f, "&Save", win.save, key.Save)
-    _action(win, f, "Save &as…", win.save_as_dialog, key.SaveAs)
-    _action(win, f, "Save selected &curve…", win.save_curve_dialog)
+    _action(win, f, "Save &as…", lambda: fa.save_as_dialog(win), key.SaveAs)
+    _action(win, f, "Save selected &curve…", lambda: fa.save_curve_dialog(win))
     act_export = _action(win, f, "&Export…", win.export_dialog, "Ctrl+E",
                          "Export the morph as frames, GIF, MP4, SVG or data")
     f.addSeparator()

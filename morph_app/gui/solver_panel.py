@@ -62,11 +62,13 @@ class SolverPanel(QWidget):
     sigSolve() : the Solve button.
     sigCancel() : the Cancel button.
     sigMessage(str)
+    sigLamReleased() : a drag of the λ slider ended.
     """
 
     sigSolve = Signal()
     sigCancel = Signal()
     sigMessage = Signal(str)
+    sigLamReleased = Signal()
 
     def __init__(self, doc: Document, push: Callable[[edits.Edit], None], parent=None):
         super().__init__(parent)
@@ -246,6 +248,11 @@ class SolverPanel(QWidget):
 
     def _on_slider_released(self) -> None:
         self._slider_key = None
+        self.sigLamReleased.emit()
+
+    def lam_dragging(self) -> bool:
+        """True while the λ slider is held down."""
+        return self.lam_slider.isSliderDown()
 
     def _on_slider(self, v: int) -> None:
         if self._syncing:

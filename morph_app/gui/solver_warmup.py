@@ -18,11 +18,20 @@ from collections.abc import Callable
 from typing import Any
 
 from PySide6.QtCore import QObject, Signal
+from PySide6.QtWidgets import QLabel, QStatusBar
 
-__all__ = ["SolverWarmUp", "PREPARING_TEXT"]
+__all__ = ["SolverWarmUp", "PREPARING_TEXT", "preparing_label"]
 
 PREPARING_TEXT = "preparing solvers (first run only)…"
 _CHILD = "from morph_app.core.warmup import warm_up; warm_up()"
+
+
+def preparing_label(status_bar: QStatusBar) -> QLabel:
+    """The status bar's "preparing solvers" note, hidden until the kernels are loading."""
+    label = QLabel(PREPARING_TEXT)
+    label.setVisible(False)
+    status_bar.addPermanentWidget(label)
+    return label
 
 
 class _Bridge(QObject):

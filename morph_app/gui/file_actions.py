@@ -1,0 +1,141 @@
+"""The File menu's actions that span the modes, and its dialogs.
+
+Opening what the user gave in the mode it belongs to: curves and projects (Curves mode),
+BVH clips (Motion mode), a folder of curve files (Collection mode), and a pair picked in
+Collection mode (back in Curves mode); asking for a file name, then opening or saving.
+The functions work through the window's public slots (``show_error``, ``status``,
+``push``), its :class:`~morph_app.gui.modes.Modes` and its
+:class:`~morph_app.gui.files.FilesController`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..core.errors import InputError
+from ..model import edits
+from ..model.collection import shared_landmarks
+from . import dialogs
+from .collection_panel import choose_folder
+from .motion_panel import is_motion_file
+
+__all__ = ["open_paths", "open_folder", "open_motion", "open_pair_in_curves",
+           "open_dialog", "open_curve_dialog", "open_folder_dialog", "save_as_dialog",
+           "save_curve_dialog", "accept_file_drag", "dropped_paths"]
+
+
+def open_paths(win, paths, role: str | None = None) -> bool:
+    """A project, one/two curve files, one/two BVH clips or one folder; False if refused."""
+    paths = [str(p) for p in paths]
+    if any(Path(p).is_dir() for p in paths):
+        if len(paths) > 1:
+            win.show_error("Cannot open", "open one folder at a time (Collection mode), "
+                           "or up to two curve files")
+            return False
+        return open_folder(win, paths[0])
+    if any(is_motion_file(p) for p in paths):
+        return open_motion(win, paths)
+    return win.files.open_paths(paths, role, current_role=win.canvas.role)
+
+
+def open_folder(win, folder) -> bool:
+    """A folder of curve files in Collection mode: map, distances, mean."""
+    win.modes.show_collection()
+    try:
+        win.collection_panel.open_folder(folder)
+    except InputError as exc:
+        win.show_error("Cannot open folder", str(exc))
+        return False
+    win.files.add_recent(folder)
+    win.status(f"opened {Path(folder).name} in Collection mode: "
+               f"{len(win.collection_panel.model)} shapes")
+    return True
+
+
+def open_motion(win, paths) -> bool:
+    """One or two BVH clips in Motion mode (two: clips A and B)."""
+    paths = [str(p) for p in paths]
+    if not all(is_motion_file(p) for p in paths):
+        win.show_error("Cannot open", "open BVH clips (Motion mode) or curve files, "
+                       "not both at once")
+        return False
+    win.modes.show_motion()
+    try:
+        win.motion_panel.open_clips(paths)
+    except InputError as exc:
+        win.show_error("Cannot open motion", str(exc))
+        return False
+    for p in paths:
+        win.files.add_recent(p)
+    win.status(f"opened {', '.join(Path(p).name for p in paths)} in Motion mode")
+    return True
+
+
+def open_pair_in_curves(win, source, target) -> bool:
+    """Two shapes picked in Collection mode become the source and the target, with the
+    labels both carry as landmark pairs (one undoable step)."""
+    win.modes.show_curves()
+    win.undo_stack.beginMacro(f"Open {source.name} and {target.name} from the collection")
+    try:
+        ok = win.files.open_paths([str(source.path), str(target.path)])
+        if ok and win.doc.landmarks:  # the old pairs belong to the old curves
+            win.push(edits.clear_landmarks(win.doc))
+        for s0, s1 in shared_landmarks(source, target) if ok else ():
+            win.push(edits.add_landmark(win.doc, s0, s1))
+    finally:
+        win.undo_stack.endMacro()
+    return ok
+
+
+def open_dialog(win) -> None:
+    """File ▸ Open: a project, curve files or BVH clips."""
+    paths = dialogs.choose_open_paths(win)
+    if paths:
+        open_paths(win, paths)
+
+
+def open_curve_dialog(win, role: str) -> None:
+    """File ▸ Open curve as source / target."""
+    path = dialogs.choose_curve(win, role)
+    if path:
+        open_paths(win, [path], role=role)
+
+
+def open_folder_dialog(win) -> None:
+    """File ▸ Open Folder: Collection mode."""
+    folder = choose_folder(win)
+    if folder:
+        open_folder(win, folder)
+
+
+def save_as_dialog(win) -> bool:
+    """File ▸ Save as; False if cancelled or not saved."""
+    path = dialogs.choose_save_project(win, win.doc.file_path)
+    return bool(path) and win.save_to(path)
+
+
+def save_curve_dialog(win) -> None:
+    """File ▸ Save selected curve (the canvas's role)."""
+    role = win.canvas.role
+    if win.doc.curve(role) is None:
+        win.show_error("Nothing to save", f"there is no {role} curve")
+        return
+    path = dialogs.choose_save_curve(win, role)
+    if path:
+        win.files.save_curve(path, role)
+
+
+def accept_file_drag(ev) -> None:
+    """A drag of local files is accepted, anything else refused (``dragEnterEvent``)."""
+    if ev.mimeData().hasUrls() and all(u.isLocalFile() for u in ev.mimeData().urls()):
+        ev.acceptProposedAction()
+    else:
+        ev.ignore()
+
+
+def dropped_paths(ev) -> list[str]:
+    """The local files a drop brings (accepted if any)."""
+    paths = [u.toLocalFile() for u in ev.mimeData().urls() if u.isLocalFile()]
+    if paths:
+        ev.acceptProposedAction()
+    return paths
