@@ -85,8 +85,10 @@ def _click(qtbot, panel, i):
 
 def test_picking_two_shapes_sends_them_as_a_pair(qtbot, panel, folder):
     panel.open_folder(folder, n_samples=N)
-    qtbot.waitUntil(lambda: _placed(panel) == 5, timeout=120000)
-    assert not panel.pair_button.isEnabled()
+    # every job done, so the map no longer moves under the mouse
+    qtbot.waitUntil(lambda: panel.model.result is not None and not panel.busy,
+                    timeout=120000)
+    assert _placed(panel) == 5 and not panel.pair_button.isEnabled()
     # a click on a thumbnail's hit target toggles that shape
     _click(qtbot, panel, 3)
     panel.pick(1)
