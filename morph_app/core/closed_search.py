@@ -42,7 +42,10 @@ prepared once; the same kernels as ``solve_dp``, so the same costs and paths), s
 roll once, and the screen runs each round of its alternations for all seeds as one batch
 (:meth:`Level.solve_many`: one kernel call for the DPs, one for the Procrustes integrals).
 A batch is a few milliseconds of work, so the cancel flag is checked between batches; hard
-landmarks take the seed-by-seed path through ``solve_dp``.
+landmarks take the seed-by-seed path through ``solve_dp``: its forced-node kernel
+(:func:`~morph_app.core.dp_kernels.fill_forced`: the uniform stencil wherever a piece
+covers only segments of the common spacing, only the rectangles between forced nodes),
+banded around the guide on fine grids as above.
 """
 
 from __future__ import annotations
@@ -261,7 +264,8 @@ class Level:
         Grid size (samples per curve).
     term : LandmarkTerm or None
     band : bool
-        Allow the DP band around a nearby solution (fine grids, soft problems, not exact).
+        Allow the DP band around a nearby solution (fine grids, not exact; with hard
+        landmarks the general kernel searches the band too).
     """
 
     def __init__(self, problem: MatchProblem, target: Curve, s1: np.ndarray, n: int,
@@ -276,7 +280,7 @@ class Level:
         self.src = sample_for_matching(problem.source, self.grid)
         self.term = term
         self.rotate = problem.rotation and problem.source.dim > 1
-        self.band = band and n >= BAND_MIN_SAMPLES and not self.hard and not problem.exact
+        self.band = band and n >= BAND_MIN_SAMPLES and not problem.exact
         self.solves = 0
         # uniform grids (no hard landmarks): one prepared DP for every solve of this level,
         # and each roll sampled once

@@ -15,15 +15,18 @@ coarse-to-fine pass are in :mod:`dp_band` and :mod:`dp_multires`.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from .dp_band import Band, band_around, touches_band
 from .dp_cancel import CancelFlag
 from .dp_fill import WATCH_MIN_WORK, fill_band
-from .dp_kernels import backtrack, fill_general
+from .dp_kernels import backtrack, fill_forced
 from .dp_multires import MULTIRES_MIN_NODES, coarse_band
 from .dp_prepare import (
+    common_spacing,
+    forced_limits,
     hard_nodes,
     is_uniform,
     new_tables,
@@ -59,14 +62,23 @@ def _fill_uniform(g, neighborhood, lm, limits: Band, parallel, cancel, check):
     return H, pred
 
 
-def _fill_general(g, steps, lm, row_forced, col_forced, cancel, check):
+# the stencils of the grids' common spacings (hard-landmark grids of one size share them)
+_common_stencils = lru_cache(maxsize=64)(stencils)
+
+
+def _fill_general(g, neighborhood, steps, lm, row_forced, col_forced, limits: Band, cancel,
+                  check):
     H, pred = new_tables(g, check)
+    ht, odd_t = common_spacing(g.t)
+    hu, odd_u = common_spacing(g.u)
+    stencil = _common_stencils(int(neighborhood), ht, hu)
     row_bar = np.cumsum(row_forced >= 0).astype(np.int64)
     col_bar = np.cumsum(col_forced >= 0).astype(np.int64)
     work = len(g.t) * len(g.u) * len(steps) * 2 * steps[-1, 0]  # ~2·neighbourhood pieces
     with CancelFlag(cancel, watch=work >= WATCH_MIN_WORK) as flag:
-        fill_general(g.t, g.u, g.gram, g.a_sum, g.b_sum, steps, lm.marks, lm.flags,
-                     row_forced, col_forced, row_bar, col_bar, flag.array, H, pred)
+        fill_forced(g.t, g.u, g.gram, g.a_sum, g.b_sum, stencil, odd_t, odd_u, lm.marks,
+                    lm.flags, row_forced, col_forced, row_bar, col_bar, limits.lo, limits.hi,
+                    flag.array, H, pred)
         flag.check()
     return H, pred
 
@@ -145,7 +157,20 @@ def solve_dp(t: np.ndarray, u: np.ndarray, q0: np.ndarray, q1: np.ndarray, *,
             band_bound = True
             H, pred = _fill_uniform(g, neighborhood, lm, full, parallel, cancel, check)
     else:
-        H, pred = _fill_general(g, steps, lm, row_forced, col_forced, cancel, check)
+        # hard pairs: only the rectangles between consecutive forced nodes hold finite cells
+        forced = Band(*forced_limits(row_forced, col_forced))
+        limits = forced
+        guided = None
+        if guide is not None and band > 0 and not exact:
+            guided = band_around(g.t, g.u, guide, int(band))
+            limits = Band(np.maximum(forced.lo, guided.lo), np.minimum(forced.hi, guided.hi))
+        H, pred = _fill_general(g, neighborhood, steps, lm, row_forced, col_forced, limits,
+                                cancel, check)
+        # the guide's edges bind, not the rectangles' (those are the hard constraints)
+        if guided is not None and touches_band(pred, steps, guided):
+            band_bound = True
+            H, pred = _fill_general(g, neighborhood, steps, lm, row_forced, col_forced,
+                                    forced, cancel, check)
     ii, jj = backtrack(pred, steps)
     if len(ii) == 0:
         raise InputError(

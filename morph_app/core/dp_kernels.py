@@ -11,7 +11,10 @@ Two fills of ``H[i, j]`` (the least cost of a grid path from (0, 0) to (i, j)) a
   the rows of ``gram`` and ``H`` a tile reads stay in cache; any rectangle whose upper and
   left neighbours are filled can be filled, which is what :mod:`dp_parallel` uses.
 * :func:`fill_general` — any grids, hard landmark rows and columns: each piece is found by
-  merging the grids (:func:`dp_pieces.cross_term`).
+  merging the grids (:func:`dp_pieces.cross_term`). :func:`fill_forced` fills the same
+  table row by row with the uniform stencil wherever a piece covers only segments of the
+  grids' common spacing (hard-landmark grids: all but the segments next to a landmark
+  node), merging the rest; ``solve_dp`` uses it, ``fill_general`` is its reference.
 
 Every fill polls ``flag[0]`` (set by :class:`dp_cancel.CancelFlag`) once per row of a tile
 (per cell in the general fill) and returns early when it is set; the caller then raises
@@ -184,13 +187,14 @@ def fill_uniform(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, ba
 # -- any grids, hard constraints -------------------------------------------------------------
 @njit(cache=True, nogil=True)
 def fill_general(t, u, gram, a_sum, b_sum, steps, marks, lm_flags, row_forced, col_forced,
-                 row_bar, col_bar, flag, H, pred):
+                 row_bar, col_bar, band_lo, band_hi, flag, H, pred):
     """Fill ``H`` and ``pred`` on any grids with hard constraints (prepared as for
     :func:`fill_uniform`).
 
     ``row_forced[i]``: the only column row ``i`` may use (-1: any), ``col_forced`` likewise;
     ``row_bar``, ``col_bar``: running counts of forced rows and columns, so that a piece that
-    would jump over a hard landmark's row or column is refused.
+    would jump over a hard landmark's row or column is refused. Row ``i`` fills only columns
+    ``band_lo[i] <= j <= band_hi[i]`` (each (M + 1,); the rest stay ∞).
     """
     lm_s0, lm_s1, p0, p1, ref0, ref1, _ = marks
     lam, point_kind, symmetric, circular = lm_flags
@@ -201,7 +205,7 @@ def fill_general(t, u, gram, a_sum, b_sum, steps, marks, lm_flags, row_forced, c
     n_steps = steps.shape[0]
     for i in range(1, m_nodes):
         rf = row_forced[i]
-        for j in range(1, n_nodes):
+        for j in range(max(1, band_lo[i]), min(n_nodes - 1, band_hi[i]) + 1):
             if flag[0] != 0:  # a row at 6000 samples, neighbourhood 30, takes ~0.2 s
                 return
             if rf >= 0 and rf != j:
@@ -233,6 +237,86 @@ def fill_general(t, u, gram, a_sum, b_sum, steps, marks, lm_flags, row_forced, c
                     arg = s_idx
             H[i, j] = best
             pred[i, j] = arg
+
+
+@njit(cache=True, nogil=True)
+def fill_forced(t, u, gram, a_sum, b_sum, stencil, odd_t, odd_u, marks, lm_flags, row_forced,
+                col_forced, row_bar, col_bar, band_lo, band_hi, flag, H, pred):
+    """:func:`fill_general` row by row and step by step, with the stencil where it applies.
+
+    The same table (to rounding) and the same tie-breaking (steps in order, strict ``<``):
+    grids with a few hard-landmark nodes have one common spacing almost everywhere, so a
+    step's pieces over a run of columns are the uniform stencil's (``stencil`` for the
+    common spacings, :func:`_add_pieces_fma`); a piece over a segment of another width
+    (``odd_t`` (M + 1,), ``odd_u`` (N + 1,): running counts of those) is merged instead.
+    Arguments otherwise as :func:`fill_general`.
+    """
+    steps, st_start, st_alpha, st_beta, st_w = stencil
+    lm_s0, lm_s1, p0, p1, ref0, ref1, col_hit = marks
+    lam, point_kind, symmetric, circular = lm_flags
+    m_nodes = t.shape[0]
+    n_nodes = u.shape[0]
+    buf = np.zeros(p0.shape[1])
+    acc = np.empty(n_nodes)
+    use_lm = lam > 0.0 and lm_s0.shape[0] > 0
+    for i in range(1, m_nodes):
+        lo = max(1, band_lo[i])
+        hi = min(n_nodes - 1, band_hi[i]) + 1
+        rf = row_forced[i]
+        if rf >= 0:
+            lo = max(lo, rf)
+            hi = min(hi, rf + 1)
+        for s in range(steps.shape[0]):
+            if flag[0] != 0:  # per step of a row: a row at 6000 samples takes ~0.1 s
+                return
+            a = steps[s, 0]
+            b = steps[s, 1]
+            k = i - a
+            if k < 0 or row_bar[i - 1] - row_bar[k] != 0:
+                continue
+            jl = lo if lo >= b else b
+            if jl >= hi:
+                continue
+            width = hi - jl
+            base = a_sum[i] - a_sum[k]
+            for jj in range(width):
+                acc[jj] = base + (b_sum[jl + jj] - b_sum[jl + jj - b])
+            regular = odd_t[i] == odd_t[k]
+            # the landmark term only where a pair's s0 is in this row span (or, symmetric,
+            # its s1 in the piece's columns), as in _row_segment
+            row_hit = False
+            if use_lm:
+                for m in range(lm_s0.shape[0]):
+                    s0 = lm_s0[m]
+                    if (s0 > t[k] and s0 <= t[i]) or (k == 0 and s0 <= t[0]):
+                        row_hit = True
+            if regular:
+                _add_pieces_fma(gram, k, jl - b, width, st_alpha, st_beta, st_w, st_start[s],
+                                st_start[s + 1], acc)
+            for jj in range(width):
+                j = jl + jj
+                l = j - b
+                h_prev = H[k, l]
+                if h_prev == _INF:
+                    continue
+                cf = col_forced[j]
+                if (cf >= 0 and cf != i) or col_bar[j - 1] - col_bar[l] != 0:
+                    continue
+                cost = acc[jj]
+                marked = row_hit or (use_lm and symmetric and col_hit[s, j])
+                if not regular or odd_u[j] != odd_u[l] or marked:
+                    slope = (u[j] - u[l]) / (t[i] - t[k])
+                    if not regular or odd_u[j] != odd_u[l]:
+                        cost = base + (b_sum[j] - b_sum[l]) - 2.0 * np.sqrt(slope) * cross_term(
+                            t, u, gram, k, l, i, j, slope)
+                    if marked:
+                        cost += landmark_cost(t, u, k, l, i, j, slope, lm_s0, lm_s1, lam,
+                                              point_kind, symmetric, circular, p0, p1, ref0,
+                                              ref1, buf)
+                cost += h_prev
+                if cost < H[i, j]:
+                    H[i, j] = cost
+                    pred[i, j] = s
 
 
 # -- Gram matrix -----------------------------------------------------------------------------

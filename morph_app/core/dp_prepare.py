@@ -18,8 +18,9 @@ from .landmarks import LandmarkKind, LandmarkTerm
 
 _BLOCK = 1 << 18  # cells per block of the big arrays (a cancel is honoured between blocks)
 
-__all__ = ["Grids", "KernelLandmarks", "hard_nodes", "is_uniform", "new_tables",
-           "prepare_grids", "prepare_landmarks", "stencils", "step_set"]
+__all__ = ["Grids", "KernelLandmarks", "common_spacing", "forced_limits", "hard_nodes",
+           "is_uniform", "new_tables", "prepare_grids", "prepare_landmarks", "stencils",
+           "step_set"]
 
 
 def step_set(neighborhood: int) -> np.ndarray:
@@ -191,6 +192,42 @@ def hard_nodes(g: Grids, hard_pairs):
         row_forced[r] = c
         col_forced[c] = r
     return row_forced, col_forced
+
+
+def forced_limits(row_forced: np.ndarray, col_forced: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-row column limits ``lo``, ``hi`` (each (M + 1,)) that a path through the forced
+    nodes can use: between consecutive forced nodes (and the ends) a monotone path stays in
+    their rectangle, so the cells outside are ∞ whatever is filled. Forced nodes out of
+    order (no path at all) leave every row its full range.
+    """
+    m, n = len(row_forced), len(col_forced)
+    rows = np.flatnonzero(row_forced >= 0)
+    cols = row_forced[rows]
+    lo = np.zeros(m, dtype=np.int64)
+    hi = np.full(m, n - 1, dtype=np.int64)
+    if len(rows) == 0 or np.any(np.diff(cols) <= 0):
+        return lo, hi
+    # row i after forced row r_k (up to and including r_{k+1}) uses columns c_k + 1 .. c_{k+1}
+    r_ends = np.concatenate([[0], rows, [m - 1]])
+    c_ends = np.concatenate([[0], cols, [n - 1]])
+    arc = np.searchsorted(r_ends, np.arange(m), side="left") - 1   # r_ends[arc] < i <= next
+    arc = np.clip(arc, 0, len(r_ends) - 2)
+    lo[1:] = c_ends[arc[1:]] + 1
+    hi[1:] = c_ends[arc[1:] + 1]
+    return lo, hi
+
+
+def common_spacing(grid: np.ndarray) -> tuple[float, np.ndarray]:
+    """The common segment width of ``grid`` (M + 1,) and the running count (M + 1,) of
+    segments of another width (beyond 1e-12, as :func:`is_uniform`): a piece from node
+    ``k`` to node ``i`` covers only common segments where the counts at ``k`` and ``i``
+    agree."""
+    h = np.diff(grid)
+    # the middle width: the common one wherever more than half the segments share it (any
+    # width is correct, another one only makes more pieces merged)
+    common = float(np.partition(h, len(h) // 2)[len(h) // 2])
+    odd = np.abs(h - common) > 1e-12
+    return common, np.concatenate([[0], np.cumsum(odd)]).astype(np.int64)
 
 
 def new_tables(g: Grids, check=None) -> tuple[np.ndarray, np.ndarray]:
