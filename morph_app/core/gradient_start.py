@@ -6,13 +6,19 @@ strategy here is global in two ways:
 
 * **coarse to fine** over the sampling of the curves: descent first on the polylines
   resampled to a few segments (``COARSEST``, where only the large features exist), each
-  level's warp the start of the next finer one (twice the segments), the last level the
-  problem itself;
+  level's warp the start of the next finer one (twice the segments), up to
+  ``FINEST_COARSE`` segments, then the problem itself (from that warp interpolated on the
+  problem's grid);
 * **several starts** on the coarsest level: the identity (or the given start) and smooth
   increasing warps bending towards either end (``START_BENDS``); every start is descended
   there and the ``KEEP`` best by the *full* functional go on to the finer levels. One such
   schedule starts at each sampling of ``COARSEST``; the best warp of their last coarse
   levels (again by the full functional) starts the descent on the problem itself.
+
+A coarse descent only provides the next level's start, so it stops early (``COARSE_ITER``
+steps, relative decrease ``COARSE_TOL``); the levels above ``FINEST_COARSE`` and the full
+iteration budget on every level took most of the time and found nothing the final descent
+does not (benchmarks/bench_gradient.py, worst ratio to the DP's energy).
 
 The result is a local minimum of the real functional, never worse than the start itself.
 """
@@ -27,7 +33,7 @@ from .landmarks import LandmarkTerm
 from .sampling import SampledCurve, normalized_samples
 from .warp import Warp
 
-__all__ = ["descend_from_identity", "coarse_levels", "start_warps", "resampled"]
+__all__ = ["descend_from_identity", "coarse_levels", "start_warps", "resampled", "on_grid"]
 
 #: coarsest samplings (segments per curve): one schedule starts at each (which coarse
 #: sampling sees the large features best depends on the shapes)
@@ -42,13 +48,20 @@ START_BENDS = (("power", 0.5), ("power", 2.0), ("sine", 1, 0.12), ("sine", 1, -0
                ("sine", 2, 0.08), ("sine", 2, -0.08))
 #: nodes of a start warp
 _START_NODES = 65
+#: finest coarse level (segments): finer ones cost more than they find, the descent on the
+#: problem itself does the rest
+FINEST_COARSE = 64
+#: step limit and relative stopping tolerance of a coarse descent (only a start for the next
+#: level: it need not converge)
+COARSE_ITER = 15
+COARSE_TOL = 1e-3
 
 
 def coarse_levels(n_segments: int, coarsest: int = COARSEST[-1]) -> list[int]:
     """Segment counts of the coarse levels below ``n_segments``, coarsest first."""
     out = []
     k = coarsest
-    while k * LEVEL_FACTOR <= n_segments:
+    while k * LEVEL_FACTOR <= n_segments and k <= FINEST_COARSE:
         out.append(k)
         k *= LEVEL_FACTOR
     return out
@@ -58,6 +71,11 @@ def resampled(curve: SampledCurve, n_segments: int) -> SampledCurve:
     """``curve``'s polyline sampled at ``n_segments`` even parameters (unit length again)."""
     grid = np.linspace(0.0, 1.0, n_segments + 1)
     return normalized_samples(curve.position(grid), grid, curve.closed)
+
+
+def on_grid(warp: Warp, grid: np.ndarray) -> Warp:
+    """``warp`` interpolated at the nodes ``grid`` (shape ``(K + 1,)``, from 0 to 1)."""
+    return Warp(grid, warp(grid), closed=warp.closed)
 
 
 def start_warps(base: Warp) -> list[Warp]:
@@ -90,8 +108,8 @@ def descend_from_identity(source: SampledCurve, target: SampledCurve, *,
     init : Warp, optional
         The main start (a circle map with a seed for closed curves).
     rotation, landmarks, max_iter, tol, cancel, free_seed
-        As for :func:`~morph_app.core.gradient.gradient_descent`; ``max_iter`` holds per
-        level and start.
+        As for :func:`~morph_app.core.gradient.gradient_descent`, on the full problem; the
+        coarse levels use at most ``COARSE_ITER`` steps and at least ``COARSE_TOL``.
     callback : callable, optional
         ``callback(step, energy)`` on the full problem only (the coarse levels minimise
         other functionals, whose values would not be comparable).
@@ -103,8 +121,9 @@ def descend_from_identity(source: SampledCurve, target: SampledCurve, *,
     """
     closed = source.closed
     base = init if init is not None else Warp.identity(closed=closed)
-    options = dict(rotation=rotation, landmarks=landmarks, max_iter=max_iter, tol=tol,
-                   cancel=cancel, free_seed=free_seed, relax=False)
+    options = dict(rotation=rotation, landmarks=landmarks, cancel=cancel,
+                   free_seed=free_seed, relax=False)
+    coarse = dict(options, max_iter=min(max_iter, COARSE_ITER), tol=max(tol, COARSE_TOL))
 
     def full_energy(warp: Warp) -> float:
         return evaluate_energy(source, target, warp, rotation=rotation,
@@ -120,7 +139,7 @@ def descend_from_identity(source: SampledCurve, target: SampledCurve, *,
             src_k, tgt_k = resampled(source, k), resampled(target, k)
             descended = []
             for warp in warps:
-                out = gradient_descent(src_k, tgt_k, warp, **options)
+                out = gradient_descent(src_k, tgt_k, warp, **coarse)
                 steps += out.iterations
                 descended.append(out.warp)
             if depth == 0:
@@ -128,9 +147,11 @@ def descend_from_identity(source: SampledCurve, target: SampledCurve, *,
                 descended = descended[:KEEP]
             warps = descended
         if levels:
-            finals += warps
+            # on the problem's own grid: merged with the coarse nodes it would be uneven, and
+            # the descent's smoother would fall back from the FFT to a dense basis
+            finals += [on_grid(warp, source.params) for warp in warps]
     # the full problem from the best start of the coarse schedules (by the full functional)
     out = gradient_descent(source, target, min(finals, key=full_energy), callback=callback,
-                           **options)
+                           max_iter=max_iter, tol=tol, **options)
     return GradientResult(warp=out.warp, energy=out.energy, iterations=steps + out.iterations,
                           history=out.history)

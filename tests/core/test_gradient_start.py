@@ -6,7 +6,13 @@ import pytest
 import morph_app as ma
 from morph_app.core.energy import evaluate_energy
 from morph_app.core.gradient import gradient_descent
-from morph_app.core.gradient_start import coarse_levels, descend_from_identity, start_warps
+from morph_app.core.gradient_start import (
+    FINEST_COARSE,
+    coarse_levels,
+    descend_from_identity,
+    on_grid,
+    start_warps,
+)
 from morph_app.core.sampling import matching_grid, sample_for_matching
 from morph_app.core.synthetic import random_smooth_function
 from morph_app.core.warp import Warp
@@ -78,3 +84,36 @@ def test_closed_gradient_alone_with_the_schedule(rng):
                     method="gradient")
     assert grad.warp.closed and 0.0 <= grad.warp.values[0] < 1.0
     assert np.isfinite(grad.energy) and grad.energy < 2.0 * dp.energy
+
+
+def test_the_ladder_stops_at_the_finest_coarse_level():
+    assert coarse_levels(1000, 8) == [8, 16, 32, 64]
+    assert coarse_levels(1000, 16) == [16, 32, 64]
+    assert max(coarse_levels(10 ** 6, 8)) == FINEST_COARSE
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_final_descent_runs_on_the_problem_grid(rng, closed):
+    # the coarse warp is handed over interpolated on the source grid, so the final descent
+    # keeps an even node grid (FFT smoother) and returns a warp on exactly that grid
+    n = 120
+    u = np.arange(n) / n if closed else np.linspace(0.0, 1.0, n)
+    a = random_smooth_function(rng, closed=closed)(u)
+    b = random_smooth_function(rng, closed=closed)(u)
+    g = matching_grid(n, closed)
+    src = sample_for_matching(ma.Curve(a, closed=closed), g)
+    tgt = sample_for_matching(ma.Curve(b, closed=closed), g)
+    res = descend_from_identity(src, tgt)
+    np.testing.assert_array_equal(res.warp.t, src.params)
+    start = evaluate_energy(src, tgt, Warp.identity(closed=closed)).total
+    assert res.energy.total <= start
+
+
+def test_on_grid_interpolates_the_warp():
+    warp = start_warps(Warp.identity())[1]                 # t ** 0.5 on 65 nodes
+    grid = np.linspace(0.0, 1.0, 200)
+    moved = on_grid(warp, grid)
+    np.testing.assert_array_equal(moved.t, grid)
+    np.testing.assert_allclose(moved.values, warp(grid), rtol=0, atol=0)
+    # between nodes of both grids it is the linear interpolation of the finer one
+    assert abs(moved(0.5) - warp(0.5)) < 1e-3
