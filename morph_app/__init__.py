@@ -16,7 +16,7 @@ import sys
 
 from ._lazy import LazyExports
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 # public name -> module that defines it (relative to this package)
 _CORE_NAMES = ("Curve", "Warp", "InputError", "InternalError", "Cancelled", "match",
