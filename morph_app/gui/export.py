@@ -119,8 +119,21 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
 
     if fmt in ("npy", "csv"):
         return [save_path_data(out, arr, overwrite=overwrite)]
+    marks = None
+    if mark_crossings:
+        from ..model.frame_overlays import crossing_report
+
+        report = crossing_report(arr, closed, times)
+        marks = {f: np.array([c.point for c in found]) for f, found in report.frames.items()}
     if fmt == "svg":
         from ..model import palette
+
+        lines = None
+        if correspondence_step:
+            from ..model.frame_overlays import correspondence_segments
+
+            lines = [correspondence_segments(np.stack([arr[0], f, arr[-1]]),
+                                             int(correspondence_step)) for f in arr]
 
         colors = np.zeros((n if closed else n - 1, 4))
         for colour, segs in palette.color_bins(par, closed=closed):
@@ -129,16 +142,11 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
                                 size=size, times=times, fps=fps, segment_colors=colors,
                                 overwrite=overwrite, transparent=transparent,
                                 overlays=((arr[0], palette.SOURCE_COLOR),
-                                          (arr[-1], palette.TARGET_COLOR)))
+                                          (arr[-1], palette.TARGET_COLOR)),
+                                lines=lines, marks=marks)
 
     from .render import render_frames  # Qt only for the image formats
 
-    marks = None
-    if mark_crossings:
-        from ..model.frame_overlays import crossing_report
-
-        report = crossing_report(arr, closed, times)
-        marks = {f: np.array([c.point for c in found]) for f, found in report.frames.items()}
     images = render_frames(arr, params=par, closed=closed, landmark_params=lms, size=size,
                            transparent=transparent and fmt != "mp4",
                            correspondence_step=int(correspondence_step), crossings=marks,

@@ -34,7 +34,8 @@ def _labels(m: int) -> list[str]:
 def write_svg_frames(folder, frames, *, params, landmark_params=(), closed: bool,
                      size=(640, 480), times=None, fps: float = 25.0, segment_colors=None,
                      overwrite: bool = False, line_width: float = 3.0,
-                     transparent: bool = False, overlays=()) -> list[Path]:
+                     transparent: bool = False, overlays=(), lines=None,
+                     marks=None) -> list[Path]:
     """``folder/frame_0000.svg …`` plus ``folder/frames.json``.
 
     Parameters
@@ -55,6 +56,11 @@ def write_svg_frames(folder, frames, *, params, landmark_params=(), closed: bool
     overlays : sequence of ((n, 2) array, rgba), optional
         Curves drawn faintly under every frame (the source and the target, as in the PNG,
         GIF and MP4 exports), in the same view box.
+    lines : sequence of (2 m, 2) arrays, optional
+        Per frame, correspondence segments (end points interleaved) drawn thin and grey
+        under the curve.
+    marks : mapping frame index -> (c, 2) array, optional
+        Self-crossing points of a frame, drawn as red rings with a cross.
 
     Returns
     -------
@@ -76,6 +82,9 @@ def write_svg_frames(folder, frames, *, params, landmark_params=(), closed: bool
     for curve, _ in faint:
         if curve.ndim != 2 or curve.shape[1] != 2:
             raise InputError(f"an overlay must be an (m, 2) array, got {curve.shape}")
+    if lines is not None and len(lines) != k:
+        raise InputError(f"lines must hold one array per frame ({k}), got {len(lines)}")
+    marks = dict(marks or {})
     folder = prepare_folder(folder, ".svg", overwrite=overwrite)
     box = fit_view_box(arr, size)
     files = []
@@ -83,14 +92,16 @@ def write_svg_frames(folder, frames, *, params, landmark_params=(), closed: bool
         path = folder / frame_name(j, ".svg")
         atomic_write_text(path, frame_svg(arr[j], box, par, landmark_params, closed, colors,
                                           line_width=line_width, transparent=transparent,
-                                          overlays=faint))
+                                          overlays=faint,
+                                          lines=None if lines is None else lines[j],
+                                          marks=marks.get(j)))
         files.append(path)
     return [*files, write_frames_json(folder, files, times=times, fps=fps, size=size)]
 
 
 def frame_svg(frame: np.ndarray, box: ViewBox, params: np.ndarray, landmark_params,
               closed: bool, colors: np.ndarray, *, line_width: float = 3.0,
-              transparent: bool = False, overlays=()) -> str:
+              transparent: bool = False, overlays=(), lines=None, marks=None) -> str:
     """The SVG text of one ``(n, 2)`` frame drawn in ``box`` (shared by all frames)."""
     width, height = box.width, box.height
     px = box.to_pixels(frame)
@@ -107,6 +118,13 @@ def frame_svg(frame: np.ndarray, box: ViewBox, params: np.ndarray, landmark_para
         body.append(f'  <path class="overlay" fill="none" stroke="{colour}" '
                     f'stroke-opacity="0.28" stroke-width="{0.7 * line_width:g}" '
                     f'stroke-linecap="round" stroke-linejoin="round" d="{d}"/>')
+    if lines is not None and len(lines):
+        ends = box.to_pixels(np.asarray(lines, dtype=float))
+        d = " ".join(f"M {a[0]:.3f} {a[1]:.3f} L {b[0]:.3f} {b[1]:.3f}"
+                     for a, b in zip(ends[0::2], ends[1::2], strict=True))
+        body.append(f'  <path class="correspondence" fill="none" stroke="#808080" '
+                    f'stroke-opacity="0.6" stroke-width="{max(line_width / 3.0, 1.0):g}" '
+                    f'd="{d}"/>')
     # one <path> per colour: each maximal run of same-coloured segments is a subpath
     runs: dict[str, list[str]] = {}
     start = 0
@@ -120,6 +138,14 @@ def frame_svg(frame: np.ndarray, box: ViewBox, params: np.ndarray, landmark_para
         body.append(f'  <path class="segment" fill="none" stroke="{colour}" '
                     f'stroke-width="{line_width:g}" stroke-linecap="round" '
                     f'stroke-linejoin="round" d="{" ".join(parts)}"/>')
+    if marks is not None and len(marks):
+        r = 2.2 * line_width + 3.0
+        for x, y in box.to_pixels(np.asarray(marks, dtype=float)).tolist():
+            body.append(f'  <g class="crossing" stroke="#d62728" stroke-width="2" fill="none">'
+                        f'<circle cx="{x:.3f}" cy="{y:.3f}" r="{r:.3f}"/>'
+                        f'<path d="M {x - r * 0.6:.3f} {y - r * 0.6:.3f} '
+                        f'L {x + r * 0.6:.3f} {y + r * 0.6:.3f} M {x - r * 0.6:.3f} '
+                        f'{y + r * 0.6:.3f} L {x + r * 0.6:.3f} {y - r * 0.6:.3f}"/></g>')
     marks = landmark_points(frame, params, landmark_params, closed)
     for label, (x, y) in zip(_labels(len(marks)), box.to_pixels(marks).tolist(), strict=True):
         body.append(f'  <g class="landmark" id={quoteattr("landmark-" + label)}>'
