@@ -2,44 +2,12 @@
 
 import numpy as np
 import pytest
-from PySide6.QtCore import QEvent, QPoint, QPointF, Qt
-from PySide6.QtGui import QMouseEvent
-from PySide6.QtWidgets import QApplication
+from app_driver import SOLVE_MS, load_pair, mouse, settle, to_data
+from PySide6.QtCore import QEvent, QPoint, Qt
 
 import morph_app as ma
 from morph_app.model import edits
 from morph_app.model.mouse import MouseEvent
-
-SOLVE_MS = 20000
-
-
-def _settle(qtbot, win):
-    """Wait until no solve is running or scheduled."""
-    qtbot.waitUntil(lambda: win.scheduler.idle,
-                    timeout=SOLVE_MS)
-
-
-def load_pair(qtbot, win, src, tgt, **settings):
-    settings.setdefault("n_samples", 60)
-    win.push(edits.change_settings(win.doc, **settings))
-    with qtbot.waitSignal(win.sigSolved, timeout=SOLVE_MS):
-        win.push(edits.set_curve(win.doc, "source", src))
-        win.push(edits.set_curve(win.doc, "target", tgt))
-    _settle(qtbot, win)
-    win.canvas.fit_view()
-    qtbot.wait(20)
-
-
-def _mouse(widget, kind, pos, buttons):
-    button = Qt.MouseButton.NoButton if kind == QEvent.Type.MouseMove else Qt.MouseButton.LeftButton
-    ev = QMouseEvent(kind, QPointF(pos), QPointF(widget.mapToGlobal(pos)), button, buttons,
-                     Qt.KeyboardModifier.NoModifier)
-    QApplication.sendEvent(widget, ev)
-
-
-def _to_data(canvas, pixel: QPoint) -> np.ndarray:
-    p = canvas.view_box.mapSceneToView(canvas.plot.mapToScene(pixel))
-    return np.array([p.x(), p.y()])
 
 
 def test_draw_a_curve_with_real_mouse_events(window, qtbot):
@@ -52,13 +20,13 @@ def test_draw_a_curve_with_real_mouse_events(window, qtbot):
     vp = canvas.plot.viewport()
     pixels = [QPoint(120 + 12 * k, 330 - 5 * k) for k in range(25)]
     # data coordinates of the pixels now: the first curve makes the canvas zoom to it
-    a, b = _to_data(canvas, pixels[0]), _to_data(canvas, pixels[-1])
-    px = float(np.linalg.norm(_to_data(canvas, QPoint(1, 0)) - _to_data(canvas, QPoint(0, 0))))
-    _mouse(vp, QEvent.Type.MouseButtonPress, pixels[0], Qt.MouseButton.LeftButton)
+    a, b = to_data(canvas, pixels[0]), to_data(canvas, pixels[-1])
+    px = float(np.linalg.norm(to_data(canvas, QPoint(1, 0)) - to_data(canvas, QPoint(0, 0))))
+    mouse(vp, QEvent.Type.MouseButtonPress, pixels[0], Qt.MouseButton.LeftButton)
     for p in pixels[1:]:
         qtbot.wait(20)  # pyqtgraph's scene drops moves faster than its rate limit
-        _mouse(vp, QEvent.Type.MouseMove, p, Qt.MouseButton.LeftButton)
-    _mouse(vp, QEvent.Type.MouseButtonRelease, pixels[-1], Qt.MouseButton.NoButton)
+        mouse(vp, QEvent.Type.MouseMove, p, Qt.MouseButton.LeftButton)
+    mouse(vp, QEvent.Type.MouseButtonRelease, pixels[-1], Qt.MouseButton.NoButton)
     src = window.doc.source
     assert src is not None and len(src) == 64 and not src.closed
     # every point lies on the drawn straight stroke, from its first to its last pixel
@@ -85,7 +53,7 @@ def test_landmark_add_drag_solve_and_morph_view(window, qtbot, curves):
     with qtbot.waitSignal(window.sigSolved, timeout=SOLVE_MS):
         disp.press(MouseEvent("press", tuple(p)))
         disp.release(MouseEvent("release", tuple(p)))
-    _settle(qtbot, window)
+    settle(qtbot, window)
     assert len(window.doc.landmarks) == 1 and not window.doc.landmarks[0].matched
     predicted = window.doc.pair_params(0)[1]
     assert predicted == pytest.approx(float(window.doc.output.result.warp(s0)), abs=1e-9)
@@ -105,7 +73,7 @@ def test_landmark_add_drag_solve_and_morph_view(window, qtbot, curves):
     window.solve()
     with qtbot.waitSignal(window.sigSolved, timeout=SOLVE_MS):
         pass
-    _settle(qtbot, window)
+    settle(qtbot, window)
     out = window.doc.output
     assert out.request.landmarks == ((pair.s0, pair.s1),)
     # the landmark is honoured (λ large): φ(s0) ≈ s1
@@ -170,7 +138,7 @@ def test_cancel_a_running_gradient_descent(window, qtbot, curves):
     assert window.controller.busy and window.solver_panel.cancel_btn.isEnabled()
     with qtbot.waitSignal(window.controller.sigCancelled, timeout=SOLVE_MS):
         window.solver_panel.cancel_btn.click()
-    _settle(qtbot, window)
+    settle(qtbot, window)
     assert window.doc.output is old  # nothing from the cancelled solve is shown
     assert not window.solver_panel.cancel_btn.isEnabled()
     assert window.convergence.steps == sorted(window.convergence.steps)
@@ -187,7 +155,7 @@ def test_two_quick_requests_only_the_last_is_shown(window, qtbot, curves):
     r1 = c.submit(window.doc.solve_request())
     window.push(edits.change_settings(window.doc, lam=50.0))
     r2 = c.submit(window.doc.solve_request())
-    _settle(qtbot, window)
+    settle(qtbot, window)
     assert [o.request_id for o in shown] == [r2] and r1 < r2
     assert window.doc.output.request.settings.lam == 50.0
 
@@ -197,7 +165,7 @@ def test_dragging_keeps_results_coming_and_ends_on_the_final_state(window, qtbot
     load_pair(qtbot, window, src, tgt, lam=100.0, n_samples=120)
     assert window.controller.preview_samples < 120
     window.push(edits.add_landmark(window.doc, 0.5, 0.5))
-    _settle(qtbot, window)
+    settle(qtbot, window)
     shown = []
     window.controller.sigResult.connect(shown.append)
     disp = window.canvas.dispatcher
@@ -207,7 +175,7 @@ def test_dragging_keeps_results_coming_and_ends_on_the_final_state(window, qtbot
         disp.move(MouseEvent("move", tuple(tgt.sample([s])[0])))
         qtbot.wait(8)
     disp.release(MouseEvent("release", tuple(tgt.sample([0.75])[0])))
-    _settle(qtbot, window)
+    settle(qtbot, window)
     ids = [o.request_id for o in shown]
     assert len(ids) >= 2 and ids == sorted(ids)
     # results during the drag were coarse previews; the release re-solved on the full grid
