@@ -51,6 +51,19 @@ def window(qtbot, tmp_path, monkeypatch):
         qtbot.wait(10)
 
 
+@pytest.fixture
+def bare_window(qtbot, tmp_path, monkeypatch):
+    """A shown main window that the test closes itself (close-during-a-solve tests)."""
+    monkeypatch.setenv("MORPH_APP_RECOVERY_DIR", str(tmp_path))
+    from morph_app.gui.main_window import MainWindow
+
+    win = MainWindow()
+    qtbot.addWidget(win)
+    win.ask_unsaved = lambda: "discard"
+    win.show()
+    return win
+
+
 def _wave(n=100, k=2.0, amp=0.3):
     x = np.linspace(0.0, 1.0, n)
     return Curve(np.stack([x, amp * np.sin(k * np.pi * x)], axis=1))

@@ -187,15 +187,10 @@ def test_dragging_keeps_results_coming_and_ends_on_the_final_state(window, qtbot
     assert final.baseline_frames is not None
 
 
-def test_close_during_a_solve_stops_the_thread(qtbot, tmp_path, monkeypatch, curves):
-    monkeypatch.setenv("MORPH_APP_RECOVERY_DIR", str(tmp_path))
+def test_close_during_a_solve_stops_the_thread(qtbot, curves, bare_window):
     from morph_app.gui.jobs import live_jobs
-    from morph_app.gui.main_window import MainWindow
 
-    win = MainWindow()
-    qtbot.addWidget(win)
-    win.ask_unsaved = lambda: "discard"
-    win.show()
+    win = bare_window
     src, tgt = curves
     win.push(edits.change_settings(win.doc, auto_solve=False, method="gradient",
                                    max_iter=100000, tol=1e-15, n_samples=150))

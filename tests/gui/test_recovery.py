@@ -181,17 +181,12 @@ def test_closing_during_a_large_solve_exits_cleanly(tmp_path, child_env):
     print(out.stdout.strip())  # the close time, for the record (not asserted)
 
 
-def test_close_cancels_and_joins_the_solve_thread(qtbot, tmp_path, monkeypatch, curves):
+def test_close_cancels_and_joins_the_solve_thread(qtbot, curves, bare_window):
     """No solve thread outlives the window (the core stops within its cancel latency)."""
-    monkeypatch.setenv("MORPH_APP_RECOVERY_DIR", str(tmp_path))
     from morph_app.gui.jobs import live_jobs
-    from morph_app.gui.main_window import MainWindow
     from morph_app.model import edits
 
-    win = MainWindow()
-    qtbot.addWidget(win)
-    win.ask_unsaved = lambda: "discard"
-    win.show()
+    win = bare_window
     src, tgt = curves
     started = []
 
