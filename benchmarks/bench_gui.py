@@ -7,7 +7,8 @@ window under 3 s from launch, with the numba cache as it is and with an empty on
 the solvers compile in the background behind a "preparing solvers" note).
 
 The in-process measures start after the solvers are prepared, as the app's background
-warm-up leaves them (:func:`morph_app.core.warmup.warm_up`).
+warm-up leaves them (:class:`morph_app.gui.solver_warmup.SolverWarmUp`: the solver
+processes started and warm, the heap settled).
 
 The drag is simulated at 120 mouse moves per second through the canvas's interaction
 generators (the same path a real drag takes after pyqtgraph's event handling); the
@@ -37,9 +38,19 @@ def _app():
 
     app = make_app()
     if not _WARM:  # what the app's background warm-up does before the first solve
-        from morph_app.core.warmup import warm_up
+        from morph_app.gui.solver_warmup import SolverWarmUp
 
-        _WARM.append(warm_up())
+        warm = SolverWarmUp()
+        warm.start()
+        while not warm.done:
+            app.processEvents()
+            time.sleep(0.005)
+        from morph_app.gui import solver_pool
+
+        background = solver_pool.solver_process(solver_pool.BACKGROUND)
+        if background is not None:
+            background.wait_ready()
+        _WARM.append(warm)
     return app
 
 
@@ -119,6 +130,7 @@ def drag_rate(duration_s=3.0, moves_per_s=120.0, preview_samples="app",
 
 
 def _settle(win, seconds):
+    """Process events for ``seconds`` (``win`` is unused: kept for the callers' reading)."""
     app = _app()
     t0 = time.perf_counter()
     while time.perf_counter() - t0 < seconds:
@@ -171,6 +183,98 @@ def longest_block(example="hands-fingertips", repeats=3, after_s=0.5, **settings
             worst = max(worst, max(gaps))
     win.close()
     return 1000.0 * worst
+
+
+class _BlockProbe:
+    """A 1 ms QTimer; ``worst_ms`` is the largest gap between two of its firings."""
+
+    def __init__(self):
+        from PySide6.QtCore import QTimer
+
+        self.gaps = []
+        self._last = time.perf_counter()
+        self._timer = QTimer()
+        self._timer.setInterval(1)
+        self._timer.timeout.connect(self._fire)
+
+    def _fire(self):
+        now = time.perf_counter()
+        self.gaps.append(now - self._last)
+        self._last = now
+
+    def start(self):
+        self.gaps.clear()
+        self._last = time.perf_counter()
+        self._timer.start()
+
+    def stop(self) -> float:
+        self._timer.stop()
+        return 1000.0 * max(self.gaps, default=0.0)
+
+
+def longest_block_export(fmt="gif", n_frames=60, repeats=2):
+    """Largest UI-thread gap (ms) while the export job renders and encodes the geodesic of
+    the hands example (the export dialog's job, on its own runner)."""
+    import tempfile
+
+    from morph_app.gui.export_dialog import ExportOptions, export_job
+    from morph_app.gui.jobs import JobRunner
+    from morph_app.gui.main_window import MainWindow
+
+    app = _app()
+    win = MainWindow()
+    win.ask_unsaved = lambda: "discard"
+    win.show()
+    win.open_example("hands-fingertips")
+    _wait_idle(win)
+    out = win.doc.output
+    runner = JobRunner("export")
+    probe = _BlockProbe()
+    worst = 0.0
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(repeats):
+            opts = ExportOptions(os.path.join(tmp, f"morph{k}.{fmt}"), fmt, n_frames, 24,
+                                 (640, 480), False, False, 0.0)
+            _settle(win, 0.2)
+            probe.start()
+            runner.submit(export_job(out, [p.s0 for p in win.doc.landmarks], opts, True))
+            while runner.busy:
+                app.processEvents()
+            _settle(win, 0.2)
+            worst = max(worst, probe.stop())
+    runner.shutdown()
+    win.close()
+    return worst
+
+
+def longest_block_motion(repeats=3):
+    """Largest UI-thread gap (ms) while the Motion panel aligns and blends the Fig. 5 pair
+    (elastic method, a new blend factor each repeat)."""
+    from morph_app.gui.motion_panel import MotionPanel
+
+    app = _app()
+    panel = MotionPanel()
+    panel.resize(1200, 720)
+    panel.show()
+    done = []
+    panel.sigBlendReady.connect(lambda *a: done.append(1))
+    panel.open_bundled("Fig. 5: walk_a + walk_b_delayed")
+    while not (panel.wait_idle() and panel.result is not None):
+        app.processEvents()
+    panel.set_playing(False)
+    probe = _BlockProbe()
+    worst = 0.0
+    for k in range(repeats):
+        _settle(panel, 0.2)
+        probe.start()
+        panel.set_t(0.3 + 0.2 * k)
+        panel.request_blend()
+        while not panel.wait_idle():
+            app.processEvents()
+        _settle(panel, 0.3)
+        worst = max(worst, probe.stop())
+    panel.close()
+    return worst
 
 
 _COLD = r"""
@@ -240,6 +344,11 @@ def main() -> None:
                  "< 50"))
     b = longest_block(example="fig3-merge-last", method="dp")
     rows.append(("longest UI block, DP solve + audit (fig3, open, 200) [ms]", f"{b:.1f}", "< 50"))
+    b = longest_block_export()
+    rows.append(("longest UI block, GIF export of 60 frames (hands) [ms]", f"{b:.1f}", "< 50"))
+    b = longest_block_motion()
+    rows.append(("longest UI block, motion align + blend (Fig. 5 pair) [ms]", f"{b:.1f}",
+                 "< 50"))
     c, _ = cold_start()
     rows.append(("cold start to a shown window [s]", f"{c:.2f}", "< 3"))
     c, r = cold_start(repeats=1, empty_cache=True)

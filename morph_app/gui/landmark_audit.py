@@ -10,15 +10,15 @@ more than 3× the median of the other pairs' costs and more than 10 % of the ene
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 
 from PySide6.QtCore import QObject, QRectF, Qt, Signal
 from PySide6.QtGui import QColor, QPainter
 from PySide6.QtWidgets import QStyledItemDelegate
 
-from ..model.audit_state import AuditView, audit_request, run_audit
+from ..model.audit_state import AuditView, audit_request, run_audit, run_audit_parallel
 from ..model.document import Document
+from . import solver_pool
 from .jobs import JobContext, JobRunner
 
 __all__ = ["AuditController", "CostBarDelegate", "BAR_ROLE", "FLAG_ROLE", "cost_text",
@@ -28,8 +28,6 @@ BAR_ROLE = int(Qt.ItemDataRole.UserRole) + 1    # float in [0, 1], or None: no b
 FLAG_ROLE = int(Qt.ItemDataRole.UserRole) + 2   # bool: the flagged pair
 _BAR = QColor(90, 120, 170)
 _FLAG = QColor(200, 30, 30)
-# leave a core to the window and the solver thread
-_JOBS = max(1, (os.cpu_count() or 2) - 1)
 # an audit waits this long after its solve's result (a new solve meanwhile cancels it)
 AUDIT_DELAY_S = 0.25
 
@@ -73,13 +71,18 @@ class AuditController(QObject):
             if not output.request.landmarks:
                 self._show(None)
             return None
-        audit = self._audit or _threaded
+        if self._audit is None:
+            remote = solver_pool.process_body(solver_pool.BACKGROUND, run_audit_parallel,
+                                              (req,), {"cancel": solver_pool.CANCEL})
+        else:
+            def remote(ctx: JobContext) -> AuditView:
+                return run_audit(req, cancel=ctx.cancel, audit=self._audit)
 
         def body(ctx: JobContext) -> AuditView:
-            # let the UI thread draw the result first: the audit's solves share its GIL
+            # let the UI thread draw the result first: the audit competes for the cores
             ctx.cancel.wait(AUDIT_DELAY_S)
             ctx.check()
-            return run_audit(req, cancel=ctx.cancel, audit=audit)
+            return remote(ctx)
 
         return self.runner.submit(body, supersede=True)
 
@@ -102,12 +105,6 @@ class AuditController(QObject):
             return
         self.view = view
         self.sigAudit.emit(view)
-
-
-def _threaded(*args, **kwargs):
-    from ..core.audit import audit_landmarks
-
-    return audit_landmarks(*args, jobs=_JOBS, **kwargs)
 
 
 class CostBarDelegate(QStyledItemDelegate):

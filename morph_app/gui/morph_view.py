@@ -28,7 +28,7 @@ from PySide6.QtWidgets import (
 from ..model import palette
 from ..model.anchor import ANCHOR_WORDS, Anchor, anchor_frames
 from ..model.document import Document
-from ..model.frame_overlays import stretch_bins
+from ..model.frame_overlays import STRETCH_BINS, stretch_bins
 from ..model.labels import place_labels
 from ..model.solve import SolveOutput
 from ..model.timing_state import Loop, PlaybackClock
@@ -148,6 +148,13 @@ class MorphView(QWidget):
             item.addItem(it)
         self.bin_items: list[pg.PlotCurveItem] = []
         self._bin_colours: list[tuple | None] = []  # each bin item's pen colour
+        # every colour bin's item exists before the first result: adding two dozen items
+        # to the scene when it arrives made that result's paint the longest UI block
+        for _ in range(max(N_BINS, STRETCH_BINS)):
+            it = pg.PlotCurveItem(connect="pairs")
+            item.addItem(it)
+            self.bin_items.append(it)
+            self._bin_colours.append(None)
         self._bins_key: tuple | None = None
         self._brush_key: tuple | None = None
         self._brush_list: list = []

@@ -53,6 +53,7 @@ from ..core.errors import InputError
 from ..model.motion import CLIPS, BlendOutput, MotionModel, run_blend
 from ..model.motion_views import ClipFigure
 from ..motion import BlendMethod, read_bvh, write_bvh
+from . import solver_pool
 from .jobs import JobRunner
 from .motion_options import MotionOptions
 from .motion_timeline import FeatureTimesCommand, FeatureTimesEdit, MotionTimeline
@@ -366,7 +367,8 @@ class MotionPanel(QWidget):
         if req is None:
             return
         self._set_status("blending…")
-        self.runner.submit(lambda ctx, req=req: run_blend(req, cancel=ctx.cancel))
+        self.runner.submit(solver_pool.process_body(solver_pool.BACKGROUND, run_blend, (req,),
+                                                    {"cancel": solver_pool.CANCEL}))
 
     def wait_idle(self) -> bool:
         """Whether no blend is running, pending or scheduled (tests poll this)."""

@@ -1,14 +1,18 @@
 """Preparing the solvers in the background while the window is already shown.
 
-:class:`SolverWarmUp` runs :func:`morph_app.core.warmup.warm_up` in a daemon thread and
-says when it is done. On an empty numba cache (the first run after installing) it first
-compiles every kernel in a child Python process (tens of seconds of CPU, none of it holding
-the window's GIL), then loads them in this process from the cache it filled (under a
-second). The scheduler holds the solve requests made meanwhile and runs the newest then.
+:class:`SolverWarmUp` starts the app's solver process (:mod:`morph_app.gui.solver_pool`)
+and waits in a daemon thread until it has loaded every numba kernel; on an empty numba
+cache (the first run after installing) the child compiles them, tens of seconds of CPU,
+none of it holding the window's GIL. Then it loads the kernels in this process too, from
+the cache the child filled (under a second: exports and playback compute frames here),
+starts the background process, and settles the heap (:func:`settle_heap`). The scheduler
+holds the solve requests made meanwhile and runs the newest then. With solver processes
+off it compiles in a throwaway child instead and loads here, as before.
 """
 
 from __future__ import annotations
 
+import gc
 import subprocess
 import sys
 import threading
@@ -20,10 +24,22 @@ from typing import Any
 from PySide6.QtCore import QObject, Signal
 from PySide6.QtWidgets import QLabel, QStatusBar
 
-__all__ = ["SolverWarmUp", "PREPARING_TEXT", "preparing_label"]
+__all__ = ["SolverWarmUp", "PREPARING_TEXT", "preparing_label", "settle_heap"]
 
 PREPARING_TEXT = "preparing solvers (first run only)…"
 _CHILD = "from morph_app.core.warmup import warm_up; warm_up()"
+
+
+def settle_heap() -> None:
+    """Collect once, then exempt every object alive now from later garbage collections.
+
+    The window, Qt wrappers, numpy, scipy and numba leave a few hundred thousand
+    long-lived objects; a full collection walks them all and stalled the UI thread for
+    100-140 ms at a time (``bench_gui.py``'s probe). Frozen, they are never walked again;
+    objects made later are collected as usual.
+    """
+    gc.collect()
+    gc.freeze()
 
 
 def preparing_label(status_bar: QStatusBar) -> QLabel:
@@ -93,7 +109,23 @@ class SolverWarmUp(QObject):
 
     def _prepare(self) -> None:
         from ..core import warmup
+        from ..core.errors import InternalError
+        from . import solver_pool
 
+        proc = None if self._warm_fn else solver_pool.solver_process(solver_pool.SOLVE)
+        if proc is not None:
+            try:
+                info = proc.wait_ready(cancel=self._stopped)
+            except InternalError:  # it could not start, or died: compile here instead
+                solver_pool.disable()
+            else:
+                self.cold = bool(info and info.cold)
+                if not self._stopped.is_set():
+                    warmup.warm_up()  # from the cache the child filled
+                    background = solver_pool.solver_process(solver_pool.BACKGROUND)
+                    if background is not None:
+                        background.start()
+                return
         self.cold = (self._cold_fn or warmup.cache_is_cold)()
         if self.cold and not self._stopped.is_set():
             try:
@@ -112,4 +144,5 @@ class SolverWarmUp(QObject):
         if self._stopped.is_set():
             return
         self.done = True
+        settle_heap()
         self.sigDone.emit(seconds, cold)

@@ -28,6 +28,7 @@ from PySide6.QtWidgets import (
 from ..model import edits
 from ..model.document import Document
 from ..model.suggestion_state import DEFAULT_COUNT, Ghost, Pending, suggest_for
+from . import solver_pool
 from .jobs import JobContext, JobRunner
 
 __all__ = ["SuggestionPanel", "GhostPairs"]
@@ -162,10 +163,14 @@ class SuggestionPanel(QWidget):
         if not src.closed:  # rotation and reversal are closed-curve settings
             opts = opts.replace(rotation=None, allow_reversal=False)
         suggest = self._suggest
-
-        def body(ctx: JobContext) -> Pending:
-            return suggest_for(src, tgt, existing, opts, k=DEFAULT_COUNT, cancel=ctx.cancel,
-                               suggest=suggest)
+        if suggest is None:
+            body = solver_pool.process_body(
+                solver_pool.BACKGROUND, suggest_for, (src, tgt, existing, opts),
+                {"k": DEFAULT_COUNT, "cancel": solver_pool.CANCEL})
+        else:
+            def body(ctx: JobContext) -> Pending:
+                return suggest_for(src, tgt, existing, opts, k=DEFAULT_COUNT,
+                                   cancel=ctx.cancel, suggest=suggest)
 
         self._say("looking for salient points both curves share…")
         return self.runner.submit(body, supersede=True)

@@ -20,7 +20,9 @@ from ..model.solve import (
     default_solve,
     describe_error,
     preview_request,
+    solve_in_process,
 )
+from . import solver_pool
 from .jobs import JobContext, JobRunner, live_jobs
 
 __all__ = ["SolveController", "live_jobs"]
@@ -79,6 +81,14 @@ class SolveController(QObject):
             request = preview_request(request, self.preview_samples)
         self.previewing = request.preview
         solve_fn, cache = self.solve_fn, self.cache
+        if solve_fn is default_solve:
+            # the app's solver process: its Python never holds the window's GIL
+            body = solver_pool.process_body(
+                solver_pool.SOLVE, solve_in_process, (0, request),
+                {"callback": solver_pool.PROGRESS, "cancel": solver_pool.CANCEL},
+                progress=lambda ctx, item: ctx.progress((int(item[0]), float(item[1]))))
+            return self.runner.submit(lambda ctx: _numbered(body(ctx), ctx.job_id),
+                                      supersede=supersede)
 
         def body(ctx: JobContext):
             def callback(step, energy):
@@ -97,10 +107,20 @@ class SolveController(QObject):
         self.runner.cancel()
 
     def shutdown(self, timeout_s: float = 1.0) -> bool:
-        """Cancel everything and join the solve thread for at most ``timeout_s``."""
-        return self.runner.shutdown(timeout_s)
+        """Cancel everything and join the solve thread for at most ``timeout_s`` (a solve
+        in the solver process that overruns its cancel check is then stopped with it)."""
+        if self.runner.shutdown(timeout_s):
+            return True
+        solver_pool.abort(solver_pool.SOLVE)
+        return self.runner.wait(timeout_s)
 
     def _on_progress(self, rid: int, batch) -> None:
         self.sigSteps.emit(rid, batch)
         step, energy = batch[-1]
         self.sigProgress.emit(rid, step, energy)
+
+
+def _numbered(out, job_id: int):
+    """The output with the job's id (the process solved it before the id was known)."""
+    out.request_id = job_id
+    return out

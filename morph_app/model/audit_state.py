@@ -15,6 +15,8 @@ core's *contradictory* verdict (the pair against the shapes alone) is shown besi
 
 from __future__ import annotations
 
+import functools
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -206,3 +208,16 @@ def run_audit(request: AuditRequest, cancel=None,
     return AuditView(request_id=request.request_id, pairs=request.pairs, rows=rows,
                      energy=float(result.energy), seconds=float(result.seconds),
                      warnings=tuple(result.warnings))
+
+
+# leave a core to the window and the solver process
+AUDIT_JOBS = max(1, (os.cpu_count() or 2) - 1)
+
+
+def run_audit_parallel(request: AuditRequest, cancel=None) -> AuditView:
+    """:func:`run_audit` with the leave-one-out solves on :data:`AUDIT_JOBS` threads (what
+    the app's background process runs: a module-level function, so it can be sent there)."""
+    from ..core.audit import audit_landmarks
+
+    return run_audit(request, cancel=cancel,
+                     audit=functools.partial(audit_landmarks, jobs=AUDIT_JOBS))

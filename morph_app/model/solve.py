@@ -8,6 +8,7 @@ side only decides *when* to run it (:mod:`morph_app.gui.scheduler`).
 
 from __future__ import annotations
 
+import hashlib
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -25,6 +26,8 @@ __all__ = [
     "SolveOutput",
     "ComparisonCache",
     "compute_output",
+    "curve_digest",
+    "solve_in_process",
     "default_solve",
     "describe_error",
     "linear_blend",
@@ -182,33 +185,44 @@ class _Comparison:
 class ComparisonCache:
     """The last landmark-free comparison solve, reused while only landmarks change.
 
-    It does not depend on the landmarks, so while one is dragged it is solved once. Curves
-    are immutable: identity is a sound key, and the curves are kept so an id is never
-    reused for another curve meanwhile. Thread-safe (the worker fills it).
+    It does not depend on the landmarks, so while one is dragged it is solved once. Keyed
+    by the curves' content (points, parameters, closedness), not their identity: in the
+    solver process (:mod:`morph_app.model.solver_process`) every request arrives with
+    fresh copies of the same curves. Thread-safe (the worker fills it).
     """
 
     def __init__(self):
         self._lock = threading.Lock()
         self._key: tuple | None = None
-        self._curves: tuple | None = None
         self._value: _Comparison | None = None
 
     @staticmethod
     def _make_key(request, options, solve_fn, params) -> tuple:
-        return (id(request.source), id(request.target), solve_fn, request.n_frames, options,
-                params.tobytes())
+        return (curve_digest(request.source), curve_digest(request.target), solve_fn,
+                request.n_frames, options, params.tobytes())
 
     def get(self, request, options, solve_fn, params) -> _Comparison | None:
         key = self._make_key(request, options, solve_fn, params)
         with self._lock:
-            if self._key == key and self._curves == (request.source, request.target):
+            if self._key == key:
                 return self._value
         return None
 
     def put(self, request, options, solve_fn, params, value: _Comparison) -> None:
         key = self._make_key(request, options, solve_fn, params)
         with self._lock:
-            self._key, self._curves, self._value = key, (request.source, request.target), value
+            self._key, self._value = key, value
+
+
+def curve_digest(curve: Curve) -> bytes:
+    """A digest of what defines ``curve``: equal for equal curves, whatever their identity."""
+    h = hashlib.blake2b(digest_size=16)
+    h.update(b"closed" if curve.closed else b"open")
+    for a in (curve.points, curve.params):
+        a = np.ascontiguousarray(a, dtype=float)
+        h.update(str(a.shape).encode())
+        h.update(a.tobytes())
+    return h.digest()
 
 
 def compute_output(request_id: int, request: SolveRequest, solve_fn: Callable = default_solve,
@@ -251,6 +265,17 @@ def compute_output(request_id: int, request: SolveRequest, solve_fn: Callable = 
         cache.put(request, base_opts, solve_fn, params, hit)
     out.baseline_result, out.baseline_frames = hit.result, hit.frames
     return out
+
+
+_PROCESS_CACHE = ComparisonCache()  # the comparison cache of the process it runs in
+
+
+def solve_in_process(request_id: int, request: SolveRequest, callback: Callable | None = None,
+                     cancel=None) -> SolveOutput:
+    """:func:`compute_output` with the default solver and this process's comparison cache:
+    what the app's solver process runs (a module-level function, so it can be sent there)."""
+    return compute_output(request_id, request, callback=callback, cancel=cancel,
+                          cache=_PROCESS_CACHE)
 
 
 def _frames_at(res, params: np.ndarray, n_frames: int) -> np.ndarray:

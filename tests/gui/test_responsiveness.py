@@ -169,3 +169,67 @@ def test_a_failing_warm_up_still_lets_the_solves_run(window, qtbot, capsys):
     qtbot.waitUntil(lambda: window.scheduler.idle, timeout=SOLVE_MS)
     assert window.scheduler.ready and window.preparing_label.isHidden()
     assert "no such kernel module" in capsys.readouterr().err
+
+
+def _solve_pair(window, qtbot, n_samples=60):
+    a, b = _pair()
+    solved = []
+    window.sigSolved.connect(solved.append)
+    window.push(edits.change_settings(window.doc, n_samples=n_samples))
+    window.push(edits.set_curve(window.doc, "source", a))
+    window.push(edits.set_curve(window.doc, "target", b))
+    window.push(edits.add_landmark(window.doc, 0.5, 0.55))
+    qtbot.waitUntil(lambda: bool(solved) and window.scheduler.idle, timeout=SOLVE_MS)
+    return solved[-1]
+
+
+def test_the_window_solves_in_the_solver_process(window, qtbot):
+    from morph_app.gui import solver_pool
+
+    proc = solver_pool.solver_process(solver_pool.SOLVE)
+    out = _solve_pair(window, qtbot)
+    assert proc is not None and proc.starts >= 1 and proc.ready_info is not None
+    # the process's answer is the solve, and it refers to the window's own request
+    here = compute_output(out.request_id, out.request)
+    assert out.result.energy == here.result.energy
+    np.testing.assert_array_equal(out.frames, here.frames)
+    assert out.result.source is out.request.source is window.doc.source
+
+
+def test_a_solver_process_that_died_is_replaced_by_the_next_solve(window, qtbot):
+    import os
+    import signal
+
+    from morph_app.gui import solver_pool
+
+    _solve_pair(window, qtbot)
+    proc = solver_pool.solver_process(solver_pool.SOLVE)
+    starts = proc.starts
+    os.kill(proc.pid, signal.SIGKILL)  # as the OOM killer would
+    qtbot.waitUntil(lambda: not proc.alive, timeout=5000)
+    out = _solve_pair(window, qtbot, n_samples=50)
+    assert out.request.settings.n_samples == 50 and proc.starts == starts + 1
+
+
+def test_with_solver_processes_off_the_window_solves_in_a_thread(window, qtbot, monkeypatch):
+    from morph_app.gui import solver_pool
+
+    monkeypatch.setenv("MORPH_APP_SOLVER_PROCESS", "0")
+    assert solver_pool.solver_process(solver_pool.SOLVE) is None
+    out = _solve_pair(window, qtbot)
+    assert out.result.energy == compute_output(1, out.request).result.energy
+
+
+def test_closing_during_a_long_process_solve_stops_it(bare_window, qtbot):
+    from morph_app.gui import solver_pool
+
+    win = bare_window
+    a, b = _pair()
+    win.push(edits.change_settings(win.doc, n_samples=3000, auto_solve=False))
+    win.push(edits.set_curve(win.doc, "source", a))
+    win.push(edits.set_curve(win.doc, "target", b))
+    win.solve()
+    proc = solver_pool.solver_process(solver_pool.SOLVE)
+    qtbot.waitUntil(lambda: proc.busy, timeout=SOLVE_MS)
+    win.close()
+    qtbot.waitUntil(lambda: not live_jobs() and not proc.busy, timeout=5000)

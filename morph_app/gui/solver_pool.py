@@ -1,0 +1,108 @@
+"""The app's solver processes: one for solves, one for the jobs that follow them.
+
+Solves, landmark audits, suggestions and motion blends run in pre-warmed child processes
+(:mod:`morph_app.model.solver_process`), so their Python never holds the window's GIL; a
+job thread of the :class:`~morph_app.gui.jobs.JobRunner` only waits for the answer.
+Two processes, so that an audit after a solve never delays the next drag preview.
+
+``MORPH_APP_SOLVER_PROCESS=0`` runs the jobs in threads of the window's process instead
+(as when a child cannot be started: then the first job says so on stderr and falls back).
+"""
+
+from __future__ import annotations
+
+import atexit
+import os
+import sys
+import threading
+from collections.abc import Callable
+
+from ..model.solver_process import CANCEL, PROGRESS, ProcessUnavailable, SolverProcess
+from .jobs import JobContext
+
+__all__ = ["SOLVE", "BACKGROUND", "enabled", "solver_process", "process_body", "abort", "disable",
+           "shutdown_all",
+           "CANCEL", "PROGRESS"]
+
+SOLVE = "solve"            # the solves the views show (drag previews included)
+BACKGROUND = "background"  # audits, suggestions, motion blends
+_ENV = "MORPH_APP_SOLVER_PROCESS"
+
+_lock = threading.Lock()
+_processes: dict[str, SolverProcess] = {}
+_unavailable = False
+
+
+def enabled() -> bool:
+    """Whether jobs run in solver processes (not switched off, and they can start)."""
+    return not _unavailable and os.environ.get(_ENV, "1") != "0"
+
+
+def disable() -> None:
+    """Run jobs in threads from now on (a process could not start or died warming up)."""
+    global _unavailable
+    _unavailable = True
+
+
+def solver_process(name: str) -> SolverProcess | None:
+    """The named process (started by its first call), or None when processes are off."""
+    if not enabled():
+        return None
+    with _lock:
+        proc = _processes.get(name)
+        if proc is None:
+            proc = _processes[name] = SolverProcess(name)
+        return proc
+
+
+def process_body(name: str, fn: Callable, args: tuple = (), kwargs: dict | None = None,
+                 progress: Callable[[JobContext, tuple], None] | None = None
+                 ) -> Callable[[JobContext], object]:
+    """A job body that runs ``fn(*args, **kwargs)`` in the named process.
+
+    ``kwargs`` may hold :data:`CANCEL` and :data:`PROGRESS`; ``progress(ctx, item)``
+    receives each progress item. If processes are off or cannot start, the body runs
+    ``fn`` in the job thread with the job's cancel flag and progress instead.
+    """
+    def local(ctx: JobContext):
+        kw = {}
+        for key, value in (kwargs or {}).items():
+            if value is CANCEL:
+                value = ctx.cancel
+            elif value is PROGRESS:
+                value = (lambda *item: progress(ctx, item)) if progress else (lambda *_: None)
+            kw[key] = value
+        return fn(*args, **kw)
+
+    def body(ctx: JobContext):
+        proc = solver_process(name)
+        if proc is None:
+            return local(ctx)
+        try:
+            return proc.call(fn, args, kwargs, cancel=ctx.cancel,
+                             progress=(lambda item: progress(ctx, item)) if progress else None)
+        except ProcessUnavailable as exc:
+            disable()
+            print(f"morph-app: {exc}; solving in the window's process instead",
+                  file=sys.stderr)
+            return local(ctx)
+
+    return body
+
+
+def abort(name: str) -> bool:
+    """Kill the named process if it is running a job (see :meth:`SolverProcess.abort`)."""
+    with _lock:
+        proc = _processes.get(name)
+    return proc.abort() if proc is not None else False
+
+
+def shutdown_all(timeout_s: float = 1.0) -> None:
+    """Stop every solver process (at exit; a later job starts a new one)."""
+    with _lock:
+        procs = list(_processes.values())
+    for proc in procs:
+        proc.close(timeout_s)
+
+
+atexit.register(shutdown_all, 0.5)

@@ -1,0 +1,471 @@
+"""Solves in a separate, pre-warmed Python process, so the window never waits for them.
+
+A solve runs Python between its numba kernels (wrappers, geodesic frames, gradient steps).
+In a thread that Python holds the window's GIL, and on two cores the operating system may
+also preempt the solver thread while it holds it: ``bench_gui.py``'s 1 ms probe measured
+UI-thread stalls of 70-190 ms in which the UI thread ran for a quarter of the time
+(docs/design.md §5). A :class:`SolverProcess` is a child Python started with ``spawn``
+(forking a process that runs Qt is unsafe) that loads every kernel once and then runs
+module-level functions on request:
+
+- :meth:`SolverProcess.call` blocks the calling thread (a job thread, never the UI
+  thread) until the child answers, and returns the function's value. References in the
+  value to an argument, or to a field of a dataclass argument, come back as the caller's
+  own objects, so ``output.request is request`` holds as it does in a thread.
+- Keyword arguments given as :data:`CANCEL` or :data:`PROGRESS` become, in the child, an
+  event that the caller's ``cancel`` sets and a callback whose arguments reach the caller's
+  ``progress``.
+- What the function raises is raised in the caller (an ``InputError`` stays one). If the
+  child dies, the call raises :class:`~morph_app.core.errors.InternalError` (or
+  ``Cancelled`` when it was cancelled) and the next call starts a new child.
+
+Nothing here imports Qt: the GUI owns the processes' lifetime
+(:mod:`morph_app.gui.solver_pool`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import io
+import os
+import pickle
+import select
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import threading
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from pathlib import Path
+from typing import Any
+
+from ..core.errors import Cancelled, InputError, InternalError
+
+__all__ = ["SolverProcess", "ReadyInfo", "ProcessUnavailable", "CANCEL", "PROGRESS"]
+
+_POLL_S = 0.02  # how often a waiting call looks at its cancel flag and the child's health
+
+
+class _Placeholder(enum.Enum):
+    CANCEL = "cancel"
+    PROGRESS = "progress"
+
+
+CANCEL = _Placeholder.CANCEL
+PROGRESS = _Placeholder.PROGRESS
+
+# values that are equal whenever they are identical: never worth a reference back
+_PLAIN = (int, float, complex, bool, str, bytes, type(None), enum.Enum)
+
+
+class ProcessUnavailable(InternalError):
+    """The child process could not be started (the caller may run the work itself)."""
+
+
+@dataclass(frozen=True)
+class ReadyInfo:
+    """The child's first message: how long loading the kernels took, and whether the numba
+    cache was empty (then they were compiled, tens of seconds of CPU)."""
+
+    seconds: float
+    cold: bool
+
+
+def _references(args: tuple) -> dict[int, tuple]:
+    """``id`` of each argument and each field of a dataclass argument → a key the caller
+    resolves on its own arguments (:func:`_resolve`)."""
+    keep: dict[int, tuple] = {}
+    for i, arg in enumerate(args):
+        if isinstance(arg, _PLAIN):
+            continue
+        if dataclasses.is_dataclass(arg) and not isinstance(arg, type):
+            for f in dataclasses.fields(arg):
+                value = getattr(arg, f.name)
+                if not isinstance(value, _PLAIN):
+                    keep.setdefault(id(value), ("field", i, f.name))
+        keep[id(arg)] = ("arg", i)
+    return keep
+
+
+def _resolve(key: tuple, args: tuple):
+    if key[0] == "arg":
+        return args[key[1]]
+    return getattr(args[key[1]], key[2])
+
+
+class _KeepingPickler(pickle.Pickler):
+    def __init__(self, file, keep: dict[int, tuple]):
+        super().__init__(file, protocol=pickle.HIGHEST_PROTOCOL)
+        self._keep = keep
+
+    def persistent_id(self, obj):
+        return self._keep.get(id(obj))
+
+
+class _RestoringUnpickler(pickle.Unpickler):
+    def __init__(self, file, args: tuple):
+        super().__init__(file)
+        self._args = args
+
+    def persistent_load(self, pid):
+        return _resolve(pid, self._args)
+
+
+def _dumps(message: tuple, keep: dict[int, tuple] | None = None) -> bytes:
+    buf = io.BytesIO()
+    _KeepingPickler(buf, keep or {}).dump(message)
+    return buf.getvalue()
+
+
+def _error_message(exc: BaseException) -> bytes:
+    """An exception as a message; one that cannot be pickled arrives as InternalError."""
+    try:
+        return _dumps(("error", exc))
+    except Exception:  # noqa: BLE001 - any pickling failure: send its description instead
+        return _dumps(("error", InternalError(f"{type(exc).__name__}: {exc}")))
+
+
+class _CancelFlag:
+    """The child's view of the caller's cancel flag: ``is_set()`` like a threading.Event.
+
+    The caller writes the number of the call it cancels to a socket; a number of an older
+    call (sent just as that call ended) is ignored. Thread-safe: the DP's cancel watcher
+    thread polls it beside the solving thread.
+    """
+
+    def __init__(self, sock: socket.socket):
+        self._sock = sock
+        self._lock = threading.Lock()
+        self._buf = b""
+        self._seen: set[int] = set()
+        self.call = 0
+
+    def is_set(self) -> bool:
+        with self._lock:
+            while select.select([self._sock], [], [], 0)[0]:
+                data = self._sock.recv(4096)
+                if not data:
+                    break  # the caller is gone; the pipe says so to the main loop
+                self._buf += data
+            while len(self._buf) >= 4:
+                (n,), self._buf = struct.unpack("!I", self._buf[:4]), self._buf[4:]
+                self._seen.add(n)
+            self._seen = {n for n in self._seen if n >= self.call}
+            return self.call in self._seen
+
+    def wait(self, timeout: float | None = None) -> bool:
+        end = None if timeout is None else time.monotonic() + timeout
+        while not self.is_set():
+            left = None if end is None else end - time.monotonic()
+            if left is not None and left <= 0:
+                return False
+            select.select([self._sock], [], [], min(left or 0.05, 0.05))
+        return True
+
+
+def child_main(conn_fd: int, cancel_fd: int, warm: bool) -> None:
+    """The child's loop: warm up, then run calls until ``stop`` or the pipe closes."""
+    # Ctrl-C in a terminal reaches the whole process group: the window decides, not us
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    conn = Connection(conn_fd)
+    cancel = _CancelFlag(socket.socket(fileno=cancel_fd))
+    started = time.perf_counter()
+    cold = False
+    if warm:
+        from ..core import warmup
+
+        cold = warmup.cache_is_cold()
+        warmup.warm_up()
+    conn.send_bytes(_dumps(("ready", ReadyInfo(time.perf_counter() - started, cold))))
+
+    def send_progress(*item):
+        conn.send_bytes(_dumps(("progress", item)))
+
+    while True:
+        try:
+            message = conn.recv()
+        except (EOFError, OSError):
+            return  # the parent is gone
+        if message[0] == "stop":
+            return
+        _kind, cancel.call, fn, args, kwargs = message
+        for name, value in kwargs.items():
+            if value is CANCEL:
+                kwargs[name] = cancel
+            elif value is PROGRESS:
+                kwargs[name] = send_progress
+        try:
+            value = fn(*args, **kwargs)
+        except (Cancelled, InputError, OSError) as exc:  # the caller's to report
+            reply = _error_message(exc)
+        except Exception as exc:  # noqa: BLE001 - a bug: shown here, raised in the caller
+            traceback.print_exc(file=sys.stderr)
+            reply = _error_message(exc)
+        else:
+            try:
+                reply = _dumps(("done", value), _references(args))
+            except Exception as exc:  # noqa: BLE001 - an unpicklable value is a bug
+                reply = _error_message(InternalError(f"cannot send the result back: {exc}"))
+        try:
+            conn.send_bytes(reply)
+        except (BrokenPipeError, OSError):
+            return
+
+
+_CHILD = ("import sys; from morph_app.model.solver_process import child_main; "
+          "child_main(int(sys.argv[1]), int(sys.argv[2]), sys.argv[3] == '1')")
+
+
+class SolverProcess:
+    """One child Python that runs functions for this process (see the module docstring).
+
+    Parameters
+    ----------
+    name : str
+        For messages.
+    warm : bool
+        Load (or compile) every numba kernel before the first call.
+
+    Notes
+    -----
+    Thread-safe: calls from several threads run one after another. The child is a plain
+    ``python -c`` subprocess (not a ``multiprocessing`` one, which would import the
+    parent's ``__main__`` script again), joined by two socket pairs: one for calls and
+    answers, one for cancel requests. It leaves its loop when this process closes the
+    pipe, and :func:`~morph_app.gui.solver_pool.shutdown_all` kills a busy one at exit.
+    """
+
+    def __init__(self, name: str = "solver", warm: bool = True):
+        self.name = name
+        self.warm = warm
+        self._call_lock = threading.Lock()  # one call at a time
+        self._lock = threading.Lock()       # guards the fields below
+        self._proc: subprocess.Popen | None = None
+        self._conn: Connection | None = None
+        self._cancel_sock: socket.socket | None = None
+        self._ready: ReadyInfo | None = None
+        self._busy = False
+        self._calls = 0
+        self.starts = 0  # children started so far (a test reads it after a crash)
+
+    # -- lifetime ---------------------------------------------------------------------
+    @property
+    def alive(self) -> bool:
+        with self._lock:
+            return self._proc is not None and self._proc.poll() is None
+
+    @property
+    def busy(self) -> bool:
+        """A call is running in the child."""
+        return self._busy
+
+    @property
+    def pid(self) -> int | None:
+        """The child's process id (None while none runs)."""
+        with self._lock:
+            return None if self._proc is None else self._proc.pid
+
+    @property
+    def ready_info(self) -> ReadyInfo | None:
+        """Set once the child has loaded its kernels."""
+        return self._ready
+
+    def start(self) -> None:
+        """Start the child now, if none runs (returns at once: it warms up by itself).
+
+        Raises
+        ------
+        ProcessUnavailable
+            The child process could not be started.
+        """
+        with self._lock:
+            if self._proc is not None and self._proc.poll() is None:
+                return
+            self._discard_locked()
+            if os.name != "posix":
+                raise ProcessUnavailable("solver processes need a POSIX system")
+            calls, calls_child = socket.socketpair()
+            cancel, cancel_child = socket.socketpair()
+            fds = (calls_child.fileno(), cancel_child.fileno())
+            env = dict(os.environ)
+            # the child imports this very package, wherever it was imported from
+            root = str(Path(__file__).resolve().parents[2])
+            env["PYTHONPATH"] = os.pathsep.join(
+                p for p in (root, env.get("PYTHONPATH", "")) if p)
+            try:
+                proc = subprocess.Popen(
+                    [sys.executable, "-c", _CHILD, str(fds[0]), str(fds[1]),
+                     "1" if self.warm else "0"],
+                    pass_fds=fds, stdin=subprocess.DEVNULL, env=env)
+            except OSError as exc:
+                for sock in (calls, calls_child, cancel, cancel_child):
+                    sock.close()
+                raise ProcessUnavailable(f"cannot start the {self.name} process: {exc}") \
+                    from exc
+            calls_child.close()  # the child holds its ends: EOF here once it dies
+            cancel_child.close()
+            self._proc, self._conn = proc, Connection(calls.detach())
+            self._cancel_sock = cancel
+            self._ready = None
+            self.starts += 1
+
+    def wait_ready(self, timeout: float | None = None,
+                   cancel: threading.Event | None = None) -> ReadyInfo | None:
+        """Start the child if needed and wait until it has loaded its kernels.
+
+        Returns its :class:`ReadyInfo`, or None if ``timeout`` passed or ``cancel`` was set.
+
+        Raises
+        ------
+        InternalError
+            The child died while warming up (ProcessUnavailable: it could not start).
+        """
+        with self._call_lock:
+            return self._wait_ready_locked(timeout, cancel)
+
+    def _wait_ready_locked(self, timeout, cancel) -> ReadyInfo | None:
+        self.start()
+        end = None if timeout is None else time.monotonic() + timeout
+        while self._ready is None:
+            if cancel is not None and cancel.is_set():
+                return None
+            if end is not None and time.monotonic() > end:
+                return None
+            kind, payload = self._receive((), cancelled=False)
+            if kind == "ready":
+                self._ready = payload
+            elif kind is not None:
+                raise InternalError(f"the {self.name} process sent {kind!r} before 'ready'")
+        return self._ready
+
+    def close(self, timeout: float = 1.0) -> None:
+        """Ask the child to stop; kill it if it has not within ``timeout`` seconds."""
+        with self._lock:
+            proc, conn, busy = self._proc, self._conn, self._busy
+        if proc is None:
+            return
+        if not busy:
+            try:
+                conn.send(("stop",))
+            except OSError:
+                pass
+        try:
+            proc.wait(timeout if not busy else 0)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout)
+        with self._lock:
+            if self._proc is proc:
+                self._discard_locked()
+
+    def abort(self) -> bool:
+        """Kill the child if a call is running in it (a window closes while a long kernel
+        overruns its cancel check); the call then raises. Returns whether it killed."""
+        with self._lock:
+            proc, busy = self._proc, self._busy
+        if proc is None or not busy or proc.poll() is not None:
+            return False
+        proc.kill()
+        return True
+
+    def _discard_locked(self) -> None:
+        for handle in (self._conn, self._cancel_sock):
+            if handle is not None:
+                handle.close()
+        if self._proc is not None and self._proc.poll() is None:
+            self._proc.kill()
+        if self._proc is not None:
+            self._proc.wait()
+        self._proc = self._conn = self._cancel_sock = None
+        self._ready = None
+
+    # -- calls ------------------------------------------------------------------------
+    def call(self, fn: Callable, args: tuple = (), kwargs: dict | None = None,
+             cancel: threading.Event | None = None,
+             progress: Callable[[tuple], Any] | None = None):
+        """Run ``fn(*args, **kwargs)`` in the child and return its value.
+
+        Parameters
+        ----------
+        fn : callable
+            A module-level function (it is pickled by name).
+        args : tuple
+        kwargs : dict, optional
+            Values :data:`CANCEL` and :data:`PROGRESS` are replaced in the child (see the
+            module docstring).
+        cancel : threading.Event, optional
+            Once set, the child's cancel flag is set too.
+        progress : callable, optional
+            ``progress(item)``, ``item`` the tuple of arguments of one callback in the child.
+
+        Raises
+        ------
+        Whatever ``fn`` raised; Cancelled or InternalError if the child died meanwhile,
+        ProcessUnavailable if it could not be started.
+        """
+        kwargs = dict(kwargs or {})
+        args = tuple(args)
+        with self._call_lock:
+            if self._wait_ready_locked(None, cancel) is None:
+                raise Cancelled("cancelled while the solvers were being prepared")
+            with self._lock:
+                conn, cancel_sock = self._conn, self._cancel_sock
+                self._calls += 1
+                number = self._calls
+                self._busy = True
+            try:
+                try:
+                    conn.send(("call", number, fn, args, kwargs))
+                except OSError:
+                    self._died(conn, cancelled=False)
+                forwarded = False
+                while True:
+                    if not forwarded and cancel is not None and cancel.is_set():
+                        try:
+                            cancel_sock.sendall(struct.pack("!I", number))
+                        except OSError:
+                            pass  # it died: the next receive says so
+                        forwarded = True
+                    kind, payload = self._receive(args, cancelled=forwarded)
+                    if kind == "progress":
+                        if progress is not None:
+                            progress(payload)
+                    elif kind == "done":
+                        return payload
+                    elif kind == "error":
+                        raise payload
+            finally:
+                with self._lock:
+                    self._busy = False
+
+    def _receive(self, args: tuple, cancelled: bool) -> tuple[str | None, Any]:
+        """The child's next message, or ``(None, None)`` after a poll interval of silence.
+
+        Raises Cancelled / InternalError if the child has died."""
+        conn, proc = self._conn, self._proc
+        try:
+            if not conn.poll(_POLL_S):
+                if proc.poll() is not None and not conn.poll(0):
+                    self._died(conn, cancelled)
+                return None, None
+            data = conn.recv_bytes()
+        except (EOFError, OSError):
+            self._died(conn, cancelled)
+        return _RestoringUnpickler(io.BytesIO(data), args).load()
+
+    def _died(self, conn, cancelled: bool):
+        with self._lock:
+            proc = self._proc
+            if self._conn is conn:
+                self._discard_locked()
+            code = proc.returncode if proc is not None else None
+        if cancelled:
+            raise Cancelled("cancelled (the solver process was stopped)")
+        raise InternalError(f"the {self.name} process stopped unexpectedly (exit code "
+                            f"{code}); the next solve starts a new one")

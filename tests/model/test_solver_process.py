@@ -1,0 +1,120 @@
+"""The solver process: values, errors, progress and cancel cross it as in a thread."""
+
+import operator
+import os
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from morph_app import Cancelled, InputError
+from morph_app.core.errors import InternalError
+from morph_app.examples import load_example
+from morph_app.model.document import Document
+from morph_app.model.solve import compute_output, solve_in_process
+from morph_app.model.solver_process import CANCEL, PROGRESS, SolverProcess
+
+
+@pytest.fixture(scope="module")
+def proc():
+    p = SolverProcess("test", warm=False)
+    yield p
+    p.close()
+
+
+def _request(example="hands-fingertips", **settings):
+    doc = Document()
+    doc.apply(doc.project_changes(load_example(example)))
+    if settings:
+        doc.apply({"settings": doc.settings.replace(**settings)})
+    return doc.solve_request(with_baseline=True)
+
+
+def test_a_solve_in_the_process_equals_the_one_here_and_keeps_identities(proc):
+    req = _request()
+    remote = proc.call(solve_in_process, (7, req), {"cancel": CANCEL})
+    local = compute_output(7, req)
+    assert remote.result.energy == local.result.energy
+    np.testing.assert_array_equal(remote.frames, local.frames)
+    np.testing.assert_array_equal(remote.baseline_frames, local.baseline_frames)
+    # what referred to the request and its curves there refers to ours here
+    assert remote.request is req
+    assert remote.result.source is req.source and remote.result.target is req.target
+
+
+def test_errors_arrive_as_what_was_raised(proc):
+    with pytest.raises(InputError, match="n_samples"):
+        proc.call(solve_in_process, (1, _request(n_samples=10**9)))
+    with pytest.raises(ZeroDivisionError):
+        proc.call(operator.truediv, (1, 0))
+    assert proc.call(operator.add, (2, 3)) == 5  # and the process goes on
+
+
+def test_progress_items_arrive_in_order(proc):
+    req = _request("fig3-merge-last", method="gradient", max_iter=40)
+    items = []
+    out = proc.call(solve_in_process, (1, req), {"callback": PROGRESS, "cancel": CANCEL},
+                    progress=items.append)
+    local = []
+    compute_output(1, req, callback=lambda step, energy: local.append((step, energy)))
+    assert len(items) == 40 and items == local  # every step, in order, as here
+    assert items[-1][1] == pytest.approx(out.result.history[-1], rel=1e-12)
+
+
+def test_cancel_stops_a_long_solve_and_the_next_call_is_not_cancelled(proc):
+    req = _request("fig3-merge-last", n_samples=4000)
+    cancel = threading.Event()
+    threading.Timer(0.3, cancel.set).start()
+    t0 = time.perf_counter()
+    with pytest.raises(Cancelled):
+        proc.call(solve_in_process, (1, req), {"cancel": CANCEL}, cancel=cancel)
+    assert time.perf_counter() - t0 < 20.0  # not the whole 4000-sample solve
+    # a cancel request of the old call does not reach the new one
+    assert proc.call(operator.mul, (6, 7), cancel=threading.Event()) == 42
+
+
+def test_a_dead_process_is_an_error_and_the_next_call_starts_a_new_one():
+    p = SolverProcess("crash", warm=False)
+    try:
+        assert p.call(operator.add, (1, 1)) == 2
+        with pytest.raises(InternalError, match="exit code 3"):
+            p.call(os._exit, (3,))
+        assert p.call(operator.add, (2, 2)) == 4
+        assert p.starts == 2
+    finally:
+        p.close()
+
+
+def test_abort_kills_a_call_that_ignores_cancel():
+    p = SolverProcess("abort", warm=False)
+    cancel = threading.Event()
+    outcome = []
+
+    def run():
+        try:
+            p.call(time.sleep, (60,), cancel=cancel)
+        except Cancelled as exc:
+            outcome.append(exc)
+
+    try:
+        p.wait_ready()
+        th = threading.Thread(target=run)
+        th.start()
+        time.sleep(0.3)
+        cancel.set()  # time.sleep never looks at it
+        time.sleep(0.1)
+        assert p.abort()
+        th.join(10)
+        assert not th.is_alive() and len(outcome) == 1
+        assert p.call(operator.add, (1, 2)) == 3
+    finally:
+        p.close()
+
+
+def test_close_ends_the_child():
+    p = SolverProcess("close", warm=False)
+    p.wait_ready()
+    assert p.alive
+    p.close()
+    assert not p.alive
