@@ -251,6 +251,7 @@ class SolverProcess:
         self._cancel_sock: socket.socket | None = None
         self._ready: ReadyInfo | None = None
         self._busy = False
+        self._closing = False  # close() killed it: a call it ends was cancelled, not lost
         self._calls = 0
         self.starts = 0  # children started so far (a test reads it after a crash)
 
@@ -288,6 +289,7 @@ class SolverProcess:
             if self._proc is not None and self._proc.poll() is None:
                 return
             self._discard_locked()
+            self._closing = False
             if os.name != "posix":
                 raise ProcessUnavailable("solver processes need a POSIX system")
             calls, calls_child = socket.socketpair()
@@ -348,6 +350,7 @@ class SolverProcess:
         """Ask the child to stop; kill it if it has not within ``timeout`` seconds."""
         with self._lock:
             proc, conn, busy = self._proc, self._conn, self._busy
+            self._closing = True
         if proc is None:
             return
         if not busy:
@@ -371,6 +374,7 @@ class SolverProcess:
             proc, busy = self._proc, self._busy
         if proc is None or not busy or proc.poll() is not None:
             return False
+        self._closing = True
         proc.kill()
         return True
 
@@ -465,6 +469,8 @@ class SolverProcess:
             if self._conn is conn:
                 self._discard_locked()
             code = proc.returncode if proc is not None else None
+            cancelled = cancelled or self._closing
+            self._closing = False
         if cancelled:
             raise Cancelled("cancelled (the solver process was stopped)")
         raise InternalError(f"the {self.name} process stopped unexpectedly (exit code "
