@@ -52,6 +52,7 @@ class ConvergencePlot(QWidget):
 
     def clear(self, _rid=None) -> None:
         self.steps, self.energies = [], []
+        self._pending = None
         self._live.stop()
         if self._clear:
             return  # already empty: resetting the range again would repaint the axes
@@ -134,4 +135,12 @@ class ConvergencePlot(QWidget):
 
     def _on_solved(self, out) -> None:
         if out.result.history:
-            self.set_history(out.result.history)
+            # a pass of the event loop after the result's: the rescaled axes repaint then,
+            # not in the same UI block as the morph view's first frame
+            self._pending = out.result.history
+            QTimer.singleShot(0, self, self._show_pending)
+
+    def _show_pending(self) -> None:
+        history, self._pending = self._pending, None
+        if history is not None:  # None: a new solve started meanwhile (clear)
+            self.set_history(history)

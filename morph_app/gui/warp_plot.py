@@ -77,14 +77,17 @@ class WarpPlot(QWidget):
         self._refresh()
 
     def _on_output(self, out) -> None:
-        if out is not None and out.request.preview:  # a drag's previews: at most every 30 ms
+        # a drag's previews: at most every 30 ms; a full result: in the next pass of the
+        # event loop, so that its repaint is not added to the morph view's in one UI block
+        if out is not None and out.request.preview:
             if not self._later.isActive():
                 self._later.start()
             return
-        self._refresh()
+        self._later.start(0)
 
     def _refresh(self, _value=None) -> None:
         self._later.stop()
+        self._later.setInterval(_LATER_MS)
         out = self.doc.output
         closed = bool(self.doc.source is not None and self.doc.source.closed)
         warp = None
