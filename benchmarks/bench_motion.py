@@ -4,7 +4,8 @@ For each case and method (t = 0.5) it reports:
 
 - **warp error**: median and largest |φ − truth| in frames of B, where the truth is known
   (two offset takes of one recording; a clip against itself through a known time warp;
-  for the Fig. 5 pair the generator's knee-crossing times);
+  for the Fig. 5 pair the generator's knee-crossing times); "-" for two different
+  recordings (no truth);
 - **acc ratio**: the blend's largest joint angular acceleration over the larger of the
   inputs' (``metrics.acceleration_report``; above 2 is a pop);
 - **drift**: the blend's largest deviation (°) from the inputs where they agree within
@@ -13,6 +14,11 @@ For each case and method (t = 0.5) it reports:
   brackets, of the two inputs over the aligned span;
 - **contacts**: share of foot-frames in contact, blend (inputs);
 - **align / blend s**: median wall times (noisy on a shared machine: rerun on a quiet one).
+
+The real clips are the four CMU recordings in ``tests/data`` (``NOTICE.md`` there): a walk
+(07_01), a run (09_01), a walk with a 90° turn whose root passes gimbal lock (16_30) and
+getting up from a chair (111_10); each gives two offset takes and a known warp, and the
+walk is blended with the run and with the turn.
 
 Run: ``python benchmarks/bench_motion.py`` (prints markdown; ``--quick`` runs one repeat).
 """
@@ -41,30 +47,53 @@ from morph_app.motion.skeleton import Motion  # noqa: E402
 from morph_app.motion.walkgen import generate_walk  # noqa: E402
 
 METHODS = ["linear", "elastic", "reparam", "features"]
-CMU = Path(__file__).resolve().parents[1] / "tests" / "data" / "cmu_07_01_walk_30fps.bvh"
+DATA = Path(__file__).resolve().parents[1] / "tests" / "data"
+# (label, file, take A's frames, take B's first frame): the takes of tests/motion/real_clips
+REAL = [("CMU 07_01 walk", "cmu_07_01_walk_30fps.bvh", 60, 15),
+        ("CMU 09_01 run", "cmu_09_01_run_30fps.bvh", 27, 8),
+        ("CMU 16_30 walk, 90° turn", "cmu_16_30_walk_turn_30fps.bvh", 50, 16),
+        ("CMU 111_10 getting up", "cmu_111_10_stand_up_30fps.bvh", 42, 13)]
 
 
 def _segment(m: Motion, lo: int, hi: int) -> Motion:
     return Motion(m.skeleton, m.channels[lo:hi], m.frame_time)
 
 
+def _gamma(u):
+    return u + 0.07 * np.sin(2 * np.pi * u)
+
+
+def _known_warp(m: Motion):
+    """``m`` through the warp γ (14 % more frames), and truth(a_frames) → B frames."""
+    n = int(round(1.14 * m.n_frames))
+    u = np.linspace(0, 1, n)
+    return retime(m, _gamma(u)), \
+        lambda fa: np.interp(fa / (m.n_frames - 1), _gamma(u), u) * (n - 1)
+
+
+def _unknown(fa):
+    return np.full(np.shape(fa), np.nan)
+
+
 def cases():
     """(name, a, b, options, truth) with truth(a_frames) → B frames (NaN: unknown)."""
-    cmu = read_bvh(CMU)
-    yield ("real: offset takes (CMU 07_01, 0.5 s apart)", _segment(cmu, 0, 60),
-           _segment(cmu, 15, 79), {"free_ends": True}, lambda fa: fa - 15)
-
-    def gamma(u):
-        return u + 0.07 * np.sin(2 * np.pi * u)
-    u = np.linspace(0, 1, 90)
-    b = retime(cmu, gamma(u))
-    inv = lambda fa: np.interp(fa / (cmu.n_frames - 1), gamma(u), u) * 89  # noqa: E731
-    yield "real: known time warp (CMU 07_01)", cmu, b, {}, inv
+    real = {}
+    for label, name, take, offset in REAL:
+        m = real[label] = read_bvh(DATA / name)
+        seconds = offset * m.frame_time
+        yield (f"real: offset takes ({label}, {seconds:.2g} s apart)", _segment(m, 0, take),
+               _segment(m, offset, m.n_frames), {"free_ends": True},
+               lambda fa, offset=offset: fa - offset)
+        b, truth = _known_warp(m)
+        yield f"real: known time warp ({label})", m, b, {}, truth
+    walk, run, turn = (real[r[0]] for r in REAL[:3])
+    yield "real: two recordings (CMU 07_01 walk, 09_01 run)", walk, run, {}, _unknown
+    yield "real: two recordings (CMU 07_01 walk, 16_30 turn)", walk, turn, {}, _unknown
 
     walk = read_bvh(clip_path("walk_a"))
     ub = np.linspace(0, 1, 170)
-    bw = retime(walk, gamma(ub))
-    inv_w = lambda fa: np.interp(fa / (walk.n_frames - 1), gamma(ub), ub) * 169  # noqa: E731
+    bw = retime(walk, _gamma(ub))
+    inv_w = lambda fa: np.interp(fa / (walk.n_frames - 1), _gamma(ub), ub) * 169  # noqa: E731
     yield "procedural: known time warp (walk_a)", walk, bw, {}, inv_w
 
     a, b = (read_bvh(clip_path(n)) for n in FIG5)

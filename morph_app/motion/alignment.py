@@ -274,7 +274,10 @@ def align_motions(a: Motion, b: Motion, method: BlendMethod | str = "features",
     method : BlendMethod or str
     features : "auto", "T,T:T,T" or (times_a, times_b)
         Feature times in seconds for the ``features`` method. When none can be detected,
-        the alignment falls back to ``reparam`` with a warning.
+        the alignment falls back to ``reparam`` with a warning; when the detected ones
+        admit no warp within the neighbourhood (clips with different numbers of steps),
+        the last are dropped until one does, with a warning. Given times are honoured or
+        refused (``InputError``), never dropped.
     lam, landmark_mode
         Landmark weight and mode for ``morph_app.match`` (``"hard"`` forces φ through the
         landmarks; ``"soft"`` weighs them with ``lam``).
@@ -361,17 +364,22 @@ def align_motions(a: Motion, b: Motion, method: BlendMethod | str = "features",
             feats[0].times / (na * a.frame_time), feats[1].times / (nb * b.frame_time),
             strict=True)]
     window = _Window(0.0, na - 1.0, 0.0, nb - 1.0)
+    marks = list(enumerate(landmarks))  # (feature index, landmark): dropping one drops both
     if free_ends:
         rate = a.frame_time / b.frame_time  # B frames per A frame at equal speed
         window = _overlap(fa, fb, rate, min_overlap)
-        landmarks = _landmarks_in_window(landmarks, window, na, nb)
+        marks = _landmarks_in_window(landmarks, window, na, nb)
+
+    def solve(lms):
+        if cyclic:
+            return _match_cyclic(ma, fa, fb, lms, lam, landmark_mode, n, neighborhood, cancel)
+        return _match_window(ma, fa, fb, window, na, nb, lms, lam, landmark_mode, n,
+                             neighborhood, cancel)
+
     start = _time.perf_counter()
-    if cyclic:
-        grid, warp, res = _match_cyclic(ma, fa, fb, landmarks, lam, landmark_mode, n,
-                                        neighborhood, cancel)
-    else:
-        grid, warp, res = _match_window(ma, fa, fb, window, na, nb, landmarks, lam,
-                                        landmark_mode, n, neighborhood, cancel)
+    (grid, warp, res), kept = _match_dropping(solve, marks, droppable=_auto(features))
+    if kept < len(marks):
+        feats = _kept_features(feats, [i for i, _ in marks[:kept]], len(marks), neighborhood)
     seconds = _time.perf_counter() - start
     energy = float(getattr(res, "energy", np.nan))
     return Alignment(method, grid, warp, feats, res, seconds, energy=energy, **info)
@@ -395,13 +403,49 @@ def _identity_energy(fa: np.ndarray, fb: np.ndarray, cyclic: bool) -> float:
 
 
 def _landmarks_in_window(landmarks, window: _Window, na, nb):
+    """``(index, landmark)`` of the landmarks inside the window, in its parameters."""
     a0, a1, b0, b1 = window.a0, window.a1, window.b0, window.b1
     out = []
-    for s0, s1 in landmarks:
+    for i, (s0, s1) in enumerate(landmarks):
         x, y = s0 * (na - 1), s1 * (nb - 1)
         if a0 <= x <= a1 and b0 <= y <= b1:
-            out.append(((x - a0) / (a1 - a0), (y - b0) / (b1 - b0)))
+            out.append((i, ((x - a0) / (a1 - a0), (y - b0) / (b1 - b0))))
     return out
+
+
+def _match_dropping(solve, marks, droppable: bool):
+    """``(solve(landmarks), kept)``: all the landmarks of ``marks`` ((index, landmark)
+    pairs), or — when they admit no warp and may be dropped — the first ``kept``.
+
+    Detected features of clips with different numbers of steps can ask for slopes the DP
+    does not reach; the first pairs are the surest (both clips start there). Without
+    landmarks a warp always exists, so any other error still reaches the caller.
+    """
+    kept = len(marks)
+    while True:
+        try:
+            return solve([lm for _, lm in marks[:kept]]), kept
+        except InputError:
+            if not (droppable and kept > 0):
+                raise
+            kept -= 1
+
+
+def _auto(features) -> bool:
+    return isinstance(features, str) and features == "auto"
+
+
+def _kept_features(feats: tuple[FeatureTimes, FeatureTimes], kept: list[int], tried: int,
+                   neighborhood: int) -> tuple[FeatureTimes, FeatureTimes] | None:
+    """The feature pairs still used after the last ones were dropped, with one warning."""
+    msg = (f"the detected features of the two clips admit no warp with slopes up to the "
+           f"neighbourhood ({neighborhood})")
+    if not kept:
+        warnings.warn(f"{msg}; aligning without features (reparam)", stacklevel=3)
+        return None
+    warnings.warn(f"{msg}; aligning on the first {len(kept)} of {tried}", stacklevel=3)
+    idx = np.asarray(kept)
+    return tuple(FeatureTimes(f.times[idx], f.params[idx]) for f in feats)
 
 
 def _window_curve(f: np.ndarray, lo: float, hi: float, m: int) -> np.ndarray:

@@ -4,7 +4,10 @@ What an animator's "foot lock" does after a blend: while a foot is in contact it
 keeps the ground position it had when the contact began (height as blended), the knee
 stays in its own bending plane, the thigh and shin turn just enough (law of cosines), and
 the foot keeps its world orientation. The lock eases in and out over a few frames at each
-end of a contact so the leg does not pop.
+end of a contact so the leg does not pop. A lock ends early where the leg can no longer
+reach the planted position (the blended body has moved on, as when a walk's stance is
+carried into a run's stride): holding it there would stretch the leg straight and snap
+it back at the release.
 """
 
 from __future__ import annotations
@@ -64,6 +67,21 @@ def _solve_leg(pos, wq, leg: Leg, target):
     return hip_w, knee_w
 
 
+def _reachable_end(pos: np.ndarray, leg: Leg, s: int, e: int) -> int:
+    """The last frame of contact ``s .. e`` before the ankle's planted ground position
+    (at its blended height) is out of the leg's reach; ``s − 1`` if it never is in reach.
+
+    ``pos`` is (F, J, 3) joint positions.
+    """
+    anchor = pos[s, leg.foot, [0, 2]]
+    reach = np.linalg.norm(pos[s, leg.knee] - pos[s, leg.hip]) \
+        + np.linalg.norm(pos[s, leg.foot] - pos[s, leg.knee])
+    target = pos[s:e + 1, leg.foot].copy()
+    target[:, [0, 2]] = anchor
+    out = np.linalg.norm(target - pos[s:e + 1, leg.hip], axis=1) > reach
+    return s + int(np.argmax(out)) - 1 if out.any() else e
+
+
 def lock_feet(motion: Motion, contacts: Contacts | dict, feet=None,
               ease: int = EASE_FRAMES) -> Motion:
     """``motion`` with each foot pinned during its contacts.
@@ -82,7 +100,8 @@ def lock_feet(motion: Motion, contacts: Contacts | dict, feet=None,
     -------
     Motion
         Same skeleton and root motion; hip, knee and foot rotations changed while planted
-        (a knee with fewer than three rotation channels keeps only its own axes).
+        (a knee with fewer than three rotation channels keeps only its own axes). A lock
+        ends (eased out) before the frame where the leg could not reach its anchor.
     """
     masks = {c.side: c.mask for c in contacts} if isinstance(contacts, Contacts) \
         else dict(contacts)
@@ -95,6 +114,7 @@ def lock_feet(motion: Motion, contacts: Contacts | dict, feet=None,
     for leg in legs:
         mask = np.asarray(masks.get(leg.side, np.zeros(motion.n_frames, bool)), bool)
         for s, e in intervals(mask):
+            e = _reachable_end(kin.positions, leg, s, e)
             anchor = kin.positions[s, leg.foot, [0, 2]]
             for f in range(s, e + 1):
                 w = min(1.0, (f - s + 1) / (ease + 1), (e - f + 1) / (ease + 1)) \

@@ -185,3 +185,19 @@ def test_features_fall_back_with_one_warning_line(tmp_path, capsys):
     assert main(["motion", str(odd), str(odd), "--method", "features"]) == 0
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "warning" in err[0] and "reparam" in err[0]
+
+
+def test_two_different_real_recordings_blend_from_the_command_line(tmp_path, capsys):
+    # a walk and a run (CMU 07_01, 09_01): their knee crossings cannot all be paired, so
+    # the default features method falls back with one warning instead of failing
+    run = str(Path(CMU).with_name("cmu_09_01_run_30fps.bvh"))
+    out, js = tmp_path / "walk_run.bvh", tmp_path / "walk_run.json"
+    rc = main(["motion", CMU, run, "--lock-feet", "--out", str(out), "--json", str(js)])
+    assert rc == 0
+    warned = [ln for ln in capsys.readouterr().err.splitlines() if "warning" in ln]
+    assert len(warned) == 1 and "aligning on the first 1 of 2" in warned[0]
+    blend = read_bvh(out)
+    assert blend.skeleton.difference(read_bvh(CMU).skeleton) is None
+    d = json.loads(js.read_text())
+    assert len(d["alignment"]["features"]["a_seconds"]) == 1
+    assert set(d["contacts"]) == {"L", "R"}

@@ -6,7 +6,7 @@ from real_clips import segment
 
 from morph_app.motion import blend_motions
 from morph_app.motion.bvh import read_bvh
-from morph_app.motion.contacts import intervals
+from morph_app.motion.contacts import detect_contacts, intervals
 from morph_app.motion.kinematics import forward_kinematics
 from morph_app.motion.locking import EASE_FRAMES, lock_feet
 from morph_app.motion.make_clips import FIG5, clip_path
@@ -45,6 +45,31 @@ def test_lock_feet_option_keeps_contacts(cmu_walk):
     res = blend_motions(a, b, 0.5, "features", free_ends=True, lock_feet=True)
     assert res.contacts is not None and 0.4 < res.contacts.fraction < 0.8
     assert acceleration_report(res.motion, a, b).ratio <= 2.0
+
+
+def test_a_lock_ends_before_its_anchor_is_out_of_reach(cmu_walk):
+    # the left foot's second stance held 15 frames longer, as a contact carried over from
+    # another clip can be: the hip walks on until the planted ankle is out of the leg's
+    # reach, and a lock held there would have to stretch the leg and snap it back
+    s, e = intervals(detect_contacts(cmu_walk).left.mask)[1]
+    mask = np.zeros(cmu_walk.n_frames, bool)
+    mask[s:e + 16] = True
+    locked = lock_feet(cmu_walk, {"L": mask, "R": np.zeros_like(mask)})
+    leg = find_legs(cmu_walk.skeleton).left
+    p0, p1 = forward_kinematics(cmu_walk).positions, forward_kinematics(locked).positions
+    reach = np.linalg.norm(p0[0, leg.knee] - p0[0, leg.hip]) \
+        + np.linalg.norm(p0[0, leg.foot] - p0[0, leg.knee])
+    anchored = p0[:, leg.foot].copy()
+    anchored[:, [0, 2]] = p0[s, leg.foot, [0, 2]]
+    beyond = np.flatnonzero(np.linalg.norm(anchored - p0[:, leg.hip], axis=1) > reach)
+    out = beyond[beyond > s][0]
+    assert out <= e + 15  # the case is real: the longer lock would overreach
+    # fully locked, the ankle holds its anchor; from the frame it could not, the leg is
+    # the clip's own (eased out before, not snapped back after)
+    held = p1[s + EASE_FRAMES:out - EASE_FRAMES, leg.foot][:, [0, 2]]
+    assert len(held) and np.abs(held - p0[s, leg.foot, [0, 2]]).max() < 1e-9
+    np.testing.assert_allclose(p1[out:], p0[out:], atol=1e-9)
+    assert acceleration_report(locked, cmu_walk, cmu_walk).ratio <= 2.0
 
 
 def test_clip_without_knee_crossings_falls_back_to_reparam(cmu_walk):
