@@ -15,6 +15,7 @@ from .style import make_plot, pen
 __all__ = ["ConvergencePlot"]
 
 _LIVE_MS = 250
+_AFTER_MS = 16  # a finished solve's trace: after the morph and warp views painted
 
 
 class ConvergencePlot(QWidget):
@@ -135,10 +136,10 @@ class ConvergencePlot(QWidget):
 
     def _on_solved(self, out) -> None:
         if out.result.history:
-            # a pass of the event loop after the result's: the rescaled axes repaint then,
-            # not in the same UI block as the morph view's first frame
+            # a few ms after the result: the rescaled axes repaint then, not in the same UI
+            # block as the morph view's first frame (a zero delay runs in the same pass)
             self._pending = out.result.history
-            QTimer.singleShot(0, self, self._show_pending)
+            QTimer.singleShot(_AFTER_MS, self, self._show_pending)
 
     def _show_pending(self) -> None:
         history, self._pending = self._pending, None

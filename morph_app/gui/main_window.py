@@ -30,6 +30,7 @@ from .docks import CurveDockWidgets, lay_out
 from .easing_editor import TimingPanel
 from .export_dialog import ExportDialog, finish_exports, open_export_dialog
 from .files import AUTOSAVE_MS, FilesController, settings_store
+from .heap import IdleHeap
 from .landmark_audit import AuditController
 from .landmark_list import LandmarkList
 from .menus import install_menus, rebuild_recent
@@ -89,6 +90,8 @@ class MainWindow(QMainWindow):
         # issue 20: cost bars after each solve, suggested pairs; issue 21: lines, crossings,
         # stretch colouring, timing
         self.audit = AuditController(self.doc, parent=self)
+        self.heap = IdleHeap(lambda: self.scheduler.idle and not self.audit.runner.busy,
+                             parent=self)
         self.suggestions = SuggestionPanel(self.doc, self.push,
                                            GhostPairs(self.canvas.plot_item))
         self.morph_overlays = MorphOverlays(self.morph_view)
@@ -153,6 +156,8 @@ class MainWindow(QMainWindow):
         self.collection_panel.sigOpenPair.connect(self.open_pair_in_curves)
         s.sigSolved.connect(self.sigSolved)
         s.sigSolved.connect(self.audit.on_solved)
+        s.sigSolved.connect(self.heap.poke)
+        self.audit.sigAudit.connect(self.heap.poke)
         s.sigSolveFailed.connect(self._on_solve_failed)
 
     @property

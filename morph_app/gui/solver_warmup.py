@@ -5,14 +5,14 @@ and waits in a daemon thread until it has loaded every numba kernel; on an empty
 cache (the first run after installing) the child compiles them, tens of seconds of CPU,
 none of it holding the window's GIL. Then it loads the kernels in this process too, from
 the cache the child filled (under a second: exports and playback compute frames here),
-starts the background process, and settles the heap (:func:`settle_heap`). The scheduler
+starts the background process, and settles the heap
+(:func:`morph_app.gui.heap.settle_heap`). The scheduler
 holds the solve requests made meanwhile and runs the newest then. With solver processes
 off it compiles in a throwaway child instead and loads here, as before.
 """
 
 from __future__ import annotations
 
-import gc
 import subprocess
 import sys
 import threading
@@ -24,22 +24,12 @@ from typing import Any
 from PySide6.QtCore import QObject, Signal
 from PySide6.QtWidgets import QLabel, QStatusBar
 
-__all__ = ["SolverWarmUp", "PREPARING_TEXT", "preparing_label", "settle_heap"]
+from .heap import settle_heap
+
+__all__ = ["SolverWarmUp", "PREPARING_TEXT", "preparing_label"]
 
 PREPARING_TEXT = "preparing solvers (first run only)…"
 _CHILD = "from morph_app.core.warmup import warm_up; warm_up()"
-
-
-def settle_heap() -> None:
-    """Collect once, then exempt every object alive now from later garbage collections.
-
-    The window, Qt wrappers, numpy, scipy and numba leave a few hundred thousand
-    long-lived objects; a full collection walks them all and stalled the UI thread for
-    100-140 ms at a time (``bench_gui.py``'s probe). Frozen, they are never walked again;
-    objects made later are collected as usual.
-    """
-    gc.collect()
-    gc.freeze()
 
 
 def preparing_label(status_bar: QStatusBar) -> QLabel:

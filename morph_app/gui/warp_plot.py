@@ -15,6 +15,7 @@ from .style import make_plot, pen
 __all__ = ["WarpPlot", "unwrapped_targets", "LEGEND_HTML"]
 
 _LATER_MS = 30
+_AFTER_MS = 8  # a full result's redraw: after the morph view has painted its own
 
 LEGEND_HTML = ("<b>Warp φ</b>&nbsp; <span style='color:#296fcc'>━&nbsp;φ</span> "
                "<span style='color:#808080'>┅&nbsp;identity</span> "
@@ -77,13 +78,13 @@ class WarpPlot(QWidget):
         self._refresh()
 
     def _on_output(self, out) -> None:
-        # a drag's previews: at most every 30 ms; a full result: in the next pass of the
-        # event loop, so that its repaint is not added to the morph view's in one UI block
+        # a drag's previews: at most every 30 ms; a full result: a few ms later, after the
+        # morph view's repaint (a zero delay runs in the same pass: one UI block for both)
         if out is not None and out.request.preview:
             if not self._later.isActive():
                 self._later.start()
             return
-        self._later.start(0)
+        self._later.start(_AFTER_MS)
 
     def _refresh(self, _value=None) -> None:
         self._later.stop()

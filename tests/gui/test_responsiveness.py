@@ -233,3 +233,34 @@ def test_closing_during_a_long_process_solve_stops_it(bare_window, qtbot):
     qtbot.waitUntil(lambda: proc.busy, timeout=SOLVE_MS)
     win.close()
     qtbot.waitUntil(lambda: not live_jobs() and not proc.busy, timeout=5000)
+
+
+def test_the_heap_is_settled_only_once_the_window_is_idle(qtbot):
+    import gc
+    import weakref
+
+    from morph_app.gui.heap import IdleHeap
+
+    class Node:
+        pass
+
+    busy = [True]
+    heap = IdleHeap(lambda: not busy[0], delay_ms=20)
+    heap.poke()
+    qtbot.wait(120)
+    assert heap.settled == 0  # a job runs: it waits
+    garbage = Node()
+    garbage.me = garbage  # a reference cycle: only a collection frees it
+    gone = weakref.ref(garbage)
+    del garbage
+    gc.disable()  # no automatic collection meanwhile: the settling must free it
+    try:
+        frozen_before = gc.get_freeze_count()
+        busy[0] = False
+        qtbot.waitUntil(lambda: heap.settled == 1, timeout=2000)
+        assert gone() is None  # collected first,
+        assert gc.get_freeze_count() >= frozen_before  # then what lives is frozen
+    finally:
+        gc.enable()
+    qtbot.wait(100)
+    assert heap.settled == 1  # once per poke, not periodically
