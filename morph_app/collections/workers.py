@@ -238,12 +238,18 @@ class WorkerPool:
     def _stop_workers(self) -> None:
         """End the worker processes now: idle after a finished job, or no longer wanted after
         a cancel or an error; waiting for each interpreter to tear down costs seconds."""
-        processes = list(getattr(self._executor, "_processes", {}).values())
+        # the executor's own dict and manager thread: shutdown(wait=False) drops the
+        # executor's references, and a later shutdown(wait=True) then joins nothing
+        table = getattr(self._executor, "_processes", None) or {}
+        manager = getattr(self._executor, "_executor_manager_thread", None)
+        processes = list(table.values())
         self._executor.shutdown(wait=False, cancel_futures=True)
         for proc in processes:
             if proc.is_alive():
                 proc.terminate()
-        for proc in processes:
+        if manager is not None:
+            manager.join(timeout=5.0)
+        for proc in {*processes, *table.values()}:  # none left unreaped behind us
             proc.join(timeout=5.0)
 
     def run(self, task: Callable, items: Sequence, *, on_chunk: Callable[[list, list], None],

@@ -102,6 +102,9 @@ class MatchResult:
         Whether the reversed target won (``allow_reversal``); ``warp`` then refers to it.
     frame_params : (n,) array
         Source reference parameters at which every frame of ``path`` is sampled.
+    method : str
+        The method that ran: ``"dp"`` whenever hard landmarks were given, whatever was
+        asked (descent would leave the grid's forced nodes).
     """
 
     source: Curve
@@ -188,9 +191,12 @@ def build_problem(source, target, landmarks, options: SolveOptions, callback=Non
             names = ", ".join(f"{i + 1} and {j + 1}" for i, j in crossed)
             raise InputError(f"hard landmarks cannot cross: pairs {names} are out of order")
     rotation = options.rotation
+    # hard pairs are nodes of the DP grid (paper §3.2); descent would leave them: every
+    # method is then a DP solve, and the result says so
+    method = Method.DP if mode is LandmarkMode.HARD and len(pairs) else options.method
     return MatchProblem(
         source=source, target=target, pairs=pairs, lam=options.lam,
-        method=options.method, landmark_mode=mode, landmark_kind=options.landmark_kind,
+        method=method, landmark_mode=mode, landmark_kind=options.landmark_kind,
         symmetric=options.symmetric, n_samples=options.n_samples,
         neighborhood=options.neighborhood,
         rotation=bool(source.closed if rotation is None else rotation),
