@@ -45,6 +45,41 @@ def wait_until(app, done: Callable[[], bool], error_signal, timeout_s: float,
     return late
 
 
+def hide_stale_tab_bars(window) -> int:
+    """Hide dock tab bars that no dock uses any more; returns how many it hid.
+
+    Offscreen, ``QMainWindow`` leaves the tab bar of an earlier layout pass visible beside
+    the one it uses for the same tabified docks (a real window hides it). The one in use
+    sits against its current dock; the others are left over.
+    """
+    from PySide6.QtWidgets import QDockWidget, QTabBar
+
+    docks = {d.windowTitle(): d for d in window.findChildren(QDockWidget)}
+    groups: dict[tuple, list] = {}
+    for bar in window.findChildren(QTabBar):
+        if bar.parent() is window and bar.isVisible():
+            groups.setdefault(tuple(bar.tabText(i) for i in range(bar.count())), []).append(bar)
+    hidden = 0
+    for bars in groups.values():
+        if len(bars) < 2:
+            continue
+        current = docks.get(bars[0].tabText(bars[0].currentIndex()))
+        if current is None:
+            continue
+        g = current.geometry()
+
+        def gap(bar, g=g):  # distance from the dock's bottom (or top) edge to the bar
+            b = bar.geometry()
+            return min(abs(b.top() - g.bottom()), abs(b.bottom() - g.top()))
+
+        keep = min(bars, key=gap)
+        for bar in bars:
+            if bar is not keep:
+                bar.hide()
+                hidden += 1
+    return hidden
+
+
 def window_image(widget, view=None):
     """``widget`` as a QImage with the 3-D ``view``'s frame painted in where it shows (a
     side view, or no view, is grabbed with the widget)."""
@@ -53,6 +88,7 @@ def window_image(widget, view=None):
 
     from .skeleton_view3d import SkeletonView3D
 
+    hide_stale_tab_bars(widget)
     image = widget.grab().toImage()
     if isinstance(view, SkeletonView3D) and view.isVisible():
         painter = QPainter(image)

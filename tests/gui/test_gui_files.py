@@ -169,3 +169,26 @@ def test_screenshot_writes_a_png(qtbot, tmp_path, monkeypatch):
 def test_settings_are_not_the_users(window):
     path = window.settings.fileName()
     assert path.endswith(".ini") and "morph_app_settings_" in path
+
+
+def test_a_screenshot_shows_one_tab_bar_per_tabified_group(window, qtbot):
+    from PySide6.QtWidgets import QTabBar
+
+    from morph_app.gui.screenshot import hide_stale_tab_bars
+
+    qtbot.wait(50)
+
+    def bars():
+        return [tuple(b.tabText(i) for i in range(b.count()))
+                for b in window.findChildren(QTabBar)
+                if b.parent() is window and b.isVisible()]
+
+    hide_stale_tab_bars(window)
+    shown = bars()
+    assert shown.count(("Solver", "Timing")) == 1
+    assert shown.count(("Landmarks", "Suggest")) == 1
+    # the one kept is the one against the Solver dock
+    solver = window.docks["Solver"]
+    bar = next(b for b in window.findChildren(QTabBar)
+               if b.parent() is window and b.isVisible() and b.tabText(0) == "Solver")
+    assert abs(bar.geometry().top() - solver.geometry().bottom()) <= 2
