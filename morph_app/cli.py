@@ -109,7 +109,7 @@ def _size(text: str) -> tuple[int, int]:
 
 def add_match_parser(sub) -> argparse.ArgumentParser:
     """Add ``match SOURCE TARGET [options]``; the bounds in the help are those enforced."""
-    from .core.option_arguments import add_descent_arguments, add_solver_arguments
+    from .cli_options import add_descent_arguments, add_solver_arguments
     from .core.options import MAX_LANDMARKS
     from .io.frame_geometry import MAX_SIZE, MIN_SIZE
     from .io.sequence import MAX_FPS, MAX_FRAME_PIXELS, MAX_FRAMES
@@ -193,8 +193,8 @@ def _check_frames_output(args, inputs) -> None:
 
 def run_match(args) -> int:
     """Run ``morph-app match``: arguments, inputs, outputs, then the solve and the writes."""
+    from .cli_options import solve_options_from_args
     from .core.landmarks import as_landmark_array
-    from .core.option_arguments import solve_options_from_args
     from .core.options import MAX_LANDMARKS
 
     if len(args.landmark) > MAX_LANDMARKS:

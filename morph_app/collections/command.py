@@ -14,8 +14,8 @@ import sys
 import time
 from pathlib import Path
 
+from ..cli_options import add_solver_arguments, solve_options_from_args
 from ..core.errors import InputError
-from ..core.option_arguments import add_solver_arguments, solve_options_from_args
 
 __all__ = ["add_distances_parser", "run_distances", "add_nearest_parser", "run_nearest",
            "collection_files"]

@@ -6,14 +6,18 @@ turns the parsed values into a :class:`~morph_app.core.options.SolveOptions`, an
 :func:`cli_solve_options` rewords its messages with the option the user typed. Only
 argparse and ``core.options`` load here, so building a parser imports neither numba nor
 scipy (tests/test_imports.py).
+
+It sits above the layers (docs/design.md §1), beside ``cli.py``: every command — the main
+CLI and the collection and motion subcommands — reads the same solver arguments, and
+argparse has no place in ``core``.
 """
 
 from __future__ import annotations
 
 import argparse
 
-from .errors import InputError
-from .options import BOUNDS, SolveOptions
+from .core.errors import InputError
+from .core.options import BOUNDS, SolveOptions
 
 __all__ = ["OPTION_NAMES", "LANDMARK_LAM", "add_solver_arguments", "add_descent_arguments",
            "solve_options_from_args", "cli_solve_options"]
