@@ -296,6 +296,9 @@ register_subcommand(Subcommand("distances", "morph_app.collections.command",
 register_subcommand(Subcommand("nearest", "morph_app.collections.command",
                                "add_nearest_parser", "run_nearest",
                                "the curves of a collection nearest to a query"))
+register_subcommand(Subcommand("mean", "morph_app.collections.command",
+                               "add_mean_parser", "run_mean",
+                               "the elastic (Karcher) mean of a collection of curves"))
 
 
 # -- dispatch ------------------------------------------------------------------------------

@@ -323,7 +323,8 @@ def test_a_plugged_subcommand_runs_and_is_listed(plugin, capsys):
     import sys
 
     assert main(["--help"]) == 0
-    assert "fake (a test subcommand)" in capsys.readouterr().out
+    words = " ".join(capsys.readouterr().out.split())  # argparse wraps the listing
+    assert "fake (a test subcommand)" in words
     assert "fake_cmd_for_tests" not in sys.modules  # listed without importing it
     assert main(["fake", "ok"]) == 0
     assert capsys.readouterr().out == "fake ran\n"

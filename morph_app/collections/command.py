@@ -1,4 +1,4 @@
-"""The ``morph-app distances`` and ``morph-app nearest`` subcommands (issue 18).
+"""The ``morph-app distances``, ``nearest`` and ``mean`` subcommands (issues 18, 19).
 
 Parsers are built without importing numpy, numba or scipy; the ``run_*`` functions check
 their arguments, then read the inputs, then check the outputs, and only then solve. Outputs
@@ -18,10 +18,11 @@ from ..cli_options import add_solver_arguments, solve_options_from_args
 from ..core.errors import InputError
 
 __all__ = ["add_distances_parser", "run_distances", "add_nearest_parser", "run_nearest",
-           "collection_files"]
+           "add_mean_parser", "run_mean", "collection_files"]
 
 CLIP_SUFFIX = ".bvh"
 OUT_SUFFIXES = (".csv", ".npy")
+MEAN_SUFFIXES = (".csv", ".txt", ".npy", ".json", ".svg")
 
 
 def _collection_arguments(p: argparse.ArgumentParser) -> None:
@@ -70,6 +71,29 @@ def add_nearest_parser(sub) -> argparse.ArgumentParser:
     _collection_arguments(p)
     p.add_argument("--overwrite", action="store_true",
                    help="replace an existing --json file (never an input)")
+    return p
+
+
+def add_mean_parser(sub) -> argparse.ArgumentParser:
+    """Add ``mean FILES_OR_FOLDER... --out MEAN [--json OUT|-] [options]``."""
+    p = sub.add_parser(
+        "mean", help="the elastic (Karcher) mean of a collection of curves",
+        description="The Karcher mean of curve files in the SRV shape space (each curve "
+                    "aligned to the mean by the options of 'morph-app match'), written as a "
+                    "curve file: .csv .txt .npy .json (with parameters) or .svg. With "
+                    "--landmarks, the mean carries the labels every curve has.")
+    p.add_argument("inputs", nargs="+", metavar="FILES_OR_FOLDER",
+                   help="curve files or folders of them")
+    p.add_argument("--out", required=True, metavar="MEAN", help="the mean curve")
+    p.add_argument("--json", metavar="OUT|-",
+                   help="write the summary as JSON: each curve's distance to the mean, the "
+                        "mean's landmarks, the history ('-' = stdout)")
+    p.add_argument("--tol", type=float, default=1e-4,
+                   help="stop once the gradient norm is below this (radians; default 1e-4)")
+    p.add_argument("--max-steps", type=int, default=50, help="most Karcher steps (default 50)")
+    _collection_arguments(p)
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace existing output files (never an input)")
     return p
 
 
@@ -304,3 +328,67 @@ def run_nearest(args) -> int:
     for r in rows:
         print(f"{r['rank']:>4}  {r['distance']:>10.6f}  {r['name']:<{width}}")
     return 0
+
+
+# -- mean ------------------------------------------------------------------------------------
+def run_mean(args) -> int:
+    """Run ``morph-app mean``: arguments, inputs, output checks, then the Karcher mean."""
+    out = Path(args.out)
+    if out.suffix.lower() not in MEAN_SUFFIXES:
+        raise InputError(f"--out must end in {', '.join(MEAN_SUFFIXES)}, got {out.name}")
+    if args.cache:
+        raise InputError("--cache is for distances and nearest: a mean's alignments change "
+                         "with every step")
+    files = collection_files(args.inputs)
+    clips = [f.name for f in files if f.suffix.lower() == CLIP_SUFFIX]
+    if clips:
+        raise InputError(f"morph-app mean averages curves; {clips[0]} is a motion clip "
+                         "(use the Python API, morph_app.elastic_mean, for clips)")
+    names = _names(files)
+    options, items, landmarks = _prepare(args, files, names)
+    from ..io.atomic import atomic_write_text, check_output_file
+
+    check_output_file(out, overwrite=args.overwrite, inputs=files)
+    if args.json and args.json != "-":
+        check_output_file(args.json, overwrite=args.overwrite, inputs=files + [out])
+
+    from ..io import save_curve
+    from .mean import elastic_mean
+
+    started = time.perf_counter()
+    with _Client(args.scheduler) as client:
+        m = elastic_mean(items, landmarks=landmarks, closed=args.closed or None, tol=args.tol,
+                         max_steps=args.max_steps,
+                         jobs=args.jobs if client is None else None, client=client,
+                         progress=_MeanProgress(), options=options)
+    seconds = time.perf_counter() - started
+    save_curve(out, m.mean)
+    summary = {
+        "mean": str(out), "curves": names, "closed": bool(m.mean.closed),
+        "distances": [float(v) for v in m.distances], "landmarks": dict(m.landmarks),
+        "history": [float(v) for v in m.history],
+        "gradient_norms": [float(v) for v in m.gradient_norms],
+        "converged": bool(m.converged), "seconds": seconds,
+    }
+    if args.json:
+        text = json.dumps(summary, indent=1) + "\n"
+        if args.json == "-":
+            sys.stdout.write(text)
+            return 0
+        atomic_write_text(args.json, text)
+    state = "converged" if m.converged else "not converged"
+    print(f"wrote {out}: the mean of {len(names)} curves ({state} after "
+          f"{len(m.history) - 1} steps, F = {m.history[-1]:.6g}) in {seconds:.1f} s")
+    return 0
+
+
+class _MeanProgress:
+    """``progress(step, F)`` drawn on stderr when it is a terminal."""
+
+    def __init__(self):
+        self.active = sys.stderr.isatty()
+
+    def __call__(self, step: int, value: float) -> None:
+        if self.active:
+            sys.stderr.write(f"\rmean: step {step}, F = {value:.6g}   ")
+            sys.stderr.flush()

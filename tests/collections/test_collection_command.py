@@ -37,6 +37,7 @@ def test_parser_building_imports_no_numba_or_scipy():
     code = ("import sys, argparse; from morph_app.collections import command; "
             "p = argparse.ArgumentParser(); s = p.add_subparsers(); "
             "command.add_distances_parser(s); command.add_nearest_parser(s); "
+            "command.add_mean_parser(s); "
             "bad = [m for m in ('numba', 'scipy') if m in sys.modules]; "
             "print(','.join(bad))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -145,3 +146,51 @@ def test_functions_with_a_parser_built_here(folder, tmp_path):
     args = parser.parse_args(["distances", str(d), "--out", str(tmp_path / "D.npy")])
     with pytest.raises(InputError, match="exists"):
         command.run_distances(args)
+
+
+# -- morph-app mean ------------------------------------------------------------------------
+def test_mean_writes_the_library_mean_and_a_summary(folder, tmp_path, capsys):
+    from morph_app.collections import elastic_mean
+    from morph_app.io import load_curve
+
+    d, curves = folder
+    out, js = tmp_path / "mean.json", tmp_path / "mean_summary.json"
+    assert _main(["mean", str(d), "--closed", "--samples", str(N), "--jobs", "1",
+                  "--tol", "1e-3", "--out", str(out), "--json", str(js)]) == 0
+    want = elastic_mean(curves, closed=True, n_samples=N, jobs=1, tol=1e-3)
+    got = load_curve(out)
+    np.testing.assert_allclose(got.points, want.mean.points, rtol=1e-12, atol=1e-15)
+    assert got.closed
+    summary = json.loads(js.read_text())
+    assert summary["curves"] == [f"s{k}.csv" for k in range(4)]
+    np.testing.assert_allclose(summary["distances"], want.distances, rtol=1e-12)
+    assert summary["converged"] == want.converged
+    assert summary["history"] == pytest.approx(want.history)
+    assert "the mean of 4 curves" in capsys.readouterr().out
+
+
+def test_mean_carries_the_common_landmarks(folder, tmp_path):
+    d, _curves = folder
+    lm = tmp_path / "lm.json"
+    lm.write_text(json.dumps({f"s{k}.csv": {"tip": 0.25 + 0.01 * k} for k in range(4)}))
+    js = tmp_path / "m.json"
+    assert _main(["mean", str(d), "--closed", "--samples", str(N), "--jobs", "1",
+                  "--tol", "1e-3", "--landmarks", str(lm), "--out", str(tmp_path / "m.csv"),
+                  "--json", str(js)]) == 0
+    marks = json.loads(js.read_text())["landmarks"]
+    assert set(marks) == {"tip"} and 0.0 <= marks["tip"] < 1.0
+
+
+@pytest.mark.parametrize("extra, words", [
+    (["--out", "m.png"], "--out must end in"),
+    (["--out", "m.csv", "--cache", "c.sqlite"], "--cache is for distances"),
+    (["--out", "m.csv", "--max-steps", "0"], "max_steps"),
+])
+def test_mean_mistakes_exit_2_with_one_line(folder, tmp_path, extra, words):
+    d, _curves = folder
+    extra = [str(tmp_path / e) if e.startswith(("m.", "c.")) else e for e in extra]
+    proc = subprocess.run([sys.executable, "-m", "morph_app", "mean", str(d), "--closed",
+                           *extra], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert words in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "m.csv").exists()
