@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
@@ -31,6 +31,7 @@ from ..model.words import method_words
 __all__ = ["SolverPanel", "lam_to_slider", "slider_to_lam"]
 
 _LAM_MIN_EXP, _LAM_MAX_EXP, _SLIDER_MAX = -2.0, 4.0, 120
+BUSY_AFTER_MS = 400  # a solve still running after this shows the animated busy indicator
 _METHOD_TIP = ("DP: global optimum on the grid (paper §3.2). Gradient: descent from the "
                "identity (§3.1). DP + gradient: DP, then sub-grid refinement")
 _METHOD_HARD_TIP = (". With hard landmarks every method is a DP solve: the warp is "
@@ -126,6 +127,10 @@ class SolverPanel(QWidget):
         self.progress.setValue(0)
         self.progress.setTextVisible(True)
         self.progress.setFormat("idle")
+        self._busy_later = QTimer(self)
+        self._busy_later.setSingleShot(True)
+        self._busy_later.setInterval(BUSY_AFTER_MS)
+        self._busy_later.timeout.connect(self._show_busy)
 
         lam_row = QHBoxLayout()
         lam_row.addWidget(self.lam_slider, 1)
@@ -263,12 +268,21 @@ class SolverPanel(QWidget):
     def set_busy(self, busy: bool) -> None:
         self.cancel_btn.setEnabled(busy)
         if busy:
-            self.progress.setRange(0, 0)  # busy indicator until steps are reported
+            # the animated busy indicator only for a solve that takes a while: it repaints
+            # many times a second, a cost a drag's quick previews would pay all along
+            self.progress.setRange(0, 1)
+            self.progress.setValue(0)
             self.progress.setFormat(f"solving ({method_words(self.method_run())})…")
+            self._busy_later.start()
         else:
+            self._busy_later.stop()
             self.progress.setRange(0, 1)
             self.progress.setValue(1)
             self.progress.setFormat("done")
+
+    def _show_busy(self) -> None:
+        if self.cancel_btn.isEnabled() and self.progress.maximum() == 1:  # no steps yet
+            self.progress.setRange(0, 0)
 
     def set_progress(self, step: int, energy: float) -> None:
         """A step reported by the solver; the text fits the method that runs.
@@ -277,7 +291,6 @@ class SolverPanel(QWidget):
         its energy once, and its progress stays a busy indicator.
         """
         if self.method_run() is Method.DP:
-            self.progress.setRange(0, 0)
             self.progress.setFormat(f"DP  E = {energy:.5g}")
             return
         total = max(self.doc.settings.max_iter, 1)

@@ -445,3 +445,20 @@ def test_morph_view_labels_cover_no_dot_of_any_shape(window, qtbot, curves):
             assert not boxes_overlap(b, c)
         for d in dots:
             assert not boxes_overlap(b, (d.x() - 4.5, d.y() - 4.5, 9, 9))
+
+
+def test_the_busy_indicator_animates_only_for_a_solve_that_takes_a_while(window, qtbot):
+    from morph_app.gui.solver_panel import BUSY_AFTER_MS
+
+    panel = window.solver_panel
+    panel.set_busy(True)
+    assert panel.progress.maximum() == 1 and panel.progress.format().startswith("solving")
+    qtbot.wait(BUSY_AFTER_MS // 4)
+    assert panel.progress.maximum() == 1  # a quick solve never animates
+    qtbot.waitUntil(lambda: panel.progress.maximum() == 0, timeout=BUSY_AFTER_MS * 5)
+    panel.set_busy(False)
+    assert panel.progress.maximum() == 1 and panel.progress.format() == "done"
+    panel.set_busy(True)
+    panel.set_busy(False)  # ended before the delay: the indicator never starts
+    qtbot.wait(BUSY_AFTER_MS * 2)
+    assert panel.progress.maximum() == 1 and panel.progress.format() == "done"
