@@ -45,6 +45,7 @@ class ConvergencePlot(QWidget):
         lay.setContentsMargins(0, 0, 0, 0)
         lay.addWidget(self.plot)
         self._clear = False  # whether the plot shows its empty frame
+        self._labelled = None  # the (method, hard) the title and hint say
         self._live = QTimer(self)
         self._live.setSingleShot(True)
         self._live.setInterval(_LIVE_MS)
@@ -69,6 +70,9 @@ class ConvergencePlot(QWidget):
     def set_method(self, method: Method, hard: bool = False) -> None:
         """Say which method the solve runs (the status bar names the same one)."""
         method = Method(method)
+        if (method, hard) == self._labelled:
+            return  # every drag preview starts a solve: an unchanged title repaints nothing
+        self._labelled = (method, hard)
         words = method_words(method)
         if method is Method.DP:
             why = "hard landmarks make this a DP solve" if hard else "a DP solve"

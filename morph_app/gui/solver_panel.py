@@ -32,6 +32,7 @@ __all__ = ["SolverPanel", "lam_to_slider", "slider_to_lam"]
 
 _LAM_MIN_EXP, _LAM_MAX_EXP, _SLIDER_MAX = -2.0, 4.0, 120
 BUSY_AFTER_MS = 400  # a solve still running after this shows the animated busy indicator
+DONE_AFTER_MS = 80  # idle this long after a solve before the bar says "done"
 _METHOD_TIP = ("DP: global optimum on the grid (paper §3.2). Gradient: descent from the "
                "identity (§3.1). DP + gradient: DP, then sub-grid refinement")
 _METHOD_HARD_TIP = (". With hard landmarks every method is a DP solve: the warp is "
@@ -131,6 +132,10 @@ class SolverPanel(QWidget):
         self._busy_later.setSingleShot(True)
         self._busy_later.setInterval(BUSY_AFTER_MS)
         self._busy_later.timeout.connect(self._show_busy)
+        self._done_later = QTimer(self)
+        self._done_later.setSingleShot(True)
+        self._done_later.setInterval(DONE_AFTER_MS)
+        self._done_later.timeout.connect(self._show_done)
 
         lam_row = QHBoxLayout()
         lam_row.addWidget(self.lam_slider, 1)
@@ -266,19 +271,27 @@ class SolverPanel(QWidget):
 
     # -- solve state ----------------------------------------------------------------------
     def set_busy(self, busy: bool) -> None:
-        self.cancel_btn.setEnabled(busy)
         if busy:
+            self.cancel_btn.setEnabled(True)
             # the animated busy indicator only for a solve that takes a while: it repaints
             # many times a second, a cost a drag's quick previews would pay all along
-            self.progress.setRange(0, 1)
-            self.progress.setValue(0)
-            self.progress.setFormat(f"solving ({method_words(self.method_run())})…")
-            self._busy_later.start()
+            self._done_later.stop()
+            if not self._busy_later.isActive() and self.progress.maximum() != 0:
+                self.progress.setRange(0, 1)
+                self.progress.setValue(0)
+                self.progress.setFormat(f"solving ({method_words(self.method_run())})…")
+                self._busy_later.start()
         else:
+            # "done" once no solve follows at once: a drag's previews, one after another,
+            # keep the bar as it is instead of repainting it twice a result
             self._busy_later.stop()
-            self.progress.setRange(0, 1)
-            self.progress.setValue(1)
-            self.progress.setFormat("done")
+            self._done_later.start()
+
+    def _show_done(self) -> None:
+        self.cancel_btn.setEnabled(False)
+        self.progress.setRange(0, 1)
+        self.progress.setValue(1)
+        self.progress.setFormat("done")
 
     def _show_busy(self) -> None:
         if self.cancel_btn.isEnabled() and self.progress.maximum() == 1:  # no steps yet
@@ -288,10 +301,12 @@ class SolverPanel(QWidget):
         """A step reported by the solver; the text fits the method that runs.
 
         Only gradient descent has numbered steps out of ``max_iter``; a DP solve reports
-        its energy once, and its progress stays a busy indicator.
+        its energy once, and its bar keeps saying that it solves.
         """
         if self.method_run() is Method.DP:
-            self.progress.setFormat(f"DP  E = {energy:.5g}")
+            # a DP solve reports its energy once, at the end: the status bar shows it, and
+            # rewriting the bar each result repaints it at a drag's rate
+            self.progress.setFormat(f"solving ({method_words(Method.DP)})…")
             return
         total = max(self.doc.settings.max_iter, 1)
         self.progress.setRange(0, total)

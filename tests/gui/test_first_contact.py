@@ -448,17 +448,25 @@ def test_morph_view_labels_cover_no_dot_of_any_shape(window, qtbot, curves):
 
 
 def test_the_busy_indicator_animates_only_for_a_solve_that_takes_a_while(window, qtbot):
-    from morph_app.gui.solver_panel import BUSY_AFTER_MS
+    from morph_app.gui.solver_panel import BUSY_AFTER_MS, DONE_AFTER_MS
 
     panel = window.solver_panel
     panel.set_busy(True)
     assert panel.progress.maximum() == 1 and panel.progress.format().startswith("solving")
+    assert panel.cancel_btn.isEnabled()
     qtbot.wait(BUSY_AFTER_MS // 4)
     assert panel.progress.maximum() == 1  # a quick solve never animates
     qtbot.waitUntil(lambda: panel.progress.maximum() == 0, timeout=BUSY_AFTER_MS * 5)
     panel.set_busy(False)
-    assert panel.progress.maximum() == 1 and panel.progress.format() == "done"
-    panel.set_busy(True)
-    panel.set_busy(False)  # ended before the delay: the indicator never starts
+    qtbot.waitUntil(lambda: panel.progress.format() == "done", timeout=DONE_AFTER_MS * 10)
+    assert panel.progress.maximum() == 1 and not panel.cancel_btn.isEnabled()
+    # solves back to back (a drag's previews): the bar keeps saying "solving"
+    for _ in range(5):
+        panel.set_busy(True)
+        panel.set_busy(False)
+        panel.set_busy(True)
+        assert panel.progress.format().startswith("solving") and panel.cancel_btn.isEnabled()
+    panel.set_busy(False)
+    qtbot.waitUntil(lambda: panel.progress.format() == "done", timeout=DONE_AFTER_MS * 10)
     qtbot.wait(BUSY_AFTER_MS * 2)
     assert panel.progress.maximum() == 1 and panel.progress.format() == "done"

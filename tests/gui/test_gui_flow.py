@@ -140,7 +140,8 @@ def test_cancel_a_running_gradient_descent(window, qtbot, curves):
         window.solver_panel.cancel_btn.click()
     settle(qtbot, window)
     assert window.doc.output is old  # nothing from the cancelled solve is shown
-    assert not window.solver_panel.cancel_btn.isEnabled()
+    # Cancel greys out once no solve follows (a drag's previews keep it as it is)
+    qtbot.waitUntil(lambda: not window.solver_panel.cancel_btn.isEnabled(), timeout=2000)
     assert window.convergence.steps == sorted(window.convergence.steps)
 
 
