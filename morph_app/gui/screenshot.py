@@ -118,6 +118,14 @@ def _pose_curves(app, win, timeout_s: float) -> tuple[int, str] | None:
         app.processEvents(QEventLoop.ProcessEventsFlag.AllEvents, 50)
     if done["out"] is None and win.doc.output is None:
         return 1, f"solve failed: {done['err'] or msg}"
+    # the picture shows the window at rest: the landmark audit's cost bars in, the solver
+    # panel saying "done" (it waits a moment after a solve, in case another follows)
+    def at_rest() -> bool:
+        return (not win.audit.runner.busy and not win.controller.busy
+                and not win.solver_panel.cancel_btn.isEnabled())
+
+    while not at_rest() and time.perf_counter() - t0 < timeout_s:
+        app.processEvents(QEventLoop.ProcessEventsFlag.AllEvents, 50)
     win.morph_view.strobe.setChecked(True)
     win.morph_view.set_time(0.5)
     win.morph_view.fit_view()

@@ -29,6 +29,9 @@ def configure_pyqtgraph() -> None:
     pg.setConfigOptions(background="w", foreground="k", antialias=True)
 
 
+LEFT_AXIS_PX = 44  # room for tick labels like -0.125 or 1e+04
+
+
 def make_plot(view_box=None, aspect: bool = True) -> pg.PlotWidget:
     """A PlotWidget with our defaults: equal axes for shapes, light grid, no context menu."""
     configure_pyqtgraph()
@@ -38,6 +41,9 @@ def make_plot(view_box=None, aspect: bool = True) -> pg.PlotWidget:
     item.showGrid(x=True, y=True, alpha=0.15)
     item.setMenuEnabled(False)
     plain_axes(item)
+    # a fixed width for the value axis: otherwise a result whose tick labels are wider
+    # (0.8 → 0.105) re-lays the whole plot out and repaints it, the longest UI blocks
+    item.getAxis("left").setWidth(LEFT_AXIS_PX)
     if aspect:
         item.getViewBox().setAspectLocked(True)
     return w
