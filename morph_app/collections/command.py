@@ -356,11 +356,13 @@ def run_mean(args) -> int:
     from .mean import elastic_mean
 
     started = time.perf_counter()
+    shown = _MeanProgress()
     with _Client(args.scheduler) as client:
         m = elastic_mean(items, landmarks=landmarks, closed=args.closed or None, tol=args.tol,
                          max_steps=args.max_steps,
                          jobs=args.jobs if client is None else None, client=client,
-                         progress=_MeanProgress(), options=options)
+                         progress=shown, options=options)
+    shown.end()
     seconds = time.perf_counter() - started
     save_curve(out, m.mean)
     summary = {
@@ -391,4 +393,11 @@ class _MeanProgress:
     def __call__(self, step: int, value: float) -> None:
         if self.active:
             sys.stderr.write(f"\rmean: step {step}, F = {value:.6g}   ")
+            sys.stderr.flush()
+            self.drawn = True
+
+    def end(self) -> None:
+        """End the progress line, so that what follows starts on a line of its own."""
+        if self.active and getattr(self, "drawn", False):
+            sys.stderr.write("\n")
             sys.stderr.flush()

@@ -56,15 +56,19 @@ def solver_process(name: str) -> SolverProcess | None:
 
 
 def process_body(name: str, fn: Callable, args: tuple = (), kwargs: dict | None = None,
-                 progress: Callable[[JobContext, tuple], None] | None = None
+                 progress: Callable[[JobContext, tuple], None] | None = None,
+                 local: Callable[[JobContext], object] | None = None
                  ) -> Callable[[JobContext], object]:
     """A job body that runs ``fn(*args, **kwargs)`` in the named process.
 
     ``kwargs`` may hold :data:`CANCEL` and :data:`PROGRESS`; ``progress(ctx, item)``
     receives each progress item. If processes are off or cannot start, the body runs
-    ``fn`` in the job thread with the job's cancel flag and progress instead.
+    ``local(ctx)`` instead, by default ``fn`` in the job thread with the job's cancel flag
+    and progress.
     """
-    def local(ctx: JobContext):
+    def in_thread(ctx: JobContext):
+        if local is not None:
+            return local(ctx)
         kw = {}
         for key, value in (kwargs or {}).items():
             if value is CANCEL:
@@ -77,7 +81,7 @@ def process_body(name: str, fn: Callable, args: tuple = (), kwargs: dict | None 
     def body(ctx: JobContext):
         proc = solver_process(name)
         if proc is None:
-            return local(ctx)
+            return in_thread(ctx)
         try:
             return proc.call(fn, args, kwargs, cancel=ctx.cancel,
                              progress=(lambda item: progress(ctx, item)) if progress else None)
@@ -85,7 +89,7 @@ def process_body(name: str, fn: Callable, args: tuple = (), kwargs: dict | None 
             disable()
             print(f"morph-app: {exc}; solving in the window's process instead",
                   file=sys.stderr)
-            return local(ctx)
+            return in_thread(ctx)
 
     return body
 
@@ -98,9 +102,12 @@ def abort(name: str) -> bool:
 
 
 def shutdown_all(timeout_s: float = 1.0) -> None:
-    """Stop every solver process (at exit; a later job starts a new one)."""
+    """Stop every solver process, for good (at exit): all are asked at once, then each is
+    waited for (and killed after ``timeout_s``)."""
     with _lock:
         procs = list(_processes.values())
+    for proc in procs:
+        proc.request_stop()
     for proc in procs:
         proc.close(timeout_s)
 

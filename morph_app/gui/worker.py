@@ -81,16 +81,8 @@ class SolveController(QObject):
             request = preview_request(request, self.preview_samples)
         self.previewing = request.preview
         solve_fn, cache = self.solve_fn, self.cache
-        if solve_fn is default_solve:
-            # the app's solver process: its Python never holds the window's GIL
-            body = solver_pool.process_body(
-                solver_pool.SOLVE, solve_in_process, (0, request),
-                {"callback": solver_pool.PROGRESS, "cancel": solver_pool.CANCEL},
-                progress=lambda ctx, item: ctx.progress((int(item[0]), float(item[1]))))
-            return self.runner.submit(lambda ctx: _numbered(body(ctx), ctx.job_id),
-                                      supersede=supersede)
 
-        def body(ctx: JobContext):
+        def in_thread(ctx: JobContext):
             def callback(step, energy):
                 ctx.progress((int(step), float(energy)))
                 # gradient descent runs Python between its kernels and so holds the GIL; a
@@ -99,6 +91,19 @@ class SolveController(QObject):
 
             return compute_output(ctx.job_id, request, solve_fn, callback=callback,
                                   cancel=ctx.cancel, cache=cache)
+
+        body = in_thread
+        if solve_fn is default_solve:
+            # the app's solver process: its Python never holds the window's GIL (the thread
+            # above when processes are off or cannot start)
+            remote = solver_pool.process_body(
+                solver_pool.SOLVE, solve_in_process, (0, request),
+                {"callback": solver_pool.PROGRESS, "cancel": solver_pool.CANCEL},
+                progress=lambda ctx, item: ctx.progress((int(item[0]), float(item[1]))),
+                local=in_thread)
+
+            def body(ctx: JobContext):
+                return _numbered(remote(ctx), ctx.job_id)
 
         return self.runner.submit(body, supersede=supersede)
 

@@ -123,12 +123,13 @@ def _dumps(message: tuple, keep: dict[int, tuple] | None = None) -> bytes:
     return buf.getvalue()
 
 
-def _error_message(exc: BaseException) -> bytes:
-    """An exception as a message; one that cannot be pickled arrives as InternalError."""
+def _error_message(number: int | None, exc: BaseException) -> bytes:
+    """An exception as a message of call ``number``; one that cannot be pickled arrives as
+    InternalError."""
     try:
-        return _dumps(("error", exc))
+        return _dumps(("error", number, exc))
     except Exception:  # noqa: BLE001 - any pickling failure: send its description instead
-        return _dumps(("error", InternalError(f"{type(exc).__name__}: {exc}")))
+        return _dumps(("error", number, InternalError(f"{type(exc).__name__}: {exc}")))
 
 
 class _CancelFlag:
@@ -182,43 +183,56 @@ def child_main(conn_fd: int, cancel_fd: int, warm: bool) -> None:
 
         cold = warmup.cache_is_cold()
         warmup.warm_up()
-    conn.send_bytes(_dumps(("ready", ReadyInfo(time.perf_counter() - started, cold))))
+    conn.send_bytes(_dumps(("ready", None, ReadyInfo(time.perf_counter() - started, cold))))
 
+    # every message names its call, so that one the caller gave up on is never taken for
+    # the answer to the next
     def send_progress(*item):
-        conn.send_bytes(_dumps(("progress", item)))
+        conn.send_bytes(_dumps(("progress", cancel.call, item)))
 
     while True:
         try:
             message = conn.recv()
         except (EOFError, OSError):
             return  # the parent is gone
-        if message[0] == "stop":
-            return
-        _kind, cancel.call, fn, args, kwargs = message
-        for name, value in kwargs.items():
-            if value is CANCEL:
-                kwargs[name] = cancel
-            elif value is PROGRESS:
-                kwargs[name] = send_progress
-        try:
-            value = fn(*args, **kwargs)
-        except (Cancelled, InputError, OSError) as exc:  # the caller's to report
-            reply = _error_message(exc)
-        except Exception as exc:  # noqa: BLE001 - a bug: shown here, raised in the caller
-            traceback.print_exc(file=sys.stderr)
-            reply = _error_message(exc)
+        except Exception as exc:  # noqa: BLE001 - a call that cannot be read: say so, go on
+            reply = _error_message(None, InternalError(f"cannot read the call: {exc}"))
         else:
-            try:
-                reply = _dumps(("done", value), _references(args))
-            except Exception as exc:  # noqa: BLE001 - an unpicklable value is a bug
-                reply = _error_message(InternalError(f"cannot send the result back: {exc}"))
+            if message[0] == "stop":
+                return
+            reply = _run_call(message, cancel, send_progress)
         try:
             conn.send_bytes(reply)
         except (BrokenPipeError, OSError):
             return
 
 
-_CHILD = ("import sys; from morph_app.model.solver_process import child_main; "
+def _run_call(message: tuple, cancel: _CancelFlag, send_progress) -> bytes:
+    """Run one call in the child; its reply, ready to send."""
+    _kind, number, fn, args, kwargs = message
+    cancel.call = number
+    for name, value in kwargs.items():
+        if value is CANCEL:
+            kwargs[name] = cancel
+        elif value is PROGRESS:
+            kwargs[name] = send_progress
+    try:
+        value = fn(*args, **kwargs)
+    except (Cancelled, InputError, OSError) as exc:  # the caller's to report
+        return _error_message(number, exc)
+    except Exception as exc:  # noqa: BLE001 - a bug: shown here, raised in the caller
+        traceback.print_exc(file=sys.stderr)
+        return _error_message(number, exc)
+    try:
+        return _dumps(("done", number, value), _references(args))
+    except Exception as exc:  # noqa: BLE001 - an unpicklable value is a bug
+        return _error_message(number, InternalError(f"cannot send the result back: {exc}"))
+
+
+# ``-P``: no current directory on the path; the parent's package root goes first only
+# when it is not on the path already (a source checkout), so the child runs the same code
+_CHILD = ("import sys; r = sys.argv[4]; r in sys.path or sys.path.insert(0, r); "
+          "from morph_app.model.solver_process import child_main; "
           "child_main(int(sys.argv[1]), int(sys.argv[2]), sys.argv[3] == '1')")
 
 
@@ -234,11 +248,12 @@ class SolverProcess:
 
     Notes
     -----
-    Thread-safe: calls from several threads run one after another. The child is a plain
-    ``python -c`` subprocess (not a ``multiprocessing`` one, which would import the
-    parent's ``__main__`` script again), joined by two socket pairs: one for calls and
-    answers, one for cancel requests. It leaves its loop when this process closes the
-    pipe, and :func:`~morph_app.gui.solver_pool.shutdown_all` kills a busy one at exit.
+    Thread-safe: calls from several threads run one after another (a call waiting for its
+    turn still honours its cancel flag). The child is a plain ``python -P -c`` subprocess
+    (not a ``multiprocessing`` one, which would import the parent's ``__main__`` script
+    again), joined by two socket pairs: one for calls and answers, one for cancel requests.
+    Every message names its call. The child leaves its loop when this process closes the
+    pipe; :meth:`close` (at exit) kills a busy one, and no child starts after it.
     """
 
     def __init__(self, name: str = "solver", warm: bool = True):
@@ -251,7 +266,8 @@ class SolverProcess:
         self._cancel_sock: socket.socket | None = None
         self._ready: ReadyInfo | None = None
         self._busy = False
-        self._closing = False  # close() killed it: a call it ends was cancelled, not lost
+        self._closing = False  # close() or abort() killed it: its call was cancelled
+        self._closed = False   # close() ran: no child starts any more
         self._calls = 0
         self.starts = 0  # children started so far (a test reads it after a crash)
 
@@ -284,8 +300,12 @@ class SolverProcess:
         ------
         ProcessUnavailable
             The child process could not be started.
+        Cancelled
+            :meth:`close` ran.
         """
         with self._lock:
+            if self._closed:
+                raise Cancelled(f"the {self.name} process was closed")
             if self._proc is not None and self._proc.poll() is None:
                 return
             self._discard_locked()
@@ -295,16 +315,13 @@ class SolverProcess:
             calls, calls_child = socket.socketpair()
             cancel, cancel_child = socket.socketpair()
             fds = (calls_child.fileno(), cancel_child.fileno())
-            env = dict(os.environ)
             # the child imports this very package, wherever it was imported from
             root = str(Path(__file__).resolve().parents[2])
-            env["PYTHONPATH"] = os.pathsep.join(
-                p for p in (root, env.get("PYTHONPATH", "")) if p)
             try:
                 proc = subprocess.Popen(
-                    [sys.executable, "-c", _CHILD, str(fds[0]), str(fds[1]),
-                     "1" if self.warm else "0"],
-                    pass_fds=fds, stdin=subprocess.DEVNULL, env=env)
+                    [sys.executable, "-P", "-c", _CHILD, str(fds[0]), str(fds[1]),
+                     "1" if self.warm else "0", root],
+                    pass_fds=fds, stdin=subprocess.DEVNULL)
             except OSError as exc:
                 for sock in (calls, calls_child, cancel, cancel_child):
                     sock.close()
@@ -321,15 +338,29 @@ class SolverProcess:
                    cancel: threading.Event | None = None) -> ReadyInfo | None:
         """Start the child if needed and wait until it has loaded its kernels.
 
-        Returns its :class:`ReadyInfo`, or None if ``timeout`` passed or ``cancel`` was set.
+        Returns its :class:`ReadyInfo`, or None if ``timeout`` passed, ``cancel`` was set
+        or the process was closed meanwhile.
 
         Raises
         ------
         InternalError
             The child died while warming up (ProcessUnavailable: it could not start).
         """
-        with self._call_lock:
+        if not self._acquire(cancel):
+            return None
+        try:
             return self._wait_ready_locked(timeout, cancel)
+        except Cancelled:
+            return None  # closed meanwhile
+        finally:
+            self._call_lock.release()
+
+    def _acquire(self, cancel) -> bool:
+        """Take the call lock; False if ``cancel`` was set while waiting for it."""
+        while not self._call_lock.acquire(timeout=_POLL_S):
+            if cancel is not None and cancel.is_set():
+                return False
+        return True
 
     def _wait_ready_locked(self, timeout, cancel) -> ReadyInfo | None:
         self.start()
@@ -339,32 +370,44 @@ class SolverProcess:
                 return None
             if end is not None and time.monotonic() > end:
                 return None
-            kind, payload = self._receive((), cancelled=False)
+            kind, _number, payload = self._receive((), cancelled=False)
             if kind == "ready":
                 self._ready = payload
             elif kind is not None:
                 raise InternalError(f"the {self.name} process sent {kind!r} before 'ready'")
         return self._ready
 
-    def close(self, timeout: float = 1.0) -> None:
-        """Ask the child to stop; kill it if it has not within ``timeout`` seconds."""
+    def request_stop(self) -> None:
+        """Ask an idle child to leave its loop (returns at once; see :meth:`close`)."""
         with self._lock:
-            proc, conn, busy = self._proc, self._conn, self._busy
+            self._closed = True
+        if self._call_lock.acquire(blocking=False):  # no call is being sent or answered
+            try:
+                with self._lock:
+                    conn = self._conn
+                if conn is not None:
+                    conn.send(("stop",))
+            except OSError:
+                pass
+            finally:
+                self._call_lock.release()
+
+    def close(self, timeout: float = 1.0) -> None:
+        """Stop the child for good: asked to stop, killed if it has not within ``timeout``
+        seconds (at once if a call runs). No child starts afterwards."""
+        self.request_stop()
+        with self._lock:
+            proc, busy = self._proc, self._busy
             self._closing = True
         if proc is None:
             return
-        if not busy:
-            try:
-                conn.send(("stop",))
-            except OSError:
-                pass
         try:
-            proc.wait(timeout if not busy else 0)
+            proc.wait(0 if busy else timeout)
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait(timeout)
         with self._lock:
-            if self._proc is proc:
+            if self._proc is proc and not self._busy:
                 self._discard_locked()
 
     def abort(self) -> bool:
@@ -404,7 +447,8 @@ class SolverProcess:
             Values :data:`CANCEL` and :data:`PROGRESS` are replaced in the child (see the
             module docstring).
         cancel : threading.Event, optional
-            Once set, the child's cancel flag is set too.
+            Once set, the child's cancel flag is set too (a call still waiting for its
+            turn gives up).
         progress : callable, optional
             ``progress(item)``, ``item`` the tuple of arguments of one callback in the child.
 
@@ -415,53 +459,77 @@ class SolverProcess:
         """
         kwargs = dict(kwargs or {})
         args = tuple(args)
-        with self._call_lock:
+        if not self._acquire(cancel):
+            raise Cancelled("cancelled while waiting for the solver process")
+        try:
             if self._wait_ready_locked(None, cancel) is None:
                 raise Cancelled("cancelled while the solvers were being prepared")
-            with self._lock:
-                conn, cancel_sock = self._conn, self._cancel_sock
-                self._calls += 1
-                number = self._calls
-                self._busy = True
+            return self._call_locked(fn, args, kwargs, cancel, progress)
+        finally:
+            self._call_lock.release()
+
+    def _call_locked(self, fn, args, kwargs, cancel, progress):
+        with self._lock:
+            conn, cancel_sock = self._conn, self._cancel_sock
+            self._calls += 1
+            number = self._calls
+            self._busy = True
+        answered = False
+        try:
             try:
-                try:
-                    conn.send(("call", number, fn, args, kwargs))
-                except OSError:
-                    self._died(conn, cancelled=False)
-                forwarded = False
-                while True:
-                    if not forwarded and cancel is not None and cancel.is_set():
-                        try:
-                            cancel_sock.sendall(struct.pack("!I", number))
-                        except OSError:
-                            pass  # it died: the next receive says so
-                        forwarded = True
-                    kind, payload = self._receive(args, cancelled=forwarded)
-                    if kind == "progress":
-                        if progress is not None:
-                            progress(payload)
-                    elif kind == "done":
-                        return payload
-                    elif kind == "error":
-                        raise payload
-            finally:
-                with self._lock:
-                    self._busy = False
+                conn.send(("call", number, fn, args, kwargs))
+            except OSError:
+                self._died(conn, cancelled=False)
+            forwarded = False
+            while True:
+                if not forwarded and cancel is not None and cancel.is_set():
+                    try:
+                        cancel_sock.sendall(struct.pack("!I", number))
+                    except OSError:
+                        pass  # it died: the next receive says so
+                    forwarded = True
+                kind, of, payload = self._receive(args, cancelled=forwarded)
+                if kind is None or (of is not None and of != number):
+                    continue  # silence, or the leftover of an earlier call
+                if kind == "progress":
+                    if progress is not None:
+                        progress(payload)
+                elif kind == "done":
+                    answered = True
+                    return payload
+                elif kind == "error":
+                    answered = True
+                    raise payload
+        finally:
+            with self._lock:
+                self._busy = False
+                if not answered and self._conn is conn:
+                    # given up before the answer (a callback raised, say): the child is
+                    # still at it; a new one serves the next call
+                    self._discard_locked()
 
-    def _receive(self, args: tuple, cancelled: bool) -> tuple[str | None, Any]:
-        """The child's next message, or ``(None, None)`` after a poll interval of silence.
+    def _receive(self, args: tuple, cancelled: bool) -> tuple[str | None, int | None, Any]:
+        """The child's next message ``(kind, call number, payload)``, or ``(None, None,
+        None)`` after a poll interval of silence.
 
-        Raises Cancelled / InternalError if the child has died."""
-        conn, proc = self._conn, self._proc
+        Raises Cancelled / InternalError if the child has died (or was closed)."""
+        with self._lock:
+            conn, proc = self._conn, self._proc
+        if conn is None or proc is None:
+            raise Cancelled(f"the {self.name} process was closed")
         try:
             if not conn.poll(_POLL_S):
                 if proc.poll() is not None and not conn.poll(0):
                     self._died(conn, cancelled)
-                return None, None
+                return None, None, None
             data = conn.recv_bytes()
         except (EOFError, OSError):
             self._died(conn, cancelled)
-        return _RestoringUnpickler(io.BytesIO(data), args).load()
+        try:
+            return _RestoringUnpickler(io.BytesIO(data), args).load()
+        except Exception as exc:  # noqa: BLE001 - a reply this process cannot rebuild
+            return "error", None, InternalError(f"cannot read the {self.name} process's "
+                                                f"answer: {type(exc).__name__}: {exc}")
 
     def _died(self, conn, cancelled: bool):
         with self._lock:

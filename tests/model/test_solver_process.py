@@ -118,3 +118,44 @@ def test_close_ends_the_child():
     assert p.alive
     p.close()
     assert not p.alive
+
+
+def test_a_call_given_up_before_its_answer_never_answers_the_next(proc):
+    req = _request("fig3-merge-last", method="gradient", max_iter=40)
+
+    def broken(_item):
+        raise RuntimeError("a callback that fails")
+
+    with pytest.raises(RuntimeError, match="fails"):
+        proc.call(solve_in_process, (1, req), {"callback": PROGRESS}, progress=broken)
+    # the next calls get their own answers, not the abandoned solve's
+    assert proc.call(operator.add, (20, 22)) == 42
+    assert proc.call(operator.mul, (3, 5)) == 15
+
+
+def test_a_call_waiting_for_its_turn_can_be_cancelled():
+    p = SolverProcess("queue", warm=False)
+    try:
+        p.wait_ready()
+        th = threading.Thread(target=p.call, args=(time.sleep, (3,)))
+        th.start()
+        time.sleep(0.3)
+        cancel = threading.Event()
+        cancel.set()
+        t0 = time.perf_counter()
+        with pytest.raises(Cancelled):
+            p.call(operator.add, (1, 1), cancel=cancel)
+        assert time.perf_counter() - t0 < 1.0  # not after the other call's 3 s
+        th.join(10)
+    finally:
+        p.close()
+
+
+def test_no_child_starts_after_close():
+    p = SolverProcess("closed", warm=False)
+    p.wait_ready()
+    p.close()
+    assert p.wait_ready(timeout=1.0) is None
+    with pytest.raises(Cancelled):
+        p.call(operator.add, (1, 1))
+    assert not p.alive and p.starts == 1
