@@ -129,8 +129,8 @@ def drag_rate(duration_s=3.0, moves_per_s=120.0, preview_samples="app",
     return DragFigures(n / (t1 - t0), (final[-1] - t1) if final else float("nan"))
 
 
-def _settle(win, seconds):
-    """Process events for ``seconds`` (``win`` is unused: kept for the callers' reading)."""
+def _settle(seconds):
+    """Process events for ``seconds``."""
     app = _app()
     t0 = time.perf_counter()
     while time.perf_counter() - t0 < seconds:
@@ -142,8 +142,6 @@ def longest_block(example="hands-fingertips", repeats=3, after_s=0.5, **settings
     """Largest gap (ms) between firings of a 1 ms QTimer from Solve until ``after_s`` past
     the result: the solve, the result's handling and painting, and the landmark audit that
     starts after it. Each repeat starts from a settled window (no audit running)."""
-    from PySide6.QtCore import QTimer
-
     from morph_app.gui import edits
     from morph_app.gui.main_window import MainWindow
 
@@ -154,35 +152,21 @@ def longest_block(example="hands-fingertips", repeats=3, after_s=0.5, **settings
     win.open_example(example)
     win.push(edits.change_settings(win.doc, auto_solve=False, **settings))
     _wait_idle(win)
-    gaps = []
-    last = [time.perf_counter()]
-
-    def probe():
-        now = time.perf_counter()
-        gaps.append(now - last[0])
-        last[0] = now
-
-    timer = QTimer()
-    timer.setInterval(1)
-    timer.timeout.connect(probe)
+    probe = _BlockProbe()
     worst = 0.0
     for _ in range(repeats):
         _wait_idle(win)
         while win.audit.runner.busy:
             app.processEvents()
-        _settle(win, 0.1)
-        gaps.clear()
+        _settle(0.1)
         win.solve()
-        last[0] = time.perf_counter()
-        timer.start()
+        probe.start()
         while win.controller.busy:
             app.processEvents()
-        _settle(win, after_s)
-        timer.stop()
-        if gaps:
-            worst = max(worst, max(gaps))
+        _settle(after_s)
+        worst = max(worst, probe.stop())
     win.close()
-    return 1000.0 * worst
+    return worst
 
 
 class _BlockProbe:
@@ -235,12 +219,12 @@ def longest_block_export(fmt="gif", n_frames=60, repeats=2):
         for k in range(repeats):
             opts = ExportOptions(os.path.join(tmp, f"morph{k}.{fmt}"), fmt, n_frames, 24,
                                  (640, 480), False, False, 0.0)
-            _settle(win, 0.2)
+            _settle(0.2)
             probe.start()
             runner.submit(export_job(out, [p.s0 for p in win.doc.landmarks], opts, True))
             while runner.busy:
                 app.processEvents()
-            _settle(win, 0.2)
+            _settle(0.2)
             worst = max(worst, probe.stop())
     runner.shutdown()
     win.close()
@@ -265,13 +249,13 @@ def longest_block_motion(repeats=3):
     probe = _BlockProbe()
     worst = 0.0
     for k in range(repeats):
-        _settle(panel, 0.2)
+        _settle(0.2)
         probe.start()
         panel.set_t(0.3 + 0.2 * k)
         panel.request_blend()
         while not panel.wait_idle():
             app.processEvents()
-        _settle(panel, 0.3)
+        _settle(0.3)
         worst = max(worst, probe.stop())
     panel.close()
     return worst

@@ -25,8 +25,11 @@ OUT_SUFFIXES = (".csv", ".npy")
 MEAN_SUFFIXES = (".csv", ".txt", ".npy", ".json", ".svg")
 
 
-def _collection_arguments(p: argparse.ArgumentParser) -> None:
-    """The solver options every command shares, then landmarks, workers and the cache."""
+def _collection_arguments(p: argparse.ArgumentParser, overwrite: str,
+                          cache: bool = True) -> None:
+    """The solver options every command shares, then landmarks, workers, the cache of
+    solved pairs (``cache``: not for the mean, whose alignments change every step) and
+    ``--overwrite`` with the help ``overwrite``."""
     add_solver_arguments(p)
     p.add_argument("--landmarks", metavar="FILE",
                    help='JSON {"file name": {"label": parameter, ...}, ...}; a pair uses '
@@ -35,8 +38,11 @@ def _collection_arguments(p: argparse.ArgumentParser) -> None:
                    help="local worker processes (default: all cores; 1: serial)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on a Dask cluster (tcp://host:8786; needs morph-app[cluster])")
-    p.add_argument("--cache", metavar="PATH",
-                   help="resumable store of solved pairs (created, then reused and extended)")
+    if cache:
+        p.add_argument("--cache", metavar="PATH",
+                       help="resumable store of solved pairs (created, then reused and "
+                            "extended)")
+    p.add_argument("--overwrite", action="store_true", help=overwrite)
 
 
 def add_distances_parser(sub) -> argparse.ArgumentParser:
@@ -50,9 +56,7 @@ def add_distances_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("inputs", nargs="+", metavar="FILES_OR_FOLDER",
                    help="curve files, .bvh clips or folders of them")
     p.add_argument("--out", required=True, metavar="D.csv|D.npy", help="the matrix")
-    _collection_arguments(p)
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace an existing output file (never an input)")
+    _collection_arguments(p, "replace an existing output file (never an input)")
     return p
 
 
@@ -68,9 +72,7 @@ def add_nearest_parser(sub) -> argparse.ArgumentParser:
                    help="the collection: curve files, .bvh clips or folders of them")
     p.add_argument("-k", type=int, default=5, help="how many (default 5)")
     p.add_argument("--json", metavar="OUT|-", help="write the hits as JSON ('-' = stdout)")
-    _collection_arguments(p)
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace an existing --json file (never an input)")
+    _collection_arguments(p, "replace an existing --json file (never an input)")
     return p
 
 
@@ -91,9 +93,7 @@ def add_mean_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--tol", type=float, default=1e-4,
                    help="stop once the gradient norm is below this (radians; default 1e-4)")
     p.add_argument("--max-steps", type=int, default=50, help="most Karcher steps (default 50)")
-    _collection_arguments(p)
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace existing output files (never an input)")
+    _collection_arguments(p, "replace existing output files (never an input)", cache=False)
     return p
 
 
@@ -336,9 +336,6 @@ def run_mean(args) -> int:
     out = Path(args.out)
     if out.suffix.lower() not in MEAN_SUFFIXES:
         raise InputError(f"--out must end in {', '.join(MEAN_SUFFIXES)}, got {out.name}")
-    if args.cache:
-        raise InputError("--cache is for distances and nearest: a mean's alignments change "
-                         "with every step")
     files = collection_files(args.inputs)
     clips = [f.name for f in files if f.suffix.lower() == CLIP_SUFFIX]
     if clips:

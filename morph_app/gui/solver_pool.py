@@ -17,7 +17,13 @@ import sys
 import threading
 from collections.abc import Callable
 
-from ..model.solver_process import CANCEL, PROGRESS, ProcessUnavailable, SolverProcess
+from ..model.solver_process import (
+    CANCEL,
+    PROGRESS,
+    ProcessUnavailable,
+    SolverProcess,
+    bind_placeholders,
+)
 from .jobs import JobContext
 
 __all__ = ["SOLVE", "BACKGROUND", "enabled", "solver_process", "process_body", "abort", "disable",
@@ -69,14 +75,8 @@ def process_body(name: str, fn: Callable, args: tuple = (), kwargs: dict | None 
     def in_thread(ctx: JobContext):
         if local is not None:
             return local(ctx)
-        kw = {}
-        for key, value in (kwargs or {}).items():
-            if value is CANCEL:
-                value = ctx.cancel
-            elif value is PROGRESS:
-                value = (lambda *item: progress(ctx, item)) if progress else (lambda *_: None)
-            kw[key] = value
-        return fn(*args, **kw)
+        report = (lambda *item: progress(ctx, item)) if progress else (lambda *_: None)
+        return fn(*args, **bind_placeholders(kwargs or {}, ctx.cancel, report))
 
     def body(ctx: JobContext):
         proc = solver_process(name)

@@ -92,20 +92,17 @@ class SolveController(QObject):
             return compute_output(ctx.job_id, request, solve_fn, callback=callback,
                                   cancel=ctx.cancel, cache=cache)
 
-        body = in_thread
-        if solve_fn is default_solve:
-            # the app's solver process: its Python never holds the window's GIL (the thread
-            # above when processes are off or cannot start)
-            remote = solver_pool.process_body(
-                solver_pool.SOLVE, solve_in_process, (0, request),
-                {"callback": solver_pool.PROGRESS, "cancel": solver_pool.CANCEL},
-                progress=lambda ctx, item: ctx.progress((int(item[0]), float(item[1]))),
-                local=in_thread)
-
-            def body(ctx: JobContext):
-                return _numbered(remote(ctx), ctx.job_id)
-
-        return self.runner.submit(body, supersede=supersede)
+        if solve_fn is not default_solve:  # a replaced solver (tests) runs in the thread
+            return self.runner.submit(in_thread, supersede=supersede)
+        # the app's solver process: its Python never holds the window's GIL (the thread
+        # above when processes are off or cannot start)
+        remote = solver_pool.process_body(
+            solver_pool.SOLVE, solve_in_process, (0, request),
+            {"callback": solver_pool.PROGRESS, "cancel": solver_pool.CANCEL},
+            progress=lambda ctx, item: ctx.progress((int(item[0]), float(item[1]))),
+            local=in_thread)
+        return self.runner.submit(lambda ctx: _numbered(remote(ctx), ctx.job_id),
+                                  supersede=supersede)
 
     def cancel(self) -> None:
         """Stop the running solve (within the core's cancel latency) and drop the pending."""

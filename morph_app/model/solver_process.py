@@ -47,7 +47,8 @@ from typing import Any
 
 from ..core.errors import Cancelled, InputError, InternalError
 
-__all__ = ["SolverProcess", "ReadyInfo", "ProcessUnavailable", "CANCEL", "PROGRESS"]
+__all__ = ["SolverProcess", "ReadyInfo", "ProcessUnavailable", "CANCEL", "PROGRESS",
+           "bind_placeholders"]
 
 _POLL_S = 0.02  # how often a waiting call looks at its cancel flag and the child's health
 
@@ -170,6 +171,13 @@ class _CancelFlag:
         return True
 
 
+def bind_placeholders(kwargs: dict, cancel, progress: Callable) -> dict:
+    """``kwargs`` with :data:`CANCEL` and :data:`PROGRESS` replaced by ``cancel`` and
+    ``progress`` (in the child, or in a thread that runs the call itself)."""
+    return {name: cancel if value is CANCEL else progress if value is PROGRESS else value
+            for name, value in kwargs.items()}
+
+
 def child_main(conn_fd: int, cancel_fd: int, warm: bool) -> None:
     """The child's loop: warm up, then run calls until ``stop`` or the pipe closes."""
     # Ctrl-C in a terminal reaches the whole process group: the window decides, not us
@@ -211,13 +219,8 @@ def _run_call(message: tuple, cancel: _CancelFlag, send_progress) -> bytes:
     """Run one call in the child; its reply, ready to send."""
     _kind, number, fn, args, kwargs = message
     cancel.call = number
-    for name, value in kwargs.items():
-        if value is CANCEL:
-            kwargs[name] = cancel
-        elif value is PROGRESS:
-            kwargs[name] = send_progress
     try:
-        value = fn(*args, **kwargs)
+        value = fn(*args, **bind_placeholders(kwargs, cancel, send_progress))
     except (Cancelled, InputError, OSError) as exc:  # the caller's to report
         return _error_message(number, exc)
     except Exception as exc:  # noqa: BLE001 - a bug: shown here, raised in the caller

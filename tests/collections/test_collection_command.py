@@ -183,7 +183,7 @@ def test_mean_carries_the_common_landmarks(folder, tmp_path):
 
 @pytest.mark.parametrize("extra, words", [
     (["--out", "m.png"], "--out must end in"),
-    (["--out", "m.csv", "--cache", "c.sqlite"], "--cache is for distances"),
+    (["--out", "m.csv", "--cache", "c.sqlite"], "unrecognized arguments: --cache"),
     (["--out", "m.csv", "--max-steps", "0"], "max_steps"),
 ])
 def test_mean_mistakes_exit_2_with_one_line(folder, tmp_path, extra, words):

@@ -253,13 +253,15 @@ def test_the_heap_is_settled_only_once_the_window_is_idle(qtbot):
     garbage.me = garbage  # a reference cycle: only a collection frees it
     gone = weakref.ref(garbage)
     del garbage
+    alive = [[] for _ in range(500)]  # made since the last freeze, and kept
     gc.disable()  # no automatic collection meanwhile: the settling must free it
     try:
         frozen_before = gc.get_freeze_count()
         busy[0] = False
         qtbot.waitUntil(lambda: heap.settled == 1, timeout=2000)
         assert gone() is None  # collected first,
-        assert gc.get_freeze_count() >= frozen_before  # then what lives is frozen
+        # then what lives is frozen, these lists among it
+        assert gc.get_freeze_count() >= frozen_before + len(alive)
     finally:
         gc.enable()
     qtbot.wait(100)
