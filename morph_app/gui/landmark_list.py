@@ -19,6 +19,7 @@ from PySide6.QtWidgets import (
 
 from ..model import edits, palette
 from ..model.document import Document
+from .drag_throttle import DragThrottle
 from .landmark_audit import CostBarDelegate, cost_text, decorate_cost, state_words
 
 __all__ = ["LandmarkList"]
@@ -35,12 +36,17 @@ class LandmarkList(QWidget):
     landmarks cannot honour them. Unmatched pairs show the predicted partner in grey.
     The cost column shows the latest audit (:meth:`set_audit`): a bar of each pair's cost
     (red for a pair that costs far more than the others), the numbers in its tooltip.
+
+    ``dragging()`` says whether a drag is under way: then the table follows the document
+    at most ten times a second (:class:`~morph_app.gui.drag_throttle.DragThrottle`), and
+    :meth:`flush` brings it up to date when the drag ends.
     """
 
     sigMessage = Signal(str)
     sigSelectionChanged = Signal()  # the selected rows changed (see selected_rows)
 
-    def __init__(self, doc: Document, push: Callable[[edits.Edit], None], parent=None):
+    def __init__(self, doc: Document, push: Callable[[edits.Edit], None], parent=None,
+                 dragging: Callable[[], bool] = lambda: False):
         super().__init__(parent)
         self.doc = doc
         self._push = push
@@ -70,10 +76,15 @@ class LandmarkList(QWidget):
         lay.setContentsMargins(2, 2, 2, 2)
         lay.addWidget(self.table)
         lay.addLayout(buttons)
-        doc.events.landmarks.connect(self._refresh)
-        doc.events.output.connect(self._refresh)
-        doc.events.source.connect(self._refresh)
+        self._follow = DragThrottle(self._refresh, dragging, parent=self)
+        doc.events.landmarks.connect(self._follow)
+        doc.events.output.connect(self._follow)
+        doc.events.source.connect(self._follow)
         self._refresh()
+
+    def flush(self) -> None:
+        """Show the document as it is now (the end of a drag)."""
+        self._follow.flush()
 
     def _refresh(self, _value=None) -> None:
         self._updating = True

@@ -27,6 +27,7 @@ from .commands import push_edit
 from .convergence_plot import ConvergencePlot
 from .correspondence import MorphOverlays
 from .docks import CurveDockWidgets, lay_out
+from .drag_throttle import DragThrottle
 from .easing_editor import TimingPanel
 from .export_dialog import ExportDialog, finish_exports, open_export_dialog
 from .files import AUTOSAVE_MS, FilesController, settings_store
@@ -84,7 +85,7 @@ class MainWindow(QMainWindow):
         self.canvas = CanvasWidget(self.doc, self.push)
         self.morph_view = MorphView(self.doc)
         self.solver_panel = SolverPanel(self.doc, self.push)
-        self.landmark_list = LandmarkList(self.doc, self.push)
+        self.landmark_list = LandmarkList(self.doc, self.push, dragging=self._dragging)
         self.warp_plot = WarpPlot(self.doc)
         self.convergence = ConvergencePlot()
         # issue 20: cost bars after each solve, suggested pairs; issue 21: lines, crossings,
@@ -140,8 +141,8 @@ class MainWindow(QMainWindow):
         self.landmark_list.sigSelectionChanged.connect(self._on_landmark_selected)
         self.files.sigLoaded.connect(self._on_loaded)
         self.files.sigRecentChanged.connect(self._rebuild_recent)
-        self.canvas.on_interaction_finished(self.scheduler.drag_finished)
-        self.solver_panel.sigLamReleased.connect(self.scheduler.drag_finished)
+        self.canvas.on_interaction_finished(self._drag_finished)
+        self.solver_panel.sigLamReleased.connect(self._drag_finished)
         self.solver_panel.sigSolve.connect(self.solve)
         self.solver_panel.sigCancel.connect(self.cancel_solve)
         s, c = self.scheduler, self.scheduler.controller
@@ -151,7 +152,10 @@ class MainWindow(QMainWindow):
         c.sigStarted.connect(self.audit.on_solve_started)
         self.audit.sigAudit.connect(self.landmark_list.set_audit)
         c.sigProgress.connect(lambda _rid, step, e: self.solver_panel.set_progress(step, e))
-        s.sigResultText.connect(self.modes.set_curve_result)
+        # the result line follows a drag at a readable rate (each new text is a re-layout)
+        self._result_text = DragThrottle(self.modes.set_curve_result, self._dragging,
+                                         parent=self)
+        s.sigResultText.connect(self._result_text)
         s.sigPreparing.connect(self.preparing_label.setVisible)
         self.collection_panel.sigOpenPair.connect(self.open_pair_in_curves)
         s.sigSolved.connect(self.sigSolved)
@@ -184,6 +188,12 @@ class MainWindow(QMainWindow):
 
     def _dragging(self) -> bool:
         return self.canvas.interacting() or self.solver_panel.lam_dragging()
+
+    def _drag_finished(self) -> None:
+        self.scheduler.drag_finished()
+        # the side views show the drag's end at once
+        self.landmark_list.flush()
+        self._result_text.flush()
 
     def _on_loaded(self) -> None:
         if self.doc.problem() is not None:

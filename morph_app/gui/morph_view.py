@@ -1,9 +1,10 @@
 """The morph view: the geodesic with a time slider, playback, strobe and colouring.
 
-pyqtgraph has one colour per item, so parametrization colouring bins the segments by
-colour (:func:`morph_app.model.palette.color_bins`) and draws one ``PlotCurveItem`` per bin
-with ``connect="pairs"``: a bin's segments of every shape shown (one frame, or the k
-strobe shapes side by side like the paper's Figs. 3–4 rows) go into one ``setData``.
+Parametrization colouring bins the segments by colour
+(:func:`morph_app.model.palette.color_bins`) and draws every bin with one
+:class:`~morph_app.gui.segments_item.ColourSegments` item: a bin's segments of every shape
+shown (one frame, or the k strobe shapes side by side like the paper's Figs. 3–4 rows) are
+one group in its pen.
 Landmarks are carried along: each frame shows the point at the landmark's source
 parameter.
 """
@@ -28,11 +29,12 @@ from PySide6.QtWidgets import (
 from ..model import palette
 from ..model.anchor import ANCHOR_WORDS, Anchor, anchor_frames
 from ..model.document import Document
-from ..model.frame_overlays import STRETCH_BINS, stretch_bins
+from ..model.frame_overlays import stretch_bins
 from ..model.labels import place_labels
 from ..model.solve import SolveOutput
 from ..model.timing_state import Loop, PlaybackClock
 from .option_bar import OptionBar
+from .segments_item import ColourSegments
 from .style import make_plot, pen, qcolor
 from .time_slider import JumpSlider
 
@@ -146,15 +148,11 @@ class MorphView(QWidget):
         for it in (self._src_overlay, self._tgt_overlay, self._linear, self._baseline,
                    self._plain):
             item.addItem(it)
-        self.bin_items: list[pg.PlotCurveItem] = []
-        self._bin_colours: list[tuple | None] = []  # each bin item's pen colour
-        # every colour bin's item exists before the first result: adding two dozen items
-        # to the scene when it arrives made that result's paint the longest UI block
-        for _ in range(max(N_BINS, STRETCH_BINS)):
-            it = pg.PlotCurveItem(connect="pairs")
-            item.addItem(it)
-            self.bin_items.append(it)
-            self._bin_colours.append(None)
+        # every colour bin in one item: one update, one bounding box and one paint per result
+        self.segments = ColourSegments()
+        item.addItem(self.segments)
+        self._bin_pens: list = []  # each bin's pen, remade only when its colour changes
+        self._bin_colours: list[tuple] = []
         self._bins_key: tuple | None = None
         self._brush_key: tuple | None = None
         self._brush_list: list = []
@@ -322,16 +320,10 @@ class MorphView(QWidget):
         self.output = output
         if output is not None:
             self._bins = self._cached_bins(output)
-            while len(self.bin_items) < len(self._bins):
-                it = pg.PlotCurveItem(connect="pairs")
-                self.plot.getPlotItem().addItem(it)
-                self.bin_items.append(it)
-                self._bin_colours.append(None)
-            for k, (col, _segs) in enumerate(self._bins):
-                key = tuple(np.round(np.asarray(col, dtype=float), 6))
-                if self._bin_colours[k] != key:  # a new pen repaints: only when it changed
-                    self.bin_items[k].setPen(pen(col, 2.5))
-                    self._bin_colours[k] = key
+            keys = [tuple(np.round(np.asarray(col, dtype=float), 6)) for col, _ in self._bins]
+            if keys != self._bin_colours:
+                self._bin_pens = [pen(col, 2.5) for col, _segs in self._bins]
+                self._bin_colours = keys
         # refit for other curves (a new example) or when part of the path is out of view;
         # a drag's re-solves of the same curves keep the view steady
         new_curves = (old is None or output is None
@@ -357,8 +349,9 @@ class MorphView(QWidget):
         self._update_empty()
         if out is None or self.frames is None:
             for it in (self._src_overlay, self._tgt_overlay, self._linear, self._baseline,
-                       self._plain, *self.bin_items):
+                       self._plain):
                 it.setData([], [])
+            self.segments.clear()
             self._landmarks.setData([])
             self._marker_pts = np.zeros((0, 2))
             self._set_labels(np.zeros((0, 2)))
@@ -372,13 +365,12 @@ class MorphView(QWidget):
         all_segs = np.arange(n if closed else n - 1)
 
         colour = self.colour.isChecked()
-        for k, it in enumerate(self.bin_items):
-            if colour and k < len(self._bins):
-                segs = self._bins[k][1]
-                pp = np.vstack([segment_pairs(s, segs, closed) for s in shapes])
-                it.setData(pp[:, 0], pp[:, 1], connect="pairs")
-            else:
-                it.setData([], [])
+        if colour:
+            self.segments.set_groups(
+                [np.vstack([segment_pairs(s, segs, closed) for s in shapes])
+                 for _col, segs in self._bins], self._bin_pens)
+        else:
+            self.segments.clear()
         if colour:
             self._plain.setData([], [])
         else:

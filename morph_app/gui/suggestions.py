@@ -51,9 +51,16 @@ class GhostPairs:
             it.setZValue(15)
             plot_item.addItem(it)
         self.labels: list[pg.TextItem] = []
+        self._drawn: tuple | None = None  # what is drawn: (ghosts, source, target)
 
     def show(self, ghosts: list[Ghost], source, target) -> None:
         """Draw ``ghosts`` on the ``source`` and ``target`` curves (None: draw nothing)."""
+        key = (tuple(ghosts), source, target) if ghosts else ()
+        old = self._drawn
+        if old is not None and len(old) == len(key) and (
+                not key or (old[0] == key[0] and old[1] is source and old[2] is target)):
+            return  # a landmark drag calls this at every move: an unchanged picture stays
+        self._drawn = key
         if not ghosts or source is None or target is None:
             self.markers.setData([])
             self.links.setData([], [])
@@ -119,6 +126,7 @@ class SuggestionPanel(QWidget):
         self._suggest = suggest
         self.ghosts = ghosts
         self.pending = Pending()
+        self._shown_none = False  # the list and the ghosts show nothing (after a refresh)
         self.runner = JobRunner("suggest", parent=self)
         self.suggest_btn = QPushButton("Suggest")
         self.suggest_btn.setToolTip("Suggest landmark pairs: salient points (curvature extrema "
@@ -222,6 +230,9 @@ class SuggestionPanel(QWidget):
 
     def _refresh(self) -> None:
         ghosts = self.pending.ghosts(self.doc) if self.pending.current(self.doc) else []
+        if not ghosts and not self.list.count() and self._shown_none:
+            return  # nothing was shown and nothing is: a landmark drag changes nothing here
+        self._shown_none = not ghosts
         row = self.list.currentRow()
         self.list.clear()
         for g in ghosts:

@@ -127,13 +127,14 @@ def test_stretch_colours_are_the_binned_warp_slope(view):
         ref.append(np.mean(np.diff(warp(u)) / np.diff(u)))
     ref_bins = stretch_bin_of(np.array(ref))
     seen = np.full(len(p) - 1, -1)
-    for it, (colour, segs) in zip(view.bin_items, view._bins, strict=False):
+    assert view.segments.n_groups == len(view._bins)
+    for k, (colour, segs) in enumerate(view._bins):
         assert len(set(ref_bins[segs])) == 1     # one colour per bin
         b = ref_bins[segs[0]]
         centre = 2 ** ((b + 0.5) / 15 * 4 - 2)
         np.testing.assert_allclose(colour, stretch_colors([centre])[0], atol=1e-12)
-        assert it.opts["pen"].color().getRgbF()[:3] == pytest.approx(tuple(colour[:3]),
-                                                                     abs=1 / 255)
+        assert view.segments.group_pen(k).color().getRgbF()[:3] == pytest.approx(
+            tuple(colour[:3]), abs=1 / 255)
         seen[segs] = b
     np.testing.assert_array_equal(seen, ref_bins)
     choice.set_mode("parameter")

@@ -92,8 +92,9 @@ def test_landmark_add_drag_solve_and_morph_view(window, qtbot, curves):
         u = 0.5 * (len(out.frames) - 1) - np.floor(0.5 * (len(out.frames) - 1))
         shape = (1 - u) * out.frames[k] + u * out.frames[k + 1]
     drawn = []
-    for it, (_col, segs) in zip(view.bin_items, view._bins, strict=False):
-        x, y = it.getData()
+    assert view.segments.n_groups == len(view._bins)
+    for k, (_col, segs) in enumerate(view._bins):
+        x, y = view.segments.group_data(k)
         assert len(x) == 2 * len(segs)
         drawn.append(np.stack([x, y], axis=1))
         assert np.max(np.abs(drawn[-1][0::2] - shape[segs])) < 1e-12
