@@ -92,7 +92,7 @@ def window_image(widget, view=None):
     image = widget.grab().toImage()
     if isinstance(view, SkeletonView3D) and view.isVisible():
         painter = QPainter(image)
-        painter.drawImage(view.view.mapTo(widget, QPoint(0, 0)), view.grab_frame())
+        painter.drawImage(view.view_widget.mapTo(widget, QPoint(0, 0)), view.grab_frame())
         painter.end()
     return image
 

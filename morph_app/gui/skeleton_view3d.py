@@ -7,7 +7,12 @@ contact interval, drawn bright while the foot is down. They take plain arrays
 
 * :class:`SkeletonView3D` orbits (left drag), pans (middle drag or Ctrl + left drag) and
   zooms (wheel) around a ground grid. Its GL items live in a :class:`SkeletonGLScene`,
-  built once per set of clips; playing only hands new arrays to their ``setData``.
+  built once per set of clips; playing only hands new arrays to their ``setData``. The
+  view is pyqtgraph's GL view in a native OpenGL window (:func:`make_gl_view_window`, embedded
+  with ``QWidget.createWindowContainer``), not a ``QOpenGLWidget``: one ``QOpenGLWidget``
+  anywhere in a window, shown or not, makes Qt compose the whole window through OpenGL at
+  every repaint (about 8 ms per repaint of any widget under X with software GL, which
+  halved the Curves mode's drag rate).
 * :class:`SkeletonSideView` draws the same in a side projection (forward to the right, up)
   where OpenGL is unavailable (``QT_QPA_PLATFORM=offscreen``, remote sessions, no
   PyOpenGL); side by side there means stacked lanes.
@@ -33,7 +38,7 @@ from enum import Enum
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QCoreApplication, Qt, Signal
+from PySide6.QtCore import QCoreApplication, QRect, Qt, Signal
 from PySide6.QtGui import QColor, QOffscreenSurface, QOpenGLContext
 from PySide6.QtWidgets import QHBoxLayout, QToolButton, QVBoxLayout, QWidget
 
@@ -45,7 +50,8 @@ from .style import configure_pyqtgraph, pen, qcolor
 __all__ = [
     "FigureLayout", "SkeletonClip", "ContactMarks", "bone_segments", "to_gl", "floor_height",
     "lateral_offsets", "stacked_offsets", "contact_marks", "opengl_available",
-    "OpenGLUnavailable", "share_gl_contexts", "SkeletonGLScene", "SkeletonView3D",
+    "OpenGLUnavailable", "share_gl_contexts", "SkeletonGLScene", "make_gl_view_window",
+    "SkeletonView3D",
     "SkeletonSideView", "make_skeleton_view",
 ]
 
@@ -502,6 +508,33 @@ class _SkeletonViewBase(QWidget):
         raise NotImplementedError
 
 
+@functools.cache
+def _gl_view_window_class():
+    """The GL window class, made at first use (pyqtgraph.opengl needs PyOpenGL)."""
+    from pyqtgraph.opengl.GLViewWidget import GLViewMixin
+    from PySide6.QtOpenGL import QOpenGLWindow
+
+    class GLViewWindow(GLViewMixin, QOpenGLWindow):
+        """pyqtgraph's GL view (orbit, pan, zoom, items) as a native ``QOpenGLWindow``;
+        pyqtgraph's ``GLViewMixin`` is meant for this use."""
+
+        # QWidget methods that the mixin and its items (GLTextItem) call
+        def devicePixelRatioF(self) -> float:  # noqa: N802
+            return float(self.devicePixelRatio())
+
+        def rect(self) -> QRect:
+            return QRect(0, 0, self.width(), self.height())
+
+    return GLViewWindow
+
+
+def make_gl_view_window():
+    """pyqtgraph's GL view as a ``QOpenGLWindow``, to embed with
+    ``QWidget.createWindowContainer`` (a ``QOpenGLWidget`` would make the whole main window
+    compose through OpenGL: see the module docstring)."""
+    return _gl_view_window_class()()
+
+
 class SkeletonView3D(_SkeletonViewBase):
     """The 3-D skeleton view (see module doc). Raises :class:`OpenGLUnavailable` where
     :func:`opengl_available` is false."""
@@ -512,14 +545,16 @@ class SkeletonView3D(_SkeletonViewBase):
                                     "platform without GL such as 'offscreen'); use "
                                     "SkeletonSideView")
         super().__init__(parent)
-        import pyqtgraph.opengl as gl
-
         self.scene3d = SkeletonGLScene()
-        self.view = gl.GLViewWidget()
+        self.view = make_gl_view_window()
         self.view.setBackgroundColor(qcolor(_BACKGROUND))
-        self.view.setToolTip("left drag: orbit · middle drag or Ctrl + left drag: pan · "
-                             "wheel: zoom")
         self.view.addItem(self.scene3d.grid)
+        # the widget that holds the GL window in the layout
+        self.view_widget = QWidget.createWindowContainer(self.view, self)
+        self.view_widget.setFocusPolicy(Qt.FocusPolicy.ClickFocus)
+        self.view_widget.setToolTip("left drag: orbit · middle drag or Ctrl + left drag: "
+                                    "pan · wheel: zoom")
+        self.view_widget.setMinimumSize(160, 120)
         self.follow_button = QToolButton()
         self.follow_button.setText("Follow")
         self.follow_button.setCheckable(True)
@@ -527,7 +562,7 @@ class SkeletonView3D(_SkeletonViewBase):
         self.follow_button.setToolTip("keep the camera on the walkers as they move")
         self.follow_button.toggled.connect(lambda _on: self.reset_camera())
         self._bar.insertWidget(2, self.follow_button)
-        self._layout.addWidget(self.view, 1)
+        self._layout.addWidget(self.view_widget, 1)
 
     @property
     def follow(self) -> bool:

@@ -259,3 +259,24 @@ def test_one_clip_then_the_other(qtbot, panel):
         panel.open_clips([B])
     _settle(qtbot, panel)
     assert panel.model.names == {"A": "walk_a.bvh", "B": "walk_b_delayed.bvh"}
+
+
+def test_the_3d_view_is_a_gl_window_not_a_gl_widget(qtbot, loaded):
+    # one QOpenGLWidget anywhere in the main window makes Qt compose every repaint of the
+    # whole window through OpenGL (about 8 ms per repaint under X with software GL)
+    if not opengl_available():
+        pytest.skip("no OpenGL context offscreen (QT_QPA_PLATFORM=offscreen); run under "
+                    "Xvfb with QT_QPA_PLATFORM=xcb")
+    from PySide6.QtOpenGL import QOpenGLWindow
+    from PySide6.QtOpenGLWidgets import QOpenGLWidget
+
+    panel = loaded
+    view = panel.skeleton_view
+    assert isinstance(view.view, QOpenGLWindow)
+    assert not panel.findChildren(QOpenGLWidget)
+    assert view.view_widget.isVisible() and view.view.isExposed()
+    # it draws the scene: the rendered frame is not only the background
+    image = view.grab_frame()
+    bg = image.pixelColor(2, 2)
+    assert any(image.pixelColor(x, y) != bg for x in range(0, image.width(), 7)
+               for y in range(0, image.height(), 7))
