@@ -12,9 +12,13 @@ A result is shown only if it is newer than the last shown one and was not supers
 The job body is a plain function ``fn(ctx)`` of a :class:`JobContext`: it reads
 ``ctx.cancel`` (a ``threading.Event`` handed to ``match(..., cancel=)``) and reports
 ``ctx.progress(item)``, sent to the UI thread in batches about ten times a second.
-:meth:`JobRunner.shutdown` (window close) cancels everything and joins the thread for at
-most a second. The threads are daemon threads and no ``QThread`` is involved, so a
+:meth:`JobRunner.shutdown` (window close) cancels everything and joins the running job for
+at most a second. The threads are daemon threads and no ``QThread`` is involved, so a
 kernel that overruns its cancel check can delay nothing at exit and cannot abort the app.
+
+A runner's thread waits ``LINGER_S`` for the next job before it ends: a drag submits a job
+every few tens of milliseconds, and starting a thread blocks the UI thread until the new
+thread runs (about 2 ms, up to 6, on two busy cores).
 """
 
 from __future__ import annotations
@@ -32,14 +36,16 @@ from PySide6.QtCore import QObject, Signal
 
 from ..core.errors import Cancelled, InputError
 
-__all__ = ["JobRunner", "JobContext", "describe_failure", "live_jobs"]
+__all__ = ["JobRunner", "JobContext", "describe_failure", "live_jobs", "LINGER_S"]
+
+LINGER_S = 2.0  # an idle job thread waits this long for the next job, then ends
 
 _LIVE: weakref.WeakSet = weakref.WeakSet()
 
 
 def live_jobs() -> list[_Job]:
-    """Jobs whose thread is still running (tests check none is left behind)."""
-    return [j for j in list(_LIVE) if j.thread is not None and j.thread.is_alive()]
+    """Jobs that started and have not finished (tests check none is left behind)."""
+    return [j for j in list(_LIVE) if j.running]
 
 
 class JobContext:
@@ -92,13 +98,17 @@ class _Job:
     id: int
     fn: Callable[[JobContext], Any]
     cancel: threading.Event = field(default_factory=threading.Event)
-    thread: threading.Thread | None = None
+    started: bool = False  # handed to the job thread
+    finished: threading.Event = field(default_factory=threading.Event)
+    announced: bool = False  # the UI thread said it started (else the job thread does)
+
+    @property
+    def running(self) -> bool:
+        return self.started and not self.finished.is_set()
 
     def join(self, timeout: float | None = None) -> bool:
-        if self.thread is not None:
-            self.thread.join(timeout)
-            return not self.thread.is_alive()
-        return True
+        """Wait until the job's body returned; True if it did."""
+        return not self.started or self.finished.wait(timeout)
 
 
 class _Bridge(QObject):
@@ -149,10 +159,12 @@ class JobRunner(QObject):
         self._bridge.failed.connect(self._on_failed)
         self._bridge.idle.connect(self._on_idle)
         self._next_id = 1
-        # _job and _pending are shared with the job thread: read and written under the lock
+        # _job, _pending and _thread are shared with the job thread: used under the lock
         self._lock = threading.Lock()
+        self._wake = threading.Condition(self._lock)  # a job for the lingering thread
         self._job: _Job | None = None
         self._pending: _Job | None = None
+        self._thread: threading.Thread | None = None
         self._closed = False
         self._busy = False        # as the UI thread knows it: until the last outcome arrived
         self._drop_below = 0      # outcomes of older jobs were superseded
@@ -181,14 +193,20 @@ class JobRunner(QObject):
             self._drop_below = job.id
         with self._lock:
             running = self._job
+            start = False
             if running is None:
                 self._job = job
+                job.started = job.announced = True
+                _LIVE.add(job)
+                start = self._thread is None
+                if not start:
+                    self._wake.notify()  # the idle thread takes it
             else:
                 if supersede:
                     running.cancel.set()
                 self._pending = job  # replaces an older pending job, which never runs
         if running is None:
-            self._start_thread(job)
+            self._announce(job, start)
         return job.id
 
     def cancel(self) -> None:
@@ -207,53 +225,69 @@ class JobRunner(QObject):
     def shutdown(self, timeout_s: float = 1.0) -> bool:
         """Cancel everything, accept no more jobs, join for at most ``timeout_s``.
 
-        Returns whether the thread stopped in time (a daemon thread left running cannot
-        hold the process at exit).
+        Returns whether the running job stopped in time (a daemon thread left running
+        cannot hold the process at exit).
         """
         self._closed = True
         self.cancel()
+        with self._lock:
+            self._wake.notify_all()  # an idle thread ends now
         return self.wait(timeout_s)
 
     # -- the job thread ---------------------------------------------------------------
-    def _start_thread(self, job: _Job) -> None:
-        thread = threading.Thread(target=self._loop, args=(job,),
-                                  name=f"morph-app {self.name}", daemon=True)
-        job.thread = thread
-        _LIVE.add(job)
+    def _announce(self, job: _Job, start_thread: bool) -> None:
+        """In the UI thread: ``job`` is the one the job thread runs now."""
         if not self._busy:
             self._busy = True
             self.sigBusy.emit(True)
         self._on_started(job.id)
-        thread.start()
+        if start_thread:
+            thread = threading.Thread(target=self._loop, name=f"morph-app {self.name}",
+                                      daemon=True)
+            with self._lock:
+                self._thread = thread
+            thread.start()
 
-    def _take_next(self) -> _Job | None:
-        """In the job thread, after a job: the pending one becomes current (or none)."""
+    def _next_job(self) -> _Job | None:
+        """In the job thread, after a job: the pending one, else (after saying so) the next
+        one submitted within ``LINGER_S``; None when the thread should end."""
         with self._lock:
             job = None if self._closed else self._pending
             self._pending = None
             self._job = job
             if job is not None:
-                job.thread = threading.current_thread()
+                job.started = True
                 _LIVE.add(job)
+                return job
+        self._bridge.idle.emit()
+        with self._lock:
+            if self._job is None and not self._closed:
+                self._wake.wait(LINGER_S)
+            job = None if self._closed else self._job
+            if job is None:
+                self._thread = None  # the next submit starts a new one
             return job
 
-    def _loop(self, job: _Job) -> None:
+    def _loop(self) -> None:
         bridge, describe, interval = self._bridge, self.describe, self.progress_interval
+        with self._lock:
+            job = self._job
         try:
-            first = True
             while job is not None:
-                if not first:
+                if not job.announced:
                     bridge.started.emit(job.id)
-                first = False
                 ctx = JobContext(job.id, job.cancel,
                                  lambda batch, rid=job.id: bridge.progress.emit(rid, batch),
                                  interval)
-                _run(job, ctx, bridge, describe)
-                job = self._take_next()
-            bridge.idle.emit()
+                try:
+                    _run(job, ctx, bridge, describe)
+                finally:
+                    job.finished.set()
+                job = self._next_job()
         except RuntimeError:
             with self._lock:
                 self._job = self._pending = None
+                self._thread = None
             # the window (and the bridge's C++ object) is gone: nobody is listening
 
     # -- outcomes (UI thread) ---------------------------------------------------------
@@ -288,7 +322,7 @@ class JobRunner(QObject):
         with self._lock:
             running = self._job is not None
         if running or not self._busy:
-            return  # a job submitted since runs on a new thread and reports its own end
+            return  # a job submitted since runs now and reports its own end
         self._busy = False
         self.sigBusy.emit(False)
 

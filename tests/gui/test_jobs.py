@@ -120,3 +120,46 @@ def test_check_raises_cancelled():
     ev.set()
     with pytest.raises(Cancelled):
         ctx.check()
+
+
+def _job_threads(name):
+    return [t for t in threading.enumerate() if t.name == f"morph-app {name}"]
+
+
+def test_the_idle_thread_runs_the_next_job_and_the_runner_reports_idle_between(qtbot,
+                                                                              runner):
+    got = _collect(runner)
+    r1 = runner.submit(lambda ctx: threading.get_ident())
+    qtbot.waitUntil(lambda: runner.idle and len(got["result"]) == 1, timeout=5000)
+    assert got["busy"] == [True, False]  # idle between jobs, though its thread waits on
+    assert len(_job_threads("test")) == 1
+    r2 = runner.submit(lambda ctx: threading.get_ident())
+    qtbot.waitUntil(lambda: runner.idle and len(got["result"]) == 2, timeout=5000)
+    (id1, t1), (id2, t2) = got["result"]
+    assert (id1, id2) == (r1, r2)
+    assert t1 == t2  # the same thread: no thread start on the UI thread for the second
+    assert got["busy"] == [True, False, True, False]
+    assert len(_job_threads("test")) == 1
+
+
+def test_an_idle_thread_ends_after_its_linger_time_and_at_shutdown(qtbot, monkeypatch):
+    from morph_app.gui import jobs
+
+    monkeypatch.setattr(jobs, "LINGER_S", 0.15)
+    a, b = JobRunner("linger-a"), JobRunner("linger-b")
+    for r in (a, b):
+        r.submit(lambda ctx: 1)
+    qtbot.waitUntil(lambda: a.idle and b.idle, timeout=5000)
+    assert _job_threads("linger-a") and _job_threads("linger-b")
+    qtbot.waitUntil(lambda: not _job_threads("linger-a"), timeout=5000)  # linger time up
+    # a job after that starts a new thread and still runs
+    got = _collect(a)
+    a.submit(lambda ctx: "again")
+    qtbot.waitUntil(lambda: [v for _rid, v in got["result"]] == ["again"], timeout=5000)
+    monkeypatch.setattr(jobs, "LINGER_S", 30.0)
+    b.submit(lambda ctx: 2)
+    qtbot.waitUntil(lambda: b.idle, timeout=5000)
+    assert b.shutdown(5.0) and a.shutdown(5.0)
+    # the shutdown wakes the idle thread: it ends now, not after its 30 s
+    qtbot.waitUntil(lambda: not _job_threads("linger-b") and not _job_threads("linger-a"),
+                    timeout=5000)
