@@ -156,7 +156,8 @@ class MainWindow(QMainWindow):
         self._result_text = DragThrottle(self.modes.set_curve_result, self._dragging,
                                          parent=self)
         s.sigResultText.connect(self._result_text)
-        s.sigPreparing.connect(self.preparing_label.setVisible)
+        s.sigPreparing.connect(self.preparing_label.set_preparing)
+        s.sigCompiling.connect(self.preparing_label.set_compiling)
         self.collection_panel.sigOpenPair.connect(self.open_pair_in_curves)
         s.sigSolved.connect(self.sigSolved)
         s.sigSolved.connect(self.audit.on_solved)

@@ -65,9 +65,11 @@ class SolveScheduler(QObject):
     sigResultText(str) : the one-line summary for the status bar.
     sigStatus(str) : a passing message.
     sigPreparing(bool) : the solvers are being prepared (requests wait), or are ready.
+    sigCompiling() : while preparing: the numba cache is empty, the kernels compile.
     """
 
     sigPreparing = Signal(bool)
+    sigCompiling = Signal()
     sigSolved = Signal(object)
     sigSolveFailed = Signal(str, bool)
     sigResultText = Signal(str)
@@ -120,6 +122,7 @@ class SolveScheduler(QObject):
             return
         self._warm_up = warm_up or SolverWarmUp(self)
         self._warm_up.sigDone.connect(self._on_ready)
+        self._warm_up.sigCompiling.connect(self.sigCompiling)
         self.sigPreparing.emit(True)
         self._warm_up.start()
 

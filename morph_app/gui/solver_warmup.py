@@ -26,15 +26,31 @@ from PySide6.QtWidgets import QLabel, QStatusBar
 
 from .heap import settle_heap
 
-__all__ = ["SolverWarmUp", "PREPARING_TEXT", "preparing_label"]
+__all__ = ["SolverWarmUp", "PREPARING_TEXT", "STARTING_TEXT", "PreparingNote",
+           "preparing_label"]
 
+STARTING_TEXT = "starting the solvers…"
 PREPARING_TEXT = "preparing solvers (first run only)…"
 _CHILD = "from morph_app.core.warmup import warm_up; warm_up()"
 
 
-def preparing_label(status_bar: QStatusBar) -> QLabel:
-    """The status bar's "preparing solvers" note, hidden until the kernels are loading."""
-    label = QLabel(PREPARING_TEXT)
+class PreparingNote(QLabel):
+    """The status bar's note while the solvers start (requests wait meanwhile): "starting
+    the solvers…" (about a second), or "preparing solvers (first run only)…" once the
+    numba cache is found empty (the kernels compile: tens of seconds)."""
+
+    def set_preparing(self, on: bool) -> None:
+        if on:
+            self.setText(STARTING_TEXT)
+        self.setVisible(bool(on))
+
+    def set_compiling(self) -> None:
+        self.setText(PREPARING_TEXT)
+
+
+def preparing_label(status_bar: QStatusBar) -> PreparingNote:
+    """The status bar's :class:`PreparingNote`, hidden until the solvers start."""
+    label = PreparingNote(STARTING_TEXT)
     label.setVisible(False)
     status_bar.addPermanentWidget(label)
     return label
@@ -42,6 +58,7 @@ def preparing_label(status_bar: QStatusBar) -> QLabel:
 
 class _Bridge(QObject):
     done = Signal(float, bool)
+    compiling = Signal()
 
 
 class SolverWarmUp(QObject):
@@ -49,9 +66,11 @@ class SolverWarmUp(QObject):
 
     Signals
     -------
+    sigCompiling() : the numba cache is empty: the kernels compile now (before sigDone).
     sigDone(float, bool) : seconds it took, whether the cache was empty (kernels compiled).
     """
 
+    sigCompiling = Signal()
     sigDone = Signal(float, bool)
 
     def __init__(self, parent: QObject | None = None, warm_up: Callable[[], Any] | None = None,
@@ -62,6 +81,7 @@ class SolverWarmUp(QObject):
         self._cold_fn = cache_is_cold
         self._bridge = _Bridge()
         self._bridge.done.connect(self._on_done)
+        self._bridge.compiling.connect(self._on_compiling)
         self._thread: threading.Thread | None = None
         self._child: subprocess.Popen | None = None
         self._stopped = threading.Event()
@@ -105,7 +125,8 @@ class SolverWarmUp(QObject):
         proc = None if self._warm_fn else solver_pool.solver_process(solver_pool.SOLVE)
         if proc is not None:
             try:
-                info = proc.wait_ready(cancel=self._stopped)
+                info = proc.wait_ready(cancel=self._stopped,
+                                       on_compiling=self._bridge.compiling.emit)
             except InternalError:  # it could not start, or died: compile here instead
                 solver_pool.disable()
             else:
@@ -117,7 +138,9 @@ class SolverWarmUp(QObject):
                         background.start()
                 return
         self.cold = (self._cold_fn or warmup.cache_is_cold)()
-        if self.cold and not self._stopped.is_set():
+        if self.cold:
+            self._bridge.compiling.emit()
+        if self.cold and self._warm_fn is None and not self._stopped.is_set():
             try:
                 self._child = subprocess.Popen([sys.executable, "-c", _CHILD],
                                                stdout=subprocess.DEVNULL,
@@ -129,6 +152,10 @@ class SolverWarmUp(QObject):
                 pass  # no child process: the warm-up below compiles here instead
         if not self._stopped.is_set():
             (self._warm_fn or warmup.warm_up)()  # from the cache the child filled
+
+    def _on_compiling(self) -> None:
+        if not self._stopped.is_set() and not self.done:
+            self.sigCompiling.emit()
 
     def _on_done(self, seconds: float, cold: bool) -> None:
         if self._stopped.is_set():

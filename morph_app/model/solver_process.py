@@ -190,6 +190,8 @@ def child_main(conn_fd: int, cancel_fd: int, warm: bool) -> None:
         from ..core import warmup
 
         cold = warmup.cache_is_cold()
+        if cold:  # the window says so while the kernels compile (tens of seconds)
+            conn.send_bytes(_dumps(("compiling", None, None)))
         warmup.warm_up()
     conn.send_bytes(_dumps(("ready", None, ReadyInfo(time.perf_counter() - started, cold))))
 
@@ -273,6 +275,7 @@ class SolverProcess:
         self._closed = False   # close() ran: no child starts any more
         self._calls = 0
         self.starts = 0  # children started so far (a test reads it after a crash)
+        self.compiling = False  # the child said its numba cache was empty (it compiles)
 
     # -- lifetime ---------------------------------------------------------------------
     @property
@@ -338,11 +341,13 @@ class SolverProcess:
             self.starts += 1
 
     def wait_ready(self, timeout: float | None = None,
-                   cancel: threading.Event | None = None) -> ReadyInfo | None:
+                   cancel: threading.Event | None = None,
+                   on_compiling: Callable[[], Any] | None = None) -> ReadyInfo | None:
         """Start the child if needed and wait until it has loaded its kernels.
 
         Returns its :class:`ReadyInfo`, or None if ``timeout`` passed, ``cancel`` was set
-        or the process was closed meanwhile.
+        or the process was closed meanwhile. ``on_compiling()`` is called (in this
+        thread) as soon as the child finds its numba cache empty, before it compiles.
 
         Raises
         ------
@@ -352,7 +357,7 @@ class SolverProcess:
         if not self._acquire(cancel):
             return None
         try:
-            return self._wait_ready_locked(timeout, cancel)
+            return self._wait_ready_locked(timeout, cancel, on_compiling)
         except Cancelled:
             return None  # closed meanwhile
         finally:
@@ -365,7 +370,7 @@ class SolverProcess:
                 return False
         return True
 
-    def _wait_ready_locked(self, timeout, cancel) -> ReadyInfo | None:
+    def _wait_ready_locked(self, timeout, cancel, on_compiling=None) -> ReadyInfo | None:
         self.start()
         end = None if timeout is None else time.monotonic() + timeout
         while self._ready is None:
@@ -376,6 +381,10 @@ class SolverProcess:
             kind, _number, payload = self._receive((), cancelled=False)
             if kind == "ready":
                 self._ready = payload
+            elif kind == "compiling":
+                self.compiling = True
+                if on_compiling is not None:
+                    on_compiling()
             elif kind is not None:
                 raise InternalError(f"the {self.name} process sent {kind!r} before 'ready'")
         return self._ready

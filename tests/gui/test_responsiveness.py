@@ -9,7 +9,7 @@ import numpy as np
 import morph_app as ma
 from morph_app.gui.jobs import JobRunner, live_jobs
 from morph_app.gui.scheduler import describe_result
-from morph_app.gui.solver_warmup import PREPARING_TEXT, SolverWarmUp
+from morph_app.gui.solver_warmup import PREPARING_TEXT, STARTING_TEXT, SolverWarmUp
 from morph_app.model import edits
 from morph_app.model.document import Document, LandmarkPair
 from morph_app.model.frame_overlays import crossing_report
@@ -33,7 +33,8 @@ def test_requests_during_the_warm_up_wait_then_the_newest_runs(window, qtbot):
     window.scheduler.sigPreparing.connect(shown.append)
     window.scheduler.start_warm_up(warm)
     assert shown == [True] and not window.scheduler.ready
-    assert window.preparing_label.text() == PREPARING_TEXT
+    # a warm numba cache: no "first run" words for the second the solvers take to start
+    assert window.preparing_label.text() == STARTING_TEXT
     assert not window.preparing_label.isHidden()
     a, b = _pair()
     solved = []
@@ -51,6 +52,18 @@ def test_requests_during_the_warm_up_wait_then_the_newest_runs(window, qtbot):
     # one solve, of the document as it was when the solvers were ready
     assert len(solved) == 1 and solved[0].request.landmarks == ((0.5, 0.55),)
     assert not solved[0].request.preview
+
+
+def test_an_empty_numba_cache_says_first_run_until_the_kernels_are_ready(window, qtbot):
+    gate = threading.Event()
+    warm = SolverWarmUp(window.scheduler, warm_up=lambda: gate.wait(10),
+                        cache_is_cold=lambda: True)
+    window.scheduler.start_warm_up(warm)
+    qtbot.waitUntil(lambda: window.preparing_label.text() == PREPARING_TEXT, timeout=5000)
+    assert not window.preparing_label.isHidden() and not window.scheduler.ready
+    gate.set()
+    qtbot.waitUntil(lambda: window.scheduler.ready, timeout=5000)
+    assert window.preparing_label.isHidden() and warm.cold is True
 
 
 def test_an_explicit_solve_during_the_warm_up_runs_after_it(window, qtbot):

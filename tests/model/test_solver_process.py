@@ -159,3 +159,31 @@ def test_no_child_starts_after_close():
     with pytest.raises(Cancelled):
         p.call(operator.add, (1, 1))
     assert not p.alive and p.starts == 1
+
+
+@pytest.mark.slow
+def test_a_child_on_an_empty_numba_cache_says_it_compiles_before_it_is_ready(tmp_path,
+                                                                           monkeypatch):
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))  # nothing cached: all compile
+    p = SolverProcess("cold", warm=True)
+    said = []
+    try:
+        info = p.wait_ready(on_compiling=lambda: said.append(p.ready_info))
+        assert said == [None]  # told before the child was ready
+        assert info.cold and p.compiling
+        assert any(tmp_path.rglob("*.nbi"))  # it filled the cache it was given
+    finally:
+        p.close()
+
+
+def test_a_child_on_a_warm_cache_never_says_it_compiles():
+    from morph_app.core.warmup import warm_up
+
+    warm_up()  # the cache is warm (on a fresh checkout this compiles, once)
+    p = SolverProcess("warm", warm=True)
+    said = []
+    try:
+        info = p.wait_ready(on_compiling=lambda: said.append(1))
+        assert said == [] and not info.cold and not p.compiling
+    finally:
+        p.close()
