@@ -216,10 +216,14 @@ def test_side_view_switch_keeps_the_clips(qtbot, loaded):
     assert not isinstance(panel.skeleton_view, SkeletonSideView)
 
 
-def test_3d_view_updates_on_play(qtbot, loaded):
+def _needs_opengl():
     if not opengl_available():
         pytest.skip("no OpenGL context offscreen (QT_QPA_PLATFORM=offscreen); run under "
                     "Xvfb with QT_QPA_PLATFORM=xcb")
+
+
+def test_3d_view_updates_on_play(qtbot, loaded):
+    _needs_opengl()
     from morph_app.gui.skeleton_view3d import SkeletonView3D, to_gl
 
     panel = loaded
@@ -264,9 +268,7 @@ def test_one_clip_then_the_other(qtbot, panel):
 def test_the_3d_view_is_a_gl_window_not_a_gl_widget(qtbot, loaded):
     # one QOpenGLWidget anywhere in the main window makes Qt compose every repaint of the
     # whole window through OpenGL (about 8 ms per repaint under X with software GL)
-    if not opengl_available():
-        pytest.skip("no OpenGL context offscreen (QT_QPA_PLATFORM=offscreen); run under "
-                    "Xvfb with QT_QPA_PLATFORM=xcb")
+    _needs_opengl()
     from PySide6.QtOpenGL import QOpenGLWindow
     from PySide6.QtOpenGLWidgets import QOpenGLWidget
 
