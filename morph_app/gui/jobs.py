@@ -263,7 +263,8 @@ class JobRunner(QObject):
         with self._lock:
             if self._job is None and not self._closed:
                 self._wake.wait(LINGER_S)
-            job = None if self._closed else self._job
+            # a job submitted before a shutdown still runs (cancelled): it must finish
+            job = self._job
             if job is None:
                 self._thread = None  # the next submit starts a new one
             return job

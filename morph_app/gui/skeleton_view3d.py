@@ -508,11 +508,24 @@ class _SkeletonViewBase(QWidget):
         raise NotImplementedError
 
 
+def _delete_deferred() -> None:
+    # a GL window whose container was deleteLater()'d (closed) but never deleted crashes the
+    # interpreter's exit (pytest-qt closes widgets so): delete them while Qt still runs
+    from PySide6.QtCore import QEvent
+
+    if QCoreApplication.instance() is not None:
+        QCoreApplication.sendPostedEvents(None, QEvent.Type.DeferredDelete)
+
+
 @functools.cache
 def _gl_view_window_class():
     """The GL window class, made at first use (pyqtgraph.opengl needs PyOpenGL)."""
+    import atexit
+
     from pyqtgraph.opengl.GLViewWidget import GLViewMixin
     from PySide6.QtOpenGL import QOpenGLWindow
+
+    atexit.register(_delete_deferred)
 
     class GLViewWindow(GLViewMixin, QOpenGLWindow):
         """pyqtgraph's GL view (orbit, pan, zoom, items) as a native ``QOpenGLWindow``;

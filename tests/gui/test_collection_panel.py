@@ -30,11 +30,11 @@ def panel(qtbot):
     from morph_app.gui.collection_panel import CollectionPanel
 
     p = CollectionPanel()
-    qtbot.addWidget(p)
+    # before pytest-qt closes and deletes the panel: its jobs stop while it exists
+    qtbot.addWidget(p, before_close_func=lambda w: w.shutdown(5.0))
     p.resize(1100, 600)
     p.show()
-    yield p
-    p.shutdown(5.0)
+    return p
 
 
 def _placed(panel):

@@ -33,13 +33,15 @@ FIG5 = "Fig. 5: walk_a + walk_b_delayed"
 def panel(qtbot):
     from morph_app.gui.motion_panel import MotionPanel
 
+    def finish(w):  # before pytest-qt closes and deletes the panel: a blend may still run
+        w.set_playing(False)
+        qtbot.waitUntil(w.wait_idle, timeout=30000)
+
     p = MotionPanel()
-    qtbot.addWidget(p)
+    qtbot.addWidget(p, before_close_func=finish)
     p.resize(1200, 720)
     p.show()
-    yield p
-    p.set_playing(False)
-    qtbot.waitUntil(p.wait_idle, timeout=30000)
+    return p
 
 
 def _settle(qtbot, panel):

@@ -163,3 +163,19 @@ def test_an_idle_thread_ends_after_its_linger_time_and_at_shutdown(qtbot, monkey
     # the shutdown wakes the idle thread: it ends now, not after its 30 s
     qtbot.waitUntil(lambda: not _job_threads("linger-b") and not _job_threads("linger-a"),
                     timeout=5000)
+
+
+def test_a_job_handed_to_the_idle_thread_just_before_shutdown_still_finishes(qtbot):
+    # the idle thread wakes for the job and finds the runner closed: the job (cancelled by
+    # the shutdown) must still run and finish, or it would count as running for ever
+    r = JobRunner("handoff")
+    r.submit(lambda ctx: 1)
+    qtbot.waitUntil(lambda: r.idle, timeout=5000)
+    assert _job_threads("handoff")  # idle, waiting for the next job
+    for _ in range(20):
+        r._closed = False  # reopen (a test of the hand-off alone)
+        seen = []
+        r.submit(lambda ctx, seen=seen: seen.append(ctx.cancelled))
+        r.shutdown(5.0)
+        qtbot.waitUntil(lambda: not live_jobs(), timeout=5000)
+        assert seen in ([True], [False])  # it ran, once
