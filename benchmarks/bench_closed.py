@@ -14,22 +14,31 @@
 4. The seed search against the exhaustive one (issue 11): the test families of
    ``tests/core/closed_families.py`` (strong warps, nearly symmetric shapes, unrelated
    shapes, soft and hard landmarks), worst energy ratio (at most 1) and times.
+5. Hard landmarks: ``ma.match`` with hard pairs (the prepared, batched forced-node path of
+   ``closed_search.py``) against the same match on the old seed-by-seed path
+   (``SeedSearch(per_seed=True)``) and against soft pairs (λ = 100), hands and a random
+   closed pair, 1 and 2 pairs, median of 5; the energies of both hard paths must be equal.
+   fdasrsf has no landmarks, so it has no row here.
 
-Run: ``python benchmarks/bench_closed.py [--quick]`` (``--quick`` skips fdasrsf at N=400,
-which takes about a minute, and the exhaustive comparison). Timings need a quiet machine.
+Run: ``python benchmarks/bench_closed.py [--quick] [--hard]`` (``--quick`` skips fdasrsf at
+N=400, which takes about a minute, and the exhaustive comparison; ``--hard`` runs section 5
+only). Timings need a quiet machine.
 """
 
 from __future__ import annotations
 
 import json
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 from _common import machine, median_time, quiet, table
 
 import morph_app as ma
+from morph_app.core import closed as closed_module
 from morph_app.core.closed_geodesic import path_straighten
+from morph_app.core.closed_search import SeedSearch
 from morph_app.core.energy import evaluate_energy
 from morph_app.core.sampling import matching_grid, sample_for_matching
 
@@ -216,15 +225,75 @@ def bench_exhaustive(n_pairs=10):
                  "exhaustive (median)"], rows))
 
 
+@contextmanager
+def seed_by_seed():
+    """``ma.match`` on the old hard-landmark path (every seed through ``solve_dp``)."""
+
+    class PerSeed(SeedSearch):
+        def __init__(self, *args):
+            super().__init__(*args, per_seed=True)
+
+    real = closed_module.SeedSearch
+    closed_module.SeedSearch = PerSeed
+    try:
+        yield
+    finally:
+        closed_module.SeedSearch = real
+
+
+def hard_cases():
+    """(name, source, target, pairs, λ, neighbourhood, sizes) of the hard-landmark rows."""
+    src, tgt, lm, st = load("hands-fingertips")
+    pairs = np.asarray(lm, dtype=float)
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "core"))
+    import closed_families as fam
+
+    rsrc, rtgt, rlm, _ = fam.family("hard", np.random.default_rng(7004), 100)
+    rpairs = np.asarray(rlm, dtype=float)
+    return [("hands-fingertips", src, tgt, pairs, st["lam"], st["neighborhood"], (80, 200)),
+            ("hands, first pair", src, tgt, pairs[:1], st["lam"], st["neighborhood"],
+             (100, 200)),
+            ("random closed (hard family)", rsrc, rtgt, rpairs[:1], 100.0, 7, (100, 200)),
+            ("random closed (hard family)", rsrc, rtgt, rpairs, 100.0, 7, (100, 200))]
+
+
+def bench_hard(repeats=5):
+    rows = []
+    for name, src, tgt, pairs, lam, nbhd, sizes in hard_cases():
+        for n in sizes:
+            def run(mode, n=n, src=src, tgt=tgt, pairs=pairs, lam=lam, nbhd=nbhd):
+                return ma.match(src, tgt, landmarks=pairs, lam=lam, landmark_mode=mode,
+                                n_samples=n, neighborhood=nbhd)
+
+            new_t, new = median_time(lambda run=run: run("hard"), repeats)
+            with seed_by_seed():
+                old_t, old = median_time(lambda run=run: run("hard"), repeats)
+            soft_t, soft = median_time(lambda run=run: run("soft"), repeats)
+            same = "yes" if new.energy == old.energy else f"NO ({new.energy - old.energy:.2e})"
+            rows.append([name, n, len(pairs), f"{new_t * 1e3:.0f} ms", f"{old_t * 1e3:.0f} ms",
+                         f"{old_t / new_t:.2f}", f"{soft_t * 1e3:.0f} ms",
+                         f"{new_t / soft_t:.2f}", f"{new.energy:.5f}", same])
+    print(f"\n## Hard landmarks on closed curves: batched vs seed by seed vs soft, median of "
+          f"{repeats}\n")
+    print(table(["case", "N", "pairs", "hard", "hard, seed by seed (old)", "speed-up", "soft",
+                 "hard / soft", "hard energy", "same energy"], rows))
+
+
 def main():
     quiet()
     quick = "--quick" in sys.argv
     print(f"machine: {machine()}")
     src, tgt, _, _ = load("hands-elastic")
     ma.match(src, tgt, n_samples=40).path(3)  # compile the kernels first
+    for case in hard_cases()[:1]:
+        ma.match(case[1], case[2], landmarks=case[3], landmark_mode="hard", n_samples=40)
+    if "--hard" in sys.argv:
+        bench_hard()
+        return
     bench_table1()
     bench_match(quick)
     bench_geodesic()
+    bench_hard()
     if not quick:
         bench_exhaustive()
 

@@ -41,11 +41,16 @@ keeps one :class:`~morph_app.core.dp_lean.LeanDP` (stencils, prefix sums and tab
 prepared once; the same kernels as ``solve_dp``, so the same costs and paths), samples each
 roll once, and the screen runs each round of its alternations for all seeds as one batch
 (:meth:`Level.solve_many`: one kernel call for the DPs, one for the Procrustes integrals).
-A batch is a few milliseconds of work, so the cancel flag is checked between batches; hard
-landmarks take the seed-by-seed path through ``solve_dp``: its forced-node kernel
-(:func:`~morph_app.core.dp_kernels.fill_forced`: the uniform stencil wherever a piece
-covers only segments of the common spacing, only the rectangles between forced nodes),
-banded around the guide on fine grids as above.
+A batch is a few milliseconds of work, so the cancel flag is checked between batches.
+Hard landmarks give every roll its own grid (the rolled targets are nodes) and forced
+nodes: each level keeps one :class:`~morph_app.core.dp_forced.ForcedDP` (the source side
+prepared once, each roll's grid side once per seed, the fill
+:func:`~morph_app.core.dp_forced_fill.fill_forced_fast`: ``fill_forced``'s table bit for
+bit, only the rectangles between forced nodes, banded around the guide on fine grids as
+above), the screen batches its rounds there too (one kernel call per grid size), and a
+solve asked for again (same seed, rotation and guide: a climb's neighbour, then the
+settle's) is not run again. ``per_seed=True`` keeps the old seed-by-seed path through
+``solve_dp``, the reference of ``tests/core/test_closed_hard_batched.py``: the same values.
 """
 
 from __future__ import annotations
@@ -56,11 +61,13 @@ import numpy as np
 
 from .curve import Curve, uniform_params
 from .dp import DPResult, solve_dp
+from .dp_forced import ForcedDP, ForcedTarget
 from .dp_lean import LeanDP
 from .errors import InputError
 from .landmarks import LandmarkTerm, circle_residual
 from .problem import MatchProblem
 from .rotation import optimal_rotation, path_rotation, path_rotations
+from .rotation_rolls import path_rotations_each
 from .sampling import (
     SampledCurve,
     matching_grid,
@@ -103,6 +110,8 @@ BAND_SAMPLES = 12
 BAND_MIN_SAMPLES = 96
 #: rolled targets kept per level (a screen's seeds; bounded for the exhaustive search)
 ROLL_CACHE = 2 * SCREEN_SEEDS
+#: hard-landmark DP results kept per level for a repeated request
+SOLVED_CACHE = 4 * SCREEN_SEEDS
 
 
 # -- scoring every shift ---------------------------------------------------------------------
@@ -266,10 +275,14 @@ class Level:
     band : bool
         Allow the DP band around a nearby solution (fine grids, not exact; with hard
         landmarks the general kernel searches the band too).
+    per_seed : bool
+        Hard landmarks: solve each seed on its own through ``solve_dp`` (the reference the
+        tests hold the prepared and batched :class:`~morph_app.core.dp_forced.ForcedDP`
+        path to; the same values).
     """
 
     def __init__(self, problem: MatchProblem, target: Curve, s1: np.ndarray, n: int,
-                 term: LandmarkTerm | None, band: bool = True):
+                 term: LandmarkTerm | None, band: bool = True, per_seed: bool = False):
         self.problem = problem
         self.target = target
         self.n = n
@@ -287,7 +300,13 @@ class Level:
         self.lean = (None if self.hard else
                      LeanDP(self.src.params, self.src.q, self.src.points, self.grid,
                             problem.neighborhood))
+        # hard landmarks: the source prepared once, each roll's grid side once per seed
+        self.forced = (ForcedDP(self.src.params, self.src.q, self.src.points,
+                                problem.neighborhood) if self.hard and not per_seed else None)
         self._rolls: dict[float, SampledCurve] = {}
+        self._targets: dict[float, ForcedTarget] = {}
+        self._solved: dict[tuple, DPResult] = {}
+        self._feasible: dict[float, bool] = {}
 
     def relative_s1(self, seed: float) -> np.ndarray:
         rel = np.mod(self.s1 - seed, 1.0)
@@ -295,17 +314,29 @@ class Level:
         return np.where(rel > 1.0 - SEAM, 0.0, rel)
 
     def rolled(self, seed: float) -> SampledCurve:
-        if self.hard:
+        if self.hard and self.forced is None:
             return sample_rolled(self.target, seed,
                                  matching_grid(self.n, True, self.relative_s1(seed)))
         if seed not in self._rolls:
-            self._remember(seed, sample_rolled(self.target, seed, self.grid))
+            grid = matching_grid(self.n, True, self.relative_s1(seed)) if self.hard else self.grid
+            self._remember(seed, sample_rolled(self.target, seed, grid))
         return self._rolls[seed]
 
     def _remember(self, seed: float, rolled: SampledCurve) -> None:
         if len(self._rolls) >= ROLL_CACHE:  # the exhaustive search visits every seed
             del self._rolls[next(iter(self._rolls))]
         self._rolls[seed] = rolled
+
+    def forced_target(self, tgt: SampledCurve, seed: float) -> ForcedTarget:
+        """The grid side of hard-landmark solves against the roll ``tgt`` to ``seed``."""
+        if seed not in self._targets:
+            if len(self._targets) >= ROLL_CACHE:
+                del self._targets[next(iter(self._targets))]
+            rel = self.relative_s1(seed)
+            term = replace(self.term, s1=rel) if self.term is not None else None
+            self._targets[seed] = self.forced.target(tgt.params, tgt.points,
+                                                     np.column_stack([self.s0, rel]), term)
+        return self._targets[seed]
 
     def prefetch(self, seeds) -> None:
         """Sample the rolls to ``seeds`` at once (uniform grids only; others on demand)."""
@@ -323,6 +354,15 @@ class Level:
         """Hard landmarks: the roll keeps them in order and the steps can reach them."""
         if not self.hard:
             return True
+        if self.forced is not None:  # rolls are kept per seed there: so is the answer
+            if seed not in self._feasible:
+                if len(self._feasible) >= ROLL_CACHE:
+                    del self._feasible[next(iter(self._feasible))]
+                self._feasible[seed] = self._feasible_roll(tgt, seed)
+            return self._feasible[seed]
+        return self._feasible_roll(tgt, seed)
+
+    def _feasible_roll(self, tgt: SampledCurve, seed: float) -> bool:
         rel = self.relative_s1(seed)
         inner = (self.s0 > SEAM) & (self.s0 < 1.0 - SEAM)
         if not np.all(inner):
@@ -344,20 +384,14 @@ class Level:
     def dp(self, tgt: SampledCurve, seed: float, rot: np.ndarray,
            guide: Solved | None = None) -> DPResult:
         """The DP against ``tgt`` (the roll to ``seed``) with rotation ``rot``."""
+        self.problem.check_cancel()
+        if self.forced is not None:
+            return self._forced_dp(tgt, seed, rot, guide)
         rel = self.relative_s1(seed)
         term = replace(self.term, s1=rel) if self.term is not None else None
         hard_pairs = np.column_stack([self.s0, rel]) if self.hard else None
-        self.problem.check_cancel()
         self.solves += 1
-        band = 0
-        guide_path = None
-        if guide is not None and self.band:
-            # a nearby solution (coarser grid or neighbouring seed): search a band around
-            # it, re-expressed relative to this seed (solve_dp widens to the full grid
-            # where the band binds)
-            band = BAND_SAMPLES + int(round(abs(circle_residual(seed, guide.seed)) * self.n))
-            gu = np.clip(guide.u + circle_residual(guide.seed, seed), 0.0, 1.0)
-            guide_path = (guide.t, np.maximum.accumulate(gu))
+        band, guide_path = self._guide_band(seed, guide)
         if self.lean is not None:
             return self.lean.solve(tgt.q @ rot.T, tgt.points, term=term, guide=guide_path,
                                    band=band, exact=self.problem.exact,
@@ -368,11 +402,49 @@ class Level:
                         guide=guide_path, band=band, cancel=self.problem.cancel,
                         exact=self.problem.exact)
 
+    def _guide_band(self, seed: float, guide: Solved | None):
+        """The band half-width and guide path of a DP near ``guide`` (0 and None: the full
+        grid)."""
+        if guide is None or not self.band:
+            return 0, None
+        # a nearby solution (coarser grid or neighbouring seed): search a band around it,
+        # re-expressed relative to this seed (the DP widens to the full grid where the band
+        # binds)
+        band = BAND_SAMPLES + int(round(abs(circle_residual(seed, guide.seed)) * self.n))
+        gu = np.clip(guide.u + circle_residual(guide.seed, seed), 0.0, 1.0)
+        return band, (guide.t, np.maximum.accumulate(gu))
+
+    def _forced_dp(self, tgt: SampledCurve, seed: float, rot: np.ndarray,
+                   guide: Solved | None) -> DPResult:
+        """:meth:`dp` with hard landmarks through the prepared ForcedDP. The search asks
+        for the same solve again (a climb's neighbour, then the settle's: about a third of
+        its requests on the hands and the hard family), so the result of one seed,
+        rotation and guide is kept (``solves`` counts the solves run)."""
+        used = guide if guide is not None and self.band else None
+        key = (seed, rot.tobytes(), None if used is None else
+               (used.seed, used.t.tobytes(), used.u.tobytes()))
+        if key in self._solved:
+            return self._solved[key]
+        self.solves += 1
+        band, guide_path = self._guide_band(seed, guide)
+        res = self.forced.solve(self.forced_target(tgt, seed), tgt.q @ rot.T, guide=guide_path,
+                                band=band, exact=self.problem.exact, cancel=self.problem.cancel)
+        if len(self._solved) >= SOLVED_CACHE:
+            del self._solved[next(iter(self._solved))]
+        self._solved[key] = res
+        return res
+
     def dp_many(self, tgts: list[SampledCurve], seeds: list[float],
                 rots: list[np.ndarray]) -> list[DPResult]:
-        """:meth:`dp` without a guide for many seeds in one batch (uniform grids only)."""
+        """:meth:`dp` without a guide for many seeds in one batch (uniform grids, or hard
+        landmarks through :class:`~morph_app.core.dp_forced.ForcedDP`)."""
         self.problem.check_cancel()
         self.solves += len(tgts)
+        if self.forced is not None:
+            return self.forced.solve_many(
+                [self.forced_target(tgt, seed) for tgt, seed in zip(tgts, seeds, strict=True)],
+                [tgt.q @ rot.T for tgt, rot in zip(tgts, rots, strict=True)],
+                cancel=self.problem.cancel)
         terms = None
         if self.term is not None:
             terms = [replace(self.term, s1=self.relative_s1(seed)) for seed in seeds]
@@ -384,11 +456,22 @@ class Level:
                    rots: list[np.ndarray | None], rounds: int,
                    settle: float = SETTLED) -> list[Solved | None]:
         """:meth:`solve` (without a guide) at many seeds, each round's DPs in one batch."""
-        if self.lean is None or self.band:
+        if (self.lean is None and self.forced is None) or self.band:
             return [self.solve(m, seed, rot, rounds, settle=settle)
                     for m, seed, rot in zip(indices, seeds, rots, strict=True)]
         self.prefetch(seeds)
-        tgts = [self.rolled(seed) for seed in seeds]
+        rolls = [self.rolled(seed) for seed in seeds]
+        # infeasible seeds (hard landmarks) are None before any DP, as in solve()
+        live = [p for p, (tgt, seed) in enumerate(zip(rolls, seeds, strict=True))
+                if self.feasible(tgt, seed)]
+        if len(live) < len(seeds):
+            out: list[Solved | None] = [None] * len(seeds)
+            got = self.solve_many([indices[p] for p in live], [seeds[p] for p in live],
+                                  [rots[p] for p in live], rounds, settle=settle) if live else []
+            for p, cand in zip(live, got, strict=True):
+                out[p] = cand
+            return out
+        tgts = rolls
         rots = [self.start_rotation(tgt) if rot is None or not self.rotate else rot
                 for tgt, rot in zip(tgts, rots, strict=True)]
         cands = [Solved(index=m, seed=seed, t=dp.t, u=dp.u, rotation=rot, cost=dp.cost)
@@ -400,8 +483,12 @@ class Level:
         for _ in range(rounds):
             # one alternation of every seed still gaining, as in alternate()
             moving, new_rots = [], []
-            found = path_rotations(self.src, [tgts[p] for p in active],
-                                   [(cands[p].t, cands[p].u) for p in active])
+            if self.hard:  # a grid per roll
+                found = path_rotations_each(self.src, [tgts[p] for p in active],
+                                            [(cands[p].t, cands[p].u) for p in active])
+            else:
+                found = path_rotations(self.src, [tgts[p] for p in active],
+                                       [(cands[p].t, cands[p].u) for p in active])
             for p, new_rot in zip(active, found, strict=True):
                 c = cands[p]
                 if np.max(np.abs(new_rot - c.rotation)) <= ROTATION_SAME:
@@ -525,15 +612,20 @@ class SeedSearch:
         The target in this orientation (reversed where reversal is tried).
     s1 : (L,) array
         Landmark targets for this orientation.
+    per_seed : bool
+        Hard landmarks: every level solves seed by seed through ``solve_dp`` (see
+        :class:`Level`; the reference path of the tests).
     """
 
-    def __init__(self, problem: MatchProblem, target: Curve, s1: np.ndarray):
+    def __init__(self, problem: MatchProblem, target: Curve, s1: np.ndarray,
+                 per_seed: bool = False):
         self.problem = problem
         self.target = target
         self.s1 = np.asarray(s1, dtype=float)
         self.n = problem.n_samples
         self.term = problem.term(self.s1)
-        self.fine = Level(problem, target, self.s1, self.n, self.term)
+        self.per_seed = per_seed
+        self.fine = Level(problem, target, self.s1, self.n, self.term, per_seed=per_seed)
         self.levels: list[Level] = [self.fine]
         uniform = uniform_params(self.n, True)
         src_u = sample_for_matching(problem.source, np.append(uniform, 1.0))
@@ -595,7 +687,7 @@ class SeedSearch:
         return None if self.problem.hard else self.scores.rotation[m % self.n]
 
     def _level(self, n: int) -> Level:
-        level = Level(self.problem, self.target, self.s1, n, self.term)
+        level = Level(self.problem, self.target, self.s1, n, self.term, per_seed=self.per_seed)
         self.levels.append(level)
         return level
 
