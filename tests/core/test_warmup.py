@@ -1,0 +1,33 @@
+"""The warm-up covers every kernel module: the app's "preparing solvers" note and its
+solver processes rely on it (a kernel it misses compiles during the user's first solve)."""
+
+import importlib
+import pkgutil
+
+from numba.core.registry import CPUDispatcher
+
+import morph_app.core as core
+from morph_app.core import warmup
+
+
+def _kernels(module):
+    return {k: v for k, v in vars(module).items()
+            if isinstance(v, CPUDispatcher) and v.__module__ == module.__name__}
+
+
+def test_every_core_module_with_kernels_is_warmed_up():
+    missing = []
+    for info in pkgutil.iter_modules(core.__path__):
+        module = importlib.import_module(f"morph_app.core.{info.name}")
+        if _kernels(module) and info.name not in warmup.KERNEL_MODULES:
+            missing.append(info.name)
+    assert missing == []
+
+
+def test_the_warm_up_compiles_the_closed_hard_landmark_kernels():
+    warmup.warm_up()
+    for name, kernel in (("dp_forced", "forced_layout"), ("dp_forced_fill", "fill_forced_fast"),
+                         ("dp_forced_many", "fill_forced_many"),
+                         ("rotation_rolls", "path_cross_each")):
+        module = importlib.import_module(f"morph_app.core.{name}")
+        assert _kernels(module)[kernel].signatures, f"{name}.{kernel} was not compiled"
