@@ -85,7 +85,9 @@ class _Parser(argparse.ArgumentParser):
     """argparse that reports a usage mistake as one line and exit code 2."""
 
     def error(self, message):  # noqa: D401 - argparse hook
-        raise InputError(f"{self.prog}: {message} (see --help)")
+        # the line is printed after "morph-app: error: ": name only the subcommand
+        command = self.prog.removeprefix("morph-app").strip()
+        raise InputError(f"{command + ': ' if command else ''}{message} (see --help)")
 
 
 # -- match ---------------------------------------------------------------------------------

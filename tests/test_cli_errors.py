@@ -229,6 +229,15 @@ def test_the_valid_files_do_match(work, capsys):
     assert "energy" in capsys.readouterr().out
 
 
+def test_a_usage_mistake_names_the_program_once_and_the_subcommand(capsys):
+    assert main(["--no-such-option"]) == 2
+    assert capsys.readouterr().err == ("morph-app: error: unrecognized arguments: "
+                                       "--no-such-option (see --help)\n")
+    assert main(["distances", "--no-such-option"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("morph-app: error: distances: ") and err.count("morph-app") == 1
+
+
 @pytest.mark.parametrize("name", list(CASES))
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(name, work, capsys):
     sock = None

@@ -286,10 +286,12 @@ class JobRunner(QObject):
                     job.finished.set()
                 job = self._next_job()
         except RuntimeError:
+            # the window (and the bridge's C++ object) is gone: nobody is listening
+            if job is not None:
+                job.finished.set()  # it never counts as running for ever
             with self._lock:
                 self._job = self._pending = None
                 self._thread = None
-            # the window (and the bridge's C++ object) is gone: nobody is listening
 
     # -- outcomes (UI thread) ---------------------------------------------------------
     def _on_started(self, rid: int) -> None:

@@ -41,8 +41,9 @@ class ColourSegments(pg.GraphicsObject):
         pens = list(pens)
         if len(pens) != len(groups):
             raise ValueError(f"{len(groups)} groups but {len(pens)} pens")
-        self._pens = [old if old == new else QPen(new) for old, new
-                      in zip(self._pens + [None] * len(pens), pens, strict=False)][:len(pens)]
+        kept = self._pens
+        self._pens = [kept[k] if k < len(kept) and kept[k] == p else QPen(p)
+                      for k, p in enumerate(pens)]
         self._data = groups
         self._paths = [None] * len(groups)  # built at the first paint
         filled = [g for g in groups if len(g)]
@@ -60,8 +61,9 @@ class ColourSegments(pg.GraphicsObject):
         self.update()
 
     def clear(self) -> None:
-        """No segments."""
-        self.set_groups([], [])
+        """No segments (an empty item is left as it is: no repaint)."""
+        if self._data:
+            self.set_groups([], [])
 
     @property
     def n_groups(self) -> int:
