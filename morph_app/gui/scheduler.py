@@ -7,6 +7,7 @@ says what happened through signals (the window shows them).
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 
 from PySide6.QtCore import QObject, QTimer, Signal
@@ -87,10 +88,13 @@ class SolveScheduler(QObject):
         self._stopped = False
         self._warm_up: SolverWarmUp | None = None
         self._held = False  # a request came while the solvers were being prepared
-        # a throttle (not a debounce), so dragging keeps producing results
+        # a throttle (not a debounce), so dragging keeps producing results: a change solves
+        # at the next turn of the event loop (all the changes of that turn at once) when the
+        # last automatic solve was asked for at least _THROTTLE_MS ago, else _THROTTLE_MS
+        # after that one
+        self._last_auto = -1e9
         self._timer = QTimer(self)
         self._timer.setSingleShot(True)
-        self._timer.setInterval(_THROTTLE_MS)
         self._timer.timeout.connect(self._auto_solve)
         doc.events.changed.connect(self._on_doc_changed)
         c = self.controller
@@ -145,11 +149,13 @@ class SolveScheduler(QObject):
         if names <= {"settings", "auto_solve"} and not self.doc.auto_solve:
             return
         if self.doc.auto_solve and not self._timer.isActive():
-            self._timer.start()
+            since_ms = (time.perf_counter() - self._last_auto) * 1000.0
+            self._timer.start(max(0, round(_THROTTLE_MS - since_ms)))
 
     def _auto_solve(self) -> None:
         if self._stopped or not self.doc.auto_solve:
             return
+        self._last_auto = time.perf_counter()
         why = self.doc.problem()
         if why is not None:
             self.sigStatus.emit(why)

@@ -279,3 +279,32 @@ def test_the_heap_is_settled_only_once_the_window_is_idle(qtbot):
         gc.enable()
     qtbot.wait(100)
     assert heap.settled == 1  # once per poke, not periodically
+
+
+def test_a_change_after_a_quiet_spell_solves_at_once_and_a_burst_is_one_solve(window, qtbot,
+                                                                               monkeypatch):
+    from PySide6.QtWidgets import QApplication
+
+    from morph_app.gui import scheduler
+
+    monkeypatch.setattr(scheduler, "_THROTTLE_MS", 400)
+    a, b = _pair()
+    window.push(edits.change_settings(window.doc, n_samples=40))
+    window.push(edits.set_curve(window.doc, "source", a))
+    window.push(edits.set_curve(window.doc, "target", b))
+    qtbot.waitUntil(lambda: window.scheduler.idle, timeout=SOLVE_MS)
+    qtbot.wait(450)  # a quiet spell longer than the throttle
+    asked = []
+    submit = window.controller.submit
+    window.controller.submit = lambda req, supersede=True: (asked.append(req),
+                                                            submit(req, supersede))[1]
+    for s in (0.3, 0.5, 0.7):  # three changes in one turn of the event loop
+        window.push(edits.add_landmark(window.doc, s, s))
+    QApplication.processEvents()  # the next turn: one solve, of all three
+    assert len(asked) == 1 and len(asked[0].landmarks) == 3
+    window.push(edits.add_landmark(window.doc, 0.9, 0.9))
+    QApplication.processEvents()
+    assert len(asked) == 1  # within the throttle of the last: it waits
+    qtbot.waitUntil(lambda: len(asked) == 2, timeout=5000)
+    assert len(asked[1].landmarks) == 4
+    qtbot.waitUntil(lambda: window.scheduler.idle, timeout=SOLVE_MS)
