@@ -185,7 +185,9 @@ def fill_uniform(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, ba
 
 
 # -- any grids, hard constraints -------------------------------------------------------------
-@njit(cache=True, nogil=True)
+# the reference of fill_forced for the tests (the app never calls it): not cached, so the
+# warm-up's cache check (core/warmup.py) never waits for a kernel no solve compiles
+@njit(nogil=True)
 def fill_general(t, u, gram, a_sum, b_sum, steps, marks, lm_flags, row_forced, col_forced,
                  row_bar, col_bar, band_lo, band_hi, flag, H, pred):
     """Fill ``H`` and ``pred`` on any grids with hard constraints (prepared as for

@@ -118,7 +118,7 @@ class _Bridge(QObject):
     progress = Signal(int, object)
     done = Signal(int, object)
     failed = Signal(int, str, bool)
-    idle = Signal()
+    idle = Signal(int)  # the id of the job that just finished
 
 
 class JobRunner(QObject):
@@ -152,7 +152,7 @@ class JobRunner(QObject):
         self.name = name
         self.describe = describe or describe_failure
         self.progress_interval = progress_interval
-        self._bridge = _Bridge()
+        self._bridge = _Bridge(self)  # dies with the runner, in the UI thread
         self._bridge.started.connect(self._on_started)
         self._bridge.progress.connect(self._on_progress)
         self._bridge.done.connect(self._on_done)
@@ -242,15 +242,16 @@ class JobRunner(QObject):
             self.sigBusy.emit(True)
         self._on_started(job.id)
         if start_thread:
-            thread = threading.Thread(target=self._loop, name=f"morph-app {self.name}",
-                                      daemon=True)
+            # the thread holds the runner weakly while it waits: a runner dropped meanwhile
+            # is destroyed in the UI thread, where its QObjects live
+            thread = threading.Thread(target=_job_thread, args=(weakref.ref(self),),
+                                      name=f"morph-app {self.name}", daemon=True)
             with self._lock:
                 self._thread = thread
             thread.start()
 
-    def _next_job(self) -> _Job | None:
-        """In the job thread, after a job: the pending one, else (after saying so) the next
-        one submitted within ``LINGER_S``; None when the thread should end."""
+    def _take_pending(self) -> _Job | None:
+        """In the job thread, after a job: the pending one becomes current (or none)."""
         with self._lock:
             job = None if self._closed else self._pending
             self._pending = None
@@ -258,40 +259,7 @@ class JobRunner(QObject):
             if job is not None:
                 job.started = True
                 _LIVE.add(job)
-                return job
-        self._bridge.idle.emit()
-        with self._lock:
-            if self._job is None and not self._closed:
-                self._wake.wait(LINGER_S)
-            # a job submitted before a shutdown still runs (cancelled): it must finish
-            job = self._job
-            if job is None:
-                self._thread = None  # the next submit starts a new one
             return job
-
-    def _loop(self) -> None:
-        bridge, describe, interval = self._bridge, self.describe, self.progress_interval
-        with self._lock:
-            job = self._job
-        try:
-            while job is not None:
-                if not job.announced:
-                    bridge.started.emit(job.id)
-                ctx = JobContext(job.id, job.cancel,
-                                 lambda batch, rid=job.id: bridge.progress.emit(rid, batch),
-                                 interval)
-                try:
-                    _run(job, ctx, bridge, describe)
-                finally:
-                    job.finished.set()
-                job = self._next_job()
-        except RuntimeError:
-            # the window (and the bridge's C++ object) is gone: nobody is listening
-            if job is not None:
-                job.finished.set()  # it never counts as running for ever
-            with self._lock:
-                self._job = self._pending = None
-                self._thread = None
 
     # -- outcomes (UI thread) ---------------------------------------------------------
     def _on_started(self, rid: int) -> None:
@@ -321,13 +289,61 @@ class JobRunner(QObject):
         else:
             self.sigFailed.emit(rid, message)
 
-    def _on_idle(self) -> None:
+    def _on_idle(self, rid: int) -> None:
         with self._lock:
             running = self._job is not None
-        if running or not self._busy:
-            return  # a job submitted since runs now and reports its own end
+        if running or not self._busy or rid != self._started_id:
+            # a job submitted since runs (or ran: its outcome is still on its way) and
+            # reports its own end
+            return
         self._busy = False
         self.sigBusy.emit(False)
+
+
+def _job_thread(ref: weakref.ReferenceType) -> None:
+    """A runner's job thread: run its jobs, then wait ``LINGER_S`` for the next one."""
+    runner = ref()
+    if runner is None:
+        return
+    lock, wake = runner._lock, runner._wake
+    with lock:
+        job = runner._job
+    try:
+        while job is not None:
+            bridge = runner._bridge
+            if not job.announced:
+                bridge.started.emit(job.id)
+            ctx = JobContext(job.id, job.cancel,
+                             lambda batch, rid=job.id, b=bridge: b.progress.emit(rid, batch),
+                             runner.progress_interval)
+            try:
+                _run(job, ctx, bridge, runner.describe)
+            finally:
+                job.finished.set()
+            done_id = job.id
+            job = runner._take_pending()
+            if job is not None:
+                continue
+            bridge.idle.emit(done_id)
+            del bridge, ctx
+            with lock:
+                if runner._job is None and not runner._closed:
+                    del runner  # an idle thread keeps no runner alive
+                    wake.wait(LINGER_S)
+                    runner = ref()
+                    if runner is None:
+                        return
+                # a job submitted before a shutdown still runs (cancelled): it must finish
+                job = runner._job
+                if job is None:
+                    runner._thread = None  # the next submit starts a new one
+    except RuntimeError:
+        # the window (and the bridge's C++ object) is gone: nobody is listening
+        if job is not None:
+            job.finished.set()  # it never counts as running for ever
+        with lock:
+            runner._job = runner._pending = None
+            runner._thread = None
 
 
 def describe_failure(exc: BaseException) -> str:

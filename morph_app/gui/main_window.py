@@ -181,7 +181,7 @@ class MainWindow(QMainWindow):
     def _on_about_to_load(self) -> None:
         """A new document: the old result's words and traces go at once."""
         self.convergence.clear()
-        self.modes.set_curve_result("solving…")
+        self._result_text("solving…")  # (through the throttle: it drops a held-back text)
 
     def _on_landmark_selected(self) -> None:
         rows = self.landmark_list.selected_rows()
@@ -198,7 +198,7 @@ class MainWindow(QMainWindow):
 
     def _on_loaded(self) -> None:
         if self.doc.problem() is not None:
-            self.modes.set_curve_result(NO_RESULT)
+            self._result_text(NO_RESULT)
         self.canvas.fit_view()
         self.canvas.set_role("source")
         self._update_title()

@@ -58,6 +58,7 @@ class ColourSegments(pg.GraphicsObject):
         else:
             self._lo = self._hi = None
         self._rect = None
+        self.informViewBoundsChanged()  # a view box that auto-ranges follows the data
         self.update()
 
     def clear(self) -> None:

@@ -40,7 +40,7 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QCoreApplication, QRect, Qt, Signal
 from PySide6.QtGui import QColor, QOffscreenSurface, QOpenGLContext
-from PySide6.QtWidgets import QHBoxLayout, QToolButton, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QHBoxLayout, QLabel, QToolButton, QVBoxLayout, QWidget
 
 from ..core.errors import InputError, InternalError
 from .motion_timeline import Contact, contact_intervals
@@ -565,9 +565,10 @@ class SkeletonView3D(_SkeletonViewBase):
         # the widget that holds the GL window in the layout
         self.view_widget = QWidget.createWindowContainer(self.view, self)
         self.view_widget.setFocusPolicy(Qt.FocusPolicy.ClickFocus)
-        self.view_widget.setToolTip("left drag: orbit · middle drag or Ctrl + left drag: "
-                                    "pan · wheel: zoom")
         self.view_widget.setMinimumSize(160, 120)
+        # a native GL window shows no tooltip: the mouse's uses are said in the bar
+        self.hint = QLabel("left drag: orbit · middle or Ctrl + left drag: pan · wheel: zoom")
+        self.hint.setStyleSheet("color: #666")
         self.follow_button = QToolButton()
         self.follow_button.setText("Follow")
         self.follow_button.setCheckable(True)
@@ -575,6 +576,7 @@ class SkeletonView3D(_SkeletonViewBase):
         self.follow_button.setToolTip("keep the camera on the walkers as they move")
         self.follow_button.toggled.connect(lambda _on: self.reset_camera())
         self._bar.insertWidget(2, self.follow_button)
+        self._bar.addWidget(self.hint)
         self._layout.addWidget(self.view_widget, 1)
 
     @property
@@ -611,8 +613,19 @@ class SkeletonView3D(_SkeletonViewBase):
         return sc.height * (1.0 + rows * _LABEL_LIFT)
 
     def grab_frame(self):
-        """The rendered picture (a QImage): ``grab()`` of a GL widget may come back blank."""
-        return self.view.grabFramebuffer()
+        """The picture as the view stands now (a QImage), drawn for the grab: a GL window's
+        framebuffer holds its last frame only until the next swap."""
+        view = self.view
+        if not view.isValid():  # never shown: nothing to draw into
+            return view.grabFramebuffer()
+        from OpenGL import GL
+
+        view.makeCurrent()
+        GL.glViewport(0, 0, view.deviceWidth(), view.deviceHeight())
+        view.paintGL()
+        image = view.grabFramebuffer()
+        view.doneCurrent()
+        return image
 
     def _rebuild(self) -> None:
         removed, added = self.scene3d.set_clips(self.clips)

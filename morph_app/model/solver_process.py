@@ -338,6 +338,7 @@ class SolverProcess:
             self._proc, self._conn = proc, Connection(calls.detach())
             self._cancel_sock = cancel
             self._ready = None
+            self.compiling = False  # this child has not said so yet
             self.starts += 1
 
     def wait_ready(self, timeout: float | None = None,

@@ -284,3 +284,16 @@ def test_the_3d_view_is_a_gl_window_not_a_gl_widget(qtbot, loaded):
     bg = image.pixelColor(2, 2)
     assert any(image.pixelColor(x, y) != bg for x in range(0, image.width(), 7)
                for y in range(0, image.height(), 7))
+
+
+def test_the_3d_grab_shows_the_view_as_it_stands_now(qtbot, loaded):
+    # a GL window's framebuffer holds its last frame only until the next swap: the grab
+    # draws the frame itself, so a change just made shows without any event processed
+    _needs_opengl()
+    view = loaded.skeleton_view
+    qtbot.wait(50)
+    before = view.grab_frame()
+    view.view.setCameraPosition(azimuth=view.view.opts["azimuth"] + 90)
+    after = view.grab_frame()
+    assert after != before
+    assert view.hint.isVisible() and "orbit" in view.hint.text()

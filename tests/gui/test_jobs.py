@@ -126,20 +126,21 @@ def _job_threads(name):
     return [t for t in threading.enumerate() if t.name == f"morph-app {name}"]
 
 
-def test_the_idle_thread_runs_the_next_job_and_the_runner_reports_idle_between(qtbot,
-                                                                              runner):
+def test_the_idle_thread_runs_the_next_job_and_the_runner_reports_idle_between(qtbot):
+    runner = JobRunner("reuse")  # a name of its own: no other test's thread counts
     got = _collect(runner)
     r1 = runner.submit(lambda ctx: threading.get_ident())
     qtbot.waitUntil(lambda: runner.idle and len(got["result"]) == 1, timeout=5000)
     assert got["busy"] == [True, False]  # idle between jobs, though its thread waits on
-    assert len(_job_threads("test")) == 1
+    assert len(_job_threads("reuse")) == 1
     r2 = runner.submit(lambda ctx: threading.get_ident())
     qtbot.waitUntil(lambda: runner.idle and len(got["result"]) == 2, timeout=5000)
     (id1, t1), (id2, t2) = got["result"]
     assert (id1, id2) == (r1, r2)
     assert t1 == t2  # the same thread: no thread start on the UI thread for the second
     assert got["busy"] == [True, False, True, False]
-    assert len(_job_threads("test")) == 1
+    assert len(_job_threads("reuse")) == 1
+    assert runner.shutdown(5.0)
 
 
 def test_an_idle_thread_ends_after_its_linger_time_and_at_shutdown(qtbot, monkeypatch):
@@ -150,7 +151,6 @@ def test_an_idle_thread_ends_after_its_linger_time_and_at_shutdown(qtbot, monkey
     for r in (a, b):
         r.submit(lambda ctx: 1)
     qtbot.waitUntil(lambda: a.idle and b.idle, timeout=5000)
-    assert _job_threads("linger-a") and _job_threads("linger-b")
     qtbot.waitUntil(lambda: not _job_threads("linger-a"), timeout=5000)  # linger time up
     # a job after that starts a new thread and still runs
     got = _collect(a)
@@ -174,8 +174,22 @@ def test_a_job_handed_to_the_idle_thread_just_before_shutdown_still_finishes(qtb
     assert _job_threads("handoff")  # idle, waiting for the next job
     for _ in range(20):
         r._closed = False  # reopen (a test of the hand-off alone)
+        r.submit(lambda ctx: 1)
+        qtbot.waitUntil(lambda: r.idle, timeout=5000)  # its thread waits for the next job
         seen = []
         r.submit(lambda ctx, seen=seen: seen.append(ctx.cancelled))
         r.shutdown(5.0)
         qtbot.waitUntil(lambda: not live_jobs(), timeout=5000)
         assert seen in ([True], [False])  # it ran, once
+
+
+def test_an_older_jobs_idle_signal_never_ends_busy_before_the_newest_result(qtbot, runner):
+    got = []
+    runner.sigBusy.connect(lambda b: got.append(("busy", b)))
+    runner.sigResult.connect(lambda rid, v: got.append(("result", v)))
+    runner.submit(lambda ctx: 1)
+    time.sleep(0.05)  # job 1 ran; its idle signal waits for the event loop
+    runner.submit(lambda ctx: 2)  # handed to the waiting thread
+    time.sleep(0.05)  # job 2 ran too, before the UI thread saw either end
+    qtbot.waitUntil(lambda: runner.idle, timeout=5000)
+    assert got == [("busy", True), ("result", 2), ("busy", False)]

@@ -107,3 +107,22 @@ def test_the_view_box_auto_range_sees_the_item(qtbot):
     (x0, x1), (y0, y1) = w.getPlotItem().getViewBox().viewRange()
     assert x0 == pytest.approx(2.0, abs=0.05) and x1 == pytest.approx(5.0, abs=0.05)
     assert y0 == pytest.approx(3.0, abs=0.05) and y1 == pytest.approx(7.0, abs=0.05)
+
+
+def test_an_auto_ranging_view_follows_new_data(qtbot):
+    w = pg.PlotWidget()  # auto-ranging, as a new plot is
+    qtbot.addWidget(w)
+    w.resize(400, 400)
+    w.show()
+    item = ColourSegments()
+    w.addItem(item)
+    vb = w.getPlotItem().getViewBox()
+    item.set_groups([np.array([[0.0, 0.0], [1.0, 1.0]])], [pen(RED)])
+    qtbot.wait(30)
+    w.grab()
+    assert vb.viewRange()[0][1] < 2.0
+    item.set_groups([np.array([[10.0, 10.0], [20.0, 30.0]])], [pen(RED)])  # nothing else
+    qtbot.wait(30)
+    w.grab()
+    (x0, x1), (y0, y1) = vb.viewRange()
+    assert x0 > 5.0 and y1 > 25.0

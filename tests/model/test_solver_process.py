@@ -174,6 +174,14 @@ def test_a_child_on_an_empty_numba_cache_says_it_compiles_before_it_is_ready(tmp
         assert any(tmp_path.rglob("*.nbi"))  # it filled the cache it was given
     finally:
         p.close()
+    # the cache it filled is complete: the next start does not say "first run" again
+    again = SolverProcess("warm again", warm=True)
+    said = []
+    try:
+        info = again.wait_ready(on_compiling=lambda: said.append(1))
+        assert said == [] and not info.cold
+    finally:
+        again.close()
 
 
 def test_a_child_on_a_warm_cache_never_says_it_compiles():
