@@ -41,11 +41,19 @@ __all__ = ["JobRunner", "JobContext", "describe_failure", "live_jobs", "LINGER_S
 LINGER_S = 2.0  # an idle job thread waits this long for the next job, then ends
 
 _LIVE: weakref.WeakSet = weakref.WeakSet()
+_LIVE_LOCK = threading.Lock()  # job threads add while a test lists them
+
+
+def _track(job: _Job) -> None:
+    with _LIVE_LOCK:
+        _LIVE.add(job)
 
 
 def live_jobs() -> list[_Job]:
     """Jobs that started and have not finished (tests check none is left behind)."""
-    return [j for j in list(_LIVE) if j.running]
+    with _LIVE_LOCK:
+        jobs = list(_LIVE)
+    return [j for j in jobs if j.running]
 
 
 class JobContext:
@@ -197,7 +205,7 @@ class JobRunner(QObject):
             if running is None:
                 self._job = job
                 job.started = job.announced = True
-                _LIVE.add(job)
+                _track(job)
                 start = self._thread is None
                 if not start:
                     self._wake.notify()  # the idle thread takes it
@@ -258,7 +266,7 @@ class JobRunner(QObject):
             self._job = job
             if job is not None:
                 job.started = True
-                _LIVE.add(job)
+                _track(job)
             return job
 
     # -- outcomes (UI thread) ---------------------------------------------------------
