@@ -9,7 +9,8 @@ from .energy import merged_breakpoints
 from .sampling import SampledCurve
 from .warp import Warp
 
-__all__ = ["kabsch", "optimal_rotation", "path_rotation", "path_rotations", "rotation_power"]
+__all__ = ["kabsch", "optimal_rotation", "path_nodes", "path_rotation", "path_rotations",
+           "rotation_power"]
 
 
 def kabsch(cross: np.ndarray) -> np.ndarray:
@@ -51,7 +52,7 @@ def optimal_rotation(source: SampledCurve, target: SampledCurve, warp: Warp) -> 
     return kabsch(cross)
 
 
-def _path_nodes(t_grid: np.ndarray, u_grid: np.ndarray, t: np.ndarray,
+def path_nodes(t_grid: np.ndarray, u_grid: np.ndarray, t: np.ndarray,
                 u: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     """Node indices (P,) of a path's vertices on the grids; None when one is off them."""
     rows = np.searchsorted(t_grid, t)
@@ -72,7 +73,7 @@ def path_rotation(source: SampledCurve, target: SampledCurve, t: np.ndarray,
     The same integral, summed link by link in a kernel (the closed-curve search runs it
     hundreds of times per match); a path off the grids takes :func:`optimal_rotation`.
     """
-    nodes = _path_nodes(source.params, target.params, t, u)
+    nodes = path_nodes(source.params, target.params, t, u)
     if nodes is None:
         return optimal_rotation(source, target, Warp(t, u))
     d = source.q.shape[1]
@@ -91,7 +92,7 @@ def path_rotations(source: SampledCurve, targets: list[SampledCurve], paths: lis
     if not targets:
         return []
     grid = targets[0].params
-    nodes = [_path_nodes(source.params, grid, t, u) for t, u in paths]
+    nodes = [path_nodes(source.params, grid, t, u) for t, u in paths]
     if any(n is None for n in nodes) or any(not np.array_equal(tgt.params, grid)
                                             for tgt in targets[1:]):
         return [path_rotation(source, tgt, t, u)

@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 
 from .dp_pieces import path_cross
-from .rotation import kabsch, path_rotation
+from .rotation import kabsch, path_nodes, path_rotation
 from .sampling import SampledCurve
 
 __all__ = ["path_cross_each", "path_rotations_each"]
@@ -29,19 +29,6 @@ def path_cross_each(t, us, q0, q1s, rows, cols, lengths, out):
     for b in range(us.shape[0]):
         n = lengths[b]
         path_cross(t, us[b], q0, q1s[b], rows[b, :n], cols[b, :n], out[b])
-
-
-def _nodes(t_grid: np.ndarray, u_grid: np.ndarray, t: np.ndarray, u: np.ndarray):
-    # as rotation._path_nodes: the vertices' node indices, None when one is off the grids
-    rows = np.searchsorted(t_grid, t)
-    cols = np.searchsorted(u_grid, u)
-    if rows.max(initial=0) >= len(t_grid) or cols.max(initial=0) >= len(u_grid):
-        return None
-    if not (np.array_equal(t_grid[rows], t) and np.array_equal(u_grid[cols], u)):
-        return None
-    if np.any(np.diff(rows) <= 0) or np.any(np.diff(cols) <= 0):
-        return None
-    return rows, cols
 
 
 def path_rotations_each(source: SampledCurve, targets: list[SampledCurve],
@@ -63,7 +50,7 @@ def path_rotations_each(source: SampledCurve, targets: list[SampledCurve],
     out: list[np.ndarray | None] = [None] * len(targets)
     groups: dict[int, list[tuple[int, np.ndarray, np.ndarray]]] = {}
     for b, (tgt, (t, u)) in enumerate(zip(targets, paths, strict=True)):
-        nodes = _nodes(source.params, tgt.params, t, u)
+        nodes = path_nodes(source.params, tgt.params, t, u)
         if nodes is None:  # off the grids: path_rotation's own fallback
             out[b] = path_rotation(source, tgt, t, u)
         else:

@@ -17,6 +17,35 @@ from morph_app.core.sampling import matching_grid, sample_for_matching
 from morph_app.core.synthetic import random_smooth_function
 
 
+def hard_grid_problem(rng, n, count):
+    """Closed source and target sampled on hard-landmark grids (the pairs are nodes) with
+    ``count`` pairs in order and reachable: ``(source, target, pairs)``, SampledCurves and
+    a (count, 2) array (the fill kernels' tests)."""
+    s0 = np.sort(rng.uniform(0.05, 0.95, count))
+    s1 = np.sort(np.clip(s0 + rng.uniform(-0.08, 0.08, count), 0.03, 0.97))  # reachable
+    f, g = (random_smooth_function(rng, modes=3, closed=True) for _ in range(2))
+    src = sample_for_matching(ma.Curve(f(np.arange(4 * n) / (4 * n)), closed=True),
+                              matching_grid(n, True, s0))
+    tgt = sample_for_matching(ma.Curve(g(np.arange(4 * n) / (4 * n)), closed=True),
+                              matching_grid(n + int(rng.integers(-3, 4)), True, s1))
+    return src, tgt, np.c_[s0, s1]
+
+
+class CountingCancel:
+    """A cancel flag that records each check in ``events`` and is set after ``after``
+    checks (the cancel tests count the checks between the DP solves)."""
+
+    def __init__(self, events: list, after: int):
+        self.events = events
+        self.after = after
+        self.calls = 0
+
+    def is_set(self) -> bool:
+        self.calls += 1
+        self.events.append("check")
+        return self.calls > self.after
+
+
 def rot2(deg):
     a = np.radians(deg)
     return np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])

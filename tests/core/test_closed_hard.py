@@ -4,27 +4,14 @@ grids fine enough for that band against the exhaustive reference."""
 
 import numpy as np
 import pytest
-from closed_families import exhaustive, family
+from closed_families import exhaustive, family, hard_grid_problem
 
 import morph_app as ma
 from morph_app.core import dp_prepare
 from morph_app.core.dp import solve_dp, step_set
 from morph_app.core.dp_kernels import backtrack, fill_forced, fill_general
 from morph_app.core.landmarks import LandmarkKind, LandmarkTerm
-from morph_app.core.sampling import matching_grid, sample_for_matching
-from morph_app.core.synthetic import random_smooth_function
-
-
-def _problem(rng, n, count):
-    """Source and target sampled on grids with ``count`` hard pairs in order."""
-    s0 = np.sort(rng.uniform(0.05, 0.95, count))
-    s1 = np.sort(np.clip(s0 + rng.uniform(-0.08, 0.08, count), 0.03, 0.97))  # reachable
-    f, g = (random_smooth_function(rng, modes=3, closed=True) for _ in range(2))
-    src = sample_for_matching(ma.Curve(f(np.arange(4 * n) / (4 * n)), closed=True),
-                              matching_grid(n, True, s0))
-    tgt = sample_for_matching(ma.Curve(g(np.arange(4 * n) / (4 * n)), closed=True),
-                              matching_grid(n + int(rng.integers(-3, 4)), True, s1))
-    return src, tgt, np.c_[s0, s1]
+from morph_app.core.sampling import matching_grid
 
 
 def _fill(src, tgt, hard, steps, limits):
@@ -47,7 +34,7 @@ def _every_column(row_forced, col_forced):
 @pytest.mark.parametrize("seed", range(12))
 def test_rectangles_between_forced_nodes_change_no_cell(seed):
     rng = np.random.default_rng(500 + seed)
-    src, tgt, hard = _problem(rng, int(rng.integers(16, 36)), 1 + seed % 3)
+    src, tgt, hard = hard_grid_problem(rng, int(rng.integers(16, 36)), 1 + seed % 3)
     steps = step_set(int(rng.integers(3, 8)))
     H_all, pred_all = _fill(src, tgt, hard, steps, _every_column)
     H, pred = _fill(src, tgt, hard, steps, dp_prepare.forced_limits)
@@ -69,7 +56,7 @@ def test_stencil_fill_equals_the_general_fill(seed):
     # fill_forced (stencil pieces where the grids' spacing is common) against fill_general
     # (every piece merged), with and without a landmark term, on grids with hard nodes
     rng = np.random.default_rng(700 + seed)
-    src, tgt, hard = _problem(rng, int(rng.integers(16, 40)), 1 + seed % 3)
+    src, tgt, hard = hard_grid_problem(rng, int(rng.integers(16, 40)), 1 + seed % 3)
     nbhd = int(rng.integers(3, 8))
     steps = step_set(nbhd)
     term = None
@@ -110,7 +97,7 @@ def test_common_spacing_counts_the_other_widths():
 @pytest.mark.parametrize("seed", range(8))
 def test_guided_band_with_hard_pairs(seed):
     rng = np.random.default_rng(900 + seed)
-    src, tgt, hard = _problem(rng, int(rng.integers(30, 50)), 1 + seed % 2)
+    src, tgt, hard = hard_grid_problem(rng, int(rng.integers(30, 50)), 1 + seed % 2)
     kw = dict(neighborhood=5, hard_pairs=hard, p0=src.points, p1=tgt.points)
     full = solve_dp(src.params, tgt.params, src.q, tgt.q, **kw)
     # guided by the optimum itself, the band holds it: the same cost and path

@@ -7,7 +7,7 @@ import itertools
 
 import numpy as np
 import pytest
-from closed_families import family, moved_copy
+from closed_families import CountingCancel, family, hard_grid_problem, moved_copy
 from dp_reference import reference_dp
 
 import morph_app as ma
@@ -48,15 +48,6 @@ def _closed_problem(rng, n, count):
 
 
 # -- the fill kernel ---------------------------------------------------------------------------
-def _open_problem(rng, n, count):
-    s0 = np.sort(rng.uniform(0.05, 0.95, count))
-    s1 = np.sort(np.clip(s0 + rng.uniform(-0.08, 0.08, count), 0.03, 0.97))
-    f, g = (random_smooth_function(rng, modes=3, closed=True) for _ in range(2))
-    src = sample_for_matching(ma.Curve(f(np.arange(4 * n) / (4 * n)), closed=True),
-                              matching_grid(n, True, s0))
-    tgt = sample_for_matching(ma.Curve(g(np.arange(4 * n) / (4 * n)), closed=True),
-                              matching_grid(n + int(rng.integers(-3, 4)), True, s1))
-    return src, tgt, np.c_[s0, s1]
 
 
 def _kernel_args(src, tgt, hard, nbhd, term, band):
@@ -90,7 +81,7 @@ def _term(rng, kind, hard):
                                                                "symmetric"])))
 def test_fast_fill_is_fill_forced_bit_for_bit(seed, kind):
     rng = np.random.default_rng(4100 + seed)
-    src, tgt, hard = _open_problem(rng, int(rng.integers(16, 70)), 1 + seed % 3)
+    src, tgt, hard = hard_grid_problem(rng, int(rng.integers(16, 70)), 1 + seed % 3)
     nbhd = int(rng.integers(2, 8))
     g, steps, args, _ = _kernel_args(src, tgt, hard, nbhd, _term(rng, kind, hard),
                                      band=(0, 3, 6)[seed % 3])
@@ -106,7 +97,7 @@ def test_fast_fill_is_fill_forced_bit_for_bit(seed, kind):
 @pytest.mark.parametrize("seed", range(6))
 def test_fast_fill_against_the_python_reference(seed):
     rng = np.random.default_rng(4300 + seed)
-    src, tgt, hard = _open_problem(rng, int(rng.integers(9, 15)), 1 + seed % 3)
+    src, tgt, hard = hard_grid_problem(rng, int(rng.integers(9, 15)), 1 + seed % 3)
     nbhd = int(rng.integers(2, 5))
     term = _term(rng, ("none", "parameter", "point")[seed % 3], hard)
     g, steps, args, (row_forced, _) = _kernel_args(src, tgt, hard, nbhd, term, band=0)
@@ -276,7 +267,7 @@ def test_pairs_across_the_seam_are_solved_like_solve_dp():
 @pytest.mark.parametrize("seed", range(6))
 def test_guided_band_and_band_bound_as_solve_dp(seed):
     rng = np.random.default_rng(4800 + seed)
-    src, tgt, hard = _open_problem(rng, int(rng.integers(30, 60)), 1 + seed % 3)
+    src, tgt, hard = hard_grid_problem(rng, int(rng.integers(30, 60)), 1 + seed % 3)
     kw = dict(neighborhood=5, hard_pairs=hard, p0=src.points, p1=tgt.points)
     try:
         full = solve_dp(src.params, tgt.params, src.q, tgt.q, **kw)
@@ -458,25 +449,15 @@ def test_cancel_is_checked_between_batches_and_solves(monkeypatch):
         kwargs["cancel"] = None
         return real_many(self, *args, **kwargs)
 
-    class Flag:
-        def __init__(self, after):
-            self.after = after
-            self.calls = 0
-
-        def is_set(self):
-            self.calls += 1
-            events.append("check")
-            return self.calls > self.after
-
     monkeypatch.setattr(ForcedDP, "solve", counting)
     monkeypatch.setattr(ForcedDP, "solve_many", counting_many)
     kw = dict(landmarks=pairs.tolist(), landmark_mode="hard", n_samples=64)
-    ma.match(src, tgt, cancel=Flag(10 ** 9), **kw)
+    ma.match(src, tgt, cancel=CountingCancel(events, 10 ** 9), **kw)
     dps = [i for i, e in enumerate(events) if e == "dp"]
     assert len(dps) > 20
     assert all("check" in events[a + 1:b] for a, b in itertools.pairwise(dps))
     events.clear()
-    flag = Flag(30)
+    flag = CountingCancel(events, 30)
     with pytest.raises(Cancelled):
         ma.match(src, tgt, cancel=flag, **kw)
     assert events.count("dp") <= flag.after

@@ -4,7 +4,7 @@ import itertools
 
 import numpy as np
 import pytest
-from closed_families import FAMILIES, exhaustive, family, rot2, star
+from closed_families import FAMILIES, CountingCancel, exhaustive, family, rot2, star
 
 import morph_app as ma
 from morph_app.core import closed_search
@@ -154,25 +154,15 @@ def test_cancel_is_checked_before_every_dp(monkeypatch):
         kwargs["cancel"] = None
         return real_many(self, *args, **kwargs)
 
-    class Flag:
-        def __init__(self, after):
-            self.after = after
-            self.calls = 0
-
-        def is_set(self):
-            self.calls += 1
-            events.append("check")
-            return self.calls > self.after
-
     monkeypatch.setattr(closed_search, "solve_dp", counting)
     monkeypatch.setattr(closed_search.LeanDP, "solve", counting_lean)
     monkeypatch.setattr(closed_search.LeanDP, "solve_many", counting_many)
-    ma.match(src, tgt, landmarks=lm, n_samples=64, cancel=Flag(10 ** 9), **kw)
+    ma.match(src, tgt, landmarks=lm, n_samples=64, cancel=CountingCancel(events, 10 ** 9), **kw)
     dps = [i for i, e in enumerate(events) if e == "dp"]
     assert len(dps) > 20
     assert all("check" in events[a + 1:b] for a, b in itertools.pairwise(dps))
     events.clear()
-    flag = Flag(40)
+    flag = CountingCancel(events, 40)
     with pytest.raises(Cancelled):
         ma.match(src, tgt, landmarks=lm, n_samples=64, cancel=flag, **kw)
     assert events.count("dp") <= flag.after
