@@ -134,13 +134,18 @@ def add_match_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--n-frames", type=int, default=30,
                    help=f"number of frames to export (2-{MAX_FRAMES}; images: at most "
                         f"{MAX_FRAME_PIXELS // 2**20} Mpixel in all; default 30)")
-    p.add_argument("--format", default="png", help="png | gif | mp4 | svg | npy | csv")
+    p.add_argument("--format", default="png",
+                   help="png | gif | mp4 | svg | npy | csv | lottie (one .json Lottie "
+                        "animation) | animated-svg (one .svg that plays in a browser)")
     p.add_argument("--fps", type=float, default=25.0,
                    help=f"frames per second (at most {MAX_FPS:g}, default 25)")
     p.add_argument("--size", type=_size, default=(640, 480), metavar="WxH",
                    help=f"image size, {MIN_SIZE}-{MAX_SIZE} pixels a side (default 640x480)")
     p.add_argument("--transparent", action="store_true")
     p.add_argument("--pingpong", action="store_true")
+    p.add_argument("--loop", action="store_true",
+                   help="an animated SVG repeats forever (Lottie players loop by their own "
+                        "setting)")
     p.add_argument("--easing", default="linear",
                    help="the morph's timing in --frames: linear | ease-in | ease-out | "
                         "ease-in-out (frames.json records each frame's t and time_s)")
@@ -264,7 +269,7 @@ def run_match(args) -> int:
             landmark_params=tuple(np.asarray(res.landmarks)[:, 0]) if len(res.landmarks) else (),
             fps=args.fps, size=args.size, transparent=args.transparent,
             pingpong=args.pingpong, overwrite=args.overwrite, times=schedule.t,
-            correspondence_step=args.lines)
+            correspondence_step=args.lines, loop=args.loop)
         # with --json - stdout carries only the JSON
         print(f"wrote {len(written)} file(s) to {args.frames}",
               file=sys.stderr if args.json == "-" else sys.stdout)

@@ -16,15 +16,28 @@ import numpy as np
 
 from ..core.errors import InputError
 from ..io.atomic import check_output_file
-from ..io.encoders import save_path_data, write_gif, write_mp4, write_png_sequence
+from ..io.encoders import (
+    save_path_data,
+    write_animated_svg,
+    write_gif,
+    write_lottie,
+    write_mp4,
+    write_png_sequence,
+)
 from ..io.frame_geometry import check_frames, check_params, check_size
 from ..io.sequence import check_fps, existing_frames
 from ..io.svg_frames import write_svg_frames
 
-__all__ = ["export_geodesic", "EXPORT_FORMATS", "FOLDER_FORMATS"]
+__all__ = ["export_geodesic", "EXPORT_FORMATS", "FOLDER_FORMATS", "suffix_for_format"]
 
-EXPORT_FORMATS = ("png", "gif", "mp4", "svg", "npy", "csv")
+EXPORT_FORMATS = ("png", "gif", "mp4", "svg", "npy", "csv", "lottie", "animated-svg")
 FOLDER_FORMATS = ("png", "svg")
+_WEB_SUFFIXES = {"lottie": ".json", "animated-svg": ".svg"}  # one-file web animations
+
+
+def suffix_for_format(fmt: str) -> str:
+    """The file name ending of a file format (``.gif``; ``.json`` for Lottie)."""
+    return _WEB_SUFFIXES.get(fmt, f".{fmt}")
 
 
 def check_export_options(out, *, fmt: str, fps=25.0, size=(640, 480),
@@ -45,8 +58,9 @@ def check_export_options(out, *, fmt: str, fps=25.0, size=(640, 480),
     if fmt in FOLDER_FORMATS:
         _check_folder(out, f".{fmt}", overwrite)
     else:
-        if out.suffix.lower() != f".{fmt}":
-            raise InputError(f"{out}: a {fmt} export needs a file name ending in .{fmt}")
+        if out.suffix.lower() != suffix_for_format(fmt):
+            raise InputError(f"{out}: a {fmt} export needs a file name ending in "
+                             f"{suffix_for_format(fmt)}")
         check_output_file(out, overwrite=overwrite)
     return fmt, out, fps, size
 
@@ -55,6 +69,7 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
                     fps: float = 25.0, size=(640, 480), transparent: bool = False,
                     pingpong: bool = False, overwrite: bool = False, hold_end_s: float = 0.0,
                     times=None, correspondence_step: int = 0, mark_crossings: bool = False,
+                    loop: bool = False,
                     progress: Callable[[int, int], None] | None = None) -> list[Path]:
     """Write the frames of a geodesic as images, an animation or data.
 
@@ -64,8 +79,9 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
         ``res.path(K)``; ``d`` must be 2 except for ``npy``/``csv``.
     out : str or Path
         A folder for ``png`` and ``svg`` (``frame_0000.* …`` plus ``frames.json``), a file
-        for ``gif``, ``mp4``, ``npy`` and ``csv``.
-    fmt : {"png", "gif", "mp4", "svg", "npy", "csv"}
+        for ``gif``, ``mp4``, ``npy`` and ``csv``, a ``.json`` file for ``lottie`` (one
+        Lottie animation) and a ``.svg`` file for ``animated-svg`` (one SMIL animation).
+    fmt : {"png", "gif", "mp4", "svg", "npy", "csv", "lottie", "animated-svg"}
     params : (n,) array
         ``res.frame_params``: the source parameter of point k of every frame.
     closed : bool
@@ -75,8 +91,9 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
     size : (width, height)
         Image size in pixels (at least 16 a side; odd sizes are padded for MP4).
     transparent, pingpong, hold_end_s
-        Transparent background (png, gif, svg); play forward then back (gif, mp4);
-        linger on the target for this many seconds (gif, mp4).
+        Transparent background (png, gif, svg, lottie, animated-svg); play forward then
+        back (gif, mp4, lottie, animated-svg); linger on the target for this many seconds
+        (gif, mp4, lottie, animated-svg).
     overwrite : bool
         Replace an existing file, or the earlier frames in a folder.
     times : (K,) array_like, optional
@@ -86,6 +103,8 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
         Above 0: correspondence lines at every k-th point (png, gif, mp4).
     mark_crossings : bool
         Mark where an in-between crosses itself while neither key does (png, gif, mp4).
+    loop : bool
+        The animated SVG repeats forever (a Lottie player loops by its own setting).
     progress : callable, optional
         ``progress(done, total)`` while frames are drawn.
 
@@ -119,6 +138,12 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
 
     if fmt in ("npy", "csv"):
         return [save_path_data(out, arr, overwrite=overwrite)]
+    if fmt in _WEB_SUFFIXES:  # the outline alone, as the player interpolates it
+        write = write_lottie if fmt == "lottie" else write_animated_svg
+        extra = {"loop": bool(loop)} if fmt == "animated-svg" else {}
+        return [write(out, arr, closed=closed, size=size, fps=fps, times=times,
+                      pingpong=pingpong, hold_end_s=hold_end_s, transparent=transparent,
+                      overwrite=overwrite, **extra)]
     marks = None
     if mark_crossings:
         from ..model.frame_overlays import crossing_report

@@ -7,7 +7,9 @@ Never imports Qt (an import-linter contract): the offscreen renderer lives in
 from .curve_files import CURVE_SUFFIXES, load_curve, save_curve
 from .encoders import (
     save_path_data,
+    write_animated_svg,
     write_gif,
+    write_lottie,
     write_mp4,
     write_png_sequence,
     write_svg_frames,
@@ -24,7 +26,9 @@ __all__ = [
     "save_curve",
     "save_path_data",
     "save_project",
+    "write_animated_svg",
     "write_gif",
+    "write_lottie",
     "write_mp4",
     "write_png_sequence",
     "write_svg_frames",

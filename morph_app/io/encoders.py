@@ -13,12 +13,15 @@ import numpy as np
 from PIL import Image
 
 from ..core.errors import InputError
+from .animated_svg import write_animated_svg
 from .atomic import atomic_target, atomic_write_text, check_output_file, os_errors
+from .lottie import write_lottie
 from .sequence import check_fps, check_times, frame_name, prepare_folder, write_frames_json
 from .svg_frames import write_svg_frames
 
 __all__ = ["write_png_sequence", "write_gif", "write_mp4", "write_svg_frames",
-           "save_path_data", "check_images", "gif_durations"]
+           "write_lottie", "write_animated_svg", "save_path_data", "check_images",
+           "gif_durations"]
 
 MIN_GIF_MS = 20  # browsers slow down anything shorter
 
