@@ -1,4 +1,5 @@
-"""File → Export: the geodesic as PNG/SVG frames, GIF, MP4 or data, off the UI thread."""
+"""File → Export: the geodesic as PNG/SVG frames, GIF, MP4, Lottie, animated SVG or data,
+off the UI thread."""
 
 from __future__ import annotations
 
@@ -25,15 +26,17 @@ from ..core.timing import Timing
 from ..model.anchor import Anchor, anchor_frames
 from ..model.solve import SolveOutput
 from ..model.timing_state import eased_frames, timing_words
+from .export import suffix_for_format
 from .jobs import JobContext, JobRunner
 
 __all__ = ["ExportDialog", "ExportOptions", "destination_has_files", "export_job",
            "name_for_format", "open_export_dialog", "finish_exports"]
 
 _FORMATS = [("png", "PNG frames (folder)"), ("gif", "GIF animation"), ("mp4", "MP4 video"),
-            ("svg", "SVG frames (folder)"), ("npy", "NumPy data (.npy)"), ("csv", "CSV data")]
+            ("svg", "SVG frames (folder)"), ("npy", "NumPy data (.npy)"), ("csv", "CSV data"),
+            ("lottie", "Lottie animation (.json)"), ("animated-svg", "Animated SVG (.svg)")]
 _FOLDER = {"png", "svg"}
-_FILE_SUFFIXES = tuple(f".{key}" for key, _ in _FORMATS if key not in _FOLDER)
+_FILE_SUFFIXES = tuple(suffix_for_format(key) for key, _ in _FORMATS if key not in _FOLDER)
 _DEFAULT_FOLDER, _DEFAULT_FILE = "morph_frames", "morph"
 
 
@@ -54,7 +57,7 @@ def name_for_format(path: str, fmt: str) -> str:
         stem = _DEFAULT_FOLDER if stem in ("", _DEFAULT_FILE) else stem
         return str(p.with_name(stem))
     stem = _DEFAULT_FILE if stem in ("", _DEFAULT_FOLDER) else stem
-    return str(p.with_name(f"{stem}.{fmt}"))
+    return str(p.with_name(stem + suffix_for_format(fmt)))
 
 
 def destination_has_files(out: str, fmt: str) -> bool:
@@ -69,7 +72,7 @@ class ExportOptions:
     """What the dialog collected (plain attributes, handed to ``export_geodesic``)."""
 
     def __init__(self, out, fmt, n_frames, fps, size, transparent, pingpong, hold_end_s,
-                 timing=None, correspondence_step=0, mark_crossings=False):
+                 timing=None, correspondence_step=0, mark_crossings=False, loop=False):
         self.out, self.fmt, self.n_frames, self.fps = out, fmt, n_frames, fps
         self.size, self.transparent, self.pingpong = size, transparent, pingpong
         self.hold_end_s = hold_end_s
@@ -77,6 +80,7 @@ class ExportOptions:
         # (0: none), red marks on in-betweens that cross themselves
         self.timing, self.correspondence_step = timing, correspondence_step
         self.mark_crossings = mark_crossings
+        self.loop = loop  # the animated SVG repeats forever
 
 
 def export_job(output: SolveOutput, landmark_params, opts: ExportOptions,
@@ -110,7 +114,7 @@ def export_job(output: SolveOutput, landmark_params, opts: ExportOptions,
             fps=opts.fps, size=opts.size, transparent=opts.transparent,
             pingpong=opts.pingpong, overwrite=overwrite, hold_end_s=opts.hold_end_s,
             times=times, correspondence_step=int(opts.correspondence_step),
-            mark_crossings=bool(opts.mark_crossings), progress=progress)
+            mark_crossings=bool(opts.mark_crossings), loop=bool(opts.loop), progress=progress)
         return [str(p) for p in paths]
 
     return body
@@ -158,8 +162,9 @@ class ExportDialog(QDialog):
         srow.addWidget(self.width_)
         srow.addWidget(QLabel("×"))
         srow.addWidget(self.height_)
-        self.transparent = QCheckBox("Transparent background (PNG, GIF, SVG)")
-        self.pingpong = QCheckBox("Ping-pong (GIF, MP4)")
+        self.transparent = QCheckBox("Transparent background (PNG, GIF, SVG, Lottie)")
+        self.pingpong = QCheckBox("Ping-pong (GIF, MP4, Lottie, animated SVG)")
+        self.loop = QCheckBox("Loop forever (animated SVG; Lottie players loop by default)")
         self.hold = QDoubleSpinBox()
         self.hold.setRange(0.0, 30.0)
         self.hold.setSuffix(" s")
@@ -175,6 +180,7 @@ class ExportDialog(QDialog):
         form.addRow("Size (pixels)", srow)
         form.addRow("", self.transparent)
         form.addRow("", self.pingpong)
+        form.addRow("", self.loop)
         form.addRow("Hold the target for", self.hold)
         self.lines = QCheckBox("Correspondence lines (PNG, GIF, MP4), every")
         self.lines.setChecked(correspondence_step > 0)
@@ -218,7 +224,8 @@ class ExportDialog(QDialog):
                              timing=self.timing,
                              correspondence_step=(self.lines_step.value()
                                                   if self.lines.isChecked() else 0),
-                             mark_crossings=self.crossings.isChecked())
+                             mark_crossings=self.crossings.isChecked(),
+                             loop=self.loop.isChecked())
 
     def _on_format(self, _index: int) -> None:
         self.path.setText(name_for_format(self.path.text(), self.fmt.currentData()))
@@ -229,7 +236,7 @@ class ExportDialog(QDialog):
             path = QFileDialog.getExistingDirectory(self, "Export frames to folder")
         else:
             path, _ = QFileDialog.getSaveFileName(self, "Export to file",
-                                                  filter=f"*.{fmt}")
+                                                  filter=f"*{suffix_for_format(fmt)}")
         if path:
             self.path.setText(name_for_format(path, fmt))
 
