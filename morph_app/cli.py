@@ -22,6 +22,7 @@ import json
 import os
 import sys
 import traceback
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -171,26 +172,27 @@ def _timing(args):
         raise InputError(text.replace("unknown easing", "unknown --easing")) from None
 
 
-def _check_frames_output(args, inputs) -> None:
-    """The export's format, size options and destination, before anything is solved."""
-    from .gui.export import FOLDER_FORMATS, check_export_options
-    from .io.atomic import check_not_input, check_output_file
-    from .io.sequence import check_n_frames, check_output_folder
+def _check_outputs(args, inputs) -> None:
+    """The export's format and size options, then every output (``--json``, ``--frames``)
+    under the one rule of :func:`morph_app.io.atomic.check_outputs`, before any solve."""
+    from .io.atomic import check_outputs
 
-    fmt, out, _, size = check_export_options(args.frames, fmt=args.format, fps=args.fps,
-                                             size=args.size, overwrite=args.overwrite)
-    check_n_frames(args.n_frames)
-    total = args.n_frames + max(args.hold_start, 0) + max(args.hold_end, 0)  # holds are frames
-    check_n_frames(total, image_size=size if fmt in ("png", "gif", "mp4") else None)
-    if args.json and args.json != "-":
-        try:
-            check_not_input(out, [args.json])
-        except InputError:
-            raise InputError(f"--json and --frames both name {out}; give two outputs") from None
-    if fmt in FOLDER_FORMATS:
-        check_output_folder(out, f".{fmt}", overwrite=args.overwrite, inputs=inputs)
-    else:
-        check_output_file(out, overwrite=args.overwrite, inputs=inputs)
+    files = {"--json": args.json}
+    folders = {}
+    if args.frames:
+        from .gui.export import FOLDER_FORMATS, check_export_options
+        from .io.sequence import check_n_frames
+
+        fmt, out, _, size = check_export_options(args.frames, fmt=args.format, fps=args.fps,
+                                                 size=args.size, overwrite=args.overwrite)
+        check_n_frames(args.n_frames)
+        total = args.n_frames + max(args.hold_start, 0) + max(args.hold_end, 0)  # holds
+        check_n_frames(total, image_size=size if fmt in ("png", "gif", "mp4") else None)
+        if fmt in FOLDER_FORMATS:
+            folders["--frames"] = (out, f".{fmt}")
+        else:
+            files["--frames"] = out
+    check_outputs(files, overwrite=args.overwrite, inputs=inputs, folders=folders)
 
 
 def run_match(args) -> int:
@@ -216,13 +218,7 @@ def run_match(args) -> int:
 
     src = mio.load_curve(args.source)
     tgt = mio.load_curve(args.target)
-    inputs = (args.source, args.target)
-    if args.frames:
-        _check_frames_output(args, inputs)
-    if args.json and args.json != "-":
-        from .io.atomic import check_output_file
-
-        check_output_file(args.json, overwrite=args.overwrite, inputs=inputs)
+    _check_outputs(args, inputs=(args.source, args.target))
     if args.closed:
         src = src if src.closed else Curve(src.points, closed=True)
         tgt = tgt if tgt.closed else Curve(tgt.points, closed=True)
@@ -339,7 +335,8 @@ def _dispatch(argv: list[str]) -> int:
     if argv and argv[0] in commands:
         command = commands[argv[0]]
         args = _build_sub_parser(command).parse_args(argv)
-        return command.function(command.run)(args)
+        with _terminate_as_interrupt():
+            return command.function(command.run)(args)
     args = _build_app_parser(list(commands.values())).parse_args(argv)
     for f in args.files:
         if not Path(f).exists():
@@ -347,6 +344,31 @@ def _dispatch(argv: list[str]) -> int:
     from .gui.app import run_app
 
     return run_app(args.files, args.example, args.screenshot)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread: unwinds like Ctrl-C (workers ended, caches
+    saved) and exits 143."""
+
+
+@contextmanager
+def _terminate_as_interrupt():
+    """While a subcommand runs, SIGTERM stops it the way Ctrl-C does."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise Terminated()
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _debug_requested(argv: list[str]) -> bool:
@@ -390,6 +412,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except SystemExit as exc:  # argparse's --help
         return exc.code if isinstance(exc.code, int) else 0
+    except Terminated:
+        print("morph-app: terminated", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print("morph-app: interrupted", file=sys.stderr)
         return 130

@@ -89,6 +89,9 @@ FILES: dict[str, bytes] = {
     "magic.npy": b"\x93NUMPY garbage",
     "frame_0000.svg": _svg('<path d="M 0 0 L 10 5 L 20 0 L 30 8"/>'),
     "frames/frame_0000.png": b"an earlier frame",
+    "lm.json": b'{"a.csv": {"tip": 0.5}, "b.csv": {"tip": 0.5}}',
+    "lm.csv": b'{"a.csv": {"tip": 0.5}, "b.csv": {"tip": 0.5}}',
+    "notes.txt": b"my thesis notes\n",
     "frames/frames.json": b"{}",
 }
 
@@ -102,6 +105,7 @@ def work(tmp_path) -> Path:
     (tmp_path / "adir.csv").mkdir()
     (tmp_path / "outdir.json").mkdir()
     (tmp_path / "link.json").symlink_to(tmp_path / "a.csv")
+    os.mkfifo(tmp_path / "fifo")
     return tmp_path
 
 
@@ -123,6 +127,7 @@ def _snapshot(root: Path) -> dict:
 
 M = ["match", "{t}/a.csv", "{t}/b.csv"]
 FR = ["--frames", "{t}/out"]
+D = ["distances", "{t}/a.csv", "{t}/b.csv"]
 
 CASES = {
     # -- usage ---------------------------------------------------------------------------
@@ -211,6 +216,36 @@ CASES = {
     "json and frames the same": [*M, "--json", "{t}/r.csv", "--frames", "{t}/r.csv",
                                  "--format", "csv"],
     "json socket": [*M, "--json", "{t}/sock"],
+    "json name too long": [*M, "--json", "{t}/" + "r" * 300 + ".json"],
+    # -- collection outputs: one rule for --out, --json and --cache (issue 33) ------------
+    "distances cache is notes": [*D, "--out", "{t}/D.csv", "--cache", "{t}/notes.txt"],
+    "distances cache is notes, overwrite": [*D, "--out", "{t}/D.csv", "--cache",
+                                            "{t}/notes.txt", "--overwrite"],
+    "distances cache is landmarks": [*D, "--out", "{t}/D.csv", "--landmarks", "{t}/lm.json",
+                                     "--cache", "{t}/lm.json", "--overwrite"],
+    "distances cache is a device": [*D, "--out", "{t}/D.csv", "--cache", "/dev/null"],
+    "distances cache is a fifo": [*D, "--out", "{t}/D.csv", "--cache", "{t}/fifo"],
+    "distances cache is a folder": [*D, "--out", "{t}/D.csv", "--cache", "{t}/adir.csv"],
+    "distances cache is the out": [*D, "--out", "{t}/D.csv", "--cache", "{t}/D.csv"],
+    "distances cache is a link": [*D, "--out", "{t}/D.csv", "--cache", "{t}/link.json"],
+    "distances cache folder missing": [*D, "--out", "{t}/D.csv", "--cache", "{t}/no/c"],
+    "distances cache is an input": [*D, "--out", "{t}/D.csv", "--cache", "{t}/a.csv"],
+    "distances out is landmarks": [*D, "--out", "{t}/lm.csv", "--landmarks", "{t}/lm.csv",
+                                   "--overwrite"],
+    "distances out is the input": [*D, "--out", "{t}/a.csv", "--overwrite"],
+    "distances max-pairs": [*D, "--out", "{t}/D.csv", "--max-pairs", "0"],
+    "distances too many pairs": ["distances", "{t}/a.csv", "{t}/b.csv", "{t}/frame_0000.svg",
+                                 "--out", "{t}/D.csv", "--max-pairs", "2"],
+    "distances jobs huge": [*D, "--out", "{t}/D.csv", "--jobs", "1024"],
+    "nearest json is landmarks": ["nearest", "{t}/a.csv", "{t}/b.csv", "--landmarks",
+                                  "{t}/lm.json", "--json", "{t}/lm.json", "--overwrite"],
+    "nearest cache is notes": ["nearest", "{t}/a.csv", "{t}/b.csv", "--cache",
+                               "{t}/notes.txt", "--overwrite"],
+    "mean json is landmarks": ["mean", "{t}/a.csv", "{t}/b.csv", "--out", "{t}/m.csv",
+                               "--landmarks", "{t}/lm.json", "--json", "{t}/lm.json",
+                               "--overwrite"],
+    "mean out and json the same": ["mean", "{t}/a.csv", "{t}/b.csv", "--out", "{t}/m.json",
+                                   "--json", "{t}/m.json"],
 }
 
 
@@ -272,6 +307,16 @@ def test_the_messages_say_what_is_wrong(work, capsys):
         "point.svg": "single point",
         "bigint.json": "5000 digits",
         "json socket": "socket",
+        "json name too long": "longer than",
+        "distances cache is notes, overwrite": "not a morph-app distance cache",
+        "distances cache is landmarks": "would replace the input",
+        "distances cache is a fifo": "not a regular file",
+        "distances cache is the out": "also an output",
+        "distances out is landmarks": "would replace the input",
+        "distances too many pairs": "--max-pairs",
+        "nearest json is landmarks": "would replace the input",
+        "mean json is landmarks": "would replace the input",
+        "mean out and json the same": "name the same file",
     }
     for key, words in expect.items():
         name = key if key in CASES else f"bad input {key}"

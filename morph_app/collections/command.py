@@ -23,6 +23,8 @@ __all__ = ["add_distances_parser", "run_distances", "add_nearest_parser", "run_n
 CLIP_SUFFIX = ".bvh"
 OUT_SUFFIXES = (".csv", ".npy")
 MEAN_SUFFIXES = (".csv", ".txt", ".npy", ".json", ".svg")
+#: default bound on the solves of one command (``--max-pairs``): 1 000 curves' matrix
+MAX_PAIRS = 500_000
 
 
 def _collection_arguments(p: argparse.ArgumentParser, overwrite: str,
@@ -41,7 +43,11 @@ def _collection_arguments(p: argparse.ArgumentParser, overwrite: str,
     if cache:
         p.add_argument("--cache", metavar="PATH",
                        help="resumable store of solved pairs (created, then reused and "
-                            "extended)")
+                            "extended; an existing file that is not such a cache is "
+                            "refused, never replaced)")
+        p.add_argument("--max-pairs", type=int, default=MAX_PAIRS, metavar="N",
+                       help=f"refuse to start more than N solves (default {MAX_PAIRS}; "
+                            "each takes about 10-100 ms a core)")
     p.add_argument("--overwrite", action="store_true", help=overwrite)
 
 
@@ -222,6 +228,67 @@ class _ProgressBar:
         sys.stderr.flush()
 
 
+def _check_pairs(args, pairs: int) -> None:
+    """The bound on solves (``--max-pairs``), said before any file is read."""
+    most = args.max_pairs
+    if most < 1:
+        raise InputError(f"--max-pairs must be at least 1, got {most}")
+    if pairs > most:
+        raise InputError(f"{pairs} pairs to solve, more than --max-pairs {most} (raise it to "
+                         "run them all, or split the collection)")
+
+
+def _check_outputs(args, files: dict, inputs: list[Path]) -> None:
+    """Every output — ``--out``, ``--json``, ``--cache`` — under one rule, before any work.
+
+    The inputs are the curve files and the ``--landmarks`` file: none of them is ever
+    replaced, whatever ``--overwrite`` says.
+    """
+    from ..io.atomic import check_outputs
+
+    inputs = list(inputs) + ([Path(args.landmarks)] if args.landmarks else [])
+    check_outputs(files, overwrite=args.overwrite, inputs=inputs)
+    if getattr(args, "cache", None):
+        from .cache import check_cache_file
+
+        check_cache_file(args.cache, inputs=inputs, outputs=list(files.values()))
+
+
+class _CacheSaves:
+    """Records a failed final save of ``--cache``; :meth:`check` then exits 2 (after the
+    result was written), and warnings of a rebuilt cache are shown as they come."""
+
+    def __init__(self, cache):
+        self.cache = cache
+        self.failed: list[str] = []
+
+    def __enter__(self):
+        import warnings
+
+        from .cache import CacheSaveWarning
+
+        self._catch = warnings.catch_warnings(record=True)
+        self._seen = self._catch.__enter__()
+        warnings.simplefilter("always")
+        self._kind = CacheSaveWarning
+        return self
+
+    def __exit__(self, *exc):
+        import warnings
+
+        self._catch.__exit__(*exc)
+        for w in self._seen:
+            if issubclass(w.category, self._kind):
+                self.failed.append(str(w.message))
+            else:
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        return False
+
+    def check(self) -> None:
+        if self.failed:
+            raise InputError(self.failed[0])
+
+
 def _prepare(args, files: list[Path], names: list[str]):
     """Arguments, then inputs: options, loaded items and landmarks."""
     _check_jobs(args)
@@ -253,31 +320,30 @@ def run_distances(args) -> int:
     if len(files) < 2:
         raise InputError(f"a distance matrix needs at least 2 curves, got {len(files)}")
     names = _names(files)
+    n = len(names)
+    _check_pairs(args, n * (n - 1) // 2)
     options, items, landmarks = _prepare(args, files, names)
-    from ..io.atomic import atomic_target, atomic_write_text, check_not_input, check_output_file
+    _check_outputs(args, {"--out": out}, files)
 
-    check_output_file(out, overwrite=args.overwrite, inputs=files)
-    if args.cache:
-        check_not_input(args.cache, files + [out])
-
+    from ..io.atomic import atomic_target, atomic_write_text
     from .distances import distance_matrix
 
     started = time.perf_counter()
-    with _Client(args.scheduler) as client:
+    with _Client(args.scheduler) as client, _CacheSaves(args.cache) as saves:
         D = distance_matrix(items, landmarks=landmarks, closed=args.closed or None,
                             jobs=args.jobs if client is None else None, client=client,
                             cache=args.cache, progress=_ProgressBar("distances"),
                             options=options)
-    seconds = time.perf_counter() - started
-    if out.suffix.lower() == ".csv":
-        atomic_write_text(out, _matrix_csv(D, names))
-    else:
-        import numpy as np
+        seconds = time.perf_counter() - started
+        if out.suffix.lower() == ".csv":
+            atomic_write_text(out, _matrix_csv(D, names))
+        else:
+            import numpy as np
 
-        with atomic_target(out) as tmp, open(tmp, "wb") as fh:
-            np.save(fh, D, allow_pickle=False)
-    n = len(names)
-    print(f"wrote {out}: {n} curves, {n * (n - 1) // 2} pairs in {seconds:.1f} s")
+            with atomic_target(out) as tmp, open(tmp, "wb") as fh:
+                np.save(fh, D, allow_pickle=False)
+        print(f"wrote {out}: {n} curves, {n * (n - 1) // 2} pairs in {seconds:.1f} s")
+    saves.check()
     return 0
 
 
@@ -293,19 +359,13 @@ def run_nearest(args) -> int:
         raise InputError(f"{query_file}: no such file")
     files = collection_files(args.inputs)
     names = [query_file.name] + _names(files)
+    _check_pairs(args, len(files))
     options, items, landmarks = _prepare(args, [query_file] + files, names)
-    if args.json and args.json != "-":
-        from ..io.atomic import check_output_file
-
-        check_output_file(args.json, overwrite=args.overwrite, inputs=[query_file] + files)
-    if args.cache:
-        from ..io.atomic import check_not_input
-
-        check_not_input(args.cache, [query_file] + files)
+    _check_outputs(args, {"--json": args.json}, [query_file] + files)
 
     from .retrieval import nearest
 
-    with _Client(args.scheduler) as client:
+    with _Client(args.scheduler) as client, _CacheSaves(args.cache) as saves:
         hits = nearest(items[0], items[1:], k=args.k,
                        landmarks=landmarks[1:] if landmarks else None,
                        query_landmarks=landmarks[0] if landmarks else None,
@@ -319,6 +379,7 @@ def run_nearest(args) -> int:
         text = json.dumps({"query": names[0], "hits": rows}, indent=1) + "\n"
         if args.json == "-":
             sys.stdout.write(text)
+            saves.check()
             return 0
         from ..io.atomic import atomic_write_text
 
@@ -327,6 +388,7 @@ def run_nearest(args) -> int:
     print(f"{'rank':>4}  {'distance':>10}  {'name':<{width}}")
     for r in rows:
         print(f"{r['rank']:>4}  {r['distance']:>10.6f}  {r['name']:<{width}}")
+    saves.check()
     return 0
 
 
@@ -343,13 +405,10 @@ def run_mean(args) -> int:
                          "(use the Python API, morph_app.elastic_mean, for clips)")
     names = _names(files)
     options, items, landmarks = _prepare(args, files, names)
-    from ..io.atomic import atomic_write_text, check_output_file
-
-    check_output_file(out, overwrite=args.overwrite, inputs=files)
-    if args.json and args.json != "-":
-        check_output_file(args.json, overwrite=args.overwrite, inputs=files + [out])
+    _check_outputs(args, {"--out": out, "--json": args.json}, files)
 
     from ..io import save_curve
+    from ..io.atomic import atomic_write_text
     from .mean import elastic_mean
 
     started = time.perf_counter()

@@ -41,11 +41,18 @@ from pathlib import Path
 from ..core.errors import Cancelled, InputError, InternalError
 from ..core.options import check_int
 
-__all__ = ["WorkerPool", "default_jobs", "check_jobs", "chunked", "main_is_importable",
-           "MAX_JOBS", "POLL_SECONDS", "DRAIN_SECONDS"]
+__all__ = ["WorkerPool", "default_jobs", "check_jobs", "max_jobs", "chunked",
+           "main_is_importable", "MAX_JOBS", "POLL_SECONDS", "DRAIN_SECONDS"]
 
-#: most local worker processes (a bound checked before any process starts)
-MAX_JOBS = 1024
+#: most local worker processes whatever the machine (a bound checked before any starts)
+MAX_JOBS = 256
+#: local worker processes per core at most (each holds its own interpreter, ~200 MB)
+JOBS_PER_CORE = 2
+#: chunks waiting in the executor per worker: chunks are submitted as workers free up, so a
+#: job of millions of pairs holds a few futures, not millions
+QUEUED_PER_WORKER = 2
+#: how often a worker checks that the process that started it is still there (seconds)
+PARENT_CHECK_SECONDS = 0.5
 #: how often the caller's cancel event and finished chunks are polled (seconds)
 POLL_SECONDS = 0.05
 #: chunks per worker (small chunks balance load and make progress smooth)
@@ -79,7 +86,12 @@ def check_jobs(jobs, client) -> int:
         return 1
     if jobs is None:
         return default_jobs()
-    return check_int("jobs", jobs, 1, MAX_JOBS)
+    return check_int("jobs", jobs, 1, max_jobs())
+
+
+def max_jobs() -> int:
+    """The most local worker processes: ``JOBS_PER_CORE`` per core, at most ``MAX_JOBS``."""
+    return min(MAX_JOBS, max(2, JOBS_PER_CORE * default_jobs()))
 
 
 _GUARD = re.compile(r"if\s+__name__\s*==\s*['\"]__main__['\"]")
@@ -127,8 +139,26 @@ def _single_threaded() -> None:
         pass
 
 
-def _init_local(shared, cancel) -> None:
+def _watch_parent(parent: int) -> None:
+    # a worker whose parent was killed (SIGKILL, a crash) has no one to report to: it ends
+    # itself, so no orphan holds its memory (and the resource tracker then ends too)
+    while True:
+        time.sleep(PARENT_CHECK_SECONDS)
+        if os.getppid() != parent:
+            os._exit(1)
+
+
+def _init_local(shared, cancel, parent: int | None = None) -> None:
     global _SHARED, _CANCEL
+    import signal
+    import threading
+
+    # Ctrl-C reaches the whole process group: the parent handles it (cancel, drain, end
+    # the workers); a worker that died of it would break the pool instead
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if parent is not None:
+        threading.Thread(target=_watch_parent, args=(parent,), daemon=True,
+                         name="morph-app-parent-watch").start()
     os.environ["NUMBA_NUM_THREADS"] = "1"
     _single_threaded()
     _SHARED, _CANCEL = shared, cancel
@@ -222,7 +252,7 @@ class WorkerPool:
             self._mp_cancel = ctx.Event()
             self._executor = ProcessPoolExecutor(
                 max_workers=self.jobs, mp_context=ctx, initializer=_init_local,
-                initargs=(self.shared, self._mp_cancel))
+                initargs=(self.shared, self._mp_cancel, os.getpid()))
         return self
 
     def __exit__(self, *exc) -> None:
@@ -276,7 +306,18 @@ class WorkerPool:
 
     # -- local processes ---------------------------------------------------------------------
     def _run_local(self, task, chunks, on_chunk, cancel) -> None:
-        pending = {self._executor.submit(_run_local, task, chunk): chunk for chunk in chunks}
+        waiting = iter(chunks)
+        pending: dict = {}
+
+        def top_up() -> None:
+            # submitted as workers free up: a few chunks queued per worker, never all
+            while len(pending) < self.jobs * QUEUED_PER_WORKER:
+                chunk = next(waiting, None)
+                if chunk is None:
+                    return
+                pending[self._executor.submit(_run_local, task, chunk)] = chunk
+
+        top_up()
         try:
             while pending:
                 if cancel is not None and cancel.is_set():
@@ -292,6 +333,7 @@ class WorkerPool:
                     results = fut.result()
                     if results:
                         on_chunk(chunk[:len(results)], results)
+                top_up()
         except BrokenProcessPool as exc:
             raise InternalError(
                 f"a collection worker process died ({exc}): a script that uses jobs > 1 "
@@ -320,9 +362,20 @@ class WorkerPool:
         from distributed import Event
 
         client = self.client
-        pending = [_Pending(chunk, client.submit(_run_dask, task, self._dask_shared, chunk,
-                                                 self._cancel_name, pure=False))
-                   for chunk in chunks]
+        waiting = iter(chunks)
+        pending: list[_Pending] = []
+        most = self.workers * QUEUED_PER_WORKER
+
+        def top_up() -> None:
+            while len(pending) < most:
+                chunk = next(waiting, None)
+                if chunk is None:
+                    return
+                pending.append(_Pending(chunk, client.submit(
+                    _run_dask, task, self._dask_shared, chunk, self._cancel_name,
+                    pure=False)))
+
+        top_up()
         try:
             while pending:
                 if cancel is not None and cancel.is_set():
@@ -341,7 +394,8 @@ class WorkerPool:
                         still.append(item)
                 if len(still) == len(pending):
                     time.sleep(POLL_SECONDS)
-                pending = still
+                pending[:] = still
+                top_up()
         except BaseException:
             Event(self._cancel_name, client=client).set()
             client.cancel([p.future for p in pending])

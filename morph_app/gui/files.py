@@ -292,10 +292,10 @@ class FilesController(QObject):
         target = self.recovery_target()
         if target is None:
             return None
-        from ..io import save_project
+        from ..io import save_autosave
 
         try:
-            save_project(target, self.doc.to_project())
+            save_autosave(target, self.doc.to_project())
         except (InputError, OSError) as exc:
             self.sigStatus.emit(f"autosave failed: {exc}")
             return None

@@ -12,7 +12,14 @@ from .encoders import (
     write_png_sequence,
     write_svg_frames,
 )
-from .project import FORMAT_VERSION, Project, load_project, recovery_path, save_project
+from .project import (
+    FORMAT_VERSION,
+    Project,
+    load_project,
+    recovery_path,
+    save_autosave,
+    save_project,
+)
 
 __all__ = [
     "CURVE_SUFFIXES",
@@ -23,6 +30,7 @@ __all__ = [
     "recovery_path",
     "save_curve",
     "save_path_data",
+    "save_autosave",
     "save_project",
     "write_gif",
     "write_mp4",

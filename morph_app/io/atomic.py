@@ -18,14 +18,18 @@ from __future__ import annotations
 import os
 import stat
 import tempfile
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 
 from ..core.errors import InputError
 
 __all__ = ["atomic_target", "atomic_write_bytes", "atomic_write_text", "check_output_file",
-           "check_not_input", "is_stream", "os_errors"]
+           "check_not_input", "check_outputs", "check_name_length", "is_stream", "os_errors",
+           "private_write_bytes"]
+
+#: the longest file name (in bytes) most file systems take, when the folder does not say
+NAME_MAX = 255
 
 
 def is_stream(path) -> bool:
@@ -56,6 +60,20 @@ def check_not_input(path, inputs: Iterable = ()) -> None:
     for inp in inputs:
         if inp is not None and _same_file(path, Path(inp)):
             raise InputError(f"{path}: would replace the input {inp}; choose another output")
+
+
+def check_name_length(path) -> None:
+    """Refuse a file name longer than its folder's file system takes (``ENAMETOOLONG``)."""
+    path = Path(path)
+    most = NAME_MAX
+    try:
+        most = os.pathconf(path.parent if str(path.parent) else ".", "PC_NAME_MAX")
+    except (OSError, ValueError, AttributeError):  # no pathconf (Windows), missing folder
+        pass
+    size = len(os.fsencode(path.name))
+    if size > most:
+        raise InputError(f"{str(path)[:80]}…: the file name is {size} bytes, longer than the "
+                         f"{most} this file system takes")
 
 
 def _check_special(path: Path) -> None:
@@ -91,6 +109,7 @@ def check_output_file(path, *, overwrite: bool, inputs: Iterable = ()) -> Path:
     """
     path = Path(path)
     check_not_input(path, inputs)
+    check_name_length(path)
     _check_special(path)
     if is_stream(path):
         return path
@@ -102,6 +121,57 @@ def check_output_file(path, *, overwrite: bool, inputs: Iterable = ()) -> Path:
     if not os.access(path.parent, os.W_OK | os.X_OK):
         raise InputError(f"{path}: the folder {path.parent} is not writable")
     return path
+
+
+def check_outputs(files: Mapping, *, overwrite: bool, inputs: Iterable = (),
+                  folders: Mapping | None = None) -> None:
+    """The one output rule of every command, applied to all its outputs before any work.
+
+    Each file is checked by :func:`check_output_file` and each frame folder by
+    :func:`morph_app.io.sequence.check_output_folder`; no two outputs may name the same
+    file, and no output file may be one that a frame folder's export writes or removes.
+    The caches of the collection commands add their own check
+    (:func:`morph_app.collections.cache.check_cache_file`) with these files as
+    ``outputs``.
+
+    Parameters
+    ----------
+    files : mapping of str to path or None
+        ``{"--out": path, "--json": path}``; None, ``""`` and ``"-"`` (stdout) are skipped.
+    overwrite : bool
+        Whether existing files (and earlier frames) may be replaced.
+    inputs : iterable of paths
+        Every file the command reads (curves, landmarks files, clips): never replaced,
+        whatever ``overwrite`` says.
+    folders : mapping of str to (path, suffix), optional
+        ``{"--frames": (folder, ".png")}``.
+
+    Raises
+    ------
+    InputError
+        The first output that breaks the rule, named with its option.
+    """
+    from .sequence import check_output_folder, replaced_by_export
+
+    inputs = [i for i in inputs if i is not None]
+    named = {opt: Path(p) for opt, p in files.items() if p not in (None, "", "-")}
+    seen: dict[str, Path] = {}
+    for opt, path in named.items():
+        for other, earlier in seen.items():
+            if _same_file(path, earlier):
+                raise InputError(f"{path}: {other} and {opt} name the same file; give "
+                                 "each its own")
+        seen[opt] = path
+        check_output_file(path, overwrite=overwrite, inputs=inputs)
+    for opt, (folder, suffix) in (folders or {}).items():
+        if not folder:
+            continue
+        for other, path in named.items():
+            if _same_file(path, Path(folder)) or replaced_by_export(path, Path(folder),
+                                                                    suffix):
+                raise InputError(f"{path}: {other} is a file that {opt} {folder} would "
+                                 "write; give each its own place")
+        check_output_folder(folder, suffix, overwrite=overwrite, inputs=inputs)
 
 
 @contextmanager
@@ -198,3 +268,39 @@ def atomic_write_bytes(path, data: bytes) -> Path:
 def atomic_write_text(path, text: str) -> Path:
     """Write ``text`` (UTF-8) to ``path`` atomically; returns the path."""
     return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def private_write_bytes(path, data: bytes) -> Path:
+    """Write ``data`` atomically to ``path``, readable by the owner only, following no link.
+
+    For files in folders others can write (autosaves): the temporary file is created with
+    ``O_EXCL`` and mode 0600 under a random name (a link planted there is not followed),
+    and the rename replaces the directory entry ``path`` itself — a symbolic link planted
+    at ``path`` is replaced, never the file it points to.
+
+    Raises
+    ------
+    InputError
+        ``path`` is a folder, or writing failed (the old file stays as it was).
+    """
+    path = Path(path)
+    check_name_length(path)
+    if path.is_dir() and not path.is_symlink():
+        raise InputError(f"{path}: is a folder, expected a file name")
+    if not path.parent.is_dir():
+        raise InputError(f"{path}: the folder {path.parent} does not exist")
+    with os_errors(path.parent, "write in the folder"):
+        fd, tmp_name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.",
+                                        suffix=".tmp")  # 0600, O_EXCL
+    try:
+        with os_errors(path):
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp_name, path)
+    except BaseException:
+        Path(tmp_name).unlink(missing_ok=True)
+        raise
+    _fsync_dir(path.parent)
+    return path

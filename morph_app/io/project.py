@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import stat
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,7 +26,7 @@ from pathlib import Path
 from ..core.curve import Curve
 from ..core.errors import InputError
 from ..core.options import MAX_LANDMARKS, SolveOptions
-from .atomic import atomic_write_text
+from .atomic import atomic_write_text, private_write_bytes
 from .curve_files import (
     as_floats,
     curve_from_dict,
@@ -34,7 +35,8 @@ from .curve_files import (
     read_input_bytes,
 )
 
-__all__ = ["FORMAT_VERSION", "Project", "load_project", "save_project", "recovery_path",
+__all__ = ["FORMAT_VERSION", "Project", "load_project", "save_project", "save_autosave",
+           "recovery_path",
            "recovery_available", "PROJECT_SUFFIX"]
 
 FORMAT_VERSION = 1
@@ -75,6 +77,10 @@ def save_project(path, project: Project) -> Path:
     """Write ``project`` to ``path`` atomically (an interrupted save keeps the old file)."""
     if not isinstance(project, Project):
         raise InputError(f"save_project needs a Project, got {type(project).__name__}")
+    return atomic_write_text(Path(path), _project_text(project))
+
+
+def _project_text(project: Project) -> str:
     doc = {
         "format": _FORMAT_TAG,
         "version": FORMAT_VERSION,
@@ -85,8 +91,19 @@ def save_project(path, project: Project) -> Path:
         "landmarks": [list(p) for p in _landmarks(project.landmarks)],
         "settings": _settings(project.settings),
     }
-    text = json.dumps(doc, indent=1, allow_nan=False)
-    return atomic_write_text(Path(path), text + "\n")
+    return json.dumps(doc, indent=1, allow_nan=False) + "\n"
+
+
+def save_autosave(path, project: Project) -> Path:
+    """Write ``project`` as an autosave: atomic, owner-only (0600), following no link.
+
+    An autosave sits beside its project, in a folder others may write: a symbolic link
+    planted under the autosave's name is replaced by the autosave, never followed
+    (:func:`morph_app.io.atomic.private_write_bytes`).
+    """
+    if not isinstance(project, Project):
+        raise InputError(f"save_autosave needs a Project, got {type(project).__name__}")
+    return private_write_bytes(Path(path), _project_text(project).encode("utf-8"))
 
 
 def load_project(path) -> Project:
@@ -121,19 +138,30 @@ def recovery_path(project_path=None) -> Path:
         p = Path(project_path)
         return p.with_name(f".{p.name}.autosave")
     folder = _state_dir()
-    folder.mkdir(parents=True, exist_ok=True)
+    folder.mkdir(mode=0o700, parents=True, exist_ok=True)
     return folder / f"untitled{PROJECT_SUFFIX}.autosave"
 
 
 def recovery_available(project_path=None) -> Path | None:
     """The recovery file if one exists that is newer than the project, else ``None``."""
     rec = recovery_path(project_path)
-    if not rec.is_file():
+    if not _own_regular_file(rec):
         return None
     if project_path is not None and Path(project_path).is_file():
         if rec.stat().st_mtime <= Path(project_path).stat().st_mtime:
             return None
     return rec
+
+
+def _own_regular_file(path: Path) -> bool:
+    # an autosave is ours: a link or another user's file planted under its name is not
+    try:
+        st = os.lstat(path)
+    except OSError:
+        return False
+    if not stat.S_ISREG(st.st_mode):
+        return False
+    return not hasattr(os, "getuid") or st.st_uid == os.getuid()
 
 
 # -- validation and migration -----------------------------------------------------------

@@ -59,7 +59,7 @@ def check_output_folder(folder, suffix: str, *, overwrite: bool, inputs=()) -> P
     if not os.access(folder, os.W_OK | os.X_OK):
         raise InputError(f"{folder}: the folder is not writable")
     for inp in inputs:
-        if inp is not None and _replaced_by_export(Path(inp), folder, suffix):
+        if inp is not None and replaced_by_export(Path(inp), folder, suffix):
             raise InputError(f"{folder}: the export would replace the input {inp}; "
                              "choose another folder")
     old = _old_frames(folder, suffix)
@@ -89,7 +89,7 @@ def prepare_folder(folder, suffix: str, *, overwrite: bool, inputs=()) -> Path:
     return folder
 
 
-def _replaced_by_export(inp: Path, folder: Path, suffix: str) -> bool:
+def replaced_by_export(inp: Path, folder: Path, suffix: str) -> bool:
     """Whether ``inp`` is a file that a frame export into ``folder`` writes or removes."""
     real = Path(os.path.realpath(inp))
     name = real.name
