@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import errno
 import importlib
-import json
 import os
 import sys
 import traceback
@@ -233,14 +232,15 @@ def run_match(args) -> int:
 
         audit = audit_landmarks(src, tgt, landmarks, options=options)
         summary["audit"] = audit.as_dict()
+    from .io.strict_json import strict_json_text
+
     if args.json == "-":
-        json.dump(summary, sys.stdout, indent=1)
-        sys.stdout.write("\n")
+        sys.stdout.write(strict_json_text(summary))
     else:
         if args.json:
             from .io.atomic import atomic_write_text
 
-            atomic_write_text(args.json, json.dumps(summary, indent=1) + "\n")
+            atomic_write_text(args.json, strict_json_text(summary))
         print(f"energy {res.energy:.6g} (elastic {res.elastic_energy:.6g} + landmark "
               f"{res.landmark_energy:.6g}), distance {res.distance:.6g}, "
               f"{res.seconds * 1000:.1f} ms, method {res.method}"

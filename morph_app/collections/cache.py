@@ -136,18 +136,19 @@ def check_cache_file(path, *, inputs: Iterable = (), outputs: Iterable = ()) -> 
         or socket, an existing file that is not a morph-app cache, too long a name, or it
         (or its folder) cannot be written.
     """
-    from ..io.atomic import check_name_length, check_not_input
-
     path = Path(path)
-    check_not_input(path, [p for p in inputs if p is not None])
+    for inp in inputs:
+        if inp is not None and _same_file(path, Path(inp)):
+            raise InputError(f"cache {path}: would replace the input {inp}; choose another "
+                             "cache file")
     for out in outputs:
-        if out not in (None, "", "-"):
-            try:
-                check_not_input(path, [out])
-            except InputError:
-                raise InputError(f"cache {path}: is also an output ({out}); give the cache "
-                                 "its own file") from None
-    check_name_length(path)
+        if out not in (None, "", "-") and _same_file(path, Path(out)):
+            raise InputError(f"cache {path}: is also an output ({out}); give the cache its "
+                             "own file")
+    size = len(os.fsencode(path.name))
+    if size > 255:
+        raise InputError(f"cache {str(path)[:80]}…: the file name is {size} bytes, longer "
+                         "than the 255 file systems take")
     if path.is_symlink():
         raise InputError(f"cache {path}: is a symbolic link; give the cache file itself")
     if path.exists():
@@ -167,6 +168,14 @@ def check_cache_file(path, *, inputs: Iterable = (), outputs: Iterable = ()) -> 
     if not os.access(path.parent, os.W_OK | os.X_OK):
         raise InputError(f"cache {path}: the folder {path.parent} is not writable")
     return path
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    # the rule of morph_app.io.atomic.check_not_input (collections do not import io)
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return os.path.normcase(os.path.realpath(a)) == os.path.normcase(os.path.realpath(b))
 
 
 def _digest(opts: np.ndarray, src: np.ndarray, tgt: np.ndarray, values: np.ndarray) -> str:
@@ -325,9 +334,17 @@ class PairCache:
     def _write(self) -> None:
         if not self._dirty and self.path.exists():
             return
-        from ..io.atomic import os_errors
+        try:
+            self._merge_and_replace()
+        except OSError as exc:
+            raise InputError(f"cache {self.path}: cannot save the cache "
+                             f"({exc.strerror or exc})") from None
+        self.rebuilt = False
+        self._dirty = False
+        self._saved_at = time.monotonic()
 
-        with os_errors(self.path, "save the cache"), _locked(self.path):
+    def _merge_and_replace(self) -> None:
+        with _locked(self.path):
             if self.path.exists() and not self.rebuilt:
                 try:
                     on_disk = _read_entries(self.path)
@@ -338,9 +355,6 @@ class PairCache:
                 merged = dict(self._entries)
             self._entries = merged
             self._replace(merged)
-        self.rebuilt = False
-        self._dirty = False
-        self._saved_at = time.monotonic()
 
     def _replace(self, entries: dict) -> None:
         keys = list(entries)

@@ -9,7 +9,6 @@ atomically (``morph_app.io.atomic``).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -376,7 +375,9 @@ def run_nearest(args) -> int:
     rows = [{"rank": r + 1, "index": h.index, "name": member_names[h.index],
              "distance": h.distance} for r, h in enumerate(hits)]
     if args.json:
-        text = json.dumps({"query": names[0], "hits": rows}, indent=1) + "\n"
+        from ..io.strict_json import strict_json_text
+
+        text = strict_json_text({"query": names[0], "hits": rows})
         if args.json == "-":
             sys.stdout.write(text)
             saves.check()
@@ -429,7 +430,9 @@ def run_mean(args) -> int:
         "converged": bool(m.converged), "seconds": seconds,
     }
     if args.json:
-        text = json.dumps(summary, indent=1) + "\n"
+        from ..io.strict_json import strict_json_text
+
+        text = strict_json_text(summary)
         if args.json == "-":
             sys.stdout.write(text)
             return 0

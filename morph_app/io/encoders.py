@@ -13,8 +13,8 @@ import numpy as np
 from PIL import Image
 
 from ..core.errors import InputError
-from .atomic import atomic_target, atomic_write_text, check_output_file, os_errors
-from .sequence import check_fps, check_times, frame_name, prepare_folder, write_frames_json
+from .atomic import atomic_target, atomic_write_text, check_output_file
+from .sequence import check_fps, check_times, write_frame_folder
 from .svg_frames import write_svg_frames
 
 __all__ = ["write_png_sequence", "write_gif", "write_mp4", "write_svg_frames",
@@ -39,23 +39,22 @@ def check_images(images) -> list[np.ndarray]:
 
 
 def write_png_sequence(folder, images, *, times=None, fps: float = 25.0,
-                       overwrite: bool = False) -> list[Path]:
+                       overwrite: bool = False, inputs=()) -> list[Path]:
     """``folder/frame_0000.png …`` plus ``folder/frames.json``.
 
+    Written beside the earlier frames and swapped in at the end
+    (:func:`~morph_app.io.sequence.write_frame_folder`); ``inputs`` are never replaced.
     Returns the frame paths followed by the ``frames.json`` path.
     """
     imgs = check_images(images)
     fps, times = check_fps(fps), check_times(times, len(imgs))
-    folder = prepare_folder(folder, ".png", overwrite=overwrite)
-    files = []
-    for k, im in enumerate(imgs):
-        path = folder / frame_name(k, ".png")
-        with os_errors(path):
-            Image.fromarray(im).save(path, format="PNG")
-        files.append(path)
-    size = (imgs[0].shape[1], imgs[0].shape[0])
-    index = write_frames_json(folder, files, times=times, fps=fps, size=size)
-    return [*files, index]
+
+    def write(k: int, path: Path) -> None:
+        Image.fromarray(imgs[k]).save(path, format="PNG")
+
+    return write_frame_folder(folder, ".png", len(imgs), write, times=times, fps=fps,
+                              size=(imgs[0].shape[1], imgs[0].shape[0]), overwrite=overwrite,
+                              inputs=inputs)
 
 
 def gif_durations(n: int, fps: float, *, pingpong: bool = False,
@@ -122,28 +121,78 @@ def write_mp4(path, images, *, fps: float, pingpong: bool = False, hold_end_s: f
     Odd sizes are padded to even ones (yuv420p needs them) by repeating the edge pixels;
     RGBA frames are composited over white (MP4 has no alpha).
     """
-    import imageio_ffmpeg
-
     imgs = check_images(images)
     fps = check_fps(fps)
     path = check_output_file(path, overwrite=overwrite)
     order = _order(len(imgs), pingpong) + [len(imgs) - 1] * int(round(hold_end_s * fps))
     h, w = imgs[0].shape[:2]
     hp, wp = h + h % 2, w + w % 2
+
+    def frames():
+        for k in order:
+            rgb = np.pad(_over_white(imgs[k]), ((0, hp - h), (0, wp - w), (0, 0)), mode="edge")
+            yield np.ascontiguousarray(rgb).tobytes()
+
     with atomic_target(path) as tmp:
-        writer = imageio_ffmpeg.write_frames(
-            str(tmp), (wp, hp), fps=fps, codec="libx264", pix_fmt_in="rgb24",
-            pix_fmt_out="yuv420p", macro_block_size=1, ffmpeg_log_level="error",
-            output_params=["-movflags", "+faststart"])
-        writer.send(None)
-        try:
-            for k in order:
-                rgb = _over_white(imgs[k])
-                rgb = np.pad(rgb, ((0, hp - h), (0, wp - w), (0, 0)), mode="edge")
-                writer.send(np.ascontiguousarray(rgb).tobytes())
-        finally:
-            writer.close()
+        _run_ffmpeg(tmp, path, (wp, hp), fps, frames())
     return path
+
+
+def _ffmpeg_command(out: Path, size: tuple[int, int], fps: float) -> list[str]:
+    """H.264 yuv420p from raw RGB frames on stdin (imageio-ffmpeg's settings, quality 5)."""
+    from fractions import Fraction
+
+    import imageio_ffmpeg
+
+    rate = str(Fraction(fps).limit_denominator())
+    return [imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-nostdin", "-loglevel", "error",
+            "-f", "rawvideo", "-vcodec", "rawvideo", "-s", f"{size[0]}x{size[1]}",
+            "-pix_fmt", "rgb24", "-r", rate, "-i", "-", "-an", "-vcodec", "libx264",
+            "-pix_fmt", "yuv420p", "-crf", "25", "-movflags", "+faststart", "-f", "mp4",
+            str(out)]
+
+
+def _run_ffmpeg(out: Path, shown: Path, size: tuple[int, int], fps: float, frames) -> None:
+    """Encode ``frames`` (bytes) to ``out``; ffmpeg's failure is an :class:`InputError`.
+
+    ffmpeg's exit status, a pipe it closed early and an empty result all count as failures
+    (a full disk, a FIFO ffmpeg cannot seek in), reported with ffmpeg's own last words and
+    the destination ``shown``; the caller's :func:`atomic_target` then keeps the old file.
+    """
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryFile() as log:
+        proc = subprocess.Popen(_ffmpeg_command(out, size, fps), stdin=subprocess.PIPE,
+                                stdout=subprocess.DEVNULL, stderr=log)
+        try:
+            try:
+                for chunk in frames:
+                    proc.stdin.write(chunk)
+                proc.stdin.close()
+            except BrokenPipeError:  # ffmpeg stopped reading: its status says why
+                pass
+            code = proc.wait()
+        finally:
+            if proc.poll() is None:  # interrupted: no ffmpeg left behind
+                proc.kill()
+                proc.wait()
+            if proc.stdin and not proc.stdin.closed:
+                try:
+                    proc.stdin.close()
+                except BrokenPipeError:
+                    pass
+        log.seek(0)
+        words = " ".join(log.read().decode("utf-8", "replace").split())[-300:]
+    if code != 0:
+        raise InputError(f"{shown}: ffmpeg failed (exit status {code}"
+                         + (f": {words}" if words else "") + "); nothing was replaced")
+    try:
+        empty = out.stat().st_size == 0 and out.is_file()
+    except OSError:
+        empty = False
+    if empty:
+        raise InputError(f"{shown}: ffmpeg wrote nothing; nothing was replaced")
 
 
 def _over_white(im: np.ndarray) -> np.ndarray:

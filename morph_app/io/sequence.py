@@ -1,9 +1,15 @@
-"""Frame-sequence folders: refuse to mix with earlier frames, write ``frames.json``."""
+"""Frame-sequence folders: refuse to mix with earlier frames, write ``frames.json``.
+
+An export into a folder writes beside the old frames and swaps at the end
+(:func:`write_frame_folder`): a failed export never leaves a partial one, nor removes the
+earlier frames.
+"""
 
 from __future__ import annotations
 
 import json
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +17,8 @@ import numpy as np
 from ..core.errors import InputError
 from .atomic import atomic_write_text, check_not_input, os_errors
 
-__all__ = ["prepare_folder", "check_output_folder", "existing_frames", "frame_name",
+__all__ = ["prepare_folder", "write_frame_folder", "replaced_by_export", "check_output_folder",
+           "existing_frames", "frame_name",
            "write_frames_json", "check_times", "check_fps", "INDEX_NAME", "MAX_FPS",
            "MAX_FRAMES", "MAX_FRAME_PIXELS", "check_n_frames"]
 
@@ -87,6 +94,75 @@ def prepare_folder(folder, suffix: str, *, overwrite: bool, inputs=()) -> Path:
                 f.unlink()
             (folder / INDEX_NAME).unlink(missing_ok=True)
     return folder
+
+
+def write_frame_folder(folder, suffix: str, count: int,
+                       write_frame: Callable[[int, Path], None], *, times: np.ndarray,
+                       fps: float, size: tuple[int, int], overwrite: bool,
+                       inputs=()) -> list[Path]:
+    """Write ``count`` frames and ``frames.json`` into ``folder``; old frames stay whole.
+
+    The new frames are written into a staging folder inside ``folder`` (``.frames-*``,
+    created with ``mkdtemp``: private, a fresh name no one could have planted); only when
+    every one of them and the index are complete are they moved into place (each
+    ``os.replace`` atomic), and only then are earlier frames beyond the new count removed.
+    A failure while writing (a full disk) removes the staging folder and leaves the earlier
+    export exactly as it was.
+
+    Parameters
+    ----------
+    folder : str or Path
+        Checked with :func:`check_output_folder` (created when missing).
+    suffix : str
+        The frames' suffix, e.g. ``".png"``.
+    count : int
+    write_frame : callable
+        ``write_frame(k, path)`` writes frame ``k`` to ``path``.
+    times, fps, size
+        For :func:`write_frames_json`.
+    overwrite : bool
+    inputs : iterable of paths
+
+    Returns
+    -------
+    list of Path
+        The frame paths in ``folder``, then the ``frames.json`` path.
+    """
+    import shutil
+    import tempfile
+
+    folder = check_output_folder(folder, suffix, overwrite=overwrite, inputs=inputs)
+    created = not folder.exists()
+    with os_errors(folder, "create the folder"):
+        if created:
+            folder.mkdir()
+        stage = Path(tempfile.mkdtemp(dir=folder, prefix=".frames-"))
+    try:
+        staged = []
+        for k in range(count):
+            path = stage / frame_name(k, suffix)
+            with os_errors(folder / path.name):
+                write_frame(k, path)
+            staged.append(path)
+        write_frames_json(stage, staged, times=times, fps=fps, size=size)
+        with os_errors(folder, "move the new frames into"):
+            new = {p.name for p in staged}
+            stale = [f for f in _old_frames(folder, suffix) if f.name not in new]
+            for path in staged:
+                os.replace(path, folder / path.name)
+            os.replace(stage / INDEX_NAME, folder / INDEX_NAME)
+            for f in stale:  # only now: the new export is complete and in place
+                f.unlink(missing_ok=True)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        if created:
+            try:
+                folder.rmdir()
+            except OSError:
+                pass
+        raise
+    shutil.rmtree(stage, ignore_errors=True)
+    return [folder / p.name for p in staged] + [folder / INDEX_NAME]
 
 
 def replaced_by_export(inp: Path, folder: Path, suffix: str) -> bool:

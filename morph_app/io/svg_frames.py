@@ -15,7 +15,7 @@ import numpy as np
 from ..core.errors import InputError
 from .atomic import atomic_write_text
 from .frame_geometry import ViewBox, check_frames, check_params, fit_view_box, landmark_points
-from .sequence import check_fps, check_times, frame_name, prepare_folder, write_frames_json
+from .sequence import check_fps, check_times, write_frame_folder
 
 __all__ = ["write_svg_frames", "frame_svg"]
 
@@ -85,18 +85,17 @@ def write_svg_frames(folder, frames, *, params, landmark_params=(), closed: bool
     if lines is not None and len(lines) != k:
         raise InputError(f"lines must hold one array per frame ({k}), got {len(lines)}")
     marks = dict(marks or {})
-    folder = prepare_folder(folder, ".svg", overwrite=overwrite)
     box = fit_view_box(arr, size)
-    files = []
-    for j in range(k):
-        path = folder / frame_name(j, ".svg")
+
+    def write(j: int, path) -> None:
         atomic_write_text(path, frame_svg(arr[j], box, par, landmark_params, closed, colors,
                                           line_width=line_width, transparent=transparent,
                                           overlays=faint,
                                           lines=None if lines is None else lines[j],
                                           marks=marks.get(j)))
-        files.append(path)
-    return [*files, write_frames_json(folder, files, times=times, fps=fps, size=size)]
+
+    return write_frame_folder(folder, ".svg", k, write, times=times, fps=fps, size=size,
+                              overwrite=overwrite)
 
 
 def frame_svg(frame: np.ndarray, box: ViewBox, params: np.ndarray, landmark_params,

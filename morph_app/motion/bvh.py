@@ -83,6 +83,9 @@ class _Tokens:
 
 MAX_DEPTH = 256        # joints nested deeper than this are refused (real rigs: < 40)
 MAX_JOINTS = 10_000    # the largest hand/face rigs have a few hundred
+MAX_BVH_BYTES = 256 * 2**20  # hours of a full-body capture; an endless device is refused
+MIN_FRAME_TIME = 1e-5  # 100 kHz; capture runs at 24-1000 Hz
+MAX_FRAME_TIME = 60.0  # a frame a minute
 
 
 def _parse_hierarchy(tk: _Tokens, root_line: int) -> list[dict]:
@@ -215,8 +218,9 @@ def parse_bvh(text: str, where: str = "BVH") -> Motion:
     n_frames, frame_time = header["frames:"], header["frame time:"]
     if n_frames < 1:
         raise InputError(f"{where}: Frames must be at least 1, found {n_frames}")
-    if not (np.isfinite(frame_time) and frame_time > 0):
-        raise InputError(f"{where}: Frame Time must be positive, found {frame_time}")
+    if not (np.isfinite(frame_time) and MIN_FRAME_TIME <= frame_time <= MAX_FRAME_TIME):
+        raise InputError(f"{where}: Frame Time must be between {MIN_FRAME_TIME:g} and "
+                         f"{MAX_FRAME_TIME:g} seconds, found {frame_time:g}")
 
     n_ch = skeleton.n_channels
     # check the claim against the data before allocating: "Frames: 999999999999" over a
@@ -266,9 +270,14 @@ def read_bvh(path: str | os.PathLike) -> Motion:
     """Read a BVH file (see :func:`parse_bvh`); unreadable files are an ``InputError``."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8", errors="replace")
+        with open(p, "rb") as fh:
+            raw = fh.read(MAX_BVH_BYTES + 1)
     except OSError as exc:
         raise InputError(f"cannot read {p}: {exc.strerror or exc}") from None
+    if len(raw) > MAX_BVH_BYTES:
+        raise InputError(f"{p}: larger than {MAX_BVH_BYTES // 2**20} MiB, too large for a "
+                         "BVH clip")
+    text = raw.decode("utf-8", errors="replace")
     return parse_bvh(text, where=p.name)
 
 

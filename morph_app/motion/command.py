@@ -11,7 +11,6 @@ file without ``--overwrite``, and an output that is one of the inputs is always 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 
 from .methods import BlendMethod
@@ -107,21 +106,11 @@ def _check_options(args) -> None:
 
 
 def _check_outputs(args) -> None:
-    from pathlib import Path
+    # the one output rule (morph_app.io.atomic.check_outputs): the clips are never replaced
+    from ..io.atomic import check_outputs
 
-    from ..core.errors import InputError
-    from ..io.atomic import check_not_input, check_output_file
-
-    inputs = [args.a, args.b]
-    files = [p for p in (args.out, args.json) if p]
-    if len(files) == 2 and Path(files[0]).resolve() == Path(files[1]).resolve():
-        raise InputError(f"{files[0]}: --out and --json name the same file")
-    for path in files:
-        check_output_file(path, overwrite=args.overwrite, inputs=inputs)
-    if args.frames:
-        check_not_input(args.frames, inputs)
-        if Path(args.frames).exists() and not Path(args.frames).is_dir():
-            raise InputError(f"{args.frames}: --frames needs a folder, this is a file")
+    check_outputs({"--out": args.out, "--json": args.json}, overwrite=args.overwrite,
+                  inputs=[args.a, args.b], folders={"--frames": (args.frames, ".png")})
 
 
 def _report(motion, feet) -> str:
@@ -181,15 +170,17 @@ def run_motion(args) -> int:
         print(f"wrote {args.out}")
     if args.json:
         from ..io.atomic import atomic_write_text, os_errors
+        from ..io.strict_json import strict_json_text
 
         with os_errors(args.json):
-            atomic_write_text(args.json, json.dumps(res.as_dict(), indent=1) + "\n")
+            atomic_write_text(args.json, strict_json_text(res.as_dict()))
         print(f"wrote {args.json}")
     if args.frames:
         from ..io.encoders import write_png_sequence
         from .render import render_side_frames
 
         files = write_png_sequence(args.frames, render_side_frames(res.motion),
-                                   fps=1.0 / res.motion.frame_time, overwrite=args.overwrite)
+                                   fps=1.0 / res.motion.frame_time, overwrite=args.overwrite,
+                                   inputs=[args.a, args.b])
         print(f"wrote {len(files) - 1} frames to {args.frames}")
     return 0

@@ -103,3 +103,126 @@ def test_check_outputs_accepts_distinct_new_files(folder, monkeypatch):
     monkeypatch.chdir(folder)
     check_outputs({"--out": "new.csv", "--json": "-", "--cache": None}, overwrite=False,
                   inputs=["a.csv"], folders={"--frames": ("frames", ".png")})
+
+
+# -- a failed writer is a failure, and the earlier file or folder stays whole ---------------
+def _images(k=4, value=0):
+    return [np.full((12, 16, 3), value + 20 * j, np.uint8) for j in range(k)]
+
+
+def test_mp4_a_failing_ffmpeg_is_an_error_and_the_old_file_stays(tmp_path, monkeypatch):
+    import sys
+
+    from morph_app.io import encoders, write_mp4
+
+    out = tmp_path / "m.mp4"
+    write_mp4(out, _images(), fps=10)
+    before = out.read_bytes()
+    assert len(before) > 0
+    # ffmpeg on a full disk: reads its input, then exits with an error
+    monkeypatch.setattr(encoders, "_ffmpeg_command", lambda o, s, f: [
+        sys.executable, "-c", "import sys; sys.stdin.buffer.read(); "
+        "sys.stderr.write('av_interleaved_write_frame(): No space left on device'); "
+        "sys.exit(228)"])
+    with pytest.raises(InputError, match="No space left on device"):
+        write_mp4(out, _images(value=5), fps=10, overwrite=True)
+    assert out.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["m.mp4"]
+
+
+def test_mp4_an_ffmpeg_that_writes_nothing_is_an_error(tmp_path, monkeypatch):
+    import sys
+
+    from morph_app.io import encoders, write_mp4
+
+    monkeypatch.setattr(encoders, "_ffmpeg_command", lambda o, s, f: [
+        sys.executable, "-c", "import sys; sys.stdin.buffer.read()"])
+    with pytest.raises(InputError, match="wrote nothing"):
+        write_mp4(tmp_path / "m.mp4", _images(), fps=10)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_mp4_to_a_fifo_fails_loudly(tmp_path):
+    import threading
+
+    from morph_app.io import write_mp4
+
+    fifo = tmp_path / "pipe.mp4"
+    os.mkfifo(fifo)
+    got = []
+    reader = threading.Thread(target=lambda: got.append(open(fifo, "rb").read()))
+    reader.start()
+    with pytest.raises(InputError, match="ffmpeg failed"):
+        write_mp4(fifo, _images(), fps=10)
+    reader.join(10)
+
+
+@pytest.mark.parametrize("fmt", ["png", "svg"])
+def test_a_folder_export_that_fails_midway_keeps_the_old_frames(tmp_path, monkeypatch, fmt):
+    from morph_app.io import write_png_sequence, write_svg_frames
+
+    folder = tmp_path / "frames"
+
+    def export(value, k):
+        if fmt == "png":
+            return write_png_sequence(folder, _images(k, value), overwrite=True)
+        t = np.linspace(0, 1, 10)
+        frames = [np.c_[t, t * (value + j)] for j in range(k)]
+        return write_svg_frames(folder, frames, params=t, closed=False, overwrite=True)
+
+    export(0, 6)
+    before = {p.name: p.read_bytes() for p in folder.iterdir()}
+    calls = []
+    if fmt == "png":
+        from PIL import Image
+
+        real = Image.Image.save
+
+        def save(self, fp, *a, **k):
+            calls.append(fp)
+            if len(calls) == 3:
+                raise OSError(28, "No space left on device")
+            return real(self, fp, *a, **k)
+
+        monkeypatch.setattr(Image.Image, "save", save)
+    else:
+        from morph_app.io import svg_frames
+
+        real = svg_frames.atomic_write_text
+
+        def save(path, text):
+            calls.append(path)
+            if len(calls) == 3:
+                raise InputError(f"{path}: cannot write (No space left on device)")
+            return real(path, text)
+
+        monkeypatch.setattr(svg_frames, "atomic_write_text", save)
+    with pytest.raises(InputError, match="No space left"):
+        export(7, 3)
+    after = {p.name: p.read_bytes() for p in folder.iterdir()}
+    assert after == before  # every old frame whole, no staging folder left
+
+
+def test_a_shorter_export_replaces_the_frames_and_drops_the_stale_ones(tmp_path):
+    import json
+
+    from morph_app.io import write_png_sequence
+
+    folder = tmp_path / "frames"
+    write_png_sequence(folder, _images(6))
+    (folder / "notes.txt").write_text("mine")
+    files = write_png_sequence(folder, _images(3, 7), overwrite=True)
+    assert sorted(p.name for p in folder.iterdir()) == [
+        "frame_0000.png", "frame_0001.png", "frame_0002.png", "frames.json", "notes.txt"]
+    assert json.loads((folder / "frames.json").read_text())["count"] == 3
+    assert files[-1] == folder / "frames.json"
+
+
+def test_a_folder_export_never_replaces_an_input_in_it(tmp_path):
+    from morph_app.io import write_png_sequence
+
+    clip = tmp_path / "frame_0000.png"
+    clip.write_bytes(b"an input")
+    with pytest.raises(InputError, match="would replace the input"):
+        write_png_sequence(tmp_path, _images(2), overwrite=True, inputs=[clip])
+    assert clip.read_bytes() == b"an input"
