@@ -36,7 +36,8 @@ def _collection_arguments(p: argparse.ArgumentParser, overwrite: str,
                    help='JSON {"file name": {"label": parameter, ...}, ...}; a pair uses '
                         "the labels both curves carry")
     p.add_argument("--jobs", type=int, default=None,
-                   help="local worker processes (default: all cores; 1: serial)")
+                   help="local worker processes (default: all cores; 1: serial; at most "
+                        "two per core)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on a Dask cluster (tcp://host:8786; needs morph-app[cluster])")
     if cache:
