@@ -183,6 +183,67 @@ def _check_jobs(args) -> None:
             raise InputError(f"--{exc}") from None
 
 
+#: seconds for every step of reaching a Dask scheduler (connect, its handshake, the client)
+SCHEDULER_TIMEOUT = 10.0
+#: a scheduler's handshake is a few hundred bytes; anything claiming more is not one
+_MAX_HANDSHAKE = 2**20
+
+
+def _probe_scheduler(address: str, timeout: float) -> None:
+    """Check that ``tcp://host:port`` answers like a Dask scheduler, within ``timeout``.
+
+    A scheduler sends its handshake (an 8-byte length, then that many bytes) as soon as it
+    accepts a connection; ``distributed`` itself waits for it without a deadline and reads
+    any length it is given. So a peer that accepts and never answers, or answers with
+    something else (an HTTP server), is refused here with exit 2 before the client starts.
+    Other schemes (``tls://``, ``inproc://``) are left to ``distributed``.
+    """
+    import socket
+    import struct
+
+    scheme, _, rest = address.rpartition("://")
+    if scheme not in ("", "tcp"):
+        return
+    host, _, port_text = rest.rpartition(":")
+    host = host.strip("[]") or "127.0.0.1"
+    try:
+        port = int(port_text)
+    except ValueError:
+        raise InputError(f"--scheduler: {address!r} is not host:port (e.g. "
+                         "tcp://10.0.0.5:8786)") from None
+    deadline = time.monotonic() + timeout
+
+    def left() -> float:
+        remaining = deadline - time.monotonic()
+        if remaining <= 0:
+            raise TimeoutError
+        return remaining
+
+    def read(sock, n: int) -> bytes:
+        data = b""
+        while len(data) < n:
+            sock.settimeout(left())
+            got = sock.recv(n - len(data))
+            if not got:
+                raise ConnectionError("the peer closed the connection")
+            data += got
+        return data
+
+    try:
+        with socket.create_connection((host, port), timeout=left()) as sock:
+            size = struct.unpack("<Q", read(sock, 8))[0]
+            if not 0 < size <= _MAX_HANDSHAKE:
+                raise InputError(f"--scheduler: {address} answers, but not as a Dask "
+                                 "scheduler does (is it an HTTP server or another service?)")
+            read(sock, size)
+    except TimeoutError:
+        raise InputError(f"--scheduler: {address} did not answer as a Dask scheduler "
+                         f"within {timeout:g} s") from None
+    except OSError as exc:
+        raise InputError(f"--scheduler: cannot reach the Dask scheduler at {address} "
+                         f"({exc.strerror or exc})") from None
+
+
 class _Client:
     """A Dask client for ``--scheduler`` (or none), closed on exit."""
 
@@ -198,8 +259,9 @@ class _Client:
         except ImportError:
             raise InputError("--scheduler needs dask.distributed: pip install "
                              "'morph-app[cluster]'") from None
+        _probe_scheduler(self.address, SCHEDULER_TIMEOUT)
         try:
-            self.client = Client(self.address, timeout="10s")
+            self.client = Client(self.address, timeout=f"{SCHEDULER_TIMEOUT:g}s")
         except (OSError, TimeoutError, ValueError) as exc:
             raise InputError(f"--scheduler: cannot reach the Dask scheduler at "
                              f"{self.address} ({exc})") from None
