@@ -211,7 +211,8 @@ def bvh_headers(draw) -> bytes:
     text = VALID["bvh"].decode()
     head, motion = text.split("MOTION", 1)
     frames = draw(st.sampled_from(["0", "-1", "1", "999999999999", "9" * 5000, "x", "2.5"]))
-    frame_time = draw(st.sampled_from(["0", "-0.1", "nan", "inf", "1e-300", "0.0333"]))
+    frame_time = draw(st.sampled_from(["0", "-0.1", "nan", "inf", "1e-300", "0.0333",
+                                       "1e308", "5e-324", "1e-9", "3600"]))
     rows = motion.strip().splitlines()[2:]
     rows = rows[: draw(st.integers(0, len(rows)))]
     nest = draw(st.sampled_from([0, 0, 50, 5000]))
@@ -261,3 +262,78 @@ def test_bvh_hostile_headers(doc):
 @given(text=st.text(alphabet="0123456789.,;eE+-nafi \t\n#xy\u00a0\ufeff", max_size=400))
 def test_table_like_text(text):
     load("csv", text.encode())
+
+
+# -- issue 33: a project's list of unmatched pairs, and the distance cache ------------------
+@FUZZ
+@given(text=st.one_of(st.text(max_size=12), HOSTILE_SCALARS))
+def test_predicted_landmarks_setting(text):
+    """Any value of ``predicted_landmarks`` loads, or is an InputError, also in the model."""
+    doc = json.loads(VALID["project"])
+    doc["settings"]["predicted_landmarks"] = text
+    try:
+        data = _json_text(doc).encode()
+    except (TypeError, ValueError):
+        return
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "p.morph.json"
+        path.write_bytes(data)
+        try:
+            project = load_project(path)
+            from morph_app.model.document import Document
+
+            Document().project_changes(project)
+        except ma.InputError as exc:
+            assert str(exc).strip()
+
+
+def _valid_cache() -> tuple[bytes, str, dict]:
+    from morph_app.collections.cache import PairCache
+
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "d.cache"
+        cache = PairCache(path, "k" * 32)
+        entries = {}
+        for j in range(6):
+            src, tgt = f"{j:032x}", f"{j + 100:032x}"
+            cache.put(src, tgt, 0.1 * (j + 1))
+            entries[(src, tgt)] = 0.1 * (j + 1)
+        cache.save()
+        return path.read_bytes(), "k" * 32, entries
+
+
+CACHE_BYTES, CACHE_KEY, CACHE_ENTRIES = _valid_cache()
+
+
+@FUZZ
+@given(data=st.data())
+def test_cache_mutations_are_refused_or_rebuilt_never_trusted(data):
+    """A damaged cache is refused (not ours) or rebuilt with a warning; what it yields is
+    never a value that was not stored."""
+    from morph_app.collections.cache import PairCache
+
+    raw = bytearray(CACHE_BYTES)
+    for _ in range(data.draw(st.integers(1, 6))):
+        i = data.draw(st.integers(0, len(raw) - 1))
+        op = data.draw(st.sampled_from(["flip", "truncate", "insert"]))
+        if op == "flip":
+            raw[i] = data.draw(st.integers(0, 255))
+        elif op == "truncate":
+            del raw[i:]
+        else:
+            raw[i:i] = data.draw(st.binary(min_size=1, max_size=16))
+        if not raw:
+            break
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "d.cache"
+        path.write_bytes(bytes(raw))
+        with warnings.catch_warnings(), _hang_guard("cache", bytes(raw)):
+            warnings.simplefilter("ignore")
+            try:
+                cache = PairCache(path, CACHE_KEY)
+            except ma.InputError as exc:
+                assert "not a morph-app distance cache" in str(exc)
+                assert path.read_bytes() == bytes(raw)  # refused, and kept
+                return
+        for (src, tgt), value in CACHE_ENTRIES.items():
+            assert cache.get(src, tgt) in (None, value)

@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import stat
 import sys
 from dataclasses import dataclass, field
@@ -259,6 +260,11 @@ def _landmarks(items) -> list[tuple[float, float]]:
     return out
 
 
+# the app's list of unmatched pairs (model/document.py reads it): ASCII digits and commas
+PREDICTED_SETTING = "predicted_landmarks"
+_INDEX_LIST = re.compile(r"\s*(\d+\s*(,\s*\d+\s*)*)?", re.ASCII)
+
+
 def _settings(settings) -> dict:
     """Solver settings checked by :class:`SolveOptions`, in its canonical types.
 
@@ -274,6 +280,11 @@ def _settings(settings) -> dict:
             raise InputError(f"setting {key!r} must be a number, text, true/false or null")
         if isinstance(value, float) and not math.isfinite(value):
             raise InputError(f"setting {key!r} must be finite, got {value}")
+    predicted = settings.get(PREDICTED_SETTING)
+    if predicted is not None and not (isinstance(predicted, str)
+                                      and _INDEX_LIST.fullmatch(predicted)):
+        raise InputError(f"setting {PREDICTED_SETTING!r} must list landmark pair numbers "
+                         f"such as \"0,2\", got {predicted!r:.40}")
     known = {k: v for k, v in settings.items() if k in SolveOptions.names()}
     if "rotation" in known and known["rotation"] is None:
         del known["rotation"]  # null: the default (on for closed curves)
