@@ -244,6 +244,7 @@ CASES = {
     "mean json is landmarks": ["mean", "{t}/a.csv", "{t}/b.csv", "--out", "{t}/m.csv",
                                "--landmarks", "{t}/lm.json", "--json", "{t}/lm.json",
                                "--overwrite"],
+    "distances mixes dimensions": [*D, "{t}/c3.csv", "--out", "{t}/D.csv"],
     "mean out and json the same": ["mean", "{t}/a.csv", "{t}/b.csv", "--out", "{t}/m.json",
                                    "--json", "{t}/m.json"],
 }
@@ -317,6 +318,7 @@ def test_the_messages_say_what_is_wrong(work, capsys):
         "nearest json is landmarks": "would replace the input",
         "mean json is landmarks": "would replace the input",
         "mean out and json the same": "name the same file",
+        "distances mixes dimensions": "c3.csv is 3-D",
     }
     for key, words in expect.items():
         name = key if key in CASES else f"bad input {key}"

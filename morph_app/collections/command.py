@@ -355,7 +355,10 @@ def _prepare(args, files: list[Path], names: list[str]):
     """Arguments, then inputs: options, loaded items and landmarks."""
     _check_jobs(args)
     options = solve_options_from_args(args, bool(args.landmarks))
-    items = [_load(f, args.closed) for f in files]
+    from .inputs import Named
+
+    # named by their files, so a message says "b.csv", not "curve 1"
+    items = [Named(_load(f, args.closed), name) for f, name in zip(files, names, strict=True)]
     landmarks = _read_landmarks(args.landmarks, names, files) if args.landmarks else None
     return options, items, landmarks
 

@@ -26,8 +26,20 @@ from ..core.errors import InputError
 from ..core.landmarks import crossing_pairs
 from ..core.options import MAX_LANDMARKS, LandmarkMode, SolveOptions, resolve_options
 
-__all__ = ["Collection", "as_collection", "solve_options", "pair_landmarks", "curve_key",
-           "check_hard_pairs"]
+__all__ = ["Collection", "Named", "as_collection", "solve_options", "pair_landmarks",
+           "curve_key", "check_hard_pairs"]
+
+
+@dataclass(frozen=True)
+class Named:
+    """An item of a collection with the name its messages use (the CLI: its file name).
+
+    ``as_collection`` unwraps it, so every collection function takes it in place of the
+    item: ``distance_matrix([Named(curve, "a.csv"), ...])`` reports "a.csv", not "curve 0".
+    """
+
+    item: object
+    name: str
 
 
 def solve_options(options: Mapping) -> SolveOptions:
@@ -172,8 +184,10 @@ def as_collection(items, *, landmarks=None, closed: bool | None = None, min_size
         raise InputError(f"the {what} is empty")
     if len(items) < min_size:
         raise InputError(f"the {what} needs at least {min_size} curves, got {len(items)}")
-    names = tuple(names) if names is not None else tuple(f"curve {i}" for i in
-                                                         range(len(items)))
+    carried = [item.name if isinstance(item, Named) else f"curve {i}"
+               for i, item in enumerate(items)]
+    items = [item.item if isinstance(item, Named) else item for item in items]
+    names = tuple(names) if names is not None else tuple(carried)
     if len(names) != len(items):
         raise InputError(f"{len(names)} names given for {len(items)} items")
     if landmarks is not None:
