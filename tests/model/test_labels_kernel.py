@@ -1,0 +1,87 @@
+"""Issue 33 (F8): label placement is a compiled kernel, exactly the greedy rule.
+
+The kernel is checked against a naive reference (every spot against every box, in plain
+Python) on random, dense and real-sized layouts, and keeps its guarantee: no label overlaps
+a marker or another label.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from morph_app.model.labels import _ANGLES, _RINGS, boxes_overlap, place_labels
+
+
+def _reference(points, sizes, r, gap=2.0, others=None):
+    pts = np.asarray(points, float).reshape(-1, 2)
+    sz = np.asarray(sizes, float).reshape(-1, 2)
+    others = np.zeros((0, 2)) if others is None else np.asarray(others, float).reshape(-1, 2)
+    boxes = [(x - r - gap / 2, y - r - gap / 2, 2 * r + gap, 2 * r + gap)
+             for x, y in np.vstack([pts, others]).tolist()]
+    right = max((b[0] + b[2] for b in boxes), default=-math.inf)
+    out = np.zeros_like(pts)
+    for i, ((px, py), (w, h)) in enumerate(zip(pts.tolist(), sz.tolist(), strict=True)):
+        spot = None
+        for ring in range(_RINGS):
+            d = r + gap + ring * (h + gap)
+            for deg in _ANGLES:
+                a = math.radians(deg)
+                ux, uy = math.cos(a), -math.sin(a)
+                sx = 0.0 if abs(ux) < 1e-9 else math.copysign(1.0, ux)
+                sy = 0.0 if abs(uy) < 1e-9 else math.copysign(1.0, uy)
+                x = px + ux * d + sx * w / 2 - w / 2
+                y = py + uy * d + sy * h / 2 - h / 2
+                if not any(boxes_overlap((x, y, w, h), b) for b in boxes):
+                    spot = (x, y)
+                    break
+            if spot is not None:
+                break
+        if spot is None:
+            spot = (right + gap, py - h / 2)
+        box = (spot[0] - gap / 2, spot[1] - gap / 2, w + gap, h + gap)
+        boxes.append(box)
+        right = max(right, box[0] + box[2])
+        out[i] = spot
+    return out
+
+
+@pytest.mark.parametrize("seed, m, spread", [(0, 5, 200), (1, 60, 300), (2, 200, 150),
+                                             (3, 300, 40), (4, 40, 1e6)])
+def test_the_kernel_is_the_greedy_rule(seed, m, spread):
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform(0, spread, (m, 2))
+    sizes = rng.uniform(4, 30, (m, 2))
+    others = rng.uniform(0, spread, (3, 2))
+    got = place_labels(pts, sizes, 4.0, other_markers=others)
+    np.testing.assert_array_equal(got, _reference(pts, sizes, 4.0, others=others))
+
+
+def test_a_thousand_landmarks_never_overlap():
+    t = np.linspace(0, 1, 1000, endpoint=False)
+    pts = np.c_[400 + 250 * np.cos(2 * np.pi * t), 300 + 200 * np.sin(2 * np.pi * t)]
+    sizes = np.tile([22.0, 13.0], (1000, 1))
+    r = 4.0
+    corners = place_labels(pts, sizes, r)
+    boxes = [(x, y, w, h) for (x, y), (w, h) in zip(corners, sizes, strict=True)]
+    lefts = np.array([b[0] for b in boxes])
+    order = np.argsort(lefts)
+    # no two labels overlap (a sweep over x keeps this quadratic check short)
+    for a_i, i in enumerate(order):
+        for j in order[a_i + 1:]:
+            if lefts[j] >= boxes[i][0] + boxes[i][2]:
+                break
+            assert not boxes_overlap(boxes[i], boxes[j])
+    for b in boxes:
+        near = np.abs(pts[:, 0] - b[0]) < 60
+        for p in pts[near]:
+            assert not boxes_overlap(b, (p[0] - r, p[1] - r, 2 * r, 2 * r))
+
+
+def test_the_input_is_not_changed():
+    pts = np.array([[10.0, 10.0], [12.0, 10.0]])
+    before = pts.copy()
+    place_labels(pts, [[5.0, 5.0], [5.0, 5.0]], 2.0)
+    np.testing.assert_array_equal(pts, before)
