@@ -64,7 +64,8 @@ def curve_from_svg(data: bytes, *, element=None, samples: int = 200) -> Curve:
     segments = _drawing_segments(shape)
     n_moves = sum(isinstance(s, se.Move) for s in se.Path(shape).segments(transformed=False))
     if n_moves > 1:
-        warnings.warn(f"SVG shape {shape.id or ''!r} has {n_moves} subpaths; using the first",
+        warnings.warn(f"SVG shape {shape.id or ''!r} has {n_moves} subpaths; using the first that "
+                      "draws a line",
                       stacklevel=3)
     closed = isinstance(shape, _CLOSED_TYPES) or any(isinstance(s, se.Close) for s in segments)
     segments = [s for s in segments if not (isinstance(s, se.Close) and s.start == s.end)]
@@ -103,12 +104,14 @@ def curve_to_svg(curve: Curve) -> str:
 
 # -- helpers --------------------------------------------------------------------------
 def _drawing_segments(shape) -> list:
-    """The segments of the shape's first subpath (transformed), without Move segments."""
+    """The segments of the shape's first subpath that draws something (transformed),
+    without Move segments."""
     try:
         segs = list(se.Path(shape).segments(transformed=True))
     except Exception:  # noqa: BLE001 (a degenerate shape: skip it)
         return []
     out = []
+    point: list = []
     for s in segs:
         if isinstance(s, se.Move):
             if out:
@@ -116,7 +119,14 @@ def _drawing_segments(shape) -> list:
             continue
         if s.start is None or s.end is None:
             continue
+        if isinstance(s, se.Close) and s.start == s.end and not out:
+            # "M x y Z": a subpath of one point draws nothing, the next one counts (kept
+            # aside, so a shape that is only a point is still called one)
+            point = point or [s]
+            continue
         out.append(s)
+    if not out:
+        out = point
     pts = np.array([[*s.start] for s in out] + [[*s.end] for s in out[-1:]], dtype=float)
     if len(pts) < 2 or not np.all(np.isfinite(pts)):
         return []

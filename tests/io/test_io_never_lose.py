@@ -226,3 +226,17 @@ def test_a_folder_export_never_replaces_an_input_in_it(tmp_path):
     with pytest.raises(InputError, match="would replace the input"):
         write_png_sequence(tmp_path, _images(2), overwrite=True, inputs=[clip])
     assert clip.read_bytes() == b"an input"
+
+
+def test_an_svg_whose_first_subpath_is_a_point_uses_the_next(tmp_path):
+    import warnings
+
+    from morph_app.io import load_curve
+
+    path = tmp_path / "s.svg"
+    path.write_text('<svg xmlns="http://www.w3.org/2000/svg">'
+                    '<path d="M 10 10 Z M 0 0 L 5 5 L 9 2"/></svg>')
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # "2 subpaths; using the first that draws a line"
+        curve = load_curve(path)
+    np.testing.assert_array_equal(curve.points, [[0, 0], [5, -5], [9, -2]])
