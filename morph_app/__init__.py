@@ -29,6 +29,7 @@ _OPTIONAL = {
     "nearest": ".collections",
     "elastic_mean": ".collections",
     "shape_modes": ".collections",
+    "cluster": ".collections",
 }
 
 

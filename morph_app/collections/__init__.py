@@ -22,6 +22,9 @@ _EXPORTS = {
     "mean_clip": ".motions",
     "MeanClip": ".motions",
     "CacheWarning": ".cache",
+    "DistanceMatrix": ".labelled",
+    "cluster": ".cluster",
+    "Clustering": ".cluster",
 }
 
 __all__ = list(_EXPORTS)

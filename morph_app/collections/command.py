@@ -264,7 +264,7 @@ def run_distances(args) -> int:
 
     started = time.perf_counter()
     with _Client(args.scheduler) as client:
-        D = distance_matrix(items, landmarks=landmarks, closed=args.closed or None,
+        D = distance_matrix(items, landmarks=landmarks, closed=args.closed or None, names=names,
                             jobs=args.jobs if client is None else None, client=client,
                             cache=args.cache, progress=_ProgressBar("distances"),
                             options=options)

@@ -19,6 +19,7 @@ from ..core.errors import Cancelled, InputError
 from ..core.options import SolveOptions, choose
 from .cache import PairCache, options_key
 from .inputs import Collection, as_collection, check_hard_pairs, pair_landmarks, solve_options
+from .labelled import DistanceMatrix
 from .workers import WorkerPool, check_jobs
 
 __all__ = ["PairRule", "distance_matrix", "PairProblem", "solve_pairs", "solve_ordered_pairs"]
@@ -121,7 +122,8 @@ def solve_ordered_pairs(collection: Collection, options: SolveOptions,
 
 def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
                     rule: str = "one-way", jobs: int | None = None, client=None, cache=None,
-                    progress: Callable | None = None, cancel=None, **options) -> np.ndarray:
+                    progress: Callable | None = None, cancel=None, names=None,
+                    **options) -> DistanceMatrix:
     """The elastic distance matrix of a collection of curves or motion clips.
 
     Parameters
@@ -149,14 +151,17 @@ def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
     cancel : object with ``is_set()``, optional
         Once set, all workers stop within a second; raises :class:`~morph_app.Cancelled`
         (solved pairs stay in the cache).
+    names : sequence of str, optional
+        One name per item (file names), kept by the result (default ``"curve i"``).
     **options
         The settings of :func:`morph_app.match` (``n_samples``, ``method``, ``lam``,
         ``landmark_mode``, ``rotation``, …), validated by ``SolveOptions`` before any work.
 
     Returns
     -------
-    (n, n) array
-        Symmetric, zero diagonal.
+    DistanceMatrix
+        ``(n, n)`` array, symmetric, zero diagonal, with the items' ``names``,
+        ``condensed()`` and ``frame()`` (``collections/labelled.py``).
 
     Examples
     --------
@@ -172,7 +177,7 @@ def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
     rule = choose(PairRule, rule, "pair rule")
     workers = check_jobs(jobs, client)
     _check_callbacks(progress, cancel)
-    coll = as_collection(curves, landmarks=landmarks, closed=closed, min_size=2)
+    coll = as_collection(curves, landmarks=landmarks, closed=closed, min_size=2, names=names)
     n = len(coll)
     upper = [(i, j) for i in range(n) for j in range(i + 1, n)]
     pairs = upper if rule is PairRule.ONE_WAY else upper + [(j, i) for i, j in upper]
@@ -187,4 +192,4 @@ def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
         else:
             value = 0.5 * (found[(i, j)] + found[(j, i)])
         D[i, j] = D[j, i] = value
-    return D
+    return DistanceMatrix(D, coll.names)

@@ -1,0 +1,169 @@
+"""A distance matrix that keeps the names of its items (issue 35).
+
+:func:`~morph_app.collections.distance_matrix` returns a :class:`DistanceMatrix`: a plain
+``(n, n)`` float array (every NumPy and SciPy function takes it as it is) that also knows
+what its rows are called, file names for a folder, ``"curve 3"`` otherwise. It offers the
+condensed form that :mod:`scipy.cluster.hierarchy` and :func:`scipy.spatial.distance.squareform`
+use, and a pandas DataFrame when pandas is installed.
+
+Names follow the matrix only while it stays the same ``n × n`` matrix: arithmetic
+(``D / D.max()``, ``D.T``) keeps them; indexing and reductions (``D[:3]``, ``D.sum(0)``)
+give plain arrays, so no row is ever shown under another item's name. :meth:`subset`
+takes labelled sub-matrices.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..core.errors import InputError
+
+__all__ = ["DistanceMatrix", "check_distance_matrix", "names_of"]
+
+
+class DistanceMatrix(np.ndarray):
+    """A symmetric ``(n, n)`` distance matrix with the names of its ``n`` items.
+
+    Parameters
+    ----------
+    values : (n, n) array_like
+        Symmetric, zero diagonal, finite, non-negative.
+    names : sequence of str, optional
+        One name per row (default ``"curve 0"``, ``"curve 1"``, …); a repeated name
+        cannot be looked up by name.
+
+    Attributes
+    ----------
+    names : tuple of str
+
+    Examples
+    --------
+    >>> from morph_app.collections.labelled import DistanceMatrix
+    >>> D = DistanceMatrix([[0, 1, 2], [1, 0, 3], [2, 3, 0]], names=["a", "b", "c"])
+    >>> D.condensed().tolist()
+    [1.0, 2.0, 3.0]
+    >>> D.distance("c", "b")
+    3.0
+    >>> D.subset(["c", "a"]).names
+    ('c', 'a')
+    """
+
+    names: tuple
+
+    def __new__(cls, values, names: Sequence[str] | None = None) -> DistanceMatrix:
+        arr = check_distance_matrix(values)
+        n = arr.shape[0]
+        names = tuple(f"curve {i}" for i in range(n)) if names is None else tuple(names)
+        if len(names) != n:
+            raise InputError(f"{len(names)} names given for a {n} × {n} distance matrix")
+        if not all(isinstance(s, str) for s in names):
+            raise InputError("names must be strings")
+        obj = arr.view(cls)
+        obj.names = names
+        return obj
+
+    # -- NumPy plumbing: names survive only on the same n × n matrix -----------------------
+    def __array_finalize__(self, obj) -> None:
+        names = getattr(obj, "names", None)
+        n = self.shape[0] if self.ndim == 2 else -1
+        self.names = names if names is not None and self.shape == (n, n) == (
+            len(names), len(names)) else None
+
+    def __array_wrap__(self, arr, context=None, return_scalar=False):
+        out = super().__array_wrap__(arr, context, return_scalar)
+        if isinstance(out, DistanceMatrix) and out.names is None:
+            plain = out.view(np.ndarray)
+            return plain[()] if plain.ndim == 0 else plain
+        return out
+
+    def __getitem__(self, key):
+        out = super().__getitem__(key)
+        return out.view(np.ndarray) if isinstance(out, np.ndarray) else out
+
+    def __reduce__(self):  # pickle (worker processes, joblib) keeps the names
+        return (_rebuild, (np.asarray(self), self.names))
+
+    def __repr__(self) -> str:
+        body = np.array2string(np.asarray(self), precision=4, separator=", ", prefix="  ")
+        return f"DistanceMatrix(names={list(self.names)!r},\n  {body})"
+
+    # -- the labelled views -----------------------------------------------------------
+    def index(self, name: str) -> int:
+        """The row of the item called ``name``."""
+        names = self.names or ()
+        count = names.count(name)
+        if count == 0:
+            raise InputError(f"no item named {name!r} in this distance matrix")
+        if count > 1:
+            raise InputError(f"{count} items are named {name!r}; use row indices")
+        return names.index(name)
+
+    def distance(self, a: str, b: str) -> float:
+        """The distance between the items called ``a`` and ``b``."""
+        return float(np.asarray(self)[self.index(a), self.index(b)])
+
+    def subset(self, items: Sequence[str | int]) -> DistanceMatrix:
+        """The labelled sub-matrix of ``items`` (names or row indices), in that order."""
+        rows = [self.index(it) if isinstance(it, str) else int(it) for it in items]
+        n = self.shape[0]
+        if any(not 0 <= r < n for r in rows):
+            raise InputError(f"row indices must lie in [0, {n}), got {rows}")
+        sub = np.asarray(self)[np.ix_(rows, rows)]
+        return DistanceMatrix(sub, [self.names[r] for r in rows])
+
+    def condensed(self) -> np.ndarray:
+        """The ``(n (n − 1) / 2,)`` upper triangle row by row (``scipy``'s condensed form).
+
+        ``scipy.cluster.hierarchy.linkage(D.condensed(), "average")`` clusters it.
+        """
+        i, j = np.triu_indices(self.shape[0], 1)
+        return np.asarray(self)[i, j].copy()
+
+    def frame(self):
+        """The matrix as a ``pandas.DataFrame`` indexed and labelled by the names.
+
+        Raises
+        ------
+        ImportError
+            pandas is not installed (it is optional: ``pip install pandas``).
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("DistanceMatrix.frame() needs pandas, which is optional: "
+                              "pip install pandas") from None
+        return pd.DataFrame(np.asarray(self).copy(), index=list(self.names),
+                            columns=list(self.names))
+
+
+def _rebuild(values, names):
+    return DistanceMatrix(values, names)
+
+
+def check_distance_matrix(D, what: str = "distance matrix") -> np.ndarray:
+    """``D`` as a float ``(n, n)`` array, checked: square, finite, symmetric, non-negative,
+    zero diagonal (an :class:`InputError` otherwise)."""
+    try:
+        arr = np.array(D, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"a {what} must be an (n, n) array of numbers") from None
+    if arr.ndim != 2 or arr.shape[0] != arr.shape[1]:
+        raise InputError(f"a {what} must be square, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"the {what} has unknown (NaN) or infinite entries")
+    scale = float(np.max(np.abs(arr))) if arr.size else 0.0
+    tol = 1e-9 * max(scale, 1.0)
+    if np.any(np.abs(arr - arr.T) > tol):
+        raise InputError(f"the {what} is not symmetric")
+    if np.any(arr < 0):
+        raise InputError(f"the {what} has negative entries")
+    if np.any(np.abs(np.diag(arr)) > tol):
+        raise InputError(f"the {what} has a non-zero diagonal")
+    return 0.5 * (arr + arr.T)
+
+
+def names_of(D) -> tuple | None:
+    """The item names of a :class:`DistanceMatrix` (None for a plain array)."""
+    return getattr(D, "names", None) if isinstance(D, DistanceMatrix) else None
