@@ -30,6 +30,7 @@ _OPTIONAL = {
     "elastic_mean": ".collections",
     "shape_modes": ".collections",
     "cluster": ".collections",
+    "elastic_depth": ".collections",
 }
 
 

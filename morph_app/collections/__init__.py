@@ -23,8 +23,11 @@ _EXPORTS = {
     "MeanClip": ".motions",
     "CacheWarning": ".cache",
     "DistanceMatrix": ".labelled",
-    "cluster": ".cluster",
-    "Clustering": ".cluster",
+    "cluster": ".clustering",
+    "Clustering": ".clustering",
+    "elastic_depth": ".depth",
+    "depth_from_distances": ".depth",
+    "ElasticDepth": ".depth",
 }
 
 __all__ = list(_EXPORTS)

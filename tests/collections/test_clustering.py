@@ -9,7 +9,7 @@ from mpeg7_sets import adjusted_rand, five_by_six
 
 from morph_app import InputError
 from morph_app.collections import DistanceMatrix, cluster
-from morph_app.collections.cluster import pam, silhouette
+from morph_app.collections.clustering import pam, silhouette
 
 
 def _euclidean(points):

@@ -18,6 +18,9 @@ Methods:
   least total distance to the others. (``ward``, ``centroid`` and ``median`` assume
   Euclidean distances and are not offered.)
 
+(The module is ``clustering``, not ``cluster``: a submodule of that name would shadow the
+function ``morph_app.collections.cluster`` once imported.)
+
 Cluster numbers are canonical: cluster 0 holds item 0, cluster 1 the first item not in
 cluster 0, and so on, so equal partitions give equal labels whatever the method.
 """
