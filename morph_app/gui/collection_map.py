@@ -1,7 +1,9 @@
 """The collection's 2-D map: each placed shape drawn as a small thumbnail at its MDS point.
 
-Observes a :class:`~morph_app.model.collection.CollectionModel` (``map`` and ``selection``
-events); a click on a shape toggles it in the model's selection.
+Observes a :class:`~morph_app.model.collection.CollectionModel` (``map``, ``selection``
+and ``groups`` events); a click on a shape toggles it in the model's selection. Once the
+model has clusters, every outline is drawn in its cluster's colour (Okabe–Ito, told apart
+with colour-blindness); the outliers of the elastic depth get a dashed red ring.
 
 Each thumbnail is the shape's outline as the symbol of its scatter spot, a fixed number of
 pixels wide: zooming in spreads a cluster of similar shapes apart instead of enlarging
@@ -18,12 +20,17 @@ from ..model.collection import CollectionModel, thumbnail_points
 from ..model.palette import SOURCE_COLOR, TARGET_COLOR
 from .style import make_plot, pen
 
-__all__ = ["CollectionMap", "THUMB_PX", "outline_path"]
+__all__ = ["CollectionMap", "THUMB_PX", "outline_path", "CLUSTER_COLORS", "OUTLIER_COLOR"]
 
 #: a thumbnail's size on screen (pixels)
 THUMB_PX = 46
 _IDLE = (0.25, 0.25, 0.25, 1.0)
 _PICKED = (SOURCE_COLOR, TARGET_COLOR)  # first pick: the source, second: the target
+#: one colour per cluster (Okabe & Ito's qualitative palette, its yellow left out on white)
+CLUSTER_COLORS = tuple((r / 255, g / 255, b / 255, 1.0) for r, g, b in (
+    (0, 114, 178), (230, 159, 0), (0, 158, 115), (204, 121, 167), (213, 94, 0),
+    (86, 180, 233), (120, 94, 60), (0, 0, 0)))
+OUTLIER_COLOR = (0.85, 0.0, 0.0, 1.0)
 
 
 def outline_path(points: np.ndarray, closed: bool) -> QPainterPath:
@@ -59,10 +66,17 @@ class CollectionMap:
                                         hoverBrush=pg.mkBrush(0, 0, 0, 0), tip=None)
         self.spots.sigClicked.connect(self._on_clicked)
         self.plot.addItem(self.spots)
+        # rings around the outliers of the elastic depth (under the thumbnails, not clickable)
+        self.rings = pg.ScatterPlotItem(pxMode=True, symbol="o", size=THUMB_PX + 12,
+                                        pen=pen(OUTLIER_COLOR, 2.0, dash=True),
+                                        brush=pg.mkBrush(0, 0, 0, 0))
+        self.rings.setZValue(-1)
+        self.plot.addItem(self.rings)
         self.placed: list[int] = []
         model.events.loaded.connect(self._on_loaded)
         model.events.map.connect(self._on_map)
         model.events.selection.connect(self._on_selection)
+        model.events.groups.connect(self._on_selection)
 
     def _on_loaded(self, _folder) -> None:
         # the view follows the growing map until the user zooms (the "A" button resumes)
@@ -86,12 +100,15 @@ class CollectionMap:
     def _redraw(self) -> None:
         sel = self.model.selection
         placed = [i for i in self.placed if i in self.symbols]
-        pens = [pen(_PICKED[sel.index(i)], 3.0) if i in sel else pen(_IDLE, 1.5)
+        pens = [pen(_PICKED[sel.index(i)], 3.0) if i in sel else pen(self.color(i), 1.5)
                 for i in placed]
         pos = self.model.coords[placed] if placed else np.zeros((0, 2))
         self.spots.setData(pos=pos, symbol=[self.symbols[i] for i in placed],
                            size=THUMB_PX, pen=pens, brush=pg.mkBrush(0, 0, 0, 0),
                            data=placed)
+        rings = [i for i in self.model.outliers() if i in placed]
+        self.rings.setData(pos=self.model.coords[rings] if rings else np.zeros((0, 2)),
+                           data=rings)
         for item in self.names.values():
             self.plot.removeItem(item)
         self.names.clear()
@@ -105,6 +122,21 @@ class CollectionMap:
             label.setPos(float(x), float(y))
             self.plot.addItem(label)
             self.names[i] = label
+
+    def color(self, i: int) -> tuple:
+        """The RGBA outline colour of shape ``i`` when not picked: its cluster's, or grey."""
+        clusters = self.model.clusters
+        if clusters is None:
+            return _IDLE
+        return CLUSTER_COLORS[int(clusters.labels[i]) % len(CLUSTER_COLORS)]
+
+    def ringed(self) -> list[int]:
+        """Shapes drawn with an outlier ring (tests)."""
+        return [int(p.data()) for p in self.rings.points()]
+
+    def pen_colors(self) -> dict[int, tuple]:
+        """Each drawn thumbnail's outline colour as ``(r, g, b)`` in 0…255 (tests)."""
+        return {int(p.data()): p.pen().color().getRgb()[:3] for p in self.spots.points()}
 
     def positions(self) -> dict[int, np.ndarray]:
         """Where each drawn thumbnail sits (tests): shape index → ``(2,)`` point."""

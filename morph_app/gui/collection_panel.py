@@ -2,8 +2,10 @@
 
 Left, the map (:mod:`~morph_app.gui.collection_map`): classical MDS of the elastic
 distance matrix, filled in while the matrix is computed; click two shapes and *Open pair*
-sends them to Curves mode. Right, the Karcher mean with its landmarks over the aligned
-shapes, and a slider (and Play) along each principal mode.
+sends them to Curves mode. Once the matrix is complete the map rings the outliers of the
+elastic depth, and *Clusters* colours it by k-medoids (or linkage) clusters. Right, the
+Karcher mean with its landmarks over the aligned shapes, and a slider (and Play) along
+each principal mode.
 
 The matrix, then the mean, run on the app's one worker mechanism
 (:class:`~morph_app.gui.jobs.JobRunner`): the distance job reports each solved pair, the
@@ -29,6 +31,7 @@ from PySide6.QtWidgets import (
     QProgressBar,
     QPushButton,
     QSlider,
+    QSpinBox,
     QSplitter,
     QVBoxLayout,
     QWidget,
@@ -36,6 +39,8 @@ from PySide6.QtWidgets import (
 
 from ..core.errors import InputError
 from ..model.collection import (
+    CLUSTER_METHODS,
+    MAX_CLUSTERS,
     MODE_SIGMA,
     CollectionModel,
     DistanceOutput,
@@ -125,11 +130,26 @@ class CollectionPanel(QWidget):
 
         self.map = CollectionMap(self.model)
         self.map_title = QLabel("Map of the collection (classical MDS of elastic distances)")
+        self.cluster_spin = QSpinBox()
+        self.cluster_spin.setRange(0, MAX_CLUSTERS)
+        self.cluster_spin.setSpecialValueText("off")
+        self.cluster_spin.setToolTip("Colour the map by this many clusters of the elastic "
+                                     "distances (once they are all known)")
+        self.cluster_method = QComboBox()
+        for name in CLUSTER_METHODS:
+            self.cluster_method.addItem(name)
+        self.groups_label = QLabel("")
+        groups = QHBoxLayout()
+        groups.addWidget(QLabel("Clusters"))
+        groups.addWidget(self.cluster_spin)
+        groups.addWidget(self.cluster_method)
+        groups.addWidget(self.groups_label, 1)
         left = QWidget()
         lv = QVBoxLayout(left)
         lv.setContentsMargins(0, 0, 0, 0)
         lv.addWidget(self.map_title)
         lv.addWidget(self.map.widget, 1)
+        lv.addLayout(groups)
 
         self.mean_plot = make_plot(aspect=True)
         mp = self.mean_plot.getPlotItem()
@@ -181,6 +201,8 @@ class CollectionPanel(QWidget):
         self.mode_combo.currentIndexChanged.connect(self._on_mode_chosen)
         self.slider.valueChanged.connect(self._on_slider)
         self.play_button.toggled.connect(self.set_playing)
+        self.cluster_spin.valueChanged.connect(self._on_clusters_asked)
+        self.cluster_method.currentTextChanged.connect(self._on_clusters_asked)
         self.runner.sigProgress.connect(self._on_progress)
         self.runner.sigResult.connect(self._on_result)
         self.runner.sigFailed.connect(self._on_failed)
@@ -191,6 +213,7 @@ class CollectionPanel(QWidget):
         ev.selection.connect(self._on_selection)
         ev.mean.connect(self._show_mean)
         ev.mode.connect(self._show_view)
+        ev.groups.connect(self._show_groups)
 
     # -- opening ----------------------------------------------------------------------
     def open_folder_dialog(self) -> None:
@@ -314,6 +337,41 @@ class CollectionPanel(QWidget):
             self._say(str(exc))
             return
         self.sigOpenPair.emit(a, b)
+
+    # -- depth and clusters -----------------------------------------------------------
+    def set_clusters(self, k: int, method: str | None = None) -> None:
+        """Colour the map by ``k`` clusters (0: off) — what the Clusters box does."""
+        if method is not None:
+            self.cluster_method.setCurrentText(method)
+        self.cluster_spin.setValue(int(k))
+
+    def _on_clusters_asked(self, *_args) -> None:
+        try:
+            self.model.set_clusters(self.cluster_spin.value(),
+                                    self.cluster_method.currentText())
+        except InputError as exc:
+            self._say(str(exc))
+
+    def _show_groups(self, _model=None) -> None:
+        """The line under the map: clusters (sizes, silhouette) and outliers by name."""
+        parts = []
+        clusters = self.model.clusters
+        if clusters is not None:
+            sizes = " + ".join(str(int(n)) for n in clusters.sizes)
+            parts.append(f"{clusters.k} clusters ({sizes}), mean silhouette "
+                         f"{clusters.mean_silhouette:.2f}")
+        elif self.model.n_clusters >= 2 and not self.model.complete:
+            parts.append("clusters once the distances are known")
+        outliers = self.model.outliers()
+        if self.model.depth is not None:
+            if outliers:
+                names = ", ".join(self.model.shapes[i].name for i in outliers[:3])
+                more = f" and {len(outliers) - 3} more" if len(outliers) > 3 else ""
+                parts.append(f"outliers (least deep, ringed): {names}{more}")
+            else:
+                least = self.model.shapes[int(self.model.depth.ranking[0])].name
+                parts.append(f"no outliers (least deep: {least})")
+        self.groups_label.setText(" · ".join(parts))
 
     # -- mean and modes ---------------------------------------------------------------
     def _show_mean(self, result: MeanOutput | None) -> None:

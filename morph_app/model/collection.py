@@ -1,5 +1,6 @@
 """Collection mode's model: a folder of shapes, their growing distance matrix, its map,
-a selection of two, and the Karcher mean with its principal modes.
+a selection of two, the Karcher mean with its principal modes, and once the matrix is
+complete the elastic depth of every shape (its outliers marked) and, when asked, clusters.
 
 Qt-free, like the curves :class:`~morph_app.model.document.Document`: the Collection panel
 observes a :class:`CollectionModel` through its events and changes it through its methods;
@@ -31,6 +32,8 @@ from ..core.options import SolveOptions
 from .events import Emitter
 
 if TYPE_CHECKING:  # the collections package loads numba: only where a job runs
+    from ..collections.clustering import Clustering
+    from ..collections.depth import ElasticDepth
     from ..collections.mean import ElasticMean
     from ..collections.modes import ShapeModes
 
@@ -40,7 +43,7 @@ __all__ = [
     "MdsResult", "classical_mds", "align_coords", "row_pairs",
     "PairDistance", "DistanceRequest", "DistanceOutput", "run_distances",
     "MeanRequest", "MeanOutput", "run_mean", "ShapeView", "thumbnail_points",
-    "CollectionEvents", "CollectionModel",
+    "CollectionEvents", "CollectionModel", "MAX_CLUSTERS", "CLUSTER_METHODS",
 ]
 
 #: grid size of the collection's matches: n² / 2 pairs must finish while the user watches
@@ -57,6 +60,10 @@ LANDMARK_LAM = 10.0
 #: the mean's iteration limit and gradient tolerance (radians) in the app
 MEAN_STEPS = 30
 MEAN_TOL = 1e-3
+#: most clusters the map colours (one colour each)
+MAX_CLUSTERS = 8
+#: the clustering methods offered, as ``ma.cluster`` names them (the first is the default)
+CLUSTER_METHODS = ("kmedoids", "average", "complete")
 
 
 # -- loading ------------------------------------------------------------------------------
@@ -395,9 +402,11 @@ def thumbnail_points(curve: Curve, center, size: float) -> np.ndarray:
 # -- the model ------------------------------------------------------------------------------
 class CollectionEvents:
     """``loaded`` (folder), ``distances`` (entries added), ``map`` (coords changed),
-    ``selection`` (tuple of indices), ``mean`` (MeanOutput or None), ``mode`` (ShapeView)."""
+    ``selection`` (tuple of indices), ``mean`` (MeanOutput or None), ``mode`` (ShapeView),
+    ``groups`` (the model, after its depth or clusters changed)."""
 
     def __init__(self):
+        self.groups = Emitter()
         self.loaded = Emitter()
         self.distances = Emitter()
         self.map = Emitter()
@@ -423,6 +432,12 @@ class CollectionModel:
     result : MeanOutput or None
     mode, sigma : int, float
         The mode shown and how far along it (standard deviations).
+    depth : ElasticDepth or None
+        Every shape's elastic depth and the outliers, once the matrix is complete.
+    clusters : Clustering or None
+        The clusters the map is coloured by (``set_clusters``), once the matrix is complete.
+    n_clusters : int
+        Clusters asked for (0: none); ``cluster_method`` how.
     """
 
     def __init__(self):
@@ -436,6 +451,10 @@ class CollectionModel:
         self.result: MeanOutput | None = None
         self.mode = 0
         self.sigma = 0.0
+        self.depth: ElasticDepth | None = None
+        self.clusters: Clustering | None = None
+        self.n_clusters = 0
+        self.cluster_method = CLUSTER_METHODS[0]
 
     # -- loading ----------------------------------------------------------------------
     def open_folder(self, folder, **settings) -> None:
@@ -458,6 +477,7 @@ class CollectionModel:
         self.selection = ()
         self.result = None
         self.mode, self.sigma = 0, 0.0
+        self.depth, self.clusters = None, None
         self._place()
         self.events.loaded.emit(self.folder)
         self.events.map.emit(self.coords)
@@ -507,6 +527,66 @@ class CollectionModel:
             self.events.distances.emit(self.n_known)
             if self._place():
                 self.events.map.emit(self.coords)
+            if self.complete and self.depth is None:
+                self._analyse()
+
+    # -- depth and clusters (from the complete matrix, in the calling thread: numpy only)
+    def _analyse(self) -> None:
+        from ..collections.depth import depth_from_distances
+
+        if len(self.shapes) >= 3:
+            self.depth = depth_from_distances(self.labelled_distances())
+        self.clusters = self._clustering()
+        self.events.groups.emit(self)
+
+    def labelled_distances(self):
+        """The complete matrix as a :class:`~morph_app.collections.DistanceMatrix` named
+        by the files."""
+        from ..collections.labelled import DistanceMatrix
+
+        if not self.complete:
+            raise InputError(f"the distances are not all known yet ({self.n_known} of "
+                             f"{self.n_pairs})")
+        return DistanceMatrix(self.distances, self.names)
+
+    def _clustering(self):
+        if self.n_clusters < 2 or not self.complete:
+            return None
+        from ..collections.clustering import cluster
+
+        return cluster(self.labelled_distances(), min(self.n_clusters, len(self.shapes)),
+                       method=self.cluster_method)
+
+    def set_clusters(self, k: int, method: str | None = None) -> None:
+        """Colour the map by ``k`` clusters (0 or 1: no clusters), computed once the matrix
+        is complete (at once if it is).
+
+        Raises
+        ------
+        InputError
+            ``k`` outside ``0 … MAX_CLUSTERS``, an unknown method, or a hierarchy with no
+            cut into ``k`` clusters (the clusters are then left off).
+        """
+        method = self.cluster_method if method is None else str(method)
+        if method not in CLUSTER_METHODS:
+            raise InputError(f"unknown clustering method {method!r}; choose one of "
+                             f"{', '.join(CLUSTER_METHODS)}")
+        if isinstance(k, bool) or not isinstance(k, int | np.integer) or not (
+                0 <= k <= MAX_CLUSTERS):
+            raise InputError(f"the number of clusters must be a whole number in 0 … "
+                             f"{MAX_CLUSTERS}, got {k!r}")
+        self.n_clusters, self.cluster_method = int(k), method
+        try:
+            self.clusters = self._clustering()
+        except InputError:
+            self.clusters = None
+            self.events.groups.emit(self)
+            raise
+        self.events.groups.emit(self)
+
+    def outliers(self) -> list[int]:
+        """Shapes flagged by their elastic depth (least deep first; empty until known)."""
+        return [] if self.depth is None else [int(i) for i in self.depth.outliers]
 
     def placed(self) -> list[int]:
         """Shapes on the map: each has known distances to every placed shape before it."""
