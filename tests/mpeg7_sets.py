@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-_ROOT = Path(__file__).resolve().parents[2]
+_ROOT = Path(__file__).resolve().parents[1]
 _FILE = Path("data") / "mpeg7" / "mpeg7_65x20x100.npz"
 #: where the data set is looked for: $MORPH_APP_SHARED, then shared/ in or beside the checkout
 _PLACES = [Path(os.environ["MORPH_APP_SHARED"])] if "MORPH_APP_SHARED" in os.environ else []
