@@ -157,6 +157,16 @@ class MatchResult:
             "landmarks": np.asarray(self.landmarks).tolist(),
         }
 
+    def _repr_html_(self) -> str:  # Jupyter: summary and strobe (core/display.py)
+        from .display import result_html
+
+        return result_html(self)
+
+    def _repr_png_(self) -> bytes:
+        from .display import strobe_png
+
+        return strobe_png(self)
+
 
 def as_curve(c, name: str) -> Curve:
     """``c`` as a :class:`Curve`; a bad array is an InputError naming ``name``."""
