@@ -62,7 +62,6 @@ class _Strobe:
         if self.closed:  # close the outline: the last segment returns to the first point
             frames = np.concatenate([frames, frames[:, :1]], axis=1)
             params = np.append(params, params[0] + 1.0)
-        lo = frames.reshape(-1, 2).min(axis=0)
         extent = frames.max(axis=1) - frames.min(axis=1)
         cell = 1.15 * max(float(extent.max()), 1e-12)
         self.scale = (height - 8) / cell

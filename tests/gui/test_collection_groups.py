@@ -1,7 +1,6 @@
 """Collection mode on real outlines: the planted shape is ringed as an outlier once the
 matrix is complete, and the Clusters box colours the map by the model's clusters."""
 
-import numpy as np
 import pytest
 from mpeg7_sets import outlines
 
