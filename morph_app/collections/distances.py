@@ -20,6 +20,7 @@ from ..core.options import SolveOptions, choose
 from .cache import PairCache, options_key
 from .inputs import Collection, as_collection, check_hard_pairs, pair_landmarks, solve_options
 from .labelled import DistanceMatrix
+from .progress import as_progress
 from .workers import WorkerPool, check_jobs
 
 __all__ = ["PairRule", "distance_matrix", "PairProblem", "solve_pairs", "solve_ordered_pairs"]
@@ -146,8 +147,9 @@ def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
         Run the same chunks on a Dask cluster instead (not together with ``jobs``).
     cache : str or Path, optional
         Resumable store of solved pairs (``collections/cache.py``).
-    progress : callable, optional
-        ``progress(done, total)`` in the calling thread as pairs finish (total = solves).
+    progress : callable or bool, optional
+        ``progress(done, total)`` in the calling thread as pairs finish (total = solves);
+        True: a tqdm bar (default in a notebook, ``collections/progress.py``).
     cancel : object with ``is_set()``, optional
         Once set, all workers stop within a second; raises :class:`~morph_app.Cancelled`
         (solved pairs stay in the cache).
@@ -176,6 +178,7 @@ def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
     opts = solve_options(options)
     rule = choose(PairRule, rule, "pair rule")
     workers = check_jobs(jobs, client)
+    progress = as_progress(progress, "distances")  # True / in a notebook: a tqdm bar
     _check_callbacks(progress, cancel)
     coll = as_collection(curves, landmarks=landmarks, closed=closed, min_size=2, names=names)
     n = len(coll)

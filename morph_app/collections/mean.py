@@ -34,6 +34,7 @@ from ..core.options import LandmarkMode, SolveOptions, check_int, check_nonnegat
 from ..core.warp import Warp
 from .distances import _check_callbacks
 from .inputs import Collection, as_collection, pair_landmarks, solve_options
+from .progress import MeanBar, as_progress
 from .shape_space import (
     Grid,
     aligned_srv,
@@ -188,6 +189,7 @@ class _Karcher:
         self.progress = progress
         self.hard = options.landmark_mode is LandmarkMode.HARD
         self.steps = 0
+        self.accepted = np.inf
 
     def _targets(self, i: int, al: _Alignment):
         curve = self.coll.curves[i]
@@ -224,8 +226,10 @@ class _Karcher:
         state = _State(srv=srv, labels=dict(labels), alignments=alignments, aligned=aligned,
                        logs=np.array(logs), thetas=np.array(thetas))
         self.steps += 1
+        # a trial is kept iff it does not raise F: the objective kept so far never rises
+        self.accepted = min(self.accepted, state.value)
         if self.progress is not None:
-            self.progress(self.steps, state.value)
+            self.progress(self.steps, self.accepted)
         return state
 
     def label_update(self, state: _State) -> dict:
@@ -277,8 +281,10 @@ def elastic_mean(curves, *, landmarks=None, closed: bool | None = None, tol: flo
         Most halvings of a step that does not lower F.
     jobs, client : optional
         Where the alignments run (as for ``distance_matrix``: default all cores).
-    progress : callable, optional
-        ``progress(evaluations, F)`` after each pass of alignments.
+    progress : callable or bool, optional
+        ``progress(evaluations, F)`` after each pass of alignments, ``F`` the accepted
+        objective (a rejected trial step does not show; F never rises); True: a tqdm bar
+        (default in a notebook).
     cancel : object with ``is_set()``, optional
     **options
         The settings of :func:`morph_app.match` (``n_samples`` is the mean's grid size;
@@ -295,13 +301,24 @@ def elastic_mean(curves, *, landmarks=None, closed: bool | None = None, tol: flo
     max_steps = check_int("max_steps", max_steps, *MEAN_BOUNDS["max_steps"])
     halvings = check_int("halvings", halvings, *MEAN_BOUNDS["halvings"])
     workers = check_jobs(jobs, client)
+    progress = as_progress(progress, "mean", MeanBar)
     _check_callbacks(progress, cancel)
+    try:
+        return _elastic_mean(curves, landmarks, closed, tol, max_steps, halvings, workers,
+                             client, progress, cancel, opts)
+    finally:
+        if isinstance(progress, MeanBar):
+            progress.close()
+
+
+def _elastic_mean(curves, landmarks, closed, tol, max_steps, halvings, workers, client,
+                  progress, cancel, opts) -> ElasticMean:
     coll = as_collection(curves, landmarks=landmarks, closed=closed, min_size=1)
     labels = coll.common_labels()
     dropped = sorted(set().union(*map(set, coll.labels)) - set(labels))
     if dropped:
         warnings.warn(f"labels not on every curve are left out of the mean: "
-                      f"{', '.join(dropped)}", UserWarning, stacklevel=2)
+                      f"{', '.join(dropped)}", UserWarning, stacklevel=3)
     grid = Grid.of(opts.n_samples, coll.closed)
     problem = _AlignProblem(curves=coll.curves, labels=coll.labels, names=coll.names,
                             options=opts)
@@ -335,7 +352,7 @@ def elastic_mean(curves, *, landmarks=None, closed: bool | None = None, tol: flo
         message = (f"no convergence in {max_steps} steps: gradient norm {gnorms[-1]:.3g} > "
                    f"tol {tol:g} (raise max_steps or tol)")
     if message:
-        warnings.warn(f"elastic_mean: {message}", MeanNotConverged, stacklevel=2)
+        warnings.warn(f"elastic_mean: {message}", MeanNotConverged, stacklevel=3)
     else:
         message = f"converged in {steps} steps: gradient norm {gnorms[-1]:.3g} < tol {tol:g}"
     return _result(coll, state, grid, opts, history, gnorms, steps, converged, message)
