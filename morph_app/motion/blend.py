@@ -102,7 +102,7 @@ def _blend_skeleton(a: Skeleton, b: Skeleton, t: float) -> Skeleton:
     def mix(x, y):
         return None if x is None or y is None else (1 - t) * x + t * y
 
-    return Skeleton(tuple(
+    return a.with_joints(tuple(
         Joint(ja.name, ja.parent, mix(ja.offset, jb.offset), ja.channels,
               mix(ja.end_site, jb.end_site) if ja.end_site is not None else None)
         for ja, jb in zip(a.joints, b.joints, strict=True)))

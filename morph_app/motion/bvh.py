@@ -19,9 +19,18 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import InputError
-from .skeleton import POSITION_CHANNELS, ROTATION_CHANNELS, Joint, Motion, Skeleton
+from .skeleton import (
+    POSITION_CHANNELS,
+    ROTATION_CHANNELS,
+    Joint,
+    Motion,
+    PositionChannels,
+    Skeleton,
+)
 
-__all__ = ["read_bvh", "parse_bvh", "write_bvh", "format_bvh"]
+__all__ = ["read_bvh", "parse_bvh", "write_bvh", "format_bvh", "detect_position_channels"]
+
+AUTO = "auto"  # parse_bvh's position_channels: read the convention off the data
 
 _CHANNEL_NAMES = {c.lower(): c for c in ROTATION_CHANNELS + POSITION_CHANNELS}
 
@@ -157,7 +166,42 @@ def _channels(tk: _Tokens, name: str) -> tuple[str, ...]:
     return tuple(chans)
 
 
-def parse_bvh(text: str, where: str = "BVH") -> Motion:
+def detect_position_channels(skeleton: Skeleton, channels: np.ndarray) -> PositionChannels:
+    """How a file's position channels below the root are meant, read off its data.
+
+    A rig that writes the local translation into a joint's position channels (6 channels
+    on every joint: Bandai-Namco, MotionBuilder exports) has channel values near the
+    joint's OFFSET; a rig that writes displacements has values near zero. Over all joints
+    below the root with position channels, the median distance of the values to the
+    OFFSET is compared with their median distance to zero; the nearer reading wins (ties,
+    e.g. a zero OFFSET, read as translation).
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    channels : (F, C) array
+
+    Returns
+    -------
+    PositionChannels
+    """
+    to_offset, to_zero = [], []
+    for k, j in enumerate(skeleton.joints):
+        if j.parent < 0:
+            continue
+        for c, name in enumerate(j.channels):
+            if name in POSITION_CHANNELS:
+                v = channels[:, skeleton.channel_start[k] + c]
+                to_offset.append(np.abs(v - j.offset["XYZ".index(name[0])]))
+                to_zero.append(np.abs(v))
+    if not to_offset:
+        return PositionChannels.TRANSLATION
+    if np.median(np.concatenate(to_offset)) <= np.median(np.concatenate(to_zero)):
+        return PositionChannels.TRANSLATION
+    return PositionChannels.ADDED
+
+
+def parse_bvh(text: str, where: str = "BVH", position_channels: str = AUTO) -> Motion:
     """Parse BVH text into a :class:`Motion`.
 
     Parameters
@@ -166,6 +210,9 @@ def parse_bvh(text: str, where: str = "BVH") -> Motion:
         The whole file.
     where : str
         How to name the source in error messages (a file name).
+    position_channels : {"auto", "translation", "added"}
+        How position channels below the root are read (:class:`.skeleton.PositionChannels`);
+        ``"auto"`` (default) reads it off the data (:func:`detect_position_channels`).
 
     Raises
     ------
@@ -251,7 +298,9 @@ def parse_bvh(text: str, where: str = "BVH") -> Motion:
         if lines[rest].strip():
             raise InputError(f"{where}, line {rest + 1}: more rows than the {n_frames} "
                              "that Frames declares")
-    return Motion(skeleton, data, frame_time)
+    convention = detect_position_channels(skeleton, data) if position_channels == AUTO \
+        else position_channels
+    return Motion(Skeleton(skeleton.joints, convention), data, frame_time)
 
 
 def _is_float(s: str) -> bool:
@@ -262,14 +311,14 @@ def _is_float(s: str) -> bool:
     return True
 
 
-def read_bvh(path: str | os.PathLike) -> Motion:
+def read_bvh(path: str | os.PathLike, position_channels: str = AUTO) -> Motion:
     """Read a BVH file (see :func:`parse_bvh`); unreadable files are an ``InputError``."""
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8", errors="replace")
     except OSError as exc:
         raise InputError(f"cannot read {p}: {exc.strerror or exc}") from None
-    return parse_bvh(text, where=p.name)
+    return parse_bvh(text, where=p.name, position_channels=position_channels)
 
 
 def _fmt(value: float, decimals: int | None) -> str:

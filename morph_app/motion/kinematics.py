@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .skeleton import Motion, Skeleton
+from .skeleton import Motion, PositionChannels, Skeleton
 
 __all__ = ["Kinematics", "forward_kinematics", "axis_rotation", "euler_matrices"]
 
@@ -84,9 +84,11 @@ def forward_kinematics(motion: Motion | Skeleton, channels: np.ndarray | None = 
 
     Notes
     -----
-    A joint's local transform translates by its OFFSET plus its position channels (if any;
-    for the root these are the root translation) and then rotates by its rotation channels
-    composed in listed order. A child sits at ``p_parent + R_parent @ (offset + pos)``.
+    A joint's local transform translates and then rotates by its rotation channels composed
+    in listed order; a child sits at ``p_parent + R_parent @ translation``. The translation
+    is the OFFSET plus the root's position channels; below the root, position channels are
+    the local translation itself (each present axis replaces the OFFSET's), or are added to
+    the OFFSET when the skeleton says so (:class:`.skeleton.PositionChannels`).
     """
     if isinstance(motion, Motion):
         sk, ch = motion.skeleton, motion.channels
@@ -97,6 +99,7 @@ def forward_kinematics(motion: Motion | Skeleton, channels: np.ndarray | None = 
     pos = np.zeros((n, n_j, 3))
     rot = np.zeros((n, n_j, 3, 3))
     ends = np.full((n, n_j, 3), np.nan)
+    replace = sk.position_channels is PositionChannels.TRANSLATION
     for k, j in enumerate(sk.joints):
         start = sk.channel_start[k]
         cols = ch[:, start:start + len(j.channels)]
@@ -104,7 +107,11 @@ def forward_kinematics(motion: Motion | Skeleton, channels: np.ndarray | None = 
         rot_cols, order = [], ""
         for c_idx, name in enumerate(j.channels):
             if name.endswith("position"):
-                trans[:, "XYZ".index(name[0])] += cols[:, c_idx]
+                axis = "XYZ".index(name[0])
+                if replace and j.parent >= 0:
+                    trans[:, axis] = cols[:, c_idx]
+                else:
+                    trans[:, axis] += cols[:, c_idx]
             else:
                 rot_cols.append(c_idx)
                 order += name[0]

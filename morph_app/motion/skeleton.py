@@ -3,16 +3,32 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 import numpy as np
 
 from ..core.errors import InputError
 
 __all__ = ["Joint", "Skeleton", "Motion", "ROTATION_CHANNELS", "POSITION_CHANNELS",
-           "strip_namespace"]
+           "PositionChannels", "strip_namespace"]
 
 ROTATION_CHANNELS = ("Xrotation", "Yrotation", "Zrotation")
 POSITION_CHANNELS = ("Xposition", "Yposition", "Zposition")
+
+
+class PositionChannels(StrEnum):
+    """What the position channels of a joint below the root mean.
+
+    ``TRANSLATION`` (the default): they *are* the joint's local translation and replace its
+    OFFSET, as MotionBuilder, bvhio and Bandai-Namco's exports read them (rigs that write 6
+    channels on every joint store the bone vector there, equal to the OFFSET at rest).
+    ``ADDED``: they are added to the OFFSET (a displacement from the rest pose), as some
+    older readers do. The root's position channels are always added to its OFFSET (both
+    readings agree for the usual zero root OFFSET).
+    """
+
+    TRANSLATION = "translation"
+    ADDED = "added"
 
 
 def strip_namespace(name: str) -> str:
@@ -63,11 +79,16 @@ class Skeleton:
     Attributes
     ----------
     joints : tuple of Joint
+    position_channels : PositionChannels
+        How position channels below the root combine with the OFFSET (see
+        :class:`PositionChannels`; irrelevant for rigs with position channels on the root
+        only).
     channel_start : (J,) int array
         Column of each joint's first channel in a motion row.
     """
 
     joints: tuple[Joint, ...]
+    position_channels: PositionChannels = PositionChannels.TRANSLATION
     channel_start: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):
@@ -83,6 +104,13 @@ class Skeleton:
             for c in j.channels:
                 if c not in ROTATION_CHANNELS + POSITION_CHANNELS:
                     raise InputError(f"joint {j.name!r}: unknown channel {c!r}")
+        try:
+            object.__setattr__(self, "position_channels",
+                               PositionChannels(self.position_channels))
+        except ValueError:
+            names = ", ".join(m.value for m in PositionChannels)
+            raise InputError(f"position channels must be read as one of {names}, "
+                             f"got {self.position_channels!r}") from None
         counts = [len(j.channels) for j in self.joints]
         object.__setattr__(self, "channel_start", np.concatenate([[0], np.cumsum(counts)[:-1]]))
 
@@ -121,6 +149,15 @@ class Skeleton:
                 return lower[strip_namespace(c).lower()]
         raise InputError(f"the skeleton has none of the joints {', '.join(candidates)}")
 
+    @property
+    def has_inner_positions(self) -> bool:
+        """Whether a joint below the root has position channels."""
+        return any(c in POSITION_CHANNELS for j in self.joints[1:] for c in j.channels)
+
+    def with_joints(self, joints: tuple[Joint, ...]) -> Skeleton:
+        """A skeleton of ``joints`` read with this one's position-channel convention."""
+        return Skeleton(tuple(joints), self.position_channels)
+
     def channel_labels(self) -> list[tuple[str, str]]:
         """``(joint name, channel name)`` for every column of a motion row."""
         return [(j.name, c) for j in self.joints for c in j.channels]
@@ -154,6 +191,10 @@ class Skeleton:
             only_b = [n for n in b if n not in a]
             return (f"joint names differ: only in the first: {', '.join(only_a[:5])}; "
                     f"only in the second: {', '.join(only_b[:5])}")
+        if (self.has_inner_positions and other.has_inner_positions
+                and self.position_channels is not other.position_channels):
+            return (f"position channels are read as {self.position_channels.value} in the "
+                    f"first and as {other.position_channels.value} in the second")
         for ja, jb, na, nb in zip(self.joints, other.joints, a, b, strict=True):
             if na != nb:
                 return (f"joints are listed in a different order: {ja.name!r} in the first, "

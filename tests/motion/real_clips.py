@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from morph_app.motion.pose import channels_from_pose, pose_track, sample_quats, sample_rows
-from morph_app.motion.skeleton import Joint, Motion, Skeleton
+from morph_app.motion.skeleton import Joint, Motion
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 CMU_WALK = DATA / "cmu_07_01_walk_30fps.bvh"
@@ -91,6 +91,7 @@ def time_warped(m: Motion, gamma, n_out: int, frame_time: float | None = None) -
 
 def renamed(m: Motion, rename) -> Motion:
     """``m`` with every joint called ``rename(name)`` (same hierarchy and channels)."""
-    sk = Skeleton(tuple(Joint(rename(j.name), j.parent, j.offset, j.channels, j.end_site)
-                        for j in m.skeleton.joints))
+    sk = m.skeleton.with_joints(tuple(
+        Joint(rename(j.name), j.parent, j.offset, j.channels, j.end_site)
+        for j in m.skeleton.joints))
     return Motion(sk, m.channels, m.frame_time)
