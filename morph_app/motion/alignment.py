@@ -197,11 +197,8 @@ def loop_frames(track: PoseTrack, tol_deg: float = 1.0) -> int:
 
 def _features_pair(ta: PoseTrack, tb: PoseTrack) -> tuple[np.ndarray, np.ndarray]:
     fa = ta.matching_features()
-    qb = tb.rotations.copy()
-    qb[:, 0] = tb.tilt
-    qa = ta.rotations.copy()
-    qa[:, 0] = ta.tilt
-    fb = align_to(qb, qa).reshape(len(qb), -1)
+    qb = tb.with_tilt()
+    fb = align_to(qb, ta.with_tilt()).reshape(len(qb), -1)
     return fa, fb
 
 
@@ -310,7 +307,10 @@ def align_motions(a: Motion, b: Motion, method: BlendMethod | str = "features",
         from .rig import find_legs
 
         find_legs(a.skeleton, feet)  # named feet that are not there: the user hears it
-    ta, tb = pose_track(a), pose_track(b)
+    from .rig import common_carrier
+
+    carrier = common_carrier(a, b, feet)
+    ta, tb = pose_track(a, carrier), pose_track(b, carrier)
     if min(ta.n_frames, tb.n_frames) < 2:
         raise InputError("both clips need at least 2 frames")
     fa, fb = _features_pair(ta, tb)

@@ -6,7 +6,9 @@ t)`` — never a mix of Euler components, so 170° and −170° blend to 180°, 
 flips near gimbal lock cannot reach the result. Because each pose depends only on the two
 aligned poses (nothing is integrated), the blend cannot drift from inputs that agree.
 
-The root is blended as an animator would in MotionBuilder or Blender: its *tilt* is
+The body's carrier (the root, or the hips below a static reference root:
+:func:`.rig.find_carrier`) is blended as an animator would in MotionBuilder or Blender: its
+*tilt* is
 slerped like any joint; its *heading* and horizontal *root motion* are carried as the
 per-step turn and displacement of each clip *in the character's own heading frame*,
 interpolated and integrated on the output clock, so a blend walks as far as the inputs
@@ -45,6 +47,7 @@ from .pose import (
     sample_rows,
 )
 from .representation import srv_geodesic
+from .rig import common_carrier
 from .rotations import align_hemisphere, slerp
 from .skeleton import Joint, Motion, Skeleton
 
@@ -207,7 +210,9 @@ def blend_motions(a: Motion, b: Motion, t: float = 0.5, method: BlendMethod | st
         alignment = align_motions(a, b, method, features, feet=feet, **align_kwargs)
     al = alignment
     cyc = al.cyclic
-    ta, tb = pose_track(a), pose_track(b)
+    carrier = common_carrier(a, b, feet)
+    ta, tb = pose_track(a, carrier), pose_track(b, carrier)
+    frame = (ta if t <= 0.5 else tb).carrier
     na, nb = al.frames
     xa, xb = _fine_frames(al)
 
@@ -219,7 +224,7 @@ def blend_motions(a: Motion, b: Motion, t: float = 0.5, method: BlendMethod | st
     tilt_a = sample_quats(ta.tilt[:na] if cyc else ta.tilt, xa, cyc)
     tilt_b = align_hemisphere(sample_quats(tb.tilt[:nb] if cyc else tb.tilt, xb, cyc), tilt_a)
     root = _blend_root(ta, tb, xa, xb, t, al)
-    rot[:, 0] = root_rotation(root.heading, slerp(tilt_a, tilt_b, t))
+    rot[:, carrier] = frame.local_rotation(root_rotation(root.heading, slerp(tilt_a, tilt_b, t)))
     rows = (1 - t) * sample_rows(a.channels[:na] if cyc else a.channels, xa, cyc) \
         + t * sample_rows(b.channels[:nb] if cyc else b.channels, xb, cyc)
 
@@ -238,7 +243,8 @@ def blend_motions(a: Motion, b: Motion, t: float = 0.5, method: BlendMethod | st
     skeleton = _blend_skeleton(a.skeleton, b.skeleton, t)
     ref_motion, ref_x = (a, xa[0]) if t <= 0.5 else (b, xb[0])
     ref_row = ref_motion.channels[int(round(ref_x)) % ref_motion.n_frames]
-    channels = channels_from_pose(skeleton, rot_out, pos_out, rows_out, reference=ref_row)
+    channels = channels_from_pose(skeleton, rot_out, pos_out, rows_out, reference=ref_row,
+                                  carrier=frame)
     motion = Motion(skeleton, channels, frame_time)
     frames_a = np.interp(idx, np.arange(len(xa)), xa)
     frames_b = np.interp(idx, np.arange(len(xb)), xb)

@@ -132,5 +132,5 @@ def lock_feet(motion: Motion, contacts: Contacts | dict, feet=None,
                 local[f, leg.knee] = quat_mul(quat_conj(hip_w), knee_w)
                 local[f, leg.foot] = quat_mul(quat_conj(knee_w), world[f, leg.foot])
     rows = channels_from_pose(sk, local, track.root_position, motion.channels,
-                              reference=motion.channels[0])
+                              reference=motion.channels[0], carrier=track.carrier)
     return motion.with_channels(rows)

@@ -12,10 +12,15 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from ..core.errors import InputError
-from .skeleton import Skeleton, strip_namespace
+import numpy as np
 
-__all__ = ["Leg", "Legs", "find_legs", "parse_feet_spec"]
+from ..core.errors import InputError
+from .skeleton import Motion, Skeleton, strip_namespace
+
+__all__ = ["Leg", "Legs", "find_legs", "parse_feet_spec", "find_carrier", "common_carrier",
+           "STATIC_TOLERANCE"]
+
+STATIC_TOLERANCE = 1e-6  # a channel that varies less than this over a clip is static
 
 _FOOT_WORDS = ("foot", "ankle")
 _TOE_WORDS = ("toe", "toes", "toebase", "ball", "toe base")
@@ -140,3 +145,78 @@ def find_legs(skeleton: Skeleton, feet: tuple[str, str] | str | None = None) -> 
     if found["L"] == found["R"]:
         raise InputError("the left and right foot are the same joint")
     return Legs(_leg(sk, "L", found["L"]), _leg(sk, "R", found["R"]))
+
+
+def _ancestors(sk: Skeleton, k: int) -> set[int]:
+    """``k`` and every joint above it."""
+    out = set()
+    while k >= 0:
+        out.add(k)
+        k = sk.joints[k].parent
+    return out
+
+
+def _is_static(motion: Motion, k: int) -> bool:
+    sk = motion.skeleton
+    start = sk.channel_start[k]
+    cols = motion.channels[:, start:start + len(sk.joints[k].channels)]
+    return cols.size == 0 or float(np.ptp(cols, axis=0).max()) <= STATIC_TOLERANCE
+
+
+def find_carrier(motion: Motion, feet=None) -> int:
+    """The joint that moves the body: the root, unless the root is a static reference.
+
+    Game and MotionBuilder rigs often put a reference joint (``joint_Root``,
+    ``Reference``) above the hips that never moves; heading and root motion must then be
+    read from the joint below it that does. Going down from the root while the joint's
+    channels are constant over the clip, the next joint is the child whose subtree holds
+    both legs (or, for a rig without recognisable legs, the child with the most joints
+    below it); the first joint that moves is the carrier.
+
+    Parameters
+    ----------
+    motion : Motion
+    feet : (left, right) or "LEFT,RIGHT", optional
+        Ankle joints, for rigs whose feet are not recognised by name.
+
+    Returns
+    -------
+    int
+        The carrier's joint index (0, the root, when nothing moves).
+    """
+    sk = motion.skeleton
+    children: dict[int, list[int]] = {k: [] for k in range(len(sk.joints))}
+    for k, j in enumerate(sk.joints):
+        if j.parent >= 0:
+            children[j.parent].append(k)
+    try:
+        legs = find_legs(sk, feet)
+        above_hips = _ancestors(sk, legs.left.hip) & _ancestors(sk, legs.right.hip)
+    except InputError:
+        above_hips = None
+    size = np.ones(len(sk.joints), int)
+    for k in range(len(sk.joints) - 1, 0, -1):
+        size[sk.joints[k].parent] += size[k]
+    k = 0
+    while _is_static(motion, k):
+        kids = children[k]
+        if above_hips is not None:
+            kids = [c for c in kids if c in above_hips]
+        if not kids:
+            return 0
+        k = max(kids, key=lambda c: size[c])
+    return k
+
+
+def common_carrier(a: Motion, b: Motion, feet=None) -> int:
+    """The carrier both clips are blended on: the clips' own when they agree, else the
+    one above the other (where one clip's reference root moves, the root carries both)."""
+    ca, cb = find_carrier(a, feet), find_carrier(b, feet)
+    if ca == cb:
+        return ca
+    sk = a.skeleton
+    if ca in _ancestors(sk, cb):
+        return ca
+    if cb in _ancestors(sk, ca):
+        return cb
+    return 0

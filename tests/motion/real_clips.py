@@ -85,7 +85,8 @@ def time_warped(m: Motion, gamma, n_out: int, frame_time: float | None = None) -
     rot = sample_quats(tr.rotations, x)
     root = sample_rows(tr.root_position, x)
     rows = sample_rows(m.channels, x)
-    ch = channels_from_pose(m.skeleton, rot, root, rows, reference=m.channels[0])
+    ch = channels_from_pose(m.skeleton, rot, root, rows, reference=m.channels[0],
+                            carrier=tr.carrier)
     return Motion(m.skeleton, ch, frame_time or m.frame_time)
 
 

@@ -1,15 +1,21 @@
 """Rigs of another family than CMU's: position channels on every joint (local translation,
 not added to the OFFSET), read off the data or as the user says."""
 
+import warnings
+
 import numpy as np
 import pytest
 from bandai_clips import BN_RUN, BN_WALK, BN_WALK_HAPPY, bandai, needs_bandai
 
 from morph_app import InputError
+from morph_app.motion.blend import blend_motions
 from morph_app.motion.bvh import detect_position_channels, format_bvh, parse_bvh
 from morph_app.motion.contacts import detect_contacts
 from morph_app.motion.kinematics import forward_kinematics
-from morph_app.motion.rig import find_legs
+from morph_app.motion.metrics import acceleration_report, net_displacement
+from morph_app.motion.pose import pose_track
+from morph_app.motion.rig import find_carrier, find_legs
+from morph_app.motion.rotations import euler_to_quat, quat_mul, quat_to_euler, yaw_quat
 from morph_app.motion.skeleton import Motion, PositionChannels, Skeleton
 
 pytestmark = needs_bandai
@@ -82,3 +88,70 @@ def test_explicit_reading_and_bad_names():
 def test_clips_read_two_ways_do_not_blend():
     a, b = bandai(BN_WALK), bandai(BN_WALK_HAPPY, position_channels="added")
     assert "position channels" in a.skeleton.difference(b.skeleton)
+
+
+# -- a static reference root: the hips carry the body --------------------------------------
+
+def turned(m: Motion, angle: float) -> Motion:
+    """``m`` facing ``angle`` radians further round the up axis: the hips' rotation and
+    position turned in the reference root's frame (the root itself is static)."""
+    sk = m.skeleton
+    s = sk.channel_start[sk.index("Hips")]
+    order = sk.joints[sk.index("Hips")].rotation_order
+    rot = slice(s + 3, s + 6)
+    ch = m.channels.copy()
+    q = quat_mul(yaw_quat(np.full(len(ch), angle), 1), euler_to_quat(order, ch[:, rot]))
+    ch[:, rot] = quat_to_euler(q, order, ch[0, rot])
+    c, si = np.cos(angle), np.sin(angle)
+    x, z = ch[:, s].copy(), ch[:, s + 2].copy()
+    ch[:, s], ch[:, s + 2] = c * x + si * z, -si * x + c * z
+    return Motion(sk, ch, m.frame_time)
+
+
+def test_the_carrier_is_the_hips_below_a_static_root(cmu_walk):
+    m = bandai(BN_WALK)
+    assert find_carrier(m) == m.skeleton.index("Hips")
+    assert find_carrier(cmu_walk) == 0  # CMU's root is the hips and moves
+    track = pose_track(m)
+    assert track.carrier.joint == m.skeleton.index("Hips")
+    # heading and root motion are the hips': the walk goes along +Z, facing it
+    np.testing.assert_allclose(track.root_position, forward_kinematics(m).positions[:, 1],
+                               atol=1e-9)
+    assert track.root_position[-1, 2] - track.root_position[0, 2] > 300
+    assert abs(np.degrees(np.median(track.heading))) < 20
+
+
+def test_opposite_facing_takes_blend_into_a_walk_not_a_walk_on_the_spot():
+    """Two takes facing opposite ways under a static reference root: the blend travels as
+    far as the inputs do (between them), stays planted as often, and does not pop (with
+    the static root as carrier it walked on the spot, feet never planted, the hips
+    flipping: 31 of ~440 cm, contacts 1 %, acceleration ratio 5)."""
+    a, b = bandai(BN_WALK), turned(bandai(BN_WALK_HAPPY), np.pi)
+    assert np.linalg.norm(net_displacement(b)) == pytest.approx(
+        np.linalg.norm(net_displacement(bandai(BN_WALK_HAPPY))), rel=1e-9)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = blend_motions(a, b, 0.5, "features")
+    travel = [np.linalg.norm(net_displacement(m)) for m in (a, b, res.motion)]
+    assert min(travel[:2]) * 0.95 <= travel[2] <= max(travel[:2]) * 1.05
+    fa, fb = detect_contacts(a).fraction, detect_contacts(b).fraction
+    assert abs(res.contacts.fraction - 0.5 * (fa + fb)) < 0.1
+    assert acceleration_report(res.motion, a, b).ratio <= 1.5
+    # the reference root stays where it was, and the rig is written as it came
+    root = res.motion.channels[:, :6]
+    np.testing.assert_allclose(root, 0.0, atol=1e-9)
+    back = parse_bvh(format_bvh(res.motion))
+    assert back.skeleton.difference(a.skeleton) is None
+    np.testing.assert_allclose(forward_kinematics(back).positions,
+                               forward_kinematics(res.motion).positions, atol=1e-6)
+
+
+def test_a_turned_take_blends_with_itself_into_itself():
+    """Carrier frame round trip: the same take facing two ways, at t = 0 and 1, gives the
+    inputs back (heading, hips position and every joint)."""
+    a = bandai(BN_RUN)
+    b = turned(a, 0.5 * np.pi)
+    for t, ref in ((0.0, a), (1.0, b)):
+        out = blend_motions(a, b, t, "linear").motion
+        np.testing.assert_allclose(forward_kinematics(out).positions,
+                                   forward_kinematics(ref).positions, atol=1e-6)
