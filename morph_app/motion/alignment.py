@@ -103,6 +103,7 @@ class Alignment:
         out = {
             "method": self.method.value, "cyclic": self.cyclic, "energy": self.energy,
             "solve_seconds": self.seconds,
+            "frame_times": {"a": fa, "b": fb}, "fps": {"a": 1.0 / fa, "b": 1.0 / fb},
             "warp": {"frames_a": self.frames_a().tolist(),
                      "times_b": (self.frames_b() * fb).tolist(),
                      "times_a": (self.frames_a() * fa).tolist()},

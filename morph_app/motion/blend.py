@@ -69,7 +69,8 @@ class BlendResult:
     grid_times : (n,) array
         τ at the alignment's grid: when the blended pose of grid point s plays (seconds).
     frames_a, frames_b : (F,) arrays
-        For each output frame, the (fractional) frame of A and of B it blends.
+        For each output frame, the (fractional) frame of A and of B it blends (at A's and
+        B's own frame rates; ``as_dict`` names them).
     contacts : Contacts or None
         Foot contacts detected on the blend (None where the rig's feet are not known).
     """
@@ -90,7 +91,7 @@ class BlendResult:
         """JSON-ready summary: the time warp, feature times, contact intervals, energy."""
         m = self.motion
         out = {"method": self.method.value, "t": self.t, "frames": m.n_frames,
-               "frame_time": m.frame_time, "duration": m.duration,
+               "frame_time": m.frame_time, "fps": 1.0 / m.frame_time, "duration": m.duration,
                "energy": self.alignment.energy, "alignment": self.alignment.as_dict(),
                "output_frames": {"frames_a": self.frames_a.tolist(),
                                  "frames_b": self.frames_b.tolist()}}
@@ -175,7 +176,8 @@ def _blend_root(ta: PoseTrack, tb: PoseTrack, xa, xb, t: float, al: Alignment
 
 def blend_motions(a: Motion, b: Motion, t: float = 0.5, method: BlendMethod | str = "features",
                   features="auto", *, alignment: Alignment | None = None, feet=None,
-                  lock_feet: bool = False, **align_kwargs) -> BlendResult:
+                  lock_feet: bool = False, frame_time: float | None = None,
+                  **align_kwargs) -> BlendResult:
     """Interpolate two motions at blend weight ``t`` (0 gives ``a``, 1 gives ``b``).
 
     Parameters
@@ -195,6 +197,9 @@ def blend_motions(a: Motion, b: Motion, t: float = 0.5, method: BlendMethod | st
     lock_feet : bool
         Pin each planted foot (contacts of the inputs, carried over) to remove skating,
         by two-bone IK of the leg (:mod:`.locking`).
+    frame_time : float, optional
+        Seconds per output frame; default clip A's (a 30 fps and a 24 fps clip blend to
+        30 fps). The blend's duration interpolates whatever the rate.
     **align_kwargs
         ``lam``, ``landmark_mode``, ``n_samples``, ``neighborhood``, ``cancel``,
         ``free_ends``, ``min_overlap``, ``cyclic`` (see :func:`align_motions`).
@@ -206,6 +211,9 @@ def blend_motions(a: Motion, b: Motion, t: float = 0.5, method: BlendMethod | st
     if not (np.isfinite(t) and 0.0 <= t <= 1.0):
         raise InputError(f"blend weight t must be in [0, 1], got {t}")
     check_compatible(a, b)
+    frame_time = a.frame_time if frame_time is None else float(frame_time)
+    if not (np.isfinite(frame_time) and 1e-4 <= frame_time <= 10.0):
+        raise InputError(f"the output frame time must be in [0.0001, 10] s, got {frame_time}")
     if alignment is None:
         alignment = align_motions(a, b, method, features, feet=feet, **align_kwargs)
     al = alignment
@@ -228,13 +236,16 @@ def blend_motions(a: Motion, b: Motion, t: float = 0.5, method: BlendMethod | st
     rows = (1 - t) * sample_rows(a.channels[:na] if cyc else a.channels, xa, cyc) \
         + t * sample_rows(b.channels[:nb] if cyc else b.channels, xb, cyc)
 
-    # the output clock: durations interpolate
+    # the output clock: durations interpolate, to the nearest whole frame at the output
+    # rate, which is kept exactly (the last frame shows the last aligned pose; a loop's
+    # period is played at most half a frame faster or slower)
     tau = (1 - t) * (xa - xa[0]) * a.frame_time + t * (xb - xb[0]) * b.frame_time
     tau = np.maximum.accumulate(tau) + 1e-12 * np.arange(len(tau))
-    nominal = (1 - t) * a.frame_time + t * b.frame_time
-    n_steps = max(1, int(round(tau[-1] / nominal)))
-    frame_time = tau[-1] / n_steps
-    u = np.arange(n_steps if cyc else n_steps + 1) * frame_time
+    if cyc:
+        n_steps = max(1, int(round(tau[-1] / frame_time)))
+        u = np.arange(n_steps) * (tau[-1] / n_steps)
+    else:
+        u = np.arange(int(round(tau[-1] / frame_time)) + 1) * frame_time
     idx = np.interp(np.minimum(u, tau[-1]), tau, np.arange(len(tau)))
     rot_out = sample_quats(rot, idx)
     pos_out = sample_rows(root.position, idx)

@@ -75,6 +75,13 @@ def add_motion_parser(subparsers) -> argparse.ArgumentParser:
                         "(default 0.5)")
     p.add_argument("--cyclic", action="store_true",
                    help="both clips are loops: align them as closed curves")
+    p.add_argument("--fps", type=_number_in(0.1, 10000.0, "--fps "), default=None,
+                   help="frame rate of the blend (default: clip A's)")
+    p.add_argument("--position-channels", default="auto",
+                   choices=["auto", "translation", "added"],
+                   help="how position channels below the root are read: the joint's "
+                        "local translation (MotionBuilder, bvhio), added to its OFFSET, or "
+                        "auto (default: whichever the data fits)")
     p.add_argument("--lock-feet", action="store_true",
                    help="pin planted feet (contacts of the inputs) to remove skating")
     p.add_argument("--report", action="store_true",
@@ -142,7 +149,8 @@ def run_motion(args) -> int:
     from .alignment import check_compatible
     from .bvh import read_bvh
 
-    a, b = read_bvh(args.a), read_bvh(args.b)  # inputs first ...
+    a = read_bvh(args.a, args.position_channels)  # inputs first ...
+    b = read_bvh(args.b, args.position_channels)
     check_compatible(a, b)
     if args.feet is not None:
         from .rig import find_legs
@@ -156,10 +164,12 @@ def run_motion(args) -> int:
                         lam=args.lam, landmark_mode="soft" if args.soft else "hard",
                         n_samples=args.samples, neighborhood=args.neighborhood,
                         free_ends=args.free_ends, min_overlap=args.min_overlap,
-                        cyclic=args.cyclic, lock_feet=args.lock_feet)
+                        cyclic=args.cyclic, lock_feet=args.lock_feet,
+                        frame_time=None if args.fps is None else 1.0 / args.fps)
     al = res.alignment
     energy = "" if al.energy is None else f", energy {al.energy:.4g}"
-    print(f"method {res.method.value}, t = {res.t:g}: {res.motion.n_frames} frames, "
+    print(f"method {res.method.value}, t = {res.t:g}: {res.motion.n_frames} frames at "
+          f"{1.0 / res.motion.frame_time:.4g} fps, "
           f"{res.motion.duration:.3f} s (A {a.duration:.3f} s, B {b.duration:.3f} s); "
           f"solve {al.seconds:.3f} s{energy}")
     if al.features is not None:

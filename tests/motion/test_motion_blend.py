@@ -56,9 +56,28 @@ def test_durations_interpolate(fig5, alignments):
     for m in METHODS:
         r = blend_motions(a, b, 0.3, alignment=alignments[m]).motion
         expect = 0.7 * a.duration + 0.3 * b.duration
-        assert abs(r.duration - expect) < 1e-9
-        nominal = 0.7 * a.frame_time + 0.3 * b.frame_time
-        assert abs(r.frame_time - nominal) <= nominal / r.n_frames
+        # to the nearest whole frame at clip A's rate, which the output keeps exactly
+        assert r.frame_time == a.frame_time
+        assert abs(r.duration - expect) <= 0.5 * a.frame_time + 1e-9
+
+
+def test_the_output_keeps_clip_a_frame_rate_or_the_one_asked_for(fig5, alignments):
+    """30 fps and 24 fps in, 30 fps out (not 26.5); ``frame_time`` sets another."""
+    a, b = fig5
+    b24 = b.with_channels(b.channels, frame_time=1 / 24)
+    al = alignments["linear"]
+    r = blend_motions(a, b24, 0.5, "linear")
+    assert r.motion.frame_time == a.frame_time
+    expect = 0.5 * a.duration + 0.5 * b24.duration
+    assert abs(r.motion.duration - expect) <= 0.5 * a.frame_time + 1e-9
+    r60 = blend_motions(a, b, 0.3, alignment=al, frame_time=1 / 60)
+    assert r60.motion.frame_time == 1 / 60
+    assert abs(r60.motion.duration - (0.7 * a.duration + 0.3 * b.duration)) <= 1 / 120 + 1e-9
+    d = r.as_dict()
+    assert d["fps"] == pytest.approx(30.0)
+    assert d["alignment"]["fps"] == {"a": pytest.approx(30.0), "b": pytest.approx(24.0)}
+    with pytest.raises(InputError, match="frame time"):
+        blend_motions(a, b, 0.3, alignment=al, frame_time=0.0)
 
 
 def test_features_honour_the_feature_times(fig5, alignments):

@@ -25,8 +25,22 @@ def test_motion_writes_a_bvh_that_reads_back(tmp_path, capsys):
     assert "method features" in text and "feature times A:" in text
     m = read_bvh(out)
     a, b = read_bvh(A), read_bvh(B)
-    assert abs(m.duration - (0.75 * a.duration + 0.25 * b.duration)) < 1e-6
+    # the duration interpolates to the nearest frame at clip A's rate, kept exactly
+    assert abs(m.duration - (0.75 * a.duration + 0.25 * b.duration)) <= a.frame_time / 2
+    assert m.frame_time == pytest.approx(a.frame_time, rel=1e-12)
+    assert "at 30 fps" in text
     assert m.skeleton.difference(a.skeleton) is None
+
+
+def test_fps_sets_the_output_rate(tmp_path, capsys):
+    out, js = tmp_path / "blend.bvh", tmp_path / "blend.json"
+    assert main(["motion", A, B, "--method", "linear", "--fps", "24", "--out", str(out),
+                 "--json", str(js)]) == 0
+    assert read_bvh(out).frame_time == pytest.approx(1 / 24, rel=1e-12)
+    d = json.loads(js.read_text())
+    assert d["fps"] == pytest.approx(24.0)
+    assert d["alignment"]["fps"]["a"] == pytest.approx(30.0)
+    assert main(["motion", A, B, "--fps", "0"]) == 2
 
 
 def test_linear_with_frames(tmp_path, capsys):
