@@ -29,7 +29,9 @@ from .pose import PoseTrack, align_to, pose_track
 from .skeleton import Motion
 
 __all__ = ["BlendMethod", "Alignment", "align_motions", "check_compatible",
-           "parse_feature_spec", "resolve_features", "loop_frames", "MIN_OVERLAP"]
+           "parse_feature_spec", "resolve_features", "pair_by_alignment", "pair_in_order",
+           "loop_frames",
+           "MIN_OVERLAP"]
 
 MIN_OVERLAP = 0.5  # free ends: the overlap covers at least half of the shorter clip
 
@@ -179,6 +181,54 @@ def resolve_features(a: Motion, b: Motion, features="auto", count: int = 3, feet
     return fa, fb
 
 
+def pair_by_alignment(fa: FeatureTimes, fb: FeatureTimes, a_frames: np.ndarray,
+                      b_frames: np.ndarray, frames: tuple[int, int]
+                      ) -> tuple[FeatureTimes, FeatureTimes]:
+    """Feature times of A and B paired by where an alignment puts them, not by index.
+
+    Each of A's features is carried through the alignment (``a_frames`` → ``b_frames``,
+    fractional frames, increasing) and paired with the nearest of B's that is later than
+    the previous pair's and within half of B's typical feature spacing; features outside
+    the aligned span, missing from one clip or extra in it drop out.
+
+    Parameters
+    ----------
+    fa, fb : FeatureTimes
+    a_frames, b_frames : (n,) arrays
+        The alignment as fractional frames of A and of B.
+    frames : (int, int)
+        Frame counts of A and B (feature params are frame / (count − 1)).
+
+    Returns
+    -------
+    (FeatureTimes, FeatureTimes)
+        The paired features, equally many, in time order (possibly none).
+    """
+    na, nb = frames
+    xa = np.asarray(fa.params, float) * (na - 1)
+    xb = np.asarray(fb.params, float) * (nb - 1)
+    gaps = np.diff(np.sort(xb))
+    mapped_gaps = np.diff(np.interp(np.sort(xa), a_frames, b_frames))
+    spacing = np.median(gaps) if len(gaps) else (
+        np.median(mapped_gaps) if len(mapped_gaps) else 0.25 * (nb - 1))
+    tol = 0.5 * float(spacing)
+    inside = (xa >= a_frames[0] - 1e-9) & (xa <= a_frames[-1] + 1e-9)
+    pred = np.interp(xa, a_frames, b_frames)
+    pairs: list[tuple[int, int]] = []
+    nxt = 0
+    for i in np.flatnonzero(inside):
+        if nxt >= len(xb):
+            break
+        d = np.abs(xb[nxt:] - pred[i])
+        j = nxt + int(np.argmin(d))
+        if d[j - nxt] < tol:
+            pairs.append((int(i), j))
+            nxt = j + 1
+    ia = np.array([i for i, _ in pairs], dtype=int)
+    ib = np.array([j for _, j in pairs], dtype=int)
+    return (FeatureTimes(fa.times[ia], fa.params[ia]), FeatureTimes(fb.times[ib], fb.params[ib]))
+
+
 def _method(method) -> BlendMethod:
     try:
         return BlendMethod(method)
@@ -262,7 +312,7 @@ def align_motions(a: Motion, b: Motion, method: BlendMethod | str = "features",
                   features="auto", *, lam: float = 10.0, landmark_mode: str = "hard",
                   n_samples: int | None = None, neighborhood: int = 7, cancel=None,
                   feet=None, free_ends: bool = False, min_overlap: float = MIN_OVERLAP,
-                  cyclic: bool = False) -> Alignment:
+                  cyclic: bool = False, pair_by_time: bool = False) -> Alignment:
     """Time alignment φ of clip B to clip A for ``method``.
 
     Parameters
@@ -271,11 +321,18 @@ def align_motions(a: Motion, b: Motion, method: BlendMethod | str = "features",
         Same skeleton (names without namespaces, hierarchy, channels); offsets may differ.
     method : BlendMethod or str
     features : "auto", "T,T:T,T" or (times_a, times_b)
-        Feature times in seconds for the ``features`` method. When none can be detected,
-        the alignment falls back to ``reparam`` with a warning; when the detected ones
-        admit no warp within the neighbourhood (clips with different numbers of steps),
+        Feature times in seconds for the ``features`` method. ``"auto"``: every knee
+        crossing of each clip, paired in order (:func:`pair_in_order`: a crossing one clip
+        missed pairs with nothing, with a warning, and never shifts the later pairs) or,
+        with ``free_ends``, by their place across the overlap found
+        (:func:`pair_by_alignment`). When none can be detected or paired, the alignment
+        falls back to
+        ``reparam`` with a warning; when the pairs admit no warp within the neighbourhood,
         the last are dropped until one does, with a warning. Given times are honoured or
-        refused (``InputError``), never dropped.
+        refused (``InputError``), never dropped, unless ``pair_by_time``.
+    pair_by_time : bool
+        Given feature times of the two clips need not be equally many: they are paired
+        as the detected ones are (the app's fallback for edited times).
     lam, landmark_mode
         Landmark weight and mode for ``morph_app.match`` (``"hard"`` forces φ through the
         landmarks; ``"soft"`` weighs them with ``lam``).
@@ -346,16 +403,35 @@ def align_motions(a: Motion, b: Motion, method: BlendMethod | str = "features",
 
     import morph_app as ma  # the solver; imported here so reading BVH stays light
 
+    start = _time.perf_counter()  # the overlap search and the pairing pass count too
+    window = _Window(0.0, na - 1.0, 0.0, nb - 1.0)
+    if free_ends:
+        rate = a.frame_time / b.frame_time  # B frames per A frame at equal speed
+        window = _overlap(fa, fb, rate, min_overlap)
+
     feats = None
     landmarks: list[tuple[float, float]] = []
     if method is BlendMethod.FEATURES:
+        every = _auto(features) and not cyclic  # every crossing, paired below
         try:
-            feats = resolve_features(a, b, features, feet=feet)
+            if every:
+                feats = (feature_times(a, None, feet=feet), feature_times(b, None, feet=feet))
+                if not (len(feats[0]) and len(feats[1])):
+                    which = "A" if not len(feats[0]) else "B"
+                    raise InputError(f"no knee crossings found in clip {which}")
+            elif pair_by_time and not _auto(features):
+                spec = parse_feature_spec(features) if isinstance(features, str) else features
+                feats = (_given_times(a, spec[0], "A"), _given_times(b, spec[1], "B"))
+            else:
+                feats = resolve_features(a, b, features, feet=feet)
         except InputError as exc:
-            if not (isinstance(features, str) and features == "auto"):
+            if not _auto(features):
                 raise
             warnings.warn(f"{exc}; aligning without features (reparam)", stacklevel=2)
             feats = None
+        if feats is not None and (every or pair_by_time) and not cyclic:
+            feats = _pair_features(feats, window if free_ends else None, (na, nb),
+                                   "detected" if every else "given")
         if feats is not None:
             landmarks = [(float(s0), float(s1)) for s0, s1 in
                          zip(feats[0].params, feats[1].params, strict=True)]
@@ -364,11 +440,8 @@ def align_motions(a: Motion, b: Motion, method: BlendMethod | str = "features",
         landmarks = [(float(x) % 1.0, float(y) % 1.0) for x, y in zip(
             feats[0].times / (na * a.frame_time), feats[1].times / (nb * b.frame_time),
             strict=True)]
-    window = _Window(0.0, na - 1.0, 0.0, nb - 1.0)
     marks = list(enumerate(landmarks))  # (feature index, landmark): dropping one drops both
     if free_ends:
-        rate = a.frame_time / b.frame_time  # B frames per A frame at equal speed
-        window = _overlap(fa, fb, rate, min_overlap)
         marks = _landmarks_in_window(landmarks, window, na, nb)
 
     def solve(lms):
@@ -377,13 +450,78 @@ def align_motions(a: Motion, b: Motion, method: BlendMethod | str = "features",
         return _match_window(ma, fa, fb, window, na, nb, lms, lam, landmark_mode, n,
                              neighborhood, cancel)
 
-    start = _time.perf_counter()
-    (grid, warp, res), kept = _match_dropping(solve, marks, droppable=_auto(features))
+    (grid, warp, res), kept = _match_dropping(solve, marks,
+                                              droppable=_auto(features) or pair_by_time)
     if kept < len(marks):
         feats = _kept_features(feats, [i for i, _ in marks[:kept]], len(marks), neighborhood)
     seconds = _time.perf_counter() - start
     energy = float(getattr(res, "energy", np.nan))
     return Alignment(method, grid, warp, feats, res, seconds, energy=energy, **info)
+
+
+GAP_RATIO = 1.5  # a spacing this many times a clip's usual one has a crossing missing
+
+
+def _usual_spacing(times: np.ndarray) -> float | None:
+    """A clip's usual time between features (lower quartile), None under three features."""
+    return float(np.percentile(np.diff(times), 25)) if len(times) >= 3 else None
+
+
+def _with_gaps(times: np.ndarray, usual: float | None) -> np.ndarray:
+    """One clip's feature times with NaN where one is missing: a spacing of about k times
+    ``usual`` has k − 1 features missing."""
+    times = np.asarray(times, float)
+    if usual is None or usual <= 0 or len(times) < 2:
+        return times
+    out = [times[0]]
+    for gap, nxt in zip(np.diff(times), times[1:], strict=True):
+        if gap > GAP_RATIO * usual:
+            out.extend([np.nan] * (int(round(gap / usual)) - 1))
+        out.append(nxt)
+    return np.asarray(out, float)
+
+
+def pair_in_order(fa: FeatureTimes, fb: FeatureTimes) -> tuple[FeatureTimes, FeatureTimes]:
+    """Feature times of two clips that start at the same instant of the motion, paired in
+    order — the k-th step with the k-th — except that a step one clip missed (a spacing
+    about twice its usual one, or the other clip's when it has fewer than three) pairs
+    with nothing, so it does not shift the later pairs; extra steps at the end of the
+    longer clip drop out."""
+    ua, ub = _usual_spacing(fa.times), _usual_spacing(fb.times)
+    ga = _with_gaps(fa.times, ua if ua is not None else ub)
+    gb = _with_gaps(fb.times, ub if ub is not None else ua)
+    m = min(len(ga), len(gb))
+    ok = np.isfinite(ga[:m]) & np.isfinite(gb[:m])
+    ia = np.searchsorted(fa.times, ga[:m][ok])
+    ib = np.searchsorted(fb.times, gb[:m][ok])
+    return (FeatureTimes(fa.times[ia], fa.params[ia]), FeatureTimes(fb.times[ib], fb.params[ib]))
+
+
+def _pair_features(feats, window: _Window | None, frames: tuple[int, int], which: str):
+    """Pairs of feature times (in order, or by time across the free-ends overlap), with a
+    warning when some inside the aligned span drop out; None if none pair."""
+    na, nb = frames
+    fa, fb = feats
+    if window is None:
+        paired = pair_in_order(fa, fb)
+        expect = min(len(fa), len(fb))
+    else:
+        ends_a = np.array([window.a0, window.a1])
+        ends_b = np.array([window.b0, window.b1])
+        paired = pair_by_alignment(fa, fb, ends_a, ends_b, frames)
+        xa, xb = fa.params * (na - 1), fb.params * (nb - 1)
+        expect = min(int(np.sum((xa >= window.a0) & (xa <= window.a1))),
+                     int(np.sum((xb >= window.b0) & (xb <= window.b1))))
+    if not len(paired[0]):
+        warnings.warn(f"the {which} feature times of the two clips ({len(fa)} and {len(fb)}) "
+                      "pair with none of each other; aligning without features (reparam)",
+                      stacklevel=3)
+        return None
+    if len(paired[0]) < expect or (which == "given" and len(fa) != len(fb)):
+        warnings.warn(f"clip A has {len(fa)} {which} feature times, clip B {len(fb)}: "
+                      f"{len(paired[0])} pairs (a step missing in one clip pairs with "
+                      "nothing)", stacklevel=3)
+    return paired
 
 
 def _span(n: int, cyclic: bool) -> float:
