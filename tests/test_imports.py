@@ -141,3 +141,58 @@ def test_star_import_gives_every_listed_name():
     ns: dict = {}
     exec("from morph_app import *", ns)  # noqa: S102 - the star import under test
     assert set(ma.__all__) <= set(ns)
+
+
+# -- an open match in a fresh process: only what it uses (issue 27) --------------------------
+_MATCH_PROBE = """
+import gc, json, sys
+import numpy as np
+import morph_app as ma
+from numba.core.registry import CPUDispatcher
+x = np.linspace(0.0, 1.0, 60)
+closed = json.loads(sys.argv[2])
+if closed:
+    th = np.linspace(0.0, 2 * np.pi, 40, endpoint=False)
+    a, b = np.c_[np.cos(th), np.sin(th)], np.c_[np.cos(th), 0.5 * np.sin(th)]
+else:
+    a, b = np.c_[x, np.sin(5 * x)], np.c_[x, np.cos(4 * x)]
+ma.match(ma.Curve(a, closed=closed), ma.Curve(b, closed=closed), method=sys.argv[1],
+         n_samples=60)
+loaded = sorted(f"{d.py_func.__module__}.{d.py_func.__name__}" for d in gc.get_objects()
+                if isinstance(d, CPUDispatcher) and d.signatures)
+print(json.dumps({"modules": sorted(sys.modules), "kernels": loaded}))
+"""
+
+# what the closed-curve match, the collections and the FFT smoother of closed warps bring
+_NOT_FOR_OPEN = ("morph_app.core.closed", "morph_app.core.closed_search",
+                 "morph_app.core.closed_geodesic", "morph_app.core.dp_lean",
+                 "morph_app.core.dp_many", "morph_app.core.dp_forced_many",
+                 "morph_app.core.rotation_rolls", "morph_app.collections", "scipy.fft",
+                 "scipy.special")
+
+
+def _match_probe(method: str, closed: bool) -> dict:
+    proc = subprocess.run([sys.executable, "-c", _MATCH_PROBE, method, json.dumps(closed)],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout)
+
+
+@pytest.mark.parametrize("method", ["dp", "dp+gradient", "gradient"])
+def test_an_open_match_imports_no_closed_curve_code_and_no_fft(method):
+    res = _match_probe(method, closed=False)
+    extra = [m for m in _NOT_FOR_OPEN if m in res["modules"]]
+    assert extra == [], f"an open {method} match imported {extra}"
+
+
+def test_an_open_dp_match_loads_only_the_kernels_it_calls():
+    res = _match_probe("dp", closed=False)
+    assert res["kernels"] == ["morph_app.core.dp_kernels.backtrack",
+                              "morph_app.core.dp_kernels.fill_uniform",
+                              "morph_app.core.dp_kernels.gram_rows"]
+
+
+def test_a_closed_match_does_load_the_closed_search():
+    # the probe would notice: the same script on closed curves imports what open ones do not
+    res = _match_probe("dp", closed=True)
+    assert "morph_app.core.closed_search" in res["modules"]

@@ -19,8 +19,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.fft import dct
 
+from .dct import dct2, dct3
 from .energy import EnergyParts, evaluate_energy
 from .errors import Cancelled, InputError
 from .gradient_terms import (
@@ -119,11 +119,11 @@ class _Smoother:
         k = self.k
         if not self.closed:
             # <g, b_j> = y_j / 2 (j = 0) or y_j / √2 with y = DCT-II(g); back with DCT-III
-            y = dct(g, type=2)
+            y = dct2(g)
             x = self.weight * y
             x[0] *= 0.5
             x[1:] *= 0.5
-            return dct(x, type=3)
+            return dct3(x)
         n_modes = len(self.weight)
         f = np.fft.rfft(g)[:n_modes] * np.conj(self.phase)   # Σ g_i e^{−2πi j m_i}
         x = np.zeros(k // 2 + 1, dtype=complex)

@@ -7,9 +7,9 @@ open-curve driver (``open_match.py``) or the closed-curve one (``closed.py``).
 
 from __future__ import annotations
 
+import importlib
 import time
 
-from .closed import match_closed
 from .errors import InputError
 from .open_match import match_open
 from .options import LandmarkMode, Method, SolveOptions
@@ -92,6 +92,13 @@ def match(source, target, landmarks=None, lam: float = 0.0, method: str = "dp",
         raise InputError(f"options must be a SolveOptions, got {type(options).__name__}")
     problem = build_problem(source, target, landmarks, options, callback, cancel)
     problem.check_cancel()
-    result = match_closed(problem) if problem.closed else match_open(problem)
+    result = _closed_driver()(problem) if problem.closed else match_open(problem)
     result.seconds = time.perf_counter() - started
     return result
+
+
+def _closed_driver():
+    """``closed.match_closed``, imported on the first closed match: an open match never loads
+    the closed-curve search, its kernels or ``scipy.special`` (issue 27, a cheap first call;
+    ``tests/test_imports.py`` holds it)."""
+    return importlib.import_module(".closed", __package__).match_closed

@@ -369,3 +369,16 @@ def test_fast_smoother_matches_explicit_basis(rng, closed, pieces):
     if closed and pieces % 2 == 0:
         return  # the Nyquist mode is left out on an even circle grid
     assert np.max(np.abs(full - g[:-1] / h)) < 1e-9 * np.max(np.abs(g[:-1] / h))
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 8, 199, 200])
+def test_numpy_dcts_are_scipys_unnormalised_dcts(k):
+    # the smoother's DCTs on NumPy's FFT (scipy.fft stays unimported for open matches)
+    from scipy.fft import dct
+
+    from morph_app.core.dct import dct2, dct3
+
+    x = np.random.default_rng(k).normal(size=k)
+    np.testing.assert_allclose(dct2(x), dct(x, type=2), atol=1e-12 * k)
+    np.testing.assert_allclose(dct3(x), dct(x, type=3), atol=1e-12 * k)
+    np.testing.assert_allclose(dct3(dct2(x)), 2 * k * x, atol=1e-12 * k)
