@@ -39,8 +39,9 @@ def add_solver_arguments(parser: argparse.ArgumentParser) -> None:
     Read back with :func:`solve_options_from_args`.
     """
     parser.add_argument("--closed", action="store_true", help="treat the curves as closed")
-    parser.add_argument("--method", default="dp",
-                        help="dp | gradient | dp+gradient (default dp)")
+    parser.add_argument("--method", default="auto",
+                        help="auto | dp | gradient | dp+gradient (default auto: the DP and, "
+                             "for open curves, a gradient polish kept where lower)")
     parser.add_argument("--lam", type=float, default=None,
                         help=f"landmark weight λ >= 0 (default 0, or {LANDMARK_LAM:g} when "
                              "landmarks are given)")

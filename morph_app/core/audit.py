@@ -22,7 +22,7 @@ import numpy as np
 from .energy import landmark_energy
 from .landmarks import LandmarkTerm, as_landmark_array, circle_residual, landmark_label
 from .match import match
-from .options import LandmarkMode, SolveOptions, check_int, resolve_options
+from .options import LandmarkMode, Method, SolveOptions, check_int, resolve_options
 from .problem import as_curve
 from .sampling import matching_grid, sample_for_matching
 
@@ -290,6 +290,10 @@ def audit_landmarks(source, target, landmarks, *, options: SolveOptions | None =
     """
     started = time.perf_counter()
     opts = resolve_options(options, settings)
+    if opts.method is Method.AUTO:
+        # the costs are differences of optima: the DP's (the default's polish is a local
+        # descent, whose leave-one-out energies need not order as optima do)
+        opts = opts.replace(method=Method.DP)
     pairs = as_landmark_array(landmarks)
     source, target = as_curve(source, "source"), as_curve(target, "target")
     if jobs is not None:

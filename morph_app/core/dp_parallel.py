@@ -49,32 +49,35 @@ class _Progress:
 
 
 def _work(block: int, cols: tuple[int, int], args: tuple, n_rows: int,
-          progress: _Progress) -> None:
+          progress: _Progress, kernel=fill_uniform) -> None:
     try:
         for s, r0 in enumerate(range(1, n_rows, TILE_ROWS)):
             if block > 0 and not progress.wait_for(block - 1, s + 1):
                 return
-            fill_uniform(*args, r0, min(n_rows, r0 + TILE_ROWS), *cols)
+            kernel(*args, r0, min(n_rows, r0 + TILE_ROWS), *cols)
             progress.finish(block, s + 1)
     except BaseException as exc:  # handed to the calling thread, which re-raises it
         progress.fail(exc)
 
 
-def fill_uniform_pipelined(args: tuple, n_rows: int, n_cols: int, n_workers: int) -> None:
+def fill_uniform_pipelined(args: tuple, n_rows: int, n_cols: int, n_workers: int,
+                           kernel=fill_uniform) -> None:
     """Fill the whole table with ``n_workers`` threads (the caller's thread is worker 0).
 
     ``args`` are :func:`dp_kernels.fill_uniform`'s arguments up to ``pred``; the column
-    blocks are equal, since every cell of a full uniform grid costs the same.
+    blocks are equal, since every cell of a full uniform grid costs the same. ``kernel`` is
+    any fill with that signature (``dp_band_fill.fill_banded`` for banded storage).
     """
     n_workers = max(1, min(n_workers, n_cols // MIN_BLOCK_COLS))
     edges = [round(c * n_cols / n_workers) for c in range(n_workers + 1)]
     progress = _Progress(n_workers)
     threads = [threading.Thread(target=_work, name=f"dp-block-{c}", daemon=True,
-                                args=(c, (edges[c], edges[c + 1]), args, n_rows, progress))
+                                args=(c, (edges[c], edges[c + 1]), args, n_rows, progress,
+                                      kernel))
                for c in range(1, n_workers)]
     for th in threads:
         th.start()
-    _work(0, (edges[0], edges[1]), args, n_rows, progress)
+    _work(0, (edges[0], edges[1]), args, n_rows, progress, kernel)
     for th in threads:
         th.join()
     if progress.error is not None:

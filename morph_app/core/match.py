@@ -18,7 +18,7 @@ from .problem import MatchProblem, MatchResult, build_problem
 __all__ = ["match", "MatchResult", "Method", "LandmarkMode", "MatchProblem"]
 
 
-def match(source, target, landmarks=None, lam: float = 0.0, method: str = "dp",
+def match(source, target, landmarks=None, lam: float = 0.0, method: str = "auto",
           landmark_mode: str = "soft", *, n_samples: int = 200, neighborhood: int = 7,
           rotation: bool | None = None, allow_reversal: bool = False,
           landmark_kind: str = "parameter", symmetric: bool = False, max_iter: int = 200,
@@ -38,7 +38,10 @@ def match(source, target, landmarks=None, lam: float = 0.0, method: str = "dp",
         Pairs ``(s0, s1)`` of reference parameters in [0, 1]: φ(s0) should be s1.
     lam : float
         Landmark weight λ ≥ 0 (meaningful for any input size: curves are unit length).
-    method : {"dp", "gradient", "dp+gradient"}
+    method : {"auto", "dp", "gradient", "dp+gradient"}
+        ``"auto"`` (default): the DP, then for open curves a short gradient polish of its
+        warp on a coarse node grid, kept where it is lower (``polish.py``), so never worse
+        than ``"dp"``; for closed curves the DP. ``"dp"``: the plain DP.
     landmark_mode : {"soft", "hard"}
         Hard landmarks are honoured exactly (DP grid nodes, Remark 17 with bound 0).
     n_samples : int

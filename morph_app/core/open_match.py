@@ -20,6 +20,7 @@ from .gradient import gradient_descent
 from .gradient_start import descend_from_identity
 from .landmarks import LandmarkTerm, crossing_pairs
 from .options import Method
+from .polish import polish
 from .problem import MatchProblem, MatchResult
 from .rotation import optimal_rotation
 from .sampling import SampledCurve, matching_grid, sample_for_matching
@@ -63,7 +64,8 @@ class _WarpSolve:
 
 def _solve_warp(problem: MatchProblem, src: SampledCurve, tgt: SampledCurve,
                 rot: np.ndarray, term: LandmarkTerm | None, hard_pairs) -> _WarpSolve:
-    """One warp solve for a fixed rotation: DP, gradient descent, or DP then descent.
+    """One warp solve for a fixed rotation: DP, gradient descent, DP then descent, or (the
+    default) DP then the coarse polish of ``polish.py``.
 
     Hard landmarks are constraints only the DP can hold exactly, so with them every method
     is the DP (gradient descent would move the warp off the landmark nodes).
@@ -77,6 +79,10 @@ def _solve_warp(problem: MatchProblem, src: SampledCurve, tgt: SampledCurve,
                   neighborhood=problem.neighborhood, landmarks=term, hard_pairs=hard_pairs,
                   p0=src.points, p1=tgt.points, cancel=problem.cancel, exact=problem.exact)
     warp = Warp(dp.t, dp.u)
+    if problem.method is Method.AUTO and not problem.hard:
+        out = polish(src, tgt, warp, rotation=rot, landmarks=term, max_iter=problem.max_iter,
+                     tol=problem.tol, callback=problem.callback, cancel=problem.cancel)
+        return _WarpSolve(out.warp, out.iterations, list(out.history))
     if problem.method is Method.DP_GRADIENT and not problem.hard:
         out = gradient_descent(src, tgt, warp, rotation=rot, landmarks=term,
                                max_iter=problem.max_iter, tol=problem.tol,

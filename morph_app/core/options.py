@@ -21,6 +21,11 @@ __all__ = ["SolveOptions", "Method", "LandmarkMode", "LandmarkKind", "BOUNDS",
 
 
 class Method(StrEnum):
+    """The solver: ``"auto"`` (the default) is the DP and, for open curves, a short
+    gradient polish of its warp kept where it is lower (``polish.py``; closed curves: the
+    DP); ``"dp"`` the plain DP."""
+
+    AUTO = "auto"
     DP = "dp"
     GRADIENT = "gradient"
     DP_GRADIENT = "dp+gradient"
@@ -105,7 +110,8 @@ class SolveOptions:
 
     Attributes
     ----------
-    method : {"dp", "gradient", "dp+gradient"}
+    method : {"auto", "dp", "gradient", "dp+gradient"}
+        ``"auto"``: the DP, then for open curves a gradient polish kept where it is lower.
     lam : float
         Landmark weight λ >= 0.
     landmark_mode : {"soft", "hard"}
@@ -127,7 +133,7 @@ class SolveOptions:
         Force the full DP grid (no coarse-to-fine band).
     """
 
-    method: Method = Method.DP
+    method: Method = Method.AUTO
     lam: float = 0.0
     landmark_mode: LandmarkMode = LandmarkMode.SOFT
     landmark_kind: LandmarkKind = LandmarkKind.PARAMETER

@@ -194,6 +194,8 @@ def build_problem(source, target, landmarks, options: SolveOptions, callback=Non
     # hard pairs are nodes of the DP grid (paper §3.2); descent would leave them: every
     # method is then a DP solve, and the result says so
     method = Method.DP if mode is LandmarkMode.HARD and len(pairs) else options.method
+    if method is Method.AUTO and source.closed:
+        method = Method.DP  # "auto" polishes open warps only (options.Method)
     return MatchProblem(
         source=source, target=target, pairs=pairs, lam=options.lam,
         method=method, landmark_mode=mode, landmark_kind=options.landmark_kind,

@@ -80,6 +80,7 @@ class SolverPanel(QWidget):
         self._slider_key = None
 
         self.method = QComboBox()
+        self.method.addItem("DP + polish (default)", "auto")
         self.method.addItem("Dynamic programming", "dp")
         self.method.addItem("Gradient descent", "gradient")
         self.method.addItem("DP + gradient", "dp+gradient")

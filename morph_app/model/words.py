@@ -27,6 +27,7 @@ SETTING_WORDS: dict[str, str] = {
 }
 
 METHOD_WORDS: dict[Method, str] = {
+    Method.AUTO: "DP + polish",
     Method.DP: "DP",
     Method.GRADIENT: "gradient descent",
     Method.DP_GRADIENT: "DP + gradient",

@@ -90,7 +90,7 @@ def test_fig4_hard_landmarks_costs_are_hard_leave_one_out_differences():
 
 def test_misplaced_noncrossing_pair_is_the_costliest_and_costs_are_loo_differences():
     source, target, ext = wave_pair()
-    opts = SolveOptions(lam=20.0, n_samples=120)
+    opts = SolveOptions(lam=20.0, n_samples=120, method="dp")
     good = [(float(s), float(gamma(s))) for s in ext]
     # the middle extremum sent a good way off, still between its neighbours' targets
     bad = (0.5, float(gamma(0.5)) + 0.12)
@@ -147,7 +147,7 @@ def test_a_solve_that_misses_its_optimum_is_reported(monkeypatch):
 
     source, target, ext = wave_pair(120)
     pairs = [(float(s), float(gamma(s))) for s in ext]
-    opts = SolveOptions(lam=20.0, n_samples=60)
+    opts = SolveOptions(lam=20.0, n_samples=60, method="dp")
     honest = audit_landmarks(source, target, pairs, options=opts)
     assert honest.warnings == ()
 
@@ -168,7 +168,7 @@ def test_a_solve_that_misses_its_optimum_is_reported(monkeypatch):
 
 def test_one_pair_costs_against_no_pairs_and_none_gives_an_empty_table():
     source, target, ext = wave_pair(120)
-    opts = SolveOptions(lam=5.0, n_samples=60)
+    opts = SolveOptions(lam=5.0, n_samples=60, method="dp")
     pair = [(0.5, 0.6)]
     audit = audit_landmarks(source, target, pair, options=opts)
     bare = match(source, target, [], options=opts)

@@ -28,7 +28,7 @@ def test_match_json_to_stdout(curve_files, capsys):
                 "closed", "rotation", "reversed", "warp"):
         assert key in out
     assert out["energy"] == pytest.approx(out["elastic_energy"] + out["landmark_energy"])
-    assert out["closed"] is False and out["method"] == "dp"
+    assert out["closed"] is False and out["method"] == "auto"
     v = np.array(out["warp"]["values"])
     assert v[0] == 0 and v[-1] == 1 and np.all(np.diff(v) >= 0)
 
@@ -92,7 +92,7 @@ def test_json_stdout_stays_valid_with_an_export(curve_files, tmp_path, capsys):
                "--frames", str(tmp_path / "path.npy"), "--format", "npy", "--n-frames", "3"])
     captured = capsys.readouterr()
     assert rc == 0
-    assert json.loads(captured.out)["method"] == "dp"
+    assert json.loads(captured.out)["method"] == "auto"
     assert np.load(tmp_path / "path.npy").shape == (3, 40, 2)
 
 

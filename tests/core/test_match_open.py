@@ -109,17 +109,21 @@ def test_invariances(make_curve, rng):
     assert ma.match(a, a, n_samples=100).distance == pytest.approx(0.0, abs=1e-7)
 
 
-def test_reparametrizing_the_source_composes_the_warp():
+@pytest.mark.parametrize("method", ["dp", "auto"])
+def test_reparametrizing_the_source_composes_the_warp(method):
     u = np.linspace(0, 1, 300)
     f = _f(u)
     g = np.c_[np.sin(2 * u) * 2, np.cos(4 * u) - u]
     src, tgt = ma.Curve(f), ma.Curve(g)
-    base = ma.match(src, tgt, n_samples=300)
+    base = ma.match(src, tgt, n_samples=300, method=method)
     gam = ma.Warp(u, _gamma(u, 0.3))
     src2 = ma.Curve(src.sample(gam(u)))  # source ∘ γ
-    res = ma.match(src2, tgt, n_samples=300)
+    res = ma.match(src2, tgt, n_samples=300, method=method)
     s = np.linspace(0, 1, 401)
-    assert np.max(np.abs(res.warp(s) - base.warp(gam(s)))) < 0.03
+    # the DP's grid optimum composes to the grid's resolution; the polish of "auto" may
+    # settle in a neighbouring smooth minimum of the same energy
+    limit = 0.03 if method == "dp" else 0.06
+    assert np.max(np.abs(res.warp(s) - base.warp(gam(s)))) < limit
     assert res.distance == pytest.approx(base.distance, rel=0.05)
 
 

@@ -66,7 +66,7 @@ def test_output_energy_is_the_independent_evaluators_and_frames_start_at_the_sou
     np.testing.assert_allclose(out.linear_frames[-1], doc.target.sample(out.frame_params))
     # the comparison has no landmarks and is the plain DP on the same grid
     assert out.baseline_result.landmark_energy == 0.0
-    ref = ma.match(doc.source, doc.target, n_samples=50)
+    ref = ma.match(doc.source, doc.target, n_samples=50, method="dp")
     assert out.baseline_result.energy == pytest.approx(ref.energy, rel=1e-12)
 
 
