@@ -187,9 +187,9 @@ def test_an_open_match_imports_no_closed_curve_code_and_no_fft(method):
 
 def test_an_open_dp_match_loads_only_the_kernels_it_calls():
     res = _match_probe("dp", closed=False)
-    assert res["kernels"] == ["morph_app.core.dp_kernels.backtrack",
-                              "morph_app.core.dp_kernels.fill_uniform",
-                              "morph_app.core.dp_kernels.gram_rows"]
+    # the banded fill and its backtrack (the Gram entries per tile, inside the fill)
+    assert res["kernels"] == ["morph_app.core.dp_band_fill._backtrack_banded",
+                              "morph_app.core.dp_band_fill.fill_banded"]
 
 
 def test_a_closed_match_does_load_the_closed_search():

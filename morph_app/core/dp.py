@@ -19,9 +19,10 @@ from functools import lru_cache
 
 import numpy as np
 
-from .dp_band import Band, band_around, touches_band
+from .dp_band import Band, band_around, path_touches_band, touches_band
+from .dp_band_fill import BandedTable, check_fits, fill_band_table
 from .dp_cancel import CancelFlag
-from .dp_fill import WATCH_MIN_WORK, fill_band
+from .dp_fill import WATCH_MIN_WORK
 from .dp_kernels import backtrack, fill_forced
 from .dp_multires import MULTIRES_MIN_NODES, coarse_band
 from .dp_prepare import (
@@ -30,6 +31,7 @@ from .dp_prepare import (
     hard_nodes,
     is_uniform,
     new_tables,
+    prepare_curves,
     prepare_grids,
     prepare_landmarks,
     stencils,
@@ -55,11 +57,9 @@ class DPResult:
     band_bound: bool = False
 
 
-def _fill_uniform(g, neighborhood, lm, limits: Band, parallel, cancel, check):
-    H, pred = new_tables(g, check)
+def _fill_uniform(g, neighborhood, lm, limits: Band, parallel, cancel) -> BandedTable:
     st = stencils(int(neighborhood), float(g.t[1] - g.t[0]), float(g.u[1] - g.u[0]))
-    fill_band(g, st, lm, limits, parallel, cancel, H, pred)
-    return H, pred
+    return fill_band_table(g, st, lm, limits, parallel, cancel)
 
 
 # the stencils of the grids' common spacings (hard-landmark grids of one size share them)
@@ -132,7 +132,7 @@ def solve_dp(t: np.ndarray, u: np.ndarray, q0: np.ndarray, q1: np.ndarray, *,
     """
     check = CancelFlag(cancel, watch=False).check
     check()
-    g = prepare_grids(t, u, q0, q1, p0, p1, check)
+    g = prepare_curves(t, u, q0, q1, p0, p1)
     steps = step_set(neighborhood)
     if len(steps) > np.iinfo(np.int16).max:
         raise InternalError(f"{len(steps)} steps do not fit the int16 predecessor table")
@@ -152,11 +152,19 @@ def solve_dp(t: np.ndarray, u: np.ndarray, q0: np.ndarray, q1: np.ndarray, *,
             limits = coarse_band(g.t, g.u, g.q0, g.q1, g.p0, g.p1, neighborhood=neighborhood,
                                  term=term, have_points=have_points, cancel=cancel,
                                  parallel=parallel)
-        H, pred = _fill_uniform(g, neighborhood, lm, limits, parallel, cancel, check)
-        if limits is not full and touches_band(pred, steps, limits):
+        if limits is full:
+            check_fits(full, "full DP grid" + (" (exact=True)" if exact else ""))
+        table = _fill_uniform(g, neighborhood, lm, limits, parallel, cancel)
+        ii, jj = table.path(steps)
+        if limits is not full and path_touches_band(ii, jj, limits, len(g.u)):
             band_bound = True
-            H, pred = _fill_uniform(g, neighborhood, lm, full, parallel, cancel, check)
+            check_fits(full, "full DP grid (the band bound)")
+            del table  # its memory back before the full grid's
+            table = _fill_uniform(g, neighborhood, lm, full, parallel, cancel)
+            ii, jj = table.path(steps)
+        cost = table.cost
     else:
+        g = prepare_grids(g.t, g.u, g.q0, g.q1, g.p0, g.p1, check)
         # hard pairs: only the rectangles between consecutive forced nodes hold finite cells
         forced = Band(*forced_limits(row_forced, col_forced))
         limits = forced
@@ -171,10 +179,11 @@ def solve_dp(t: np.ndarray, u: np.ndarray, q0: np.ndarray, q1: np.ndarray, *,
             band_bound = True
             H, pred = _fill_general(g, neighborhood, steps, lm, row_forced, col_forced,
                                     forced, cancel, check)
-    ii, jj = backtrack(pred, steps)
+        ii, jj = backtrack(pred, steps)
+        cost = float(H[-1, -1])
     if len(ii) == 0:
         raise InputError(
             "no admissible warp: the hard landmarks cannot be honoured with this neighbourhood "
             "(try a larger neighbourhood or more samples)"
         )
-    return DPResult(t=g.t[ii], u=g.u[jj], cost=float(H[-1, -1]), band_bound=band_bound)
+    return DPResult(t=g.t[ii], u=g.u[jj], cost=cost, band_bound=band_bound)

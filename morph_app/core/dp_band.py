@@ -14,7 +14,8 @@ import numpy as np
 
 from .dp_kernels import backtrack
 
-__all__ = ["Band", "CoarseGrid", "band_around", "coarse_grid", "touches_band"]
+__all__ = ["Band", "CoarseGrid", "band_around", "coarse_grid", "path_touches_band",
+           "touches_band"]
 
 
 @dataclass(frozen=True)
@@ -46,9 +47,14 @@ def touches_band(pred: np.ndarray, steps: np.ndarray, band: Band) -> bool:
     """Whether the banded optimal path has an interior vertex on an edge of the band
     (or no path exists), so that the full grid might hold a better one."""
     ii, jj = backtrack(pred, steps)
+    return path_touches_band(ii, jj, band, pred.shape[1])
+
+
+def path_touches_band(ii: np.ndarray, jj: np.ndarray, band: Band, n_cols: int) -> bool:
+    """Whether the path of node indices ``ii``, ``jj`` (each (P,); empty: no path) has an
+    interior vertex on an edge of ``band`` that is not the grid's edge (``n_cols`` columns)."""
     if len(ii) == 0:
         return True
-    n_cols = pred.shape[1]
     i, j = ii[1:-1], jj[1:-1]
     lo, hi = band.lo[i], band.hi[i]
     return bool(np.any(((j <= lo) & (lo > 0)) | ((j >= hi) & (hi < n_cols - 1))))

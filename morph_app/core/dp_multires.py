@@ -30,9 +30,10 @@ from functools import partial
 import numpy as np
 
 from .dp_band import Band, coarse_grid
+from .dp_band_fill import BandedTable, fill_band_table
 from .dp_cancel import CancelFlag
-from .dp_fill import fill_band, workers
-from .dp_prepare import new_tables, prepare_grids, prepare_landmarks, stencils, step_set
+from .dp_fill import workers
+from .dp_prepare import prepare_curves, prepare_landmarks, stencils, step_set
 from .landmarks import LandmarkTerm
 
 __all__ = ["MULTIRES_FACTOR", "MULTIRES_MIN_NODES", "coarse_band"]
@@ -47,20 +48,37 @@ MARGIN = MULTIRES_FACTOR   # fine samples beyond the kept coarse nodes
 
 
 def _table(t, u, q0, q1, p0, p1, neighborhood, term, have_points, cancel, parallel):
-    """The value table ``H`` (M + 1, N + 1); ∞ outside the band of a still coarser pass,
-    where the coarse grid is itself large (so such cells are never kept)."""
-    check = CancelFlag(cancel, watch=False).check
-    g = prepare_grids(t, u, q0, q1, p0, p1, check)
+    """The value table of the coarse grid, stored within the band of a still coarser pass
+    where the coarse grid is itself large (the cells outside are ∞, so never kept)."""
+    CancelFlag(cancel, watch=False).check()
+    g = prepare_curves(t, u, q0, q1, p0, p1)
     lm = prepare_landmarks(term, g, step_set(neighborhood), have_points)
-    H, pred = new_tables(g, check)
     st = stencils(int(neighborhood), float(g.t[1] - g.t[0]), float(g.u[1] - g.u[0]))
     band = Band.full(len(g.t), len(g.u))
     if min(len(t), len(u)) >= MULTIRES_MIN_NODES:
         band = coarse_band(g.t, g.u, g.q0, g.q1, g.p0, g.p1, neighborhood=neighborhood,
                            term=term, have_points=have_points, cancel=cancel,
                            parallel=parallel)
-    fill_band(g, st, lm, band, parallel, cancel, H, pred)
-    return H
+    return fill_band_table(g, st, lm, band, parallel, cancel)
+
+
+def _near_optimal(forward: BandedTable, backward: BandedTable, bound: float) -> np.ndarray:
+    """``keep[i, j]``: the least cost of a path through node (i, j), forwards to it plus
+    backwards from it (``backward`` is the table of the reversed problem), is at most
+    ``bound``; (M + 1, N + 1) bool, False outside either band."""
+    n_rows, n_cols = len(forward.band.lo), forward.n_cols
+    keep = np.zeros((n_rows, n_cols), dtype=np.bool_)
+    for i in range(n_rows):
+        f_lo, f_vals = forward.row(i)
+        b_first, b_vals = backward.row(n_rows - 1 - i)
+        # the reversed row's columns c are the forward columns N - c, in reverse order
+        b_lo = (n_cols - 1) - (b_first + len(b_vals) - 1)
+        b_vals = b_vals[::-1]
+        lo = max(f_lo, b_lo)
+        hi = min(f_lo + len(f_vals), b_lo + len(b_vals))
+        if lo < hi:
+            keep[i, lo:hi] = f_vals[lo - f_lo:hi - f_lo] + b_vals[lo - b_lo:hi - b_lo] <= bound
+    return keep
 
 
 def _dilate(keep: np.ndarray) -> np.ndarray:
@@ -78,10 +96,9 @@ def _row_hull(keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """First and last kept column of each row; a row without one (skipped by every
     near-optimal path's steps) takes the hull of the nearest kept rows above and below."""
     n_rows, n_cols = keep.shape
-    cols = np.arange(n_cols)
     has = keep.any(axis=1)
-    lo = np.where(keep, cols, n_cols).min(axis=1)
-    hi = np.where(keep, cols, -1).max(axis=1)
+    lo = np.where(has, keep.argmax(axis=1), n_cols)
+    hi = np.where(has, n_cols - 1 - keep[:, ::-1].argmax(axis=1), -1)
     idx = np.arange(n_rows)
     before = np.maximum.accumulate(np.where(has, idx, 0))
     after = np.minimum.accumulate(np.where(has, idx, n_rows - 1)[::-1])[::-1]
@@ -112,9 +129,9 @@ def coarse_band(t: np.ndarray, u: np.ndarray, q0: np.ndarray, q1: np.ndarray,
             backward = later.result()
     else:
         forward, backward = forwards(), backwards()
-    backward = backward[::-1, ::-1]
-    best = forward[-1, -1]
-    keep = _dilate(forward + backward <= best * (1.0 + SLACK_REL) + SLACK_ABS)
+    best = forward.cost
+    keep = _dilate(_near_optimal(forward, backward, best * (1.0 + SLACK_REL) + SLACK_ABS))
+    del forward, backward
     lo_c, hi_c = _row_hull(keep)
     n_rows_c, n_cols_c = keep.shape
     x = t * (n_rows_c - 1)                      # each fine row between coarse rows r0, r1

@@ -6,6 +6,7 @@ arrays it builds.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from functools import lru_cache
 from math import gcd
@@ -19,8 +20,8 @@ from .landmarks import LandmarkKind, LandmarkTerm
 _BLOCK = 1 << 18  # cells per block of the big arrays (a cancel is honoured between blocks)
 
 __all__ = ["Grids", "KernelLandmarks", "common_spacing", "forced_limits", "hard_nodes",
-           "is_uniform", "new_tables", "prepare_grids", "prepare_landmarks", "stencils",
-           "step_set"]
+           "is_uniform", "new_tables", "prepare_curves", "prepare_grids", "prepare_landmarks",
+           "stencils", "step_set"]
 
 
 def step_set(neighborhood: int) -> np.ndarray:
@@ -121,11 +122,9 @@ def _row_blocks(n_rows: int, n_cols: int, check):
         yield r0, min(n_rows, r0 + step)
 
 
-def prepare_grids(t, u, q0, q1, p0, p1, check=None) -> Grids:
-    """Contiguous float arrays, positions (zeros where not given), Gram matrix, prefix sums.
-
-    ``check()``, if given, is called between blocks of the Gram matrix (it raises to stop).
-    """
+def prepare_curves(t, u, q0, q1, p0, p1) -> Grids:
+    """Contiguous float arrays, positions (zeros where not given) and prefix sums; the Gram
+    matrix left empty (0, 0): the banded fill (:mod:`dp_band_fill`) computes it per tile."""
     t = np.ascontiguousarray(t, dtype=float)
     u = np.ascontiguousarray(u, dtype=float)
     q0 = np.ascontiguousarray(q0, dtype=float)
@@ -137,12 +136,21 @@ def prepare_grids(t, u, q0, q1, p0, p1, check=None) -> Grids:
     d = q0.shape[1]
     p0 = np.zeros((len(t), d)) if p0 is None else np.ascontiguousarray(p0, dtype=float)
     p1 = np.zeros((len(u), d)) if p1 is None else np.ascontiguousarray(p1, dtype=float)
-    gram = np.empty((len(q0), len(q1)))
-    for r0, r1 in _row_blocks(len(q0), len(q1), check):
-        gram_rows(q0, q1, r0, r1, gram)
-    return Grids(t=t, u=u, q0=q0, q1=q1, p0=p0, p1=p1, gram=gram,
-                  a_sum=np.concatenate([[0.0], np.cumsum(np.sum(q0 * q0, axis=1) * np.diff(t))]),
-                  b_sum=np.concatenate([[0.0], np.cumsum(np.sum(q1 * q1, axis=1) * np.diff(u))]))
+    return Grids(t=t, u=u, q0=q0, q1=q1, p0=p0, p1=p1, gram=np.zeros((0, 0)),
+                 a_sum=np.concatenate([[0.0], np.cumsum(np.sum(q0 * q0, axis=1) * np.diff(t))]),
+                 b_sum=np.concatenate([[0.0], np.cumsum(np.sum(q1 * q1, axis=1) * np.diff(u))]))
+
+
+def prepare_grids(t, u, q0, q1, p0, p1, check=None) -> Grids:
+    """:func:`prepare_curves` and the full Gram matrix (M, N).
+
+    ``check()``, if given, is called between blocks of the Gram matrix (it raises to stop).
+    """
+    g = prepare_curves(t, u, q0, q1, p0, p1)
+    gram = np.empty((len(g.q0), len(g.q1)))
+    for r0, r1 in _row_blocks(len(g.q0), len(g.q1), check):
+        gram_rows(g.q0, g.q1, r0, r1, gram)
+    return dataclasses.replace(g, gram=gram)
 
 
 def prepare_landmarks(term: LandmarkTerm | None, g: Grids, steps: np.ndarray,
