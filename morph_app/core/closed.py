@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .closed_geodesic import ClosedGeodesic
+from .closed_reverse import reverse_check
 from .closed_search import SeedSearch, Solved, landmark_seed, sample_rolled, seed_scores
 from .curve import Curve
 from .energy import EnergyParts, evaluate_energy
@@ -29,7 +30,7 @@ from .sampling import SampledCurve, matching_grid, sample_for_matching
 from .tolerances import ENERGY_TIE, SEAM
 from .warp import Warp
 
-__all__ = ["match_closed", "seed_scores", "landmark_seed", "sample_rolled"]
+__all__ = ["match_closed", "great_circle_distance", "seed_scores", "landmark_seed", "sample_rolled"]
 
 #: alternations of gradient descent and Procrustes
 GRADIENT_ROUNDS = 6
@@ -43,6 +44,7 @@ class _Outcome:
     rotation: np.ndarray
     parts: EnergyParts
     src: SampledCurve
+    tgt: SampledCurve
     target: Curve
     reversed: bool
     solves: int
@@ -79,7 +81,7 @@ def _orientation(problem: MatchProblem, target: Curve, s1: np.ndarray,
                             from_identity=gradient_only)
         warp, rot, parts = refined.warp, refined.rotation, refined.parts
         iterations, history = refined.iterations, refined.history
-    return _Outcome(warp=warp, rotation=rot, parts=parts, src=fine.src, target=target,
+    return _Outcome(warp=warp, rotation=rot, parts=parts, src=fine.src, tgt=tgt, target=target,
                     reversed=reversed_target, solves=search.solves, iterations=iterations,
                     history=history)
 
@@ -133,6 +135,33 @@ def _normalize_seed(warp: Warp) -> Warp:
     return Warp(warp.t, values, closed=True)
 
 
+def _reverse_checked(problem: MatchProblem) -> bool:
+    """The reverse check runs for DP matches without landmarks, not for ``exact=True`` (the
+    exhaustive search itself, docs/design.md §3)."""
+    return (problem.method is Method.DP and len(problem.pairs) == 0 and not problem.exact)
+
+
+def _take_reverse(problem: MatchProblem, out: _Outcome) -> None:
+    """Replace ``out``'s warp and rotation by the reverse check's where that is lower
+    (:func:`~morph_app.core.closed_reverse.reverse_check`)."""
+    check = reverse_check(problem, out.target, out.warp, out.rotation)
+    if check is None:
+        return
+    out.solves += check.solves
+    parts = evaluate_energy(out.src, out.tgt, check.warp, rotation=check.rotation)
+    if parts.total < out.parts.total - ENERGY_TIE * max(out.parts.total, 1e-12):
+        out.warp, out.rotation, out.parts = check.warp, check.rotation, parts
+
+
+def great_circle_distance(elastic_energy: float) -> float:
+    """``2·arcsin(√E / 2)``: the angle between the unit-norm SRVs of the aligned pair, whose
+    chord is ``√E`` (E the elastic energy, in [0, 4]); the length of the shortest path
+    between them on the sphere of unit-length curves, rotation and reparametrization
+    factored out by the match."""
+    chord = np.sqrt(min(max(float(elastic_energy), 0.0), 4.0))
+    return float(2.0 * np.arcsin(chord / 2.0))
+
+
 def _feasible_backwards(problem: MatchProblem) -> bool:
     """Hard landmarks keep their cyclic order on the reversed target only when at most two
     pairs are distinct (two points on a circle are always in order)."""
@@ -144,8 +173,10 @@ def match_closed(problem: MatchProblem) -> MatchResult:
 
     Minimises the functional over the seed, the warp and (with ``problem.rotation``) the
     rotation; with ``problem.allow_reversal`` the reversed target is tried too. The distance
-    is the length of the path-straightened geodesic between the unit-length source and the
-    aligned target (:class:`~morph_app.core.closed_geodesic.ClosedGeodesic`).
+    is the great-circle angle of the aligned pair, :func:`great_circle_distance` of its
+    elastic energy (docs/design.md §2); the path-straightened geodesic
+    (:class:`~morph_app.core.closed_geodesic.ClosedGeodesic`) is straightened only when its
+    frames or length are asked for.
 
     Returns
     -------
@@ -165,6 +196,8 @@ def match_closed(problem: MatchProblem) -> MatchResult:
         raise InputError(
             "no admissible warp: no start point lets the hard landmarks be honoured with "
             "this neighbourhood (try a larger neighbourhood or more samples)")
+    if _reverse_checked(problem):
+        _take_reverse(problem, out)
     # the solver's source grid (hard landmarks are nodes of it), without the closing node
     frame_params = np.asarray(out.src.params[:-1], dtype=float)
     geo = ClosedGeodesic(problem.source, out.target, out.warp, out.rotation, frame_params,
@@ -174,7 +207,7 @@ def match_closed(problem: MatchProblem) -> MatchResult:
     return MatchResult(
         source=problem.source, target=problem.target, warp=out.warp, energy=out.parts.total,
         elastic_energy=out.parts.elastic, landmark_energy=out.parts.landmark,
-        distance=float(geo.length), seconds=0.0, rotation=out.rotation,
+        distance=great_circle_distance(out.parts.elastic), seconds=0.0, rotation=out.rotation,
         reversed=out.reversed, method=problem.method.value, closed=True,
         landmarks=problem.pairs.copy(), frame_params=frame_params, geodesic=geo,
         iterations=out.iterations, history=out.history)

@@ -31,7 +31,7 @@ import numpy as np
 from numba import njit
 
 from .curve import Curve
-from .errors import InputError
+from .errors import Cancelled, InputError
 from .geodesic import normalized_shape, place_frames, placement_of
 from .srv import srv_inverse, srv_transform
 from .warp import Warp
@@ -422,8 +422,10 @@ class ClosedGeodesic:
     Attributes
     ----------
     path : GeodesicPath
+        Straightened on first use (``match`` reports the great-circle distance of the
+        aligned pair and never needs it; frames and ``length`` do), then kept.
     length : float
-        Geodesic distance between the unit-length source and aligned target.
+        Length of the straightened path between the unit-length source and aligned target.
     """
 
     def __init__(self, source: Curve, target: Curve, warp: Warp, rotation: np.ndarray,
@@ -440,9 +442,30 @@ class ClosedGeodesic:
         self._rotation = np.asarray(rotation, dtype=float)
         self._q0 = srv_transform(normalized_shape(p0), self._grid)
         self._q1 = srv_transform(normalized_shape(p1) @ self._rotation.T, self._grid)
-        self.path = path_straighten(self._q0, self._q1, self._grid, n_steps=n_steps,
-                                    max_iter=max_iter, tol=tol, cancel=cancel)
+        self._settings = dict(n_steps=n_steps, max_iter=max_iter, tol=tol)
+        self._cancel = cancel
+        self._path: GeodesicPath | None = None
         self._h = np.diff(self._grid)
+
+    @property
+    def path(self) -> GeodesicPath:
+        """The straightened path (computed on first use; a cancelled straightening raises
+        :class:`~morph_app.Cancelled` and is not kept)."""
+        if self._path is None:
+            path = path_straighten(self._q0, self._q1, self._grid, cancel=self._cancel,
+                                   **self._settings)
+            if self._cancel is not None and self._cancel.is_set():
+                raise Cancelled("geodesic cancelled")
+            self._path = path
+        return self._path
+
+    def __getstate__(self) -> dict:
+        # a result sent to another process carries its path (frames there cost nothing) and
+        # not the cancel flag of the solve
+        state = dict(self.__dict__)
+        state["_path"] = self.path
+        state["_cancel"] = None
+        return state
 
     @property
     def length(self) -> float:

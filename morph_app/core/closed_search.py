@@ -100,6 +100,8 @@ SCREEN_GAP = 0.07
 #: sqrt(SCREEN_SAMPLES / L) (a finer grid's values are closer to the full problem's)
 LEVEL_RATIO = 0.3
 LEVEL_GAP = 0.07
+#: deepest basins of the unwarped FFT score also solved at full resolution
+FFT_SEEDS = 3
 #: smallest intermediate grid of the ladder
 LADDER_MIN = 64
 #: alternations of Procrustes and DP at full resolution (stops earlier once no round gains)
@@ -671,6 +673,7 @@ class SeedSearch:
             # hard landmarks that the coarse grids cannot place (pairs closer than their
             # spacing): screen every admissible seed on the full grid instead
             survivors = self._screen(self.fine)
+        survivors = self._with_fft_seeds(survivors)
         return self._settle(survivors) if survivors else self._implied()
 
     @property
@@ -756,6 +759,28 @@ class SeedSearch:
             return None
         implied = landmark_seed(np.column_stack([self.fine.s0, self.fine.s1]))
         return self.fine.solve(-1, implied, None, MAX_ROUNDS)
+
+    def _with_fft_seeds(self, survivors: list[Solved]) -> list[Solved]:
+        """``survivors`` and the deepest ``FFT_SEEDS`` basins of the unwarped score (every
+        shift at once, :func:`seed_scores`) solved at full resolution from their unwarped
+        Procrustes rotation, in a band around the identity (the exhaustive search's start
+        at those seeds). The coarse screen aliases sharp outlines differently at each seed;
+        the unwarped score at full resolution does not."""
+        if self.problem.hard or FFT_SEEDS == 0:
+            return survivors
+        energy = np.where(self.allowed, self.scores.energy, np.inf)
+        minima = sorted(_ring_minima(energy), key=lambda m: energy[m])[:FFT_SEEDS]
+        have = {c.index: c for c in survivors}
+        identity = np.array([0.0, 1.0])
+        for m in minima:
+            self.problem.check_cancel()
+            guide = Solved(index=m, seed=self._seed(m), t=identity, u=identity,
+                           rotation=self.scores.rotation[m], cost=np.inf)
+            got = self.fine.solve(m, self._seed(m), self._start(m), MAX_ROUNDS, guide=guide,
+                                  settle=0.0)
+            if got is not None and (m not in have or got.cost < have[m].cost):
+                have[m] = got
+        return list(have.values())
 
     def _ladder(self) -> list[Level]:
         """Grids between the screen and the full one (halving down from full), coarsest

@@ -93,7 +93,8 @@ class MatchResult:
     energy, elastic_energy, landmark_energy : float
         The functional of docs/design.md §2 at ``warp`` (``core/energy.py``) and its two parts.
     distance : float
-        Open curves: ``sqrt(elastic_energy)``; closed: the length of the geodesic.
+        Open curves: ``sqrt(elastic_energy)``; closed: the great-circle angle
+        ``2·arcsin(sqrt(elastic_energy) / 2)`` (docs/design.md §2).
     seconds : float
         Wall time of the solve.
     rotation : (d, d) array

@@ -6,6 +6,8 @@ family returns ``(source, target, landmarks, options)`` for ``ma.match``.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 import morph_app as ma
@@ -193,3 +195,26 @@ def exhaustive(source, target, n, landmarks=None, lam=0.0, landmark_mode="soft",
             continue  # hard landmarks this seed cannot honour
         best = min(best, res.cost)
     return best
+
+
+MPEG7_SUBSET = Path(__file__).resolve().parent.parent / "data" / "mpeg7_13x6x100.npz"
+
+
+def mpeg7_outlines() -> np.ndarray:
+    """Real outlines: 13 MPEG-7 CE-Shape-1 classes × 6 shapes × 100 points, (13, 6, 100, 2)
+    (``tests/data/NOTICE.md``)."""
+    return np.load(MPEG7_SUBSET)["curves"]
+
+
+def mpeg7_pairs(rng, count):
+    """``count`` pairs of MPEG-7 outlines as closed Curves, alternately of one class and of
+    two different classes: a list of ``(source, target, same_class)``."""
+    shapes = mpeg7_outlines()
+    out = []
+    for k in range(count):
+        c0 = int(rng.integers(len(shapes)))
+        c1 = c0 if k % 2 == 0 else int((c0 + rng.integers(1, len(shapes))) % len(shapes))
+        i, j = rng.choice(shapes.shape[1], 2, replace=False)
+        out.append((ma.Curve(shapes[c0, i], closed=True), ma.Curve(shapes[c1, j], closed=True),
+                    c0 == c1))
+    return out
