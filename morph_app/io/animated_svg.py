@@ -4,8 +4,8 @@ One ``<path>`` per part (a morph has one part today) whose ``d`` runs through ev
 exported frame with ``<animate attributeName="d" values="…" keyTimes="…">``: every value
 has the same commands (``M`` then ``L`` per point, ``Z`` when closed), so the browser
 interpolates vertex by vertex, along the elastic correspondence. The keyframes are those
-of the Lottie export (:mod:`.keyframes`): one per frame, one frame period apart, holds
-repeated; ``calcMode="linear"`` for linear timing and ``calcMode="spline"`` with one
+of the Lottie export (:mod:`.keyframes`): one per frame, one frame period apart, each hold
+two equal values; ``calcMode="linear"`` for linear timing and ``calcMode="spline"`` with one
 ``keySplines`` cubic per interval continuing the easing otherwise. ``loop`` repeats
 forever; otherwise the animation plays once and stays on its last frame. No script, no
 external reference: ``<img src="morph.svg">`` plays it. The path has class ``morph-part``
@@ -39,7 +39,7 @@ def _path_data(points: np.ndarray, closed: bool) -> str:
 
 def _animate(px: np.ndarray, closed: bool, timeline: KeyframeTimeline, loop: bool) -> str:
     frames = timeline.frame.tolist()
-    times = np.arange(len(frames), dtype=float) / timeline.duration
+    times = timeline.time / timeline.duration
     values = [_path_data(px[f], closed) for f in frames]
     if times[-1] < 1.0:  # the last keyframe is shown one period: it holds until the end
         times = np.append(times, 1.0)

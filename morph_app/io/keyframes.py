@@ -1,11 +1,12 @@
 """The keyframe timeline shared by the web animation exports (Lottie and animated SVG).
 
-An export of ``K`` frames becomes keyframes one frame period apart: frame ``f`` of the
-geodesic is keyframe ``f`` (holds are repeated frames, so they are keyframes too), the
-target then lingers ``round(hold_end_s · fps)`` periods, and with ping-pong the frames run
-back to the source, which lingers as long, so a looping player turns seamlessly. Without
-ping-pong the last keyframe is shown for one period, as in the GIF (``F`` frames last
-``F / fps`` seconds).
+An export of ``K`` frames plays them one frame period apart: frame ``f`` at ``f / fps``
+seconds, the target then lingering ``round(hold_end_s · fps)`` periods more, and with
+ping-pong the frames running back to the source, which lingers as long, so a looping player
+turns seamlessly. Without ping-pong the last frame is shown for one period, as in the GIF
+(``F`` frames last ``F / fps`` seconds). Every frame is a keyframe, except inside a hold:
+a run of copies of one shape (frames with equal ``t``: the timing's held frames, the
+lingering) is one keyframe where the hold starts and one where it ends.
 
 Between two keyframes a player interpolates the vertices linearly; *when* it gets there is
 a cubic Bézier timing function (Lottie's ``i``/``o`` handles, SVG's ``keySplines``). The
@@ -36,25 +37,27 @@ _LINEAR_TOL = 1e-6
 
 @dataclass(frozen=True)
 class KeyframeTimeline:
-    """Which frame each keyframe shows and how each interval is timed.
-
-    Keyframe ``j`` is at ``j`` frame periods (``j / fps`` seconds).
+    """Which frame each keyframe shows, when, and how each interval is timed.
 
     Attributes
     ----------
     frame : (J,) int array
         Index into the exported frames of keyframe ``j``.
+    time : (J,) int array
+        When keyframe ``j`` is reached, in frame periods (``time / fps`` seconds),
+        increasing from 0.
     duration : int
         The animation's length in frame periods (Lottie's out point ``op``).
     start_speed, end_speed : (J - 1,) float arrays
         Speed of interval ``j`` (keyframe ``j`` to ``j + 1``) at its two ends, in units of
         the interval: 1 and 1 is linear.
     held : (J - 1,) bool array
-        Intervals between two copies of one frame (a hold: nothing moves).
+        Intervals between two copies of one shape (a hold: nothing moves).
     fps : float
     """
 
     frame: np.ndarray
+    time: np.ndarray
     duration: int
     start_speed: np.ndarray
     end_speed: np.ndarray
@@ -179,6 +182,12 @@ def keyframe_timeline(times, *, fps: float, pingpong: bool = False,
             continue
         at_lo, at_hi = slopes[lo] / step  # both >= 0: the run moves one way
         start[j], end[j] = (at_lo, at_hi) if b > a else (at_hi, at_lo)
-    return KeyframeTimeline(frame=frame, duration=duration,
-                            start_speed=np.clip(start, 0.0, MAX_SPEED),
-                            end_speed=np.clip(end, 0.0, MAX_SPEED), held=held, fps=fps)
+    # a hold is one interval: drop the keyframes inside runs of held periods
+    keep = np.ones(len(frame), dtype=bool)
+    keep[1:-1] = ~(held[:-1] & held[1:])
+    time = np.flatnonzero(keep)
+    first = time[:-1]  # each kept interval's first period (the whole hold for a merged one)
+    return KeyframeTimeline(frame=frame[keep], time=time, duration=duration,
+                            start_speed=np.clip(start[first], 0.0, MAX_SPEED),
+                            end_speed=np.clip(end[first], 0.0, MAX_SPEED), held=held[first],
+                            fps=fps)

@@ -4,7 +4,7 @@ One shape layer per part (a morph has one part today), holding a group with the 
 outline as an animated path, a stroke and a transform. The path has one keyframe per
 exported frame (:mod:`.keyframes`): equal vertex counts in every keyframe (point ``k`` of
 every frame is the same point of the source, so the player's vertex-by-vertex
-interpolation follows the elastic correspondence), holds as repeated keyframes marked
+interpolation follows the elastic correspondence), each hold one keyframe marked
 ``"h": 1``, and each interval's Bézier timing continuing the export's easing. Coordinates
 are pixels, y down, in the view box every other export uses (fitted to the whole path);
 the frame rate is ``fps`` and the canvas ``size``. The stroke is the morph view's plain
@@ -55,8 +55,9 @@ def _shape(points: np.ndarray, closed: bool) -> dict:
 def _path_keyframes(px: np.ndarray, closed: bool, timeline: KeyframeTimeline) -> list[dict]:
     handles = timeline.bezier_handles()
     keys = []
-    for j, f in enumerate(timeline.frame.tolist()):
-        key = {"t": j, "s": [_shape(px[f], closed)]}
+    for j, (f, when) in enumerate(zip(timeline.frame.tolist(), timeline.time.tolist(),
+                                      strict=True)):
+        key = {"t": when, "s": [_shape(px[f], closed)]}
         if j < len(handles):
             if timeline.held[j]:
                 key["h"] = 1

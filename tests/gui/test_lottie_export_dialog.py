@@ -50,7 +50,8 @@ def test_dialog_writes_lottie_and_animated_svg_with_the_timing(qtbot, tmp_path):
     assert doc["fr"] == 12.0 and (doc["w"], doc["h"]) == (200, 150)
     assert doc["op"] == 2 + 6 + 1  # the holds are frames
     keys = doc["layers"][0]["shapes"][0]["it"][0]["ks"]["k"]
-    assert keys[2]["o"]["y"][0] == 0.0  # ease-in: the morph starts at rest
+    assert keys[0]["h"] == 1 and keys[1]["t"] == 2  # the start hold, then the morph
+    assert keys[1]["o"]["y"][0] == 0.0  # ease-in: the morph starts at rest
 
     dlg.loop.setChecked(True)
     _export(dlg, qtbot, "animated-svg", tmp_path / "hands.svg")

@@ -65,7 +65,8 @@ def test_real_morph_structure(tmp_path):
     assert smil.el.get("attributeName") == "d"
     assert smil.el.get("repeatCount") == "indefinite"
     assert smil.dur == pytest.approx(len(frames) / FPS)
-    assert len(smil.values) == len(smil.key_times) == len(frames) + 1  # + the last period
+    # every frame but those inside the holds (one 0 → 2, one 13 → 16), and the last period
+    assert len(smil.values) == len(smil.key_times) == len(frames) - 1 - 2 + 1
     assert smil.key_times[0] == 0 and smil.key_times[-1] == 1
     assert np.all(np.diff(smil.key_times) > 0)
     # every value has the same commands: the browser interpolates point by point

@@ -100,11 +100,11 @@ def test_structure(tmp_path):
     assert doc["fr"] == FPS and (doc["w"], doc["h"]) == SIZE and doc["op"] == len(frames)
     assert [layer["ty"] for layer in doc["layers"]] == [4]  # one shape layer, no background
     keys = _path_keys(doc)
-    assert [k["t"] for k in keys] == list(range(len(frames)))
+    assert [k["t"] for k in keys] == [0, 1, 2, 3, 4, 5, 6, 8]  # the end hold: 6 to 8
     assert {len(k["s"][0]["v"]) for k in keys} == {N}  # equal vertex counts
     assert not any(k["s"][0]["c"] for k in keys)
     held = [bool(k.get("h")) for k in keys[:-1]]
-    assert held == [True] + [False] * 5 + [True] * 2
+    assert held == [True] + [False] * 5 + [True]
     group = doc["layers"][0]["shapes"][0]["it"]
     stroke = next(it for it in group if it["ty"] == "st")
     assert stroke["w"]["k"] == STROKE_WIDTH and not any(it["ty"] == "fl" for it in group)

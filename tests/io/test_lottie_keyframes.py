@@ -20,11 +20,13 @@ def test_linear_timing_is_one_keyframe_per_frame_and_straight():
                                                             (9, 1)))
 
 
-def test_schedule_holds_are_held_intervals():
+def test_a_hold_is_one_held_interval():
     s = Timing("linear", hold_start=3, hold_end=2).schedule(6, FPS)
     tl = keyframe_timeline(s.t, fps=FPS)
-    assert len(tl.frame) == 3 + 6 + 2
-    assert tl.held.tolist() == [True] * 3 + [False] * 5 + [True] * 2
+    # frames 0-3 are the source (three held and the morph's first), 8-10 the target
+    assert tl.frame.tolist() == [0, 3, 4, 5, 6, 7, 8, 10]
+    assert tl.time.tolist() == [0, 3, 4, 5, 6, 7, 8, 10] and tl.duration == 11
+    assert tl.held.tolist() == [True] + [False] * 5 + [True]
     assert tl.linear  # holds do not make a linear morph eased
 
 
@@ -59,13 +61,14 @@ def test_each_interval_continues_the_easing(kind):
 def test_pingpong_runs_back_and_holds_both_keys():
     t = np.linspace(0, 1, 5) ** 2
     tl = keyframe_timeline(t, fps=10.0, pingpong=True, hold_end_s=0.2)
-    assert tl.frame.tolist() == [0, 1, 2, 3, 4, 4, 4, 3, 2, 1, 0, 0, 0]
+    assert tl.frame.tolist() == [0, 1, 2, 3, 4, 4, 3, 2, 1, 0, 0]
+    assert tl.time.tolist() == [0, 1, 2, 3, 4, 6, 7, 8, 9, 10, 12]
     assert tl.duration == 12  # ends on the source, where a loop starts again
     # played backwards an interval is the forward one mirrored: speeds swap ends
-    fwd, back = 0, 9  # 0→1 and 1→0
+    fwd, back = 0, 8  # 0→1 and 1→0
     assert tl.start_speed[back] == pytest.approx(tl.end_speed[fwd])
     assert tl.end_speed[back] == pytest.approx(tl.start_speed[fwd])
-    assert tl.held.tolist() == [False] * 4 + [True] * 2 + [False] * 4 + [True] * 2
+    assert tl.held.tolist() == [False] * 4 + [True] + [False] * 4 + [True]
 
 
 def test_steep_custom_easing_stays_monotone():
