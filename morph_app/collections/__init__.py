@@ -22,6 +22,12 @@ _EXPORTS = {
     "mean_clip": ".motions",
     "MeanClip": ".motions",
     "CacheWarning": ".cache",
+    "DistanceMatrix": ".labelled",
+    "cluster": ".clustering",
+    "Clustering": ".clustering",
+    "elastic_depth": ".depth",
+    "depth_from_distances": ".depth",
+    "ElasticDepth": ".depth",
 }
 
 __all__ = list(_EXPORTS)

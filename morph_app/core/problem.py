@@ -93,7 +93,8 @@ class MatchResult:
     energy, elastic_energy, landmark_energy : float
         The functional of docs/design.md §2 at ``warp`` (``core/energy.py``) and its two parts.
     distance : float
-        Open curves: ``sqrt(elastic_energy)``; closed: the length of the geodesic.
+        Open curves: ``sqrt(elastic_energy)``; closed: the great-circle angle
+        ``2·arcsin(sqrt(elastic_energy) / 2)`` (docs/design.md §2).
     seconds : float
         Wall time of the solve.
     rotation : (d, d) array
@@ -157,6 +158,16 @@ class MatchResult:
             "landmarks": np.asarray(self.landmarks).tolist(),
         }
 
+    def _repr_html_(self) -> str:  # Jupyter: summary and strobe (core/display.py)
+        from .display import result_html
+
+        return result_html(self)
+
+    def _repr_png_(self) -> bytes:
+        from .display import strobe_png
+
+        return strobe_png(self)
+
 
 def as_curve(c, name: str) -> Curve:
     """``c`` as a :class:`Curve`; a bad array is an InputError naming ``name``."""
@@ -194,6 +205,8 @@ def build_problem(source, target, landmarks, options: SolveOptions, callback=Non
     # hard pairs are nodes of the DP grid (paper §3.2); descent would leave them: every
     # method is then a DP solve, and the result says so
     method = Method.DP if mode is LandmarkMode.HARD and len(pairs) else options.method
+    if method is Method.AUTO and source.closed:
+        method = Method.DP  # "auto" polishes open warps only (options.Method)
     return MatchProblem(
         source=source, target=target, pairs=pairs, lam=options.lam,
         method=method, landmark_mode=mode, landmark_kind=options.landmark_kind,
