@@ -24,6 +24,8 @@ def _export(dlg, qtbot, fmt: str, out) -> None:
     dlg.fmt.setCurrentIndex(dlg.fmt.findData(fmt))
     dlg.path.setText(str(out))
     dlg.written, dlg.error = [], None
+    # the runner reports the result before it is idle again: a new export waits for that
+    qtbot.waitUntil(lambda: not dlg.runner.busy, timeout=EXPORT_MS)
     assert dlg.start()
     qtbot.waitUntil(lambda: bool(dlg.written or dlg.error), timeout=EXPORT_MS)
     assert dlg.error is None, dlg.error
