@@ -121,9 +121,9 @@ def write_animated_svg(path, frames, *, closed: bool, size=(640, 480), fps: floa
     path = Path(path)
     if path.suffix.lower() != ".svg":
         raise InputError(f"{path}: an animated SVG is a .svg file")
+    check_output_file(path, overwrite=overwrite)  # before any work
     text = animated_svg(frames, closed=closed, size=size, fps=fps, times=times,
                         pingpong=pingpong, hold_end_s=hold_end_s, loop=loop,
                         transparent=transparent)
-    check_output_file(path, overwrite=overwrite)
     atomic_write_text(path, text)
     return path

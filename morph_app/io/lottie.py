@@ -136,9 +136,9 @@ def write_lottie(path, frames, *, closed: bool, size=(640, 480), fps: float = 25
     path = Path(path)
     if path.suffix.lower() != ".json":
         raise InputError(f"{path}: a Lottie animation is a .json file")
+    check_output_file(path, overwrite=overwrite)  # before any work
     doc = lottie_document(frames, closed=closed, size=size, fps=fps, times=times,
                           pingpong=pingpong, hold_end_s=hold_end_s, transparent=transparent,
                           name=path.stem)
-    check_output_file(path, overwrite=overwrite)
     atomic_write_text(path, json.dumps(doc, separators=(",", ":")) + "\n")
     return path
