@@ -288,7 +288,8 @@ def elastic_mean(curves, *, landmarks=None, closed: bool | None = None, tol: flo
     cancel : object with ``is_set()``, optional
     **options
         The settings of :func:`morph_app.match` (``n_samples`` is the mean's grid size;
-        ``rotation`` defaults on for closed curves, as in ``match``).
+        ``rotation`` defaults on for closed curves, as in ``match``; ``method`` defaults
+        to ``"dp"``, not ``match``'s ``"auto"``).
 
     Returns
     -------
@@ -296,7 +297,10 @@ def elastic_mean(curves, *, landmarks=None, closed: bool | None = None, tol: flo
         With ``converged=False`` and a :class:`MeanNotConverged` warning when the gradient
         norm stays above ``tol``.
     """
-    opts = solve_options(options)
+    # the Karcher steps need each alignment to be the DP's optimum on the mean's grid (its
+    # gradient is exact there); "auto"'s polish moves warps off that grid and stalls the
+    # line search, so the mean aligns with the plain DP unless told otherwise
+    opts = solve_options({"method": "dp", **options})
     tol = check_nonnegative("tol", tol)
     max_steps = check_int("max_steps", max_steps, *MEAN_BOUNDS["max_steps"])
     halvings = check_int("halvings", halvings, *MEAN_BOUNDS["halvings"])

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from .curve import Curve
+from .display import result_html, strobe_png
 from .errors import Cancelled, InputError
 from .landmarks import LandmarkTerm, as_landmark_array, crossing_pairs
 from .options import MAX_LANDMARKS, LandmarkKind, LandmarkMode, Method, SolveOptions
@@ -159,13 +160,9 @@ class MatchResult:
         }
 
     def _repr_html_(self) -> str:  # Jupyter: summary and strobe (core/display.py)
-        from .display import result_html
-
         return result_html(self)
 
     def _repr_png_(self) -> bytes:
-        from .display import strobe_png
-
         return strobe_png(self)
 
 

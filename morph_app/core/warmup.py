@@ -24,9 +24,9 @@ __all__ = ["warm_up", "cache_is_cold", "KERNEL_MODULES"]
 
 # the modules whose kernels a solve, its frames and the crossing check call
 KERNEL_MODULES = ("closed", "closed_geodesic", "closed_search", "crossings", "dp_band",
-                  "dp_cancel", "dp_fill", "dp_forced", "dp_forced_fill", "dp_forced_many",
-                  "dp_kernels", "dp_lean", "dp_many", "dp_multires", "dp_parallel",
-                  "dp_pieces", "dp_prepare", "energy", "geodesic", "gradient",
+                  "dp_band_fill", "dp_cancel", "dp_fill", "dp_forced", "dp_forced_fill",
+                  "dp_forced_many", "dp_kernels", "dp_lean", "dp_many", "dp_multires",
+                  "dp_parallel", "dp_pieces", "dp_prepare", "energy", "geodesic", "gradient",
                   "gradient_terms", "rotation", "rotation_rolls", "srv", "warp")
 
 
@@ -44,6 +44,7 @@ def warm_up() -> float:
         match(a, b, landmarks=lm, lam=1.0, method=method, n_samples=12).path(3)
         match(c, d, landmarks=lm, lam=1.0, method=method, n_samples=12).path(3)
     match(a, b, landmarks=lm, landmark_mode="hard", n_samples=12)
+    match(a, b, method="dp", n_samples=400)  # coarse to fine: the banded table's kernels
     match(c, d, landmarks=[(0.3, 0.35), (0.6, 0.62)], landmark_mode="hard", n_samples=12)
     match(a, b, landmarks=lm, lam=1.0, landmark_kind="point", symmetric=True, n_samples=12)
     bow = np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]])

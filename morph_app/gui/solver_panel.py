@@ -304,10 +304,12 @@ class SolverPanel(QWidget):
         Only gradient descent has numbered steps out of ``max_iter``; a DP solve reports
         its energy once, and its bar keeps saying that it solves.
         """
-        if self.method_run() is Method.DP:
-            # a DP solve reports its energy once, at the end: the status bar shows it, and
-            # rewriting the bar each result repaints it at a drag's rate
-            self.progress.setFormat(f"solving ({method_words(Method.DP)})…")
+        ran = self.method_run()
+        if ran in (Method.DP, Method.AUTO):
+            # a DP solve (and "auto"'s short polish after it) reports its energy once, at
+            # the end: the status bar shows it, and rewriting the bar each result repaints
+            # it at a drag's rate
+            self.progress.setFormat(f"solving ({method_words(ran)})…")
             return
         total = max(self.doc.settings.max_iter, 1)
         self.progress.setRange(0, total)

@@ -48,8 +48,8 @@ def test_both_direction_rules(open_curves, rule):
     curves = open_curves[:3]
     D = distance_matrix(curves, n_samples=N, rule=rule, jobs=1, method="dp")
     for i, j in _pairs(3):
-        fwd = match(Curve(curves[i]), Curve(curves[j]), n_samples=N).distance
-        bwd = match(Curve(curves[j]), Curve(curves[i]), n_samples=N).distance
+        fwd = match(Curve(curves[i]), Curve(curves[j]), n_samples=N, method="dp").distance
+        bwd = match(Curve(curves[j]), Curve(curves[i]), n_samples=N, method="dp").distance
         want = min(fwd, bwd) if rule == "min" else 0.5 * (fwd + bwd)
         assert D[i, j] == pytest.approx(want, rel=1e-12)
         assert D[j, i] == D[i, j]

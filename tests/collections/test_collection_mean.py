@@ -35,8 +35,9 @@ def test_mean_of_two_open_curves_is_their_geodesic_midpoint(two_open):
     m = elastic_mean(two_open, n_samples=n, jobs=1, tol=1e-6)
     assert m.converged and m.gradient_norms[-1] < 1e-6
     a, b = (Curve(c) for c in two_open)
-    r0, r1 = match(m.mean, a, n_samples=n), match(m.mean, b, n_samples=n)
-    d01 = match(a, b, n_samples=n).distance
+    r0 = match(m.mean, a, n_samples=n, method="dp")
+    r1 = match(m.mean, b, n_samples=n, method="dp")
+    d01 = match(a, b, n_samples=n, method="dp").distance
     # θ is exactly the angle behind the elastic energy match reports (core/energy.py)
     np.testing.assert_allclose(2 - 2 * np.cos(m.distances),
                                [r0.elastic_energy, r1.elastic_energy], rtol=1e-9)
