@@ -482,8 +482,9 @@ class MotionPanel(QWidget):
     def _describe(self, out: BlendOutput) -> str:
         r, al = out.result, out.alignment
         energy = "energy —" if al.energy is None else f"energy {al.energy:.4g}"
-        return (f"Motion: blend {r.motion.n_frames} frames ({r.motion.duration:.2f} s) · "
+        text = (f"Motion: blend {r.motion.n_frames} frames ({r.motion.duration:.2f} s) · "
                 f"{r.method.value}, t = {r.t:.2f} · {energy} · solve {al.seconds:.3f} s")
+        return text + "".join(f" · warning: {w}" for w in out.warnings)
 
     def _time_maps(self, out: BlendOutput) -> dict[str, TimeMap]:
         tm = out.times

@@ -8,6 +8,7 @@ The playhead is the view's (:mod:`morph_app.gui.playhead`): it is no state of th
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, replace
 
 from ..core.errors import InputError
@@ -50,6 +51,8 @@ class BlendRequest:
         Feature times in seconds (used by the ``features`` method).
     alignment : Alignment or None
         A cached alignment for these clips, settings and features.
+    alignment_warnings : tuple of str
+        What was warned when the cached alignment was made.
     """
 
     a: Motion
@@ -57,6 +60,7 @@ class BlendRequest:
     settings: MotionSettings
     features: tuple[tuple[float, ...], tuple[float, ...]]
     alignment: Alignment | None = None
+    alignment_warnings: tuple[str, ...] = ()
 
     @property
     def t(self) -> float:
@@ -91,6 +95,8 @@ class BlendOutput:
     tracks : dict
         ``{"L": FootTrack, "R": FootTrack}`` measured from the clip's floor (empty where
         the rig's feet are not known).
+    warnings : tuple of str
+        What the alignment fell back to or dropped (the status bar says it).
     """
 
     request: BlendRequest
@@ -100,6 +106,7 @@ class BlendOutput:
     times: PlaybackTimes
     warp: WarpCurve
     tracks: dict
+    warnings: tuple[str, ...] = ()
 
     @property
     def positions(self):
@@ -107,17 +114,37 @@ class BlendOutput:
         return self.figure.positions
 
 
-def run_blend(request: BlendRequest, cancel=None) -> BlendOutput:
-    """Align (unless cached) and blend ``request`` (runs in the worker thread)."""
+def _align(request: BlendRequest, cancel) -> Alignment:
+    """The alignment the CLI would make of these clips and settings, falling back as it
+    does: feature lists of different lengths pair by time (a step one clip lacks drops
+    out), a clip without feature times aligns without features (reparam), pairs the
+    neighbourhood cannot honour are dropped — each with a warning, never a dead end."""
     s = request.settings
-    alignment = request.alignment
-    if alignment is None:
-        features = [list(f) for f in request.features] \
-            if s.method is BlendMethod.FEATURES else "auto"
-        alignment = align_motions(request.a, request.b, s.method, features, cancel=cancel,
-                                  **s.align_kwargs())
-    result = blend_motions(request.a, request.b, s.t, alignment=alignment, feet=s.feet,
-                           lock_feet=s.lock_feet)
+    if s.method is not BlendMethod.FEATURES:
+        return align_motions(request.a, request.b, s.method, "auto", cancel=cancel,
+                             **s.align_kwargs())
+    fa, fb = request.features
+    if not fa or not fb:
+        warnings.warn(f"clip {'A' if not fa else 'B'} has no feature times: aligned "
+                      "without features (reparam)", stacklevel=2)
+        return align_motions(request.a, request.b, BlendMethod.REPARAM, "auto",
+                             cancel=cancel, **s.align_kwargs())
+    return align_motions(request.a, request.b, s.method, (list(fa), list(fb)),
+                         cancel=cancel, pair_by_time=True, **s.align_kwargs())
+
+
+def run_blend(request: BlendRequest, cancel=None) -> BlendOutput:
+    """Align (unless cached) and blend ``request`` (runs in the worker thread); what the
+    library warned about on the way is in :attr:`BlendOutput.warnings`."""
+    s = request.settings
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        alignment = request.alignment if request.alignment is not None \
+            else _align(request, cancel)
+        result = blend_motions(request.a, request.b, s.t, alignment=alignment, feet=s.feet,
+                               lock_feet=s.lock_feet)
+    found = [str(w.message) for w in caught if issubclass(w.category, UserWarning)]
+    notes = tuple(dict.fromkeys([*request.alignment_warnings, *found]))
     figure = clip_figure("blend", result.motion, feet=s.feet, contacts=result.contacts)
     try:
         tracks = foot_tracks(result.motion, floor="clip", feet=s.feet)
@@ -125,7 +152,7 @@ def run_blend(request: BlendRequest, cancel=None) -> BlendOutput:
         tracks = {}
     return BlendOutput(request=request, alignment=alignment, result=result, figure=figure,
                        times=playback_times(result), warp=warp_curve(alignment),
-                       tracks=tracks)
+                       tracks=tracks, warnings=notes)
 
 
 class MotionEvents:
@@ -157,7 +184,7 @@ class MotionModel:
         self._figures: dict[str, ClipFigure] = {}
         self.settings = MotionSettings()
         self.output: BlendOutput | None = None
-        self._alignments: dict[tuple, Alignment] = {}
+        self._alignments: dict[tuple, tuple[Alignment, tuple[str, ...]]] = {}
 
     # -- clips and features -----------------------------------------------------------
     def set_clip(self, name: str, motion: Motion, label: str = "") -> None:
@@ -267,7 +294,8 @@ class MotionModel:
         req = BlendRequest(a=self.clips["A"], b=self.clips["B"], settings=self.settings,
                            features=(self._features["A"], self._features["B"]))
         cached = self._alignments.get(req.key)
-        return req if cached is None else replace(req, alignment=cached)
+        return req if cached is None else replace(req, alignment=cached[0],
+                                                  alignment_warnings=cached[1])
 
     def accept(self, output: BlendOutput) -> bool:
         """Show ``output`` (the worker's newest result) and cache its alignment; False
@@ -275,7 +303,7 @@ class MotionModel:
         req = output.request
         if req.a is not self.clips["A"] or req.b is not self.clips["B"]:
             return False
-        self._alignments[req.key] = output.alignment
+        self._alignments[req.key] = (output.alignment, output.warnings)
         self.output = output
         self.events.output.emit(output)
         return True

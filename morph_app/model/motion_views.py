@@ -16,8 +16,8 @@ import numpy as np
 
 from ..core.errors import InputError
 
-__all__ = ["ClipFigure", "clip_figure", "contact_triples", "PlaybackTimes", "playback_times",
-           "WarpCurve", "warp_curve"]
+__all__ = ["ClipFigure", "clip_figure", "figure_joints", "contact_triples", "PlaybackTimes",
+           "playback_times", "WarpCurve", "warp_curve"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -28,7 +28,8 @@ class ClipFigure:
     ----------
     name : str
     positions : (F, J, 3) array
-        World joint positions, BVH axes (y up).
+        World joint positions, BVH axes (y up), the body's carrier first (joints above it,
+        a static reference root, are not drawn: :func:`figure_joints`).
     parents : (J,) int array
     fps : float
     contacts : tuple of (int, int, str)
@@ -78,7 +79,8 @@ def clip_figure(name: str, motion, feet=None, contacts=None) -> ClipFigure:
     from ..motion import detect_contacts, find_legs, forward_kinematics
 
     kin = forward_kinematics(motion)
-    parents = np.array([j.parent for j in motion.skeleton.joints], dtype=int)
+    order, parents = figure_joints(motion, feet)
+    where = {k: i for i, k in enumerate(order)}
     note, triples, feet_joints = "", (), {}
     try:
         legs = find_legs(motion.skeleton, feet)
@@ -86,11 +88,42 @@ def clip_figure(name: str, motion, feet=None, contacts=None) -> ClipFigure:
             contacts = detect_contacts(motion, legs=legs, kin=kin)
         if contacts is not None:
             triples = contact_triples(contacts)
-        feet_joints = {leg.side: leg.foot for leg in legs}
+        feet_joints = {leg.side: where[leg.foot] for leg in legs if leg.foot in where}
     except InputError as exc:  # a rig without recognisable feet still plays
         note = str(exc)
-    return ClipFigure(name, kin.positions, parents, 1.0 / motion.frame_time, triples,
-                      feet_joints, note)
+    return ClipFigure(name, kin.positions[:, order], parents, 1.0 / motion.frame_time,
+                      triples, feet_joints, note)
+
+
+def figure_joints(motion, feet=None) -> tuple[list[int], np.ndarray]:
+    """Which joints a figure draws, the body's carrier first, and their parents.
+
+    A static reference root above the hips (:func:`~morph_app.motion.rig.find_carrier`)
+    is no part of the body: it and the other joints above the carrier are left out (a
+    bone from the floor's origin to the walking hips is no bone), so the figure's first
+    joint is the one that moves the body, which the views follow and centre.
+
+    Returns
+    -------
+    order : list of int
+        Skeleton joint indices in drawing order (parents first).
+    parents : (len(order),) int array
+        Each drawn joint's parent as an index into ``order``, ``-1`` for a figure root.
+    """
+    from ..motion.rig import find_carrier
+
+    sk = motion.skeleton
+    carrier = find_carrier(motion, feet)
+    above = set()
+    k = sk.joints[carrier].parent
+    while k >= 0:
+        above.add(k)
+        k = sk.joints[k].parent
+    order = [carrier] + [k for k in range(len(sk.joints)) if k != carrier and k not in above]
+    where = {k: i for i, k in enumerate(order)}
+    parents = np.array([where.get(sk.joints[k].parent, -1) if k != carrier else -1
+                        for k in order], dtype=int)
+    return order, parents
 
 
 @dataclass(frozen=True, eq=False)

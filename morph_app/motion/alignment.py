@@ -519,8 +519,8 @@ def _pair_features(feats, window: _Window | None, frames: tuple[int, int], which
         return None
     if len(paired[0]) < expect or (which == "given" and len(fa) != len(fb)):
         warnings.warn(f"clip A has {len(fa)} {which} feature times, clip B {len(fb)}: "
-                      f"{len(paired[0])} pairs (a step missing in one clip pairs with "
-                      "nothing)", stacklevel=3)
+                      f"using {len(paired[0])} pairs, in order (a step one clip lacks "
+                      "pairs with nothing)", stacklevel=3)
     return paired
 
 

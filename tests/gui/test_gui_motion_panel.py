@@ -122,15 +122,17 @@ def test_feature_pairs_added_at_the_playhead_and_removed(qtbot, loaded):
     assert panel.undo_stack.index() == 0  # loading itself is no edit to undo
 
 
-def test_unpaired_features_show_an_error(qtbot, loaded):
+def test_unpaired_features_blend_with_a_warning(qtbot, loaded):
+    """As many feature times in A as in B no more: the CLI's fallback (pairs in order, a
+    warning in the status bar), never a dead end."""
     panel = loaded
     fa, fb = panel.feature_times()
-    with qtbot.waitSignal(panel.sigError, timeout=60000) as sig:
+    with qtbot.waitSignal(panel.sigBlendReady, timeout=60000):
         panel.edit_features({"A": fa[1:]})
-    assert "pair up" in sig.args[0]
-    assert panel.error_box is not None and panel.error_box.isVisible()
-    assert "failed" in panel.status_text
-    qtbot.waitUntil(panel.wait_idle, timeout=30000)
+    _settle(qtbot, panel)
+    assert panel.error_box is None or not panel.error_box.isVisible()
+    assert "warning: clip A has 2 given feature times, clip B 3" in panel.status_text
+    assert len(panel.model.output.alignment.features[0]) == 2
     # outside the clip: refused before anything changes, nothing on the undo stack
     n = panel.undo_stack.count()
     assert not panel.edit_features({"B": [*fb, 99.0]})
