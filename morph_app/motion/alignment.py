@@ -337,8 +337,9 @@ def align_motions(a: Motion, b: Motion, method: BlendMethod | str = "features",
         Landmark weight and mode for ``morph_app.match`` (``"hard"`` forces φ through the
         landmarks; ``"soft"`` weighs them with ``lam``).
     n_samples : int, optional
-        Solver grid; defaults to the larger frame count (at most 240). Bounds are those
-        of ``SolveOptions``.
+        Solver grid; by default one sample per frame for clips up to 240 frames, and for
+        longer takes a grid that follows the motion (:func:`solver_samples`). Bounds are
+        those of ``SolveOptions``.
     neighborhood : int
         Largest DP step (slopes up to it are reachable; ``SolveOptions`` bounds it).
     cancel : threading.Event, optional
@@ -377,9 +378,7 @@ def align_motions(a: Motion, b: Motion, method: BlendMethod | str = "features",
         na, nb = loop_frames(ta), loop_frames(tb)
         fa, fb = fa[:na], fb[:nb]
     info = dict(cyclic=cyclic, frames=(na, nb), frame_times=(a.frame_time, b.frame_time))
-    from ..core.options import BOUNDS
-
-    n = n_samples or max(BOUNDS["n_samples"][0], min(max(na, nb), 240))
+    n = solver_samples(a, b, (na, nb), n_samples, feet)
 
     if method in (BlendMethod.LINEAR, BlendMethod.ELASTIC):
         # no reparametrization: φ is affine (the identity on normalized time, or on the
@@ -522,6 +521,50 @@ def _pair_features(feats, window: _Window | None, frames: tuple[int, int], which
                       f"using {len(paired[0])} pairs, in order (a step one clip lacks "
                       "pairs with nothing)", stacklevel=3)
     return paired
+
+
+SAMPLES_PER_STRIDE = 32     # the default grid: this many samples per step of the motion
+SHORT_TAKE = 240            # clips up to this many frames are solved frame by frame
+MAX_DEFAULT_SAMPLES = 2400  # the default grid's cap (DP: ~n² · neighbourhood² work)
+MIN_SAMPLES_PER_STRIDE = 8  # a coarser grid than this misses steps: a warning says so
+
+
+def _stride_frames(m: Motion, feet) -> float | None:
+    """Frames per step of ``m`` (the median time between knee crossings), None without."""
+    crossings = feature_times(m, None, feet=feet).times
+    return float(np.median(np.diff(crossings))) / m.frame_time if len(crossings) >= 2 \
+        else None
+
+
+def solver_samples(a: Motion, b: Motion, frames: tuple[int, int], n_samples: int | None,
+                   feet=None) -> int:
+    """The solver grid of an alignment: given, or following the content of the clips.
+
+    Clips of up to ``SHORT_TAKE`` frames get one sample per frame. A longer take gets
+    ``SAMPLES_PER_STRIDE`` samples per step (knee crossings; one per frame up to
+    ``MAX_DEFAULT_SAMPLES`` where none are found), at most one per frame, so a 10 000-frame
+    take is not read on a grid of one sample per 40 frames against a 66-frame stride. A
+    grid with fewer than ``MIN_SAMPLES_PER_STRIDE`` samples per step (given, or at the
+    cap) is a one-line warning.
+    """
+    from ..core.options import BOUNDS
+
+    lo = BOUNDS["n_samples"][0]
+    longest = max(frames)
+    strides = [(f / st) for m, f in zip((a, b), frames, strict=True)
+               if f > SHORT_TAKE and (st := _stride_frames(m, feet)) is not None]
+    steps = max(strides, default=0.0)  # steps in the clip with the most of them
+    if n_samples is None:
+        if longest <= SHORT_TAKE:
+            return max(lo, longest)
+        want = int(np.ceil(steps * SAMPLES_PER_STRIDE)) if steps else longest
+        n_samples = int(np.clip(want, SHORT_TAKE, min(longest, MAX_DEFAULT_SAMPLES)))
+    if steps and n_samples < MIN_SAMPLES_PER_STRIDE * steps:
+        warnings.warn(f"the solver grid of {n_samples} samples is coarse for this motion: "
+                      f"{n_samples / steps:.1f} samples per step over {steps:.0f} steps "
+                      f"(at least {MIN_SAMPLES_PER_STRIDE}: --samples "
+                      f"{int(np.ceil(MIN_SAMPLES_PER_STRIDE * steps))})", stacklevel=3)
+    return n_samples
 
 
 def _span(n: int, cyclic: bool) -> float:
