@@ -280,28 +280,45 @@ def _window(fa: np.ndarray, fb: np.ndarray, r: float, lag: float, span_min: floa
     return _Window(a0, a1, r * (a0 - lag), r * (a1 - lag), cost)
 
 
+OVERLAP_CANDIDATES = 5  # coarse optima refined frame by frame
+
+
 def _overlap(fa: np.ndarray, fb: np.ndarray, rate_ab: float, min_overlap: float) -> _Window:
     """Best overlap for free ends, in fractional frames.
 
     Searches B frame = r·(A frame − lag) over speed ratios r within 25 % of the clips'
-    nominal rate and over lags, keeping overlaps of at least ``min_overlap`` of the
-    shorter clip, for the least mean squared pose distance: first on every ``step``-th
-    frame (long clips), then frame by frame around the best coarse lag.
+    nominal rate and over *every* lag at frame resolution, keeping overlaps of at least
+    ``min_overlap`` of the shorter clip, for the least mean squared pose distance. On long
+    clips the distance of each lag is first read on every ``step``-th frame of the overlap
+    (about 150 frames each), then the best ``OVERLAP_CANDIDATES`` lags (local optima at
+    least a step apart: on a repetitive motion the true window is one of several near
+    ties) are refined on every frame, lag and nearby rate.
     """
     na, nb = len(fa), len(fb)
     span_min = min_overlap * min(na - 1, (nb - 1) / rate_ab)
     step = max(1, int(np.ceil(max(na, nb) / 150)))
     best = _Window(0.0, na - 1.0, 0.0, nb - 1.0)
-    best_r, best_lag = rate_ab, 0.0
+    found: list[tuple[float, float, float]] = []  # (cost, rate, lag)
     rates = rate_ab * np.geomspace(1 / 1.25, 1.25, 7)
     for r in rates:
-        for lag in np.arange(-(nb - 1) / r, na, float(step)):
+        for lag in np.arange(np.ceil(-(nb - 1) / r), na, 1.0):
             win = _window(fa, fb, r, lag, span_min, step)
-            if win is not None and win.cost < best.cost:
-                best, best_r, best_lag = win, r, lag
-    if step > 1:
-        for r in best_r * np.geomspace(1 / 1.04, 1.04, 5):
-            for lag in np.arange(best_lag - step, best_lag + step + 1e-9, 1.0):
+            if win is not None:
+                found.append((win.cost, r, lag))
+                if step == 1 and win.cost < best.cost:
+                    best = win
+    if step == 1 or not found:
+        return best
+    found.sort()
+    picked: list[tuple[float, float]] = []
+    for _, r, lag in found:
+        if all(abs(lag - pl) > step or abs(np.log(r / pr)) > 0.05 for pr, pl in picked):
+            picked.append((r, lag))
+            if len(picked) == OVERLAP_CANDIDATES:
+                break
+    for r0, lag0 in picked:
+        for r in r0 * np.geomspace(1 / 1.04, 1.04, 5):
+            for lag in np.arange(lag0 - step, lag0 + step + 1e-9, 1.0):
                 win = _window(fa, fb, r, lag, span_min)
                 if win is not None and win.cost < best.cost:
                     best = win

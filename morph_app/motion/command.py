@@ -66,7 +66,8 @@ def add_motion_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--neighborhood", type=int, default=7,
                    help="largest DP step: slopes up to it are reachable (default 7)")
     p.add_argument("--samples", type=int, default=None,
-                   help="solver grid size (default: the larger frame count, at most 240)")
+                   help="solver grid size (default: one sample per frame up to 240 "
+                        "frames; longer takes 32 samples per step, at most 2400)")
     p.add_argument("--free-ends", action="store_true",
                    help="partial overlap: the alignment may start and end inside the "
                         "other clip")

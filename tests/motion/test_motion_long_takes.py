@@ -65,3 +65,16 @@ def test_short_clips_keep_one_sample_per_frame():
     m = bandai(BN_WALK)
     assert solver_samples(m, m, (m.n_frames, 72), None) == m.n_frames
     assert solver_samples(m, m, (m.n_frames, m.n_frames), 50) == 50
+
+
+def test_free_ends_find_a_crop_of_a_long_take_at_frame_resolution():
+    """The overlap search tries every lag (its coarse pass reads each on a subset of the
+    frames, then refines the best few): a crop starting off the coarse grid is found to
+    the frame."""
+    a = long_take(1200)
+    b = a.with_channels(a.channels[301:1001])
+    al = align_motions(a, b, "reparam", free_ends=True)
+    assert al.frames_a()[0] == pytest.approx(301.0, abs=0.5)
+    assert al.frames_a()[-1] == pytest.approx(1000.0, abs=0.5)
+    err = np.abs(al.frames_b() - (al.frames_a() - 301))
+    assert np.median(err) <= 0.5
