@@ -286,13 +286,19 @@ def root_rotation(heading: np.ndarray, tilt: np.ndarray) -> np.ndarray:
 
 
 def align_to(q: np.ndarray, ref: np.ndarray) -> np.ndarray:
-    """``q`` (F, J, 4) with each joint's track negated where needed so that on average it
-    lies in the hemisphere of ``ref`` (F', J, 4): B's tracks put on A's side before they
-    are matched (continuity within each track is kept)."""
-    qa = np.asarray(ref, float).mean(axis=0)
-    qb = np.asarray(q, float).mean(axis=0)
-    sign = np.where(np.sum(qa * qb, axis=-1) < 0, -1.0, 1.0)
-    return np.asarray(q, float) * sign[None, :, None]
+    """``q`` (F, J, 4) with each joint's track negated where needed so that it lies in the
+    hemisphere of ``ref`` (F', J, 4): B's tracks put on A's side before they are matched.
+
+    The side is read frame by frame, not from mean quaternions (which vanish on a joint
+    that turns a full circle): each frame of ``q`` is compared with the frame of ``ref`` at
+    the same fraction of the clip, and the sign that agrees over most of the clip wins.
+    Continuity within each track is kept (one sign per joint)."""
+    q = np.asarray(q, float)
+    ref = np.asarray(ref, float)
+    idx = np.round(np.linspace(0.0, len(ref) - 1, len(q))).astype(int)
+    agree = np.sum(np.sum(ref[idx] * q, axis=-1), axis=0)  # (J,)
+    sign = np.where(agree < 0, -1.0, 1.0)
+    return q * sign[None, :, None]
 
 
 def retime(motion: Motion, params: np.ndarray, frame_time: float | None = None) -> Motion:

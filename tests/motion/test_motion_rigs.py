@@ -155,3 +155,20 @@ def test_a_turned_take_blends_with_itself_into_itself():
         out = blend_motions(a, b, t, "linear").motion
         np.testing.assert_allclose(forward_kinematics(out).positions,
                                    forward_kinematics(ref).positions, atol=1e-6)
+
+
+def test_the_hemisphere_of_a_joint_that_spins():
+    """A joint spinning twice round (a pirouette's hips, a wheel): its quaternion track
+    goes once round the unit circle, its mean is about zero, so the side of B's track
+    cannot be read from means; frame by frame it can."""
+    from morph_app.motion.pose import align_to
+
+    def spin(phase):
+        ang = np.linspace(0.0, 4 * np.pi, 120) + phase
+        return np.stack([np.cos(ang / 2), 0 * ang, np.sin(ang / 2), 0 * ang], axis=1)[:, None]
+
+    qa, qb = spin(0.0), -spin(0.1)  # B: the other hemisphere, a little ahead
+    assert np.linalg.norm(qa.mean(axis=0)) < 0.05 and np.linalg.norm(qb.mean(axis=0)) < 0.05
+    out = align_to(qb, qa)
+    assert np.all(np.sum(out[:, 0] * qa[:, 0], axis=-1) > 0.99)
+    np.testing.assert_allclose(align_to(-qb, qa), out)
