@@ -20,7 +20,18 @@ The real clips are the four CMU recordings in ``tests/data`` (``NOTICE.md`` ther
 getting up from a chair (111_10); each gives two offset takes and a known warp, and the
 walk is blended with the run and with the turn.
 
-Run: ``python benchmarks/bench_motion.py`` (prints markdown; ``--quick`` runs one repeat).
+A second part compares rig families — CMU (31 joints, the moving root is the hips) and
+Bandai-Namco (22 joints, six channels on every joint under a static reference root; the
+CC BY-NC clips of ``tests/data/bandai_namco``, skipped when absent) — against classic
+dynamic time warping (DTW: the optimal monotone frame pairing under the sum of squared
+distances of all joints' local rotation matrices, the carrier's heading left out, as a
+DTW on rotation matrices would be run): warp error on known warps and offset takes,
+planted-foot skate without and with ``--lock-feet``, and the long-take case (a 6 000-frame
+120 fps take against its warped copy: time and peak memory of the alignment, measured in a
+child process).
+
+Run: ``python benchmarks/bench_motion.py`` (prints markdown; ``--quick`` runs one repeat;
+``--rigs`` prints only the second part).
 """
 
 from __future__ import annotations
@@ -145,16 +156,178 @@ def measure(name, a, b, options, truth, repeats):
     return rows
 
 
+# -- rig families against DTW ----------------------------------------------------------
+
+BANDAI = DATA / "bandai_namco"
+RIGS = {"CMU (root = hips)": ["cmu_07_01_walk_30fps.bvh", "cmu_16_30_walk_turn_30fps.bvh",
+                              "cmu_09_01_run_30fps.bvh"],
+        "Bandai-Namco (static reference root, 6 channels everywhere)": [
+            "bandai_namco/bn_walk_normal_001_100f.bvh",
+            "bandai_namco/bn_walk_happy_002_100f.bvh", "bandai_namco/bn_run_active_001.bvh"]}
+
+
+def _matrix_features(a: Motion, b: Motion) -> tuple[np.ndarray, np.ndarray]:
+    """(F, 9J) local rotation matrices of every joint, the carrier's tilt for its own."""
+    from morph_app.motion.rig import common_carrier
+    from morph_app.motion.rotations import quat_to_matrix
+
+    c = common_carrier(a, b)
+    return tuple(quat_to_matrix(pose_track(m, c).with_tilt()).reshape(m.n_frames, -1)
+                 for m in (a, b))
+
+
+def dtw_path(fa: np.ndarray, fb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Classic DTW: the monotone, continuous pairing of frames (i, j) from (0, 0) to the
+    ends with the least sum of squared feature distances; (i, j) index arrays."""
+    d = np.sum((fa[:, None, :] - fb[None, :, :]) ** 2, axis=2)
+    na, nb = d.shape
+    acc = np.full((na + 1, nb + 1), np.inf)
+    acc[0, 0] = 0.0
+    for i in range(1, na + 1):
+        row = acc[i]
+        prev = acc[i - 1]
+        for j in range(1, nb + 1):
+            row[j] = d[i - 1, j - 1] + min(prev[j], row[j - 1], prev[j - 1])
+    i, j, path = na, nb, []
+    while i > 0 and j > 0:
+        path.append((i - 1, j - 1))
+        k = int(np.argmin([acc[i - 1, j - 1], acc[i - 1, j], acc[i, j - 1]]))
+        i, j = (i - 1, j - 1) if k == 0 else ((i - 1, j) if k == 1 else (i, j - 1))
+    p = np.array(path[::-1])
+    return p[:, 0], p[:, 1]
+
+
+def _dtw_frames(a: Motion, b: Motion, a_frames: np.ndarray) -> np.ndarray:
+    fa, fb = _matrix_features(a, b)
+    ia, ib = dtw_path(fa, fb)
+    # the mean B frame paired with each A frame, then read at the given A frames
+    mean_b = np.array([ib[ia == k].mean() for k in range(a.n_frames)])
+    return np.interp(a_frames, np.arange(a.n_frames), mean_b)
+
+
+def _planted_skate(motion: Motion, masks: dict) -> float:
+    """Mean ground speed of the foot's slower point (ankle or toe) while planted."""
+    from morph_app.motion.kinematics import forward_kinematics
+    from morph_app.motion.rig import find_legs
+
+    kin = forward_kinematics(motion)
+    speeds = []
+    for leg in find_legs(motion.skeleton):
+        pts = [leg.foot] + ([leg.toe] if leg.toe is not None else [])
+        step = np.min([np.linalg.norm(np.diff(kin.positions[:, j][:, [0, 2]], axis=0), axis=1)
+                       for j in pts], axis=0)
+        both = masks[leg.side][1:] & masks[leg.side][:-1]
+        speeds.append(step[both] / motion.frame_time)
+    return float(np.concatenate(speeds).mean())
+
+
+def rig_rows(repeats: int):
+    """Per rig family: warp errors (ours, DTW), skate without and with the lock."""
+    import warnings
+
+    from morph_app.motion.blend import _carried_contacts
+
+    warp_rows, skate_rows = [], []
+    for family, files in RIGS.items():
+        if not all((DATA / f).exists() for f in files):
+            continue
+        walk, other, run = (read_bvh(DATA / f) for f in files)
+        b, truth = _known_warp(walk)
+        off = 15
+        take_a, take_b = _segment(walk, 0, walk.n_frames - 10), _segment(walk, off, walk.n_frames)
+        for label, a, bb, opts, tr in (
+                ("known warp", walk, b, {}, truth),
+                (f"offset takes ({off} frames)", take_a, take_b, {"free_ends": True},
+                 lambda fa, off=off: fa - off)):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                t_ours, al = median_time(lambda a=a, bb=bb, o=opts: align_motions(
+                    a, bb, "features", **o), repeats)
+            err = np.abs(al.frames_b() - tr(al.frames_a()))
+            t_dtw, got = median_time(lambda a=a, bb=bb: _dtw_frames(
+                a, bb, np.arange(a.n_frames, dtype=float)), 1)
+            fa = np.arange(a.n_frames, dtype=float)
+            inside = (tr(fa) >= 0) & (tr(fa) <= bb.n_frames - 1)
+            err_dtw = np.abs(got - tr(fa))[inside]
+            warp_rows.append([family, label, f"{np.median(err):.2f} / {err.max():.2f}",
+                              f"{np.median(err_dtw):.2f} / {err_dtw.max():.2f}",
+                              f"{t_ours:.3f}", f"{t_dtw:.3f}"])
+        for label, bb in (("walk + other walk", other), ("walk + run", run)):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                loose = blend_motions(walk, bb, 0.5, "features")
+                locked = blend_motions(walk, bb, 0.5, alignment=loose.alignment,
+                                       lock_feet=True)
+            masks = _carried_contacts(walk, bb, loose.frames_a, loose.frames_b, 0.5, None,
+                                      loose.alignment)
+            s0, s1 = _planted_skate(loose.motion, masks), _planted_skate(locked.motion, masks)
+            skate_rows.append([family, label, f"{s0:.2f}", f"{s1:.2f}",
+                               f"{100 * (s1 / s0 - 1):+.0f} %",
+                               f"{acceleration_report(locked.motion, walk, bb).ratio:.2f}"])
+    return warp_rows, skate_rows
+
+
+_LONG_TAKE = r"""
+import resource, sys, time
+sys.path.insert(0, {tests!r})
+import numpy as np
+from test_motion_long_takes import long_take
+from real_clips import time_warped
+from morph_app.motion.alignment import align_motions
+n = {n}
+a = long_take(n)
+gamma = lambda u: u + 0.02 * np.sin(2 * np.pi * u)
+b = time_warped(a, gamma, n)
+t0 = time.perf_counter()
+al = align_motions(a, b, "reparam")
+dt = time.perf_counter() - t0
+u = np.linspace(0, 1, 20001)
+err = np.abs(al.warp - np.interp(al.grid, gamma(u), u)) * (n - 1)
+print(len(al.grid), np.median(err), np.percentile(err, 95), dt,
+      resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
+"""
+
+
+def long_take_rows(sizes=(1064, 6000, 10000)):
+    """The long-take case in a child process each (peak memory is the process's own)."""
+    import subprocess
+
+    rows = []
+    if not BANDAI.exists():
+        return rows
+    tests = str(DATA.parent / "motion")
+    for n in sizes:
+        out = subprocess.run([sys.executable, "-c", _LONG_TAKE.format(tests=tests, n=n)],
+                             capture_output=True, text=True, check=True,
+                             cwd=str(DATA.parents[1])).stdout.split()
+        grid, med, p95, dt, rss = (float(x) for x in out[-5:])
+        rows.append([f"{n} frames at 120 fps", f"{int(grid)}", f"{med:.2f} / {p95:.2f}",
+                     f"{dt:.1f}", f"{rss:.0f}"])
+    return rows
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     repeats = 1 if "--quick" in argv else 3
     print(f"# Motion blends\n\n{machine()}\n")
-    header = ["method", "warp err (med / max, frames)", "acc ratio", "drift °",
-              "displacement blend [inputs]", "contacts blend (inputs)", "align s", "blend s"]
-    for name, a, b, options, truth in cases():
-        print(f"## {name}\n")
-        print(table(header, measure(name, a, b, options, truth, repeats)))
-        print()
+    if "--rigs" not in argv:
+        header = ["method", "warp err (med / max, frames)", "acc ratio", "drift °",
+                  "displacement blend [inputs]", "contacts blend (inputs)", "align s",
+                  "blend s"]
+        for name, a, b, options, truth in cases():
+            print(f"## {name}\n")
+            print(table(header, measure(name, a, b, options, truth, repeats)))
+            print()
+    warp_rows, skate_rows = rig_rows(repeats)
+    print("## Rig families: warp error against DTW (on rotation matrices)\n")
+    print(table(["rig", "case", "features err (med / max, frames)",
+                 "DTW err (med / max)", "features s", "DTW s"], warp_rows))
+    print("\n## Rig families: planted-foot skate (units/s), without and with --lock-feet\n")
+    print(table(["rig", "pair (t = 0.5, features)", "skate", "locked", "change",
+                 "acc ratio locked"], skate_rows))
+    print("\n## Long takes (default grid, reparam, against the known warp)\n")
+    print(table(["take", "solver samples", "err med / p95 (frames)", "align s",
+                 "peak RSS MB"], long_take_rows()))
     return 0
 
 
