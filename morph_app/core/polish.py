@@ -24,12 +24,18 @@ from .landmarks import LandmarkTerm
 from .sampling import SampledCurve
 from .warp import Warp
 
-__all__ = ["POLISH_NODES", "POLISH_SPACING", "polish_nodes", "polish"]
+__all__ = ["DENSE_MAX_NODES", "POLISH_NODES", "POLISH_SPACING", "polish_nodes", "polish"]
 
 #: fewest and most segments of the polish's warp grid
 POLISH_NODES = (16, 128)
 #: source samples per polish segment (between those bounds)
 POLISH_SPACING = 8
+#: up to this many merged nodes the start keeps its own nodes (the smoother of the uneven
+#: merged grid is a dense basis, 32 MB at 2 000); above, it is read at the source nodes.
+#: Where the descent ends depends on the start: on one pair of
+#: tests/core/test_match_default.py the polished energy moved by ±0.5 % over 16–40 segments
+#: and between the two kinds of start.
+DENSE_MAX_NODES = 2000
 
 
 def polish_nodes(n_segments: int) -> int:
@@ -60,7 +66,13 @@ def polish(source: SampledCurve, target: SampledCurve, warp: Warp, *, rotation=N
     """
     k = polish_nodes(len(source.q))
     grid = np.linspace(0.0, 1.0, k + 1)
-    start = Warp(grid, np.clip(warp(grid), 0.0, 1.0))
+    values = np.clip(warp(grid), 0.0, 1.0)
+    if len(source.params) + k <= DENSE_MAX_NODES:
+        start = Warp(grid, values)   # its nodes merged into the source grid's
+    else:
+        # the coarse polyline read at the source nodes: the node grid stays the even source
+        # grid, whose smoother is a DCT instead of a dense (K, K) basis (0.8 GB at 10 000)
+        start = Warp(source.params, np.interp(source.params, grid, values))
     out = gradient_descent(source, target, start, rotation=rotation, landmarks=landmarks,
                            max_iter=max_iter, tol=tol, callback=callback, cancel=cancel,
                            relax=False)
