@@ -23,6 +23,7 @@ same inputs, per solve.
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import time
@@ -134,14 +135,67 @@ def cancel_latencies(n=6000, nbhd=30, delays=(0.1, 0.5, 2.0)):
     return table(["path", "cancel after s", "stopped after s"], rows)
 
 
-def cold_start_seconds() -> float:
-    code = ("import time; t=time.perf_counter(); import numpy as np, morph_app as ma; "
-            "x=np.linspace(0,1,200); ma.match(np.c_[x,np.sin(5*x)], np.c_[x,np.cos(4*x)]); "
-            "print(time.perf_counter()-t)")
-    subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)  # warm cache
+_FRESH_OURS = ("import numpy as np, morph_app as ma\n"
+               "x = np.linspace(0, 1, {n})\n"
+               "ma.match(np.c_[x, np.sin(5 * x)], np.c_[x, np.cos(4 * x)], n_samples={n})\n")
+_FRESH_DP2 = ("import numpy as np, optimum_reparamN2\n"
+              "x = np.linspace(0, 1, {n})\n"
+              "q1 = np.ascontiguousarray(np.c_[x, np.sin(5 * x)].T)\n"
+              "q2 = np.ascontiguousarray(np.c_[x, np.cos(4 * x)].T)\n"
+              "optimum_reparamN2.coptimum_reparam_curve(q1, x.copy(), q2, 0.0, 7, 0)\n")
+_PEAK_RSS = "\nimport resource; print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"
+
+
+def _child(code: str) -> tuple[float, float, str]:
+    """Wall and CPU seconds (user + system) of a fresh interpreter running ``code``, and
+    its output."""
+    import resource
+
+    # the child imports the morph_app this process imports (a checkout, not an install)
+    root = os.path.dirname(os.path.dirname(os.path.abspath(ma.__file__)))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([root, os.environ.get("PYTHONPATH", "")]))
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
     out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
-                         text=True)
-    return float(out.stdout.strip())
+                         text=True, env=env)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu, out.stdout
+
+
+def fresh_process(n: int = 200, repeats: int = 5) -> str:
+    """A fresh process importing and matching once at ``n``, against one importing fdasrsf's
+    DP2 module and running it once: medians of wall and CPU time, interleaved (issue 27:
+    at most 3x)."""
+    ours_code, dp2_code = _FRESH_OURS.format(n=n), _FRESH_DP2.format(n=n)
+    _child(ours_code)  # the numba cache filled, as for every later run
+    _child(dp2_code)
+    ours, dp2 = [], []
+    for _ in range(repeats):
+        ours.append(_child(ours_code)[:2])
+        dp2.append(_child(dp2_code)[:2])
+    rows = []
+    for k, what in ((0, "wall s"), (1, "CPU s")):
+        a = float(np.median([r[k] for r in ours]))
+        b = float(np.median([r[k] for r in dp2]))
+        rows.append([what, f"{a:.3f}", f"{b:.3f}", f"{a / b:.2f}"])
+    return table(["new process, import + one match at N = " + str(n), "morph_app (default)",
+                  "fdasrsf DP2", "ratio"], rows)
+
+
+def peak_memory(sizes=(1000, 4000, 10000), dp2_max=4000) -> str:
+    """Peak resident memory of a fresh process that imports and solves once at each N: our
+    default ``match`` and fdasrsf's DP2 (up to ``dp2_max``: it is O(N²) in time)."""
+    rows = []
+    for n in sizes:
+        ours = int(_child(_FRESH_OURS.format(n=n) + _PEAK_RSS)[2].split()[-1]) / 1024
+        dp2 = "—"
+        if n <= dp2_max:
+            dp2 = f"{int(_child(_FRESH_DP2.format(n=n) + _PEAK_RSS)[2].split()[-1]) / 1024:.0f}"
+        rows.append([n, f"{ours:.0f}", dp2])
+    return table(["N", "morph_app default match, peak RSS MB", "fdasrsf DP2, peak RSS MB"],
+                 rows)
 
 
 def _lean_times(src, tgt, band, reps):
@@ -195,8 +249,19 @@ def main():
                         help="only the stop latency of a cancel at N = 6000, neighbourhood 30")
     parser.add_argument("--lean", action="store_true",
                         help="only the per-solve cost of the closed search's small solves")
+    parser.add_argument("--fresh", action="store_true",
+                        help="only the fresh-process time and the peak memory per N")
     args = parser.parse_args()
     quiet()
+    import fdasrsf
+
+    print(f"fdasrsf {fdasrsf.__version__}, morph_app {ma.__version__}")
+    if args.fresh:
+        print(f"machine: {machine()}")
+        print(fresh_process())
+        print()
+        print(peak_memory())
+        return
     if args.lean:
         print(f"machine: {machine()}")
         lean_overhead()
@@ -232,10 +297,11 @@ def main():
                 rows))
     print()
     print("\n".join(verdicts))
-    t0 = time.perf_counter()
-    cold = cold_start_seconds()
-    print(f"\nnew process, import + first match at N=200 (numba cache warm): {cold:.2f} s "
-          f"(measured in {time.perf_counter() - t0:.1f} s)")
+    print()
+    print(fresh_process())
+    if not args.quick:
+        print()
+        print(peak_memory())
 
 
 if __name__ == "__main__":

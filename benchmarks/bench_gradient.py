@@ -82,6 +82,7 @@ def score(a, b, warp):
 
 def run(sizes, n_problems, repeats, families):
     solvers = {
+        "ours default (auto)": lambda a, b: ours(a, b, "auto"),
         "ours dp": lambda a, b: ours(a, b, "dp"),
         "ours gradient": lambda a, b: ours(a, b, "gradient"),
         "ours dp+gradient": lambda a, b: ours(a, b, "dp+gradient"),
@@ -141,6 +142,9 @@ def main():
     args = parser.parse_args()
     if cf is None:
         raise SystemExit("fdasrsf is not installed; pip install fdasrsf")
+    import fdasrsf
+
+    print(f"fdasrsf {fdasrsf.__version__}, morph_app {ma.__version__}\n")
     print(table(run(args.sizes, args.problems, args.repeats, args.families)))
 
 
