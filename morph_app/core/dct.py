@@ -8,18 +8,29 @@ same length, O(K log K).
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 __all__ = ["dct2", "dct3"]
+
+
+@lru_cache(maxsize=16)
+def _twiddles(k: int) -> tuple[np.ndarray, np.ndarray]:
+    """``2 exp(−iπm/2K)`` and ``K exp(iπm/2K)``, m < K (the smoother calls one K often)."""
+    m = np.arange(k)
+    return 2.0 * np.exp(-0.5j * np.pi * m / k), k * np.exp(0.5j * np.pi * m / k)
 
 
 def dct2(x: np.ndarray) -> np.ndarray:
     """``y[k] = 2 Σ_n x[n] cos(π k (2n + 1) / 2K)``, ``x`` (K,) → ``y`` (K,)."""
     x = np.asarray(x, dtype=float)
     k = len(x)
-    v = np.concatenate([x[0::2], x[1::2][::-1]])
-    twiddle = np.exp(-0.5j * np.pi * np.arange(k) / k)
-    return 2.0 * np.real(twiddle * np.fft.fft(v))
+    v = np.empty(k)
+    half = (k + 1) // 2
+    v[:half] = x[0::2]
+    v[half:] = x[1::2][::-1]
+    return np.real(_twiddles(k)[0] * np.fft.fft(v))
 
 
 def dct3(y: np.ndarray) -> np.ndarray:
@@ -29,10 +40,9 @@ def dct3(y: np.ndarray) -> np.ndarray:
     """
     y = np.asarray(y, dtype=float)
     k = len(y)
-    flipped = np.zeros(k)
-    flipped[1:] = y[:0:-1]                          # y[K - j], with y[K] = 0
-    twiddle = np.exp(0.5j * np.pi * np.arange(k) / k)
-    v = np.real(np.fft.ifft(twiddle * (y - 1j * flipped))) * k
+    z = y.astype(complex)
+    z[1:] -= 1j * y[:0:-1]                          # y[j] − i y[K − j], with y[K] = 0
+    v = np.real(np.fft.ifft(_twiddles(k)[1] * z))
     x = np.empty(k)
     half = (k + 1) // 2
     x[0::2] = v[:half]

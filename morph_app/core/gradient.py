@@ -342,6 +342,17 @@ def _descend(prob: _Problem, x: np.ndarray, levels: list[float], free_seed: bool
         d[:-1] -= float(h @ (y[:-1] * d[:-1])) * y[:-1]
         return d
 
+    scaled: list = [None, None, 0.0]     # the pair and smoother the last scale was for
+
+    def scale(pair, smoother) -> float:
+        """The initial inverse-Hessian scale ``sᵀy / yᵀPy`` of the newest pair (one smoother
+        application per pair and level, not per step)."""
+        if scaled[0] is not pair or scaled[1] is not smoother:
+            s, y, _ = pair
+            scaled[:] = [pair, smoother,
+                         float(s @ y) / max(float(y @ smoother.apply(y)), 1e-300)]
+        return scaled[2]
+
     level = 0
     smoother = _Smoother(prob.tau, closed, free_seed, levels[0])
     at_level = 0
@@ -353,7 +364,8 @@ def _descend(prob: _Problem, x: np.ndarray, levels: list[float], free_seed: bool
         _check(cancel)
         accepted = None
         for use_memory in (bool(pairs), False):
-            d = -_two_loop(g, pairs, smoother) if use_memory else -smoother.apply(g)
+            d = (-_two_loop(g, pairs, smoother, scale(pairs[-1], smoother)) if use_memory
+                 else -smoother.apply(g))
             d = tangent(x, d)
             slope = float(g @ d)
             if not slope < 0.0:
@@ -409,17 +421,15 @@ def _levels(smoothing: float, pieces: int) -> list[float]:
     return out
 
 
-def _two_loop(g: np.ndarray, pairs, smoother: _Smoother) -> np.ndarray:
-    """L-BFGS product ``H g`` with the Sobolev smoother as the initial inverse Hessian."""
+def _two_loop(g: np.ndarray, pairs, smoother: _Smoother, gamma: float) -> np.ndarray:
+    """L-BFGS product ``H g`` with the Sobolev smoother, scaled by ``gamma``, as the initial
+    inverse Hessian."""
     q = g.copy()
     alphas = []
     for s, y, rho in reversed(pairs):
         a = rho * float(s @ q)
         alphas.append(a)
         q -= a * y
-    s, y, _ = pairs[-1]
-    py = smoother.apply(y)
-    gamma = float(s @ y) / max(float(y @ py), 1e-300)
     r = gamma * smoother.apply(q)
     for (s, y, rho), a in zip(pairs, reversed(alphas), strict=True):
         b = rho * float(y @ r)

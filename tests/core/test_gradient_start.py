@@ -27,7 +27,7 @@ def distinct_pair(rng, n):
 def test_gradient_from_identity_within_5_percent_of_dp_on_distinct_shapes(k):
     rng = np.random.default_rng(50 + k + 100)       # the bench_gradient "distinct" family
     a, b = distinct_pair(rng, 100)
-    dp = ma.match(a, b, n_samples=100)
+    dp = ma.match(a, b, n_samples=100, method="dp")
     grad = ma.match(a, b, n_samples=100, method="gradient")
     assert grad.energy <= 1.05 * dp.energy
     # the reported number is the evaluator's on the problem's own grids
@@ -43,7 +43,7 @@ def test_plain_descent_from_identity_stalls_where_the_schedule_does_not():
     a, b = distinct_pair(rng, 100)
     g = matching_grid(100, False)
     src, tgt = sample_for_matching(ma.Curve(a), g), sample_for_matching(ma.Curve(b), g)
-    dp = ma.match(a, b, n_samples=100).energy
+    dp = ma.match(a, b, n_samples=100, method="dp").energy
     plain = gradient_descent(src, tgt, Warp.identity(), relax=False).energy.total
     scheduled = descend_from_identity(src, tgt).energy.total
     assert plain > 1.1 * dp
