@@ -24,9 +24,9 @@ __all__ = ["warm_up", "cache_is_cold", "KERNEL_MODULES"]
 
 # the modules whose kernels a solve, its frames and the crossing check call
 KERNEL_MODULES = ("closed", "closed_geodesic", "closed_search", "crossings", "dp_band",
-                  "dp_cancel", "dp_fill", "dp_forced", "dp_forced_fill", "dp_forced_many",
-                  "dp_kernels", "dp_lean", "dp_many", "dp_multires", "dp_parallel",
-                  "dp_pieces", "dp_prepare", "energy", "geodesic", "gradient",
+                  "dp_band_fill", "dp_cancel", "dp_fill", "dp_forced", "dp_forced_fill",
+                  "dp_forced_many", "dp_kernels", "dp_lean", "dp_many", "dp_multires",
+                  "dp_parallel", "dp_pieces", "dp_prepare", "energy", "geodesic", "gradient",
                   "gradient_terms", "rotation", "rotation_rolls", "srv", "warp")
 
 
@@ -40,7 +40,7 @@ def warm_up() -> float:
     c = Curve(np.c_[np.cos(th), 0.5 * np.sin(th)], closed=True)
     d = Curve(np.c_[0.7 * np.cos(th), np.sin(th)], closed=True)
     lm = [(0.5, 0.5)]
-    for method in ("dp", "gradient", "dp+gradient"):
+    for method in ("auto", "dp", "gradient", "dp+gradient"):
         match(a, b, landmarks=lm, lam=1.0, method=method, n_samples=12).path(3)
         match(c, d, landmarks=lm, lam=1.0, method=method, n_samples=12).path(3)
     match(a, b, landmarks=lm, landmark_mode="hard", n_samples=12)

@@ -33,7 +33,8 @@ __all__ = ["SolverPanel", "lam_to_slider", "slider_to_lam"]
 _LAM_MIN_EXP, _LAM_MAX_EXP, _SLIDER_MAX = -2.0, 4.0, 120
 BUSY_AFTER_MS = 400  # a solve still running after this shows the animated busy indicator
 DONE_AFTER_MS = 80  # idle this long after a solve before the bar says "done"
-_METHOD_TIP = ("DP: global optimum on the grid (paper §3.2). Gradient: descent from the "
+_METHOD_TIP = ("DP + polish: the DP, then (open curves) a short descent kept where lower. "
+               "DP: global optimum on the grid (paper §3.2). Gradient: descent from the "
                "identity (§3.1). DP + gradient: DP, then sub-grid refinement")
 _METHOD_HARD_TIP = (". With hard landmarks every method is a DP solve: the warp is "
                     "constrained to pass through them, and the gradient refinement does not run")
@@ -304,12 +305,15 @@ class SolverPanel(QWidget):
         Only gradient descent has numbered steps out of ``max_iter``; a DP solve reports
         its energy once, and its bar keeps saying that it solves.
         """
-        if self.method_run() is Method.DP:
+        ran = self.method_run()
+        if ran is Method.DP or (ran is Method.AUTO and step == 0):
             # a DP solve reports its energy once, at the end: the status bar shows it, and
-            # rewriting the bar each result repaints it at a drag's rate
-            self.progress.setFormat(f"solving ({method_words(Method.DP)})…")
+            # rewriting the bar each result repaints it at a drag's rate (the default's
+            # polish then numbers its steps)
+            self.progress.setFormat(f"solving ({method_words(ran)})…")
             return
         total = max(self.doc.settings.max_iter, 1)
         self.progress.setRange(0, total)
         self.progress.setValue(min(step, total))
-        self.progress.setFormat(f"gradient step {step}/{total}  E = {energy:.5g}")
+        what = "polish" if ran is Method.AUTO else "gradient"
+        self.progress.setFormat(f"{what} step {step}/{total}  E = {energy:.5g}")
