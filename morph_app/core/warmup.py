@@ -40,7 +40,7 @@ def warm_up() -> float:
     c = Curve(np.c_[np.cos(th), 0.5 * np.sin(th)], closed=True)
     d = Curve(np.c_[0.7 * np.cos(th), np.sin(th)], closed=True)
     lm = [(0.5, 0.5)]
-    for method in ("dp", "gradient", "dp+gradient"):
+    for method in ("auto", "dp", "gradient", "dp+gradient"):
         match(a, b, landmarks=lm, lam=1.0, method=method, n_samples=12).path(3)
         match(c, d, landmarks=lm, lam=1.0, method=method, n_samples=12).path(3)
     match(a, b, landmarks=lm, landmark_mode="hard", n_samples=12)

@@ -43,7 +43,7 @@ def test_plain_descent_from_identity_stalls_where_the_schedule_does_not():
     a, b = distinct_pair(rng, 100)
     g = matching_grid(100, False)
     src, tgt = sample_for_matching(ma.Curve(a), g), sample_for_matching(ma.Curve(b), g)
-    dp = ma.match(a, b, n_samples=100).energy
+    dp = ma.match(a, b, n_samples=100, method="dp").energy
     plain = gradient_descent(src, tgt, Warp.identity(), relax=False).energy.total
     scheduled = descend_from_identity(src, tgt).energy.total
     assert plain > 1.1 * dp
