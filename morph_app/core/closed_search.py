@@ -7,7 +7,10 @@ alternated with the DP while it gains) and keeps the best. :class:`SeedSearch` r
 result at least as good as that, much faster:
 
 1. **Screen** ``SCREEN_SEEDS`` evenly spaced seeds (every seed of grids up to that size)
-   with the DP on a coarse grid (``SCREEN_SAMPLES``) and ``SCREEN_ROUNDS`` alternations of
+   with the DP on a coarse grid (``SCREEN_SAMPLES``, steps up to ``SCREEN_NEIGHBORHOOD``:
+   32 samples aliased the corners of real 100-point outlines so that the optimal basin
+   screened outside the margin, 50 with the smaller step set costs about the same and did
+   not on 110 MPEG-7 pairs) and ``SCREEN_ROUNDS`` alternations of
    Procrustes and DP from each seed's unwarped Procrustes rotation (scored for all shifts
    at once by FFT, :func:`seed_scores`). Unlike the unwarped score, this value follows the
    warp, so a strong reparametrization cannot hide the right seed.
@@ -16,6 +19,9 @@ result at least as good as that, much faster:
    SCREEN_GAP)``, and refine each on a ladder of finer grids (halving down from the full
    one): solved at its seed, guided by its coarser warp, then moved by single samples of
    the level while a neighbour is better, pruned by the (narrowing) margin at each level.
+   The deepest ``FFT_SEEDS`` basins of the unwarped score at full resolution (and the
+   deepest one's neighbours) join the survivors there, solved as the exhaustive search
+   solves them (from their unwarped Procrustes rotation, alternated to the end).
 3. **Settle at full resolution**: each survivor alternates Procrustes and DP until no round
    gains; the winner's neighbours ``±1`` are solved from its rotation, and it and they
    from their unwarped Procrustes rotations (the exhaustive search's start), moving on
@@ -82,7 +88,9 @@ __all__ = ["SeedScores", "seed_scores", "sample_rolled", "landmark_seed", "Solve
            "SeedSearch", "hard_path_exists"]
 
 #: grid size of the screening DP
-SCREEN_SAMPLES = 32
+SCREEN_SAMPLES = 50
+#: largest DP step of the screening grid (the problem's own where smaller)
+SCREEN_NEIGHBORHOOD = 4
 #: seeds screened (every seed of the target grid when it has at most this many)
 SCREEN_SEEDS = 48
 #: alternations of Procrustes and DP per screened seed (fewer once a round gains less
@@ -102,6 +110,8 @@ LEVEL_RATIO = 0.3
 LEVEL_GAP = 0.07
 #: deepest basins of the unwarped FFT score also solved at full resolution
 FFT_SEEDS = 3
+#: neighbours (samples either side) of the deepest unwarped basin also solved there
+FFT_NEAR = 1
 #: smallest intermediate grid of the ladder
 LADDER_MIN = 64
 #: alternations of Procrustes and DP at full resolution (stops earlier once no round gains)
@@ -707,7 +717,17 @@ class SeedSearch:
         return best
 
     def _screen_level(self) -> Level:
-        return self.fine if self.n <= SCREEN_SAMPLES else self._level(SCREEN_SAMPLES)
+        if self.n <= SCREEN_SAMPLES:
+            return self.fine
+        if self.problem.neighborhood <= SCREEN_NEIGHBORHOOD or self.problem.hard:
+            return self._level(SCREEN_SAMPLES)
+        # a coarse grid's values only rank the seeds: the smaller step set is enough there
+        # and several times cheaper (the finer levels use the problem's own)
+        problem = replace(self.problem, neighborhood=SCREEN_NEIGHBORHOOD)
+        level = Level(problem, self.target, self.s1, SCREEN_SAMPLES, self.term,
+                      per_seed=self.per_seed)
+        self.levels.append(level)
+        return level
 
     def _screen(self, level: Level) -> list[Solved]:
         """DP on ``level`` at every screening seed (every seed on the full grid); the basins
@@ -762,7 +782,8 @@ class SeedSearch:
 
     def _with_fft_seeds(self, survivors: list[Solved]) -> list[Solved]:
         """``survivors`` and the deepest ``FFT_SEEDS`` basins of the unwarped score (every
-        shift at once, :func:`seed_scores`) solved at full resolution from their unwarped
+        shift at once, :func:`seed_scores`; the deepest with its ``FFT_NEAR`` neighbours)
+        solved at full resolution from their unwarped
         Procrustes rotation, in a band around the identity (the exhaustive search's start
         at those seeds). The coarse screen aliases sharp outlines differently at each seed;
         the unwarped score at full resolution does not."""
@@ -770,6 +791,9 @@ class SeedSearch:
             return survivors
         energy = np.where(self.allowed, self.scores.energy, np.inf)
         minima = sorted(_ring_minima(energy), key=lambda m: energy[m])[:FFT_SEEDS]
+        if minima:  # and the deepest one's neighbours (flat bottoms have several pits)
+            near = [(minima[0] + off) % self.n for off in range(-FFT_NEAR, FFT_NEAR + 1)]
+            minima += [m for m in near if m not in minima and self.allowed[m]]
         have = {c.index: c for c in survivors}
         identity = np.array([0.0, 1.0])
         for m in minima:

@@ -1,0 +1,33 @@
+"""The default seed and rotation search against the exhaustive one on real outlines
+(MPEG-7 CE-Shape-1, pairs of one class and of two classes; issue 34): within 0.5 % of the
+exhaustive search's value on at least 95 % of pairs, never more than 2 % above."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from closed_families import exhaustive, mpeg7_pairs
+
+import morph_app as ma
+
+
+def _excess(rng, count, n):
+    out = []
+    for src, tgt, _ in mpeg7_pairs(rng, count):
+        ref = exhaustive(src, tgt, n)
+        got = ma.match(src, tgt, n_samples=n)
+        out.append(got.energy / ref - 1.0)
+    return np.array(out)
+
+
+def test_default_search_matches_exhaustive_on_real_outlines(rng):
+    excess = _excess(rng, 12, 64)
+    assert np.max(excess) <= 0.02, excess
+    assert np.mean(excess <= 0.005) >= 11 / 12, excess
+
+
+@pytest.mark.slow
+def test_default_search_matches_exhaustive_on_real_outlines_at_their_sampling():
+    excess = _excess(np.random.default_rng(34), 40, 100)
+    assert np.max(excess) <= 0.02, excess
+    assert np.mean(excess <= 0.005) >= 0.95, excess
