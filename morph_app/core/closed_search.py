@@ -797,12 +797,14 @@ class SeedSearch:
         have = {c.index: c for c in survivors}
         identity = np.array([0.0, 1.0])
         for m in minima:
+            if m in have:  # refined from the screen already
+                continue
             self.problem.check_cancel()
             guide = Solved(index=m, seed=self._seed(m), t=identity, u=identity,
                            rotation=self.scores.rotation[m], cost=np.inf)
             got = self.fine.solve(m, self._seed(m), self._start(m), MAX_ROUNDS, guide=guide,
                                   settle=0.0)
-            if got is not None and (m not in have or got.cost < have[m].cost):
+            if got is not None:
                 have[m] = got
         return list(have.values())
 

@@ -1,0 +1,172 @@
+"""Closed curves at shape-database scale: the MPEG-7 CE-Shape-1 outlines (issue 34).
+
+1. **A pair, side by side.** Random pairs of the 1 300 outlines (100 points each, half of
+   one class): ``ma.match(a, b, n_samples=100)`` — match plus the distance that
+   ``distance_matrix`` reports (the great-circle angle of the aligned pair, docs/design.md
+   §2) — against fdasrsf's ``elastic_distance_curve(beta1, beta2, closed=1)`` on the same
+   pairs in the same run: wall and CPU seconds per pair, and their ratio.
+2. **Throughput.** Pairs per second on one core (section 1's pairs, serial) and on all cores
+   (``distance_matrix(..., jobs=cores)`` on a sub-database of ``--classes`` classes × 20
+   shapes); the projected time of all 844 350 pairs of the 1 300 shapes from each.
+3. **Retrieval.** The bullseye score (each shape's 40 nearest, the query itself included as
+   is usual on this set, share of its class's 20) of our distance matrix on the
+   sub-database, all rows, and beside fdasrsf's on a sample of ``--fda-rows`` rows (the
+   full fdasrsf matrix is out of reach: about 2 s a pair), ours on the same rows.
+   A sub-database's bullseye is higher than the full set's (fewer classes to confuse).
+
+Run: ``python benchmarks/bench_database.py [--pairs 30] [--classes 4] [--fda-rows 4]
+[--jobs 2]``. Needs ``../shared/data/mpeg7/mpeg7_65x20x100.npz`` (or ``--data PATH``);
+falls back to the test subset ``tests/data/mpeg7_13x6x100.npz`` (6 shapes a class, so the
+bullseye there counts the 12 nearest). Timings need a quiet machine; say when it was not.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+from _common import machine, quiet, table
+
+import morph_app as ma
+from morph_app.collections import distance_matrix
+
+ROOT = Path(__file__).resolve().parent.parent
+FULL = ROOT.parent / "shared" / "data" / "mpeg7" / "mpeg7_65x20x100.npz"
+SUBSET = ROOT / "tests" / "data" / "mpeg7_13x6x100.npz"
+ALL_PAIRS = 1300 * 1299 // 2
+N = 100
+
+
+def load(path: Path | None) -> np.ndarray:
+    for p in ([path] if path else []) + [FULL, SUBSET]:
+        if p is not None and p.exists():
+            print(f"data: {p}")
+            return np.load(p)["curves"]
+    raise SystemExit("no MPEG-7 data found (give --data PATH)")
+
+
+def fda_distance(pair) -> tuple[float, float]:
+    """fdasrsf's closed elastic distance of one pair and its CPU seconds."""
+    import fdasrsf.curve_functions as cf
+
+    a, b = pair
+    t0 = time.process_time()
+    d = cf.elastic_distance_curve(np.array(a.T), np.array(b.T), closed=1)[0]
+    return float(d), time.process_time() - t0
+
+
+def ours(a, b):
+    return ma.match(ma.Curve(a, closed=True), ma.Curve(b, closed=True), n_samples=N).distance
+
+
+def bullseye(D: np.ndarray, labels: np.ndarray, rows, top: int) -> float:
+    """Mean share of each row's class among its ``top`` nearest (itself included)."""
+    per_class = np.sum(labels == labels[0])
+    out = []
+    for i in rows:
+        near = np.argsort(D[i], kind="stable")[:top]
+        out.append(np.sum(labels[near] == labels[i]) / per_class)
+    return float(np.mean(out))
+
+
+def main() -> None:
+    quiet()
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--data", type=Path)
+    ap.add_argument("--pairs", type=int, default=30)
+    ap.add_argument("--fda-pairs", type=int, default=8)
+    ap.add_argument("--classes", type=int, default=4)
+    ap.add_argument("--fda-rows", type=int, default=4)
+    ap.add_argument("--jobs", type=int, default=os.cpu_count())
+    args = ap.parse_args()
+    curves = load(args.data)
+    n_cls, per = curves.shape[:2]
+    top = 2 * per
+    rng = np.random.default_rng(34)
+    print(machine(), f"load average at start {os.getloadavg()[0]:.1f}")
+
+    # 1. a pair, side by side
+    pairs = []
+    for k in range(args.pairs):
+        c0 = int(rng.integers(n_cls))
+        c1 = c0 if k % 2 == 0 else int((c0 + rng.integers(1, n_cls)) % n_cls)
+        i, j = rng.choice(per, 2, replace=False)
+        pairs.append((curves[c0, i], curves[c1, j]))
+    ours(*pairs[0])  # compiled kernels loaded
+    wall, cpu = [], []
+    for a, b in pairs:
+        t0, c0 = time.perf_counter(), time.process_time()
+        ours(a, b)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    fda_distance(pairs[0])  # fdasrsf imported and its kernels loaded
+    fda_wall, fda_cpu = [], []
+    for a, b in pairs[:args.fda_pairs]:
+        t0 = time.perf_counter()
+        fda_cpu.append(fda_distance((a, b))[1])
+        fda_wall.append(time.perf_counter() - t0)
+    ours_pair = float(np.mean(wall))
+    fda_pair = float(np.mean(fda_wall))
+    rows = [["ours: match + distance (mean)", f"{1e3 * np.mean(wall):.1f}",
+             f"{1e3 * np.mean(cpu):.1f}", f"{1e3 * np.median(wall):.1f}"],
+            ["fdasrsf elastic_distance_curve(closed=1)", f"{1e3 * fda_pair:.0f}",
+             f"{1e3 * np.mean(fda_cpu):.0f}", f"{1e3 * np.median(fda_wall):.0f}"],
+            ["ratio (ours / fdasrsf, same pairs)",
+             f"1/{np.mean(fda_wall) / np.mean(wall[:args.fda_pairs]):.0f}",
+             f"1/{np.mean(fda_cpu) / np.mean(cpu[:args.fda_pairs]):.0f}", ""]]
+    print(f"\n1. A pair at N = {N} ({args.pairs} pairs, fdasrsf on the first "
+          f"{args.fda_pairs})")
+    print(table(["", "wall ms", "CPU ms", "median wall ms"], rows))
+
+    # 2. throughput and 3. retrieval on a sub-database
+    classes = np.unique(np.linspace(0, n_cls - 1, args.classes).round().astype(int))
+    sub = curves[classes].reshape(-1, curves.shape[2], 2)
+    labels = np.repeat(classes, per)
+    shapes = [ma.Curve(c, closed=True) for c in sub]
+    t0 = time.perf_counter()
+    D = distance_matrix(shapes, n_samples=N, jobs=args.jobs)
+    matrix_s = time.perf_counter() - t0
+    n_pairs = len(sub) * (len(sub) - 1) // 2
+    rate_all = n_pairs / matrix_s
+    rate_one = 1.0 / ours_pair
+    print(f"\n2. Throughput (sub-database: {len(classes)} classes x {per} = {len(sub)} "
+          f"shapes, {n_pairs} pairs)")
+    print(table(["", "pairs/s", f"all {ALL_PAIRS} pairs (projected)"],
+                [["one core, serial", f"{rate_one:.1f}", f"{ALL_PAIRS / rate_one / 3600:.1f} h"],
+                 [f"{args.jobs} cores, distance_matrix", f"{rate_all:.1f}",
+                  f"{ALL_PAIRS / rate_all / 3600:.1f} h"],
+                 ["fdasrsf, one core", f"{1.0 / fda_pair:.2f}",
+                  f"{ALL_PAIRS * fda_pair / 3600:.0f} h"]]))
+
+    sample = rng.choice(len(sub), min(args.fda_rows, len(sub)), replace=False)
+    jobs = [(sub[i], sub[j]) for i in sample for j in range(len(sub)) if j != i]
+    t0 = time.perf_counter()
+    with get_context("spawn").Pool(args.jobs) as pool:
+        got = pool.map(fda_distance, jobs)
+    fda_s = time.perf_counter() - t0
+    F = np.full((len(sub), len(sub)), np.inf)
+    k = 0
+    for i in sample:
+        F[i, i] = 0.0
+        for j in range(len(sub)):
+            if j != i:
+                F[i, j] = got[k][0]
+                k += 1
+    print(f"\n3. Bullseye ({top} nearest, itself included; fdasrsf: {len(sample)} rows, "
+          f"{len(jobs)} pairs in {fda_s:.0f} s on {args.jobs} processes)")
+    print(table(["distance", "rows", "bullseye"],
+                [["ours (great-circle, match)", f"all {len(sub)}",
+                  f"{100 * bullseye(D, labels, range(len(sub)), top):.1f} %"],
+                 ["ours (great-circle, match)", f"sample of {len(sample)}",
+                  f"{100 * bullseye(D, labels, sample, top):.1f} %"],
+                 ["fdasrsf elastic_distance_curve", f"sample of {len(sample)}",
+                  f"{100 * bullseye(F, labels, sample, top):.1f} %"]]))
+    print(f"\nload average at end {os.getloadavg()[0]:.1f}")
+
+
+if __name__ == "__main__":
+    main()
