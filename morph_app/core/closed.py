@@ -201,6 +201,7 @@ def match_closed(problem: MatchProblem) -> MatchResult:
     # the solver's source grid (hard landmarks are nodes of it), without the closing node
     frame_params = np.asarray(out.src.params[:-1], dtype=float)
     geo = ClosedGeodesic(problem.source, out.target, out.warp, out.rotation, frame_params,
+                         target_params=np.asarray(out.tgt.params, dtype=float),
                          cancel=problem.cancel)
     problem.check_cancel()
     problem.report(max(out.iterations, 0), out.parts.total)

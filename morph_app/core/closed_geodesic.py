@@ -237,6 +237,26 @@ def _project_many(qs: np.ndarray, h: np.ndarray, tol: float, max_iter: int):
     return out, iters, resid
 
 
+def _onto_preshape(qs: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """Each SRV of ``qs`` (K, M, d) projected onto the closed curves, then scaled to unit
+    L² norm (unit length): scaling keeps ``∫ q|q| = 0``, as ``G(cq) = c² G(q)``."""
+    out = _project_many(qs, h, 1e-12, 100)[0]
+    norm = np.sqrt(np.maximum(np.einsum("kmd,kmd,m->k", out, out, h), _TINY))
+    return out / norm[:, None, None]
+
+
+def _tangent_preshape(qs: np.ndarray, vs: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """The part of each ``vs[k]`` tangent to the unit-length closed curves at ``qs[k]``: the
+    closure normals removed (:func:`_tangent_batch`), then the radial direction ``q``
+    (orthogonal to them on ``M``: ``<q, U_i> = 2 G_i(q) = 0``)."""
+    qs = np.ascontiguousarray(qs)
+    out = np.empty_like(qs)
+    _tangent_batch(qs, np.ascontiguousarray(vs), h, out)
+    radial = np.einsum("kmd,kmd,m->k", out, qs, h) / np.maximum(
+        np.einsum("kmd,kmd,m->k", qs, qs, h), _TINY)
+    return out - radial[:, None, None] * qs
+
+
 def tangent_project(q: np.ndarray, v: np.ndarray, params: np.ndarray) -> np.ndarray:
     """Component of ``v`` tangent to the closed curves at ``q`` (L² on the grid), (M, d)."""
     q = np.ascontiguousarray(q, dtype=float)
@@ -261,7 +281,9 @@ class GeodesicPath:
     energy : float
         ``½ ∫₀¹ |α̇|² dτ`` (discrete: ``K/2 Σ |α_{k+1} − α_k|²``).
     length : float
-        ``Σ |α_{k+1} − α_k|``: the geodesic distance once straightened.
+        ``Σ 2·arcsin(|α_{k+1} − α_k| / 2)``: the length on the unit-length curves (every
+        inner curve is scaled to unit norm; the ends must be), the geodesic distance once
+        straightened.
     iterations : int
     converged : bool
     history : list of float
@@ -281,7 +303,11 @@ def _path_stats(qs: np.ndarray, h: np.ndarray) -> tuple[float, float]:
     diff = np.diff(qs, axis=0)
     seg2 = np.einsum("kmd,kmd,m->k", diff, diff, h)
     n_int = len(diff)
-    return 0.5 * n_int * float(seg2.sum()), float(np.sqrt(np.maximum(seg2, 0.0)).sum())
+    # the inner curves are unit-length (and the ends, as ClosedGeodesic gives them): each
+    # step's length on that sphere is the angle of its chord
+    chord = np.sqrt(np.maximum(seg2, 0.0))
+    return (0.5 * n_int * float(seg2.sum()),
+            float(np.sum(2.0 * np.arcsin(np.minimum(chord / 2.0, 1.0)))))
 
 
 def _palais_norm(grad: np.ndarray, h: np.ndarray) -> float:
@@ -315,7 +341,7 @@ def straight_line_path(q0: np.ndarray, q1: np.ndarray, params: np.ndarray,
     taus = np.linspace(0.0, 1.0, n_steps + 1)
     line = (1.0 - taus)[:, None, None] * q0 + taus[:, None, None] * q1
     if n_steps > 1:
-        line[1:-1] = _project_many(line[1:-1], h, 1e-12, 100)[0]
+        line[1:-1] = _onto_preshape(line[1:-1], h)
     return line
 
 
@@ -357,22 +383,18 @@ def path_straighten(q0: np.ndarray, q1: np.ndarray, params: np.ndarray, *,
     # gradient solves K · L u = g with L the Dirichlet second-difference matrix.
     lap = 2.0 * np.eye(n_int - 1) - np.eye(n_int - 1, k=1) - np.eye(n_int - 1, k=-1)
     lap_inv = np.linalg.inv(lap)
-    shape = alpha.shape[1:]
     step = 1.0
     converged = False
     iterations = 0
-    inner = np.empty((n_int - 1,) + shape)
     while iterations < max_iter:
         if cancel is not None and cancel.is_set():
             break
         iterations += 1
         # L² gradient of the discrete energy at the inner curves, made tangent to M
         acc = n_int * (2.0 * alpha[1:-1] - alpha[:-2] - alpha[2:])
-        _tangent_batch(np.ascontiguousarray(alpha[1:-1]), np.ascontiguousarray(acc), h, inner)
+        inner = _tangent_preshape(alpha[1:-1], acc, h)
         grad = (lap_inv @ inner.reshape(n_int - 1, -1)).reshape(inner.shape) / n_int
-        _tangent_batch(np.ascontiguousarray(alpha[1:-1]), np.ascontiguousarray(grad), h,
-                       inner)
-        grad = inner.copy()
+        grad = _tangent_preshape(alpha[1:-1], grad, h)
         gnorm = _palais_norm(grad, h)
         if gnorm <= tol * max(length, 1e-12):
             converged = True
@@ -380,7 +402,7 @@ def path_straighten(q0: np.ndarray, q1: np.ndarray, params: np.ndarray, *,
         accepted = False
         while step > 1e-6:
             trial = alpha.copy()
-            trial[1:-1] = _project_many(alpha[1:-1] - step * grad, h, 1e-12, 100)[0]
+            trial[1:-1] = _onto_preshape(alpha[1:-1] - step * grad, h)
             e_try, l_try = _path_stats(trial, h)
             if e_try < energy:
                 accepted = True
@@ -402,8 +424,40 @@ def path_straighten(q0: np.ndarray, q1: np.ndarray, params: np.ndarray, *,
 
 
 # -- frames in user coordinates --------------------------------------------------------------
+_MERGE_GAP = 1e-10
+
+
+def _merged_grid(frames: np.ndarray, tpar: np.ndarray, warp: Warp) -> np.ndarray:
+    """The source nodes ``frames`` (0 … 1) and the preimages under the circle map ``warp``
+    of the target nodes ``tpar``, sorted (preimages within ``_MERGE_GAP`` of a node or of
+    each other dropped)."""
+    lo, hi = float(warp.values[0]), float(warp.values[-1])
+    turns = np.arange(np.floor(lo) - 1.0, np.ceil(hi) + 1.0)
+    targets = (np.asarray(tpar)[None, :] + turns[:, None]).ravel()
+    targets = targets[(targets > lo) & (targets < hi)]
+    pre = np.sort(np.interp(targets, warp.values, warp.t))
+    near = np.searchsorted(frames, pre)
+    gap = np.minimum(np.abs(pre - frames[np.clip(near, 0, len(frames) - 1)]),
+                     np.abs(pre - frames[np.clip(near - 1, 0, len(frames) - 1)]))
+    pre = pre[(gap > _MERGE_GAP) & (pre > 0.0) & (pre < 1.0)]
+    if len(pre):
+        pre = pre[np.concatenate([[True], np.diff(pre) > _MERGE_GAP])]
+    return np.sort(np.concatenate([frames, pre]))
+
+
+def _polyline_at(nodes: np.ndarray, params: np.ndarray, where: np.ndarray) -> np.ndarray:
+    """Points at parameters ``where`` of the polyline through ``nodes`` at ``params``."""
+    return np.stack([np.interp(where, params, nodes[:, c]) for c in range(nodes.shape[1])],
+                    axis=-1)
 class ClosedGeodesic:
     """Frames of the path-straightened geodesic between a closed source and ``target ∘ φ``.
+
+    The path runs between the SRVs of the polylines the solver matched — the source sampled
+    on its grid, the target on ``target_params`` — on the merged grid of the source nodes
+    and the preimages of the target nodes under φ, where ``√φ' · O q1∘φ`` is exactly
+    piecewise constant: the ends are ``L²`` apart by ``√(elastic energy)`` of the match,
+    and the path is straightened on the unit-length closed curves (closure and unit norm),
+    so its length is at least the great-circle angle ``2·arcsin(√E / 2)``.
 
     Parameters
     ----------
@@ -415,6 +469,8 @@ class ClosedGeodesic:
         ``O`` applied to the target in the functional.
     frame_params : (n,) array
         Source reference parameters of the frame points (``k / n``, no closing repeat).
+    target_params : (m + 1,) array, optional
+        The solver's target grid, closing node included (default: the target's own nodes).
     n_steps : int
         Path intervals of the straightened geodesic; frames between them are interpolated
         and projected onto the closed curves.
@@ -429,16 +485,20 @@ class ClosedGeodesic:
     """
 
     def __init__(self, source: Curve, target: Curve, warp: Warp, rotation: np.ndarray,
-                 frame_params: np.ndarray, *, n_steps: int = 16, max_iter: int = 300,
-                 tol: float = 1e-9, cancel=None):
+                 frame_params: np.ndarray, *, target_params: np.ndarray | None = None,
+                 n_steps: int = 16, max_iter: int = 300, tol: float = 1e-9, cancel=None):
         self.frame_params = np.asarray(frame_params, dtype=float)
-        self._grid = np.append(self.frame_params, 1.0)
-        p0 = source.sample(self._grid)
-        p1 = target.sample(warp(self._grid))
-        p0[-1] = p0[0]
+        frames = np.append(self.frame_params, 1.0)
+        tpar = (np.asarray(target_params, dtype=float) if target_params is not None
+                else target.nodes()[1])
+        self._grid = _merged_grid(frames, tpar, warp)
+        self._frame_index = np.searchsorted(self._grid, frames)
+        p0 = _polyline_at(source.sample(frames), frames, self._grid)
+        p1 = _polyline_at(target.sample(tpar), tpar, np.mod(warp(self._grid), 1.0))
         p1[-1] = p1[0]
-        self._start = placement_of(p0)
-        self._end = placement_of(p1)
+        # frames show the polylines through the frame points: placed by those
+        self._start = placement_of(p0[self._frame_index])
+        self._end = placement_of(p1[self._frame_index])
         self._rotation = np.asarray(rotation, dtype=float)
         self._q0 = srv_transform(normalized_shape(p0), self._grid)
         self._q1 = srv_transform(normalized_shape(p1) @ self._rotation.T, self._grid)
@@ -473,12 +533,12 @@ class ClosedGeodesic:
 
     @property
     def endpoint_srvs(self) -> tuple[np.ndarray, np.ndarray]:
-        """SRVs of the unit-length source and aligned target on the closing frame grid."""
+        """SRVs of the unit-length source and aligned target on the merged grid (M, d)."""
         return self._q0, self._q1
 
     def srvs(self, taus) -> np.ndarray:
         """SRVs on the geodesic at path times ``taus`` (between path curves: interpolated,
-        then projected onto the closed curves), (K, n, d)."""
+        then projected onto the closed curves), (K, M, d) on the merged grid."""
         taus = np.clip(np.asarray(taus, dtype=float).reshape(-1), 0.0, 1.0)
         qs = self.path.q
         n_int = len(qs) - 1
@@ -488,12 +548,13 @@ class ClosedGeodesic:
         out = (1.0 - w)[:, None, None] * qs[k] + w[:, None, None] * qs[k + 1]
         between = (w > 1e-12) & (w < 1.0 - 1e-12)
         if np.any(between):
-            out[between] = _project_many(out[between], self._h, 1e-12, 100)[0]
+            out[between] = _onto_preshape(out[between], self._h)
         return out
 
     def shapes(self, taus) -> np.ndarray:
-        """Unit-scale shapes with the closing node, (K, n + 1, d)."""
-        return np.stack([srv_inverse(q, self._grid) for q in self.srvs(taus)])
+        """Unit-scale shapes at the frame parameters with the closing node, (K, n + 1, d)."""
+        return np.stack([srv_inverse(q, self._grid)[self._frame_index]
+                         for q in self.srvs(taus)])
 
     def frames(self, n_frames: int) -> np.ndarray:
         """``(n_frames, n, d)`` closed frames from the source to ``target ∘ φ``."""

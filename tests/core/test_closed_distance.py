@@ -84,3 +84,17 @@ def test_cancelled_geodesic_raises_and_is_not_kept():
     assert res.geodesic._path is None
     flag.clear()
     assert res.path(5).shape == (5, 40, 2)
+
+
+def test_geodesic_runs_between_the_matched_polylines_and_is_no_shorter_than_the_angle(rng):
+    for src, tgt, _ in mpeg7_pairs(rng, 4):
+        res = ma.match(src, tgt, n_samples=80)
+        geo = res.geodesic
+        q0, q1 = geo.endpoint_srvs
+        h = np.diff(geo._grid)
+        # the ends are the matched pair exactly: their chord is the match's √E
+        chord2 = float(np.sum(np.sum((q0 - q1) ** 2, axis=1) * h))
+        assert chord2 == pytest.approx(res.elastic_energy, rel=1e-9)
+        # straightened on the unit-length closed curves: at least the great-circle angle
+        assert geo.length >= res.distance * (1.0 - 1e-9)
+        assert geo.length <= 1.05 * res.distance

@@ -99,10 +99,16 @@ def test_path_straightening_beats_the_projected_line(rng, d):
     np.testing.assert_array_equal(path.q[-1], q1)
     for q in path.q:
         assert np.abs(closure_residual(q, grid)).max() < 1e-10
-    # a geodesic runs at constant speed (2E = L²) and is longer than the L² chord
-    assert 2 * path.energy == pytest.approx(path.length ** 2, rel=1e-3)
+    # a geodesic runs at constant speed (2E = (Σ step chords)²); it stays on the unit-length
+    # curves, so its length (the steps' angles) is at least the great-circle angle of the ends
+    steps = [np.sqrt(l2(b - a, b - a, grid))
+             for a, b in zip(path.q[:-1], path.q[1:], strict=True)]
+    assert 2 * path.energy == pytest.approx(sum(steps) ** 2, rel=1e-3)
+    assert path.length == pytest.approx(sum(2 * np.arcsin(np.array(steps) / 2)), rel=1e-12)
+    for q in path.q:
+        assert l2(q, q, grid) == pytest.approx(1.0, abs=1e-12)
     chord = np.sqrt(l2(q1 - q0, q1 - q0, grid))
-    assert path.length >= chord - 1e-12
+    assert path.length >= 2 * np.arcsin(chord / 2) - 1e-12
 
 
 def test_path_between_equal_shapes_is_constant(rng):
