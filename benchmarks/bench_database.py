@@ -35,14 +35,15 @@ import morph_app as ma
 from morph_app.collections import distance_matrix
 
 ROOT = Path(__file__).resolve().parent.parent
-FULL = ROOT.parent / "shared" / "data" / "mpeg7" / "mpeg7_65x20x100.npz"
+FULL = [up / "shared" / "data" / "mpeg7" / "mpeg7_65x20x100.npz"
+        for up in (ROOT.parent, ROOT.parent.parent)]  # beside the checkout or its worktrees
 SUBSET = ROOT / "tests" / "data" / "mpeg7_13x6x100.npz"
 ALL_PAIRS = 1300 * 1299 // 2
 N = 100
 
 
 def load(path: Path | None) -> np.ndarray:
-    for p in ([path] if path else []) + [FULL, SUBSET]:
+    for p in ([path] if path else []) + FULL + [SUBSET]:
         if p is not None and p.exists():
             print(f"data: {p}")
             return np.load(p)["curves"]
