@@ -180,8 +180,10 @@ def _check_outputs(args, inputs) -> None:
     folders = {}
     if args.frames:
         from .gui.export import FOLDER_FORMATS, check_export_options
+        from .io.atomic import check_name_length
         from .io.sequence import check_n_frames
 
+        check_name_length(args.frames)
         fmt, out, _, size = check_export_options(args.frames, fmt=args.format, fps=args.fps,
                                                  size=args.size, overwrite=args.overwrite)
         check_n_frames(args.n_frames)
@@ -435,7 +437,8 @@ def main(argv: list[str] | None = None) -> int:
         return _internal(exc, debug)
 
 
-_ENVIRONMENT_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EFBIG, errno.EROFS}
+_ENVIRONMENT_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EFBIG, errno.EROFS,
+                       errno.ENAMETOOLONG}
 
 
 def _silence_stdout() -> None:

@@ -217,6 +217,8 @@ CASES = {
                                  "--format", "csv"],
     "json socket": [*M, "--json", "{t}/sock"],
     "json name too long": [*M, "--json", "{t}/" + "r" * 300 + ".json"],
+    "frames folder name too long": [*M, "--frames", "{t}/" + "f" * 300, "--format", "svg"],
+    "distances out name too long": [*D, "--out", "{t}/" + "d" * 300 + ".csv"],
     # -- collection outputs: one rule for --out, --json and --cache (issue 33) ------------
     "distances cache is notes": [*D, "--out", "{t}/D.csv", "--cache", "{t}/notes.txt"],
     "distances cache is notes, overwrite": [*D, "--out", "{t}/D.csv", "--cache",

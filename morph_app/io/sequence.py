@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import InputError
-from .atomic import atomic_write_text, check_not_input, os_errors
+from .atomic import atomic_write_text, check_name_length, check_not_input, os_errors
 
 __all__ = ["prepare_folder", "write_frame_folder", "replaced_by_export", "check_output_folder",
            "existing_frames", "frame_name",
@@ -55,6 +55,7 @@ def check_output_folder(folder, suffix: str, *, overwrite: bool, inputs=()) -> P
     """
     folder = Path(folder)
     check_not_input(folder, inputs)
+    check_name_length(folder)
     if folder.exists() and not folder.is_dir():
         raise InputError(f"{folder}: exists and is not a folder")
     if not folder.exists():
