@@ -295,6 +295,10 @@ def describe_error(exc: BaseException) -> str:
     """A message for the status bar or a dialog: the user's mistake in words, else the type."""
     if isinstance(exc, InputError):
         return str(exc)
+    from .solver_process import SolverStopped
+
+    if isinstance(exc, SolverStopped):
+        return str(exc)  # "the solver stopped (restarted; ...)": no bug to report
     if isinstance(exc, InternalError):
         return f"internal error (please report it): {exc}"
     if isinstance(exc, NotImplementedError):

@@ -47,8 +47,8 @@ from typing import Any
 
 from ..core.errors import Cancelled, InputError, InternalError
 
-__all__ = ["SolverProcess", "ReadyInfo", "ProcessUnavailable", "CANCEL", "PROGRESS",
-           "bind_placeholders"]
+__all__ = ["SolverProcess", "ReadyInfo", "ProcessUnavailable", "SolverStopped", "CANCEL",
+           "PROGRESS", "bind_placeholders"]
 
 _POLL_S = 0.02  # how often a waiting call looks at its cancel flag and the child's health
 
@@ -63,6 +63,11 @@ PROGRESS = _Placeholder.PROGRESS
 
 # values that are equal whenever they are identical: never worth a reference back
 _PLAIN = (int, float, complex, bool, str, bytes, type(None), enum.Enum)
+
+
+class SolverStopped(InternalError):
+    """The solver's child process ended under a call (killed, out of memory): not a bug to
+    report but a fact to say; the next call starts a new child."""
 
 
 class ProcessUnavailable(InternalError):
@@ -554,5 +559,5 @@ class SolverProcess:
             self._closing = False
         if cancelled:
             raise Cancelled("cancelled (the solver process was stopped)")
-        raise InternalError(f"the {self.name} process stopped unexpectedly (exit code "
-                            f"{code}); the next solve starts a new one")
+        raise SolverStopped(f"the solver stopped (restarted; the {self.name} process "
+                            f"ended with exit code {code}, the next solve starts a new one)")

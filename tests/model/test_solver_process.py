@@ -195,3 +195,21 @@ def test_a_child_on_a_warm_cache_never_says_it_compiles():
         assert said == [] and not info.cold and not p.compiling
     finally:
         p.close()
+
+
+def test_a_killed_child_is_said_as_the_solver_stopped_not_an_internal_error():
+    import signal
+
+    from morph_app.model.solve import describe_error
+    from morph_app.model.solver_process import SolverStopped
+
+    p = SolverProcess("killed", warm=False)
+    try:
+        assert p.call(operator.add, (1, 1)) == 2
+        with pytest.raises(SolverStopped) as info:
+            p.call(os.kill, (p.pid, signal.SIGKILL))
+        text = describe_error(info.value)
+        assert text.startswith("the solver stopped (restarted") and "report" not in text
+        assert p.call(operator.add, (2, 2)) == 4
+    finally:
+        p.close()
