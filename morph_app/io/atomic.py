@@ -239,11 +239,13 @@ def atomic_target(path) -> Iterator[Path]:
     if not path.parent.is_dir():
         raise InputError(f"{path}: the folder {path.parent} does not exist")
     with os_errors(path.parent, "write in the folder"):
-        fd, tmp_name = tempfile.mkstemp(
-            dir=path.parent, prefix=f".{path.name}.", suffix=".tmp" + path.suffix
-        )
-    os.close(fd)
-    tmp = Path(tmp_name)
+        # a private folder (0700, a fresh name) beside the destination: a tool that opens
+        # the temporary file by name (ffmpeg, Pillow) cannot be sent through a link that
+        # someone with write access to the folder planted there
+        private = Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{path.name}.",
+                                        suffix=".tmp"))
+        tmp = private / path.name
+        os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
     try:
         with os_errors(path):
             yield tmp
@@ -255,7 +257,19 @@ def atomic_target(path) -> Iterator[Path]:
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+    finally:
+        _remove_private(private)
     _fsync_dir(path.parent)
+
+
+def _remove_private(folder: Path) -> None:
+    # what a failed tool left in the private folder, then the folder itself
+    try:
+        for left in folder.iterdir():
+            left.unlink(missing_ok=True)
+        folder.rmdir()
+    except OSError:
+        pass
 
 
 def atomic_write_bytes(path, data: bytes) -> Path:

@@ -13,7 +13,7 @@ import numpy as np
 from PIL import Image
 
 from ..core.errors import InputError
-from .atomic import atomic_target, atomic_write_text, check_output_file
+from .atomic import atomic_target, atomic_write_text, check_output_file, is_stream
 from .sequence import check_fps, check_times, write_frame_folder
 from .svg_frames import write_svg_frames
 
@@ -188,9 +188,9 @@ def _run_ffmpeg(out: Path, shown: Path, size: tuple[int, int], fps: float, frame
         raise InputError(f"{shown}: ffmpeg failed (exit status {code}"
                          + (f": {words}" if words else "") + "); nothing was replaced")
     try:
-        empty = out.stat().st_size == 0 and out.is_file()
+        empty = out.is_file() and out.stat().st_size == 0
     except OSError:
-        empty = False
+        empty = not is_stream(out)
     if empty:
         raise InputError(f"{shown}: ffmpeg wrote nothing; nothing was replaced")
 

@@ -240,3 +240,34 @@ def test_an_svg_whose_first_subpath_is_a_point_uses_the_next(tmp_path):
         warnings.simplefilter("ignore")  # "2 subpaths; using the first that draws a line"
         curve = load_curve(path)
     np.testing.assert_array_equal(curve.points, [[0, 0], [5, -5], [9, -2]])
+
+
+def test_temporary_files_sit_in_a_private_folder_and_leave_nothing(tmp_path):
+    from morph_app.io.atomic import atomic_target
+
+    out = tmp_path / "o.gif"
+    with atomic_target(out) as tmp:
+        folder = tmp.parent
+        assert folder.parent == tmp_path and stat.S_IMODE(os.stat(folder).st_mode) == 0o700
+        assert tmp.name == "o.gif"  # the suffix that picks a tool's format is kept
+        tmp.write_bytes(b"GIF89a")
+    assert [p.name for p in tmp_path.iterdir()] == ["o.gif"]
+    with pytest.raises(RuntimeError), atomic_target(out) as tmp:
+        tmp.write_bytes(b"half")
+        raise RuntimeError("the encoder failed")
+    assert [p.name for p in tmp_path.iterdir()] == ["o.gif"]
+    assert out.read_bytes() == b"GIF89a"
+
+
+def test_a_project_listing_bad_unmatched_pairs_is_an_input_error_naming_it(tmp_path):
+    import json
+
+    from morph_app.io import save_project
+
+    path = tmp_path / "p.morph.json"
+    save_project(path, _project())
+    doc = json.loads(path.read_text())
+    doc["settings"]["predicted_landmarks"] = "²"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(InputError, match="p.morph.json.*predicted_landmarks"):
+        load_project(path)
