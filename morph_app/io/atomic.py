@@ -1,9 +1,20 @@
 """Safe file writes: nothing a user made is replaced unasked, and never half-written.
 
-A regular file is written atomically: a temporary file in the same folder, fsync, then
-``os.replace`` (atomic on POSIX and Windows when both share a folder, which is why the
-temporary file sits beside the destination). A crash or an exception at any point leaves
-either the old file or the new one.
+One rule for every output of every command (:func:`check_outputs`, issue 33): ``--out``,
+``--json``, ``--frames`` and its ``frames.json`` are checked together before any work —
+an existing file needs ``--overwrite``; an input (curves, clips, a ``--landmarks`` file) is
+never replaced whatever the flags; two outputs may not name one file; folders, sockets,
+missing or read-only folders and names longer than the file system takes are refused. The
+collection commands' ``--cache`` adds its read-or-create check
+(``morph_app.collections.cache.check_cache_file``).
+
+A regular file is written atomically: a temporary file in a private folder (0700, a fresh
+name) beside the destination, fsync, then ``os.replace`` (atomic on POSIX and Windows
+when both share a file system, which is why the temporary file sits beside the
+destination). A crash or an exception at any point leaves either the old file or the new
+one, and a tool that opens the temporary file by name cannot be sent through a planted
+link. Autosaves use :func:`private_write_bytes` (owner-only, a link at the destination is
+replaced, never followed).
 
 A character device or a FIFO (``/dev/null``, ``/dev/stdout``, a named pipe) holds nothing
 that could be lost, so it is written in place, never replaced by a rename (which would put a
