@@ -336,6 +336,8 @@ class PairCache:
             return
         try:
             self._merge_and_replace()
+        except InputError:
+            raise
         except OSError as exc:
             raise InputError(f"cache {self.path}: cannot save the cache "
                              f"({exc.strerror or exc})") from None
@@ -345,6 +347,10 @@ class PairCache:
 
     def _merge_and_replace(self) -> None:
         with _locked(self.path):
+            if self.path.exists() and not is_pair_cache(self.path):
+                # someone put another file under the cache's name while the job ran
+                raise InputError(f"cache {self.path}: is no longer a morph-app distance "
+                                 "cache; it is left as it is")
             if self.path.exists() and not self.rebuilt:
                 try:
                     on_disk = _read_entries(self.path)

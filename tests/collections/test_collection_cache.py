@@ -194,3 +194,15 @@ def test_a_failed_final_save_is_a_warning_and_the_result_stands(curves, tmp_path
 def test_no_temporary_files_left(curves, tmp_path):
     _run(curves, tmp_path / "d.cache")
     assert [p.name for p in tmp_path.iterdir()] == ["d.cache"]
+
+
+def test_a_file_put_under_the_cache_name_during_a_job_is_not_replaced(tmp_path):
+    from morph_app.collections.cache import CacheSaveWarning, PairCache
+
+    path = tmp_path / "d.cache"
+    cache = PairCache(path, "k" * 32)
+    cache.put("a" * 32, "b" * 32, 1.0)
+    path.write_text("the user's notes, saved here by mistake")
+    with pytest.warns(CacheSaveWarning, match="no longer a morph-app distance cache"):
+        cache.save()
+    assert path.read_text() == "the user's notes, saved here by mistake"
