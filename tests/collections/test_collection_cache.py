@@ -206,3 +206,35 @@ def test_a_file_put_under_the_cache_name_during_a_job_is_not_replaced(tmp_path):
     with pytest.warns(CacheSaveWarning, match="no longer a morph-app distance cache"):
         cache.save()
     assert path.read_text() == "the user's notes, saved here by mistake"
+
+
+def test_two_processes_sharing_a_cache_lose_no_pair(tmp_path):
+    """Two `distances` runs at once on one cache (F11): every pair of both is in it after."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from morph_app.collections.cache import PairCache
+
+    t = np.linspace(0, 1, 40)
+    for k in range(6):
+        np.savetxt(tmp_path / f"c{k}.csv", np.c_[t, np.sin(2 * np.pi * t * (1 + 0.15 * k))],
+                   delimiter=",")
+    cache = tmp_path / "shared.cache"
+    root = Path(__file__).resolve().parents[2]
+
+    def run(ks, out):
+        return subprocess.Popen(
+            [sys.executable, "-m", "morph_app", "distances",
+             *(str(tmp_path / f"c{k}.csv") for k in ks), "--out", str(tmp_path / out),
+             "--samples", "30", "--jobs", "1", "--cache", str(cache)],
+            cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+    # the cache exists first, so both runs open the same (empty) cache
+    PairCache(cache, "0" * 32)
+    first, second = run(range(0, 4), "A.csv"), run(range(2, 6), "B.csv")
+    for proc in (first, second):
+        assert proc.wait(timeout=300) == 0, proc.stderr.read()
+    with np.load(cache) as data:
+        pairs = set(zip(data["source"].tolist(), data["target"].tolist(), strict=True))
+    assert len(pairs) == 6 + 6 - 1  # c2-c3 is in both runs
