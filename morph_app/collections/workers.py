@@ -12,6 +12,12 @@ to each worker once (pool initializer, or ``Client.scatter``), chunks carry only
 * ``client=``: a ``dask.distributed.Client``; the same chunks as Dask tasks (everything
   pickles, so it runs on ``LocalCluster(processes=True)`` and on real clusters).
 
+Bounded: chunks are submitted as workers free up (``QUEUED_PER_WORKER`` waiting per worker),
+so a job of millions of pairs holds a few futures, not millions; ``jobs`` is at most
+``JOBS_PER_CORE`` per core (:func:`max_jobs`). Workers ignore SIGINT (Ctrl-C reaches the
+whole process group; the parent cancels and ends them) and end themselves when their parent
+is gone (``kill -9``), so no worker or resource tracker outlives a run.
+
 Cancel: the caller's event is polled every ``POLL_SECONDS`` while chunks run; once set, a
 cross-process event (``multiprocessing`` or ``distributed.Event``) tells every worker, each
 stops within one solve step (``match`` checks its ``cancel`` often) and hands in the items
