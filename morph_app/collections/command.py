@@ -317,8 +317,9 @@ def _check_outputs(args, files: dict, inputs: list[Path]) -> None:
 
 
 class _CacheSaves:
-    """Records a failed final save of ``--cache``; :meth:`check` then exits 2 (after the
-    result was written), and warnings of a rebuilt cache are shown as they come."""
+    """Records a failed final save of ``--cache`` (a ``CacheSaveWarning``) instead of showing
+    it; :meth:`check` then exits 2, after the result was written. Every other warning is
+    shown as it comes."""
 
     def __init__(self, cache):
         self.cache = cache
@@ -329,21 +330,21 @@ class _CacheSaves:
 
         from .cache import CacheSaveWarning
 
-        self._catch = warnings.catch_warnings(record=True)
-        self._seen = self._catch.__enter__()
-        warnings.simplefilter("always")
-        self._kind = CacheSaveWarning
+        self._shown = warnings.showwarning
+
+        def show(message, category, *args, **kwargs):
+            if issubclass(category, CacheSaveWarning):
+                self.failed.append(str(message))
+            else:
+                self._shown(message, category, *args, **kwargs)
+
+        warnings.showwarning = show
         return self
 
     def __exit__(self, *exc):
         import warnings
 
-        self._catch.__exit__(*exc)
-        for w in self._seen:
-            if issubclass(w.category, self._kind):
-                self.failed.append(str(w.message))
-            else:
-                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        warnings.showwarning = self._shown
         return False
 
     def check(self) -> None:
