@@ -10,6 +10,7 @@ label, which is always free, so the result never overlaps.
 from __future__ import annotations
 
 import math
+import threading
 
 import numpy as np
 from numba import njit
@@ -62,8 +63,94 @@ def place_labels(points, sizes, marker_radius: float, gap: float = 2.0,
     if len(pts) == 0:
         return np.zeros((0, 2))
     markers = np.ascontiguousarray(np.vstack([pts, others]))
+    if len(pts) < KERNEL_FROM:
+        if len(pts) >= WARM_FROM:
+            _warm_kernel_in_background()
+        return _place_python(pts, sz, markers, r, float(gap))
     return _place_kernel(np.ascontiguousarray(pts), np.ascontiguousarray(sz), markers, r,
                          float(gap), _CANDIDATES)
+
+
+#: from this many labels the compiled kernel places them (below, plain Python is as quick
+#: and spares the UI process numba's start-up, ~1-2 s the first time in a process)
+KERNEL_FROM = 64
+#: from this many labels the kernel is loaded in a background thread, ready when needed
+WARM_FROM = 16
+_warm_lock = threading.Lock()
+_warm_started = False
+
+
+def _warm_kernel_in_background() -> None:
+    global _warm_started
+    with _warm_lock:
+        if _warm_started:
+            return
+        _warm_started = True
+
+    def warm():
+        one = np.zeros((1, 2))
+        _place_kernel(one, np.ones((1, 2)), one.copy(), 1.0, 1.0, _CANDIDATES)
+
+    threading.Thread(target=warm, daemon=True, name="morph-app-label-kernel").start()
+
+
+def _candidates(px, py, w, h, r, gap):
+    """Top-left corners around the marker at ``(px, py)``, nearest rings first."""
+    for ring in range(_RINGS):
+        d = r + gap + ring * (h + gap)
+        for deg in _ANGLES:
+            a = math.radians(deg)
+            ux, uy = math.cos(a), -math.sin(a)  # y down: 45° is up and right
+            # step d from the marker, then put the box on that side of the point
+            sx = 0.0 if abs(ux) < 1e-9 else math.copysign(1.0, ux)
+            sy = 0.0 if abs(uy) < 1e-9 else math.copysign(1.0, uy)
+            cx = px + ux * d + sx * w / 2
+            cy = py + uy * d + sy * h / 2
+            yield cx - w / 2, cy - h / 2
+
+
+class _Grid:
+    """Boxes bucketed by square cells, so a query looks only at boxes nearby."""
+
+    def __init__(self, cell: float):
+        self.cell = cell
+        self.cells: dict[tuple[int, int], list[tuple]] = {}
+        self.right = -math.inf
+
+    def _keys(self, box):
+        c = self.cell
+        for i in range(math.floor(box[0] / c), math.floor((box[0] + box[2]) / c) + 1):
+            for j in range(math.floor(box[1] / c), math.floor((box[1] + box[3]) / c) + 1):
+                yield i, j
+
+    def add(self, box) -> None:
+        for k in self._keys(box):
+            self.cells.setdefault(k, []).append(box)
+        self.right = max(self.right, box[0] + box[2])
+
+    def hits(self, box) -> bool:
+        return any(boxes_overlap(box, o) for k in self._keys(box)
+                   for o in self.cells.get(k, ()))
+
+
+def _place_python(pts, sz, markers, r, gap) -> np.ndarray:
+    """The greedy placement in plain Python (a few labels): the kernel's result exactly."""
+    grid = _Grid(cell=max(4.0 * r, float(sz.max(initial=1.0)), 8.0))
+    # a little margin around every obstacle, so "no overlap" holds after rounding to pixels
+    for x, y in markers.tolist():
+        grid.add((x - r - gap / 2, y - r - gap / 2, 2 * r + gap, 2 * r + gap))
+    out = np.zeros_like(pts)
+    for i, ((px, py), (w, h)) in enumerate(zip(pts.tolist(), sz.tolist(), strict=True)):
+        spot = None
+        for x, y in _candidates(px, py, w, h, r, gap):
+            if not grid.hits((x, y, w, h)):
+                spot = (x, y, w, h)
+                break
+        if spot is None:  # everything near is taken: to the right of all of it
+            spot = (grid.right + gap, py - h / 2, w, h)
+        grid.add((spot[0] - gap / 2, spot[1] - gap / 2, w + gap, h + gap))
+        out[i] = spot[:2]
+    return out
 
 
 # unit directions of the candidate spots, in the order they are tried (y down)

@@ -1,4 +1,5 @@
-"""Issue 33 (F8): label placement is a compiled kernel, exactly the greedy rule.
+"""Issue 33 (F8): label placement of many labels is a compiled kernel, exactly the greedy
+rule (as the plain-Python placement of a few labels is).
 
 The kernel is checked against a naive reference (every spot against every box, in plain
 Python) on random, dense and real-sized layouts, and keeps its guarantee: no label overlaps
@@ -12,7 +13,15 @@ import math
 import numpy as np
 import pytest
 
-from morph_app.model.labels import _ANGLES, _RINGS, boxes_overlap, place_labels
+from morph_app.model.labels import (
+    _ANGLES,
+    _CANDIDATES,
+    _RINGS,
+    _place_kernel,
+    _place_python,
+    boxes_overlap,
+    place_labels,
+)
 
 
 def _reference(points, sizes, r, gap=2.0, others=None):
@@ -55,8 +64,14 @@ def test_the_kernel_is_the_greedy_rule(seed, m, spread):
     pts = rng.uniform(0, spread, (m, 2))
     sizes = rng.uniform(4, 30, (m, 2))
     others = rng.uniform(0, spread, (3, 2))
-    got = place_labels(pts, sizes, 4.0, other_markers=others)
-    np.testing.assert_array_equal(got, _reference(pts, sizes, 4.0, others=others))
+    expected = _reference(pts, sizes, 4.0, others=others)
+    markers = np.vstack([pts, others])
+    # both ways place_labels takes (plain Python for a few labels, the kernel for many)
+    np.testing.assert_array_equal(
+        _place_kernel(pts.copy(), sizes, markers, 4.0, 2.0, _CANDIDATES), expected)
+    np.testing.assert_array_equal(_place_python(pts, sizes, markers, 4.0, 2.0), expected)
+    np.testing.assert_array_equal(place_labels(pts, sizes, 4.0, other_markers=others),
+                                  expected)
 
 
 def test_a_thousand_landmarks_never_overlap():
