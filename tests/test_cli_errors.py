@@ -48,6 +48,13 @@ def _npy_truncated() -> bytes:
     return buf.getvalue()[:300]
 
 
+_BVH = (Path(__file__).resolve().parent / "motion" / "cgspeed_snippet.bvh").read_bytes()
+
+
+def _bvh_frame_time(value: str) -> bytes:
+    return _BVH.replace(b"Frame Time: 0.0083333", f"Frame Time: {value}".encode())
+
+
 FILES: dict[str, bytes] = {
     "a.csv": _csv(A_PTS),
     "b.csv": _csv(B_PTS),
@@ -92,6 +99,11 @@ FILES: dict[str, bytes] = {
     "lm.json": b'{"a.csv": {"tip": 0.5}, "b.csv": {"tip": 0.5}}',
     "lm.csv": b'{"a.csv": {"tip": 0.5}, "b.csv": {"tip": 0.5}}',
     "notes.txt": b"my thesis notes\n",
+    "walk.bvh": _BVH,
+    "ft_huge.bvh": _bvh_frame_time("1e308"),
+    "ft_tiny.bvh": _bvh_frame_time("5e-324"),
+    "clips/frame_0000.png": _BVH,
+    "clips/frames.json": _BVH,
     "frames/frames.json": b"{}",
 }
 
@@ -246,6 +258,18 @@ CASES = {
     "mean json is landmarks": ["mean", "{t}/a.csv", "{t}/b.csv", "--out", "{t}/m.csv",
                                "--landmarks", "{t}/lm.json", "--json", "{t}/lm.json",
                                "--overwrite"],
+    # -- motion outputs and clips ---------------------------------------------------------
+    "motion frame time 1e308": ["motion", "{t}/ft_huge.bvh", "{t}/walk.bvh", "--lock-feet"],
+    "motion frame time 5e-324": ["motion", "{t}/ft_tiny.bvh", "{t}/walk.bvh", "--lock-feet"],
+    "motion frames over a clip": ["motion", "{t}/clips/frame_0000.png", "{t}/walk.bvh",
+                                  "--frames", "{t}/clips", "--overwrite"],
+    "motion frames over a clip index": ["motion", "{t}/clips/frames.json", "{t}/walk.bvh",
+                                        "--frames", "{t}/clips", "--overwrite"],
+    "motion json is a clip": ["motion", "{t}/walk.bvh", "{t}/walk.bvh", "--json",
+                              "{t}/walk.bvh", "--overwrite"],
+    "motion out and json the same": ["motion", "{t}/walk.bvh", "{t}/walk.bvh", "--out",
+                                     "{t}/x.bvh", "--json", "{t}/x.bvh"],
+    "motion bvh is a device": ["motion", "/dev/zero", "{t}/walk.bvh"],
     "distances mixes dimensions": [*D, "{t}/c3.csv", "--out", "{t}/D.csv"],
     "mean out and json the same": ["mean", "{t}/a.csv", "{t}/b.csv", "--out", "{t}/m.json",
                                    "--json", "{t}/m.json"],
@@ -321,6 +345,9 @@ def test_the_messages_say_what_is_wrong(work, capsys):
         "mean json is landmarks": "would replace the input",
         "mean out and json the same": "name the same file",
         "distances mixes dimensions": "c3.csv is 3-D",
+        "motion frame time 1e308": "ft_huge.bvh: Frame Time must be between",
+        "motion frames over a clip": "would replace the input",
+        "motion frames over a clip index": "would replace the input",
     }
     for key, words in expect.items():
         name = key if key in CASES else f"bad input {key}"
