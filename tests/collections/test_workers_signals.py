@@ -38,8 +38,12 @@ def _running(pid: int) -> bool:
     return state != "Z"
 
 
-@pytest.mark.parametrize("how", ["SIGTERM", "SIGINT", "SIGKILL"])
+@pytest.mark.parametrize("how", ["SIGTERM", "SIGINT", "SIGKILL", "group SIGINT",
+                                 "group SIGTERM"])
 def test_a_signal_leaves_no_worker_behind(tmp_path, how):
+    # "group": to the whole process group, as Ctrl-C in a terminal or a service manager does
+    group = how.startswith("group ")
+    how = how.removeprefix("group ")
     t = np.linspace(0, 1, 200)
     for k in range(12):
         np.savetxt(tmp_path / f"c{k:02d}.csv",
@@ -50,7 +54,8 @@ def test_a_signal_leaves_no_worker_behind(tmp_path, how):
     proc = subprocess.Popen(
         [sys.executable, "-m", "morph_app", "distances", str(tmp_path), "--out",
          str(out / "D.csv"), "--jobs", "2", "--samples", "300", "--cache", str(out / "c")],
-        cwd=ROOT, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+        cwd=ROOT, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True,
+        start_new_session=group)
     try:
         deadline = time.monotonic() + 60
         while len(_children(proc.pid)) < 2 and time.monotonic() < deadline:
@@ -58,7 +63,10 @@ def test_a_signal_leaves_no_worker_behind(tmp_path, how):
         time.sleep(1.5)  # the workers are solving
         kids = _children(proc.pid)
         assert len(kids) >= 2, "the workers never started"
-        proc.send_signal(getattr(signal, how))
+        if group:
+            os.killpg(proc.pid, getattr(signal, how))
+        else:
+            proc.send_signal(getattr(signal, how))
         rc = proc.wait(timeout=30)  # a guard against a hang, not a timing
         deadline = time.monotonic() + 30
         while any(_running(k) for k in kids) and time.monotonic() < deadline:
