@@ -29,6 +29,8 @@ _OPTIONAL = {
     "nearest": ".collections",
     "elastic_mean": ".collections",
     "shape_modes": ".collections",
+    "cluster": ".collections",
+    "elastic_depth": ".collections",
 }
 
 

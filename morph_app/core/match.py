@@ -7,9 +7,9 @@ open-curve driver (``open_match.py``) or the closed-curve one (``closed.py``).
 
 from __future__ import annotations
 
+import importlib
 import time
 
-from .closed import match_closed
 from .errors import InputError
 from .open_match import match_open
 from .options import LandmarkMode, Method, SolveOptions
@@ -18,7 +18,7 @@ from .problem import MatchProblem, MatchResult, build_problem
 __all__ = ["match", "MatchResult", "Method", "LandmarkMode", "MatchProblem"]
 
 
-def match(source, target, landmarks=None, lam: float = 0.0, method: str = "dp",
+def match(source, target, landmarks=None, lam: float = 0.0, method: str = "auto",
           landmark_mode: str = "soft", *, n_samples: int = 200, neighborhood: int = 7,
           rotation: bool | None = None, allow_reversal: bool = False,
           landmark_kind: str = "parameter", symmetric: bool = False, max_iter: int = 200,
@@ -38,7 +38,10 @@ def match(source, target, landmarks=None, lam: float = 0.0, method: str = "dp",
         Pairs ``(s0, s1)`` of reference parameters in [0, 1]: φ(s0) should be s1.
     lam : float
         Landmark weight λ ≥ 0 (meaningful for any input size: curves are unit length).
-    method : {"dp", "gradient", "dp+gradient"}
+    method : {"auto", "dp", "gradient", "dp+gradient"}
+        ``"auto"`` (default): the DP, then for open curves a short gradient polish of its
+        warp on a coarse node grid, kept where it is lower (``polish.py``), so never worse
+        than ``"dp"``; for closed curves the DP. ``"dp"``: the plain DP.
     landmark_mode : {"soft", "hard"}
         Hard landmarks are honoured exactly (DP grid nodes, Remark 17 with bound 0).
     n_samples : int
@@ -92,6 +95,13 @@ def match(source, target, landmarks=None, lam: float = 0.0, method: str = "dp",
         raise InputError(f"options must be a SolveOptions, got {type(options).__name__}")
     problem = build_problem(source, target, landmarks, options, callback, cancel)
     problem.check_cancel()
-    result = match_closed(problem) if problem.closed else match_open(problem)
+    result = _closed_driver()(problem) if problem.closed else match_open(problem)
     result.seconds = time.perf_counter() - started
     return result
+
+
+def _closed_driver():
+    """``closed.match_closed``, imported on the first closed match: an open match never loads
+    the closed-curve search, its kernels or ``scipy.special`` (issue 27, a cheap first call;
+    ``tests/test_imports.py`` holds it)."""
+    return importlib.import_module(".closed", __package__).match_closed
