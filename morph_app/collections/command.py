@@ -9,7 +9,6 @@ atomically (``morph_app.io.atomic``).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -23,6 +22,8 @@ __all__ = ["add_distances_parser", "run_distances", "add_nearest_parser", "run_n
 CLIP_SUFFIX = ".bvh"
 OUT_SUFFIXES = (".csv", ".npy")
 MEAN_SUFFIXES = (".csv", ".txt", ".npy", ".json", ".svg")
+#: default bound on the solves of one command (``--max-pairs``): 1 000 curves' matrix
+MAX_PAIRS = 500_000
 
 
 def _collection_arguments(p: argparse.ArgumentParser, overwrite: str,
@@ -35,13 +36,18 @@ def _collection_arguments(p: argparse.ArgumentParser, overwrite: str,
                    help='JSON {"file name": {"label": parameter, ...}, ...}; a pair uses '
                         "the labels both curves carry")
     p.add_argument("--jobs", type=int, default=None,
-                   help="local worker processes (default: all cores; 1: serial)")
+                   help="local worker processes (default: all cores; 1: serial; at most "
+                        "two per core)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on a Dask cluster (tcp://host:8786; needs morph-app[cluster])")
     if cache:
         p.add_argument("--cache", metavar="PATH",
                        help="resumable store of solved pairs (created, then reused and "
-                            "extended)")
+                            "extended; an existing file that is not such a cache is "
+                            "refused, never replaced)")
+        p.add_argument("--max-pairs", type=int, default=MAX_PAIRS, metavar="N",
+                       help=f"refuse to start more than N solves (default {MAX_PAIRS}; "
+                            "each takes about 10-100 ms a core)")
     p.add_argument("--overwrite", action="store_true", help=overwrite)
 
 
@@ -177,6 +183,67 @@ def _check_jobs(args) -> None:
             raise InputError(f"--{exc}") from None
 
 
+#: seconds for every step of reaching a Dask scheduler (connect, its handshake, the client)
+SCHEDULER_TIMEOUT = 10.0
+#: a scheduler's handshake is a few hundred bytes; anything claiming more is not one
+_MAX_HANDSHAKE = 2**20
+
+
+def _probe_scheduler(address: str, timeout: float) -> None:
+    """Check that ``tcp://host:port`` answers like a Dask scheduler, within ``timeout``.
+
+    A scheduler sends its handshake (an 8-byte length, then that many bytes) as soon as it
+    accepts a connection; ``distributed`` itself waits for it without a deadline and reads
+    any length it is given. So a peer that accepts and never answers, or answers with
+    something else (an HTTP server), is refused here with exit 2 before the client starts.
+    Other schemes (``tls://``, ``inproc://``) are left to ``distributed``.
+    """
+    import socket
+    import struct
+
+    scheme, _, rest = address.rpartition("://")
+    if scheme not in ("", "tcp"):
+        return
+    host, _, port_text = rest.rpartition(":")
+    host = host.strip("[]") or "127.0.0.1"
+    try:
+        port = int(port_text)
+    except ValueError:
+        raise InputError(f"--scheduler: {address!r} is not host:port (e.g. "
+                         "tcp://10.0.0.5:8786)") from None
+    deadline = time.monotonic() + timeout
+
+    def left() -> float:
+        remaining = deadline - time.monotonic()
+        if remaining <= 0:
+            raise TimeoutError
+        return remaining
+
+    def read(sock, n: int) -> bytes:
+        data = b""
+        while len(data) < n:
+            sock.settimeout(left())
+            got = sock.recv(n - len(data))
+            if not got:
+                raise ConnectionError("the peer closed the connection")
+            data += got
+        return data
+
+    try:
+        with socket.create_connection((host, port), timeout=left()) as sock:
+            size = struct.unpack("<Q", read(sock, 8))[0]
+            if not 0 < size <= _MAX_HANDSHAKE:
+                raise InputError(f"--scheduler: {address} answers, but not as a Dask "
+                                 "scheduler does (is it an HTTP server or another service?)")
+            read(sock, size)
+    except TimeoutError:
+        raise InputError(f"--scheduler: {address} did not answer as a Dask scheduler "
+                         f"within {timeout:g} s") from None
+    except OSError as exc:
+        raise InputError(f"--scheduler: cannot reach the Dask scheduler at {address} "
+                         f"({exc.strerror or exc})") from None
+
+
 class _Client:
     """A Dask client for ``--scheduler`` (or none), closed on exit."""
 
@@ -192,8 +259,9 @@ class _Client:
         except ImportError:
             raise InputError("--scheduler needs dask.distributed: pip install "
                              "'morph-app[cluster]'") from None
+        _probe_scheduler(self.address, SCHEDULER_TIMEOUT)
         try:
-            self.client = Client(self.address, timeout="10s")
+            self.client = Client(self.address, timeout=f"{SCHEDULER_TIMEOUT:g}s")
         except (OSError, TimeoutError, ValueError) as exc:
             raise InputError(f"--scheduler: cannot reach the Dask scheduler at "
                              f"{self.address} ({exc})") from None
@@ -222,11 +290,75 @@ class _ProgressBar:
         sys.stderr.flush()
 
 
+def _check_pairs(args, pairs: int) -> None:
+    """The bound on solves (``--max-pairs``), said before any file is read."""
+    most = args.max_pairs
+    if most < 1:
+        raise InputError(f"--max-pairs must be at least 1, got {most}")
+    if pairs > most:
+        raise InputError(f"{pairs} pairs to solve, more than --max-pairs {most} (raise it to "
+                         "run them all, or split the collection)")
+
+
+def _check_outputs(args, files: dict, inputs: list[Path]) -> None:
+    """Every output — ``--out``, ``--json``, ``--cache`` — under one rule, before any work.
+
+    The inputs are the curve files and the ``--landmarks`` file: none of them is ever
+    replaced, whatever ``--overwrite`` says.
+    """
+    from ..io.atomic import check_outputs
+
+    inputs = list(inputs) + ([Path(args.landmarks)] if args.landmarks else [])
+    check_outputs(files, overwrite=args.overwrite, inputs=inputs)
+    if getattr(args, "cache", None):
+        from .cache import check_cache_file
+
+        check_cache_file(args.cache, inputs=inputs, outputs=list(files.values()))
+
+
+class _CacheSaves:
+    """Records a failed final save of ``--cache``; :meth:`check` then exits 2 (after the
+    result was written), and warnings of a rebuilt cache are shown as they come."""
+
+    def __init__(self, cache):
+        self.cache = cache
+        self.failed: list[str] = []
+
+    def __enter__(self):
+        import warnings
+
+        from .cache import CacheSaveWarning
+
+        self._catch = warnings.catch_warnings(record=True)
+        self._seen = self._catch.__enter__()
+        warnings.simplefilter("always")
+        self._kind = CacheSaveWarning
+        return self
+
+    def __exit__(self, *exc):
+        import warnings
+
+        self._catch.__exit__(*exc)
+        for w in self._seen:
+            if issubclass(w.category, self._kind):
+                self.failed.append(str(w.message))
+            else:
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        return False
+
+    def check(self) -> None:
+        if self.failed:
+            raise InputError(self.failed[0])
+
+
 def _prepare(args, files: list[Path], names: list[str]):
     """Arguments, then inputs: options, loaded items and landmarks."""
     _check_jobs(args)
     options = solve_options_from_args(args, bool(args.landmarks))
-    items = [_load(f, args.closed) for f in files]
+    from .inputs import Named
+
+    # named by their files, so a message says "b.csv", not "curve 1"
+    items = [Named(_load(f, args.closed), name) for f, name in zip(files, names, strict=True)]
     landmarks = _read_landmarks(args.landmarks, names, files) if args.landmarks else None
     return options, items, landmarks
 
@@ -253,31 +385,30 @@ def run_distances(args) -> int:
     if len(files) < 2:
         raise InputError(f"a distance matrix needs at least 2 curves, got {len(files)}")
     names = _names(files)
+    n = len(names)
+    _check_pairs(args, n * (n - 1) // 2)
     options, items, landmarks = _prepare(args, files, names)
-    from ..io.atomic import atomic_target, atomic_write_text, check_not_input, check_output_file
+    _check_outputs(args, {"--out": out}, files)
 
-    check_output_file(out, overwrite=args.overwrite, inputs=files)
-    if args.cache:
-        check_not_input(args.cache, files + [out])
-
+    from ..io.atomic import atomic_target, atomic_write_text
     from .distances import distance_matrix
 
     started = time.perf_counter()
-    with _Client(args.scheduler) as client:
+    with _Client(args.scheduler) as client, _CacheSaves(args.cache) as saves:
         D = distance_matrix(items, landmarks=landmarks, closed=args.closed or None, names=names,
                             jobs=args.jobs if client is None else None, client=client,
                             cache=args.cache, progress=_ProgressBar("distances"),
                             options=options)
-    seconds = time.perf_counter() - started
-    if out.suffix.lower() == ".csv":
-        atomic_write_text(out, _matrix_csv(D, names))
-    else:
-        import numpy as np
+        seconds = time.perf_counter() - started
+        if out.suffix.lower() == ".csv":
+            atomic_write_text(out, _matrix_csv(D, names))
+        else:
+            import numpy as np
 
-        with atomic_target(out) as tmp, open(tmp, "wb") as fh:
-            np.save(fh, D, allow_pickle=False)
-    n = len(names)
-    print(f"wrote {out}: {n} curves, {n * (n - 1) // 2} pairs in {seconds:.1f} s")
+            with atomic_target(out) as tmp, open(tmp, "wb") as fh:
+                np.save(fh, D, allow_pickle=False)
+        print(f"wrote {out}: {n} curves, {n * (n - 1) // 2} pairs in {seconds:.1f} s")
+    saves.check()
     return 0
 
 
@@ -293,19 +424,13 @@ def run_nearest(args) -> int:
         raise InputError(f"{query_file}: no such file")
     files = collection_files(args.inputs)
     names = [query_file.name] + _names(files)
+    _check_pairs(args, len(files))
     options, items, landmarks = _prepare(args, [query_file] + files, names)
-    if args.json and args.json != "-":
-        from ..io.atomic import check_output_file
-
-        check_output_file(args.json, overwrite=args.overwrite, inputs=[query_file] + files)
-    if args.cache:
-        from ..io.atomic import check_not_input
-
-        check_not_input(args.cache, [query_file] + files)
+    _check_outputs(args, {"--json": args.json}, [query_file] + files)
 
     from .retrieval import nearest
 
-    with _Client(args.scheduler) as client:
+    with _Client(args.scheduler) as client, _CacheSaves(args.cache) as saves:
         hits = nearest(items[0], items[1:], k=args.k,
                        landmarks=landmarks[1:] if landmarks else None,
                        query_landmarks=landmarks[0] if landmarks else None,
@@ -316,9 +441,12 @@ def run_nearest(args) -> int:
     rows = [{"rank": r + 1, "index": h.index, "name": member_names[h.index],
              "distance": h.distance} for r, h in enumerate(hits)]
     if args.json:
-        text = json.dumps({"query": names[0], "hits": rows}, indent=1) + "\n"
+        from ..io.strict_json import strict_json_text
+
+        text = strict_json_text({"query": names[0], "hits": rows})
         if args.json == "-":
             sys.stdout.write(text)
+            saves.check()
             return 0
         from ..io.atomic import atomic_write_text
 
@@ -327,6 +455,7 @@ def run_nearest(args) -> int:
     print(f"{'rank':>4}  {'distance':>10}  {'name':<{width}}")
     for r in rows:
         print(f"{r['rank']:>4}  {r['distance']:>10.6f}  {r['name']:<{width}}")
+    saves.check()
     return 0
 
 
@@ -343,13 +472,10 @@ def run_mean(args) -> int:
                          "(use the Python API, morph_app.elastic_mean, for clips)")
     names = _names(files)
     options, items, landmarks = _prepare(args, files, names)
-    from ..io.atomic import atomic_write_text, check_output_file
-
-    check_output_file(out, overwrite=args.overwrite, inputs=files)
-    if args.json and args.json != "-":
-        check_output_file(args.json, overwrite=args.overwrite, inputs=files + [out])
+    _check_outputs(args, {"--out": out, "--json": args.json}, files)
 
     from ..io import save_curve
+    from ..io.atomic import atomic_write_text
     from .mean import elastic_mean
 
     started = time.perf_counter()
@@ -370,7 +496,9 @@ def run_mean(args) -> int:
         "converged": bool(m.converged), "seconds": seconds,
     }
     if args.json:
-        text = json.dumps(summary, indent=1) + "\n"
+        from ..io.strict_json import strict_json_text
+
+        text = strict_json_text(summary)
         if args.json == "-":
             sys.stdout.write(text)
             return 0

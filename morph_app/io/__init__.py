@@ -7,12 +7,21 @@ Never imports Qt (an import-linter contract): the offscreen renderer lives in
 from .curve_files import CURVE_SUFFIXES, load_curve, save_curve
 from .encoders import (
     save_path_data,
+    write_animated_svg,
     write_gif,
+    write_lottie,
     write_mp4,
     write_png_sequence,
     write_svg_frames,
 )
-from .project import FORMAT_VERSION, Project, load_project, recovery_path, save_project
+from .project import (
+    FORMAT_VERSION,
+    Project,
+    load_project,
+    recovery_path,
+    save_autosave,
+    save_project,
+)
 
 __all__ = [
     "CURVE_SUFFIXES",
@@ -23,8 +32,11 @@ __all__ = [
     "recovery_path",
     "save_curve",
     "save_path_data",
+    "save_autosave",
     "save_project",
+    "write_animated_svg",
     "write_gif",
+    "write_lottie",
     "write_mp4",
     "write_png_sequence",
     "write_svg_frames",

@@ -19,9 +19,18 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import InputError
-from .skeleton import POSITION_CHANNELS, ROTATION_CHANNELS, Joint, Motion, Skeleton
+from .skeleton import (
+    POSITION_CHANNELS,
+    ROTATION_CHANNELS,
+    Joint,
+    Motion,
+    PositionChannels,
+    Skeleton,
+)
 
-__all__ = ["read_bvh", "parse_bvh", "write_bvh", "format_bvh"]
+__all__ = ["read_bvh", "parse_bvh", "write_bvh", "format_bvh", "detect_position_channels"]
+
+AUTO = "auto"  # parse_bvh's position_channels: read the convention off the data
 
 _CHANNEL_NAMES = {c.lower(): c for c in ROTATION_CHANNELS + POSITION_CHANNELS}
 
@@ -83,6 +92,9 @@ class _Tokens:
 
 MAX_DEPTH = 256        # joints nested deeper than this are refused (real rigs: < 40)
 MAX_JOINTS = 10_000    # the largest hand/face rigs have a few hundred
+MAX_BVH_BYTES = 256 * 2**20  # hours of a full-body capture; an endless device is refused
+MIN_FRAME_TIME = 1e-5  # 100 kHz; capture runs at 24-1000 Hz
+MAX_FRAME_TIME = 60.0  # a frame a minute
 
 
 def _parse_hierarchy(tk: _Tokens, root_line: int) -> list[dict]:
@@ -157,7 +169,42 @@ def _channels(tk: _Tokens, name: str) -> tuple[str, ...]:
     return tuple(chans)
 
 
-def parse_bvh(text: str, where: str = "BVH") -> Motion:
+def detect_position_channels(skeleton: Skeleton, channels: np.ndarray) -> PositionChannels:
+    """How a file's position channels below the root are meant, read off its data.
+
+    A rig that writes the local translation into a joint's position channels (6 channels
+    on every joint: Bandai-Namco, MotionBuilder exports) has channel values near the
+    joint's OFFSET; a rig that writes displacements has values near zero. Over all joints
+    below the root with position channels, the median distance of the values to the
+    OFFSET is compared with their median distance to zero; the nearer reading wins (ties,
+    e.g. a zero OFFSET, read as translation).
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    channels : (F, C) array
+
+    Returns
+    -------
+    PositionChannels
+    """
+    to_offset, to_zero = [], []
+    for k, j in enumerate(skeleton.joints):
+        if j.parent < 0:
+            continue
+        for c, name in enumerate(j.channels):
+            if name in POSITION_CHANNELS:
+                v = channels[:, skeleton.channel_start[k] + c]
+                to_offset.append(np.abs(v - j.offset["XYZ".index(name[0])]))
+                to_zero.append(np.abs(v))
+    if not to_offset:
+        return PositionChannels.TRANSLATION
+    if np.median(np.concatenate(to_offset)) <= np.median(np.concatenate(to_zero)):
+        return PositionChannels.TRANSLATION
+    return PositionChannels.ADDED
+
+
+def parse_bvh(text: str, where: str = "BVH", position_channels: str = AUTO) -> Motion:
     """Parse BVH text into a :class:`Motion`.
 
     Parameters
@@ -166,6 +213,9 @@ def parse_bvh(text: str, where: str = "BVH") -> Motion:
         The whole file.
     where : str
         How to name the source in error messages (a file name).
+    position_channels : {"auto", "translation", "added"}
+        How position channels below the root are read (:class:`.skeleton.PositionChannels`);
+        ``"auto"`` (default) reads it off the data (:func:`detect_position_channels`).
 
     Raises
     ------
@@ -215,8 +265,9 @@ def parse_bvh(text: str, where: str = "BVH") -> Motion:
     n_frames, frame_time = header["frames:"], header["frame time:"]
     if n_frames < 1:
         raise InputError(f"{where}: Frames must be at least 1, found {n_frames}")
-    if not (np.isfinite(frame_time) and frame_time > 0):
-        raise InputError(f"{where}: Frame Time must be positive, found {frame_time}")
+    if not (np.isfinite(frame_time) and MIN_FRAME_TIME <= frame_time <= MAX_FRAME_TIME):
+        raise InputError(f"{where}: Frame Time must be between {MIN_FRAME_TIME:g} and "
+                         f"{MAX_FRAME_TIME:g} seconds, found {frame_time:g}")
 
     n_ch = skeleton.n_channels
     # check the claim against the data before allocating: "Frames: 999999999999" over a
@@ -251,7 +302,9 @@ def parse_bvh(text: str, where: str = "BVH") -> Motion:
         if lines[rest].strip():
             raise InputError(f"{where}, line {rest + 1}: more rows than the {n_frames} "
                              "that Frames declares")
-    return Motion(skeleton, data, frame_time)
+    convention = detect_position_channels(skeleton, data) if position_channels == AUTO \
+        else position_channels
+    return Motion(Skeleton(skeleton.joints, convention), data, frame_time)
 
 
 def _is_float(s: str) -> bool:
@@ -262,14 +315,19 @@ def _is_float(s: str) -> bool:
     return True
 
 
-def read_bvh(path: str | os.PathLike) -> Motion:
+def read_bvh(path: str | os.PathLike, position_channels: str = AUTO) -> Motion:
     """Read a BVH file (see :func:`parse_bvh`); unreadable files are an ``InputError``."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8", errors="replace")
+        with open(p, "rb") as fh:
+            raw = fh.read(MAX_BVH_BYTES + 1)
     except OSError as exc:
         raise InputError(f"cannot read {p}: {exc.strerror or exc}") from None
-    return parse_bvh(text, where=p.name)
+    if len(raw) > MAX_BVH_BYTES:
+        raise InputError(f"{p}: larger than {MAX_BVH_BYTES // 2**20} MiB, too large for a "
+                         "BVH clip")
+    text = raw.decode("utf-8", errors="replace")
+    return parse_bvh(text, where=p.name, position_channels=position_channels)
 
 
 def _fmt(value: float, decimals: int | None) -> str:

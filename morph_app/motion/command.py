@@ -11,7 +11,6 @@ file without ``--overwrite``, and an output that is one of the inputs is always 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 
 from .methods import BlendMethod
@@ -75,6 +74,13 @@ def add_motion_parser(subparsers) -> argparse.ArgumentParser:
                         "(default 0.5)")
     p.add_argument("--cyclic", action="store_true",
                    help="both clips are loops: align them as closed curves")
+    p.add_argument("--fps", type=_number_in(0.1, 10000.0, "--fps "), default=None,
+                   help="frame rate of the blend (default: clip A's)")
+    p.add_argument("--position-channels", default="auto",
+                   choices=["auto", "translation", "added"],
+                   help="how position channels below the root are read: the joint's "
+                        "local translation (MotionBuilder, bvhio), added to its OFFSET, or "
+                        "auto (default: whichever the data fits)")
     p.add_argument("--lock-feet", action="store_true",
                    help="pin planted feet (contacts of the inputs) to remove skating")
     p.add_argument("--report", action="store_true",
@@ -107,21 +113,11 @@ def _check_options(args) -> None:
 
 
 def _check_outputs(args) -> None:
-    from pathlib import Path
+    # the one output rule (morph_app.io.atomic.check_outputs): the clips are never replaced
+    from ..io.atomic import check_outputs
 
-    from ..core.errors import InputError
-    from ..io.atomic import check_not_input, check_output_file
-
-    inputs = [args.a, args.b]
-    files = [p for p in (args.out, args.json) if p]
-    if len(files) == 2 and Path(files[0]).resolve() == Path(files[1]).resolve():
-        raise InputError(f"{files[0]}: --out and --json name the same file")
-    for path in files:
-        check_output_file(path, overwrite=args.overwrite, inputs=inputs)
-    if args.frames:
-        check_not_input(args.frames, inputs)
-        if Path(args.frames).exists() and not Path(args.frames).is_dir():
-            raise InputError(f"{args.frames}: --frames needs a folder, this is a file")
+    check_outputs({"--out": args.out, "--json": args.json}, overwrite=args.overwrite,
+                  inputs=[args.a, args.b], folders={"--frames": (args.frames, ".png")})
 
 
 def _report(motion, feet) -> str:
@@ -142,7 +138,8 @@ def run_motion(args) -> int:
     from .alignment import check_compatible
     from .bvh import read_bvh
 
-    a, b = read_bvh(args.a), read_bvh(args.b)  # inputs first ...
+    a = read_bvh(args.a, args.position_channels)  # inputs first ...
+    b = read_bvh(args.b, args.position_channels)
     check_compatible(a, b)
     if args.feet is not None:
         from .rig import find_legs
@@ -156,10 +153,12 @@ def run_motion(args) -> int:
                         lam=args.lam, landmark_mode="soft" if args.soft else "hard",
                         n_samples=args.samples, neighborhood=args.neighborhood,
                         free_ends=args.free_ends, min_overlap=args.min_overlap,
-                        cyclic=args.cyclic, lock_feet=args.lock_feet)
+                        cyclic=args.cyclic, lock_feet=args.lock_feet,
+                        frame_time=None if args.fps is None else 1.0 / args.fps)
     al = res.alignment
     energy = "" if al.energy is None else f", energy {al.energy:.4g}"
-    print(f"method {res.method.value}, t = {res.t:g}: {res.motion.n_frames} frames, "
+    print(f"method {res.method.value}, t = {res.t:g}: {res.motion.n_frames} frames at "
+          f"{1.0 / res.motion.frame_time:.4g} fps, "
           f"{res.motion.duration:.3f} s (A {a.duration:.3f} s, B {b.duration:.3f} s); "
           f"solve {al.seconds:.3f} s{energy}")
     if al.features is not None:
@@ -181,15 +180,17 @@ def run_motion(args) -> int:
         print(f"wrote {args.out}")
     if args.json:
         from ..io.atomic import atomic_write_text, os_errors
+        from ..io.strict_json import strict_json_text
 
         with os_errors(args.json):
-            atomic_write_text(args.json, json.dumps(res.as_dict(), indent=1) + "\n")
+            atomic_write_text(args.json, strict_json_text(res.as_dict()))
         print(f"wrote {args.json}")
     if args.frames:
         from ..io.encoders import write_png_sequence
         from .render import render_side_frames
 
         files = write_png_sequence(args.frames, render_side_frames(res.motion),
-                                   fps=1.0 / res.motion.frame_time, overwrite=args.overwrite)
+                                   fps=1.0 / res.motion.frame_time, overwrite=args.overwrite,
+                                   inputs=[args.a, args.b])
         print(f"wrote {len(files) - 1} frames to {args.frames}")
     return 0
