@@ -17,6 +17,7 @@ import numpy as np
 
 from ..core.errors import Cancelled, InputError
 from ..core.options import SolveOptions, choose
+from ..core.phase import DistanceKind
 from .cache import PairCache, options_key
 from .inputs import Collection, as_collection, check_hard_pairs, pair_landmarks, solve_options
 from .labelled import DistanceMatrix
@@ -42,6 +43,7 @@ class PairProblem:
     labels: tuple
     names: tuple
     options: SolveOptions
+    kind: DistanceKind = DistanceKind.AMPLITUDE  # the part of each match kept
 
 
 def solve_pairs(problem: PairProblem, chunk: list[tuple[int, int]], cancel) -> list[float]:
@@ -63,7 +65,7 @@ def solve_pairs(problem: PairProblem, chunk: list[tuple[int, int]], cancel) -> l
             break
         except InputError as exc:
             raise InputError(f"{problem.names[i]} and {problem.names[j]}: {exc}") from None
-        out.append(float(res.distance))
+        out.append(problem.kind.of(res))
     return out
 
 
@@ -77,14 +79,16 @@ def _check_callbacks(progress, cancel) -> None:
 def solve_ordered_pairs(collection: Collection, options: SolveOptions,
                         pairs: Iterable[tuple[int, int]], *, jobs: int, client=None,
                         cache=None, progress: Callable | None = None,
-                        cancel=None) -> dict[tuple[int, int], float]:
+                        cancel=None, kind: DistanceKind = DistanceKind.AMPLITUDE
+                        ) -> dict[tuple[int, int], float]:
     """Distances of ordered pairs ``(source, target)`` of ``collection``, using the cache.
 
     Finished pairs reach the cache even when the job is cancelled or fails.
     """
     pairs = list(dict.fromkeys(pairs))
     check_hard_pairs(collection, options, pairs)
-    store = PairCache(cache, options_key(options)) if cache is not None else None
+    extra = "" if kind is DistanceKind.AMPLITUDE else kind.value  # older caches stay valid
+    store = PairCache(cache, options_key(options, extra)) if cache is not None else None
     found: dict[tuple[int, int], float] = {}
     todo = []
     keys = collection.keys
@@ -109,7 +113,7 @@ def solve_ordered_pairs(collection: Collection, options: SolveOptions,
             progress(len(found), total)
 
     problem = PairProblem(curves=collection.curves, labels=collection.labels,
-                          names=collection.names, options=options)
+                          names=collection.names, options=options, kind=kind)
     workers = 1 if len(todo) < 2 and client is None else min(jobs, len(todo))
     try:
         if todo:
@@ -124,7 +128,7 @@ def solve_ordered_pairs(collection: Collection, options: SolveOptions,
 def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
                     rule: str = "one-way", jobs: int | None = None, client=None, cache=None,
                     progress: Callable | None = None, cancel=None, names=None,
-                    **options) -> DistanceMatrix:
+                    kind: str = "amplitude", **options) -> DistanceMatrix:
     """The elastic distance matrix of a collection of curves or motion clips.
 
     Parameters
@@ -155,6 +159,9 @@ def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
         (solved pairs stay in the cache).
     names : sequence of str, optional
         One name per item (file names), kept by the result (default ``"curve i"``).
+    kind : {"amplitude", "phase"}
+        ``MatchResult.distance`` (the shape), or ``phase_distance`` (the warp's
+        Fisher–Rao distance from the identity, ``core/phase.py``).
     **options
         The settings of :func:`morph_app.match` (``n_samples``, ``method``, ``lam``,
         ``landmark_mode``, ``rotation``, …), validated by ``SolveOptions`` before any work.
@@ -177,6 +184,7 @@ def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
     """
     opts = solve_options(options)
     rule = choose(PairRule, rule, "pair rule")
+    kind = choose(DistanceKind, kind, "distance kind")
     workers = check_jobs(jobs, client)
     progress = as_progress(progress, "distances")  # True / in a notebook: a tqdm bar
     _check_callbacks(progress, cancel)
@@ -185,7 +193,7 @@ def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
     upper = [(i, j) for i in range(n) for j in range(i + 1, n)]
     pairs = upper if rule is PairRule.ONE_WAY else upper + [(j, i) for i, j in upper]
     found = solve_ordered_pairs(coll, opts, pairs, jobs=workers, client=client, cache=cache,
-                                progress=progress, cancel=cancel)
+                                progress=progress, cancel=cancel, kind=kind)
     D = np.zeros((n, n))
     for i, j in upper:
         if rule is PairRule.ONE_WAY:

@@ -158,6 +158,19 @@ class MatchResult:
             "landmarks": np.asarray(self.landmarks).tolist(),
         }
 
+    @property
+    def amplitude_distance(self) -> float:
+        """The shape part of the difference: ``distance``, what is left after alignment."""
+        return self.distance
+
+    @property
+    def phase_distance(self) -> float:
+        """The timing part: the warp's Fisher–Rao distance from the identity (radians,
+        ``arccos ∫ √φ′``; ``core/phase.py``)."""
+        from .phase import phase_distance
+
+        return phase_distance(self.warp)
+
     def _repr_html_(self) -> str:  # Jupyter: summary and strobe (core/display.py)
         from .display import result_html
 
