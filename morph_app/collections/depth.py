@@ -5,10 +5,14 @@ shape anomalies in functional data*, Technometrics 2021): the depth of item ``i`
 
     depth_i = 1 / (1 + median_{j ≠ i} d(i, j)),
 
-``d`` the elastic (shape) distance of ``distance_matrix``. It lies in (0, 1]; a typical
+``d`` the elastic (shape, *amplitude*) distance of ``distance_matrix``. It lies in (0, 1]; a typical
 member is close to most others (deep), an odd one is far from most (shallow). The median
 makes it robust: a few outliers barely move anyone else's depth. The deepest item is the
 collection's elastic median, a member (unlike the Karcher mean).
+
+``kind="phase"`` measures timing instead: ``d`` is the phase distance (the warps' Fisher–Rao
+distance from the identity, at most π/2), and as in fdasrvf the depth is rescaled from its
+range ``[2 / (2 + π), 1]`` to ``[0, 1]``: ``(2 + π) / π · (depth − 2 / (2 + π))``.
 
 Outliers are the items whose depth falls below the lower fence of the depths' box plot,
 ``Q1 − whisker · (Q3 − Q1)`` (Tukey's rule, ``whisker = 1.5``), as the depth-based box plots
@@ -24,7 +28,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core.errors import InputError
-from ..core.options import check_int, check_nonnegative
+from ..core.options import check_int, check_nonnegative, choose
+from ..core.phase import DistanceKind
 from .labelled import DistanceMatrix, check_distance_matrix, names_of
 
 __all__ = ["ElasticDepth", "elastic_depth", "depth_from_distances", "WHISKER"]
@@ -52,6 +57,8 @@ class ElasticDepth:
     whisker : float
     distances : DistanceMatrix
         The elastic distances the depth was computed from (``names`` included).
+    kind : {"amplitude", "phase"}
+        Which distances (phase depths are rescaled to [0, 1], see the module).
     """
 
     depth: np.ndarray
@@ -61,6 +68,7 @@ class ElasticDepth:
     fence: float
     whisker: float = field(repr=False)
     distances: DistanceMatrix = field(repr=False)
+    kind: str = "amplitude"
 
     @property
     def names(self) -> tuple:
@@ -80,7 +88,8 @@ class ElasticDepth:
         return [self.names[i] for i in self.outliers]
 
 
-def depth_from_distances(D, whisker: float = WHISKER) -> ElasticDepth:
+def depth_from_distances(D, whisker: float = WHISKER, kind: str = "amplitude"
+                         ) -> ElasticDepth:
     """Elastic depth and outliers from a distance matrix already computed.
 
     Parameters
@@ -89,6 +98,8 @@ def depth_from_distances(D, whisker: float = WHISKER) -> ElasticDepth:
         Elastic distances (``n ≥ 3``: the median of one distance is no depth).
     whisker : float
         Box-plot fence factor (``1.5``: Tukey).
+    kind : {"amplitude", "phase"}
+        What ``D`` holds (``distance_matrix(..., kind=...)``): phase depths are rescaled.
 
     Returns
     -------
@@ -109,20 +120,24 @@ def depth_from_distances(D, whisker: float = WHISKER) -> ElasticDepth:
     if n < 3:
         raise InputError(f"elastic depth needs at least 3 items, got {n}")
     whisker = check_nonnegative("whisker", whisker)
+    kind = choose(DistanceKind, kind, "distance kind")
     off = ~np.eye(n, dtype=bool)
     median = np.median(arr[off].reshape(n, n - 1), axis=1)
     depth = 1.0 / (1.0 + median)
+    if kind is DistanceKind.PHASE:  # fdasrvf: from [2 / (2 + π), 1] onto [0, 1]
+        depth = (2 + np.pi) / np.pi * (depth - 2 / (2 + np.pi))
     ranking = np.lexsort((np.arange(n), depth))  # by depth, ties by index
     q1, q3 = np.percentile(depth, [25.0, 75.0])
     fence = float(q1 - whisker * (q3 - q1))
     outliers = np.array([i for i in ranking if depth[i] < fence], dtype=int)
     return ElasticDepth(depth=depth, median_distance=median, ranking=ranking,
                         outliers=outliers, fence=fence, whisker=whisker,
-                        distances=DistanceMatrix(arr, names))
+                        distances=DistanceMatrix(arr, names), kind=kind.value)
 
 
 def elastic_depth(curves, landmarks=None, *, closed: bool | None = None,
-                  whisker: float = WHISKER, names=None, jobs: int | None = None, client=None,
+                  whisker: float = WHISKER, kind: str = "amplitude", names=None,
+                  jobs: int | None = None, client=None,
                   cache=None, progress: Callable | None = None, cancel=None,
                   **options) -> ElasticDepth:
     """The elastic depth of every curve (or clip) in its collection, and its outliers.
@@ -137,6 +152,8 @@ def elastic_depth(curves, landmarks=None, *, closed: bool | None = None,
         Closedness of array items.
     whisker : float
         Outliers lie below ``Q1 − whisker · IQR`` of the depths.
+    kind : {"amplitude", "phase"}
+        Depth in shape (default) or in timing (the phase distances of the warps).
     names, jobs, client, cache, progress, cancel, **options
         As for :func:`~morph_app.collections.distance_matrix` (``match``'s settings).
 
@@ -152,9 +169,10 @@ def elastic_depth(curves, landmarks=None, *, closed: bool | None = None,
     from .distances import distance_matrix
 
     whisker = check_nonnegative("whisker", whisker)
+    kind = choose(DistanceKind, kind, "distance kind")
     if hasattr(curves, "__len__") and len(curves) < 3:
         raise InputError(f"elastic depth needs at least 3 curves, got {len(curves)}")
     D = distance_matrix(curves, landmarks=landmarks, closed=closed, names=names, jobs=jobs,
                         client=client, cache=cache, progress=progress, cancel=cancel,
-                        **options)
-    return depth_from_distances(D, whisker=whisker)
+                        kind=kind.value, **options)
+    return depth_from_distances(D, whisker=whisker, kind=kind)

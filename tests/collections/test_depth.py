@@ -93,3 +93,29 @@ def test_planted_shapes_in_the_mpeg7_subset():
             rows = list(np.flatnonzero(truth == c)) + [int(np.flatnonzero(truth == other)[2])]
             res = depth_from_distances(D.subset(rows))
             assert res.ranking[0] == 6, (c, other)
+
+
+def test_phase_depth_is_rescaled_like_fdasrvf():
+    x = np.array([0.0, 0.1, 0.2, 0.3, 1.5])
+    D = np.abs(x[:, None] - x[None])
+    amp = depth_from_distances(D)
+    phase = depth_from_distances(D, kind="phase")
+    want = (2 + np.pi) / np.pi * (amp.depth - 2 / (2 + np.pi))
+    np.testing.assert_allclose(phase.depth, want)
+    assert phase.kind == "phase" and amp.kind == "amplitude"
+    np.testing.assert_array_equal(phase.ranking, amp.ranking)
+    # the largest phase distance (π/2 from everyone) is depth 0
+    far = np.full((3, 3), np.pi / 2) - np.diag([np.pi / 2] * 3)
+    np.testing.assert_allclose(depth_from_distances(far, kind="phase").depth, 0.0, atol=1e-15)
+
+
+def test_phase_depth_of_curves(make_curve):
+    t = np.linspace(0, 1, 60)
+    base = np.c_[t, np.sin(2 * np.pi * t)]
+    # the same shape at four timings, one of them far off
+    items = [np.c_[np.interp(t ** p, t, base[:, 0]), np.interp(t ** p, t, base[:, 1])]
+             for p in (1.0, 1.1, 0.9, 1.05, 3.0)]
+    res = elastic_depth(items, kind="phase", n_samples=40, jobs=1)
+    assert res.ranking[0] == 4
+    D = distance_matrix(items, kind="phase", n_samples=40, jobs=1)
+    np.testing.assert_array_equal(res.distances, D)
