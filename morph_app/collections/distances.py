@@ -19,7 +19,14 @@ from ..core.errors import Cancelled, InputError
 from ..core.options import SolveOptions, choose
 from ..core.phase import DistanceKind
 from .cache import PairCache, options_key
-from .inputs import Collection, as_collection, check_hard_pairs, pair_landmarks, solve_options
+from .inputs import (
+    Collection,
+    as_collection,
+    check_hard_pairs,
+    pair_landmarks,
+    solve_options,
+    warn_duplicates,
+)
 from .labelled import DistanceMatrix
 from .progress import as_progress
 from .workers import WorkerPool, check_jobs
@@ -189,6 +196,7 @@ def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
     progress = as_progress(progress, "distances")  # True / in a notebook: a tqdm bar
     _check_callbacks(progress, cancel)
     coll = as_collection(curves, landmarks=landmarks, closed=closed, min_size=2, names=names)
+    warn_duplicates(coll)
     n = len(coll)
     upper = [(i, j) for i in range(n) for j in range(i + 1, n)]
     pairs = upper if rule is PairRule.ONE_WAY else upper + [(j, i) for i, j in upper]

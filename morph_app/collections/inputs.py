@@ -27,7 +27,8 @@ from ..core.landmarks import crossing_pairs
 from ..core.options import MAX_LANDMARKS, LandmarkMode, SolveOptions, resolve_options
 
 __all__ = ["Collection", "Named", "as_collection", "solve_options", "pair_landmarks",
-           "curve_key", "check_hard_pairs"]
+           "curve_key", "check_hard_pairs", "duplicate_groups", "warn_duplicates",
+           "DuplicateCurvesWarning"]
 
 
 @dataclass(frozen=True)
@@ -218,6 +219,9 @@ def as_collection(items, *, landmarks=None, closed: bool | None = None, min_size
         if curve.dim != first.dim:
             raise InputError(f"the {what} mixes dimensions: {names[0]} is {first.dim}-D, "
                              f"{name} is {curve.dim}-D")
+        if curve.closed and len(np.unique(curve.points, axis=0)) < 3:
+            raise InputError(f"{name}: a closed curve needs at least 3 distinct points, got "
+                             f"{len(np.unique(curve.points, axis=0))}")
     given = landmarks if landmarks is not None else [None] * len(curves)
     labels = tuple(_check_labels(lab, c, name)
                    for lab, c, name in zip(given, curves, names, strict=True))
@@ -245,3 +249,27 @@ def check_hard_pairs(collection: Collection, options: SolveOptions, pairs) -> No
             raise InputError(f"hard landmarks of {collection.names[i]} and "
                              f"{collection.names[j]} are in different orders, so no warp "
                              "honours them all; use soft landmarks or fix the labels")
+
+
+class DuplicateCurvesWarning(UserWarning):
+    """Some items of a collection are the same curve (their distances are 0)."""
+
+
+def duplicate_groups(collection: Collection) -> list[tuple[str, ...]]:
+    """Names of the items that share their points (and closedness), groups of two or more."""
+    groups: dict[str, list[str]] = {}
+    for curve, name in zip(collection.curves, collection.names, strict=True):
+        groups.setdefault(curve_key(curve, {}), []).append(name)
+    return [tuple(g) for g in groups.values() if len(g) > 1]
+
+
+def warn_duplicates(collection: Collection, stacklevel: int = 3) -> None:
+    """Say (a :class:`DuplicateCurvesWarning`) which items are the same curve."""
+    groups = duplicate_groups(collection)
+    if groups:
+        import warnings
+
+        said = "; ".join(" = ".join(g) for g in groups[:5])
+        more = f" and {len(groups) - 5} more groups" if len(groups) > 5 else ""
+        warnings.warn(f"identical curves in the collection: {said}{more}",
+                      DuplicateCurvesWarning, stacklevel=stacklevel)
