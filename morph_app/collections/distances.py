@@ -26,6 +26,7 @@ from .inputs import (
     pair_landmarks,
     solve_options,
     warn_duplicates,
+    warn_open_outlines,
 )
 from .labelled import DistanceMatrix
 from .progress import as_progress
@@ -197,6 +198,8 @@ def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
     _check_callbacks(progress, cancel)
     coll = as_collection(curves, landmarks=landmarks, closed=closed, min_size=2, names=names)
     warn_duplicates(coll)
+    if closed is None:  # closedness not said: outlines taken as open curves are warned of
+        warn_open_outlines(coll)
     n = len(coll)
     upper = [(i, j) for i in range(n) for j in range(i + 1, n)]
     pairs = upper if rule is PairRule.ONE_WAY else upper + [(j, i) for i, j in upper]

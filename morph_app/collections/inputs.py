@@ -28,7 +28,7 @@ from ..core.options import MAX_LANDMARKS, LandmarkMode, SolveOptions, resolve_op
 
 __all__ = ["Collection", "Named", "as_collection", "solve_options", "pair_landmarks",
            "curve_key", "check_hard_pairs", "duplicate_groups", "warn_duplicates",
-           "DuplicateCurvesWarning"]
+           "DuplicateCurvesWarning", "looks_closed", "warn_open_outlines", "OpenOutlinesWarning"]
 
 
 @dataclass(frozen=True)
@@ -273,3 +273,31 @@ def warn_duplicates(collection: Collection, stacklevel: int = 3) -> None:
         more = f" and {len(groups) - 5} more groups" if len(groups) > 5 else ""
         warnings.warn(f"identical curves in the collection: {said}{more}",
                       DuplicateCurvesWarning, stacklevel=stacklevel)
+
+
+class OpenOutlinesWarning(UserWarning):
+    """Every curve ends where it starts but the collection is matched as open curves."""
+
+
+def looks_closed(curve: Curve) -> bool:
+    """Whether an open curve ends where it starts: the gap from its last point back to its
+    first is at most twice its median step (an outline whose closing segment is implied)."""
+    pts = curve.points
+    if curve.closed or len(pts) < 4:
+        return False
+    steps = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    return bool(np.linalg.norm(pts[-1] - pts[0]) <= 2.0 * np.median(steps))
+
+
+def warn_open_outlines(collection: Collection, stacklevel: int = 3) -> None:
+    """Warn when every item of an open collection looks like a closed outline (closed=True,
+    ``--closed``, gives the distances of closed curves: seed and rotation searched)."""
+    if collection.clips or collection.closed or len(collection) < 2:
+        return
+    if all(looks_closed(c) for c in collection.curves):
+        import warnings
+
+        warnings.warn(f"all {len(collection)} curves end where they start, like closed "
+                      "outlines, but are matched as open curves; pass closed=True (the CLI: "
+                      "--closed) for the distances of closed curves", OpenOutlinesWarning,
+                      stacklevel=stacklevel)

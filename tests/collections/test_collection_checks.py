@@ -41,3 +41,31 @@ def test_no_warning_without_duplicates(make_curve):
     with warnings.catch_warnings():
         warnings.simplefilter("error", DuplicateCurvesWarning)
         distance_matrix(items, n_samples=20, jobs=1)
+
+
+def _outline(rng, n=60):
+    th = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    r = 1 + 0.2 * np.cos(3 * th + rng.uniform(0, 6))
+    return np.c_[r * np.cos(th), r * np.sin(th)]
+
+
+def test_outlines_matched_as_open_curves_are_warned_of(rng):
+    from morph_app.collections.inputs import OpenOutlinesWarning
+
+    outlines = [_outline(rng) for _ in range(3)]
+    with pytest.warns(OpenOutlinesWarning, match="closed=True"):
+        distance_matrix(outlines, n_samples=20, jobs=1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", OpenOutlinesWarning)
+        distance_matrix(outlines, n_samples=20, jobs=1, closed=False)  # said: no warning
+        distance_matrix(outlines, n_samples=20, jobs=1, closed=True)
+
+
+def test_open_curves_are_not_outlines(make_curve, rng):
+    from morph_app.collections.inputs import OpenOutlinesWarning
+
+    t = np.linspace(0, 1, 50)
+    items = [np.c_[t, np.sin(2 * np.pi * w * t)] for w in (1.0, 1.3)] + [_outline(rng)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", OpenOutlinesWarning)
+        distance_matrix(items, n_samples=20, jobs=1)
