@@ -236,7 +236,9 @@ class CollectionPanel(QWidget):
         """
         self.set_playing(False)
         self.model.open_folder(folder, **settings)
-        self.folder_label.setText(f"{Path(folder).name}/ · {len(self.model)} shapes")
+        same = self.model.duplicates()
+        said = f" · identical: {'; '.join(' = '.join(g) for g in same)}" if same else ""
+        self.folder_label.setText(f"{Path(folder).name}/ · {len(self.model)} shapes{said}")
         self.progress.setRange(0, self.model.n_pairs)
         self.progress.setValue(self.model.n_known)
         self.start_distances()

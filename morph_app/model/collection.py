@@ -584,6 +584,15 @@ class CollectionModel:
             raise
         self.events.groups.emit(self)
 
+    def duplicates(self) -> list[tuple[str, ...]]:
+        """Names of shapes that are the same curve (their distances are 0), in groups."""
+        from ..collections.inputs import as_collection, duplicate_groups
+
+        if not self.shapes:
+            return []
+        coll = as_collection([s.curve for s in self.shapes], names=self.names, min_size=1)
+        return duplicate_groups(coll)
+
     def outliers(self) -> list[int]:
         """Shapes flagged by their elastic depth (least deep first; empty until known)."""
         return [] if self.depth is None else [int(i) for i in self.depth.outliers]

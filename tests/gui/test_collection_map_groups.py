@@ -53,3 +53,14 @@ def test_outlier_ringed_and_clusters_coloured(qtbot, panel, folder):
     assert len(set(panel.map.pen_colors().values())) == 1
     panel.cancel()  # the mean job is not what this test is about
     qtbot.waitUntil(lambda: not panel.busy, timeout=60000)
+
+
+def test_identical_files_are_said_on_opening(qtbot, panel, tmp_path):
+    curves = outlines()
+    for name, pts in (("a.json", curves[0, 0]), ("b.json", curves[1, 0]),
+                      ("a_copy.json", curves[0, 0])):
+        save_curve(tmp_path / name, ma.Curve(pts, closed=True))
+    panel.open_folder(tmp_path, n_samples=16)
+    assert "identical: a.json = a_copy.json" in panel.folder_label.text()
+    panel.cancel()
+    qtbot.waitUntil(lambda: not panel.busy, timeout=60000)

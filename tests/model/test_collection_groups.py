@@ -87,3 +87,12 @@ def test_labelled_distances_need_the_complete_matrix():
     L = model.labelled_distances()
     assert L.names == tuple(model.names)
     np.testing.assert_array_equal(L, D)
+
+
+def test_identical_shapes_are_named():
+    model = _model(4)
+    shapes = list(model.shapes)
+    shapes.append(Shape("copy.json", None, shapes[1].curve))
+    model.set_shapes(shapes)
+    assert model.duplicates() == [("s1.json", "copy.json")]
+    assert _model(3).duplicates() == []
