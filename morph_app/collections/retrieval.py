@@ -15,6 +15,7 @@ from typing import NamedTuple
 from ..core.options import check_int
 from .distances import _check_callbacks, solve_ordered_pairs
 from .inputs import as_collection, solve_options
+from .progress import as_progress
 from .workers import check_jobs
 
 __all__ = ["Neighbor", "nearest", "MAX_K"]
@@ -55,6 +56,7 @@ def nearest(query, collection, k: int = 5, *, landmarks=None, query_landmarks=No
     """
     opts = solve_options(options)
     workers = check_jobs(jobs, client)
+    progress = as_progress(progress, "nearest")  # True / in a notebook: a tqdm bar
     _check_callbacks(progress, cancel)
     members = as_collection(collection, landmarks=landmarks, closed=closed, min_size=1)
     k = check_int("k", k, 1, MAX_K)

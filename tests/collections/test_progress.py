@@ -103,3 +103,12 @@ def test_the_real_tqdm_runs(make_curve, capsys):
     D = distance_matrix(curves, n_samples=24, jobs=1, progress=True)
     assert np.all(np.isfinite(D))
     assert "3/3" in capsys.readouterr().err
+
+
+def test_nearest_draws_a_bar_too(fake_tqdm, make_curve):
+    from morph_app.collections import nearest
+
+    curves = [make_curve(n=40, modes=3) for _ in range(3)]
+    nearest(curves[0], curves[1:], k=1, n_samples=24, jobs=1, progress=True)
+    (bar,) = fake_tqdm.made
+    assert (bar.total, bar.n, bar.desc) == (2, 2, "nearest")
