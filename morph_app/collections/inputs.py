@@ -27,7 +27,8 @@ from ..core.landmarks import crossing_pairs
 from ..core.options import MAX_LANDMARKS, LandmarkMode, SolveOptions, resolve_options
 
 __all__ = ["Collection", "Named", "as_collection", "solve_options", "pair_landmarks",
-           "curve_key", "check_hard_pairs"]
+           "curve_key", "check_hard_pairs", "duplicate_groups", "warn_duplicates",
+           "DuplicateCurvesWarning", "looks_closed", "warn_open_outlines", "OpenOutlinesWarning"]
 
 
 @dataclass(frozen=True)
@@ -218,6 +219,9 @@ def as_collection(items, *, landmarks=None, closed: bool | None = None, min_size
         if curve.dim != first.dim:
             raise InputError(f"the {what} mixes dimensions: {names[0]} is {first.dim}-D, "
                              f"{name} is {curve.dim}-D")
+        if curve.closed and len(np.unique(curve.points, axis=0)) < 3:
+            raise InputError(f"{name}: a closed curve needs at least 3 distinct points, got "
+                             f"{len(np.unique(curve.points, axis=0))}")
     given = landmarks if landmarks is not None else [None] * len(curves)
     labels = tuple(_check_labels(lab, c, name)
                    for lab, c, name in zip(given, curves, names, strict=True))
@@ -245,3 +249,55 @@ def check_hard_pairs(collection: Collection, options: SolveOptions, pairs) -> No
             raise InputError(f"hard landmarks of {collection.names[i]} and "
                              f"{collection.names[j]} are in different orders, so no warp "
                              "honours them all; use soft landmarks or fix the labels")
+
+
+class DuplicateCurvesWarning(UserWarning):
+    """Some items of a collection are the same curve (their distances are 0)."""
+
+
+def duplicate_groups(collection: Collection) -> list[tuple[str, ...]]:
+    """Names of the items that share their points (and closedness), groups of two or more."""
+    groups: dict[str, list[str]] = {}
+    for curve, name in zip(collection.curves, collection.names, strict=True):
+        groups.setdefault(curve_key(curve, {}), []).append(name)
+    return [tuple(g) for g in groups.values() if len(g) > 1]
+
+
+def warn_duplicates(collection: Collection, stacklevel: int = 3) -> None:
+    """Say (a :class:`DuplicateCurvesWarning`) which items are the same curve."""
+    groups = duplicate_groups(collection)
+    if groups:
+        import warnings
+
+        said = "; ".join(" = ".join(g) for g in groups[:5])
+        more = f" and {len(groups) - 5} more groups" if len(groups) > 5 else ""
+        warnings.warn(f"identical curves in the collection: {said}{more}",
+                      DuplicateCurvesWarning, stacklevel=stacklevel)
+
+
+class OpenOutlinesWarning(UserWarning):
+    """Every curve ends where it starts but the collection is matched as open curves."""
+
+
+def looks_closed(curve: Curve) -> bool:
+    """Whether an open curve ends where it starts: the gap from its last point back to its
+    first is at most twice its median step (an outline whose closing segment is implied)."""
+    pts = curve.points
+    if curve.closed or len(pts) < 4:
+        return False
+    steps = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    return bool(np.linalg.norm(pts[-1] - pts[0]) <= 2.0 * np.median(steps))
+
+
+def warn_open_outlines(collection: Collection, stacklevel: int = 3) -> None:
+    """Warn when every item of an open collection looks like a closed outline (closed=True,
+    ``--closed``, gives the distances of closed curves: seed and rotation searched)."""
+    if collection.clips or collection.closed or len(collection) < 2:
+        return
+    if all(looks_closed(c) for c in collection.curves):
+        import warnings
+
+        warnings.warn(f"all {len(collection)} curves end where they start, like closed "
+                      "outlines, but are matched as open curves; pass closed=True (the CLI: "
+                      "--closed) for the distances of closed curves", OpenOutlinesWarning,
+                      stacklevel=stacklevel)
