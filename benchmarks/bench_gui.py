@@ -270,10 +270,19 @@ app = make_app()
 from morph_app.gui.main_window import MainWindow
 w = MainWindow(); w.ask_unsaved = lambda: "discard"; w.show()
 w.scheduler.start_warm_up()  # as run_app does
+if "--first" in sys.argv:  # as `morph-app --example NAME` does
+    solved = []
+    w.sigSolved.connect(solved.append)
+    w.open_example(sys.argv[sys.argv.index("--first") + 1])
 app.processEvents()
 print("shown", flush=True)
+if "--first" in sys.argv:
+    while not solved:
+        app.processEvents()
+        time.sleep(0.005)
+    print("result", flush=True)
 if "--ready" in sys.argv:
-    while not w.scheduler.ready:
+    while not w.scheduler.loaded:
         app.processEvents()
         time.sleep(0.005)
     print("ready", flush=True)
@@ -281,16 +290,30 @@ w.close()
 """
 
 
-def cold_start(repeats=3, empty_cache=False) -> tuple[float, float | None]:
-    """Seconds from launching a fresh Python to a shown main window (median) and, with
-    ``empty_cache``, to solvers ready (median; numba compiles everything: NUMBA_CACHE_DIR
-    points at an empty folder)."""
+@dataclass(frozen=True)
+class ColdStart:
+    """Seconds from launching a fresh Python (medians): to a shown main window, to the
+    first result of the example opened (None: none opened), to every solver loaded
+    (None: not waited for)."""
+
+    shown: float
+    first_result: float | None
+    ready: float | None
+
+
+def cold_start(repeats=3, empty_cache=False, example=None) -> ColdStart:
+    """Launch the app ``repeats`` times, opening ``example`` if given (as
+    ``morph-app --example NAME`` does). With ``empty_cache`` numba compiles everything
+    (NUMBA_CACHE_DIR points at an empty folder) and the run also waits for every solver to
+    be loaded."""
     import tempfile
 
-    shown, ready = [], []
+    shown, first, ready = [], [], []
     for _ in range(repeats):
         env = dict(os.environ)
         args = [sys.executable, "-c", _COLD]
+        if example:
+            args += ["--first", example]
         with tempfile.TemporaryDirectory() as cache:
             if empty_cache:
                 env["NUMBA_CACHE_DIR"] = cache
@@ -301,13 +324,43 @@ def cold_start(repeats=3, empty_cache=False) -> tuple[float, float | None]:
             for line in proc.stdout:
                 if line.startswith("shown"):
                     shown.append(time.perf_counter() - t0)
+                elif line.startswith("result"):
+                    first.append(time.perf_counter() - t0)
                 elif line.startswith("ready"):
                     ready.append(time.perf_counter() - t0)
             proc.wait()
-    return statistics.median(shown), (statistics.median(ready) if ready else None)
+
+    def median(values):
+        return statistics.median(values) if values else None
+
+    return ColdStart(median(shown), median(first), median(ready))
+
+
+# the Quick start's example (closed curves: the rotation search's DP)
+COLD_EXAMPLE = "hands-fingertips"
+
+
+def _print(rows) -> None:
+    w = max(len(a) for a, _, _ in rows)
+    print(f"{'measure'.ljust(w)}  {'value':>8}  target")
+    for a, v, t in rows:
+        print(f"{a.ljust(w)}  {v:>8}  {t}")
+
+
+def cold_rows() -> list[tuple[str, str, str]]:
+    """The empty-cache cold start (``--cold``: these rows only)."""
+    c = cold_start(repeats=1, empty_cache=True, example=COLD_EXAMPLE)
+    return [("cold start, empty numba cache, to a shown window [s]", f"{c.shown:.2f}", "< 3"),
+            ("cold start, empty numba cache, to the first result [s]",
+             f"{c.first_result:.1f}", "< 15"),
+            ("cold start, empty numba cache, to solvers ready [s]", f"{c.ready:.1f}",
+             "(reference)")]
 
 
 def main() -> None:
+    if "--cold" in sys.argv:
+        _print(cold_rows())
+        return
     _app()
     rows = []
     from morph_app.gui.main_window import DRAG_PREVIEW_SAMPLES as prev
@@ -333,16 +386,10 @@ def main() -> None:
     b = longest_block_motion()
     rows.append(("longest UI block, motion align + blend (Fig. 5 pair) [ms]", f"{b:.1f}",
                  "< 50"))
-    c, _ = cold_start()
-    rows.append(("cold start to a shown window [s]", f"{c:.2f}", "< 3"))
-    c, r = cold_start(repeats=1, empty_cache=True)
-    rows.append(("cold start, empty numba cache, to a shown window [s]", f"{c:.2f}", "< 3"))
-    rows.append(("cold start, empty numba cache, to solvers ready [s]", f"{r:.1f}",
-                 "(reference)"))
-    w = max(len(a) for a, _, _ in rows)
-    print(f"{'measure'.ljust(w)}  {'value':>8}  target")
-    for a, v, t in rows:
-        print(f"{a.ljust(w)}  {v:>8}  {t}")
+    c = cold_start()
+    rows.append(("cold start to a shown window [s]", f"{c.shown:.2f}", "< 3"))
+    rows += cold_rows()
+    _print(rows)
 
 
 if __name__ == "__main__":

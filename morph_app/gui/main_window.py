@@ -40,7 +40,7 @@ from .morph_view import MorphView
 from .motion_panel import MotionPanel
 from .scheduler import DRAG_PREVIEW_SAMPLES, SolveScheduler
 from .solver_panel import SolverPanel
-from .solver_warmup import preparing_label
+from .solver_warmup import PREPARING_TEXT, STARTING_TEXT, preparing_label
 from .stretch import ColouringChoice
 from .style import configure_pyqtgraph, plain_axes_in
 from .suggestions import GhostPairs, SuggestionPanel
@@ -158,6 +158,9 @@ class MainWindow(QMainWindow):
         s.sigResultText.connect(self._result_text)
         s.sigPreparing.connect(self.preparing_label.set_preparing)
         s.sigCompiling.connect(self.preparing_label.set_compiling)
+        # the Solver panel and an empty morph view say what the status bar says
+        s.sigPreparing.connect(lambda on: self._show_preparing(STARTING_TEXT if on else None))
+        s.sigCompiling.connect(lambda: self._show_preparing(PREPARING_TEXT))
         self.collection_panel.sigOpenPair.connect(self.open_pair_in_curves)
         s.sigSolved.connect(self.sigSolved)
         s.sigSolved.connect(self.audit.on_solved)
@@ -177,6 +180,12 @@ class MainWindow(QMainWindow):
     @property
     def in_collection_mode(self) -> bool:
         return self.modes.in_collection
+
+    def _show_preparing(self, text: str | None) -> None:
+        if self.scheduler.ready and text is not None:
+            return  # a late word from a warm-up that has finished
+        self.solver_panel.set_preparing(text)
+        self.morph_view.set_preparing(text)
 
     def _on_about_to_load(self) -> None:
         """A new document: the old result's words and traces go at once."""

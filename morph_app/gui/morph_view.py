@@ -131,6 +131,7 @@ class MorphView(QWidget):
         self.frames: np.ndarray | None = None
         self._baseline_frames: np.ndarray | None = None
         self._busy = False
+        self._preparing: str | None = None  # what an empty view says while solvers start
 
         self.plot = make_plot()
         self.plot.getPlotItem().setTitle("Morph")
@@ -292,13 +293,22 @@ class MorphView(QWidget):
         self._busy = bool(busy)
         self._update_empty()
 
+    def set_preparing(self, text: str | None) -> None:
+        """While the solvers start, an empty view with something to solve says ``text``
+        (what the Solver panel and the status bar say); None: they are ready."""
+        self._preparing = text
+        self._update_empty()
+
     def _update_empty(self) -> None:
         if self.output is not None:
             self._empty.setVisible(False)
             return
         solvable = self.doc.problem() is None
-        self._empty.setText("solving…" if solvable and (self._busy or self.doc.auto_solve)
-                            else "Draw or load two curves, then Solve")
+        if solvable and self._preparing is not None and not self._busy:
+            self._empty.setText(self._preparing)
+        else:
+            self._empty.setText("solving…" if solvable and (self._busy or self.doc.auto_solve)
+                                else "Draw or load two curves, then Solve")
         (x0, x1), (y0, y1) = self.plot.getPlotItem().getViewBox().viewRange()
         self._empty.setPos((x0 + x1) / 2, (y0 + y1) / 2)  # in the middle of what is shown
         self._empty.setVisible(True)

@@ -117,6 +117,12 @@ class SolveScheduler(QObject):
         """The solvers are prepared (always, unless :meth:`start_warm_up` runs)."""
         return self._warm_up is None or self._warm_up.done
 
+    @property
+    def loaded(self) -> bool:
+        """Every kernel is loaded, in the solver processes and here (after :attr:`ready`:
+        on an empty numba cache the rest compiles after the first solve's kernels)."""
+        return self._warm_up is None or self._warm_up.loaded
+
     def start_warm_up(self, warm_up: SolverWarmUp | None = None) -> None:
         """Prepare the solvers in the background; requests made meanwhile wait, then the
         newest runs (the window shows at once, whatever the numba cache holds).
@@ -124,11 +130,17 @@ class SolveScheduler(QObject):
         ``warm_up`` replaces the default :class:`SolverWarmUp` (tests)."""
         if self._warm_up is not None or self._stopped:
             return
-        self._warm_up = warm_up or SolverWarmUp(self)
+        self._warm_up = warm_up or SolverWarmUp(self, first_kind=self._first_kind)
         self._warm_up.sigDone.connect(self._on_ready)
         self._warm_up.sigCompiling.connect(self.sigCompiling)
         self.sigPreparing.emit(True)
         self._warm_up.start()
+
+    def _first_kind(self) -> str:
+        """The curves the first solve will have (the warm-up compiles their kernels first):
+        "closed" if the document holds a closed one, else "open" (what a stroke draws)."""
+        curves = (self.doc.source, self.doc.target)
+        return "closed" if any(c is not None and c.closed for c in curves) else "open"
 
     def _on_ready(self, _seconds: float, _cold: bool) -> None:
         self.sigPreparing.emit(False)

@@ -128,6 +128,7 @@ class SolverPanel(QWidget):
         self.progress.setValue(0)
         self.progress.setTextVisible(True)
         self.progress.setFormat("idle")
+        self._preparing: str | None = None  # what the bar says while the solvers start
         self._busy_later = QTimer(self)
         self._busy_later.setSingleShot(True)
         self._busy_later.setInterval(BUSY_AFTER_MS)
@@ -270,6 +271,17 @@ class SolverPanel(QWidget):
         self._set(merge_key=self._slider_key, lam=round(slider_to_lam(v), 6))
 
     # -- solve state ----------------------------------------------------------------------
+    def set_preparing(self, text: str | None) -> None:
+        """While the solvers start (``text``: what the status bar says too) the bar says
+        so instead of "idle"; None: they are ready (the bar says "idle" again, unless a
+        solve has started meanwhile)."""
+        self._preparing = text
+        if text is None and self.cancel_btn.isEnabled():
+            return  # a solve has started: its words stay
+        self.progress.setRange(0, 1)  # (a busy bar would hide the words)
+        self.progress.setValue(0)
+        self.progress.setFormat("idle" if text is None else text)
+
     def set_busy(self, busy: bool) -> None:
         if busy:
             self.cancel_btn.setEnabled(True)

@@ -1,14 +1,16 @@
 """Preparing the solvers in the background while the window is already shown.
 
-:class:`SolverWarmUp` starts the app's solver process (:mod:`morph_app.gui.solver_pool`)
-and waits in a daemon thread until it has loaded every numba kernel; on an empty numba
-cache (the first run after installing) the child compiles them, tens of seconds of CPU,
-none of it holding the window's GIL. Then it loads the kernels in this process too, from
-the cache the child filled (under a second: exports and playback compute frames here),
-starts the background process, and settles the heap
-(:func:`morph_app.gui.heap.settle_heap`). The scheduler
-holds the solve requests made meanwhile and runs the newest then. With solver processes
-off it compiles in a throwaway child instead and loads here, as before.
+:class:`SolverWarmUp` starts the app's solve process (:mod:`morph_app.gui.solver_pool`)
+and waits in a daemon thread until it has loaded the kernels of a first solve of the
+document's kind of curves (:func:`morph_app.core.warmup_first.warm_first_solve`); the
+scheduler holds the solve requests made meanwhile and runs the newest then. On an empty
+numba cache (the first run after installing) the child compiles them, seconds of CPU
+instead of the tens that every kernel takes, none of it holding the window's GIL; the
+background process starts at the same time and compiles the rest (the crossing check
+first, which the first solve needs too). Once it is ready, the window's process loads
+every kernel from the cache it filled (under a second: exports and playback compute
+frames here) and settles the heap (:func:`morph_app.gui.heap.settle_heap`). With solver
+processes off it compiles in a throwaway child instead and loads here, as before.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ import traceback
 from collections.abc import Callable
 from typing import Any
 
-from PySide6.QtCore import QObject, Signal
+from PySide6.QtCore import QObject, QTimer, Signal
 from PySide6.QtWidgets import QLabel, QStatusBar
 
 from .heap import settle_heap
@@ -59,6 +61,7 @@ def preparing_label(status_bar: QStatusBar) -> PreparingNote:
 class _Bridge(QObject):
     done = Signal(float, bool)
     compiling = Signal()
+    loaded = Signal()
 
 
 class SolverWarmUp(QObject):
@@ -67,32 +70,46 @@ class SolverWarmUp(QObject):
     Signals
     -------
     sigCompiling() : the numba cache is empty: the kernels compile now (before sigDone).
-    sigDone(float, bool) : seconds it took, whether the cache was empty (kernels compiled).
+    sigDone(float, bool) : the first solve can run: seconds it took, whether the cache was
+        empty (kernels compiled).
+    sigLoaded() : every kernel is loaded, in the solver processes and here (after sigDone).
     """
 
     sigCompiling = Signal()
     sigDone = Signal(float, bool)
+    sigLoaded = Signal()
 
     def __init__(self, parent: QObject | None = None, warm_up: Callable[[], Any] | None = None,
-                 cache_is_cold: Callable[[], bool] | None = None):
-        """``warm_up`` and ``cache_is_cold`` replace the core's (tests)."""
+                 cache_is_cold: Callable[[], bool] | None = None,
+                 first_kind: Callable[[], str] | None = None):
+        """``warm_up`` and ``cache_is_cold`` replace the core's (tests); ``first_kind()``
+        says which curves the first solve will have, "open" (the default) or "closed"
+        (called in the warm-up thread, as the solve process starts)."""
         super().__init__(parent)
         self._warm_fn = warm_up
         self._cold_fn = cache_is_cold
+        self._first_kind = first_kind or (lambda: "open")
         self._bridge = _Bridge()
         self._bridge.done.connect(self._on_done)
         self._bridge.compiling.connect(self._on_compiling)
+        self._bridge.loaded.connect(self._on_loaded)
         self._thread: threading.Thread | None = None
         self._child: subprocess.Popen | None = None
         self._stopped = threading.Event()
-        self.done = False
+        self.done = False     # the first solve can run
+        self.loaded = False   # every kernel is loaded (in the processes and here)
         self.cold: bool | None = None  # known once the thread has looked at the cache
 
     def start(self) -> None:
-        """Begin in the background (once)."""
+        """Begin in the background (once), at the next turn of the event loop: a document
+        opened right after this call (``morph-app FILE``) decides which kernels go first."""
         if self._thread is None:
             self._thread = threading.Thread(target=self._run, name="morph-app warm-up",
                                             daemon=True)
+            QTimer.singleShot(0, self, self._begin)
+
+    def _begin(self) -> None:
+        if not self._stopped.is_set():
             self._thread.start()
 
     def stop(self) -> None:
@@ -106,37 +123,54 @@ class SolverWarmUp(QObject):
     def _run(self) -> None:
         started = time.perf_counter()
         try:
-            self._prepare()
+            rest = self._prepare()
         except Exception:  # noqa: BLE001 - the thread boundary: a bug, reported
             # the solves still run (compiling on their first call): never hold them forever
             traceback.print_exc(file=sys.stderr)
+            rest = None
         if self._stopped.is_set():
             return
+        if not self._emit(self._bridge.done, time.perf_counter() - started, bool(self.cold)):
+            return
         try:
-            self._bridge.done.emit(time.perf_counter() - started, bool(self.cold))
-        except RuntimeError:
-            pass  # the window (and the bridge's C++ object) is gone
+            if rest is not None:
+                rest()
+        except Exception:  # noqa: BLE001 - the thread boundary: a bug, reported
+            traceback.print_exc(file=sys.stderr)
+        if not self._stopped.is_set():
+            self._emit(self._bridge.loaded)
 
-    def _prepare(self) -> None:
+    @staticmethod
+    def _emit(signal, *args) -> bool:
+        try:
+            signal.emit(*args)
+        except RuntimeError:
+            return False  # the window (and the bridge's C++ object) is gone
+        return True
+
+    def _prepare(self) -> Callable[[], None] | None:
+        """Make the first solve possible; returns what loads the rest (after sigDone)."""
         from ..core import warmup
         from ..core.errors import InternalError
         from . import solver_pool
 
         proc = None if self._warm_fn else solver_pool.solver_process(solver_pool.SOLVE)
         if proc is not None:
+            proc.warm = self._first_kind()
+            background = solver_pool.solver_process(solver_pool.BACKGROUND)
+
+            def compiling():
+                self._bridge.compiling.emit()
+                # the rest compiles beside the first solve's kernels (another core)
+                self._start_quietly(background)
+
             try:
-                info = proc.wait_ready(cancel=self._stopped,
-                                       on_compiling=self._bridge.compiling.emit)
+                info = proc.wait_ready(cancel=self._stopped, on_compiling=compiling)
             except InternalError:  # it could not start, or died: compile here instead
                 solver_pool.disable()
             else:
                 self.cold = bool(info and info.cold)
-                if not self._stopped.is_set():
-                    warmup.warm_up()  # from the cache the child filled
-                    background = solver_pool.solver_process(solver_pool.BACKGROUND)
-                    if background is not None:
-                        background.start()
-                return
+                return lambda: self._load_rest(background)
         self.cold = (self._cold_fn or warmup.cache_is_cold)()
         if self.cold:
             self._bridge.compiling.emit()
@@ -152,6 +186,30 @@ class SolverWarmUp(QObject):
                 pass  # no child process: the warm-up below compiles here instead
         if not self._stopped.is_set():
             (self._warm_fn or warmup.warm_up)()  # from the cache the child filled
+        return None
+
+    @staticmethod
+    def _start_quietly(proc) -> None:
+        if proc is None:
+            return
+        try:
+            proc.start()
+        except Exception:  # noqa: BLE001 - its first job reports it and runs in a thread
+            pass
+
+    def _load_rest(self, background) -> None:
+        """After the first solve's kernels: the background process compiles (or loads)
+        every kernel; then this process loads them from the cache it filled."""
+        from ..core import warmup
+        from ..core.errors import InternalError
+
+        if background is not None and not self._stopped.is_set():
+            try:
+                background.wait_ready(cancel=self._stopped)
+            except InternalError:
+                pass  # its first job says so and runs in a thread
+        if not self._stopped.is_set():
+            warmup.warm_up()
 
     def _on_compiling(self) -> None:
         if not self._stopped.is_set() and not self.done:
@@ -161,5 +219,11 @@ class SolverWarmUp(QObject):
         if self._stopped.is_set():
             return
         self.done = True
-        settle_heap()
         self.sigDone.emit(seconds, cold)
+
+    def _on_loaded(self) -> None:
+        if self._stopped.is_set():
+            return
+        self.loaded = True
+        settle_heap()
+        self.sigLoaded.emit()

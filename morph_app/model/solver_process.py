@@ -178,8 +178,12 @@ def bind_placeholders(kwargs: dict, cancel, progress: Callable) -> dict:
             for name, value in kwargs.items()}
 
 
-def child_main(conn_fd: int, cancel_fd: int, warm: bool) -> None:
-    """The child's loop: warm up, then run calls until ``stop`` or the pipe closes."""
+def child_main(conn_fd: int, cancel_fd: int, warm: bool | str) -> None:
+    """The child's loop: warm up, then run calls until ``stop`` or the pipe closes.
+
+    ``warm``: False (load nothing), True (every kernel) or "open"/"closed" (only those of
+    a first solve of that kind: :func:`morph_app.core.warmup_first.warm_first_solve`).
+    """
     # Ctrl-C in a terminal reaches the whole process group: the window decides, not us
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     conn = Connection(conn_fd)
@@ -192,7 +196,13 @@ def child_main(conn_fd: int, cancel_fd: int, warm: bool) -> None:
         cold = warmup.cache_is_cold()
         if cold:  # the window says so while the kernels compile (tens of seconds)
             conn.send_bytes(_dumps(("compiling", None, None)))
-        warmup.warm_up()
+        from ..core import warmup_first
+
+        if warm is True:
+            warmup_first.warm_crossings()  # what a first solve needs besides its own DP
+            warmup.warm_up()
+        else:
+            warmup_first.warm_first_solve(warm)
     conn.send_bytes(_dumps(("ready", None, ReadyInfo(time.perf_counter() - started, cold))))
 
     # every message names its call, so that one the caller gave up on is never taken for
@@ -238,7 +248,19 @@ def _run_call(message: tuple, cancel: _CancelFlag, send_progress) -> bytes:
 # when it is not on the path already (a source checkout), so the child runs the same code
 _CHILD = ("import sys; r = sys.argv[4]; r in sys.path or sys.path.insert(0, r); "
           "from morph_app.model.solver_process import child_main; "
-          "child_main(int(sys.argv[1]), int(sys.argv[2]), sys.argv[3] == '1')")
+          "a = sys.argv[3]; child_main(int(sys.argv[1]), int(sys.argv[2]), "
+          "a == '1' if a in ('0', '1') else a)")
+
+
+def _warm_arg(warm: bool | str) -> str:
+    if warm is True or warm is False:
+        return "1" if warm else "0"
+    from ..core.warmup_first import FIRST_SOLVE_KINDS
+
+    if warm not in FIRST_SOLVE_KINDS:
+        raise ValueError(f"warm must be True, False or one of {FIRST_SOLVE_KINDS}, "
+                         f"got {warm!r}")
+    return warm
 
 
 class SolverProcess:
@@ -248,8 +270,11 @@ class SolverProcess:
     ----------
     name : str
         For messages.
-    warm : bool
-        Load (or compile) every numba kernel before the first call.
+    warm : bool or {"open", "closed"}
+        Load (or compile) every numba kernel before the first call (True), none (False),
+        or only those of a first solve of curves of that kind (the others load, or
+        compile, on their first call; the app's solve process, see
+        :mod:`morph_app.gui.solver_warmup`). May be changed before :meth:`start`.
 
     Notes
     -----
@@ -261,7 +286,7 @@ class SolverProcess:
     pipe; :meth:`close` (at exit) kills a busy one, and no child starts after it.
     """
 
-    def __init__(self, name: str = "solver", warm: bool = True):
+    def __init__(self, name: str = "solver", warm: bool | str = True):
         self.name = name
         self.warm = warm
         self._call_lock = threading.Lock()  # one call at a time
@@ -326,7 +351,7 @@ class SolverProcess:
             try:
                 proc = subprocess.Popen(
                     [sys.executable, "-P", "-c", _CHILD, str(fds[0]), str(fds[1]),
-                     "1" if self.warm else "0", root],
+                     _warm_arg(self.warm), root],
                     pass_fds=fds, stdin=subprocess.DEVNULL)
             except OSError as exc:
                 for sock in (calls, calls_child, cancel, cancel_child):

@@ -308,3 +308,35 @@ def test_a_change_after_a_quiet_spell_solves_at_once_and_a_burst_is_one_solve(wi
     qtbot.waitUntil(lambda: len(asked) == 2, timeout=5000)
     assert len(asked[1].landmarks) == 4
     qtbot.waitUntil(lambda: window.scheduler.idle, timeout=SOLVE_MS)
+
+
+def test_the_solver_panel_and_the_morph_view_say_what_the_status_bar_says_while_preparing(
+        window, qtbot):
+    gate = threading.Event()
+    warm = SolverWarmUp(window.scheduler, warm_up=lambda: gate.wait(10),
+                        cache_is_cold=lambda: True)
+    a, b = _pair()
+    window.push(edits.change_settings(window.doc, n_samples=40))
+    window.scheduler.start_warm_up(warm)
+    window.push(edits.set_curve(window.doc, "source", a))
+    window.push(edits.set_curve(window.doc, "target", b))
+    qtbot.waitUntil(lambda: window.preparing_label.text() == PREPARING_TEXT, timeout=5000)
+    qtbot.wait(50)  # the auto-solve throttle fired: the request waits
+    panel, view = window.solver_panel.progress, window.morph_view._empty
+    assert panel.text() == PREPARING_TEXT and view.toPlainText() == PREPARING_TEXT
+    assert view.isVisible()
+    solved = []
+    window.sigSolved.connect(solved.append)
+    gate.set()
+    qtbot.waitUntil(lambda: bool(solved) and window.scheduler.idle, timeout=SOLVE_MS)
+    qtbot.waitUntil(lambda: panel.text() == "done", timeout=5000)
+    assert not view.isVisible() and window.preparing_label.isHidden()
+
+
+def test_the_first_solve_of_the_documents_kind_goes_first(window, qtbot):
+    loop = ma.Curve(np.c_[np.cos(np.linspace(0, 6, 30)), np.sin(np.linspace(0, 6, 30))],
+                    closed=True)
+    window.push(edits.set_curve(window.doc, "source", loop))
+    assert window.scheduler._first_kind() == "closed"
+    window.push(edits.set_curve(window.doc, "source", _pair()[0]))
+    assert window.scheduler._first_kind() == "open"

@@ -195,3 +195,23 @@ def test_a_child_on_a_warm_cache_never_says_it_compiles():
         assert said == [] and not info.cold and not p.compiling
     finally:
         p.close()
+
+
+def test_a_child_warmed_for_a_first_solve_is_ready_and_solves_any_kind():
+    import morph_app as ma
+    from morph_app.core.warmup_first import warm_first_solve
+
+    with pytest.raises(ValueError):
+        warm_first_solve("spiral")
+    with pytest.raises(ValueError):
+        SolverProcess("bad", warm="spiral").start()
+    p = SolverProcess("first", warm="open")
+    try:
+        assert p.wait_ready() is not None
+        th = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+        a = ma.Curve(np.c_[np.cos(th), np.sin(th)], closed=True)
+        b = ma.Curve(np.c_[1.5 * np.cos(th), np.sin(th)], closed=True)
+        res = p.call(ma.match, (a, b), {"n_samples": 40})  # a closed one loads on demand
+        assert res.distance == pytest.approx(ma.match(a, b, n_samples=40).distance)
+    finally:
+        p.close()

@@ -1,0 +1,62 @@
+"""Load the numba kernels of a first solve before the others.
+
+:func:`morph_app.core.warmup.warm_up` loads every kernel; on an empty numba cache that is
+tens of seconds of compiling, most of it for kernels the first solve never calls
+(gradient descent, hard landmarks, point landmarks, the other kind of curve). The app's
+solve process runs :func:`warm_first_solve` instead, for the kind of curves the document
+holds, and is ready as soon as those are compiled; a second process compiles the rest
+meanwhile (:func:`warm_crossings` first: the first solve checks its frames for crossings
+too), then all of :func:`~morph_app.core.warmup.warm_up`.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .crossings import in_between_crossings, self_crossings
+from .curve import Curve
+from .match import match
+
+__all__ = ["warm_first_solve", "warm_crossings", "FIRST_SOLVE_KINDS"]
+
+FIRST_SOLVE_KINDS = ("open", "closed")
+
+
+def _pair(kind: str) -> tuple[Curve, Curve]:
+    if kind == "open":
+        x = np.linspace(0.0, 1.0, 12)
+        return Curve(np.c_[x, np.sin(3 * x)]), Curve(np.c_[x, np.cos(2 * x)])
+    th = np.linspace(0.0, 2 * np.pi, 12, endpoint=False)
+    return (Curve(np.c_[np.cos(th), 0.5 * np.sin(th)], closed=True),
+            Curve(np.c_[0.7 * np.cos(th), np.sin(th)], closed=True))
+
+
+def warm_first_solve(kind: str) -> float:
+    """Run the solves of the app's first result on tiny curves of ``kind`` ("open" or
+    "closed"): the default DP with one soft parameter landmark, its geodesic, and the
+    landmark-free comparison. Returns the seconds it took.
+
+    Raises
+    ------
+    ValueError
+        ``kind`` is neither "open" nor "closed" (a caller's bug).
+    """
+    if kind not in FIRST_SOLVE_KINDS:
+        raise ValueError(f"kind must be one of {FIRST_SOLVE_KINDS}, got {kind!r}")
+    started = time.perf_counter()
+    a, b = _pair(kind)
+    match(a, b, landmarks=[(0.5, 0.5)], lam=1.0, method="dp", n_samples=12).path(3)
+    match(a, b, landmarks=[], method="dp", n_samples=12).path(3)
+    return time.perf_counter() - started
+
+
+def warm_crossings() -> float:
+    """Run the frame crossing checks (open and closed) once; returns the seconds it took."""
+    started = time.perf_counter()
+    bow = np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]])
+    for closed in (False, True):
+        self_crossings(bow, closed)
+        in_between_crossings(np.stack([bow[[0, 2, 1, 3]], bow, bow[[0, 2, 1, 3]]]), closed)
+    return time.perf_counter() - started
