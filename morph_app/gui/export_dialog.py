@@ -28,7 +28,8 @@ from ..model.timing_state import eased_frames, timing_words
 from .jobs import JobContext, JobRunner
 
 __all__ = ["ExportDialog", "ExportOptions", "destination_has_files", "export_job",
-           "name_for_format", "open_export_dialog", "finish_exports"]
+           "name_for_format", "open_export_dialog", "finish_exports", "other_export_files",
+           "unused_destination", "default_export_folder"]
 
 _FORMATS = [("png", "PNG frames (folder)"), ("gif", "GIF animation"), ("mp4", "MP4 video"),
             ("svg", "SVG frames (folder)"), ("npy", "NumPy data (.npy)"), ("csv", "CSV data")]
@@ -58,11 +59,51 @@ def name_for_format(path: str, fmt: str) -> str:
 
 
 def destination_has_files(out: str, fmt: str) -> bool:
-    """Whether exporting to ``out`` would replace earlier files (asked before overwriting)."""
+    """Whether exporting to ``out`` would replace earlier files of the same kind (asked
+    before overwriting; see :func:`other_export_files` for another kind's)."""
     p = Path(out)
     if fmt in _FOLDER:
         return p.is_dir() and any(p.glob(f"frame_*.{fmt}"))
     return p.exists()
+
+
+def other_export_files(out: str, fmt: str) -> list[Path]:
+    """The files of another export that a frame export into folder ``out`` would mix with
+    or rewrite: frames of another format, and a ``frames.json`` when the folder holds no
+    ``fmt`` frames (then it is that export's manifest). Empty for file formats."""
+    p = Path(out)
+    if fmt not in _FOLDER or not p.is_dir():
+        return []
+    others = sorted(f for f in p.glob("frame_*.*") if f.suffix.lower() != f".{fmt}")
+    index = p / "frames.json"
+    if index.exists() and not any(p.glob(f"frame_*.{fmt}")):
+        others.append(index)
+    return others
+
+
+def unused_destination(out: str, fmt: str) -> str:
+    """``out``, or ``out`` with ``-2``, ``-3``… added to its stem, whichever is not there
+    yet (a folder for frames, a file otherwise): an export that replaces nothing."""
+    p = Path(out)
+    stem, suffix = (p.name, "") if fmt in _FOLDER else (p.stem, p.suffix)
+    k = 1
+    while p.exists():
+        k += 1
+        p = p.with_name(f"{stem}-{k}{suffix}")
+    return str(p)
+
+
+def default_export_folder() -> str:
+    """Where untitled work is exported: the user's Pictures folder if there is one, else
+    the home folder (never the process's working directory, which the user cannot see)."""
+    from PySide6.QtCore import QStandardPaths
+
+    for kind in (QStandardPaths.StandardLocation.PicturesLocation,
+                 QStandardPaths.StandardLocation.HomeLocation):
+        folder = QStandardPaths.writableLocation(kind)
+        if folder and Path(folder).is_dir():
+            return folder
+    return str(Path.home())
 
 
 class ExportOptions:
@@ -136,7 +177,9 @@ class ExportDialog(QDialog):
         self.fmt = QComboBox()
         for key, text in _FORMATS:
             self.fmt.addItem(text, key)
-        self.path = QLineEdit(str(Path(default_dir or ".") / "morph_frames"))
+        # an absolute path the user can find again, and one no earlier export holds
+        folder = Path(default_dir or default_export_folder()).absolute()
+        self.path = QLineEdit(unused_destination(str(folder / _DEFAULT_FOLDER), "png"))
         browse = QPushButton("Browse…")
         browse.clicked.connect(self._browse)
         prow = QHBoxLayout()
@@ -242,7 +285,21 @@ class ExportDialog(QDialog):
             self._fail("choose where to export to")
             return False
         overwrite = False
-        if destination_has_files(o.out, o.fmt):
+        others = other_export_files(o.out, o.fmt)
+        if others:  # never mix with (or rewrite the manifest of) another export
+            fresh = unused_destination(o.out, o.fmt)
+            kinds = sorted({f.suffix.lstrip(".").upper() for f in others
+                            if f.name.startswith("frame_")})
+            what = (f"{len(others)} files of another export"
+                    + (f" ({', '.join(kinds)} frames)" if kinds else " (its frames.json)"))
+            if not self.ask(f"{o.out} holds {what}. Exporting there would mix with it and "
+                            f"rewrite its frames.json.\n\nExport to the new folder {fresh} "
+                            "instead?"):
+                self.status.setText("export cancelled: nothing was written")
+                return False
+            self.path.setText(fresh)
+            o = self.options()
+        elif destination_has_files(o.out, o.fmt):
             what = "earlier frames" if o.fmt in _FOLDER else "a file"
             if not self.ask(f"{o.out} already holds {what}. Replace?"):
                 self.status.setText("export cancelled: nothing was overwritten")
