@@ -22,15 +22,15 @@ import numpy as np
 from .energy import landmark_energy
 from .landmarks import LandmarkTerm, as_landmark_array, circle_residual, landmark_label
 from .match import match
-from .options import LandmarkMode, SolveOptions, check_int, resolve_options
+from .options import LandmarkMode, Method, SolveOptions, check_int, resolve_options
 from .problem import as_curve
 from .sampling import matching_grid, sample_for_matching
 
 if TYPE_CHECKING:  # the result type only annotates here
     from .match import MatchResult
 
-__all__ = ["PairAudit", "LandmarkAudit", "audit_landmarks", "CONTRADICTION_RESIDUAL",
-           "CONTRADICTION_COST_RATIO"]
+__all__ = ["PairAudit", "LandmarkAudit", "audit_landmarks", "cost_tolerance",
+           "CONTRADICTION_RESIDUAL", "CONTRADICTION_COST_RATIO"]
 
 # The contradiction rule (see ``audit_landmarks``). Both are free of λ's units: a distance in
 # reference parameter (a fraction of the curve) and a ratio of energies.
@@ -57,8 +57,10 @@ class PairAudit:
     s0, s1 : float
         The pair: φ(s0) should be s1.
     cost : float
-        ``E*(all pairs) − E*(all pairs but this one)``, same settings. At least 0 for exact
-        optimisers; a slightly negative value means a solve missed its global optimum.
+        ``E*(all pairs) − E*(all pairs but this one)``, same settings, never negative: with
+        soft landmarks each side is the best of the solves that bound it (see
+        :func:`audit_landmarks`), with hard ones a negative difference is shown as 0
+        (``clamped``); a difference within :func:`cost_tolerance` is exactly 0.
     residual : float
         ``|φ(s0) − s1|`` in the full solve (on the circle for closed curves).
     share : float
@@ -78,6 +80,9 @@ class PairAudit:
         ``E*({this pair}) − E*(∅)``: what the pair costs on its own.
     contradictory : bool
         The rule of :func:`audit_landmarks`.
+    clamped : bool
+        The difference came out negative (a solve missed its optimum; hard landmarks) and
+        ``cost`` shows 0 instead (a warning says so).
     """
 
     index: int
@@ -92,6 +97,7 @@ class PairAudit:
     residual_free: float
     cost_alone: float
     contradictory: bool
+    clamped: bool = False
 
     def as_dict(self) -> dict:
         """JSON scalars."""
@@ -100,7 +106,7 @@ class PairAudit:
                 "energy_without": self.energy_without,
                 "residual_without": self.residual_without,
                 "residual_free": self.residual_free, "cost_alone": self.cost_alone,
-                "contradictory": self.contradictory}
+                "contradictory": self.contradictory, "clamped": self.clamped}
 
 
 @dataclass(frozen=True)
@@ -127,8 +133,12 @@ class LandmarkAudit:
     warnings : tuple of str
         Solves that missed their optimum, found by bounds the solves give each other (soft
         landmarks): the full solve's warp is a candidate without pair ``i``, the solve
-        without pair ``i`` a candidate with all pairs. Costs involving them are then off
-        (even negative); ``exact=True`` or a larger neighbourhood usually helps.
+        without pair ``i`` a candidate with all pairs. The audit then uses the better warp
+        on each side (so costs stay nonnegative); ``exact=True`` or a larger neighbourhood
+        usually brings the solves themselves to it.
+    cost_tolerance : float
+        Energy differences within this are rounding or the solver's stopping tolerance
+        (:func:`cost_tolerance`): such costs are 0.
     """
 
     rows: tuple[PairAudit, ...]
@@ -141,6 +151,7 @@ class LandmarkAudit:
     solves: int
     seconds: float
     warnings: tuple[str, ...] = ()
+    cost_tolerance: float = 0.0
 
     def __len__(self) -> int:
         return len(self.rows)
@@ -245,6 +256,16 @@ def audit_landmarks(source, target, landmarks, *, options: SolveOptions | None =
        than half the energy of the purely elastic match — the shapes resist it (a pair that
        settles a near-tie of the elastic match moves the warp cheaply and is not flagged).
 
+    **Costs are never negative.** With soft landmarks the elastic part of a warp's energy
+    is the same in every one of these problems, so each solve bounds the others: the full
+    problem's optimum is at most the lowest of the full solve and each solve without pair
+    ``j`` scored with ``j``'s term added (the audit's ``energy`` is that lowest, and its
+    residuals and shares are of that warp), and the problem without pair ``i`` is at most
+    that energy minus pair ``i``'s term. Each cost is then at least the pair's own term, so
+    at least 0. With hard landmarks no such bound is exact: a negative difference is shown
+    as 0 and said so (``clamped``, a warning). A difference within :func:`cost_tolerance`
+    is 0.
+
     Both tests compare the pair with the shapes alone, not with the other pairs (so a wrong
     pair is flagged even when another wrong pair makes it look consistent), and both are
     ratios — a fraction of the curve's parameter and a ratio of two optimal energies — so
@@ -317,34 +338,81 @@ def audit_landmarks(source, target, landmarks, *, options: SolveOptions | None =
         with ThreadPoolExecutor(max_workers=workers) as pool:
             solved.update(zip(rest, pool.map(solve, rest), strict=True))
     full, free = solved[full_key], solved[none_key]
-    residual = _residuals(pairs, full)
+    soft = opts.landmark_mode is not LandmarkMode.HARD
+    tol = cost_tolerance(opts, full.energy)
+    # the best warp known for all pairs: the full solve's, or (soft landmarks) a solve
+    # without pair j scored with pair j's term added, when that is lower (the full solve
+    # then missed its optimum; the audit's numbers are those of the better warp)
+    best, energy, elastic, updated_from = full, full.energy, full.elastic_energy, None
+    with_terms = [float(_pair_terms(pairs[j:j + 1], solved[without_keys[j]], opts)[0])
+                  if soft else 0.0 for j in range(n)]
+    if soft:
+        for j in range(n):
+            loo = solved[without_keys[j]]
+            if loo.energy + with_terms[j] < energy - tol:
+                best, energy, updated_from = loo, loo.energy + with_terms[j], j
+                elastic = loo.elastic_energy
+    residual = _residuals(pairs, best)
     residual_free = _residuals(pairs, free)
-    terms = _pair_terms(pairs, full, opts)
+    terms = _pair_terms(pairs, best, opts)
     terms[terms <= _ROUNDOFF * (1.0 + opts.lam)] = 0.0  # a met pair's rounding, not a share
     total = float(terms.sum())
     shares = terms / total if total > 0.0 else np.zeros(n)
-    landmark = shares * full.landmark_energy
+    landmark_total = energy - elastic
+    landmark = shares * landmark_total
+    at_full = landmark if best is full else _pair_terms(pairs, full, opts)
+    warnings = list(_missed_optima(pairs, full, solved, without_keys, at_full, opts))
+    if updated_from is not None:
+        warnings.insert(0, f"the full solve ended at {full.energy:.5f}; the warp of the solve "
+                           f"without pair {landmark_label(updated_from)} reaches "
+                           f"{energy:.5f} with every pair, so the audit uses that warp "
+                           "(the full solve missed its optimum: try exact=True)")
     rows = []
+    clamped_any = []
     for i in range(n):
         loo = solved[without_keys[i]]
+        without = loo.energy
+        if soft:  # the best warp without pair i's term is a candidate without pair i
+            without = min(without, energy - float(landmark[i]))
+        cost = energy - without
+        clamped = False
+        if abs(cost) <= tol:
+            cost = 0.0  # below what the solver resolves: no cost at all
+        elif cost < 0.0:  # hard landmarks: no bound to repair it with
+            cost, clamped = 0.0, True
+            clamped_any.append(landmark_label(i))
+        # E*(∅) is at most the elastic part of the pair-alone warp, so this is >= 0 for
+        # exact solves; within the tolerance (or below: a missed optimum) it is 0
         alone = solved[alone_keys[i]].energy - free.energy
+        alone = 0.0 if alone <= tol else alone
         flagged = (residual_free[i] > res_threshold
                    and alone > CONTRADICTION_COST_RATIO * free.energy)
         rows.append(PairAudit(index=i, s0=float(pairs[i, 0]), s1=float(pairs[i, 1]),
-                              cost=float(full.energy - loo.energy),
+                              cost=float(cost),
                               residual=float(residual[i]), share=float(shares[i]),
-                              landmark=float(landmark[i]), energy_without=float(loo.energy),
+                              landmark=float(landmark[i]), energy_without=float(without),
                               residual_without=float(_residuals(pairs[i:i + 1], loo)[0]),
                               residual_free=float(residual_free[i]), cost_alone=float(alone),
-                              contradictory=bool(flagged)))
-    warnings = _missed_optima(pairs, full, solved, without_keys, landmark, opts)
-    return LandmarkAudit(rows=tuple(rows), energy=full.energy,
-                         elastic_energy=full.elastic_energy,
-                         landmark_energy=full.landmark_energy, free_energy=free.energy,
+                              contradictory=bool(flagged), clamped=clamped))
+    if clamped_any:
+        warnings.append(f"the solve without pair(s) {', '.join(clamped_any)} ended below the "
+                        "full solve (one of them missed its optimum): their cost is shown as "
+                        "0 (try exact=True)")
+    return LandmarkAudit(rows=tuple(rows), energy=float(energy),
+                         elastic_energy=float(elastic),
+                         landmark_energy=float(landmark_total), free_energy=free.energy,
                          residual_threshold=res_threshold,
                          cost_ratio_threshold=CONTRADICTION_COST_RATIO,
                          solves=len(solved), seconds=time.perf_counter() - started,
-                         warnings=warnings)
+                         warnings=tuple(dict.fromkeys(warnings)), cost_tolerance=tol)
+
+
+def cost_tolerance(options: SolveOptions, energy: float) -> float:
+    """The smallest energy difference the solver resolves at ``energy``: rounding
+    (``1e-9`` relative) for the DP, the stopping tolerance ``tol`` (relative decrease) when
+    gradient descent runs. Costs within it are reported as 0."""
+    rel = max(_BOUND_SLACK, options.tol) if options.method is not Method.DP else _BOUND_SLACK
+    return rel * (1.0 + abs(float(energy)))
 
 
 def _missed_optima(pairs, full, solved, without_keys, landmark, opts) -> tuple[str, ...]:

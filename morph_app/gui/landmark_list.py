@@ -20,12 +20,19 @@ from PySide6.QtWidgets import (
 from ..model import edits, palette
 from ..model.document import Document
 from .drag_throttle import DragThrottle
-from .landmark_audit import CostBarDelegate, cost_text, decorate_cost, state_words
+from .landmark_audit import (
+    STALE_WORDS,
+    CostBarDelegate,
+    cost_text,
+    decorate_cost,
+    state_words,
+)
 
 __all__ = ["LandmarkList"]
 
 _COLS = ("pair", "source s0", "target s1", "state", "cost")
 _COST = _COLS.index("cost")
+_STATE = _COLS.index("state")
 
 
 class LandmarkList(QWidget):
@@ -53,6 +60,7 @@ class LandmarkList(QWidget):
         self._updating = False
         self._row_keys: list[tuple] = []
         self.audit = None  # the AuditView shown in the cost column (None: not audited)
+        self.audit_stale = False  # it is the audit of a superseded solve (greyed)
         self.table = QTableWidget(0, len(_COLS), self)
         self.table.setHorizontalHeaderLabels(list(_COLS))
         self.table.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeMode.Stretch)
@@ -105,7 +113,9 @@ class LandmarkList(QWidget):
                     state = "crossing!"
                 cells = [palette.label_for(i), f"{s0:.4f}", f"{s1:.4f}", state,
                          cost_text(audited)]
-                key = (tuple(cells), i in crossing, pair.matched, found.message, audited)
+                stale = self.audit_stale and audited is not None
+                key = (tuple(cells), i in crossing, pair.matched, found.message, audited,
+                       stale)
                 if i < len(self._row_keys) and self._row_keys[i] == key:
                     continue  # unchanged row: keep it (a drag changes one row)
                 self._row_keys[i:i + 1] = [key]
@@ -123,8 +133,12 @@ class LandmarkList(QWidget):
                         it.setForeground(QBrush(QColor(130, 130, 130)))
                         it.setToolTip("Predicted by the current match; drag the marker or "
                                       "type a value to match it")
+                    if stale and col in (_STATE, _COST):
+                        it.setForeground(QBrush(QColor(150, 150, 150)))
+                        it.setToolTip(STALE_WORDS)
                     if col == _COST:
-                        decorate_cost(it, audited, self.audit.energy if audited else 0.0)
+                        decorate_cost(it, audited, self.audit.energy if audited else 0.0,
+                                      stale)
                     self.table.setItem(i, col, it)
         finally:
             self._updating = False
@@ -133,6 +147,12 @@ class LandmarkList(QWidget):
         """Show an :class:`~morph_app.model.audit_state.AuditView` (None clears the bars)."""
         self.audit = view
         self._refresh()
+
+    def set_audit_stale(self, stale: bool) -> None:
+        """Grey the shown audit (its solve was superseded) or show it plainly again."""
+        if bool(stale) != self.audit_stale:
+            self.audit_stale = bool(stale)
+            self._refresh()
 
     def _on_item_changed(self, item: QTableWidgetItem) -> None:
         if self._updating:

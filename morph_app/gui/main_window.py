@@ -151,6 +151,7 @@ class MainWindow(QMainWindow):
         self.convergence.follow(c, s.sigSolved, self.doc, self.solver_panel.method_run)
         c.sigStarted.connect(self.audit.on_solve_started)
         self.audit.sigAudit.connect(self.landmark_list.set_audit)
+        self.audit.sigStale.connect(self.landmark_list.set_audit_stale)
         c.sigProgress.connect(lambda _rid, step, e: self.solver_panel.set_progress(step, e))
         # the result line follows a drag at a readable rate (each new text is a re-layout)
         self._result_text = DragThrottle(self.modes.set_curve_result, self._dragging,

@@ -15,7 +15,12 @@ Examples
   landmarks and with wrong ones (thumb sent between index and middle finger).
 - ``blob-seed-rotation``: a closed pair where the target is the source rotated by 70°,
   slightly deformed, and started 30 % of the way round (needs a seed shift and a rotation).
-- ``glyphs-T-Y``: the letters T and Y as closed outlines, arm ends as landmarks.
+- ``glyphs-T-Y``: the letters T and Y as closed outlines, arm ends as landmarks; upright
+  (rotation off): with the rotation search the purely elastic match turns the Y so that
+  the arm ends land elsewhere, and the audit rightly calls the pairs contradictory.
+
+Each description says what the landmark audit finds (tests/model/test_example_verdicts.py
+checks it): a flagged pair is named, "the right landmarks" are never flagged.
 """
 
 from __future__ import annotations
@@ -236,15 +241,18 @@ def build() -> list[dict]:
         src, tgt, False, []))
     out.append(project(
         "fig3-merge-last",
-        "Fig. 3: the last two extrema of the first curve sent to the last of the second",
+        "Fig. 3: the last two extrema of the first curve sent to the last of the second; "
+        "pair b, the merge, costs far more (the shapes resist it)",
         src, tgt, False, [(es[1], et[1]), (es[2], et[1] + 0.02)], lam=200.0))
     out.append(project(
         "fig3-first-to-middle",
-        "Fig. 3: first extremum kept, middle extremum of the first sent to the second's last",
+        "Fig. 3: first extremum kept, middle extremum of the first sent to the second's last "
+        "(as the elastic match does anyway: neither pair costs anything)",
         src, tgt, False, [(es[0], et[0]), (es[1], et[1])], lam=200.0))
     out.append(project(
         "fig3-first-and-last",
-        "Fig. 3: first and last extrema paired with the second curve's two; the middle vanishes",
+        "Fig. 3: first and last extrema paired with the second curve's two; the middle "
+        "vanishes, so pair b costs far more",
         src, tgt, False, [(es[0], et[0]), (es[2], et[1])], lam=200.0))
 
     h1, tips1 = hand("together")
@@ -262,7 +270,8 @@ def build() -> list[dict]:
     valley2 = 0.5 * (s_tips2[1] + s_tips2[2])
     out.append(project(
         "hands-wrong",
-        "Fig. 4: wrong landmarks: the thumb sent between index and middle finger",
+        "Fig. 4: wrong landmarks: the thumb sent between index and middle finger, index to "
+        "ring (both contradict the shapes; pair b costs far more)",
         h1, h2, True, [(s_tips1[0], valley2), (s_tips1[1], s_tips2[3])], lam=100.0))
 
     a = blob(0.0)
@@ -285,8 +294,9 @@ def build() -> list[dict]:
     lms = [(nearest_param(t_pts, True, p), nearest_param(y_pts, True, q))
            for p, q in zip(t_ends[1:], y_ends[1:], strict=True)]
     out.append(project(
-        "glyphs-T-Y", "Glyphs: the letter T into the letter Y, arm ends as landmarks",
-        t_pts, y_pts, True, lms, lam=100.0))
+        "glyphs-T-Y", "Glyphs: the letter T into the letter Y, upright (letters keep "
+        "their orientation: rotation off), arm ends as landmarks (the right ones)",
+        t_pts, y_pts, True, lms, lam=100.0, rotation=False))
     return out
 
 

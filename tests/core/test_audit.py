@@ -161,7 +161,9 @@ def test_a_solve_that_misses_its_optimum_is_reported(monkeypatch):
     monkeypatch.setattr(audit_module, "match", worse_without_b)
     audit = audit_landmarks(source, target, pairs, options=opts)
     assert len(audit.warnings) == 1 and "without pair b" in audit.warnings[0]
-    assert audit[1].cost < 0
+    # the full solve's warp bounds the problem without pair b: the cost stays >= its term
+    assert audit[1].cost == pytest.approx(audit[1].landmark, rel=1e-9, abs=1e-15)
+    assert 0.0 <= audit[1].cost <= honest[1].cost + 1e-12
     assert "warning: the solve without pair b" in audit.table()
     assert audit.as_dict()["warnings"] == list(audit.warnings)
 

@@ -15,7 +15,8 @@ def _export(qtbot, dlg, out, fmt):
     dlg.written, dlg.error = [], None
     started = dlg.start()
     if started:
-        qtbot.waitUntil(lambda: bool(dlg.written or dlg.error), timeout=SOLVE_MS)
+        qtbot.waitUntil(lambda: bool(dlg.written or dlg.error) and not dlg.runner.busy,
+                        timeout=SOLVE_MS)
         assert dlg.error is None, dlg.error
     return started
 
@@ -59,3 +60,44 @@ def test_untitled_work_exports_to_a_folder_the_user_sees(window, qtbot, tmp_path
         assert shown.parent != Path.cwd() or Path.cwd() == Path.home()
     finally:
         dlg.close()
+
+
+# -- 3: audit verdicts a newcomer can trust ------------------------------------------------
+def _open_audited(window, qtbot, name):
+    with qtbot.waitSignal(window.audit.sigAudit, timeout=SOLVE_MS,
+                          check_params_cb=lambda v: v is not None):
+        window.open_example(name)
+    settle(qtbot, window)
+
+
+def test_pairs_that_cost_nothing_read_0_and_draw_no_bar(window, qtbot):
+    from morph_app.gui.landmark_audit import BAR_ROLE
+
+    _open_audited(window, qtbot, "fig3-first-to-middle")  # the 5.55e-17 bars
+    table = window.landmark_list.table
+    for i in range(2):
+        assert table.item(i, 4).text() == "0"
+        assert table.item(i, 4).data(BAR_ROLE) is None
+        assert table.item(i, 3).text() == "matched"
+
+
+def test_stale_verdicts_are_greyed_until_the_new_audit_lands(window, qtbot):
+    from morph_app.gui.landmark_audit import STALE_ROLE
+    from morph_app.model import edits
+
+    _open_audited(window, qtbot, "fig3-merge-last")
+    table = window.landmark_list.table
+    verdict = table.item(1, 3)
+    assert verdict.text() == "costs far more!" and not table.item(1, 4).data(STALE_ROLE)
+    normal = verdict.foreground().color().name()
+    stale_seen, fresh = [], []
+    window.audit.sigStale.connect(stale_seen.append)
+    window.audit.sigAudit.connect(fresh.append)
+    window.push(edits.change_settings(window.doc, lam=150.0))  # a new solve, same pairs
+    qtbot.waitUntil(lambda: stale_seen[:1] == [True], timeout=SOLVE_MS)
+    assert table.item(1, 4).data(STALE_ROLE) is True
+    assert table.item(1, 3).foreground().color().name() != normal
+    assert "previous solve" in table.item(1, 4).toolTip()
+    qtbot.waitUntil(lambda: any(v is not None for v in fresh), timeout=SOLVE_MS)
+    assert stale_seen[-1] is False and not table.item(1, 4).data(STALE_ROLE)
+    assert window.audit.view.pairs == tuple((p.s0, p.s1) for p in window.doc.landmarks)
