@@ -16,6 +16,8 @@ __all__ = ["ConvergencePlot"]
 
 _LIVE_MS = 250
 _AFTER_MS = 16  # a finished solve's trace: after the morph and warp views painted
+TITLE_SIZE = "10pt"  # the method's name fits a narrow dock
+TITLE_GAP_PX = 10
 
 
 class ConvergencePlot(QWidget):
@@ -28,9 +30,16 @@ class ConvergencePlot(QWidget):
         super().__init__(parent)
         self.plot = make_plot(aspect=False)
         item = self.plot.getPlotItem()
-        item.setTitle("Convergence")
+        item.setTitle("Convergence", size=TITLE_SIZE)
         item.setLabel("bottom", "gradient step")
         item.setLabel("left", "energy E(φ)")
+        # a gap between the title and the plot: the top tick's label ("0.290") sits
+        # inside the plot, half a line above its tick, which otherwise touches the title
+        item.showAxis("top")
+        top = item.getAxis("top")
+        top.setStyle(showValues=False, tickLength=0)
+        top.setPen(pg.mkPen(None))
+        top.setHeight(TITLE_GAP_PX)
 
         self.curve = item.plot([], [], pen=pen(palette.TARGET_COLOR, 2), symbol="o",
                                symbolSize=4)
@@ -79,7 +88,7 @@ class ConvergencePlot(QWidget):
             self.hint.setText(f"{why}:\nno gradient steps to show")
         else:
             self.hint.setText("gradient descent reports its steps here")
-        self.plot.getPlotItem().setTitle(f"Convergence ({words})")
+        self.plot.getPlotItem().setTitle(f"Convergence ({words})", size=TITLE_SIZE)
 
     def _show(self) -> None:
         self._live.stop()

@@ -33,6 +33,7 @@ __all__ = ["LandmarkList"]
 _COLS = ("pair", "source s0", "target s1", "state", "cost")
 _COST = _COLS.index("cost")
 _STATE = _COLS.index("state")
+COST_COLUMN_PX = 76
 
 
 class LandmarkList(QWidget):
@@ -63,7 +64,19 @@ class LandmarkList(QWidget):
         self.audit_stale = False  # it is the audit of a superseded solve (greyed)
         self.table = QTableWidget(0, len(_COLS), self)
         self.table.setHorizontalHeaderLabels(list(_COLS))
-        self.table.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeMode.Stretch)
+        # numbers and labels as wide as they need, the state words the rest; one line a
+        # row (a wrapped "costs far more!" doubled the rows: 2.5 showed at 1280×800)
+        header = self.table.horizontalHeader()
+        header.setSectionResizeMode(QHeaderView.ResizeMode.ResizeToContents)
+        header.setSectionResizeMode(_STATE, QHeaderView.ResizeMode.Stretch)
+        header.setSectionResizeMode(_COST, QHeaderView.ResizeMode.Fixed)
+        header.resizeSection(_COST, COST_COLUMN_PX)  # room for the bar beside the number
+        header.setMinimumSectionSize(36)
+        self.table.setWordWrap(False)
+        self.table.setTextElideMode(Qt.TextElideMode.ElideRight)
+        rows = self.table.verticalHeader()
+        rows.setSectionResizeMode(QHeaderView.ResizeMode.Fixed)
+        rows.setDefaultSectionSize(self.fontMetrics().height() + 6)
         self.table.verticalHeader().setVisible(False)
         self.table.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)
         self.table.setToolTip("Landmark pairs in the curves' reference parameters [0, 1]; "

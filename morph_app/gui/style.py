@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import Qt
-from PySide6.QtGui import QColor
+from PySide6.QtCore import Qt, QTimer
+from PySide6.QtGui import QColor, QFontMetrics
 
-__all__ = ["qcolor", "pen", "configure_pyqtgraph", "make_plot", "plain_axes", "plain_axes_in"]
+__all__ = ["qcolor", "pen", "configure_pyqtgraph", "make_plot", "plain_axes", "plain_axes_in",
+           "FittingAxis"]
 
 
 def qcolor(rgba, alpha: float | None = None) -> QColor:
@@ -32,10 +33,37 @@ def configure_pyqtgraph() -> None:
 LEFT_AXIS_PX = 44  # room for tick labels like -0.125 or 1e+04
 
 
+class FittingAxis(pg.AxisItem):
+    """A value axis of fixed width that widens (never narrows) when its tick labels need
+    more room.
+
+    pyqtgraph leaves out every label that does not fit the axis: with coordinates around
+    1e-3 ("-0.0005") a fixed 44-pixel axis showed only "0". The width stays fixed
+    otherwise, so results whose labels change (0.8 → 0.105) never re-lay the plot out.
+    """
+
+    def tickStrings(self, values, scale, spacing):  # noqa: N802 (pyqtgraph's name)
+        strings = super().tickStrings(values, scale, spacing)
+        if strings and self.orientation in ("left", "right"):
+            font = self.style.get("tickFont") or self.font()
+            metrics = QFontMetrics(font)
+            text = max(metrics.horizontalAdvance(t) for t in strings)
+            need = text + max(0, self.style["tickLength"]) + self.style["tickTextOffset"][0] \
+                + 4 + (self.label.boundingRect().height() if self.label.isVisible() else 0)
+            if need > self.width() + 0.5:
+                # not while painting: the plot re-lays itself out once, then draws them all
+                QTimer.singleShot(0, self, lambda: self._widen(need))
+        return strings
+
+    def _widen(self, need: float) -> None:
+        if need > self.width() + 0.5:
+            self.setWidth(int(need + 1))
+
+
 def make_plot(view_box=None, aspect: bool = True) -> pg.PlotWidget:
     """A PlotWidget with our defaults: equal axes for shapes, light grid, no context menu."""
     configure_pyqtgraph()
-    w = pg.PlotWidget(viewBox=view_box)
+    w = pg.PlotWidget(viewBox=view_box, axisItems={"left": FittingAxis("left")})
     w.setBackground("w")
     item = w.getPlotItem()
     item.showGrid(x=True, y=True, alpha=0.15)

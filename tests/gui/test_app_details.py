@@ -101,3 +101,70 @@ def test_stale_verdicts_are_greyed_until_the_new_audit_lands(window, qtbot):
     qtbot.waitUntil(lambda: any(v is not None for v in fresh), timeout=SOLVE_MS)
     assert stale_seen[-1] is False and not table.item(1, 4).data(STALE_ROLE)
     assert window.audit.view.pairs == tuple((p.s0, p.s1) for p in window.doc.landmarks)
+
+
+# -- 5: the details ------------------------------------------------------------------------
+def _labels(axis):
+    from PySide6.QtGui import QImage, QPainter
+
+    img = QImage(8, 8, QImage.Format.Format_ARGB32)
+    painter = QPainter(img)
+    try:
+        specs = axis.generateDrawSpecs(painter)
+    finally:
+        painter.end()
+    return specs[2]  # (rect, flags, text) of each label drawn
+
+
+def test_axes_at_a_1e_3_scale_show_their_ticks(window, qtbot):
+    import numpy as np
+    from app_driver import load_pair
+
+    from morph_app import Curve
+
+    x = np.linspace(0.0, 1.0, 60)
+    small = 1e-3
+    load_pair(qtbot, window, Curve(small * np.c_[x, 0.4 * np.sin(3 * x)]),
+              Curve(small * np.c_[x, 0.4 * np.cos(2 * x)]))
+    window.morph_view.plot.getPlotItem().getViewBox().autoRange()
+    for plot in (window.canvas.plot, window.morph_view.plot):
+        axis = plot.getPlotItem().getAxis("left")
+        qtbot.waitUntil(lambda axis=axis: len(_labels(axis)) >= 3, timeout=5000)
+        texts = [t for _, _, t in _labels(axis)]
+        assert any(t not in ("0", "-0") for t in texts), texts
+
+
+def test_the_convergence_plots_top_tick_stays_clear_of_its_title(qtbot):
+    import numpy as np
+
+    from morph_app.core.options import Method
+    from morph_app.gui.convergence_plot import ConvergencePlot
+
+    plot = ConvergencePlot()
+    qtbot.addWidget(plot)
+    plot.resize(300, 160)
+    plot.show()
+    qtbot.waitExposed(plot)
+    plot.set_method(Method.GRADIENT)
+    plot.set_history(list(0.28 + 0.0100001 * np.exp(-np.arange(40) / 8)))  # top tick 0.290
+    qtbot.wait(50)
+    item = plot.plot.getPlotItem()
+    axis = item.getAxis("left")
+    labels = _labels(axis)
+    assert labels
+    title = item.titleLabel.sceneBoundingRect()
+    top = min((axis.mapRectToScene(r) for r, _, _ in labels), key=lambda r: r.top())
+    assert top.top() >= title.bottom() + 4, (top.top(), title.bottom())  # a clear gap
+
+
+def test_the_landmark_list_shows_its_rows_and_the_state_words_at_1280x800(window, qtbot):
+    _open_audited(window, qtbot, "hands-wrong")
+    table = window.landmark_list.table
+    qtbot.wait(50)
+    words = [table.item(i, 3).text() for i in range(table.rowCount())]
+    assert words == ["contradictory?", "costs far more!"]
+    assert table.viewport().height() >= 3 * table.rowHeight(0)  # three rows at least
+    metrics = table.fontMetrics()
+    for i, text in enumerate(words):
+        assert table.rowHeight(i) < 2 * metrics.height()  # one line, not wrapped
+        assert table.columnWidth(3) >= metrics.horizontalAdvance(text) + 6  # not elided
