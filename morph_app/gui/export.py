@@ -55,6 +55,7 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
                     fps: float = 25.0, size=(640, 480), transparent: bool = False,
                     pingpong: bool = False, overwrite: bool = False, hold_end_s: float = 0.0,
                     times=None, correspondence_step: int = 0, mark_crossings: bool = False,
+                    colour_bins=None,
                     progress: Callable[[int, int], None] | None = None) -> list[Path]:
     """Write the frames of a geodesic as images, an animation or data.
 
@@ -86,6 +87,10 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
         Above 0: correspondence lines at every k-th point (png, gif, mp4).
     mark_crossings : bool
         Mark where an in-between crosses itself while neither key does (png, gif, mp4).
+    colour_bins : list of (colour, segment indices), optional
+        The curve's colours (png, gif, mp4, svg): default by parameter; the app passes
+        :func:`~morph_app.model.frame_overlays.stretch_bins` when its morph view colours by
+        stretch.
     progress : callable, optional
         ``progress(done, total)`` while frames are drawn.
 
@@ -136,7 +141,8 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
                                              int(correspondence_step)) for f in arr]
 
         colors = np.zeros((n if closed else n - 1, 4))
-        for colour, segs in palette.color_bins(par, closed=closed):
+        bins = palette.color_bins(par, closed=closed) if colour_bins is None else colour_bins
+        for colour, segs in bins:
             colors[segs] = colour
         return write_svg_frames(out, arr, params=par, landmark_params=lms, closed=closed,
                                 size=size, times=times, fps=fps, segment_colors=colors,
@@ -150,7 +156,7 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
     images = render_frames(arr, params=par, closed=closed, landmark_params=lms, size=size,
                            transparent=transparent and fmt != "mp4",
                            correspondence_step=int(correspondence_step), crossings=marks,
-                           progress=progress)
+                           colour_bins=colour_bins, progress=progress)
     if fmt == "png":
         return write_png_sequence(out, images, times=times, fps=fps, overwrite=overwrite)
     if fmt == "gif":

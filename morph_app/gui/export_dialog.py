@@ -110,7 +110,8 @@ class ExportOptions:
     """What the dialog collected (plain attributes, handed to ``export_geodesic``)."""
 
     def __init__(self, out, fmt, n_frames, fps, size, transparent, pingpong, hold_end_s,
-                 timing=None, correspondence_step=0, mark_crossings=False):
+                 timing=None, correspondence_step=0, mark_crossings=False,
+                 colouring="parameter"):
         self.out, self.fmt, self.n_frames, self.fps = out, fmt, n_frames, fps
         self.size, self.transparent, self.pingpong = size, transparent, pingpong
         self.hold_end_s = hold_end_s
@@ -118,6 +119,7 @@ class ExportOptions:
         # (0: none), red marks on in-betweens that cross themselves
         self.timing, self.correspondence_step = timing, correspondence_step
         self.mark_crossings = mark_crossings
+        self.colouring = colouring  # "parameter" or "stretch" (|φ′|), as the morph view
 
 
 def export_job(output: SolveOutput, landmark_params, opts: ExportOptions,
@@ -138,6 +140,11 @@ def export_job(output: SolveOutput, landmark_params, opts: ExportOptions,
             ctx.progress((done, total))
 
         closed = output.request.source.closed
+        bins = None  # by parameter
+        if opts.colouring == "stretch":
+            from ..model.frame_overlays import stretch_bins
+
+            bins = stretch_bins(output.result.warp, output.frame_params, closed)
         times = None
         if opts.timing is None or opts.timing == Timing():  # uniform: the path as it is
             frames = anchor_frames(output.result.path(int(opts.n_frames)), anchor, closed)
@@ -151,7 +158,7 @@ def export_job(output: SolveOutput, landmark_params, opts: ExportOptions,
             fps=opts.fps, size=opts.size, transparent=opts.transparent,
             pingpong=opts.pingpong, overwrite=overwrite, hold_end_s=opts.hold_end_s,
             times=times, correspondence_step=int(opts.correspondence_step),
-            mark_crossings=bool(opts.mark_crossings), progress=progress)
+            mark_crossings=bool(opts.mark_crossings), colour_bins=bins, progress=progress)
         return [str(p) for p in paths]
 
     return body
@@ -162,7 +169,8 @@ class ExportDialog(QDialog):
 
     def __init__(self, output: SolveOutput, landmark_params, ask, default_dir: str = "",
                  parent=None, anchor: Anchor = Anchor.CENTROID, timing=None,
-                 correspondence_step: int = 0, mark_crossings: bool = False):
+                 correspondence_step: int = 0, mark_crossings: bool = False,
+                 colouring: str = "parameter"):
         super().__init__(parent)
         self.anchor = Anchor(anchor)
         self.timing = timing
@@ -232,6 +240,12 @@ class ExportDialog(QDialog):
         self.crossings = QCheckBox("Mark in-betweens that cross themselves (PNG, GIF, MP4)")
         self.crossings.setChecked(mark_crossings)
         form.addRow("", self.crossings)
+        self.colouring = QComboBox()
+        self.colouring.addItem("Parameter (equal colours are matched points)", "parameter")
+        self.colouring.addItem("Stretch |φ′| (red stretched, blue compressed)", "stretch")
+        self.colouring.setCurrentIndex(max(self.colouring.findData(colouring), 0))
+        self.colouring.setToolTip("The curve's colours, as the morph view's \"Colour by\"")
+        form.addRow("Colour by", self.colouring)
         if timing is not None:
             form.addRow("Timing", QLabel(timing_words(timing) + " (the Timing panel)"))
         self.buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Close)
@@ -261,7 +275,8 @@ class ExportDialog(QDialog):
                              timing=self.timing,
                              correspondence_step=(self.lines_step.value()
                                                   if self.lines.isChecked() else 0),
-                             mark_crossings=self.crossings.isChecked())
+                             mark_crossings=self.crossings.isChecked(),
+                             colouring=self.colouring.currentData())
 
     def _on_format(self, _index: int) -> None:
         self.path.setText(name_for_format(self.path.text(), self.fmt.currentData()))
@@ -346,7 +361,8 @@ def open_export_dialog(win) -> ExportDialog | None:
     dlg = ExportDialog(doc.output, [p.s0 for p in doc.landmarks], win.ask,
                        default_dir=folder, parent=win, anchor=win.morph_view.anchor_mode,
                        timing=doc.timing, correspondence_step=overlays.correspondence_step,
-                       mark_crossings=overlays.marks_crossings)
+                       mark_crossings=overlays.marks_crossings,
+                       colouring=win.morph_view.colouring)
     dlg.open()
     return dlg
 

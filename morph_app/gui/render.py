@@ -77,7 +77,7 @@ def _polyline(px: np.ndarray, closed: bool) -> QPainterPath:
 def render_frames(frames, *, params, closed: bool, landmark_params=(), size=(640, 480),
                   transparent: bool = False, background="white", overlay_source: bool = True,
                   overlay_target: bool = True, line_width: float = 3.0,
-                  correspondence_step: int = 0, crossings=None,
+                  correspondence_step: int = 0, crossings=None, colour_bins=None,
                   progress: Callable[[int, int], None] | None = None) -> list[np.ndarray]:
     """Draw each frame of a path into an RGBA image.
 
@@ -101,6 +101,10 @@ def render_frames(frames, *, params, closed: bool, landmark_params=(), size=(640
     crossings : dict, optional
         Frame index → (m, 2) points where that frame crosses itself: drawn as red markers
         (see :func:`~morph_app.model.frame_overlays.crossing_report`).
+    colour_bins : list of (colour, segment indices), optional
+        The curve's colours, segments grouped by colour; default by parameter
+        (:func:`~morph_app.model.palette.color_bins`), or by stretch
+        (:func:`~morph_app.model.frame_overlays.stretch_bins`), as the morph view.
     progress : callable, optional
         ``progress(done, total)`` after each frame.
 
@@ -113,7 +117,7 @@ def render_frames(frames, *, params, closed: bool, landmark_params=(), size=(640
     w, h = check_size(size)
     ensure_gui_app()
     box = fit_view_box(arr, (w, h))
-    bins = palette.color_bins(par, closed=closed)
+    bins = palette.color_bins(par, closed=closed) if colour_bins is None else colour_bins
     bg = QColor(0, 0, 0, 0) if transparent else (
         QColor(background) if isinstance(background, str) else _qcolor(background))
     overlays = []

@@ -168,3 +168,37 @@ def test_the_landmark_list_shows_its_rows_and_the_state_words_at_1280x800(window
     for i, text in enumerate(words):
         assert table.rowHeight(i) < 2 * metrics.height()  # one line, not wrapped
         assert table.columnWidth(3) >= metrics.horizontalAdvance(text) + 6  # not elided
+
+
+def test_png_and_gif_exports_follow_the_stretch_colouring(window, qtbot, tmp_path):
+    import numpy as np
+    from PIL import Image
+
+    from morph_app.model.frame_overlays import stretch_bins
+
+    with qtbot.waitSignal(window.sigSolved, timeout=SOLVE_MS):
+        window.open_example("hands-wrong")  # strong stretches and compressions
+    settle(qtbot, window)
+    out = window.doc.output
+    colours = np.array([c[:3] for c, _ in stretch_bins(out.result.warp, out.frame_params,
+                                                       True)]) * 255.0
+
+    def near_stretch_colours(path):
+        rgb = np.asarray(Image.open(path).convert("RGB"), dtype=float).reshape(-1, 1, 3)
+        return int((np.abs(rgb - colours[None]).max(axis=2) < 6).any(axis=1).sum())
+
+    counts = {}
+    for mode in ("parameter", "stretch"):
+        window.colouring.set_mode(mode)
+        dlg = window.export_dialog()
+        assert dlg.colouring.currentData() == mode  # the dialog starts as the view shows
+        assert _export(qtbot, dlg, tmp_path / f"{mode}-png", "png")
+        counts[mode] = near_stretch_colours(tmp_path / f"{mode}-png" / "frame_0001.png")
+        assert _export(qtbot, dlg, tmp_path / f"{mode}.gif", "gif")
+        gif = Image.open(tmp_path / f"{mode}.gif")
+        gif.seek(1)
+        gif.convert("RGB").save(tmp_path / f"{mode}-gif-1.png")
+        counts[mode + " gif"] = near_stretch_colours(tmp_path / f"{mode}-gif-1.png")
+        dlg.close()
+    assert counts["stretch"] > 3 * max(counts["parameter"], 10), counts
+    assert counts["stretch gif"] > 3 * max(counts["parameter gif"], 10), counts
