@@ -3,9 +3,10 @@
 :class:`SuggestionPanel` runs :func:`morph_app.core.suggest.suggest_landmarks` for the
 document's curves and matched pairs on its own :class:`~morph_app.gui.jobs.JobRunner` and
 lists what it finds, most confident first. :class:`GhostPairs` draws each pending pair on
-the editing canvas as hollow markers on both curves joined by a dashed line, labelled with
-the letter it would get. Accept pushes an ordinary undoable add-landmark edit; Reject drops
-the ghost. A changed curve makes the suggestions stale: they are cleared.
+the editing canvas as hollow markers on both curves joined by a dashed line, labelled once,
+at the line's middle, with the letter it would get ("c?"). Accept pushes an ordinary
+undoable add-landmark edit; Reject drops the ghost. A changed curve makes the suggestions
+stale: they are cleared.
 """
 
 from __future__ import annotations
@@ -73,18 +74,18 @@ class GhostPairs:
         pairs = np.empty((2 * len(a), 2))
         pairs[0::2], pairs[1::2] = a, b
         self.links.setData(pairs[:, 0], pairs[:, 1], connect="pairs")
-        while len(self.labels) < 2 * len(ghosts):
-            ti = pg.TextItem(color=_GHOST, anchor=(-0.2, 1.0))
+        # one label per pair, at the middle of its dashed link: it names the pair (the
+        # letter it would get), not one of its ends
+        while len(self.labels) < len(ghosts):
+            ti = pg.TextItem(color=_GHOST, anchor=(0.5, 1.1))
             ti.setZValue(16)
             self.plot_item.addItem(ti)
             self.labels.append(ti)
-        spots = [(g.letter + "?", p) for g, p in zip(ghosts, a, strict=True)] + \
-                [(g.letter + "'?", p) for g, p in zip(ghosts, b, strict=True)]
+        middles = 0.5 * (a + b)
         for k, lbl in enumerate(self.labels):
-            if k < len(spots):
-                text, p = spots[k]
-                lbl.setText(text)
-                lbl.setPos(float(p[0]), float(p[1]))
+            if k < len(ghosts):
+                lbl.setText(ghosts[k].letter + "?")
+                lbl.setPos(float(middles[k, 0]), float(middles[k, 1]))
                 lbl.setVisible(True)
             else:
                 lbl.setVisible(False)

@@ -202,3 +202,26 @@ def test_png_and_gif_exports_follow_the_stretch_colouring(window, qtbot, tmp_pat
         dlg.close()
     assert counts["stretch"] > 3 * max(counts["parameter"], 10), counts
     assert counts["stretch gif"] > 3 * max(counts["parameter gif"], 10), counts
+
+
+def test_a_suggested_pair_has_one_label(window, qtbot):
+    import numpy as np
+
+    from app_driver import load_pair
+    from morph_app import Curve
+
+    x = np.linspace(0, 1, 80)
+    load_pair(qtbot, window, Curve(np.c_[x, 0.3 * np.sin(3 * np.pi * x)]),
+              Curve(np.c_[1.3 * x, 0.3 * np.sin(3 * np.pi * x ** 1.4)]), n_samples=80)
+    panel = window.suggestions
+    with qtbot.waitSignal(panel.runner.sigResult, timeout=SOLVE_MS):
+        window.suggest_landmarks()
+    ghosts = panel.pending.ghosts(window.doc)
+    assert len(ghosts) >= 2
+    shown = [lbl for lbl in panel.ghosts.labels if lbl.isVisible()]
+    assert sorted(lbl.toPlainText() for lbl in shown) == sorted(g.letter + "?" for g in ghosts)
+    ends = panel.ghosts.shown()
+    for k, lbl in enumerate(shown):  # between its two ends, naming neither curve
+        mid = 0.5 * (ends[k] + ends[k + len(ghosts)])
+        np.testing.assert_allclose([lbl.pos().x(), lbl.pos().y()], mid)
+    qtbot.waitUntil(lambda: panel.runner.idle and window.audit.runner.idle, timeout=SOLVE_MS)
