@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 from PySide6.QtCore import Qt
@@ -36,8 +37,11 @@ draw the target. The morph appears on the right as soon as both exist.</li>
 </ol>
 <p><b>Landmarks</b> say which points must correspond: choose <b>Landmark</b> (L), click on
 the source (a dashed partner "a?" appears where the match puts it), then click on the
-target where the partner belongs. Raise <b>λ</b> in the Solver panel to make soft
-landmarks pull harder, or choose <b>Hard</b> to pass exactly through them.</p>
+target where the partner belongs. Raise <b>λ</b> in the <a href="panel:Solver">Solver
+panel</a> to make soft landmarks pull harder, or choose <b>Hard</b> to pass exactly through
+them. The <a href="panel:Landmarks">Landmarks</a> list audits every pair: in
+fig3-merge-last it says pair b "costs far more!", the merge of two extrema that the shapes
+resist.</p>
 <p><b>Export</b> the morph with <i>File ▸ Export</i> (Ctrl+E): PNG or SVG frames, GIF, MP4
 or data. <i>Help ▸ Keyboard shortcuts</i> lists every key.</p>
 """
@@ -56,12 +60,18 @@ def about_text() -> str:
 class GettingStartedDialog(QDialog):
     """The steps of a first session beside a screenshot of where they lead."""
 
-    def __init__(self, parent: QWidget | None = None):
+    def __init__(self, parent: QWidget | None = None,
+                 show_panel: Callable[[str], object] | None = None):
+        """``show_panel(name)`` shows and raises the window's panel (dock) of that name: the
+        text's links to panels call it."""
         super().__init__(parent)
         self.setWindowTitle("Getting started")
         self.text = QLabel(GETTING_STARTED_HTML)
         self.text.setWordWrap(True)
         self.text.setTextFormat(Qt.TextFormat.RichText)
+        self.text.setOpenExternalLinks(False)
+        self._show_panel = show_panel
+        self.text.linkActivated.connect(self._on_link)
         self.picture = QLabel()
         self.picture.setAlignment(Qt.AlignmentFlag.AlignCenter)
         pix = QPixmap(str(PICTURE)) if PICTURE.is_file() else QPixmap()
@@ -85,6 +95,10 @@ class GettingStartedDialog(QDialog):
         outer.addWidget(buttons)
         self.resize(780, 720)
 
+    def _on_link(self, link: str) -> None:
+        if link.startswith("panel:") and self._show_panel is not None:
+            self._show_panel(link.removeprefix("panel:"))
+
     @property
     def has_picture(self) -> bool:
         p = self.picture.pixmap()
@@ -92,7 +106,11 @@ class GettingStartedDialog(QDialog):
 
 
 def show_getting_started(win) -> GettingStartedDialog:
-    dlg = GettingStartedDialog(win)
+    """Help ▸ Getting started: the dialog, with the Solver panel it points to raised in
+    front of the Timing panel that shares its place (in the Curves mode)."""
+    dlg = GettingStartedDialog(win, show_panel=win.show_panel)
+    if not (win.in_motion_mode or win.in_collection_mode):
+        win.show_panel("Solver", switch_mode=False)
     dlg.open()
     return dlg
 

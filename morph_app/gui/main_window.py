@@ -287,6 +287,19 @@ class MainWindow(QMainWindow):
         """Play / pause the mode's animation (Space)."""
         self.modes.toggle_play(self.morph_view)
 
+    def show_panel(self, name: str, switch_mode: bool = True) -> bool:
+        """Show the Curves panel (dock) ``name`` and raise it in front of the panels that
+        share its place; ``switch_mode``: go to the Curves mode first if another one is
+        shown (its panels are hidden there). False if no panel has that name."""
+        dock = self.docks.get(name)
+        if dock is None:
+            return False
+        if switch_mode and (self.in_motion_mode or self.in_collection_mode):
+            self.tabs.setCurrentIndex(0)
+        dock.show()
+        dock.raise_()
+        return True
+
     def suggest_landmarks(self) -> int | None:
         """Edit ▸ Suggest landmarks: ghost pairs to accept or reject one by one."""
         self.docks["Suggest"].show()

@@ -206,8 +206,8 @@ def test_png_and_gif_exports_follow_the_stretch_colouring(window, qtbot, tmp_pat
 
 def test_a_suggested_pair_has_one_label(window, qtbot):
     import numpy as np
-
     from app_driver import load_pair
+
     from morph_app import Curve
 
     x = np.linspace(0, 1, 80)
@@ -225,3 +225,32 @@ def test_a_suggested_pair_has_one_label(window, qtbot):
         mid = 0.5 * (ends[k] + ends[k + len(ghosts)])
         np.testing.assert_allclose([lbl.pos().x(), lbl.pos().y()], mid)
     qtbot.waitUntil(lambda: panel.runner.idle and window.audit.runner.idle, timeout=SOLVE_MS)
+
+
+def _in_front(window, name):
+    """Whether dock ``name`` is visible and not behind a tab of its group."""
+    dock = window.docks[name]
+    return dock.isVisible() and not dock.visibleRegion().isEmpty()
+
+
+def test_getting_started_raises_the_solver_panel_it_points_to(window, qtbot):
+    from morph_app.gui.help import show_getting_started
+
+    window.docks["Timing"].raise_()  # the Solver panel behind the Timing tab
+    qtbot.waitUntil(lambda: not _in_front(window, "Solver"), timeout=2000)
+    dlg = show_getting_started(window)
+    try:
+        qtbot.waitUntil(lambda: _in_front(window, "Solver"), timeout=2000)
+        assert "panel:Solver" in dlg.text.text()
+        window.docks["Suggest"].raise_()  # the text's Landmarks link raises that list
+        qtbot.waitUntil(lambda: not _in_front(window, "Landmarks"), timeout=2000)
+        dlg.text.linkActivated.emit("panel:Landmarks")
+        qtbot.waitUntil(lambda: _in_front(window, "Landmarks"), timeout=2000)
+        # from another mode, a link goes back to the Curves mode where the panels are
+        window.tabs.setCurrentIndex(1)
+        qtbot.waitUntil(lambda: not window.docks["Solver"].isVisible(), timeout=2000)
+        dlg.text.linkActivated.emit("panel:Solver")
+        qtbot.waitUntil(lambda: _in_front(window, "Solver"), timeout=2000)
+        assert not window.in_motion_mode
+    finally:
+        dlg.close()
