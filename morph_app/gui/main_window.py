@@ -14,7 +14,7 @@ from pathlib import Path
 
 from PySide6.QtCore import QSettings, QTimer, Signal
 from PySide6.QtGui import QUndoStack
-from PySide6.QtWidgets import QMainWindow
+from PySide6.QtWidgets import QApplication, QMainWindow
 
 from ..core.errors import InputError
 from ..model import edits
@@ -42,7 +42,7 @@ from .scheduler import DRAG_PREVIEW_SAMPLES, SolveScheduler
 from .solver_panel import SolverPanel
 from .solver_warmup import PREPARING_TEXT, STARTING_TEXT, preparing_label
 from .stretch import ColouringChoice
-from .style import configure_pyqtgraph, plain_axes_in
+from .style import configure_pyqtgraph, plain_axes_in, use_jumping_sliders
 from .suggestions import GhostPairs, SuggestionPanel
 from .warp_plot import WarpPlot
 from .window_state import WindowStates
@@ -73,6 +73,7 @@ class MainWindow(QMainWindow):
         # False for --screenshot: a saved layout never changes what it renders
         self.keeps_window_state = bool(restore_window_state)
         configure_pyqtgraph()
+        use_jumping_sliders(QApplication.instance())  # the Motion slider as the morph one
         self.doc = Document()
         self.undo_stack = QUndoStack(self)
         self.settings = settings if settings is not None else settings_store()

@@ -6,9 +6,10 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt, QTimer
 from PySide6.QtGui import QColor, QFontMetrics
+from PySide6.QtWidgets import QApplication, QProxyStyle, QStyle, QStyleFactory
 
 __all__ = ["qcolor", "pen", "configure_pyqtgraph", "make_plot", "plain_axes", "plain_axes_in",
-           "FittingAxis"]
+           "FittingAxis", "use_jumping_sliders"]
 
 
 def qcolor(rgba, alpha: float | None = None) -> QColor:
@@ -58,6 +59,27 @@ class FittingAxis(pg.AxisItem):
     def _widen(self, need: float) -> None:
         if need > self.width() + 0.5:
             self.setWidth(int(need + 1))
+
+
+class _SlidersJump(QProxyStyle):
+    """The app's style with one slider behaviour: a left click on a groove moves the handle
+    there (and goes on as a drag), as the morph view's time slider always did; Qt's
+    default pages towards the click, which on a 0…1000 slider reads as "nothing"."""
+
+    def styleHint(self, hint, option=None, widget=None, returnData=None):  # noqa: N802
+        if hint == QStyle.StyleHint.SH_Slider_AbsoluteSetButtons:
+            return int(Qt.MouseButton.LeftButton.value)
+        return super().styleHint(hint, option, widget, returnData)
+
+
+def use_jumping_sliders(app: QApplication) -> None:
+    """Give every slider of ``app`` the same click behaviour (see :class:`_SlidersJump`)."""
+    if isinstance(app.style(), _SlidersJump):
+        return
+    base = QStyleFactory.create(app.style().name())
+    if base is None:
+        return  # a platform style that cannot be made again: keep Qt's behaviour
+    app.setStyle(_SlidersJump(base))
 
 
 def make_plot(view_box=None, aspect: bool = True) -> pg.PlotWidget:

@@ -254,3 +254,26 @@ def test_getting_started_raises_the_solver_panel_it_points_to(window, qtbot):
         assert not window.in_motion_mode
     finally:
         dlg.close()
+
+
+def test_every_slider_jumps_to_the_click(window, qtbot):
+    from PySide6.QtCore import QPoint, Qt
+    from PySide6.QtTest import QTest
+
+    def click_at(slider, fraction):
+        x = round(fraction * slider.width())
+        QTest.mouseClick(slider, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier,
+                         QPoint(x, slider.height() // 2))
+        span = slider.maximum() - slider.minimum()
+        return (slider.value() - slider.minimum()) / span
+
+    window.tabs.setCurrentIndex(1)  # Motion: its blend-weight slider
+    motion = window.motion_panel.options.t_slider
+    qtbot.waitUntil(motion.isVisible, timeout=2000)
+    assert abs(click_at(motion, 0.8) - 0.8) < 0.08  # Qt's default would page by a step
+    window.tabs.setCurrentIndex(0)
+    morph = window.morph_view.slider
+    qtbot.waitUntil(morph.isVisible, timeout=2000)
+    assert abs(click_at(morph, 0.7) - 0.7) < 0.08
+    lam = window.solver_panel.lam_slider
+    assert abs(click_at(lam, 0.25) - 0.25) < 0.12
