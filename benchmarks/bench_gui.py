@@ -336,6 +336,42 @@ def cold_start(repeats=3, empty_cache=False, example=None) -> ColdStart:
     return ColdStart(median(shown), median(first), median(ready))
 
 
+_EXIT = r"""
+import os, sys, time
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+os.environ.setdefault("MORPH_APP_NO_SETTINGS", "1")
+from PySide6.QtCore import QTimer
+from morph_app.gui.main_window import MainWindow
+init = MainWindow.__init__
+def closing_init(self, *args, **kwargs):  # close 1 s after the first result
+    init(self, *args, **kwargs)
+    def close():
+        print("close", flush=True)
+        self.close()
+    self.sigSolved.connect(lambda _out: QTimer.singleShot(1000, self, close))
+MainWindow.__init__ = closing_init
+from morph_app.cli import main
+sys.exit(main(["--example", sys.argv[1]]))
+"""
+
+
+def exit_after_close(repeats=3, example="hands-fingertips") -> float:
+    """Seconds from closing the window (1 s after the first result of ``example``, as
+    ``morph-app --example NAME`` opens it) until the process has ended (median)."""
+    times = []
+    for _ in range(repeats):
+        proc = subprocess.Popen([sys.executable, "-c", _EXIT, example], stdout=subprocess.PIPE,
+                                stderr=subprocess.DEVNULL, text=True)
+        closed = None
+        for line in proc.stdout:
+            if line.startswith("close"):
+                closed = time.perf_counter()
+        proc.wait()
+        if closed is not None:
+            times.append(time.perf_counter() - closed)
+    return statistics.median(times)
+
+
 # the Quick start's example (closed curves: the rotation search's DP)
 COLD_EXAMPLE = "hands-fingertips"
 
@@ -360,6 +396,10 @@ def cold_rows() -> list[tuple[str, str, str]]:
 def main() -> None:
     if "--cold" in sys.argv:
         _print(cold_rows())
+        return
+    if "--exit" in sys.argv:
+        _print([("closing the window to the process's end [s]",
+                 f"{exit_after_close():.2f}", "< 1")])
         return
     _app()
     rows = []
@@ -388,6 +428,8 @@ def main() -> None:
                  "< 50"))
     c = cold_start()
     rows.append(("cold start to a shown window [s]", f"{c.shown:.2f}", "< 3"))
+    rows.append(("closing the window to the process's end [s]", f"{exit_after_close():.2f}",
+                 "< 1"))
     rows += cold_rows()
     _print(rows)
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import os
 import sys
 
@@ -101,7 +102,12 @@ def run_app(files: list[str], example: str | None = None, screenshot: str | None
             return _fail(msg)
         # interactive: the error dialog is showing; keep the window open
     if not screenshot:
-        return app.exec()
+        rc = app.exec()
+        # the window is closed and everything it saves is saved: leave the heap out of the
+        # interpreter's last collection (a second and a half of tearing down Qt and numba
+        # objects one by one), so the process ends within a second of closing
+        gc.freeze()
+        return rc
     from .screenshot import take_screenshot
 
     return take_screenshot(app, win, screenshot, SCREENSHOT_TIMEOUT_S)

@@ -15,6 +15,7 @@ import atexit
 import os
 import sys
 import threading
+import time
 from collections.abc import Callable
 
 from ..model.solver_process import (
@@ -108,8 +109,9 @@ def shutdown_all(timeout_s: float = 1.0) -> None:
         procs = list(_processes.values())
     for proc in procs:
         proc.request_stop()
+    deadline = time.monotonic() + timeout_s  # one wait for all of them, not one each
     for proc in procs:
-        proc.close(timeout_s)
+        proc.close(max(deadline - time.monotonic(), 0.0))
 
 
 atexit.register(shutdown_all, 0.5)

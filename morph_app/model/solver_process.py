@@ -249,7 +249,10 @@ def _run_call(message: tuple, cancel: _CancelFlag, send_progress) -> bytes:
 _CHILD = ("import sys; r = sys.argv[4]; r in sys.path or sys.path.insert(0, r); "
           "from morph_app.model.solver_process import child_main; "
           "a = sys.argv[3]; child_main(int(sys.argv[1]), int(sys.argv[2]), "
-          "a == '1' if a in ('0', '1') else a)")
+          "a == '1' if a in ('0', '1') else a); "
+          # it holds no files: skip the second of interpreter teardown (numba, llvmlite), so
+          # the app's process, which waits for it at exit, ends within a second of closing
+          "sys.stdout.flush(); sys.stderr.flush(); import os; os._exit(0)")
 
 
 def _warm_arg(warm: bool | str) -> str:
@@ -432,10 +435,11 @@ class SolverProcess:
 
     def close(self, timeout: float = 1.0) -> None:
         """Stop the child for good: asked to stop, killed if it has not within ``timeout``
-        seconds (at once if a call runs). No child starts afterwards."""
+        seconds (at once if a call runs, or while it still loads its kernels: it reads the
+        request only after that). No child starts afterwards."""
         self.request_stop()
         with self._lock:
-            proc, busy = self._proc, self._busy
+            proc, busy = self._proc, self._busy or self._ready is None
             self._closing = True
         if proc is None:
             return

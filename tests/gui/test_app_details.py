@@ -277,3 +277,32 @@ def test_every_slider_jumps_to_the_click(window, qtbot):
     assert abs(click_at(morph, 0.7) - 0.7) < 0.08
     lam = window.solver_panel.lam_slider
     assert abs(click_at(lam, 0.25) - 0.25) < 0.12
+
+
+def test_closing_the_app_leaves_the_heap_out_of_the_last_collection(qtbot, tmp_path,
+                                                                    monkeypatch):
+    import gc
+
+    from PySide6.QtCore import QTimer
+    from PySide6.QtWidgets import QApplication
+
+    from morph_app.gui.app import run_app
+    from morph_app.gui.main_window import MainWindow
+
+    monkeypatch.setenv("MORPH_APP_RECOVERY_DIR", str(tmp_path / "recovery"))
+    monkeypatch.setenv("MORPH_APP_NO_SETTINGS", "1")
+    app = QApplication.instance()
+
+    def close_it():
+        for w in app.topLevelWidgets():
+            if isinstance(w, MainWindow) and w.isVisible():
+                w.close()
+        app.quit()
+
+    QTimer.singleShot(300, close_it)
+    before = gc.get_freeze_count()
+    try:
+        assert run_app([], None) == 0
+        assert gc.get_freeze_count() > before  # what makes the process end at once
+    finally:
+        gc.unfreeze()

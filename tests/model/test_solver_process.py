@@ -215,3 +215,18 @@ def test_a_child_warmed_for_a_first_solve_is_ready_and_solves_any_kind():
         assert res.distance == pytest.approx(ma.match(a, b, n_samples=40).distance)
     finally:
         p.close()
+
+
+def test_closing_ends_a_ready_child_by_itself_and_kills_one_still_warming(tmp_path,
+                                                                          monkeypatch):
+    ready = SolverProcess("ready", warm=False)
+    ready.wait_ready()
+    proc = ready._proc
+    ready.close(timeout=30.0)
+    assert proc.returncode == 0  # it left on the stop request (no kill, no teardown wait)
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))  # it would compile for a while
+    warming = SolverProcess("warming", warm=True)
+    warming.start()
+    proc = warming._proc
+    warming.close(timeout=30.0)  # killed at once: it reads the request only once warm
+    assert proc.returncode is not None and proc.returncode < 0
