@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import Qt
-from PySide6.QtGui import QColor
+from PySide6.QtCore import Qt, QTimer
+from PySide6.QtGui import QColor, QFontMetrics
+from PySide6.QtWidgets import QApplication, QProxyStyle, QStyle, QStyleFactory
 
-__all__ = ["qcolor", "pen", "configure_pyqtgraph", "make_plot", "plain_axes", "plain_axes_in"]
+__all__ = ["qcolor", "pen", "configure_pyqtgraph", "make_plot", "plain_axes", "plain_axes_in",
+           "FittingAxis", "use_jumping_sliders"]
 
 
 def qcolor(rgba, alpha: float | None = None) -> QColor:
@@ -32,10 +34,58 @@ def configure_pyqtgraph() -> None:
 LEFT_AXIS_PX = 44  # room for tick labels like -0.125 or 1e+04
 
 
+class FittingAxis(pg.AxisItem):
+    """A value axis of fixed width that widens (never narrows) when its tick labels need
+    more room.
+
+    pyqtgraph leaves out every label that does not fit the axis: with coordinates around
+    1e-3 ("-0.0005") a fixed 44-pixel axis showed only "0". The width stays fixed
+    otherwise, so results whose labels change (0.8 → 0.105) never re-lay the plot out.
+    """
+
+    def tickStrings(self, values, scale, spacing):  # noqa: N802 (pyqtgraph's name)
+        strings = super().tickStrings(values, scale, spacing)
+        if strings and self.orientation in ("left", "right"):
+            font = self.style.get("tickFont") or self.font()
+            metrics = QFontMetrics(font)
+            text = max(metrics.horizontalAdvance(t) for t in strings)
+            need = text + max(0, self.style["tickLength"]) + self.style["tickTextOffset"][0] \
+                + 4 + (self.label.boundingRect().height() if self.label.isVisible() else 0)
+            if need > self.width() + 0.5:
+                # not while painting: the plot re-lays itself out once, then draws them all
+                QTimer.singleShot(0, self, lambda: self._widen(need))
+        return strings
+
+    def _widen(self, need: float) -> None:
+        if need > self.width() + 0.5:
+            self.setWidth(int(need + 1))
+
+
+class _SlidersJump(QProxyStyle):
+    """The app's style with one slider behaviour: a left click on a groove moves the handle
+    there (and goes on as a drag), as the morph view's time slider always did; Qt's
+    default pages towards the click, which on a 0…1000 slider reads as "nothing"."""
+
+    def styleHint(self, hint, option=None, widget=None, returnData=None):  # noqa: N802
+        if hint == QStyle.StyleHint.SH_Slider_AbsoluteSetButtons:
+            return int(Qt.MouseButton.LeftButton.value)
+        return super().styleHint(hint, option, widget, returnData)
+
+
+def use_jumping_sliders(app: QApplication) -> None:
+    """Give every slider of ``app`` the same click behaviour (see :class:`_SlidersJump`)."""
+    if isinstance(app.style(), _SlidersJump):
+        return
+    base = QStyleFactory.create(app.style().name())
+    if base is None:
+        return  # a platform style that cannot be made again: keep Qt's behaviour
+    app.setStyle(_SlidersJump(base))
+
+
 def make_plot(view_box=None, aspect: bool = True) -> pg.PlotWidget:
     """A PlotWidget with our defaults: equal axes for shapes, light grid, no context menu."""
     configure_pyqtgraph()
-    w = pg.PlotWidget(viewBox=view_box)
+    w = pg.PlotWidget(viewBox=view_box, axisItems={"left": FittingAxis("left")})
     w.setBackground("w")
     item = w.getPlotItem()
     item.showGrid(x=True, y=True, alpha=0.15)
