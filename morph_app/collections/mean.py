@@ -23,14 +23,14 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..core.curve import Curve
 from ..core.errors import Cancelled, InputError
 from ..core.landmarks import circle_residual
-from ..core.options import LandmarkMode, SolveOptions, check_int, check_nonnegative
+from ..core.options import LandmarkMode, Method, SolveOptions, check_int, check_nonnegative
 from ..core.warp import Warp
 from .distances import _check_callbacks
 from .inputs import Collection, as_collection, pair_landmarks, solve_options
@@ -288,8 +288,8 @@ def elastic_mean(curves, *, landmarks=None, closed: bool | None = None, tol: flo
     cancel : object with ``is_set()``, optional
     **options
         The settings of :func:`morph_app.match` (``n_samples`` is the mean's grid size;
-        ``rotation`` defaults on for closed curves, as in ``match``; ``method`` defaults
-        to ``"dp"``, not ``match``'s ``"auto"``).
+        ``rotation`` defaults on for closed curves, as in ``match``; ``method="auto"``,
+        the default, aligns with the plain DP).
 
     Returns
     -------
@@ -299,8 +299,10 @@ def elastic_mean(curves, *, landmarks=None, closed: bool | None = None, tol: flo
     """
     # the Karcher steps need each alignment to be the DP's optimum on the mean's grid (its
     # gradient is exact there); "auto"'s polish moves warps off that grid and stalls the
-    # line search, so the mean aligns with the plain DP unless told otherwise
-    opts = solve_options({"method": "dp", **options})
+    # line search, so for the mean "auto" is the plain DP
+    opts = solve_options(options)
+    if opts.method is Method.AUTO:
+        opts = replace(opts, method=Method.DP)
     tol = check_nonnegative("tol", tol)
     max_steps = check_int("max_steps", max_steps, *MEAN_BOUNDS["max_steps"])
     halvings = check_int("halvings", halvings, *MEAN_BOUNDS["halvings"])
