@@ -19,6 +19,7 @@ guessed. The map is the classical MDS of the placed shapes' matrix, turned and s
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -359,9 +360,13 @@ def run_mean(request: MeanRequest, progress: Callable | None = None,
               if common else None)
     # not converging is said in the result's message (the panel shows it) and warned as a
     # MeanNotConverged; catch_warnings is not used: it changes global state from a thread
+    # the mean aligns with the plain DP ("auto"'s polish stalls its line search: mean.py)
+    options = request.options
+    if options.method.value == "auto":
+        options = dataclasses.replace(options, method="dp")
     mean = elastic_mean(list(request.curves), landmarks=labels, tol=request.tol,
                         max_steps=request.max_steps, jobs=1, progress=progress,
-                        cancel=cancel, options=request.options)
+                        cancel=cancel, options=options)
     k = min(MAX_MODES, len(request.curves) - 1)
     modes = shape_modes(mean=mean, k=k, jobs=1, cancel=cancel)
     return MeanOutput(mean=mean, modes=modes, dropped=dropped)
