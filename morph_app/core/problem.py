@@ -17,6 +17,7 @@ from .display import result_html, strobe_png
 from .errors import Cancelled, InputError
 from .landmarks import LandmarkTerm, as_landmark_array, crossing_pairs
 from .options import MAX_LANDMARKS, LandmarkKind, LandmarkMode, Method, SolveOptions
+from .phase import phase_distance
 from .warp import Warp
 
 __all__ = ["MatchProblem", "MatchResult", "build_problem", "as_curve", "check_times"]
@@ -168,8 +169,6 @@ class MatchResult:
     def phase_distance(self) -> float:
         """The timing part: the warp's Fisher–Rao distance from the identity (radians,
         ``arccos ∫ √φ′``; ``core/phase.py``)."""
-        from .phase import phase_distance
-
         return phase_distance(self.warp)
 
     def _repr_html_(self) -> str:  # Jupyter: summary and strobe (core/display.py)
