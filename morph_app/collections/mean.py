@@ -300,7 +300,7 @@ def elastic_mean(curves, *, landmarks=None, closed: bool | None = None, tol: flo
     # the Karcher steps need each alignment to be the DP's optimum on the mean's grid (its
     # gradient is exact there); "auto"'s polish moves warps off that grid and stalls the
     # line search, so the mean aligns with the plain DP unless told otherwise
-    opts = solve_options({"method": "dp", **options})
+    opts = solve_options(options if "options" in options else {"method": "dp", **options})
     tol = check_nonnegative("tol", tol)
     max_steps = check_int("max_steps", max_steps, *MEAN_BOUNDS["max_steps"])
     halvings = check_int("halvings", halvings, *MEAN_BOUNDS["halvings"])
