@@ -31,11 +31,12 @@ POLISH_NODES = (16, 128)
 #: source samples per polish segment (between those bounds)
 POLISH_SPACING = 8
 #: up to this many merged nodes the start keeps its own nodes (the smoother of the uneven
-#: merged grid is a dense basis, 32 MB at 2 000); above, it is read at the source nodes.
+#: merged grid is a dense (K, K) basis, O(K²) a step: at N = 1000 it made the polish 10–40×
+#: slower than the DCT's); above, it is read at the source nodes (an even grid).
 #: Where the descent ends depends on the start: on one pair of
 #: tests/core/test_match_default.py the polished energy moved by ±0.5 % over 16–40 segments
 #: and between the two kinds of start.
-DENSE_MAX_NODES = 2000
+DENSE_MAX_NODES = 400
 
 
 def polish_nodes(n_segments: int) -> int:
