@@ -48,6 +48,13 @@ def _npy_truncated() -> bytes:
     return buf.getvalue()[:300]
 
 
+_BVH = (Path(__file__).resolve().parent / "motion" / "cgspeed_snippet.bvh").read_bytes()
+
+
+def _bvh_frame_time(value: str) -> bytes:
+    return _BVH.replace(b"Frame Time: 0.0083333", f"Frame Time: {value}".encode())
+
+
 FILES: dict[str, bytes] = {
     "a.csv": _csv(A_PTS),
     "b.csv": _csv(B_PTS),
@@ -89,6 +96,14 @@ FILES: dict[str, bytes] = {
     "magic.npy": b"\x93NUMPY garbage",
     "frame_0000.svg": _svg('<path d="M 0 0 L 10 5 L 20 0 L 30 8"/>'),
     "frames/frame_0000.png": b"an earlier frame",
+    "lm.json": b'{"a.csv": {"tip": 0.5}, "b.csv": {"tip": 0.5}}',
+    "lm.csv": b'{"a.csv": {"tip": 0.5}, "b.csv": {"tip": 0.5}}',
+    "notes.txt": b"my thesis notes\n",
+    "walk.bvh": _BVH,
+    "ft_huge.bvh": _bvh_frame_time("1e308"),
+    "ft_tiny.bvh": _bvh_frame_time("5e-324"),
+    "clips/frame_0000.png": _BVH,
+    "clips/frames.json": _BVH,
     "frames/frames.json": b"{}",
 }
 
@@ -102,6 +117,7 @@ def work(tmp_path) -> Path:
     (tmp_path / "adir.csv").mkdir()
     (tmp_path / "outdir.json").mkdir()
     (tmp_path / "link.json").symlink_to(tmp_path / "a.csv")
+    os.mkfifo(tmp_path / "fifo")
     return tmp_path
 
 
@@ -123,6 +139,7 @@ def _snapshot(root: Path) -> dict:
 
 M = ["match", "{t}/a.csv", "{t}/b.csv"]
 FR = ["--frames", "{t}/out"]
+D = ["distances", "{t}/a.csv", "{t}/b.csv"]
 
 CASES = {
     # -- usage ---------------------------------------------------------------------------
@@ -211,6 +228,51 @@ CASES = {
     "json and frames the same": [*M, "--json", "{t}/r.csv", "--frames", "{t}/r.csv",
                                  "--format", "csv"],
     "json socket": [*M, "--json", "{t}/sock"],
+    "json name too long": [*M, "--json", "{t}/" + "r" * 300 + ".json"],
+    "frames folder name too long": [*M, "--frames", "{t}/" + "f" * 300, "--format", "svg"],
+    "distances out name too long": [*D, "--out", "{t}/" + "d" * 300 + ".csv"],
+    # -- collection outputs: one rule for --out, --json and --cache (issue 33) ------------
+    "distances cache is notes": [*D, "--out", "{t}/D.csv", "--cache", "{t}/notes.txt"],
+    "distances cache is notes, overwrite": [*D, "--out", "{t}/D.csv", "--cache",
+                                            "{t}/notes.txt", "--overwrite"],
+    "distances cache is landmarks": [*D, "--out", "{t}/D.csv", "--landmarks", "{t}/lm.json",
+                                     "--cache", "{t}/lm.json", "--overwrite"],
+    "distances cache is a device": [*D, "--out", "{t}/D.csv", "--cache", "/dev/null"],
+    "distances cache is a fifo": [*D, "--out", "{t}/D.csv", "--cache", "{t}/fifo"],
+    "distances cache is a folder": [*D, "--out", "{t}/D.csv", "--cache", "{t}/adir.csv"],
+    "distances cache is the out": [*D, "--out", "{t}/D.csv", "--cache", "{t}/D.csv"],
+    "distances cache is a link": [*D, "--out", "{t}/D.csv", "--cache", "{t}/link.json"],
+    "distances cache folder missing": [*D, "--out", "{t}/D.csv", "--cache", "{t}/no/c"],
+    "distances cache is an input": [*D, "--out", "{t}/D.csv", "--cache", "{t}/a.csv"],
+    "distances out is landmarks": [*D, "--out", "{t}/lm.csv", "--landmarks", "{t}/lm.csv",
+                                   "--overwrite"],
+    "distances out is the input": [*D, "--out", "{t}/a.csv", "--overwrite"],
+    "distances max-pairs": [*D, "--out", "{t}/D.csv", "--max-pairs", "0"],
+    "distances too many pairs": ["distances", "{t}/a.csv", "{t}/b.csv", "{t}/frame_0000.svg",
+                                 "--out", "{t}/D.csv", "--max-pairs", "2"],
+    "distances jobs huge": [*D, "--out", "{t}/D.csv", "--jobs", "1024"],
+    "nearest json is landmarks": ["nearest", "{t}/a.csv", "{t}/b.csv", "--landmarks",
+                                  "{t}/lm.json", "--json", "{t}/lm.json", "--overwrite"],
+    "nearest cache is notes": ["nearest", "{t}/a.csv", "{t}/b.csv", "--cache",
+                               "{t}/notes.txt", "--overwrite"],
+    "mean json is landmarks": ["mean", "{t}/a.csv", "{t}/b.csv", "--out", "{t}/m.csv",
+                               "--landmarks", "{t}/lm.json", "--json", "{t}/lm.json",
+                               "--overwrite"],
+    # -- motion outputs and clips ---------------------------------------------------------
+    "motion frame time 1e308": ["motion", "{t}/ft_huge.bvh", "{t}/walk.bvh", "--lock-feet"],
+    "motion frame time 5e-324": ["motion", "{t}/ft_tiny.bvh", "{t}/walk.bvh", "--lock-feet"],
+    "motion frames over a clip": ["motion", "{t}/clips/frame_0000.png", "{t}/walk.bvh",
+                                  "--frames", "{t}/clips", "--overwrite"],
+    "motion frames over a clip index": ["motion", "{t}/clips/frames.json", "{t}/walk.bvh",
+                                        "--frames", "{t}/clips", "--overwrite"],
+    "motion json is a clip": ["motion", "{t}/walk.bvh", "{t}/walk.bvh", "--json",
+                              "{t}/walk.bvh", "--overwrite"],
+    "motion out and json the same": ["motion", "{t}/walk.bvh", "{t}/walk.bvh", "--out",
+                                     "{t}/x.bvh", "--json", "{t}/x.bvh"],
+    "motion bvh is a device": ["motion", "/dev/zero", "{t}/walk.bvh"],
+    "distances mixes dimensions": [*D, "{t}/c3.csv", "--out", "{t}/D.csv"],
+    "mean out and json the same": ["mean", "{t}/a.csv", "{t}/b.csv", "--out", "{t}/m.json",
+                                   "--json", "{t}/m.json"],
 }
 
 
@@ -272,6 +334,20 @@ def test_the_messages_say_what_is_wrong(work, capsys):
         "point.svg": "single point",
         "bigint.json": "5000 digits",
         "json socket": "socket",
+        "json name too long": "longer than",
+        "distances cache is notes, overwrite": "not a morph-app distance cache",
+        "distances cache is landmarks": "would replace the input",
+        "distances cache is a fifo": "not a regular file",
+        "distances cache is the out": "also an output",
+        "distances out is landmarks": "would replace the input",
+        "distances too many pairs": "--max-pairs",
+        "nearest json is landmarks": "would replace the input",
+        "mean json is landmarks": "would replace the input",
+        "mean out and json the same": "name the same file",
+        "distances mixes dimensions": "c3.csv is 3-D",
+        "motion frame time 1e308": "ft_huge.bvh: Frame Time must be between",
+        "motion frames over a clip": "would replace the input",
+        "motion frames over a clip index": "would replace the input",
     }
     for key, words in expect.items():
         name = key if key in CASES else f"bad input {key}"

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from .curve import Curve
+from .display import result_html, strobe_png
 from .errors import Cancelled, InputError
 from .landmarks import LandmarkTerm, as_landmark_array, crossing_pairs
 from .options import MAX_LANDMARKS, LandmarkKind, LandmarkMode, Method, SolveOptions
@@ -93,7 +94,8 @@ class MatchResult:
     energy, elastic_energy, landmark_energy : float
         The functional of docs/design.md §2 at ``warp`` (``core/energy.py``) and its two parts.
     distance : float
-        Open curves: ``sqrt(elastic_energy)``; closed: the length of the geodesic.
+        Open curves: ``sqrt(elastic_energy)``; closed: the great-circle angle
+        ``2·arcsin(sqrt(elastic_energy) / 2)`` (docs/design.md §2).
     seconds : float
         Wall time of the solve.
     rotation : (d, d) array
@@ -156,6 +158,25 @@ class MatchResult:
             "warp": {"t": self.warp.t.tolist(), "values": self.warp.values.tolist()},
             "landmarks": np.asarray(self.landmarks).tolist(),
         }
+
+    @property
+    def amplitude_distance(self) -> float:
+        """The shape part of the difference: ``distance``, what is left after alignment."""
+        return self.distance
+
+    @property
+    def phase_distance(self) -> float:
+        """The timing part: the warp's Fisher–Rao distance from the identity (radians,
+        ``arccos ∫ √φ′``; ``core/phase.py``)."""
+        from .phase import phase_distance
+
+        return phase_distance(self.warp)
+
+    def _repr_html_(self) -> str:  # Jupyter: summary and strobe (core/display.py)
+        return result_html(self)
+
+    def _repr_png_(self) -> bytes:
+        return strobe_png(self)
 
 
 def as_curve(c, name: str) -> Curve:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from PySide6.QtCore import QSettings, QTimer, Signal
 from PySide6.QtGui import QUndoStack
-from PySide6.QtWidgets import QMainWindow
+from PySide6.QtWidgets import QApplication, QMainWindow
 
 from ..core.errors import InputError
 from ..model import edits
@@ -40,9 +40,9 @@ from .morph_view import MorphView
 from .motion_panel import MotionPanel
 from .scheduler import DRAG_PREVIEW_SAMPLES, SolveScheduler
 from .solver_panel import SolverPanel
-from .solver_warmup import preparing_label
+from .solver_warmup import PREPARING_TEXT, STARTING_TEXT, preparing_label
 from .stretch import ColouringChoice
-from .style import configure_pyqtgraph, plain_axes_in
+from .style import configure_pyqtgraph, plain_axes_in, use_jumping_sliders
 from .suggestions import GhostPairs, SuggestionPanel
 from .warp_plot import WarpPlot
 from .window_state import WindowStates
@@ -73,6 +73,7 @@ class MainWindow(QMainWindow):
         # False for --screenshot: a saved layout never changes what it renders
         self.keeps_window_state = bool(restore_window_state)
         configure_pyqtgraph()
+        use_jumping_sliders(QApplication.instance())  # the Motion slider as the morph one
         self.doc = Document()
         self.undo_stack = QUndoStack(self)
         self.settings = settings if settings is not None else settings_store()
@@ -151,6 +152,7 @@ class MainWindow(QMainWindow):
         self.convergence.follow(c, s.sigSolved, self.doc, self.solver_panel.method_run)
         c.sigStarted.connect(self.audit.on_solve_started)
         self.audit.sigAudit.connect(self.landmark_list.set_audit)
+        self.audit.sigStale.connect(self.landmark_list.set_audit_stale)
         c.sigProgress.connect(lambda _rid, step, e: self.solver_panel.set_progress(step, e))
         # the result line follows a drag at a readable rate (each new text is a re-layout)
         self._result_text = DragThrottle(self.modes.set_curve_result, self._dragging,
@@ -158,6 +160,9 @@ class MainWindow(QMainWindow):
         s.sigResultText.connect(self._result_text)
         s.sigPreparing.connect(self.preparing_label.set_preparing)
         s.sigCompiling.connect(self.preparing_label.set_compiling)
+        # the Solver panel and an empty morph view say what the status bar says
+        s.sigPreparing.connect(lambda on: self._show_preparing(STARTING_TEXT if on else None))
+        s.sigCompiling.connect(lambda: self._show_preparing(PREPARING_TEXT))
         self.collection_panel.sigOpenPair.connect(self.open_pair_in_curves)
         s.sigSolved.connect(self.sigSolved)
         s.sigSolved.connect(self.audit.on_solved)
@@ -177,6 +182,12 @@ class MainWindow(QMainWindow):
     @property
     def in_collection_mode(self) -> bool:
         return self.modes.in_collection
+
+    def _show_preparing(self, text: str | None) -> None:
+        if self.scheduler.ready and text is not None:
+            return  # a late word from a warm-up that has finished
+        self.solver_panel.set_preparing(text)
+        self.morph_view.set_preparing(text)
 
     def _on_about_to_load(self) -> None:
         """A new document: the old result's words and traces go at once."""
@@ -276,6 +287,19 @@ class MainWindow(QMainWindow):
     def toggle_play(self) -> None:
         """Play / pause the mode's animation (Space)."""
         self.modes.toggle_play(self.morph_view)
+
+    def show_panel(self, name: str, switch_mode: bool = True) -> bool:
+        """Show the Curves panel (dock) ``name`` and raise it in front of the panels that
+        share its place; ``switch_mode``: go to the Curves mode first if another one is
+        shown (its panels are hidden there). False if no panel has that name."""
+        dock = self.docks.get(name)
+        if dock is None:
+            return False
+        if switch_mode and (self.in_motion_mode or self.in_collection_mode):
+            self.tabs.setCurrentIndex(0)
+        dock.show()
+        dock.raise_()
+        return True
 
     def suggest_landmarks(self) -> int | None:
         """Edit ▸ Suggest landmarks: ghost pairs to accept or reject one by one."""

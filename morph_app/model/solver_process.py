@@ -47,8 +47,8 @@ from typing import Any
 
 from ..core.errors import Cancelled, InputError, InternalError
 
-__all__ = ["SolverProcess", "ReadyInfo", "ProcessUnavailable", "CANCEL", "PROGRESS",
-           "bind_placeholders"]
+__all__ = ["SolverProcess", "ReadyInfo", "ProcessUnavailable", "SolverStopped", "CANCEL",
+           "PROGRESS", "bind_placeholders"]
 
 _POLL_S = 0.02  # how often a waiting call looks at its cancel flag and the child's health
 
@@ -63,6 +63,11 @@ PROGRESS = _Placeholder.PROGRESS
 
 # values that are equal whenever they are identical: never worth a reference back
 _PLAIN = (int, float, complex, bool, str, bytes, type(None), enum.Enum)
+
+
+class SolverStopped(InternalError):
+    """The solver's child process ended under a call (killed, out of memory): not a bug to
+    report but a fact to say; the next call starts a new child."""
 
 
 class ProcessUnavailable(InternalError):
@@ -178,8 +183,12 @@ def bind_placeholders(kwargs: dict, cancel, progress: Callable) -> dict:
             for name, value in kwargs.items()}
 
 
-def child_main(conn_fd: int, cancel_fd: int, warm: bool) -> None:
-    """The child's loop: warm up, then run calls until ``stop`` or the pipe closes."""
+def child_main(conn_fd: int, cancel_fd: int, warm: bool | str) -> None:
+    """The child's loop: warm up, then run calls until ``stop`` or the pipe closes.
+
+    ``warm``: False (load nothing), True (every kernel) or "open"/"closed" (only those of
+    a first solve of that kind: :func:`morph_app.core.warmup_first.warm_first_solve`).
+    """
     # Ctrl-C in a terminal reaches the whole process group: the window decides, not us
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     conn = Connection(conn_fd)
@@ -192,7 +201,13 @@ def child_main(conn_fd: int, cancel_fd: int, warm: bool) -> None:
         cold = warmup.cache_is_cold()
         if cold:  # the window says so while the kernels compile (tens of seconds)
             conn.send_bytes(_dumps(("compiling", None, None)))
-        warmup.warm_up()
+        from ..core import warmup_first
+
+        if warm is True:
+            warmup_first.warm_crossings()  # what a first solve needs besides its own DP
+            warmup.warm_up()
+        else:
+            warmup_first.warm_first_solve(warm)
     conn.send_bytes(_dumps(("ready", None, ReadyInfo(time.perf_counter() - started, cold))))
 
     # every message names its call, so that one the caller gave up on is never taken for
@@ -238,7 +253,22 @@ def _run_call(message: tuple, cancel: _CancelFlag, send_progress) -> bytes:
 # when it is not on the path already (a source checkout), so the child runs the same code
 _CHILD = ("import sys; r = sys.argv[4]; r in sys.path or sys.path.insert(0, r); "
           "from morph_app.model.solver_process import child_main; "
-          "child_main(int(sys.argv[1]), int(sys.argv[2]), sys.argv[3] == '1')")
+          "a = sys.argv[3]; child_main(int(sys.argv[1]), int(sys.argv[2]), "
+          "a == '1' if a in ('0', '1') else a); "
+          # it holds no files: skip the second of interpreter teardown (numba, llvmlite), so
+          # the app's process, which waits for it at exit, ends within a second of closing
+          "sys.stdout.flush(); sys.stderr.flush(); import os; os._exit(0)")
+
+
+def _warm_arg(warm: bool | str) -> str:
+    if warm is True or warm is False:
+        return "1" if warm else "0"
+    from ..core.warmup_first import FIRST_SOLVE_KINDS
+
+    if warm not in FIRST_SOLVE_KINDS:
+        raise ValueError(f"warm must be True, False or one of {FIRST_SOLVE_KINDS}, "
+                         f"got {warm!r}")
+    return warm
 
 
 class SolverProcess:
@@ -248,8 +278,11 @@ class SolverProcess:
     ----------
     name : str
         For messages.
-    warm : bool
-        Load (or compile) every numba kernel before the first call.
+    warm : bool or {"open", "closed"}
+        Load (or compile) every numba kernel before the first call (True), none (False),
+        or only those of a first solve of curves of that kind (the others load, or
+        compile, on their first call; the app's solve process, see
+        :mod:`morph_app.gui.solver_warmup`). May be changed before :meth:`start`.
 
     Notes
     -----
@@ -261,7 +294,7 @@ class SolverProcess:
     pipe; :meth:`close` (at exit) kills a busy one, and no child starts after it.
     """
 
-    def __init__(self, name: str = "solver", warm: bool = True):
+    def __init__(self, name: str = "solver", warm: bool | str = True):
         self.name = name
         self.warm = warm
         self._call_lock = threading.Lock()  # one call at a time
@@ -326,7 +359,7 @@ class SolverProcess:
             try:
                 proc = subprocess.Popen(
                     [sys.executable, "-P", "-c", _CHILD, str(fds[0]), str(fds[1]),
-                     "1" if self.warm else "0", root],
+                     _warm_arg(self.warm), root],
                     pass_fds=fds, stdin=subprocess.DEVNULL)
             except OSError as exc:
                 for sock in (calls, calls_child, cancel, cancel_child):
@@ -407,10 +440,11 @@ class SolverProcess:
 
     def close(self, timeout: float = 1.0) -> None:
         """Stop the child for good: asked to stop, killed if it has not within ``timeout``
-        seconds (at once if a call runs). No child starts afterwards."""
+        seconds (at once if a call runs, or while it still loads its kernels: it reads the
+        request only after that). No child starts afterwards."""
         self.request_stop()
         with self._lock:
-            proc, busy = self._proc, self._busy
+            proc, busy = self._proc, self._busy or self._ready is None
             self._closing = True
         if proc is None:
             return
@@ -554,5 +588,5 @@ class SolverProcess:
             self._closing = False
         if cancelled:
             raise Cancelled("cancelled (the solver process was stopped)")
-        raise InternalError(f"the {self.name} process stopped unexpectedly (exit code "
-                            f"{code}); the next solve starts a new one")
+        raise SolverStopped(f"the solver stopped (restarted; the {self.name} process "
+                            f"ended with exit code {code}, the next solve starts a new one)")
