@@ -23,6 +23,8 @@ _CORE_NAMES = ("Curve", "Warp", "InputError", "InternalError", "Cancelled", "mat
                "MatchResult", "SolveOptions")
 _OPTIONAL = {
     "audit_landmarks": ".core.audit",
+    "match_shapes": ".core.parts",
+    "match_chain": ".core.chain",
     "suggest_landmarks": ".core.suggest",
     "self_crossings": ".core.crossings",
     "distance_matrix": ".collections",
