@@ -6,12 +6,18 @@ them into each shape's matrix), reads ``path``, ``polyline``, ``polygon``, ``cir
 drawn upright in SVG's y-down page stands upright in the curve's y-up coordinates. A shape
 made only of straight segments keeps exactly its vertices; one with curved segments is
 sampled uniformly in arc length, each sample evaluated on the true curve.
+
+:func:`curve_from_svg` reads one shape's first subpath as a Curve; :func:`shape_from_svg`
+reads every subpath of every shape as the parts of one drawing (:class:`ShapeParts`), with
+holes known by the fill rule (``evenodd``, or ``nonzero`` winding) and every closed part
+oriented the same way: outlines counter-clockwise, holes clockwise (in y-up coordinates).
 """
 
 from __future__ import annotations
 
 import io
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 import svgelements as se
@@ -21,13 +27,15 @@ from ..core.errors import InputError
 from ..core.options import check_int
 from .svg_safety import check_svg_bytes
 
-__all__ = ["curve_from_svg", "curve_to_svg", "svg_shapes", "MAX_SVG_SAMPLES"]
+__all__ = ["curve_from_svg", "curve_to_svg", "svg_shapes", "shape_from_svg", "ShapeParts",
+           "MAX_SVG_SAMPLES", "MAX_SVG_PARTS"]
 
 # the marker our writer puts on <svg>: coordinates are the curve's own, the viewBox is only
 # a frame around them, so the loader undoes the viewBox translation (exact round trips)
 _MARKER = "data-morph-app-coordinates"
 _CLOSED_TYPES = (se.Polygon, se.Circle, se.Ellipse, se.Rect)
 MAX_SVG_SAMPLES = 100_000  # points sampled on a curved shape
+MAX_SVG_PARTS = 1000       # subpaths read as parts of one drawing
 
 
 def svg_shapes(data: bytes) -> list:
@@ -65,7 +73,7 @@ def curve_from_svg(data: bytes, *, element=None, samples: int = 200) -> Curve:
     n_moves = sum(isinstance(s, se.Move) for s in se.Path(shape).segments(transformed=False))
     if n_moves > 1:
         warnings.warn(f"SVG shape {shape.id or ''!r} has {n_moves} subpaths; using the first that "
-                      "draws a line",
+                      "draws a line (every part: morph_app.io.load_shape)",
                       stacklevel=3)
     closed = isinstance(shape, _CLOSED_TYPES) or any(isinstance(s, se.Close) for s in segments)
     segments = [s for s in segments if not (isinstance(s, se.Close) and s.start == s.end)]
@@ -100,6 +108,146 @@ def curve_to_svg(curve: Curve) -> str:
         f'  <path id="curve" fill="none" stroke="black" stroke-width="{stroke!r}" d="{d}"/>\n'
         "</svg>\n"
     )
+
+
+@dataclass(frozen=True)
+class ShapeParts:
+    """The parts of one drawing: outlines, holes and open strokes.
+
+    Attributes
+    ----------
+    parts : list of Curve
+        Every subpath that draws a line, in document order (shape by shape, subpath by
+        subpath). Closed outlines run counter-clockwise, holes clockwise (y up).
+    holes : list of bool
+        Whether each part is a hole of its filled shape (by its fill rule).
+    elements : list of int
+        Index, among the document's shapes, of the shape each part comes from.
+    """
+
+    parts: list
+    holes: list
+    elements: list
+
+    def __len__(self) -> int:
+        return len(self.parts)
+
+
+def shape_from_svg(data: bytes, *, samples: int = 200) -> ShapeParts:
+    """Read every subpath of every shape of an SVG document as parts of one drawing.
+
+    Parameters
+    ----------
+    data : bytes
+        The SVG file's contents.
+    samples : int
+        Points per part, uniform in arc length, for parts with curved segments.
+
+    Returns
+    -------
+    ShapeParts
+        A subpath inside an odd number of its shape's other subpaths (``evenodd``), or one
+        that cancels the winding around it (``nonzero``, the SVG default), is a hole; an
+        unfilled shape (``fill="none"``) has no holes. Subpaths of zero length are skipped.
+    """
+    samples = check_int("svg_samples", samples, 3, MAX_SVG_SAMPLES)
+    shapes = svg_shapes(data)
+    if not shapes:
+        raise InputError("no shapes (path, polyline, polygon, circle, ellipse, rect) in the SVG")
+    parts, holes, elements = [], [], []
+    for index, shape in enumerate(shapes):
+        curves = [c for c in (_subpath_curve(segs, shape, samples)
+                              for segs in _subpaths(shape)) if c is not None]
+        if len(parts) + len(curves) > MAX_SVG_PARTS:
+            raise InputError(f"the SVG has more than {MAX_SVG_PARTS} parts (subpaths)")
+        flags = _hole_flags(curves, _fill_rule(shape)) if _filled(shape) else [False] * len(curves)
+        for curve, hole in zip(curves, flags, strict=True):
+            if curve.closed and (_signed_area(curve.points) > 0) == hole:
+                curve = curve.reversed()  # outlines counter-clockwise, holes clockwise
+            parts.append(curve)
+            holes.append(bool(hole))
+            elements.append(index)
+    if not parts:
+        raise InputError("the SVG's shapes draw no line (every subpath is a single point)")
+    return ShapeParts(parts=parts, holes=holes, elements=elements)
+
+
+def _subpaths(shape) -> list[list]:
+    """The transformed segments of each subpath of ``shape`` (Move segments dropped)."""
+    try:
+        segs = list(se.Path(shape).segments(transformed=True))
+    except Exception:  # noqa: BLE001 (a degenerate shape: nothing to read)
+        return []
+    out: list[list] = [[]]
+    for s in segs:
+        if isinstance(s, se.Move):
+            if out[-1]:
+                out.append([])
+            continue
+        if s.start is None or s.end is None:
+            continue
+        out[-1].append(s)
+    return [o for o in out if o]
+
+
+def _subpath_curve(segments: list, shape, samples: int) -> Curve | None:
+    """One subpath as a y-up Curve, or None when it draws no line."""
+    closed = isinstance(shape, _CLOSED_TYPES) or any(isinstance(s, se.Close) for s in segments)
+    segments = [s for s in segments if not (isinstance(s, se.Close) and s.start == s.end)]
+    if not segments:
+        return None
+    try:
+        if all(isinstance(s, se.Linear) for s in segments):
+            pts = np.array([segments[0].start] + [s.end for s in segments], dtype=float)
+        else:
+            pts = _sample_uniform(segments, samples, closed)
+        pts[:, 1] = -pts[:, 1]
+        return Curve(pts, closed=closed and len(pts) > 2)
+    except InputError:
+        return None  # a subpath of zero length
+
+
+def _filled(shape) -> bool:
+    fill = getattr(shape, "fill", None)
+    return fill is not None and getattr(fill, "value", None) is not None
+
+
+def _fill_rule(shape) -> str:
+    rule = str(shape.values.get("fill-rule", "nonzero")).strip().lower()
+    return "evenodd" if rule == "evenodd" else "nonzero"
+
+
+def _hole_flags(curves: list, rule: str) -> list[bool]:
+    """Whether each closed curve bounds a hole of the shape drawn with fill ``rule``."""
+    closed = [c for c in curves if c.closed]
+    out = []
+    for c in curves:
+        if not c.closed:
+            out.append(False)
+            continue
+        probe = 0.5 * (c.points[0] + c.points[1])
+        around = sum(_winding(o.points, probe) for o in closed if o is not c)
+        if rule == "evenodd":
+            out.append(around % 2 == 1)
+        else:
+            own = 1 if _signed_area(c.points) > 0 else -1
+            out.append(around != 0 and around + own == 0)
+    return out
+
+
+def _signed_area(points: np.ndarray) -> float:
+    x, y = points[:, 0], points[:, 1]
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def _winding(polygon: np.ndarray, point: np.ndarray) -> int:
+    """Winding number of the closed polygon around ``point`` (crossings of a ray to +x)."""
+    a = polygon - point
+    b = np.roll(a, -1, axis=0)
+    cross = a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1]
+    up = (a[:, 1] <= 0) & (b[:, 1] > 0) & (cross > 0)
+    down = (a[:, 1] > 0) & (b[:, 1] <= 0) & (cross < 0)
+    return int(up.sum() - down.sum())
 
 
 # -- helpers --------------------------------------------------------------------------
