@@ -98,8 +98,8 @@ def test_load_shape_reads_svg_parts_and_other_files_as_one(tmp_path):
 def test_loaded_letters_pair_by_place():
     # a "B"-like drawing (one evenodd path: outline, two holes) against an "8"-like one
     # whose file lists the holes lower first: the holes pair by place
-    b = svg(f'<path fill-rule="evenodd" d="M 0 0 L 6 0 L 6 20 L 0 20 Z '
-            f'M 1 2 L 5 2 L 5 8 L 1 8 Z M 1 12 L 5 12 L 5 18 L 1 18 Z"/>')
+    b = svg('<path fill-rule="evenodd" d="M 0 0 L 6 0 L 6 20 L 0 20 Z '
+            'M 1 2 L 5 2 L 5 8 L 1 8 Z M 1 12 L 5 12 L 5 18 L 1 18 Z"/>')
     eight = svg('<path fill-rule="evenodd" d="M 0 0 L 6 0 L 6 20 L 0 20 Z"/>',
                 '<circle cx="3" cy="15" r="2" fill="white"/>',
                 '<circle cx="3" cy="5" r="2.5" fill="white"/>')
