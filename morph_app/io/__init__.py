@@ -14,6 +14,7 @@ from .encoders import (
     write_png_sequence,
     write_svg_frames,
 )
+from .shape_files import load_shape
 from .project import (
     FORMAT_VERSION,
     Project,
@@ -29,6 +30,7 @@ __all__ = [
     "Project",
     "load_curve",
     "load_project",
+    "load_shape",
     "recovery_path",
     "save_curve",
     "save_path_data",
