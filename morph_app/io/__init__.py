@@ -14,7 +14,6 @@ from .encoders import (
     write_png_sequence,
     write_svg_frames,
 )
-from .shape_files import load_shape
 from .project import (
     FORMAT_VERSION,
     Project,
@@ -23,6 +22,7 @@ from .project import (
     save_autosave,
     save_project,
 )
+from .shape_files import load_shape
 
 __all__ = [
     "CURVE_SUFFIXES",
