@@ -123,7 +123,8 @@ def add_match_parser(sub) -> argparse.ArgumentParser:
                     "frames. Arguments are checked first, then the input files, then the "
                     "outputs, before any solving.")
     p.add_argument("source", help="source curve file (.csv .txt .npy .json .svg)")
-    p.add_argument("target", help="target curve file")
+    p.add_argument("target", nargs="+", help="target curve file; more files: a keyframe chain "
+                   "(an SVG of several paths or subpaths morphs every part)")
     add_solver_arguments(p)
     p.add_argument("--landmark", action="append", default=[], metavar="S0:S1",
                    help=f"a landmark pair in reference parameters; repeat for more "
@@ -217,6 +218,11 @@ def run_match(args) -> int:
     if args.audit and not landmarks:
         raise InputError("--audit needs landmarks (--landmark S0:S1)")
 
+    from .cli_shapes import is_shape_match, run_shape_match
+
+    if is_shape_match(args.source, args.target):  # several parts, or a chain (issue 31)
+        return run_shape_match(args, landmarks, options, timing)
+    args.target = args.target[0]
     from . import io as mio
     from .core.curve import Curve
 

@@ -27,7 +27,8 @@ from ..core.errors import InputError
 from ..core.options import check_int
 from .svg_safety import check_svg_bytes
 
-__all__ = ["curve_from_svg", "curve_to_svg", "svg_shapes", "shape_from_svg", "ShapeParts",
+__all__ = ["curve_from_svg", "curve_to_svg", "svg_shapes", "shape_from_svg", "shape_to_svg",
+           "ShapeParts",
            "MAX_SVG_SAMPLES", "MAX_SVG_PARTS"]
 
 # the marker our writer puts on <svg>: coordinates are the curve's own, the viewBox is only
@@ -248,6 +249,39 @@ def _winding(polygon: np.ndarray, point: np.ndarray) -> int:
     up = (a[:, 1] <= 0) & (b[:, 1] > 0) & (cross > 0)
     down = (a[:, 1] > 0) & (b[:, 1] <= 0) & (cross < 0)
     return int(up.sum() - down.sum())
+
+
+def shape_to_svg(parts) -> str:
+    """A drawing of several parts: the closed ones as one even-odd filled ``<path>`` (holes
+    stay holes), each open one as a stroked ``<path>``; y negated back, as
+    :func:`curve_to_svg`. :func:`shape_from_svg` reads it back part for part (the closed
+    parts first, in their order, then the open ones)."""
+    parts = list(parts)
+    if not parts or any(not isinstance(c, Curve) or c.dim != 2 for c in parts):
+        raise InputError("shape_to_svg needs a non-empty list of 2-D Curves")
+    flipped = [c.points * np.array([1.0, -1.0]) for c in parts]
+    everything = np.vstack(flipped)
+    lo, hi = everything.min(axis=0), everything.max(axis=0)
+    margin = 0.05 * max(float(np.max(hi - lo)), 1e-9)
+    lo, size = (lo - margin).tolist(), ((hi - lo) + 2 * margin).tolist()
+    stroke = max(max(size) / 200.0, 1e-12)
+
+    def d(pts, closed):
+        return "M " + " L ".join(f"{x!r} {y!r}" for x, y in pts.tolist()) + (" Z" if closed
+                                                                              else "")
+
+    shut = " ".join(d(p, True) for p, c in zip(flipped, parts, strict=True) if c.closed)
+    body = []
+    if shut:
+        body.append(f'  <path id="parts" fill="black" fill-rule="evenodd" d="{shut}"/>')
+    for k, (p, c) in enumerate(zip(flipped, parts, strict=True)):
+        if not c.closed:
+            body.append(f'  <path id="stroke-{k}" fill="none" stroke="black" '
+                        f'stroke-width="{stroke!r}" d="{d(p, False)}"/>')
+    return ('<?xml version="1.0" encoding="UTF-8"?>\n'
+            f'<svg xmlns="http://www.w3.org/2000/svg" {_MARKER}="user" '
+            f'viewBox="{lo[0]!r} {lo[1]!r} {size[0]!r} {size[1]!r}" '
+            f'width="{size[0]!r}" height="{size[1]!r}">\n' + "\n".join(body) + "\n</svg>\n")
 
 
 # -- helpers --------------------------------------------------------------------------
