@@ -187,6 +187,8 @@ def match_shapes(source_parts, target_parts, landmarks=None, *, pin=None,
     options : SolveOptions, optional
         The settings of every pair's match; or give them as keywords (``lam``,
         ``n_samples``, ``method``, ...), as for :func:`~morph_app.core.match.match`.
+        Unlike ``match``, rotation is off unless asked for (``rotation=True``): the parts
+        of a drawing keep their orientation, so a hole never spins on its way.
     cancel : object with ``is_set()``, optional
         Stops the solves (:class:`~morph_app.Cancelled`).
 
@@ -210,6 +212,8 @@ def match_shapes(source_parts, target_parts, landmarks=None, *, pin=None,
         raise InputError(f"the source parts are {sources[0].dim}-D and the target parts "
                          f"{targets[0].dim}-D")
     options = resolve_options(options, settings)
+    if options.rotation is None:  # parts of an upright drawing keep their orientation
+        options = replace(options, rotation=False)
     placement_weight = check_nonnegative("placement_weight", placement_weight)
     unmatched_cost = check_nonnegative("unmatched_cost", unmatched_cost)
     screen = _screen_options(options, screen_samples)

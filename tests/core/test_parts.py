@@ -42,7 +42,7 @@ def test_pairing_follows_the_parts_under_reordered_lists(order):
 def test_costs_are_elastic_distance_plus_placement(b_to_8):
     src, tgt = b_to_8.source_parts, b_to_8.target_parts
     ws, wt = part_placements(src), part_placements(tgt)
-    screen = ma.SolveOptions(method="dp", n_samples=N)
+    screen = ma.SolveOptions(method="dp", n_samples=N, rotation=False)  # parts: no rotation
     for i, j in [(0, 0), (1, 2), (2, 1)]:
         expect = ma.match(src[i], tgt[j], options=screen).distance + placement_cost(ws[i], wt[j])
         assert b_to_8.costs[i, j] == pytest.approx(expect, rel=1e-12)
@@ -157,7 +157,7 @@ def test_shape_icons_of_real_outlines_pair_by_shape():
     by_shape = ma.match_shapes(src, tgt, n_samples=32, placement_weight=0.0)
     assert by_shape.pairs == [(0, 1), (1, 0)]
     costs = pairing_costs(src, tgt, placement_weight=0.0,
-                          options=ma.SolveOptions(method="dp", n_samples=32))
+                          options=ma.SolveOptions(method="dp", n_samples=32, rotation=False))
     np.testing.assert_allclose(costs, by_shape.costs)
 
 
