@@ -25,6 +25,7 @@ _OPTIONAL = {
     "audit_landmarks": ".core.audit",
     "match_shapes": ".core.parts",
     "match_chain": ".core.chain",
+    "match_shape_chain": ".core.shape_chain",
     "suggest_landmarks": ".core.suggest",
     "self_crossings": ".core.crossings",
     "distance_matrix": ".collections",

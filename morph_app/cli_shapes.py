@@ -4,8 +4,9 @@
 outline and its holes, an icon's pieces) pairs the parts and morphs them all
 (:func:`~morph_app.core.parts.match_shapes`); ``morph-app match a.svg b.svg c.svg ...``
 morphs through every file in turn with one correspondence
-(:func:`~morph_app.core.chain.match_chain`). Frames (``--frames``) draw every part, holes as
-holes. ``cli.run_match`` hands over here when :func:`is_shape_match` says so.
+(:func:`~morph_app.core.chain.match_chain`; files of several parts:
+:func:`~morph_app.core.shape_chain.match_shape_chain`). Frames (``--frames``) draw every
+part, holes as holes. ``cli.run_match`` hands over here when :func:`is_shape_match` says so.
 """
 
 from __future__ import annotations
@@ -65,8 +66,12 @@ def run_shape_match(args, landmarks, options, timing) -> int:
         words = ", ".join(_pair_words(p) for p in res.pairs)
         line = f"{len(res.pairs)} pairs ({words}), energy {res.energy:.6g}"
     elif several:
-        raise InputError("a chain through more than two files takes one curve a file; "
-                         f"{files[[len(s) > 1 for s in shapes].index(True)]} has several parts")
+        from .core.shape_chain import match_shape_chain
+
+        res = match_shape_chain(parts, options=options)
+        closed = res.track_closed
+        line = (f"chain of {len(files)} keys, {len(res.tracks)} part tracks, "
+                f"energy {res.energy:.6g}")
     else:
         from .core.chain import match_chain
 

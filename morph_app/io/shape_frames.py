@@ -1,7 +1,7 @@
 """Exports of a morph between shapes of several parts: every part drawn, holes as holes.
 
-A frame is a list of ``(n_k, 2)`` arrays, one per part (``ShapeMatch.path`` or one frame of
-a chain). The closed parts are filled together under the even-odd rule, so a hole (a closed
+A frame is a list of ``(n_k, 2)`` arrays, one per part (``ShapeMatch.path``), or None for a
+part absent from that frame (``ShapeChain.path``: a track born later or gone). The closed parts are filled together under the even-odd rule, so a hole (a closed
 part inside an outline) stays a hole through the morph and a vanishing hole closes up;
 every part is then stroked in its pair's colour (open strokes are only stroked). SVG frames
 are written as text (one ``fill-rule="evenodd"`` path per frame); PNG, GIF and MP4 frames
@@ -34,25 +34,30 @@ PART_COLORS = ((0.12, 0.47, 0.71), (1.0, 0.50, 0.05), (0.17, 0.63, 0.17), (0.84,
 _SUPERSAMPLE = 3
 
 
-def check_shape_frames(frames, closed) -> list[list[np.ndarray]]:
-    """Validate ``K`` frames of ``P`` parts (each ``(n_k, 2)``, the same ``n_k`` in every
-    frame) and one closedness flag per part; returns them as float arrays."""
-    out = []
+def check_shape_frames(frames, closed) -> list[list]:
+    """Validate ``K`` frames of ``P`` parts and one closedness flag per part.
+
+    Each entry is an ``(n_k, 2)`` array, or None where the part is absent from the frame (a
+    chain's part born later or gone); returns them as float arrays (None kept).
+    """
     try:
-        out = [[np.asarray(p, dtype=float) for p in frame] for frame in frames]
+        out = [[None if p is None else np.asarray(p, dtype=float) for p in frame]
+               for frame in frames]
     except (TypeError, ValueError):
         raise InputError("shape frames must be lists of (n, 2) arrays of numbers") from None
     if not out:
         raise InputError("there are no frames to write")
-    shapes = [p.shape for p in out[0]]
-    if not shapes or len(closed) != len(shapes):
-        raise InputError(f"{len(closed)} closed flags for {len(shapes)} parts")
+    if not out[0] or len(closed) != len(out[0]):
+        raise InputError(f"{len(closed)} closed flags for {len(out[0])} parts")
     for k, frame in enumerate(out):
-        if [p.shape for p in frame] != shapes:
-            raise InputError(f"frame {k} has parts of other sizes than frame 0")
+        if len(frame) != len(closed):
+            raise InputError(f"frame {k} has {len(frame)} parts, frame 0 {len(closed)}")
         for p in frame:
-            if p.ndim != 2 or p.shape[1] != 2 or not np.all(np.isfinite(p)):
+            if p is not None and (p.ndim != 2 or p.shape[1] != 2 or len(p) < 2
+                                  or not np.all(np.isfinite(p))):
                 raise InputError(f"frame {k}: every part must be a finite (n, 2) array")
+    if all(p is None for frame in out for p in frame):
+        raise InputError("no frame draws any part")
     return out
 
 
@@ -61,7 +66,8 @@ def _hex(rgb) -> str:
 
 
 def _box(frames, size) -> ViewBox:
-    return fit_view_box(np.vstack([p for frame in frames for p in frame]), size)
+    return fit_view_box(np.vstack([p for frame in frames for p in frame if p is not None]),
+                        size)
 
 
 def shape_frame_svg(frame: Sequence[np.ndarray], closed: Sequence[bool], box: ViewBox, *,
@@ -72,6 +78,8 @@ def shape_frame_svg(frame: Sequence[np.ndarray], closed: Sequence[bool], box: Vi
     subpaths = []
     strokes = []
     for k, (part, shut) in enumerate(zip(frame, closed, strict=True)):
+        if part is None:
+            continue
         px = box.to_pixels(part)
         d = "M " + " L ".join(f"{x:.3f} {y:.3f}" for x, y in px) + (" Z" if shut else "")
         if shut:
@@ -122,6 +130,8 @@ def render_shape_images(frames, *, closed, size=(640, 480), transparent: bool = 
         strokes = Image.new("RGBA", big, (0, 0, 0, 0))
         pen = ImageDraw.Draw(strokes)
         for k, (part, shut) in enumerate(zip(frame, closed, strict=True)):
+            if part is None:
+                continue
             px = [tuple(p) for p in (box.to_pixels(part) * s).tolist()]
             if shut and len(px) > 2:
                 one = Image.new("1", big, 0)

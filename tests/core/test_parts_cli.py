@@ -85,7 +85,12 @@ def test_curve_only_options_are_refused_in_one_line(letter_files, tmp_path, caps
     assert words in err and len(err.splitlines()) == 1
 
 
-def test_chain_of_multi_part_files_is_refused(letter_files, tmp_path, capsys):
+def test_chain_of_multi_part_files(letter_files, tmp_path, capsys):
     b, eight = letter_files
-    assert main(["match", str(b), str(eight), str(b), "--samples", "16"]) == 2
-    assert "several parts" in capsys.readouterr().err
+    out = tmp_path / "chain.gif"
+    assert main(["match", str(b), str(eight), str(b), "--samples", "24", "--frames", str(out),
+                 "--format", "gif", "--n-frames", "5", "--size", "80x60", "--json", "-"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["key_times"] == [0.0, 0.5, 1.0] and len(doc["tracks"]) == 3
+    with Image.open(out) as im:
+        assert im.n_frames == 5
