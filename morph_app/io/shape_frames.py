@@ -1,11 +1,12 @@
 """Exports of a morph between shapes of several parts: every part drawn, holes as holes.
 
 A frame is a list of ``(n_k, 2)`` arrays, one per part (``ShapeMatch.path``), or None for a
-part absent from that frame (``ShapeChain.path``: a track born later or gone). The closed parts are filled together under the even-odd rule, so a hole (a closed
-part inside an outline) stays a hole through the morph and a vanishing hole closes up;
-every part is then stroked in its pair's colour (open strokes are only stroked). SVG frames
-are written as text (one ``fill-rule="evenodd"`` path per frame); PNG, GIF and MP4 frames
-are drawn with Pillow (no Qt), supersampled for smooth edges.
+part absent from that frame (``ShapeChain.path``: a track born later or gone). The closed
+parts are filled together under the even-odd rule, so a hole (a closed part inside an
+outline) stays a hole through the morph and a vanishing hole closes up; every part is then
+stroked in its pair's colour (open strokes are only stroked). SVG frames are written as
+text (one ``fill-rule="evenodd"`` path per frame); PNG, GIF and MP4 frames are drawn with
+Pillow (no Qt), supersampled for smooth edges.
 """
 
 from __future__ import annotations
