@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from .curve import Curve
+from .display import result_html, strobe_png
 from .errors import Cancelled, InputError
 from .landmarks import LandmarkTerm, as_landmark_array, crossing_pairs
 from .options import MAX_LANDMARKS, LandmarkKind, LandmarkMode, Method, SolveOptions
@@ -158,14 +159,23 @@ class MatchResult:
             "landmarks": np.asarray(self.landmarks).tolist(),
         }
 
-    def _repr_html_(self) -> str:  # Jupyter: summary and strobe (core/display.py)
-        from .display import result_html
+    @property
+    def amplitude_distance(self) -> float:
+        """The shape part of the difference: ``distance``, what is left after alignment."""
+        return self.distance
 
+    @property
+    def phase_distance(self) -> float:
+        """The timing part: the warp's Fisher–Rao distance from the identity (radians,
+        ``arccos ∫ √φ′``; ``core/phase.py``)."""
+        from .phase import phase_distance
+
+        return phase_distance(self.warp)
+
+    def _repr_html_(self) -> str:  # Jupyter: summary and strobe (core/display.py)
         return result_html(self)
 
     def _repr_png_(self) -> bytes:
-        from .display import strobe_png
-
         return strobe_png(self)
 
 

@@ -30,7 +30,8 @@ from .export import suffix_for_format
 from .jobs import JobContext, JobRunner
 
 __all__ = ["ExportDialog", "ExportOptions", "destination_has_files", "export_job",
-           "name_for_format", "open_export_dialog", "finish_exports"]
+           "name_for_format", "open_export_dialog", "finish_exports", "other_export_files",
+           "unused_destination", "default_export_folder"]
 
 _FORMATS = [("png", "PNG frames (folder)"), ("gif", "GIF animation"), ("mp4", "MP4 video"),
             ("svg", "SVG frames (folder)"), ("npy", "NumPy data (.npy)"), ("csv", "CSV data"),
@@ -61,18 +62,59 @@ def name_for_format(path: str, fmt: str) -> str:
 
 
 def destination_has_files(out: str, fmt: str) -> bool:
-    """Whether exporting to ``out`` would replace earlier files (asked before overwriting)."""
+    """Whether exporting to ``out`` would replace earlier files of the same kind (asked
+    before overwriting; see :func:`other_export_files` for another kind's)."""
     p = Path(out)
     if fmt in _FOLDER:
         return p.is_dir() and any(p.glob(f"frame_*.{fmt}"))
     return p.exists()
 
 
+def other_export_files(out: str, fmt: str) -> list[Path]:
+    """The files of another export that a frame export into folder ``out`` would mix with
+    or rewrite: frames of another format, and a ``frames.json`` when the folder holds no
+    ``fmt`` frames (then it is that export's manifest). Empty for file formats."""
+    p = Path(out)
+    if fmt not in _FOLDER or not p.is_dir():
+        return []
+    others = sorted(f for f in p.glob("frame_*.*") if f.suffix.lower() != f".{fmt}")
+    index = p / "frames.json"
+    if index.exists() and not any(p.glob(f"frame_*.{fmt}")):
+        others.append(index)
+    return others
+
+
+def unused_destination(out: str, fmt: str) -> str:
+    """``out``, or ``out`` with ``-2``, ``-3``… added to its stem, whichever is not there
+    yet (a folder for frames, a file otherwise): an export that replaces nothing."""
+    p = Path(out)
+    stem, suffix = (p.name, "") if fmt in _FOLDER else (p.stem, p.suffix)
+    k = 1
+    while p.exists():
+        k += 1
+        p = p.with_name(f"{stem}-{k}{suffix}")
+    return str(p)
+
+
+def default_export_folder() -> str:
+    """Where untitled work is exported: the user's Pictures folder if there is one, else
+    the home folder (never the process's working directory, which the user cannot see)."""
+    from PySide6.QtCore import QStandardPaths
+
+    for kind in (QStandardPaths.StandardLocation.PicturesLocation,
+                 QStandardPaths.StandardLocation.HomeLocation):
+        folder = QStandardPaths.writableLocation(kind)
+        if folder and Path(folder).is_dir():
+            return folder
+    return str(Path.home())
+
+
 class ExportOptions:
     """What the dialog collected (plain attributes, handed to ``export_geodesic``)."""
 
     def __init__(self, out, fmt, n_frames, fps, size, transparent, pingpong, hold_end_s,
-                 timing=None, correspondence_step=0, mark_crossings=False, loop=False):
+                 timing=None, correspondence_step=0, mark_crossings=False, loop=False,
+                 colouring="parameter"):
         self.out, self.fmt, self.n_frames, self.fps = out, fmt, n_frames, fps
         self.size, self.transparent, self.pingpong = size, transparent, pingpong
         self.hold_end_s = hold_end_s
@@ -81,6 +123,7 @@ class ExportOptions:
         self.timing, self.correspondence_step = timing, correspondence_step
         self.mark_crossings = mark_crossings
         self.loop = loop  # the animated SVG repeats forever
+        self.colouring = colouring  # "parameter" or "stretch" (|φ′|), as the morph view
 
 
 def export_job(output: SolveOutput, landmark_params, opts: ExportOptions,
@@ -101,6 +144,11 @@ def export_job(output: SolveOutput, landmark_params, opts: ExportOptions,
             ctx.progress((done, total))
 
         closed = output.request.source.closed
+        bins = None  # by parameter
+        if opts.colouring == "stretch":
+            from ..model.frame_overlays import stretch_bins
+
+            bins = stretch_bins(output.result.warp, output.frame_params, closed)
         times = None
         if opts.timing is None or opts.timing == Timing():  # uniform: the path as it is
             frames = anchor_frames(output.result.path(int(opts.n_frames)), anchor, closed)
@@ -114,7 +162,8 @@ def export_job(output: SolveOutput, landmark_params, opts: ExportOptions,
             fps=opts.fps, size=opts.size, transparent=opts.transparent,
             pingpong=opts.pingpong, overwrite=overwrite, hold_end_s=opts.hold_end_s,
             times=times, correspondence_step=int(opts.correspondence_step),
-            mark_crossings=bool(opts.mark_crossings), loop=bool(opts.loop), progress=progress)
+            mark_crossings=bool(opts.mark_crossings), loop=bool(opts.loop), colour_bins=bins,
+            progress=progress)
         return [str(p) for p in paths]
 
     return body
@@ -125,7 +174,8 @@ class ExportDialog(QDialog):
 
     def __init__(self, output: SolveOutput, landmark_params, ask, default_dir: str = "",
                  parent=None, anchor: Anchor = Anchor.CENTROID, timing=None,
-                 correspondence_step: int = 0, mark_crossings: bool = False):
+                 correspondence_step: int = 0, mark_crossings: bool = False,
+                 colouring: str = "parameter"):
         super().__init__(parent)
         self.anchor = Anchor(anchor)
         self.timing = timing
@@ -140,7 +190,9 @@ class ExportDialog(QDialog):
         self.fmt = QComboBox()
         for key, text in _FORMATS:
             self.fmt.addItem(text, key)
-        self.path = QLineEdit(str(Path(default_dir or ".") / "morph_frames"))
+        # an absolute path the user can find again, and one no earlier export holds
+        folder = Path(default_dir or default_export_folder()).absolute()
+        self.path = QLineEdit(unused_destination(str(folder / _DEFAULT_FOLDER), "png"))
         browse = QPushButton("Browse…")
         browse.clicked.connect(self._browse)
         prow = QHBoxLayout()
@@ -195,6 +247,12 @@ class ExportDialog(QDialog):
         self.crossings = QCheckBox("Mark in-betweens that cross themselves (PNG, GIF, MP4)")
         self.crossings.setChecked(mark_crossings)
         form.addRow("", self.crossings)
+        self.colouring = QComboBox()
+        self.colouring.addItem("Parameter (equal colours are matched points)", "parameter")
+        self.colouring.addItem("Stretch |φ′| (red stretched, blue compressed)", "stretch")
+        self.colouring.setCurrentIndex(max(self.colouring.findData(colouring), 0))
+        self.colouring.setToolTip("The curve's colours, as the morph view's \"Colour by\"")
+        form.addRow("Colour by", self.colouring)
         if timing is not None:
             form.addRow("Timing", QLabel(timing_words(timing) + " (the Timing panel)"))
         self.buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Close)
@@ -225,7 +283,8 @@ class ExportDialog(QDialog):
                              correspondence_step=(self.lines_step.value()
                                                   if self.lines.isChecked() else 0),
                              mark_crossings=self.crossings.isChecked(),
-                             loop=self.loop.isChecked())
+                             loop=self.loop.isChecked(),
+                             colouring=self.colouring.currentData())
 
     def _on_format(self, _index: int) -> None:
         self.path.setText(name_for_format(self.path.text(), self.fmt.currentData()))
@@ -249,7 +308,21 @@ class ExportDialog(QDialog):
             self._fail("choose where to export to")
             return False
         overwrite = False
-        if destination_has_files(o.out, o.fmt):
+        others = other_export_files(o.out, o.fmt)
+        if others:  # never mix with (or rewrite the manifest of) another export
+            fresh = unused_destination(o.out, o.fmt)
+            kinds = sorted({f.suffix.lstrip(".").upper() for f in others
+                            if f.name.startswith("frame_")})
+            what = (f"{len(others)} files of another export"
+                    + (f" ({', '.join(kinds)} frames)" if kinds else " (its frames.json)"))
+            if not self.ask(f"{o.out} holds {what}. Exporting there would mix with it and "
+                            f"rewrite its frames.json.\n\nExport to the new folder {fresh} "
+                            "instead?"):
+                self.status.setText("export cancelled: nothing was written")
+                return False
+            self.path.setText(fresh)
+            o = self.options()
+        elif destination_has_files(o.out, o.fmt):
             what = "earlier frames" if o.fmt in _FOLDER else "a file"
             if not self.ask(f"{o.out} already holds {what}. Replace?"):
                 self.status.setText("export cancelled: nothing was overwritten")
@@ -296,7 +369,8 @@ def open_export_dialog(win) -> ExportDialog | None:
     dlg = ExportDialog(doc.output, [p.s0 for p in doc.landmarks], win.ask,
                        default_dir=folder, parent=win, anchor=win.morph_view.anchor_mode,
                        timing=doc.timing, correspondence_step=overlays.correspondence_step,
-                       mark_crossings=overlays.marks_crossings)
+                       mark_crossings=overlays.marks_crossings,
+                       colouring=win.morph_view.colouring)
     dlg.open()
     return dlg
 

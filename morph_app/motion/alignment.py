@@ -280,28 +280,45 @@ def _window(fa: np.ndarray, fb: np.ndarray, r: float, lag: float, span_min: floa
     return _Window(a0, a1, r * (a0 - lag), r * (a1 - lag), cost)
 
 
+OVERLAP_CANDIDATES = 5  # coarse optima refined frame by frame
+
+
 def _overlap(fa: np.ndarray, fb: np.ndarray, rate_ab: float, min_overlap: float) -> _Window:
     """Best overlap for free ends, in fractional frames.
 
     Searches B frame = r·(A frame − lag) over speed ratios r within 25 % of the clips'
-    nominal rate and over lags, keeping overlaps of at least ``min_overlap`` of the
-    shorter clip, for the least mean squared pose distance: first on every ``step``-th
-    frame (long clips), then frame by frame around the best coarse lag.
+    nominal rate and over *every* lag at frame resolution, keeping overlaps of at least
+    ``min_overlap`` of the shorter clip, for the least mean squared pose distance. On long
+    clips the distance of each lag is first read on every ``step``-th frame of the overlap
+    (about 150 frames each), then the best ``OVERLAP_CANDIDATES`` lags (local optima at
+    least a step apart: on a repetitive motion the true window is one of several near
+    ties) are refined on every frame, lag and nearby rate.
     """
     na, nb = len(fa), len(fb)
     span_min = min_overlap * min(na - 1, (nb - 1) / rate_ab)
     step = max(1, int(np.ceil(max(na, nb) / 150)))
     best = _Window(0.0, na - 1.0, 0.0, nb - 1.0)
-    best_r, best_lag = rate_ab, 0.0
+    found: list[tuple[float, float, float]] = []  # (cost, rate, lag)
     rates = rate_ab * np.geomspace(1 / 1.25, 1.25, 7)
     for r in rates:
-        for lag in np.arange(-(nb - 1) / r, na, float(step)):
+        for lag in np.arange(np.ceil(-(nb - 1) / r), na, 1.0):
             win = _window(fa, fb, r, lag, span_min, step)
-            if win is not None and win.cost < best.cost:
-                best, best_r, best_lag = win, r, lag
-    if step > 1:
-        for r in best_r * np.geomspace(1 / 1.04, 1.04, 5):
-            for lag in np.arange(best_lag - step, best_lag + step + 1e-9, 1.0):
+            if win is not None:
+                found.append((win.cost, r, lag))
+                if step == 1 and win.cost < best.cost:
+                    best = win
+    if step == 1 or not found:
+        return best
+    found.sort()
+    picked: list[tuple[float, float]] = []
+    for _, r, lag in found:
+        if all(abs(lag - pl) > step or abs(np.log(r / pr)) > 0.05 for pr, pl in picked):
+            picked.append((r, lag))
+            if len(picked) == OVERLAP_CANDIDATES:
+                break
+    for r0, lag0 in picked:
+        for r in r0 * np.geomspace(1 / 1.04, 1.04, 5):
+            for lag in np.arange(lag0 - step, lag0 + step + 1e-9, 1.0):
                 win = _window(fa, fb, r, lag, span_min)
                 if win is not None and win.cost < best.cost:
                     best = win
@@ -337,8 +354,9 @@ def align_motions(a: Motion, b: Motion, method: BlendMethod | str = "features",
         Landmark weight and mode for ``morph_app.match`` (``"hard"`` forces φ through the
         landmarks; ``"soft"`` weighs them with ``lam``).
     n_samples : int, optional
-        Solver grid; defaults to the larger frame count (at most 240). Bounds are those
-        of ``SolveOptions``.
+        Solver grid; by default one sample per frame for clips up to 240 frames, and for
+        longer takes a grid that follows the motion (:func:`solver_samples`). Bounds are
+        those of ``SolveOptions``.
     neighborhood : int
         Largest DP step (slopes up to it are reachable; ``SolveOptions`` bounds it).
     cancel : threading.Event, optional
@@ -377,9 +395,7 @@ def align_motions(a: Motion, b: Motion, method: BlendMethod | str = "features",
         na, nb = loop_frames(ta), loop_frames(tb)
         fa, fb = fa[:na], fb[:nb]
     info = dict(cyclic=cyclic, frames=(na, nb), frame_times=(a.frame_time, b.frame_time))
-    from ..core.options import BOUNDS
-
-    n = n_samples or max(BOUNDS["n_samples"][0], min(max(na, nb), 240))
+    n = solver_samples(a, b, (na, nb), n_samples, feet)
 
     if method in (BlendMethod.LINEAR, BlendMethod.ELASTIC):
         # no reparametrization: φ is affine (the identity on normalized time, or on the
@@ -519,9 +535,53 @@ def _pair_features(feats, window: _Window | None, frames: tuple[int, int], which
         return None
     if len(paired[0]) < expect or (which == "given" and len(fa) != len(fb)):
         warnings.warn(f"clip A has {len(fa)} {which} feature times, clip B {len(fb)}: "
-                      f"{len(paired[0])} pairs (a step missing in one clip pairs with "
-                      "nothing)", stacklevel=3)
+                      f"using {len(paired[0])} pairs, in order (a step one clip lacks "
+                      "pairs with nothing)", stacklevel=3)
     return paired
+
+
+SAMPLES_PER_STRIDE = 32     # the default grid: this many samples per step of the motion
+SHORT_TAKE = 240            # clips up to this many frames are solved frame by frame
+MAX_DEFAULT_SAMPLES = 2400  # the default grid's cap (DP: ~n² · neighbourhood² work)
+MIN_SAMPLES_PER_STRIDE = 8  # a coarser grid than this misses steps: a warning says so
+
+
+def _stride_frames(m: Motion, feet) -> float | None:
+    """Frames per step of ``m`` (the median time between knee crossings), None without."""
+    crossings = feature_times(m, None, feet=feet).times
+    return float(np.median(np.diff(crossings))) / m.frame_time if len(crossings) >= 2 \
+        else None
+
+
+def solver_samples(a: Motion, b: Motion, frames: tuple[int, int], n_samples: int | None,
+                   feet=None) -> int:
+    """The solver grid of an alignment: given, or following the content of the clips.
+
+    Clips of up to ``SHORT_TAKE`` frames get one sample per frame. A longer take gets
+    ``SAMPLES_PER_STRIDE`` samples per step (knee crossings; one per frame up to
+    ``MAX_DEFAULT_SAMPLES`` where none are found), at most one per frame, so a 10 000-frame
+    take is not read on a grid of one sample per 40 frames against a 66-frame stride. A
+    grid with fewer than ``MIN_SAMPLES_PER_STRIDE`` samples per step (given, or at the
+    cap) is a one-line warning.
+    """
+    from ..core.options import BOUNDS
+
+    lo = BOUNDS["n_samples"][0]
+    longest = max(frames)
+    strides = [(f / st) for m, f in zip((a, b), frames, strict=True)
+               if f > SHORT_TAKE and (st := _stride_frames(m, feet)) is not None]
+    steps = max(strides, default=0.0)  # steps in the clip with the most of them
+    if n_samples is None:
+        if longest <= SHORT_TAKE:
+            return max(lo, longest)
+        want = int(np.ceil(steps * SAMPLES_PER_STRIDE)) if steps else longest
+        n_samples = int(np.clip(want, SHORT_TAKE, min(longest, MAX_DEFAULT_SAMPLES)))
+    if steps and n_samples < MIN_SAMPLES_PER_STRIDE * steps:
+        warnings.warn(f"the solver grid of {n_samples} samples is coarse for this motion: "
+                      f"{n_samples / steps:.1f} samples per step over {steps:.0f} steps "
+                      f"(at least {MIN_SAMPLES_PER_STRIDE}: --samples "
+                      f"{int(np.ceil(MIN_SAMPLES_PER_STRIDE * steps))})", stacklevel=3)
+    return n_samples
 
 
 def _span(n: int, cyclic: bool) -> float:

@@ -195,3 +195,56 @@ def test_a_child_on_a_warm_cache_never_says_it_compiles():
         assert said == [] and not info.cold and not p.compiling
     finally:
         p.close()
+
+
+def test_a_killed_child_is_said_as_the_solver_stopped_not_an_internal_error():
+    import signal
+
+    from morph_app.model.solve import describe_error
+    from morph_app.model.solver_process import SolverStopped
+
+    p = SolverProcess("killed", warm=False)
+    try:
+        assert p.call(operator.add, (1, 1)) == 2
+        with pytest.raises(SolverStopped) as info:
+            p.call(os.kill, (p.pid, signal.SIGKILL))
+        text = describe_error(info.value)
+        assert text.startswith("the solver stopped (restarted") and "report" not in text
+        assert p.call(operator.add, (2, 2)) == 4
+    finally:
+        p.close()
+
+
+def test_a_child_warmed_for_a_first_solve_is_ready_and_solves_any_kind():
+    import morph_app as ma
+    from morph_app.core.warmup_first import warm_first_solve
+
+    with pytest.raises(ValueError):
+        warm_first_solve("spiral")
+    with pytest.raises(ValueError):
+        SolverProcess("bad", warm="spiral").start()
+    p = SolverProcess("first", warm="open")
+    try:
+        assert p.wait_ready() is not None
+        th = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+        a = ma.Curve(np.c_[np.cos(th), np.sin(th)], closed=True)
+        b = ma.Curve(np.c_[1.5 * np.cos(th), np.sin(th)], closed=True)
+        res = p.call(ma.match, (a, b), {"n_samples": 40})  # a closed one loads on demand
+        assert res.distance == pytest.approx(ma.match(a, b, n_samples=40).distance)
+    finally:
+        p.close()
+
+
+def test_closing_ends_a_ready_child_by_itself_and_kills_one_still_warming(tmp_path,
+                                                                          monkeypatch):
+    ready = SolverProcess("ready", warm=False)
+    ready.wait_ready()
+    proc = ready._proc
+    ready.close(timeout=30.0)
+    assert proc.returncode == 0  # it left on the stop request (no kill, no teardown wait)
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))  # it would compile for a while
+    warming = SolverProcess("warming", warm=True)
+    warming.start()
+    proc = warming._proc
+    warming.close(timeout=30.0)  # killed at once: it reads the request only once warm
+    assert proc.returncode is not None and proc.returncode < 0
