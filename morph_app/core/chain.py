@@ -202,8 +202,9 @@ def _segment_geodesic(a, b, params_a, params_b, result: MatchResult, grid, cance
         return OpenGeodesic(src, tgt, Warp.identity(), result.rotation, grid)
     from .closed_geodesic import ClosedGeodesic
 
+    # the resampled target is known on the material grid only (its closing node included)
     return ClosedGeodesic(src, tgt, Warp.identity(closed=True), result.rotation, grid,
-                          cancel=cancel)
+                          target_params=np.append(grid, 1.0), cancel=cancel)
 
 
 def _key_times(key_times, n_keys: int) -> np.ndarray:
