@@ -209,7 +209,7 @@ class PartsView(QWidget):
                          + (f"{i} vanishes" if j is None else f"{j} appears" if i is None
                             else f"{i} → {j}")
                          + (f" ({n_lm} landmark{'s' if n_lm != 1 else ''})" if n_lm else "")
-                         + (" 📌" if (i, j) in self.pins else ""))
+                         + (" (pinned)" if (i, j) in self.pins else ""))
         self.status.setText("pairs: " + ", ".join(words))
         self._draw_morph()
 
