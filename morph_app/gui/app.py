@@ -76,6 +76,13 @@ def run_app(files: list[str], example: str | None = None, screenshot: str | None
             return _fail("--screenshot needs curve/project files, two BVH clips, a folder "
                          "of curve files or --example NAME")
     app = make_app()
+    if not screenshot and not example:  # two drawings of several parts (issue 31)
+        from .parts_view import open_parts_window
+
+        parts_window = open_parts_window(files)
+        if parts_window is not None:
+            parts_window.show()
+            return app.exec()
     from .main_window import MainWindow
 
     # a screenshot never reads (or writes) the saved window layout: it renders the same

@@ -15,13 +15,23 @@ from concurrent.futures import Future, ThreadPoolExecutor
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt, QTimer, Signal
-from PySide6.QtWidgets import QLabel, QSlider, QVBoxLayout, QWidget
+from PySide6.QtWidgets import (
+    QFileDialog,
+    QHBoxLayout,
+    QLabel,
+    QMessageBox,
+    QPushButton,
+    QSlider,
+    QVBoxLayout,
+    QWidget,
+)
 
+from ..core.errors import InputError
 from ..core.parts import ShapeMatch, match_shapes
-from ..io.shape_frames import PART_COLORS
+from ..io.shape_frames import PART_COLORS, SHAPE_FORMATS, export_shapes
 from .style import make_plot, pen
 
-__all__ = ["PartsView", "PairingViewBox"]
+__all__ = ["PartsView", "PairingViewBox", "open_parts_window"]
 
 _POLL_MS = 25
 _GAP = 0.35       # space between the three panels, a fraction of the widest shape
@@ -96,10 +106,17 @@ class PartsView(QWidget):
         self.slider.valueChanged.connect(lambda _v: self._draw_morph())
         self.status = QLabel("pairing the parts …")
         self.status.setWordWrap(True)
+        self.export_button = QPushButton("Export…")
+        self.export_button.setToolTip("write the morph with every part, holes as holes: "
+                                      "GIF, MP4, or PNG / SVG frames (a folder)")
+        self.export_button.clicked.connect(self._ask_export)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.addWidget(self.plot, 1)
-        lay.addWidget(self.slider)
+        row = QHBoxLayout()
+        row.addWidget(self.slider, 1)
+        row.addWidget(self.export_button)
+        lay.addLayout(row)
         lay.addWidget(self.status)
         self._offsets = self._panel_offsets()
         self._morph_items: list = []
@@ -235,10 +252,56 @@ class PartsView(QWidget):
             line = item.plot(pts[:, 0], pts[:, 1], pen=pen(self.pair_color(entry), 2.0))
             self._morph_items.append(line)
 
+    def export(self, out, n_frames: int = 40, fps: float = 25.0, size=(640, 480),
+               overwrite: bool = False) -> list:
+        """Write the morph with every part: a ``.gif`` or ``.mp4`` file by the name's ending;
+        a name ending in ``.svg`` is a folder of SVG frames, any other a folder of PNG
+        frames. Returns the files written."""
+        if self.result is None:
+            raise InputError("the parts are not paired yet")
+        suffix = str(out).lower().rsplit(".", 1)[-1] if "." in str(out) else "png"
+        fmt = suffix if suffix in SHAPE_FORMATS else "png"
+        closed = [(self.source_parts[i] if i is not None else self.target_parts[j]).closed
+                  for i, j in self.result.pairs]
+        return export_shapes(self.result.path(n_frames), out, fmt=fmt, closed=closed,
+                             fps=fps, size=size, overwrite=overwrite)
+
+    def _ask_export(self) -> None:
+        name, _ = QFileDialog.getSaveFileName(self, "Export the morph", "morph.gif",
+                                              "GIF (*.gif);;MP4 (*.mp4);;PNG frames (*)")
+        if not name:
+            return
+        try:
+            written = self.export(name, overwrite=True)  # the dialog asked about replacing
+        except InputError as exc:
+            QMessageBox.warning(self, "Export", str(exc))
+            return
+        self.status.setText(f"wrote {len(written)} file(s) to {name}")
+
     def closeEvent(self, event):  # noqa: N802 (Qt's name)
         self._poll.stop()
         self._pool.shutdown(wait=False, cancel_futures=True)
         super().closeEvent(event)
+
+
+def open_parts_window(files, **settings) -> PartsView | None:
+    """A :class:`PartsView` on two drawings when either file has several parts (``morph-app
+    b.svg 8.svg``), else None (the main window opens them as curves, and reports a bad
+    file itself)."""
+    from ..io.shape_files import load_shape
+
+    if len(files) != 2 or not all(str(f).lower().endswith(".svg") for f in files):
+        return None
+    try:
+        shapes = [load_shape(f) for f in files]
+    except InputError:
+        return None
+    if all(len(s) == 1 for s in shapes):
+        return None
+    view = PartsView(shapes[0].parts, shapes[1].parts, **settings)
+    view.setWindowTitle(f"morph-app — {files[0]} → {files[1]} (parts)")
+    view.resize(1100, 560)
+    return view
 
 
 def _inside(polygon: np.ndarray, point: np.ndarray) -> bool:

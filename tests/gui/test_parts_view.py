@@ -100,3 +100,29 @@ def test_slider_scrubs_the_morph(view):
     step = view._offsets[1] - view._offsets[0]
     target = view.result.path_at([1.0])[0][0]
     np.testing.assert_allclose(end[0][:-1], target[:, 0] + view._offsets[2] - step)
+
+
+def test_export_draws_every_part(view, tmp_path):
+    from PIL import Image
+
+    written = view.export(tmp_path / "m.gif", n_frames=4, size=(120, 80))
+    with Image.open(written[0]) as im:
+        assert im.n_frames == 4
+    frames = view.export(tmp_path / "frames", n_frames=3, size=(120, 80))
+    assert [p.suffix for p in frames] == [".png"] * 3 + [".json"]
+
+
+def test_the_app_opens_two_drawings_of_several_parts_in_the_parts_view(qtbot, tmp_path):
+    from morph_app.gui.parts_view import open_parts_window
+    from morph_app.io.svg import shape_to_svg
+
+    (tmp_path / "a.svg").write_text(shape_to_svg(eight_like()))
+    (tmp_path / "b.svg").write_text(shape_to_svg(eight_like(1.3)))
+    (tmp_path / "one.svg").write_text(shape_to_svg(eight_like()[:1]))
+    assert open_parts_window([tmp_path / "one.svg", tmp_path / "one.svg"]) is None
+    assert open_parts_window([tmp_path / "a.svg", tmp_path / "missing.svg"]) is None
+    win = open_parts_window([str(tmp_path / "a.svg"), str(tmp_path / "b.svg")], n_samples=24)
+    qtbot.addWidget(win)
+    qtbot.waitUntil(lambda: win.result is not None, timeout=120_000)
+    assert len(win.result.pairs) == 3 and "parts" in win.windowTitle()
+    win.close()
