@@ -23,6 +23,9 @@ _CORE_NAMES = ("Curve", "Warp", "InputError", "InternalError", "Cancelled", "mat
                "MatchResult", "SolveOptions")
 _OPTIONAL = {
     "audit_landmarks": ".core.audit",
+    "match_shapes": ".core.parts",
+    "match_chain": ".core.chain",
+    "match_shape_chain": ".core.shape_chain",
     "suggest_landmarks": ".core.suggest",
     "self_crossings": ".core.crossings",
     "distance_matrix": ".collections",

@@ -22,6 +22,7 @@ from .project import (
     save_autosave,
     save_project,
 )
+from .shape_files import load_shape
 
 __all__ = [
     "CURVE_SUFFIXES",
@@ -29,6 +30,7 @@ __all__ = [
     "Project",
     "load_curve",
     "load_project",
+    "load_shape",
     "recovery_path",
     "save_curve",
     "save_path_data",
