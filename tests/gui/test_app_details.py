@@ -296,8 +296,7 @@ def test_closing_the_app_leaves_the_heap_out_of_the_last_collection(qtbot, tmp_p
     def close_it():
         for w in app.topLevelWidgets():
             if isinstance(w, MainWindow) and w.isVisible():
-                w.close()
-        app.quit()
+                w.close()  # the last window: app.exec() returns
 
     QTimer.singleShot(300, close_it)
     before = gc.get_freeze_count()
