@@ -192,7 +192,9 @@ class MainWindow(QMainWindow):
     def _on_about_to_load(self) -> None:
         """A new document: the old result's words and traces go at once."""
         self.convergence.clear()
-        self._result_text("solving…")  # (through the throttle: it drops a held-back text)
+        # (through the throttle: it drops a held-back text); while the solvers start the
+        # status bar's note says what happens instead
+        self._result_text("solving…" if self.scheduler.ready else "")
 
     def _on_landmark_selected(self) -> None:
         rows = self.landmark_list.selected_rows()
