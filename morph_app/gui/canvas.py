@@ -380,6 +380,9 @@ class CanvasWidget(QWidget):
         c = self.doc.curve(self.role)
         if c is not None:
             self.closed_box.setChecked(c.closed)
+        elif self.doc.source is None and self.doc.target is None:
+            # File ▸ New after a closed example: the next strokes are open, as at first
+            self.closed_box.setChecked(False)
         shown = {r for r in ("source", "target") if self.doc.curve(r) is not None}
         # a curve that appears outside the view (an edit from the list, a script) is
         # brought into view; a drawn one is inside it already, and the view stays put, so

@@ -305,3 +305,12 @@ def test_closing_the_app_leaves_the_heap_out_of_the_last_collection(qtbot, tmp_p
         assert gc.get_freeze_count() > before  # what makes the process end at once
     finally:
         gc.unfreeze()
+
+
+def test_file_new_after_a_closed_example_draws_open_curves_again(window, qtbot):
+    with qtbot.waitSignal(window.sigSolved, timeout=SOLVE_MS):
+        window.open_example("hands-fingertips")
+    settle(qtbot, window)
+    assert window.canvas.closed_box.isChecked()
+    assert window.new_document()
+    assert window.doc.source is None and not window.canvas.closed_box.isChecked()
