@@ -383,9 +383,10 @@ def _print(rows) -> None:
         print(f"{a.ljust(w)}  {v:>8}  {t}")
 
 
-def cold_rows() -> list[tuple[str, str, str]]:
-    """The empty-cache cold start (``--cold``: these rows only)."""
-    c = cold_start(repeats=1, empty_cache=True, example=COLD_EXAMPLE)
+def cold_rows(example: str = COLD_EXAMPLE) -> list[tuple[str, str, str]]:
+    """The empty-cache cold start (``--cold [EXAMPLE]``: these rows only; an open-curve
+    example such as fig3-merge-last compiles the open DP's kernels first instead)."""
+    c = cold_start(repeats=1, empty_cache=True, example=example)
     return [("cold start, empty numba cache, to a shown window [s]", f"{c.shown:.2f}", "< 3"),
             ("cold start, empty numba cache, to the first result [s]",
              f"{c.first_result:.1f}", "< 15"),
@@ -395,7 +396,8 @@ def cold_rows() -> list[tuple[str, str, str]]:
 
 def main() -> None:
     if "--cold" in sys.argv:
-        _print(cold_rows())
+        rest = sys.argv[sys.argv.index("--cold") + 1:]
+        _print(cold_rows(rest[0] if rest else COLD_EXAMPLE))
         return
     if "--exit" in sys.argv:
         _print([("closing the window to the process's end [s]",
