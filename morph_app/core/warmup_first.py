@@ -5,8 +5,10 @@ tens of seconds of compiling, most of it for kernels the first solve never calls
 (gradient descent, hard landmarks, point landmarks, the other kind of curve). The app's
 solve process runs :func:`warm_first_solve` instead, for the kind of curves the document
 holds, and is ready as soon as those are compiled; a second process compiles the rest
-meanwhile (:func:`warm_crossings` first: the first solve checks its frames for crossings
-too), then all of :func:`~morph_app.core.warmup.warm_up`.
+meanwhile: first what a first solve needs besides its DP (:func:`warm_crossings`: the frames'
+crossing check; :func:`warm_closed_extras`: the closed geodesic and the rotation search's
+path integrals, about 40 % of a closed first solve's compiling), then all of
+:func:`~morph_app.core.warmup.warm_up`.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from .crossings import in_between_crossings, self_crossings
 from .curve import Curve
 from .match import match
 
-__all__ = ["warm_first_solve", "warm_crossings", "FIRST_SOLVE_KINDS"]
+__all__ = ["warm_first_solve", "warm_crossings", "warm_closed_extras", "FIRST_SOLVE_KINDS"]
 
 FIRST_SOLVE_KINDS = ("open", "closed")
 
@@ -59,4 +61,24 @@ def warm_crossings() -> float:
     for closed in (False, True):
         self_crossings(bow, closed)
         in_between_crossings(np.stack([bow[[0, 2, 1, 3]], bow, bow[[0, 2, 1, 3]]]), closed)
+    return time.perf_counter() - started
+
+
+def warm_closed_extras() -> float:
+    """Run the closed-curve kernels of a first solve that are not its DP: the rotation
+    search's path integrals (one target and many) and the closed geodesic (projection and
+    path straightening), on tiny curves. Returns the seconds it took."""
+    from .closed_geodesic import path_straighten, project_closed
+    from .rotation import path_rotation, path_rotations
+    from .sampling import matching_grid, sample_for_matching
+
+    started = time.perf_counter()
+    a, b = _pair("closed")
+    grid = matching_grid(12, True)
+    sa, sb = sample_for_matching(a, grid), sample_for_matching(b, grid)
+    t, u = sa.params, sb.params  # the identity path, on grid nodes
+    path_rotation(sa, sb, t, u)
+    path_rotations(sa, [sb, sb], [(t, u), (t, u)])
+    q0, q1 = project_closed(sa.q, t).q, project_closed(sb.q, u).q
+    path_straighten(q0, q1, t, n_steps=3, max_iter=2)
     return time.perf_counter() - started

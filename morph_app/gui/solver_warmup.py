@@ -6,8 +6,9 @@ document's kind of curves (:func:`morph_app.core.warmup_first.warm_first_solve`)
 scheduler holds the solve requests made meanwhile and runs the newest then. On an empty
 numba cache (the first run after installing) the child compiles them, seconds of CPU
 instead of the tens that every kernel takes, none of it holding the window's GIL; the
-background process starts at the same time and compiles the rest (the crossing check
-first, which the first solve needs too). Once it is ready, the window's process loads
+background process starts at the same time and compiles the rest (first what the first
+solve needs besides its DP: the crossing check, the closed geodesic and the rotation
+search's path integrals). Once it is ready, the window's process loads
 every kernel from the cache it filled (under a second: exports and playback compute
 frames here) and settles the heap (:func:`morph_app.gui.heap.settle_heap`). With solver
 processes off it compiles in a throwaway child instead and loads here, as before.

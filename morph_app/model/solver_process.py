@@ -199,7 +199,10 @@ def child_main(conn_fd: int, cancel_fd: int, warm: bool | str) -> None:
         from ..core import warmup_first
 
         if warm is True:
-            warmup_first.warm_crossings()  # what a first solve needs besides its own DP
+            # what a first solve needs besides its own DP (the solve process compiles that
+            # meanwhile), then the rest
+            warmup_first.warm_crossings()
+            warmup_first.warm_closed_extras()
             warmup.warm_up()
         else:
             warmup_first.warm_first_solve(warm)

@@ -230,3 +230,13 @@ def test_closing_ends_a_ready_child_by_itself_and_kills_one_still_warming(tmp_pa
     proc = warming._proc
     warming.close(timeout=30.0)  # killed at once: it reads the request only once warm
     assert proc.returncode is not None and proc.returncode < 0
+
+
+def test_the_closed_extras_warm_up_runs_the_kernels_a_closed_first_solve_needs():
+    from morph_app.core import closed_geodesic, dp_pieces
+    from morph_app.core.warmup_first import warm_closed_extras
+
+    assert warm_closed_extras() >= 0.0
+    for kernel in (dp_pieces.path_cross, dp_pieces.path_cross_many,
+                   closed_geodesic._project_batch):
+        assert kernel.signatures, kernel  # called (compiled or loaded) by it
