@@ -163,6 +163,9 @@ class MainWindow(QMainWindow):
         # the Solver panel and an empty morph view say what the status bar says
         s.sigPreparing.connect(lambda on: self._show_preparing(STARTING_TEXT if on else None))
         s.sigCompiling.connect(lambda: self._show_preparing(PREPARING_TEXT))
+        # an empty cache: the audit and the other solvers compile after the first solve's
+        s.sigPreparing.connect(self._after_preparing)
+        s.sigLoaded.connect(lambda _cold: self.preparing_label.set_rest(False))
         self.collection_panel.sigOpenPair.connect(self.open_pair_in_curves)
         s.sigSolved.connect(self.sigSolved)
         s.sigSolved.connect(self.audit.on_solved)
@@ -182,6 +185,11 @@ class MainWindow(QMainWindow):
     @property
     def in_collection_mode(self) -> bool:
         return self.modes.in_collection
+
+    def _after_preparing(self, preparing: bool) -> None:
+        s = self.scheduler
+        if not preparing and s.warm_up_cold and not s.loaded:
+            self.preparing_label.set_rest(True)
 
     def _show_preparing(self, text: str | None) -> None:
         if self.scheduler.ready and text is not None:

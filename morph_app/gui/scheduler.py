@@ -67,10 +67,13 @@ class SolveScheduler(QObject):
     sigStatus(str) : a passing message.
     sigPreparing(bool) : the solvers are being prepared (requests wait), or are ready.
     sigCompiling() : while preparing: the numba cache is empty, the kernels compile.
+    sigLoaded(bool) : every kernel is loaded (after sigPreparing(False)); whether the cache
+        was empty (then the rest compiled meanwhile).
     """
 
     sigPreparing = Signal(bool)
     sigCompiling = Signal()
+    sigLoaded = Signal(bool)
     sigSolved = Signal(object)
     sigSolveFailed = Signal(str, bool)
     sigResultText = Signal(str)
@@ -123,6 +126,11 @@ class SolveScheduler(QObject):
         on an empty numba cache the rest compiles after the first solve's kernels)."""
         return self._warm_up is None or self._warm_up.loaded
 
+    @property
+    def warm_up_cold(self) -> bool:
+        """The warm-up found the numba cache empty (its kernels compile)."""
+        return self._warm_up is not None and bool(self._warm_up.cold)
+
     def start_warm_up(self, warm_up: SolverWarmUp | None = None) -> None:
         """Prepare the solvers in the background; requests made meanwhile wait, then the
         newest runs (the window shows at once, whatever the numba cache holds).
@@ -133,6 +141,7 @@ class SolveScheduler(QObject):
         self._warm_up = warm_up or SolverWarmUp(self, first_kind=self._first_kind)
         self._warm_up.sigDone.connect(self._on_ready)
         self._warm_up.sigCompiling.connect(self.sigCompiling)
+        self._warm_up.sigLoaded.connect(lambda: self.sigLoaded.emit(bool(self._warm_up.cold)))
         self.sigPreparing.emit(True)
         self._warm_up.start()
 

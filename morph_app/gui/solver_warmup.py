@@ -29,11 +29,12 @@ from PySide6.QtWidgets import QLabel, QStatusBar
 
 from .heap import settle_heap
 
-__all__ = ["SolverWarmUp", "PREPARING_TEXT", "STARTING_TEXT", "PreparingNote",
+__all__ = ["SolverWarmUp", "PREPARING_TEXT", "STARTING_TEXT", "REST_TEXT", "PreparingNote",
            "preparing_label"]
 
 STARTING_TEXT = "starting the solvers…"
 PREPARING_TEXT = "preparing solvers (first run only)…"
+REST_TEXT = "preparing the audit and the other solvers (first run only)…"
 _CHILD = "from morph_app.core.warmup import warm_up; warm_up()"
 
 
@@ -49,6 +50,13 @@ class PreparingNote(QLabel):
 
     def set_compiling(self) -> None:
         self.setText(PREPARING_TEXT)
+
+    def set_rest(self, on: bool) -> None:
+        """After the first solve's kernels on an empty cache: the rest still compiles (the
+        landmark audit and suggestions wait for it); off once every kernel is loaded."""
+        if on:
+            self.setText(REST_TEXT)
+        self.setVisible(bool(on))
 
 
 def preparing_label(status_bar: QStatusBar) -> PreparingNote:

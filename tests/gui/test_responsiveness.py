@@ -340,3 +340,23 @@ def test_the_first_solve_of_the_documents_kind_goes_first(window, qtbot):
     assert window.scheduler._first_kind() == "closed"
     window.push(edits.set_curve(window.doc, "source", _pair()[0]))
     assert window.scheduler._first_kind() == "open"
+
+
+def test_on_an_empty_cache_the_status_bar_says_the_rest_compiles_after_the_first_solve(
+        window, qtbot):
+    from morph_app.gui.solver_warmup import REST_TEXT
+
+    gate = threading.Event()
+    warm = SolverWarmUp(window.scheduler, warm_up=lambda: gate.wait(10),
+                        cache_is_cold=lambda: True)
+    loaded = threading.Event()
+    # the rest: as the solver-process path does after the first solve's kernels
+    warm._prepare = lambda: (warm._warm_fn(), setattr(warm, "cold", True),
+                             lambda: loaded.wait(10))[-1]
+    window.scheduler.start_warm_up(warm)
+    gate.set()
+    qtbot.waitUntil(lambda: window.scheduler.ready, timeout=5000)
+    assert window.preparing_label.text() == REST_TEXT and window.preparing_label.isVisible()
+    loaded.set()
+    qtbot.waitUntil(lambda: window.scheduler.loaded, timeout=5000)
+    assert window.preparing_label.isHidden()
