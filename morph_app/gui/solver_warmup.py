@@ -5,10 +5,10 @@ and waits in a daemon thread until it has loaded the kernels of a first solve of
 document's kind of curves (:func:`morph_app.core.warmup_first.warm_first_solve`); the
 scheduler holds the solve requests made meanwhile and runs the newest then. On an empty
 numba cache (the first run after installing) the child compiles them, seconds of CPU
-instead of the tens that every kernel takes, none of it holding the window's GIL; the
-background process starts at the same time and compiles the rest (first what the first
-solve needs besides its DP: the crossing check, the closed geodesic and the rotation
-search's path integrals). Once it is ready, the window's process loads
+instead of the tens that every kernel takes, none of it holding the window's GIL; then the
+background process compiles the rest (first what a first solve needs besides its DP: the
+crossing check, the closed geodesic and the rotation search's path integrals; for closed
+curves it starts at once, beside the solve process). Once it is ready, the window's process loads
 every kernel from the cache it filled (under a second: exports and playback compute
 frames here) and settles the heap (:func:`morph_app.gui.heap.settle_heap`). With solver
 processes off it compiles in a throwaway child instead and loads here, as before.
@@ -165,13 +165,17 @@ class SolverWarmUp(QObject):
 
         proc = None if self._warm_fn else solver_pool.solver_process(solver_pool.SOLVE)
         if proc is not None:
-            proc.warm = self._first_kind()
+            kind = proc.warm = self._first_kind()
             background = solver_pool.solver_process(solver_pool.BACKGROUND)
 
             def compiling():
                 self._bridge.compiling.emit()
-                # the rest compiles beside the first solve's kernels (another core)
-                self._start_quietly(background)
+                if kind == "closed":
+                    # the closed geodesic and the rotation search's integrals compile
+                    # beside the DP, on the other core: 23 s to a first result instead of
+                    # 38 (an open solve needs little besides its DP: there the second
+                    # compiler only competes for the cores, 24 s instead of 18)
+                    self._start_quietly(background)
 
             try:
                 info = proc.wait_ready(cancel=self._stopped, on_compiling=compiling)
