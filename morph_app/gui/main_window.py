@@ -163,6 +163,9 @@ class MainWindow(QMainWindow):
         # the Solver panel and an empty morph view say what the status bar says
         s.sigPreparing.connect(lambda on: self._show_preparing(STARTING_TEXT if on else None))
         s.sigCompiling.connect(lambda: self._show_preparing(PREPARING_TEXT))
+        # an empty cache: the audit and the other solvers compile after the first solve's
+        s.sigPreparing.connect(self._after_preparing)
+        s.sigLoaded.connect(lambda _cold: self.preparing_label.set_rest(False))
         self.collection_panel.sigOpenPair.connect(self.open_pair_in_curves)
         s.sigSolved.connect(self.sigSolved)
         s.sigSolved.connect(self.audit.on_solved)
@@ -183,6 +186,11 @@ class MainWindow(QMainWindow):
     def in_collection_mode(self) -> bool:
         return self.modes.in_collection
 
+    def _after_preparing(self, preparing: bool) -> None:
+        s = self.scheduler
+        if not preparing and s.warm_up_cold and not s.loaded:
+            self.preparing_label.set_rest(True)
+
     def _show_preparing(self, text: str | None) -> None:
         if self.scheduler.ready and text is not None:
             return  # a late word from a warm-up that has finished
@@ -192,7 +200,9 @@ class MainWindow(QMainWindow):
     def _on_about_to_load(self) -> None:
         """A new document: the old result's words and traces go at once."""
         self.convergence.clear()
-        self._result_text("solving…")  # (through the throttle: it drops a held-back text)
+        # (through the throttle: it drops a held-back text); while the solvers start the
+        # status bar's note says what happens instead
+        self._result_text("solving…" if self.scheduler.ready else "")
 
     def _on_landmark_selected(self) -> None:
         rows = self.landmark_list.selected_rows()
