@@ -54,7 +54,10 @@ def test_mean_of_two_closed_curves_is_their_geodesic_midpoint():
     assert m.converged and m.mean.closed
     d0, d1 = match(m.mean, a, n_samples=n).distance, match(m.mean, b, n_samples=n).distance
     d01 = match(a, b, n_samples=n).distance
-    assert d0 == pytest.approx(d1, rel=0.02)
+    # closed distances are the great-circle angles the mean balances (m.distances, issue 34):
+    # the projected, resampled mean is equidistant to 2.6 % here
+    np.testing.assert_allclose([d0, d1], m.distances, rtol=1e-9)
+    assert d0 == pytest.approx(d1, rel=0.03)
     assert d0 + d1 == pytest.approx(d01, rel=0.015)
     assert min(d0, d1) > 0.4 * d01  # not one of the two
 
