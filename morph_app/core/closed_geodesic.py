@@ -8,12 +8,16 @@ exact: ``G(q) = Σ_k h_k |q_k| q_k`` is the vector from the first node to the la
 
 * :func:`project_closed` moves ``q`` onto ``M`` by Newton's method along that basis
   (Srivastava et al. 2011, §4; fdasrsf's ``project_curve``), in any dimension.
-* :func:`path_straighten` finds the geodesic between two points of ``M`` by path
-  straightening (Srivastava, Klassen, Joshi, Jermyn 2011, §4.6): the discrete path energy
-  ``E = ½ ∫ |α̇|²`` is decreased along its gradient in the Palais metric (H¹ in the path time
-  with fixed ends, which in flat space sends any path to the straight line in one step),
-  projected onto the tangent spaces of ``M``; each updated curve is projected back onto ``M``.
-  The start is the projected straight line in q-space. The distance is the path's length.
+* :func:`path_straighten` finds the geodesic between two unit-length points of ``M`` by
+  path straightening (Srivastava, Klassen, Joshi, Jermyn 2011, §4.6) on the unit-length
+  closed curves ``M ∩ {|q| = 1}``: the discrete path energy ``E = ½ ∫ |α̇|²`` is decreased
+  along its gradient in the Palais metric (H¹ in the path time with fixed ends, which in flat
+  space sends any path to the straight line in one step), projected onto the tangent spaces
+  (closure normals and the radial direction removed); each updated curve is projected back
+  onto ``M`` and scaled to unit norm (which keeps it closed). The start is the projected
+  straight line in q-space. The length is the sum of the steps' angles, so at least the
+  great-circle angle between the ends (the closed distance ``match`` reports,
+  docs/design.md §2).
 * :class:`ClosedGeodesic` places the frames in user coordinates (position, size and rotation
   interpolated separately, as for open curves).
 
