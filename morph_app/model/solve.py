@@ -106,8 +106,10 @@ def preview_request(request: SolveRequest, samples: int,
     """
     if request.settings.n_samples <= samples and request.n_frames <= frames:
         return request
+    # "auto"'s polish costs a preview 10-40 ms for a difference the release solve shows
+    method = Method.DP if request.settings.method is Method.AUTO else request.settings.method
     return replace(request, settings=request.settings.replace(
-                       n_samples=min(samples, request.settings.n_samples)),
+                       n_samples=min(samples, request.settings.n_samples), method=method),
                    n_frames=min(frames, request.n_frames), with_baseline=False, preview=True,
                    full_samples=request.settings.n_samples)
 

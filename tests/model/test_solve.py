@@ -1,6 +1,7 @@
 """Solve requests, outputs and the comparison cache, without Qt."""
 
 import threading
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -8,6 +9,7 @@ import pytest
 import morph_app as ma
 from morph_app import Cancelled, Curve
 from morph_app.core.energy import evaluate_energy
+from morph_app.core.options import Method
 from morph_app.core.sampling import sample_for_matching
 from morph_app.model.document import Document, LandmarkPair
 from morph_app.model.solve import (
@@ -96,6 +98,16 @@ def test_a_preview_is_coarse_and_skips_the_comparison():
     prev = preview_request(req, 80)
     assert prev.preview and prev.settings.n_samples == 80 and not prev.with_baseline
     assert preview_request(prev, 100) is prev
+
+
+def test_a_preview_of_the_default_runs_the_plain_dp_and_the_release_polishes():
+    doc = _doc(n_samples=120)
+    req = doc.solve_request()
+    assert req.settings.method is Method.AUTO  # the document's default
+    prev = preview_request(req, 80)
+    assert prev.settings.method is Method.DP and req.settings.method is Method.AUTO
+    other = preview_request(replace(req, settings=req.settings.replace(method="gradient")), 80)
+    assert other.settings.method is Method.GRADIENT  # a method the user chose is kept
 
 
 def test_a_set_cancel_stops_before_the_comparison_and_errors_read_as_words():
