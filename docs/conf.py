@@ -49,7 +49,7 @@ sphinx_gallery_conf = {
     "gallery_dirs": "auto_examples",
     "filename_pattern": r"[\\/]plot_",  # run every gallery script
     # the figure scripts of the README write into examples/figures: not in the gallery
-    "ignore_pattern": r"(^|[\\/])(fig3_open_curves|fig4_hands|motion_blend)\.py$",
+    "ignore_pattern": r"(^|[\\/])(fig3_open_curves|fig4_hands|motion_blend|letters)\.py$",
     "within_subsection_order": "FileNameSortKey",
     "download_all_examples": False,
     "image_scrapers": ("matplotlib",),
