@@ -78,37 +78,87 @@ def circle_residual(x, y):
 def crossing_pairs(pairs: np.ndarray, closed: bool = False) -> list[tuple[int, int]]:
     """Index pairs (i, j) of landmark pairs that cross: no increasing φ honours both.
 
-    For open curves, pairs cross when ``s0`` and ``s1`` are ordered differently. For closed
-    curves, the pairs must appear in the same cyclic order on both curves.
+    For open curves, pairs cross when ``s0`` and ``s1`` are ordered differently (or one of
+    them ties and the other does not). For closed curves, one source point cannot go to two
+    target points nor two to one, and the pairs must appear in the same cyclic order on both
+    curves.
+
+    Parameters
+    ----------
+    pairs : (L, 2) array_like
+        ``(s0, s1)`` landmark pairs.
+    closed : bool
+        Parameters live on the circle.
+
+    Returns
+    -------
+    list of (int, int)
+        ``i < j``. Open curves: in ``(i, j)`` lexicographic order. Closed curves: the tied
+        pairs in that order, then the pairs out of cyclic order, in the order of their
+        positions ``(a, b)`` along the source (sorted by ``s0``).
+
+    Notes
+    -----
+    O(L²) time, vectorised in row blocks of about a million pairs, so memory stays bounded
+    apart from the answer itself.
     """
     pairs = np.asarray(pairs, dtype=float).reshape(-1, 2)
-    out = []
     n = len(pairs)
-    if not closed:
-        for i in range(n):
-            for j in range(i + 1, n):
-                d0 = pairs[j, 0] - pairs[i, 0]
-                d1 = pairs[j, 1] - pairs[i, 1]
-                if d0 * d1 < 0 or (d0 == 0) != (d1 == 0):
-                    out.append((i, j))
+    s0, s1 = pairs[:, 0], pairs[:, 1]
+    out: list[tuple[int, int]] = []
+    if n < 2:
         return out
-    for i in range(n):
-        for j in range(i + 1, n):
-            # one source point cannot go to two target points, nor two to one
-            if (pairs[i, 0] == pairs[j, 0]) != (pairs[i, 1] == pairs[j, 1]):
-                out.append((i, j))
+    if not closed:
+        for rows, i, j in _upper_blocks(n):
+            d0 = s0[j] - s0[i]
+            d1 = s1[j] - s1[i]
+            hit = (d0 * d1 < 0) | ((d0 == 0) != (d1 == 0))
+            _append_hits(out, rows, i, j, hit)
+        return out
+    for rows, i, j in _upper_blocks(n):
+        _append_hits(out, rows, i, j, _tied_alone(pairs, i, j))
     if n < 3:
         return out  # two distinct pairs on a circle are always in cyclic order
-    order = np.argsort(pairs[:, 0], kind="stable")
-    s1 = pairs[order, 1]
+    order = np.argsort(s0, kind="stable")
     # rotate so the first landmark's target is the origin; then s1 must increase
-    rel = np.mod(s1 - s1[0], 1.0)
-    for a in range(1, n):
-        for b in range(a + 1, n):
-            pair = tuple(sorted((int(order[a]), int(order[b]))))
-            if rel[b] <= rel[a] and pair not in out and rel[a] > 0 and rel[b] > 0:
-                out.append(pair)
+    rel = np.mod(s1[order] - s1[order[0]], 1.0)
+    # positions a < b along the source, from 1 (position 0 is the cut)
+    for _rows, a, b in _upper_blocks(n - 1):
+        a, b = a + 1, b + 1
+        oa, ob = order[a], order[b]
+        lo, hi = np.minimum(oa, ob), np.maximum(oa, ob)
+        hit = ((b > a) & (rel[b] <= rel[a]) & (rel[a] > 0) & (rel[b] > 0)
+               & ~_tied_alone(pairs, lo, hi))  # a tied pair is listed once, above
+        keep = np.nonzero(hit)
+        out.extend(zip(lo[keep].tolist(), hi[keep].tolist(), strict=True))
     return out
+
+
+_BLOCK_PAIRS = 1 << 20  # pairs examined at once by crossing_pairs
+
+
+def _upper_blocks(n: int):
+    """Index arrays ``(rows, i, j)`` covering every ``0 <= i < j < n`` in row-major order,
+    a block of rows at a time: ``i`` is ``(r, 1)``, ``j`` is ``(1, n)`` (entries with
+    ``j <= i`` are to be ignored) and ``rows`` is the block's ``(r,)`` row indices."""
+    step = max(1, _BLOCK_PAIRS // max(n, 1))
+    j = np.arange(n)[None, :]
+    for first in range(0, n - 1, step):
+        rows = np.arange(first, min(first + step, n - 1))
+        yield rows, rows[:, None], j
+
+
+def _append_hits(out: list, rows: np.ndarray, i: np.ndarray, j: np.ndarray,
+                 hit: np.ndarray) -> None:
+    """Append the ``(i, j)``, ``i < j``, where ``hit`` (r, n) is true, row by row."""
+    r, c = np.nonzero(hit & (j > i))
+    out.extend(zip(rows[r].tolist(), c.tolist(), strict=True))
+
+
+def _tied_alone(pairs: np.ndarray, i, j) -> np.ndarray:
+    """Pairs ``i`` and ``j`` share a source parameter but not the target one, or the
+    reverse (broadcast over index arrays)."""
+    return (pairs[i, 0] == pairs[j, 0]) != (pairs[i, 1] == pairs[j, 1])
 
 
 def crossing_indices(pairs, closed: bool = False) -> set[int]:
