@@ -98,6 +98,7 @@ class Document:
         self._s = _State()
         self.events = DocumentEvents()
         self.revision = 0  # bumps on every change that affects the solve
+        self._crossings = None  # (landmarks, closed, Crossings) of the last crossings()
 
     # -- read access ------------------------------------------------------------------
     source = property(lambda self: self._s.source)
@@ -163,16 +164,20 @@ class Document:
         return p.s0, (p.s1 if p.matched else self.partner_param(p.s0))
 
     def crossings(self) -> Crossings:
-        """Matched pairs the core refuses as hard landmarks (indices into ``landmarks``)."""
-        idx = [i for i, p in enumerate(self.landmarks) if p.matched]
+        """Matched pairs the core refuses as hard landmarks (indices into ``landmarks``).
+
+        Computed once per state: the answer is kept with the (immutable) landmark tuple
+        and the closedness it was found for, so the views that ask after one edit (canvas,
+        landmark list, status) share one computation.
+        """
+        landmarks = self.landmarks
         closed = bool(self.source is not None and self.source.closed)
-        found = find_crossings([(self.landmarks[i].s0, self.landmarks[i].s1) for i in idx],
-                               closed)
-        if not found:
-            return found
-        return Crossings(pairs=tuple((idx[a], idx[b]) for a, b in found.pairs),
-                         indices=frozenset(idx[k] for k in found.indices),
-                         message=found.message)
+        cached = self._crossings
+        if cached is not None and cached[0] is landmarks and cached[1] == closed:
+            return cached[2]
+        found = _crossings_of(landmarks, closed)
+        self._crossings = (landmarks, closed, found)
+        return found
 
     def crossing(self) -> set[int]:
         """Indices of matched pairs that cross another pair (see :meth:`crossings`)."""
@@ -289,6 +294,17 @@ def predicted_from_text(text, n_pairs: int) -> frozenset[int]:
 
 
 # -- helpers -------------------------------------------------------------------------------
+def _crossings_of(landmarks: tuple[LandmarkPair, ...], closed: bool) -> Crossings:
+    """:func:`find_crossings` of the matched pairs, indices into all of ``landmarks``."""
+    idx = [i for i, p in enumerate(landmarks) if p.matched]
+    found = find_crossings([(landmarks[i].s0, landmarks[i].s1) for i in idx], closed)
+    if not found:
+        return found
+    return Crossings(pairs=tuple((idx[a], idx[b]) for a, b in found.pairs),
+                     indices=frozenset(idx[k] for k in found.indices),
+                     message=found.message)
+
+
 def _stem(path: str | None) -> str:
     if not path:
         return ""
