@@ -140,6 +140,9 @@ class CanvasWidget(QWidget):
             item.addItem(it)
         self._labels: list[pg.TextItem] = []
         self._label_at: list[np.ndarray] = []  # data point of the marker each label names
+        self._label_text: list[str | None] = []  # the text each label shows (None: hidden)
+        self._label_pos: list[tuple[float, float] | None] = []  # where each label was put
+        self._marker_styles: dict[tuple, tuple] = {}  # see _marker_style
         self.selected_landmark: int | None = None  # the pair selected in the side list
 
         self.toolbar = self._make_toolbar()
@@ -204,22 +207,31 @@ class CanvasWidget(QWidget):
         self.sigMessage.emit(message)
 
     def marker_positions(self) -> list[tuple[int, int, np.ndarray]]:
-        """``(pair, side, point)`` of every marker drawn."""
-        out = []
-        for i in range(len(self.doc.landmarks)):
-            s0, s1 = self.doc.pair_params(i)
-            for side, (c, s) in enumerate(((self.doc.source, s0), (self.doc.target, s1))):
-                if c is not None:
-                    out.append((i, side, c.sample([s])[0]))
-        return out
+        """``(pair, side, point)`` of every marker drawn (pair by pair, source first)."""
+        pts = self._marker_points()
+        return [(i, side, pts[side][i]) for i in range(len(self.doc.landmarks))
+                for side in (0, 1) if side in pts]
+
+    def _marker_points(self) -> dict[int, np.ndarray]:
+        """Marker points by side (0 source, 1 target, where that curve exists): ``(L, d)``
+        arrays, one curve sampling per side."""
+        doc = self.doc
+        n = len(doc.landmarks)
+        params = np.array([doc.pair_params(i) for i in range(n)], dtype=float).reshape(n, 2)
+        return {side: c.sample(params[:, side])
+                for side, c in enumerate((doc.source, doc.target)) if c is not None}
 
     def hit_marker(self, pos) -> tuple[int, int] | None:
-        best, best_d = None, self.pick_radius
-        for i, side, p in self.marker_positions():
-            d = float(np.linalg.norm(p - np.asarray(pos, dtype=float)))
-            if d <= best_d:
-                best, best_d = (i, side), d
-        return best
+        markers = self.marker_positions()
+        if not markers:
+            return None
+        pts = np.array([p for _i, _side, p in markers])
+        d = np.linalg.norm(pts - np.asarray(pos, dtype=float), axis=1)
+        # the last of the nearest markers within reach, as the former loop chose
+        k = len(d) - 1 - int(np.argmin(d[::-1]))
+        if d[k] > self.pick_radius:
+            return None
+        return markers[k][0], markers[k][1]
 
     # -- widgets --------------------------------------------------------------------------
     def _make_toolbar(self) -> QToolBar:
@@ -440,23 +452,23 @@ class CanvasWidget(QWidget):
         pts = self._label_at
         if not pts:
             return
-        vb = self.view_box
-        px = np.array([[q.x(), q.y()] for q in
-                       (vb.mapViewToScene(QPointF(float(p[0]), float(p[1]))) for p in pts)])
+        to_scene = _ViewToScene(self.view_box)
+        px = to_scene(np.array(pts)[:, :2])
         labels = self._labels[:len(pts)]
         sizes = np.array([[max(r.width(), 1.0), max(r.height(), 1.0)]
                           for r in (lbl.boundingRect() for lbl in labels)])
-        if not (np.all(np.isfinite(px))):
+        if not (np.all(np.isfinite(px))) or not to_scene.invertible:
             return  # the view has no size yet
         # the curves' start squares are markers too
-        starts = [c.points[0] for c in (self.doc.source, self.doc.target) if c is not None]
-        others = np.array([[q.x(), q.y()] for q in
-                           (vb.mapViewToScene(QPointF(float(p[0]), float(p[1])))
-                            for p in starts)]).reshape(-1, 2)
+        starts = [c.points[0][:2] for c in (self.doc.source, self.doc.target)
+                  if c is not None]
+        others = to_scene(np.array(starts).reshape(-1, 2))
         corners = place_labels(px, sizes, MARKER_SIZE / 2, other_markers=others)
-        for lbl, (x, y) in zip(labels, corners.tolist(), strict=True):
-            q = vb.mapSceneToView(QPointF(x, y))
-            lbl.setPos(q.x(), q.y())
+        at = to_scene.inverse(corners)
+        for k, (lbl, (x, y)) in enumerate(zip(labels, at.tolist(), strict=True)):
+            if self._label_pos[k] != (x, y):  # moving 2 000 items costs; most stay put
+                lbl.setPos(x, y)
+                self._label_pos[k] = (x, y)
 
     def label_boxes(self) -> list[tuple[float, float, float, float]]:
         """Pixel boxes ``(x, y, w, h)`` of the labels shown (tests check they never overlap)."""
@@ -468,50 +480,98 @@ class CanvasWidget(QWidget):
 
     def marker_pixels(self) -> np.ndarray:
         """Marker centres in scene pixels: (m, 2) array."""
-        vb = self.view_box
-        return np.array([[q.x(), q.y()] for q in
-                         (vb.mapViewToScene(QPointF(float(p[0]), float(p[1])))
-                          for p in self._label_at)]).reshape(-1, 2)
+        if not self._label_at:
+            return np.zeros((0, 2))
+        return _ViewToScene(self.view_box)(np.array(self._label_at)[:, :2])
 
     def _draw_landmarks(self) -> None:
+        """Markers, labels and partner lines of every pair.
+
+        One curve sampling per side, shared pens and brushes (the scatter item renders
+        one symbol per distinct pen/brush object), and labels whose text, visibility or
+        position did not change are left alone: a thousand pairs redraw in milliseconds.
+        """
         doc = self.doc
         crossing = doc.crossing()
-        spots, pairs = [], []
-        n_labels = 0
-        markers = list(self.marker_positions())
-        for i, side, p in markers:
-            pair = doc.landmarks[i]
-            matched = pair.matched or side == 0
-            edge = (0.85, 0.05, 0.05, 1.0) if i in crossing else palette.LANDMARK_EDGE
-            spots.append({
-                "pos": (float(p[0]), float(p[1])),
-                "symbol": "o" if side == 0 else ("t" if matched else "t1"),
-                "brush": pg.mkBrush(qcolor(palette.SOURCE_COLOR if side == 0
-                                           else palette.TARGET_COLOR)) if matched
-                else pg.mkBrush(255, 255, 255, 200),
-                "pen": pen(edge, 2.5 if i in crossing else 1.5, dash=not matched),
-                "data": (i, side),
-            })
-            if n_labels >= len(self._labels):
-                ti = pg.TextItem(anchor=(0, 0), color=(20, 20, 20))
-                self.plot.getPlotItem().addItem(ti)
-                self._labels.append(ti)
-            lbl = self._labels[n_labels]
-            text = palette.label_for(i) + ("" if matched else "?") + ("!" if i in crossing else "")
-            lbl.setText(text)
-            lbl.setVisible(True)
-            n_labels += 1
-        for lbl in self._labels[n_labels:]:
-            lbl.setVisible(False)
-        self._label_at = [np.asarray(p, dtype=float) for _i, _side, p in markers]
-        self._markers.setData(spots)
+        pts = self._marker_points()
+        markers = [(i, side) for i in range(len(doc.landmarks)) for side in (0, 1)
+                   if side in pts]
+        symbols, brushes, pens, texts = [], [], [], []
+        data = np.empty(len(markers), dtype=object)
+        for k, (i, side) in enumerate(markers):
+            matched = doc.landmarks[i].matched or side == 0
+            crossed = i in crossing
+            symbols.append("o" if side == 0 else ("t" if matched else "t1"))
+            marker_pen, brush = self._marker_style(side, matched, crossed)
+            pens.append(marker_pen)
+            brushes.append(brush)
+            data[k] = (i, side)
+            texts.append(palette.label_for(i) + ("" if matched else "?")
+                         + ("!" if crossed else ""))
+        while len(self._labels) < len(markers):
+            ti = pg.TextItem(anchor=(0, 0), color=(20, 20, 20))
+            ti.setVisible(False)
+            self.plot.getPlotItem().addItem(ti)
+            self._labels.append(ti)
+            self._label_text.append(None)
+            self._label_pos.append(None)
+        for k, lbl in enumerate(self._labels):
+            text = texts[k] if k < len(texts) else None
+            if text is not None and text != self._label_text[k]:
+                lbl.setText(text)
+                self._label_text[k] = text
+            if lbl.isVisible() != (text is not None):
+                lbl.setVisible(text is not None)
+        self._label_at = [pts[side][i] for i, side in markers]
+        if markers:
+            pos = np.array(self._label_at)[:, :2]
+            self._markers.setData(pos=pos, symbol=symbols, brush=brushes, pen=pens,
+                                  data=data)
+        else:
+            self._markers.setData([])
         self._layout_labels()
-        if self.show_lines and doc.source is not None and doc.target is not None:
-            for i in range(len(doc.landmarks)):
-                s0, s1 = doc.pair_params(i)
-                pairs.extend([doc.source.sample([s0])[0], doc.target.sample([s1])[0]])
-        if pairs:
-            pp = np.asarray(pairs)
+        if self.show_lines and 0 in pts and 1 in pts and len(doc.landmarks):
+            pp = np.empty((2 * len(doc.landmarks), 2))
+            pp[0::2], pp[1::2] = pts[0][:, :2], pts[1][:, :2]
             self._lines.setData(pp[:, 0], pp[:, 1], connect="pairs")
         else:
             self._lines.setData([], [])
+
+    def _marker_style(self, side: int, matched: bool, crossed: bool):
+        """The (pen, brush) of a marker, one pair of objects per look (kept)."""
+        key = (side, matched, crossed)
+        style = self._marker_styles.get(key)
+        if style is None:
+            edge = (0.85, 0.05, 0.05, 1.0) if crossed else palette.LANDMARK_EDGE
+            brush = (pg.mkBrush(qcolor(palette.SOURCE_COLOR if side == 0
+                                       else palette.TARGET_COLOR)) if matched
+                     else pg.mkBrush(255, 255, 255, 200))
+            style = (pen(edge, 2.5 if crossed else 1.5, dash=not matched), brush)
+            self._marker_styles[key] = style
+        return style
+
+
+class _ViewToScene:
+    """The view box's data-to-scene map as an affine map of ``(m, 2)`` arrays.
+
+    pyqtgraph's view transform is affine (scale and translation); it is read off three
+    mapped points instead of mapping every point through Qt one by one.
+    """
+
+    def __init__(self, view_box):
+        o, ex, ey = (view_box.mapViewToScene(QPointF(x, y))
+                     for x, y in ((0.0, 0.0), (1.0, 0.0), (0.0, 1.0)))
+        self.offset = np.array([o.x(), o.y()])
+        self.matrix = np.array([[ex.x() - o.x(), ey.x() - o.x()],
+                                [ex.y() - o.y(), ey.y() - o.y()]])
+        det = float(np.linalg.det(self.matrix)) if np.all(np.isfinite(self.matrix)) else 0.0
+        self.invertible = det != 0.0
+
+    def __call__(self, points: np.ndarray) -> np.ndarray:
+        """Scene pixels of data points ``(m, 2)``."""
+        return np.asarray(points, dtype=float).reshape(-1, 2) @ self.matrix.T + self.offset
+
+    def inverse(self, pixels: np.ndarray) -> np.ndarray:
+        """Data points of scene pixels ``(m, 2)``."""
+        return np.linalg.solve(self.matrix, (np.asarray(pixels, dtype=float).reshape(-1, 2)
+                                             - self.offset).T).T
