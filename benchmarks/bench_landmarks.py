@@ -88,7 +88,8 @@ def main(argv=None) -> int:
     ap.add_argument("--pairs", type=int, default=1000)
     ap.add_argument("--closed", action="store_true", help="closed curves (hands)")
     ap.add_argument("--edits", type=int, default=3)
-    ap.add_argument("--profile", action="store_true", help="print the top of a profile")
+    ap.add_argument("--profile", choices=("open", "edit"),
+                    help="print the top of a profile of the opening or of the edits")
     args = ap.parse_args(argv)
 
     from morph_app.gui.app import make_app
@@ -102,16 +103,18 @@ def main(argv=None) -> int:
     win.show()
     _drain(app, 0.5)
     prof = cProfile.Profile() if args.profile else None
+    prof_open = prof if args.profile == "open" else None
+    prof_edit = prof if args.profile == "edit" else None
     with tempfile.TemporaryDirectory() as tmp:
         path = make_project(Path(tmp) / "many.morph.json", args.pairs, args.closed)
-        if prof:
-            prof.enable()
+        if prof_open:
+            prof_open.enable()
         t0 = time.perf_counter()
         assert win.open_project(str(path))
         _drain(app)
         t_open = time.perf_counter() - t0
-        if prof:
-            prof.disable()
+        if prof_open:
+            prof_open.disable()
         assert len(win.doc.landmarks) == args.pairs
         _wait_idle(app, win)
         edit_s, blocks = [], []
@@ -122,18 +125,18 @@ def main(argv=None) -> int:
             lo = win.doc.landmarks[i - 1].s1 if i > 0 else 0.0
             hi = win.doc.landmarks[i + 1].s1 if i + 1 < args.pairs else 1.0
             s = lo + (hi - lo) * (0.3 if p.s1 > 0.5 * (lo + hi) else 0.7)
-            if prof:
-                prof.enable()
+            if prof_edit:
+                prof_edit.enable()
             probe.start()
             t0 = time.perf_counter()
             win.push(edits.move_landmark(win.doc, i, 1, s))
             _drain(app)
             edit_s.append(time.perf_counter() - t0)
+            if prof_edit:
+                prof_edit.disable()
             _wait_idle(app, win)
             _drain(app, 0.3)
             blocks.append(probe.stop())
-            if prof:
-                prof.disable()
         win.close()
     kind = "closed" if args.closed else "open"
     print(f"{args.pairs} landmark pairs, {kind} curves; {machine()}, load "
