@@ -142,6 +142,7 @@ class CanvasWidget(QWidget):
         self._label_at: list[np.ndarray] = []  # data point of the marker each label names
         self._label_text: list[str | None] = []  # the text each label shows (None: hidden)
         self._label_pos: list[tuple[float, float] | None] = []  # where each label was put
+        self._label_size: list[tuple[float, float]] = []  # its text's (w, h) in pixels
         self._marker_styles: dict[tuple, tuple] = {}  # see _marker_style
         self.selected_landmark: int | None = None  # the pair selected in the side list
 
@@ -455,8 +456,7 @@ class CanvasWidget(QWidget):
         to_scene = _ViewToScene(self.view_box)
         px = to_scene(np.array(pts)[:, :2])
         labels = self._labels[:len(pts)]
-        sizes = np.array([[max(r.width(), 1.0), max(r.height(), 1.0)]
-                          for r in (lbl.boundingRect() for lbl in labels)])
+        sizes = np.array([self._label_size[k] for k in range(len(labels))]).reshape(-1, 2)
         if not (np.all(np.isfinite(px))) or not to_scene.invertible:
             return  # the view has no size yet
         # the curves' start squares are markers too
@@ -514,12 +514,15 @@ class CanvasWidget(QWidget):
             self.plot.getPlotItem().addItem(ti)
             self._labels.append(ti)
             self._label_text.append(None)
+            self._label_size.append((1.0, 1.0))
             self._label_pos.append(None)
         for k, lbl in enumerate(self._labels):
             text = texts[k] if k < len(texts) else None
             if text is not None and text != self._label_text[k]:
                 lbl.setText(text)
                 self._label_text[k] = text
+                r = lbl.boundingRect()  # measured once per text, not per layout
+                self._label_size[k] = (max(r.width(), 1.0), max(r.height(), 1.0))
             if lbl.isVisible() != (text is not None):
                 lbl.setVisible(text is not None)
         self._label_at = [pts[side][i] for i, side in markers]
