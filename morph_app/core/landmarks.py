@@ -108,6 +108,9 @@ def crossing_pairs(pairs: np.ndarray, closed: bool = False) -> list[tuple[int, i
     out: list[tuple[int, int]] = []
     if n < 2:
         return out
+    order = np.argsort(s0, kind="stable")
+    if _in_strict_order(s0[order], s1[order], closed):
+        return out  # the usual case, in O(L log L): nothing ties, nothing crosses
     if not closed:
         for rows, i, j in _upper_blocks(n):
             d0 = s0[j] - s0[i]
@@ -119,7 +122,6 @@ def crossing_pairs(pairs: np.ndarray, closed: bool = False) -> list[tuple[int, i
         _append_hits(out, rows, i, j, _tied_alone(pairs, i, j))
     if n < 3:
         return out  # two distinct pairs on a circle are always in cyclic order
-    order = np.argsort(s0, kind="stable")
     # rotate so the first landmark's target is the origin; then s1 must increase
     rel = np.mod(s1[order] - s1[order[0]], 1.0)
     # positions a < b along the source, from 1 (position 0 is the cut)
@@ -132,6 +134,17 @@ def crossing_pairs(pairs: np.ndarray, closed: bool = False) -> list[tuple[int, i
         keep = np.nonzero(hit)
         out.extend(zip(lo[keep].tolist(), hi[keep].tolist(), strict=True))
     return out
+
+
+def _in_strict_order(s0: np.ndarray, s1: np.ndarray, closed: bool) -> bool:
+    """Pairs sorted by ``s0``: both parameters strictly increase (cyclically for ``s1`` on
+    closed curves, from the first pair's target). Then no two pairs tie or cross."""
+    if not np.all(np.diff(s0) > 0):
+        return False
+    if not closed:
+        return bool(np.all(np.diff(s1) > 0))
+    rel = np.mod(s1 - s1[0], 1.0)
+    return bool(np.all(rel[1:] > 0) and np.all(np.diff(rel[1:]) > 0))
 
 
 _BLOCK_PAIRS = 1 << 20  # pairs examined at once by crossing_pairs
