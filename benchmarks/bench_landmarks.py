@@ -148,7 +148,7 @@ def main(argv=None) -> int:
     if prof:
         stats = pstats.Stats(prof)
         stats.sort_stats("cumulative").print_stats(30)
-        stats.sort_stats("tottime").print_stats(15)
+        stats.sort_stats("tottime").print_stats(25)
     return 0
 
 

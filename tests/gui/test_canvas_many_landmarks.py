@@ -1,0 +1,79 @@
+"""Many landmarks on the canvas and in the list: what is drawn follows every edit (the
+canvas reuses labels, pens and positions; the list rebuilds changed rows only)."""
+
+import numpy as np
+from app_driver import load_pair, settle
+
+from morph_app.model import edits, palette
+from morph_app.model.document import LandmarkPair
+from morph_app.model.labels import boxes_overlap
+
+
+def _shown_labels(canvas):
+    return [lbl.textItem.toPlainText() for lbl in canvas._labels if lbl.isVisible()]
+
+
+def _drawn_markers(canvas):
+    return np.array([[p.pos().x(), p.pos().y()] for p in canvas._markers.points()])
+
+
+def _expected_markers(doc):
+    out = []
+    for i in range(len(doc.landmarks)):
+        s0, s1 = doc.pair_params(i)
+        out += [doc.source.sample([s0])[0], doc.target.sample([s1])[0]]
+    return np.array(out).reshape(-1, 2)
+
+
+def _set_pairs(window, pairs):
+    window.push(edits.Edit("add_landmark", "Set landmarks", {"landmarks": tuple(pairs)}))
+
+
+def test_many_pairs_drawn_and_listed_through_edits(window, qtbot, curves):
+    load_pair(qtbot, window, *curves)
+    doc, canvas, table = window.doc, window.canvas, window.landmark_list.table
+    s = np.linspace(0.05, 0.95, 120)
+    _set_pairs(window, [LandmarkPair(float(a), float(a) ** 1.1) for a in s])
+    settle(qtbot, window)
+    qtbot.wait(20)
+    assert _shown_labels(canvas) == [palette.label_for(i) for i in range(120)
+                                     for _side in (0, 1)]
+    np.testing.assert_allclose(_drawn_markers(canvas), _expected_markers(doc), atol=1e-9)
+    assert table.rowCount() == 120 and not doc.crossing()
+
+    # pair 40's target past pair 41's: both flagged on the canvas and in the list
+    target = doc.landmarks[41].s1 + 0.002
+    window.push(edits.move_landmark(doc, 40, 1, target))
+    settle(qtbot, window)
+    qtbot.wait(20)
+    assert doc.crossing() == {40, 41}
+    labels = _shown_labels(canvas)
+    a, b = palette.label_for(40), palette.label_for(41)
+    assert labels[80:84] == [a + "!", a + "!", b + "!", b + "!"]
+    assert labels[78] == palette.label_for(39)
+    np.testing.assert_allclose(_drawn_markers(canvas), _expected_markers(doc), atol=1e-9)
+    assert table.item(40, 2).text() == f"{target:.4f}"
+    states = [table.item(i, 3).text() for i in range(120)]
+    assert states[40] == states[41] == "crossing!"
+    assert all(st != "crossing!" for i, st in enumerate(states) if i not in (40, 41))
+    assert canvas.hit_marker(_expected_markers(doc)[81]) == (40, 1)
+
+    # undo: the flags go, the labels come back, the marker is where it was
+    window.undo_stack.undo()
+    settle(qtbot, window)
+    qtbot.wait(20)
+    assert not doc.crossing() and _shown_labels(canvas)[80:84] == [a, a, b, b]
+    assert table.item(40, 3).text() != "crossing!"
+    np.testing.assert_allclose(_drawn_markers(canvas), _expected_markers(doc), atol=1e-9)
+
+    # fewer pairs, one unmatched: labels hidden beyond them, "?" on the predicted partner
+    _set_pairs(window, [LandmarkPair(0.2, 0.25), LandmarkPair(0.6)])
+    settle(qtbot, window)
+    qtbot.wait(20)
+    assert _shown_labels(canvas) == ["a", "a", "b", "b?"]
+    assert table.rowCount() == 2 and table.item(1, 3).text() == "unmatched (predicted)"
+    np.testing.assert_allclose(_drawn_markers(canvas), _expected_markers(doc), atol=1e-9)
+    boxes = canvas.label_boxes()
+    for i, b in enumerate(boxes):
+        for c in boxes[i + 1:]:
+            assert not boxes_overlap(b, c)
