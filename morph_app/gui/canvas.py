@@ -143,7 +143,7 @@ class CanvasWidget(QWidget):
         self._label_text: list[str | None] = []  # the text each label shows (None: hidden)
         self._label_pos: list[tuple[float, float] | None] = []  # where each label was put
         self._label_size: list[tuple[float, float]] = []  # its text's (w, h) in pixels
-        self._marker_styles: dict[tuple, tuple] = {}  # see _marker_style
+        self._marker_styles: dict[tuple, object] = {}  # pens and brushes, see _marker_style
         self.selected_landmark: int | None = None  # the pair selected in the side list
 
         self.toolbar = self._make_toolbar()
@@ -530,8 +530,10 @@ class CanvasWidget(QWidget):
         self._label_at = [pts[side][i] for i, side in markers]
         if markers:
             pos = np.array(self._label_at)[:, :2]
-            self._markers.setData(pos=pos, symbol=symbols, brush=brushes, pen=pens,
-                                  data=data)
+            # one pen for all (nothing crosses, all matched) is the scatter's fast path
+            same_pen = all(p is pens[0] for p in pens)
+            self._markers.setData(pos=pos, symbol=symbols, brush=brushes,
+                                  pen=pens[0] if same_pen else pens, data=data)
         else:
             self._markers.setData([])
         self._layout_labels()
@@ -543,17 +545,19 @@ class CanvasWidget(QWidget):
             self._lines.setData([], [])
 
     def _marker_style(self, side: int, matched: bool, crossed: bool):
-        """The (pen, brush) of a marker, one pair of objects per look (kept)."""
-        key = (side, matched, crossed)
-        style = self._marker_styles.get(key)
-        if style is None:
+        """The (pen, brush) of a marker: one object per look, kept (the pen depends on
+        ``matched, crossed`` only, the brush on ``side, matched``)."""
+        pen_key, brush_key = ("pen", matched, crossed), ("brush", side, matched)
+        if pen_key not in self._marker_styles:
             edge = (0.85, 0.05, 0.05, 1.0) if crossed else palette.LANDMARK_EDGE
-            brush = (pg.mkBrush(qcolor(palette.SOURCE_COLOR if side == 0
-                                       else palette.TARGET_COLOR)) if matched
-                     else pg.mkBrush(255, 255, 255, 200))
-            style = (pen(edge, 2.5 if crossed else 1.5, dash=not matched), brush)
-            self._marker_styles[key] = style
-        return style
+            self._marker_styles[pen_key] = pen(edge, 2.5 if crossed else 1.5,
+                                               dash=not matched)
+        if brush_key not in self._marker_styles:
+            self._marker_styles[brush_key] = (
+                pg.mkBrush(qcolor(palette.SOURCE_COLOR if side == 0
+                                  else palette.TARGET_COLOR)) if matched
+                else pg.mkBrush(255, 255, 255, 200))
+        return self._marker_styles[pen_key], self._marker_styles[brush_key]
 
 
 class _ViewToScene:

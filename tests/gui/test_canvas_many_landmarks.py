@@ -3,6 +3,7 @@ canvas reuses labels, pens and positions; the list rebuilds changed rows only)."
 
 import numpy as np
 from app_driver import load_pair, settle
+from PySide6.QtCore import Qt
 
 from morph_app.model import edits, palette
 from morph_app.model.document import LandmarkPair
@@ -15,6 +16,10 @@ def _shown_labels(canvas):
 
 def _drawn_markers(canvas):
     return np.array([[p.pos().x(), p.pos().y()] for p in canvas._markers.points()])
+
+
+def _pen_widths(canvas):
+    return [p.pen().widthF() for p in canvas._markers.points()]
 
 
 def _expected_markers(doc):
@@ -57,6 +62,8 @@ def test_many_pairs_drawn_and_listed_through_edits(window, qtbot, curves):
     assert states[40] == states[41] == "crossing!"
     assert all(st != "crossing!" for i, st in enumerate(states) if i not in (40, 41))
     assert canvas.hit_marker(_expected_markers(doc)[81]) == (40, 1)
+    widths = _pen_widths(canvas)
+    assert widths[80:84] == [2.5] * 4 and set(widths[:80] + widths[84:]) == {1.5}
 
     # undo: the flags go, the labels come back, the marker is where it was
     window.undo_stack.undo()
@@ -64,6 +71,7 @@ def test_many_pairs_drawn_and_listed_through_edits(window, qtbot, curves):
     qtbot.wait(20)
     assert not doc.crossing() and _shown_labels(canvas)[80:84] == [a, a, b, b]
     assert table.item(40, 3).text() != "crossing!"
+    assert set(_pen_widths(canvas)) == {1.5}
     np.testing.assert_allclose(_drawn_markers(canvas), _expected_markers(doc), atol=1e-9)
 
     # fewer pairs, one unmatched: labels hidden beyond them, "?" on the predicted partner
@@ -72,6 +80,8 @@ def test_many_pairs_drawn_and_listed_through_edits(window, qtbot, curves):
     qtbot.wait(20)
     assert _shown_labels(canvas) == ["a", "a", "b", "b?"]
     assert table.rowCount() == 2 and table.item(1, 3).text() == "unmatched (predicted)"
+    dashed = [p.pen().style() == Qt.PenStyle.DashLine for p in canvas._markers.points()]
+    assert dashed == [False, False, False, True]  # only the predicted partner
     np.testing.assert_allclose(_drawn_markers(canvas), _expected_markers(doc), atol=1e-9)
     boxes = canvas.label_boxes()
     for i, b in enumerate(boxes):
