@@ -143,6 +143,7 @@ def test_tied_hierarchy_without_a_k_cut_is_said():
     assert cluster(D, 2).k == 2  # k-medoids still answers
 
 
+@pytest.mark.slow  # a 30-outline MPEG-7 distance matrix: ~15 s
 @pytest.mark.parametrize("method", ["kmedoids", "complete"])
 def test_mpeg7_five_classes_are_recovered(method):
     _, truth, D = five_by_six()

@@ -10,6 +10,7 @@ from morph_app.core.match import match
 N = 20
 
 
+@pytest.mark.slow  # 100 queries against a brute force: ~25 s
 def test_equal_to_brute_force_on_100_queries(rng, make_curve):
     collection = [make_curve(n=30, modes=3) for _ in range(6)]
     queries = [make_curve(n=30, modes=3) for _ in range(100)]
