@@ -158,20 +158,22 @@ def bench_geodesic():
     for n in (100, 200, 400):
         res = ma.match(src, tgt, n_samples=n)
         q0, q1 = res.geodesic.endpoint_srvs
-        grid = np.append(res.frame_params, 1.0)
+        grid = res.geodesic.grid  # the merged grid of the matched polylines
         ours_t, path = median_time(
             lambda q0=q0, q1=q1, grid=grid: path_straighten(q0, q1, grid, n_steps=16), 5)
         fd_t, fd_path = median_time(lambda q0=q0, q1=q1: fdasrsf_straighten(q0, q1, 17), 1)
         fd_len = srv_length(fd_path, grid)
-        line_len = srv_length(np.array([q0, q1]), grid)
+        chord = srv_length(np.array([q0, q1]), grid)
+        angle = 2.0 * np.arcsin(min(chord / 2.0, 1.0))
         rows.append([n, f"{ours_t * 1e3:.1f} ms ({path.iterations} it)", f"{fd_t:.2f} s",
                      f"{ours_t / fd_t:.4f}", f"{path.length:.5f}",
-                     f"{fd_len:.5f} ({path.length / fd_len:.3f})", f"{line_len:.5f}"])
+                     f"{fd_len:.5f} ({path.length / fd_len:.3f})", f"{angle:.5f}"])
     print("\n## Path straightening, 17 curves, same aligned ends (hands)\n")
-    print("Both paths measured by the same L² length; fdasrsf's loop also keeps unit length "
-          "(the preshape sphere), ours only closure (Theorem 2's codimension-d manifold).\n")
+    print("Both paths stay on the unit-length closed curves; ours is measured as the sum of "
+          "its steps' angles, fdasrsf's by the summed L² steps; a path's length is never below "
+          "the great-circle angle of its ends.\n")
     print(table(["N", "ours", "fdasrsf loop", "time ratio", "our length",
-                 "fdasrsf length (ratio)", "L² chord"], rows))
+                 "fdasrsf length (ratio)", "great-circle angle"], rows))
 
 
 def bench_table1():

@@ -532,6 +532,12 @@ class ClosedGeodesic:
         return state
 
     @property
+    def grid(self) -> np.ndarray:
+        """(M + 1,) array: the merged grid the path's SRVs live on (source nodes and the
+        preimages of the target's)."""
+        return self._grid
+
+    @property
     def length(self) -> float:
         return self.path.length
 

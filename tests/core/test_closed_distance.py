@@ -98,3 +98,16 @@ def test_geodesic_runs_between_the_matched_polylines_and_is_no_shorter_than_the_
         # straightened on the unit-length closed curves: at least the great-circle angle
         assert geo.length >= res.distance * (1.0 - 1e-9)
         assert geo.length <= 1.05 * res.distance
+
+
+def test_the_geodesic_grid_carries_its_srvs_for_a_new_straightening():
+    from morph_app.core.closed_geodesic import path_straighten
+
+    th = np.linspace(0.0, 2.0 * np.pi, 60, endpoint=False)
+    a = ma.Curve(np.c_[np.cos(th), 0.6 * np.sin(th)], closed=True)
+    b = ma.Curve(np.c_[(1.0 + 0.2 * np.cos(3 * th)) * np.cos(th), np.sin(th)], closed=True)
+    geo = ma.match(a, b, n_samples=60).geodesic
+    q0, q1 = geo.endpoint_srvs
+    assert geo.grid.shape == (len(q0) + 1,) and np.all(np.diff(geo.grid) > 0)
+    again = path_straighten(q0, q1, geo.grid, n_steps=8)
+    assert again.length == pytest.approx(geo.length, rel=0.02)
