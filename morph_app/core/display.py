@@ -28,7 +28,7 @@ _BINS = 24
 _LANDMARK_FILL = "#ffffff"
 _LANDMARK_EDGE = "#1a1a1a"
 
-# the palette's OKLCh circle (model/palette.py)
+# the parametrization colours' OKLCh circle (model/palette.py builds on parameter_rgb)
 _LIGHTNESS, _CHROMA, _OPEN_SPAN, _HUE0 = 0.68, 0.13, 0.85, 0.35
 _OKLAB_TO_LMS = np.array([[1.0, 0.3963377774, 0.2158037573],
                           [1.0, -0.1055613458, -0.0638541728],

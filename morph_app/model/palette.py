@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.display import parameter_rgb
 from ..core.landmarks import landmark_label
 
 __all__ = [
@@ -22,26 +23,6 @@ SOURCE_COLOR = (0.16, 0.44, 0.80, 1.0)   # blue
 TARGET_COLOR = (0.85, 0.33, 0.10, 1.0)   # orange
 LANDMARK_COLOR = (1.0, 1.0, 1.0, 1.0)
 LANDMARK_EDGE = (0.10, 0.10, 0.10, 1.0)
-
-_LIGHTNESS = 0.68
-_CHROMA = 0.13
-_OPEN_SPAN = 0.85
-_HUE0 = 0.35  # radians: starts near red-orange
-
-_OKLAB_TO_LMS = np.array([[1.0, 0.3963377774, 0.2158037573],
-                          [1.0, -0.1055613458, -0.0638541728],
-                          [1.0, -0.0894841775, -1.2914855480]])
-_LMS_TO_RGB = np.array([[4.0767416621, -3.3077115913, 0.2309699292],
-                        [-1.2684380046, 2.6097574011, -0.3413193965],
-                        [-0.0041960863, -0.7034186147, 1.7076147010]])
-
-
-def _oklch_to_srgb(hue: np.ndarray) -> np.ndarray:
-    lab = np.stack([np.full_like(hue, _LIGHTNESS), _CHROMA * np.cos(hue),
-                    _CHROMA * np.sin(hue)], axis=-1)
-    lin = (lab @ _OKLAB_TO_LMS.T) ** 3 @ _LMS_TO_RGB.T
-    lin = np.clip(lin, 0.0, 1.0)
-    return np.where(lin <= 0.0031308, 12.92 * lin, 1.055 * lin ** (1 / 2.4) - 0.055)
 
 
 def parameter_colors(params, closed: bool = False) -> np.ndarray:
@@ -59,10 +40,8 @@ def parameter_colors(params, closed: bool = False) -> np.ndarray:
     (n, 4) float array
         RGBA in [0, 1], alpha 1.
     """
-    t = np.asarray(params, dtype=float).reshape(-1)
-    span = 1.0 if closed else _OPEN_SPAN
-    rgb = _oklch_to_srgb(_HUE0 + 2 * np.pi * span * t)
-    return np.concatenate([rgb, np.ones((len(t), 1))], axis=1)
+    rgb = parameter_rgb(params, closed)  # the one OKLCh circle (core/display.py)
+    return np.concatenate([rgb, np.ones((len(rgb), 1))], axis=1)
 
 
 def segment_params(params, closed: bool = False) -> np.ndarray:
