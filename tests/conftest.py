@@ -6,9 +6,21 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 # tests never read or write the user's QSettings
 os.environ.setdefault("MORPH_APP_NO_SETTINGS", "1")
 
+import sys
+
 import numpy as np
 import pytest
 from curve_factory import smooth_random_curve
+
+
+@pytest.fixture(autouse=True)
+def _collect_on_the_main_thread():
+    """Once a window exists, Python collects only on the UI thread, from its timer (see
+    morph_app/gui/heap.py); tests that run no event loop get the same collections here."""
+    yield
+    heap = sys.modules.get("morph_app.gui.heap")
+    if heap is not None:
+        heap.collect_if_due()
 
 
 @pytest.fixture

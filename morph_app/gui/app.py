@@ -42,6 +42,9 @@ def make_app():
         app = QApplication(sys.argv[:1])
         app.setApplicationName("morph-app")
         app.setOrganizationName("morph_app")
+    from .heap import collect_on_ui_thread
+
+    collect_on_ui_thread()
     return app
 
 

@@ -31,7 +31,7 @@ from .drag_throttle import DragThrottle
 from .easing_editor import TimingPanel
 from .export_dialog import ExportDialog, finish_exports, open_export_dialog
 from .files import AUTOSAVE_MS, FilesController, settings_store
-from .heap import IdleHeap
+from .heap import IdleHeap, collect_on_ui_thread
 from .landmark_audit import AuditController
 from .landmark_list import LandmarkList
 from .menus import install_menus, rebuild_recent
@@ -92,6 +92,7 @@ class MainWindow(QMainWindow):
         # issue 20: cost bars after each solve, suggested pairs; issue 21: lines, crossings,
         # stretch colouring, timing
         self.audit = AuditController(self.doc, parent=self)
+        collect_on_ui_thread()  # no collection in a solver thread (see heap.py)
         self.heap = IdleHeap(lambda: self.scheduler.idle and not self.audit.runner.busy,
                              parent=self)
         self.suggestions = SuggestionPanel(self.doc, self.push,

@@ -29,6 +29,7 @@ from PySide6.QtWidgets import (
 from ..core.errors import InputError
 from ..core.parts import ShapeMatch, match_shapes
 from ..io.shape_frames import PART_COLORS, SHAPE_FORMATS, export_shapes
+from .heap import collect_on_ui_thread
 from .style import make_plot, pen
 
 __all__ = ["PartsView", "PairingViewBox", "open_parts_window"]
@@ -85,6 +86,7 @@ class PartsView(QWidget):
 
     def __init__(self, source_parts, target_parts, landmarks=None, parent=None, **settings):
         super().__init__(parent)
+        collect_on_ui_thread()  # its solves run in a pool thread (see heap.py)
         self.source_parts = list(source_parts)
         self.target_parts = list(target_parts)
         self.landmarks = landmarks

@@ -267,6 +267,7 @@ def test_the_heap_is_settled_only_once_the_window_is_idle(qtbot):
     gone = weakref.ref(garbage)
     del garbage
     alive = [[] for _ in range(500)]  # made since the last freeze, and kept
+    was_enabled = gc.isenabled()  # off already where a window made the UI collector
     gc.disable()  # no automatic collection meanwhile: the settling must free it
     try:
         frozen_before = gc.get_freeze_count()
@@ -276,7 +277,8 @@ def test_the_heap_is_settled_only_once_the_window_is_idle(qtbot):
         # then what lives is frozen, these lists among it
         assert gc.get_freeze_count() >= frozen_before + len(alive)
     finally:
-        gc.enable()
+        if was_enabled:
+            gc.enable()
     qtbot.wait(100)
     assert heap.settled == 1  # once per poke, not periodically
 
