@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -211,6 +212,11 @@ def landmark_label(i: int) -> str:
     i = int(i)
     if i < 0:
         raise InputError(f"landmark index must be >= 0, got {i}")
+    return _label(i)
+
+
+@lru_cache(maxsize=4096)  # the views ask for a thousand pairs' names at every edit
+def _label(i: int) -> str:
     out = ""
     i += 1
     while i:

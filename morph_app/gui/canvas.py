@@ -13,7 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QPointF, Qt, QTimer, Signal
+from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QActionGroup, QKeySequence
 from PySide6.QtWidgets import (
     QButtonGroup,
@@ -30,6 +30,7 @@ from ..model import edits, palette
 from ..model.document import Document
 from ..model.labels import place_labels
 from ..model.mouse import MouseDispatcher, MouseEvent
+from .label_layer import LabelLayer, ViewToScene
 from .option_bar import OptionBar
 from .style import make_plot, pen, qcolor
 
@@ -138,11 +139,9 @@ class CanvasWidget(QWidget):
         for it in (self._src_item, self._tgt_item, self._lines, self._preview, self._starts,
                    self._markers):
             item.addItem(it)
-        self._labels: list[pg.TextItem] = []
+        self._label_layer = LabelLayer(self.view_box)  # every marker's label, one item
         self._label_at: list[np.ndarray] = []  # data point of the marker each label names
-        self._label_text: list[str | None] = []  # the text each label shows (None: hidden)
-        self._label_pos: list[tuple[float, float] | None] = []  # where each label was put
-        self._label_size: list[tuple[float, float]] = []  # its text's (w, h) in pixels
+        self._label_texts: list[str] = []  # the text of each marker's label
         self._marker_styles: dict[tuple, object] = {}  # pens and brushes, see _marker_style
         self.selected_landmark: int | None = None  # the pair selected in the side list
 
@@ -452,46 +451,41 @@ class CanvasWidget(QWidget):
         """
         pts = self._label_at
         if not pts:
+            self._label_layer.set_labels([], np.zeros((0, 2)))
             return
-        to_scene = _ViewToScene(self.view_box)
+        to_scene = ViewToScene(self.view_box)
         px = to_scene(np.array(pts)[:, :2])
-        labels = self._labels[:len(pts)]
-        sizes = np.array([self._label_size[k] for k in range(len(labels))]).reshape(-1, 2)
         if not (np.all(np.isfinite(px))) or not to_scene.invertible:
             return  # the view has no size yet
         # the curves' start squares are markers too
         starts = [c.points[0][:2] for c in (self.doc.source, self.doc.target)
                   if c is not None]
         others = to_scene(np.array(starts).reshape(-1, 2))
-        corners = place_labels(px, sizes, MARKER_SIZE / 2, other_markers=others)
-        at = to_scene.inverse(corners)
-        for k, (lbl, (x, y)) in enumerate(zip(labels, at.tolist(), strict=True)):
-            if self._label_pos[k] != (x, y):  # moving 2 000 items costs; most stay put
-                lbl.setPos(x, y)
-                self._label_pos[k] = (x, y)
+        texts = self._label_texts
+        corners = place_labels(px, self._label_layer.sizes(texts), MARKER_SIZE / 2,
+                               other_markers=others)
+        self._label_layer.set_labels(texts, corners)
 
     def label_boxes(self) -> list[tuple[float, float, float, float]]:
         """Pixel boxes ``(x, y, w, h)`` of the labels shown (tests check they never overlap)."""
-        out = []
-        for lbl in self._labels[:len(self._label_at)]:
-            r = lbl.mapRectToScene(lbl.boundingRect())
-            out.append((r.x(), r.y(), r.width(), r.height()))
-        return out
+        return self._label_layer.boxes()
+
+    def shown_labels(self) -> list[str]:
+        """The label texts shown, one per marker: source then target of each pair."""
+        return self._label_layer.texts()
 
     def marker_pixels(self) -> np.ndarray:
         """Marker centres in scene pixels: (m, 2) array."""
         if not self._label_at:
             return np.zeros((0, 2))
-        return _ViewToScene(self.view_box)(np.array(self._label_at)[:, :2])
+        return ViewToScene(self.view_box)(np.array(self._label_at)[:, :2])
 
     def _draw_landmarks(self) -> None:
         """Markers, labels and partner lines of every pair.
 
         One curve sampling per side, shared pens and brushes (the scatter item renders
-        one symbol per distinct pen/brush object), and labels whose text, visibility or
-        position did not change are left alone (a thousand pairs: about 80 ms on a busy
-        2-core machine, of which label placement 25 ms and the scatter item most of the
-        rest).
+        one symbol per distinct pen/brush object), and every label drawn by one item
+        (:class:`~morph_app.gui.label_layer.LabelLayer`).
         """
         doc = self.doc
         crossing = doc.crossing()
@@ -510,23 +504,7 @@ class CanvasWidget(QWidget):
             data[k] = (i, side)
             texts.append(palette.label_for(i) + ("" if matched else "?")
                          + ("!" if crossed else ""))
-        while len(self._labels) < len(markers):
-            ti = pg.TextItem(anchor=(0, 0), color=(20, 20, 20))
-            ti.setVisible(False)
-            self.plot.getPlotItem().addItem(ti)
-            self._labels.append(ti)
-            self._label_text.append(None)
-            self._label_size.append((1.0, 1.0))
-            self._label_pos.append(None)
-        for k, lbl in enumerate(self._labels):
-            text = texts[k] if k < len(texts) else None
-            if text is not None and text != self._label_text[k]:
-                lbl.setText(text)
-                self._label_text[k] = text
-                r = lbl.boundingRect()  # measured once per text, not per layout
-                self._label_size[k] = (max(r.width(), 1.0), max(r.height(), 1.0))
-            if lbl.isVisible() != (text is not None):
-                lbl.setVisible(text is not None)
+        self._label_texts = texts
         self._label_at = [pts[side][i] for i, side in markers]
         if markers:
             pos = np.array(self._label_at)[:, :2]
@@ -558,29 +536,3 @@ class CanvasWidget(QWidget):
                                   else palette.TARGET_COLOR)) if matched
                 else pg.mkBrush(255, 255, 255, 200))
         return self._marker_styles[pen_key], self._marker_styles[brush_key]
-
-
-class _ViewToScene:
-    """The view box's data-to-scene map as an affine map of ``(m, 2)`` arrays.
-
-    pyqtgraph's view transform is affine (scale and translation); it is read off three
-    mapped points instead of mapping every point through Qt one by one.
-    """
-
-    def __init__(self, view_box):
-        o, ex, ey = (view_box.mapViewToScene(QPointF(x, y))
-                     for x, y in ((0.0, 0.0), (1.0, 0.0), (0.0, 1.0)))
-        self.offset = np.array([o.x(), o.y()])
-        self.matrix = np.array([[ex.x() - o.x(), ey.x() - o.x()],
-                                [ex.y() - o.y(), ey.y() - o.y()]])
-        det = float(np.linalg.det(self.matrix)) if np.all(np.isfinite(self.matrix)) else 0.0
-        self.invertible = det != 0.0
-
-    def __call__(self, points: np.ndarray) -> np.ndarray:
-        """Scene pixels of data points ``(m, 2)``."""
-        return np.asarray(points, dtype=float).reshape(-1, 2) @ self.matrix.T + self.offset
-
-    def inverse(self, pixels: np.ndarray) -> np.ndarray:
-        """Data points of scene pixels ``(m, 2)``."""
-        return np.linalg.solve(self.matrix, (np.asarray(pixels, dtype=float).reshape(-1, 2)
-                                             - self.offset).T).T

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QElapsedTimer, QPointF, Qt, QTimer, Signal
+from PySide6.QtCore import QElapsedTimer, Qt, QTimer, Signal
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
@@ -33,6 +33,7 @@ from ..model.frame_overlays import stretch_bins
 from ..model.labels import place_labels
 from ..model.solve import SolveOutput
 from ..model.timing_state import Loop, PlaybackClock
+from .label_layer import LabelLayer, ViewToScene
 from .option_bar import OptionBar
 from .segments_item import ColourSegments
 from .style import make_plot, pen, qcolor
@@ -158,7 +159,7 @@ class MorphView(QWidget):
         self._brush_key: tuple | None = None
         self._brush_list: list = []
         self._bins_value: list = []
-        self._labels: list[pg.TextItem] = []
+        self._label_layer = LabelLayer(item.getViewBox())  # every pair's label, one item
         self._label_pts = np.zeros((0, 2))
         self._marker_pts = np.zeros((0, 2))
         item.getViewBox().sigTransformChanged.connect(self._layout_labels)
@@ -457,43 +458,35 @@ class MorphView(QWidget):
             self._on_output(self.output)
 
     def _set_labels(self, pts: np.ndarray) -> None:
-        while len(self._labels) < len(pts):
-            ti = pg.TextItem(anchor=(0, 0), color=(20, 20, 20))
-            self.plot.getPlotItem().addItem(ti)
-            self._labels.append(ti)
         self._label_pts = np.asarray(pts, dtype=float).reshape(-1, 2)
-        for i, lbl in enumerate(self._labels):
-            if i < len(pts):
-                lbl.setText(palette.label_for(i))
-                lbl.setVisible(True)
-            else:
-                lbl.setVisible(False)
         self._layout_labels()
 
     def _layout_labels(self, *_args) -> None:
         """Labels where they cover no marker (of any shape shown) and no other label."""
         pts = self._label_pts
         if not len(pts):
+            self._label_layer.set_labels([], np.zeros((0, 2)))
             return
-        vb = self.plot.getPlotItem().getViewBox()
-
-        def to_px(arr):
-            return np.array([[q.x(), q.y()] for q in
-                             (vb.mapViewToScene(QPointF(float(x), float(y)))
-                              for x, y in arr[:, :2])]).reshape(-1, 2)
-
+        to_px = ViewToScene(self.plot.getPlotItem().getViewBox())
+        if not to_px.invertible:
+            return  # no size yet
         px = to_px(pts)
         others = to_px(self._marker_pts[len(pts):]) if len(self._marker_pts) > len(pts) \
             else None
         if not np.all(np.isfinite(px)):
             return  # no size yet
-        labels = self._labels[:len(pts)]
-        sizes = np.array([[max(r.width(), 1.0), max(r.height(), 1.0)]
-                          for r in (lbl.boundingRect() for lbl in labels)])
-        corners = place_labels(px, sizes, _MARKER_SIZE / 2, other_markers=others)
-        for lbl, (x, y) in zip(labels, corners.tolist(), strict=True):
-            q = vb.mapSceneToView(QPointF(x, y))
-            lbl.setPos(q.x(), q.y())
+        texts = [palette.label_for(i) for i in range(len(pts))]
+        corners = place_labels(px, self._label_layer.sizes(texts), _MARKER_SIZE / 2,
+                               other_markers=others)
+        self._label_layer.set_labels(texts, corners)
+
+    def label_boxes(self) -> list[tuple[float, float, float, float]]:
+        """Pixel boxes ``(x, y, w, h)`` of the pair labels shown."""
+        return self._label_layer.boxes()
+
+    def shown_labels(self) -> list[str]:
+        """The pair labels shown (on the first shape of the strobe or the morph)."""
+        return self._label_layer.texts()
 
     def _offsets(self, out: SolveOutput, k: int) -> np.ndarray:
         if k <= 1:

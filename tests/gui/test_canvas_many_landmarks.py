@@ -11,7 +11,7 @@ from morph_app.model.labels import boxes_overlap
 
 
 def _shown_labels(canvas):
-    return [lbl.textItem.toPlainText() for lbl in canvas._labels if lbl.isVisible()]
+    return canvas.shown_labels()
 
 
 def _drawn_markers(canvas):
@@ -30,6 +30,13 @@ def _expected_markers(doc):
     return np.array(out).reshape(-1, 2)
 
 
+def _drawn(qtbot, window):
+    """Wait for the solve and for the canvas's deferred marker redraw (a drag-rate timer)."""
+    settle(qtbot, window)
+    qtbot.waitUntil(lambda: not window.canvas._marker_timer.isActive(), timeout=5000)
+    qtbot.wait(20)
+
+
 def _set_pairs(window, pairs):
     window.push(edits.Edit("add_landmark", "Set landmarks", {"landmarks": tuple(pairs)}))
 
@@ -39,8 +46,7 @@ def test_many_pairs_drawn_and_listed_through_edits(window, qtbot, curves):
     doc, canvas, table = window.doc, window.canvas, window.landmark_list.table
     s = np.linspace(0.05, 0.95, 120)
     _set_pairs(window, [LandmarkPair(float(a), float(a) ** 1.1) for a in s])
-    settle(qtbot, window)
-    qtbot.wait(20)
+    _drawn(qtbot, window)
     assert _shown_labels(canvas) == [palette.label_for(i) for i in range(120)
                                      for _side in (0, 1)]
     np.testing.assert_allclose(_drawn_markers(canvas), _expected_markers(doc), atol=1e-9)
@@ -49,8 +55,7 @@ def test_many_pairs_drawn_and_listed_through_edits(window, qtbot, curves):
     # pair 40's target past pair 41's: both flagged on the canvas and in the list
     target = doc.landmarks[41].s1 + 0.002
     window.push(edits.move_landmark(doc, 40, 1, target))
-    settle(qtbot, window)
-    qtbot.wait(20)
+    _drawn(qtbot, window)
     assert doc.crossing() == {40, 41}
     labels = _shown_labels(canvas)
     a, b = palette.label_for(40), palette.label_for(41)
@@ -67,8 +72,7 @@ def test_many_pairs_drawn_and_listed_through_edits(window, qtbot, curves):
 
     # undo: the flags go, the labels come back, the marker is where it was
     window.undo_stack.undo()
-    settle(qtbot, window)
-    qtbot.wait(20)
+    _drawn(qtbot, window)
     assert not doc.crossing() and _shown_labels(canvas)[80:84] == [a, a, b, b]
     assert table.item(40, 3).text() != "crossing!"
     assert set(_pen_widths(canvas)) == {1.5}
@@ -76,8 +80,7 @@ def test_many_pairs_drawn_and_listed_through_edits(window, qtbot, curves):
 
     # fewer pairs, one unmatched: labels hidden beyond them, "?" on the predicted partner
     _set_pairs(window, [LandmarkPair(0.2, 0.25), LandmarkPair(0.6)])
-    settle(qtbot, window)
-    qtbot.wait(20)
+    _drawn(qtbot, window)
     assert _shown_labels(canvas) == ["a", "a", "b", "b?"]
     assert table.rowCount() == 2 and table.item(1, 3).text() == "unmatched (predicted)"
     dashed = [p.pen().style() == Qt.PenStyle.DashLine for p in canvas._markers.points()]

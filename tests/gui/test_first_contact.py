@@ -287,7 +287,7 @@ def test_loading_an_example_clears_the_views_and_says_solving(window, qtbot, cur
     assert window.morph_view._empty.isVisible()
     assert window.morph_view._empty.textItem.toPlainText() == "solving…"
     assert window.result_label.text() == "solving…"
-    assert not any(lbl.isVisible() for lbl in window.morph_view._labels)
+    assert window.morph_view.shown_labels() == []
     assert window.convergence.steps == []
     settle(qtbot, window)
 
@@ -436,10 +436,8 @@ def test_morph_view_labels_cover_no_dot_of_any_shape(window, qtbot, curves):
     vb = mv.plot.getPlotItem().getViewBox()
     dots = [vb.mapViewToScene(QPointF(*p)) for p in mv._marker_pts]
     assert len(dots) == 3 * mv.strobe_k.value()
-    boxes = []
-    for lbl in mv._labels[:3]:
-        r = lbl.mapRectToScene(lbl.boundingRect())
-        boxes.append((r.x(), r.y(), r.width(), r.height()))
+    boxes = mv.label_boxes()
+    assert mv.shown_labels() == ["a", "b", "c"]
     for i, b in enumerate(boxes):
         for c in boxes[i + 1:]:
             assert not boxes_overlap(b, c)

@@ -1,0 +1,140 @@
+"""Every landmark label of a plot in one graphics item.
+
+A thousand pairs make two thousand labels. As one ``pg.TextItem`` each, an edit moved,
+measured and transformed two thousand scene items (about 40 % of an edit's time on the UI
+thread). Here the texts are drawn by one ``paint`` at pixel corners chosen by
+:func:`morph_app.model.labels.place_labels`, each text laid out once (``QStaticText``) and
+only the labels inside the view box painted.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from PySide6.QtCore import QPointF, QRectF
+from PySide6.QtGui import QColor, QFontMetricsF, QPainter, QStaticText
+from PySide6.QtWidgets import QGraphicsObject
+
+__all__ = ["LabelLayer", "LABEL_MARGIN", "ViewToScene"]
+
+LABEL_MARGIN = 3.0  # pixels of free space around a text (its box includes it)
+
+
+class LabelLayer(QGraphicsObject):
+    """Labels at scene-pixel corners, clipped to a view box, drawn in one pass.
+
+    Parameters
+    ----------
+    view_box : pyqtgraph.ViewBox
+        The box the labels belong to: the layer sits in its scene and paints inside its
+        rectangle only.
+    color : tuple of int
+        RGB of the text.
+    """
+
+    def __init__(self, view_box, color=(20, 20, 20)):
+        super().__init__()
+        self._view_box = view_box
+        self._pen_color = QColor(*color)
+        self._texts: list[str] = []
+        self._corners = np.zeros((0, 2))
+        self._static: dict[str, QStaticText] = {}
+        self._sizes: dict[str, tuple[float, float]] = {}
+        self._metrics = QFontMetricsF(self.font())
+        self.setZValue(1000)  # over the curves and markers
+        view_box.scene().addItem(self)
+        view_box.sigResized.connect(self._bounds_changed)
+
+    def font(self):
+        from PySide6.QtWidgets import QApplication
+
+        return QApplication.font()
+
+    # -- what is shown --------------------------------------------------------------------
+    def sizes(self, texts: list[str]) -> np.ndarray:
+        """``(m, 2)`` pixel width and height of each text's box (margin included)."""
+        out = np.empty((len(texts), 2))
+        for k, text in enumerate(texts):
+            size = self._sizes.get(text)
+            if size is None:
+                r = self._metrics.boundingRect(text)
+                size = (max(self._metrics.horizontalAdvance(text), r.width())
+                        + 2 * LABEL_MARGIN, self._metrics.height() + 2 * LABEL_MARGIN)
+                self._sizes[text] = size
+            out[k] = size
+        return out
+
+    def set_labels(self, texts: list[str], corners: np.ndarray) -> None:
+        """Show ``texts`` with their boxes' top-left corners at ``corners`` (m, 2), in
+        scene pixels; an empty list hides them all."""
+        corners = np.asarray(corners, dtype=float).reshape(-1, 2)
+        if len(texts) != len(corners):
+            raise ValueError(f"{len(texts)} texts for {len(corners)} corners")
+        if texts == self._texts and np.array_equal(corners, self._corners):
+            return  # a pan that moved nothing: no repaint
+        self._texts = list(texts)
+        self._corners = corners.copy()
+        self.update()
+
+    def texts(self) -> list[str]:
+        """The texts shown, in the order given."""
+        return list(self._texts)
+
+    def boxes(self) -> list[tuple[float, float, float, float]]:
+        """Scene-pixel boxes ``(x, y, w, h)`` of the labels shown."""
+        sizes = self.sizes(self._texts)
+        return [(float(x), float(y), float(w), float(h))
+                for (x, y), (w, h) in zip(self._corners, sizes, strict=True)]
+
+    # -- QGraphicsItem ----------------------------------------------------------------------
+    def _bounds_changed(self, *_args) -> None:
+        self.prepareGeometryChange()
+
+    def boundingRect(self) -> QRectF:  # noqa: N802
+        return self._view_box.sceneBoundingRect()
+
+    def paint(self, painter: QPainter, _option, _widget=None) -> None:
+        if not self._texts:
+            return
+        clip = self._view_box.sceneBoundingRect()
+        painter.setClipRect(clip)
+        painter.setPen(self._pen_color)
+        painter.setFont(self.font())
+        sizes = self.sizes(self._texts)
+        x0, y0, x1, y1 = clip.left(), clip.top(), clip.right(), clip.bottom()
+        xs, ys = self._corners[:, 0], self._corners[:, 1]
+        inside = ((xs + sizes[:, 0] >= x0) & (xs <= x1) & (ys + sizes[:, 1] >= y0)
+                  & (ys <= y1))
+        for k in np.flatnonzero(inside).tolist():
+            text = self._texts[k]
+            static = self._static.get(text)
+            if static is None:
+                static = self._static[text] = QStaticText(text)
+                static.prepare(font=self.font())
+            painter.drawStaticText(QPointF(xs[k] + LABEL_MARGIN, ys[k] + LABEL_MARGIN),
+                                   static)
+
+
+class ViewToScene:
+    """The view box's data-to-scene map as an affine map of ``(m, 2)`` arrays.
+
+    pyqtgraph's view transform is affine (scale and translation); it is read off three
+    mapped points instead of mapping every point through Qt one by one.
+    """
+
+    def __init__(self, view_box):
+        o, ex, ey = (view_box.mapViewToScene(QPointF(x, y))
+                     for x, y in ((0.0, 0.0), (1.0, 0.0), (0.0, 1.0)))
+        self.offset = np.array([o.x(), o.y()])
+        self.matrix = np.array([[ex.x() - o.x(), ey.x() - o.x()],
+                                [ex.y() - o.y(), ey.y() - o.y()]])
+        det = float(np.linalg.det(self.matrix)) if np.all(np.isfinite(self.matrix)) else 0.0
+        self.invertible = det != 0.0
+
+    def __call__(self, points: np.ndarray) -> np.ndarray:
+        """Scene pixels of data points ``(m, 2)``."""
+        return np.asarray(points, dtype=float).reshape(-1, 2) @ self.matrix.T + self.offset
+
+    def inverse(self, pixels: np.ndarray) -> np.ndarray:
+        """Data points of scene pixels ``(m, 2)``."""
+        return np.linalg.solve(self.matrix, (np.asarray(pixels, dtype=float).reshape(-1, 2)
+                                             - self.offset).T).T
