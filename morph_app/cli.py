@@ -179,8 +179,8 @@ def _timing(args):
 
 def _check_outputs(args, inputs) -> None:
     """The export's format and size options, then every output (``--json``, ``--frames``)
-    under the one rule of :func:`morph_app.io.atomic.check_outputs`, before any solve."""
-    from .io.atomic import check_outputs
+    under the one rule of :func:`morph_app.io.outputs.check_outputs`, before any solve."""
+    from .io.outputs import check_outputs
 
     files = {"--json": args.json}
     folders = {}
@@ -223,7 +223,7 @@ def run_match(args) -> int:
     from .cli_shapes import is_shape_match, run_shape_match
 
     if is_shape_match(args.source, args.target):  # several parts, or a chain (issue 31)
-        return run_shape_match(args, landmarks, options, timing)
+        return run_shape_match(args, landmarks, options, timing, _check_outputs)
     args.target = args.target[0]
     from . import io as mio
     from .core.curve import Curve

@@ -40,9 +40,11 @@ def _refuse_curve_only_options(args, landmarks) -> None:
         raise InputError("--lines draws one curve's correspondence; not for several parts")
 
 
-def run_shape_match(args, landmarks, options, timing) -> int:
-    """Load every file's parts, check the outputs, solve, report and export."""
-    from .cli import _check_outputs
+def run_shape_match(args, landmarks, options, timing, check_outputs) -> int:
+    """Load every file's parts, check the outputs, solve, report and export.
+
+    ``check_outputs(args, inputs)`` is the match command's output check.
+    """
     from .core.curve import Curve
     from .io.shape_files import load_shape
     from .io.shape_frames import SHAPE_FORMATS
@@ -54,7 +56,7 @@ def run_shape_match(args, landmarks, options, timing) -> int:
     if args.frames and several and args.format.lower() not in SHAPE_FORMATS:
         raise InputError(f"--format {args.format}: a morph of several parts exports as "
                          f"{', '.join(SHAPE_FORMATS)}")
-    _check_outputs(args, inputs=files)
+    check_outputs(args, inputs=files)
     parts = [[Curve(c.points, closed=True) if args.closed and not c.closed else c
               for c in s.parts] for s in shapes]
 

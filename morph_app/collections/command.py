@@ -306,7 +306,7 @@ def _check_outputs(args, files: dict, inputs: list[Path]) -> None:
     The inputs are the curve files and the ``--landmarks`` file: none of them is ever
     replaced, whatever ``--overwrite`` says.
     """
-    from ..io.atomic import check_outputs
+    from ..io.outputs import check_outputs
 
     inputs = list(inputs) + ([Path(args.landmarks)] if args.landmarks else [])
     check_outputs(files, overwrite=args.overwrite, inputs=inputs)

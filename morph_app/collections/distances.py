@@ -30,6 +30,7 @@ from .inputs import (
 )
 from .labelled import DistanceMatrix
 from .progress import as_progress
+from .progress import check_callbacks as _check_callbacks
 from .workers import WorkerPool, check_jobs
 
 __all__ = ["PairRule", "distance_matrix", "PairProblem", "solve_pairs", "solve_ordered_pairs"]
@@ -75,13 +76,6 @@ def solve_pairs(problem: PairProblem, chunk: list[tuple[int, int]], cancel) -> l
             raise InputError(f"{problem.names[i]} and {problem.names[j]}: {exc}") from None
         out.append(problem.kind.of(res))
     return out
-
-
-def _check_callbacks(progress, cancel) -> None:
-    if progress is not None and not callable(progress):
-        raise InputError("progress must be callable as f(done, total)")
-    if cancel is not None and not hasattr(cancel, "is_set"):
-        raise InputError("cancel must have an is_set() method (e.g. threading.Event)")
 
 
 def solve_ordered_pairs(collection: Collection, options: SolveOptions,

@@ -32,9 +32,9 @@ from ..core.errors import Cancelled, InputError
 from ..core.landmarks import circle_residual
 from ..core.options import LandmarkMode, Method, SolveOptions, check_int, check_nonnegative
 from ..core.warp import Warp
-from .distances import _check_callbacks
 from .inputs import Collection, as_collection, pair_landmarks, solve_options
 from .progress import MeanBar, as_progress
+from .progress import check_callbacks as _check_callbacks
 from .shape_space import (
     Grid,
     aligned_srv,

@@ -13,7 +13,15 @@ import sys
 
 from ..core.errors import InputError
 
-__all__ = ["as_progress", "in_notebook", "PairBar", "MeanBar"]
+__all__ = ["as_progress", "check_callbacks", "in_notebook", "PairBar", "MeanBar"]
+
+
+def check_callbacks(progress, cancel) -> None:
+    """Refuse a ``progress`` that cannot be called or a ``cancel`` without ``is_set()``."""
+    if progress is not None and not callable(progress):
+        raise InputError("progress must be callable as f(done, total)")
+    if cancel is not None and not hasattr(cancel, "is_set"):
+        raise InputError("cancel must have an is_set() method (e.g. threading.Event)")
 
 
 def in_notebook() -> bool:

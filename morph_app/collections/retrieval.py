@@ -13,9 +13,10 @@ from collections.abc import Callable
 from typing import NamedTuple
 
 from ..core.options import check_int
-from .distances import _check_callbacks, solve_ordered_pairs
+from .distances import solve_ordered_pairs
 from .inputs import as_collection, solve_options
 from .progress import as_progress
+from .progress import check_callbacks as _check_callbacks
 from .workers import check_jobs
 
 __all__ = ["Neighbor", "nearest", "MAX_K"]

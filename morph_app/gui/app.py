@@ -6,9 +6,10 @@ import gc
 import os
 import sys
 
+from .screenshot import SCREENSHOT_SIZE
+
 __all__ = ["run_app", "make_app", "SCREENSHOT_SIZE"]
 
-SCREENSHOT_SIZE = (1280, 800)
 SCREENSHOT_TIMEOUT_S = 300.0
 
 

@@ -13,7 +13,10 @@ import sys
 import time
 from collections.abc import Callable
 
-__all__ = ["take_screenshot", "wait_until", "window_image"]
+__all__ = ["SCREENSHOT_SIZE", "take_screenshot", "wait_until", "window_image"]
+
+#: the window size of every screenshot (``morph-app --screenshot``), in pixels
+SCREENSHOT_SIZE = (1280, 800)
 
 def wait_until(app, done: Callable[[], bool], error_signal, timeout_s: float,
                late: str) -> str | None:
@@ -100,8 +103,6 @@ def window_image(widget, view=None):
 def _pose_curves(app, win, timeout_s: float) -> tuple[int, str] | None:
     """Solve to completion, then show the morph halfway, strobe on; a failure, or None."""
     from PySide6.QtCore import QEventLoop
-
-    from .app import SCREENSHOT_SIZE
 
     win.resize(*SCREENSHOT_SIZE)
     if win.doc.problem() is not None:

@@ -1,6 +1,7 @@
 """Safe file writes: nothing a user made is replaced unasked, and never half-written.
 
-One rule for every output of every command (:func:`check_outputs`, issue 33): ``--out``,
+One rule for every output of every command
+(:func:`morph_app.io.outputs.check_outputs`, issue 33): ``--out``,
 ``--json``, ``--frames`` and its ``frames.json`` are checked together before any work —
 an existing file needs ``--overwrite``; an input (curves, clips, a ``--landmarks`` file) is
 never replaced whatever the flags; two outputs may not name one file; folders, sockets,
@@ -29,14 +30,14 @@ from __future__ import annotations
 import os
 import stat
 import tempfile
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
 from ..core.errors import InputError
 
 __all__ = ["atomic_target", "atomic_write_bytes", "atomic_write_text", "check_output_file",
-           "check_not_input", "check_outputs", "check_name_length", "is_stream", "os_errors",
+           "check_not_input", "check_name_length", "is_stream", "os_errors",
            "private_write_bytes"]
 
 #: the longest file name (in bytes) most file systems take, when the folder does not say
@@ -132,57 +133,6 @@ def check_output_file(path, *, overwrite: bool, inputs: Iterable = ()) -> Path:
     if not os.access(path.parent, os.W_OK | os.X_OK):
         raise InputError(f"{path}: the folder {path.parent} is not writable")
     return path
-
-
-def check_outputs(files: Mapping, *, overwrite: bool, inputs: Iterable = (),
-                  folders: Mapping | None = None) -> None:
-    """The one output rule of every command, applied to all its outputs before any work.
-
-    Each file is checked by :func:`check_output_file` and each frame folder by
-    :func:`morph_app.io.sequence.check_output_folder`; no two outputs may name the same
-    file, and no output file may be one that a frame folder's export writes or removes.
-    The caches of the collection commands add their own check
-    (:func:`morph_app.collections.cache.check_cache_file`) with these files as
-    ``outputs``.
-
-    Parameters
-    ----------
-    files : mapping of str to path or None
-        ``{"--out": path, "--json": path}``; None, ``""`` and ``"-"`` (stdout) are skipped.
-    overwrite : bool
-        Whether existing files (and earlier frames) may be replaced.
-    inputs : iterable of paths
-        Every file the command reads (curves, landmarks files, clips): never replaced,
-        whatever ``overwrite`` says.
-    folders : mapping of str to (path, suffix), optional
-        ``{"--frames": (folder, ".png")}``.
-
-    Raises
-    ------
-    InputError
-        The first output that breaks the rule, named with its option.
-    """
-    from .sequence import check_output_folder, replaced_by_export
-
-    inputs = [i for i in inputs if i is not None]
-    named = {opt: Path(p) for opt, p in files.items() if p not in (None, "", "-")}
-    seen: dict[str, Path] = {}
-    for opt, path in named.items():
-        for other, earlier in seen.items():
-            if _same_file(path, earlier):
-                raise InputError(f"{path}: {other} and {opt} name the same file; give "
-                                 "each its own")
-        seen[opt] = path
-        check_output_file(path, overwrite=overwrite, inputs=inputs)
-    for opt, (folder, suffix) in (folders or {}).items():
-        if not folder:
-            continue
-        for other, path in named.items():
-            if _same_file(path, Path(folder)) or replaced_by_export(path, Path(folder),
-                                                                    suffix):
-                raise InputError(f"{path}: {other} is a file that {opt} {folder} would "
-                                 "write; give each its own place")
-        check_output_folder(folder, suffix, overwrite=overwrite, inputs=inputs)
 
 
 @contextmanager

@@ -114,8 +114,8 @@ def _check_options(args) -> None:
 
 
 def _check_outputs(args) -> None:
-    # the one output rule (morph_app.io.atomic.check_outputs): the clips are never replaced
-    from ..io.atomic import check_outputs
+    # the one output rule (morph_app.io.outputs.check_outputs): the clips are never replaced
+    from ..io.outputs import check_outputs
 
     check_outputs({"--out": args.out, "--json": args.json}, overwrite=args.overwrite,
                   inputs=[args.a, args.b], folders={"--frames": (args.frames, ".png")})

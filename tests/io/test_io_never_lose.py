@@ -11,7 +11,8 @@ import pytest
 
 from morph_app import InputError
 from morph_app.io import Project, load_project, save_autosave
-from morph_app.io.atomic import check_outputs, private_write_bytes
+from morph_app.io.atomic import private_write_bytes
+from morph_app.io.outputs import check_outputs
 from morph_app.io.project import recovery_available, recovery_path
 
 
