@@ -464,7 +464,7 @@ class CanvasWidget(QWidget):
         texts = self._label_texts
         corners = place_labels(px, self._label_layer.sizes(texts), MARKER_SIZE / 2,
                                other_markers=others)
-        self._label_layer.set_labels(texts, corners)
+        self._label_layer.set_labels(texts, corners, anchors=px)
 
     def label_boxes(self) -> list[tuple[float, float, float, float]]:
         """Pixel boxes ``(x, y, w, h)`` of the labels shown (tests check they never overlap)."""
@@ -473,6 +473,10 @@ class CanvasWidget(QWidget):
     def shown_labels(self) -> list[str]:
         """The label texts shown, one per marker: source then target of each pair."""
         return self._label_layer.texts()
+
+    def label_leaders(self) -> np.ndarray:
+        """``(k, 4)`` leader lines from markers to labels that crowding pushed away."""
+        return self._label_layer.leaders()
 
     def marker_pixels(self) -> np.ndarray:
         """Marker centres in scene pixels: (m, 2) array."""

@@ -4,19 +4,22 @@ A thousand pairs make two thousand labels. As one ``pg.TextItem`` each, an edit 
 measured and transformed two thousand scene items (about 40 % of an edit's time on the UI
 thread). Here the texts are drawn by one ``paint`` at pixel corners chosen by
 :func:`morph_app.model.labels.place_labels`, each text laid out once (``QStaticText``) and
-only the labels inside the view box painted.
+only the labels inside the view box painted. A label that crowding pushed away from its
+marker gets a thin leader line back to it, so every text can still be read as its marker's.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from PySide6.QtCore import QPointF, QRectF
-from PySide6.QtGui import QColor, QFontMetricsF, QPainter, QStaticText
+from PySide6.QtCore import QLineF, QPointF, QRectF
+from PySide6.QtGui import QColor, QFontMetricsF, QPainter, QPen, QStaticText
 from PySide6.QtWidgets import QGraphicsObject
 
 __all__ = ["LabelLayer", "LABEL_MARGIN", "ViewToScene"]
 
 LABEL_MARGIN = 3.0  # pixels of free space around a text (its box includes it)
+#: a label box farther than this (pixels) from its marker's centre gets a leader line
+LEADER_FROM = 14.0
 
 
 class LabelLayer(QGraphicsObject):
@@ -37,6 +40,8 @@ class LabelLayer(QGraphicsObject):
         self._pen_color = QColor(*color)
         self._texts: list[str] = []
         self._corners = np.zeros((0, 2))
+        self._leaders = np.zeros((0, 4))
+        self._leader_pen = QPen(QColor(120, 120, 120, 110), 0)  # cosmetic: 1 pixel wide
         self._static: dict[str, QStaticText] = {}
         self._sizes: dict[str, tuple[float, float]] = {}
         self._metrics = QFontMetricsF(self.font())
@@ -63,17 +68,36 @@ class LabelLayer(QGraphicsObject):
             out[k] = size
         return out
 
-    def set_labels(self, texts: list[str], corners: np.ndarray) -> None:
+    def set_labels(self, texts: list[str], corners: np.ndarray,
+                   anchors: np.ndarray | None = None) -> None:
         """Show ``texts`` with their boxes' top-left corners at ``corners`` (m, 2), in
-        scene pixels; an empty list hides them all."""
+        scene pixels; an empty list hides them all.
+
+        ``anchors`` (m, 2), the scene pixels of the labelled markers, adds a leader line
+        from each marker to its label's box where the box lies farther than
+        :data:`LEADER_FROM` pixels from it.
+        """
         corners = np.asarray(corners, dtype=float).reshape(-1, 2)
         if len(texts) != len(corners):
             raise ValueError(f"{len(texts)} texts for {len(corners)} corners")
-        if texts == self._texts and np.array_equal(corners, self._corners):
+        leaders = np.zeros((0, 4))
+        if anchors is not None:
+            anchors = np.asarray(anchors, dtype=float).reshape(-1, 2)
+            if len(anchors) != len(corners):
+                raise ValueError(f"{len(anchors)} anchors for {len(corners)} corners")
+            leaders = _leader_lines(anchors, corners, self.sizes(texts))
+        if (texts == self._texts and np.array_equal(corners, self._corners)
+                and np.array_equal(leaders, self._leaders)):
             return  # a pan that moved nothing: no repaint
         self._texts = list(texts)
         self._corners = corners.copy()
+        self._leaders = leaders
         self.update()
+
+    def leaders(self) -> np.ndarray:
+        """``(k, 4)`` leader lines shown, ``x0, y0`` on a marker and ``x1, y1`` on its
+        label's box, in scene pixels."""
+        return self._leaders.copy()
 
     def texts(self) -> list[str]:
         """The texts shown, in the order given."""
@@ -97,6 +121,9 @@ class LabelLayer(QGraphicsObject):
             return
         clip = self._view_box.sceneBoundingRect()
         painter.setClipRect(clip)
+        if len(self._leaders):  # under the texts
+            painter.setPen(self._leader_pen)
+            painter.drawLines([QLineF(*line) for line in self._leaders.tolist()])
         painter.setPen(self._pen_color)
         painter.setFont(self.font())
         sizes = self.sizes(self._texts)
@@ -112,6 +139,14 @@ class LabelLayer(QGraphicsObject):
                 static.prepare(font=self.font())
             painter.drawStaticText(QPointF(xs[k] + LABEL_MARGIN, ys[k] + LABEL_MARGIN),
                                    static)
+
+
+def _leader_lines(anchors: np.ndarray, corners: np.ndarray, sizes: np.ndarray) -> np.ndarray:
+    """``(k, 4)`` lines from each anchor to the nearest point of its box, for the boxes
+    farther than :data:`LEADER_FROM` from their anchors."""
+    nearest = np.clip(anchors, corners, corners + sizes)
+    far = np.hypot(*(nearest - anchors).T) > LEADER_FROM
+    return np.hstack([anchors[far], nearest[far]])
 
 
 class ViewToScene:

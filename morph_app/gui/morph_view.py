@@ -478,7 +478,7 @@ class MorphView(QWidget):
         texts = [palette.label_for(i) for i in range(len(pts))]
         corners = place_labels(px, self._label_layer.sizes(texts), _MARKER_SIZE / 2,
                                other_markers=others)
-        self._label_layer.set_labels(texts, corners)
+        self._label_layer.set_labels(texts, corners, anchors=px)
 
     def label_boxes(self) -> list[tuple[float, float, float, float]]:
         """Pixel boxes ``(x, y, w, h)`` of the pair labels shown."""
@@ -487,6 +487,10 @@ class MorphView(QWidget):
     def shown_labels(self) -> list[str]:
         """The pair labels shown (on the first shape of the strobe or the morph)."""
         return self._label_layer.texts()
+
+    def label_leaders(self) -> np.ndarray:
+        """``(k, 4)`` leader lines from markers to labels that crowding pushed away."""
+        return self._label_layer.leaders()
 
     def _offsets(self, out: SolveOutput, k: int) -> np.ndarray:
         if k <= 1:

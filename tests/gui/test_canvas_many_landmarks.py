@@ -5,6 +5,7 @@ import numpy as np
 from app_driver import load_pair, settle
 from PySide6.QtCore import Qt
 
+from morph_app.gui.label_layer import LEADER_FROM
 from morph_app.model import edits, palette
 from morph_app.model.document import LandmarkPair
 from morph_app.model.labels import boxes_overlap
@@ -30,6 +31,17 @@ def _expected_markers(doc):
     return np.array(out).reshape(-1, 2)
 
 
+def _check_leaders(canvas):
+    """A leader from each marker whose label box lies farther than LEADER_FROM from it, to
+    the nearest point of that box; none for a label beside its marker."""
+    px, boxes = canvas.marker_pixels(), np.array(canvas.label_boxes())
+    nearest = np.clip(px, boxes[:, :2], boxes[:, :2] + boxes[:, 2:])
+    far = np.hypot(*(nearest - px).T) > LEADER_FROM
+    assert 0 < far.sum() < len(px)  # 240 labels crowd: some pushed away, most beside
+    leaders = canvas.label_leaders()
+    np.testing.assert_allclose(leaders, np.hstack([px[far], nearest[far]]), atol=1e-9)
+
+
 def _drawn(qtbot, window):
     """Wait for the solve and for the canvas's deferred marker redraw (a drag-rate timer)."""
     settle(qtbot, window)
@@ -51,6 +63,7 @@ def test_many_pairs_drawn_and_listed_through_edits(window, qtbot, curves):
                                      for _side in (0, 1)]
     np.testing.assert_allclose(_drawn_markers(canvas), _expected_markers(doc), atol=1e-9)
     assert table.rowCount() == 120 and not doc.crossing()
+    _check_leaders(canvas)
 
     # pair 40's target past pair 41's: both flagged on the canvas and in the list
     target = doc.landmarks[41].s1 + 0.002
