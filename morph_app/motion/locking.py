@@ -1,136 +1,292 @@
-"""Foot locking: pin each planted foot where it landed, with two-bone IK of the leg.
+"""Foot locking: hold each planted foot still on the ground, with two-bone IK of the leg.
 
-What an animator's "foot lock" does after a blend: while a foot is in contact its ankle
-keeps the ground position it had when the contact began (height as blended), the knee
-stays in its own bending plane, the thigh and shin turn just enough (law of cosines), and
-the foot keeps its world orientation. The lock eases in and out over a few frames at each
-end of a contact so the leg does not pop. A lock ends early where the leg can no longer
-reach the planted position (the blended body has moved on, as when a walk's stance is
-carried into a run's stride): holding it there would stretch the leg straight and snap
-it back at the release.
+What an animator's "foot lock" does after a blend. While a foot is in contact it rolls as
+a real foot does — on its heel (the ankle), then on its ball (the toe joint) — and the
+point it stands on does not slide: at each frame the foot is moved on the ground plane by
+a *correction* that cancels the motion of its slowest point (the one it is rolling over),
+so the pinned point stays where it was and the foot keeps its blended orientation and
+height. The leg follows by two-bone IK: the thigh and shin turn just enough (law of
+cosines) in the knee's own bending plane, the foot keeps its world orientation, and every
+bone keeps its length; the body (the root and the hips) does not move.
+
+The correction blends in over the first frames of a contact and, in the swing that
+follows, blends out (smoothstep) to nothing by the next contact, so the foot lands where
+the blend puts it and never pops. It gives way where the leg cannot follow: a correction
+never stretches the leg beyond the larger of its blended extension and
+``REACH_FRACTION`` of its length (the foot then slides just as far as needed, as when a
+walk's stance is carried into a run's stride).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from ..core.errors import InputError
 from .contacts import Contacts, intervals
-from .kinematics import forward_kinematics
-from .pose import channels_from_pose, pose_track
+from .kinematics import Kinematics, forward_kinematics
+from .pose import UP, channels_from_pose, pose_track
 from .rig import Leg, find_legs
 from .rotations import matrix_to_quat, quat_conj, quat_mul, quat_rotate
 from .skeleton import Motion
 
-__all__ = ["lock_feet", "EASE_FRAMES"]
+__all__ = ["lock_feet", "foot_corrections", "EASE_FRAMES", "REACH_FRACTION"]
 
-EASE_FRAMES = 3
-
-
-def _arc(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """(4,) the smallest rotation taking direction ``u`` to direction ``v``."""
-    u = u / max(np.linalg.norm(u), 1e-12)
-    v = v / max(np.linalg.norm(v), 1e-12)
-    dot = float(np.dot(u, v))
-    if dot < -1 + 1e-9:  # opposite: any perpendicular axis
-        axis = np.cross(u, [1.0, 0.0, 0.0])
-        if np.linalg.norm(axis) < 1e-6:
-            axis = np.cross(u, [0.0, 1.0, 0.0])
-        axis /= np.linalg.norm(axis)
-        return np.array([0.0, *axis])
-    q = np.array([1.0 + dot, *np.cross(u, v)])
-    return q / np.linalg.norm(q)
+EASE_FRAMES = 0        # frames over which a lock takes hold at the start of a contact
+REACH_FRACTION = 0.999  # a correction never straightens the leg beyond this of its length
+_GROUND = [a for a in range(3) if a != UP]  # the ground-plane axes (X, Z)
 
 
-def _solve_leg(pos, wq, leg: Leg, target):
-    """New world rotations (hip, knee) putting the ankle at ``target``; None if degenerate."""
-    h, k, a = pos[leg.hip], pos[leg.knee], pos[leg.foot]
-    la, lb = np.linalg.norm(k - h), np.linalg.norm(a - k)
-    reach = target - h
-    d_raw = np.linalg.norm(reach)
-    if la < 1e-9 or lb < 1e-9 or d_raw < 1e-9:
-        return None
-    d = np.clip(d_raw, abs(la - lb) + 1e-6, la + lb - 1e-6)
-    u = reach / d_raw
-    bend = (k - h) - np.dot(k - h, u) * u
-    if np.linalg.norm(bend) < 1e-9:  # straight leg: bend towards where the knee points
-        bend = np.cross(u, np.cross(quat_rotate(wq[leg.knee], [0.0, 0.0, 1.0]), u))
-        if np.linalg.norm(bend) < 1e-9:
-            return None
-    v = bend / np.linalg.norm(bend)
-    cos_a = np.clip((la * la + d * d - lb * lb) / (2 * la * d), -1.0, 1.0)
-    knee_new = h + la * (cos_a * u + np.sqrt(1 - cos_a * cos_a) * v)
-    r1 = _arc(k - h, knee_new - h)
-    ankle_after = h + quat_rotate(r1, a - h)
-    r2 = _arc(ankle_after - knee_new, h + d * u - knee_new)
-    hip_w = quat_mul(r1, wq[leg.hip])
-    knee_w = quat_mul(r2, quat_mul(r1, wq[leg.knee]))
-    return hip_w, knee_w
+@dataclass(frozen=True, eq=False)
+class FootCorrection:
+    """How far one foot is moved on the ground, frame by frame.
 
-
-def _reachable_end(pos: np.ndarray, leg: Leg, s: int, e: int) -> int:
-    """The last frame of contact ``s .. e`` before the ankle's planted ground position
-    (at its blended height) is out of the leg's reach; ``s − 1`` if it never is in reach.
-
-    ``pos`` is (F, J, 3) joint positions.
+    Attributes
+    ----------
+    leg : Leg
+    offset : (F, 3) array
+        Added to the foot's blended position (zero along the up axis).
+    pinned : (F,) bool array
+        Frames where the foot is in contact and fully held.
     """
-    anchor = pos[s, leg.foot, [0, 2]]
-    reach = np.linalg.norm(pos[s, leg.knee] - pos[s, leg.hip]) \
-        + np.linalg.norm(pos[s, leg.foot] - pos[s, leg.knee])
-    target = pos[s:e + 1, leg.foot].copy()
-    target[:, [0, 2]] = anchor
-    out = np.linalg.norm(target - pos[s:e + 1, leg.hip], axis=1) > reach
-    return s + int(np.argmax(out)) - 1 if out.any() else e
+
+    leg: Leg
+    offset: np.ndarray
+    pinned: np.ndarray
 
 
-def lock_feet(motion: Motion, contacts: Contacts | dict, feet=None,
-              ease: int = EASE_FRAMES) -> Motion:
-    """``motion`` with each foot pinned during its contacts.
+def _smoothstep(x: np.ndarray) -> np.ndarray:
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def _leg_reach(kin: Kinematics, leg: Leg) -> float:
+    p = kin.positions
+    return float(np.linalg.norm(p[0, leg.knee] - p[0, leg.hip])
+                 + np.linalg.norm(p[0, leg.foot] - p[0, leg.knee]))
+
+
+def _within_reach(offset: np.ndarray, ankle: np.ndarray, hip: np.ndarray,
+                  limit: np.ndarray) -> np.ndarray:
+    """``offset`` (N, 3) shortened (never lengthened) so that ``ankle + offset`` lies within
+    ``limit`` (N,) of ``hip``; ``ankle`` itself is within it."""
+    r = ankle - hip
+    aa = np.einsum("ij,ij->i", offset, offset)
+    bb = 2.0 * np.einsum("ij,ij->i", r, offset)
+    cc = np.einsum("ij,ij->i", r, r) - limit ** 2  # <= 0
+    out = (aa + bb + cc > 0) & (aa > 1e-24)
+    lam = np.ones(len(offset))
+    if out.any():
+        a, b, c = aa[out], bb[out], np.minimum(cc[out], 0.0)
+        lam[out] = (-b + np.sqrt(np.maximum(b * b - 4 * a * c, 0.0))) / (2 * a)
+    return offset * np.clip(lam, 0.0, 1.0)[:, None]
+
+
+def foot_corrections(motion: Motion, masks: dict, legs, kin: Kinematics | None = None,
+                     ease: int = EASE_FRAMES) -> list[FootCorrection]:
+    """The ground-plane correction of each foot that holds its planted point still.
 
     Parameters
     ----------
     motion : Motion
-    contacts : Contacts or {"L": mask, "R": mask}
+    masks : {"L": (F,) bool, "R": (F,) bool}
+        Frames each foot is planted.
+    legs : Legs
+    kin : Kinematics, optional
+        ``motion``'s forward kinematics.
+    ease : int
+        Frames over which the hold takes effect at a contact's start.
+
+    Returns
+    -------
+    list of FootCorrection
+        One per leg. Inside a contact, step by step, the correction cancels the ground
+        motion of the foot's slowest point (ankle or toe joint); in the swing after it,
+        it eases (smoothstep) to zero by the next contact and after the last one it
+        stays. Each frame's correction is shortened where the leg could not reach.
+    """
+    kin = forward_kinematics(motion) if kin is None else kin
+    n = motion.n_frames
+    pos = kin.positions
+    out = []
+    for leg in legs:
+        mask = np.asarray(masks.get(leg.side, np.zeros(n, bool)), bool)
+        if mask.shape != (n,):
+            raise InputError(f"contact mask of foot {leg.side} must have {n} frames")
+        points = [leg.foot] + ([leg.toe] if leg.toe is not None else [])
+        ground = pos[:, points][:, :, _GROUND]                       # (F, P, 2)
+        step = np.diff(ground, axis=0)                               # (F-1, P, 2)
+        slowest = step[np.arange(n - 1), np.argmin(np.linalg.norm(step, axis=2), axis=1)]
+        ankle, hip = pos[:, leg.foot], pos[:, leg.hip]
+        limit = np.maximum(np.linalg.norm(ankle - hip, axis=1),
+                           REACH_FRACTION * _leg_reach(kin, leg))
+        offset = np.zeros((n, 3))
+        pinned = np.zeros(n, bool)
+        runs = intervals(mask)
+        for k, (s, e) in enumerate(runs):
+            for f in range(s, e):
+                w = min(1.0, (f - s + 1) / (ease + 1)) if ease > 0 else 1.0
+                nxt = offset[f].copy()
+                nxt[_GROUND] -= w * slowest[f]
+                offset[f + 1] = _within_reach(nxt[None], ankle[f + 1, None], hip[f + 1, None],
+                                              limit[f + 1, None])[0]
+                pinned[f + 1] = w == 1.0
+            # the swing: ease out to nothing by the next contact, or hold after the last
+            end = runs[k + 1][0] if k + 1 < len(runs) else None
+            if end is None:
+                offset[e + 1:] = offset[e]
+            elif end > e + 1:
+                fade = 1.0 - _smoothstep((np.arange(e + 1, end) - e) / (end - e))
+                offset[e + 1:end] = fade[:, None] * offset[e]
+        offset = _within_reach(offset, ankle, hip, limit)
+        out.append(FootCorrection(leg, offset, pinned & mask))
+    return out
+
+
+def _arc(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """(N, 4) the smallest rotations taking directions ``u`` (N, 3) to ``v`` (N, 3)."""
+    u = u / np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-12)
+    v = v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-12)
+    dot = np.einsum("ij,ij->i", u, v)
+    q = np.concatenate([(1.0 + dot)[:, None], np.cross(u, v)], axis=1)
+    opposite = dot < -1 + 1e-9
+    if opposite.any():  # half a turn about any perpendicular axis
+        axis = np.cross(u[opposite], [1.0, 0.0, 0.0])
+        weak = np.linalg.norm(axis, axis=1) < 1e-6
+        axis[weak] = np.cross(u[opposite][weak], [0.0, 1.0, 0.0])
+        q[opposite] = np.concatenate([np.zeros((len(axis), 1)), axis], axis=1)
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+@dataclass(frozen=True, eq=False)
+class _LegRotations:
+    hip: np.ndarray   # (N, 4) world rotations
+    knee: np.ndarray  # (N, 4)
+    solved: np.ndarray  # (N,) bool: frames that were not degenerate
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-12)
+
+
+def knee_hinges(pos: np.ndarray, world: np.ndarray, leg: Leg) -> np.ndarray:
+    """(F, 3) unit normal of each frame's knee plane (hip, knee, ankle), pointing along
+    thigh × shin.
+
+    Where the leg is nearly straight that plane is numerically undefined, so each frame's
+    normal is mixed with the clip's mean normal in the thigh's own frame (a knee's hinge
+    axis barely moves against the thigh): a bent leg keeps its own plane, a straight one
+    the hinge it has in the rest of the clip.
+
+    ``pos`` (F, J, 3) positions, ``world`` (F, J, 4) world rotations.
+    """
+    thigh = pos[:, leg.knee] - pos[:, leg.hip]
+    shin = pos[:, leg.foot] - pos[:, leg.knee]
+    raw = np.cross(thigh, shin)                                   # |t||s| sin(flex)
+    scale = np.linalg.norm(thigh, axis=1) * np.linalg.norm(shin, axis=1)
+    in_thigh = quat_rotate(quat_conj(world[:, leg.hip]), raw)
+    mean = in_thigh.sum(axis=0)
+    if np.linalg.norm(mean) < 1e-12:  # never bent: the thigh's side axis
+        mean = np.array([1.0, 0.0, 0.0])
+    mean_world = quat_rotate(world[:, leg.hip], np.broadcast_to(_unit(mean), raw.shape))
+    return _unit(raw + np.sin(np.deg2rad(10.0)) * scale[:, None] * mean_world)
+
+
+def _frame(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) orthonormal frames with columns x̂, ŷ (made ⟂ x̂) and x̂ × ŷ."""
+    x = _unit(x)
+    y = _unit(y - np.einsum("ij,ij->i", y, x)[:, None] * x)
+    return np.stack([x, y, np.cross(x, y)], axis=2)
+
+
+def _solve_legs(pos: np.ndarray, world: np.ndarray, hinge: np.ndarray, leg: Leg,
+                target: np.ndarray) -> _LegRotations:
+    """World rotations of thigh and shin that put the ankle at ``target`` (N, 3) with the
+    knee in the plane through the hip and the target that is closest to its own bending
+    plane (``hinge`` (N, 3): that plane's normal, :func:`knee_hinges`).
+
+    ``pos`` (N, J, 3) positions and ``world`` (N, J, 4) rotations of the frames. The thigh
+    turns as the frame (thigh, hinge) turns, so the knee's own rotation changes only by
+    bending about its hinge.
+    """
+    h, k, a = pos[:, leg.hip], pos[:, leg.knee], pos[:, leg.foot]
+    thigh, shin = k - h, a - k
+    la = np.linalg.norm(thigh, axis=1)
+    lb = np.linalg.norm(shin, axis=1)
+    reach = target - h
+    d_raw = np.linalg.norm(reach, axis=1)
+    ok = (la > 1e-9) & (lb > 1e-9) & (d_raw > 1e-9)
+    d = np.clip(d_raw, np.abs(la - lb) + 1e-6, la + lb - 1e-6)
+    u = reach / np.maximum(d_raw, 1e-12)[:, None]
+    n_new = hinge - np.einsum("ij,ij->i", hinge, u)[:, None] * u
+    ok &= np.linalg.norm(n_new, axis=1) > 1e-6
+    n_new = _unit(n_new)
+    v = np.cross(u, n_new)  # towards the knee, in the plane
+    cos_a = np.clip((la * la + d * d - lb * lb) / (2 * np.maximum(la * d, 1e-12)), -1, 1)
+    knee_new = h + la[:, None] * (cos_a[:, None] * u
+                                  + np.sqrt(1 - cos_a * cos_a)[:, None] * v)
+    turn = _frame(knee_new - h, n_new) @ np.swapaxes(_frame(thigh, hinge), 1, 2)
+    r1 = matrix_to_quat(turn)
+    r2 = _arc(quat_rotate(r1, shin), h + d[:, None] * u - knee_new)
+    hip_w = quat_mul(r1, world[:, leg.hip])
+    knee_w = quat_mul(r2, quat_mul(r1, world[:, leg.knee]))
+    ok &= np.isfinite(hip_w).all(axis=1) & np.isfinite(knee_w).all(axis=1)
+    return _LegRotations(hip_w, knee_w, ok)
+
+
+def lock_feet(motion: Motion, contacts: Contacts | dict, feet=None,
+              ease: int = EASE_FRAMES) -> Motion:
+    """``motion`` with each foot held still on the ground during its contacts.
+
+    Parameters
+    ----------
+    motion : Motion
+    contacts : Contacts or {"L": (F,) bool, "R": (F,) bool}
         Which frames each foot is planted (e.g. carried over from a blend's inputs).
     feet : (left, right) or "LEFT,RIGHT", optional
         Ankle joints, for rigs whose feet are not recognised by name.
     ease : int
-        Frames over which a lock fades in and out at the ends of a contact.
+        Frames over which a lock takes hold at the start of a contact.
 
     Returns
     -------
     Motion
-        Same skeleton and root motion; hip, knee and foot rotations changed while planted
-        (a knee with fewer than three rotation channels keeps only its own axes). A lock
-        ends (eased out) before the frame where the leg could not reach its anchor.
+        Same skeleton, root motion and bone lengths; hip, knee and foot rotations changed
+        where a foot is corrected (:func:`foot_corrections`), the foot's world orientation
+        kept (a knee with fewer than three rotation channels keeps only its own axes).
+
+    Raises
+    ------
+    InputError
+        Where the motion's poses are not finite (e.g. an overflowing channel value).
     """
     masks = {c.side: c.mask for c in contacts} if isinstance(contacts, Contacts) \
         else dict(contacts)
     sk = motion.skeleton
     legs = find_legs(sk, feet)
     kin = forward_kinematics(motion)
+    if not np.isfinite(kin.positions).all():
+        raise InputError("cannot lock the feet: the motion's joint positions are not finite "
+                         "(a channel value overflows)")
     track = pose_track(motion)
     local = track.rotations.copy()
     world = matrix_to_quat(kin.rotations)
-    for leg in legs:
-        mask = np.asarray(masks.get(leg.side, np.zeros(motion.n_frames, bool)), bool)
-        for s, e in intervals(mask):
-            e = _reachable_end(kin.positions, leg, s, e)
-            anchor = kin.positions[s, leg.foot, [0, 2]]
-            for f in range(s, e + 1):
-                w = min(1.0, (f - s + 1) / (ease + 1), (e - f + 1) / (ease + 1)) \
-                    if ease > 0 else 1.0
-                cur = kin.positions[f, leg.foot]
-                target = cur.copy()
-                target[[0, 2]] = (1 - w) * cur[[0, 2]] + w * anchor
-                parent = sk.joints[leg.hip].parent
-                parent_q = world[f, parent] if parent >= 0 else np.array([1.0, 0, 0, 0])
-                solved = _solve_leg(kin.positions[f], world[f], leg, target)
-                if solved is None:
-                    continue
-                hip_w, knee_w = solved
-                local[f, leg.hip] = quat_mul(quat_conj(parent_q), hip_w)
-                local[f, leg.knee] = quat_mul(quat_conj(hip_w), knee_w)
-                local[f, leg.foot] = quat_mul(quat_conj(knee_w), world[f, leg.foot])
+    for corr in foot_corrections(motion, masks, legs, kin, ease):
+        leg = corr.leg
+        frames = np.flatnonzero(np.linalg.norm(corr.offset, axis=1) > 0)
+        if not len(frames):
+            continue
+        hinge = knee_hinges(kin.positions, world, leg)[frames]
+        target = kin.positions[frames, leg.foot] + corr.offset[frames]
+        solved = _solve_legs(kin.positions[frames], world[frames], hinge, leg, target)
+        f = frames[solved.solved]
+        hip_w, knee_w = solved.hip[solved.solved], solved.knee[solved.solved]
+        parent = sk.joints[leg.hip].parent
+        parent_q = world[f, parent] if parent >= 0 else np.tile([1.0, 0, 0, 0], (len(f), 1))
+        local[f, leg.hip] = quat_mul(quat_conj(parent_q), hip_w)
+        local[f, leg.knee] = quat_mul(quat_conj(hip_w), knee_w)
+        local[f, leg.foot] = quat_mul(quat_conj(knee_w), world[f, leg.foot])
     rows = channels_from_pose(sk, local, track.root_position, motion.channels,
                               reference=motion.channels[0], carrier=track.carrier)
     return motion.with_channels(rows)
