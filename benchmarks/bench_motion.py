@@ -221,11 +221,22 @@ def _planted_skate(motion: Motion, masks: dict) -> float:
     return float(np.concatenate(speeds).mean())
 
 
-def rig_rows(repeats: int):
-    """Per rig family: warp errors (ours, DTW), skate without and with the lock."""
-    import warnings
+def _carried_contacts(a: Motion, b: Motion, frames_a, frames_b, t: float
+                      ) -> dict[str, np.ndarray]:
+    """Contact masks for a blend's frames from the inputs' own: a foot is planted where
+    the inputs, weighted by ``t``, more than half have it planted at the aligned frames
+    (at t = 0.5 where both do)."""
+    ca, cb = detect_contacts(a), detect_contacts(b)
+    ia = np.clip(np.round(frames_a).astype(int), 0, a.n_frames - 1)
+    ib = np.clip(np.round(frames_b).astype(int), 0, b.n_frames - 1)
+    return {fa.side: (1 - t) * fa.mask[ia] + t * fb.mask[ib] > 0.5
+            for fa, fb in zip(ca, cb, strict=True)}
 
-    from morph_app.motion.blend import _carried_contacts
+
+def rig_rows(repeats: int):
+    """Per rig family: warp errors (ours, DTW), skate without and with the lock (on the
+    blend's own contacts, the ones the lock holds, and on the inputs' carried over)."""
+    import warnings
 
     warp_rows, skate_rows = [], []
     for family, files in RIGS.items():
@@ -258,11 +269,16 @@ def rig_rows(repeats: int):
                 loose = blend_motions(walk, bb, 0.5, "features")
                 locked = blend_motions(walk, bb, 0.5, alignment=loose.alignment,
                                        lock_feet=True)
-            masks = _carried_contacts(walk, bb, loose.frames_a, loose.frames_b, 0.5, None,
-                                      loose.alignment)
-            s0, s1 = _planted_skate(loose.motion, masks), _planted_skate(locked.motion, masks)
+            own = {c.side: c.mask for c in loose.contacts}
+            carried = _carried_contacts(walk, bb, loose.frames_a, loose.frames_b, 0.5)
+            s0, s1 = _planted_skate(loose.motion, own), _planted_skate(locked.motion, own)
+            c0, c1 = (_planted_skate(loose.motion, carried),
+                      _planted_skate(locked.motion, carried))
             skate_rows.append([family, label, f"{s0:.2f}", f"{s1:.2f}",
                                f"{100 * (s1 / s0 - 1):+.0f} %",
+                               f"{c0:.2f} / {c1:.2f}",
+                               f"{loose.contacts.fraction:.2f} / {locked.contacts.fraction:.2f}",
+                               f"{acceleration_report(loose.motion, walk, bb).ratio:.2f} / "
                                f"{acceleration_report(locked.motion, walk, bb).ratio:.2f}"])
     return warp_rows, skate_rows
 
@@ -324,7 +340,8 @@ def main(argv=None) -> int:
                  "DTW err (med / max)", "features s", "DTW s"], warp_rows))
     print("\n## Rig families: planted-foot skate (units/s), without and with --lock-feet\n")
     print(table(["rig", "pair (t = 0.5, features)", "skate", "locked", "change",
-                 "acc ratio locked"], skate_rows))
+                 "on carried contacts: skate / locked", "contacts / locked",
+                 "acc ratio / locked"], skate_rows))
     print("\n## Long takes (default grid, reparam, against the known warp)\n")
     print(table(["take", "solver samples", "err med / p95 (frames)", "align s",
                  "peak RSS MB"], long_take_rows()))

@@ -73,8 +73,8 @@ class MotionOptions(QWidget):
         self.t_spin.setSingleStep(0.05)
         self.t_spin.setDecimals(2)
         self.lock_feet = QCheckBox("lock planted feet")
-        self.lock_feet.setToolTip("pin each planted foot of the blend (two-bone IK) to "
-                                  "remove foot skating")
+        self.lock_feet.setToolTip("hold each foot the blend plants still on the ground "
+                                  "(two-bone IK of the leg) to remove foot skating")
 
         self.feet = QLineEdit()
         self.feet.setPlaceholderText("auto (LeftFoot, RightFoot, …)")

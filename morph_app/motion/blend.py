@@ -271,19 +271,3 @@ def blend_motions(a: Motion, b: Motion, t: float = 0.5, method: BlendMethod | st
     grid_times = np.interp(al.frames_a(), xa, tau)
     return BlendResult(motion, float(t), al, grid_times, frames_a, frames_b, contacts)
 
-
-def _carried_contacts(a: Motion, b: Motion, frames_a, frames_b, t: float, feet,
-                      al: Alignment) -> dict[str, np.ndarray]:
-    """Contact masks for the blend's frames from the inputs' own contacts: a foot is
-    planted where the nearer input (by weight) has it planted at the aligned frame, at
-    t = 0.5 where both do (the benchmark measures skate on these too)."""
-    ca, cb = detect_contacts(a, feet=feet), detect_contacts(b, feet=feet)
-    na, nb = al.frames
-    ia = np.clip(np.round(frames_a).astype(int), 0, a.n_frames - 1)
-    ib = np.round(frames_b).astype(int) % nb if al.cyclic else \
-        np.clip(np.round(frames_b).astype(int), 0, b.n_frames - 1)
-    out = {}
-    for fa, fb in zip(ca, cb, strict=True):
-        score = (1 - t) * fa.mask[ia] + t * fb.mask[ib]
-        out[fa.side] = score > 0.5
-    return out

@@ -83,7 +83,8 @@ def add_motion_parser(subparsers) -> argparse.ArgumentParser:
                         "local translation (MotionBuilder, bvhio), added to its OFFSET, or "
                         "auto (default: whichever the data fits)")
     p.add_argument("--lock-feet", action="store_true",
-                   help="pin planted feet (contacts of the inputs) to remove skating")
+                   help="hold each foot the blend plants still on the ground (two-bone IK "
+                        "of the leg, the heel lifting about the toe at toe-off)")
     p.add_argument("--report", action="store_true",
                    help="print the foot-strike report of the blend")
     p.add_argument("--out", metavar="BLEND.bvh", help="write the blend as BVH")

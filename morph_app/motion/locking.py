@@ -11,10 +11,11 @@ bone keeps its length; the body (the root and the hips) does not move.
 
 The correction blends in over the first frames of a contact and, in the swing that
 follows, blends out (smoothstep) to nothing by the next contact, so the foot lands where
-the blend puts it and never pops. It gives way where the leg cannot follow: a correction
-never stretches the leg beyond the larger of its blended extension and
-``REACH_FRACTION`` of its length (the foot then slides just as far as needed, as when a
-walk's stance is carried into a run's stride).
+the blend puts it and never pops. A correction never stretches the leg beyond the larger
+of its blended extension and ``REACH_FRACTION`` of its length. Where moving the foot whole
+would (a straight leg at toe-off, the blend's hips already ahead), the foot turns about its
+held toe instead, the heel rising as a real foot's does, by at most ``MAX_PIVOT``; only
+beyond that does the foot slide, just as far as needed.
 """
 
 from __future__ import annotations
@@ -28,13 +29,15 @@ from .contacts import Contacts, intervals
 from .kinematics import Kinematics, forward_kinematics
 from .pose import UP, channels_from_pose, pose_track
 from .rig import Leg, find_legs
-from .rotations import matrix_to_quat, quat_conj, quat_mul, quat_rotate
+from .rotations import matrix_to_quat, quat_conj, quat_mul, quat_rotate, slerp
 from .skeleton import Motion
 
-__all__ = ["lock_feet", "foot_corrections", "EASE_FRAMES", "REACH_FRACTION"]
+__all__ = ["lock_feet", "foot_corrections", "EASE_FRAMES", "REACH_FRACTION", "MAX_PIVOT"]
 
 EASE_FRAMES = 0        # frames over which a lock takes hold at the start of a contact
 REACH_FRACTION = 0.999  # a correction never straightens the leg beyond this of its length
+MAX_PIVOT = np.deg2rad(40.0)  # the most a held toe lifts the heel beyond the blend's own
+_IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 _GROUND = [a for a in range(3) if a != UP]  # the ground-plane axes (X, Z)
 
 
@@ -46,13 +49,17 @@ class FootCorrection:
     ----------
     leg : Leg
     offset : (F, 3) array
-        Added to the foot's blended position (zero along the up axis).
+        Added to the ankle's blended position (zero along the up axis unless the heel
+        lifts about the toe).
+    rotation : (F, 4) array
+        Turns the foot's blended world orientation (the identity unless the heel lifts).
     pinned : (F,) bool array
         Frames where the foot is in contact and fully held.
     """
 
     leg: Leg
     offset: np.ndarray
+    rotation: np.ndarray
     pinned: np.ndarray
 
 
@@ -83,9 +90,65 @@ def _within_reach(offset: np.ndarray, ankle: np.ndarray, hip: np.ndarray,
     return offset * np.clip(lam, 0.0, 1.0)[:, None]
 
 
+def _pivot(offset: np.ndarray, ankle: np.ndarray, toe: np.ndarray, hip: np.ndarray,
+           limit: float):
+    """The foot moved by ``offset`` (3,) at its toe, its heel lifted about the toe just
+    enough that the ankle is within ``limit`` of ``hip``.
+
+    Returns ``(ankle_offset (3,), rotation (4,))``, the ankle's move and the foot's extra
+    world rotation, or None where that needs more than ``MAX_PIVOT`` of heel lift (or
+    cannot be done at all).
+    """
+    target = toe + offset
+    foot = toe - ankle
+    lf = float(np.linalg.norm(foot))
+    to_hip = hip - target
+    d = float(np.linalg.norm(to_hip))
+    if lf < 1e-9 or d < 1e-9 or d > limit + lf or d < abs(limit - lf):
+        return None
+    u = to_hip / d
+    along = (lf * lf - limit * limit + d * d) / (2 * d)
+    radius = np.sqrt(max(lf * lf - along * along, 0.0))
+    centre = target + along * u
+    side = ankle + offset - centre
+    side -= np.dot(side, u) * u
+    if np.linalg.norm(side) < 1e-9:
+        return None
+    new_ankle = centre + radius * side / np.linalg.norm(side)
+    q = _arc(foot[None], (target - new_ankle)[None])[0]
+    if 2 * np.arccos(min(1.0, abs(q[0]))) > MAX_PIVOT:
+        return None
+    return new_ankle - ankle, q
+
+
+def _place(offset: np.ndarray, ankle: np.ndarray, toe: np.ndarray | None, hip: np.ndarray,
+           limit: float):
+    """Where the foot goes for a ground-plane ``offset`` (3,) of the point it stands on:
+    ``(held offset, ankle offset, foot rotation)``. Moved whole while the ankle stays
+    within ``limit`` of ``hip``; past that, pivoted about the toe (:func:`_pivot`); past
+    that, the offset shortened to the most the leg and the foot's pivot allow."""
+    def fits(o):
+        if np.linalg.norm(ankle + o - hip) <= limit:
+            return o, _IDENTITY
+        return None if toe is None else _pivot(o, ankle, toe, hip, limit)
+
+    got = fits(offset)
+    if got is not None:
+        return offset, *got
+    lo, hi = 0.0, 1.0  # fits(0): the ankle itself is within the limit
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        if fits(mid * offset) is None:
+            hi = mid
+        else:
+            lo = mid
+    got = fits(lo * offset)
+    return (lo * offset, *got) if got is not None else (0 * offset, 0 * offset, _IDENTITY)
+
+
 def foot_corrections(motion: Motion, masks: dict, legs, kin: Kinematics | None = None,
                      ease: int = EASE_FRAMES) -> list[FootCorrection]:
-    """The ground-plane correction of each foot that holds its planted point still.
+    """The correction of each foot that holds its planted point still.
 
     Parameters
     ----------
@@ -102,9 +165,11 @@ def foot_corrections(motion: Motion, masks: dict, legs, kin: Kinematics | None =
     -------
     list of FootCorrection
         One per leg. Inside a contact, step by step, the correction cancels the ground
-        motion of the foot's slowest point (ankle or toe joint); in the swing after it,
-        it eases (smoothstep) to zero by the next contact and after the last one it
-        stays. Each frame's correction is shortened where the leg could not reach.
+        motion of the foot's slowest point (ankle or toe joint), moving the foot whole;
+        where the leg cannot reach that far the heel lifts about the held toe (up to
+        ``MAX_PIVOT``), and beyond that the foot slides as far as needed. In the swing
+        after a contact the correction eases (smoothstep) to nothing by the next contact;
+        after the last one it stays.
     """
     kin = forward_kinematics(motion) if kin is None else kin
     n = motion.n_frames
@@ -119,28 +184,38 @@ def foot_corrections(motion: Motion, masks: dict, legs, kin: Kinematics | None =
         step = np.diff(ground, axis=0)                               # (F-1, P, 2)
         slowest = step[np.arange(n - 1), np.argmin(np.linalg.norm(step, axis=2), axis=1)]
         ankle, hip = pos[:, leg.foot], pos[:, leg.hip]
+        toe = pos[:, leg.toe] if leg.toe is not None else None
         limit = np.maximum(np.linalg.norm(ankle - hip, axis=1),
                            REACH_FRACTION * _leg_reach(kin, leg))
-        offset = np.zeros((n, 3))
+        held = np.zeros((n, 3))      # the rigid move of the point the foot stands on
+        offset = np.zeros((n, 3))    # the ankle's move
+        rotation = np.tile(_IDENTITY, (n, 1))
         pinned = np.zeros(n, bool)
         runs = intervals(mask)
         for k, (s, e) in enumerate(runs):
             for f in range(s, e):
                 w = min(1.0, (f - s + 1) / (ease + 1)) if ease > 0 else 1.0
-                nxt = offset[f].copy()
+                nxt = held[f].copy()
                 nxt[_GROUND] -= w * slowest[f]
-                offset[f + 1] = _within_reach(nxt[None], ankle[f + 1, None], hip[f + 1, None],
-                                              limit[f + 1, None])[0]
-                pinned[f + 1] = w == 1.0
+                held[f + 1], offset[f + 1], rotation[f + 1] = _place(
+                    nxt, ankle[f + 1], None if toe is None else toe[f + 1], hip[f + 1],
+                    float(limit[f + 1]))
+                pinned[f + 1] = w == 1.0 and np.array_equal(held[f + 1], nxt)
             # the swing: ease out to nothing by the next contact, or hold after the last
             end = runs[k + 1][0] if k + 1 < len(runs) else None
             if end is None:
                 offset[e + 1:] = offset[e]
+                rotation[e + 1:] = rotation[e]
             elif end > e + 1:
                 fade = 1.0 - _smoothstep((np.arange(e + 1, end) - e) / (end - e))
                 offset[e + 1:end] = fade[:, None] * offset[e]
-        offset = _within_reach(offset, ankle, hip, limit)
-        out.append(FootCorrection(leg, offset, pinned & mask))
+                rotation[e + 1:end] = slerp(np.broadcast_to(_IDENTITY, (len(fade), 4)),
+                                            np.broadcast_to(rotation[e], (len(fade), 4)),
+                                            fade)
+        pivoted = np.abs(rotation[:, 0]) < 1.0
+        free = ~pivoted  # a pivoted ankle is within reach by construction
+        offset[free] = _within_reach(offset[free], ankle[free], hip[free], limit[free])
+        out.append(FootCorrection(leg, offset, rotation, pinned & mask))
     return out
 
 
@@ -252,9 +327,10 @@ def lock_feet(motion: Motion, contacts: Contacts | dict, feet=None,
     Returns
     -------
     Motion
-        Same skeleton, root motion and bone lengths; hip, knee and foot rotations changed
-        where a foot is corrected (:func:`foot_corrections`), the foot's world orientation
-        kept (a knee with fewer than three rotation channels keeps only its own axes).
+        Same skeleton, root motion, position channels and bone lengths; hip, knee and foot
+        rotations changed where a foot is corrected (:func:`foot_corrections`), the foot's
+        world orientation kept except where its heel lifts about the toe (a knee with
+        fewer than three rotation channels keeps only its own axes).
 
     Raises
     ------
@@ -274,7 +350,8 @@ def lock_feet(motion: Motion, contacts: Contacts | dict, feet=None,
     world = matrix_to_quat(kin.rotations)
     for corr in foot_corrections(motion, masks, legs, kin, ease):
         leg = corr.leg
-        frames = np.flatnonzero(np.linalg.norm(corr.offset, axis=1) > 0)
+        frames = np.flatnonzero((np.linalg.norm(corr.offset, axis=1) > 0)
+                                | (np.abs(corr.rotation[:, 0]) < 1.0))
         if not len(frames):
             continue
         hinge = knee_hinges(kin.positions, world, leg)[frames]
@@ -286,7 +363,8 @@ def lock_feet(motion: Motion, contacts: Contacts | dict, feet=None,
         parent_q = world[f, parent] if parent >= 0 else np.tile([1.0, 0, 0, 0], (len(f), 1))
         local[f, leg.hip] = quat_mul(quat_conj(parent_q), hip_w)
         local[f, leg.knee] = quat_mul(quat_conj(hip_w), knee_w)
-        local[f, leg.foot] = quat_mul(quat_conj(knee_w), world[f, leg.foot])
+        foot_w = quat_mul(corr.rotation[f], world[f, leg.foot])
+        local[f, leg.foot] = quat_mul(quat_conj(knee_w), foot_w)
     rows = channels_from_pose(sk, local, track.root_position, motion.channels,
                               reference=motion.channels[0], carrier=track.carrier)
     return motion.with_channels(rows)

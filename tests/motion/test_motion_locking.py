@@ -15,7 +15,7 @@ from morph_app.motion import blend_motions
 from morph_app.motion.bvh import read_bvh
 from morph_app.motion.contacts import detect_contacts, intervals
 from morph_app.motion.kinematics import forward_kinematics
-from morph_app.motion.locking import REACH_FRACTION, foot_corrections, lock_feet
+from morph_app.motion.locking import MAX_PIVOT, REACH_FRACTION, foot_corrections, lock_feet
 from morph_app.motion.make_clips import FIG5, clip_path
 from morph_app.motion.metrics import acceleration_report
 from morph_app.motion.pose import retime
@@ -93,12 +93,10 @@ def test_locking_pins_planted_feet():
 CMU_PAIRS = {"cmu walk + turn": ("cmu_07_01_walk_30fps.bvh", "cmu_16_30_walk_turn_30fps.bvh"),
              "cmu walk + run": ("cmu_07_01_walk_30fps.bvh", "cmu_09_01_run_30fps.bvh")}
 BN_PAIRS = {"bn walk + happy walk": (BN_WALK, BN_WALK_HAPPY), "bn walk + run": (BN_WALK, BN_RUN)}
-# how much of the planted skate locking must remove: all of it where the legs can follow;
-# at the walk's stance carried into the run's stride the legs are straight at toe-off
-# (the blend's own hips are too far ahead), where a foot slides rather than a bone
-# stretching
-KEEP = {"cmu walk + turn": 0.3, "cmu walk + run": 0.6, "bn walk + happy walk": 0.3,
-        "bn walk + run": 0.3}
+# how much of the planted skate may stay: the legs follow everywhere on these pairs, the
+# heel lifting about the held toe where a leg is straight at toe-off (measured: 0.00 of
+# 2.3 to 11.7 units/s; before the toe pivot the walk + run kept 51 %)
+KEEP = 0.05
 
 
 def _pair(name):
@@ -120,7 +118,7 @@ def test_locked_blends_of_real_pairs_hold_the_feet(name):
     np.testing.assert_allclose(locked.motion.channels,
                                lock_feet(loose.motion, loose.contacts).channels, atol=1e-9)
     s0, s1 = _skate(loose.motion, masks), _skate(locked.motion, masks)
-    assert s1 <= KEEP[name] * s0, (s0, s1)
+    assert s1 <= KEEP * s0, (s0, s1)
     assert _check_held(loose.motion, locked.motion, masks) > 10
     # no pops, every bone its length, the body where the blend put it, contacts kept
     assert acceleration_report(locked.motion, a, b).ratio <= 1.05 * max(
@@ -143,11 +141,36 @@ def test_locking_a_retimed_real_take_holds_its_feet(cmu_walk):
     masks = {c.side: c.mask for c in contacts}
     locked = lock_feet(slow, contacts)
     assert _check_held(slow, locked, masks) > 30
-    # (the walk's own toe-offs are straight-legged: there the foot slides, not a bone)
-    assert _skate(locked, masks) < 0.7 * _skate(slow, masks)
+    assert _skate(locked, masks) < 0.01 * _skate(slow, masks)
     assert acceleration_report(locked, cmu_walk, cmu_walk).ratio <= 1.05 * max(
         1.0, acceleration_report(slow, cmu_walk, cmu_walk).ratio)
     np.testing.assert_allclose(_bones(locked), _bones(slow), atol=1e-9)
+
+
+def test_a_straight_leg_lifts_the_heel_about_the_held_toe(cmu_walk):
+    # the walk's own toe-offs are straight-legged: the foot cannot move whole without
+    # stretching the leg, so it turns about its toe, which stays put, the heel rising
+    contacts = detect_contacts(cmu_walk)
+    masks = {c.side: c.mask for c in contacts}
+    locked = lock_feet(cmu_walk, contacts)
+    p0, p1 = forward_kinematics(cmu_walk).positions, forward_kinematics(locked).positions
+    lifted = 0
+    for corr in foot_corrections(cmu_walk, masks, find_legs(cmu_walk.skeleton)):
+        leg = corr.leg
+        angle = 2 * np.arccos(np.clip(np.abs(corr.rotation[:, 0]), 0.0, 1.0))
+        assert angle.max() <= MAX_PIVOT + 1e-9
+        for s, e in intervals(masks[leg.side]):
+            f = np.arange(s + 1, e + 1)
+            f = f[(angle[f] > np.deg2rad(2.0)) & corr.pinned[f]]
+            if not len(f):
+                continue
+            # the toe held where it was the frame before, the heel above the clip's
+            np.testing.assert_allclose(p1[f, leg.toe][:, _GROUND],
+                                       p1[f - 1, leg.toe][:, _GROUND], atol=1e-6)
+            assert np.all(p1[f, leg.foot, 1] > p0[f, leg.foot, 1])
+            lifted += len(f)
+    assert lifted >= 3
+    assert acceleration_report(locked, cmu_walk, cmu_walk).ratio <= 1.0
 
 
 @needs_bandai
@@ -190,7 +213,8 @@ def test_an_overlong_contact_gives_way_without_stretching_or_popping(cmu_walk):
     at_limit = np.flatnonzero(ext1[s:e + 12] > REACH_FRACTION * reach - 1e-6)
     assert len(at_limit) and (ext0[s:e + 12][at_limit] < REACH_FRACTION * reach).any()
     corr = foot_corrections(cmu_walk, masks, find_legs(cmu_walk.skeleton))[0]
-    assert corr.pinned[s + 1:e + 12].all() and not corr.pinned[e + 12:after].any()
+    assert corr.pinned[s + 1:e + 1].all()  # the contact the clip has is held throughout
+    assert not corr.pinned[s + 1:e + 12].all() and not corr.pinned[e + 12:after].any()
     # the frames the leg could follow are held; the rest of the clip is its own
     assert _check_held(cmu_walk, locked, masks) >= 5
     # the foot lands on the next contact where the clip puts it (the correction has eased
