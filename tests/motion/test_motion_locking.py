@@ -252,3 +252,31 @@ def test_clip_without_knee_crossings_falls_back_to_reparam(cmu_walk):
     plain = blend_motions(stand, cmu_walk, 0.5, "reparam")
     np.testing.assert_array_equal(res.motion.channels, plain.motion.channels)
     assert res.alignment.energy == plain.alignment.energy
+
+
+def test_a_foot_without_a_toe_slides_rather_than_stretch_the_leg(cmu_walk):
+    # a rig whose foot has no toe joint cannot pivot: where the leg is straight the held
+    # ankle gives way (just as far as the leg needs), and every other planted step is held
+    from dataclasses import replace
+
+    from morph_app.motion.rig import Legs
+
+    contacts = detect_contacts(cmu_walk)
+    masks = {c.side: c.mask for c in contacts}
+    legs = find_legs(cmu_walk.skeleton)
+    bare = Legs(replace(legs.left, toe=None), replace(legs.right, toe=None))
+    p = forward_kinematics(cmu_walk).positions
+    gave_way = 0
+    for corr, leg in zip(foot_corrections(cmu_walk, masks, bare), legs, strict=True):
+        np.testing.assert_array_equal(corr.rotation, np.tile([1.0, 0, 0, 0], (len(p), 1)))
+        ankle = p[:, leg.foot] + corr.offset
+        ext = np.linalg.norm(ankle - p[:, leg.hip], axis=1)
+        ext0 = np.linalg.norm(p[:, leg.foot] - p[:, leg.hip], axis=1)
+        assert np.all(ext <= np.maximum(ext0, REACH_FRACTION * _reach(cmu_walk, leg)) + 1e-9)
+        step = np.linalg.norm(np.diff(ankle[:, _GROUND], axis=0), axis=1)
+        for s, e in intervals(masks[leg.side]):
+            f = np.arange(s, e)
+            held = corr.pinned[f + 1]
+            assert np.all(step[f[held]] < 1e-9)
+            gave_way += int((~held).sum())
+    assert gave_way >= 1  # the walk's straight-legged toe-offs
