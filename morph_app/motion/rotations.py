@@ -240,6 +240,11 @@ def _tait_bryan(order: str, m: np.ndarray) -> np.ndarray:
     return np.stack([a, b, c], axis=1)
 
 
+# takes of this many frames choose their Euler branches in a compiled loop
+# (:mod:`.euler_kernel`); shorter ones in Python, without loading numba
+COMPILED_FROM = 1000
+
+
 def _continuous_branch(sol1: list, sol2: list, n: int, prev: list | None) -> list:
     """Per frame, the Euler solution (of two, shifted by whole turns) nearest the previous
     frame's; plain floats, since the choice is sequential and the vectors are tiny."""
@@ -303,5 +308,12 @@ def quat_to_euler(q: np.ndarray, order: str, reference: np.ndarray | None = None
     if reference is not None:
         ref = [0.0, 0.0, 0.0]
         ref[:n] = np.deg2rad(np.asarray(reference, float).reshape(-1)[:n]).tolist()
-    out = _continuous_branch(sol1.tolist(), sol2.tolist(), n, ref)
-    return np.rad2deg(np.asarray(out).reshape(len(q), 3)[:, :n])
+    if len(q) >= COMPILED_FROM:
+        from .euler_kernel import continuous_branch
+
+        has = ref is not None
+        out = continuous_branch(np.ascontiguousarray(sol1), np.ascontiguousarray(sol2), n,
+                                np.asarray(ref if has else [0.0, 0.0, 0.0], float), has)
+    else:
+        out = np.asarray(_continuous_branch(sol1.tolist(), sol2.tolist(), n, ref))
+    return np.rad2deg(out.reshape(len(q), 3)[:, :n])

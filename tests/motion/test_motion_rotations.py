@@ -100,3 +100,27 @@ def test_log_exp_and_heading(rng):
 def test_bad_order_is_an_input_error():
     with pytest.raises(InputError, match="Euler order"):
         euler_to_quat("XX", np.zeros((1, 2)))
+
+
+@pytest.mark.parametrize("order", ORDERS + ["X", "Y", "Z", "ZX", "XY", "YZ"])
+@pytest.mark.parametrize("with_reference", [False, True])
+def test_long_takes_choose_the_same_euler_branches_compiled(order, with_reference, rng,
+                                                            monkeypatch):
+    # a long take (COMPILED_FROM frames or more) takes the compiled loop: the same angles
+    # as the Python loop, through gimbal lock, whole turns and frame-to-frame jumps
+    import morph_app.motion.rotations as rot
+
+    n = rot.COMPILED_FROM + 7
+    s = np.linspace(0.0, 6.0, n)[:, None]
+    angles = np.c_[170 + 400 * np.sin(s), 88 + 6 * np.sin(5 * s), -175 - 300 * s]
+    angles[::97] += rng.uniform(-180, 180, (len(angles[::97]), 3))  # a few jumps
+    k = len(order)
+    base = angles.copy()
+    base[:, k:] = 0.0  # a joint with fewer axes turns about its own
+    q = euler_to_quat(order, base[:, :k]) if k < 3 else euler_to_quat(order, base)
+    ref = base[0, :k] + 360.0 if with_reference else None
+    fast = quat_to_euler(q, order, reference=ref)
+    monkeypatch.setattr(rot, "COMPILED_FROM", 10 ** 9)
+    slow = quat_to_euler(q, order, reference=ref)
+    np.testing.assert_allclose(fast, slow, atol=1e-9, rtol=0)
+    assert np.abs(np.diff(fast, axis=0)).max() < 360.0
