@@ -104,16 +104,10 @@ def test_a_failed_cache_save_still_writes_the_matrix_then_exits_2(curves, capsys
 
     from morph_app.collections.cache import PairCache
 
-    real = PairCache._replace
-    calls = []
+    def full_disk(self, records):  # the cache is created, appending its pairs fails
+        raise OSError(28, os.strerror(28))
 
-    def full_disk(self, entries):
-        calls.append(1)
-        if len(calls) > 1:
-            raise OSError(28, os.strerror(28))
-        real(self, entries)
-
-    monkeypatch.setattr(PairCache, "_replace", full_disk)
+    monkeypatch.setattr(PairCache, "_append", full_disk)
     assert _distances(curves, "--cache", str(curves / "d.cache")) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "d.cache" in err and "No space left" in err

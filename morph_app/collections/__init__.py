@@ -14,6 +14,8 @@ _EXPORTS = {
     "PairRule": ".distances",
     "nearest": ".retrieval",
     "Neighbor": ".retrieval",
+    "nearest_in_matrix": ".retrieval",
+    "read_distance_matrix": ".labelled",
     "elastic_mean": ".mean",
     "ElasticMean": ".mean",
     "shape_modes": ".modes",

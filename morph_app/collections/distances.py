@@ -9,11 +9,9 @@ directions and combine them. The diagonal is zero.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
-
-import numpy as np
 
 from ..core.errors import Cancelled, InputError
 from ..core.options import SolveOptions, choose
@@ -29,10 +27,12 @@ from .inputs import (
     warn_open_outlines,
 )
 from .labelled import DistanceMatrix
+from .pairs import KeyIndex, MatrixPairs, PairTable, batches, take_cached
 from .progress import as_progress
-from .workers import WorkerPool, check_jobs
+from .workers import MAX_CHUNK, WorkerPool, check_jobs
 
-__all__ = ["PairRule", "distance_matrix", "PairProblem", "solve_pairs", "solve_ordered_pairs"]
+__all__ = ["PairRule", "distance_matrix", "PairProblem", "solve_pairs", "solve_table",
+           "BATCH_PER_WORKER"]
 
 
 class PairRule(StrEnum):
@@ -84,53 +84,58 @@ def _check_callbacks(progress, cancel) -> None:
         raise InputError("cancel must have an is_set() method (e.g. threading.Event)")
 
 
-def solve_ordered_pairs(collection: Collection, options: SolveOptions,
-                        pairs: Iterable[tuple[int, int]], *, jobs: int, client=None,
-                        cache=None, progress: Callable | None = None,
-                        cancel=None, kind: DistanceKind = DistanceKind.AMPLITUDE
-                        ) -> dict[tuple[int, int], float]:
-    """Distances of ordered pairs ``(source, target)`` of ``collection``, using the cache.
+#: pairs a job hands the workers at once, per worker (chunks of ``MAX_CHUNK``): what it
+#: holds in flight is ``BATCH_PER_WORKER`` pairs a worker, whatever the number of pairs
+BATCH_PER_WORKER = 64 * MAX_CHUNK
 
-    Finished pairs reach the cache even when the job is cancelled or fails.
+
+def solve_table(collection: Collection, options: SolveOptions, table: PairTable, *,
+                jobs: int, client=None, cache=None, progress: Callable | None = None,
+                cancel=None, kind: DistanceKind = DistanceKind.AMPLITUDE) -> None:
+    """Fill ``table`` (the job's ordered pairs of ``collection``) from the cache, then by
+    solving the pairs still missing, in batches.
+
+    Memory beside the table: the collection, ``BATCH_PER_WORKER`` pairs per worker in
+    flight and the cache's buffer (``cache.FLUSH_RECORDS`` records), whatever the number of
+    pairs. Finished pairs reach the cache even when the job is cancelled or fails.
     """
-    pairs = list(dict.fromkeys(pairs))
-    check_hard_pairs(collection, options, pairs)
+    check_hard_pairs(collection, options, table.pairs())
     extra = "" if kind is DistanceKind.AMPLITUDE else kind.value  # older caches stay valid
     store = PairCache(cache, options_key(options, extra)) if cache is not None else None
-    found: dict[tuple[int, int], float] = {}
-    todo = []
     keys = collection.keys
-    for i, j in pairs:
-        hit = store.get(keys[i], keys[j]) if store is not None else None
-        if hit is None:
-            todo.append((i, j))
-        else:
-            found[(i, j)] = hit
-    total = len(pairs)
+    if store is not None:
+        index = KeyIndex(keys)
+        store.read(lambda s, t, d: take_cached(table, index, s, t, d))
+    table.finish_reading()
+    total = table.count
+    todo = table.n_missing()
+    done = [total - todo]
     if progress is not None:
-        progress(len(found), total)
+        progress(done[0], total)
 
     def on_chunk(chunk, results):
         for (i, j), dist in zip(chunk, results, strict=True):
-            found[(i, j)] = dist
+            table.set(i, j, dist)
             if store is not None:
                 store.put(keys[i], keys[j], dist)
+        done[0] += len(results)
         if store is not None:
             store.maybe_save()
         if progress is not None:
-            progress(len(found), total)
+            progress(done[0], total)
 
     problem = PairProblem(curves=collection.curves, labels=collection.labels,
                           names=collection.names, options=options, kind=kind)
-    workers = 1 if len(todo) < 2 and client is None else min(jobs, len(todo))
+    workers = 1 if todo < 2 and client is None else min(jobs, todo)
     try:
         if todo:
             with WorkerPool(problem, jobs=workers, client=client) as pool:
-                pool.run(solve_pairs, todo, on_chunk=on_chunk, cancel=cancel)
+                size = BATCH_PER_WORKER * pool.workers
+                for batch in batches(table.missing(), size):
+                    pool.run(solve_pairs, batch, on_chunk=on_chunk, cancel=cancel)
     finally:
         if store is not None:
             store.save()
-    return found
 
 
 def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
@@ -200,18 +205,7 @@ def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
     warn_duplicates(coll)
     if closed is None:  # closedness not said: outlines taken as open curves are warned of
         warn_open_outlines(coll)
-    n = len(coll)
-    upper = [(i, j) for i in range(n) for j in range(i + 1, n)]
-    pairs = upper if rule is PairRule.ONE_WAY else upper + [(j, i) for i, j in upper]
-    found = solve_ordered_pairs(coll, opts, pairs, jobs=workers, client=client, cache=cache,
-                                progress=progress, cancel=cancel, kind=kind)
-    D = np.zeros((n, n))
-    for i, j in upper:
-        if rule is PairRule.ONE_WAY:
-            value = found[(i, j)]
-        elif rule is PairRule.MIN:
-            value = min(found[(i, j)], found[(j, i)])
-        else:
-            value = 0.5 * (found[(i, j)] + found[(j, i)])
-        D[i, j] = D[j, i] = value
-    return DistanceMatrix(D, coll.names)
+    table = MatrixPairs(len(coll), both=rule is not PairRule.ONE_WAY)
+    solve_table(coll, opts, table, jobs=workers, client=client, cache=cache,
+                progress=progress, cancel=cancel, kind=kind)
+    return DistanceMatrix.of_symmetric(table.symmetric(rule), coll.names)

@@ -239,13 +239,39 @@ def pair_landmarks(source: Mapping[str, float], target: Mapping[str, float]) -> 
     return pairs[np.argsort(pairs[:, 0], kind="stable")]
 
 
+#: distinct label orders up to which the crossing check of hard landmarks is remembered
+#: per pair of orders (at most this squared answers held)
+_ORDERS_REMEMBERED = 1000
+
+
+def _label_order(labels: Mapping[str, float]) -> tuple:
+    """The labels by parameter, those at one parameter grouped: all a crossing depends on."""
+    groups: dict[float, list[str]] = {}
+    for name, s in labels.items():
+        groups.setdefault(s, []).append(name)
+    return tuple(tuple(sorted(groups[s])) for s in sorted(groups))
+
+
 def check_hard_pairs(collection: Collection, options: SolveOptions, pairs) -> None:
-    """Hard landmarks must not cross in any pair to be solved: said before any work."""
+    """Hard landmarks must not cross in any pair to be solved: said before any work.
+
+    ``pairs`` may be a lazy iterable (a pair table's): whether two curves' landmarks cross
+    depends only on the order of their labels, so the answer is remembered per pair of
+    label orders and millions of pairs cost a lookup each.
+    """
     if options.landmark_mode is not LandmarkMode.HARD:
         return
+    orders = [_label_order(lab) for lab in collection.labels]
+    memo: dict | None = {} if len(set(orders)) <= _ORDERS_REMEMBERED else None
     for i, j in pairs:
-        lm = pair_landmarks(collection.labels[i], collection.labels[j])
-        if len(lm) > 1 and crossing_pairs(lm, closed=collection.closed):
+        key = (orders[i], orders[j])
+        crossed = memo.get(key) if memo is not None else None
+        if crossed is None:
+            lm = pair_landmarks(collection.labels[i], collection.labels[j])
+            crossed = bool(len(lm) > 1 and crossing_pairs(lm, closed=collection.closed))
+            if memo is not None:
+                memo[key] = crossed
+        if crossed:
             raise InputError(f"hard landmarks of {collection.names[i]} and "
                              f"{collection.names[j]} are in different orders, so no warp "
                              "honours them all; use soft landmarks or fix the labels")

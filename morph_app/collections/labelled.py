@@ -15,12 +15,13 @@ takes labelled sub-matrices.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
-from ..core.errors import InputError
+from ..core.errors import InputError, InternalError
 
-__all__ = ["DistanceMatrix", "check_distance_matrix", "names_of"]
+__all__ = ["DistanceMatrix", "check_distance_matrix", "names_of", "read_distance_matrix"]
 
 
 class DistanceMatrix(np.ndarray):
@@ -62,6 +63,19 @@ class DistanceMatrix(np.ndarray):
             raise InputError("names must be strings")
         obj = arr.view(cls)
         obj.names = names
+        return obj
+
+    @classmethod
+    def of_symmetric(cls, values: np.ndarray, names: Sequence[str]) -> DistanceMatrix:
+        """A view of ``values``, an ``(n, n)`` float array built exactly symmetric with a
+        zero diagonal (``distance_matrix``'s own), without the copies the checks of the
+        constructor make (three ``n × n`` temporaries: 2.4 GB at 10 000 shapes)."""
+        arr = np.asarray(values, dtype=float)
+        n = arr.shape[0]
+        if arr.shape != (n, n) or len(names) != n or not np.isfinite(arr.sum()):
+            raise InternalError("of_symmetric: not a finished square distance matrix")
+        obj = arr.view(cls)
+        obj.names = tuple(names)
         return obj
 
     # -- NumPy plumbing: names survive only on the same n × n matrix -----------------------
@@ -167,3 +181,60 @@ def check_distance_matrix(D, what: str = "distance matrix") -> np.ndarray:
 def names_of(D) -> tuple | None:
     """The item names of a :class:`DistanceMatrix` (None for a plain array)."""
     return getattr(D, "names", None) if isinstance(D, DistanceMatrix) else None
+
+
+def read_distance_matrix(path) -> DistanceMatrix:
+    """A distance matrix saved by ``morph-app distances``: the labelled ``.csv`` (the
+    names as header and first column) or an ``.npy`` (names ``"curve i"``).
+
+    Raises
+    ------
+    InputError
+        Not such a file, or not a valid distance matrix (square, symmetric, finite, zero
+        diagonal), with the file and the row named.
+    """
+    import csv
+
+    path = Path(path)
+    if path.suffix.lower() == ".npy":
+        try:
+            values = np.load(path, allow_pickle=False)
+        except (OSError, ValueError) as exc:
+            raise InputError(f"{path}: not a readable .npy matrix ({exc})") from None
+        try:
+            return DistanceMatrix(values)
+        except InputError as exc:
+            raise InputError(f"{path}: {exc}") from None
+    if path.suffix.lower() != ".csv":
+        raise InputError(f"{path}: a saved distance matrix is a .csv or .npy file")
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            rows = csv.reader(fh)
+            header = next(rows, None)
+            if not header or header[0] != "name" or len(header) < 2:
+                raise InputError(f"{path}: not a distance matrix of morph-app distances "
+                                 "(its header is 'name' and the item names)")
+            names = header[1:]
+            n = len(names)
+            values = np.empty((n, n))
+            count = 0
+            for i, row in enumerate(rows):
+                if i >= n or len(row) != n + 1 or row[0] != names[i]:
+                    raise InputError(f"{path}: row {i + 2} is not the row of "
+                                     f"{names[min(i, n - 1)]!r} ({n} values after its name)")
+                try:
+                    values[i] = [float(v) for v in row[1:]]
+                except ValueError:
+                    raise InputError(f"{path}: row {i + 2} holds something that is not a "
+                                     "number") from None
+                count += 1
+            if count != n:
+                raise InputError(f"{path}: {count} rows for {n} names")
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read it ({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text (CSV) file") from None
+    try:
+        return DistanceMatrix(values, names)
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}") from None
