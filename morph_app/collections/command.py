@@ -73,11 +73,18 @@ def add_nearest_parser(sub) -> argparse.ArgumentParser:
         description="The k members of a collection nearest to a query curve or clip in "
                     "elastic distance (the query is the source of every match), as a table "
                     "or as JSON.")
-    p.add_argument("query", help="the query curve file or .bvh clip")
-    p.add_argument("inputs", nargs="+", metavar="FILES_OR_FOLDER",
-                   help="the collection: curve files, .bvh clips or folders of them")
+    p.add_argument("query", help="the query curve file or .bvh clip (with --distances: "
+                                 "its name, file or row in the matrix)")
+    p.add_argument("inputs", nargs="*", metavar="FILES_OR_FOLDER",
+                   help="the collection: curve files, .bvh clips or folders of them (with "
+                        "--distances, optional: the items to rank; default every other "
+                        "item of the matrix)")
     p.add_argument("-k", type=int, default=5, help="how many (default 5)")
     p.add_argument("--json", metavar="OUT|-", help="write the hits as JSON ('-' = stdout)")
+    p.add_argument("--distances", metavar="D.csv|D.npy",
+                   help="answer from a matrix 'morph-app distances' saved: nothing is solved "
+                        "(the solver options, --landmarks, --cache and --scheduler do not "
+                        "apply)")
     _collection_arguments(p, "replace an existing --json file (never an input)")
     return p
 
@@ -420,6 +427,11 @@ def run_nearest(args) -> int:
 
     if not 1 <= args.k <= MAX_K:
         raise InputError(f"-k must be between 1 and {MAX_K}, got {args.k}")
+    if getattr(args, "distances", None):
+        return _nearest_from_matrix(args)
+    if not args.inputs:
+        raise InputError("nearest needs the collection: curve files or folders (or "
+                         "--distances D.csv, a matrix saved by 'morph-app distances')")
     query_file = Path(args.query)
     if not query_file.is_file():
         raise InputError(f"{query_file}: no such file")
@@ -438,16 +450,64 @@ def run_nearest(args) -> int:
                        closed=args.closed or None, jobs=args.jobs if client is None else None,
                        client=client, cache=args.cache, progress=_ProgressBar("nearest"),
                        options=options)
-    member_names = names[1:]
+    return _report_hits(args, names[0], names[1:], hits, saves.check)
+
+
+def _nearest_from_matrix(args) -> int:
+    """``nearest QUERY [MEMBERS...] --distances D.csv``: ranked from the saved matrix."""
+    unused = [flag for flag, value in (("--cache", getattr(args, "cache", None)),
+                                       ("--landmarks", args.landmarks),
+                                       ("--scheduler", args.scheduler)) if value]
+    if unused:
+        raise InputError(f"--distances answers from the saved matrix; {', '.join(unused)} "
+                         "would not be used")
+    from .labelled import read_distance_matrix
+    from .retrieval import nearest_in_matrix
+
+    matrix = Path(args.distances)
+    if not matrix.is_file():
+        raise InputError(f"--distances {matrix}: no such file")
+    D = read_distance_matrix(matrix)
+    query = _matrix_item(D, args.query, matrix)
+    among = None
+    if args.inputs:
+        members = [item for arg in args.inputs
+                   for item in (collection_files([arg]) if Path(arg).is_dir() else [arg])]
+        among = [_matrix_item(D, str(m), matrix) for m in members]
+    _check_outputs(args, {"--json": args.json}, [matrix])
+    hits = nearest_in_matrix(D, query, among, args.k)
+    names = list(D.names)
+    member_names = names if among is None else [names[r] for r in among]
+    return _report_hits(args, names[query], member_names, hits, lambda: None)
+
+
+def _matrix_item(D, text: str, matrix: Path) -> int:
+    """The row of a saved matrix that ``text`` names: an item's name, a file whose name is
+    one (the matrix of a folder is labelled by file names), or a row number."""
+    names = list(D.names)
+    for candidate in (text, Path(text).name):
+        if names.count(candidate) == 1:
+            return names.index(candidate)
+        if names.count(candidate) > 1:
+            raise InputError(f"{matrix}: {names.count(candidate)} items are named "
+                             f"{candidate!r}; give the row number")
+    if text.isdigit() and int(text) < len(names):
+        return int(text)
+    shown = ", ".join(names[:5]) + (", …" if len(names) > 5 else "")
+    raise InputError(f"{matrix}: no item named {text!r} (its items: {shown})")
+
+
+def _report_hits(args, query_name: str, member_names: list[str], hits, check) -> int:
+    """The hits as a table, or as JSON to ``--json``; ``check()`` before exit 0."""
     rows = [{"rank": r + 1, "index": h.index, "name": member_names[h.index],
              "distance": h.distance} for r, h in enumerate(hits)]
     if args.json:
         from ..io.strict_json import strict_json_text
 
-        text = strict_json_text({"query": names[0], "hits": rows})
+        text = strict_json_text({"query": query_name, "hits": rows})
         if args.json == "-":
             sys.stdout.write(text)
-            saves.check()
+            check()
             return 0
         from ..io.atomic import atomic_write_text
 
@@ -456,7 +516,7 @@ def run_nearest(args) -> int:
     print(f"{'rank':>4}  {'distance':>10}  {'name':<{width}}")
     for r in rows:
         print(f"{r['rank']:>4}  {r['distance']:>10.6f}  {r['name']:<{width}}")
-    saves.check()
+    check()
     return 0
 
 

@@ -194,3 +194,48 @@ def test_mean_mistakes_exit_2_with_one_line(folder, tmp_path, extra, words):
     assert proc.returncode == 2
     assert words in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "m.csv").exists()
+
+
+def test_nearest_from_a_saved_matrix(folder, tmp_path, capsys, monkeypatch):
+    """``nearest --distances D.csv``: the ranking of the saved matrix, nothing solved."""
+    from morph_app.collections import distances as distances_module
+    from morph_app.collections import read_distance_matrix
+
+    d, curves = folder
+    out = tmp_path / "D.csv"
+    assert _main(["distances", str(d), "--closed", "--samples", str(N), "--jobs", "1",
+                  "--out", str(out)]) == 0
+    D = read_distance_matrix(out)
+    want = distance_matrix(curves, closed=True, n_samples=N, jobs=1)
+    np.testing.assert_array_equal(D, want)  # the CSV keeps every digit
+    capsys.readouterr()
+    monkeypatch.setattr(distances_module, "solve_pairs", None)  # nothing may be solved
+    assert _main(["nearest", str(d / "s1.csv"), "--distances", str(out), "--json", "-"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    order = [j for j in np.argsort(want[1], kind="stable") if j != 1]
+    assert doc["query"] == "s1.csv"
+    assert [h["name"] for h in doc["hits"]] == [f"s{j}.csv" for j in order]
+    assert [h["distance"] for h in doc["hits"]] == [want[1, j] for j in order]
+    # members named (by file or folder), the query by its name
+    assert _main(["nearest", "s1.csv", str(d / "s3.csv"), str(d / "s0.csv"), "-k", "1",
+                  "--distances", str(out), "--json", "-"]) == 0
+    hits = json.loads(capsys.readouterr().out)["hits"]
+    best = min((want[1, 3], "s3.csv"), (want[1, 0], "s0.csv"))
+    assert [(h["name"], h["distance"]) for h in hits] == [(best[1], best[0])]
+
+
+@pytest.mark.parametrize("extra, words", [
+    (["--distances", "{t}/nope.csv"], "no such file"),
+    (["--distances", "{t}/D.csv", "--cache", "{t}/d.cache"], "--cache would not be used"),
+    (["--distances", "{t}/bad.csv"], "row 3 is not the row of"),
+    (["--distances", "{t}/notes.txt"], ".csv or .npy"),
+    ([], "needs the collection"),
+])
+def test_nearest_from_a_saved_matrix_mistakes(tmp_path, capsys, extra, words):
+    (tmp_path / "D.csv").write_text("name,a,b\na,0,1\nb,1,0\n")
+    (tmp_path / "bad.csv").write_text("name,a,b\na,0,1\nc,1,0\n")
+    (tmp_path / "notes.txt").write_text("notes")
+    argv = ["nearest", "a", *(x.format(t=tmp_path) for x in extra)]
+    assert _main(argv) == 2
+    err = capsys.readouterr().err
+    assert words in err and err.count("\n") == 1
