@@ -496,12 +496,30 @@ class PairCache:
     # -- writing ------------------------------------------------------------------------
     def put(self, source_key: str, target_key: str, distance: float) -> None:
         """Buffer one solved pair; a full buffer is appended at once."""
-        rec = self._buffer[self._held]
-        rec["source"], rec["target"] = key_bytes(source_key), key_bytes(target_key)
-        rec["distance"] = float(distance)
-        self._held += 1
-        if self._held == FLUSH_RECORDS:
-            self._flush_during_job()
+        self.put_many(np.array([key_bytes(source_key)], dtype="S16"),
+                      np.array([key_bytes(target_key)], dtype="S16"), [distance])
+
+    def put_many(self, sources: np.ndarray, targets: np.ndarray, distances) -> None:
+        """Buffer solved pairs: ``(m,)`` arrays of 16-byte keys (``S16``, from
+        :func:`key_bytes`) and their distances; each time the buffer fills it is appended.
+        """
+        sources, targets = np.asarray(sources), np.asarray(targets)
+        distances = np.asarray(distances, dtype=float)
+        m = len(distances)
+        if (sources.dtype != np.dtype("S16") or targets.dtype != np.dtype("S16")
+                or sources.shape != (m,) or targets.shape != (m,)):
+            raise InputError("put_many takes (m,) arrays of 16-byte keys and m distances")
+        start = 0
+        while start < m:
+            take = min(len(self._buffer) - self._held, m - start)
+            buf = self._buffer[self._held:self._held + take]
+            buf["source"] = sources[start:start + take]
+            buf["target"] = targets[start:start + take]
+            buf["distance"] = distances[start:start + take]
+            self._held += take
+            start += take
+            if self._held == len(self._buffer):
+                self._flush_during_job()
 
     def maybe_save(self) -> None:
         """Append the buffer if ``SAVE_SECONDS`` passed since the last save.

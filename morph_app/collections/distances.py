@@ -13,6 +13,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
 
+import numpy as np
+
 from ..core.errors import Cancelled, InputError
 from ..core.options import SolveOptions, choose
 from ..core.phase import DistanceKind
@@ -113,11 +115,13 @@ def solve_table(collection: Collection, options: SolveOptions, table: PairTable,
     if progress is not None:
         progress(done[0], total)
 
+    raw = index.raw if store is not None else None
+
     def on_chunk(chunk, results):
-        for (i, j), dist in zip(chunk, results, strict=True):
-            table.set(i, j, dist)
-            if store is not None:
-                store.put(keys[i], keys[j], dist)
+        src, tgt = np.array(chunk, dtype=np.intp).reshape(-1, 2).T
+        table.set_many(src, tgt, np.asarray(results, dtype=float))
+        if store is not None:
+            store.put_many(raw[src], raw[tgt], results)
         done[0] += len(results)
         if store is not None:
             store.maybe_save()

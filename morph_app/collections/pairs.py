@@ -46,6 +46,13 @@ class PairTable:
         """Record a solved pair."""
         raise NotImplementedError
 
+    def set_many(self, sources: np.ndarray, targets: np.ndarray,
+                 distances: np.ndarray) -> None:
+        """Record solved pairs: ``(m,)`` arrays of item indices and distances."""
+        for i, j, d in zip(sources.tolist(), targets.tolist(), distances.tolist(),
+                           strict=True):
+            self.set(i, j, d)
+
     def take(self, sources: np.ndarray, targets: np.ndarray, distances: np.ndarray) -> None:
         """Record cached pairs (item indices); pairs outside the job are ignored."""
         raise NotImplementedError
@@ -102,6 +109,9 @@ class MatrixPairs(PairTable):
     def set(self, source: int, target: int, distance: float) -> None:
         self.values[source, target] = distance
 
+    def set_many(self, sources, targets, distances) -> None:
+        self.values[sources, targets] = distances
+
     def take(self, sources, targets, distances) -> None:
         keep = sources != targets
         self.values[sources[keep], targets[keep]] = distances[keep]
@@ -153,6 +163,9 @@ class RowPairs(PairTable):
     def set(self, source: int, target: int, distance: float) -> None:
         self.values[target - 1] = distance
 
+    def set_many(self, sources, targets, distances) -> None:
+        self.values[targets - 1] = distances
+
     def take(self, sources, targets, distances) -> None:
         fwd = (sources == 0) & (targets > 0)
         self.values[targets[fwd] - 1] = distances[fwd]
@@ -171,9 +184,10 @@ class KeyIndex:
     """The items of a collection by their content keys (``inputs.curve_key``), sorted."""
 
     def __init__(self, keys: Sequence[str]):
-        raw = np.array([key_bytes(k) for k in keys], dtype="S16")
-        self.order = np.argsort(raw, kind="stable")
-        self.sorted = raw[self.order]
+        #: the items' keys as 16 bytes, in item order
+        self.raw = np.array([key_bytes(k) for k in keys], dtype="S16")
+        self.order = np.argsort(self.raw, kind="stable")
+        self.sorted = self.raw[self.order]
 
     def ranges(self, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """For each key, the slice ``[lo, hi)`` of ``order`` holding the items with it."""
