@@ -189,6 +189,14 @@ def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
         ``(n, n)`` array, symmetric, zero diagonal, with the items' ``names``,
         ``condensed()`` and ``frame()`` (``collections/labelled.py``).
 
+    Notes
+    -----
+    Memory: the result (``8 n²`` bytes, built in place) and, whatever the number of pairs,
+    the collection, ``BATCH_PER_WORKER`` pairs per worker in flight and the cache's buffer
+    of ``FLUSH_RECORDS`` pairs (``collections/pairs.py``, ``collections/cache.py``). The
+    pairs are never listed: 10 000 shapes (5·10⁷ pairs) cost the 800 MB matrix and a few MB
+    beside it.
+
     Examples
     --------
     >>> import numpy as np, morph_app as ma
