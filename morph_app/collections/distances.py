@@ -101,7 +101,7 @@ def solve_table(collection: Collection, options: SolveOptions, table: PairTable,
     flight and the cache's buffer (``cache.FLUSH_RECORDS`` records), whatever the number of
     pairs. Finished pairs reach the cache even when the job is cancelled or fails.
     """
-    check_hard_pairs(collection, options, table.pairs())
+    check_hard_pairs(collection, options, table)
     extra = "" if kind is DistanceKind.AMPLITUDE else kind.value  # older caches stay valid
     store = PairCache(cache, options_key(options, extra)) if cache is not None else None
     keys = collection.keys

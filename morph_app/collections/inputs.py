@@ -255,14 +255,20 @@ def _label_order(labels: Mapping[str, float]) -> tuple:
 def check_hard_pairs(collection: Collection, options: SolveOptions, pairs) -> None:
     """Hard landmarks must not cross in any pair to be solved: said before any work.
 
-    ``pairs`` may be a lazy iterable (a pair table's): whether two curves' landmarks cross
-    depends only on the order of their labels, so the answer is remembered per pair of
-    label orders and millions of pairs cost a lookup each.
+    ``pairs`` is an iterable of ``(source, target)`` or a pair table
+    (``collections/pairs.py``). Whether two curves' landmarks cross depends only on the
+    order of their labels, so a table is asked for one pair per pair of label orders it
+    joins (:meth:`~morph_app.collections.pairs.PairTable.group_pairs`: for a distance
+    matrix, ``O(orders²)`` pairs whatever the number of items), and answers are remembered
+    per pair of orders.
     """
     if options.landmark_mode is not LandmarkMode.HARD:
         return
     orders = [_label_order(lab) for lab in collection.labels]
-    memo: dict | None = {} if len(set(orders)) <= _ORDERS_REMEMBERED else None
+    distinct = {order: k for k, order in enumerate(dict.fromkeys(orders))}
+    if hasattr(pairs, "group_pairs"):
+        pairs = pairs.group_pairs([distinct[o] for o in orders])
+    memo: dict | None = {} if len(distinct) <= _ORDERS_REMEMBERED else None
     for i, j in pairs:
         key = (orders[i], orders[j])
         crossed = memo.get(key) if memo is not None else None

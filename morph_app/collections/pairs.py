@@ -38,6 +38,12 @@ class PairTable:
         """The pairs whose distance is not known yet, lazily, row by row."""
         raise NotImplementedError
 
+    def group_pairs(self, group: Sequence[int]) -> Iterator[tuple[int, int]]:
+        """One pair of the job per ordered pair of groups it joins (``group[i]``: the group
+        of item ``i``): what a check whose answer depends only on the groups needs to see.
+        This default yields every pair."""
+        return self.pairs()
+
     def n_missing(self) -> int:
         """How many pairs :meth:`missing` will yield."""
         raise NotImplementedError
@@ -105,6 +111,21 @@ class MatrixPairs(PairTable):
 
     def n_missing(self) -> int:
         return int(sum(len(self._row_missing(i)) for i in range(self.n)))
+
+    def group_pairs(self, group: Sequence[int]) -> Iterator[tuple[int, int]]:
+        # groups u, v are joined by a pair (i, j), i in u, j in v, i != j (and i < j unless
+        # both directions are solved); the first and last members witness it
+        group = np.asarray(group, dtype=np.intp)
+        labels, first = np.unique(group, return_index=True)
+        last = self.n - 1 - np.unique(group[::-1], return_index=True)[1]
+        size = np.bincount(np.searchsorted(labels, group), minlength=len(labels))
+        for u in range(len(labels)):
+            for v in range(len(labels)):
+                if u == v:
+                    if size[u] > 1:
+                        yield int(first[u]), int(last[u])
+                elif self.both or first[u] < last[v]:
+                    yield int(first[u]), int(last[v])
 
     def set(self, source: int, target: int, distance: float) -> None:
         self.values[source, target] = distance

@@ -144,3 +144,31 @@ def test_min_rule_is_invariant_under_reordering(open_curves):
     D = distance_matrix(open_curves, n_samples=N, rule="min", jobs=1)
     P = distance_matrix([open_curves[k] for k in order], n_samples=N, rule="min", jobs=1)
     np.testing.assert_array_equal(P, D[np.ix_(order, order)])
+
+
+@pytest.mark.parametrize("both", [False, True])
+@pytest.mark.parametrize("seed", range(6))
+def test_pair_table_group_pairs_join_the_same_groups_as_every_pair(both, seed):
+    """The crossing check of hard landmarks sees one pair per pair of label orders: the
+    groups it joins are exactly those the job's pairs join, for any grouping."""
+    from morph_app.collections.pairs import MatrixPairs
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 12))
+    group = rng.integers(0, int(rng.integers(1, 5)), size=n).tolist()
+    table = MatrixPairs(n, both)
+    every = {(group[i], group[j]) for i, j in table.pairs()}
+    reps = list(table.group_pairs(group))
+    assert {(group[i], group[j]) for i, j in reps} == every
+    assert len(reps) == len(every)  # one pair each
+    assert set(reps) <= set(table.pairs())  # pairs of the job itself
+
+
+def test_crossing_hard_landmarks_are_found_among_many_curves(open_curves):
+    items = open_curves * 5  # 20 curves, labels in two orders: c8 crosses every other
+    labels = [{"a": 0.2, "b": 0.8}] * 20
+    labels[8] = {"a": 0.7, "b": 0.3}
+    names = [f"c{k}" for k in range(20)]
+    with pytest.raises(InputError, match="c0 and c8 are in different orders"):
+        distance_matrix(items, jobs=1, landmark_mode="hard", lam=1.0, landmarks=labels,
+                        names=names)
