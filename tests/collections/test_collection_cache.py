@@ -464,3 +464,37 @@ def test_two_processes_sharing_a_cache_lose_no_pair(tmp_path):
     store = PairCache(cache, options_key(solve_options({"n_samples": 30})))
     store.read(lambda s, t, d: pairs.update(zip(s.tolist(), t.tolist(), strict=True)))
     assert len(pairs) == 6 + 6 - 1  # c2-c3 is in both runs
+
+
+def test_a_repair_by_one_run_keeps_the_pairs_another_run_appends(tmp_path):
+    """Run A repairs (rewrites) the file while run B holds its own idea of where the file
+    ends: B's next append goes after A's blocks, and nobody's pairs are lost."""
+    from morph_app.collections.cache import _BLOCK, _HEADER, PairCache
+
+    path = tmp_path / "d.cache"
+    key = "settings"
+    seed = PairCache(path, key)
+    for k in range(3):  # three blocks of one pair
+        seed.put(f"{k:032x}", f"{k + 50:032x}", 1.0 + k)
+        seed.save()
+    raw = bytearray(path.read_bytes())
+    raw[len(_HEADER) + _BLOCK.size + 5] ^= 0x01  # the first block's payload
+    path.write_bytes(bytes(raw))
+
+    a, b = PairCache(path, key), PairCache(path, key)
+    with pytest.warns(CacheWarning, match="fails its digest"):
+        a.read(lambda s, t, d: None)
+    with pytest.warns(CacheWarning, match="fails its digest"):
+        b.read(lambda s, t, d: None)
+    a.put("a" * 32, "b" * 32, 7.0)
+    a.save()  # A repairs: a new file without the damaged block, and A's pair
+    b.put("c" * 32, "d" * 32, 8.0)
+    b.save()  # B finds another file under the name and appends after A's blocks
+    again = PairCache(path, key)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        found = {}
+        again.read(lambda s, t, d: found.update(
+            {(x.hex(), y.hex()): v for x, y, v in zip(s, t, d.tolist(), strict=True)}))
+    assert found == {(f"{k:032x}", f"{k + 50:032x}"): 1.0 + k for k in (1, 2)} | {
+        ("a" * 32, "b" * 32): 7.0, ("c" * 32, "d" * 32): 8.0}
