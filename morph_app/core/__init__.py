@@ -20,6 +20,7 @@ _EXPORTS = {
     "Cancelled": ".errors",
     "match": ".match",
     "MatchResult": ".problem",
+    "SeedCosts": ".problem",
     "Method": ".options",
     "LandmarkMode": ".options",
     "LandmarkKind": ".options",

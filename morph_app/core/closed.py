@@ -50,6 +50,7 @@ class _Outcome:
     solves: int
     iterations: int
     history: list
+    search: SeedSearch | None = None
 
 
 @dataclass(frozen=True)
@@ -83,7 +84,7 @@ def _orientation(problem: MatchProblem, target: Curve, s1: np.ndarray,
         iterations, history = refined.iterations, refined.history
     return _Outcome(warp=warp, rotation=rot, parts=parts, src=fine.src, tgt=tgt, target=target,
                     reversed=reversed_target, solves=search.solves, iterations=iterations,
-                    history=history)
+                    history=history, search=None if gradient_only else search)
 
 
 def _gradient(problem: MatchProblem, src: SampledCurve, tgt: SampledCurve,
@@ -211,4 +212,6 @@ def match_closed(problem: MatchProblem) -> MatchResult:
         distance=great_circle_distance(out.parts.elastic), seconds=0.0, rotation=out.rotation,
         reversed=out.reversed, method=problem.method.value, closed=True,
         landmarks=problem.pairs.copy(), frame_params=frame_params, geodesic=geo,
-        iterations=out.iterations, history=out.history)
+        iterations=out.iterations, history=out.history,
+        seed_costs=(out.search.seed_costs(float(out.warp.values[0]), out.reversed)
+                    if out.search is not None else None))

@@ -71,7 +71,7 @@ from .dp_forced import ForcedDP, ForcedTarget
 from .dp_lean import LeanDP
 from .errors import InputError
 from .landmarks import LandmarkTerm, circle_residual
-from .problem import MatchProblem
+from .problem import MatchProblem, SeedCosts
 from .rotation import optimal_rotation, path_rotation, path_rotations
 from .rotation_rolls import path_rotations_each
 from .sampling import (
@@ -645,6 +645,10 @@ class SeedSearch:
         self.scores = seed_scores(src_u.q, tgt_u.q, rotation=self.fine.rotate)
         self.allowed = (_admissible(uniform, self.fine.s0, self.fine.s1) if problem.hard
                         else np.ones(self.n, dtype=bool))
+        #: what the search saw, for :class:`~morph_app.core.problem.SeedCosts`: the
+        #: screen's (seed indices, costs, grid size) and the seeds refined after it
+        self.screen: tuple[np.ndarray, np.ndarray, int] | None = None
+        self.refined: np.ndarray = np.zeros(0)
 
     # -- public ------------------------------------------------------------------------------
     def forced_seed(self) -> float | None:
@@ -684,6 +688,8 @@ class SeedSearch:
             # spacing): screen every admissible seed on the full grid instead
             survivors = self._screen(self.fine)
         survivors = self._with_fft_seeds(survivors)
+        self.refined = np.array(sorted(self._seed(c.index) for c in survivors
+                                       if c.index >= 0))
         return self._settle(survivors) if survivors else self._implied()
 
     @property
@@ -691,6 +697,18 @@ class SeedSearch:
         return sum(level.solves for level in self.levels)
 
     # -- stages ------------------------------------------------------------------------------
+    def seed_costs(self, chosen: float, reversed_target: bool):
+        """The screen as :class:`~morph_app.core.problem.SeedCosts` (None when no screen
+        ran: a hard pair at the source's start fixed the seed)."""
+        if self.screen is None:
+            return None
+        ring, costs, samples = self.screen
+        order = np.argsort(ring, kind="stable")
+        return SeedCosts(seeds=ring[order] / self.n, costs=costs[order], samples=int(samples),
+                         rigid=self.scores.energy.copy(),
+                         rigid_seeds=np.arange(self.n) / self.n, refined=self.refined.copy(),
+                         chosen=float(np.mod(chosen, 1.0)), reversed=bool(reversed_target))
+
     def _seed(self, m: int) -> float:
         return (m % self.n) / self.n
 
@@ -707,13 +725,16 @@ class SeedSearch:
     def _exhaustive(self) -> Solved | None:
         """Every seed of the grid at full resolution (the reference search itself)."""
         best = None
+        costs = np.full(self.n, np.inf)
         for m in np.flatnonzero(self.allowed):
             self.problem.check_cancel()
             cand = self.fine.solve(int(m), self._seed(m), self._start(m), MAX_ROUNDS)
             if cand is not None:
                 cand = self.fine.alternate(cand, MAX_ROUNDS, settle=0.0)
+                costs[m] = cand.cost
                 if best is None or cand.cost < best.cost:
                     best = cand
+        self.screen = (np.arange(self.n), costs, self.n)
         return best
 
     def _screen_level(self) -> Level:
@@ -752,6 +773,8 @@ class SeedSearch:
                 values[pos], solved[pos] = cand.cost, cand
             else:
                 extra.append(cand)
+        if self.screen is None:  # the first screen is the one users see
+            self.screen = (np.array(ring), values.copy(), level.n)
         # the bottom of each basin along the ring of seeds (its neighbours are reached by
         # the climbs of the finer levels), and the landmark-implied seeds; hard landmarks
         # make the landscape jump where pairs snap to other nodes, so there every screened

@@ -20,7 +20,8 @@ from .options import MAX_LANDMARKS, LandmarkKind, LandmarkMode, Method, SolveOpt
 from .phase import phase_distance
 from .warp import Warp
 
-__all__ = ["MatchProblem", "MatchResult", "build_problem", "as_curve", "check_times"]
+__all__ = ["MatchProblem", "MatchResult", "SeedCosts", "build_problem", "as_curve",
+           "check_times"]
 
 
 @dataclass(frozen=True)
@@ -84,6 +85,51 @@ def check_times(times) -> np.ndarray:
     return taus
 
 
+@dataclass(frozen=True, eq=False)  # array fields: compare them, not the objects
+class SeedCosts:
+    """Why a closed match starts where it does: the seed search's own screen.
+
+    A seed is the target point the source's start goes to, ``φ(0)``, in the target's
+    reference parameters (of the reversed target when ``reversed``).
+
+    Attributes
+    ----------
+    seeds : (k,) array
+        The screened seeds, increasing, in [0, 1).
+    costs : (k,) array
+        The functional of the best match from each seed on the screening grid
+        (``samples`` points; ``inf`` where hard landmarks rule a seed out).
+    samples : int
+        Points of the screening grid (the full grid for ``exact=True`` or small problems).
+    rigid : (n,) array
+        The unwarped cost at every seed of the full grid, ``rigid_seeds``: rotation
+        only, no warp (the FFT score the search also starts from).
+    rigid_seeds : (n,) array
+        ``arange(n) / n``.
+    refined : (r,) array
+        Seeds the search refined on finer grids (the basins that survived the screen).
+    chosen : float
+        ``φ(0)`` of the result, in [0, 1).
+    reversed : bool
+        The seeds are on the reversed target (the reversed orientation won).
+    """
+
+    seeds: np.ndarray
+    costs: np.ndarray
+    samples: int
+    rigid: np.ndarray
+    rigid_seeds: np.ndarray
+    refined: np.ndarray
+    chosen: float
+    reversed: bool = False
+
+    def forced_pair(self, seed: float) -> tuple[float, float]:
+        """The landmark pair ``(0, s1)`` that asks a match to start at ``seed``, ``s1`` in
+        the (unreversed) target's parameters."""
+        seed = float(np.mod(seed, 1.0))
+        return 0.0, float(np.mod(1.0 - seed, 1.0)) if self.reversed else seed
+
+
 @dataclass
 class MatchResult:
     """What ``match`` returns (docs/design.md §4).
@@ -108,6 +154,10 @@ class MatchResult:
     method : str
         The method that ran: ``"dp"`` whenever hard landmarks were given, whatever was
         asked (descent would leave the grid's forced nodes).
+    seed_costs : SeedCosts or None
+        Closed curves: the seed search's screen (cost per start point, the seeds it refined,
+        the one chosen); None for open curves and where no search ran (gradient descent
+        from the identity, a hard pair at the source's start).
     """
 
     source: Curve
@@ -127,6 +177,7 @@ class MatchResult:
     geodesic: Any = field(repr=False)
     iterations: int = 0
     history: list = field(default_factory=list, repr=False)
+    seed_costs: SeedCosts | None = field(default=None, repr=False)
 
     def path(self, n_frames: int = 20) -> np.ndarray:
         """``(n_frames, n, d)`` frames: frame 0 is the source, the last ``target ∘ φ``."""

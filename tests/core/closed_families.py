@@ -156,16 +156,17 @@ FAMILIES = ("warped", "symmetric", "unrelated", "landmarks", "hard")
 
 
 def exhaustive(source, target, n, landmarks=None, lam=0.0, landmark_mode="soft",
-               neighborhood=7, rounds=10):
+               neighborhood=7, rounds=10, per_seed=False):
     """The plain reference: at every seed m/n the target rolled to it, the DP from the
     unwarped Procrustes rotation, then Procrustes and DP alternated while they gain.
-    Returns the best functional value (inf when no seed is feasible)."""
+    Returns the best functional value (inf when no seed is feasible); with ``per_seed``
+    the ``(n,)`` value of every seed instead."""
     pairs = np.asarray(landmarks if landmarks is not None else [], dtype=float).reshape(-1, 2)
     hard = landmark_mode == "hard" and len(pairs) > 0
     s0 = np.mod(pairs[:, 0], 1.0)
     grid = matching_grid(n, True, s0 if hard else ())
     src = sample_for_matching(source, grid)
-    best = np.inf
+    values = np.full(n, np.inf)
     for m in range(n):
         u0 = m / n
         rel = np.mod(pairs[:, 1] - u0, 1.0)
@@ -193,8 +194,8 @@ def exhaustive(source, target, n, landmarks=None, lam=0.0, landmark_mode="soft",
                 res, rot = new, new_rot
         except InputError:
             continue  # hard landmarks this seed cannot honour
-        best = min(best, res.cost)
-    return best
+        values[m] = res.cost
+    return values if per_seed else float(values.min())
 
 
 MPEG7_SUBSET = Path(__file__).resolve().parent.parent / "data" / "mpeg7_13x6x100.npz"
