@@ -39,6 +39,7 @@ from .modes import NO_RESULT, Modes
 from .morph_view import MorphView
 from .motion_panel import MotionPanel
 from .scheduler import DRAG_PREVIEW_SAMPLES, SolveScheduler
+from .seed_strip import SeedStrip
 from .solver_panel import SolverPanel
 from .solver_warmup import PREPARING_TEXT, STARTING_TEXT, preparing_label
 from .stretch import ColouringChoice
@@ -85,6 +86,8 @@ class MainWindow(QMainWindow):
 
         self.canvas = CanvasWidget(self.doc, self.push)
         self.morph_view = MorphView(self.doc)
+        self.seed_strip = SeedStrip(self.doc, self.push)  # closed curves: why this start
+        self.morph_view.add_strip(self.seed_strip)
         self.solver_panel = SolverPanel(self.doc, self.push)
         self.landmark_list = LandmarkList(self.doc, self.push, dragging=self._dragging)
         self.warp_plot = WarpPlot(self.doc)
@@ -136,7 +139,7 @@ class MainWindow(QMainWindow):
         for sig in (self.canvas.sigMessage, self.landmark_list.sigMessage,
                     self.solver_panel.sigMessage, self.files.sigStatus,
                     self.scheduler.sigStatus, self.suggestions.sigMessage,
-                    self.morph_overlays.sigMessage):
+                    self.morph_overlays.sigMessage, self.seed_strip.sigMessage):
             sig.connect(self.status)
         self.files.sigAboutToLoad.connect(self.scheduler.reset)
         self.files.sigAboutToLoad.connect(self._on_about_to_load)

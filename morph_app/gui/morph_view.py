@@ -227,6 +227,7 @@ class MorphView(QWidget):
         lay.addWidget(self.plot, 1)
         lay.addLayout(row1)
         lay.addWidget(row2)
+        self._layout = lay
 
         self.timer = QTimer(self)
         self.timer.setInterval(30)
@@ -243,6 +244,10 @@ class MorphView(QWidget):
         doc.events.landmarks.connect(self._on_landmarks)
         doc.events.changed.connect(lambda _names: self._update_empty())
         self._s0s: tuple = ()
+
+    def add_strip(self, widget: QWidget) -> None:
+        """Put ``widget`` (the start-point strip) between the morph and its controls."""
+        self._layout.insertWidget(1, widget)
 
     # -- playback -------------------------------------------------------------------------
     def set_playing(self, on: bool) -> None:

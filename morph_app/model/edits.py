@@ -33,6 +33,7 @@ __all__ = [
     "set_landmark",
     "remove_landmark",
     "clear_landmarks",
+    "force_start",
     "change_settings",
     "set_timing",
     "load_project",
@@ -200,6 +201,28 @@ def clear_landmarks(doc: Document) -> Edit:
 
 
 # -- settings and projects -----------------------------------------------------------------
+def force_start(doc: Document, s1: float) -> Edit:
+    """Make a closed match start at target parameter ``s1``: the pair at the source's start
+    moves there, or one is added.
+
+    Soft landmarks pull with λ; with λ = 0 a soft pair would do nothing, so then the
+    landmarks become hard in the same step (one undo takes both back).
+    """
+    s1 = float(np.mod(s1, 1.0))
+    at_start = [i for i, p in enumerate(doc.landmarks)
+                if abs(float(np.mod(p.s0 + 0.5, 1.0)) - 0.5) < 1e-9]
+    if at_start:
+        i = at_start[0]
+        pairs = (doc.landmarks[:i] + (LandmarkPair(doc.landmarks[i].s0, s1),)
+                 + doc.landmarks[i + 1:])
+    else:
+        pairs = doc.landmarks + (LandmarkPair(0.0, s1),)
+    changes: dict[str, Any] = {"landmarks": pairs}
+    if doc.settings.landmark_mode.value == "soft" and doc.settings.lam == 0.0:
+        changes["settings"] = doc.settings.replace(landmark_mode="hard")
+    return Edit("set_landmark", f"Start the morph at {s1:.3f}", changes)
+
+
 def change_settings(doc: Document, merge_key=None, **changes) -> Edit:
     """New solver options (validated by ``SolveOptions``: a bad value raises InputError).
 
