@@ -20,7 +20,7 @@ __version__ = "0.2.0"
 
 # public name -> module that defines it (relative to this package)
 _CORE_NAMES = ("Curve", "Warp", "InputError", "InternalError", "Cancelled", "match",
-               "MatchResult", "SolveOptions")
+               "MatchResult", "SeedCosts", "SolveOptions")
 _OPTIONAL = {
     "audit_landmarks": ".core.audit",
     "match_shapes": ".core.parts",
