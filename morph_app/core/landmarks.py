@@ -11,7 +11,7 @@ from .errors import InputError
 from .options import LandmarkKind  # defined once, with the other choices
 
 __all__ = ["LandmarkKind", "LandmarkTerm", "as_landmark_array", "circle_residual",
-           "crossing_pairs", "crossing_indices", "landmark_label"]
+           "crossing_pairs", "landmark_label", "pairs_to_move"]
 
 
 @dataclass(frozen=True)
@@ -137,6 +137,67 @@ def crossing_pairs(pairs: np.ndarray, closed: bool = False) -> list[tuple[int, i
     return out
 
 
+def pairs_to_move(pairs, closed: bool = False) -> np.ndarray:
+    """Which landmark pairs to move so that none cross: the fewest moves, with no favourite.
+
+    :func:`crossing_pairs` names every crossing pair; one pair dragged past twenty others
+    crosses all twenty, and on closed curves the pairs out of cyclic order depend on where
+    the circle is cut. A pair is to move here when some largest set of pairs in order
+    (cyclic order on closed curves) leaves it out: the dragged pair alone, both of two
+    swapped pairs, all three of three pairs in the wrong cyclic order. Pairs that share a
+    point on one curve but not on the other conflict like crossing pairs; equal pairs are
+    one pair.
+
+    Parameters
+    ----------
+    pairs : (L, 2) array_like
+        ``(s0, s1)`` landmark pairs.
+    closed : bool
+        Parameters live on the circle.
+
+    Returns
+    -------
+    (L,) bool array
+        True where the pair is to move; all False exactly when :func:`crossing_pairs` is
+        empty.
+
+    Notes
+    -----
+    Longest strictly increasing runs (patience sorting), O(L log L) on open curves and
+    O(L² log L) on closed ones (every cut of the circle), in numba kernels
+    (``core/order_kernels.py``) that load only when something crosses.
+
+    Examples
+    --------
+    >>> pairs_to_move([(0.1, 0.5), (0.2, 0.6), (0.3, 0.1), (0.4, 0.7)]).tolist()
+    [False, False, True, False]
+    """
+    pairs = np.asarray(pairs, dtype=float).reshape(-1, 2)
+    n = len(pairs)
+    out = np.zeros(n, dtype=bool)
+    if n < 2:
+        return out
+    order = np.argsort(pairs[:, 0], kind="stable")
+    if _in_strict_order(pairs[order, 0], pairs[order, 1], closed):
+        return out
+    from .order_kernels import to_move_cyclic, to_move_linear
+
+    # equal pairs are one pair; sorted by s0, then s1 falling, two pairs at one source
+    # point never lie on one increasing run
+    uniq, inverse = np.unique(pairs, axis=0, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    by_source = np.lexsort((-uniq[:, 1], uniq[:, 0]))
+    s1 = np.ascontiguousarray(uniq[by_source, 1])
+    marks = np.empty(len(uniq), dtype=bool)
+    if closed:
+        s0 = uniq[by_source, 0]
+        group = np.cumsum(np.r_[0, np.diff(s0) != 0]).astype(np.int64)
+        marks[by_source] = to_move_cyclic(s1, group)
+    else:
+        marks[by_source] = to_move_linear(s1)
+    return marks[inverse]
+
+
 def _in_strict_order(s0: np.ndarray, s1: np.ndarray, closed: bool) -> bool:
     """Pairs sorted by ``s0``: both parameters strictly increase (cyclically for ``s1`` on
     closed curves, from the first pair's target). Then no two pairs tie or cross."""
@@ -173,37 +234,6 @@ def _tied_alone(pairs: np.ndarray, i, j) -> np.ndarray:
     """Pairs ``i`` and ``j`` share a source parameter but not the target one, or the
     reverse (broadcast over index arrays)."""
     return (pairs[i, 0] == pairs[j, 0]) != (pairs[i, 1] == pairs[j, 1])
-
-
-def crossing_indices(pairs, closed: bool = False) -> set[int]:
-    """Indices of the landmark pairs to flag as out of order (the app's landmark list).
-
-    Open curves: pairs ``i, j`` cross when ``(s0_i - s0_j) (s1_i - s1_j) < 0`` (no
-    nondecreasing φ honours both). Closed curves: orders are cyclic, so each pair is tried
-    as the cut point and the cut with the fewest crossing pairs is reported.
-    """
-    pairs = [(float(a), float(b)) for a, b in pairs]
-    n = len(pairs)
-    if n < 2:
-        return set()
-
-    def open_crossings(pp):
-        bad = set()
-        for i in range(n):
-            for j in range(i + 1, n):
-                if (pp[i][0] - pp[j][0]) * (pp[i][1] - pp[j][1]) < 0:
-                    bad.update((i, j))
-        return bad
-
-    if not closed:
-        return open_crossings(pairs)
-    best = None
-    for a0, a1 in pairs:
-        shifted = [((s0 - a0) % 1.0, (s1 - a1) % 1.0) for s0, s1 in pairs]
-        bad = open_crossings(shifted)
-        if best is None or len(bad) < len(best):
-            best = bad
-    return best
 
 
 def landmark_label(i: int) -> str:

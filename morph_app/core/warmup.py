@@ -18,6 +18,7 @@ import numpy as np
 
 from .crossings import in_between_crossings, self_crossings
 from .curve import Curve
+from .landmarks import pairs_to_move
 from .match import match
 
 __all__ = ["warm_up", "cache_is_cold", "KERNEL_MODULES"]
@@ -27,7 +28,8 @@ KERNEL_MODULES = ("closed", "closed_geodesic", "closed_search", "crossings", "dp
                   "dp_band_fill", "dp_cancel", "dp_fill", "dp_forced", "dp_forced_fill",
                   "dp_forced_many", "dp_kernels", "dp_lean", "dp_many", "dp_multires",
                   "dp_parallel", "dp_pieces", "dp_prepare", "energy", "geodesic", "gradient",
-                  "gradient_terms", "rotation", "rotation_rolls", "srv", "warp")
+                  "gradient_terms", "order_kernels", "rotation", "rotation_rolls", "srv",
+                  "warp")
 
 
 def warm_up() -> float:
@@ -51,6 +53,7 @@ def warm_up() -> float:
     for closed in (False, True):
         self_crossings(bow, closed)
         in_between_crossings(np.stack([bow[[0, 2, 1, 3]], bow, bow[[0, 2, 1, 3]]]), closed)
+        pairs_to_move([(0.2, 0.5), (0.4, 0.3), (0.6, 0.7)], closed=closed)  # the app's flags
     return time.perf_counter() - started
 
 

@@ -1,16 +1,20 @@
 """Which landmark pairs cannot be hard landmarks, in the core's own words.
 
 The rule is the core's (:func:`morph_app.core.landmarks.crossing_pairs`, the function
-``match`` refuses hard landmarks with): the app flags exactly the pairs it names and
+``match`` refuses hard landmarks with): the app flags pairs exactly when it names some and
 explains them with the sentence ``match`` raises, so the landmark list and a hard solve
-never disagree.
+never disagree. Which pairs it flags are the ones to move
+(:func:`morph_app.core.landmarks.pairs_to_move`): a pair dragged past twenty others is
+flagged alone, not with the twenty it crosses.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..core.landmarks import crossing_pairs
+import numpy as np
+
+from ..core.landmarks import crossing_pairs, pairs_to_move
 
 __all__ = ["Crossings", "find_crossings"]
 
@@ -24,7 +28,8 @@ class Crossings:
     pairs : tuple of (int, int)
         Index pairs ``(i, j)``, ``i < j``, into the list given to :func:`find_crossings`.
     indices : frozenset of int
-        Every index that takes part in a crossing (the rows to flag).
+        The pairs to move (the rows to flag): each is left out by some largest set of pairs
+        that do not cross (:func:`~morph_app.core.landmarks.pairs_to_move`).
     message : str or None
         Why, as ``match(..., landmark_mode="hard")`` says it; None when nothing crosses.
     """
@@ -56,5 +61,5 @@ def find_crossings(pairs, closed: bool) -> Crossings:
     # the sentence of core/match.py's refusal, pair numbers counted from 1
     names = ", ".join(f"{i + 1} and {j + 1}" for i, j in found)
     message = f"hard landmarks cannot cross: pairs {names} are out of order"
-    return Crossings(pairs=found, indices=frozenset(k for p in found for k in p),
-                     message=message)
+    to_move = np.flatnonzero(pairs_to_move(pairs, closed=closed)).tolist()
+    return Crossings(pairs=found, indices=frozenset(to_move), message=message)

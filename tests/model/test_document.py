@@ -133,8 +133,12 @@ def _core_refusal(pairs, closed):
     ([(0.1, 0.6), (0.4, 0.9), (0.7, 0.2)], True, set()),
     ([(0.1, 0.3), (0.5, 0.6), (0.9, 0.1)], True, set()),
     ([(0.9, 0.1), (0.1, 0.3)], True, set()),
-    ([(0.1, 0.3), (0.5, 0.1), (0.9, 0.6)], True, {1, 2}),
-    ([(0.1, 0.6), (0.4, 0.2), (0.7, 0.9)], True, {1, 2}),
+    # three pairs out of cyclic order: any one could move, so all three are flagged
+    ([(0.1, 0.3), (0.5, 0.1), (0.9, 0.6)], True, {0, 1, 2}),
+    ([(0.1, 0.6), (0.4, 0.2), (0.7, 0.9)], True, {0, 1, 2}),
+    # one pair dragged past two others: it alone is to move, not the pairs it crosses
+    ([(0.1, 0.5), (0.2, 0.6), (0.3, 0.7), (0.4, 0.55), (0.5, 0.8)], False, {3}),
+    ([(0.1, 0.35), (0.2, 0.2), (0.3, 0.3), (0.6, 0.7), (0.8, 0.9)], True, {0}),
 ])
 def test_the_app_flags_exactly_what_the_core_refuses_in_its_words(pairs, closed, flagged):
     doc = Document()

@@ -57,8 +57,8 @@ def test_follows_the_curves_closedness():
     doc = Document()
     pairs = (LandmarkPair(0.1, 0.6), LandmarkPair(0.4, 0.9), LandmarkPair(0.7, 0.2))
     doc.apply({"source": _circle(False), "target": _circle(False), "landmarks": pairs})
-    assert doc.crossing() == {0, 1, 2}
+    assert doc.crossing() == {2}  # the last target belongs before the first two
     doc.apply({"source": _circle(True), "target": _circle(True)})
     assert doc.landmarks is pairs and doc.crossing() == set()
     doc.apply({"source": _circle(False), "target": _circle(False)})
-    assert doc.crossing() == {0, 1, 2}
+    assert doc.crossing() == {2}
