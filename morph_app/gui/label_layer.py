@@ -41,6 +41,8 @@ class LabelLayer(QGraphicsObject):
         self._texts: list[str] = []
         self._corners = np.zeros((0, 2))
         self._leaders = np.zeros((0, 4))
+        self._leader_lines: list[QLineF] = []  # built once per layout, not per paint
+        self._sizes_of: tuple[list[str], np.ndarray] = ([], np.zeros((0, 2)))
         self._leader_pen = QPen(QColor(120, 120, 120, 110), 0)  # cosmetic: 1 pixel wide
         self._static: dict[str, QStaticText] = {}
         self._sizes: dict[str, tuple[float, float]] = {}
@@ -57,6 +59,8 @@ class LabelLayer(QGraphicsObject):
     # -- what is shown --------------------------------------------------------------------
     def sizes(self, texts: list[str]) -> np.ndarray:
         """``(m, 2)`` pixel width and height of each text's box (margin included)."""
+        if texts == self._sizes_of[0]:  # every edit and repaint asks for the same texts
+            return self._sizes_of[1]
         out = np.empty((len(texts), 2))
         for k, text in enumerate(texts):
             size = self._sizes.get(text)
@@ -66,6 +70,8 @@ class LabelLayer(QGraphicsObject):
                         + 2 * LABEL_MARGIN, self._metrics.height() + 2 * LABEL_MARGIN)
                 self._sizes[text] = size
             out[k] = size
+        out.setflags(write=False)
+        self._sizes_of = (list(texts), out)
         return out
 
     def set_labels(self, texts: list[str], corners: np.ndarray,
@@ -91,6 +97,8 @@ class LabelLayer(QGraphicsObject):
             return  # a pan that moved nothing: no repaint
         self._texts = list(texts)
         self._corners = corners.copy()
+        if not np.array_equal(leaders, self._leaders):
+            self._leader_lines = [QLineF(*line) for line in leaders.tolist()]
         self._leaders = leaders
         self.update()
 
@@ -123,7 +131,7 @@ class LabelLayer(QGraphicsObject):
         painter.setClipRect(clip)
         if len(self._leaders):  # under the texts
             painter.setPen(self._leader_pen)
-            painter.drawLines([QLineF(*line) for line in self._leaders.tolist()])
+            painter.drawLines(self._leader_lines)
         painter.setPen(self._pen_color)
         painter.setFont(self.font())
         sizes = self.sizes(self._texts)
