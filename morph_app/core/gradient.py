@@ -17,8 +17,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
+from numba import njit
 
 from .dct import dct2, dct3
 from .energy import EnergyParts, evaluate_energy
@@ -28,7 +30,6 @@ from .gradient_terms import (
     WarpGradient,
     _make_problem,
     _Problem,
-    _psi_grad,
     _psi_to_phi,
     psi_gradient,
     warp_from_psi,
@@ -39,12 +40,16 @@ from .sampling import SampledCurve
 from .warp import Warp
 
 __all__ = ["GradientResult", "WarpGradient", "PsiGradient", "gradient_descent",
+           "NodeGridDescent", "NodeGridResult",
            "warp_gradient", "psi_gradient", "warp_from_psi"]
 
 _ARMIJO = 1e-4      # sufficient-decrease constant of the line search
 _MEMORY = 8         # quasi-Newton pairs kept
 _SOBOLEV = 0.1      # coarsest length ℓ of the H¹ weight 1 / (1 + (ω ℓ)²) on Fourier modes
 _LEVEL_TOL = 1e-4   # relative decrease below which a coarse level hands over to a finer one
+#: up to this many even pieces the smoother is one dense (K, K) matrix product (at K = 200
+#: a third of the DCT pair's time, whose NumPy overhead dominates small K); above, the DCT
+OPERATOR_MAX_PIECES = 400
 
 
 # -- the solver ------------------------------------------------------------------------------
@@ -77,8 +82,9 @@ class _Smoother:
     both ends fixed. Circle maps: ``1, cos(2πkt), sin(2πkt)``, plus the seed φ(0) as its own
     coordinate. Each mode is weighted by ``1 / (1 + (ω ℓ)²)`` (an H¹ metric of length ℓ) and
     ``P g = Σ_k w_k <g, b_k> b_k`` with the basis orthonormal on the pieces. On an evenly
-    spaced grid (the usual case) the sums are a DCT (open) or a real FFT (closed), O(K log K);
-    otherwise an explicit basis matrix is used.
+    spaced grid (the usual case) ``P`` is one cached (K, K) matrix up to
+    ``OPERATOR_MAX_PIECES`` pieces, above that the sums are a DCT (open) or a real FFT
+    (closed), O(K log K); otherwise an explicit basis matrix is used.
     """
 
     def __init__(self, tau: np.ndarray, closed: bool, free_seed: bool, length: float,
@@ -88,32 +94,23 @@ class _Smoother:
         self.closed = closed
         self.free_seed = free_seed
         self.seed_weight = 1.0
-        if closed:
-            m = (k - 1) // 2
-            freq = 2.0 * np.pi * np.arange(1, m + 1)
-            omega = np.concatenate([[0.0], freq])
-        else:
-            omega = np.pi * np.arange(k)
-        self.weight = 1.0 / (1.0 + (omega * length) ** 2)
+        self.weight = _mode_weights(k, closed, length)
         self.uniform = not dense and bool(np.all(np.abs(h - 1.0 / k) <= 1e-9 / k))
         self.scaled = None
+        self.operator = None
         if self.uniform:
             self.k = k
+            if k <= OPERATOR_MAX_PIECES:
+                self.operator = _uniform_operator(k, closed, float(length))
+                return
             # midpoints (i + ½)/K: the phase that turns an FFT over i into one over midpoints
-            self.phase = np.exp(1j * np.pi * np.arange(len(omega)) / k)
+            self.phase = np.exp(1j * np.pi * np.arange(len(self.weight)) / k)
             return
-        mid = 0.5 * (tau[:-1] + tau[1:])
-        if closed:
-            cols = [np.ones(k), *np.cos(np.outer(freq, mid)), *np.sin(np.outer(freq, mid))]
-            weight = np.concatenate([self.weight, self.weight[1:]])
-        else:
-            cols = list(np.cos(np.outer(omega, mid)))
-            weight = self.weight
-        basis = np.array(cols).T                              # (K, modes)
-        basis /= np.sqrt(h @ basis ** 2)[None, :]             # unit L² norm on the pieces
-        self.scaled = basis * np.sqrt(weight)[None, :]
+        self.scaled = _scaled_basis(tau, closed, length)
 
     def _smooth(self, g: np.ndarray) -> np.ndarray:
+        if self.operator is not None:
+            return self.operator @ g
         if self.scaled is not None:
             return self.scaled @ (self.scaled.T @ g)
         k = self.k
@@ -136,6 +133,42 @@ class _Smoother:
         out[:-1] = self._smooth(g[:-1])
         out[-1] = self.seed_weight * g[-1] if self.free_seed else 0.0
         return out
+
+
+def _mode_weights(k: int, closed: bool, length: float) -> np.ndarray:
+    """``1 / (1 + (ω ℓ)²)`` per Fourier mode of ``k`` pieces (cosines; circle: 1, then one
+    weight per cosine/sine pair)."""
+    if closed:
+        omega = np.concatenate([[0.0], 2.0 * np.pi * np.arange(1, (k - 1) // 2 + 1)])
+    else:
+        omega = np.pi * np.arange(k)
+    return 1.0 / (1.0 + (omega * length) ** 2)
+
+
+def _scaled_basis(tau: np.ndarray, closed: bool, length: float) -> np.ndarray:
+    """The explicit basis (K, modes), unit L² norm on the pieces, times √weight."""
+    h = np.diff(tau)
+    k = len(h)
+    mid = 0.5 * (tau[:-1] + tau[1:])
+    weight = _mode_weights(k, closed, length)
+    if closed:
+        freq = 2.0 * np.pi * np.arange(1, (k - 1) // 2 + 1)
+        cols = [np.ones(k), *np.cos(np.outer(freq, mid)), *np.sin(np.outer(freq, mid))]
+        weight = np.concatenate([weight, weight[1:]])
+    else:
+        cols = list(np.cos(np.outer(np.pi * np.arange(k), mid)))
+    basis = np.array(cols).T                              # (K, modes)
+    basis /= np.sqrt(h @ basis ** 2)[None, :]             # unit L² norm on the pieces
+    return basis * np.sqrt(weight)[None, :]
+
+
+@lru_cache(maxsize=32)
+def _uniform_operator(k: int, closed: bool, length: float) -> np.ndarray:
+    """The smoother ``P`` (K, K) of ``k`` even pieces as one matrix (read-only, shared)."""
+    scaled = _scaled_basis(np.linspace(0.0, 1.0, k + 1), closed, length)
+    operator = scaled @ scaled.T
+    operator.setflags(write=False)
+    return operator
 
 
 def _validate(source, target, init, free_seed, n_nodes, max_iter, tol):
@@ -243,8 +276,8 @@ def gradient_descent(source: SampledCurve, target: SampledCurve, init: Warp, *, 
     closed, free_seed = _validate(source, target, init, free_seed, n_nodes, max_iter, tol)
     _check(cancel)
     tau = _node_grid(source, init, n_nodes)
-    prob = _make_problem(source, target, tau, rotation, landmarks, closed)
-    levels = _levels(float(smoothing), len(tau) - 1)
+    grid = NodeGridDescent(source, target, tau, closed=closed, free_seed=free_seed,
+                           rotation=rotation, landmarks=landmarks, smoothing=smoothing)
     if relax is None:
         relax = len(init.t) > 2
     phi = np.ascontiguousarray(init(tau), dtype=float)
@@ -254,7 +287,6 @@ def gradient_descent(source: SampledCurve, target: SampledCurve, init: Warp, *, 
 
     history: list[float] = []
     step = 0
-    best_x, best_energy = None, np.inf
 
     def report(energy: float) -> None:
         nonlocal step
@@ -266,23 +298,78 @@ def gradient_descent(source: SampledCurve, target: SampledCurve, init: Warp, *, 
                 callback(step, energy)
         history.append(energy)
 
-    for phi0 in starts:
-        x0 = _psi_of(phi0, prob.h)
-        x, energy = _descend(prob, x0, levels, free_seed, max_iter, tol, cancel, report)
-        if energy < best_energy:
-            best_x, best_energy = x, energy
-
-    work = np.empty(len(tau))
-    _psi_to_phi(prob.h, best_x[:-1], best_x[-1], work)
-    if closed:
-        work -= np.floor(work[0])        # seed in [0, 1), as for every circle map handed out
-    warp = Warp(tau, work, closed=closed)
+    best = min((grid.run(phi0, max_iter=max_iter, tol=tol, cancel=cancel, report=report)
+                for phi0 in starts), key=lambda out: out.energy)
+    warp = best.warp
     parts = evaluate_energy(source, target, warp, rotation=rotation, landmarks=landmarks)
     start = evaluate_energy(source, target, init, rotation=rotation, landmarks=landmarks)
     if parts.total > start.total:
         # rounding can only ever cost the last bits; the result is never worse than init
         warp, parts = init, start
     return GradientResult(warp=warp, energy=parts, iterations=step, history=history)
+
+
+class NodeGridDescent:
+    """One problem's descent on a fixed node grid ``tau``, built once and run from several
+    starts (the coarse levels of ``gradient_start.py`` descend 7 starts on one grid).
+
+    Inputs are not validated (:func:`gradient_descent` does); energies are the discrete
+    functional of ``gradient_terms.py``, which equals ``evaluate_energy`` for a warp with
+    nodes ``tau`` (to rounding).
+
+    Parameters
+    ----------
+    source, target : SampledCurve
+    tau : (K + 1,) array
+        Warp nodes from 0 to 1.
+    closed, free_seed : bool
+    rotation : (d, d) array or None
+    landmarks : LandmarkTerm or None
+    smoothing : float
+        Coarsest Sobolev length ℓ.
+    """
+
+    def __init__(self, source: SampledCurve, target: SampledCurve, tau: np.ndarray, *,
+                 closed: bool, free_seed: bool, rotation=None,
+                 landmarks: LandmarkTerm | None = None, smoothing: float = _SOBOLEV):
+        self.tau = tau
+        self.closed = closed
+        self.free_seed = free_seed
+        self.problem = _make_problem(source, target, tau, rotation, landmarks, closed)
+        self.levels = _levels(float(smoothing), len(tau) - 1)
+
+    def energy(self, warp: Warp) -> float:
+        """The functional of ``warp`` read at the nodes ``tau`` (exact where ``warp``'s
+        nodes lie in ``tau``)."""
+        x = _psi_of(np.ascontiguousarray(warp(self.tau), dtype=float), self.problem.h)
+        return self.problem.psi_energy(x[:-1], x[-1])
+
+    def run(self, phi: np.ndarray, *, max_iter: int, tol: float, cancel=None,
+            report=None) -> NodeGridResult:
+        """Descend from node values ``phi`` (K + 1,); ``report(energy)`` after each step."""
+        x0 = _psi_of(phi, self.problem.h)
+        x, energy, iterations = _descend(self.problem, x0, self.levels, self.free_seed,
+                                         max_iter, tol, cancel, report or _ignore)
+        work = np.empty(len(self.tau))
+        _psi_to_phi(self.problem.h, x[:-1], x[-1], work)
+        if self.closed:
+            work -= np.floor(work[0])    # seed in [0, 1), as for every circle map handed out
+        return NodeGridResult(warp=Warp(self.tau, work, closed=self.closed), energy=energy,
+                              iterations=iterations)
+
+
+@dataclass(frozen=True)
+class NodeGridResult:
+    """Outcome of :meth:`NodeGridDescent.run`: the warp, its energy (the discrete
+    functional) and the accepted steps."""
+
+    warp: Warp
+    energy: float
+    iterations: int
+
+
+def _ignore(energy: float) -> None:
+    """A report that records nothing."""
 
 
 def _check(cancel) -> None:
@@ -316,88 +403,64 @@ def _relaxed(phi: np.ndarray, r: int, closed: bool) -> np.ndarray:
 
 
 def _descend(prob: _Problem, x: np.ndarray, levels: list[float], free_seed: bool,
-             max_iter: int, tol: float, cancel, report) -> tuple[np.ndarray, float]:
-    """Smoothed quasi-Newton descent from ``x = (ψ, seed)``; returns the last iterate."""
+             max_iter: int, tol: float, cancel, report):
+    """Smoothed quasi-Newton descent from ``x = (ψ, seed)``: the last iterate, its energy
+    and the accepted steps."""
     h = prob.h
     closed = prob.closed
-    work = np.empty(len(prob.tau))
+    n = len(x)
+    memory = _Memory(n)
+    trial = np.empty(n)
+    g_new = np.empty(n)
 
-    def energy_at(y: np.ndarray) -> float:
-        _psi_to_phi(h, y[:-1], y[-1], work)
-        cc, _, _ = prob.pieces(work)
-        return prob.elastic(work, cc) + prob.landmarks(work, want_grad=False)[0]
-
-    def grad_at(y: np.ndarray):
-        parts, gp, gs = _psi_grad(prob, y[:-1], y[-1], work)
-        return parts.total, np.append(gp, gs if free_seed else 0.0)
-
-    def retract(y: np.ndarray, d: np.ndarray) -> np.ndarray:
-        z = y + d
-        z[:-1] = np.abs(z[:-1])          # only ψ² matters: the sign is free
-        z[:-1] /= np.sqrt(float(h @ z[:-1] ** 2))
-        return z
-
-    def tangent(y: np.ndarray, d: np.ndarray) -> np.ndarray:
-        d = d.copy()
-        d[:-1] -= float(h @ (y[:-1] * d[:-1])) * y[:-1]
-        return d
-
-    scaled: list = [None, None, 0.0]     # the pair and smoother the last scale was for
-
-    def scale(pair, smoother) -> float:
-        """The initial inverse-Hessian scale ``sᵀy / yᵀPy`` of the newest pair (one smoother
-        application per pair and level, not per step)."""
-        if scaled[0] is not pair or scaled[1] is not smoother:
-            s, y, _ = pair
-            scaled[:] = [pair, smoother,
-                         float(s @ y) / max(float(y @ smoother.apply(y)), 1e-300)]
-        return scaled[2]
+    def energy_grad(y: np.ndarray, out: np.ndarray) -> float:
+        total = prob.psi_energy_grad(y[:-1], y[-1], out).total
+        if not free_seed:
+            out[-1] = 0.0
+        return total
 
     level = 0
     smoother = _Smoother(prob.tau, closed, free_seed, levels[0])
     at_level = 0
-    energy, g = grad_at(x)
+    x = x.copy()
+    g = np.empty(n)
+    energy = energy_grad(x, g)
     report(energy)
-    pairs: list[tuple[np.ndarray, np.ndarray, float]] = []
     iterations = 0
     while iterations < max_iter:
         _check(cancel)
-        accepted = None
-        for use_memory in (bool(pairs), False):
-            d = (-_two_loop(g, pairs, smoother, scale(pairs[-1], smoother)) if use_memory
-                 else -smoother.apply(g))
-            d = tangent(x, d)
+        accepted = False
+        for use_memory in (memory.count > 0, False):
+            d = (-memory.product(g, smoother) if use_memory else -smoother.apply(g))
+            _to_tangent(x, d, h)
             slope = float(g @ d)
             if not slope < 0.0:
                 continue
             # quasi-Newton steps start at 1; a plain smoothed step moves ψ by at most 0.1
             alpha = 1.0 if use_memory else 0.1 / max(float(np.max(np.abs(d))), 1e-300)
             for _ in range(40):
-                trial = retract(x, alpha * d)
-                e_trial = energy_at(trial)
+                _retract(x, d, alpha, h, trial)
+                e_trial = prob.psi_energy(trial[:-1], trial[-1])
                 if e_trial <= energy + _ARMIJO * alpha * slope and e_trial < energy:
-                    accepted = trial
+                    accepted = True
                     break
-                alpha *= 0.5
-            if accepted is not None:
+                alpha = _backtrack(alpha, slope, e_trial - energy)
+            if accepted:
                 break
-            pairs.clear()
+            memory.clear()
         finest = level == len(levels) - 1
-        if accepted is None:
+        if not accepted:
             if finest:
                 break                                     # no descent left
             level, at_level = level + 1, 0
             smoother = _Smoother(prob.tau, closed, free_seed, levels[level])
             continue
-        new_energy, new_g = grad_at(accepted)
-        s, y = accepted - x, new_g - g
-        sy = float(s @ y)
-        if sy > 1e-12 * np.sqrt(float(s @ s) * float(y @ y)):
-            pairs.append((s, y, 1.0 / sy))
-            if len(pairs) > _MEMORY:
-                pairs.pop(0)
+        new_energy = energy_grad(trial, g_new)
+        memory.add(trial - x, g_new - g)
         decrease = energy - new_energy
-        x, g, energy = accepted, new_g, new_energy
+        x, trial = trial, x
+        g, g_new = g_new, g
+        energy = new_energy
         iterations += 1
         at_level += 1
         report(energy)
@@ -407,7 +470,122 @@ def _descend(prob: _Problem, x: np.ndarray, levels: list[float], free_seed: bool
                 break
             level, at_level = level + 1, 0
             smoother = _Smoother(prob.tau, closed, free_seed, levels[level])
-    return x, energy
+    return x, energy, iterations
+
+
+def _backtrack(alpha: float, slope: float, rise: float) -> float:
+    """The next trial step after ``alpha`` failed: the minimiser of the quadratic through
+    ``E(0)``, the slope ``E'(0) = slope`` and ``E(alpha) − E(0) = rise``, kept within
+    ``[0.1, 0.5] · alpha`` (plain halving where that quadratic has no minimum)."""
+    curvature = rise - slope * alpha
+    if not (curvature > 0.0 and np.isfinite(curvature)):
+        return 0.5 * alpha
+    step = -slope * alpha * alpha / (2.0 * curvature)
+    return min(max(step, 0.1 * alpha), 0.5 * alpha)
+
+
+class _Memory:
+    """The newest ``_MEMORY`` quasi-Newton pairs ``(s, y)``, oldest first, as arrays."""
+
+    def __init__(self, n: int):
+        self.s = np.empty((_MEMORY, n))
+        self.y = np.empty((_MEMORY, n))
+        self.rho = np.empty(_MEMORY)
+        self.alphas = np.empty(_MEMORY)
+        self.count = 0
+        self._added = 0                  # pairs ever added: names the newest one
+        self._scaled = (-1, None, 0.0)   # (pair, smoother, scale) of the last scale
+
+    def clear(self) -> None:
+        self.count = 0
+
+    def add(self, s: np.ndarray, y: np.ndarray) -> None:
+        """Keep the pair where it has positive curvature ``sᵀy``."""
+        sy = float(s @ y)
+        if not sy > 1e-12 * np.sqrt(float(s @ s) * float(y @ y)):
+            return
+        if self.count == _MEMORY:
+            self.s[:-1] = self.s[1:]
+            self.y[:-1] = self.y[1:]
+            self.rho[:-1] = self.rho[1:]
+            self.count -= 1
+        self.s[self.count] = s
+        self.y[self.count] = y
+        self.rho[self.count] = 1.0 / sy
+        self.count += 1
+        self._added += 1
+
+    def _scale(self, smoother: _Smoother) -> float:
+        """The initial inverse-Hessian scale ``sᵀy / yᵀPy`` of the newest pair (one smoother
+        application per pair and level, not per step)."""
+        pair, owner, value = self._scaled
+        if pair != self._added or owner is not smoother:
+            y = self.y[self.count - 1]
+            value = (1.0 / self.rho[self.count - 1]) / max(float(y @ smoother.apply(y)),
+                                                            1e-300)
+            self._scaled = (self._added, smoother, value)
+        return value
+
+    def product(self, g: np.ndarray, smoother: _Smoother) -> np.ndarray:
+        """L-BFGS product ``H g`` (two-loop recursion) with the Sobolev smoother, scaled, as
+        the initial inverse Hessian."""
+        q = g.copy()
+        _lbfgs_newest_first(q, self.s, self.y, self.rho, self.count, self.alphas)
+        r = self._scale(smoother) * smoother.apply(q)
+        _lbfgs_oldest_first(r, self.s, self.y, self.rho, self.count, self.alphas)
+        return r
+
+
+@njit(cache=True, nogil=True)
+def _lbfgs_newest_first(q, s, y, rho, count, alphas):
+    """First loop of the two-loop recursion, in place on ``q`` (n,): newest pair first."""
+    for i in range(count - 1, -1, -1):
+        a = 0.0
+        for m in range(len(q)):
+            a += s[i, m] * q[m]
+        a *= rho[i]
+        alphas[i] = a
+        for m in range(len(q)):
+            q[m] -= a * y[i, m]
+
+
+@njit(cache=True, nogil=True)
+def _lbfgs_oldest_first(r, s, y, rho, count, alphas):
+    """Second loop of the two-loop recursion, in place on ``r`` (n,): oldest pair first."""
+    for i in range(count):
+        b = 0.0
+        for m in range(len(r)):
+            b += y[i, m] * r[m]
+        b *= rho[i]
+        for m in range(len(r)):
+            r[m] += (alphas[i] - b) * s[i, m]
+
+
+@njit(cache=True, nogil=True)
+def _retract(x, d, alpha, h, out):
+    """``out`` = the point ``x + alpha d`` pulled back onto ``Σ h ψ² = 1`` (|ψ|: only ψ²
+    matters); the seed (last entry) moves freely. ``x``, ``d``, ``out`` (K + 1,)."""
+    k = len(h)
+    norm = 0.0
+    for j in range(k):
+        v = abs(x[j] + alpha * d[j])
+        out[j] = v
+        norm += h[j] * v * v
+    scale = 1.0 / np.sqrt(norm)
+    for j in range(k):
+        out[j] *= scale
+    out[k] = x[k] + alpha * d[k]
+
+
+@njit(cache=True, nogil=True)
+def _to_tangent(x, d, h):
+    """Project ``d`` (K + 1,) in place onto the sphere's tangent space at ``x``'s ψ."""
+    k = len(h)
+    dot = 0.0
+    for j in range(k):
+        dot += h[j] * x[j] * d[j]
+    for j in range(k):
+        d[j] -= dot * x[j]
 
 
 def _levels(smoothing: float, pieces: int) -> list[float]:
@@ -419,19 +597,3 @@ def _levels(smoothing: float, pieces: int) -> list[float]:
         ell /= 4.0
     out.append(0.0)
     return out
-
-
-def _two_loop(g: np.ndarray, pairs, smoother: _Smoother, gamma: float) -> np.ndarray:
-    """L-BFGS product ``H g`` with the Sobolev smoother, scaled by ``gamma``, as the initial
-    inverse Hessian."""
-    q = g.copy()
-    alphas = []
-    for s, y, rho in reversed(pairs):
-        a = rho * float(s @ q)
-        alphas.append(a)
-        q -= a * y
-    r = gamma * smoother.apply(q)
-    for (s, y, rho), a in zip(pairs, reversed(alphas), strict=True):
-        b = rho * float(y @ r)
-        r += (a - b) * s
-    return r

@@ -27,8 +27,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .energy import evaluate_energy
-from .gradient import GradientResult, gradient_descent
+from .errors import Cancelled
+from .gradient import GradientResult, NodeGridDescent, gradient_descent
 from .landmarks import LandmarkTerm
 from .sampling import SampledCurve, normalized_samples
 from .warp import Warp
@@ -121,13 +121,28 @@ def descend_from_identity(source: SampledCurve, target: SampledCurve, *,
     """
     closed = source.closed
     base = init if init is not None else Warp.identity(closed=closed)
-    options = dict(rotation=rotation, landmarks=landmarks, cancel=cancel,
-                   free_seed=free_seed, relax=False)
-    coarse = dict(options, max_iter=min(max_iter, COARSE_ITER), tol=max(tol, COARSE_TOL))
+    seed_free = closed if free_seed is None else bool(free_seed)
+    options = dict(rotation=rotation, landmarks=landmarks, free_seed=seed_free, closed=closed)
+    coarse_iter, coarse_tol = min(max_iter, COARSE_ITER), max(tol, COARSE_TOL)
+    # the full functional on the problem's own grid ranks the starts (exact for the warps
+    # read on that grid, which is what the last descent starts from)
+    full = NodeGridDescent(source, target, source.params, **options)
+    grids: dict[tuple[int, bytes], NodeGridDescent] = {}
+    curves: dict[int, tuple[SampledCurve, SampledCurve]] = {}
 
-    def full_energy(warp: Warp) -> float:
-        return evaluate_energy(source, target, warp, rotation=rotation,
-                               landmarks=landmarks).total
+    def level_grid(k: int, warp: Warp) -> NodeGridDescent:
+        """The descent on the curves resampled to ``k`` segments, on their grid merged with
+        ``warp``'s nodes (built once per level and node set)."""
+        if k not in curves:
+            curves[k] = (resampled(source, k), resampled(target, k))
+        src_k, tgt_k = curves[k]
+        tau = np.unique(np.concatenate([src_k.params, warp.t]))
+        tau = tau[np.concatenate([[True], np.diff(tau) > 1e-12])]
+        tau[-1] = 1.0
+        key = (k, tau.tobytes())
+        if key not in grids:
+            grids[key] = NodeGridDescent(src_k, tgt_k, tau, **options)
+        return grids[key]
 
     n_segments = min(len(source.q), len(target.q))
     finals = [base]          # the given start itself stays a candidate: never worse than it
@@ -136,14 +151,16 @@ def descend_from_identity(source: SampledCurve, target: SampledCurve, *,
         levels = coarse_levels(n_segments, coarsest)
         warps = start_warps(base)
         for depth, k in enumerate(levels):
-            src_k, tgt_k = resampled(source, k), resampled(target, k)
             descended = []
             for warp in warps:
-                out = gradient_descent(src_k, tgt_k, warp, **coarse)
+                _check(cancel)
+                grid = level_grid(k, warp)
+                out = grid.run(np.ascontiguousarray(warp(grid.tau)), max_iter=coarse_iter,
+                               tol=coarse_tol, cancel=cancel)
                 steps += out.iterations
                 descended.append(out.warp)
             if depth == 0:
-                descended.sort(key=full_energy)
+                descended.sort(key=full.energy)
                 descended = descended[:KEEP]
             warps = descended
         if levels:
@@ -151,7 +168,13 @@ def descend_from_identity(source: SampledCurve, target: SampledCurve, *,
             # the descent's smoother would fall back from the FFT to a dense basis
             finals += [on_grid(warp, source.params) for warp in warps]
     # the full problem from the best start of the coarse schedules (by the full functional)
-    out = gradient_descent(source, target, min(finals, key=full_energy), callback=callback,
-                           max_iter=max_iter, tol=tol, **options)
+    out = gradient_descent(source, target, min(finals, key=full.energy), callback=callback,
+                           max_iter=max_iter, tol=tol, rotation=rotation, landmarks=landmarks,
+                           cancel=cancel, free_seed=free_seed, relax=False)
     return GradientResult(warp=out.warp, energy=out.energy, iterations=steps + out.iterations,
                           history=out.history)
+
+
+def _check(cancel) -> None:
+    if cancel is not None and cancel.is_set():
+        raise Cancelled("the solve was cancelled")

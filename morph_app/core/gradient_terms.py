@@ -150,6 +150,89 @@ def _psi_to_phi(h, psi, seed, out):
     return z
 
 
+@njit(cache=True, nogil=True)
+def _f1_at(u1, f1_cum, u, closed):
+    """``F1(u) = ∫_0^u |q1|²``: ``f1_cum`` interpolated on ``u1`` (as ``np.interp``),
+    extended by its total per turn on closed curves."""
+    turns = 0.0
+    if closed:
+        turns = np.floor(u)
+        u = u - turns
+    n = len(u1)
+    if u <= u1[0]:
+        value = f1_cum[0]
+    elif u >= u1[n - 1]:
+        value = f1_cum[n - 1]
+    else:
+        lo = 0
+        hi = n - 1
+        while hi - lo > 1:              # u1[lo] <= u < u1[hi]
+            mid = (lo + hi) // 2
+            if u1[mid] <= u:
+                lo = mid
+            else:
+                hi = mid
+        w = (u - u1[lo]) / (u1[hi] - u1[lo])
+        value = f1_cum[lo] + w * (f1_cum[hi] - f1_cum[lo])
+    return value + turns * f1_cum[n - 1]
+
+
+@njit(cache=True, nogil=True)
+def _psi_elastic(h, psi, seed, tau, t0, q0, u1, q1, closed, f1_cum, q0_norm2, phi, cc, aa,
+                 bb):
+    """Elastic energy at ``(ψ, seed)``; fills ``phi`` (K + 1,) and the piece terms.
+
+    ``E = ∫|q0|² + F1(φ_K) − F1(φ_0) − 2 Σ_j √s_j C_j`` with ``√s_j = |ψ_j| / √Z``.
+    """
+    z = _psi_to_phi(h, psi, seed, phi)
+    _piece_terms(tau, phi, t0, q0, u1, q1, closed, cc, aa, bb)
+    root_z = np.sqrt(z)
+    cross = 0.0
+    for j in range(len(h)):
+        cross += abs(psi[j]) / root_z * cc[j]
+    k = len(h)
+    return (q0_norm2 + _f1_at(u1, f1_cum, phi[k], closed) - _f1_at(u1, f1_cum, phi[0], closed)
+            - 2.0 * cross)
+
+
+@njit(cache=True, nogil=True)
+def _psi_elastic_grad(h, psi, seed, tau, t0, q0, u1, q1, closed, f1_cum, q0_norm2, extra,
+                      phi, grad, cc, aa, bb, force):
+    """Elastic energy at ``(ψ, seed)`` and the gradient of the whole functional (eq. 26).
+
+    ``extra`` (K + 1,) holds further node forces ``∂/∂φ_k`` (the landmark term's, at the φ
+    of this ψ; zeros without one). ``grad`` (K + 1,) receives ``∂E/∂ψ_j`` in ``grad[:K]``
+    and ``∂E/∂seed`` (ψ fixed) in ``grad[K]``; ``phi`` the node values; ``force`` (K + 1,)
+    is scratch. Returns the elastic energy.
+    """
+    k = len(h)
+    z = _psi_to_phi(h, psi, seed, phi)
+    _piece_terms(tau, phi, t0, q0, u1, q1, closed, cc, aa, bb)
+    root_z = np.sqrt(z)
+    cross = 0.0
+    for j in range(k):
+        cross += abs(psi[j]) / root_z * cc[j]
+    for m in range(k + 1):
+        force[m] = extra[m]
+    for j in range(k):
+        psi_hat = abs(psi[j]) / root_z       # √φ' on piece j
+        force[j] -= 2.0 * psi_hat * aa[j]
+        force[j + 1] -= 2.0 * psi_hat * bb[j]
+    moment = 0.0                             # Σ_m H_m (φ_m − seed)
+    for m in range(k + 1):
+        moment += force[m] * (phi[m] - seed)
+    tail = 0.0                               # Σ_{m > j} H_m
+    for m in range(k, 0, -1):
+        tail += force[m]
+        j = m - 1
+        sign = -1.0 if psi[j] < 0.0 else 1.0  # ψ = 0 counts as 0⁺: a flat piece may regrow
+        direct = -2.0 * (sign * cc[j] / root_z - psi[j] * h[j] * cross / z)
+        grad[j] = direct + (2.0 * psi[j] * h[j] / z) * (tail - moment)
+    grad[k] = tail + force[0]
+    return (q0_norm2 + _f1_at(u1, f1_cum, phi[k], closed) - _f1_at(u1, f1_cum, phi[0], closed)
+            - 2.0 * cross)
+
+
 # -- the discretised problem -----------------------------------------------------------------
 @dataclass
 class _Problem:
@@ -167,12 +250,41 @@ class _Problem:
     h: np.ndarray = field(init=False)
     q0_norm2: float = field(init=False)
     f1_cum: np.ndarray = field(init=False)
+    phi: np.ndarray = field(init=False)       # (K + 1,) φ of the last ψ evaluated
+    _scratch: tuple = field(init=False)        # cc, aa, bb (K,), force (K + 1,)
+    _no_force: np.ndarray = field(init=False)  # (K + 1,) zeros: no landmark forces
 
     def __post_init__(self):
         self.h = np.diff(self.tau)
         self.q0_norm2 = float(np.sum(np.sum(self.q0 ** 2, axis=1) * np.diff(self.t0)))
         self.f1_cum = np.concatenate(
             [[0.0], np.cumsum(np.sum(self.q1 ** 2, axis=1) * np.diff(self.u1))])
+        k = len(self.h)
+        self.phi = np.empty(k + 1)
+        self._scratch = (np.empty(k), np.empty(k), np.empty(k), np.empty(k + 1))
+        self._no_force = np.zeros(k + 1)
+
+    def psi_energy(self, psi: np.ndarray, seed: float) -> float:
+        """The functional at ``(ψ (K,), seed)``; ``self.phi`` becomes its φ."""
+        cc, aa, bb, _ = self._scratch
+        energy = _psi_elastic(self.h, psi, seed, self.tau, self.t0, self.q0, self.u1, self.q1,
+                              self.closed, self.f1_cum, self.q0_norm2, self.phi, cc, aa, bb)
+        if self.term is not None:
+            energy += self.landmarks(self.phi, want_grad=False)[0]
+        return energy
+
+    def psi_energy_grad(self, psi: np.ndarray, seed: float, grad: np.ndarray) -> EnergyParts:
+        """The functional at ``(ψ (K,), seed)`` and its gradient into ``grad`` (K + 1,):
+        ``∂E/∂ψ`` then ``∂E/∂seed``; ``self.phi`` becomes its φ."""
+        cc, aa, bb, force = self._scratch
+        landmark, extra = 0.0, self._no_force
+        if self.term is not None:
+            _psi_to_phi(self.h, psi, seed, self.phi)
+            landmark, extra = self.landmarks(self.phi)
+        elastic = _psi_elastic_grad(self.h, psi, seed, self.tau, self.t0, self.q0, self.u1,
+                                    self.q1, self.closed, self.f1_cum, self.q0_norm2, extra,
+                                    self.phi, grad, cc, aa, bb, force)
+        return EnergyParts(elastic=elastic, landmark=landmark)
 
     # F1(u) = ∫_0^u |q1|², periodically extended (by its total) on closed curves
     def f1(self, u: float) -> float:
@@ -389,25 +501,10 @@ def warp_gradient(source: SampledCurve, target: SampledCurve, warp: Warp, *, rot
 
 def _psi_grad(prob: _Problem, psi: np.ndarray, seed: float, phi: np.ndarray):
     """Energy and ``(∂E/∂ψ, ∂E/∂seed)`` at ψ; ``phi`` is filled from ψ."""
-    h = prob.h
-    z = _psi_to_phi(h, psi, seed, phi)
-    cc, aa, bb = prob.pieces(phi)
-    root_z = np.sqrt(z)
-    psi_hat = np.abs(psi) / root_z                 # √φ' on each piece
-    force = _node_forces(prob, phi, psi_hat, aa, bb)
-    sign = np.where(psi < 0.0, -1.0, 1.0)          # ψ = 0 counts as 0⁺: a flat piece may regrow
-    cross = float(psi_hat @ cc)
-    # direct dependence through √φ' = |ψ| / √Z  (eq. 26, first term)
-    direct = -2.0 * (sign * cc / root_z - psi * h * cross / z)
-    # through the nodes φ_k = seed + P_k / Z  (eq. 26, the ∫_0^θ ψ δψ terms)
-    tail = np.cumsum(force[::-1])[::-1]             # tail[k] = Σ_{m≥k} H_m
-    rel = phi - seed
-    grad_psi = direct + (2.0 * psi * h / z) * (tail[1:] - float(force @ rel))
-    grad_seed = float(tail[0])
-    lm = prob.landmarks(phi, want_grad=False)[0]
-    energy = EnergyParts(elastic=prob.q0_norm2 + prob.f1(phi[-1]) - prob.f1(phi[0])
-                         - 2.0 * cross, landmark=lm)
-    return energy, grad_psi, grad_seed
+    grad = np.empty(len(psi) + 1)
+    energy = prob.psi_energy_grad(psi, seed, grad)
+    phi[:] = prob.phi
+    return energy, grad[:-1], float(grad[-1])
 
 
 def psi_gradient(source: SampledCurve, target: SampledCurve, warp: Warp, *, rotation=None,

@@ -350,17 +350,23 @@ def test_bad_inputs_raise_input_error(make_curve):
 
 @pytest.mark.parametrize("closed", [False, True])
 @pytest.mark.parametrize("pieces", [7, 8, 51])
-def test_fast_smoother_matches_explicit_basis(rng, closed, pieces):
-    """The DCT / FFT preconditioner equals Σ_k w_k <g, b_k> b_k with an explicit basis."""
+def test_fast_smoother_matches_explicit_basis(rng, closed, pieces, monkeypatch):
+    """The cached operator and the DCT / FFT preconditioner both equal Σ_k w_k <g, b_k> b_k
+    with an explicit basis."""
+    from morph_app.core import gradient
     from morph_app.core.gradient import _Smoother
 
     tau = np.linspace(0.0, 1.0, pieces + 1)
+    matrix = _Smoother(tau, closed, True, 0.05)
+    monkeypatch.setattr(gradient, "OPERATOR_MAX_PIECES", 0)
     fast = _Smoother(tau, closed, True, 0.05)
     dense = _Smoother(tau, closed, True, 0.05, dense=True)
+    assert matrix.operator is not None and fast.operator is None
     assert fast.uniform and not dense.uniform
     for _ in range(3):
         g = rng.normal(size=pieces + 1)
         assert np.max(np.abs(fast.apply(g) - dense.apply(g))) < 1e-12
+        assert np.max(np.abs(matrix.apply(g) - dense.apply(g))) < 1e-12
     # and the explicit basis is orthonormal on the pieces: P with ℓ = 0 is the identity
     plain = _Smoother(tau, closed, True, 0.0, dense=True)
     g = rng.normal(size=pieces + 1)
