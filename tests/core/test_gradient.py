@@ -388,3 +388,69 @@ def test_numpy_dcts_are_scipys_unnormalised_dcts(k):
     np.testing.assert_allclose(dct2(x), dct(x, type=2), atol=1e-12 * k)
     np.testing.assert_allclose(dct3(x), dct(x, type=3), atol=1e-12 * k)
     np.testing.assert_allclose(dct3(dct2(x)), 2 * k * x, atol=1e-12 * k)
+
+
+# -- the fused numba kernels of the descent (gradient_terms._psi_elastic[_grad]) --------------
+def _kernel_problem(rng, make_curve, closed, kind, symmetric, uneven):
+    from morph_app.core.gradient_terms import _make_problem
+
+    src, tgt, warp = random_problem(rng, make_curve, closed, pieces=31)
+    tau = warp.t
+    if uneven:
+        tau = np.sort(np.concatenate([[0.0, 1.0], rng.uniform(0.0, 1.0, size=30)]))
+    term = term_for(kind, symmetric, closed)
+    rot = rotation(0.3) if closed else None
+    prob = _make_problem(src, tgt, tau, rot, term, closed)
+    psi = np.exp(0.5 * rng.normal(size=len(tau) - 1))
+    psi[::7] *= -1.0                      # only ψ² matters: signs must not change the energy
+    psi /= np.sqrt(np.diff(tau) @ psi ** 2)
+    seed = 0.31 if closed else 0.0
+    return src, tgt, rot, term, prob, tau, psi, seed
+
+
+@pytest.mark.parametrize("uneven", [False, True])
+@pytest.mark.parametrize(("closed", "kind", "symmetric"), CASES)
+def test_fused_energy_kernels_match_the_evaluator(rng, make_curve, closed, kind, symmetric,
+                                                  uneven):
+    """Both fused kernels (energy only, energy + gradient) equal core/energy.py's
+    independent evaluation of the warp that (ψ, seed) describes, and fill φ with its nodes."""
+    src, tgt, rot, term, prob, tau, psi, seed = _kernel_problem(
+        rng, make_curve, closed, kind, symmetric, uneven)
+    warp = warp_from_psi(tau, np.abs(psi), seed, closed)
+    want = evaluate_energy(src, tgt, warp, rotation=rot, landmarks=term)
+    got = prob.psi_energy(psi, seed)
+    assert got == pytest.approx(want.total, rel=1e-11, abs=1e-12)
+    assert np.allclose(prob.phi, warp.values, rtol=0.0, atol=1e-12)
+    grad = np.empty(len(psi) + 1)
+    parts = prob.psi_energy_grad(psi, seed, grad)
+    assert parts.total == pytest.approx(want.total, rel=1e-11, abs=1e-12)
+    assert parts.landmark == pytest.approx(want.landmark, rel=1e-11, abs=1e-12)
+    assert np.allclose(prob.phi, warp.values, rtol=0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("uneven", [False, True])
+@pytest.mark.parametrize(("closed", "kind", "symmetric"), CASES)
+def test_fused_gradient_kernel_matches_central_differences(rng, make_curve, closed, kind,
+                                                           symmetric, uneven):
+    """∂E/∂ψ_j (signed ψ) and ∂E/∂seed of the fused kernel against central differences of
+    evaluate_energy (the plain reference), on even and uneven node grids."""
+    src, tgt, rot, term, prob, tau, psi, seed = _kernel_problem(
+        rng, make_curve, closed, kind, symmetric, uneven)
+
+    def energy(p, s):
+        w = warp_from_psi(tau, np.abs(p), s, closed)
+        return evaluate_energy(src, tgt, w, rotation=rot, landmarks=term).total
+
+    grad = np.empty(len(psi) + 1)
+    prob.psi_energy_grad(psi, seed, grad)
+    fd = np.zeros(len(psi))
+    for j in range(len(psi)):
+        bump = np.zeros(len(psi))
+        bump[j] = FD_STEP
+        fd[j] = (energy(psi + bump, seed) - energy(psi - bump, seed)) / (2 * FD_STEP)
+    scale = max(1.0, np.max(np.abs(fd)))
+    assert np.max(np.abs(grad[:-1] - fd)) < FD_TOL * scale
+    assert np.max(np.abs(fd)) > 0.05
+    if closed:
+        fs = (energy(psi, seed + FD_STEP) - energy(psi, seed - FD_STEP)) / (2 * FD_STEP)
+        assert abs(grad[-1] - fs) < FD_TOL * max(1.0, abs(fs))
