@@ -30,6 +30,8 @@ from .gradient_terms import (
     WarpGradient,
     _make_problem,
     _Problem,
+    _psi_elastic,
+    _psi_elastic_grad,
     _psi_to_phi,
     psi_gradient,
     warp_from_psi,
@@ -337,6 +339,31 @@ class NodeGridDescent:
         self.free_seed = free_seed
         self.problem = _make_problem(source, target, tau, rotation, landmarks, closed)
         self.levels = _levels(float(smoothing), len(tau) - 1)
+        self._smoothers: list[_Smoother | None] = [None] * len(self.levels)
+        self._operators: np.ndarray | None = None
+
+    def smoother(self, level: int) -> _Smoother:
+        """The preconditioner of coarse-to-fine ``level`` (built once per grid)."""
+        out = self._smoothers[level]
+        if out is None:
+            out = _Smoother(self.tau, self.closed, self.free_seed, self.levels[level])
+            self._smoothers[level] = out
+        return out
+
+    def operators(self) -> np.ndarray | None:
+        """Every level's smoother as one dense (levels, K, K) stack for the compiled loop,
+        or None where the loop stays in Python (landmarks; more than
+        ``OPERATOR_MAX_PIECES`` pieces)."""
+        k = len(self.tau) - 1
+        if self.problem.term is not None or k > OPERATOR_MAX_PIECES:
+            return None
+        if self._operators is None:
+            stack = np.empty((len(self.levels), k, k))
+            for i in range(len(self.levels)):
+                sm = self.smoother(i)
+                stack[i] = sm.operator if sm.operator is not None else sm.scaled @ sm.scaled.T
+            self._operators = stack
+        return self._operators
 
     def energy(self, warp: Warp) -> float:
         """The functional of ``warp`` read at the nodes ``tau`` (exact where ``warp``'s
@@ -348,8 +375,15 @@ class NodeGridDescent:
             report=None) -> NodeGridResult:
         """Descend from node values ``phi`` (K + 1,); ``report(energy)`` after each step."""
         x0 = _psi_of(phi, self.problem.h)
-        x, energy, iterations = _descend(self.problem, x0, self.levels, self.free_seed,
-                                         max_iter, tol, cancel, report or _ignore)
+        operators = self.operators()
+        if operators is None:
+            x, energy, iterations = _descend(self.problem, x0, self.smoother,
+                                             len(self.levels), self.free_seed, max_iter, tol,
+                                             cancel, report or _ignore)
+        else:
+            x, energy, iterations = _descend_compiled(
+                self.problem, x0, operators, self.free_seed, max_iter, tol, cancel,
+                report or _ignore)
         work = np.empty(len(self.tau))
         _psi_to_phi(self.problem.h, x[:-1], x[-1], work)
         if self.closed:
@@ -402,12 +436,14 @@ def _relaxed(phi: np.ndarray, r: int, closed: bool) -> np.ndarray:
     return np.maximum.accumulate(out)
 
 
-def _descend(prob: _Problem, x: np.ndarray, levels: list[float], free_seed: bool,
-             max_iter: int, tol: float, cancel, report):
+def _descend(prob: _Problem, x: np.ndarray, smoother_of: Callable[[int], _Smoother],
+             n_levels: int, free_seed: bool, max_iter: int, tol: float, cancel, report):
     """Smoothed quasi-Newton descent from ``x = (ψ, seed)``: the last iterate, its energy
-    and the accepted steps."""
+    and the accepted steps; ``smoother_of(level)`` gives each level's preconditioner.
+
+    The plain loop (landmark terms, large grids); :func:`_iterate` is the same iteration
+    compiled, tested against this one."""
     h = prob.h
-    closed = prob.closed
     n = len(x)
     memory = _Memory(n)
     trial = np.empty(n)
@@ -420,7 +456,7 @@ def _descend(prob: _Problem, x: np.ndarray, levels: list[float], free_seed: bool
         return total
 
     level = 0
-    smoother = _Smoother(prob.tau, closed, free_seed, levels[0])
+    smoother = smoother_of(0)
     at_level = 0
     x = x.copy()
     g = np.empty(n)
@@ -430,7 +466,7 @@ def _descend(prob: _Problem, x: np.ndarray, levels: list[float], free_seed: bool
     while iterations < max_iter:
         _check(cancel)
         accepted = False
-        for use_memory in (memory.count > 0, False):
+        for use_memory in ((True, False) if memory.count > 0 else (False,)):
             d = (-memory.product(g, smoother) if use_memory else -smoother.apply(g))
             _to_tangent(x, d, h)
             slope = float(g @ d)
@@ -448,12 +484,12 @@ def _descend(prob: _Problem, x: np.ndarray, levels: list[float], free_seed: bool
             if accepted:
                 break
             memory.clear()
-        finest = level == len(levels) - 1
+        finest = level == n_levels - 1
         if not accepted:
             if finest:
                 break                                     # no descent left
             level, at_level = level + 1, 0
-            smoother = _Smoother(prob.tau, closed, free_seed, levels[level])
+            smoother = smoother_of(level)
             continue
         new_energy = energy_grad(trial, g_new)
         memory.add(trial - x, g_new - g)
@@ -469,8 +505,204 @@ def _descend(prob: _Problem, x: np.ndarray, levels: list[float], free_seed: bool
             if finest:
                 break
             level, at_level = level + 1, 0
-            smoother = _Smoother(prob.tau, closed, free_seed, levels[level])
+            smoother = smoother_of(level)
     return x, energy, iterations
+
+
+def _descend_compiled(prob: _Problem, x: np.ndarray, operators: np.ndarray, free_seed: bool,
+                      max_iter: int, tol: float, cancel, report):
+    """:func:`_descend` with each iteration one call of the compiled :func:`_iterate` (no
+    landmark term; ``operators`` (levels, K, K) the smoothers of :func:`_levels`)."""
+    n = len(x)
+    x = x.copy()
+    g = np.empty(n)
+    work = np.empty((5, n))                       # trial, g_new, d, q, scratch
+    pairs_s = np.empty((_MEMORY, n))
+    pairs_y = np.empty((_MEMORY, n))
+    rho = np.empty(_MEMORY)
+    alphas = np.empty(_MEMORY)
+    istate = np.zeros(4, dtype=np.int64)          # level, steps at level, pairs, scale valid
+    fstate = np.zeros(2)                          # energy, scale
+    cc, aa, bb, force = prob._scratch
+    args = (prob.h, prob.tau, prob.t0, prob.q0, prob.u1, prob.q1, prob.closed, prob.f1_cum,
+            prob.q0_norm2, prob._no_force, prob.phi, cc, aa, bb, force)
+    fstate[0] = _energy_grad_at(x, g, free_seed, *args)
+    report(fstate[0])
+    iterations = 0
+    tols = np.array([tol, max(tol, _LEVEL_TOL), _ARMIJO])
+    while iterations < max_iter:
+        _check(cancel)
+        status = _iterate(x, g, work, pairs_s, pairs_y, rho, alphas, istate, fstate,
+                          operators, free_seed, tols, *args)
+        if status == _LEVEL_UP:
+            continue
+        if status == _DONE:
+            break
+        iterations += 1
+        report(fstate[0])
+        if status == _STEP_DONE:
+            break
+    return x, float(fstate[0]), iterations
+
+
+_STEP, _LEVEL_UP, _DONE, _STEP_DONE = 0, 1, 2, 3
+
+
+@njit(cache=True, nogil=True)
+def _energy_grad_at(x, out, free_seed, h, tau, t0, q0, u1, q1, closed, f1_cum, q0_norm2,
+                    extra, phi, cc, aa, bb, force):
+    """Energy at ``x = (ψ, seed)`` and its gradient into ``out`` (seed entry 0 when fixed)."""
+    k = len(h)
+    energy = _psi_elastic_grad(h, x[:k], x[k], tau, t0, q0, u1, q1, closed, f1_cum, q0_norm2,
+                               extra, phi, out, cc, aa, bb, force)
+    if not free_seed:
+        out[k] = 0.0
+    return energy
+
+
+@njit(cache=True, nogil=True)
+def _smooth_into(operator, free_seed, g, out):
+    """``out = P g`` for the dense smoother ``operator`` (K, K); the seed weight is 1."""
+    k = len(g) - 1
+    for i in range(k):
+        acc = 0.0
+        for j in range(k):
+            acc += operator[i, j] * g[j]
+        out[i] = acc
+    out[k] = g[k] if free_seed else 0.0
+
+
+@njit(cache=True, nogil=True)
+def _dot(a, b):
+    acc = 0.0
+    for i in range(len(a)):
+        acc += a[i] * b[i]
+    return acc
+
+
+@njit(cache=True, nogil=True)
+def _backtrack_step(alpha, slope, rise):
+    """:func:`_backtrack`, compiled."""
+    curvature = rise - slope * alpha
+    if not (curvature > 0.0 and np.isfinite(curvature)):
+        return 0.5 * alpha
+    step = -slope * alpha * alpha / (2.0 * curvature)
+    return min(max(step, 0.1 * alpha), 0.5 * alpha)
+
+
+@njit(cache=True, nogil=True)
+def _iterate(x, g, work, pairs_s, pairs_y, rho, alphas, istate, fstate, operators, free_seed,
+             tols, h, tau, t0, q0, u1, q1, closed, f1_cum, q0_norm2, extra, phi, cc, aa, bb,
+             force):
+    """One iteration of :func:`_descend` in place: the L-BFGS (then plain smoothed) direction,
+    the backtracking line search, the new gradient and pair, the coarse-to-fine level.
+
+    ``x``, ``g`` (K + 1,) the iterate and its gradient; ``work`` (5, K + 1) scratch;
+    ``pairs_s``, ``pairs_y`` (M, K + 1), ``rho``, ``alphas`` (M,) the pairs, oldest first;
+    ``istate`` = (level, steps at the level, pairs held, scale valid); ``fstate`` = (energy,
+    scale); ``tols`` = (finest tol, coarse tol, Armijo constant). Returns ``_STEP`` (a step
+    was taken), ``_LEVEL_UP`` (no step: the next level), ``_DONE`` (no descent left) or
+    ``_STEP_DONE`` (a step, then converged).
+    """
+    k = len(h)
+    n = k + 1
+    trial, g_new, d, q, tmp = work[0], work[1], work[2], work[3], work[4]
+    level = istate[0]
+    n_levels = operators.shape[0]
+    operator = operators[level]
+    energy = fstate[0]
+    armijo = tols[2]
+    accepted = False
+    n_tries = 2 if istate[2] > 0 else 1
+    for attempt in range(n_tries):
+        use_memory = attempt == 0 and istate[2] > 0
+        if use_memory:
+            count = istate[2]
+            for m in range(n):
+                q[m] = g[m]
+            _lbfgs_newest_first(q, pairs_s, pairs_y, rho, count, alphas)
+            if istate[3] == 0:
+                y = pairs_y[count - 1]
+                _smooth_into(operator, free_seed, y, tmp)
+                fstate[1] = (1.0 / rho[count - 1]) / max(_dot(y, tmp), 1e-300)
+                istate[3] = 1
+            _smooth_into(operator, free_seed, q, d)
+            scale = fstate[1]
+            for m in range(n):
+                d[m] *= scale
+            _lbfgs_oldest_first(d, pairs_s, pairs_y, rho, count, alphas)
+            for m in range(n):
+                d[m] = -d[m]
+        else:
+            _smooth_into(operator, free_seed, g, d)
+            for m in range(n):
+                d[m] = -d[m]
+        _to_tangent(x, d, h)
+        slope = _dot(g, d)
+        if not slope < 0.0:
+            continue
+        if use_memory:
+            alpha = 1.0
+        else:
+            big = 0.0
+            for m in range(n):
+                big = max(big, abs(d[m]))
+            alpha = 0.1 / max(big, 1e-300)
+        for _ in range(40):
+            _retract(x, d, alpha, h, trial)
+            e_trial = _psi_elastic(h, trial[:k], trial[k], tau, t0, q0, u1, q1, closed,
+                                   f1_cum, q0_norm2, phi, cc, aa, bb)
+            if e_trial <= energy + armijo * alpha * slope and e_trial < energy:
+                accepted = True
+                break
+            alpha = _backtrack_step(alpha, slope, e_trial - energy)
+        if accepted:
+            break
+        istate[2] = 0                                  # forget the pairs
+    finest = level == n_levels - 1
+    if not accepted:
+        if finest:
+            return _DONE
+        istate[0] = level + 1
+        istate[1] = 0
+        istate[3] = 0
+        return _LEVEL_UP
+    new_energy = _energy_grad_at(trial, g_new, free_seed, h, tau, t0, q0, u1, q1, closed,
+                                 f1_cum, q0_norm2, extra, phi, cc, aa, bb, force)
+    # the pair (s, y) = (trial − x, g_new − g), kept where its curvature is positive
+    for m in range(n):
+        q[m] = trial[m] - x[m]
+        tmp[m] = g_new[m] - g[m]
+    sy = _dot(q, tmp)
+    if sy > 1e-12 * np.sqrt(_dot(q, q) * _dot(tmp, tmp)):
+        count = istate[2]
+        if count == pairs_s.shape[0]:
+            for i in range(count - 1):
+                for m in range(n):
+                    pairs_s[i, m] = pairs_s[i + 1, m]
+                    pairs_y[i, m] = pairs_y[i + 1, m]
+                rho[i] = rho[i + 1]
+            count -= 1
+        for m in range(n):
+            pairs_s[count, m] = q[m]
+            pairs_y[count, m] = tmp[m]
+        rho[count] = 1.0 / sy
+        istate[2] = count + 1
+        istate[3] = 0
+    decrease = energy - new_energy
+    for m in range(n):
+        x[m] = trial[m]
+        g[m] = g_new[m]
+    fstate[0] = new_energy
+    istate[1] += 1
+    stall = (tols[0] if finest else tols[1]) * max(abs(new_energy), 1e-12)
+    if decrease <= stall and istate[1] >= 2:
+        if finest:
+            return _STEP_DONE
+        istate[0] = level + 1
+        istate[1] = 0
+        istate[3] = 0
+    return _STEP
 
 
 def _backtrack(alpha: float, slope: float, rise: float) -> float:

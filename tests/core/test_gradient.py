@@ -454,3 +454,42 @@ def test_fused_gradient_kernel_matches_central_differences(rng, make_curve, clos
     if closed:
         fs = (energy(psi, seed + FD_STEP) - energy(psi, seed - FD_STEP)) / (2 * FD_STEP)
         assert abs(grad[-1] - fs) < FD_TOL * max(1.0, abs(fs))
+
+
+@pytest.mark.parametrize("level_tol", [1e-4, 0.05])
+@pytest.mark.parametrize("uneven", [False, True])
+@pytest.mark.parametrize("closed", [False, True])
+def test_compiled_iteration_follows_the_python_loop(rng, closed, uneven, level_tol,
+                                                    monkeypatch):
+    """The compiled descent (gradient._iterate) takes the plain loop's steps (gradient._descend,
+    NumPy smoother and L-BFGS): same iterates and energies over the first steps, through the
+    coarse-to-fine level changes (forced early with a large level tolerance)."""
+    from morph_app.core import gradient
+
+    monkeypatch.setattr(gradient, "_LEVEL_TOL", level_tol)
+    n = 40
+    f, g = fourier_curve(rng), fourier_curve(rng)
+    u = np.linspace(0.0, 1.0, n)
+    src = sample_for_matching(Curve(f(u), closed=closed), matching_grid(n, closed))
+    tgt = sample_for_matching(Curve(g(u), closed=closed), matching_grid(n, closed))
+    tau = src.params
+    if uneven:
+        tau = np.unique(np.concatenate([tau, rng.uniform(0.0, 1.0, size=9)]))
+    grid = gradient.NodeGridDescent(src, tgt, tau, closed=closed, free_seed=closed)
+    assert grid.operators() is not None
+    phi = tau + (0.13 if closed else 0.0)
+    x0 = gradient._psi_of(phi, grid.problem.h)
+    ref, got = [], []
+    a = gradient._descend(grid.problem, x0, grid.smoother, len(grid.levels), closed, 12,
+                          1e-6, None, ref.append)
+    b = gradient._descend_compiled(grid.problem, x0, grid.operators(), closed, 12, 1e-6,
+                                   None, got.append)
+    assert a[2] == b[2] and len(ref) == len(got) > 5
+    assert np.max(np.abs(a[0] - b[0])) < 1e-9
+    assert np.max(np.abs(np.array(ref) - np.array(got))) < 1e-11
+    assert np.all(np.diff(got) < 0.0)
+    # and with a landmark term (no compiled loop) the solver still runs the plain loop
+    term = term_for(LandmarkKind.PARAMETER, False, closed)
+    with_lm = gradient.NodeGridDescent(src, tgt, tau, closed=closed, free_seed=closed,
+                                       landmarks=term)
+    assert with_lm.operators() is None
