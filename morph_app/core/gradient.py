@@ -480,7 +480,7 @@ def _descend(prob: _Problem, x: np.ndarray, smoother_of: Callable[[int], _Smooth
                 if e_trial <= energy + _ARMIJO * alpha * slope and e_trial < energy:
                     accepted = True
                     break
-                alpha = _backtrack(alpha, slope, e_trial - energy)
+                alpha *= 0.5
             if accepted:
                 break
             memory.clear()
@@ -581,16 +581,6 @@ def _dot(a, b):
 
 
 @njit(cache=True, nogil=True)
-def _backtrack_step(alpha, slope, rise):
-    """:func:`_backtrack`, compiled."""
-    curvature = rise - slope * alpha
-    if not (curvature > 0.0 and np.isfinite(curvature)):
-        return 0.5 * alpha
-    step = -slope * alpha * alpha / (2.0 * curvature)
-    return min(max(step, 0.1 * alpha), 0.5 * alpha)
-
-
-@njit(cache=True, nogil=True)
 def _iterate(x, g, work, pairs_s, pairs_y, rho, alphas, istate, fstate, operators, free_seed,
              tols, h, tau, t0, q0, u1, q1, closed, f1_cum, q0_norm2, extra, phi, cc, aa, bb,
              force):
@@ -655,7 +645,7 @@ def _iterate(x, g, work, pairs_s, pairs_y, rho, alphas, istate, fstate, operator
             if e_trial <= energy + armijo * alpha * slope and e_trial < energy:
                 accepted = True
                 break
-            alpha = _backtrack_step(alpha, slope, e_trial - energy)
+            alpha *= 0.5
         if accepted:
             break
         istate[2] = 0                                  # forget the pairs
@@ -703,17 +693,6 @@ def _iterate(x, g, work, pairs_s, pairs_y, rho, alphas, istate, fstate, operator
         istate[1] = 0
         istate[3] = 0
     return _STEP
-
-
-def _backtrack(alpha: float, slope: float, rise: float) -> float:
-    """The next trial step after ``alpha`` failed: the minimiser of the quadratic through
-    ``E(0)``, the slope ``E'(0) = slope`` and ``E(alpha) − E(0) = rise``, kept within
-    ``[0.1, 0.5] · alpha`` (plain halving where that quadratic has no minimum)."""
-    curvature = rise - slope * alpha
-    if not (curvature > 0.0 and np.isfinite(curvature)):
-        return 0.5 * alpha
-    step = -slope * alpha * alpha / (2.0 * curvature)
-    return min(max(step, 0.1 * alpha), 0.5 * alpha)
 
 
 class _Memory:
