@@ -243,11 +243,16 @@ def test_path_at_equals_path_and_takes_any_times(make_curve):
     assert frames.shape == (5, 60, 2)
     np.testing.assert_allclose(frames[0], ma.Curve(a).sample(res.frame_params), atol=1e-9)
     # independently of path(): frame τ lies the fraction τ of the geodesic's angle from the
-    # source (angles from match distances; the DP's grid costs a few hundredths)
-    theta = 2.0 * np.arcsin(res.distance / 2.0)
-    for tau, frame in zip(eased[1:], frames[1:], strict=True):
-        d = ma.match(frame, a, n_samples=60, rotation=True).distance
-        assert 2.0 * np.arcsin(d / 2.0) / theta == pytest.approx(tau, abs=0.05), tau
+    # source (angles from match distances, every one matched towards ``a``: the forward match
+    # a → b alternates rotation and warp and stops at MAX_ROUNDS a few per cent above the
+    # reverse one, which rounding alone moved across this tolerance; the DP's grid costs a
+    # few hundredths)
+    angles = [2.0 * np.arcsin(ma.match(frame, a, n_samples=60, rotation=True).distance / 2.0)
+              for frame in frames[1:]]
+    theta = angles[-1]                                  # the end frame is b itself
+    assert theta == pytest.approx(2.0 * np.arcsin(res.distance / 2.0), rel=0.1)
+    for tau, angle in zip(eased[1:], angles, strict=True):
+        assert angle / theta == pytest.approx(tau, abs=0.05), tau
     # any order, repeats: frame k is the frame at times[k]
     again = res.path_at([0.3, 0.0, 0.3])
     np.testing.assert_allclose(again[0], again[2], atol=1e-15)
