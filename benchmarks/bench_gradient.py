@@ -14,7 +14,11 @@ worst ratio to our DP over the problems (``gradient`` from the identity: at most
 distinct shapes, issue 11, thanks to the several-starts coarse-to-fine schedule of
 ``core/gradient_start.py``).
 
+Ratios are medians over the problems of the per-problem ratios (``time / RBFGS`` and
+``energy / RBFGS``: ours against fdasrsf's RBFGS on the same pair, in the same process).
+
 Run: ``python benchmarks/bench_gradient.py [--sizes 100 200 400 1000] [--problems 5]``
+(from a git worktree, ``PYTHONPATH=.`` so that its own ``morph_app`` is imported)
 """
 
 from __future__ import annotations
@@ -116,12 +120,13 @@ def run(sizes, n_problems, repeats, families):
 def table(rows):
     lines = [
         "| shapes | N | solver | median time (s) | median energy | energy / fdasrsf DP "
-        "| time / RBFGS | energy / ours dp | worst energy / ours dp |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| time / RBFGS | energy / RBFGS | energy / ours dp | worst energy / ours dp |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for family, n, times, energies in rows:
         ref_e = np.array(energies["fdasrsf DP"])
         ref_t = np.array(times["fdasrsf RBFGS"])
+        rbfgs_e = np.array(energies["fdasrsf RBFGS"])
         dp_e = np.array(energies["ours dp"])
         for name in times:
             t = np.array(times[name])
@@ -129,6 +134,7 @@ def table(rows):
             lines.append(
                 f"| {family} | {n} | {name} | {np.median(t):.4f} | {np.median(e):.5f} "
                 f"| {np.median(e / ref_e):.3f} | {np.median(t / ref_t):.3f} "
+                f"| {np.median(e / rbfgs_e):.3f} "
                 f"| {np.median(e / dp_e):.3f} | {np.max(e / dp_e):.3f} |")
     return "\n".join(lines)
 
