@@ -147,21 +147,28 @@ def _mode_weights(k: int, closed: bool, length: float) -> np.ndarray:
     return 1.0 / (1.0 + (omega * length) ** 2)
 
 
-def _scaled_basis(tau: np.ndarray, closed: bool, length: float) -> np.ndarray:
-    """The explicit basis (K, modes), unit L² norm on the pieces, times √weight."""
+def _unit_basis(tau: np.ndarray, closed: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The explicit basis (K, modes), unit L² norm on the pieces, and each column's
+    frequency ω (the weight of length ℓ is ``1 / (1 + (ωℓ)²)``)."""
     h = np.diff(tau)
     k = len(h)
     mid = 0.5 * (tau[:-1] + tau[1:])
-    weight = _mode_weights(k, closed, length)
     if closed:
         freq = 2.0 * np.pi * np.arange(1, (k - 1) // 2 + 1)
         cols = [np.ones(k), *np.cos(np.outer(freq, mid)), *np.sin(np.outer(freq, mid))]
-        weight = np.concatenate([weight, weight[1:]])
+        omega = np.concatenate([[0.0], freq, freq])
     else:
-        cols = list(np.cos(np.outer(np.pi * np.arange(k), mid)))
+        omega = np.pi * np.arange(k)
+        cols = list(np.cos(np.outer(omega, mid)))
     basis = np.array(cols).T                              # (K, modes)
     basis /= np.sqrt(h @ basis ** 2)[None, :]             # unit L² norm on the pieces
-    return basis * np.sqrt(weight)[None, :]
+    return basis, omega
+
+
+def _scaled_basis(tau: np.ndarray, closed: bool, length: float) -> np.ndarray:
+    """The explicit basis (K, modes), unit L² norm on the pieces, times √weight."""
+    basis, omega = _unit_basis(tau, closed)
+    return basis * np.sqrt(1.0 / (1.0 + (omega * length) ** 2))[None, :]
 
 
 @lru_cache(maxsize=32)
@@ -340,7 +347,7 @@ class NodeGridDescent:
         self.problem = _make_problem(source, target, tau, rotation, landmarks, closed)
         self.levels = _levels(float(smoothing), len(tau) - 1)
         self._smoothers: list[_Smoother | None] = [None] * len(self.levels)
-        self._operators: np.ndarray | None = None
+        self._operators: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def smoother(self, level: int) -> _Smoother:
         """The preconditioner of coarse-to-fine ``level`` (built once per grid)."""
@@ -350,19 +357,27 @@ class NodeGridDescent:
             self._smoothers[level] = out
         return out
 
-    def operators(self) -> np.ndarray | None:
-        """Every level's smoother as one dense (levels, K, K) stack for the compiled loop,
-        or None where the loop stays in Python (landmarks; more than
-        ``OPERATOR_MAX_PIECES`` pieces)."""
+    def operators(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """Every level's smoother for the compiled loop (built once per grid), or None where
+        the loop stays in Python (landmarks; more than ``OPERATOR_MAX_PIECES`` pieces).
+
+        ``(operators, basis, weights)``: on an even grid ``operators`` (levels, K, K) holds
+        each level's ``P`` (shared, cached); otherwise ``operators`` is empty and
+        ``P g = B (w ⊙ Bᵀ g)`` with the one explicit ``basis`` B (K, modes) of the grid and
+        ``weights`` (levels, modes) (no (K, K) products to form).
+        """
         k = len(self.tau) - 1
         if self.problem.term is not None or k > OPERATOR_MAX_PIECES:
             return None
         if self._operators is None:
-            stack = np.empty((len(self.levels), k, k))
-            for i in range(len(self.levels)):
-                sm = self.smoother(i)
-                stack[i] = sm.operator if sm.operator is not None else sm.scaled @ sm.scaled.T
-            self._operators = stack
+            h = self.problem.h
+            if k <= OPERATOR_MAX_PIECES and bool(np.all(np.abs(h - 1.0 / k) <= 1e-9 / k)):
+                stack = np.stack([self.smoother(i).operator for i in range(len(self.levels))])
+                self._operators = (stack, np.zeros((1, 1)), np.ones((len(self.levels), 1)))
+            else:
+                basis, omega = _unit_basis(self.tau, self.closed)
+                weights = np.array([1.0 / (1.0 + (omega * ell) ** 2) for ell in self.levels])
+                self._operators = (np.zeros((0, 1, 1)), np.ascontiguousarray(basis), weights)
         return self._operators
 
     def energy(self, warp: Warp) -> float:
@@ -509,14 +524,15 @@ def _descend(prob: _Problem, x: np.ndarray, smoother_of: Callable[[int], _Smooth
     return x, energy, iterations
 
 
-def _descend_compiled(prob: _Problem, x: np.ndarray, operators: np.ndarray, free_seed: bool,
+def _descend_compiled(prob: _Problem, x: np.ndarray, smoothers: tuple, free_seed: bool,
                       max_iter: int, tol: float, cancel, report):
     """:func:`_descend` with each iteration one call of the compiled :func:`_iterate` (no
-    landmark term; ``operators`` (levels, K, K) the smoothers of :func:`_levels`)."""
+    landmark term; ``smoothers`` from :meth:`NodeGridDescent.operators`)."""
+    operators, basis, weights = smoothers
     n = len(x)
     x = x.copy()
     g = np.empty(n)
-    work = np.empty((5, n))                       # trial, g_new, d, q, scratch
+    work = np.empty((6, n))                       # trial, g_new, d, q, 2 scratch
     pairs_s = np.empty((_MEMORY, n))
     pairs_y = np.empty((_MEMORY, n))
     rho = np.empty(_MEMORY)
@@ -533,7 +549,7 @@ def _descend_compiled(prob: _Problem, x: np.ndarray, operators: np.ndarray, free
     while iterations < max_iter:
         _check(cancel)
         status = _iterate(x, g, work, pairs_s, pairs_y, rho, alphas, istate, fstate,
-                          operators, free_seed, tols, *args)
+                          operators, basis, weights, free_seed, tols, *args)
         if status == _LEVEL_UP:
             continue
         if status == _DONE:
@@ -561,14 +577,34 @@ def _energy_grad_at(x, out, free_seed, h, tau, t0, q0, u1, q1, closed, f1_cum, q
 
 
 @njit(cache=True, nogil=True)
-def _smooth_into(operator, free_seed, g, out):
-    """``out = P g`` for the dense smoother ``operator`` (K, K); the seed weight is 1."""
+def _smooth_into(operators, basis, weights, level, free_seed, g, out, coef):
+    """``out = P g`` for ``level``'s smoother: ``operators[level]`` (K, K), or where that
+    stack is empty ``basis`` (K, m) ⊙ ``weights[level]`` (m,); ``coef`` (≥ m,) scratch.
+    The seed weight is 1."""
     k = len(g) - 1
-    for i in range(k):
-        acc = 0.0
-        for j in range(k):
-            acc += operator[i, j] * g[j]
-        out[i] = acc
+    if operators.shape[0] > 0:
+        op = operators[level]
+        for i in range(k):
+            acc = 0.0
+            for j in range(k):
+                acc += op[i, j] * g[j]
+            out[i] = acc
+    else:
+        m = basis.shape[1]
+        w = weights[level]
+        for c in range(m):
+            coef[c] = 0.0
+        for i in range(k):
+            gi = g[i]
+            for c in range(m):
+                coef[c] += basis[i, c] * gi
+        for c in range(m):
+            coef[c] *= w[c]
+        for i in range(k):
+            acc = 0.0
+            for c in range(m):
+                acc += basis[i, c] * coef[c]
+            out[i] = acc
     out[k] = g[k] if free_seed else 0.0
 
 
@@ -581,13 +617,14 @@ def _dot(a, b):
 
 
 @njit(cache=True, nogil=True)
-def _iterate(x, g, work, pairs_s, pairs_y, rho, alphas, istate, fstate, operators, free_seed,
-             tols, h, tau, t0, q0, u1, q1, closed, f1_cum, q0_norm2, extra, phi, cc, aa, bb,
-             force):
+def _iterate(x, g, work, pairs_s, pairs_y, rho, alphas, istate, fstate, operators, basis,
+             weights, free_seed, tols, h, tau, t0, q0, u1, q1, closed, f1_cum, q0_norm2, extra,
+             phi, cc, aa, bb, force):
     """One iteration of :func:`_descend` in place: the L-BFGS (then plain smoothed) direction,
     the backtracking line search, the new gradient and pair, the coarse-to-fine level.
 
-    ``x``, ``g`` (K + 1,) the iterate and its gradient; ``work`` (5, K + 1) scratch;
+    ``x``, ``g`` (K + 1,) the iterate and its gradient; ``work`` (6, K + 1) scratch;
+    ``operators``, ``basis``, ``weights`` the smoothers (:func:`_smooth_into`);
     ``pairs_s``, ``pairs_y`` (M, K + 1), ``rho``, ``alphas`` (M,) the pairs, oldest first;
     ``istate`` = (level, steps at the level, pairs held, scale valid); ``fstate`` = (energy,
     scale); ``tols`` = (finest tol, coarse tol, Armijo constant). Returns ``_STEP`` (a step
@@ -596,10 +633,9 @@ def _iterate(x, g, work, pairs_s, pairs_y, rho, alphas, istate, fstate, operator
     """
     k = len(h)
     n = k + 1
-    trial, g_new, d, q, tmp = work[0], work[1], work[2], work[3], work[4]
+    trial, g_new, d, q, tmp, coef = work[0], work[1], work[2], work[3], work[4], work[5]
     level = istate[0]
-    n_levels = operators.shape[0]
-    operator = operators[level]
+    n_levels = weights.shape[0]
     energy = fstate[0]
     armijo = tols[2]
     accepted = False
@@ -613,10 +649,10 @@ def _iterate(x, g, work, pairs_s, pairs_y, rho, alphas, istate, fstate, operator
             _lbfgs_newest_first(q, pairs_s, pairs_y, rho, count, alphas)
             if istate[3] == 0:
                 y = pairs_y[count - 1]
-                _smooth_into(operator, free_seed, y, tmp)
+                _smooth_into(operators, basis, weights, level, free_seed, y, tmp, coef)
                 fstate[1] = (1.0 / rho[count - 1]) / max(_dot(y, tmp), 1e-300)
                 istate[3] = 1
-            _smooth_into(operator, free_seed, q, d)
+            _smooth_into(operators, basis, weights, level, free_seed, q, d, coef)
             scale = fstate[1]
             for m in range(n):
                 d[m] *= scale
@@ -624,7 +660,7 @@ def _iterate(x, g, work, pairs_s, pairs_y, rho, alphas, istate, fstate, operator
             for m in range(n):
                 d[m] = -d[m]
         else:
-            _smooth_into(operator, free_seed, g, d)
+            _smooth_into(operators, basis, weights, level, free_seed, g, d, coef)
             for m in range(n):
                 d[m] = -d[m]
         _to_tangent(x, d, h)
