@@ -363,8 +363,9 @@ class NodeGridDescent:
 
         ``(operators, basis, weights)``: on an even grid ``operators`` (levels, K, K) holds
         each level's ``P`` (shared, cached); otherwise ``operators`` is empty and
-        ``P g = B (w ⊙ Bᵀ g)`` with the one explicit ``basis`` B (K, modes) of the grid and
-        ``weights`` (levels, modes) (no (K, K) products to form).
+        ``P g = B (w ⊙ Bᵀ g)`` with the one explicit basis B (K, modes) of the grid, stored
+        as ``basis`` = Bᵀ (modes, K), and ``weights`` (levels, modes) (no (K, K) products to
+        form).
         """
         k = len(self.tau) - 1
         if self.problem.term is not None or k > OPERATOR_MAX_PIECES:
@@ -377,7 +378,7 @@ class NodeGridDescent:
             else:
                 basis, omega = _unit_basis(self.tau, self.closed)
                 weights = np.array([1.0 / (1.0 + (omega * ell) ** 2) for ell in self.levels])
-                self._operators = (np.zeros((0, 1, 1)), np.ascontiguousarray(basis), weights)
+                self._operators = (np.zeros((0, 1, 1)), np.ascontiguousarray(basis.T), weights)
         return self._operators
 
     def energy(self, warp: Warp) -> float:
@@ -546,22 +547,47 @@ def _descend_compiled(prob: _Problem, x: np.ndarray, smoothers: tuple, free_seed
     report(fstate[0])
     iterations = 0
     tols = np.array([tol, max(tol, _LEVEL_TOL), _ARMIJO])
+    energies = np.empty(_CHUNK)
     while iterations < max_iter:
         _check(cancel)
-        status = _iterate(x, g, work, pairs_s, pairs_y, rho, alphas, istate, fstate,
-                          operators, basis, weights, free_seed, tols, *args)
-        if status == _LEVEL_UP:
-            continue
-        if status == _DONE:
-            break
-        iterations += 1
-        report(fstate[0])
-        if status == _STEP_DONE:
+        taken, done = _iterate_steps(min(_CHUNK, max_iter - iterations), energies, x, g, work,
+                                     pairs_s, pairs_y, rho, alphas, istate, fstate, operators,
+                                     basis, weights, free_seed, tols, *args)
+        for i in range(taken):
+            report(float(energies[i]))
+            if i + 1 < taken:
+                _check(cancel)           # a callback that cancels stops the reports at once
+        iterations += taken
+        if done:
             break
     return x, float(fstate[0]), iterations
 
 
 _STEP, _LEVEL_UP, _DONE, _STEP_DONE = 0, 1, 2, 3
+#: compiled steps per call (cancel is polled and the reports are made between calls)
+_CHUNK = 16
+
+
+@njit(cache=True, nogil=True)
+def _iterate_steps(max_steps, energies, x, g, work, pairs_s, pairs_y, rho, alphas, istate,
+                   fstate, operators, basis, weights, free_seed, tols, h, tau, t0, q0, u1, q1,
+                   closed, f1_cum, q0_norm2, extra, phi, cc, aa, bb, force):
+    """Up to ``max_steps`` steps of :func:`_iterate` (level changes do not count); each
+    step's energy into ``energies``. Returns (steps taken, converged)."""
+    taken = 0
+    while taken < max_steps:
+        status = _iterate(x, g, work, pairs_s, pairs_y, rho, alphas, istate, fstate, operators,
+                          basis, weights, free_seed, tols, h, tau, t0, q0, u1, q1, closed,
+                          f1_cum, q0_norm2, extra, phi, cc, aa, bb, force)
+        if status == _LEVEL_UP:
+            continue
+        if status == _DONE:
+            return taken, True
+        energies[taken] = fstate[0]
+        taken += 1
+        if status == _STEP_DONE:
+            return taken, True
+    return taken, False
 
 
 @njit(cache=True, nogil=True)
@@ -578,33 +604,34 @@ def _energy_grad_at(x, out, free_seed, h, tau, t0, q0, u1, q1, closed, f1_cum, q
 
 @njit(cache=True, nogil=True)
 def _smooth_into(operators, basis, weights, level, free_seed, g, out, coef):
-    """``out = P g`` for ``level``'s smoother: ``operators[level]`` (K, K), or where that
-    stack is empty ``basis`` (K, m) ⊙ ``weights[level]`` (m,); ``coef`` (≥ m,) scratch.
-    The seed weight is 1."""
+    """``out = P g`` for ``level``'s smoother: ``operators[level]`` (K, K, symmetric), or
+    where that stack is empty ``B (w ⊙ Bᵀ g)`` with ``basis`` = Bᵀ (m, K) and ``weights[level]``
+    (m,); ``coef`` (≥ m,) scratch. The seed weight is 1. Every loop runs along contiguous
+    rows with no reduction in its inner loop (so it vectorises)."""
     k = len(g) - 1
+    for i in range(k):
+        out[i] = 0.0
     if operators.shape[0] > 0:
         op = operators[level]
-        for i in range(k):
-            acc = 0.0
-            for j in range(k):
-                acc += op[i, j] * g[j]
-            out[i] = acc
+        for j in range(k):                   # P g = Σ_j g_j P[j, :] (P symmetric)
+            gj = g[j]
+            row = op[j]
+            for i in range(k):
+                out[i] += gj * row[i]
     else:
-        m = basis.shape[1]
+        m = basis.shape[0]
         w = weights[level]
         for c in range(m):
-            coef[c] = 0.0
-        for i in range(k):
-            gi = g[i]
-            for c in range(m):
-                coef[c] += basis[i, c] * gi
-        for c in range(m):
-            coef[c] *= w[c]
-        for i in range(k):
             acc = 0.0
-            for c in range(m):
-                acc += basis[i, c] * coef[c]
-            out[i] = acc
+            row = basis[c]
+            for i in range(k):
+                acc += row[i] * g[i]
+            coef[c] = w[c] * acc
+        for c in range(m):
+            cc = coef[c]
+            row = basis[c]
+            for i in range(k):
+                out[i] += cc * row[i]
     out[k] = g[k] if free_seed else 0.0
 
 
