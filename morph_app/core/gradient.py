@@ -4,8 +4,13 @@
 in the ψ = √φ' representation on the unit sphere of ``L²`` (φ stays increasing with
 ``φ(1) = φ(0) + 1``), using the exact discrete gradient of ``gradient_terms.py``, smoothed in
 a Fourier basis under a Sobolev weight, with limited-memory quasi-Newton corrections on top
-of that preconditioner and an Armijo backtracking line search. Every accepted step lowers
-the energy.
+of that preconditioner and an Armijo backtracking line search (halving). Every accepted step
+lowers the energy.
+
+Without a landmark term and up to ``OPERATOR_MAX_PIECES`` pieces, each iteration is one
+compiled step (:func:`_iterate`, up to ``_CHUNK`` per call) over plain arrays, the smoother of
+every coarse-to-fine level a dense operator built once per node grid; otherwise the same
+iteration runs in Python (:func:`_descend`, the compiled step's test reference).
 
 References
 ----------
