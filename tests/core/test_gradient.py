@@ -463,7 +463,8 @@ def test_compiled_iteration_follows_the_python_loop(rng, closed, uneven, level_t
                                                     monkeypatch):
     """The compiled descent (gradient._iterate) takes the plain loop's steps (gradient._descend,
     NumPy smoother and L-BFGS): same iterates and energies over the first steps, through the
-    coarse-to-fine level changes (forced early with a large level tolerance)."""
+    coarse-to-fine level changes (forced early with a large level tolerance) and across the
+    end of one compiled call (_CHUNK steps)."""
     from morph_app.core import gradient
 
     monkeypatch.setattr(gradient, "_LEVEL_TOL", level_tol)
@@ -480,13 +481,14 @@ def test_compiled_iteration_follows_the_python_loop(rng, closed, uneven, level_t
     phi = tau + (0.13 if closed else 0.0)
     x0 = gradient._psi_of(phi, grid.problem.h)
     ref, got = [], []
-    a = gradient._descend(grid.problem, x0, grid.smoother, len(grid.levels), closed, 12,
+    steps = gradient._CHUNK + 4                          # across a compiled call's end
+    a = gradient._descend(grid.problem, x0, grid.smoother, len(grid.levels), closed, steps,
                           1e-6, None, ref.append)
-    b = gradient._descend_compiled(grid.problem, x0, grid.operators(), closed, 12, 1e-6,
+    b = gradient._descend_compiled(grid.problem, x0, grid.operators(), closed, steps, 1e-6,
                                    None, got.append)
     assert a[2] == b[2] and len(ref) == len(got) > 5
-    assert np.max(np.abs(a[0] - b[0])) < 1e-9
-    assert np.max(np.abs(np.array(ref) - np.array(got))) < 1e-11
+    assert np.max(np.abs(a[0] - b[0])) < 1e-8
+    assert np.max(np.abs(np.array(ref) - np.array(got))) < 1e-10
     assert np.all(np.diff(got) < 0.0)
     # and with a landmark term (no compiled loop) the solver still runs the plain loop
     term = term_for(LandmarkKind.PARAMETER, False, closed)
