@@ -7,7 +7,7 @@ a Fourier basis under a Sobolev weight, with limited-memory quasi-Newton correct
 of that preconditioner and an Armijo backtracking line search (halving). Every accepted step
 lowers the energy.
 
-Without a landmark term and up to ``OPERATOR_MAX_PIECES`` pieces, each iteration is one
+Up to ``OPERATOR_MAX_PIECES`` pieces (landmark terms included), each iteration is one
 compiled step (:func:`_iterate`, up to ``_CHUNK`` per call) over plain arrays, the smoother of
 every coarse-to-fine level a dense operator built once per node grid; otherwise the same
 iteration runs in Python (:func:`_descend`, the compiled step's test reference).
@@ -33,6 +33,7 @@ from .errors import Cancelled, InputError
 from .gradient_terms import (
     PsiGradient,
     WarpGradient,
+    _landmark_terms,
     _make_problem,
     _Problem,
     _psi_elastic,
@@ -364,7 +365,7 @@ class NodeGridDescent:
 
     def operators(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """Every level's smoother for the compiled loop (built once per grid), or None where
-        the loop stays in Python (landmarks; more than ``OPERATOR_MAX_PIECES`` pieces).
+        the loop stays in Python (more than ``OPERATOR_MAX_PIECES`` pieces).
 
         ``(operators, basis, weights)``: on an even grid ``operators`` (levels, K, K) holds
         each level's ``P`` (shared, cached); otherwise ``operators`` is empty and
@@ -373,7 +374,7 @@ class NodeGridDescent:
         form).
         """
         k = len(self.tau) - 1
-        if self.problem.term is not None or k > OPERATOR_MAX_PIECES:
+        if k > OPERATOR_MAX_PIECES:
             return None
         if self._operators is None:
             h = self.problem.h
@@ -532,8 +533,8 @@ def _descend(prob: _Problem, x: np.ndarray, smoother_of: Callable[[int], _Smooth
 
 def _descend_compiled(prob: _Problem, x: np.ndarray, smoothers: tuple, free_seed: bool,
                       max_iter: int, tol: float, cancel, report):
-    """:func:`_descend` with each iteration one call of the compiled :func:`_iterate` (no
-    landmark term; ``smoothers`` from :meth:`NodeGridDescent.operators`)."""
+    """:func:`_descend` with the iterations compiled (:func:`_iterate_steps`);
+    ``smoothers`` from :meth:`NodeGridDescent.operators`."""
     operators, basis, weights = smoothers
     n = len(x)
     x = x.copy()
@@ -546,8 +547,9 @@ def _descend_compiled(prob: _Problem, x: np.ndarray, smoothers: tuple, free_seed
     istate = np.zeros(4, dtype=np.int64)          # level, steps at level, pairs, scale valid
     fstate = np.zeros(2)                          # energy, scale
     cc, aa, bb, force = prob._scratch
+    extra, *landmark = prob.compiled_landmarks()
     args = (prob.h, prob.tau, prob.t0, prob.q0, prob.u1, prob.q1, prob.closed, prob.f1_cum,
-            prob.q0_norm2, prob._no_force, prob.phi, cc, aa, bb, force)
+            prob.q0_norm2, extra, prob.phi, cc, aa, bb, force, *landmark)
     fstate[0] = _energy_grad_at(x, g, free_seed, *args)
     report(fstate[0])
     iterations = 0
@@ -576,14 +578,16 @@ _CHUNK = 16
 @njit(cache=True, nogil=True)
 def _iterate_steps(max_steps, energies, x, g, work, pairs_s, pairs_y, rho, alphas, istate,
                    fstate, operators, basis, weights, free_seed, tols, h, tau, t0, q0, u1, q1,
-                   closed, f1_cum, q0_norm2, extra, phi, cc, aa, bb, force):
+                   closed, f1_cum, q0_norm2, extra, phi, cc, aa, bb, force, lm_s, lm_flags,
+                   lm_lam, p0, p1, lm_r):
     """Up to ``max_steps`` steps of :func:`_iterate` (level changes do not count); each
     step's energy into ``energies``. Returns (steps taken, converged)."""
     taken = 0
     while taken < max_steps:
         status = _iterate(x, g, work, pairs_s, pairs_y, rho, alphas, istate, fstate, operators,
                           basis, weights, free_seed, tols, h, tau, t0, q0, u1, q1, closed,
-                          f1_cum, q0_norm2, extra, phi, cc, aa, bb, force)
+                          f1_cum, q0_norm2, extra, phi, cc, aa, bb, force, lm_s, lm_flags,
+                          lm_lam, p0, p1, lm_r)
         if status == _LEVEL_UP:
             continue
         if status == _DONE:
@@ -597,13 +601,36 @@ def _iterate_steps(max_steps, energies, x, g, work, pairs_s, pairs_y, rho, alpha
 
 @njit(cache=True, nogil=True)
 def _energy_grad_at(x, out, free_seed, h, tau, t0, q0, u1, q1, closed, f1_cum, q0_norm2,
-                    extra, phi, cc, aa, bb, force):
-    """Energy at ``x = (ψ, seed)`` and its gradient into ``out`` (seed entry 0 when fixed)."""
+                    extra, phi, cc, aa, bb, force, lm_s, lm_flags, lm_lam, p0, p1, lm_r):
+    """Energy at ``x = (ψ, seed)`` and its gradient into ``out`` (seed entry 0 when fixed).
+
+    With a landmark term (``lm_flags[0]``) its node forces go into ``extra`` first; without,
+    ``extra`` stays zero."""
     k = len(h)
+    landmark = 0.0
+    if lm_flags[0]:
+        _psi_to_phi(h, x[:k], x[k], phi)
+        landmark = _landmark_terms(tau, h, phi, lm_s[0], lm_s[1], lm_lam, lm_flags[1] == 1,
+                                   lm_flags[2] == 1, lm_flags[3] == 1, closed, t0, p0, u1, p1,
+                                   True, extra, lm_r[0], lm_r[1])
     energy = _psi_elastic_grad(h, x[:k], x[k], tau, t0, q0, u1, q1, closed, f1_cum, q0_norm2,
                                extra, phi, out, cc, aa, bb, force)
     if not free_seed:
         out[k] = 0.0
+    return energy + landmark
+
+
+@njit(cache=True, nogil=True)
+def _energy_at(x, h, tau, t0, q0, u1, q1, closed, f1_cum, q0_norm2, extra, phi, cc, aa, bb,
+               lm_s, lm_flags, lm_lam, p0, p1, lm_r):
+    """Energy at ``x = (ψ, seed)`` (``extra`` is scratch for the landmark forces)."""
+    k = len(h)
+    energy = _psi_elastic(h, x[:k], x[k], tau, t0, q0, u1, q1, closed, f1_cum, q0_norm2, phi,
+                          cc, aa, bb)
+    if lm_flags[0]:
+        energy += _landmark_terms(tau, h, phi, lm_s[0], lm_s[1], lm_lam, lm_flags[1] == 1,
+                                  lm_flags[2] == 1, lm_flags[3] == 1, closed, t0, p0, u1, p1,
+                                  False, extra, lm_r[0], lm_r[1])
     return energy
 
 
@@ -651,7 +678,7 @@ def _dot(a, b):
 @njit(cache=True, nogil=True)
 def _iterate(x, g, work, pairs_s, pairs_y, rho, alphas, istate, fstate, operators, basis,
              weights, free_seed, tols, h, tau, t0, q0, u1, q1, closed, f1_cum, q0_norm2, extra,
-             phi, cc, aa, bb, force):
+             phi, cc, aa, bb, force, lm_s, lm_flags, lm_lam, p0, p1, lm_r):
     """One iteration of :func:`_descend` in place: the L-BFGS (then plain smoothed) direction,
     the backtracking line search, the new gradient and pair, the coarse-to-fine level.
 
@@ -708,8 +735,8 @@ def _iterate(x, g, work, pairs_s, pairs_y, rho, alphas, istate, fstate, operator
             alpha = 0.1 / max(big, 1e-300)
         for _ in range(40):
             _retract(x, d, alpha, h, trial)
-            e_trial = _psi_elastic(h, trial[:k], trial[k], tau, t0, q0, u1, q1, closed,
-                                   f1_cum, q0_norm2, phi, cc, aa, bb)
+            e_trial = _energy_at(trial, h, tau, t0, q0, u1, q1, closed, f1_cum, q0_norm2,
+                                 extra, phi, cc, aa, bb, lm_s, lm_flags, lm_lam, p0, p1, lm_r)
             if e_trial <= energy + armijo * alpha * slope and e_trial < energy:
                 accepted = True
                 break
@@ -726,7 +753,8 @@ def _iterate(x, g, work, pairs_s, pairs_y, rho, alphas, istate, fstate, operator
         istate[3] = 0
         return _LEVEL_UP
     new_energy = _energy_grad_at(trial, g_new, free_seed, h, tau, t0, q0, u1, q1, closed,
-                                 f1_cum, q0_norm2, extra, phi, cc, aa, bb, force)
+                                 f1_cum, q0_norm2, extra, phi, cc, aa, bb, force, lm_s,
+                                 lm_flags, lm_lam, p0, p1, lm_r)
     # the pair (s, y) = (trial − x, g_new − g), kept where its curvature is positive
     for m in range(n):
         q[m] = trial[m] - x[m]

@@ -233,6 +233,100 @@ def _psi_elastic_grad(h, psi, seed, tau, t0, q0, u1, q1, closed, f1_cum, q0_norm
             - 2.0 * cross)
 
 
+@njit(cache=True, nogil=True)
+def _interp_point(nodes, pts, s, closed, out_row):
+    """Polyline ``pts`` (n, d) on ``nodes`` at ``s`` (wrapped on closed curves, clamped on
+    open ones), as ``_position``."""
+    if closed:
+        s = np.mod(s, 1.0)
+    else:
+        s = min(max(s, 0.0), 1.0)
+    for c in range(pts.shape[1]):
+        out_row[c] = np.interp(s, nodes, pts[:, c])
+
+
+@njit(cache=True, nogil=True)
+def _velocity_dot(nodes, pts, s, closed, r):
+    """``r · c'(s)`` for the polyline's right-continuous velocity, as ``_velocity``."""
+    if closed:
+        s = np.mod(s, 1.0)
+    elif s < 0.0 or s > 1.0:
+        return 0.0
+    n = len(nodes)
+    seg = np.searchsorted(nodes, s, side="right") - 1
+    seg = min(max(seg, 0), n - 2)
+    dt = nodes[seg + 1] - nodes[seg]
+    acc = 0.0
+    for c in range(pts.shape[1]):
+        acc += r[c] * (pts[seg + 1, c] - pts[seg, c]) / dt
+    return acc
+
+
+@njit(cache=True, nogil=True)
+def _landmark_terms(tau, h, phi, s0, s1, lam, point, symmetric, circular, closed, t0, p0, u1,
+                    p1, want_grad, grad, r, r_ref):
+    """``λ FM(φ)`` and (``want_grad``) its node derivatives into ``grad`` (K + 1,), as
+    :meth:`_Problem.landmarks`; ``r``, ``r_ref`` (d,) scratch."""
+    for m in range(len(grad)):
+        grad[m] = 0.0
+    k = len(h)
+    value = 0.0
+    for i in range(len(s0)):
+        # forward: φ(s0) by linear interpolation between nodes j and j + 1
+        j = np.searchsorted(tau, s0[i], side="right") - 1
+        j = min(max(j, 0), k - 1)
+        w1 = (s0[i] - tau[j]) / h[j]
+        u = (1.0 - w1) * phi[j] + w1 * phi[j + 1]
+        if point:
+            _interp_point(u1, p1, u, closed, r)
+            _interp_point(u1, p1, s1[i], closed, r_ref)
+            for c in range(len(r)):
+                r[c] -= r_ref[c]
+                value += r[c] * r[c]
+            du = 2.0 * _velocity_dot(u1, p1, u, closed, r)
+        else:
+            res = u - s1[i]
+            if circular:
+                res = np.mod(res + 0.5, 1.0) - 0.5
+            value += res * res
+            du = 2.0 * res
+        if want_grad:
+            grad[j] += du * (1.0 - w1)
+            grad[j + 1] += du * w1
+        if symmetric:
+            # backward: φ⁻¹(s1) on the piece where φ passes s1 (lifted onto φ's turn)
+            target = s1[i]
+            if closed:
+                target = phi[0] + np.mod(s1[i] - phi[0], 1.0)
+            jb = np.searchsorted(phi, target, side="right") - 1
+            jb = min(max(jb, 0), k - 1)
+            dphi = phi[jb + 1] - phi[jb]
+            ok = dphi > 0.0
+            safe = dphi if ok else 1.0
+            back = tau[jb] + (h[jb] * (target - phi[jb]) / safe if ok else 0.0)
+            if point:
+                _interp_point(t0, p0, back, closed, r)
+                _interp_point(t0, p0, s0[i], closed, r_ref)
+                for c in range(len(r)):
+                    r[c] -= r_ref[c]
+                    value += r[c] * r[c]
+                db = 2.0 * _velocity_dot(t0, p0, back, closed, r)
+            else:
+                res = back - s0[i]
+                if circular:
+                    res = np.mod(res + 0.5, 1.0) - 0.5
+                value += res * res
+                db = 2.0 * res
+            if want_grad:
+                scale = -h[jb] / (safe * safe) if ok else 0.0
+                grad[jb] += db * scale * (phi[jb + 1] - target)
+                grad[jb + 1] += db * scale * (target - phi[jb])
+    if want_grad:
+        for m in range(len(grad)):
+            grad[m] *= lam
+    return lam * value
+
+
 # -- the discretised problem -----------------------------------------------------------------
 @dataclass
 class _Problem:
@@ -263,6 +357,23 @@ class _Problem:
         self.phi = np.empty(k + 1)
         self._scratch = (np.empty(k), np.empty(k), np.empty(k), np.empty(k + 1))
         self._no_force = np.zeros(k + 1)
+
+    def compiled_landmarks(self) -> tuple:
+        """The landmark term as plain arrays for the compiled descent: ``(forces (K + 1,),
+        s (2, L), flags (active, point, symmetric, circular), λ, p0, p1, scratch (2, d))``."""
+        term = self.term
+        k = len(self.h)
+        d = self.p1.shape[1]
+        p0 = np.ascontiguousarray(self.p0, dtype=float)
+        p1 = np.ascontiguousarray(self.p1, dtype=float)
+        if term is None or not term.active:
+            return (self._no_force, np.zeros((2, 0)), np.zeros(4, dtype=np.int64), 0.0, p0,
+                    p1, np.empty((2, d)))
+        pairs = np.ascontiguousarray(np.vstack([np.asarray(term.s0, dtype=float),
+                                                np.asarray(term.s1, dtype=float)]))
+        flags = np.array([1, term.kind is LandmarkKind.POINT, bool(term.symmetric),
+                          bool(term.circular)], dtype=np.int64)
+        return np.zeros(k + 1), pairs, flags, float(term.lam), p0, p1, np.empty((2, d))
 
     def psi_energy(self, psi: np.ndarray, seed: float) -> float:
         """The functional at ``(ψ (K,), seed)``; ``self.phi`` becomes its φ."""

@@ -456,10 +456,12 @@ def test_fused_gradient_kernel_matches_central_differences(rng, make_curve, clos
         assert abs(grad[-1] - fs) < FD_TOL * max(1.0, abs(fs))
 
 
+@pytest.mark.parametrize("landmark", [None, (LandmarkKind.PARAMETER, False),
+                                      (LandmarkKind.POINT, True)])
 @pytest.mark.parametrize("level_tol", [1e-4, 0.05])
 @pytest.mark.parametrize("uneven", [False, True])
 @pytest.mark.parametrize("closed", [False, True])
-def test_compiled_iteration_follows_the_python_loop(rng, closed, uneven, level_tol,
+def test_compiled_iteration_follows_the_python_loop(rng, closed, uneven, level_tol, landmark,
                                                     monkeypatch):
     """The compiled descent (gradient._iterate) takes the plain loop's steps (gradient._descend,
     NumPy smoother and L-BFGS): same iterates and energies over the first steps, through the
@@ -476,7 +478,9 @@ def test_compiled_iteration_follows_the_python_loop(rng, closed, uneven, level_t
     tau = src.params
     if uneven:
         tau = np.unique(np.concatenate([tau, rng.uniform(0.0, 1.0, size=9)]))
-    grid = gradient.NodeGridDescent(src, tgt, tau, closed=closed, free_seed=closed)
+    term = None if landmark is None else term_for(landmark[0], landmark[1], closed)
+    grid = gradient.NodeGridDescent(src, tgt, tau, closed=closed, free_seed=closed,
+                                    landmarks=term)
     assert grid.operators() is not None
     phi = tau + (0.13 if closed else 0.0)
     x0 = gradient._psi_of(phi, grid.problem.h)
@@ -490,8 +494,35 @@ def test_compiled_iteration_follows_the_python_loop(rng, closed, uneven, level_t
     assert np.max(np.abs(a[0] - b[0])) < 1e-8
     assert np.max(np.abs(np.array(ref) - np.array(got))) < 1e-10
     assert np.all(np.diff(got) < 0.0)
-    # and with a landmark term (no compiled loop) the solver still runs the plain loop
-    term = term_for(LandmarkKind.PARAMETER, False, closed)
-    with_lm = gradient.NodeGridDescent(src, tgt, tau, closed=closed, free_seed=closed,
-                                       landmarks=term)
-    assert with_lm.operators() is None
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_compiled_landmark_term_matches_the_python_one(rng, make_curve, closed):
+    """gradient_terms._landmark_terms (compiled) equals _Problem.landmarks (NumPy) in value
+    and node forces: parameter and point kinds, one-sided and symmetric, circular or not,
+    with a flat piece in φ."""
+    from morph_app.core.gradient_terms import _landmark_terms, _make_problem
+
+    src = sampled(make_curve(n=90, closed=closed), 37, closed)
+    tgt = sampled(make_curve(n=90, closed=closed), 29, closed)
+    tau = np.linspace(0.0, 1.0, 24)
+    for kind in (LandmarkKind.PARAMETER, LandmarkKind.POINT):
+        for symmetric in (False, True):
+            for circular in ((False, True) if closed else (False,)):
+                term = LandmarkTerm(s0=np.array([0.21, 0.63, 0.9]),
+                                    s1=np.array([0.3, 0.55, 0.97]), lam=0.7, kind=kind,
+                                    symmetric=symmetric, circular=circular)
+                prob = _make_problem(src, tgt, tau, None, term, closed)
+                forces, pairs, flags, lam, p0, p1, scratch = prob.compiled_landmarks()
+                for _ in range(3):
+                    psi = np.exp(0.6 * rng.normal(size=len(tau) - 1))
+                    psi[3] = 0.0
+                    phi = warp_from_psi(tau, psi, 0.27 if closed else 0.0, closed).values
+                    want, want_grad = prob.landmarks(phi)
+                    got = _landmark_terms(tau, prob.h, phi, pairs[0], pairs[1], lam,
+                                          bool(flags[1]), bool(flags[2]), bool(flags[3]),
+                                          closed, prob.t0, p0, prob.u1, p1, True, forces,
+                                          scratch[0], scratch[1])
+                    assert got == pytest.approx(want, rel=1e-13, abs=1e-15)
+                    assert np.max(np.abs(forces - want_grad)) < 1e-13
+                    assert want > 1e-3 and np.max(np.abs(want_grad)) > 1e-3
