@@ -150,6 +150,183 @@ def _psi_to_phi(h, psi, seed, out):
     return z
 
 
+@njit(cache=True, nogil=True)
+def _f1_at(u1, f1_cum, u, closed):
+    """``F1(u) = ∫_0^u |q1|²``: ``f1_cum`` interpolated on ``u1`` (as ``np.interp``),
+    extended by its total per turn on closed curves."""
+    turns = 0.0
+    if closed:
+        turns = np.floor(u)
+        u = u - turns
+    n = len(u1)
+    if u <= u1[0]:
+        value = f1_cum[0]
+    elif u >= u1[n - 1]:
+        value = f1_cum[n - 1]
+    else:
+        lo = 0
+        hi = n - 1
+        while hi - lo > 1:              # u1[lo] <= u < u1[hi]
+            mid = (lo + hi) // 2
+            if u1[mid] <= u:
+                lo = mid
+            else:
+                hi = mid
+        w = (u - u1[lo]) / (u1[hi] - u1[lo])
+        value = f1_cum[lo] + w * (f1_cum[hi] - f1_cum[lo])
+    return value + turns * f1_cum[n - 1]
+
+
+@njit(cache=True, nogil=True)
+def _psi_elastic(h, psi, seed, tau, t0, q0, u1, q1, closed, f1_cum, q0_norm2, phi, cc, aa,
+                 bb):
+    """Elastic energy at ``(ψ, seed)``; fills ``phi`` (K + 1,) and the piece terms.
+
+    ``E = ∫|q0|² + F1(φ_K) − F1(φ_0) − 2 Σ_j √s_j C_j`` with ``√s_j = |ψ_j| / √Z``.
+    """
+    z = _psi_to_phi(h, psi, seed, phi)
+    _piece_terms(tau, phi, t0, q0, u1, q1, closed, cc, aa, bb)
+    root_z = np.sqrt(z)
+    cross = 0.0
+    for j in range(len(h)):
+        cross += abs(psi[j]) / root_z * cc[j]
+    k = len(h)
+    return (q0_norm2 + _f1_at(u1, f1_cum, phi[k], closed) - _f1_at(u1, f1_cum, phi[0], closed)
+            - 2.0 * cross)
+
+
+@njit(cache=True, nogil=True)
+def _psi_elastic_grad(h, psi, seed, tau, t0, q0, u1, q1, closed, f1_cum, q0_norm2, extra,
+                      phi, grad, cc, aa, bb, force):
+    """Elastic energy at ``(ψ, seed)`` and the gradient of the whole functional (eq. 26).
+
+    ``extra`` (K + 1,) holds further node forces ``∂/∂φ_k`` (the landmark term's, at the φ
+    of this ψ; zeros without one). ``grad`` (K + 1,) receives ``∂E/∂ψ_j`` in ``grad[:K]``
+    and ``∂E/∂seed`` (ψ fixed) in ``grad[K]``; ``phi`` the node values; ``force`` (K + 1,)
+    is scratch. Returns the elastic energy.
+    """
+    k = len(h)
+    z = _psi_to_phi(h, psi, seed, phi)
+    _piece_terms(tau, phi, t0, q0, u1, q1, closed, cc, aa, bb)
+    root_z = np.sqrt(z)
+    cross = 0.0
+    for j in range(k):
+        cross += abs(psi[j]) / root_z * cc[j]
+    for m in range(k + 1):
+        force[m] = extra[m]
+    for j in range(k):
+        psi_hat = abs(psi[j]) / root_z       # √φ' on piece j
+        force[j] -= 2.0 * psi_hat * aa[j]
+        force[j + 1] -= 2.0 * psi_hat * bb[j]
+    moment = 0.0                             # Σ_m H_m (φ_m − seed)
+    for m in range(k + 1):
+        moment += force[m] * (phi[m] - seed)
+    tail = 0.0                               # Σ_{m > j} H_m
+    for m in range(k, 0, -1):
+        tail += force[m]
+        j = m - 1
+        sign = -1.0 if psi[j] < 0.0 else 1.0  # ψ = 0 counts as 0⁺: a flat piece may regrow
+        direct = -2.0 * (sign * cc[j] / root_z - psi[j] * h[j] * cross / z)
+        grad[j] = direct + (2.0 * psi[j] * h[j] / z) * (tail - moment)
+    grad[k] = tail + force[0]
+    return (q0_norm2 + _f1_at(u1, f1_cum, phi[k], closed) - _f1_at(u1, f1_cum, phi[0], closed)
+            - 2.0 * cross)
+
+
+@njit(cache=True, nogil=True)
+def _interp_point(nodes, pts, s, closed, out_row):
+    """Polyline ``pts`` (n, d) on ``nodes`` at ``s`` (wrapped on closed curves, clamped on
+    open ones), as ``_position``."""
+    if closed:
+        s = np.mod(s, 1.0)
+    else:
+        s = min(max(s, 0.0), 1.0)
+    for c in range(pts.shape[1]):
+        out_row[c] = np.interp(s, nodes, pts[:, c])
+
+
+@njit(cache=True, nogil=True)
+def _velocity_dot(nodes, pts, s, closed, r):
+    """``r · c'(s)`` for the polyline's right-continuous velocity, as ``_velocity``."""
+    if closed:
+        s = np.mod(s, 1.0)
+    elif s < 0.0 or s > 1.0:
+        return 0.0
+    n = len(nodes)
+    seg = np.searchsorted(nodes, s, side="right") - 1
+    seg = min(max(seg, 0), n - 2)
+    dt = nodes[seg + 1] - nodes[seg]
+    acc = 0.0
+    for c in range(pts.shape[1]):
+        acc += r[c] * (pts[seg + 1, c] - pts[seg, c]) / dt
+    return acc
+
+
+@njit(cache=True, nogil=True)
+def _landmark_terms(tau, h, phi, s0, s1, lam, point, symmetric, circular, closed, t0, p0, u1,
+                    p1, want_grad, grad, r, r_ref):
+    """``λ FM(φ)`` and (``want_grad``) its node derivatives into ``grad`` (K + 1,), as
+    :meth:`_Problem.landmarks`; ``r``, ``r_ref`` (d,) scratch."""
+    for m in range(len(grad)):
+        grad[m] = 0.0
+    k = len(h)
+    value = 0.0
+    for i in range(len(s0)):
+        # forward: φ(s0) by linear interpolation between nodes j and j + 1
+        j = np.searchsorted(tau, s0[i], side="right") - 1
+        j = min(max(j, 0), k - 1)
+        w1 = (s0[i] - tau[j]) / h[j]
+        u = (1.0 - w1) * phi[j] + w1 * phi[j + 1]
+        if point:
+            _interp_point(u1, p1, u, closed, r)
+            _interp_point(u1, p1, s1[i], closed, r_ref)
+            for c in range(len(r)):
+                r[c] -= r_ref[c]
+                value += r[c] * r[c]
+            du = 2.0 * _velocity_dot(u1, p1, u, closed, r)
+        else:
+            res = u - s1[i]
+            if circular:
+                res = np.mod(res + 0.5, 1.0) - 0.5
+            value += res * res
+            du = 2.0 * res
+        if want_grad:
+            grad[j] += du * (1.0 - w1)
+            grad[j + 1] += du * w1
+        if symmetric:
+            # backward: φ⁻¹(s1) on the piece where φ passes s1 (lifted onto φ's turn)
+            target = s1[i]
+            if closed:
+                target = phi[0] + np.mod(s1[i] - phi[0], 1.0)
+            jb = np.searchsorted(phi, target, side="right") - 1
+            jb = min(max(jb, 0), k - 1)
+            dphi = phi[jb + 1] - phi[jb]
+            ok = dphi > 0.0
+            safe = dphi if ok else 1.0
+            back = tau[jb] + (h[jb] * (target - phi[jb]) / safe if ok else 0.0)
+            if point:
+                _interp_point(t0, p0, back, closed, r)
+                _interp_point(t0, p0, s0[i], closed, r_ref)
+                for c in range(len(r)):
+                    r[c] -= r_ref[c]
+                    value += r[c] * r[c]
+                db = 2.0 * _velocity_dot(t0, p0, back, closed, r)
+            else:
+                res = back - s0[i]
+                if circular:
+                    res = np.mod(res + 0.5, 1.0) - 0.5
+                value += res * res
+                db = 2.0 * res
+            if want_grad:
+                scale = -h[jb] / (safe * safe) if ok else 0.0
+                grad[jb] += db * scale * (phi[jb + 1] - target)
+                grad[jb + 1] += db * scale * (target - phi[jb])
+    if want_grad:
+        for m in range(len(grad)):
+            grad[m] *= lam
+    return lam * value
+
+
 # -- the discretised problem -----------------------------------------------------------------
 @dataclass
 class _Problem:
@@ -167,12 +344,58 @@ class _Problem:
     h: np.ndarray = field(init=False)
     q0_norm2: float = field(init=False)
     f1_cum: np.ndarray = field(init=False)
+    phi: np.ndarray = field(init=False)       # (K + 1,) φ of the last ψ evaluated
+    _scratch: tuple = field(init=False)        # cc, aa, bb (K,), force (K + 1,)
+    _no_force: np.ndarray = field(init=False)  # (K + 1,) zeros: no landmark forces
 
     def __post_init__(self):
         self.h = np.diff(self.tau)
         self.q0_norm2 = float(np.sum(np.sum(self.q0 ** 2, axis=1) * np.diff(self.t0)))
         self.f1_cum = np.concatenate(
             [[0.0], np.cumsum(np.sum(self.q1 ** 2, axis=1) * np.diff(self.u1))])
+        k = len(self.h)
+        self.phi = np.empty(k + 1)
+        self._scratch = (np.empty(k), np.empty(k), np.empty(k), np.empty(k + 1))
+        self._no_force = np.zeros(k + 1)
+
+    def compiled_landmarks(self) -> tuple:
+        """The landmark term as plain arrays for the compiled descent: ``(forces (K + 1,),
+        s (2, L), flags (active, point, symmetric, circular), λ, p0, p1, scratch (2, d))``."""
+        term = self.term
+        k = len(self.h)
+        d = self.p1.shape[1]
+        p0 = np.ascontiguousarray(self.p0, dtype=float)
+        p1 = np.ascontiguousarray(self.p1, dtype=float)
+        if term is None or not term.active:
+            return (self._no_force, np.zeros((2, 0)), np.zeros(4, dtype=np.int64), 0.0, p0,
+                    p1, np.empty((2, d)))
+        pairs = np.ascontiguousarray(np.vstack([np.asarray(term.s0, dtype=float),
+                                                np.asarray(term.s1, dtype=float)]))
+        flags = np.array([1, term.kind is LandmarkKind.POINT, bool(term.symmetric),
+                          bool(term.circular)], dtype=np.int64)
+        return np.zeros(k + 1), pairs, flags, float(term.lam), p0, p1, np.empty((2, d))
+
+    def psi_energy(self, psi: np.ndarray, seed: float) -> float:
+        """The functional at ``(ψ (K,), seed)``; ``self.phi`` becomes its φ."""
+        cc, aa, bb, _ = self._scratch
+        energy = _psi_elastic(self.h, psi, seed, self.tau, self.t0, self.q0, self.u1, self.q1,
+                              self.closed, self.f1_cum, self.q0_norm2, self.phi, cc, aa, bb)
+        if self.term is not None:
+            energy += self.landmarks(self.phi, want_grad=False)[0]
+        return energy
+
+    def psi_energy_grad(self, psi: np.ndarray, seed: float, grad: np.ndarray) -> EnergyParts:
+        """The functional at ``(ψ (K,), seed)`` and its gradient into ``grad`` (K + 1,):
+        ``∂E/∂ψ`` then ``∂E/∂seed``; ``self.phi`` becomes its φ."""
+        cc, aa, bb, force = self._scratch
+        landmark, extra = 0.0, self._no_force
+        if self.term is not None:
+            _psi_to_phi(self.h, psi, seed, self.phi)
+            landmark, extra = self.landmarks(self.phi)
+        elastic = _psi_elastic_grad(self.h, psi, seed, self.tau, self.t0, self.q0, self.u1,
+                                    self.q1, self.closed, self.f1_cum, self.q0_norm2, extra,
+                                    self.phi, grad, cc, aa, bb, force)
+        return EnergyParts(elastic=elastic, landmark=landmark)
 
     # F1(u) = ∫_0^u |q1|², periodically extended (by its total) on closed curves
     def f1(self, u: float) -> float:
@@ -389,25 +612,10 @@ def warp_gradient(source: SampledCurve, target: SampledCurve, warp: Warp, *, rot
 
 def _psi_grad(prob: _Problem, psi: np.ndarray, seed: float, phi: np.ndarray):
     """Energy and ``(∂E/∂ψ, ∂E/∂seed)`` at ψ; ``phi`` is filled from ψ."""
-    h = prob.h
-    z = _psi_to_phi(h, psi, seed, phi)
-    cc, aa, bb = prob.pieces(phi)
-    root_z = np.sqrt(z)
-    psi_hat = np.abs(psi) / root_z                 # √φ' on each piece
-    force = _node_forces(prob, phi, psi_hat, aa, bb)
-    sign = np.where(psi < 0.0, -1.0, 1.0)          # ψ = 0 counts as 0⁺: a flat piece may regrow
-    cross = float(psi_hat @ cc)
-    # direct dependence through √φ' = |ψ| / √Z  (eq. 26, first term)
-    direct = -2.0 * (sign * cc / root_z - psi * h * cross / z)
-    # through the nodes φ_k = seed + P_k / Z  (eq. 26, the ∫_0^θ ψ δψ terms)
-    tail = np.cumsum(force[::-1])[::-1]             # tail[k] = Σ_{m≥k} H_m
-    rel = phi - seed
-    grad_psi = direct + (2.0 * psi * h / z) * (tail[1:] - float(force @ rel))
-    grad_seed = float(tail[0])
-    lm = prob.landmarks(phi, want_grad=False)[0]
-    energy = EnergyParts(elastic=prob.q0_norm2 + prob.f1(phi[-1]) - prob.f1(phi[0])
-                         - 2.0 * cross, landmark=lm)
-    return energy, grad_psi, grad_seed
+    grad = np.empty(len(psi) + 1)
+    energy = prob.psi_energy_grad(psi, seed, grad)
+    phi[:] = prob.phi
+    return energy, grad[:-1], float(grad[-1])
 
 
 def psi_gradient(source: SampledCurve, target: SampledCurve, warp: Warp, *, rotation=None,

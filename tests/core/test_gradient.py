@@ -350,17 +350,23 @@ def test_bad_inputs_raise_input_error(make_curve):
 
 @pytest.mark.parametrize("closed", [False, True])
 @pytest.mark.parametrize("pieces", [7, 8, 51])
-def test_fast_smoother_matches_explicit_basis(rng, closed, pieces):
-    """The DCT / FFT preconditioner equals Σ_k w_k <g, b_k> b_k with an explicit basis."""
+def test_fast_smoother_matches_explicit_basis(rng, closed, pieces, monkeypatch):
+    """The cached operator and the DCT / FFT preconditioner both equal Σ_k w_k <g, b_k> b_k
+    with an explicit basis."""
+    from morph_app.core import gradient
     from morph_app.core.gradient import _Smoother
 
     tau = np.linspace(0.0, 1.0, pieces + 1)
+    matrix = _Smoother(tau, closed, True, 0.05)
+    monkeypatch.setattr(gradient, "OPERATOR_MAX_PIECES", 0)
     fast = _Smoother(tau, closed, True, 0.05)
     dense = _Smoother(tau, closed, True, 0.05, dense=True)
+    assert matrix.operator is not None and fast.operator is None
     assert fast.uniform and not dense.uniform
     for _ in range(3):
         g = rng.normal(size=pieces + 1)
         assert np.max(np.abs(fast.apply(g) - dense.apply(g))) < 1e-12
+        assert np.max(np.abs(matrix.apply(g) - dense.apply(g))) < 1e-12
     # and the explicit basis is orthonormal on the pieces: P with ℓ = 0 is the identity
     plain = _Smoother(tau, closed, True, 0.0, dense=True)
     g = rng.normal(size=pieces + 1)
@@ -382,3 +388,141 @@ def test_numpy_dcts_are_scipys_unnormalised_dcts(k):
     np.testing.assert_allclose(dct2(x), dct(x, type=2), atol=1e-12 * k)
     np.testing.assert_allclose(dct3(x), dct(x, type=3), atol=1e-12 * k)
     np.testing.assert_allclose(dct3(dct2(x)), 2 * k * x, atol=1e-12 * k)
+
+
+# -- the fused numba kernels of the descent (gradient_terms._psi_elastic[_grad]) --------------
+def _kernel_problem(rng, make_curve, closed, kind, symmetric, uneven):
+    from morph_app.core.gradient_terms import _make_problem
+
+    src, tgt, warp = random_problem(rng, make_curve, closed, pieces=31)
+    tau = warp.t
+    if uneven:
+        tau = np.sort(np.concatenate([[0.0, 1.0], rng.uniform(0.0, 1.0, size=30)]))
+    term = term_for(kind, symmetric, closed)
+    rot = rotation(0.3) if closed else None
+    prob = _make_problem(src, tgt, tau, rot, term, closed)
+    psi = np.exp(0.5 * rng.normal(size=len(tau) - 1))
+    psi[::7] *= -1.0                      # only ψ² matters: signs must not change the energy
+    psi /= np.sqrt(np.diff(tau) @ psi ** 2)
+    seed = 0.31 if closed else 0.0
+    return src, tgt, rot, term, prob, tau, psi, seed
+
+
+@pytest.mark.parametrize("uneven", [False, True])
+@pytest.mark.parametrize(("closed", "kind", "symmetric"), CASES)
+def test_fused_energy_kernels_match_the_evaluator(rng, make_curve, closed, kind, symmetric,
+                                                  uneven):
+    """Both fused kernels (energy only, energy + gradient) equal core/energy.py's
+    independent evaluation of the warp that (ψ, seed) describes, and fill φ with its nodes."""
+    src, tgt, rot, term, prob, tau, psi, seed = _kernel_problem(
+        rng, make_curve, closed, kind, symmetric, uneven)
+    warp = warp_from_psi(tau, np.abs(psi), seed, closed)
+    want = evaluate_energy(src, tgt, warp, rotation=rot, landmarks=term)
+    got = prob.psi_energy(psi, seed)
+    assert got == pytest.approx(want.total, rel=1e-11, abs=1e-12)
+    assert np.allclose(prob.phi, warp.values, rtol=0.0, atol=1e-12)
+    grad = np.empty(len(psi) + 1)
+    parts = prob.psi_energy_grad(psi, seed, grad)
+    assert parts.total == pytest.approx(want.total, rel=1e-11, abs=1e-12)
+    assert parts.landmark == pytest.approx(want.landmark, rel=1e-11, abs=1e-12)
+    assert np.allclose(prob.phi, warp.values, rtol=0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("uneven", [False, True])
+@pytest.mark.parametrize(("closed", "kind", "symmetric"), CASES)
+def test_fused_gradient_kernel_matches_central_differences(rng, make_curve, closed, kind,
+                                                           symmetric, uneven):
+    """∂E/∂ψ_j (signed ψ) and ∂E/∂seed of the fused kernel against central differences of
+    evaluate_energy (the plain reference), on even and uneven node grids."""
+    src, tgt, rot, term, prob, tau, psi, seed = _kernel_problem(
+        rng, make_curve, closed, kind, symmetric, uneven)
+
+    def energy(p, s):
+        w = warp_from_psi(tau, np.abs(p), s, closed)
+        return evaluate_energy(src, tgt, w, rotation=rot, landmarks=term).total
+
+    grad = np.empty(len(psi) + 1)
+    prob.psi_energy_grad(psi, seed, grad)
+    fd = np.zeros(len(psi))
+    for j in range(len(psi)):
+        bump = np.zeros(len(psi))
+        bump[j] = FD_STEP
+        fd[j] = (energy(psi + bump, seed) - energy(psi - bump, seed)) / (2 * FD_STEP)
+    scale = max(1.0, np.max(np.abs(fd)))
+    assert np.max(np.abs(grad[:-1] - fd)) < FD_TOL * scale
+    assert np.max(np.abs(fd)) > 0.05
+    if closed:
+        fs = (energy(psi, seed + FD_STEP) - energy(psi, seed - FD_STEP)) / (2 * FD_STEP)
+        assert abs(grad[-1] - fs) < FD_TOL * max(1.0, abs(fs))
+
+
+@pytest.mark.parametrize("landmark", [None, (LandmarkKind.PARAMETER, False),
+                                      (LandmarkKind.POINT, True)])
+@pytest.mark.parametrize("level_tol", [1e-4, 0.05])
+@pytest.mark.parametrize("uneven", [False, True])
+@pytest.mark.parametrize("closed", [False, True])
+def test_compiled_iteration_follows_the_python_loop(rng, closed, uneven, level_tol, landmark,
+                                                    monkeypatch):
+    """The compiled descent (gradient._iterate) takes the plain loop's steps (gradient._descend,
+    NumPy smoother and L-BFGS): same iterates and energies over the first steps, through the
+    coarse-to-fine level changes (forced early with a large level tolerance) and across the
+    end of one compiled call (_CHUNK steps)."""
+    from morph_app.core import gradient
+
+    monkeypatch.setattr(gradient, "_LEVEL_TOL", level_tol)
+    n = 40
+    f, g = fourier_curve(rng), fourier_curve(rng)
+    u = np.linspace(0.0, 1.0, n)
+    src = sample_for_matching(Curve(f(u), closed=closed), matching_grid(n, closed))
+    tgt = sample_for_matching(Curve(g(u), closed=closed), matching_grid(n, closed))
+    tau = src.params
+    if uneven:
+        tau = np.unique(np.concatenate([tau, rng.uniform(0.0, 1.0, size=9)]))
+    term = None if landmark is None else term_for(landmark[0], landmark[1], closed)
+    grid = gradient.NodeGridDescent(src, tgt, tau, closed=closed, free_seed=closed,
+                                    landmarks=term)
+    assert grid.operators() is not None
+    phi = tau + (0.13 if closed else 0.0)
+    x0 = gradient._psi_of(phi, grid.problem.h)
+    ref, got = [], []
+    steps = gradient._CHUNK + 4                          # across a compiled call's end
+    a = gradient._descend(grid.problem, x0, grid.smoother, len(grid.levels), closed, steps,
+                          1e-6, None, ref.append)
+    b = gradient._descend_compiled(grid.problem, x0, grid.operators(), closed, steps, 1e-6,
+                                   None, got.append)
+    assert a[2] == b[2] and len(ref) == len(got) > 5
+    assert np.max(np.abs(a[0] - b[0])) < 1e-8
+    assert np.max(np.abs(np.array(ref) - np.array(got))) < 1e-10
+    assert np.all(np.diff(got) < 0.0)
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_compiled_landmark_term_matches_the_python_one(rng, make_curve, closed):
+    """gradient_terms._landmark_terms (compiled) equals _Problem.landmarks (NumPy) in value
+    and node forces: parameter and point kinds, one-sided and symmetric, circular or not,
+    with a flat piece in φ."""
+    from morph_app.core.gradient_terms import _landmark_terms, _make_problem
+
+    src = sampled(make_curve(n=90, closed=closed), 37, closed)
+    tgt = sampled(make_curve(n=90, closed=closed), 29, closed)
+    tau = np.linspace(0.0, 1.0, 24)
+    for kind in (LandmarkKind.PARAMETER, LandmarkKind.POINT):
+        for symmetric in (False, True):
+            for circular in ((False, True) if closed else (False,)):
+                term = LandmarkTerm(s0=np.array([0.21, 0.63, 0.9]),
+                                    s1=np.array([0.3, 0.55, 0.97]), lam=0.7, kind=kind,
+                                    symmetric=symmetric, circular=circular)
+                prob = _make_problem(src, tgt, tau, None, term, closed)
+                forces, pairs, flags, lam, p0, p1, scratch = prob.compiled_landmarks()
+                for _ in range(3):
+                    psi = np.exp(0.6 * rng.normal(size=len(tau) - 1))
+                    psi[3] = 0.0
+                    phi = warp_from_psi(tau, psi, 0.27 if closed else 0.0, closed).values
+                    want, want_grad = prob.landmarks(phi)
+                    got = _landmark_terms(tau, prob.h, phi, pairs[0], pairs[1], lam,
+                                          bool(flags[1]), bool(flags[2]), bool(flags[3]),
+                                          closed, prob.t0, p0, prob.u1, p1, True, forces,
+                                          scratch[0], scratch[1])
+                    assert got == pytest.approx(want, rel=1e-13, abs=1e-15)
+                    assert np.max(np.abs(forces - want_grad)) < 1e-13
+                    assert want > 1e-3 and np.max(np.abs(want_grad)) > 1e-3
