@@ -7,9 +7,11 @@ Two fills of ``H[i, j]`` (the least cost of a grid path from (0, 0) to (i, j)) a
   at fixed offsets, so a step's cost over a run of columns is a weighted sum of shifted rows
   of ``gram``: contiguous slices (no per-element index arithmetic), four pieces per pass,
   accumulated in an L1-sized buffer and folded into the running minimum and argmin right
-  after, step by step. The table is walked in tiles (``TILE_ROWS`` × ``TILE_COLS``) so that
-  the rows of ``gram`` and ``H`` a tile reads stay in cache; any rectangle whose upper and
-  left neighbours are filled can be filled, which is what :mod:`dp_parallel` uses.
+  after, step by step (:func:`fill_uniform_buffered`; without a landmark term
+  :func:`fill_uniform` fuses those passes, :mod:`dp_kernels_block`, the same table). The
+  table is walked in tiles (``TILE_ROWS`` × ``TILE_COLS``) so that the rows of ``gram`` and
+  ``H`` a tile reads stay in cache; any rectangle whose upper and left neighbours are filled
+  can be filled, which is what :mod:`dp_parallel` uses.
 * :func:`fill_general` — any grids, hard landmark rows and columns: each piece is found by
   merging the grids (:func:`dp_pieces.cross_term`). :func:`fill_forced` fills the same
   table row by row with the uniform stencil wherever a piece covers only segments of the
@@ -29,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .dp_kernels_block import row_fused
 from .dp_pieces import cross_term, landmark_cost, residual2
 
 TILE_ROWS = 32
@@ -156,19 +159,17 @@ def _row_segment(i, lo, hi, t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, 
 
 
 @njit(cache=True, nogil=True)
-def fill_uniform(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, band_hi,
-                 contract, flag, H, pred, i0, i1, j0, j1):
-    """Fill rows ``i0 <= i < i1`` and columns ``j0 <= j < j1`` of ``H`` (M + 1, N + 1) and
-    ``pred`` within the band ``band_lo[i] <= j <= band_hi[i]``, tile by tile in row order.
-
-    Rows before ``i0`` and, in these rows, columns before ``j0`` must be filled already.
-    ``H`` must hold ∞ and ``pred`` -1 where not filled, and ``H[0, 0] = 0``. ``stencil`` is
-    ``(steps, start, alpha, beta, weight)`` (see ``dp._stencils``); ``marks`` the landmark
-    arrays ``(s0, s1, p0, p1, ref0, ref1, col_hit)``; ``lm_flags``
-    ``(lam, point_kind, symmetric, circular)``.
-    """
+def _fill_tiles(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, band_hi,
+                contract, registers, flag, H, pred, i0, i1, j0, j1):
+    """:func:`fill_uniform` (``registers``: rows without a landmark term through
+    :func:`dp_kernels_block.row_fused`) or, every row buffered,
+    :func:`fill_uniform_buffered`."""
     acc = np.empty(TILE_COLS)
+    best_buf = np.empty((2, TILE_COLS))
+    arg_buf = np.empty((2, TILE_COLS), dtype=np.int64)
     buf = np.empty(marks[2].shape[1])
+    lam = lm_flags[0]
+    fused = registers and contract and not (lam > 0.0 and marks[0].shape[0] > 0)
     i0 = max(i0, 1)  # row 0 holds only the start node
     for r0 in range(i0, i1, TILE_ROWS):
         r1 = min(i1, r0 + TILE_ROWS)
@@ -179,9 +180,44 @@ def fill_uniform(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, ba
                     return
                 lo = max(c0, band_lo[i])
                 hi = min(c1, band_hi[i] + 1)
-                if lo < hi:
+                if lo >= hi:
+                    continue
+                if fused:
+                    row_fused(i, lo, hi, gram, a_sum, b_sum, stencil[0], stencil[1],
+                              stencil[2], stencil[3], stencil[4], H, pred, acc, best_buf,
+                              arg_buf)
+                else:
                     _row_segment(i, lo, hi, t, u, gram, a_sum, b_sum, stencil, marks,
                                  lm_flags, contract, H, pred, acc, buf)
+
+
+@njit(cache=True, nogil=True)
+def fill_uniform(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, band_hi,
+                 contract, flag, H, pred, i0, i1, j0, j1):
+    """Fill rows ``i0 <= i < i1`` and columns ``j0 <= j < j1`` of ``H`` (M + 1, N + 1) and
+    ``pred`` within the band ``band_lo[i] <= j <= band_hi[i]``, tile by tile in row order.
+
+    Rows before ``i0`` and, in these rows, columns before ``j0`` must be filled already.
+    ``H`` must hold ∞ and ``pred`` -1 where not filled, and ``H[0, 0] = 0``. ``stencil`` is
+    ``(steps, start, alpha, beta, weight)`` (see ``dp._stencils``); ``marks`` the landmark
+    arrays ``(s0, s1, p0, p1, ref0, ref1, col_hit)``; ``lm_flags``
+    ``(lam, point_kind, symmetric, circular)``.
+
+    Without a landmark term (and with ``contract``) each tile row is filled in at most
+    three passes a step, the sums in registers (:func:`dp_kernels_block.row_fused`): the
+    table and path of :func:`fill_uniform_buffered` bit for bit, in less time.
+    """
+    _fill_tiles(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, band_hi,
+                contract, True, flag, H, pred, i0, i1, j0, j1)
+
+
+@njit(cache=True, nogil=True)
+def fill_uniform_buffered(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo,
+                          band_hi, contract, flag, H, pred, i0, i1, j0, j1):
+    """:func:`fill_uniform` with every row through the buffered :func:`_row_segment` (the
+    sums in an L1 buffer, four pieces a pass): the reference of the one-pass kernel."""
+    _fill_tiles(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, band_hi,
+                contract, False, flag, H, pred, i0, i1, j0, j1)
 
 
 # -- any grids, hard constraints -------------------------------------------------------------

@@ -1,0 +1,333 @@
+"""The uniform fill's row kernel in at most three passes a step (no landmark term).
+
+:func:`dp_kernels._row_segment` sums a step's pieces over a run of columns into a buffer in
+memory: the step's start (``base + Δb_sum``) in one pass, then four pieces a pass
+(:func:`dp_kernels._add_pieces_fma`), then each remaining piece in a pass of its own, and
+folds the buffer into the row's running minimum in a last one: ``groups + remainder + 2``
+passes, each loading and storing the buffer. :func:`row_fused` computes the same sums, term
+for term and in the same order, in one pass for a step of up to seven pieces (start, a
+group of four, the remainder and the comparison with the running minimum, the sum held in
+a register throughout) and otherwise in three at most: the start with the first group into
+the buffer, the middle groups onto it (one pass each), the last group, the remainder and the
+comparison. Each remainder count has its own loop (no padded pieces).
+
+The running minimum and its step are kept in two ping-pong buffers (read one, write the
+other, swapped every step) rather than updated in place: a ``best[j] = c if c < best[j]
+else best[j]`` in place is turned by LLVM into a masked store, microcoded on AMD cores,
+while the ping-pong form compiles to a plain ``vminpd``/blend and store.
+
+The sums being :func:`dp_kernels._add_pieces_fma`'s in the same order, and the minimum
+keeping the first step of the least value (strict ``<``), the table and the path are the
+buffered kernel's bit for bit (``tests/core/test_dp_kernels_block.py``).
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+__all__ = ["row_fused"]
+
+
+@njit(cache=True, nogil=True, fastmath={"contract"})
+def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta, st_w, H,
+              pred, acc, best_buf, arg_buf):
+    """Fill ``H[i, lo:hi]`` and ``pred[i, lo:hi]`` over every step, no landmark term.
+
+    ``gram`` (M, N) is the Gram matrix of the segments, ``a_sum`` (M + 1,), ``b_sum``
+    (N + 1,) the prefix sums, ``steps`` (S, 2) and ``st_*`` the stencil
+    (:func:`dp_prepare.stencils`). ``H`` and ``pred`` (M + 1, N + 1) hold the values so far
+    (∞ and -1 where none), rows before ``i`` filled. Scratch: ``acc`` (≥ hi - lo,),
+    ``best_buf`` (2, ≥ hi - lo) float64 and ``arg_buf`` (2, ≥ hi - lo) int64.
+    """
+    n_run = hi - lo
+    for jj in range(n_run):
+        best_buf[0, jj] = H[i, lo + jj]
+        arg_buf[0, jj] = pred[i, lo + jj]
+    cur = 0
+    a_i = a_sum[i]
+    for s in range(steps.shape[0]):
+        b = steps[s, 1]
+        k = i - steps[s, 0]
+        if k < 0:
+            continue
+        jl = lo if lo >= b else b
+        if jl >= hi:
+            continue
+        width = hi - jl
+        l0 = jl - b
+        base = a_i - a_sum[k]
+        b_hi = b_sum[jl:]
+        b_lo = b_sum[l0:]
+        prev = H[k, l0:]
+        off = jl - lo
+        nxt = 1 - cur
+        for jj in range(off):  # the columns this step does not reach
+            best_buf[nxt, jj] = best_buf[cur, jj]
+            arg_buf[nxt, jj] = arg_buf[cur, jj]
+        best = best_buf[cur, off:]
+        arg = arg_buf[cur, off:]
+        best_to = best_buf[nxt, off:]
+        arg_to = arg_buf[nxt, off:]
+        cur = nxt
+        p = st_start[s]
+        p_hi = st_start[s + 1]
+        from_acc = p_hi - p >= 8
+        if from_acc:
+            # the start and the first group into the buffer, the middle groups onto it
+            g0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
+            g1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
+            g2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
+            g3 = gram[k + st_alpha[p + 3], l0 + st_beta[p + 3]:]
+            w0 = st_w[p]
+            w1 = st_w[p + 1]
+            w2 = st_w[p + 2]
+            w3 = st_w[p + 3]
+            for jj in range(width):
+                c = base + (b_hi[jj] - b_lo[jj])
+                c += w0 * g0[jj] + w1 * g1[jj] + w2 * g2[jj] + w3 * g3[jj]
+                acc[jj] = c
+            p += 4
+            while p + 8 <= p_hi:
+                g0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
+                g1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
+                g2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
+                g3 = gram[k + st_alpha[p + 3], l0 + st_beta[p + 3]:]
+                w0 = st_w[p]
+                w1 = st_w[p + 1]
+                w2 = st_w[p + 2]
+                w3 = st_w[p + 3]
+                for jj in range(width):
+                    acc[jj] += w0 * g0[jj] + w1 * g1[jj] + w2 * g2[jj] + w3 * g3[jj]
+                p += 4
+        # the last pass: the last group of four (if any), the remainder piece by piece, the
+        # predecessor's value and the comparison
+        group = p_hi - p >= 4
+        rest = p_hi - p - 4 if group else p_hi - p
+        if from_acc and rest == 0:
+            e0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
+            e1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
+            e2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
+            e3 = gram[k + st_alpha[p + 3], l0 + st_beta[p + 3]:]
+            w0 = st_w[p]
+            w1 = st_w[p + 1]
+            w2 = st_w[p + 2]
+            w3 = st_w[p + 3]
+            for jj in range(width):
+                c = acc[jj]
+                c += w0 * e0[jj] + w1 * e1[jj] + w2 * e2[jj] + w3 * e3[jj]
+                c = prev[jj] + c
+                old = best[jj]
+                old_s = arg[jj]
+                take = c < old
+                best_to[jj] = c if take else old
+                arg_to[jj] = s if take else old_s
+        elif from_acc and rest == 1:
+            e0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
+            e1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
+            e2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
+            e3 = gram[k + st_alpha[p + 3], l0 + st_beta[p + 3]:]
+            r0 = gram[k + st_alpha[p + 4], l0 + st_beta[p + 4]:]
+            w0 = st_w[p]
+            w1 = st_w[p + 1]
+            w2 = st_w[p + 2]
+            w3 = st_w[p + 3]
+            v0 = st_w[p + 4]
+            for jj in range(width):
+                c = acc[jj]
+                c += w0 * e0[jj] + w1 * e1[jj] + w2 * e2[jj] + w3 * e3[jj]
+                c += v0 * r0[jj]
+                c = prev[jj] + c
+                old = best[jj]
+                old_s = arg[jj]
+                take = c < old
+                best_to[jj] = c if take else old
+                arg_to[jj] = s if take else old_s
+        elif from_acc and rest == 2:
+            e0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
+            e1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
+            e2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
+            e3 = gram[k + st_alpha[p + 3], l0 + st_beta[p + 3]:]
+            r0 = gram[k + st_alpha[p + 4], l0 + st_beta[p + 4]:]
+            r1 = gram[k + st_alpha[p + 5], l0 + st_beta[p + 5]:]
+            w0 = st_w[p]
+            w1 = st_w[p + 1]
+            w2 = st_w[p + 2]
+            w3 = st_w[p + 3]
+            v0 = st_w[p + 4]
+            v1 = st_w[p + 5]
+            for jj in range(width):
+                c = acc[jj]
+                c += w0 * e0[jj] + w1 * e1[jj] + w2 * e2[jj] + w3 * e3[jj]
+                c += v0 * r0[jj]
+                c += v1 * r1[jj]
+                c = prev[jj] + c
+                old = best[jj]
+                old_s = arg[jj]
+                take = c < old
+                best_to[jj] = c if take else old
+                arg_to[jj] = s if take else old_s
+        elif from_acc and rest == 3:
+            e0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
+            e1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
+            e2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
+            e3 = gram[k + st_alpha[p + 3], l0 + st_beta[p + 3]:]
+            r0 = gram[k + st_alpha[p + 4], l0 + st_beta[p + 4]:]
+            r1 = gram[k + st_alpha[p + 5], l0 + st_beta[p + 5]:]
+            r2 = gram[k + st_alpha[p + 6], l0 + st_beta[p + 6]:]
+            w0 = st_w[p]
+            w1 = st_w[p + 1]
+            w2 = st_w[p + 2]
+            w3 = st_w[p + 3]
+            v0 = st_w[p + 4]
+            v1 = st_w[p + 5]
+            v2 = st_w[p + 6]
+            for jj in range(width):
+                c = acc[jj]
+                c += w0 * e0[jj] + w1 * e1[jj] + w2 * e2[jj] + w3 * e3[jj]
+                c += v0 * r0[jj]
+                c += v1 * r1[jj]
+                c += v2 * r2[jj]
+                c = prev[jj] + c
+                old = best[jj]
+                old_s = arg[jj]
+                take = c < old
+                best_to[jj] = c if take else old
+                arg_to[jj] = s if take else old_s
+        elif group and rest == 0:
+            e0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
+            e1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
+            e2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
+            e3 = gram[k + st_alpha[p + 3], l0 + st_beta[p + 3]:]
+            w0 = st_w[p]
+            w1 = st_w[p + 1]
+            w2 = st_w[p + 2]
+            w3 = st_w[p + 3]
+            for jj in range(width):
+                c = base + (b_hi[jj] - b_lo[jj])
+                c += w0 * e0[jj] + w1 * e1[jj] + w2 * e2[jj] + w3 * e3[jj]
+                c = prev[jj] + c
+                old = best[jj]
+                old_s = arg[jj]
+                take = c < old
+                best_to[jj] = c if take else old
+                arg_to[jj] = s if take else old_s
+        elif group and rest == 1:
+            e0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
+            e1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
+            e2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
+            e3 = gram[k + st_alpha[p + 3], l0 + st_beta[p + 3]:]
+            r0 = gram[k + st_alpha[p + 4], l0 + st_beta[p + 4]:]
+            w0 = st_w[p]
+            w1 = st_w[p + 1]
+            w2 = st_w[p + 2]
+            w3 = st_w[p + 3]
+            v0 = st_w[p + 4]
+            for jj in range(width):
+                c = base + (b_hi[jj] - b_lo[jj])
+                c += w0 * e0[jj] + w1 * e1[jj] + w2 * e2[jj] + w3 * e3[jj]
+                c += v0 * r0[jj]
+                c = prev[jj] + c
+                old = best[jj]
+                old_s = arg[jj]
+                take = c < old
+                best_to[jj] = c if take else old
+                arg_to[jj] = s if take else old_s
+        elif group and rest == 2:
+            e0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
+            e1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
+            e2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
+            e3 = gram[k + st_alpha[p + 3], l0 + st_beta[p + 3]:]
+            r0 = gram[k + st_alpha[p + 4], l0 + st_beta[p + 4]:]
+            r1 = gram[k + st_alpha[p + 5], l0 + st_beta[p + 5]:]
+            w0 = st_w[p]
+            w1 = st_w[p + 1]
+            w2 = st_w[p + 2]
+            w3 = st_w[p + 3]
+            v0 = st_w[p + 4]
+            v1 = st_w[p + 5]
+            for jj in range(width):
+                c = base + (b_hi[jj] - b_lo[jj])
+                c += w0 * e0[jj] + w1 * e1[jj] + w2 * e2[jj] + w3 * e3[jj]
+                c += v0 * r0[jj]
+                c += v1 * r1[jj]
+                c = prev[jj] + c
+                old = best[jj]
+                old_s = arg[jj]
+                take = c < old
+                best_to[jj] = c if take else old
+                arg_to[jj] = s if take else old_s
+        elif group and rest == 3:
+            e0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
+            e1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
+            e2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
+            e3 = gram[k + st_alpha[p + 3], l0 + st_beta[p + 3]:]
+            r0 = gram[k + st_alpha[p + 4], l0 + st_beta[p + 4]:]
+            r1 = gram[k + st_alpha[p + 5], l0 + st_beta[p + 5]:]
+            r2 = gram[k + st_alpha[p + 6], l0 + st_beta[p + 6]:]
+            w0 = st_w[p]
+            w1 = st_w[p + 1]
+            w2 = st_w[p + 2]
+            w3 = st_w[p + 3]
+            v0 = st_w[p + 4]
+            v1 = st_w[p + 5]
+            v2 = st_w[p + 6]
+            for jj in range(width):
+                c = base + (b_hi[jj] - b_lo[jj])
+                c += w0 * e0[jj] + w1 * e1[jj] + w2 * e2[jj] + w3 * e3[jj]
+                c += v0 * r0[jj]
+                c += v1 * r1[jj]
+                c += v2 * r2[jj]
+                c = prev[jj] + c
+                old = best[jj]
+                old_s = arg[jj]
+                take = c < old
+                best_to[jj] = c if take else old
+                arg_to[jj] = s if take else old_s
+        elif rest == 1:
+            r0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
+            v0 = st_w[p]
+            for jj in range(width):
+                c = base + (b_hi[jj] - b_lo[jj])
+                c += v0 * r0[jj]
+                c = prev[jj] + c
+                old = best[jj]
+                old_s = arg[jj]
+                take = c < old
+                best_to[jj] = c if take else old
+                arg_to[jj] = s if take else old_s
+        elif rest == 2:
+            r0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
+            r1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
+            v0 = st_w[p]
+            v1 = st_w[p + 1]
+            for jj in range(width):
+                c = base + (b_hi[jj] - b_lo[jj])
+                c += v0 * r0[jj]
+                c += v1 * r1[jj]
+                c = prev[jj] + c
+                old = best[jj]
+                old_s = arg[jj]
+                take = c < old
+                best_to[jj] = c if take else old
+                arg_to[jj] = s if take else old_s
+        elif rest == 3:
+            r0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
+            r1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
+            r2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
+            v0 = st_w[p]
+            v1 = st_w[p + 1]
+            v2 = st_w[p + 2]
+            for jj in range(width):
+                c = base + (b_hi[jj] - b_lo[jj])
+                c += v0 * r0[jj]
+                c += v1 * r1[jj]
+                c += v2 * r2[jj]
+                c = prev[jj] + c
+                old = best[jj]
+                old_s = arg[jj]
+                take = c < old
+                best_to[jj] = c if take else old
+                arg_to[jj] = s if take else old_s
+    for jj in range(n_run):
+        H[i, lo + jj] = best_buf[cur, jj]
+        pred[i, lo + jj] = arg_buf[cur, jj]
