@@ -1,5 +1,5 @@
-"""The uniform fill's kernels side by side: one pass per step (``fill_uniform``, sums and
-running minimum in registers) against the buffered reference (``fill_uniform_buffered``).
+"""The uniform fill's kernels side by side: the fused row kernel (``fill_uniform``, at most
+three passes a step) against the buffered reference (``fill_uniform_buffered``).
 
 Closed pairs of real MPEG-7 outlines (``../shared/data/mpeg7``, see tests/mpeg7_sets.py),
 resampled to ``N`` nodes as ``match(..., closed=True, n_samples=N)`` does, full grid,
@@ -29,7 +29,7 @@ from morph_app.core.sampling import matching_grid, sample_for_matching
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from mpeg7_sets import MPEG7  # noqa: E402
 
-KERNELS = {"one pass": fill_uniform, "buffered": fill_uniform_buffered}
+KERNELS = {"fused": fill_uniform, "buffered": fill_uniform_buffered}
 
 
 def _problem(c0, c1, n, nbhd):
@@ -74,17 +74,17 @@ def main() -> None:
                     wall, cpu, H, pred = _fill(kernel, *prob)
                     best[name][p] = np.minimum(best[name][p], (wall, cpu))
                     tables[name] = (H, pred)
-            (h1, p1), (h0, p0) = tables["one pass"], tables["buffered"]
+            (h1, p1), (h0, p0) = tables["fused"], tables["buffered"]
             if not (np.array_equal(h1, h0) and np.array_equal(p1, p0)):
                 raise SystemExit(f"tables differ at N = {n}, pair {p}")
-        new, old = best["one pass"], best["buffered"]
+        new, old = best["fused"], best["buffered"]
         rows.append([n, f"{np.median(old[:, 0]) * 1e3:.2f}", f"{np.median(new[:, 0]) * 1e3:.2f}",
                      f"{np.median(old[:, 0] / new[:, 0]):.2f}",
                      f"{np.min(old[:, 0] / new[:, 0]):.2f}–{np.max(old[:, 0] / new[:, 0]):.2f}",
                      f"{np.median(old[:, 1] / new[:, 1]):.2f}"])
     print(f"{args.pairs} closed MPEG-7 pairs, neighbourhood {args.nbhd}, full grid, "
           f"min of {args.repeats} interleaved repeats; tables equal bit for bit")
-    print(table(["N", "buffered ms", "one pass ms", "speed-up (wall, median)",
+    print(table(["N", "buffered ms", "fused ms", "speed-up (wall, median)",
                  "range", "speed-up (CPU)"], rows))
 
 

@@ -31,11 +31,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .dp_kernels_block import row_fused
+from .dp_kernels_block import RUN_CELLS, row_fused
 from .dp_pieces import cross_term, landmark_cost, residual2
 
 TILE_ROWS = 32
-TILE_COLS = 128  # a tile row's buffers (acc, H and gram slices) stay in L1
+TILE_COLS = RUN_CELLS  # a tile row's buffers (acc, H and gram slices) stay in L1
 
 _INF = np.inf
 
@@ -165,8 +165,6 @@ def _fill_tiles(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, ban
     :func:`dp_kernels_block.row_fused`) or, every row buffered,
     :func:`fill_uniform_buffered`."""
     acc = np.empty(TILE_COLS)
-    best_buf = np.empty((2, TILE_COLS))
-    arg_buf = np.empty((2, TILE_COLS), dtype=np.int64)
     buf = np.empty(marks[2].shape[1])
     lam = lm_flags[0]
     fused = registers and contract and not (lam > 0.0 and marks[0].shape[0] > 0)
@@ -184,8 +182,7 @@ def _fill_tiles(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, ban
                     continue
                 if fused:
                     row_fused(i, lo, hi, gram, a_sum, b_sum, stencil[0], stencil[1],
-                              stencil[2], stencil[3], stencil[4], H, pred, acc, best_buf,
-                              arg_buf)
+                              stencil[2], stencil[3], stencil[4], H, pred)
                 else:
                     _row_segment(i, lo, hi, t, u, gram, a_sum, b_sum, stencil, marks,
                                  lm_flags, contract, H, pred, acc, buf)

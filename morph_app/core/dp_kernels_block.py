@@ -14,7 +14,12 @@ comparison. Each remainder count has its own loop (no padded pieces).
 The running minimum and its step are kept in two ping-pong buffers (read one, write the
 other, swapped every step) rather than updated in place: a ``best[j] = c if c < best[j]
 else best[j]`` in place is turned by LLVM into a masked store, microcoded on AMD cores,
-while the ping-pong form compiles to a plain ``vminpd``/blend and store.
+while the ping-pong form compiles to a plain ``vminpd``/blend and store. These buffers and
+the running sum's live on the stack (a non-escaping ``alloca`` of ``RUN_CELLS`` cells, the
+uniform fill's tile width), which LLVM knows no Gram or table row can alias: the loops are
+vectorised without run-time overlap checks. Measured (``benchmarks/bench_dp_kernel.py``,
+closed MPEG-7 pairs, neighbourhood 7, full grid): about 1.5× the buffered kernel's speed at
+N = 100 and 200.
 
 The sums being :func:`dp_kernels._add_pieces_fma`'s in the same order, and the minimum
 keeping the first step of the least value (strict ``<``), the table and the path are the
@@ -23,22 +28,48 @@ buffered kernel's bit for bit (``tests/core/test_dp_kernels_block.py``).
 
 from __future__ import annotations
 
-from numba import njit
+from numba import carray, njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
-__all__ = ["row_fused"]
+__all__ = ["RUN_CELLS", "row_fused"]
+
+#: longest run of a row one call fills (a tile row of the uniform fill)
+RUN_CELLS = 128
+
+
+@intrinsic
+def _stack_doubles(typingctx):
+    """A pointer to ``3 * RUN_CELLS`` float64 on the calling function's stack."""
+    def codegen(context, builder, signature, args):
+        return cgutils.alloca_once(builder, context.get_value_type(types.float64),
+                                   size=3 * RUN_CELLS)
+    return types.CPointer(types.float64)(), codegen
+
+
+@intrinsic
+def _stack_ints(typingctx):
+    """A pointer to ``2 * RUN_CELLS`` int64 on the calling function's stack."""
+    def codegen(context, builder, signature, args):
+        return cgutils.alloca_once(builder, context.get_value_type(types.int64),
+                                   size=2 * RUN_CELLS)
+    return types.CPointer(types.int64)(), codegen
 
 
 @njit(cache=True, nogil=True, fastmath={"contract"})
 def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta, st_w, H,
-              pred, acc, best_buf, arg_buf):
+              pred):
     """Fill ``H[i, lo:hi]`` and ``pred[i, lo:hi]`` over every step, no landmark term.
 
     ``gram`` (M, N) is the Gram matrix of the segments, ``a_sum`` (M + 1,), ``b_sum``
     (N + 1,) the prefix sums, ``steps`` (S, 2) and ``st_*`` the stencil
     (:func:`dp_prepare.stencils`). ``H`` and ``pred`` (M + 1, N + 1) hold the values so far
-    (∞ and -1 where none), rows before ``i`` filled. Scratch: ``acc`` (≥ hi - lo,),
-    ``best_buf`` (2, ≥ hi - lo) float64 and ``arg_buf`` (2, ≥ hi - lo) int64.
+    (∞ and -1 where none), rows before ``i`` filled; ``hi - lo <= RUN_CELLS``.
     """
+    scratch = carray(_stack_doubles(), (3, RUN_CELLS))
+    acc = scratch[2]
+    best_buf = scratch[:2]
+    arg_buf = carray(_stack_ints(), (2, RUN_CELLS))
     n_run = hi - lo
     for jj in range(n_run):
         best_buf[0, jj] = H[i, lo + jj]
