@@ -208,7 +208,8 @@ def fill_uniform(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, ba
                 contract, True, flag, H, pred, i0, i1, j0, j1)
 
 
-@njit(cache=True, nogil=True)
+# the reference of fill_uniform for the tests and benchmarks: not cached, as fill_general
+@njit(nogil=True)
 def fill_uniform_buffered(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo,
                           band_hi, contract, flag, H, pred, i0, i1, j0, j1):
     """:func:`fill_uniform` with every row through the buffered :func:`_row_segment` (the

@@ -25,9 +25,10 @@ __all__ = ["warm_up", "cache_is_cold", "KERNEL_MODULES"]
 # the modules whose kernels a solve, its frames and the crossing check call
 KERNEL_MODULES = ("closed", "closed_geodesic", "closed_search", "crossings", "dp_band",
                   "dp_band_fill", "dp_cancel", "dp_fill", "dp_forced", "dp_forced_fill",
-                  "dp_forced_many", "dp_kernels", "dp_lean", "dp_many", "dp_multires",
-                  "dp_parallel", "dp_pieces", "dp_prepare", "energy", "geodesic", "gradient",
-                  "gradient_terms", "rotation", "rotation_rolls", "srv", "warp")
+                  "dp_forced_many", "dp_kernels", "dp_kernels_block", "dp_lean", "dp_many",
+                  "dp_multires", "dp_parallel", "dp_pieces", "dp_prepare", "energy",
+                  "geodesic", "gradient", "gradient_terms", "rotation", "rotation_rolls", "srv",
+                  "warp")
 
 
 def warm_up() -> float:
