@@ -35,7 +35,7 @@ from .dp_kernels_block import RUN_CELLS, row_fused
 from .dp_pieces import cross_term, landmark_cost, residual2
 
 TILE_ROWS = 32
-TILE_COLS = RUN_CELLS  # a tile row's buffers (acc, H and gram slices) stay in L1
+TILE_COLS = 128  # a tile row's buffers (acc, H and gram slices) stay in L1
 
 _INF = np.inf
 
@@ -168,11 +168,13 @@ def _fill_tiles(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, ban
     buf = np.empty(marks[2].shape[1])
     lam = lm_flags[0]
     fused = registers and contract and not (lam > 0.0 and marks[0].shape[0] > 0)
+    # the fused kernel's passes cost a set-up each: wider tiles (RUN_CELLS) pay it less often
+    tile_cols = RUN_CELLS if fused else TILE_COLS
     i0 = max(i0, 1)  # row 0 holds only the start node
     for r0 in range(i0, i1, TILE_ROWS):
         r1 = min(i1, r0 + TILE_ROWS)
-        for c0 in range(j0, j1, TILE_COLS):
-            c1 = min(j1, c0 + TILE_COLS)
+        for c0 in range(j0, j1, tile_cols):
+            c1 = min(j1, c0 + tile_cols)
             for i in range(r0, r1):
                 if flag[0] != 0:
                     return

@@ -16,10 +16,13 @@ other, swapped every step) rather than updated in place: a ``best[j] = c if c < 
 else best[j]`` in place is turned by LLVM into a masked store, microcoded on AMD cores,
 while the ping-pong form compiles to a plain ``vminpd``/blend and store. These buffers and
 the running sum's live on the stack (a non-escaping ``alloca`` of ``RUN_CELLS`` cells, the
-uniform fill's tile width), which LLVM knows no Gram or table row can alias: the loops are
-vectorised without run-time overlap checks. Measured (``benchmarks/bench_dp_kernel.py``,
-closed MPEG-7 pairs, neighbourhood 7, full grid): about 1.5× the buffered kernel's speed at
-N = 100 and 200.
+fused fill's tile width), which LLVM knows no Gram or table row can alias: the loops are
+vectorised without run-time overlap checks. Each pass costs a set-up (its slices, the loop's
+prologue and scalar tail), so the fused fill walks tiles twice as wide as the buffered one
+(``RUN_CELLS`` = 256 columns against ``dp_kernels.TILE_COLS`` = 128): a row of a grid up to
+256 nodes is one run. Measured (``benchmarks/bench_dp_kernel.py``, closed MPEG-7 pairs,
+neighbourhood 7, full grid, 2-core AMD EPYC): about 1.5× the buffered fill's speed at
+N = 100, 1.9× at N = 200, 1.75× at N = 400.
 
 The sums being :func:`dp_kernels._add_pieces_fma`'s in the same order, and the minimum
 keeping the first step of the least value (strict ``<``), the table and the path are the
@@ -34,8 +37,8 @@ from numba.extending import intrinsic
 
 __all__ = ["RUN_CELLS", "row_fused"]
 
-#: longest run of a row one call fills (a tile row of the uniform fill)
-RUN_CELLS = 128
+#: longest run of a row one call fills (a tile row of the fused uniform fill)
+RUN_CELLS = 256
 
 
 @intrinsic

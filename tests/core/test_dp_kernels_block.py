@@ -84,7 +84,7 @@ def _assert_bitwise(a, b):
 
 # -- against the buffered kernel: the same table bit for bit --------------------------------
 @pytest.mark.parametrize("closed", [False, True])
-@pytest.mark.parametrize(("n", "nbhd"), [(40, 2), (60, 7), (150, 7), (140, 10), (90, 13)])
+@pytest.mark.parametrize(("n", "nbhd"), [(40, 2), (60, 7), (300, 7), (140, 10), (90, 13)])
 def test_fused_fill_equals_buffered_fill_bit_for_bit(closed, n, nbhd):
     rng = np.random.default_rng(n * nbhd + closed)
     _, _, g, st, lm = _problem(rng, n, nbhd, closed)
