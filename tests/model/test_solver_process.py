@@ -239,15 +239,15 @@ def test_closing_ends_a_ready_child_by_itself_and_kills_one_still_warming(tmp_pa
                                                                           monkeypatch):
     ready = SolverProcess("ready", warm=False)
     ready.wait_ready()
-    proc = ready._proc
+    proc = ready.process
     ready.close(timeout=30.0)
-    assert proc.returncode == 0  # it left on the stop request (no kill, no teardown wait)
+    assert proc.exitcode == 0  # it left on the stop request (no kill, no teardown wait)
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))  # it would compile for a while
     warming = SolverProcess("warming", warm=True)
     warming.start()
-    proc = warming._proc
+    proc = warming.process
     warming.close(timeout=30.0)  # killed at once: it reads the request only once warm
-    assert proc.returncode is not None and proc.returncode < 0
+    assert proc.exitcode is not None and proc.exitcode < 0
 
 
 def test_the_closed_extras_warm_up_runs_the_kernels_a_closed_first_solve_needs():

@@ -1,0 +1,121 @@
+"""One cancel token for every job: a byte that the numba kernels read themselves.
+
+A kernel runs without the GIL and cannot call ``cancel.is_set()``; it polls ``flag[0]`` (a
+(1,) uint8 array) once per tile row and returns early. A :class:`CancelToken` *is* that
+byte: :meth:`~CancelToken.set` writes it, :meth:`~CancelToken.is_set` reads it, and
+:class:`morph_app.core.dp_cancel.CancelFlag` hands ``token.flag`` to the kernels instead of
+copying an event into an array of its own with a watcher thread. So a cancel reaches the
+kernel in one step:
+
+- in a thread of this process, the token's own array;
+- in a warm worker process (:mod:`morph_app.runtime.worker`), the worker's *shared* token,
+  one byte of ``multiprocessing`` shared memory handed to the process when it starts; while
+  a call runs the caller's token is :meth:`~CancelToken.linked` to that byte, so the UI
+  thread's ``set()`` writes the byte the child's kernel polls;
+- in a local pool's workers (:mod:`morph_app.runtime.pool`), one shared token for the job.
+
+The shared byte is a ``RawArray`` of the spawn context (an anonymous mapping passed at the
+process's start; nothing to name, unlink or leak), viewed as a numpy array.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+import numpy as np
+
+__all__ = ["CancelToken", "POLL_S"]
+
+#: how often :meth:`CancelToken.wait` looks at a byte another process may have set (seconds)
+POLL_S = 0.01
+
+
+class CancelToken:
+    """A cancel flag with ``threading.Event``'s ``set``/``is_set``/``clear``/``wait``.
+
+    Parameters
+    ----------
+    flag : ndarray (1,) uint8, optional
+        The byte holding the state (default: a new array of this process).
+
+    Attributes
+    ----------
+    flag : ndarray (1,) uint8
+        1 once set: what the kernels poll.
+
+    Notes
+    -----
+    :meth:`shared` makes one whose byte lives in shared memory; it pickles only while a
+    process is being started (``Process(args=…)``, a pool's ``initargs``), which is when
+    the byte's mapping can be handed over. A token of this process stays here.
+    """
+
+    def __init__(self, flag: np.ndarray | None = None):
+        self.flag = np.zeros(1, dtype=np.uint8) if flag is None else flag
+        self._raw = None
+        self._lock = threading.Lock()
+        self._event = threading.Event()  # wakes this process's waiters at once
+        self._links: list[np.ndarray] = []
+
+    @classmethod
+    def shared(cls, context) -> CancelToken:
+        """A token whose byte is shared memory of ``context`` (a ``multiprocessing``
+        context, normally :func:`morph_app.runtime.spawn.context`)."""
+        raw = context.RawArray("B", 1)
+        token = cls(np.frombuffer(raw, dtype=np.uint8))
+        token._raw = raw
+        return token
+
+    def __reduce__(self):
+        if self._raw is None:
+            raise TypeError("only a CancelToken.shared() token crosses to another process")
+        return _attach, (self._raw,)
+
+    def set(self) -> None:
+        with self._lock:
+            self.flag[0] = 1
+            for flag in self._links:
+                flag[0] = 1
+        self._event.set()
+
+    def is_set(self) -> bool:
+        return bool(self.flag[0])
+
+    def clear(self) -> None:
+        with self._lock:
+            self.flag[0] = 0
+        self._event.clear()
+
+    def wait(self, timeout: float | None = None) -> bool:
+        """Block until set (by this process at once, by another within :data:`POLL_S`) or
+        ``timeout`` seconds passed; returns whether it is set."""
+        end = None if timeout is None else time.monotonic() + timeout
+        while not self.is_set():
+            left = POLL_S if end is None else min(POLL_S, end - time.monotonic())
+            if left <= 0:
+                return False
+            self._event.wait(left)
+        return True
+
+    @contextmanager
+    def linked(self, flag: np.ndarray) -> Iterator[None]:
+        """While the block runs, :meth:`set` also sets ``flag`` ((1,) uint8, e.g. a worker
+        process's shared byte); set on entry if this token is set already."""
+        with self._lock:
+            self._links.append(flag)
+            if self.flag[0]:
+                flag[0] = 1
+        try:
+            yield
+        finally:
+            with self._lock:
+                self._links = [f for f in self._links if f is not flag]
+
+
+def _attach(raw) -> CancelToken:
+    token = CancelToken(np.frombuffer(raw, dtype=np.uint8))
+    token._raw = raw
+    return token
