@@ -10,7 +10,9 @@ A :class:`JobRunner` runs one job at a time in a background thread; every job ge
 
 A result is shown only if it is newer than the last shown one and was not superseded.
 The job body is a plain function ``fn(ctx)`` of a :class:`JobContext`: it reads
-``ctx.cancel`` (a ``threading.Event`` handed to ``match(..., cancel=)``) and reports
+``ctx.cancel`` (a :class:`~morph_app.runtime.CancelToken`, ``threading.Event``'s methods
+on the byte the kernels poll, handed to ``match(..., cancel=)`` or to a solver process's
+call, where its ``set()`` writes the child's shared byte: one step) and reports
 ``ctx.progress(item)``, sent to the UI thread in batches about ten times a second.
 :meth:`JobRunner.shutdown` (window close) cancels everything and joins the running job for
 at most a second. The threads are daemon threads and no ``QThread`` is involved, so a
@@ -35,6 +37,7 @@ from typing import Any
 from PySide6.QtCore import QObject, Signal
 
 from ..core.errors import Cancelled, InputError
+from ..runtime.cancel import CancelToken
 
 __all__ = ["JobRunner", "JobContext", "describe_failure", "live_jobs", "LINGER_S"]
 
@@ -62,7 +65,7 @@ class JobContext:
     Parameters
     ----------
     job_id : int
-    cancel : threading.Event
+    cancel : CancelToken
     report : callable
         ``report(batch)`` sends a list of progress items to the UI thread.
     interval : float
@@ -70,7 +73,7 @@ class JobContext:
         would flood the UI thread).
     """
 
-    def __init__(self, job_id: int, cancel: threading.Event, report: Callable[[list], None],
+    def __init__(self, job_id: int, cancel: CancelToken, report: Callable[[list], None],
                  interval: float = 0.1):
         self.job_id = job_id
         self.cancel = cancel
@@ -105,7 +108,7 @@ class JobContext:
 class _Job:
     id: int
     fn: Callable[[JobContext], Any]
-    cancel: threading.Event = field(default_factory=threading.Event)
+    cancel: CancelToken = field(default_factory=CancelToken)
     started: bool = False  # handed to the job thread
     finished: threading.Event = field(default_factory=threading.Event)
     announced: bool = False  # the UI thread said it started (else the job thread does)

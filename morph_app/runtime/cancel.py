@@ -55,6 +55,8 @@ class CancelToken:
 
     def __init__(self, flag: np.ndarray | None = None):
         self.flag = np.zeros(1, dtype=np.uint8) if flag is None else flag
+        # a byte given to it (shared memory) may be set by someone else: wait() looks at it
+        self._polled = flag is not None
         self._raw = None
         self._lock = threading.Lock()
         self._event = threading.Event()  # wakes this process's waiters at once
@@ -92,6 +94,8 @@ class CancelToken:
     def wait(self, timeout: float | None = None) -> bool:
         """Block until set (by this process at once, by another within :data:`POLL_S`) or
         ``timeout`` seconds passed; returns whether it is set."""
+        if not self._polled:  # only set() writes its own byte: no polling
+            return self._event.wait(timeout)
         end = None if timeout is None else time.monotonic() + timeout
         while not self.is_set():
             left = POLL_S if end is None else min(POLL_S, end - time.monotonic())
