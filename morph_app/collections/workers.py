@@ -18,8 +18,11 @@ so a job of millions of pairs holds a few futures, not millions; ``jobs`` is at 
 whole process group; the parent cancels and ends them) and end themselves when their parent
 is gone (``kill -9``), so no worker or resource tracker outlives a run.
 
-Cancel: the caller's event is polled every ``POLL_SECONDS`` while chunks run; once set, a
-cross-process event (``multiprocessing`` or ``distributed.Event``) tells every worker, each
+Cancel: local workers share one :class:`~morph_app.runtime.cancel.CancelToken` for the
+job (a byte of shared memory handed to each at its start), the byte their kernels poll; a
+caller's ``CancelToken`` (the app's jobs) is linked to it while chunks run, so its ``set()``
+reaches the kernels in one step; any other ``is_set()`` object is polled every
+``POLL_SECONDS`` and then sets it. On Dask a ``distributed.Event`` tells the workers. Each
 stops within one solve step (``match`` checks its ``cancel`` often) and hands in the items
 it finished, which still go to ``on_chunk`` (so a cache keeps them); after
 ``DRAIN_SECONDS`` the local worker processes are ended and :class:`~morph_app.Cancelled` is
@@ -32,8 +35,6 @@ from __future__ import annotations
 
 import math
 import os
-import re
-import sys
 import time
 import uuid
 import warnings
@@ -41,14 +42,23 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor
 from concurrent.futures import wait as wait_futures
 from concurrent.futures.process import BrokenProcessPool
+from contextlib import nullcontext
 from dataclasses import dataclass
-from pathlib import Path
 
 from ..core.errors import Cancelled, InputError, InternalError
 from ..core.options import check_int
+from ..runtime.cancel import CancelToken
+from ..runtime.spawn import (
+    PARENT_CHECK_SECONDS,
+    context,
+    ignore_interrupts,
+    main_is_importable,
+    watch_parent,
+)
 
 __all__ = ["WorkerPool", "default_jobs", "check_jobs", "max_jobs", "chunked",
-           "main_is_importable", "MAX_JOBS", "POLL_SECONDS", "DRAIN_SECONDS"]
+           "main_is_importable", "MAX_JOBS", "POLL_SECONDS", "DRAIN_SECONDS",
+           "PARENT_CHECK_SECONDS"]
 
 #: most local worker processes whatever the machine (a bound checked before any starts)
 MAX_JOBS = 256
@@ -57,8 +67,6 @@ JOBS_PER_CORE = 2
 #: chunks waiting in the executor per worker: chunks are submitted as workers free up, so a
 #: job of millions of pairs holds a few futures, not millions
 QUEUED_PER_WORKER = 2
-#: how often a worker checks that the process that started it is still there (seconds)
-PARENT_CHECK_SECONDS = 0.5
 #: how often the caller's cancel event and finished chunks are polled (seconds)
 POLL_SECONDS = 0.05
 #: chunks per worker (small chunks balance load and make progress smooth)
@@ -100,27 +108,6 @@ def max_jobs() -> int:
     return min(MAX_JOBS, max(2, JOBS_PER_CORE * default_jobs()))
 
 
-_GUARD = re.compile(r"if\s+__name__\s*==\s*['\"]__main__['\"]")
-
-
-def main_is_importable() -> bool:
-    """Whether spawned workers can import the main module without rerunning its work.
-
-    A spawned worker imports the main script; one without an ``if __name__ == "__main__":``
-    guard would start the whole job again inside every worker. Interactive sessions and
-    ``python -m`` modules have nothing to rerun.
-    """
-    main = sys.modules.get("__main__")
-    path = getattr(main, "__file__", None)
-    if path is None or getattr(main, "__spec__", None) is not None:
-        return True
-    try:
-        source = Path(path).read_text(encoding="utf-8", errors="replace")
-    except OSError:
-        return True
-    return bool(_GUARD.search(source))
-
-
 def chunked(items: Sequence, workers: int) -> list[list]:
     """``items`` in consecutive chunks: about ``CHUNKS_PER_WORKER`` per worker."""
     items = list(items)
@@ -145,26 +132,15 @@ def _single_threaded() -> None:
         pass
 
 
-def _watch_parent(parent: int) -> None:
-    # a worker whose parent was killed (SIGKILL, a crash) has no one to report to: it ends
-    # itself, so no orphan holds its memory (and the resource tracker then ends too)
-    while True:
-        time.sleep(PARENT_CHECK_SECONDS)
-        if os.getppid() != parent:
-            os._exit(1)
-
-
-def _init_local(shared, cancel, parent: int | None = None) -> None:
+def _init_local(shared, cancel: CancelToken, parent: int | None = None) -> None:
     global _SHARED, _CANCEL
-    import signal
-    import threading
-
     # Ctrl-C reaches the whole process group: the parent handles it (cancel, drain, end
-    # the workers); a worker that died of it would break the pool instead
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # the workers); a worker that died of it would break the pool instead. A worker whose
+    # parent was killed (SIGKILL, a crash) has no one to report to: it ends itself, so no
+    # orphan holds its memory (and the resource tracker then ends too)
+    ignore_interrupts()
     if parent is not None:
-        threading.Thread(target=_watch_parent, args=(parent,), daemon=True,
-                         name="morph-app-parent-watch").start()
+        watch_parent(parent)
     os.environ["NUMBA_NUM_THREADS"] = "1"
     _single_threaded()
     _SHARED, _CANCEL = shared, cancel
@@ -252,10 +228,8 @@ class WorkerPool:
                           f"{self.jobs} processes)", RuntimeWarning, stacklevel=4)
             self.jobs = 1
         elif self.jobs > 1:
-            import multiprocessing
-
-            ctx = multiprocessing.get_context("spawn")
-            self._mp_cancel = ctx.Event()
+            ctx = context()
+            self._mp_cancel = CancelToken.shared(ctx)  # the byte the workers' kernels poll
             self._executor = ProcessPoolExecutor(
                 max_workers=self.jobs, mp_context=ctx, initializer=_init_local,
                 initargs=(self.shared, self._mp_cancel, os.getpid()))
@@ -324,22 +298,33 @@ class WorkerPool:
                 pending[self._executor.submit(_run_local, task, chunk)] = chunk
 
         top_up()
+        linked = isinstance(cancel, CancelToken)
         try:
-            while pending:
-                if cancel is not None and cancel.is_set():
-                    self._mp_cancel.set()
-                    for fut in pending:
-                        fut.cancel()
-                    self._drain_local(pending, on_chunk)
-                    raise Cancelled("the collection job was cancelled")
-                done, _ = wait_futures(list(pending), timeout=POLL_SECONDS,
-                                       return_when=FIRST_COMPLETED)
-                for fut in done:
-                    chunk = pending.pop(fut)
-                    results = fut.result()
-                    if results:
-                        on_chunk(chunk[:len(results)], results)
-                top_up()
+            # a caller's token sets the workers' byte itself: one step to their kernels
+            with cancel.linked(self._mp_cancel.flag) if linked else nullcontext():
+                while pending:
+                    if cancel is not None and cancel.is_set():
+                        self._mp_cancel.set()
+                        for fut in pending:
+                            fut.cancel()
+                        self._drain_local(pending, on_chunk)
+                        raise Cancelled("the collection job was cancelled")
+                    done, _ = wait_futures(list(pending), timeout=POLL_SECONDS,
+                                           return_when=FIRST_COMPLETED)
+                    short = False
+                    for fut in done:
+                        chunk = pending.pop(fut)
+                        results = fut.result()
+                        if results:
+                            on_chunk(chunk[:len(results)], results)
+                        short = short or len(results) < len(chunk)
+                    if short:  # its workers saw the cancel before this loop did
+                        self._mp_cancel.set()
+                        for fut in pending:
+                            fut.cancel()
+                        self._drain_local(pending, on_chunk)
+                        raise Cancelled("the collection job was cancelled")
+                    top_up()
         except BrokenProcessPool as exc:
             raise InternalError(
                 f"a collection worker process died ({exc}): a script that uses jobs > 1 "

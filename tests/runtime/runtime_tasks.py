@@ -47,3 +47,29 @@ def set_token(token):
 
 def is_set(cancel):
     return cancel.is_set()
+
+
+# -- collection-pool tasks: task(shared, chunk, cancel) -> one result per item ----------------
+def kernel_reads_task(shared, chunk, cancel):
+    return [kernel_reads(cancel) for _ in chunk]
+
+
+def fill_until_cancelled(shared, chunk, cancel):
+    """Touch the file ``shared`` names, then a long fill per item; writes "cancelled" to
+    ``shared`` + ".outcome" once a kernel stopped for the cancel (fewer results then)."""
+    from pathlib import Path
+
+    from morph_app import Cancelled
+
+    out = []
+    for item in chunk:
+        src, tgt = _curves(N_BIG)
+        Path(shared).touch()
+        try:
+            solve_dp(src.params, tgt.params, src.q, tgt.q, neighborhood=NBHD_BIG,
+                     cancel=cancel)
+        except Cancelled:
+            Path(shared + ".outcome").write_text("cancelled")
+            break
+        out.append(item)
+    return out

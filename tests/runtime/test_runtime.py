@@ -176,3 +176,37 @@ def test_a_worker_killed_under_a_call_fails_that_call_and_is_replaced():
         assert w.starts == 2
     finally:
         w.close()
+
+
+# -- the collections' pool: the same token ----------------------------------------------------
+def test_a_pool_workers_kernels_poll_the_jobs_shared_byte():
+    from morph_app.collections.workers import WorkerPool
+
+    seen = []
+    with WorkerPool(None, jobs=2) as pool:
+        pool.run(runtime_tasks.kernel_reads_task, [0, 1], on_chunk=lambda c, r: seen.extend(r))
+    assert seen == [(True, False), (True, False)]
+
+
+def test_a_callers_token_reaches_the_kernel_running_in_a_pool_worker(tmp_path, monkeypatch):
+    from morph_app.collections import workers
+
+    # after the cancel the chunk may take as long as it likes to end: whether its kernel
+    # saw the cancel or ran to the end, it says so itself
+    monkeypatch.setattr(workers, "DRAIN_SECONDS", 120.0)
+    started = tmp_path / "started"
+    token = CancelToken()
+
+    def cancel_once_started():
+        _wait_until(started.exists, limit_s=120)
+        token.set()
+
+    handed_in = []
+    setter = threading.Thread(target=cancel_once_started)
+    setter.start()
+    with workers.WorkerPool(str(started), jobs=2) as pool, pytest.raises(Cancelled):
+        pool.run(runtime_tasks.fill_until_cancelled, [0], cancel=token,
+                 on_chunk=lambda chunk, results: handed_in.extend(results))
+    setter.join()
+    assert handed_in == []
+    assert (tmp_path / "started.outcome").read_text() == "cancelled"
