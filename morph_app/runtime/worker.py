@@ -43,7 +43,7 @@ from typing import Any
 
 from ..core.errors import Cancelled, InputError, InternalError
 from .cancel import CancelToken
-from .spawn import context, ignore_interrupts
+from .spawn import context, ignore_interrupts, main_is_importable
 
 __all__ = ["WarmWorker", "InThread", "WorkerStopped", "WorkerUnavailable", "CANCEL",
            "PROGRESS", "bind_placeholders", "POLL_S"]
@@ -282,7 +282,9 @@ class WarmWorker:
         Raises
         ------
         WorkerUnavailable
-            The child process could not be started.
+            The child process could not be started, or the main script has no
+            ``if __name__ == "__main__":`` guard (a spawned child imports it and would run
+            it again).
         Cancelled
             :meth:`close` ran.
         """
@@ -291,6 +293,11 @@ class WarmWorker:
                 raise Cancelled(f"the {self.name} process was closed")
             if self._proc is not None and self._proc.is_alive():
                 return
+            if not main_is_importable():
+                raise WorkerUnavailable(
+                    f"cannot start the {self.name} process: the main script has no "
+                    '`if __name__ == "__main__":` guard, which a worker process needs (it '
+                    "imports the script)")
             self._discard_locked()
             self._closing = False
             self._prepare_start()

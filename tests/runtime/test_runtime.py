@@ -210,3 +210,20 @@ def test_a_callers_token_reaches_the_kernel_running_in_a_pool_worker(tmp_path, m
     setter.join()
     assert handed_in == []
     assert (tmp_path / "started.outcome").read_text() == "cancelled"
+
+
+def test_no_worker_starts_from_an_unguarded_main_script(tmp_path, monkeypatch):
+    import sys
+    import types
+
+    from morph_app.runtime import WorkerUnavailable
+
+    script = tmp_path / "job.py"
+    script.write_text("from morph_app.runtime import WarmWorker\nWarmWorker().call(print)\n")
+    main = types.ModuleType("__main__")
+    main.__file__, main.__spec__ = str(script), None
+    monkeypatch.setitem(sys.modules, "__main__", main)
+    w = WarmWorker("unguarded")
+    with pytest.raises(WorkerUnavailable, match="guard"):
+        w.call(operator.add, (1, 2))  # the child would run the script again
+    assert w.process is None and w.starts == 0
