@@ -28,9 +28,8 @@ from PySide6.QtWidgets import (
 
 from ..model import edits, palette
 from ..model.document import Document
-from ..model.labels import place_labels
 from ..model.mouse import MouseDispatcher, MouseEvent
-from .label_layer import LabelLayer, ViewToScene
+from .label_layer import LabelLayer, LabelledPlot, ViewToScene
 from .option_bar import OptionBar
 from .style import make_plot, pen, qcolor
 
@@ -98,7 +97,7 @@ class EditViewBox(pg.ViewBox):
             super().mouseClickEvent(ev)
 
 
-class CanvasWidget(QWidget):
+class CanvasWidget(LabelledPlot, QWidget):
     """The editing view with its tool bar.
 
     Parameters
@@ -462,21 +461,8 @@ class CanvasWidget(QWidget):
                   if c is not None]
         others = to_scene(np.array(starts).reshape(-1, 2))
         texts = self._label_texts
-        corners = place_labels(px, self._label_layer.sizes(texts), MARKER_SIZE / 2,
-                               other_markers=others)
-        self._label_layer.set_labels(texts, corners, anchors=px)
+        self._label_layer.place(texts, px, MARKER_SIZE / 2, other_markers=others)
 
-    def label_boxes(self) -> list[tuple[float, float, float, float]]:
-        """Pixel boxes ``(x, y, w, h)`` of the labels shown (tests check they never overlap)."""
-        return self._label_layer.boxes()
-
-    def shown_labels(self) -> list[str]:
-        """The label texts shown, one per marker: source then target of each pair."""
-        return self._label_layer.texts()
-
-    def label_leaders(self) -> np.ndarray:
-        """``(k, 4)`` leader lines from markers to labels that crowding pushed away."""
-        return self._label_layer.leaders()
 
     def marker_pixels(self) -> np.ndarray:
         """Marker centres in scene pixels: (m, 2) array."""

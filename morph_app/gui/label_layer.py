@@ -15,7 +15,9 @@ from PySide6.QtCore import QLineF, QPointF, QRectF
 from PySide6.QtGui import QColor, QFontMetricsF, QPainter, QPen, QStaticText
 from PySide6.QtWidgets import QGraphicsObject
 
-__all__ = ["LabelLayer", "LABEL_MARGIN", "ViewToScene"]
+from ..model.labels import place_labels
+
+__all__ = ["LabelLayer", "LabelledPlot", "LABEL_MARGIN", "LEADER_FROM", "ViewToScene"]
 
 LABEL_MARGIN = 3.0  # pixels of free space around a text (its box includes it)
 #: a label box farther than this (pixels) from its marker's centre gets a leader line
@@ -102,6 +104,16 @@ class LabelLayer(QGraphicsObject):
         self._leaders = leaders
         self.update()
 
+    def place(self, texts: list[str], anchors: np.ndarray, marker_radius: float,
+              other_markers: np.ndarray | None = None) -> None:
+        """Show ``texts`` beside their markers at scene pixels ``anchors`` (m, 2), where
+        they cover no marker (``other_markers`` too) and no other label
+        (:func:`morph_app.model.labels.place_labels`), with leader lines where crowding
+        pushed a label away."""
+        corners = place_labels(anchors, self.sizes(texts), marker_radius,
+                               other_markers=other_markers)
+        self.set_labels(texts, corners, anchors=anchors)
+
     def leaders(self) -> np.ndarray:
         """``(k, 4)`` leader lines shown, ``x0, y0`` on a marker and ``x1, y1`` on its
         label's box, in scene pixels."""
@@ -147,6 +159,24 @@ class LabelLayer(QGraphicsObject):
                 static.prepare(font=self.font())
             painter.drawStaticText(QPointF(xs[k] + LABEL_MARGIN, ys[k] + LABEL_MARGIN),
                                    static)
+
+
+class LabelledPlot:
+    """What a widget with a :class:`LabelLayer` in ``_label_layer`` tells its tests."""
+
+    _label_layer: LabelLayer
+
+    def label_boxes(self) -> list[tuple[float, float, float, float]]:
+        """Pixel boxes ``(x, y, w, h)`` of the labels shown (they never overlap)."""
+        return self._label_layer.boxes()
+
+    def shown_labels(self) -> list[str]:
+        """The label texts shown, in the order of their markers."""
+        return self._label_layer.texts()
+
+    def label_leaders(self) -> np.ndarray:
+        """``(k, 4)`` leader lines from markers to labels that crowding pushed away."""
+        return self._label_layer.leaders()
 
 
 def _leader_lines(anchors: np.ndarray, corners: np.ndarray, sizes: np.ndarray) -> np.ndarray:

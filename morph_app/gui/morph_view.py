@@ -30,10 +30,9 @@ from ..model import palette
 from ..model.anchor import ANCHOR_WORDS, Anchor, anchor_frames
 from ..model.document import Document
 from ..model.frame_overlays import stretch_bins
-from ..model.labels import place_labels
 from ..model.solve import SolveOutput
 from ..model.timing_state import Loop, PlaybackClock
-from .label_layer import LabelLayer, ViewToScene
+from .label_layer import LabelLayer, LabelledPlot, ViewToScene
 from .option_bar import OptionBar
 from .segments_item import ColourSegments
 from .style import make_plot, pen, qcolor
@@ -105,7 +104,7 @@ def landmark_points(shape: np.ndarray, params: np.ndarray, s0s, closed: bool) ->
     return np.stack([np.interp(s0s, p, pts[:, k]) for k in range(pts.shape[1])], axis=1)
 
 
-class MorphView(QWidget):
+class MorphView(LabelledPlot, QWidget):
     """Shows the document's last :class:`SolveOutput` as an animated morph.
 
     Signals
@@ -481,21 +480,8 @@ class MorphView(QWidget):
         if not np.all(np.isfinite(px)):
             return  # no size yet
         texts = [palette.label_for(i) for i in range(len(pts))]
-        corners = place_labels(px, self._label_layer.sizes(texts), _MARKER_SIZE / 2,
-                               other_markers=others)
-        self._label_layer.set_labels(texts, corners, anchors=px)
+        self._label_layer.place(texts, px, _MARKER_SIZE / 2, other_markers=others)
 
-    def label_boxes(self) -> list[tuple[float, float, float, float]]:
-        """Pixel boxes ``(x, y, w, h)`` of the pair labels shown."""
-        return self._label_layer.boxes()
-
-    def shown_labels(self) -> list[str]:
-        """The pair labels shown (on the first shape of the strobe or the morph)."""
-        return self._label_layer.texts()
-
-    def label_leaders(self) -> np.ndarray:
-        """``(k, 4)`` leader lines from markers to labels that crowding pushed away."""
-        return self._label_layer.leaders()
 
     def _offsets(self, out: SolveOutput, k: int) -> np.ndarray:
         if k <= 1:
