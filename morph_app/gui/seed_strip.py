@@ -13,8 +13,8 @@ from collections.abc import Callable
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import Qt, Signal
-from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
+from PySide6.QtCore import Qt, QTimer, Signal
+from PySide6.QtWidgets import QVBoxLayout, QWidget
 
 from ..model import edits, palette
 from ..model.document import Document
@@ -22,10 +22,12 @@ from .style import make_plot, pen, qcolor
 
 __all__ = ["SeedStrip", "STRIP_HEIGHT"]
 
-STRIP_HEIGHT = 96  # pixels: a strip, not a second plot
+STRIP_HEIGHT = 112  # pixels: a strip (title, costs, axis), not a second plot
 _CHOSEN_COLOR = (200, 30, 30)
 _REFINED_COLOR = (30, 90, 200)
 _STALE_ALPHA = 0.35
+_LATER_MS = 30  # a drag's previews: at most one redraw per this many ms
+_AFTER_MS = 8  # a full result: after the morph view's own paint pass
 
 
 class SeedStrip(QWidget):
@@ -50,6 +52,7 @@ class SeedStrip(QWidget):
         self.doc = doc
         self._push = push
         self.seed_costs = None  # the SeedCosts drawn
+        self.caption = ""  # what the strip's title says
         self.stale = False  # drawn from an earlier solve (the start is fixed now)
         self.plot = make_plot(aspect=False)
         item = self.plot.getPlotItem()
@@ -74,15 +77,20 @@ class SeedStrip(QWidget):
                                        pen=pg.mkPen(_CHOSEN_COLOR, width=2))
         for it in (self._costs, self._dots, self._refined, self._chosen):
             item.addItem(it)
-        self.caption = QLabel("")
-        self.caption.setStyleSheet("color: #555")
+        # the caption is the plot's title: a QLabel's new text each result re-laid out the
+        # whole morph view (a 40-50 ms block of the UI thread per closed result)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.setSpacing(0)
         lay.addWidget(self.plot)
-        lay.addWidget(self.caption)
         self.plot.scene().sigMouseClicked.connect(self._on_click)
-        doc.events.output.connect(self._on_output)
+        # a result is drawn here a few ms after the morph view has painted it, and a drag's
+        # previews at most every _LATER_MS: a separate paint pass, not added to the morph's
+        self._pending = None
+        self._later = QTimer(self)
+        self._later.setSingleShot(True)
+        self._later.timeout.connect(self.flush)
+        doc.events.output.connect(self._on_output_later)
         doc.events.source.connect(lambda _v: self._on_curves())
         self.setVisible(False)
 
@@ -91,9 +99,26 @@ class SeedStrip(QWidget):
         if self.doc.source is None or not self.doc.source.closed:
             self._show(None)
 
+    def _on_output_later(self, output) -> None:
+        if output is None:
+            return
+        self._pending = output
+        preview = output is not None and output.request.preview
+        if preview and self._later.isActive():
+            return
+        self._later.start(_LATER_MS if preview else _AFTER_MS)
+
+    def flush(self) -> None:
+        """Draw the last solve output now (otherwise a few ms after it arrived)."""
+        self._later.stop()
+        output, self._pending = self._pending, None
+        self._on_output(output)
+
     def _on_output(self, output) -> None:
         result = getattr(output, "result", None)
-        if result is None or not getattr(result, "closed", False):
+        if result is None:
+            return  # no result yet (a solve started): the last screen stays till the next
+        if not getattr(result, "closed", False):
             self._show(None)
             return
         costs = getattr(result, "seed_costs", None)
@@ -108,7 +133,8 @@ class SeedStrip(QWidget):
     def _show(self, costs, stale: bool = False, chosen: float | None = None) -> None:
         self.seed_costs, self.stale = costs, stale
         if costs is None:
-            self.setVisible(False)
+            if self.isVisible():
+                self.setVisible(False)
             return
         ok = np.isfinite(costs.costs)
         x, y = costs.seeds[ok], costs.costs[ok]
@@ -126,13 +152,17 @@ class SeedStrip(QWidget):
         self._chosen.setValue(costs.chosen if chosen is None else chosen)
         where = "reversed target" if costs.reversed else "target"
         if stale:
-            self.caption.setText(f"start fixed at {self._chosen.value():.3f} by the pair at "
-                                 "the source's start (the search's last screen, faded)")
+            caption = (f"start fixed at {self._chosen.value():.3f} by the pair at the "
+                       "source's start (the search's last screen, faded)")
         else:
-            self.caption.setText(
-                f"start {costs.chosen:.3f} on the {where}: best of {len(x)} start points "
-                f"screened on {costs.samples} samples, {len(costs.refined)} refined")
-        self.setVisible(True)
+            caption = (f"start {costs.chosen:.3f} on the {where}: best of {len(x)} start "
+                       f"points screened on {costs.samples} samples, "
+                       f"{len(costs.refined)} refined")
+        if caption != self.caption:
+            self.caption = caption
+            self.plot.getPlotItem().setTitle(caption, size="8pt", color="#555")
+        if not self.isVisible():
+            self.setVisible(True)
 
     # -- a click forces a start ----------------------------------------------------------
     def _on_click(self, ev) -> None:

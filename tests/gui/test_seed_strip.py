@@ -20,6 +20,12 @@ def _blobs():
     return ma.Curve(src, closed=True), ma.Curve(tgt, closed=True)
 
 
+def _shown(qtbot, window):
+    """Wait until the strip has drawn the last result (it draws a few ms after it)."""
+    settle(qtbot, window)
+    qtbot.waitUntil(lambda: not window.seed_strip._later.isActive(), timeout=5000)
+
+
 def _click_strip(qtbot, window, seed):
     """Click the strip at ``seed`` and wait for the solve that follows."""
     strip = window.seed_strip
@@ -30,12 +36,13 @@ def _click_strip(qtbot, window, seed):
     with qtbot.waitSignal(window.sigSolved, timeout=SOLVE_MS):
         qtbot.mouseClick(strip.plot.viewport(), Qt.MouseButton.LeftButton,
                          pos=QPoint(px.x(), px.y()))
-    settle(qtbot, window)
+    _shown(qtbot, window)
 
 
 def test_strip_shows_the_screen_and_a_click_moves_the_start(window, qtbot):
     src, tgt = _blobs()
     load_pair(qtbot, window, src, tgt, n_samples=60, lam=100.0)
+    _shown(qtbot, window)
     strip, result = window.seed_strip, window.doc.output.result
     assert strip.isVisible() and not strip.stale
     sc = result.seed_costs
@@ -60,21 +67,23 @@ def test_strip_shows_the_screen_and_a_click_moves_the_start(window, qtbot):
     assert len(window.doc.landmarks) == 1 and abs(window.doc.landmarks[0].s1 - 0.5) < 0.02
     with qtbot.waitSignal(window.sigSolved, timeout=SOLVE_MS):
         window.undo_stack.undo()
-    settle(qtbot, window)
+    _shown(qtbot, window)
     assert abs(window.doc.landmarks[0].s1 - 0.7) < 0.02
 
     # hard: the pair fixes the start, no search runs: the last screen stays, faded
     with qtbot.waitSignal(window.sigSolved, timeout=SOLVE_MS):
         window.push(edits.change_settings(window.doc, landmark_mode="hard"))
-    settle(qtbot, window)
+    _shown(qtbot, window)
     assert window.doc.output.result.seed_costs is None
     assert strip.isVisible() and strip.stale
     assert abs(strip._chosen.value() - window.doc.landmarks[0].s1) < 1e-9
-    assert "fixed" in strip.caption.text()
+    assert "fixed" in strip.caption
+    assert "fixed" in strip.plot.getPlotItem().titleLabel.text
 
 
 def test_strip_hides_for_open_curves(window, qtbot, curves):
     load_pair(qtbot, window, *curves)
+    _shown(qtbot, window)
     assert window.doc.output.result.seed_costs is None
     assert not window.seed_strip.isVisible()
 
@@ -82,6 +91,7 @@ def test_strip_hides_for_open_curves(window, qtbot, curves):
 def test_with_lambda_zero_a_click_makes_the_start_pair_hard_in_one_undo_step(window, qtbot):
     src, tgt = _blobs()
     load_pair(qtbot, window, src, tgt, n_samples=60)  # λ = 0: a soft pair would do nothing
+    _shown(qtbot, window)
     assert window.doc.settings.lam == 0.0
     _click_strip(qtbot, window, 0.6)
     doc = window.doc
@@ -90,6 +100,6 @@ def test_with_lambda_zero_a_click_makes_the_start_pair_hard_in_one_undo_step(win
     assert window.seed_strip.stale  # the pair fixed the start; the old screen is faded
     with qtbot.waitSignal(window.sigSolved, timeout=SOLVE_MS):
         window.undo_stack.undo()
-    settle(qtbot, window)
+    _shown(qtbot, window)
     assert doc.settings.landmark_mode.value == "soft" and doc.landmarks == ()
     assert not window.seed_strip.stale
