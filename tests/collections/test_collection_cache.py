@@ -4,6 +4,7 @@ import warnings
 
 import numpy as np
 import pytest
+from solver_calls import solved_pairs
 
 from morph_app import InputError
 from morph_app.collections import CacheWarning, distance_matrix
@@ -141,19 +142,6 @@ def test_damage_in_a_later_block_keeps_the_earlier_blocks(curves, tmp_path):
     assert calls == [(6, 6)]
 
 
-def _solved_pairs(monkeypatch):
-    """The (i, j) pairs the solver is asked for (jobs=1 runs in this process)."""
-    from morph_app.collections import distances as distances_module
-
-    real = distances_module.solve_pairs
-    solved = []
-
-    def counting(problem, chunk, cancel):
-        solved.extend(chunk)
-        return real(problem, chunk, cancel)
-
-    monkeypatch.setattr(distances_module, "solve_pairs", counting)
-    return solved
 
 
 def test_a_resumed_run_solves_exactly_the_missing_pairs(curves, tmp_path, make_curve,
@@ -161,7 +149,7 @@ def test_a_resumed_run_solves_exactly_the_missing_pairs(curves, tmp_path, make_c
     path = tmp_path / "d.cache"
     items = curves + [make_curve(n=40, modes=3)]
     fresh = distance_matrix(items, n_samples=N, jobs=1)
-    solved = _solved_pairs(monkeypatch)
+    solved = solved_pairs(monkeypatch)
     _run(items[:4], path)
     assert sorted(solved) == [(i, j) for i in range(4) for j in range(i + 1, 4)]
     solved.clear()
@@ -200,7 +188,7 @@ def test_damage_in_an_early_block_keeps_every_later_block(curves, tmp_path, make
     else:  # bytes inserted between the first and second blocks
         raw[second:second] = b"PB03" + bytes(50)
     path.write_bytes(bytes(raw))
-    solved = _solved_pairs(monkeypatch)
+    solved = solved_pairs(monkeypatch)
     with pytest.warns(CacheWarning, match="corrupt.*every whole block is kept"):
         D, calls = _run(items, path)
     expected = 0 if damage == "garbage" else 3

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from solver_calls import solved_pairs
 
 from morph_app import Curve, InputError
 from morph_app.collections import distance_matrix, nearest
@@ -65,18 +66,6 @@ def test_bad_queries(make_curve):
 
 
 # -- answering from what was computed before (issue 35) ----------------------------------------
-def _solved_pairs(monkeypatch):
-    from morph_app.collections import distances as distances_module
-
-    real = distances_module.solve_pairs
-    solved = []
-
-    def counting(problem, chunk, cancel):
-        solved.extend(chunk)
-        return real(problem, chunk, cancel)
-
-    monkeypatch.setattr(distances_module, "solve_pairs", counting)
-    return solved
 
 
 def test_nearest_from_a_matrix_solves_nothing(make_curve, monkeypatch):
@@ -84,7 +73,7 @@ def test_nearest_from_a_matrix_solves_nothing(make_curve, monkeypatch):
 
     D = DistanceMatrix([[0, 3, 1, 2], [3, 0, 4, 5], [1, 4, 0, 1], [2, 5, 1, 0]],
                        names=["a", "b", "c", "d"])
-    solved = _solved_pairs(monkeypatch)
+    solved = solved_pairs(monkeypatch)
     hits = nearest("a", distances=D, k=2)
     assert hits == [(2, 1.0), (3, 2.0)] and solved == []  # rows of the matrix
     assert nearest_in_matrix(D, 2, k=5) == [(0, 1.0), (3, 1.0), (1, 4.0)]  # ties: lower row
@@ -115,7 +104,7 @@ def test_nearest_reads_the_pairs_distances_cached_in_either_direction(make_curve
     collection = [make_curve(n=40, modes=3) for _ in range(4)]
     cache = tmp_path / "d.cache"
     D = distance_matrix(collection, n_samples=N, jobs=1, cache=cache)  # (i, j), i < j
-    solved = _solved_pairs(monkeypatch)
+    solved = solved_pairs(monkeypatch)
     hits = nearest(collection[2], collection, k=4, n_samples=N, jobs=1, cache=cache)
     assert solved == [(0, 3)]  # only the query against itself, which no matrix holds
     got = {h.index: h.distance for h in hits}

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from mpeg7_sets import N_SAMPLES, outlines
+from solver_calls import solved_pairs
 
 from morph_app.collections import CacheWarning, distance_matrix, nearest
 
@@ -30,18 +31,6 @@ def shapes():
     return items, names, D
 
 
-def _solved_pairs(monkeypatch):
-    from morph_app.collections import distances as distances_module
-
-    real = distances_module.solve_pairs
-    solved = []
-
-    def counting(problem, chunk, cancel):
-        solved.extend(chunk)
-        return real(problem, chunk, cancel)
-
-    monkeypatch.setattr(distances_module, "solve_pairs", counting)
-    return solved
 
 
 def _records(path):
@@ -93,7 +82,7 @@ def test_a_run_killed_mid_job_resumes_with_only_the_missing_pairs(shapes, tmp_pa
         fh.write(b"PB03" + (FLUSH).to_bytes(4, "little") + os.urandom(60))
 
     monkeypatch.setattr(cache_module, "FLUSH_RECORDS", FLUSH)
-    solved = _solved_pairs(monkeypatch)
+    solved = solved_pairs(monkeypatch)
     with pytest.warns(CacheWarning, match="torn block"):
         D = distance_matrix(items, closed=True, n_samples=N_SAMPLES, jobs=1, names=names,
                             cache=cache)
