@@ -263,6 +263,25 @@ def _velocity_dot(nodes, pts, s, closed, r):
 
 
 @njit(cache=True, nogil=True)
+def _residual(at, ref, point, circular, closed, nodes, pts, r, r_ref):
+    """One landmark's squared residual at parameter ``at`` against ``ref`` and its
+    derivative in ``at``: on the curve ``(nodes, pts)`` (point kind; ``r``, ``r_ref`` (d,)
+    scratch) or in the parameter (on the circle where ``circular``)."""
+    if point:
+        _interp_point(nodes, pts, at, closed, r)
+        _interp_point(nodes, pts, ref, closed, r_ref)
+        sq = 0.0
+        for c in range(len(r)):
+            r[c] -= r_ref[c]
+            sq += r[c] * r[c]
+        return sq, 2.0 * _velocity_dot(nodes, pts, at, closed, r)
+    res = at - ref
+    if circular:
+        res = np.mod(res + 0.5, 1.0) - 0.5
+    return res * res, 2.0 * res
+
+
+@njit(cache=True, nogil=True)
 def _landmark_terms(tau, h, phi, s0, s1, lam, point, symmetric, circular, closed, t0, p0, u1,
                     p1, want_grad, grad, r, r_ref):
     """``λ FM(φ)`` and (``want_grad``) its node derivatives into ``grad`` (K + 1,), as
@@ -277,19 +296,8 @@ def _landmark_terms(tau, h, phi, s0, s1, lam, point, symmetric, circular, closed
         j = min(max(j, 0), k - 1)
         w1 = (s0[i] - tau[j]) / h[j]
         u = (1.0 - w1) * phi[j] + w1 * phi[j + 1]
-        if point:
-            _interp_point(u1, p1, u, closed, r)
-            _interp_point(u1, p1, s1[i], closed, r_ref)
-            for c in range(len(r)):
-                r[c] -= r_ref[c]
-                value += r[c] * r[c]
-            du = 2.0 * _velocity_dot(u1, p1, u, closed, r)
-        else:
-            res = u - s1[i]
-            if circular:
-                res = np.mod(res + 0.5, 1.0) - 0.5
-            value += res * res
-            du = 2.0 * res
+        sq, du = _residual(u, s1[i], point, circular, closed, u1, p1, r, r_ref)
+        value += sq
         if want_grad:
             grad[j] += du * (1.0 - w1)
             grad[j + 1] += du * w1
@@ -304,19 +312,8 @@ def _landmark_terms(tau, h, phi, s0, s1, lam, point, symmetric, circular, closed
             ok = dphi > 0.0
             safe = dphi if ok else 1.0
             back = tau[jb] + (h[jb] * (target - phi[jb]) / safe if ok else 0.0)
-            if point:
-                _interp_point(t0, p0, back, closed, r)
-                _interp_point(t0, p0, s0[i], closed, r_ref)
-                for c in range(len(r)):
-                    r[c] -= r_ref[c]
-                    value += r[c] * r[c]
-                db = 2.0 * _velocity_dot(t0, p0, back, closed, r)
-            else:
-                res = back - s0[i]
-                if circular:
-                    res = np.mod(res + 0.5, 1.0) - 0.5
-                value += res * res
-                db = 2.0 * res
+            sq, db = _residual(back, s0[i], point, circular, closed, t0, p0, r, r_ref)
+            value += sq
             if want_grad:
                 scale = -h[jb] / (safe * safe) if ok else 0.0
                 grad[jb] += db * scale * (phi[jb + 1] - target)
