@@ -42,7 +42,7 @@ def fill_forced_many(t, q0, a_sum, p0, odd_t, steps, st_start, st_alpha, st_beta
     for b in range(us.shape[0]):
         if flag[0] != 0:
             return
-        gram_rows(q0, q1s[b], 0, m, gram)
+        gram_rows(q0, q1s[b], np.int64(0), m, gram)  # typed: no second, literal compile
         H[:, :] = np.inf
         pred[:, :] = -1
         H[0, 0] = 0.0

@@ -36,13 +36,16 @@ def fill_many(t, u, q0, a_sum, q1s, b_sums, stencil, lm_s0, s1s, p0, p1s, ref0, 
         if flag[0] != 0:
             return
         q1 = q1s[b]
-        gram_rows(q0, q1, 0, m, gram)
+        # typed constants: a bare 0 or True would compile the callees again for literal
+        # argument types, beside the signature the Python callers use
+        gram_rows(q0, q1, np.int64(0), m, gram)
         H[:, :] = np.inf
         pred[:, :] = -1
         H[0, 0] = 0.0
         marks = (lm_s0, s1s[b], p0, p1s[b], ref0, ref1s[b], col_hits[b])
         fill_uniform(t, u, gram, a_sum, b_sums[b], stencil, marks, lm_flags, band_lo,
-                     band_hi, True, flag, H, pred, 1, t.shape[0], 0, u.shape[0])
+                     band_hi, np.bool_(True), flag, H, pred, np.int64(1), t.shape[0],
+                     np.int64(0), u.shape[0])
         if flag[0] != 0:
             return
         costs[b] = H[-1, -1]

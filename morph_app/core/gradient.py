@@ -612,7 +612,7 @@ def _energy_grad_at(x, out, free_seed, h, tau, t0, q0, u1, q1, closed, f1_cum, q
         _psi_to_phi(h, x[:k], x[k], phi)
         landmark = _landmark_terms(tau, h, phi, lm_s[0], lm_s[1], lm_lam, lm_flags[1] == 1,
                                    lm_flags[2] == 1, lm_flags[3] == 1, closed, t0, p0, u1, p1,
-                                   True, extra, lm_r[0], lm_r[1])
+                                   np.bool_(True), extra, lm_r[0], lm_r[1])
     energy = _psi_elastic_grad(h, x[:k], x[k], tau, t0, q0, u1, q1, closed, f1_cum, q0_norm2,
                                extra, phi, out, cc, aa, bb, force)
     if not free_seed:
@@ -630,7 +630,7 @@ def _energy_at(x, h, tau, t0, q0, u1, q1, closed, f1_cum, q0_norm2, extra, phi, 
     if lm_flags[0]:
         energy += _landmark_terms(tau, h, phi, lm_s[0], lm_s[1], lm_lam, lm_flags[1] == 1,
                                   lm_flags[2] == 1, lm_flags[3] == 1, closed, t0, p0, u1, p1,
-                                  False, extra, lm_r[0], lm_r[1])
+                                  np.bool_(False), extra, lm_r[0], lm_r[1])
     return energy
 
 

@@ -45,7 +45,9 @@ def _left_out(x, valid, out):
     invalid ones too); return the longest run's length."""
     n = len(x)
     f = lis_lengths(x, valid)
-    g = lis_lengths(-x[::-1], valid[::-1])[::-1]  # runs starting at i
+    # runs starting at i; a reversed view is 'A' layout: copied, so that lis_lengths
+    # compiles once
+    g = lis_lengths(-x[::-1], valid[::-1].copy())[::-1]
     best = 0
     for i in range(n):
         best = max(best, f[i])
