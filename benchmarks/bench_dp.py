@@ -143,6 +143,19 @@ _FRESH_DP2 = ("import numpy as np, optimum_reparamN2\n"
               "q1 = np.ascontiguousarray(np.c_[x, np.sin(5 * x)].T)\n"
               "q2 = np.ascontiguousarray(np.c_[x, np.cos(4 * x)].T)\n"
               "optimum_reparamN2.coptimum_reparam_curve(q1, x.copy(), q2, 0.0, 7, 0)\n")
+# numba's own floor: import numpy and numba, load one trivial kernel from the cache (numba
+# imports scipy.linalg for its BLAS check as its CPU target starts), nothing of ours
+_FLOOR_KERNEL = ("from numba import njit\n"
+                 "@njit(cache=True, nogil=True)\n"
+                 "def total(x):\n"
+                 "    s = 0.0\n"
+                 "    for v in x:\n"
+                 "        s += v\n"
+                 "    return s\n")
+_FRESH_FLOOR = ("import sys, numpy as np\n"
+                "sys.path.insert(0, {folder!r})\n"
+                "import floor_kernel\n"
+                "floor_kernel.total(np.ones(3))\n")
 _PEAK_RSS = "\nimport resource; print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"
 
 
@@ -166,22 +179,31 @@ def _child(code: str) -> tuple[float, float, str]:
 
 def fresh_process(n: int = 200, repeats: int = 5) -> str:
     """A fresh process importing and matching once at ``n``, against one importing fdasrsf's
-    DP2 module and running it once: medians of wall and CPU time, interleaved (issue 27:
-    at most 3x)."""
-    ours_code, dp2_code = _FRESH_OURS.format(n=n), _FRESH_DP2.format(n=n)
-    _child(ours_code)  # the numba cache filled, as for every later run
-    _child(dp2_code)
-    ours, dp2 = [], []
-    for _ in range(repeats):
-        ours.append(_child(ours_code)[:2])
-        dp2.append(_child(dp2_code)[:2])
+    DP2 module and running it once, and numba's own floor (a process that imports numba and
+    loads one trivial kernel from its cache): medians of wall and CPU time, interleaved
+    (issue 27: at most 3x)."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as folder:
+        with open(os.path.join(folder, "floor_kernel.py"), "w") as f:
+            f.write(_FLOOR_KERNEL)
+        codes = {"ours": _FRESH_OURS.format(n=n), "dp2": _FRESH_DP2.format(n=n),
+                 "floor": _FRESH_FLOOR.format(folder=folder)}
+        for code in codes.values():
+            _child(code)  # the numba caches filled, as for every later run
+        runs = {name: [] for name in codes}
+        for _ in range(repeats):
+            for name, code in codes.items():
+                runs[name].append(_child(code)[:2])
     rows = []
     for k, what in ((0, "wall s"), (1, "CPU s")):
-        a = float(np.median([r[k] for r in ours]))
-        b = float(np.median([r[k] for r in dp2]))
-        rows.append([what, f"{a:.3f}", f"{b:.3f}", f"{a / b:.2f}"])
+        a, b, c = (float(np.median([r[k] for r in runs[name]]))
+                   for name in ("ours", "dp2", "floor"))
+        rows.append([what, f"{a:.3f}", f"{b:.3f}", f"{a / b:.2f}", f"{c:.3f}",
+                     f"{c / b:.2f}"])
     return table(["new process, import + one match at N = " + str(n), "morph_app (default)",
-                  "fdasrsf DP2", "ratio"], rows)
+                  "fdasrsf DP2", "ratio", "numba alone (one cached kernel)",
+                  "numba alone / DP2"], rows)
 
 
 def peak_memory(sizes=(1000, 4000, 10000), dp2_max=4000) -> str:
