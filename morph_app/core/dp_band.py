@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .dp_kernels import backtrack
 
@@ -55,9 +56,21 @@ def path_touches_band(ii: np.ndarray, jj: np.ndarray, band: Band, n_cols: int) -
     interior vertex on an edge of ``band`` that is not the grid's edge (``n_cols`` columns)."""
     if len(ii) == 0:
         return True
-    i, j = ii[1:-1], jj[1:-1]
-    lo, hi = band.lo[i], band.hi[i]
-    return bool(np.any(((j <= lo) & (lo > 0)) | ((j >= hi) & (hi < n_cols - 1))))
+    as_int = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
+    return bool(_on_band_edge(as_int(ii), as_int(jj), as_int(band.lo), as_int(band.hi),
+                              n_cols))
+
+
+@njit(cache=True, nogil=True)
+def _on_band_edge(ii, jj, lo, hi, n_cols):
+    """Whether an interior vertex ``(ii[p], jj[p])`` lies on an edge of the band ``lo``,
+    ``hi`` (per row) that is not the grid's edge."""
+    for p in range(1, ii.shape[0] - 1):
+        i = ii[p]
+        j = jj[p]
+        if (j <= lo[i] and lo[i] > 0) or (j >= hi[i] and hi[i] < n_cols - 1):
+            return True
+    return False
 
 
 @dataclass(frozen=True)

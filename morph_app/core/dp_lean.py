@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from .dp import DPResult, solve_dp
-from .dp_band import Band, band_around, touches_band
+from .dp_band import Band, band_around, path_touches_band
 from .dp_fill import PARALLEL_MIN_WORK, WATCH_MIN_WORK
 from .dp_kernels import backtrack, fill_uniform, gram_rows
 from .dp_many import fill_many
@@ -157,12 +157,13 @@ class LeanDP:
         lm = self._marks(term, g)
         cost = self._fill(g, lm, limits)
         band_bound = False
-        if limits is not self.full and touches_band(self.pred, self.steps, limits):
+        ii, jj = backtrack(self.pred, self.steps)
+        if limits is not self.full and path_touches_band(ii, jj, limits, len(self.u)):
             band_bound = True
             if self.full.cells() * self.piece_work >= LEAN_MAX_WORK:
                 return self._delegate(q1, p1, term, None, 0, True, cancel, band_bound=True)
             cost = self._fill(g, lm, self.full)
-        ii, jj = backtrack(self.pred, self.steps)
+            ii, jj = backtrack(self.pred, self.steps)
         if len(ii) == 0:
             raise InternalError("no grid path on uniform grids without hard landmarks")
         return DPResult(t=self.t[ii], u=self.u[jj], cost=cost, band_bound=band_bound)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from .dp_pieces import path_cross, path_cross_many
 from .energy import merged_breakpoints
@@ -52,16 +53,37 @@ def optimal_rotation(source: SampledCurve, target: SampledCurve, warp: Warp) -> 
     return kabsch(cross)
 
 
+@njit(cache=True, nogil=True)
+def _grid_indices(t_grid, u_grid, t, u, rows, cols):
+    """Fill ``rows``, ``cols`` (P,) with the grid nodes equal to ``t``, ``u`` (P,); False
+    where a vertex is off the grids or the indices do not strictly increase."""
+    for p in range(t.shape[0]):
+        r = np.searchsorted(t_grid, t[p])
+        c = np.searchsorted(u_grid, u[p])
+        if r >= t_grid.shape[0] or c >= u_grid.shape[0]:
+            return False
+        if t_grid[r] != t[p] or u_grid[c] != u[p]:
+            return False
+        if p > 0 and (r <= rows[p - 1] or c <= cols[p - 1]):
+            return False
+        rows[p] = r
+        cols[p] = c
+    return True
+
+
 def path_nodes(t_grid: np.ndarray, u_grid: np.ndarray, t: np.ndarray,
-                u: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """Node indices (P,) of a path's vertices on the grids; None when one is off them."""
-    rows = np.searchsorted(t_grid, t)
-    cols = np.searchsorted(u_grid, u)
-    if rows.max(initial=0) >= len(t_grid) or cols.max(initial=0) >= len(u_grid):
+               u: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Node indices (P,) of a path's vertices on the grids; None when one is off them or
+    the path does not strictly increase in both (one compiled pass: the closed search asks
+    for this before every Procrustes step)."""
+    t = np.ascontiguousarray(t, dtype=float)
+    u = np.ascontiguousarray(u, dtype=float)
+    if t.shape != u.shape or t.ndim != 1:
         return None
-    if not (np.array_equal(t_grid[rows], t) and np.array_equal(u_grid[cols], u)):
-        return None
-    if np.any(np.diff(rows) <= 0) or np.any(np.diff(cols) <= 0):
+    rows = np.empty(len(t), dtype=np.int64)
+    cols = np.empty(len(t), dtype=np.int64)
+    if not _grid_indices(np.ascontiguousarray(t_grid, dtype=float),
+                         np.ascontiguousarray(u_grid, dtype=float), t, u, rows, cols):
         return None
     return rows, cols
 

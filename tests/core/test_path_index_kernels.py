@@ -1,0 +1,83 @@
+"""The compiled path helpers of the closed search against plain numpy references:
+:func:`rotation.path_nodes` (a DP path's vertices as grid indices) and
+:func:`dp_band.path_touches_band` (a banded path on the band's edge)."""
+
+import numpy as np
+import pytest
+
+from morph_app.core.dp_band import Band, band_around, path_touches_band
+from morph_app.core.rotation import path_nodes
+
+
+def _nodes_reference(t_grid, u_grid, t, u):
+    rows = np.searchsorted(t_grid, t)
+    cols = np.searchsorted(u_grid, u)
+    if rows.max(initial=0) >= len(t_grid) or cols.max(initial=0) >= len(u_grid):
+        return None
+    if not (np.array_equal(t_grid[rows], t) and np.array_equal(u_grid[cols], u)):
+        return None
+    if np.any(np.diff(rows) <= 0) or np.any(np.diff(cols) <= 0):
+        return None
+    return rows, cols
+
+
+def _touches_reference(ii, jj, band, n_cols):
+    if len(ii) == 0:
+        return True
+    i, j = ii[1:-1], jj[1:-1]
+    lo, hi = band.lo[i], band.hi[i]
+    return bool(np.any(((j <= lo) & (lo > 0)) | ((j >= hi) & (hi < n_cols - 1))))
+
+
+def _random_path(rng, m, n):
+    """A strictly increasing path of node indices from (0, 0) to (m - 1, n - 1)."""
+    k = int(rng.integers(2, min(m, n) + 1))
+    rows = np.r_[0, np.sort(rng.choice(np.arange(1, m - 1), k - 2, replace=False)), m - 1]
+    cols = np.r_[0, np.sort(rng.choice(np.arange(1, n - 1), k - 2, replace=False)), n - 1]
+    return rows.astype(np.int64), cols.astype(np.int64)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_path_nodes_matches_the_reference(seed):
+    rng = np.random.default_rng(seed)
+    m, n = int(rng.integers(4, 40)), int(rng.integers(4, 40))
+    t_grid, u_grid = np.linspace(0, 1, m), np.sort(np.r_[0, rng.random(n - 2), 1])
+    rows, cols = _random_path(rng, m, n)
+    t, u = t_grid[rows].copy(), u_grid[cols].copy()
+    case = seed % 4
+    if case == 1:  # a vertex between nodes
+        t[len(t) // 2] += 1e-9
+    elif case == 2 and len(u) > 2:  # not increasing
+        u[1] = u[2]
+    elif case == 3:  # past the grid's end
+        u[-1] = 1.5
+    got, want = path_nodes(t_grid, u_grid, t, u), _nodes_reference(t_grid, u_grid, t, u)
+    if want is None:
+        assert got is None
+    else:
+        assert got is not None
+        np.testing.assert_array_equal(got[0], want[0])
+        np.testing.assert_array_equal(got[1], want[1])
+    if case == 0:
+        assert got is not None and np.array_equal(got[0], rows)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_path_touches_band_matches_the_reference(seed):
+    rng = np.random.default_rng(100 + seed)
+    m, n = int(rng.integers(5, 40)), int(rng.integers(5, 40))
+    t, u = np.linspace(0, 1, m), np.linspace(0, 1, n)
+    rows, cols = _random_path(rng, m, n)
+    guide = (t[rows], np.clip(u[cols] + rng.normal(0, 0.1, len(cols)), 0, 1))
+    guide = (guide[0], np.maximum.accumulate(guide[1]))
+    band = band_around(t, u, guide, int(rng.integers(0, 4)))
+    assert path_touches_band(rows, cols, band, n) == _touches_reference(rows, cols, band, n)
+    assert path_touches_band(rows[:0], cols[:0], band, n)  # no path: the full grid decides
+
+
+def test_a_path_inside_the_band_does_not_touch_it():
+    band = Band(np.zeros(5, dtype=np.int64), np.full(5, 4, dtype=np.int64))
+    ii = np.arange(5)
+    assert not path_touches_band(ii, ii, band, 5)  # the band is the whole grid
+    narrow = Band(np.array([0, 1, 1, 2, 0]), np.array([4, 3, 3, 3, 4]))
+    assert path_touches_band(ii, ii, narrow, 5)    # (1, 1) sits on row 1's lower edge
