@@ -11,12 +11,13 @@ crossing check, the closed geodesic and the rotation search's path integrals; fo
 curves it starts at once, beside the solve process). Once it is ready, the window's process loads
 every kernel from the cache it filled (under a second: exports and playback compute
 frames here) and settles the heap (:func:`morph_app.gui.heap.settle_heap`). With solver
-processes off it compiles in a throwaway child instead and loads here, as before.
+processes off it compiles in a throwaway child instead (a
+:class:`~morph_app.runtime.worker.WarmWorker` of the runtime, spawned, closed once it is
+done and killed at once when the window closes) and loads here, as before.
 """
 
 from __future__ import annotations
 
-import subprocess
 import sys
 import threading
 import time
@@ -27,6 +28,7 @@ from typing import Any
 from PySide6.QtCore import QObject, QTimer, Signal
 from PySide6.QtWidgets import QLabel, QStatusBar
 
+from ..runtime.worker import WarmWorker
 from .heap import settle_heap
 
 __all__ = ["SolverWarmUp", "PREPARING_TEXT", "STARTING_TEXT", "REST_TEXT", "PreparingNote",
@@ -35,7 +37,6 @@ __all__ = ["SolverWarmUp", "PREPARING_TEXT", "STARTING_TEXT", "REST_TEXT", "Prep
 STARTING_TEXT = "starting the solvers…"
 PREPARING_TEXT = "preparing solvers (first run only)…"
 REST_TEXT = "preparing the audit and the other solvers (first run only)…"
-_CHILD = "from morph_app.core.warmup import warm_up; warm_up()"
 
 
 class PreparingNote(QLabel):
@@ -90,20 +91,26 @@ class SolverWarmUp(QObject):
 
     def __init__(self, parent: QObject | None = None, warm_up: Callable[[], Any] | None = None,
                  cache_is_cold: Callable[[], bool] | None = None,
-                 first_kind: Callable[[], str] | None = None):
+                 first_kind: Callable[[], str] | None = None,
+                 compile_child: Callable[[], Any] | None = None):
         """``warm_up`` and ``cache_is_cold`` replace the core's (tests); ``first_kind()``
         says which curves the first solve will have, "open" (the default) or "closed"
-        (called in the warm-up thread, as the solve process starts)."""
+        (called in the warm-up thread, as the solve process starts). ``compile_child``, a
+        module-level function, replaces what the throwaway compile child runs (tests; by
+        default :func:`morph_app.core.warmup.warm_up`, and no child runs when ``warm_up``
+        is replaced without it)."""
         super().__init__(parent)
         self._warm_fn = warm_up
         self._cold_fn = cache_is_cold
+        self._child_fn = compile_child
         self._first_kind = first_kind or (lambda: "open")
         self._bridge = _Bridge()
         self._bridge.done.connect(self._on_done)
         self._bridge.compiling.connect(self._on_compiling)
         self._bridge.loaded.connect(self._on_loaded)
         self._thread: threading.Thread | None = None
-        self._child: subprocess.Popen | None = None
+        self._child: WarmWorker | None = None  # the compile child (solver processes off)
+        self._child_lock = threading.Lock()
         self._stopped = threading.Event()
         self.done = False     # the first solve can run
         self.loaded = False   # every kernel is loaded (in the processes and here)
@@ -124,10 +131,11 @@ class SolverWarmUp(QObject):
     def stop(self) -> None:
         """Window close: end the child compiler, if any, and forget the result (the daemon
         thread is not joined: a kernel load cannot be interrupted and holds nothing)."""
-        self._stopped.set()
-        child = self._child
-        if child is not None and child.poll() is None:
-            child.kill()
+        with self._child_lock:
+            self._stopped.set()
+            child = self._child
+        if child is not None:
+            child.close(0)  # a child still compiling is killed at once
 
     def _run(self) -> None:
         started = time.perf_counter()
@@ -187,19 +195,26 @@ class SolverWarmUp(QObject):
         self.cold = (self._cold_fn or warmup.cache_is_cold)()
         if self.cold:
             self._bridge.compiling.emit()
-        if self.cold and self._warm_fn is None and not self._stopped.is_set():
-            try:
-                self._child = subprocess.Popen([sys.executable, "-c", _CHILD],
-                                               stdout=subprocess.DEVNULL,
-                                               stderr=subprocess.DEVNULL)
-                if self._stopped.is_set():  # closed while it started
-                    self._child.kill()
-                self._child.wait()
-            except OSError:
-                pass  # no child process: the warm-up below compiles here instead
+        if self.cold and (self._warm_fn is None or self._child_fn is not None):
+            self._compile_in_child(self._child_fn or warmup.warm_up)
         if not self._stopped.is_set():
             (self._warm_fn or warmup.warm_up)()  # from the cache the child filled
         return None
+
+    def _compile_in_child(self, fn: Callable[[], Any]) -> None:
+        """Run ``fn`` (which fills the numba cache) in a spawned child of the runtime and
+        wait for it; :meth:`stop` kills it at once. A child that cannot start or dies leaves
+        the compiling to this process's warm-up."""
+        with self._child_lock:
+            if self._stopped.is_set():
+                return
+            child = self._child = WarmWorker("warm-up compiler")
+        try:
+            child.call(fn, cancel=self._stopped)
+        except Exception:  # noqa: BLE001 - closed meanwhile, no child, or it failed (its
+            pass           # traceback is on stderr): the warm-up here compiles instead
+        finally:
+            child.close()
 
     @staticmethod
     def _start_quietly(proc) -> None:

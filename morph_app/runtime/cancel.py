@@ -12,7 +12,13 @@ kernel in one step:
   one byte of ``multiprocessing`` shared memory handed to the process when it starts; while
   a call runs the caller's token is :meth:`~CancelToken.linked` to that byte, so the UI
   thread's ``set()`` writes the byte the child's kernel polls;
-- in a local pool's workers (:mod:`morph_app.runtime.pool`), one shared token for the job.
+- in a local pool's workers (:class:`morph_app.runtime.pools.LocalPool`), one byte of the
+  pool's shared memory per call, linked to the caller's token the same way;
+- on a Dask cluster (:class:`morph_app.runtime.pools.DaskPool`), where no memory is shared,
+  a :class:`~morph_app.runtime.pools.DaskCancelToken` of the task's own whose ``is_set()``
+  asks a named ``distributed.Event`` (at most every 0.2 s) and writes its byte once it is
+  set: the kernels still read the byte, no thread copies anything, and the cancel reaches a
+  task at its next check (between kernels and solve steps).
 
 The shared byte is a ``RawArray`` of the spawn context (an anonymous mapping passed at the
 process's start; nothing to name, unlink or leak), viewed as a numpy array.
@@ -104,19 +110,27 @@ class CancelToken:
             self._event.wait(left)
         return True
 
-    @contextmanager
-    def linked(self, flag: np.ndarray) -> Iterator[None]:
-        """While the block runs, :meth:`set` also sets ``flag`` ((1,) uint8, e.g. a worker
-        process's shared byte); set on entry if this token is set already."""
+    def link(self, flag: np.ndarray) -> None:
+        """From now on :meth:`set` also sets ``flag`` ((1,) uint8, e.g. a worker process's
+        shared byte); set at once if this token is set already. See :meth:`unlink`."""
         with self._lock:
             self._links.append(flag)
             if self.flag[0]:
                 flag[0] = 1
+
+    def unlink(self, flag: np.ndarray) -> None:
+        """Undo :meth:`link` (the byte keeps its value)."""
+        with self._lock:
+            self._links = [f for f in self._links if f is not flag]
+
+    @contextmanager
+    def linked(self, flag: np.ndarray) -> Iterator[None]:
+        """While the block runs, :meth:`set` also sets ``flag`` (:meth:`link`)."""
+        self.link(flag)
         try:
             yield
         finally:
-            with self._lock:
-                self._links = [f for f in self._links if f is not flag]
+            self.unlink(flag)
 
 
 def _attach(raw) -> CancelToken:

@@ -19,43 +19,39 @@ so a job of millions of pairs holds a few futures, not millions; ``jobs`` is at 
 whole process group; the parent cancels and ends them) and end themselves when their parent
 is gone (``kill -9``), so no worker or resource tracker outlives a run.
 
-Cancel: local workers share one :class:`~morph_app.runtime.cancel.CancelToken` for the
-job (a byte of shared memory handed to each at its start), the byte their kernels poll; a
-caller's ``CancelToken`` (the app's jobs) is linked to it while chunks run, so its ``set()``
-reaches the kernels in one step; any other ``is_set()`` object is polled every
-``POLL_SECONDS`` and then sets it. On Dask a ``distributed.Event`` tells the workers. Each
-stops within one solve step (``match`` checks its ``cancel`` often) and hands in the items
-it finished, which still go to ``on_chunk`` (so a cache keeps them); after
-``DRAIN_SECONDS`` the local worker processes are ended and :class:`~morph_app.Cancelled` is
-raised — well within a second of the cancel. Spawned workers import the main script, so a
-script needs the usual ``if __name__ == "__main__":`` guard to use ``jobs > 1``; one without
-it runs serially with a warning (``main_is_importable``) rather than recursing.
+The chunks run on one backend of the runtime's one interface
+(:mod:`morph_app.runtime.runner`): ``InThread`` (``jobs=1``), ``LocalPool`` (``jobs=N``)
+or ``DaskPool`` (``client=``), each chunk one ``submit(_run_chunk, …, cancel=cancel)``; the
+loop below is the same for all three.
+
+Cancel: a local worker's chunk reads a byte of the pool's shared memory, the byte its
+kernels poll; a caller's ``CancelToken`` (the app's jobs) is linked to it, so its ``set()``
+reaches the kernels in one step; any other ``is_set()`` object is looked at every
+``POLL_SECONDS`` and then sets the chunks' bytes (``stop``). On Dask a named
+``distributed.Event`` is set, which each task's token asks at its checks. Each chunk stops
+within one solve step (``match`` checks its ``cancel`` often) and hands in the items it
+finished, which still go to ``on_chunk`` (so a cache keeps them); after ``DRAIN_SECONDS``
+the local worker processes are ended and :class:`~morph_app.Cancelled` is raised — well
+within a second of the cancel. Spawned workers import the main script, so a script needs the
+usual ``if __name__ == "__main__":`` guard to use ``jobs > 1``; one without it (the one guard
+check, :func:`~morph_app.runtime.spawn.require_guard`) runs serially with a warning rather
+than recursing.
 """
 
 from __future__ import annotations
 
 import math
 import os
-import time
-import uuid
 import warnings
 from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor
+from concurrent.futures import FIRST_COMPLETED, Future
 from concurrent.futures import wait as wait_futures
-from concurrent.futures.process import BrokenProcessPool
-from contextlib import nullcontext
-from dataclasses import dataclass
 
 from ..core.errors import Cancelled, InputError, InternalError
 from ..core.options import check_int
-from .cancel import CancelToken
-from .spawn import (
-    PARENT_CHECK_SECONDS,
-    context,
-    ignore_interrupts,
-    main_is_importable,
-    watch_parent,
-)
+from .pools import FROM_INITIALIZER, DaskPool, LocalPool
+from .runner import CANCEL, InThread, Runner, WorkerStopped, WorkerUnavailable
+from .spawn import PARENT_CHECK_SECONDS, main_is_importable
 
 __all__ = ["WorkerPool", "default_jobs", "check_jobs", "max_jobs", "chunked",
            "main_is_importable", "MAX_JOBS", "POLL_SECONDS", "DRAIN_SECONDS",
@@ -77,8 +73,6 @@ MAX_CHUNK = 16
 #: after a cancel, how long running chunks may take to hand in what they finished (seconds);
 #: then local workers are ended (their unfinished solves are lost, finished chunks kept)
 DRAIN_SECONDS = 0.5
-#: how often a Dask worker asks the scheduler whether the job was cancelled (seconds)
-_DASK_CANCEL_EVERY = 0.2
 
 
 def default_jobs() -> int:
@@ -119,71 +113,16 @@ def chunked(items: Sequence, workers: int) -> list[list]:
 
 
 # -- inside workers --------------------------------------------------------------------------
-_SHARED = None
-_CANCEL = None
+def _keep(shared):
+    """A local pool worker's initializer: ``shared`` arrives once, with the process."""
+    return shared
 
 
-def _single_threaded() -> None:
-    # one worker per core: kernels must not spread over the cores again
-    try:
-        import numba
-
-        numba.set_num_threads(1)
-    except (ImportError, ValueError):  # pragma: no cover - numba is a dependency
-        pass
-
-
-def _init_local(shared, cancel: CancelToken, parent: int | None = None) -> None:
-    global _SHARED, _CANCEL
-    # Ctrl-C reaches the whole process group: the parent handles it (cancel, drain, end
-    # the workers); a worker that died of it would break the pool instead. A worker whose
-    # parent was killed (SIGKILL, a crash) has no one to report to: it ends itself, so no
-    # orphan holds its memory (and the resource tracker then ends too)
-    ignore_interrupts()
-    if parent is not None:
-        watch_parent(parent)
-    os.environ["NUMBA_NUM_THREADS"] = "1"
-    _single_threaded()
-    _SHARED, _CANCEL = shared, cancel
-
-
-def _run_local(task, chunk):
-    return task(_SHARED, chunk, _CANCEL)
-
-
-class _DaskCancel:
-    """``is_set()`` of a named ``distributed.Event``, asked at most every 0.2 s."""
-
-    def __init__(self, name: str):
-        self.name = name
-        self._event = None
-        self._checked = 0.0
-        self._set = False
-
-    def is_set(self) -> bool:
-        now = time.monotonic()
-        if not self._set and now - self._checked >= _DASK_CANCEL_EVERY:
-            from distributed import Event
-
-            if self._event is None:
-                self._event = Event(self.name)
-            self._set = bool(self._event.is_set())
-            self._checked = now
-        return self._set
-
-
-def _run_dask(task, shared, chunk, cancel_name):
-    _single_threaded()
-    return task(shared, chunk, _DaskCancel(cancel_name))
+def _run_chunk(task, shared, chunk, cancel):
+    return task(shared, chunk, cancel)
 
 
 # -- the caller's side -----------------------------------------------------------------------
-@dataclass
-class _Pending:
-    chunk: list
-    future: object
-
-
 class WorkerPool:
     """Workers for one collection job; use as a context manager, call :meth:`run`.
 
@@ -194,16 +133,26 @@ class WorkerPool:
     jobs : int
         Local worker processes (1: serial in this process). Ignored with ``client``.
     client : dask.distributed.Client, optional
+
+    Attributes
+    ----------
+    runner : Runner
+        The backend the chunks run on (:mod:`morph_app.runtime.runner`): ``InThread``,
+        ``LocalPool`` or ``DaskPool``, set by ``__enter__``.
     """
 
     def __init__(self, shared, *, jobs: int = 1, client=None):
         self.shared = shared
         self.jobs = int(jobs)
         self.client = client
-        self._executor = None
-        self._mp_cancel = None
+        self.runner: Runner | None = None
+        self._shared_arg = shared
         self._dask_shared = None
-        self._cancel_name = None
+
+    @property
+    def _executor(self) -> LocalPool | None:
+        """The local processes' backend (None when serial or on Dask)."""
+        return self.runner if isinstance(self.runner, LocalPool) else None
 
     @property
     def workers(self) -> int:
@@ -218,50 +167,31 @@ class WorkerPool:
 
     def __enter__(self) -> WorkerPool:
         if self.client is not None:
-            from distributed import Event
-
-            self._cancel_name = f"morph-app-cancel-{uuid.uuid4().hex}"
-            Event(self._cancel_name, client=self.client).clear()
+            self.runner = DaskPool(self.client, name="collection task")
             self._dask_shared = self.client.scatter([self.shared], broadcast=True)[0]
-        elif self.jobs > 1 and not main_is_importable():
-            warnings.warn('the main script has no `if __name__ == "__main__":` guard, which '
-                          "worker processes need: running serially (add the guard to use "
-                          f"{self.jobs} processes)", RuntimeWarning, stacklevel=4)
-            self.jobs = 1
-        elif self.jobs > 1:
-            ctx = context()
-            self._mp_cancel = CancelToken.shared(ctx)  # the byte the workers' kernels poll
-            self._executor = ProcessPoolExecutor(
-                max_workers=self.jobs, mp_context=ctx, initializer=_init_local,
-                initargs=(self.shared, self._mp_cancel, os.getpid()))
+            self._shared_arg = self._dask_shared
+            return self
+        if self.jobs > 1:
+            try:
+                self.runner = LocalPool(self.jobs, name="collection worker",
+                                        initializer=_keep, initargs=(self.shared,))
+                self._shared_arg = FROM_INITIALIZER
+                return self
+            except WorkerUnavailable:  # the one guard check said no
+                warnings.warn('the main script has no `if __name__ == "__main__":` guard, '
+                              "which worker processes need: running serially (add the guard "
+                              f"to use {self.jobs} processes)", RuntimeWarning, stacklevel=4)
+                self.jobs = 1
+        self.runner = InThread()
+        self._shared_arg = self.shared
         return self
 
     def __exit__(self, *exc) -> None:
-        if self._executor is not None:
-            self._mp_cancel.set()  # whatever still runs stops at its next check
-            self._stop_workers()
-            self._executor.shutdown(wait=True, cancel_futures=True)
-            self._executor = None
+        if self.runner is not None:
+            self.runner.close()
         if self._dask_shared is not None:
             self.client.cancel([self._dask_shared])
             self._dask_shared = None
-
-    def _stop_workers(self) -> None:
-        """End the worker processes now: idle after a finished job, or no longer wanted after
-        a cancel or an error; waiting for each interpreter to tear down costs seconds."""
-        # the executor's own dict and manager thread: shutdown(wait=False) drops the
-        # executor's references, and a later shutdown(wait=True) then joins nothing
-        table = getattr(self._executor, "_processes", None) or {}
-        manager = getattr(self._executor, "_executor_manager_thread", None)
-        processes = list(table.values())
-        self._executor.shutdown(wait=False, cancel_futures=True)
-        for proc in processes:
-            if proc.is_alive():
-                proc.terminate()
-        if manager is not None:
-            manager.join(timeout=5.0)
-        for proc in {*processes, *table.values()}:  # none left unreaped behind us
-            proc.join(timeout=5.0)
 
     def run(self, task: Callable, items: Sequence, *, on_chunk: Callable[[list, list], None],
             cancel=None) -> None:
@@ -270,75 +200,61 @@ class WorkerPool:
         ``on_chunk`` runs in the calling thread, in completion order, also for the items a
         cancelled chunk finished. Raises :class:`Cancelled` once ``cancel`` is set.
         """
+        runner = self.runner
+        if runner is None:
+            raise InternalError("WorkerPool.run outside its `with` block")
         chunks = chunked(items, self.workers)
-        if self.client is not None:
-            self._run_dask(task, chunks, on_chunk, cancel)
-        elif self._executor is not None:
-            self._run_local(task, chunks, on_chunk, cancel)
-        else:
-            for chunk in chunks:
-                if cancel is not None and cancel.is_set():
-                    raise Cancelled("the collection job was cancelled")
-                results = task(self.shared, chunk, cancel)
-                if results:
-                    on_chunk(chunk[:len(results)], results)
-                if len(results) < len(chunk):
-                    raise Cancelled("the collection job was cancelled")
-
-    # -- local processes ---------------------------------------------------------------------
-    def _run_local(self, task, chunks, on_chunk, cancel) -> None:
         waiting = iter(chunks)
-        pending: dict = {}
+        pending: dict[Future, list] = {}
+        # serial: one chunk at a time, the cancel looked at before each
+        most = 1 if isinstance(runner, InThread) else self.workers * QUEUED_PER_WORKER
 
         def top_up() -> None:
             # submitted as workers free up: a few chunks queued per worker, never all
-            while len(pending) < self.jobs * QUEUED_PER_WORKER:
+            while len(pending) < most:
                 chunk = next(waiting, None)
                 if chunk is None:
                     return
-                pending[self._executor.submit(_run_local, task, chunk)] = chunk
+                pending[runner.submit(_run_chunk, (task, self._shared_arg, chunk),
+                                      {"cancel": CANCEL}, cancel=cancel)] = chunk
 
-        top_up()
-        linked = isinstance(cancel, CancelToken)
-        try:
-            # a caller's token sets the workers' byte itself: one step to their kernels
-            with cancel.linked(self._mp_cancel.flag) if linked else nullcontext():
-                while pending:
-                    if cancel is not None and cancel.is_set():
-                        self._mp_cancel.set()
-                        for fut in pending:
-                            fut.cancel()
-                        self._drain_local(pending, on_chunk)
-                        raise Cancelled("the collection job was cancelled")
-                    done, _ = wait_futures(list(pending), timeout=POLL_SECONDS,
-                                           return_when=FIRST_COMPLETED)
-                    short = False
-                    for fut in done:
-                        chunk = pending.pop(fut)
-                        results = fut.result()
-                        if results:
-                            on_chunk(chunk[:len(results)], results)
-                        short = short or len(results) < len(chunk)
-                    if short:  # its workers saw the cancel before this loop did
-                        self._mp_cancel.set()
-                        for fut in pending:
-                            fut.cancel()
-                        self._drain_local(pending, on_chunk)
-                        raise Cancelled("the collection job was cancelled")
-                    top_up()
-        except BrokenProcessPool as exc:
-            raise InternalError(
-                f"a collection worker process died ({exc}): a script that uses jobs > 1 "
-                "needs the guard `if __name__ == \"__main__\":` around its work (workers "
-                "import it), or the machine ran out of memory") from None
-        except BaseException:
-            self._mp_cancel.set()
+        def stop_all() -> None:
             for fut in pending:
-                fut.cancel()
+                runner.stop(fut)
+
+        try:
+            top_up()
+            while pending:
+                if cancel is not None and cancel.is_set():
+                    stop_all()
+                    self._drain(pending, on_chunk)
+                    raise Cancelled("the collection job was cancelled")
+                done, _ = wait_futures(list(pending), timeout=POLL_SECONDS,
+                                       return_when=FIRST_COMPLETED)
+                short = False
+                for fut in done:
+                    chunk = pending.pop(fut)
+                    results = fut.result()
+                    if results:
+                        on_chunk(chunk[:len(results)], results)
+                    short = short or len(results) < len(chunk)
+                if short:  # its workers saw the cancel before this loop did
+                    stop_all()
+                    self._drain(pending, on_chunk)
+                    raise Cancelled("the collection job was cancelled")
+                top_up()
+        except WorkerStopped as exc:
+            stop_all()
+            raise WorkerStopped(
+                f"{exc}: a script that uses jobs > 1 needs the guard "
+                "`if __name__ == \"__main__\":` around its work (workers import it), or the "
+                "machine ran out of memory") from None
+        except BaseException:
+            stop_all()
             raise
 
     @staticmethod
-    def _drain_local(pending, on_chunk) -> None:
+    def _drain(pending: dict, on_chunk) -> None:
         """Collect what running chunks finished before they saw the cancel."""
         wait_futures(list(pending), timeout=DRAIN_SECONDS)
         for fut, chunk in pending.items():
@@ -347,60 +263,4 @@ class WorkerPool:
             results = fut.result()
             if results:
                 on_chunk(chunk[:len(results)], results)
-        pending.clear()
-
-    # -- Dask --------------------------------------------------------------------------------
-    def _run_dask(self, task, chunks, on_chunk, cancel) -> None:
-        from distributed import Event
-
-        client = self.client
-        waiting = iter(chunks)
-        pending: list[_Pending] = []
-        most = self.workers * QUEUED_PER_WORKER
-
-        def top_up() -> None:
-            while len(pending) < most:
-                chunk = next(waiting, None)
-                if chunk is None:
-                    return
-                pending.append(_Pending(chunk, client.submit(
-                    _run_dask, task, self._dask_shared, chunk, self._cancel_name,
-                    pure=False)))
-
-        top_up()
-        try:
-            while pending:
-                if cancel is not None and cancel.is_set():
-                    Event(self._cancel_name, client=client).set()
-                    waiting = [p for p in pending if p.future.status == "pending"]
-                    client.cancel([p.future for p in waiting])
-                    self._drain_dask(pending, on_chunk)
-                    raise Cancelled("the collection job was cancelled")
-                still = []
-                for item in pending:
-                    if item.future.done():
-                        results = item.future.result()
-                        if results:
-                            on_chunk(item.chunk[:len(results)], results)
-                    else:
-                        still.append(item)
-                if len(still) == len(pending):
-                    time.sleep(POLL_SECONDS)
-                pending[:] = still
-                top_up()
-        except BaseException:
-            Event(self._cancel_name, client=client).set()
-            client.cancel([p.future for p in pending])
-            raise
-
-    @staticmethod
-    def _drain_dask(pending, on_chunk) -> None:
-        deadline = time.monotonic() + DRAIN_SECONDS
-        for item in pending:
-            while not item.future.done() and time.monotonic() < deadline:
-                time.sleep(POLL_SECONDS)
-            if item.future.status == "finished":
-                results = item.future.result()
-                if results:
-                    on_chunk(item.chunk[:len(results)], results)
         pending.clear()

@@ -18,8 +18,8 @@ import threading
 import time
 from pathlib import Path
 
-__all__ = ["context", "main_is_importable", "ignore_interrupts", "watch_parent",
-           "PARENT_CHECK_SECONDS"]
+__all__ = ["context", "main_is_importable", "require_guard", "ignore_interrupts",
+           "watch_parent", "PARENT_CHECK_SECONDS"]
 
 #: how often a worker checks that the process that started it is still there (seconds)
 PARENT_CHECK_SECONDS = 0.5
@@ -48,6 +48,24 @@ def main_is_importable() -> bool:
     except OSError:
         return True
     return bool(_GUARD.search(source))
+
+
+def require_guard(what: str) -> None:
+    """The one guard check, before any worker process starts.
+
+    Raises
+    ------
+    WorkerUnavailable
+        The main script has no ``if __name__ == "__main__":`` guard: a spawned ``what``
+        would import it and run its work again (the caller runs the work itself).
+    """
+    if not main_is_importable():
+        from .worker import WorkerUnavailable
+
+        raise WorkerUnavailable(
+            f"cannot start the {what} process: the main script has no "
+            '`if __name__ == "__main__":` guard, which a worker process needs (it imports '
+            "the script)")
 
 
 def ignore_interrupts() -> None:

@@ -1,14 +1,14 @@
-"""Calls run off this process's GIL: in a warm worker process, or in the calling thread.
+"""Calls run off this process's GIL in a warm worker process.
 
-Both runners have one method, ``call(fn, args, kwargs, cancel=, progress=)``, which blocks
-the calling thread (a job thread, never the UI thread) and returns ``fn(*args, **kwargs)``:
-
-- :class:`InThread` runs it right there.
-- :class:`WarmWorker` runs it in one long-lived child process, started with ``spawn``
-  (:mod:`morph_app.runtime.spawn`) over a ``multiprocessing`` pipe, after an initializer
-  (which loads the numba kernels, say) ran there once. References in the value to an
-  argument, or to a field of a dataclass argument, come back as the caller's own objects,
-  so ``output.request is request`` holds as it does in a thread.
+A :class:`WarmWorker` is one backend of the runtime's one interface
+(:mod:`morph_app.runtime.runner`: ``submit``/``call``/``stop``/``close``, as
+:class:`~morph_app.runtime.runner.InThread` and the pools have it); its ``call(fn, args,
+kwargs, cancel=, progress=)`` blocks the calling thread (a job thread, never the UI thread)
+and returns ``fn(*args, **kwargs)``, run in one long-lived child process, started with
+``spawn`` (:mod:`morph_app.runtime.spawn`) over a ``multiprocessing`` pipe, after an
+initializer (which loads the numba kernels, say) ran there once. References in the value to
+an argument, or to a field of a dataclass argument, come back as the caller's own objects,
+so ``output.request is request`` holds as it does in a thread.
 
 Keyword arguments given as :data:`CANCEL` or :data:`PROGRESS` become the call's cancel
 token and a callback whose arguments reach the caller's ``progress`` (as one tuple). What
@@ -37,57 +37,32 @@ import threading
 import time
 import traceback
 from collections.abc import Callable
+from concurrent.futures import Future
 from contextlib import nullcontext
 from multiprocessing.connection import wait as wait_ready_objects
 from typing import Any
 
 from ..core.errors import Cancelled, InputError, InternalError
 from .cancel import CancelToken
-from .spawn import context, ignore_interrupts, main_is_importable
+from .runner import (
+    CANCEL,
+    POLL_S,
+    PROGRESS,
+    InThread,
+    Runner,
+    WorkerStopped,
+    WorkerUnavailable,
+    bind_placeholders,
+)
+from .spawn import context, ignore_interrupts, require_guard
 
 __all__ = ["WarmWorker", "InThread", "WorkerStopped", "WorkerUnavailable", "CANCEL",
            "PROGRESS", "bind_placeholders", "POLL_S"]
 
-#: how often a waiting call looks at a cancel flag that is not a CancelToken (seconds)
-POLL_S = 0.02
 _IDLE_S = 0.25  # a call with a CancelToken needs no polling: it looks at its child this often
-
-
-class _Placeholder(enum.Enum):
-    CANCEL = "cancel"
-    PROGRESS = "progress"
-
-
-CANCEL = _Placeholder.CANCEL
-PROGRESS = _Placeholder.PROGRESS
 
 # values that are equal whenever they are identical: never worth a reference back
 _PLAIN = (int, float, complex, bool, str, bytes, type(None), enum.Enum)
-
-
-class WorkerStopped(InternalError):
-    """The worker process ended under a call (killed, out of memory): not a bug to report
-    but a fact to say; the next call starts a new process."""
-
-
-class WorkerUnavailable(InternalError):
-    """The worker process could not be started (the caller may run the work itself)."""
-
-
-def bind_placeholders(kwargs: dict, cancel, progress: Callable) -> dict:
-    """``kwargs`` with :data:`CANCEL` and :data:`PROGRESS` replaced by ``cancel`` and
-    ``progress``."""
-    return {name: cancel if value is CANCEL else progress if value is PROGRESS else value
-            for name, value in kwargs.items()}
-
-
-class InThread:
-    """Runs calls in the calling thread (the same ``call`` as :class:`WarmWorker`)."""
-
-    def call(self, fn: Callable, args: tuple = (), kwargs: dict | None = None,
-             cancel=None, progress: Callable[[tuple], Any] | None = None):
-        report = (lambda *item: progress(item)) if progress else (lambda *_: None)
-        return fn(*args, **bind_placeholders(kwargs or {}, cancel, report))
 
 
 # -- pickling with references back to the caller's arguments ----------------------------------
@@ -147,6 +122,18 @@ def _error_message(number: int | None, exc: BaseException) -> bytes:
 
 
 # -- the child ---------------------------------------------------------------------------------
+class _Either:
+    """Set once either of two cancels is (``submit``'s own token, a caller's event)."""
+
+    def __init__(self, token: CancelToken, other):
+        self.token, self.other = token, other
+
+    def is_set(self) -> bool:
+        if self.other.is_set():
+            self.token.set()
+        return self.token.is_set()
+
+
 def _child_main(conn, cancel: CancelToken, initializer, initargs: tuple) -> None:
     """The worker's loop: run the initializer, then calls until ``stop`` or the pipe closes.
 
@@ -208,7 +195,7 @@ def _run_call(message: tuple, cancel: CancelToken, send_progress) -> bytes:
 
 
 # -- the caller's side -------------------------------------------------------------------------
-class WarmWorker:
+class WarmWorker(Runner):
     """One long-lived child process that runs functions for this one (module docstring).
 
     Parameters
@@ -293,11 +280,7 @@ class WarmWorker:
                 raise Cancelled(f"the {self.name} process was closed")
             if self._proc is not None and self._proc.is_alive():
                 return
-            if not main_is_importable():
-                raise WorkerUnavailable(
-                    f"cannot start the {self.name} process: the main script has no "
-                    '`if __name__ == "__main__":` guard, which a worker process needs (it '
-                    "imports the script)")
+            require_guard(self.name)
             self._discard_locked()
             self._closing = False
             self._prepare_start()
@@ -424,6 +407,28 @@ class WarmWorker:
         self._ready, self._ready_value = False, None
 
     # -- calls ------------------------------------------------------------------------
+    def submit(self, fn: Callable, args: tuple = (), kwargs: dict | None = None, *,
+               cancel=None, progress: Callable[[tuple], Any] | None = None) -> Future:
+        """:meth:`call` in a daemon thread of its own; a future of its value (calls run one
+        after another: the child has one thread of work)."""
+        future: Future = Future()
+        # what stop() sets: the caller's token itself, or one of the call's own
+        token = cancel if isinstance(cancel, CancelToken) else CancelToken()
+        future.runtime_cancel = token
+        either = token if cancel is None or cancel is token else _Either(token, cancel)
+
+        def run():
+            if not future.set_running_or_notify_cancel():
+                return
+            try:
+                future.set_result(self.call(fn, args, kwargs, cancel=either,
+                                            progress=progress))
+            except Exception as exc:  # noqa: BLE001 - the future carries it to the caller
+                future.set_exception(exc)
+
+        threading.Thread(target=run, name=f"morph-app {self.name} call", daemon=True).start()
+        return future
+
     def call(self, fn: Callable, args: tuple = (), kwargs: dict | None = None,
              cancel=None, progress: Callable[[tuple], Any] | None = None):
         """Run ``fn(*args, **kwargs)`` in the child and return its value.

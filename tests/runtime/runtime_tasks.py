@@ -73,3 +73,82 @@ def fill_until_cancelled(shared, chunk, cancel):
             break
         out.append(item)
     return out
+
+
+# -- the one interface on every backend ------------------------------------------------------
+def add_and_report(a, b, progress, cancel):
+    """Report twice, then the sum and what the kernels would poll for ``cancel``."""
+    progress("half", a)
+    progress("done", b)
+    return a + b, kernel_reads(cancel)
+
+
+def refuse(value):
+    raise ma.InputError(f"refused {value}")
+
+
+def checks_until_cancelled(progress, cancel):
+    """Say "started", then short DP fills (each checks ``cancel`` on entry) until one is
+    cancelled; what the last fill's kernels polled (its own byte, no watcher thread)."""
+    import threading
+    import time
+
+    from morph_app import Cancelled
+
+    src, tgt = _curves(40)
+    progress("started")
+    end = time.monotonic() + 120
+    while time.monotonic() < end:
+        try:
+            solve_dp(src.params, tgt.params, src.q, tgt.q, neighborhood=4, cancel=cancel)
+        except Cancelled:
+            names = [t.name for t in threading.enumerate()]
+            return "cancelled", kernel_reads(cancel), bool(cancel.flag[0]), \
+                "dp-cancel" in names
+    return "never cancelled", None, None, None
+
+
+def sleep_long(seconds=120):
+    import time
+
+    time.sleep(seconds)
+    return "slept"
+
+
+def pid_of_this_process():
+    import os
+
+    return os.getpid()
+
+
+# -- the warm-up's compile child --------------------------------------------------------------
+WARMUP_FILE_ENV = "MORPH_APP_TEST_WARMUP_FILE"
+
+
+def record_compile_child():
+    """A compile child's stand-in: write this process's id and its parent's to the file the
+    environment names (a spawned child inherits it)."""
+    import multiprocessing
+    import os
+    from pathlib import Path
+
+    parent = multiprocessing.parent_process()
+    Path(os.environ[WARMUP_FILE_ENV]).write_text(
+        f"{os.getpid()} {parent.pid if parent is not None else -1}")
+
+
+def record_then_compile_for_ever():
+    """Record (as above), then "compile" for two minutes: only a kill ends it in time."""
+    import time
+
+    record_compile_child()
+    time.sleep(120)
+
+
+def checks_until_cancelled_task(shared, chunk, cancel):
+    """A collection task: touch the file ``shared`` names, then
+    :func:`checks_until_cancelled` per item (its outcome is the item's result, so a
+    cancelled chunk still hands it in)."""
+    from pathlib import Path
+
+    return [checks_until_cancelled(lambda *_: Path(shared).touch(), cancel) for _ in chunk]
