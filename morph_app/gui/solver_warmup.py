@@ -135,7 +135,7 @@ class SolverWarmUp(QObject):
             self._stopped.set()
             child = self._child
         if child is not None:
-            child.close(0)  # a child still compiling is killed at once
+            child.close()  # one still compiling is killed at once (and reaped: ms)
 
     def _run(self) -> None:
         started = time.perf_counter()

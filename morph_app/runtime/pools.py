@@ -496,16 +496,15 @@ class DaskPool(Runner):
         from distributed import Queue
 
         queue = Queue(self._queue_name, client=self.client)
-        while not self._closed.is_set():
+        while not self._closed.wait(0.05):
             try:
-                message = queue.get(timeout=0.1)
-            except (TimeoutError, OSError):
-                continue
+                messages = queue.get(batch=True)  # what is there now (never waits)
             except Exception:  # noqa: BLE001 - the client went away: nothing to read
-                if self._closed.is_set() or self.client.status != "running":
+                if self.client.status != "running":
                     return
                 continue
-            self._progress.item(*message)
+            for message in messages:
+                self._progress.item(*message)
 
     def stop(self, future: Future) -> None:
         from distributed import Event

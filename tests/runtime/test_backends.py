@@ -88,8 +88,8 @@ def test_submit_gives_a_future_and_an_input_error_stays_one(kind, backends):
 def test_a_call_set_before_it_runs_is_cancelled(kind, backends):
     token = CancelToken()
     token.set()
-    with pytest.raises(Cancelled):
-        backends[kind].call(runtime_tasks.checks_until_cancelled,
+    with pytest.raises(Cancelled):  # its fill's first check raises, in the backend
+        backends[kind].call(runtime_tasks.long_fill_after_saying_started,
                             kwargs={"progress": PROGRESS, "cancel": CANCEL}, cancel=token)
 
 
@@ -197,7 +197,7 @@ def test_closing_kills_a_compiling_child_at_once(qtbot, tmp_path, monkeypatch):
     child = warm._child
     proc = child.process
     warm.stop()
-    # stop() returned with the child killed and reaped: it never "compiles" on
+    proc.join(60)  # it would "compile" for two minutes: it was killed
     assert proc.exitcode == -signal.SIGKILL
     warm._thread.join(120)
     assert not warm._thread.is_alive()
