@@ -10,6 +10,13 @@ instead (once per tile row, well under a millisecond apart) and returns early.
 - Any other ``is_set()`` object (a ``threading.Event`` of a library caller) is copied into
   an array of this flag's own by a daemon watcher thread every ``period`` seconds while the
   kernel runs, so the solve stops within about ``period`` plus one tile row.
+
+The watcher remains for that one case, a library caller's own event in its own thread
+(``match(a, b, cancel=threading.Event())`` in a thread, or ``jobs=1`` collections): the
+public API accepts any ``is_set()`` object, and a numba kernel can read only a byte. No
+process path needs it: every backend of :mod:`morph_app.runtime` hands the function it runs
+a token with its own byte (a warm worker's or a local pool's shared byte, a Dask task's
+:class:`~morph_app.runtime.pools.DaskCancelToken`), whatever the caller's cancel was.
 """
 
 from __future__ import annotations

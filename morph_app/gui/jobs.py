@@ -1,4 +1,10 @@
-"""The one worker mechanism: solves, exports and motion blends run off the UI thread.
+"""The app's job mechanism: newest-wins over the runtime, its outcomes as Qt signals.
+
+Where a job's work runs is :mod:`morph_app.runtime`'s business (a solver process, the job
+thread itself; one cancel token, one "worker died" rule): a job body calls the runtime's
+``call(fn, args, kwargs, cancel=ctx.cancel, progress=…)`` (see
+:func:`morph_app.gui.solver_pool.process_body`). This module only orders the jobs and turns
+their values, progress and failures into signals delivered in the UI thread.
 
 A :class:`JobRunner` runs one job at a time in a background thread; every job gets an id:
 

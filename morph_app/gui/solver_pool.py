@@ -1,8 +1,13 @@
 """The app's solver processes: one for solves, one for the jobs that follow them.
 
 Solves, landmark audits, suggestions and motion blends run in pre-warmed child processes
-(:mod:`morph_app.model.solver_process`), so their Python never holds the window's GIL; a
-job thread of the :class:`~morph_app.gui.jobs.JobRunner` only waits for the answer.
+(:mod:`morph_app.model.solver_process`, :class:`~morph_app.runtime.worker.WarmWorker`s), so
+their Python never holds the window's GIL; a job thread of the
+:class:`~morph_app.gui.jobs.JobRunner` only waits for the answer. A job body calls the
+runtime's one interface, ``call(fn, args, kwargs, cancel=, progress=)``, on the process or,
+when processes are off, on :class:`~morph_app.runtime.runner.InThread`; a process that died
+under a job fails that job (``WorkerStopped``: "the solver stopped") and the next job starts
+a new one: the runtime's one rule.
 Two processes, so that an audit after a solve never delays the next drag preview.
 
 ``MORPH_APP_SOLVER_PROCESS=0`` runs the jobs in threads of the window's process instead
@@ -18,13 +23,8 @@ import threading
 import time
 from collections.abc import Callable
 
-from ..model.solver_process import (
-    CANCEL,
-    PROGRESS,
-    ProcessUnavailable,
-    SolverProcess,
-    bind_placeholders,
-)
+from ..model.solver_process import CANCEL, PROGRESS, ProcessUnavailable, SolverProcess
+from ..runtime.runner import InThread
 from .jobs import JobContext
 
 __all__ = ["SOLVE", "BACKGROUND", "enabled", "solver_process", "process_body", "abort", "disable",
@@ -73,19 +73,20 @@ def process_body(name: str, fn: Callable, args: tuple = (), kwargs: dict | None 
     ``local(ctx)`` instead, by default ``fn`` in the job thread with the job's cancel flag
     and progress.
     """
+    def run_on(runner, ctx: JobContext):
+        # the runtime's one interface, whichever backend it is
+        return runner.call(fn, args, kwargs, cancel=ctx.cancel,
+                           progress=(lambda item: progress(ctx, item)) if progress else None)
+
     def in_thread(ctx: JobContext):
-        if local is not None:
-            return local(ctx)
-        report = (lambda *item: progress(ctx, item)) if progress else (lambda *_: None)
-        return fn(*args, **bind_placeholders(kwargs or {}, ctx.cancel, report))
+        return local(ctx) if local is not None else run_on(InThread(), ctx)
 
     def body(ctx: JobContext):
         proc = solver_process(name)
         if proc is None:
             return in_thread(ctx)
         try:
-            return proc.call(fn, args, kwargs, cancel=ctx.cancel,
-                             progress=(lambda item: progress(ctx, item)) if progress else None)
+            return run_on(proc, ctx)
         except ProcessUnavailable as exc:
             disable()
             print(f"morph-app: {exc}; solving in the window's process instead",

@@ -68,6 +68,16 @@ def test_call_gives_the_value_and_the_progress_in_order_on_every_backend(kind, b
     assert reads == (True, False)
 
 
+@pytest.mark.parametrize("kind", ["warm worker", "local pool", "dask"])
+def test_no_process_path_gives_its_kernels_a_watcher_thread_even_for_a_plain_event(kind,
+                                                                                  backends):
+    # a library caller's threading.Event: the process's own token is what ``fn`` gets
+    _value, reads = backends[kind].call(runtime_tasks.add_and_report, (1, 1),
+                                        {"progress": PROGRESS, "cancel": CANCEL},
+                                        cancel=threading.Event())
+    assert reads == (True, False)
+
+
 @pytest.mark.parametrize("kind", KINDS)
 def test_submit_gives_a_future_and_an_input_error_stays_one(kind, backends):
     runner = backends[kind]
