@@ -49,6 +49,7 @@ from concurrent.futures import wait as wait_futures
 
 from ..core.errors import Cancelled, InputError, InternalError
 from ..core.options import check_int
+from .cancel import CancelToken
 from .pools import FROM_INITIALIZER, DaskPool, LocalPool
 from .runner import CANCEL, InThread, Runner, WorkerStopped, WorkerUnavailable
 from .spawn import PARENT_CHECK_SECONDS, main_is_importable
@@ -204,6 +205,8 @@ class WorkerPool:
         if runner is None:
             raise InternalError("WorkerPool.run outside its `with` block")
         chunks = chunked(items, self.workers)
+        if cancel is None and not isinstance(runner, InThread):
+            cancel = CancelToken()  # one for the job: its chunks share one Dask event
         waiting = iter(chunks)
         pending: dict[Future, list] = {}
         # serial: one chunk at a time, the cancel looked at before each

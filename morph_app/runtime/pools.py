@@ -225,19 +225,24 @@ class LocalPool(Runner):
                 raise WorkerUnavailable(f"cannot start the {self.name} processes: {exc}") \
                     from exc
             self.starts += 1
+        return self._executor
+
+    def _start_reader_locked(self) -> None:
         if self._reader is None:
             self._reader = threading.Thread(target=self._read_progress, daemon=True,
                                             name=f"morph-app {self.name} progress")
             self._reader.start()
-        return self._executor
 
     def _read_progress(self) -> None:
-        while True:
+        # looks, never blocks on an empty queue: close() needs to write nothing (a worker
+        # ended while writing may hold the queue's lock)
+        while not self._closed:
             try:
+                if self._queue.empty():
+                    time.sleep(0.02)
+                    continue
                 message = self._queue.get()
             except (EOFError, OSError):
-                return
-            if message is None:
                 return
             self._progress.item(*message)
 
@@ -252,6 +257,8 @@ class LocalPool(Runner):
             self._bytes[slot] = 0
             number = next(self._numbers)
             executor = self._executor_locked()
+            if progress is not None:
+                self._start_reader_locked()
         flag = self._bytes[slot:slot + 1]
         linked = isinstance(cancel, CancelToken)
         if linked:
@@ -275,8 +282,9 @@ class LocalPool(Runner):
                 value, sent = inner.result()
             except BaseException as exc:  # noqa: BLE001 - handed to the caller
                 self._progress.drop(number)
+                error = self._translate(exc, flag)  # before the byte serves another call
                 release()
-                outer.set_exception(self._translate(exc, flag))
+                outer.set_exception(error)
                 return
 
             def done():
@@ -290,8 +298,9 @@ class LocalPool(Runner):
                                     number, progress is not None)
         except BrokenProcessPool as exc:
             self._progress.drop(number)
+            error = self._translate(exc, flag)
             release()
-            outer.set_exception(self._translate(exc, flag))
+            outer.set_exception(error)
             return outer
         outer.runtime_inner = inner
         inner.add_done_callback(settle)
@@ -328,7 +337,6 @@ class LocalPool(Runner):
         if executor is not None:
             _end_executor(executor)
         if self._reader is not None:
-            self._queue.put(None)
             self._reader.join(timeout=5.0)
             self._reader = None
 

@@ -60,7 +60,7 @@ def require_guard(what: str) -> None:
         would import it and run its work again (the caller runs the work itself).
     """
     if not main_is_importable():
-        from .worker import WorkerUnavailable
+        from .runner import WorkerUnavailable
 
         raise WorkerUnavailable(
             f"cannot start the {what} process: the main script has no "
