@@ -36,12 +36,27 @@ class Band:
 
 def band_around(t: np.ndarray, u: np.ndarray, guide, width: int) -> Band:
     """The columns within ``width`` target samples of the guide warp ``(gt, gu)`` in each row."""
-    gt, gu = (np.asarray(g, dtype=float) for g in guide)
-    centre = np.interp(np.interp(t, gt, gu), u, np.arange(len(u)))
-    lo = np.clip(np.floor(centre) - width, 0, len(u) - 1).astype(np.int64)
-    hi = np.clip(np.ceil(centre) + width, 0, len(u) - 1).astype(np.int64)
-    lo[0], hi[-1] = 0, len(u) - 1
+    gt, gu = (np.ascontiguousarray(g, dtype=float) for g in guide)
+    lo = np.empty(len(t), dtype=np.int64)
+    hi = np.empty(len(t), dtype=np.int64)
+    _band_rows(np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(u, dtype=float),
+               gt, gu, int(width), lo, hi)
     return Band(lo, hi)
+
+
+@njit(cache=True, nogil=True)
+def _band_rows(t, u, gt, gu, width, lo, hi):
+    """Row ``i``'s band: the guide's target column at ``t[i]`` (as a fractional index of
+    ``u``), ``width`` columns either side, clipped to the grid; the first row starts and the
+    last ends at the grid's corner (one compiled pass: the closed search asks for a band
+    before most of its solves)."""
+    n = u.shape[0]
+    centre = np.interp(np.interp(t, gt, gu), u, np.arange(n).astype(np.float64))
+    for i in range(t.shape[0]):
+        lo[i] = min(max(np.floor(centre[i]) - width, 0.0), n - 1.0)
+        hi[i] = min(max(np.ceil(centre[i]) + width, 0.0), n - 1.0)
+    lo[0] = 0
+    hi[t.shape[0] - 1] = n - 1
 
 
 def touches_band(pred: np.ndarray, steps: np.ndarray, band: Band) -> bool:

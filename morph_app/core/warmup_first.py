@@ -47,10 +47,16 @@ def warm_first_solve(kind: str) -> float:
     """
     if kind not in FIRST_SOLVE_KINDS:
         raise ValueError(f"kind must be one of {FIRST_SOLVE_KINDS}, got {kind!r}")
+    from .dp_band import band_around, path_touches_band
+
     started = time.perf_counter()
     a, b = _pair(kind)
     match(a, b, landmarks=[(0.5, 0.5)], lam=1.0, method="dp", n_samples=12).path(3)
     match(a, b, landmarks=[], method="dp", n_samples=12).path(3)
+    # the band around a nearby solution, which fine grids search first (not these tiny ones)
+    nodes = np.linspace(0.0, 1.0, 4)
+    band = band_around(nodes, nodes, (nodes, nodes), 1)
+    path_touches_band(np.arange(4), np.arange(4), band, 4)
     return time.perf_counter() - started
 
 

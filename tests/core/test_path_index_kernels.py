@@ -81,3 +81,34 @@ def test_a_path_inside_the_band_does_not_touch_it():
     assert not path_touches_band(ii, ii, band, 5)  # the band is the whole grid
     narrow = Band(np.array([0, 1, 1, 2, 0]), np.array([4, 3, 3, 3, 4]))
     assert path_touches_band(ii, ii, narrow, 5)    # (1, 1) sits on row 1's lower edge
+
+
+def _band_reference(t, u, guide, width):
+    gt, gu = (np.asarray(g, dtype=float) for g in guide)
+    centre = np.interp(np.interp(t, gt, gu), u, np.arange(len(u)))
+    lo = np.clip(np.floor(centre) - width, 0, len(u) - 1).astype(np.int64)
+    hi = np.clip(np.ceil(centre) + width, 0, len(u) - 1).astype(np.int64)
+    lo[0], hi[-1] = 0, len(u) - 1
+    return lo, hi
+
+
+@pytest.mark.parametrize("seed", range(60))
+def test_band_around_matches_the_reference(seed):
+    rng = np.random.default_rng(300 + seed)
+    m, n = int(rng.integers(3, 60)), int(rng.integers(3, 60))
+    t = np.linspace(0, 1, m) if seed % 2 else np.sort(np.r_[0, rng.random(m - 2), 1])
+    u = np.linspace(0, 1, n)
+    if seed % 3 == 0:  # a guide on grid nodes (the DP's paths): centres on whole columns
+        rows, cols = _random_path(rng, m, n)
+        guide = (t[rows], u[cols])
+    else:              # a coarser level's path, clipped and made monotone as the search does
+        k = int(rng.integers(2, 12))
+        gt = np.r_[0, np.sort(rng.random(k)), 1]
+        gu = np.maximum.accumulate(np.clip(np.sort(rng.random(k + 2)) + rng.normal(0, .05),
+                                           0, 1))
+        guide = (gt, gu)
+    width = int(rng.integers(0, 15))
+    band = band_around(t, u, guide, width)
+    lo, hi = _band_reference(t, u, guide, width)
+    np.testing.assert_array_equal(band.lo, lo)
+    np.testing.assert_array_equal(band.hi, hi)
