@@ -25,7 +25,7 @@ from .options import Method, SolveOptions, check_int, check_nonnegative, resolve
 from .problem import as_curve, check_times
 
 __all__ = ["ShapeMatch", "PartPlacement", "match_shapes", "part_placements", "placement_cost",
-           "pairing_costs"]
+           "pairing_costs", "check_pairing"]
 
 # a cost the assignment never picks while any other choice is left (finite, so that the
 # solver never reports an infeasible matrix)
@@ -286,6 +286,26 @@ def _as_parts(parts, which: str) -> list:
     if len(dims) > 1:
         raise InputError(f"the {which} parts mix dimensions {sorted(dims)}")
     return curves
+
+
+def check_pairing(pin, landmarks, n_source: int, n_target: int) -> None:
+    """Check pins and part landmarks as :func:`match_shapes` would, without solving.
+
+    Parameters
+    ----------
+    pin : sequence of (int or None, int or None)
+    landmarks : (L, 2, 2) array_like or None
+        Rows ``((i, s0), (j, s1))``.
+    n_source, n_target : int
+        The number of parts of each shape.
+
+    Raises
+    ------
+    InputError
+        A part number out of range, a pin that names no part, or a part pinned twice
+        (landmarks pin their parts' pairing).
+    """
+    _pins(pin, _part_landmarks(landmarks, n_source, n_target), n_source, n_target)
 
 
 def _screen_options(options: SolveOptions, screen_samples) -> SolveOptions:

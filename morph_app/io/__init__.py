@@ -17,6 +17,7 @@ from .encoders import (
 from .project import (
     FORMAT_VERSION,
     Project,
+    ProjectShapes,
     load_project,
     recovery_path,
     save_autosave,
@@ -28,6 +29,7 @@ __all__ = [
     "CURVE_SUFFIXES",
     "FORMAT_VERSION",
     "Project",
+    "ProjectShapes",
     "load_curve",
     "load_project",
     "load_shape",

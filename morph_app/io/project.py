@@ -1,12 +1,23 @@
 """Project files (``.morph.json``): both curves, landmarks, solver settings, a version.
 
-Layout of format 1::
+Layout of format 2::
 
-    {"format": "morph_app project", "version": 1, "name": "...",
+    {"format": "morph_app project", "version": 2, "name": "...",
      "source": {"points": [[x, y], ...], "closed": false, "params": [...]} | null,
      "target": {...} | null,
      "landmarks": [[s0, s1], ...],
-     "settings": {"method": "dp", "lam": 0.5, ...}}
+     "settings": {"method": "dp", "lam": 0.5, ...},
+     "shapes": null | {
+         "source": [{"points": ..., "closed": true, "params": ..., "hole": false,
+                     "element": 0}, ...],
+         "target": [...],
+         "pins": [[i | null, j | null], ...],
+         "part_landmarks": [[[i, s0], [j, s1]], ...]}}
+
+``"shapes"`` holds two shapes of several parts (the parts view's work): every part with
+its reference parameters, whether it is a hole and which drawn element it came from, the
+pairings the user pinned and the landmarks that name parts. Format 1 is format 2 without
+``"shapes"`` (read as ``null``).
 
 Format 0 (the layout before versions were written; still read and migrated): no
 ``"version"`` key, curves under ``"curve_a"``/``"curve_b"``, landmarks as
@@ -27,6 +38,8 @@ from pathlib import Path
 from ..core.curve import Curve
 from ..core.errors import InputError
 from ..core.options import MAX_LANDMARKS, SolveOptions
+from ..core.parts import check_pairing
+from ..core.problem import as_curve
 from .atomic import atomic_write_text, private_write_bytes
 from .curve_files import (
     as_floats,
@@ -35,14 +48,36 @@ from .curve_files import (
     parse_json_bytes,
     read_input_bytes,
 )
+from .svg import MAX_SVG_PARTS, ShapeParts
 
-__all__ = ["FORMAT_VERSION", "Project", "load_project", "save_project", "save_autosave",
-           "recovery_path",
-           "recovery_available", "PROJECT_SUFFIX"]
+__all__ = ["FORMAT_VERSION", "Project", "ProjectShapes", "load_project", "save_project",
+           "save_autosave", "recovery_path", "recovery_available", "PROJECT_SUFFIX"]
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 PROJECT_SUFFIX = ".morph.json"
 _FORMAT_TAG = "morph_app project"
+
+
+@dataclass
+class ProjectShapes:
+    """Two shapes of several parts and how the user wants them paired.
+
+    Attributes
+    ----------
+    source, target : ShapeParts
+        The parts of each shape (``.parts`` Curves with their reference parameters,
+        ``.holes`` and ``.elements``), as :func:`~morph_app.io.load_shape` gives them.
+    pins : list of (int or None, int or None)
+        Pairings the user fixed (``(i, None)``: source part ``i`` vanishes, ``(None, j)``:
+        target part ``j`` appears), as :func:`~morph_app.core.parts.match_shapes` takes them.
+    part_landmarks : list of ((int, float), (int, float))
+        Landmarks that name parts, ``((i, s0), (j, s1))``.
+    """
+
+    source: ShapeParts
+    target: ShapeParts
+    pins: list = field(default_factory=list)
+    part_landmarks: list = field(default_factory=list)
 
 
 @dataclass
@@ -64,6 +99,9 @@ class Project:
         A display name.
     description : str
         A line about the project (the bundled examples carry one).
+    shapes : ProjectShapes or None
+        Two shapes of several parts with their pins and part landmarks (the parts view's
+        work); None in a project of two curves.
     """
 
     source: Curve | None = None
@@ -72,6 +110,7 @@ class Project:
     settings: dict = field(default_factory=dict)
     name: str = ""
     description: str = ""
+    shapes: ProjectShapes | None = None
 
 
 def save_project(path, project: Project) -> Path:
@@ -91,7 +130,10 @@ def _project_text(project: Project) -> str:
         "target": None if project.target is None else curve_to_dict(project.target),
         "landmarks": [list(p) for p in _landmarks(project.landmarks)],
         "settings": _settings(project.settings),
+        "shapes": _shapes_to_doc(project.shapes),
     }
+    # what is written must read back: the shapes go through the reader's checks first
+    _shapes_from_doc(doc["shapes"])
     return json.dumps(doc, indent=1, allow_nan=False) + "\n"
 
 
@@ -200,7 +242,11 @@ def _migrate_0_to_1(doc: dict) -> dict:
     }
 
 
-_MIGRATIONS = {0: _migrate_0_to_1}
+def _migrate_1_to_2(doc: dict) -> dict:
+    return {**doc, "version": 2, "shapes": None}
+
+
+_MIGRATIONS = {0: _migrate_0_to_1, 1: _migrate_1_to_2}
 
 
 def _migrate(doc: dict) -> dict:
@@ -237,7 +283,114 @@ def _from_doc(doc: dict) -> Project:
     settings = doc.get("settings", {})
     return Project(source=curves["source"], target=curves["target"],
                    landmarks=_landmarks(landmarks), settings=_settings(settings), name=name,
-                   description=description)
+                   description=description, shapes=_shapes_from_doc(doc.get("shapes")))
+
+
+# -- shapes of several parts ------------------------------------------------------------
+def _shapes_to_doc(shapes: ProjectShapes | None):
+    if shapes is None:
+        return None
+    if not isinstance(shapes, ProjectShapes):
+        raise InputError(f"Project.shapes must be a ProjectShapes or None, got "
+                         f"{type(shapes).__name__}")
+    out = {}
+    for key in ("source", "target"):
+        side = getattr(shapes, key)
+        if not isinstance(side, ShapeParts):
+            raise InputError(f"the {key} shape must be a ShapeParts, got {type(side).__name__}")
+        if not len(side.holes) == len(side.elements) == len(side.parts):
+            raise InputError(f"the {key} shape has {len(side.parts)} parts but "
+                             f"{len(side.holes)} hole flags and {len(side.elements)} elements")
+        out[key] = [{**curve_to_dict(as_curve(c, f"{key} part {k}")), "hole": h,
+                     "element": _json_index(e)}
+                    for k, (c, h, e) in enumerate(zip(side.parts, side.holes, side.elements,
+                                                      strict=True))]
+    out["pins"] = [[_json_index(i), _json_index(j)] for i, j in shapes.pins]
+    out["part_landmarks"] = [[[_json_index(i), _json_number(s0)],
+                              [_json_index(j), _json_number(s1)]]
+                             for (i, s0), (j, s1) in shapes.part_landmarks]
+    return out
+
+
+def _json_index(v):
+    # numpy integers as JSON integers; anything else as given, for the reader to refuse
+    if v is None or isinstance(v, bool) or not hasattr(v, "__index__"):
+        return v
+    return int(v)
+
+
+def _json_number(v):
+    return float(v) if _is_number(v) or hasattr(v, "__float__") else v
+
+
+def _is_index(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _shapes_from_doc(doc) -> ProjectShapes | None:
+    if doc is None:
+        return None
+    if not isinstance(doc, dict):
+        raise InputError("'shapes' must be an object with 'source' and 'target' parts, or null")
+    sides = {}
+    for key in ("source", "target"):
+        items = doc.get(key)
+        if not isinstance(items, list) or not items:
+            raise InputError(f"'shapes' needs a non-empty list of {key} parts")
+        if len(items) > MAX_SVG_PARTS:
+            raise InputError(f"the {key} shape has {len(items)} parts (at most "
+                             f"{MAX_SVG_PARTS})")
+        parts, holes, elements = [], [], []
+        for k, item in enumerate(items):
+            try:
+                curve = curve_from_dict(item)
+            except InputError as exc:
+                raise InputError(f"{key} part {k}: {exc}") from None
+            hole, element = item.get("hole", False), item.get("element", 0)
+            if not isinstance(hole, bool):
+                raise InputError(f"{key} part {k}: 'hole' must be true or false, "
+                                 f"got {hole!r:.40}")
+            if not _is_index(element) or element < 0:
+                raise InputError(f"{key} part {k}: 'element' must be a whole number >= 0, "
+                                 f"got {element!r:.40}")
+            parts.append(curve)
+            holes.append(hole)
+            elements.append(element)
+        sides[key] = ShapeParts(parts=parts, holes=holes, elements=elements)
+    dims = {c.dim for side in sides.values() for c in side.parts}
+    if len(dims) > 1:
+        raise InputError(f"the shapes' parts mix dimensions {sorted(dims)}")
+    pins = doc.get("pins", [])
+    if not isinstance(pins, list):
+        raise InputError("'pins' must be a list of [i, j] pairs (null: vanish / appear)")
+    pin_pairs = []
+    for k, entry in enumerate(pins):
+        if not (isinstance(entry, list) and len(entry) == 2
+                and all(v is None or _is_index(v) for v in entry)):
+            raise InputError(f"pin {k} must be [i, j] with whole part numbers or null, "
+                             f"got {entry!r:.60}")
+        pin_pairs.append((entry[0], entry[1]))
+    rows = doc.get("part_landmarks", [])
+    if not isinstance(rows, list):
+        raise InputError("'part_landmarks' must be a list of [[i, s0], [j, s1]] rows")
+    if len(rows) > MAX_LANDMARKS:
+        raise InputError(f"at most {MAX_LANDMARKS} part landmarks, got {len(rows)}")
+    landmarks = []
+    for k, row in enumerate(rows):
+        ok = (isinstance(row, list) and len(row) == 2
+              and all(isinstance(e, list) and len(e) == 2 and _is_index(e[0])
+                      and _is_number(e[1]) for e in row))
+        if not ok:
+            raise InputError(f"part landmark {k} must be [[i, s0], [j, s1]] (part numbers "
+                             f"and parameters), got {row!r:.60}")
+        (i, s0), (j, s1) = row
+        s0, s1 = (float(v) for v in as_floats([s0, s1], f"part landmark {k}"))
+        if not (0.0 <= s0 <= 1.0 and 0.0 <= s1 <= 1.0):
+            raise InputError(f"part landmark {k} ({s0:g}, {s1:g}) must lie in [0, 1]")
+        landmarks.append(((i, s0), (j, s1)))
+    check_pairing(pin_pairs, landmarks, len(sides["source"]), len(sides["target"]))
+    return ProjectShapes(source=sides["source"], target=sides["target"], pins=pin_pairs,
+                         part_landmarks=landmarks)
 
 
 def _is_number(v) -> bool:

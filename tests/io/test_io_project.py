@@ -101,8 +101,8 @@ def test_newer_version_refused(tmp_path, project):
     doc = json.loads(path.read_text())
     doc["version"] = FORMAT_VERSION + 1
     path.write_text(json.dumps(doc))
-    with pytest.raises(ma.InputError, match=r"newer morph_app \(format 2, this one reads up "
-                                            r"to 1\)"):
+    with pytest.raises(ma.InputError, match=rf"newer morph_app \(format {FORMAT_VERSION + 1}, "
+                                            rf"this one reads up to {FORMAT_VERSION}\)"):
         load_project(path)
 
 
