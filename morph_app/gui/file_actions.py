@@ -19,9 +19,9 @@ from . import dialogs
 from .collection_panel import choose_folder
 from .motion_panel import is_motion_file
 
-__all__ = ["open_paths", "open_folder", "open_motion", "open_pair_in_curves",
-           "open_dialog", "open_curve_dialog", "open_folder_dialog", "save_as_dialog",
-           "save_curve_dialog", "accept_file_drag", "dropped_paths"]
+__all__ = ["open_paths", "open_parts", "open_parts_project", "open_folder", "open_motion",
+           "open_pair_in_curves", "open_dialog", "open_curve_dialog", "open_folder_dialog",
+           "save_as_dialog", "save_curve_dialog", "accept_file_drag", "dropped_paths"]
 
 
 def open_paths(win, paths, role: str | None = None) -> bool:
@@ -35,7 +35,48 @@ def open_paths(win, paths, role: str | None = None) -> bool:
         return open_folder(win, paths[0])
     if any(is_motion_file(p) for p in paths):
         return open_motion(win, paths)
+    if role is None and len(paths) == 2 and open_parts(win, paths):
+        return True  # two drawings, one of several parts: the parts view
     return win.files.open_paths(paths, role, current_role=win.canvas.role)
+
+
+def open_parts(win, paths) -> bool:
+    """Two drawings of which one has several parts open in a parts window beside ``win``
+    (False when they are not such drawings: they open as curves)."""
+    from .parts_view import open_parts_window
+
+    parts = open_parts_window(paths)
+    if parts is None:
+        return False
+    _keep_parts_window(win, parts)
+    for p in paths:
+        win.files.add_recent(p)
+    win.status(f"opened {', '.join(Path(p).name for p in paths)} in a parts window")
+    return True
+
+
+def open_parts_project(win, project, path) -> bool:
+    """A project that keeps shapes of several parts, in a parts window beside ``win``."""
+    from .parts_view import parts_window_for_project
+
+    try:
+        parts = parts_window_for_project(project, path)
+    except InputError as exc:
+        win.show_error("Cannot open project", str(exc))
+        return False
+    _keep_parts_window(win, parts)
+    return True
+
+
+def _keep_parts_window(win, parts) -> None:
+    # the main window keeps its parts windows alive; a closed one is let go
+    if not hasattr(win, "parts_windows"):
+        win.parts_windows = []
+    kept = win.parts_windows
+    kept.append(parts)
+    parts.destroyed.connect(lambda *_: kept.remove(parts) if parts in kept else None)
+    parts.no_prompts = win.no_prompts
+    parts.show()
 
 
 def open_folder(win, folder) -> bool:

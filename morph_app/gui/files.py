@@ -140,7 +140,14 @@ class FilesController(QObject):
         return None
 
     def open_project(self, path, *, as_untitled: bool = False) -> bool:
-        """Open a project file; a newer autosave of it is offered first."""
+        """Open a project file; a newer autosave of it is offered first.
+
+        A project that keeps shapes of several parts opens in a parts window instead
+        (the host's ``open_parts_project(project, path)``); the document stays as it is.
+        """
+        parts = None if as_untitled else self._open_parts_project(path)
+        if parts is not None:
+            return parts
         if not self.maybe_save():
             return False
         path = str(path)
@@ -166,6 +173,27 @@ class FilesController(QObject):
         self.sigStatus.emit(f"recovered the autosaved work of {Path(path).name}" if recovered
                             else f"opened {Path(path).name}")
         return True
+
+    def _open_parts_project(self, path) -> bool | None:
+        """True/False when ``path`` is a project of shapes of several parts (opened, or
+        refused by the host), None for any other project (or an unreadable one: the
+        ordinary path reports it)."""
+        opener = getattr(self.host, "open_parts_project", None)
+        if opener is None:
+            return None
+        from ..io import load_project
+
+        try:
+            project = load_project(path)
+        except InputError:
+            return None
+        if project.shapes is None:
+            return None
+        ok = bool(opener(project, str(path)))
+        if ok:
+            self.add_recent(path)
+            self.sigStatus.emit(f"opened {Path(path).name} in a parts window")
+        return ok
 
     def _recovery_offer(self, path) -> RecoveryOffer | None:
         try:

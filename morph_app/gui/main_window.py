@@ -346,6 +346,10 @@ class MainWindow(QMainWindow):
     def open_project(self, path: str) -> bool:
         return self.files.open_project(path)
 
+    def open_parts_project(self, project, path: str) -> bool:
+        """A project of shapes of several parts: a parts window (FilesController asks)."""
+        return file_actions.open_parts_project(self, project, path)
+
     def open_example(self, name: str) -> bool:
         ok = self.files.open_example(name)
         if ok:

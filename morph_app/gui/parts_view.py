@@ -32,7 +32,7 @@ from ..io.shape_frames import PART_COLORS, SHAPE_FORMATS, export_shapes
 from .heap import collect_on_ui_thread
 from .style import make_plot, pen
 
-__all__ = ["PartsView", "PairingViewBox", "open_parts_window"]
+__all__ = ["PartsView", "PairingViewBox", "open_parts_window", "parts_window_for_project"]
 
 _POLL_MS = 25
 _GAP = 0.35       # space between the three panels, a fraction of the widest shape
@@ -70,6 +70,12 @@ class PartsView(QWidget):
     source_parts, target_parts : list of Curve
     landmarks : (L, 2, 2) array_like, optional
         Part landmarks ``((i, s0), (j, s1))`` (:func:`~morph_app.core.parts.match_shapes`).
+    source_holes, target_holes : list of bool, optional
+        Which parts are holes (kept for saving; default: none).
+    source_elements, target_elements : list of int, optional
+        The drawn element each part came from (kept for saving; default: all 0).
+    pins : list of (int or None, int or None), optional
+        Pairings fixed from the start (a saved project's).
     settings : dict
         Solver keywords for every pair (``n_samples``, ``lam`` ...).
 
@@ -83,15 +89,22 @@ class PartsView(QWidget):
 
     solved = Signal(object)
     failed = Signal(str)
+    pinsChanged = Signal()  # noqa: N815 (Qt's signal naming)
 
-    def __init__(self, source_parts, target_parts, landmarks=None, parent=None, **settings):
+    def __init__(self, source_parts, target_parts, landmarks=None, parent=None, *,
+                 source_holes=None, target_holes=None, source_elements=None,
+                 target_elements=None, pins=(), **settings):
         super().__init__(parent)
         collect_on_ui_thread()  # its solves run in a pool thread (see heap.py)
         self.source_parts = list(source_parts)
         self.target_parts = list(target_parts)
+        self.source_holes = _flags(source_holes, len(self.source_parts), False)
+        self.target_holes = _flags(target_holes, len(self.target_parts), False)
+        self.source_elements = _flags(source_elements, len(self.source_parts), 0)
+        self.target_elements = _flags(target_elements, len(self.target_parts), 0)
         self.landmarks = landmarks
         self.settings = settings
-        self.pins: list[tuple] = []
+        self.pins: list[tuple] = [tuple(p) for p in pins]
         self.result: ShapeMatch | None = None
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="parts")
         self._future: Future | None = None
@@ -162,7 +175,37 @@ class PartsView(QWidget):
                      if not ((source is not None and p[0] == source)
                              or (target is not None and p[1] == target))]
         self.pins.append((source, target))
+        self.pinsChanged.emit()
         self.solve()
+
+    def part_landmarks(self) -> list:
+        """The part landmarks as rows ``((i, s0), (j, s1))`` of Python numbers."""
+        if self.landmarks is None:
+            return []
+        rows = np.asarray(self.landmarks, dtype=float).reshape(-1, 4)
+        return [((int(i), float(s0)), (int(j), float(s1))) for i, s0, j, s1 in rows.tolist()]
+
+    def shapes(self):
+        """The two shapes, the pins and the part landmarks, as a project keeps them
+        (:class:`~morph_app.io.project.ProjectShapes`)."""
+        from ..io.project import ProjectShapes
+        from ..io.svg import ShapeParts
+
+        return ProjectShapes(
+            source=ShapeParts(parts=list(self.source_parts), holes=list(self.source_holes),
+                              elements=list(self.source_elements)),
+            target=ShapeParts(parts=list(self.target_parts), holes=list(self.target_holes),
+                              elements=list(self.target_elements)),
+            pins=list(self.pins), part_landmarks=self.part_landmarks())
+
+    @classmethod
+    def from_shapes(cls, shapes, parent=None, **settings) -> PartsView:
+        """A view on a project's :class:`~morph_app.io.project.ProjectShapes`."""
+        landmarks = shapes.part_landmarks or None
+        return cls(shapes.source.parts, shapes.target.parts, landmarks, parent,
+                   source_holes=shapes.source.holes, target_holes=shapes.target.holes,
+                   source_elements=shapes.source.elements,
+                   target_elements=shapes.target.elements, pins=shapes.pins, **settings)
 
     # -- picking -------------------------------------------------------------------------
     def _panel_offsets(self) -> np.ndarray:
@@ -286,13 +329,25 @@ class PartsView(QWidget):
         super().closeEvent(event)
 
 
-def open_parts_window(files, **settings) -> PartsView | None:
-    """A :class:`PartsView` on two drawings when either file has several parts (``morph-app
-    b.svg 8.svg``), else None (the main window opens them as curves, and reports a bad
-    file itself)."""
+def open_parts_window(files, **settings):
+    """A :class:`~morph_app.gui.parts_window.PartsWindow` on two drawings when either file
+    has several parts (``morph-app b.svg 8.svg``), or on a project file that keeps shapes of
+    several parts; else None (the main window opens them as curves or a project, and
+    reports a bad file itself)."""
+    from ..io.project import PROJECT_SUFFIX, load_project
     from ..io.shape_files import load_shape
+    from .parts_window import PartsWindow
 
-    if len(files) != 2 or not all(str(f).lower().endswith(".svg") for f in files):
+    files = [str(f) for f in files]
+    if len(files) == 1 and files[0].lower().endswith(PROJECT_SUFFIX):
+        try:
+            project = load_project(files[0])
+        except InputError:
+            return None
+        if project.shapes is None:
+            return None
+        return parts_window_for_project(project, files[0], **settings)
+    if len(files) != 2 or not all(f.lower().endswith(".svg") for f in files):
         return None
     try:
         shapes = [load_shape(f) for f in files]
@@ -300,10 +355,35 @@ def open_parts_window(files, **settings) -> PartsView | None:
         return None
     if all(len(s) == 1 for s in shapes):
         return None
-    view = PartsView(shapes[0].parts, shapes[1].parts, **settings)
-    view.setWindowTitle(f"morph-app — {files[0]} → {files[1]} (parts)")
-    view.resize(1100, 560)
-    return view
+    view = PartsView(shapes[0].parts, shapes[1].parts, source_holes=shapes[0].holes,
+                     target_holes=shapes[1].holes, source_elements=shapes[0].elements,
+                     target_elements=shapes[1].elements, **settings)
+    win = PartsWindow(view)
+    win.caption = f"{files[0]} → {files[1]}"
+    win._update_title()
+    win.resize(1100, 600)
+    return win
+
+
+def parts_window_for_project(project, path: str | None = None, **settings):
+    """A :class:`~morph_app.gui.parts_window.PartsWindow` on a project's shapes (its
+    settings that ``match_shapes`` takes override ``settings``)."""
+    from .parts_window import PartsWindow, shape_settings
+
+    view = PartsView.from_shapes(project.shapes, **{**settings,
+                                                    **shape_settings(project.settings)})
+    win = PartsWindow(view, file_path=path, name=project.name)
+    win.resize(1100, 600)
+    return win
+
+
+def _flags(values, n: int, default) -> list:
+    if values is None:
+        return [default] * n
+    values = list(values)
+    if len(values) != n:
+        raise InputError(f"{len(values)} flags for {n} parts")
+    return values
 
 
 def _inside(polygon: np.ndarray, point: np.ndarray) -> bool:
