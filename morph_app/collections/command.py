@@ -150,6 +150,12 @@ def _load(path: Path, closed: bool):
         return read_bvh(path)
     from ..io import load_curve
 
+    if path.suffix.lower() == ".svg":  # a drawing of several parts is one item of parts
+        from ..io import load_shape
+
+        shape = load_shape(path)
+        if len(shape) > 1:
+            return list(shape.parts)
     curve = load_curve(path)
     if closed and not curve.closed:
         curve = Curve(curve.points, closed=True)

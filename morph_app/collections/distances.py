@@ -21,6 +21,7 @@ from ..core.phase import DistanceKind
 from .cache import PairCache, options_key
 from .inputs import (
     Collection,
+    PartsItem,
     as_collection,
     check_hard_pairs,
     pair_landmarks,
@@ -58,19 +59,25 @@ class PairProblem:
 
 
 def solve_pairs(problem: PairProblem, chunk: list[tuple[int, int]], cancel) -> list[float]:
-    """``match(curves[i], curves[j]).distance`` for each ``(i, j)`` of ``chunk`` (a task).
+    """``match(curves[i], curves[j]).distance`` for each ``(i, j)`` of ``chunk`` (a task);
+    for shapes of several parts, ``match_shapes(...).distance``.
 
     Stops early (returning the distances solved so far) once ``cancel`` is set.
     """
     from ..core.match import match
+    from ..core.parts import match_shapes
 
     out = []
     for i, j in chunk:
         if cancel is not None and cancel.is_set():
             break
+        a, b = problem.curves[i], problem.curves[j]
         try:
-            res = match(problem.curves[i], problem.curves[j],
-                        landmarks=pair_landmarks(problem.labels[i], problem.labels[j]),
+            if isinstance(a, PartsItem):  # shapes of several parts: paired, then matched
+                out.append(match_shapes(a.parts, b.parts, options=problem.options,
+                                        cancel=cancel).distance)
+                continue
+            res = match(a, b, landmarks=pair_landmarks(problem.labels[i], problem.labels[j]),
                         options=problem.options, cancel=cancel)
         except Cancelled:
             break
@@ -96,6 +103,9 @@ def solve_table(collection: Collection, options: SolveOptions, table: PairTable,
     pairs. Finished pairs reach the cache even when the job is cancelled or fails.
     """
     check_hard_pairs(collection, options, table)
+    if collection.parts and kind is not DistanceKind.AMPLITUDE:
+        raise InputError(f"{kind.value} distances of shapes of several parts are not "
+                         "defined; use kind='amplitude'")
     extra = "" if kind is DistanceKind.AMPLITUDE else kind.value  # older caches stay valid
     store = PairCache(cache, options_key(options, extra)) if cache is not None else None
     keys = collection.keys
@@ -144,9 +154,14 @@ def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
 
     Parameters
     ----------
-    curves : sequence of Curve, (N, d) array_like or morph_app.motion.Motion
+    curves : sequence of Curve, (N, d) array_like, morph_app.motion.Motion or shapes
         At least two; all open or all closed, one dimension (clips: one skeleton, compared
-        by their joint-space curves after time alignment, ``collections/motions.py``).
+        by their joint-space curves after time alignment, ``collections/motions.py``). An
+        item may be a shape of several parts (a list of Curves, or what
+        :func:`~morph_app.io.load_shape` gives): then every pair is solved with
+        :func:`~morph_app.core.parts.match_shapes` and its entry is
+        :attr:`~morph_app.core.parts.ShapeMatch.distance` (single curves count as shapes
+        of one part; no landmark labels).
     landmarks : sequence of mapping, optional
         Per curve ``{label: reference parameter}`` (or None); a pair uses the labels both
         curves carry (clips: time parameters, e.g. from
@@ -207,7 +222,8 @@ def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
     workers = check_jobs(jobs, client)
     progress = as_progress(progress, "distances")  # True / in a notebook: a tqdm bar
     _check_callbacks(progress, cancel)
-    coll = as_collection(curves, landmarks=landmarks, closed=closed, min_size=2, names=names)
+    coll = as_collection(curves, landmarks=landmarks, closed=closed, min_size=2, names=names,
+                         allow_parts=True)
     warn_duplicates(coll)
     if closed is None:  # closedness not said: outlines taken as open curves are warned of
         warn_open_outlines(coll)

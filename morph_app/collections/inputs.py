@@ -10,6 +10,13 @@ Landmark rule (docs/design.md §4, issue 18): ``landmarks[i]`` maps a label to a
 of curve ``i``; a pair of curves uses the labels **both** curves carry, as ``(s_i, s_j)``
 pairs in the order of the source curve's parameters. A curve without labels is matched
 without landmarks.
+
+Shapes of several parts (issue 31): an item that is a sequence of Curves (or has
+``.parts``, as :func:`~morph_app.io.load_shape` gives) is one shape of several parts
+(:class:`PartsItem`); a collection holding one treats its single curves as shapes of one
+part, and its pairs are solved with :func:`~morph_app.core.parts.match_shapes` (the
+distance: :attr:`~morph_app.core.parts.ShapeMatch.distance`, whatever order the parts are
+listed in).
 """
 
 from __future__ import annotations
@@ -26,9 +33,10 @@ from ..core.errors import InputError
 from ..core.landmarks import crossing_pairs
 from ..core.options import MAX_LANDMARKS, LandmarkMode, SolveOptions, resolve_options
 
-__all__ = ["Collection", "Named", "as_collection", "solve_options", "pair_landmarks",
-           "curve_key", "check_hard_pairs", "duplicate_groups", "warn_duplicates",
-           "DuplicateCurvesWarning", "looks_closed", "warn_open_outlines", "OpenOutlinesWarning"]
+__all__ = ["Collection", "Named", "PartsItem", "is_parts_item", "as_collection",
+           "solve_options", "pair_landmarks", "curve_key", "check_hard_pairs",
+           "duplicate_groups", "warn_duplicates", "DuplicateCurvesWarning", "looks_closed",
+           "warn_open_outlines", "OpenOutlinesWarning"]
 
 
 @dataclass(frozen=True)
@@ -41,6 +49,59 @@ class Named:
 
     item: object
     name: str
+
+
+@dataclass(frozen=True, eq=False)
+class PartsItem:
+    """One item of a collection that is a shape of several parts.
+
+    Attributes
+    ----------
+    parts : tuple of Curve
+        Outlines, holes and open strokes, in the order given (the distance does not depend
+        on it).
+    """
+
+    parts: tuple
+
+    @property
+    def closed(self) -> bool:
+        """Whether every part is closed."""
+        return all(p.closed for p in self.parts)
+
+    @property
+    def dim(self) -> int:
+        return self.parts[0].dim
+
+    def __len__(self) -> int:
+        return len(self.parts)
+
+
+def is_parts_item(item) -> bool:
+    """Whether ``item`` is a shape of several parts: a :class:`PartsItem`, an object with
+    ``.parts`` (``ShapeParts``), or a non-empty list or tuple of Curves."""
+    if isinstance(item, Named):
+        item = item.item
+    if isinstance(item, PartsItem) or (hasattr(item, "parts") and not isinstance(item, Curve)):
+        return True
+    return (isinstance(item, list | tuple) and len(item) > 0
+            and all(isinstance(p, Curve) for p in item))
+
+
+def _as_parts_item(item, name: str) -> PartsItem:
+    if isinstance(item, PartsItem):
+        return item
+    if isinstance(item, Curve):
+        return PartsItem(parts=(item,))
+    parts = list(item.parts if hasattr(item, "parts") else item)
+    if not parts:
+        raise InputError(f"{name} has no parts")
+    if not all(isinstance(p, Curve) for p in parts):
+        raise InputError(f"{name}: the parts of a shape must all be Curves")
+    dims = {p.dim for p in parts}
+    if len(dims) > 1:
+        raise InputError(f"{name}: its parts mix dimensions {sorted(dims)}")
+    return PartsItem(parts=tuple(parts))
 
 
 def solve_options(options: Mapping) -> SolveOptions:
@@ -68,6 +129,9 @@ class Collection:
         What messages call each item (``"curve 3"``, or a file name).
     clips : bool
         Whether the items were motion clips (their joint-space curves are in ``curves``).
+    parts : bool
+        Whether the items are shapes of several parts (:class:`PartsItem` in ``curves``,
+        single curves among them as shapes of one part).
     """
 
     curves: tuple
@@ -75,6 +139,7 @@ class Collection:
     keys: tuple
     names: tuple
     clips: bool = False
+    parts: bool = False
 
     def __len__(self) -> int:
         return len(self.curves)
@@ -96,8 +161,17 @@ class Collection:
 
 
 def curve_key(curve: Curve, labels: Mapping[str, float]) -> str:
-    """Hash of a curve's data and labels (hex, 32 characters): equal data, equal key."""
+    """Hash of a curve's data and labels (hex, 32 characters): equal data, equal key.
+
+    A :class:`PartsItem` hashes its parts in order (with a tag of its own, so a shape of one
+    part and the curve itself have different keys).
+    """
     h = hashlib.blake2b(digest_size=16)
+    if isinstance(curve, PartsItem):
+        h.update(b"parts")
+        for part in curve.parts:
+            h.update(curve_key(part, {}).encode("ascii"))
+        return h.hexdigest()
     h.update(b"closed" if curve.closed else b"open")
     h.update(np.int64(curve.dim).tobytes())
     h.update(np.ascontiguousarray(curve.points, dtype="<f8").tobytes())
@@ -152,12 +226,15 @@ def _check_labels(labels, curve: Curve, name: str) -> dict[str, float]:
 
 
 def as_collection(items, *, landmarks=None, closed: bool | None = None, min_size: int = 1,
-                  names: Sequence[str] | None = None, what: str = "collection") -> Collection:
+                  names: Sequence[str] | None = None, what: str = "collection",
+                  allow_parts: bool = False) -> Collection:
     """Validate ``items`` (curves, ``(N, d)`` arrays or motion clips) as one collection.
 
     Parameters
     ----------
-    items : sequence of Curve, (N, d) array_like or Motion
+    items : sequence of Curve, (N, d) array_like, Motion, or shapes of several parts
+        A shape of several parts is a list or tuple of Curves, an object with ``.parts``
+        or a :class:`PartsItem` (only with ``allow_parts``).
     landmarks : sequence of mapping or None, optional
         One ``{label: parameter}`` (or None) per item.
     closed : bool, optional
@@ -168,6 +245,9 @@ def as_collection(items, *, landmarks=None, closed: bool | None = None, min_size
         Item names for messages (file names in the CLI).
     what : str
         What the collection is called in messages.
+    allow_parts : bool
+        Whether shapes of several parts are accepted (distances and retrieval: yes; means
+        and modes of them are not defined).
 
     Raises
     ------
@@ -198,6 +278,8 @@ def as_collection(items, *, landmarks=None, closed: bool | None = None, min_size
         if len(landmarks) != len(items):
             raise InputError(f"landmarks are given for {len(landmarks)} curves but the "
                              f"{what} has {len(items)}")
+    if any(is_parts_item(item) for item in items):
+        return _parts_collection(items, names, landmarks, closed, allow_parts, what)
     clip_flags = [_is_clip(item) for item in items]
     clips = all(clip_flags)
     if any(clip_flags) and not clips:
@@ -228,6 +310,35 @@ def as_collection(items, *, landmarks=None, closed: bool | None = None, min_size
     keys = tuple(curve_key(c, lab) for c, lab in zip(curves, labels, strict=True))
     return Collection(curves=tuple(curves), labels=labels, keys=keys, names=names,
                       clips=clips)
+
+
+def _parts_collection(items, names, landmarks, closed, allow_parts: bool,
+                      what: str) -> Collection:
+    """A collection of shapes of several parts (single curves among them: one part)."""
+    several = next(name for item, name in zip(items, names, strict=True)
+                   if is_parts_item(item))
+    if not allow_parts:
+        raise InputError(f"{several} is a shape of several parts: the {what} can use "
+                         "distances and nearest neighbours of such shapes, not this "
+                         "(give it one curve per item)")
+    if landmarks is not None and any(lab for lab in landmarks):
+        raise InputError(f"landmark labels are per curve, and {several} is a shape of "
+                         "several parts: match such shapes without labels")
+    out = []
+    for item, name in zip(items, names, strict=True):
+        if _is_clip(item):
+            raise InputError(f"the {what} mixes motion clips and shapes of several parts")
+        if not isinstance(item, Curve | PartsItem) and not is_parts_item(item):
+            item = _as_curve(item, closed, name)
+        out.append(_as_parts_item(item, name))
+    first = out[0]
+    for item, name in zip(out, names, strict=True):
+        if item.dim != first.dim:
+            raise InputError(f"the {what} mixes dimensions: {names[0]} is {first.dim}-D, "
+                             f"{name} is {item.dim}-D")
+    labels = tuple({} for _ in out)
+    keys = tuple(curve_key(c, {}) for c in out)
+    return Collection(curves=tuple(out), labels=labels, keys=keys, names=names, parts=True)
 
 
 def pair_landmarks(source: Mapping[str, float], target: Mapping[str, float]) -> np.ndarray:
@@ -324,7 +435,7 @@ def looks_closed(curve: Curve) -> bool:
 def warn_open_outlines(collection: Collection, stacklevel: int = 3) -> None:
     """Warn when every item of an open collection looks like a closed outline (closed=True,
     ``--closed``, gives the distances of closed curves: seed and rotation searched)."""
-    if collection.clips or collection.closed or len(collection) < 2:
+    if collection.clips or collection.parts or collection.closed or len(collection) < 2:
         return
     if all(looks_closed(c) for c in collection.curves):
         import warnings

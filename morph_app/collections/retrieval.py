@@ -58,9 +58,11 @@ def nearest(query, collection=None, k: int = 5, *, landmarks=None, query_landmar
 
     Parameters
     ----------
-    query : Curve, (N, d) array_like or Motion; with ``distances``: str or int
+    query : Curve, (N, d) array_like, Motion or a shape; with ``distances``: str or int
         Of the collection's kind (open or closed, dimension, skeleton). With ``distances``,
-        the query's name (or row) in that matrix.
+        the query's name (or row) in that matrix. A shape of several parts (a list of
+        Curves, or what :func:`~morph_app.io.load_shape` gives), as query or member, makes
+        every distance :attr:`~morph_app.core.parts.ShapeMatch.distance`.
     collection : sequence of Curve, (N, d) array_like or Motion; with ``distances``: names
         The members. With ``distances``, names (or rows) of the matrix to search among;
         None: every other item of the matrix.
@@ -100,13 +102,14 @@ def nearest(query, collection=None, k: int = 5, *, landmarks=None, query_landmar
     workers = check_jobs(jobs, client)
     progress = as_progress(progress, "nearest")  # True / in a notebook: a tqdm bar
     _check_callbacks(progress, cancel)
-    members = as_collection(collection, landmarks=landmarks, closed=closed, min_size=1)
+    members = as_collection(collection, landmarks=landmarks, closed=closed, min_size=1,
+                            allow_parts=True)
     k = check_int("k", k, 1, MAX_K)
     member_labels = list(landmarks) if landmarks is not None else [None] * len(members)
     items = [query] + list(collection)
     names = ("query",) + members.names
     coll = as_collection(items, landmarks=[query_landmarks] + member_labels, closed=closed,
-                         names=names, min_size=2)
+                         names=names, min_size=2, allow_parts=True)
     warn_duplicates(members)
     if closed is None:  # closedness not said: outlines taken as open curves are warned of
         warn_open_outlines(coll)

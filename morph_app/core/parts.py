@@ -99,6 +99,13 @@ class ShapeMatch:
         (open with closed, or placed too far apart to ever win) holds ``inf``.
     unmatched_cost : float
         The cost of a part that vanishes or appears.
+    distance : float
+        The distance of the two shapes: over the matched pairs, each match's elastic
+        distance (``MatchResult.distance``, at the match's resolution) plus
+        ``placement_weight`` times the pair's placement cost, and ``unmatched_cost`` for
+        every part that vanishes or appears. It does not depend on the order the parts are
+        listed in; collections of shapes of several parts use it
+        (:func:`~morph_app.collections.distances.distance_matrix`).
     """
 
     source_parts: list
@@ -110,6 +117,7 @@ class ShapeMatch:
     costs: np.ndarray = field(repr=False)
     unmatched_cost: float = 1.0
     _endpoints: dict = field(default_factory=dict, repr=False)
+    distance: float = float("nan")
 
     def path(self, n_frames: int = 20) -> list[list[np.ndarray]]:
         """``n_frames`` frames from the source shape to the target shape.
@@ -154,6 +162,7 @@ class ShapeMatch:
             "pairs": [list(p) for p in self.pairs],
             "energy": self.energy,
             "pairing_cost": self.pairing_cost,
+            "distance": self.distance,
             "unmatched_cost": self.unmatched_cost,
             "matches": [{"pair": list(p), **m.as_dict()} for p, m in self.matches.items()],
         }
@@ -239,7 +248,9 @@ def match_shapes(source_parts, target_parts, landmarks=None, *, pin=None,
                       matches=matches,
                       energy=float(sum(m.energy for m in matches.values())),
                       pairing_cost=total, costs=costs, unmatched_cost=unmatched_cost,
-                      _endpoints=endpoints)
+                      _endpoints=endpoints,
+                      distance=_shape_distance(sources, targets, pairs, matches,
+                                               placement_weight, unmatched_cost))
 
 
 def pairing_costs(sources, targets, *, placement_weight: float = 1.0,
@@ -275,6 +286,21 @@ def pairing_costs(sources, targets, *, placement_weight: float = 1.0,
 
 
 # -- helpers ---------------------------------------------------------------------------------
+def _shape_distance(sources, targets, pairs, matches, placement_weight: float,
+                    unmatched_cost: float) -> float:
+    """:attr:`ShapeMatch.distance`: matched pairs' distance and placement, plus the
+    unmatched parts' cost."""
+    where_s, where_t = part_placements(sources), part_placements(targets)
+    total = 0.0
+    for i, j in pairs:
+        if i is None or j is None:
+            total += unmatched_cost
+        else:
+            total += (matches[(i, j)].distance
+                      + placement_weight * placement_cost(where_s[i], where_t[j]))
+    return float(total)
+
+
 def _as_parts(parts, which: str) -> list:
     if isinstance(parts, np.ndarray) or not hasattr(parts, "__len__"):
         raise InputError(f"{which}_parts must be a sequence of curves (a list), got "
