@@ -24,6 +24,7 @@ _CORE_NAMES = ("Curve", "Warp", "InputError", "InternalError", "Cancelled", "mat
 _OPTIONAL = {
     "audit_landmarks": ".core.audit",
     "match_shapes": ".core.parts",
+    "audit_shape_landmarks": ".core.parts_audit",
     "match_chain": ".core.chain",
     "match_shape_chain": ".core.shape_chain",
     "suggest_landmarks": ".core.suggest",
