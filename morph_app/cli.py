@@ -128,7 +128,8 @@ def add_match_parser(sub) -> argparse.ArgumentParser:
     add_solver_arguments(p)
     p.add_argument("--landmark", action="append", default=[], metavar="S0:S1",
                    help=f"a landmark pair in reference parameters; repeat for more "
-                        f"(at most {MAX_LANDMARKS})")
+                        f"(at most {MAX_LANDMARKS}); for drawings of several parts "
+                        f"I@S0:J@S1 (source part I at S0 to target part J at S1)")
     add_descent_arguments(p)
     p.add_argument("--json", metavar="OUT|-", help="write the result as JSON ('-' = stdout)")
     p.add_argument("--frames", metavar="OUT", help="export the geodesic (folder or file)")
@@ -210,20 +211,26 @@ def run_match(args) -> int:
 
     if len(args.landmark) > MAX_LANDMARKS:
         raise InputError(f"at most {MAX_LANDMARKS} landmark pairs, got {len(args.landmark)}")
-    landmarks = [_landmark(t) for t in args.landmark]
+    # I@S0:J@S1 names parts of drawings of several parts (cli_shapes.py reads them)
+    part_rows = any("@" in t for t in args.landmark)
+    landmarks = [] if part_rows else [_landmark(t) for t in args.landmark]
     as_landmark_array(landmarks)  # finite, in [0, 1]
-    options = solve_options_from_args(args, bool(landmarks), max_iter=args.max_iter,
+    options = solve_options_from_args(args, bool(args.landmark), max_iter=args.max_iter,
                                       tol=args.tol)
     timing = _timing(args)
     if not 0 <= args.lines <= 1000:
         raise InputError(f"--lines must be between 0 and 1000, got {args.lines}")
-    if args.audit and not landmarks:
-        raise InputError("--audit needs landmarks (--landmark S0:S1)")
+    if args.audit and not args.landmark:
+        raise InputError("--audit needs landmarks (--landmark S0:S1, or I@S0:J@S1 for "
+                         "parts)")
 
     from .cli_shapes import is_shape_match, run_shape_match
 
     if is_shape_match(args.source, args.target):  # several parts, or a chain (issue 31)
         return run_shape_match(args, landmarks, options, timing, _check_outputs)
+    if part_rows:
+        raise InputError("--landmark I@S0:J@S1 names parts of drawings of several parts; "
+                         "for two curves give S0:S1")
     args.target = args.target[0]
     from . import io as mio
     from .core.curve import Curve

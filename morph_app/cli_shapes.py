@@ -15,7 +15,7 @@ import sys
 
 from .core.errors import InputError
 
-__all__ = ["is_shape_match", "run_shape_match"]
+__all__ = ["is_shape_match", "run_shape_match", "part_landmark"]
 
 
 def is_shape_match(source: str, targets: list[str]) -> bool:
@@ -28,14 +28,28 @@ def is_shape_match(source: str, targets: list[str]) -> bool:
                for p in (source, *targets))
 
 
-def _refuse_curve_only_options(args, landmarks) -> None:
+def part_landmark(text: str) -> tuple:
+    """``"I@S0:J@S1"`` as ``((I, S0), (J, S1))``: source part I at S0 to target part J at
+    S1 (part numbers as ``morph-app match`` prints the pairs)."""
+    try:
+        a, b = text.split(":")
+        (i, s0), (j, s1) = (side.split("@") for side in (a, b))
+        return (int(i), float(s0)), (int(j), float(s1))
+    except ValueError:
+        raise InputError(f"--landmark expects I@S0:J@S1 for parts (part numbers and "
+                         f"parameters), got {text!r:.60}") from None
+
+
+def _refuse_curve_only_options(args, landmarks, several_files: bool) -> None:
     """Settings that name points of one curve pair have no meaning across parts or keys."""
     if landmarks:
-        raise InputError("--landmark pairs one curve with another; shapes of several parts "
-                         "and chains take landmarks in the library (ma.match_shapes, "
-                         "ma.match_chain)")
-    if args.audit:
-        raise InputError("--audit needs one curve pair with landmarks")
+        raise InputError("--landmark S0:S1 pairs one curve with another; for drawings of "
+                         "several parts name the parts, I@S0:J@S1")
+    if several_files and args.landmark:
+        raise InputError("--landmark I@S0:J@S1 pairs parts of two drawings; a chain takes "
+                         "landmarks in the library (ma.match_chain)")
+    if several_files and args.audit:
+        raise InputError("--audit needs two drawings with part landmarks (I@S0:J@S1)")
     if args.lines:
         raise InputError("--lines draws one curve's correspondence; not for several parts")
 
@@ -49,8 +63,9 @@ def run_shape_match(args, landmarks, options, timing, check_outputs) -> int:
     from .io.shape_files import load_shape
     from .io.shape_frames import SHAPE_FORMATS
 
-    _refuse_curve_only_options(args, landmarks)
     files = [args.source, *args.target]
+    _refuse_curve_only_options(args, landmarks, len(files) > 2)
+    rows = [part_landmark(t) for t in args.landmark]
     shapes = [load_shape(p) for p in files]
     several = any(len(s) > 1 for s in shapes)
     if args.frames and several and args.format.lower() not in SHAPE_FORMATS:
@@ -63,10 +78,11 @@ def run_shape_match(args, landmarks, options, timing, check_outputs) -> int:
     if len(files) == 2:
         from .core.parts import match_shapes
 
-        res = match_shapes(parts[0], parts[1], options=options)
+        res = match_shapes(parts[0], parts[1], rows or None, options=options)
         closed = [(parts[0][i] if i is not None else parts[1][j]).closed for i, j in res.pairs]
         words = ", ".join(_pair_words(p) for p in res.pairs)
-        line = f"{len(res.pairs)} pairs ({words}), energy {res.energy:.6g}"
+        line = (f"{len(res.pairs)} pairs ({words}), energy {res.energy:.6g}, distance "
+                f"{res.distance:.6g}")
     elif several:
         from .core.shape_chain import match_shape_chain
 
@@ -80,7 +96,16 @@ def run_shape_match(args, landmarks, options, timing, check_outputs) -> int:
         res = match_chain([p[0] for p in parts], options=options)
         closed = [res.keys[0].closed]
         line = f"chain of {len(files)} keys, energy {res.energy:.6g}"
-    _report(args, res.as_dict(), line)
+    summary = res.as_dict()
+    audit = None
+    if args.audit:
+        from .core.parts_audit import audit_shape_landmarks
+
+        audit = audit_shape_landmarks(parts[0], parts[1], rows, options=options)
+        summary["audit"] = audit.as_dict()
+    _report(args, summary, line)
+    if audit is not None:  # per pair of parts; with --json - stdout carries only the JSON
+        print(audit.table(), file=sys.stderr if args.json == "-" else sys.stdout)
     if args.frames:
         schedule = timing.schedule(args.n_frames, args.fps)
         written = _export(args, res, closed, schedule.t, several)

@@ -72,7 +72,9 @@ def test_chain_of_three_curve_files(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("extra, words", [
-    (["--landmark", "0.1:0.2"], "--landmark pairs one curve"),
+    (["--landmark", "0.1:0.2"], "--landmark S0:S1 pairs one curve"),
+    (["--landmark", "1@0.1"], "--landmark expects I@S0:J@S1"),
+    (["--landmark", "7@0.1:1@0.2"], "source part 7 is not one of 0..2"),
     (["--frames", "x.json", "--format", "lottie"], "exports as png, gif, mp4, svg"),
     (["--lines", "3"], "--lines"),
 ])
@@ -94,3 +96,44 @@ def test_chain_of_multi_part_files(letter_files, tmp_path, capsys):
     assert doc["key_times"] == [0.0, 0.5, 1.0] and len(doc["tracks"]) == 3
     with Image.open(out) as im:
         assert im.n_frames == 5
+
+
+def test_part_landmarks_pin_and_are_audited_per_pair(letter_files, capsys):
+    """``--landmark I@S0:J@S1 --audit``: the landmark pins its pair, the audit is per part."""
+    b, eight = letter_files
+    assert main(["match", str(b), str(eight), "--samples", "24", "--landmark",
+                 "1@0.0:1@0.5", "--landmark", "0@0.0:0@0.0", "--audit", "--json", "-"]) == 0
+    out = capsys.readouterr()
+    doc = json.loads(out.out)
+    assert [1, 1] in doc["pairs"] and [0, 0] in doc["pairs"]   # the file's lower hole first
+    audit = doc["audit"]["pairs"]
+    assert [p["pair"] for p in audit] == [[0, 0], [1, 1]]
+    assert [p["landmarks"] for p in audit] == [[1], [0]] and all(p["count"] == 1 for p in audit)
+    # the same costs as the library's audit with the command's settings (--lam unset:
+    # LANDMARK_LAM, --max-iter 200, --tol 1e-6)
+    import argparse
+
+    from morph_app.cli import add_match_parser
+    from morph_app.cli_options import solve_options_from_args
+
+    args = add_match_parser(argparse.ArgumentParser().add_subparsers()).parse_args(
+        [str(b), str(eight), "--samples", "24"])
+    options = solve_options_from_args(args, True, max_iter=args.max_iter, tol=args.tol)
+    shapes = [ma.io.load_shape(f).parts for f in (b, eight)]
+    want = ma.audit_shape_landmarks(shapes[0], shapes[1], [((1, 0.0), (1, 0.5)),
+                                                           ((0, 0.0), (0, 0.0))],
+                                    options=options)
+    assert [p["total_cost"] for p in audit] == pytest.approx(
+        [p.total_cost for p in want], rel=1e-9)
+    assert "source part 1 -> target part 1: 1 landmark" in out.err
+
+
+def test_part_landmarks_on_two_curves_or_a_chain_are_refused(letter_files, tmp_path, capsys):
+    b, eight = letter_files
+    t = np.linspace(0, 1, 20)
+    a = tmp_path / "a.csv"
+    np.savetxt(a, np.c_[t, np.sin(t)], delimiter=",")
+    assert main(["match", str(a), str(a), "--landmark", "0@0.1:0@0.2"]) == 2
+    assert "names parts of drawings of several parts" in capsys.readouterr().err
+    assert main(["match", str(b), str(eight), str(b), "--landmark", "0@0.1:0@0.2"]) == 2
+    assert "a chain takes landmarks in the library" in capsys.readouterr().err
