@@ -5,7 +5,11 @@ the middle and the target on the right. Every pair has one colour in all three; 
 that vanishes or appears is drawn dashed (and its pair's entry in the list below says so).
 Dragging a source part onto a target part pins that pairing (dropping it on empty space
 pins it to vanish); the shapes are matched again with the pins, off the GUI thread, and the
-view redraws when the result is in. The landmark count per part is listed with each pair.
+view redraws when the result is in. The landmark count per part is listed with each pair;
+"Audit landmarks" audits them per pair of parts
+(:func:`~morph_app.core.parts_audit.audit_shape_landmarks`) and lists each pair's cost and
+contradicting landmarks beside its count. Re-pairing a part drops the landmarks that tied
+it to its old partner (they named the old pair).
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ from PySide6.QtWidgets import (
 
 from ..core.errors import InputError
 from ..core.parts import ShapeMatch, match_shapes
+from ..core.parts_audit import ShapeAudit, audit_shape_landmarks
 from ..io.shape_frames import PART_COLORS, SHAPE_FORMATS, export_shapes
 from .heap import collect_on_ui_thread
 from .style import make_plot, pen
@@ -83,11 +88,14 @@ class PartsView(QWidget):
     -------
     solved(ShapeMatch)
         A (re)pairing is in and drawn.
+    audited(ShapeAudit)
+        The per-part landmark audit is in and listed.
     failed(str)
         The solve raised; the message says why (the previous pairing stays).
     """
 
     solved = Signal(object)
+    audited = Signal(object)
     failed = Signal(str)
     pinsChanged = Signal()  # noqa: N815 (Qt's signal naming)
 
@@ -106,6 +114,8 @@ class PartsView(QWidget):
         self.settings = settings
         self.pins: list[tuple] = [tuple(p) for p in pins]
         self.result: ShapeMatch | None = None
+        self.audit: ShapeAudit | None = None
+        self._audit_future: Future | None = None
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="parts")
         self._future: Future | None = None
         self._poll = QTimer(self)
@@ -129,7 +139,13 @@ class PartsView(QWidget):
         lay.setContentsMargins(0, 0, 0, 0)
         lay.addWidget(self.plot, 1)
         row = QHBoxLayout()
+        self.audit_button = QPushButton("Audit landmarks")
+        self.audit_button.setToolTip("what each part landmark costs in its pair's match, and "
+                                     "which contradict the parts' shapes (per pair of parts)")
+        self.audit_button.clicked.connect(self.run_audit)
+        self.audit_button.setEnabled(bool(self.part_landmarks()))
         row.addWidget(self.slider, 1)
+        row.addWidget(self.audit_button)
         row.addWidget(self.export_button)
         lay.addLayout(row)
         lay.addWidget(self.status)
@@ -149,12 +165,29 @@ class PartsView(QWidget):
         self._poll.start()
 
     def busy(self) -> bool:
-        return self._future is not None and not self._future.done()
+        return any(f is not None and not f.done() for f in (self._future, self._audit_future))
+
+    def run_audit(self) -> None:
+        """Audit the part landmarks per pair of parts on the worker thread."""
+        rows = self.part_landmarks()
+        if not rows:
+            self.status.setText("no part landmarks to audit")
+            return
+        settings = {k: v for k, v in self.settings.items()
+                    if k not in ("placement_weight", "unmatched_cost", "screen_samples")}
+        self._audit_future = self._pool.submit(audit_shape_landmarks, self.source_parts,
+                                               self.target_parts, rows, **settings)
+        self.audit_button.setEnabled(False)
+        self._poll.start()
 
     def _collect(self) -> None:
+        self._collect_audit()
         if self._future is None or not self._future.done():
+            if self._future is None and self._audit_future is None:
+                self._poll.stop()
             return
-        self._poll.stop()
+        if self._audit_future is None:
+            self._poll.stop()
         future, self._future = self._future, None
         if future.cancelled():
             return
@@ -168,13 +201,39 @@ class PartsView(QWidget):
         self._draw()
         self.solved.emit(result)
 
+    def _collect_audit(self) -> None:
+        future = self._audit_future
+        if future is None or not future.done():
+            return
+        self._audit_future = None
+        self.audit_button.setEnabled(bool(self.part_landmarks()))
+        if future.cancelled():
+            return
+        try:
+            audit = future.result()
+        except Exception as exc:  # noqa: BLE001 (shown to the user)
+            self.status.setText(f"could not audit the landmarks: {exc}")
+            self.failed.emit(str(exc))
+            return
+        self.audit = audit
+        if self.result is not None:
+            self._draw()
+        self.audited.emit(audit)
+
     def pin(self, source: int | None, target: int | None) -> None:
-        """Pin ``source`` to ``target`` (None: vanish / appear), dropping pins it overrides,
-        and solve again."""
+        """Pin ``source`` to ``target`` (None: vanish / appear), dropping pins it overrides
+        and the part landmarks that tied either part to another, and solve again."""
         self.pins = [p for p in self.pins
                      if not ((source is not None and p[0] == source)
                              or (target is not None and p[1] == target))]
         self.pins.append((source, target))
+        rows = self.part_landmarks()
+        kept = [r for r in rows if (r[0][0], r[1][0]) == (source, target)
+                or (r[0][0] != source and r[1][0] != target)]
+        if len(kept) != len(rows):  # they named the old pairs
+            self.landmarks = kept or None
+            self.audit = None
+            self.audit_button.setEnabled(bool(kept))
         self.pinsChanged.emit()
         self.solve()
 
@@ -270,10 +329,20 @@ class PartsView(QWidget):
             words.append(f"<span style='color:{_hex(colour)}'>■</span> "
                          + (f"{i} vanishes" if j is None else f"{j} appears" if i is None
                             else f"{i} → {j}")
-                         + (f" ({n_lm} landmark{'s' if n_lm != 1 else ''})" if n_lm else "")
+                         + (f" ({n_lm} landmark{'s' if n_lm != 1 else ''}"
+                            f"{self._audit_words((i, j))})" if n_lm else "")
                          + (" (pinned)" if (i, j) in self.pins else ""))
         self.status.setText("pairs: " + ", ".join(words))
         self._draw_morph()
+
+    def _audit_words(self, pair) -> str:
+        """", cost 0.18, 1 contradicts" for a pair the audit covers, else ""."""
+        part = None if self.audit is None else self.audit.for_pair(pair)
+        if part is None:
+            return ""
+        bad = len(part.audit.contradictory)
+        return (f", cost {part.total_cost:.3g}"
+                + (f", {bad} contradict{'s' if bad == 1 else ''}" if bad else ""))
 
     def _draw_morph(self) -> None:
         if self.result is None:
@@ -325,6 +394,9 @@ class PartsView(QWidget):
 
     def closeEvent(self, event):  # noqa: N802 (Qt's name)
         self._poll.stop()
+        for future in (self._future, self._audit_future):
+            if future is not None:
+                future.cancel()
         self._pool.shutdown(wait=False, cancel_futures=True)
         super().closeEvent(event)
 
