@@ -40,6 +40,7 @@ from .style import make_plot, pen
 __all__ = ["PartsView", "PairingViewBox", "open_parts_window", "parts_window_for_project"]
 
 _POLL_MS = 25
+LANDMARK_LAM = 10.0  # λ when part landmarks are given without one (as morph-app match)
 _GAP = 0.35       # space between the three panels, a fraction of the widest shape
 _PICK = 0.06      # how near (a fraction of the view's width) a press must be to a part
 
@@ -82,7 +83,8 @@ class PartsView(QWidget):
     pins : list of (int or None, int or None), optional
         Pairings fixed from the start (a saved project's).
     settings : dict
-        Solver keywords for every pair (``n_samples``, ``lam`` ...).
+        Solver keywords for every pair (``n_samples``, ``lam`` ...); with part landmarks
+        and no ``lam``, ``lam`` is ``LANDMARK_LAM`` (10, as on the command line).
 
     Signals
     -------
@@ -111,6 +113,9 @@ class PartsView(QWidget):
         self.source_elements = _flags(source_elements, len(self.source_parts), 0)
         self.target_elements = _flags(target_elements, len(self.target_parts), 0)
         self.landmarks = landmarks
+        if "lam" not in settings and "options" not in settings and self.part_landmarks():
+            # landmarks with λ = 0 would do nothing: the command line's weight, as there
+            settings = {**settings, "lam": LANDMARK_LAM}
         self.settings = settings
         self.pins: list[tuple] = [tuple(p) for p in pins]
         self.result: ShapeMatch | None = None
@@ -360,7 +365,11 @@ class PartsView(QWidget):
             pair = self.result.pairs[entry]
             part = (self.source_parts[pair[0]] if pair[0] is not None
                     else self.target_parts[pair[1]])
-            pts = points + [shift, 0.0]
+            # a vanishing (appearing) part stays where it is in the source (target): it
+            # sits in the middle panel as the source (target) shape does there
+            where = (self._offsets[1] if pair[1] is None
+                     else self._offsets[2] - step if pair[0] is None else shift)
+            pts = points + [where, 0.0]
             if part.closed:
                 pts = np.vstack([pts, pts[:1]])
             line = item.plot(pts[:, 0], pts[:, 1], pen=pen(self.pair_color(entry), 2.0))
