@@ -32,6 +32,7 @@ from .easing_editor import TimingPanel
 from .export_dialog import ExportDialog, finish_exports, open_export_dialog
 from .files import AUTOSAVE_MS, FilesController, settings_store
 from .heap import IdleHeap, collect_on_ui_thread
+from .key_strip import install_key_strip
 from .landmark_audit import AuditController
 from .landmark_list import LandmarkList
 from .menus import install_menus, rebuild_recent
@@ -111,6 +112,7 @@ class MainWindow(QMainWindow):
                              warp=self.warp_plot, convergence=self.convergence,
                              suggest=self.suggestions, timing=self.timing_panel))
         self.tabs, self.splitter, self.docks = layout.tabs, layout.curves, layout.docks
+        self.key_strip = install_key_strip(self)  # issue 31: a keyframe chain (a "Keys" dock)
         self.modes = Modes(self.tabs, self.splitter, self.motion_panel, self.collection_panel,
                            self.undo_stack, self.statusBar(), parent=self)
         self.result_label = self.modes.result_label
