@@ -16,7 +16,7 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtGui import QPainterPath
 
-from ..model.collection import CollectionModel, thumbnail_points
+from ..model.collection import CollectionModel, thumbnail_parts, thumbnail_points
 from ..model.palette import SOURCE_COLOR, TARGET_COLOR
 from .style import make_plot, pen
 
@@ -83,6 +83,13 @@ class CollectionMap:
         self.plot.getViewBox().enableAutoRange()
         self.symbols = {}
         for i, shape in enumerate(self.model.shapes):
+            if shape.several:  # every part in one symbol (holes drawn as their outlines)
+                path = QPainterPath()
+                for part, pts in zip(shape.parts, thumbnail_parts(shape.parts, (0.0, 0.0),
+                                                                  1.0), strict=True):
+                    path.addPath(outline_path(pts, part.closed))
+                self.symbols[i] = path
+                continue
             pts = thumbnail_points(shape.curve, (0.0, 0.0), 1.0)
             self.symbols[i] = outline_path(pts, shape.curve.closed)
 

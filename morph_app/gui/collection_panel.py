@@ -289,7 +289,10 @@ class CollectionPanel(QWidget):
     def _on_result(self, _rid: int, value) -> None:
         if isinstance(value, DistanceOutput):
             self.model.add_distances(value.pairs)
-            if self.model.complete:
+            if self.model.complete and self.model.has_parts:
+                self._say(f"{self.model.n_pairs} distances done (shapes of several parts: "
+                          "no mean)")
+            elif self.model.complete:
                 self._say(f"{self.model.n_pairs} distances done; computing the mean…")
                 self.start_mean()
         elif isinstance(value, MeanOutput):

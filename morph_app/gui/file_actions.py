@@ -114,7 +114,15 @@ def open_motion(win, paths) -> bool:
 
 def open_pair_in_curves(win, source, target) -> bool:
     """Two shapes picked in Collection mode become the source and the target, with the
-    labels both carry as landmark pairs (one undoable step)."""
+    labels both carry as landmark pairs (one undoable step); two shapes of which one has
+    several parts open in a parts window instead."""
+    if getattr(source, "several", False) or getattr(target, "several", False):
+        paths = [source.path, target.path]
+        if None not in paths and open_parts(win, [str(p) for p in paths]):
+            return True
+        win.show_error("Cannot open", f"{source.name} and {target.name}: shapes of several "
+                       "parts open from their files in a parts window")
+        return False
     win.modes.show_curves()
     win.undo_stack.beginMacro(f"Open {source.name} and {target.name} from the collection")
     try:

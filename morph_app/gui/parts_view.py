@@ -428,7 +428,7 @@ def open_parts_window(files, **settings):
         if project.shapes is None:
             return None
         return parts_window_for_project(project, files[0], **settings)
-    if len(files) != 2 or not all(f.lower().endswith(".svg") for f in files):
+    if len(files) != 2 or not any(f.lower().endswith(".svg") for f in files):
         return None
     try:
         shapes = [load_shape(f) for f in files]

@@ -79,14 +79,23 @@ class Shape:
     path : Path or None
         Where it was read from (None for shapes made in code).
     curve : Curve
+        The shape's curve; for a shape of several parts, its first part (the outline).
     labels : dict
         Label → reference parameter of ``curve`` (possibly empty).
+    parts : tuple of Curve
+        Every part of a shape of several parts (a multi-part SVG); empty for a curve.
     """
 
     name: str
     path: Path | None
     curve: Curve
     labels: dict = field(default_factory=dict)
+    parts: tuple = ()
+
+    @property
+    def several(self) -> bool:
+        """Whether the shape has several parts."""
+        return len(self.parts) > 1
 
 
 def _read_landmarks(path: Path, names: list[str]) -> list[dict]:
@@ -118,7 +127,7 @@ def load_folder(folder) -> list[Shape]:
         and closed curves or dimensions, bad landmarks — naming the file.
     """
     from ..collections.inputs import as_collection
-    from ..io import CURVE_SUFFIXES, load_curve
+    from ..io import CURVE_SUFFIXES
 
     folder = Path(folder)
     if not folder.is_dir():
@@ -129,20 +138,34 @@ def load_folder(folder) -> list[Shape]:
     if len(files) < 2:
         raise InputError(f"{folder}: a collection needs at least two curve files "
                          f"({', '.join(CURVE_SUFFIXES)}), found {len(files)}")
-    curves = []
+    items = []
     for f in files:
         try:
-            curves.append(load_curve(f))
+            items.append(_load_item(f))
         except InputError as exc:
             raise InputError(f"{f.name}: {exc}") from None
     names = [f.name for f in files]
     lm_file = folder / LANDMARKS_FILE
     labels = _read_landmarks(lm_file, names) if lm_file.is_file() else [{} for _ in files]
     # one validation with the library's words (mixed kinds, dimensions, label ranges)
-    coll = as_collection(curves, landmarks=labels, min_size=2, names=names,
-                         what=f"collection {folder.name}")
+    coll = as_collection(items, landmarks=labels, min_size=2, names=names,
+                         what=f"collection {folder.name}", allow_parts=True)
+    if coll.parts:  # shapes of several parts: every pair by match_shapes
+        return [Shape(name=n, path=f, curve=c.parts[0], parts=tuple(c.parts))
+                for n, f, c in zip(names, files, coll.curves, strict=True)]
     return [Shape(name=n, path=f, curve=c, labels=dict(lab))
             for n, f, c, lab in zip(names, files, coll.curves, coll.labels, strict=True)]
+
+
+def _load_item(path: Path):
+    """A curve, or the list of parts of a multi-part SVG (issue 31)."""
+    from ..io import load_curve, load_shape
+
+    if path.suffix.lower() == ".svg":
+        shape = load_shape(path)
+        if len(shape) > 1:
+            return list(shape.parts)
+    return load_curve(path)
 
 
 def shared_landmarks(source: Shape, target: Shape) -> np.ndarray:
@@ -287,9 +310,18 @@ class DistanceOutput:
 
 
 def solve_pair(request: DistanceRequest, i: int, j: int, cancel=None) -> float:
-    """``match(curves[i], curves[j]).distance`` with the labels both carry."""
-    from ..collections.inputs import pair_landmarks
+    """``match(curves[i], curves[j]).distance`` with the labels both carry; for shapes of
+    several parts (:class:`~morph_app.collections.inputs.PartsItem`),
+    ``match_shapes(...).distance``."""
+    from ..collections.inputs import PartsItem, pair_landmarks
     from ..core.match import match
+
+    a, b = request.curves[i], request.curves[j]
+    if isinstance(a, PartsItem):
+        from ..core.parts import match_shapes
+
+        return float(match_shapes(a.parts, b.parts, options=request.options,
+                                  cancel=cancel).distance)
 
     lm = pair_landmarks(request.labels[i], request.labels[j])
     return float(match(request.curves[i], request.curves[j], landmarks=lm,
@@ -390,6 +422,18 @@ class ShapeView:
     labels: tuple
     landmarks: np.ndarray
     caption: str
+
+
+def thumbnail_parts(parts, center, size: float) -> list[np.ndarray]:
+    """Every part's first two coordinates, the whole shape centred at ``center`` with
+    largest extent ``size`` (one ``(N, 2)`` array per part, closed parts closed)."""
+    pts = [c.nodes()[0][:, :2] if c.closed else c.points[:, :2] for c in parts]
+    everything = np.vstack(pts)
+    lo, hi = everything.min(axis=0), everything.max(axis=0)
+    extent = float(np.max(hi - lo))
+    scale = size / extent if extent > 0 else 0.0
+    mid = 0.5 * (lo + hi)
+    return [(p - mid) * scale + np.asarray(center, dtype=float)[:2] for p in pts]
 
 
 def thumbnail_points(curve: Curve, center, size: float) -> np.ndarray:
@@ -515,9 +559,21 @@ class CollectionModel:
         """The pairs not solved yet, in row order."""
         todo = tuple(p for row in row_pairs(len(self.shapes)) for p in row
                      if not np.isfinite(self.distances[p]))
-        return DistanceRequest(curves=tuple(s.curve for s in self.shapes),
+        return DistanceRequest(curves=self._items(),
                                labels=tuple(s.labels for s in self.shapes),
                                options=self.options, pairs=todo)
+
+    @property
+    def has_parts(self) -> bool:
+        """Whether a shape has several parts (then every pair is a shape match)."""
+        return any(s.several for s in self.shapes)
+
+    def _items(self) -> tuple:
+        if not self.has_parts:
+            return tuple(s.curve for s in self.shapes)
+        from ..collections.inputs import PartsItem
+
+        return tuple(PartsItem(parts=s.parts or (s.curve,)) for s in self.shapes)
 
     def add_distances(self, items) -> None:
         """Enter solved pairs (:class:`PairDistance`); the map follows when shapes join."""
@@ -667,6 +723,10 @@ class CollectionModel:
     def mean_request(self) -> MeanRequest:
         if not self.shapes:
             raise InputError("open a folder of shapes first")
+        if self.has_parts:
+            several = next(s.name for s in self.shapes if s.several)
+            raise InputError(f"{several} is a shape of several parts: the map and the "
+                             "distances hold, the mean and its modes are for single curves")
         return MeanRequest(curves=tuple(s.curve for s in self.shapes),
                            labels=tuple(s.labels for s in self.shapes), options=self.options)
 
