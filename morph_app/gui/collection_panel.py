@@ -292,6 +292,8 @@ class CollectionPanel(QWidget):
             if self.model.complete and self.model.has_parts:
                 self._say(f"{self.model.n_pairs} distances done (shapes of several parts: "
                           "no mean)")
+                self.mean_caption.setText("mean: not computed for shapes of several parts "
+                                          "(the map and the distances are theirs)")
             elif self.model.complete:
                 self._say(f"{self.model.n_pairs} distances done; computing the mean…")
                 self.start_mean()

@@ -77,6 +77,7 @@ def test_collection_mode_maps_them_and_a_pair_opens_in_a_parts_window(qtbot, win
     panel.open_folder(folder, n_samples=N)
     qtbot.waitUntil(lambda: panel.model.complete and not panel.busy, timeout=240_000)
     assert panel.model.result is None and "no mean" in panel.status_text
+    assert "not computed for shapes of several parts" in panel.mean_caption.text()
     D = np.asarray(panel.model.distances)
     np.testing.assert_array_equal(D, D.T)
     np.testing.assert_array_equal(np.diag(D), 0.0)
