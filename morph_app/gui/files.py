@@ -222,9 +222,10 @@ class FilesController(QObject):
             return False
         from ..core.options import SolveOptions
         from ..core.timing import Timing
+        from ..model.key_chain import KeyChain
 
         self._load({"source": None, "target": None, "landmarks": (),
-                    "settings": SolveOptions(), "timing": Timing()}, None)
+                    "settings": SolveOptions(), "timing": Timing(), "chain": KeyChain()}, None)
         self.sigStatus.emit("new document")
         return True
 

@@ -5,7 +5,8 @@ between the source and the target as that pair's landmarks (the first time, the 
 goes in first); the target then becomes the source, so the next target drawn or opened,
 and the landmarks placed on it, make the next pair. Keys are reordered with ◀ / ▶ (a
 pair's landmarks follow its two keys, :class:`~morph_app.model.key_chain.KeyChain`) and
-removed with Remove. Beside the strip, the morph through the whole chain
+removed with Remove. The chain is the document's (``doc.chain``): every change is an
+undoable edit and a project saves it. Beside the strip, the morph through the whole chain
 (:func:`~morph_app.core.chain.match_chain`, solved off the GUI thread with the document's
 settings) is scrubbed with a slider over the chain's time and exported as GIF, MP4,
 Lottie, animated SVG or PNG frames.
@@ -76,7 +77,6 @@ class KeyStrip(QWidget):
         super().__init__(parent)
         collect_on_ui_thread()  # its solves run in a pool thread (see heap.py)
         self.doc, self.push = doc, push
-        self.chain = KeyChain()
         self.result = None
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="chain")
         self._future: Future | None = None
@@ -135,16 +135,28 @@ class KeyStrip(QWidget):
         self._morph_item = None
         self._key_items: list = []
         self._refresh()
+        doc.events.chain.connect(self._on_chain)
+
+    @property
+    def chain(self) -> KeyChain:
+        """The document's chain."""
+        return self.doc.chain
 
     # -- the chain ---------------------------------------------------------------------------
-    def set_chain(self, chain: KeyChain) -> None:
-        """Show ``chain`` and solve the morph through it (two keys or more)."""
-        self.chain = chain
+    def set_chain(self, chain: KeyChain, text: str = "Change the keys", **changes) -> None:
+        """Make ``chain`` the document's (one undoable edit, with any other ``changes``)."""
+        self.push(edits.set_chain(self.doc, chain, text, **changes))
+
+    def _on_chain(self, chain: KeyChain) -> None:
+        """The document's chain changed (an edit, an undo, a project): show it and solve
+        the morph through it (two keys or more)."""
         self.result = None
         self._refresh()
         self.chainChanged.emit(chain)
         if len(chain) >= 2:
             self.solve()
+        elif self._future is not None:
+            self._future.cancel()
 
     def add_current(self) -> bool:
         """Append the document's target as a key (the source first when the chain is
@@ -168,14 +180,9 @@ class KeyStrip(QWidget):
             chain = chain.added(doc.target, pairs or None)
         except InputError as exc:
             return self._fail(str(exc))
-        target = doc.target
-        # the target is the next pair's source; the next target is drawn or opened
-        for edit in (edits.set_curve(doc, "source", target, "Key: the target becomes the "
-                                                            "source"),
-                     edits.clear_landmarks(doc) if doc.landmarks else None):
-            if edit is not None:
-                self.push(edit)
-        self.set_chain(chain)
+        # one undo step: the key, and the target as the next pair's source (its landmarks
+        # are the new pair's now); the next target is drawn or opened
+        self.set_chain(chain, f"Add key {len(chain) - 1}", source=doc.target, landmarks=())
         self.status.setText(f"key {len(chain) - 1} added{note}; draw or open the next "
                             "target (it pairs with this key)")
         return True
@@ -185,14 +192,14 @@ class KeyStrip(QWidget):
         to = k + step
         if k < 0 or not 0 <= to < len(self.chain):
             return
-        self.set_chain(self.chain.moved(k, to))
+        self.set_chain(self.chain.moved(k, to), f"Move key {k}")
         self.list.setCurrentRow(to)
 
     def remove_selected(self) -> None:
         k = self.list.currentRow()
         if k < 0:
             return
-        self.set_chain(self.chain.removed(k))
+        self.set_chain(self.chain.removed(k), f"Remove key {k}")
         self.list.setCurrentRow(min(k, len(self.chain) - 1))
 
     # -- solving -----------------------------------------------------------------------------

@@ -17,6 +17,7 @@ from .encoders import (
 from .project import (
     FORMAT_VERSION,
     Project,
+    ProjectChain,
     ProjectShapes,
     load_project,
     recovery_path,
@@ -29,6 +30,7 @@ __all__ = [
     "CURVE_SUFFIXES",
     "FORMAT_VERSION",
     "Project",
+    "ProjectChain",
     "ProjectShapes",
     "load_curve",
     "load_project",

@@ -12,12 +12,16 @@ Layout of format 2::
                      "element": 0}, ...],
          "target": [...],
          "pins": [[i | null, j | null], ...],
-         "part_landmarks": [[[i, s0], [j, s1]], ...]}}
+         "part_landmarks": [[[i, s0], [j, s1]], ...]},
+     "chain": null | {"keys": [{"points": ..., "closed": ..., "params": ...}, ...],
+                      "landmarks": [[[s0, s1], ...], ...]}}
 
 ``"shapes"`` holds two shapes of several parts (the parts view's work): every part with
 its reference parameters, whether it is a hole and which drawn element it came from, the
-pairings the user pinned and the landmarks that name parts. Format 1 is format 2 without
-``"shapes"`` (read as ``null``).
+pairings the user pinned and the landmarks that name parts. ``"chain"`` holds the keys of a
+keyframe chain (the app's Keys dock) and the landmarks of each neighbouring pair (one list
+per pair, key ``k`` to key ``k + 1``). Format 1 is format 2 without ``"shapes"`` and
+``"chain"`` (read as ``null``).
 
 Format 0 (the layout before versions were written; still read and migrated): no
 ``"version"`` key, curves under ``"curve_a"``/``"curve_b"``, landmarks as
@@ -50,7 +54,8 @@ from .curve_files import (
 )
 from .svg import MAX_SVG_PARTS, ShapeParts
 
-__all__ = ["FORMAT_VERSION", "Project", "ProjectShapes", "load_project", "save_project",
+__all__ = ["FORMAT_VERSION", "Project", "ProjectShapes", "ProjectChain", "MAX_CHAIN_KEYS",
+           "load_project", "save_project",
            "save_autosave", "recovery_path", "recovery_available", "PROJECT_SUFFIX"]
 
 FORMAT_VERSION = 2
@@ -80,6 +85,27 @@ class ProjectShapes:
     part_landmarks: list = field(default_factory=list)
 
 
+#: most keys a project's chain holds (each neighbouring pair is one solve)
+MAX_CHAIN_KEYS = 200
+
+
+@dataclass
+class ProjectChain:
+    """The keys of a keyframe chain and the landmarks of each neighbouring pair.
+
+    Attributes
+    ----------
+    keys : list of Curve
+        All open or all closed, of one dimension.
+    landmarks : list of list of (float, float)
+        ``landmarks[k]``: the pairs ``(s0, s1)`` of key ``k`` to key ``k + 1``
+        (``len(keys) - 1`` lists, possibly empty).
+    """
+
+    keys: list = field(default_factory=list)
+    landmarks: list = field(default_factory=list)
+
+
 @dataclass
 class Project:
     """Everything a user's work consists of, independent of the app.
@@ -102,6 +128,8 @@ class Project:
     shapes : ProjectShapes or None
         Two shapes of several parts with their pins and part landmarks (the parts view's
         work); None in a project of two curves.
+    chain : ProjectChain or None
+        A keyframe chain (the Keys dock's); None when there is none.
     """
 
     source: Curve | None = None
@@ -111,6 +139,7 @@ class Project:
     name: str = ""
     description: str = ""
     shapes: ProjectShapes | None = None
+    chain: ProjectChain | None = None
 
 
 def save_project(path, project: Project) -> Path:
@@ -131,9 +160,11 @@ def _project_text(project: Project) -> str:
         "landmarks": [list(p) for p in _landmarks(project.landmarks)],
         "settings": _settings(project.settings),
         "shapes": _shapes_to_doc(project.shapes),
+        "chain": _chain_to_doc(project.chain),
     }
-    # what is written must read back: the shapes go through the reader's checks first
+    # what is written must read back: the shapes and chain go through the reader's checks
     _shapes_from_doc(doc["shapes"])
+    _chain_from_doc(doc["chain"])
     return json.dumps(doc, indent=1, allow_nan=False) + "\n"
 
 
@@ -243,7 +274,7 @@ def _migrate_0_to_1(doc: dict) -> dict:
 
 
 def _migrate_1_to_2(doc: dict) -> dict:
-    return {**doc, "version": 2, "shapes": None}
+    return {**doc, "version": 2, "shapes": None, "chain": None}
 
 
 _MIGRATIONS = {0: _migrate_0_to_1, 1: _migrate_1_to_2}
@@ -283,7 +314,55 @@ def _from_doc(doc: dict) -> Project:
     settings = doc.get("settings", {})
     return Project(source=curves["source"], target=curves["target"],
                    landmarks=_landmarks(landmarks), settings=_settings(settings), name=name,
-                   description=description, shapes=_shapes_from_doc(doc.get("shapes")))
+                   description=description, shapes=_shapes_from_doc(doc.get("shapes")),
+                   chain=_chain_from_doc(doc.get("chain")))
+
+
+# -- keyframe chains ---------------------------------------------------------------------
+def _chain_to_doc(chain: ProjectChain | None):
+    if chain is None:
+        return None
+    if not isinstance(chain, ProjectChain):
+        raise InputError(f"Project.chain must be a ProjectChain or None, got "
+                         f"{type(chain).__name__}")
+    return {"keys": [curve_to_dict(as_curve(c, f"key {k}")) for k, c in enumerate(chain.keys)],
+            "landmarks": [[[_json_number(a), _json_number(b)] for a, b in pairs]
+                          for pairs in chain.landmarks]}
+
+
+def _chain_from_doc(doc) -> ProjectChain | None:
+    if doc is None:
+        return None
+    if not isinstance(doc, dict):
+        raise InputError("'chain' must be an object with 'keys' and 'landmarks', or null")
+    items = doc.get("keys")
+    if not isinstance(items, list) or not items:
+        raise InputError("'chain' needs a non-empty list of 'keys'")
+    if len(items) > MAX_CHAIN_KEYS:
+        raise InputError(f"the chain has {len(items)} keys (at most {MAX_CHAIN_KEYS})")
+    keys = []
+    for k, item in enumerate(items):
+        try:
+            keys.append(curve_from_dict(item))
+        except InputError as exc:
+            raise InputError(f"chain key {k}: {exc}") from None
+    for k, c in enumerate(keys):
+        if c.closed != keys[0].closed or c.dim != keys[0].dim:
+            raise InputError(f"chain key {k} is not of the first key's kind (open or "
+                             "closed, dimension)")
+    pairs = doc.get("landmarks", [[] for _ in keys[1:]])
+    if not isinstance(pairs, list) or len(pairs) != len(keys) - 1:
+        raise InputError(f"the chain's 'landmarks' must hold one list per neighbouring "
+                         f"pair ({len(keys) - 1}), got {pairs!r:.60}")
+    landmarks = []
+    for k, rows in enumerate(pairs):
+        if not isinstance(rows, list):
+            raise InputError(f"chain pair {k}: landmarks must be a list of [s0, s1]")
+        try:
+            landmarks.append(_landmarks(rows))
+        except InputError as exc:
+            raise InputError(f"chain pair {k}: {exc}") from None
+    return ProjectChain(keys=keys, landmarks=landmarks)
 
 
 # -- shapes of several parts ------------------------------------------------------------

@@ -9,7 +9,7 @@ type, :class:`~morph_app.core.options.SolveOptions`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ..core.curve import Curve
 from ..core.errors import InputError
@@ -17,6 +17,7 @@ from ..core.options import SolveOptions
 from ..core.timing import Timing
 from .crossing import Crossings, find_crossings
 from .events import Emitter
+from .key_chain import KeyChain
 from .solve import SolveOutput, SolveRequest
 from .timing_state import timing_from_settings, timing_to_settings
 
@@ -33,7 +34,7 @@ __all__ = [
 ]
 
 CURVE_ROLES = ("source", "target")
-_EDITABLE = ("source", "target", "landmarks", "settings", "auto_solve", "timing")
+_EDITABLE = ("source", "target", "landmarks", "settings", "auto_solve", "timing", "chain")
 
 
 class DocumentEvents:
@@ -46,6 +47,7 @@ class DocumentEvents:
         self.settings = Emitter()
         self.auto_solve = Emitter()
         self.timing = Emitter()
+        self.chain = Emitter()
         self.output = Emitter()
         self.file_path = Emitter()
         self.changed = Emitter()
@@ -76,6 +78,7 @@ class _State:
     settings: SolveOptions = SolveOptions()
     auto_solve: bool = True  # an app preference, never saved in projects
     timing: Timing = Timing()  # easing and holds of playback and export (saved)
+    chain: KeyChain = field(default_factory=KeyChain)  # the Keys dock's chain (saved)
     output: SolveOutput | None = None
     file_path: str | None = None
 
@@ -89,7 +92,7 @@ class Document:
     Events
     ------
     events.source, events.target, events.landmarks, events.settings, events.auto_solve,
-    events.timing,
+    events.timing, events.chain,
     events.output, events.file_path : emitted with the new value after a change.
     events.changed : emitted with the set of changed field names after every apply.
     """
@@ -107,6 +110,7 @@ class Document:
     settings = property(lambda self: self._s.settings)
     auto_solve = property(lambda self: self._s.auto_solve)
     timing = property(lambda self: self._s.timing)
+    chain = property(lambda self: self._s.chain)
     output = property(lambda self: self._s.output)
     file_path = property(lambda self: self._s.file_path)
 
@@ -223,7 +227,8 @@ class Document:
             settings.update(timing_to_settings(self.timing))
         return Project(source=self.source, target=self.target,
                        landmarks=[(float(a), float(b)) for a, b in lms],
-                       settings=settings, name=_stem(self.file_path))
+                       settings=settings, name=_stem(self.file_path),
+                       chain=self.chain.to_project())
 
     def project_changes(self, project) -> dict:
         """The :meth:`apply` changes that load ``project`` (validated first).
@@ -237,7 +242,8 @@ class Document:
                       for i, (a, b) in enumerate(project.landmarks))
         return {"source": project.source, "target": project.target,
                 "landmarks": pairs, "settings": settings,
-                "timing": timing_from_settings(project.settings)}
+                "timing": timing_from_settings(project.settings),
+                "chain": KeyChain.from_project(getattr(project, "chain", None))}
 
 
 def settings_to_project(options: SolveOptions) -> dict:
@@ -337,3 +343,5 @@ def _validate(name: str, value) -> None:
         raise TypeError("auto_solve must be True or False")
     elif name == "timing" and not isinstance(value, Timing):
         raise TypeError("timing must be a Timing")
+    elif name == "chain" and not isinstance(value, KeyChain):
+        raise TypeError("chain must be a KeyChain")

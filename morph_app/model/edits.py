@@ -36,6 +36,7 @@ __all__ = [
     "force_start",
     "change_settings",
     "set_timing",
+    "set_chain",
     "load_project",
 ]
 
@@ -255,6 +256,12 @@ def set_timing(doc: Document, timing, merge_key=None) -> Edit:
     if not isinstance(timing, Timing):
         raise InputError(f"timing must be a Timing, got {type(timing).__name__}")
     return Edit("settings", "Change timing", {"timing": timing}, merge_key)
+
+
+def set_chain(doc: Document, chain, text: str, **changes) -> Edit:
+    """A new keyframe chain (:class:`~morph_app.model.key_chain.KeyChain`), with any other
+    field ``changes`` in the same undo step (adding a key makes the target the source)."""
+    return Edit("chain", text, {"chain": chain, **changes})
 
 
 def load_project(doc: Document, project, text: str = "Open project") -> Edit:

@@ -21,16 +21,17 @@ import numpy as np
 from ..core.curve import Curve
 from ..core.errors import InputError
 from ..core.landmarks import as_landmark_array
+from ..io.project import MAX_CHAIN_KEYS, ProjectChain
 
 __all__ = ["KeyChain", "MAX_KEYS"]
 
-#: most keys a chain holds (each pair is one solve)
-MAX_KEYS = 200
+#: most keys a chain holds (each pair is one solve), as many as a project keeps
+MAX_KEYS = MAX_CHAIN_KEYS
 
 _ids = count(1)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # compared by identity: a change is a new chain
 class KeyChain:
     """Keys in chain order and the landmarks of each neighbouring pair.
 
@@ -142,6 +143,26 @@ class KeyChain:
                              "dimension)")
         return KeyChain(keys=self.keys[:k] + (curve,) + self.keys[k + 1:], ids=self.ids,
                         pair_landmarks=dict(self.pair_landmarks))
+
+    # -- projects --------------------------------------------------------------------------
+    def to_project(self) -> ProjectChain | None:
+        """The chain as a project keeps it (None when it has no keys)."""
+        if not self.keys:
+            return None
+        return ProjectChain(keys=list(self.keys),
+                            landmarks=[[(float(a), float(b)) for a, b in self.landmarks(k)]
+                                       for k in range(len(self.keys) - 1)])
+
+    @classmethod
+    def from_project(cls, chain: ProjectChain | None) -> KeyChain:
+        """A chain from a project's (empty for None)."""
+        out = cls()
+        if chain is None:
+            return out
+        for k, curve in enumerate(chain.keys):
+            out = out.added(curve, chain.landmarks[k - 1] if k and chain.landmarks[k - 1]
+                            else None)
+        return out
 
     # -- solving ---------------------------------------------------------------------------
     def solve(self, *, key_times=None, cancel=None, **options):

@@ -96,3 +96,33 @@ def test_a_key_of_another_kind_is_refused(window, strip, qtbot):
     with qtbot.waitSignal(strip.failed, timeout=SOLVE_MS) as blocker:
         click(qtbot, strip.add_button)
     assert "keys are open" in blocker.args[0] and len(strip.chain) == 2
+
+
+def test_adding_a_key_is_one_undo_step(window, strip, qtbot):
+    source, target, landmarks = window.doc.source, window.doc.target, window.doc.landmarks
+    click(qtbot, strip.add_button)
+    assert len(strip.chain) == 2 and window.doc.source is target
+    assert window.menus.undo.isEnabled()
+    window.undo_stack.undo()
+    assert len(strip.chain) == 0 and strip.list.count() == 0
+    assert window.doc.source is source and window.doc.landmarks == landmarks
+    window.undo_stack.redo()
+    assert len(strip.chain) == 2 and strip.list.count() == 2
+
+
+def test_the_chain_is_saved_and_opened_with_the_project(window, strip, qtbot, tmp_path):
+    click(qtbot, strip.add_button)
+    window.push(edits.set_curve(window.doc, "target", key(0.1)))
+    with qtbot.waitSignal(strip.solved, timeout=SOLVE_MS):
+        click(qtbot, strip.add_button)
+    keys, counts = strip.chain.keys, strip.chain.landmark_counts()
+    assert window.modified
+    path = tmp_path / "chain.morph.json"
+    assert window.save_to(str(path))
+    assert window.new_document() and len(strip.chain) == 0
+    with qtbot.waitSignal(strip.solved, timeout=SOLVE_MS):
+        assert window.open_project(str(path))
+    assert strip.chain.landmark_counts() == counts and len(strip.chain) == 3
+    for a, b in zip(strip.chain.keys, keys, strict=True):
+        assert np.array_equal(a.points, b.points) and np.array_equal(a.params, b.params)
+    np.testing.assert_array_equal(strip.chain.landmarks(0), [[0.3, 0.4]])

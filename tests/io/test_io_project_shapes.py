@@ -167,3 +167,46 @@ def test_the_saved_pairing_solves_as_pinned(tmp_path, shapes):
     res = ma.match_shapes(back.source.parts, back.target.parts, back.part_landmarks,
                           pin=back.pins, n_samples=32)
     assert set(back.pins) <= set(res.pairs) and (0, 0) in res.pairs
+
+
+# -- keyframe chains --------------------------------------------------------------------
+def chain_keys():
+    t = np.linspace(0, 1, 30)
+    warped = np.r_[0.0, np.sort(np.random.default_rng(5).uniform(0, 1, 28)), 1.0]
+    return [ma.Curve(np.c_[t, a * np.sin(np.pi * t)], params=warped if a == 0.6 else None)
+            for a in (0.2, 0.6, 0.1)]
+
+
+def test_a_chain_round_trips_exactly(tmp_path):
+    from morph_app.io.project import ProjectChain
+
+    chain = ProjectChain(keys=chain_keys(), landmarks=[[(0.3, 0.4), (0.5, 0.55)], []])
+    path = tmp_path / "chain.morph.json"
+    save_project(path, Project(source=chain.keys[2], chain=chain))
+    back = load_project(path).chain
+    assert back.landmarks == [[(0.3, 0.4), (0.5, 0.55)], []]
+    for a, b in zip(back.keys, chain.keys, strict=True):
+        assert np.array_equal(a.points, b.points) and np.array_equal(a.params, b.params)
+    assert load_project(RESOURCES / "fig3-elastic.morph.json").chain is None
+
+
+@pytest.mark.parametrize("change, words", [
+    (lambda d: d.update(chain=[1]), "'chain' must be an object"),
+    (lambda d: d["chain"].update(keys=[]), "non-empty list of 'keys'"),
+    (lambda d: d["chain"].update(landmarks=[[]]), "one list per neighbouring pair (2)"),
+    (lambda d: d["chain"]["landmarks"][1].append([0.2, 1.2]), "chain pair 1"),
+    (lambda d: d["chain"]["keys"][2].update(closed=True, params=None),
+     "chain key 2 is not of the first"),
+    (lambda d: d["chain"]["keys"][0].update(points=[[0, 0]]), "chain key 0"),
+])
+def test_bad_chains_are_refused(tmp_path, change, words):
+    from morph_app.io.project import ProjectChain
+
+    path = tmp_path / "bad.morph.json"
+    save_project(path, Project(chain=ProjectChain(keys=chain_keys(), landmarks=[[], []])))
+    doc = json.loads(path.read_text())
+    change(doc)
+    path.write_text(json.dumps(doc))
+    with pytest.raises(ma.InputError) as err:
+        load_project(path)
+    assert words in str(err.value)
