@@ -81,7 +81,7 @@ def run_app(files: list[str], example: str | None = None, screenshot: str | None
                          "of curve files or --example NAME")
     app = make_app()
     if not screenshot and not example:  # two drawings of several parts (issue 31)
-        from .parts_view import open_parts_window
+        from .parts_window import open_parts_window
 
         parts_window = open_parts_window(files)
         if parts_window is not None:

@@ -43,7 +43,7 @@ def open_paths(win, paths, role: str | None = None) -> bool:
 def open_parts(win, paths) -> bool:
     """Two drawings of which one has several parts open in a parts window beside ``win``
     (False when they are not such drawings: they open as curves)."""
-    from .parts_view import open_parts_window
+    from .parts_window import open_parts_window
 
     parts = open_parts_window(paths)
     if parts is None:
@@ -57,7 +57,7 @@ def open_parts(win, paths) -> bool:
 
 def open_parts_project(win, project, path) -> bool:
     """A project that keeps shapes of several parts, in a parts window beside ``win``."""
-    from .parts_view import parts_window_for_project
+    from .parts_window import parts_window_for_project
 
     try:
         parts = parts_window_for_project(project, path)

@@ -37,7 +37,7 @@ from ..io.shape_frames import PART_COLORS, SHAPE_FORMATS, export_shapes
 from .heap import collect_on_ui_thread
 from .style import make_plot, pen
 
-__all__ = ["PartsView", "PairingViewBox", "open_parts_window", "parts_window_for_project"]
+__all__ = ["PartsView", "PairingViewBox"]
 
 _POLL_MS = 25
 LANDMARK_LAM = 10.0  # λ when part landmarks are given without one (as morph-app match)
@@ -408,54 +408,6 @@ class PartsView(QWidget):
                 future.cancel()
         self._pool.shutdown(wait=False, cancel_futures=True)
         super().closeEvent(event)
-
-
-def open_parts_window(files, **settings):
-    """A :class:`~morph_app.gui.parts_window.PartsWindow` on two drawings when either file
-    has several parts (``morph-app b.svg 8.svg``), or on a project file that keeps shapes of
-    several parts; else None (the main window opens them as curves or a project, and
-    reports a bad file itself)."""
-    from ..io.project import PROJECT_SUFFIX, load_project
-    from ..io.shape_files import load_shape
-    from .parts_window import PartsWindow
-
-    files = [str(f) for f in files]
-    if len(files) == 1 and files[0].lower().endswith(PROJECT_SUFFIX):
-        try:
-            project = load_project(files[0])
-        except InputError:
-            return None
-        if project.shapes is None:
-            return None
-        return parts_window_for_project(project, files[0], **settings)
-    if len(files) != 2 or not any(f.lower().endswith(".svg") for f in files):
-        return None
-    try:
-        shapes = [load_shape(f) for f in files]
-    except InputError:
-        return None
-    if all(len(s) == 1 for s in shapes):
-        return None
-    view = PartsView(shapes[0].parts, shapes[1].parts, source_holes=shapes[0].holes,
-                     target_holes=shapes[1].holes, source_elements=shapes[0].elements,
-                     target_elements=shapes[1].elements, **settings)
-    win = PartsWindow(view)
-    win.caption = f"{files[0]} → {files[1]}"
-    win._update_title()
-    win.resize(1100, 600)
-    return win
-
-
-def parts_window_for_project(project, path: str | None = None, **settings):
-    """A :class:`~morph_app.gui.parts_window.PartsWindow` on a project's shapes (its
-    settings that ``match_shapes`` takes override ``settings``)."""
-    from .parts_window import PartsWindow, shape_settings
-
-    view = PartsView.from_shapes(project.shapes, **{**settings,
-                                                    **shape_settings(project.settings)})
-    win = PartsWindow(view, file_path=path, name=project.name)
-    win.resize(1100, 600)
-    return win
 
 
 def _flags(values, n: int, default) -> list:

@@ -20,7 +20,8 @@ from ..core.options import SolveOptions
 from ..io.project import PROJECT_SUFFIX, Project, load_project, save_project
 from .parts_view import PartsView
 
-__all__ = ["PartsWindow", "OPEN_FILTER", "SAVE_FILTER", "shape_settings"]
+__all__ = ["PartsWindow", "OPEN_FILTER", "SAVE_FILTER", "shape_settings", "open_parts_window",
+           "parts_window_for_project"]
 
 # the project settings match_shapes takes (a project may carry the main window's own too)
 _SHAPE_SETTINGS = frozenset(SolveOptions.names()) | {"placement_weight", "unmatched_cost",
@@ -197,6 +198,50 @@ class PartsWindow(QMainWindow):
             return
         self.view.close()
         super().closeEvent(event)
+
+
+def open_parts_window(files, **settings):
+    """A :class:`PartsWindow` on two drawings when either file
+    has several parts (``morph-app b.svg 8.svg``), or on a project file that keeps shapes of
+    several parts; else None (the main window opens them as curves or a project, and
+    reports a bad file itself)."""
+    from ..io.shape_files import load_shape
+
+    files = [str(f) for f in files]
+    if len(files) == 1 and files[0].lower().endswith(PROJECT_SUFFIX):
+        try:
+            project = load_project(files[0])
+        except InputError:
+            return None
+        if project.shapes is None:
+            return None
+        return parts_window_for_project(project, files[0], **settings)
+    if len(files) != 2 or not any(f.lower().endswith(".svg") for f in files):
+        return None
+    try:
+        shapes = [load_shape(f) for f in files]
+    except InputError:
+        return None
+    if all(len(s) == 1 for s in shapes):
+        return None
+    view = PartsView(shapes[0].parts, shapes[1].parts, source_holes=shapes[0].holes,
+                     target_holes=shapes[1].holes, source_elements=shapes[0].elements,
+                     target_elements=shapes[1].elements, **settings)
+    win = PartsWindow(view)
+    win.caption = f"{files[0]} → {files[1]}"
+    win._update_title()
+    win.resize(1100, 600)
+    return win
+
+
+def parts_window_for_project(project, path: str | None = None, **settings):
+    """A :class:`PartsWindow` on a project's shapes (its
+    settings that ``match_shapes`` takes override ``settings``)."""
+    view = PartsView.from_shapes(project.shapes, **{**settings,
+                                                    **shape_settings(project.settings)})
+    win = PartsWindow(view, file_path=path, name=project.name)
+    win.resize(1100, 600)
+    return win
 
 
 def shape_settings(settings: dict) -> dict:

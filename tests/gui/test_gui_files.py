@@ -186,7 +186,7 @@ def test_a_screenshot_shows_one_tab_bar_per_tabified_group(window, qtbot):
     hide_stale_tab_bars(window)
     shown = bars()
     assert shown.count(("Solver", "Timing")) == 1
-    assert shown.count(("Landmarks", "Suggest")) == 1
+    assert shown.count(("Landmarks", "Suggest", "Keys")) == 1  # Keys: issue 31's chain
     # the one kept is the one against the Solver dock
     solver = window.docks["Solver"]
     bar = next(b for b in window.findChildren(QTabBar)

@@ -88,7 +88,7 @@ def test_save_as_then_open_gives_the_same_parts_pins_and_pairing(parts_window, q
     assert project.settings == {"n_samples": 24, "lam": 2.0}
 
     # File ▸ Open in a fresh window: the same parts, pins and pairing
-    from morph_app.gui.parts_view import open_parts_window
+    from morph_app.gui.parts_window import open_parts_window
 
     other = open_parts_window([str(path)])
     other.no_prompts = True

@@ -113,7 +113,7 @@ def test_export_draws_every_part(view, tmp_path):
 
 
 def test_the_app_opens_two_drawings_of_several_parts_in_the_parts_view(qtbot, tmp_path):
-    from morph_app.gui.parts_view import open_parts_window
+    from morph_app.gui.parts_window import open_parts_window
     from morph_app.io.svg import shape_to_svg
 
     (tmp_path / "a.svg").write_text(shape_to_svg(eight_like()))
