@@ -5,7 +5,10 @@ the middle and the target on the right. Every pair has one colour in all three; 
 that vanishes or appears is drawn dashed (and its pair's entry in the list below says so).
 Dragging a source part onto a target part pins that pairing (dropping it on empty space
 pins it to vanish); the shapes are matched again with the pins, off the GUI thread, and the
-view redraws when the result is in. The landmark count per part is listed with each pair;
+view redraws when the result is in. In Landmark mode (or with Shift) the drag instead joins
+the point of the source part under the press to the point of the target part under the
+release as a part landmark (it pins the pair). The landmark count per part is listed with
+each pair;
 "Audit landmarks" audits them per pair of parts
 (:func:`~morph_app.core.parts_audit.audit_shape_landmarks`) and lists each pair's cost and
 contradicting landmarks beside its count. Re-pairing a part drops the landmarks that tied
@@ -46,26 +49,36 @@ _PICK = 0.06      # how near (a fraction of the view's width) a press must be to
 
 
 class PairingViewBox(pg.ViewBox):
-    """A ViewBox whose left-button drag from a source part re-pairs it (else it pans)."""
+    """A ViewBox whose left-button drag from a source part re-pairs it (else it pans); in
+    landmark mode (or with Shift) the drag joins a point of a source part to a point of a
+    target part as a part landmark."""
 
     def __init__(self, owner: PartsView):
         super().__init__()
         self._owner = owner
         self._dragged: int | None = None
+        self._start = None
+        self._landmark = False
 
     def mouseDragEvent(self, ev, axis=None):  # noqa: N802 (pyqtgraph's name)
         if ev.button() != Qt.MouseButton.LeftButton:
             return super().mouseDragEvent(ev, axis)
         if ev.isStart():
             start = self.mapSceneToView(ev.buttonDownScenePos())
-            self._dragged = self._owner.source_part_at((start.x(), start.y()))
+            self._start = (start.x(), start.y())
+            self._dragged = self._owner.source_part_at(self._start)
+            self._landmark = (self._owner.landmark_button.isChecked()
+                              or bool(ev.modifiers() & Qt.KeyboardModifier.ShiftModifier))
         if self._dragged is None:
             return super().mouseDragEvent(ev, axis)
         ev.accept()
         if ev.isFinish():
             end = self.mapSceneToView(ev.scenePos())
             source, self._dragged = self._dragged, None
-            self._owner.drop_on(source, (end.x(), end.y()))
+            if self._landmark:
+                self._owner.add_landmark_between(self._start, (end.x(), end.y()))
+            else:
+                self._owner.drop_on(source, (end.x(), end.y()))
 
 
 class PartsView(QWidget):
@@ -99,7 +112,7 @@ class PartsView(QWidget):
     solved = Signal(object)
     audited = Signal(object)
     failed = Signal(str)
-    pinsChanged = Signal()  # noqa: N815 (Qt's signal naming)
+    pinsChanged = Signal()  # noqa: N815 (Qt's signal naming): pins or part landmarks
 
     def __init__(self, source_parts, target_parts, landmarks=None, parent=None, *,
                  source_holes=None, target_holes=None, source_elements=None,
@@ -144,12 +157,22 @@ class PartsView(QWidget):
         lay.setContentsMargins(0, 0, 0, 0)
         lay.addWidget(self.plot, 1)
         row = QHBoxLayout()
+        self.landmark_button = QPushButton("Landmark")
+        self.landmark_button.setCheckable(True)
+        self.landmark_button.setToolTip("drag from a point of a source part to a point of a "
+                                        "target part to add a part landmark (it pins the "
+                                        "pair); Shift+drag does the same")
+        self.clear_button = QPushButton("Clear landmarks")
+        self.clear_button.clicked.connect(self.clear_landmarks)
+        self.clear_button.setEnabled(bool(self.part_landmarks()))
         self.audit_button = QPushButton("Audit landmarks")
         self.audit_button.setToolTip("what each part landmark costs in its pair's match, and "
                                      "which contradict the parts' shapes (per pair of parts)")
         self.audit_button.clicked.connect(self.run_audit)
         self.audit_button.setEnabled(bool(self.part_landmarks()))
         row.addWidget(self.slider, 1)
+        row.addWidget(self.landmark_button)
+        row.addWidget(self.clear_button)
         row.addWidget(self.audit_button)
         row.addWidget(self.export_button)
         lay.addLayout(row)
@@ -236,9 +259,42 @@ class PartsView(QWidget):
         kept = [r for r in rows if (r[0][0], r[1][0]) == (source, target)
                 or (r[0][0] != source and r[1][0] != target)]
         if len(kept) != len(rows):  # they named the old pairs
-            self.landmarks = kept or None
-            self.audit = None
-            self.audit_button.setEnabled(bool(kept))
+            self._set_landmarks(kept)
+        self.pinsChanged.emit()
+        self.solve()
+
+    def _set_landmarks(self, rows) -> None:
+        self.landmarks = list(rows) or None
+        self.audit = None
+        self.audit_button.setEnabled(bool(rows))
+        self.clear_button.setEnabled(bool(rows))
+        if rows and "lam" not in self.settings and "options" not in self.settings:
+            self.settings = {**self.settings, "lam": LANDMARK_LAM}
+
+    def add_landmark_between(self, start, end) -> bool:
+        """A part landmark from the source part nearest ``start`` (view coordinates) to the
+        target part nearest ``end``, at the nearest points' parameters; it pins the pair
+        (pins and landmarks tying either part elsewhere are dropped). Solves again."""
+        i, j = self.source_part_at(start), self.target_part_at(end)
+        if i is None or j is None:
+            self.status.setText("a landmark joins a point of a source part (left) to a point "
+                                "of a target part (right)")
+            return False
+        s0 = _nearest_param(self.source_parts[i], np.asarray(start) - [self._offsets[0], 0])
+        s1 = _nearest_param(self.target_parts[j], np.asarray(end) - [self._offsets[2], 0])
+        self.pins = [p for p in self.pins if p[0] != i and p[1] != j]
+        rows = [r for r in self.part_landmarks() if (r[0][0], r[1][0]) == (i, j)
+                or (r[0][0] != i and r[1][0] != j)]
+        self._set_landmarks(rows + [((i, s0), (j, s1))])
+        self.pinsChanged.emit()
+        self.solve()
+        return True
+
+    def clear_landmarks(self) -> None:
+        """Drop every part landmark (the pins stay) and solve again."""
+        if not self.part_landmarks():
+            return
+        self._set_landmarks([])
         self.pinsChanged.emit()
         self.solve()
 
@@ -408,6 +464,12 @@ class PartsView(QWidget):
                 future.cancel()
         self._pool.shutdown(wait=False, cancel_futures=True)
         super().closeEvent(event)
+
+
+def _nearest_param(curve, point) -> float:
+    """The reference parameter of ``curve``'s point nearest ``point``."""
+    k = int(np.argmin(np.linalg.norm(curve.points - np.asarray(point, dtype=float), axis=1)))
+    return float(curve.params[k])
 
 
 def _flags(values, n: int, default) -> list:

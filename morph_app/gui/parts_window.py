@@ -53,7 +53,7 @@ class PartsWindow(QMainWindow):
         self.caption = "untitled"  # the title without a project file (two drawings' names)
         self.no_prompts = False
         self.last_error: str | None = None
-        self._saved_pins: list = list(view.pins)
+        self._saved: tuple = self._work(view)
         self._build_menu()
         self._set_view(view)
 
@@ -65,8 +65,12 @@ class PartsWindow(QMainWindow):
 
     @property
     def modified(self) -> bool:
-        """Whether the pins differ from the ones last saved or opened."""
-        return list(self.view.pins) != self._saved_pins
+        """Whether the pins or part landmarks differ from the ones last saved or opened."""
+        return self._work(self.view) != self._saved
+
+    @staticmethod
+    def _work(view: PartsView) -> tuple:
+        return (list(view.pins), view.part_landmarks())
 
     def _set_view(self, view: PartsView) -> None:
         old = self.centralWidget()
@@ -76,7 +80,7 @@ class PartsWindow(QMainWindow):
         if old is not None and old is not view:
             old.close()
             old.deleteLater()
-        self._saved_pins = list(view.pins)
+        self._saved = self._work(view)
         self._update_title()
 
     def _update_title(self) -> None:
@@ -135,7 +139,7 @@ class PartsWindow(QMainWindow):
             self.show_error("Cannot save", f"{path}: {exc.strerror or exc}")
             return False
         self.file_path = path
-        self._saved_pins = list(self.view.pins)
+        self._saved = self._work(self.view)
         self._update_title()
         self.statusBar().showMessage(f"saved {path}", 5000)
         return True

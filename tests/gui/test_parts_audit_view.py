@@ -79,3 +79,66 @@ def test_a_view_without_landmarks_has_nothing_to_audit(qtbot):
     v.run_audit()
     assert v.status.text() == "no part landmarks to audit"
     v.close()
+
+
+def _drag(view, src, dst, modifiers=Qt.KeyboardModifier.NoModifier):
+    from PySide6.QtCore import QEvent, QPointF
+    from PySide6.QtGui import QMouseEvent
+    from PySide6.QtWidgets import QApplication
+
+    widget = view.plot.viewport()
+
+    def pixel(p):
+        scene = view.view_box.mapViewToScene(QPointF(float(p[0]), float(p[1])))
+        return QPointF(view.plot.mapFromScene(scene))
+
+    a, b = pixel(src), pixel(dst)
+    left = Qt.MouseButton.LeftButton
+    app = QApplication.instance()
+    app.sendEvent(widget, QMouseEvent(QEvent.Type.MouseButtonPress, a, a, left, left,
+                                      modifiers))
+    for w in np.linspace(0.1, 1.0, 8):
+        p = a + (b - a) * float(w)
+        app.sendEvent(widget, QMouseEvent(QEvent.Type.MouseMove, p, p, Qt.MouseButton.NoButton,
+                                          left, modifiers))
+    app.sendEvent(widget, QMouseEvent(QEvent.Type.MouseButtonRelease, b, b, left,
+                                      Qt.MouseButton.NoButton, modifiers))
+
+
+@pytest.mark.parametrize("how", ["button", "shift"])
+def test_a_drag_in_landmark_mode_adds_a_part_landmark(qtbot, how):
+    from morph_app.gui.parts_view import PartsView
+
+    v = PartsView(eight(), eight(1.2), n_samples=24)
+    qtbot.addWidget(v)
+    v.resize(900, 420)
+    v.show()
+    qtbot.waitUntil(lambda: v.result is not None and not v.busy(), timeout=120_000)
+    assert not v.clear_button.isEnabled() and "lam" not in v.settings
+    k0, k1 = 7, 22                      # points of the upper hole (source) and the lower one
+    src = v.source_parts[1].points[k0] + [v._offsets[0], 0.0]
+    dst = v.target_parts[2].points[k1] + [v._offsets[2], 0.0]
+    modifiers = Qt.KeyboardModifier.NoModifier
+    if how == "button":
+        v.landmark_button.setChecked(True)
+    else:
+        modifiers = Qt.KeyboardModifier.ShiftModifier
+    with qtbot.waitSignal(v.solved, timeout=120_000):
+        _drag(v, src, dst, modifiers)
+    (i, s0), (j, s1) = v.part_landmarks()[0]
+    assert (i, j) == (1, 2) and len(v.part_landmarks()) == 1
+    assert s0 == pytest.approx(v.source_parts[1].params[k0])
+    assert s1 == pytest.approx(v.target_parts[2].params[k1])
+    assert (1, 2) in v.result.pairs and v.settings["lam"] == 10.0
+    assert "1 → 2 (1 landmark)" in v.status.text()
+    assert v.clear_button.isEnabled() and v.audit_button.isEnabled()
+    with qtbot.waitSignal(v.solved, timeout=120_000):
+        qtbot.mouseClick(v.clear_button, Qt.MouseButton.LeftButton)
+    assert v.part_landmarks() == [] and not v.clear_button.isEnabled()
+    v.close()
+
+
+def test_a_landmark_away_from_any_part_is_not_added(view):
+    assert not view.add_landmark_between((1e3, 1e3), (2e3, 2e3))
+    assert "a landmark joins a point of a source part" in view.status.text()
+    assert view.part_landmarks() == ROWS

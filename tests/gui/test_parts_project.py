@@ -192,3 +192,20 @@ def test_the_main_window_opens_a_parts_project_in_a_parts_window(window, qtbot, 
     assert "a.svg → " in window.parts_windows[2].windowTitle()
     for w in list(window.parts_windows):
         w.close()
+
+
+def test_landmarks_added_in_the_window_are_saved(parts_window, qtbot, tmp_path):
+    win = parts_window
+    view = win.view
+    assert not win.modified
+    src = view.source_parts[2].points[3] + [view._offsets[0], 0.0]
+    dst = view.target_parts[1].points[5] + [view._offsets[2], 0.0]   # the lower hole
+    with qtbot.waitSignal(view.solved, timeout=120_000):
+        assert view.add_landmark_between(src, dst)
+    assert win.modified and "*" in win.windowTitle()
+    path = tmp_path / "lm.morph.json"
+    assert win.save_to(path) and not win.modified
+    saved = load_project(path).shapes.part_landmarks
+    assert saved == view.part_landmarks() and ((2, float(view.source_parts[2].params[3])),
+                                               (1, float(view.target_parts[1].params[5]))) \
+        in saved
