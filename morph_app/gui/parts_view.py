@@ -43,6 +43,7 @@ from .style import make_plot, pen
 __all__ = ["PartsView", "PairingViewBox"]
 
 _POLL_MS = 25
+_CONTRADICTED = (214 / 255, 39 / 255, 40 / 255, 1.0)  # #d62728: a contradictory landmark
 LANDMARK_LAM = 10.0  # λ when part landmarks are given without one (as morph-app match)
 _GAP = 0.35       # space between the three panels, a fraction of the widest shape
 _PICK = 0.06      # how near (a fraction of the view's width) a press must be to a part
@@ -180,6 +181,7 @@ class PartsView(QWidget):
         self._offsets = self._panel_offsets()
         self._morph_items: list = []
         self._part_items: list = []
+        self._landmark_items: list = []
         self.solve()
 
     # -- solving ---------------------------------------------------------------------------
@@ -393,8 +395,33 @@ class PartsView(QWidget):
                          + (f" ({n_lm} landmark{'s' if n_lm != 1 else ''}"
                             f"{self._audit_words((i, j))})" if n_lm else "")
                          + (" (pinned)" if (i, j) in self.pins else ""))
+        self._draw_landmarks()
         self.status.setText("pairs: " + ", ".join(words))
         self._draw_morph()
+
+    def _draw_landmarks(self) -> None:
+        """A marker at each part landmark's two points (its pair's colour; red when the
+        audit finds it contradictory), joined by a faint line."""
+        item = self.plot.getPlotItem()
+        for it in self._landmark_items:
+            item.removeItem(it)
+        self._landmark_items = []
+        rows = self.part_landmarks()
+        if not rows or self.result is None:
+            return
+        entry_of = {pair: k for k, pair in enumerate(self.result.pairs)}
+        bad = set(self.audit.contradictory) if self.audit is not None else set()
+        for n, ((i, s0), (j, s1)) in enumerate(rows):
+            a = self.source_parts[i].sample([s0])[0] + [self._offsets[0], 0.0]
+            b = self.target_parts[j].sample([s1])[0] + [self._offsets[2], 0.0]
+            colour = _CONTRADICTED if n in bad else self.pair_color(entry_of.get((i, j), 0))
+            line = item.plot([a[0], b[0]], [a[1], b[1]], pen=pen(colour, 0.8, alpha=0.35))
+            dots = pg.ScatterPlotItem([a[0], b[0]], [a[1], b[1]], symbol="o", size=9,
+                                      pen=pen((0.1, 0.1, 0.1, 1.0), 1.0),
+                                      brush=pg.mkBrush(*(round(255 * c) for c in colour[:3])))
+            dots.setZValue(5)
+            item.addItem(dots)
+            self._landmark_items.extend([line, dots])
 
     def _audit_words(self, pair) -> str:
         """", cost 0.18, 1 contradicts" for a pair the audit covers, else ""."""

@@ -142,3 +142,21 @@ def test_a_landmark_away_from_any_part_is_not_added(view):
     assert not view.add_landmark_between((1e3, 1e3), (2e3, 2e3))
     assert "a landmark joins a point of a source part" in view.status.text()
     assert view.part_landmarks() == ROWS
+
+
+def test_landmarks_are_drawn_at_their_points_and_red_when_contradictory(view, qtbot):
+    dots = [it for it in view._landmark_items if hasattr(it, "points")]
+    assert len(dots) == len(ROWS)
+    for item, ((i, s0), (j, s1)) in zip(dots, ROWS, strict=True):
+        xy = np.array([[p.pos().x(), p.pos().y()] for p in item.points()])
+        np.testing.assert_allclose(xy[0], view.source_parts[i].sample([s0])[0]
+                                   + [view._offsets[0], 0.0], atol=1e-9)
+        np.testing.assert_allclose(xy[1], view.target_parts[j].sample([s1])[0]
+                                   + [view._offsets[2], 0.0], atol=1e-9)
+    with qtbot.waitSignal(view.audited, timeout=120_000) as blocker:
+        view.run_audit()
+    bad = blocker.args[0].contradictory
+    dots = [it for it in view._landmark_items if hasattr(it, "points")]
+    reds = [k for k, it in enumerate(dots)
+            if it.points()[0].brush().color().name() == "#d62728"]
+    assert reds == bad
