@@ -164,6 +164,9 @@ class KeyStrip(QWidget):
         doc = self.doc
         if doc.target is None:
             return self._fail("there is no target curve to add as a key")
+        if len(self.chain) and doc.target is self.chain.keys[-1]:
+            return self._fail("the target is already the last key: draw or open the next "
+                              "target first")
         pairs = [(p.s0, p.s1) for p in doc.landmarks if p.matched]
         chain = self.chain
         note = ""

@@ -37,6 +37,9 @@ def test_keys_from_targets_morph_through_the_chain(window, strip, qtbot, tmp_pat
     np.testing.assert_array_equal(strip.chain.landmarks(0), [[0.3, 0.4]])
     # the target is now the source, and its landmarks are gone with the old pair
     assert window.doc.source is target and window.doc.landmarks == ()
+    with qtbot.waitSignal(strip.failed, timeout=SOLVE_MS) as blocker:
+        click(qtbot, strip.add_button)        # the same target again: nothing added
+    assert "already the last key" in blocker.args[0] and len(strip.chain) == 2
     qtbot.waitUntil(lambda: strip.result is not None and not strip.busy(), timeout=SOLVE_MS)
     third = key(0.1)
     window.push(edits.set_curve(window.doc, "target", third))
