@@ -45,7 +45,7 @@ def open_parts(win, paths) -> bool:
     (False when they are not such drawings: they open as curves)."""
     from .parts_window import open_parts_window
 
-    parts = open_parts_window(paths)
+    parts = open_parts_window(paths, ask=None if win.no_prompts else win.ask)
     if parts is None:
         return False
     _keep_parts_window(win, parts)
@@ -60,7 +60,8 @@ def open_parts_project(win, project, path) -> bool:
     from .parts_window import parts_window_for_project
 
     try:
-        parts = parts_window_for_project(project, path)
+        parts = parts_window_for_project(project, path,
+                                         ask=None if win.no_prompts else win.ask)
     except InputError as exc:
         win.show_error("Cannot open project", str(exc))
         return False

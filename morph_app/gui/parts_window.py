@@ -5,19 +5,33 @@ writes a project file (``.morph.json``, format 2) whose ``"shapes"`` keep both s
 parts (with their reference parameters), which are holes, the pins and the part landmarks;
 File ▸ Open reads one back (or two drawings) into a new view. Saves are atomic
 (:func:`~morph_app.io.project.save_project`). The window's title marks unsaved pins
-with ``*``; closing it with unsaved pins asks first (unless ``no_prompts``).
+and landmarks with ``*``; closing it with unsaved work asks first (unless ``no_prompts``).
+Unsaved work is autosaved every ``AUTOSAVE_MS`` beside its project (``.NAME.autosave``, or
+``untitled-parts.morph.json.autosave`` in the state folder); opening a project whose
+autosave is newer offers to recover it; a save or a deliberate close removes the autosaves.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from PySide6.QtCore import QTimer
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QFileDialog, QMainWindow, QMessageBox
 
 from ..core.errors import InputError
 from ..core.options import SolveOptions
-from ..io.project import PROJECT_SUFFIX, Project, load_project, save_project
+from ..io.project import (
+    PROJECT_SUFFIX,
+    Project,
+    load_project,
+    recovery_available,
+    recovery_path,
+    save_autosave,
+    save_project,
+)
+from . import dialogs
+from .files import AUTOSAVE_MS
 from .parts_view import PartsView
 
 __all__ = ["PartsWindow", "OPEN_FILTER", "SAVE_FILTER", "shape_settings", "open_parts_window",
@@ -53,9 +67,14 @@ class PartsWindow(QMainWindow):
         self.caption = "untitled"  # the title without a project file (two drawings' names)
         self.no_prompts = False
         self.last_error: str | None = None
-        self._saved: tuple = self._work(view)
+        self._saved: tuple | None = self._work(view)
+        self._autosaves: set = set()  # autosave files this window wrote (it may remove them)
         self._build_menu()
         self._set_view(view)
+        self.autosave_timer = QTimer(self)
+        self.autosave_timer.setInterval(AUTOSAVE_MS)
+        self.autosave_timer.timeout.connect(self.autosave)
+        self.autosave_timer.start()
 
     # -- the view ----------------------------------------------------------------------------
     @property
@@ -140,6 +159,8 @@ class PartsWindow(QMainWindow):
             return False
         self.file_path = path
         self._saved = self._work(self.view)
+        self._autosaves.add(recovery_path(path))  # the saved file's own is out of date now
+        self.remove_autosaves()
         self._update_title()
         self.statusBar().showMessage(f"saved {path}", 5000)
         return True
@@ -155,19 +176,65 @@ class PartsWindow(QMainWindow):
         if not self.maybe_save():
             return False
         try:
-            view, path, name = _view_for(paths, self.view.settings)
+            view, path, name, recovered = _view_for(paths, self.view.settings, self.ask)
         except InputError as exc:
             self.show_error("Cannot open", str(exc))
             return False
+        self.remove_autosaves()  # asked about (maybe_save): what was unsaved is let go
         self.file_path, self.name = path, name
         if len(paths) == 2:
             self.caption = " → ".join(Path(p).name for p in paths)
         self._set_view(view)
-        self.statusBar().showMessage(f"opened {', '.join(Path(p).name for p in paths)}", 5000)
+        if recovered:
+            self._autosaves.add(recovery_path(path))
+            self.mark_recovered()
+        self.statusBar().showMessage(("recovered the autosaved work of " if recovered
+                                      else "opened ")
+                                     + ", ".join(Path(p).name for p in paths), 5000)
         return True
 
     def open_project(self, path) -> bool:
         return self.open_paths([path])
+
+    # -- autosave ----------------------------------------------------------------------------
+    def recovery_target(self) -> Path:
+        """Where this window's unsaved work is autosaved."""
+        return recovery_path(self.file_path, untitled="untitled-parts")
+
+    def autosave(self) -> Path | None:
+        """Write the unsaved work to :meth:`recovery_target` (owner-only, atomic); None
+        when there is nothing unsaved or the write failed (said in the status bar)."""
+        if not self.modified:
+            return None
+        try:
+            target = self.recovery_target()
+            save_autosave(target, self.project())
+        except (InputError, OSError) as exc:
+            self.statusBar().showMessage(f"autosave failed: {exc}", 10_000)
+            return None
+        self._autosaves.add(target)
+        return target
+
+    def remove_autosaves(self) -> None:
+        """Remove the autosaves this window wrote (after a save or a deliberate close)."""
+        for path in list(self._autosaves):
+            try:
+                Path(path).unlink(missing_ok=True)
+            except OSError:
+                continue
+            self._autosaves.discard(path)
+
+    def ask(self, question: str) -> bool:
+        """A yes/no question (``no_prompts``: no)."""
+        if self.no_prompts:
+            return False
+        answer = QMessageBox.question(self, "morph-app", question)
+        return answer == QMessageBox.StandardButton.Yes
+
+    def mark_recovered(self) -> None:
+        """The view holds recovered work: unsaved until saved."""
+        self._saved = None
+        self._update_title()
 
     # -- questions ---------------------------------------------------------------------------
     def show_error(self, title: str, message: str) -> None:
@@ -200,15 +267,23 @@ class PartsWindow(QMainWindow):
         if not self.maybe_save():
             event.ignore()
             return
+        # saved or discarded on purpose: no crash to recover from
+        self.autosave_timer.stop()
+        self.remove_autosaves()
         self.view.close()
         super().closeEvent(event)
 
 
-def open_parts_window(files, **settings):
+def _ask_yes_no(question: str) -> bool:
+    return dialogs.ask_yes_no(None, question)
+
+
+def open_parts_window(files, ask=_ask_yes_no, **settings):
     """A :class:`PartsWindow` on two drawings when either file
     has several parts (``morph-app b.svg 8.svg``), or on a project file that keeps shapes of
     several parts; else None (the main window opens them as curves or a project, and
-    reports a bad file itself)."""
+    reports a bad file itself). ``ask`` (a yes/no question, None: never ask) is offered a
+    project's newer autosave."""
     from ..io.shape_files import load_shape
 
     files = [str(f) for f in files]
@@ -219,7 +294,7 @@ def open_parts_window(files, **settings):
             return None
         if project.shapes is None:
             return None
-        return parts_window_for_project(project, files[0], **settings)
+        return parts_window_for_project(project, files[0], ask=ask, **settings)
     if len(files) != 2 or not any(f.lower().endswith(".svg") for f in files):
         return None
     try:
@@ -238,14 +313,38 @@ def open_parts_window(files, **settings):
     return win
 
 
-def parts_window_for_project(project, path: str | None = None, **settings):
-    """A :class:`PartsWindow` on a project's shapes (its
-    settings that ``match_shapes`` takes override ``settings``)."""
+def parts_window_for_project(project, path: str | None = None, ask=None, **settings):
+    """A :class:`PartsWindow` on a project's shapes (its settings that ``match_shapes``
+    takes override ``settings``). With ``ask`` (a yes/no question), a newer autosave of
+    ``path`` is offered and, taken, opened instead (as unsaved work)."""
+    recovered = _recovered(path, ask)
+    if recovered is not None:
+        project = recovered
     view = PartsView.from_shapes(project.shapes, **{**settings,
                                                     **shape_settings(project.settings)})
     win = PartsWindow(view, file_path=path, name=project.name)
+    if recovered is not None:
+        win._autosaves.add(recovery_path(path))
+        win.mark_recovered()
     win.resize(1100, 600)
     return win
+
+
+def _recovered(path, ask) -> Project | None:
+    """The autosave of ``path`` when it is newer and ``ask`` says to take it, else None."""
+    if path is None or ask is None:
+        return None
+    autosave = recovery_available(path)
+    if autosave is None:
+        return None
+    if not ask(f"{Path(path).name} has autosaved work newer than the file (the parts "
+               "window closed without saving). Recover it?"):
+        return None
+    try:
+        project = load_project(autosave)
+    except InputError:
+        return None
+    return project if project.shapes is not None else None
 
 
 def shape_settings(settings: dict) -> dict:
@@ -253,9 +352,10 @@ def shape_settings(settings: dict) -> dict:
     return {k: v for k, v in settings.items() if k in _SHAPE_SETTINGS}
 
 
-def _view_for(paths, settings: dict):
-    """``(PartsView, project path or None, name)`` for a project with shapes (solved with
-    its settings) or two drawings (with ``settings``); InputError for anything else."""
+def _view_for(paths, settings: dict, ask=None):
+    """``(PartsView, project path or None, name, recovered)`` for a project with shapes
+    (solved with its settings; a newer autosave offered through ``ask``) or two drawings
+    (with ``settings``); InputError for anything else."""
     from ..io.shape_files import load_shape
 
     if len(paths) == 1 and paths[0].lower().endswith(PROJECT_SUFFIX):
@@ -263,15 +363,18 @@ def _view_for(paths, settings: dict):
         if project.shapes is None:
             raise InputError(f"{paths[0]}: this project holds two curves, not shapes of "
                              "several parts; open it in the main window")
+        recovered = _recovered(paths[0], ask)
+        if recovered is not None:
+            project = recovered
         # a project's work is solved with its own settings, not the previous window's
         view = PartsView.from_shapes(project.shapes, **shape_settings(project.settings))
-        return view, paths[0], project.name
+        return view, paths[0], project.name, recovered is not None
     if len(paths) == 2:
         shapes = [load_shape(p) for p in paths]
         view = PartsView(shapes[0].parts, shapes[1].parts,
                          source_holes=shapes[0].holes, target_holes=shapes[1].holes,
                          source_elements=shapes[0].elements,
                          target_elements=shapes[1].elements, **settings)
-        return view, None, ""
+        return view, None, "", False
     raise InputError("open one project of shapes of several parts, or two drawings "
                      f"(got {len(paths)} files)")

@@ -201,19 +201,22 @@ def load_project(path) -> Project:
         raise InputError(f"{path}: {exc}") from None
 
 
-def recovery_path(project_path=None) -> Path:
+def recovery_path(project_path=None, *, untitled: str = "untitled") -> Path:
     """Where the app autosaves ``project_path`` (``None``: an untitled project).
 
     A saved project's recovery file sits beside it as ``.NAME.autosave``; an untitled one
     goes to the per-user state folder (``$MORPH_APP_RECOVERY_DIR`` overrides it), which is
-    created when missing.
+    created when missing, named ``untitled`` (the parts window's: ``"untitled-parts"``).
     """
     if project_path is not None:
         p = Path(project_path)
         return p.with_name(f".{p.name}.autosave")
+    if not re.fullmatch(r"[A-Za-z0-9_-]{1,40}", untitled):
+        raise InputError(f"an untitled autosave's name is letters, digits, - and _, got "
+                         f"{untitled!r:.60}")
     folder = _state_dir()
     folder.mkdir(mode=0o700, parents=True, exist_ok=True)
-    return folder / f"untitled{PROJECT_SUFFIX}.autosave"
+    return folder / f"{untitled}{PROJECT_SUFFIX}.autosave"
 
 
 def recovery_available(project_path=None) -> Path | None:

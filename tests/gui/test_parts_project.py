@@ -209,3 +209,51 @@ def test_landmarks_added_in_the_window_are_saved(parts_window, qtbot, tmp_path):
     assert saved == view.part_landmarks() and ((2, float(view.source_parts[2].params[3])),
                                                (1, float(view.target_parts[1].params[5]))) \
         in saved
+
+
+def test_unsaved_work_is_autosaved_and_offered_back(parts_window, qtbot, tmp_path,
+                                                     monkeypatch):
+    from morph_app.gui.parts_window import parts_window_for_project
+    from morph_app.io.project import recovery_path
+
+    monkeypatch.setenv("MORPH_APP_RECOVERY_DIR", str(tmp_path / "state"))
+    win = parts_window
+    assert win.autosave() is None              # nothing unsaved: nothing written
+    path = tmp_path / "work.morph.json"
+    assert win.save_to(path)
+    win.view.pins = [(2, None)]                # unsaved work
+    rec = win.autosave()
+    assert rec == recovery_path(str(path)) and rec.is_file()
+    assert load_project(rec).shapes.pins == [(2, None)]
+    assert load_project(path).shapes.pins == []
+    # a later start (the window went without saving): the autosave is offered
+    asked = []
+    again = parts_window_for_project(load_project(path), str(path),
+                                     ask=lambda q: asked.append(q) or True)
+    again.no_prompts = True
+    qtbot.addWidget(again)
+    assert asked and "work.morph.json has autosaved work" in asked[0]
+    assert again.view.pins == [(2, None)] and again.modified and "*" in again.windowTitle()
+    solved(qtbot, again)
+    declined = parts_window_for_project(load_project(path), str(path), ask=lambda q: False)
+    declined.no_prompts = True
+    qtbot.addWidget(declined)
+    assert declined.view.pins == [] and not declined.modified
+    solved(qtbot, declined)
+    declined.close()
+    assert rec.is_file()                        # not its autosave to remove
+    # saving the recovered work removes the autosave
+    assert again.save_to(path) and not rec.exists()
+    assert load_project(path).shapes.pins == [(2, None)]
+    again.close()
+    # an untitled window autosaves to the state folder, apart from the main window's
+    untitled = parts_window_for_project(load_project(path), None)
+    untitled.no_prompts = True
+    qtbot.addWidget(untitled)
+    untitled.view.pins = []
+    target = untitled.autosave()
+    assert target.parent == tmp_path / "state"
+    assert target.name == "untitled-parts.morph.json.autosave"
+    solved(qtbot, untitled)
+    untitled.close()                            # discarded on purpose: removed
+    assert not target.exists()
