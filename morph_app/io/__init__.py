@@ -17,6 +17,8 @@ from .encoders import (
 from .project import (
     FORMAT_VERSION,
     Project,
+    ProjectChain,
+    ProjectShapes,
     load_project,
     recovery_path,
     save_autosave,
@@ -28,6 +30,8 @@ __all__ = [
     "CURVE_SUFFIXES",
     "FORMAT_VERSION",
     "Project",
+    "ProjectChain",
+    "ProjectShapes",
     "load_curve",
     "load_project",
     "load_shape",
