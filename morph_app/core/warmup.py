@@ -20,6 +20,7 @@ from .crossings import in_between_crossings, self_crossings
 from .curve import Curve
 from .landmarks import pairs_to_move
 from .match import match
+from .warmup_first import warm_band
 
 __all__ = ["warm_up", "cache_is_cold", "KERNEL_MODULES"]
 
@@ -50,6 +51,7 @@ def warm_up() -> float:
     match(a, b, method="dp", n_samples=400)  # coarse to fine: the banded table's kernels
     match(c, d, landmarks=[(0.3, 0.35), (0.6, 0.62)], landmark_mode="hard", n_samples=12)
     match(a, b, landmarks=lm, lam=1.0, landmark_kind="point", symmetric=True, n_samples=12)
+    warm_band()
     bow = np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]])
     for closed in (False, True):
         self_crossings(bow, closed)
