@@ -20,7 +20,6 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .errors import InputError
-from .match import match
 from .options import Method, SolveOptions, check_int, check_nonnegative, resolve_options
 from .problem import as_curve, check_times
 
@@ -215,6 +214,8 @@ def match_shapes(source_parts, target_parts, landmarks=None, *, pin=None,
     >>> res.pairs
     [(0, 2), (1, 1), (2, 0)]
     """
+    from .match import match  # numba: loaded on first use, so files and --help stay light
+
     sources = _as_parts(source_parts, "source")
     targets = _as_parts(target_parts, "target")
     if sources[0].dim != targets[0].dim:
@@ -267,6 +268,8 @@ def pairing_costs(sources, targets, *, placement_weight: float = 1.0,
     -------
     (n_source, n_target) array
     """
+    from .match import match
+
     options = SolveOptions(method="dp", n_samples=64) if options is None else options
     where_s, where_t = part_placements(sources), part_placements(targets)
     costs = np.full((len(sources), len(targets)), np.inf)
