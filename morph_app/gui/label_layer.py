@@ -3,9 +3,10 @@
 A thousand pairs make two thousand labels. As one ``pg.TextItem`` each, an edit moved,
 measured and transformed two thousand scene items (about 40 % of an edit's time on the UI
 thread). Here the texts are drawn by one ``paint`` at pixel corners chosen by
-:func:`morph_app.model.labels.place_labels`, each text laid out once (``QStaticText``) and
-only the labels inside the view box painted. A label that crowding pushed away from its
-marker gets a thin leader line back to it, so every text can still be read as its marker's.
+:func:`morph_app.model.labels.place_labels` (updated, not redone, after an edit), each
+text laid out once (``QStaticText``) and only the labels inside the view box painted. A
+label that crowding pushed away from its marker gets a thin leader line back to it, so
+every text can still be read as its marker's.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from PySide6.QtCore import QLineF, QPointF, QRectF
 from PySide6.QtGui import QColor, QFontMetricsF, QPainter, QPen, QStaticText
 from PySide6.QtWidgets import QGraphicsObject
 
-from ..model.labels import place_labels
+from ..model.labels import LabelPlacer
 
 __all__ = ["LabelLayer", "LabelledPlot", "LABEL_MARGIN", "LEADER_FROM", "ViewToScene"]
 
@@ -49,6 +50,9 @@ class LabelLayer(QGraphicsObject):
         self._static: dict[str, QStaticText] = {}
         self._sizes: dict[str, tuple[float, float]] = {}
         self._metrics = QFontMetricsF(self.font())
+        # an edit moves a marker or two: the placer updates the last placement (exactly
+        # the placement from scratch, at a fraction of the time)
+        self._placer = LabelPlacer()
         self.setZValue(1000)  # over the curves and markers
         view_box.scene().addItem(self)
         view_box.sigResized.connect(self._bounds_changed)
@@ -108,10 +112,11 @@ class LabelLayer(QGraphicsObject):
               other_markers: np.ndarray | None = None) -> None:
         """Show ``texts`` beside their markers at scene pixels ``anchors`` (m, 2), where
         they cover no marker (``other_markers`` too) and no other label
-        (:func:`morph_app.model.labels.place_labels`), with leader lines where crowding
+        (:func:`morph_app.model.labels.place_labels`, updated from the last placement by
+        a :class:`~morph_app.model.labels.LabelPlacer`), with leader lines where crowding
         pushed a label away."""
-        corners = place_labels(anchors, self.sizes(texts), marker_radius,
-                               other_markers=other_markers)
+        corners = self._placer.place(anchors, self.sizes(texts), marker_radius,
+                                     other_markers=other_markers)
         self.set_labels(texts, corners, anchors=anchors)
 
     def leaders(self) -> np.ndarray:

@@ -17,7 +17,7 @@ from numba import njit
 
 from ..core.errors import InputError
 
-__all__ = ["place_labels", "boxes_overlap"]
+__all__ = ["place_labels", "boxes_overlap", "LabelPlacer"]
 
 _ANGLES = (0.0, 45.0, -45.0, 180.0, 135.0, -135.0, 90.0, -90.0)
 _RINGS = 8
@@ -51,26 +51,85 @@ def place_labels(points, sizes, marker_radius: float, gap: float = 2.0,
     (m, 2) array
         ``(x, y)`` of each label's top-left corner.
     """
+    pts, sz, markers, r, gap = _checked(points, sizes, marker_radius, gap, other_markers)
+    if len(pts) == 0:
+        return np.zeros((0, 2))
+    if len(pts) < KERNEL_FROM:
+        if len(pts) >= WARM_FROM:
+            _warm_kernel_in_background()
+        return _place_python(pts, sz, markers, r, gap)
+    return _place_kernel(pts, sz, markers, r, gap, _CANDIDATES)
+
+
+class LabelPlacer:
+    """:func:`place_labels` that remembers its last placement and updates it.
+
+    An edit moves one marker or two among a thousand; the greedy rule's result changes
+    only near them (and, for labels that found no room, by the edge they go beyond). The
+    update re-places just the labels whose result can differ and gives exactly the
+    placement from scratch (see :func:`_place_core`); anything else (another number of
+    labels, another radius or gap, a first call) is placed from scratch.
+    """
+
+    def __init__(self):
+        self._last = None  # (r, gap, markers, sizes, corners, choice) of the last call
+
+    def reset(self) -> None:
+        """Forget the last placement (the next one is from scratch)."""
+        self._last = None
+
+    def place(self, points, sizes, marker_radius: float, gap: float = 2.0,
+              other_markers=None) -> np.ndarray:
+        """The corners :func:`place_labels` gives for these arguments (same parameters).
+
+        Returns
+        -------
+        (m, 2) array
+            ``(x, y)`` of each label's top-left corner (a new array each call).
+        """
+        pts, sz, markers, r, gap = _checked(points, sizes, marker_radius, gap,
+                                            other_markers)
+        m = len(pts)
+        if m < KERNEL_FROM:
+            self._last = None
+            return place_labels(pts, sz, r, gap=gap, other_markers=markers[m:])
+        last = self._last
+        if (last is not None and last[0] == r and last[1] == gap
+                and last[2].shape == markers.shape
+                and np.count_nonzero(np.any(last[2] != markers, axis=1)) <= UPDATE_UP_TO):
+            corners, choice = _place_core(pts, sz, markers, r, gap, _CANDIDATES, last[2],
+                                          last[3], last[4], last[5], False)
+        else:
+            none = np.zeros((0, 2))
+            corners, choice = _place_core(pts, sz, markers, r, gap, _CANDIDATES, none,
+                                          none, none, np.zeros(0, dtype=np.int64), True)
+        self._last = (r, gap, markers, sz.copy(), corners, choice)
+        return corners.copy()
+
+
+def _checked(points, sizes, marker_radius, gap, other_markers):
+    """The arguments of :func:`place_labels` as contiguous float arrays, checked:
+    ``(points, sizes, markers, r, gap)`` where ``markers`` are the points, then the others."""
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     sz = np.asarray(sizes, dtype=float).reshape(-1, 2)
     if len(pts) != len(sz):
         raise InputError(f"{len(pts)} markers but {len(sz)} label sizes")
     if not (np.all(np.isfinite(pts)) and np.all(np.isfinite(sz)) and np.all(sz > 0)):
         raise InputError("marker positions must be finite and label sizes positive")
-    r = float(marker_radius)
     others = np.zeros((0, 2)) if other_markers is None else \
         np.asarray(other_markers, dtype=float).reshape(-1, 2)
-    if len(pts) == 0:
-        return np.zeros((0, 2))
+    if not np.all(np.isfinite(others)):
+        raise InputError("marker positions must be finite and label sizes positive")
+    r, gap = float(marker_radius), float(gap)
+    if not (math.isfinite(r) and math.isfinite(gap)):
+        raise InputError("the marker radius and the gap must be finite")
     markers = np.ascontiguousarray(np.vstack([pts, others]))
-    if len(pts) < KERNEL_FROM:
-        if len(pts) >= WARM_FROM:
-            _warm_kernel_in_background()
-        return _place_python(pts, sz, markers, r, float(gap))
-    return _place_kernel(np.ascontiguousarray(pts), np.ascontiguousarray(sz), markers, r,
-                         float(gap), _CANDIDATES)
+    return np.ascontiguousarray(pts), np.ascontiguousarray(sz), markers, r, gap
 
 
+#: :class:`LabelPlacer` updates its last placement when at most this many markers moved
+#: (an edit moves one or two; a pan or zoom moves them all: then from scratch is quicker)
+UPDATE_UP_TO = 32
 #: from this many labels the compiled kernel places them (below, plain Python is as quick
 #: and spares the UI process numba's start-up, ~1-2 s the first time in a process)
 KERNEL_FROM = 64
@@ -156,6 +215,11 @@ def _place_python(pts, sz, markers, r, gap) -> np.ndarray:
 # unit directions of the candidate spots, in the order they are tried (y down)
 _CANDIDATES = np.array([[math.cos(math.radians(d)), -math.sin(math.radians(d))]
                         for d in _ANGLES])
+# an update searches again for a label when more than this many boxes that went overlap
+# its spots, and for every label once this many boxes near the markers changed (the
+# search is then the quicker test; it is always right)
+_GONE_UP_TO = 4
+_DIRTY_UP_TO = 256
 # a grid of at most this many cells a side: far-away markers (a zoomed-in view maps them
 # to huge pixel coordinates) make the cells larger, never the grid
 _MAX_CELLS = 1024
@@ -174,7 +238,31 @@ def _place_kernel(pts, sz, markers, r, gap, dirs):
     skips boxes that are far away), so the result is exactly that of the greedy rule;
     ``tests/model/test_labels_kernel.py`` checks it against a naive reference.
     """
+    none = np.zeros((0, 2))
+    corners, _choice = _place_core(pts, sz, markers, r, gap, dirs, none, none, none,
+                                   np.zeros(0, dtype=np.int64), True)
+    return corners
+
+
+@njit(cache=True, nogil=True)
+def _place_core(pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corners,
+                old_choice, full):
+    """The greedy placement, from scratch (``full``) or as an update of a previous one.
+
+    Returns the corners ``(m, 2)`` and, for each label, the index of the spot it took
+    (``ring * len(dirs) + direction``; -1: beyond everything). An update takes the previous
+    placement (``old_*``: the markers, sizes, corners and spots of the same labels) and
+    searches again only for a label whose result can differ: its marker or size changed,
+    a box that appeared (a marker or an earlier label where it is now) overlaps the spot
+    it took, or a box that went (where it was) overlapped a spot it tried before and that
+    spot is free now. Otherwise every spot it tried is still blocked and the one it took
+    still free, so the greedy rule gives it the same spot again (a label beyond everything
+    goes beyond the right edge of what lies before it, as now); an update is therefore
+    exactly the placement from scratch.
+    """
     m = pts.shape[0]
+    n_dirs = dirs.shape[0]
+    n_spots = _RINGS * n_dirs
     n_markers = markers.shape[0]
     n_boxes = n_markers + m
     bx = np.empty(n_boxes)
@@ -205,93 +293,212 @@ def _place_kernel(pts, sz, markers, r, gap, dirs):
     cy = max(base, (y1 - y0) / _MAX_CELLS)
     nx = int((x1 - x0) / cx) + 1
     ny = int((y1 - y0) / cy) + 1
+    grid = np.array([x0, y0, cx, cy])
     head = np.full(nx * ny, -1, dtype=np.int64)
-    # each box lies in at most 3 x 3 cells (no box is more than twice a cell wide)
-    entry_box = np.empty(9 * n_boxes + 9, dtype=np.int64)
-    entry_next = np.empty(9 * n_boxes + 9, dtype=np.int64)
-    n_entries = 0
+    # each box lies in at most 3 x 3 cells (no box is more than twice a cell wide); an
+    # update adds a box again where it moved (the old entries then look at the box where
+    # it is now: a wasted test, never a wrong one)
+    cap = 9 * (n_boxes + m) + 9
+    entry_box = np.empty(cap, dtype=np.int64)
+    entry_next = np.empty(cap, dtype=np.int64)
     # boxes outside the grid (labels put beyond everything) are checked one by one
-    outside = np.empty(n_boxes, dtype=np.int64)
-    n_outside = 0
-    outside_left = np.inf
-    right = -np.inf
+    outside = np.empty(n_boxes + m, dtype=np.int64)
+    state = np.array([0, 0, nx, ny], dtype=np.int64)  # entries, boxes outside; grid size
+    bounds = np.array([np.inf])  # left of the boxes outside
     out = np.empty((m, 2))
-    n = 0
+    choice = np.empty(m, dtype=np.int64)
+    half = gap / 2
     # the markers, with a little margin, as in the plain description
-    for k in range(n_markers + m):
-        if k < n_markers:
-            bx[n] = markers[k, 0] - r - gap / 2
-            by[n] = markers[k, 1] - r - gap / 2
-            bw[n] = 2 * r + gap
-            bh[n] = 2 * r + gap
-        else:
-            i = k - n_markers
-            px = pts[i, 0]
-            py = pts[i, 1]
-            w = sz[i, 0]
-            h = sz[i, 1]
-            found = False
-            sx_best = 0.0
-            sy_best = 0.0
-            for ring in range(_RINGS):
-                d = r + gap + ring * (h + gap)
-                for a in range(dirs.shape[0]):
-                    ux = dirs[a, 0]
-                    uy = dirs[a, 1]
-                    sx = 0.0 if abs(ux) < 1e-9 else math.copysign(1.0, ux)
-                    sy = 0.0 if abs(uy) < 1e-9 else math.copysign(1.0, uy)
-                    qx = px + ux * d + sx * w / 2 - w / 2
-                    qy = py + uy * d + sy * h / 2 - h / 2
-                    if not _hits(qx, qy, w, h, bx, by, bw, bh, head, entry_box,
-                                 entry_next, outside, n_outside, outside_left, x0, y0, cx, cy,
-                                 nx, ny):
-                        sx_best = qx
-                        sy_best = qy
-                        found = True
-                        break
-                if found:
+    for k in range(n_markers):
+        bx[k] = markers[k, 0] - r - half
+        by[k] = markers[k, 1] - r - half
+        bw[k] = 2 * r + gap
+        bh[k] = 2 * r + gap
+        _add_box(k, bx, by, bw, bh, head, entry_box, entry_next, outside, state, bounds,
+                 grid)
+    # an update: the boxes that changed, in four lists (where they were, near and beyond
+    # everything; where they are, near and beyond); the lists beyond are in increasing x
+    # (each such label goes right of the one before it), so a label looks at their start
+    dirty = np.empty((4, 2 * n_boxes + 2, 4))
+    n_dirty = np.zeros(4, dtype=np.int64)
+    moved = np.zeros(m, dtype=np.bool_)
+    if not full:
+        for k in range(n_markers):
+            if old_markers[k, 0] != markers[k, 0] or old_markers[k, 1] != markers[k, 1]:
+                if k < m:
+                    moved[k] = True
+                _add_dirty(dirty, n_dirty, 0, old_markers[k, 0] - r - half,
+                           old_markers[k, 1] - r - half, 2 * r + gap, 2 * r + gap)
+                _add_dirty(dirty, n_dirty, 2, bx[k], by[k], bw[k], bh[k])
+        for i in range(m):
+            if old_sz[i, 0] != sz[i, 0] or old_sz[i, 1] != sz[i, 1]:
+                moved[i] = True
+            # the previous labels, where they were: a label looks only at those before it
+            n = n_markers + i
+            bx[n] = old_corners[i, 0] - half
+            by[n] = old_corners[i, 1] - half
+            bw[n] = old_sz[i, 0] + gap
+            bh[n] = old_sz[i, 1] + gap
+            _add_box(n, bx, by, bw, bh, head, entry_box, entry_next, outside, state,
+                     bounds, grid)
+    right = -np.inf
+    for k in range(n_markers):
+        right = max(right, bx[k] + bw[k])
+    for i in range(m):
+        n = n_markers + i
+        px = pts[i, 0]
+        py = pts[i, 1]
+        w = sz[i, 0]
+        h = sz[i, 1]
+        search = full or moved[i] or n_dirty[0] + n_dirty[2] > _DIRTY_UP_TO
+        if not search:
+            search = _may_differ(px, py, w, h, r, gap, dirs, old_choice[i], dirty,
+                                 n_dirty, bx, by, bw, bh, head, entry_box, entry_next,
+                                 outside, state, bounds, grid, n)
+        if search:
+            c = -1
+            for j in range(n_spots):
+                qx, qy = _spot(px, py, w, h, r, gap, dirs, j)
+                if not _hits(qx, qy, w, h, bx, by, bw, bh, head, entry_box, entry_next,
+                             outside, state, bounds, grid, n):
+                    c = j
                     break
-            if not found:  # everything near is taken: to the right of all of it
-                sx_best = right + gap
-                sy_best = py - h / 2
-            out_x = sx_best
-            out_y = sy_best
-            out[i, 0] = out_x
-            out[i, 1] = out_y
-            bx[n] = out_x - gap / 2
-            by[n] = out_y - gap / 2
+        else:
+            c = old_choice[i]
+        if c < 0:  # everything near is taken: to the right of all of it
+            qx = right + gap
+            qy = py - h / 2
+        elif search:
+            qx, qy = _spot(px, py, w, h, r, gap, dirs, c)
+        else:
+            qx = old_corners[i, 0]
+            qy = old_corners[i, 1]
+        out[i, 0] = qx
+        out[i, 1] = qy
+        choice[i] = c
+        if full or moved[i] or qx != old_corners[i, 0] or qy != old_corners[i, 1]:
+            if not full:  # where it was (box n, added above) and where it is now
+                _add_dirty(dirty, n_dirty, 1 if old_choice[i] < 0 else 0, bx[n], by[n],
+                           bw[n], bh[n])
+                _add_dirty(dirty, n_dirty, 3 if c < 0 else 2, qx - half, qy - half,
+                           w + gap, h + gap)
+            bx[n] = qx - half
+            by[n] = qy - half
             bw[n] = w + gap
             bh[n] = h + gap
-        # add box n to the grid
+            _add_box(n, bx, by, bw, bh, head, entry_box, entry_next, outside, state,
+                     bounds, grid)
         right = max(right, bx[n] + bw[n])
-        i0 = int(math.floor((bx[n] - x0) / cx))
-        i1 = int(math.floor((bx[n] + bw[n] - x0) / cx))
-        j0 = int(math.floor((by[n] - y0) / cy))
-        j1 = int(math.floor((by[n] + bh[n] - y0) / cy))
-        if i0 < 0 or j0 < 0 or i1 >= nx or j1 >= ny or (i1 - i0 + 1) * (j1 - j0 + 1) > 9:
-            outside[n_outside] = n
-            n_outside += 1
-            outside_left = min(outside_left, bx[n])
-        else:
-            for ii in range(i0, i1 + 1):
-                for jj in range(j0, j1 + 1):
-                    cell = ii * ny + jj
-                    entry_box[n_entries] = n
-                    entry_next[n_entries] = head[cell]
-                    head[cell] = n_entries
-                    n_entries += 1
-        n += 1
-    return out
+    return out, choice
 
 
 @njit(cache=True, nogil=True)
-def _hits(qx, qy, w, h, bx, by, bw, bh, head, entry_box, entry_next, outside, n_outside,
-          outside_left, x0, y0, cx, cy, nx, ny) -> bool:
-    if qx + w > outside_left:  # the boxes outside the grid lie right of outside_left
-        for k in range(n_outside):
-            b = outside[k]
-            if _overlap(qx, qy, w, h, bx[b], by[b], bw[b], bh[b]):
+def _spot(px, py, w, h, r, gap, dirs, j):
+    """The top-left corner of spot ``j`` (ring ``j // len(dirs)``) of a label."""
+    ring = j // dirs.shape[0]
+    ux = dirs[j % dirs.shape[0], 0]
+    uy = dirs[j % dirs.shape[0], 1]
+    d = r + gap + ring * (h + gap)
+    # step d from the marker, then put the box on that side of the point
+    sx = 0.0 if abs(ux) < 1e-9 else math.copysign(1.0, ux)
+    sy = 0.0 if abs(uy) < 1e-9 else math.copysign(1.0, uy)
+    return px + ux * d + sx * w / 2 - w / 2, py + uy * d + sy * h / 2 - h / 2
+
+
+@njit(cache=True, nogil=True)
+def _add_dirty(dirty, n_dirty, kind, x, y, w, h):
+    """Note a changed box in list ``kind`` (1 and 3, beyond everything, stay in increasing
+    x: a box that would break that goes to the near list, 0 or 2, instead)."""
+    if kind % 2 == 1 and n_dirty[kind] > 0 and x < dirty[kind, n_dirty[kind] - 1, 0]:
+        kind -= 1
+    e = n_dirty[kind]
+    dirty[kind, e, 0] = x
+    dirty[kind, e, 1] = y
+    dirty[kind, e, 2] = w
+    dirty[kind, e, 3] = h
+    n_dirty[kind] = e + 1
+
+
+@njit(cache=True, nogil=True)
+def _may_differ(px, py, w, h, r, gap, dirs, c, dirty, n_dirty, bx, by, bw, bh, head,
+                entry_box, entry_next, outside, state, bounds, grid, limit) -> bool:
+    """Whether the greedy rule may put a label elsewhere than spot ``c`` (-1: beyond
+    everything) now that the boxes in ``dirty`` changed (see :func:`_place_core`)."""
+    n_spots = _RINGS * dirs.shape[0]
+    last = n_spots - 1 if c < 0 else c
+    ring = last // dirs.shape[0]
+    d = r + gap + ring * (h + gap)
+    # every spot tried lies in this box
+    rx = px - d - w
+    ry = py - d - h
+    rw = 2.0 * (d + w)
+    rh = 2.0 * (d + h)
+    n_gone = 0
+    for kind in range(4):
+        gone = kind < 2
+        for e in range(n_dirty[kind]):
+            ex = dirty[kind, e, 0]
+            if kind % 2 == 1 and ex >= rx + rw:
+                break  # the rest lie farther right still
+            ey = dirty[kind, e, 1]
+            ew = dirty[kind, e, 2]
+            eh = dirty[kind, e, 3]
+            if not _overlap(rx, ry, rw, rh, ex, ey, ew, eh):
+                continue
+            if not gone:  # a box that appeared: it matters on the spot taken only
+                if c >= 0:
+                    qx, qy = _spot(px, py, w, h, r, gap, dirs, c)
+                    if _overlap(qx, qy, w, h, ex, ey, ew, eh):
+                        return True
+                continue
+            # a box that went: a spot tried before may be free now (past a few such boxes
+            # the search itself is the quicker way to know)
+            n_gone += 1
+            if n_gone > _GONE_UP_TO:
                 return True
+            for j in range(last + 1 if c < 0 else c):
+                qx, qy = _spot(px, py, w, h, r, gap, dirs, j)
+                if _overlap(qx, qy, w, h, ex, ey, ew, eh) and not _hits(
+                        qx, qy, w, h, bx, by, bw, bh, head, entry_box, entry_next,
+                        outside, state, bounds, grid, limit):
+                    return True
+    return False
+
+
+@njit(cache=True, nogil=True)
+def _add_box(n, bx, by, bw, bh, head, entry_box, entry_next, outside, state, bounds, grid):
+    """Put box ``n`` in the grid cells it covers, or in the list of boxes outside it."""
+    x0, y0, cx, cy = grid[0], grid[1], grid[2], grid[3]
+    nx, ny = state[2], state[3]
+    i0 = int(math.floor((bx[n] - x0) / cx))
+    i1 = int(math.floor((bx[n] + bw[n] - x0) / cx))
+    j0 = int(math.floor((by[n] - y0) / cy))
+    j1 = int(math.floor((by[n] + bh[n] - y0) / cy))
+    if i0 < 0 or j0 < 0 or i1 >= nx or j1 >= ny or (i1 - i0 + 1) * (j1 - j0 + 1) > 9:
+        outside[state[1]] = n
+        state[1] += 1
+        bounds[0] = min(bounds[0], bx[n])
+    else:
+        for ii in range(i0, i1 + 1):
+            for jj in range(j0, j1 + 1):
+                cell = ii * ny + jj
+                entry_box[state[0]] = n
+                entry_next[state[0]] = head[cell]
+                head[cell] = state[0]
+                state[0] += 1
+
+
+@njit(cache=True, nogil=True)
+def _hits(qx, qy, w, h, bx, by, bw, bh, head, entry_box, entry_next, outside, state,
+          bounds, grid, limit) -> bool:
+    """Whether the box ``(qx, qy, w, h)`` overlaps one of the boxes before ``limit``."""
+    if qx + w > bounds[0]:  # the boxes outside the grid lie right of bounds[0]
+        for k in range(state[1]):
+            b = outside[k]
+            if b < limit and _overlap(qx, qy, w, h, bx[b], by[b], bw[b], bh[b]):
+                return True
+    x0, y0, cx, cy = grid[0], grid[1], grid[2], grid[3]
+    nx, ny = state[2], state[3]
     i0 = max(int(math.floor((qx - x0) / cx)), 0)
     i1 = min(int(math.floor((qx + w - x0) / cx)), nx - 1)
     j0 = max(int(math.floor((qy - y0) / cy)), 0)
@@ -301,7 +508,7 @@ def _hits(qx, qy, w, h, bx, by, bw, bh, head, entry_box, entry_next, outside, n_
             e = head[ii * ny + jj]
             while e >= 0:
                 b = entry_box[e]
-                if _overlap(qx, qy, w, h, bx[b], by[b], bw[b], bh[b]):
+                if b < limit and _overlap(qx, qy, w, h, bx[b], by[b], bw[b], bh[b]):
                     return True
                 e = entry_next[e]
     return False
