@@ -134,14 +134,22 @@ class CanvasWidget(LabelledPlot, QWidget):
         self._starts = pg.ScatterPlotItem(size=9, pxMode=True)
         self._lines = pg.PlotCurveItem(pen=pen((0.35, 0.35, 0.35, 1.0), 1.0, alpha=0.6,
                                                dash=True), connect="pairs")
-        self._markers = pg.ScatterPlotItem(size=MARKER_SIZE, pxMode=True)
-        for it in (self._src_item, self._tgt_item, self._lines, self._preview, self._starts,
-                   self._markers):
+        for it in (self._src_item, self._tgt_item, self._lines, self._preview, self._starts):
             item.addItem(it)
+        # the markers, one scatter item per look (side, matched, crossed): each item has
+        # one symbol, pen and brush, pyqtgraph's fast path (no per-point styles to sort)
+        self._marker_items: dict[tuple[int, bool, bool], pg.ScatterPlotItem] = {}
+        # the indices (into the markers) and points each item shows
+        self._marker_drawn: dict[tuple[int, bool, bool], tuple[np.ndarray, np.ndarray]] = {}
         self._label_layer = LabelLayer(self.view_box)  # every marker's label, one item
-        self._label_at: list[np.ndarray] = []  # data point of the marker each label names
+        self._label_at = np.zeros((0, 2))  # data point of each marker, pair by pair
         self._label_texts: list[str] = []  # the text of each marker's label
+        self._marker_ids = np.zeros((0, 2), dtype=int)  # (pair, side) of each marker
+        self._names: list[str] = []  # palette.label_for(i), kept for the pairs so far
         self._marker_styles: dict[tuple, object] = {}  # pens and brushes, see _marker_style
+        for look in ((0, True, False), (0, True, True), (1, True, False), (1, True, True),
+                     (1, False, False), (1, False, True)):
+            self._marker_item(look)  # in this order, under what is added to the plot later
         self.selected_landmark: int | None = None  # the pair selected in the side list
 
         self.toolbar = self._make_toolbar()
@@ -207,16 +215,30 @@ class CanvasWidget(LabelledPlot, QWidget):
 
     def marker_positions(self) -> list[tuple[int, int, np.ndarray]]:
         """``(pair, side, point)`` of every marker drawn (pair by pair, source first)."""
-        pts = self._marker_points()
+        pts = self._marker_points(self._pair_params()[0])
         return [(i, side, pts[side][i]) for i in range(len(self.doc.landmarks))
                 for side in (0, 1) if side in pts]
 
-    def _marker_points(self) -> dict[int, np.ndarray]:
+    def _pair_params(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(L, 2)`` parameters ``(s0, s1)`` of every pair (the predicted partner of an
+        unmatched one, as :meth:`Document.pair_params`) and ``(L,)`` whether it is
+        matched."""
+        doc = self.doc
+        lms = doc.landmarks
+        n = len(lms)
+        params = np.empty((n, 2))
+        params[:, 0] = np.fromiter((p.s0 for p in lms), float, n)
+        matched = np.fromiter((p.s1 is not None for p in lms), bool, n)
+        params[:, 1] = np.fromiter((p.s1 if p.s1 is not None else np.nan for p in lms),
+                                   float, n)
+        for i in np.flatnonzero(~matched).tolist():
+            params[i, 1] = doc.pair_params(i)[1]
+        return params, matched
+
+    def _marker_points(self, params: np.ndarray) -> dict[int, np.ndarray]:
         """Marker points by side (0 source, 1 target, where that curve exists): ``(L, d)``
         arrays, one curve sampling per side."""
         doc = self.doc
-        n = len(doc.landmarks)
-        params = np.array([doc.pair_params(i) for i in range(n)], dtype=float).reshape(n, 2)
         return {side: c.sample(params[:, side])
                 for side, c in enumerate((doc.source, doc.target)) if c is not None}
 
@@ -449,11 +471,11 @@ class CanvasWidget(LabelledPlot, QWidget):
         Runs after every zoom and pan too: the free spots depend on the scale.
         """
         pts = self._label_at
-        if not pts:
+        if not len(pts):
             self._label_layer.set_labels([], np.zeros((0, 2)))
             return
         to_scene = ViewToScene(self.view_box)
-        px = to_scene(np.array(pts)[:, :2])
+        px = to_scene(pts)
         if not (np.all(np.isfinite(px))) or not to_scene.invertible:
             return  # the view has no size yet
         # the curves' start squares are markers too
@@ -466,51 +488,94 @@ class CanvasWidget(LabelledPlot, QWidget):
 
     def marker_pixels(self) -> np.ndarray:
         """Marker centres in scene pixels: (m, 2) array."""
-        if not self._label_at:
+        if not len(self._label_at):
             return np.zeros((0, 2))
-        return ViewToScene(self.view_box)(np.array(self._label_at)[:, :2])
+        return ViewToScene(self.view_box)(self._label_at)
+
+    def drawn_markers(self) -> list[tuple[int, int, tuple[float, float], str, object]]:
+        """``(pair, side, (x, y), symbol, pen)`` of every marker the scatter items show,
+        pair by pair, source first (what is on screen, for the tests)."""
+        out = []
+        for key, item in self._marker_items.items():
+            for spot in item.points():
+                k = int(spot.data())
+                out.append((k, key, (spot.pos().x(), spot.pos().y()), spot.symbol(),
+                            spot.pen()))
+        out.sort(key=lambda row: row[0])
+        ids = self._marker_ids
+        return [(int(ids[k, 0]), int(ids[k, 1]), xy, symbol, marker_pen)
+                for k, _key, xy, symbol, marker_pen in out]
 
     def _draw_landmarks(self) -> None:
         """Markers, labels and partner lines of every pair.
 
-        One curve sampling per side, shared pens and brushes (the scatter item renders
-        one symbol per distinct pen/brush object), and every label drawn by one item
-        (:class:`~morph_app.gui.label_layer.LabelLayer`).
+        Array work throughout: one curve sampling per side, one scatter item per look
+        (:meth:`_marker_item`, updated only where its markers changed), the label texts
+        from kept names, and every label drawn by one item
+        (:class:`~morph_app.gui.label_layer.LabelLayer`, which updates its placement).
         """
         doc = self.doc
-        crossing = doc.crossing()
-        pts = self._marker_points()
-        markers = [(i, side) for i in range(len(doc.landmarks)) for side in (0, 1)
-                   if side in pts]
-        symbols, brushes, pens, texts = [], [], [], []
-        data = np.empty(len(markers), dtype=object)
-        for k, (i, side) in enumerate(markers):
-            matched = doc.landmarks[i].matched or side == 0
-            crossed = i in crossing
-            symbols.append("o" if side == 0 else ("t" if matched else "t1"))
-            marker_pen, brush = self._marker_style(side, matched, crossed)
-            pens.append(marker_pen)
-            brushes.append(brush)
-            data[k] = (i, side)
-            texts.append(palette.label_for(i) + ("" if matched else "?")
-                         + ("!" if crossed else ""))
+        n = len(doc.landmarks)
+        params, matched = self._pair_params()
+        crossed = np.zeros(n, dtype=bool)
+        crossed[list(doc.crossings().indices)] = True
+        pts = self._marker_points(params)
+        sides = [side for side in (0, 1) if side in pts]
+        ns = len(sides)
+        at = np.empty((n * ns, 2))
+        for j, side in enumerate(sides):
+            at[j::ns] = pts[side][:, :2]
+        pair = np.repeat(np.arange(n), ns)
+        side_of = np.tile(np.array(sides, dtype=int), n)
+        m_matched = matched[pair] | (side_of == 0)  # a source marker is always placed
+        m_crossed = crossed[pair]
+        names = self._pair_names(n)
+        texts = [names[i] for i in pair.tolist()]
+        for k in np.flatnonzero(~m_matched | m_crossed).tolist():
+            texts[k] = (names[pair[k]] + ("" if m_matched[k] else "?")
+                        + ("!" if m_crossed[k] else ""))
         self._label_texts = texts
-        self._label_at = [pts[side][i] for i, side in markers]
-        if markers:
-            pos = np.array(self._label_at)[:, :2]
-            # one pen for all (nothing crosses, all matched) is the scatter's fast path
-            same_pen = all(p is pens[0] for p in pens)
-            self._markers.setData(pos=pos, symbol=symbols, brush=brushes,
-                                  pen=pens[0] if same_pen else pens, data=data)
-        else:
-            self._markers.setData([])
+        self._label_at = at
+        self._marker_ids = np.c_[pair, side_of]
+        looks = side_of * 4 + m_matched * 2 + m_crossed
+        for code in set(np.unique(looks).tolist()) | {
+                side * 4 + mt * 2 + cr for side, mt, cr in self._marker_items}:
+            key = (code // 4, bool(code & 2), bool(code & 1))
+            idx = np.flatnonzero(looks == code)
+            drawn = self._marker_drawn.get(key)
+            if drawn is not None and np.array_equal(drawn[0], idx) and \
+                    np.array_equal(drawn[1], at[idx]):
+                continue  # this look's markers did not change (the other side moved)
+            item = self._marker_item(key)
+            item.setData(pos=at[idx], data=idx)
+            self._marker_drawn[key] = (idx, at[idx])
         self._layout_labels()
-        if self.show_lines and 0 in pts and 1 in pts and len(doc.landmarks):
-            pp = np.empty((2 * len(doc.landmarks), 2))
+        if self.show_lines and 0 in pts and 1 in pts and n:
+            pp = np.empty((2 * n, 2))
             pp[0::2], pp[1::2] = pts[0][:, :2], pts[1][:, :2]
             self._lines.setData(pp[:, 0], pp[:, 1], connect="pairs")
         else:
             self._lines.setData([], [])
+
+    def _pair_names(self, n: int) -> list[str]:
+        """``palette.label_for(i)`` of the first ``n`` pairs (kept between draws)."""
+        names = self._names
+        if len(names) < n:
+            names.extend(palette.label_for(i) for i in range(len(names), n))
+        return names
+
+    def _marker_item(self, key: tuple[int, bool, bool]) -> pg.ScatterPlotItem:
+        """The scatter item of the markers of one look ``(side, matched, crossed)``."""
+        item = self._marker_items.get(key)
+        if item is None:
+            side, matched, crossed = key
+            marker_pen, brush = self._marker_style(side, matched, crossed)
+            symbol = "o" if side == 0 else ("t" if matched else "t1")
+            item = pg.ScatterPlotItem(size=MARKER_SIZE, pxMode=True, symbol=symbol,
+                                      pen=marker_pen, brush=brush)
+            self.plot_item.addItem(item)
+            self._marker_items[key] = item
+        return item
 
     def _marker_style(self, side: int, matched: bool, crossed: bool):
         """The (pen, brush) of a marker: one object per look, kept (the pen depends on

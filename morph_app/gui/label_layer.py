@@ -44,7 +44,9 @@ class LabelLayer(QGraphicsObject):
         self._texts: list[str] = []
         self._corners = np.zeros((0, 2))
         self._leaders = np.zeros((0, 4))
-        self._leader_lines: list[QLineF] = []  # built once per layout, not per paint
+        self._lines_of = np.zeros((0, 4))  # each label's leader line, NaN where none
+        self._qlines: list[QLineF | None] = []  # the same as Qt lines, made once each
+        self._leader_lines: list[QLineF] = []  # those drawn (built per layout, not paint)
         self._sizes_of: tuple[list[str], np.ndarray] = ([], np.zeros((0, 2)))
         self._leader_pen = QPen(QColor(120, 120, 120, 110), 0)  # cosmetic: 1 pixel wide
         self._static: dict[str, QStaticText] = {}
@@ -92,21 +94,36 @@ class LabelLayer(QGraphicsObject):
         corners = np.asarray(corners, dtype=float).reshape(-1, 2)
         if len(texts) != len(corners):
             raise ValueError(f"{len(texts)} texts for {len(corners)} corners")
-        leaders = np.zeros((0, 4))
+        lines = np.full((len(corners), 4), np.nan)  # each label's leader (NaN: none)
         if anchors is not None:
             anchors = np.asarray(anchors, dtype=float).reshape(-1, 2)
             if len(anchors) != len(corners):
                 raise ValueError(f"{len(anchors)} anchors for {len(corners)} corners")
-            leaders = _leader_lines(anchors, corners, self.sizes(texts))
+            lines = _leader_lines(anchors, corners, self.sizes(texts))
         if (texts == self._texts and np.array_equal(corners, self._corners)
-                and np.array_equal(leaders, self._leaders)):
+                and np.array_equal(lines, self._lines_of, equal_nan=True)):
             return  # a pan that moved nothing: no repaint
         self._texts = list(texts)
         self._corners = corners.copy()
-        if not np.array_equal(leaders, self._leaders):
-            self._leader_lines = [QLineF(*line) for line in leaders.tolist()]
-        self._leaders = leaders
+        self._update_leaders(lines)
         self.update()
+
+    def _update_leaders(self, lines: np.ndarray) -> None:
+        """Keep each label's leader ``lines`` (m, 4; NaN rows: none), making Qt lines only
+        for the labels whose leader changed (an edit changes a few of a thousand)."""
+        old = self._lines_of
+        qlines = self._qlines
+        if len(old) != len(lines):
+            old = np.full(lines.shape, np.nan)
+            qlines = [None] * len(lines)
+        changed = np.flatnonzero(np.any((old != lines) & ~(np.isnan(old) & np.isnan(lines)),
+                                        axis=1))
+        for k, line in zip(changed.tolist(), lines[changed].tolist(), strict=True):
+            qlines[k] = None if np.isnan(line[0]) else QLineF(*line)
+        self._qlines = qlines
+        self._lines_of = lines
+        self._leaders = lines[~np.isnan(lines[:, 0])]
+        self._leader_lines = [q for q in qlines if q is not None]
 
     def place(self, texts: list[str], anchors: np.ndarray, marker_radius: float,
               other_markers: np.ndarray | None = None) -> None:
@@ -185,11 +202,13 @@ class LabelledPlot:
 
 
 def _leader_lines(anchors: np.ndarray, corners: np.ndarray, sizes: np.ndarray) -> np.ndarray:
-    """``(k, 4)`` lines from each anchor to the nearest point of its box, for the boxes
-    farther than :data:`LEADER_FROM` from their anchors."""
+    """``(m, 4)`` line from each anchor to the nearest point of its box where the box lies
+    farther than :data:`LEADER_FROM` from its anchor; NaN rows for the others."""
     nearest = np.clip(anchors, corners, corners + sizes)
     far = np.hypot(*(nearest - anchors).T) > LEADER_FROM
-    return np.hstack([anchors[far], nearest[far]])
+    out = np.hstack([anchors, nearest])
+    out[~far] = np.nan
+    return out
 
 
 class ViewToScene:

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
+import numpy as np
 from PySide6.QtCore import Qt, Signal
 from PySide6.QtGui import QBrush, QColor
 from PySide6.QtWidgets import (
@@ -59,7 +61,7 @@ class LandmarkList(QWidget):
         self.doc = doc
         self._push = push
         self._updating = False
-        self._row_keys: list[tuple] = []
+        self._shown = _RowState.empty()  # what the rows show now
         self.audit = None  # the AuditView shown in the cost column (None: not audited)
         self.audit_stale = False  # it is the audit of a superseded solve (greyed)
         self.table = QTableWidget(0, len(_COLS), self)
@@ -111,56 +113,63 @@ class LandmarkList(QWidget):
         """Show the document as it is now (the end of a drag)."""
         self._follow.flush()
 
-    def _refresh(self, _value=None) -> None:
+    def _refresh(self, _value=None, redo: tuple[int, ...] = ()) -> None:
+        """Show the document's pairs, rebuilding only the rows that changed (and ``redo``).
+
+        What each row shows is compared as arrays (parameters, matched, crossing, the audit
+        row, greyed) with what was shown: an edit of one pair among a thousand rebuilds
+        one row, and the comparison costs no Python loop over the pairs.
+        """
         self._updating = True
         try:
             doc = self.doc
-            n = len(doc.landmarks)
+            lms = doc.landmarks
+            n = len(lms)
             if self.table.rowCount() != n:
                 self.table.setRowCount(n)
-            self._row_keys = self._row_keys[:n]
             found = doc.crossings()  # exactly what the core refuses as hard landmarks
-            crossing = found.indices
-            for i, pair in enumerate(doc.landmarks):
-                s0, s1 = doc.pair_params(i)
-                state = "matched" if pair.matched else "unmatched (predicted)"
-                audited = self.audit.row(i) if self.audit is not None else None
-                state = state_words(audited) or state
-                if i in crossing:
-                    state = "crossing!"
-                cells = [palette.label_for(i), f"{s0:.4f}", f"{s1:.4f}", state,
-                         cost_text(audited)]
-                stale = self.audit_stale and audited is not None
-                # the message only matters to crossing rows (their tooltip): an edit that
-                # changes it must not rebuild every other row
-                key = (tuple(cells), i in crossing, pair.matched,
-                       found.message if i in crossing else None, audited, stale)
-                if i < len(self._row_keys) and self._row_keys[i] == key:
-                    continue  # unchanged row: keep it (a drag changes one row)
-                self._row_keys[i:i + 1] = [key]
-                for col, text in enumerate(cells):
-                    it = QTableWidgetItem(text)
-                    flags = Qt.ItemFlag.ItemIsSelectable | Qt.ItemFlag.ItemIsEnabled
-                    if col in (1, 2):
-                        flags |= Qt.ItemFlag.ItemIsEditable
-                    it.setFlags(flags)
-                    if i in crossing:
-                        it.setForeground(QBrush(QColor(200, 0, 0)))
-                        it.setToolTip(f"{found.message}: no increasing warp honours "
-                                      "them all (soft landmarks pull as far as they can)")
-                    elif col == 2 and not pair.matched:
-                        it.setForeground(QBrush(QColor(130, 130, 130)))
-                        it.setToolTip("Predicted by the current match; drag the marker or "
-                                      "type a value to match it")
-                    if stale and col in (_STATE, _COST):
-                        it.setForeground(QBrush(QColor(150, 150, 150)))
-                        it.setToolTip(STALE_WORDS)
-                    if col == _COST:
-                        decorate_cost(it, audited, self.audit.energy if audited else 0.0,
-                                      stale)
-                    self.table.setItem(i, col, it)
+            shown = _RowState.of(doc, found, self.audit, self.audit_stale)
+            changed = shown.changed_from(self._shown)
+            if redo:
+                changed = np.union1d(changed, [i for i in redo if 0 <= i < n]).astype(int)
+            for i in changed.tolist():
+                self._set_row(i, shown, found)
+            self._shown = shown
         finally:
             self._updating = False
+
+    def _set_row(self, i: int, shown: _RowState, found) -> None:
+        """Build row ``i``'s cells."""
+        pair = self.doc.landmarks[i]
+        s0, s1 = shown.params[i]
+        crossing = bool(shown.crossing[i])
+        audited = shown.audited[i]
+        state = "matched" if pair.matched else "unmatched (predicted)"
+        state = state_words(audited) or state
+        if crossing:
+            state = "crossing!"
+        cells = [palette.label_for(i), f"{s0:.4f}", f"{s1:.4f}", state, cost_text(audited)]
+        stale = self.audit_stale and audited is not None
+        for col, text in enumerate(cells):
+            it = QTableWidgetItem(text)
+            flags = Qt.ItemFlag.ItemIsSelectable | Qt.ItemFlag.ItemIsEnabled
+            if col in (1, 2):
+                flags |= Qt.ItemFlag.ItemIsEditable
+            it.setFlags(flags)
+            if crossing:
+                it.setForeground(QBrush(QColor(200, 0, 0)))
+                it.setToolTip(f"{found.message}: no increasing warp honours "
+                              "them all (soft landmarks pull as far as they can)")
+            elif col == 2 and not pair.matched:
+                it.setForeground(QBrush(QColor(130, 130, 130)))
+                it.setToolTip("Predicted by the current match; drag the marker or "
+                              "type a value to match it")
+            if stale and col in (_STATE, _COST):
+                it.setForeground(QBrush(QColor(150, 150, 150)))
+                it.setToolTip(STALE_WORDS)
+            if col == _COST:
+                decorate_cost(it, audited, self.audit.energy if audited else 0.0, stale)
+            self.table.setItem(i, col, it)
 
     def set_audit(self, view) -> None:
         """Show an :class:`~morph_app.model.audit_state.AuditView` (None clears the bars)."""
@@ -184,12 +193,12 @@ class LandmarkList(QWidget):
         except ValueError:
             self.sigMessage.emit(f"landmark {palette.label_for(i)}: {item.text()!r} is not a "
                                  "number")
-            self._refresh()
+            self._refresh(redo=(i,))  # the cell goes back
             return
         if not 0.0 <= value <= 1.0:
             self.sigMessage.emit(f"landmark {palette.label_for(i)}: parameters lie in [0, 1], "
                                  f"got {value}")
-            self._refresh()
+            self._refresh(redo=(i,))
             return
         s0, s1 = self.doc.pair_params(i)
         if col == 1:
@@ -213,3 +222,59 @@ class LandmarkList(QWidget):
     def _clear(self) -> None:
         if self.doc.landmarks:
             self._push(edits.clear_landmarks(self.doc))
+
+
+@dataclass(frozen=True)
+class _RowState:
+    """What the rows show, as arrays: ``params`` (n, 2) (the predicted partner of an
+    unmatched pair), ``matched`` and ``crossing`` (n,), ``audited`` (each row's audit row
+    or None) with their ``ids`` (0 for None), ``stale`` (the audit greyed) and
+    ``message`` (the crossing rows' tooltip)."""
+
+    params: np.ndarray
+    matched: np.ndarray
+    crossing: np.ndarray
+    audited: list
+    ids: np.ndarray
+    stale: bool
+    message: str | None
+
+    @classmethod
+    def empty(cls) -> _RowState:
+        return cls(np.zeros((0, 2)), np.zeros(0, bool), np.zeros(0, bool), [],
+                   np.zeros(0, dtype=np.int64), False, None)
+
+    @classmethod
+    def of(cls, doc: Document, found, audit, stale: bool) -> _RowState:
+        lms = doc.landmarks
+        n = len(lms)
+        params = np.empty((n, 2))
+        params[:, 0] = np.fromiter((p.s0 for p in lms), float, n)
+        matched = np.fromiter((p.s1 is not None for p in lms), bool, n)
+        params[:, 1] = np.fromiter((p.s1 if p.s1 is not None else np.nan for p in lms),
+                                   float, n)
+        for i in np.flatnonzero(~matched).tolist():
+            params[i, 1] = doc.pair_params(i)[1]
+        crossing = np.zeros(n, dtype=bool)
+        crossing[[i for i in found.indices if i < n]] = True
+        if audit is None:
+            audited = [None] * n
+            ids = np.zeros(n, dtype=np.int64)
+        else:
+            audited = [audit.row(i) for i in range(n)]
+            ids = np.fromiter((0 if a is None else id(a) for a in audited), np.int64, n)
+        return cls(params, matched, crossing, audited, ids, bool(stale),
+                   found.message if crossing.any() else None)
+
+    def changed_from(self, old: _RowState) -> np.ndarray:
+        """Indices of the rows that show something else than in ``old``."""
+        n, k = len(self.matched), min(len(self.matched), len(old.matched))
+        diff = np.ones(n, dtype=bool)
+        a, b = self.params[:k], old.params[:k]
+        diff[:k] = (np.any(a != b, axis=1) | (self.matched[:k] != old.matched[:k])
+                    | (self.crossing[:k] != old.crossing[:k]) | (self.ids[:k] != old.ids[:k]))
+        if self.stale != old.stale:
+            diff[:k] |= self.ids[:k] != 0  # the audited rows turn grey or back
+        if self.message != old.message:
+            diff[:k] |= self.crossing[:k]  # their tooltip
+        return np.flatnonzero(diff)

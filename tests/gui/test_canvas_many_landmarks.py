@@ -16,11 +16,11 @@ def _shown_labels(canvas):
 
 
 def _drawn_markers(canvas):
-    return np.array([[p.pos().x(), p.pos().y()] for p in canvas._markers.points()])
+    return np.array([xy for _i, _side, xy, _symbol, _pen in canvas.drawn_markers()])
 
 
 def _pen_widths(canvas):
-    return [p.pen().widthF() for p in canvas._markers.points()]
+    return [p.widthF() for _i, _side, _xy, _symbol, p in canvas.drawn_markers()]
 
 
 def _expected_markers(doc):
@@ -96,7 +96,7 @@ def test_many_pairs_drawn_and_listed_through_edits(window, qtbot, curves):
     _drawn(qtbot, window)
     assert _shown_labels(canvas) == ["a", "a", "b", "b?"]
     assert table.rowCount() == 2 and table.item(1, 3).text() == "unmatched (predicted)"
-    dashed = [p.pen().style() == Qt.PenStyle.DashLine for p in canvas._markers.points()]
+    dashed = [p.style() == Qt.PenStyle.DashLine for *_rest, p in canvas.drawn_markers()]
     assert dashed == [False, False, False, True]  # only the predicted partner
     np.testing.assert_allclose(_drawn_markers(canvas), _expected_markers(doc), atol=1e-9)
     boxes = canvas.label_boxes()
