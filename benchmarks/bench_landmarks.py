@@ -90,6 +90,8 @@ def main(argv=None) -> int:
     ap.add_argument("--edits", type=int, default=3)
     ap.add_argument("--profile", choices=("open", "edit"),
                     help="print the top of a profile of the opening or of the edits")
+    ap.add_argument("--kinds", default=",".join(EDIT_KINDS),
+                    help=f"the edits to measure, of {', '.join(EDIT_KINDS)}")
     args = ap.parse_args(argv)
 
     from morph_app.gui.app import make_app
@@ -117,39 +119,68 @@ def main(argv=None) -> int:
             prof_open.disable()
         assert len(win.doc.landmarks) == args.pairs
         _wait_idle(app, win)
-        edit_s, blocks = [], []
+        _drain(app, 0.3)
+        kinds = [k for k in args.kinds.split(",") if k]
+        if not set(kinds) <= set(EDIT_KINDS):
+            ap.error(f"--kinds: one of {', '.join(EDIT_KINDS)}")
+        results = {kind: ([], [], []) for kind in kinds}  # wall, UI-thread CPU, block
         probe = BlockProbe()
         for k in range(args.edits):
-            i = (k * 397 + args.pairs // 2) % args.pairs
-            p = win.doc.landmarks[i]
-            lo = win.doc.landmarks[i - 1].s1 if i > 0 else 0.0
-            hi = win.doc.landmarks[i + 1].s1 if i + 1 < args.pairs else 1.0
-            s = lo + (hi - lo) * (0.3 if p.s1 > 0.5 * (lo + hi) else 0.7)
-            if prof_edit:
-                prof_edit.enable()
-            probe.start()
-            t0 = time.perf_counter()
-            win.push(edits.move_landmark(win.doc, i, 1, s))
-            _drain(app)
-            edit_s.append(time.perf_counter() - t0)
-            if prof_edit:
-                prof_edit.disable()
-            _wait_idle(app, win)
-            _drain(app, 0.3)
-            blocks.append(probe.stop())
+            for kind in kinds:
+                edit = _edit(win, kind, k, edits)
+                if prof_edit:
+                    prof_edit.enable()
+                probe.start()
+                t0, c0 = time.perf_counter(), time.thread_time()
+                win.push(edit)
+                _drain(app)
+                wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
+                if prof_edit:
+                    prof_edit.disable()
+                _wait_idle(app, win)
+                _drain(app, 0.3)
+                for out, value in zip(results[kind], (wall, cpu, probe.stop() / 1000),
+                                      strict=True):
+                    out.append(value)
         win.close()
     kind = "closed" if args.closed else "open"
     print(f"{args.pairs} landmark pairs, {kind} curves; {machine()}, load "
           f"{os.getloadavg()[0]:.1f}")
     print(f"open: {t_open:.2f} s")
-    print("edit (UI thread): " + ", ".join(f"{1000 * t:.0f} ms" for t in edit_s))
-    print("longest block, edit to result shown: "
-          + ", ".join(f"{b:.0f} ms" for b in blocks))
+    print("edit, UI thread: wall (CPU of the UI thread) | longest block, edit to result "
+          "shown")
+    for kind, (walls, cpus, blocks) in results.items():
+        print(f"  {kind:<7} " + ", ".join(f"{1000 * w:.0f} ({1000 * c:.0f})"
+                                         for w, c in zip(walls, cpus, strict=True))
+              + " ms | " + ", ".join(f"{1000 * b:.0f}" for b in blocks) + " ms")
     if prof:
         stats = pstats.Stats(prof)
         stats.sort_stats("cumulative").print_stats(30)
         stats.sort_stats("tottime").print_stats(25)
     return 0
+
+
+#: the edits measured: a landmark dragged (its release), a pair added with the landmark
+#: tool (unmatched, at the end), a pair deleted from the middle of the list
+EDIT_KINDS = ("move", "add", "remove")
+
+
+def _edit(win, kind: str, k: int, edits):
+    """The ``k``-th edit of ``kind`` on the window's document."""
+    doc = win.doc
+    n = len(doc.landmarks)
+    i = (k * 397 + n // 2) % n
+    if kind == "add":
+        return edits.add_landmark(doc, (0.37 + 0.13 * k) % 1.0)
+    if kind == "remove":
+        return edits.remove_landmark(doc, i)
+    p = doc.landmarks[i]
+    lo = doc.landmarks[i - 1].s1 if i > 0 else 0.0
+    hi = doc.landmarks[i + 1].s1 if i + 1 < n else 1.0
+    lo = p.s1 if lo is None else lo
+    hi = p.s1 if hi is None else hi
+    s = lo + (hi - lo) * (0.3 if p.s1 > 0.5 * (lo + hi) else 0.7)
+    return edits.move_landmark(doc, i, 1, s)
 
 
 def _wait_idle(app, win, timeout: float = 120.0) -> None:

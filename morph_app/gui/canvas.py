@@ -547,7 +547,10 @@ class CanvasWidget(LabelledPlot, QWidget):
                     np.array_equal(drawn[1], at[idx]):
                 continue  # this look's markers did not change (the other side moved)
             item = self._marker_item(key)
-            item.setData(pos=at[idx], data=idx)
+            if drawn is not None and np.array_equal(drawn[0], idx) and len(idx):
+                _move_points(item, at[idx], idx)  # the same markers, some elsewhere
+            else:
+                item.setData(pos=at[idx], data=idx)
             self._marker_drawn[key] = (idx, at[idx])
         self._layout_labels()
         if self.show_lines and 0 in pts and 1 in pts and n:
@@ -591,3 +594,26 @@ class CanvasWidget(LabelledPlot, QWidget):
                                   else palette.TARGET_COLOR)) if matched
                 else pg.mkBrush(255, 255, 255, 200))
         return self._marker_styles[pen_key], self._marker_styles[brush_key]
+
+
+def _move_points(item: pg.ScatterPlotItem, pos: np.ndarray, idx: np.ndarray) -> None:
+    """Put the points of ``item`` (the markers ``idx``, as now) at ``pos``, keeping their
+    styles.
+
+    ``setData`` would rebuild every point and look its symbol up again (1.5-3 ms for a
+    thousand markers, on every edit); only the coordinates change here, then what
+    ``addPoints`` does after it stores new points (bounds, the cached picture, the
+    signal). A pyqtgraph without those fields gets ``setData`` instead.
+    """
+    data = getattr(item, "data", None)
+    if data is None or data.dtype.names is None or not {"x", "y"} <= set(data.dtype.names) \
+            or len(data) != len(pos) or not hasattr(item, "bounds"):
+        item.setData(pos=pos, data=idx)
+        return
+    data["x"] = pos[:, 0]
+    data["y"] = pos[:, 1]
+    item.prepareGeometryChange()
+    item.informViewBoundsChanged()
+    item.bounds = [None, None]
+    item.invalidate()
+    item.sigPlotChanged.emit(item)

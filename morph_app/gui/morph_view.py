@@ -157,6 +157,10 @@ class MorphView(LabelledPlot, QWidget):
         self._bins_key: tuple | None = None
         self._brush_key: tuple | None = None
         self._brush_list: list = []
+        # one brush object per colour, kept: pyqtgraph renders a symbol per brush object,
+        # so new brushes for unchanged colours re-rendered a thousand symbols (0.4 s) when
+        # a pair was added, deleted or its source marker moved
+        self._brush_of: dict[int, object] = {}
         self._bins_value: list = []
         self._label_layer = LabelLayer(item.getViewBox())  # every pair's label, one item
         self._label_pts = np.zeros((0, 2))
@@ -434,7 +438,16 @@ class MorphView(LabelledPlot, QWidget):
         key = (s0s, closed)
         if self._brush_key != key:
             cols = palette.parameter_colors(list(s0s), closed)
-            self._brush_key, self._brush_list = key, [pg.mkBrush(qcolor(c)) for c in cols]
+            if len(self._brush_of) > 8 * max(len(cols), 256):
+                self._brush_of.clear()  # colours of long-gone pairs
+            brushes = []
+            for c in cols:
+                q = qcolor(c)
+                brush = self._brush_of.get(q.rgba())
+                if brush is None:
+                    brush = self._brush_of[q.rgba()] = pg.mkBrush(q)
+                brushes.append(brush)
+            self._brush_key, self._brush_list = key, brushes
         return self._brush_list * copies
 
     def _cached_bins(self, output: SolveOutput) -> list[tuple[np.ndarray, np.ndarray]]:
