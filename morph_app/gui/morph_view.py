@@ -160,7 +160,7 @@ class MorphView(LabelledPlot, QWidget):
         # one brush object per colour, kept: pyqtgraph renders a symbol per brush object,
         # so new brushes for unchanged colours re-rendered a thousand symbols (0.4 s) when
         # a pair was added, deleted or its source marker moved
-        self._brush_of: dict[int, object] = {}
+        self._brush_of: dict[tuple, object] = {}
         self._bins_value: list = []
         self._label_layer = LabelLayer(item.getViewBox())  # every pair's label, one item
         self._label_pts = np.zeros((0, 2))
@@ -442,10 +442,10 @@ class MorphView(LabelledPlot, QWidget):
                 self._brush_of.clear()  # colours of long-gone pairs
             brushes = []
             for c in cols:
-                q = qcolor(c)
-                brush = self._brush_of.get(q.rgba())
+                key = tuple(c)
+                brush = self._brush_of.get(key)
                 if brush is None:
-                    brush = self._brush_of[q.rgba()] = pg.mkBrush(q)
+                    brush = self._brush_of[key] = pg.mkBrush(qcolor(c))
                 brushes.append(brush)
             self._brush_key, self._brush_list = key, brushes
         return self._brush_list * copies

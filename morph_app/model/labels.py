@@ -93,18 +93,71 @@ class LabelPlacer:
         if m < KERNEL_FROM:
             self._last = None
             return place_labels(pts, sz, r, gap=gap, other_markers=markers[m:])
-        last = self._last
-        if (last is not None and last[0] == r and last[1] == gap
-                and last[2].shape == markers.shape
-                and np.count_nonzero(np.any(last[2] != markers, axis=1)) <= UPDATE_UP_TO):
-            corners, choice = _place_core(pts, sz, markers, r, gap, _CANDIDATES, last[2],
-                                          last[3], last[4], last[5], False)
+        update = _update_of(self._last, pts, sz, markers, r, gap)
+        if update is not None:
+            corners, choice = _place_core(pts, sz, markers, r, gap, _CANDIDATES, *update)
         else:
             none = np.zeros((0, 2))
             corners, choice = _place_core(pts, sz, markers, r, gap, _CANDIDATES, none,
                                           none, none, np.zeros(0, dtype=np.int64), True)
         self._last = (r, gap, markers, sz.copy(), corners, choice)
         return corners.copy()
+
+
+def _update_of(last, pts, sz, markers, r, gap):
+    """The arguments of :func:`_place_core` after its placement ``last`` (a
+    :class:`LabelPlacer`'s), or None where from scratch is better.
+
+    Labels are matched to the last call's in order: by index when there are as many, else
+    by their markers' positions (a pair deleted or added keeps the others where they were;
+    their texts, named by index, may change). Past :data:`UPDATE_UP_TO` markers moved,
+    new or gone, None.
+    """
+    if last is None or last[0] != r or last[1] != gap:
+        return None
+    old_markers, old_sz, old_corners, old_choice = last[2:]
+    m, m_old = len(pts), len(old_sz)
+    if len(markers) - m != len(old_markers) - m_old:
+        return None  # other markers came or went
+    if m == m_old:
+        if np.count_nonzero(np.any(old_markers != markers, axis=1)) > UPDATE_UP_TO:
+            return None
+        return old_markers, old_sz, old_corners, old_choice, False
+    src = _match_in_order(old_markers[:m_old], pts)
+    kept = src >= 0
+    gone = np.ones(m_old, dtype=bool)
+    gone[src[kept]] = False
+    if np.count_nonzero(~kept) + np.count_nonzero(gone) > UPDATE_UP_TO:
+        return None
+    al_markers = markers.copy()
+    al_markers[:m][kept] = old_markers[src[kept]]
+    al_markers[m:] = old_markers[m_old:]
+    al_sz = sz.copy()
+    al_sz[kept] = old_sz[src[kept]]
+    al_corners = np.full((m, 2), np.nan)
+    al_corners[kept] = old_corners[src[kept]]
+    al_choice = np.full(m, -1, dtype=np.int64)
+    al_choice[kept] = old_choice[src[kept]]
+    gone_boxes = np.ascontiguousarray(np.hstack([old_corners[gone], old_sz[gone]]))
+    return (al_markers, al_sz, al_corners, al_choice, False, ~kept,
+            np.ascontiguousarray(old_markers[:m_old][gone]), gone_boxes,
+            np.ascontiguousarray(old_choice[gone]))
+
+
+def _match_in_order(old: np.ndarray, new: np.ndarray) -> np.ndarray:
+    """For each new point, the index of an old point at exactly the same place (-1:
+    none), increasing along the new points (the labels keep their order)."""
+    at: dict[tuple[float, float], list[int]] = {}
+    for j, key in enumerate(map(tuple, old.tolist())):
+        at.setdefault(key, []).append(j)
+    src = np.full(len(new), -1, dtype=np.int64)
+    last = -1
+    for i, key in enumerate(map(tuple, new.tolist())):
+        for j in at.get(key, ()):
+            if j > last:
+                src[i] = last = j
+                break
+    return src
 
 
 def _checked(points, sizes, marker_radius, gap, other_markers):
@@ -239,14 +292,29 @@ def _place_kernel(pts, sz, markers, r, gap, dirs):
     ``tests/model/test_labels_kernel.py`` checks it against a naive reference.
     """
     none = np.zeros((0, 2))
-    corners, _choice = _place_core(pts, sz, markers, r, gap, dirs, none, none, none,
-                                   np.zeros(0, dtype=np.int64), True)
+    corners, _choice = _place_update(pts, sz, markers, r, gap, dirs, none, none, none,
+                                     np.zeros(0, dtype=np.int64), True,
+                                     np.zeros(pts.shape[0], dtype=np.bool_), none,
+                                     np.zeros((0, 4)), np.zeros(0, dtype=np.int64))
     return corners
 
 
-@njit(cache=True, nogil=True)
 def _place_core(pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corners,
-                old_choice, full):
+                old_choice, full, fresh=None, gone_markers=None, gone_boxes=None,
+                gone_choice=None):
+    """:func:`_place_update` with no new and no gone labels unless given."""
+    m = len(pts)
+    return _place_update(
+        pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corners, old_choice,
+        full, np.zeros(m, dtype=np.bool_) if fresh is None else fresh,
+        np.zeros((0, 2)) if gone_markers is None else gone_markers,
+        np.zeros((0, 4)) if gone_boxes is None else gone_boxes,
+        np.zeros(0, dtype=np.int64) if gone_choice is None else gone_choice)
+
+
+@njit(cache=True, nogil=True)
+def _place_update(pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corners,
+                  old_choice, full, fresh, gone_markers, gone_boxes, gone_choice):
     """The greedy placement, from scratch (``full``) or as an update of a previous one.
 
     Returns the corners ``(m, 2)`` and, for each label, the index of the spot it took
@@ -319,22 +387,38 @@ def _place_core(pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corners
     # an update: the boxes that changed, in four lists (where they were, near and beyond
     # everything; where they are, near and beyond); the lists beyond are in increasing x
     # (each such label goes right of the one before it), so a label looks at their start
-    dirty = np.empty((4, 2 * n_boxes + 2, 4))
+    dirty = np.empty((4, 2 * n_boxes + gone_markers.shape[0] + gone_boxes.shape[0] + 2, 4))
     n_dirty = np.zeros(4, dtype=np.int64)
     moved = np.zeros(m, dtype=np.bool_)
     if not full:
         for k in range(n_markers):
-            if old_markers[k, 0] != markers[k, 0] or old_markers[k, 1] != markers[k, 1]:
+            if k < m and fresh[k]:  # a new label's marker: it appeared
+                moved[k] = True
+                _add_dirty(dirty, n_dirty, 2, bx[k], by[k], bw[k], bh[k])
+            elif old_markers[k, 0] != markers[k, 0] or old_markers[k, 1] != markers[k, 1]:
                 if k < m:
                     moved[k] = True
                 _add_dirty(dirty, n_dirty, 0, old_markers[k, 0] - r - half,
                            old_markers[k, 1] - r - half, 2 * r + gap, 2 * r + gap)
                 _add_dirty(dirty, n_dirty, 2, bx[k], by[k], bw[k], bh[k])
+        for g in range(gone_markers.shape[0]):  # the markers of labels that went
+            _add_dirty(dirty, n_dirty, 0, gone_markers[g, 0] - r - half,
+                       gone_markers[g, 1] - r - half, 2 * r + gap, 2 * r + gap)
+        for g in range(gone_boxes.shape[0]):  # and their labels
+            _add_dirty(dirty, n_dirty, 1 if gone_choice[g] < 0 else 0,
+                       gone_boxes[g, 0] - half, gone_boxes[g, 1] - half,
+                       gone_boxes[g, 2] + gap, gone_boxes[g, 3] + gap)
         for i in range(m):
+            n = n_markers + i
+            if fresh[i]:  # nothing of it to keep: no box until it is placed
+                bx[n] = np.nan
+                by[n] = np.nan
+                bw[n] = np.nan
+                bh[n] = np.nan
+                continue
             if old_sz[i, 0] != sz[i, 0] or old_sz[i, 1] != sz[i, 1]:
                 moved[i] = True
             # the previous labels, where they were: a label looks only at those before it
-            n = n_markers + i
             bx[n] = old_corners[i, 0] - half
             by[n] = old_corners[i, 1] - half
             bw[n] = old_sz[i, 0] + gap
@@ -378,8 +462,9 @@ def _place_core(pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corners
         choice[i] = c
         if full or moved[i] or qx != old_corners[i, 0] or qy != old_corners[i, 1]:
             if not full:  # where it was (box n, added above) and where it is now
-                _add_dirty(dirty, n_dirty, 1 if old_choice[i] < 0 else 0, bx[n], by[n],
-                           bw[n], bh[n])
+                if not fresh[i]:
+                    _add_dirty(dirty, n_dirty, 1 if old_choice[i] < 0 else 0, bx[n], by[n],
+                               bw[n], bh[n])
                 _add_dirty(dirty, n_dirty, 3 if c < 0 else 2, qx - half, qy - half,
                            w + gap, h + gap)
             bx[n] = qx - half

@@ -153,3 +153,39 @@ def test_bad_input_is_refused():
         placer.place([[np.nan, 0.0]], [[1.0, 1.0]], 2.0)
     with pytest.raises(InputError):
         place_labels([[0.0, 0.0]], [[1.0, 1.0]], 2.0, other_markers=[[np.inf, 0.0]])
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_pairs_deleted_and_added_give_the_placement_from_scratch(closed):
+    """A pair deleted from the middle (its two labels go, the later ones are renamed and
+    change width) or added at the end: matched by marker position, still exact."""
+    from morph_app.model.labels import _update_of
+
+    pts, sizes = _crowd(400, seed=8, closed=closed)
+    others = pts[[0, -1]] + [[-9.0, 4.0], [7.0, -5.0]]
+    placer = LabelPlacer()
+    placer.place(pts, sizes, 6.5, other_markers=others)
+    rng = np.random.default_rng(5)
+    for step in range(16):
+        if step % 2 == 0:  # delete the pair of labels 2k, 2k + 1
+            k = 2 * int(rng.integers(len(pts) // 2))
+            pts = np.delete(pts, [k, k + 1], axis=0)
+            sizes = np.delete(sizes, [k, k + 1], axis=0)
+            sizes[k::3, 0] += 5.0  # renamed: some later labels are wider now
+        else:  # add a pair at the end, its two markers somewhere on the curve
+            j = int(rng.integers(len(pts)))
+            pts = np.vstack([pts, pts[j] + rng.normal(0, 4, (2, 2))])
+            sizes = np.vstack([sizes, [[16.0, 17.0], [23.0, 17.0]]])
+        markers = np.vstack([pts, others])
+        assert _update_of(placer._last, pts, sizes, markers, 6.5, 2.0) is not None
+        got = placer.place(pts, sizes, 6.5, other_markers=others)
+        np.testing.assert_array_equal(got, place_labels(pts, sizes, 6.5, other_markers=others))
+    _no_overlap(got, sizes, np.vstack([pts, others]), 6.5)
+
+
+def test_markers_matched_in_order():
+    from morph_app.model.labels import _match_in_order
+
+    old = np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 1.0], [2.0, 2.0]])
+    new = np.array([[1.0, 1.0], [1.0, 1.0], [5.0, 5.0], [2.0, 2.0], [0.0, 0.0]])
+    np.testing.assert_array_equal(_match_in_order(old, new), [1, 2, -1, 3, -1])
