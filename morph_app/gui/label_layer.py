@@ -113,9 +113,8 @@ class LabelLayer(QGraphicsObject):
         for the labels whose leader changed (an edit changes a few of a thousand)."""
         old = self._lines_of
         qlines = self._qlines
-        if len(old) != len(lines):
-            old = np.full(lines.shape, np.nan)
-            qlines = [None] * len(lines)
+        if len(old) != len(lines):  # labels came or went: keep the common start and end
+            old, qlines = _aligned(old, qlines, lines)
         changed = np.flatnonzero(np.any((old != lines) & ~(np.isnan(old) & np.isnan(lines)),
                                         axis=1))
         for k, line in zip(changed.tolist(), lines[changed].tolist(), strict=True):
@@ -209,6 +208,23 @@ def _leader_lines(anchors: np.ndarray, corners: np.ndarray, sizes: np.ndarray) -
     out = np.hstack([anchors, nearest])
     out[~far] = np.nan
     return out
+
+
+def _aligned(old: np.ndarray, qlines: list, lines: np.ndarray) -> tuple[np.ndarray, list]:
+    """``old`` lines (and their Qt lines) laid against ``lines``, of another length: the
+    common start in place, the rest aligned from the end (a deleted or added label shifts
+    the later ones), NaN where nothing is known."""
+    m, m_old = len(lines), len(old)
+    k = min(m, m_old)
+    same = np.all((old[:k] == lines[:k]) | (np.isnan(old[:k]) & np.isnan(lines[:k])), axis=1)
+    a = k if same.all() else int(np.argmin(same))
+    out = np.full(lines.shape, np.nan)
+    q: list = [None] * m
+    out[:a], q[:a] = old[:a], qlines[:a]
+    b = min(m, m_old) - a  # the rest, from the end
+    if b > 0:
+        out[m - b:], q[m - b:] = old[m_old - b:], qlines[m_old - b:]
+    return out, q
 
 
 class ViewToScene:

@@ -62,6 +62,7 @@ class LandmarkList(QWidget):
         self._push = push
         self._updating = False
         self._shown = _RowState.empty()  # what the rows show now
+        self._pairs: tuple = ()  # the pairs they show
         self.audit = None  # the AuditView shown in the cost column (None: not audited)
         self.audit_stale = False  # it is the audit of a superseded solve (greyed)
         self.table = QTableWidget(0, len(_COLS), self)
@@ -125,6 +126,16 @@ class LandmarkList(QWidget):
             doc = self.doc
             lms = doc.landmarks
             n = len(lms)
+            gone = _removed_at(self._pairs, lms)
+            if gone is not None and self.table.rowCount() == n + 1:
+                # one pair deleted: its row goes, the later rows move up with their
+                # pairs and only their names (by index) change
+                self.table.removeRow(gone)
+                self._shown = self._shown.without(gone)
+                for k in range(gone, n):
+                    item = self.table.item(k, 0)
+                    if item is not None:
+                        item.setText(palette.label_for(k))
             if self.table.rowCount() != n:
                 self.table.setRowCount(n)
             found = doc.crossings()  # exactly what the core refuses as hard landmarks
@@ -135,6 +146,7 @@ class LandmarkList(QWidget):
             for i in changed.tolist():
                 self._set_row(i, shown, found)
             self._shown = shown
+            self._pairs = lms
         finally:
             self._updating = False
 
@@ -266,6 +278,12 @@ class _RowState:
         return cls(params, matched, crossing, audited, ids, bool(stale),
                    found.message if crossing.any() else None)
 
+    def without(self, i: int) -> _RowState:
+        """The rows but row ``i`` (a deleted pair)."""
+        return _RowState(np.delete(self.params, i, axis=0), np.delete(self.matched, i),
+                         np.delete(self.crossing, i), self.audited[:i] + self.audited[i + 1:],
+                         np.delete(self.ids, i), self.stale, self.message)
+
     def changed_from(self, old: _RowState) -> np.ndarray:
         """Indices of the rows that show something else than in ``old``."""
         n, k = len(self.matched), min(len(self.matched), len(old.matched))
@@ -278,3 +296,15 @@ class _RowState:
         if self.message != old.message:
             diff[:k] |= self.crossing[:k]  # their tooltip
         return np.flatnonzero(diff)
+
+
+def _removed_at(old: tuple, new: tuple) -> int | None:
+    """The index of the one pair of ``old`` missing from ``new`` (the others the same
+    objects in the same order), or None."""
+    if len(new) != len(old) - 1:
+        return None
+    i = next((k for k, (a, b) in enumerate(zip(old, new, strict=False)) if a is not b),
+             len(new))
+    if all(a is b for a, b in zip(old[i + 1:], new[i:], strict=True)):
+        return i
+    return None

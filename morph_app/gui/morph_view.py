@@ -441,7 +441,7 @@ class MorphView(LabelledPlot, QWidget):
             if len(self._brush_of) > 8 * max(len(cols), 256):
                 self._brush_of.clear()  # colours of long-gone pairs
             brushes = []
-            for c in cols:
+            for c in np.asarray(cols, dtype=float).tolist():
                 key = tuple(c)
                 brush = self._brush_of.get(key)
                 if brush is None:

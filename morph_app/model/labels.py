@@ -146,13 +146,25 @@ def _update_of(last, pts, sz, markers, r, gap):
 
 def _match_in_order(old: np.ndarray, new: np.ndarray) -> np.ndarray:
     """For each new point, the index of an old point at exactly the same place (-1:
-    none), increasing along the new points (the labels keep their order)."""
+    none), increasing along the new points (the labels keep their order).
+
+    The common start and end are matched as arrays (a pair deleted or added leaves the
+    rest in place); the points between, one by one.
+    """
+    m, m_old = len(new), len(old)
+    k = min(m, m_old)
+    same = np.all(old[:k] == new[:k], axis=1)
+    a = k if same.all() else int(np.argmin(same))
+    same = np.all(old[m_old - k:][::-1] == new[m - k:][::-1], axis=1)[:k - a]
+    b = len(same) if same.all() else int(np.argmin(same))  # the common end's length
+    src = np.full(m, -1, dtype=np.int64)
+    src[:a] = np.arange(a)
+    src[m - b:] = np.arange(m_old - b, m_old)
     at: dict[tuple[float, float], list[int]] = {}
-    for j, key in enumerate(map(tuple, old.tolist())):
+    for j, key in enumerate(map(tuple, old[a:m_old - b].tolist()), start=a):
         at.setdefault(key, []).append(j)
-    src = np.full(len(new), -1, dtype=np.int64)
-    last = -1
-    for i, key in enumerate(map(tuple, new.tolist())):
+    last = a - 1
+    for i, key in enumerate(map(tuple, new[a:m - b].tolist()), start=a):
         for j in at.get(key, ()):
             if j > last:
                 src[i] = last = j
