@@ -1,15 +1,20 @@
 """A project with many landmarks in the app: the time to open it, and to edit one pair.
 
-Run by hand (``python benchmarks/bench_landmarks.py [--pairs 1000] [--closed] [--profile]``).
+Run by hand (``python benchmarks/bench_landmarks.py [--pairs 1000] [--closed]
+[--edits 3] [--kinds move,add,remove] [--profile open|edit]``).
 Target (issue 33 item 7): 1 000 landmark pairs (the documented limit) open in under 3 s and
-an edit takes under 100 ms of the UI thread.
+every edit takes under 100 ms of the UI thread; the last lines print each against it.
 
 Measures, with the window shown offscreen:
 
 - *open*: ``MainWindow.open_project`` plus the event processing it queues (the canvas's
   markers and labels, the landmark list), until the event queue is empty;
-- *edit*: one ``move_landmark`` pushed (as a drag's release or a typed number does) and the
-  events it queues, until the queue is empty; the solve runs in the solver process;
+- *edit*: one edit pushed and the events it queues, until the queue is empty (the solve it
+  starts runs in the solver process): ``move`` drags a target marker between its
+  neighbours (a drag's release, or a typed number), ``add`` adds a pair with the landmark
+  tool (unmatched, at the end), ``remove`` deletes a pair from the middle. Each is given as
+  wall-clock time and, in brackets, the CPU time of the UI thread (what the edit costs
+  itself; on a loaded machine the wall-clock time also waits for a core);
 - *longest block*: the largest gap between firings of a 1 ms timer from the edit until the
   solve's result is shown (the result's handling: predicted partners, list, labels).
 """
@@ -153,12 +158,22 @@ def main(argv=None) -> int:
         print(f"  {kind:<7} " + ", ".join(f"{1000 * w:.0f} ({1000 * c:.0f})"
                                          for w, c in zip(walls, cpus, strict=True))
               + " ms | " + ", ".join(f"{1000 * b:.0f}" for b in blocks) + " ms")
+    walls = [w for ws, _c, _b in results.values() for w in ws]
+    print("target: open < 3 s, every edit < 100 ms")
+    print(f"  open  {t_open:.2f} s: {'met' if t_open < OPEN_TARGET_S else 'MISSED'}")
+    if walls:
+        slow = sum(w >= EDIT_TARGET_S for w in walls)
+        print(f"  edits {1000 * min(walls):.0f}-{1000 * max(walls):.0f} ms: "
+              + ("met" if not slow else f"MISSED by {slow} of {len(walls)}"))
     if prof:
         stats = pstats.Stats(prof)
         stats.sort_stats("cumulative").print_stats(30)
         stats.sort_stats("tottime").print_stats(25)
     return 0
 
+
+OPEN_TARGET_S = 3.0  # issue 33 item 7
+EDIT_TARGET_S = 0.1
 
 #: the edits measured: a landmark dragged (its release), a pair added with the landmark
 #: tool (unmatched, at the end), a pair deleted from the middle of the list
