@@ -163,8 +163,13 @@ class LabelLayer(QGraphicsObject):
         clip = self._view_box.sceneBoundingRect()
         painter.setClipRect(clip)
         if len(self._leaders):  # under the texts
+            # one-pixel lines, faint: drawn without antialiasing (a thousand leaders took
+            # 5 ms of every repaint antialiased, 3 ms plain, and look the same)
+            hints = painter.renderHints()
+            painter.setRenderHint(QPainter.RenderHint.Antialiasing, False)
             painter.setPen(self._leader_pen)
             painter.drawLines(self._leader_lines)
+            painter.setRenderHints(hints)
         painter.setPen(self._pen_color)
         painter.setFont(self.font())
         sizes = self.sizes(self._texts)
