@@ -547,8 +547,12 @@ class CanvasWidget(LabelledPlot, QWidget):
                     np.array_equal(drawn[1], at[idx]):
                 continue  # this look's markers did not change (the other side moved)
             item = self._marker_item(key)
+            k = 0 if drawn is None else len(drawn[0])
             if drawn is not None and np.array_equal(drawn[0], idx) and len(idx):
                 _move_points(item, at[idx], idx)  # the same markers, some elsewhere
+            elif 0 < k < len(idx) and np.array_equal(drawn[0], idx[:k]) and \
+                    np.array_equal(drawn[1], at[idx[:k]]):
+                item.addPoints(pos=at[idx[k:]], data=idx[k:])  # a pair added at the end
             else:
                 item.setData(pos=at[idx], data=idx)
             self._marker_drawn[key] = (idx, at[idx])
