@@ -402,6 +402,7 @@ def _place_update(pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corne
     dirty = np.empty((4, 2 * n_boxes + gone_markers.shape[0] + gone_boxes.shape[0] + 2, 4))
     n_dirty = np.zeros(4, dtype=np.int64)
     moved = np.zeros(m, dtype=np.bool_)
+    grown = np.zeros(m, dtype=np.bool_)  # wider, its spots containing the old ones
     if not full:
         for k in range(n_markers):
             if k < m and fresh[k]:  # a new label's marker: it appeared
@@ -429,7 +430,14 @@ def _place_update(pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corne
                 bh[n] = np.nan
                 continue
             if old_sz[i, 0] != sz[i, 0] or old_sz[i, 1] != sz[i, 1]:
-                moved[i] = True
+                # a text renamed wider (a pair deleted before it): its spots contain the
+                # old ones, so the old blockers still block them (see _grown_may_differ)
+                if moved[i] or not _contains_spots(pts[i, 0], pts[i, 1], old_sz[i, 0],
+                                                   old_sz[i, 1], sz[i, 0], sz[i, 1], r,
+                                                   gap, dirs, old_choice[i]):
+                    moved[i] = True
+                else:
+                    grown[i] = True
             # the previous labels, where they were: a label looks only at those before it
             bx[n] = old_corners[i, 0] - half
             by[n] = old_corners[i, 1] - half
@@ -451,6 +459,11 @@ def _place_update(pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corne
             search = _may_differ(px, py, w, h, r, gap, dirs, old_choice[i], dirty,
                                  n_dirty, bx, by, bw, bh, head, entry_box, entry_next,
                                  outside, state, bounds, grid, n)
+        if not search and grown[i] and old_choice[i] >= 0:
+            # the spot it took is larger now: is it still free of everything?
+            qx, qy = _spot(px, py, w, h, r, gap, dirs, old_choice[i])
+            search = _hits(qx, qy, w, h, bx, by, bw, bh, head, entry_box, entry_next,
+                           outside, state, bounds, grid, n)
         if search:
             c = -1
             for j in range(n_spots):
@@ -464,7 +477,7 @@ def _place_update(pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corne
         if c < 0:  # everything near is taken: to the right of all of it
             qx = right + gap
             qy = py - h / 2
-        elif search:
+        elif search or grown[i]:
             qx, qy = _spot(px, py, w, h, r, gap, dirs, c)
         else:
             qx = old_corners[i, 0]
@@ -472,7 +485,8 @@ def _place_update(pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corne
         out[i, 0] = qx
         out[i, 1] = qy
         choice[i] = c
-        if full or moved[i] or qx != old_corners[i, 0] or qy != old_corners[i, 1]:
+        if full or moved[i] or grown[i] or qx != old_corners[i, 0] or \
+                qy != old_corners[i, 1]:
             if not full:  # where it was (box n, added above) and where it is now
                 if not fresh[i]:
                     _add_dirty(dirty, n_dirty, 1 if old_choice[i] < 0 else 0, bx[n], by[n],
@@ -500,6 +514,19 @@ def _spot(px, py, w, h, r, gap, dirs, j):
     sx = 0.0 if abs(ux) < 1e-9 else math.copysign(1.0, ux)
     sy = 0.0 if abs(uy) < 1e-9 else math.copysign(1.0, uy)
     return px + ux * d + sx * w / 2 - w / 2, py + uy * d + sy * h / 2 - h / 2
+
+
+@njit(cache=True, nogil=True)
+def _contains_spots(px, py, w0, h0, w1, h1, r, gap, dirs, c) -> bool:
+    """Whether each spot a label of size ``(w1, h1)`` tries up to spot ``c`` (-1: all of
+    them) contains the same spot of size ``(w0, h0)``, as computed (to the last bit)."""
+    last = _RINGS * dirs.shape[0] - 1 if c < 0 else c
+    for j in range(last + 1):
+        ax, ay = _spot(px, py, w0, h0, r, gap, dirs, j)
+        bx, by = _spot(px, py, w1, h1, r, gap, dirs, j)
+        if not (bx <= ax and ax + w0 <= bx + w1 and by <= ay and ay + h0 <= by + h1):
+            return False
+    return True
 
 
 @njit(cache=True, nogil=True)

@@ -171,7 +171,8 @@ def test_pairs_deleted_and_added_give_the_placement_from_scratch(closed):
             k = 2 * int(rng.integers(len(pts) // 2))
             pts = np.delete(pts, [k, k + 1], axis=0)
             sizes = np.delete(sizes, [k, k + 1], axis=0)
-            sizes[k::3, 0] += 5.0  # renamed: some later labels are wider now
+            sizes[k::3, 0] += 5.0  # renamed: some later labels are wider now,
+            sizes[k + 1::3, 0] = np.maximum(sizes[k + 1::3, 0] - 4.0, 6.0)  # some narrower
         else:  # add a pair at the end, its two markers somewhere on the curve
             j = int(rng.integers(len(pts)))
             pts = np.vstack([pts, pts[j] + rng.normal(0, 4, (2, 2))])
