@@ -3,9 +3,10 @@
 A thousand pairs make two thousand labels. As one ``pg.TextItem`` each, an edit moved,
 measured and transformed two thousand scene items (about 40 % of an edit's time on the UI
 thread). Here the texts are drawn by one ``paint`` at pixel corners chosen by
-:func:`morph_app.model.labels.place_labels`, each text laid out once (``QStaticText``) and
-only the labels inside the view box painted. A label that crowding pushed away from its
-marker gets a thin leader line back to it, so every text can still be read as its marker's.
+:func:`morph_app.model.labels.place_labels` (updated, not redone, after an edit), each
+text laid out once (``QStaticText``) and only the labels inside the view box painted. A
+label that crowding pushed away from its marker gets a thin leader line back to it, so
+every text can still be read as its marker's.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from PySide6.QtCore import QLineF, QPointF, QRectF
 from PySide6.QtGui import QColor, QFontMetricsF, QPainter, QPen, QStaticText
 from PySide6.QtWidgets import QGraphicsObject
 
-from ..model.labels import place_labels
+from ..model.labels import LabelPlacer
 
 __all__ = ["LabelLayer", "LabelledPlot", "LABEL_MARGIN", "LEADER_FROM", "ViewToScene"]
 
@@ -43,12 +44,17 @@ class LabelLayer(QGraphicsObject):
         self._texts: list[str] = []
         self._corners = np.zeros((0, 2))
         self._leaders = np.zeros((0, 4))
-        self._leader_lines: list[QLineF] = []  # built once per layout, not per paint
+        self._lines_of = np.zeros((0, 4))  # each label's leader line, NaN where none
+        self._qlines: list[QLineF | None] = []  # the same as Qt lines, made once each
+        self._leader_lines: list[QLineF] = []  # those drawn (built per layout, not paint)
         self._sizes_of: tuple[list[str], np.ndarray] = ([], np.zeros((0, 2)))
         self._leader_pen = QPen(QColor(120, 120, 120, 110), 0)  # cosmetic: 1 pixel wide
         self._static: dict[str, QStaticText] = {}
         self._sizes: dict[str, tuple[float, float]] = {}
         self._metrics = QFontMetricsF(self.font())
+        # an edit moves a marker or two: the placer updates the last placement (exactly
+        # the placement from scratch, at a fraction of the time)
+        self._placer = LabelPlacer()
         self.setZValue(1000)  # over the curves and markers
         view_box.scene().addItem(self)
         view_box.sigResized.connect(self._bounds_changed)
@@ -88,30 +94,45 @@ class LabelLayer(QGraphicsObject):
         corners = np.asarray(corners, dtype=float).reshape(-1, 2)
         if len(texts) != len(corners):
             raise ValueError(f"{len(texts)} texts for {len(corners)} corners")
-        leaders = np.zeros((0, 4))
+        lines = np.full((len(corners), 4), np.nan)  # each label's leader (NaN: none)
         if anchors is not None:
             anchors = np.asarray(anchors, dtype=float).reshape(-1, 2)
             if len(anchors) != len(corners):
                 raise ValueError(f"{len(anchors)} anchors for {len(corners)} corners")
-            leaders = _leader_lines(anchors, corners, self.sizes(texts))
+            lines = _leader_lines(anchors, corners, self.sizes(texts))
         if (texts == self._texts and np.array_equal(corners, self._corners)
-                and np.array_equal(leaders, self._leaders)):
+                and np.array_equal(lines, self._lines_of, equal_nan=True)):
             return  # a pan that moved nothing: no repaint
         self._texts = list(texts)
         self._corners = corners.copy()
-        if not np.array_equal(leaders, self._leaders):
-            self._leader_lines = [QLineF(*line) for line in leaders.tolist()]
-        self._leaders = leaders
+        self._update_leaders(lines)
         self.update()
+
+    def _update_leaders(self, lines: np.ndarray) -> None:
+        """Keep each label's leader ``lines`` (m, 4; NaN rows: none), making Qt lines only
+        for the labels whose leader changed (an edit changes a few of a thousand)."""
+        old = self._lines_of
+        qlines = self._qlines
+        if len(old) != len(lines):  # labels came or went: keep the common start and end
+            old, qlines = _aligned(old, qlines, lines)
+        changed = np.flatnonzero(np.any((old != lines) & ~(np.isnan(old) & np.isnan(lines)),
+                                        axis=1))
+        for k, line in zip(changed.tolist(), lines[changed].tolist(), strict=True):
+            qlines[k] = None if np.isnan(line[0]) else QLineF(*line)
+        self._qlines = qlines
+        self._lines_of = lines
+        self._leaders = lines[~np.isnan(lines[:, 0])]
+        self._leader_lines = [q for q in qlines if q is not None]
 
     def place(self, texts: list[str], anchors: np.ndarray, marker_radius: float,
               other_markers: np.ndarray | None = None) -> None:
         """Show ``texts`` beside their markers at scene pixels ``anchors`` (m, 2), where
         they cover no marker (``other_markers`` too) and no other label
-        (:func:`morph_app.model.labels.place_labels`), with leader lines where crowding
+        (:func:`morph_app.model.labels.place_labels`, updated from the last placement by
+        a :class:`~morph_app.model.labels.LabelPlacer`), with leader lines where crowding
         pushed a label away."""
-        corners = place_labels(anchors, self.sizes(texts), marker_radius,
-                               other_markers=other_markers)
+        corners = self._placer.place(anchors, self.sizes(texts), marker_radius,
+                                     other_markers=other_markers)
         self.set_labels(texts, corners, anchors=anchors)
 
     def leaders(self) -> np.ndarray:
@@ -142,8 +163,13 @@ class LabelLayer(QGraphicsObject):
         clip = self._view_box.sceneBoundingRect()
         painter.setClipRect(clip)
         if len(self._leaders):  # under the texts
+            # one-pixel lines, faint: drawn without antialiasing (a thousand leaders took
+            # 5 ms of every repaint antialiased, 3 ms plain, and look the same)
+            hints = painter.renderHints()
+            painter.setRenderHint(QPainter.RenderHint.Antialiasing, False)
             painter.setPen(self._leader_pen)
             painter.drawLines(self._leader_lines)
+            painter.setRenderHints(hints)
         painter.setPen(self._pen_color)
         painter.setFont(self.font())
         sizes = self.sizes(self._texts)
@@ -180,11 +206,30 @@ class LabelledPlot:
 
 
 def _leader_lines(anchors: np.ndarray, corners: np.ndarray, sizes: np.ndarray) -> np.ndarray:
-    """``(k, 4)`` lines from each anchor to the nearest point of its box, for the boxes
-    farther than :data:`LEADER_FROM` from their anchors."""
+    """``(m, 4)`` line from each anchor to the nearest point of its box where the box lies
+    farther than :data:`LEADER_FROM` from its anchor; NaN rows for the others."""
     nearest = np.clip(anchors, corners, corners + sizes)
     far = np.hypot(*(nearest - anchors).T) > LEADER_FROM
-    return np.hstack([anchors[far], nearest[far]])
+    out = np.hstack([anchors, nearest])
+    out[~far] = np.nan
+    return out
+
+
+def _aligned(old: np.ndarray, qlines: list, lines: np.ndarray) -> tuple[np.ndarray, list]:
+    """``old`` lines (and their Qt lines) laid against ``lines``, of another length: the
+    common start in place, the rest aligned from the end (a deleted or added label shifts
+    the later ones), NaN where nothing is known."""
+    m, m_old = len(lines), len(old)
+    k = min(m, m_old)
+    same = np.all((old[:k] == lines[:k]) | (np.isnan(old[:k]) & np.isnan(lines[:k])), axis=1)
+    a = k if same.all() else int(np.argmin(same))
+    out = np.full(lines.shape, np.nan)
+    q: list = [None] * m
+    out[:a], q[:a] = old[:a], qlines[:a]
+    b = min(m, m_old) - a  # the rest, from the end
+    if b > 0:
+        out[m - b:], q[m - b:] = old[m_old - b:], qlines[m_old - b:]
+    return out, q
 
 
 class ViewToScene:
