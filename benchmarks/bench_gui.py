@@ -56,8 +56,8 @@ def _app():
 
 def _window(**settings):
     from morph_app.examples import load_example
-    from morph_app.model import edits
     from morph_app.gui.main_window import MainWindow
+    from morph_app.model import edits
 
     win = MainWindow()
     win.ask_unsaved = lambda: "discard"
@@ -142,8 +142,8 @@ def longest_block(example="hands-fingertips", repeats=3, after_s=0.5, **settings
     """Largest gap (ms) between firings of a 1 ms QTimer from Solve until ``after_s`` past
     the result: the solve, the result's handling and painting, and the landmark audit that
     starts after it. Each repeat starts from a settled window (no audit running)."""
-    from morph_app.model import edits
     from morph_app.gui.main_window import MainWindow
+    from morph_app.model import edits
 
     app = _app()
     win = MainWindow()

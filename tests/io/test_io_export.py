@@ -8,10 +8,10 @@ import pytest
 from PIL import Image
 
 import morph_app as ma
-from morph_app.model import palette
 from morph_app.gui.export import export_geodesic
 from morph_app.io.encoders import gif_durations
 from morph_app.io.frame_geometry import fit_view_box, landmark_points
+from morph_app.model import palette
 
 K, N = 8, 120
 SIZE = (161, 121)  # odd on purpose: MP4 must pad
