@@ -21,7 +21,7 @@ from .crossings import in_between_crossings, self_crossings
 from .curve import Curve
 from .match import match
 
-__all__ = ["warm_first_solve", "warm_band", "warm_dp_rows", "warm_crossings", "warm_closed_extras",
+__all__ = ["warm_first_solve", "warm_band", "warm_crossings", "warm_closed_extras",
            "FIRST_SOLVE_KINDS"]
 
 FIRST_SOLVE_KINDS = ("open", "closed")
@@ -64,38 +64,6 @@ def warm_band() -> None:
     nodes = np.linspace(0.0, 1.0, 4)
     band = band_around(nodes, nodes, (nodes, nodes), 1)
     path_touches_band(np.arange(4), np.arange(4), band, 4)
-
-
-def warm_dp_rows() -> float:
-    """Compile the uniform fill's row kernel for rows with a landmark term
-    (:func:`~morph_app.core.dp_kernels._row_segment` and its piece kernels) on its own, with
-    the argument types the fill passes it; returns the seconds it took.
-
-    Beside a solve process that compiles a first solve: numba types the fill's other row
-    kernel (:func:`~morph_app.core.dp_kernels_block.row_fused`, seconds of compiling) first,
-    and by the time it reaches this one it finds it in the cache instead of compiling it
-    too — the two halves of the fill compile on two cores.
-    """
-    from .dp_kernels import TILE_COLS, _row_segment
-    from .dp_lean import LeanDP
-    from .landmarks import LandmarkTerm
-    from .sampling import matching_grid, sample_for_matching
-
-    started = time.perf_counter()
-    a, b = _pair("closed")
-    grid = matching_grid(12, True)
-    sa, sb = sample_for_matching(a, grid), sample_for_matching(b, grid)
-    lean = LeanDP(sa.params, sa.q, sa.points, grid, 3)
-    g = lean._grids(np.ascontiguousarray(sb.q), np.ascontiguousarray(sb.points))
-    term = LandmarkTerm(np.array([0.5]), np.array([0.5]), lam=1.0, circular=True)
-    lm = lean._marks(term, g)
-    H, pred = lean.H, lean.pred
-    H.fill(np.inf)
-    pred.fill(-1)
-    H[0, 0] = 0.0
-    _row_segment(1, 1, 2, g.t, g.u, g.gram, g.a_sum, g.b_sum, lean.stencil, lm.marks,
-                 lm.flags, True, H, pred, np.empty(TILE_COLS), np.empty(lm.marks[2].shape[1]))
-    return time.perf_counter() - started
 
 
 def warm_crossings() -> float:

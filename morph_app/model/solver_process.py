@@ -82,7 +82,6 @@ def warm_child(notify: Callable[[str, Any], None], warm: bool | str) -> ReadyInf
         if warm is True:
             # what a first solve needs besides its own DP (the solve process compiles that
             # meanwhile), then the rest
-            warmup_first.warm_dp_rows()
             warmup_first.warm_crossings()
             warmup_first.warm_closed_extras()
             warmup.warm_up()

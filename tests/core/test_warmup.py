@@ -32,21 +32,3 @@ def test_the_warm_up_compiles_the_closed_hard_landmark_kernels():
         module = importlib.import_module(f"morph_app.core.{name}")
         assert _kernels(module)[kernel].signatures, f"{name}.{kernel} was not compiled"
 
-
-def test_the_landmark_row_kernel_is_warmed_with_the_fills_own_types():
-    """warm_dp_rows compiles _row_segment alone, beside the first solve's process: useful only
-    if a real fill with a landmark term then finds that very signature (no second one)."""
-    import numpy as np
-
-    import morph_app as ma
-    from morph_app.core import dp_kernels
-    from morph_app.core.warmup_first import warm_dp_rows
-
-    warm_dp_rows()
-    th = np.linspace(0.0, 2 * np.pi, 40, endpoint=False)
-    a = ma.Curve(np.c_[np.cos(th), 0.5 * np.sin(th)], closed=True)
-    b = ma.Curve(np.c_[0.7 * np.cos(th), np.sin(th) + 0.2 * np.cos(3 * th)], closed=True)
-    ma.match(a, b, landmarks=[(0.3, 0.35)], lam=5.0, method="dp", n_samples=40)
-    ma.match(a.points[:, ::-1], b.points[:, ::-1], landmarks=[(0.3, 0.35)], lam=5.0,
-             method="dp", n_samples=30)  # and an open fill
-    assert len(dp_kernels._row_segment.signatures) == 1
