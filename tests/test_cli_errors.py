@@ -459,5 +459,5 @@ def test_collections_subcommands_are_registered_when_their_module_exists():
 
     names = {c.name for c in cli.available_subcommands()}
     assert {"match", "examples", "motion"} <= names
-    present = _module_available("morph_app.collections.command")
+    present = _module_available("morph_app.cli.collections")
     assert ({"distances", "nearest"} <= names) == present

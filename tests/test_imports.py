@@ -33,7 +33,7 @@ print(json.dumps({"rc": rc, "heavy": heavy, "out": out.getvalue(), "err": err.ge
 def _motion_package_is_light() -> bool:
     # ``morph-app motion --help`` needs morph_app.motion's __init__ and command module to
     # defer their numerics (the motion engineer's part); until then those rows are xfail
-    code = ("import sys, morph_app.motion.command; "
+    code = ("import sys, morph_app.cli.motion; "
             f"print(any(m in sys.modules for m in {list(HEAVY)!r}))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=120)
@@ -47,11 +47,11 @@ _MOTION = pytest.mark.xfail(not _motion_package_is_light(), strict=True,
 def _collections_cli_exists() -> bool:
     from morph_app import _module_available
 
-    return _module_available("morph_app.collections.command")
+    return _module_available("morph_app.cli.collections")
 
 
 _COLLECTIONS = pytest.mark.skipif(not _collections_cli_exists(),
-                                  reason="morph_app.collections.command not present")
+                                  reason="morph_app.cli.collections not present")
 
 
 def _probe(argv, cwd) -> dict:
@@ -129,8 +129,8 @@ def test_module_available_does_not_import_parents():
     res = subprocess.run(
         [sys.executable, "-c",
          "import sys; from morph_app import _module_available as m; "
-         "print(m('morph_app.motion.command'), m('morph_app.nope.command'), "
-         "'morph_app.motion' in sys.modules)"],
+         "print(m('morph_app.cli.motion'), m('morph_app.nope.command'), "
+         "'morph_app.cli' in sys.modules)"],
         capture_output=True, text=True, timeout=120)
     assert res.stdout.split() == ["True", "False", "False"], res.stderr
 

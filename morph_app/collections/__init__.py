@@ -2,7 +2,7 @@
 
 ``from morph_app.collections import distance_matrix, nearest, elastic_mean, shape_modes``.
 Imports ``core`` (and ``motion`` for clips), never Qt. The public names load on first use
-(PEP 562), so the CLI's parsers (``collections/command.py``) never import numba or scipy.
+(PEP 562), so the CLI's parsers (``cli/collections.py``) never import numba or scipy.
 """
 
 from __future__ import annotations

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from morph_app import Curve, InputError
-from morph_app.collections import command, distance_matrix
+from morph_app.cli import collections as command
+from morph_app.collections import distance_matrix
 from morph_app.core.match import match
 
 N = 30
@@ -34,7 +35,7 @@ def folder(tmp_path, make_curve):
 
 
 def test_parser_building_imports_no_numba_or_scipy():
-    code = ("import sys, argparse; from morph_app.collections import command; "
+    code = ("import sys, argparse; from morph_app.cli import collections as command; "
             "p = argparse.ArgumentParser(); s = p.add_subparsers(); "
             "command.add_distances_parser(s); command.add_nearest_parser(s); "
             "command.add_mean_parser(s); "

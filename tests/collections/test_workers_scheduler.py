@@ -9,7 +9,7 @@ import threading
 import pytest
 
 from morph_app import InputError
-from morph_app.collections import command
+from morph_app.cli import collections as command
 
 
 def _server(answer: bytes | None):

@@ -77,7 +77,7 @@ def test_resolve_options_takes_one_of_options_or_keywords():
 def _solver_parser():
     import argparse
 
-    from morph_app.cli_options import add_descent_arguments, add_solver_arguments
+    from morph_app.cli.options import add_descent_arguments, add_solver_arguments
 
     parser = argparse.ArgumentParser()
     add_solver_arguments(parser)
@@ -86,7 +86,7 @@ def _solver_parser():
 
 
 def _from_argv(argv, has_landmarks=False):
-    from morph_app.cli_options import solve_options_from_args
+    from morph_app.cli.options import solve_options_from_args
 
     args = _solver_parser().parse_args(argv)
     return solve_options_from_args(args, has_landmarks, max_iter=args.max_iter, tol=args.tol)

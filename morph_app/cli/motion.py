@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from .methods import BlendMethod
+from ..motion.methods import BlendMethod
 
 __all__ = ["add_motion_parser", "run_motion"]
 
@@ -109,7 +109,7 @@ def _check_options(args) -> None:
 
         raise InputError("--free-ends and --cyclic exclude each other")
     if args.feet is not None:
-        from .rig import parse_feet_spec
+        from ..motion.rig import parse_feet_spec
 
         parse_feet_spec(args.feet)
 
@@ -124,7 +124,7 @@ def _check_outputs(args) -> None:
 
 def _report(motion, feet) -> str:
     from ..core.errors import InputError
-    from .analysis import analyze_gait
+    from ..motion.analysis import analyze_gait
 
     try:
         gait = analyze_gait(motion, feet=feet)
@@ -137,19 +137,19 @@ def _report(motion, feet) -> str:
 def run_motion(args) -> int:
     """Run the subcommand; ``InputError`` propagates (the CLI makes it exit 2)."""
     _check_options(args)
-    from .alignment import check_compatible
-    from .bvh import read_bvh
+    from ..motion.alignment import check_compatible
+    from ..motion.bvh import read_bvh
 
     a = read_bvh(args.a, args.position_channels)  # inputs first ...
     b = read_bvh(args.b, args.position_channels)
     check_compatible(a, b)
     if args.feet is not None:
-        from .rig import find_legs
+        from ..motion.rig import find_legs
 
         find_legs(a.skeleton, args.feet)
     _check_outputs(args)                        # ... then outputs, all before solving
 
-    from .blend import blend_motions  # the solver and scipy load from here on
+    from ..motion.blend import blend_motions  # the solver and scipy load from here on
 
     res = blend_motions(a, b, args.t, args.method, args.features, feet=args.feet,
                         lam=args.lam, landmark_mode="soft" if args.soft else "hard",
@@ -176,7 +176,7 @@ def run_motion(args) -> int:
     if args.report:
         print(_report(res.motion, args.feet))
     if args.out:
-        from .bvh import write_bvh
+        from ..motion.bvh import write_bvh
 
         write_bvh(args.out, res.motion)
         print(f"wrote {args.out}")
@@ -189,7 +189,7 @@ def run_motion(args) -> int:
         print(f"wrote {args.json}")
     if args.frames:
         from ..io.encoders import write_png_sequence
-        from .render import render_side_frames
+        from ..motion.render import render_side_frames
 
         files = write_png_sequence(args.frames, render_side_frames(res.motion),
                                    fps=1.0 / res.motion.frame_time, overwrite=args.overwrite,

@@ -11,6 +11,11 @@ argument error print without importing numba or scipy.
 Every subcommand checks its arguments, then its inputs, then its outputs, and only then
 does the heavy work. Outputs follow :mod:`morph_app.io.atomic`: an existing file is
 replaced only with ``--overwrite``, never when it is one of the command's inputs.
+
+The package sits on top of every layer (docs/design.md "Layers") and is the only place
+argparse is used: this launcher, :mod:`.match` (with :mod:`.shapes` for drawings of several
+parts and keyframe chains), :mod:`.motion`, :mod:`.collections` (``distances``, ``nearest``,
+``mean``) and :mod:`.options`, the solver argument groups every subcommand shares.
 """
 
 from __future__ import annotations
@@ -25,8 +30,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import _module_available
-from .core.errors import InputError, InternalError
+from .. import _module_available
+from ..core.errors import InputError, InternalError
 
 __all__ = ["main", "Subcommand", "register_subcommand", "available_subcommands"]
 
@@ -90,196 +95,6 @@ class _Parser(argparse.ArgumentParser):
         raise InputError(f"{command + ': ' if command else ''}{message} (see --help)")
 
 
-# -- match ---------------------------------------------------------------------------------
-def _landmark(text: str) -> tuple[float, float]:
-    try:
-        a, b = text.split(":")
-        return float(a), float(b)
-    except ValueError:
-        raise InputError(f"--landmark expects S0:S1 (two numbers), got {text!r:.60}") from None
-
-
-def _size(text: str) -> tuple[int, int]:
-    try:
-        w, h = text.lower().split("x")
-        return int(w), int(h)
-    except ValueError:
-        # argparse words this as "argument --size: ..."
-        raise argparse.ArgumentTypeError(
-            f"expects WxH in pixels, e.g. 640x480, got {text!r:.60}") from None
-
-
-def add_match_parser(sub) -> argparse.ArgumentParser:
-    """Add ``match SOURCE TARGET [options]``; the bounds in the help are those enforced."""
-    from .cli_options import add_descent_arguments, add_solver_arguments
-    from .core.options import MAX_LANDMARKS
-    from .io.frame_geometry import MAX_SIZE, MIN_SIZE
-    from .io.sequence import MAX_FPS, MAX_FRAME_PIXELS, MAX_FRAMES
-
-    p = sub.add_parser(
-        "match", help="match two curves headless and report or export",
-        description="Match two curves (landmark-guided elastic matching) and report the "
-                    "energies, optionally writing the result as JSON and the geodesic as "
-                    "frames. Arguments are checked first, then the input files, then the "
-                    "outputs, before any solving.")
-    p.add_argument("source", help="source curve file (.csv .txt .npy .json .svg)")
-    p.add_argument("target", nargs="+", help="target curve file; more files: a keyframe chain "
-                   "(an SVG of several paths or subpaths morphs every part)")
-    add_solver_arguments(p)
-    p.add_argument("--landmark", action="append", default=[], metavar="S0:S1",
-                   help=f"a landmark pair in reference parameters; repeat for more "
-                        f"(at most {MAX_LANDMARKS})")
-    add_descent_arguments(p)
-    p.add_argument("--json", metavar="OUT|-", help="write the result as JSON ('-' = stdout)")
-    p.add_argument("--frames", metavar="OUT", help="export the geodesic (folder or file)")
-    p.add_argument("--n-frames", type=int, default=30,
-                   help=f"number of frames to export (2-{MAX_FRAMES}; images: at most "
-                        f"{MAX_FRAME_PIXELS // 2**20} Mpixel in all; default 30)")
-    p.add_argument("--format", default="png",
-                   help="png | gif | mp4 | svg | npy | csv | lottie (one .json Lottie "
-                        "animation) | animated-svg (one .svg that plays in a browser)")
-    p.add_argument("--fps", type=float, default=25.0,
-                   help=f"frames per second (at most {MAX_FPS:g}, default 25)")
-    p.add_argument("--size", type=_size, default=(640, 480), metavar="WxH",
-                   help=f"image size, {MIN_SIZE}-{MAX_SIZE} pixels a side (default 640x480)")
-    p.add_argument("--transparent", action="store_true")
-    p.add_argument("--pingpong", action="store_true")
-    p.add_argument("--loop", action="store_true",
-                   help="an animated SVG repeats forever (Lottie players loop by their own "
-                        "setting)")
-    p.add_argument("--easing", default="linear",
-                   help="the morph's timing in --frames: linear | ease-in | ease-out | "
-                        "ease-in-out (frames.json records each frame's t and time_s)")
-    p.add_argument("--hold-start", type=int, default=0, metavar="K",
-                   help="K frames of the source before the morph (frames in all: see --n-frames)")
-    p.add_argument("--hold-end", type=int, default=0, metavar="K",
-                   help="K frames of the target after the morph")
-    p.add_argument("--lines", type=int, default=0, metavar="K",
-                   help="draw correspondence lines through every K-th point in image exports")
-    p.add_argument("--audit", action="store_true",
-                   help="audit the landmarks (what each pair costs, which contradict): "
-                        "printed, and added to --json as 'audit'")
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace existing output files (never an input)")
-    return p
-
-
-def _timing(args):
-    """The --easing/--hold-* settings as a Timing (checked before any solve)."""
-    from .core.timing import Timing
-
-    if args.easing == "custom":
-        raise InputError("--easing custom needs control points: edit it in the app")
-    try:
-        return Timing(args.easing, args.hold_start, args.hold_end)
-    except InputError as exc:
-        text = str(exc).replace("hold_start", "--hold-start").replace("hold_end", "--hold-end")
-        raise InputError(text.replace("unknown easing", "unknown --easing")) from None
-
-
-def _check_outputs(args, inputs) -> None:
-    """The export's format and size options, then every output (``--json``, ``--frames``)
-    under the one rule of :func:`morph_app.io.outputs.check_outputs`, before any solve."""
-    from .io.outputs import check_outputs
-
-    files = {"--json": args.json}
-    folders = {}
-    if args.frames:
-        from .gui.export import FOLDER_FORMATS, check_export_options
-        from .io.atomic import check_name_length
-        from .io.sequence import check_n_frames
-
-        check_name_length(args.frames)
-        fmt, out, _, size = check_export_options(args.frames, fmt=args.format, fps=args.fps,
-                                                 size=args.size, overwrite=args.overwrite)
-        check_n_frames(args.n_frames)
-        total = args.n_frames + max(args.hold_start, 0) + max(args.hold_end, 0)  # holds
-        check_n_frames(total, image_size=size if fmt in ("png", "gif", "mp4") else None)
-        if fmt in FOLDER_FORMATS:
-            folders["--frames"] = (out, f".{fmt}")
-        else:
-            files["--frames"] = out
-    check_outputs(files, overwrite=args.overwrite, inputs=inputs, folders=folders)
-
-
-def run_match(args) -> int:
-    """Run ``morph-app match``: arguments, inputs, outputs, then the solve and the writes."""
-    from .cli_options import solve_options_from_args
-    from .core.landmarks import as_landmark_array
-    from .core.options import MAX_LANDMARKS
-
-    if len(args.landmark) > MAX_LANDMARKS:
-        raise InputError(f"at most {MAX_LANDMARKS} landmark pairs, got {len(args.landmark)}")
-    landmarks = [_landmark(t) for t in args.landmark]
-    as_landmark_array(landmarks)  # finite, in [0, 1]
-    options = solve_options_from_args(args, bool(landmarks), max_iter=args.max_iter,
-                                      tol=args.tol)
-    timing = _timing(args)
-    if not 0 <= args.lines <= 1000:
-        raise InputError(f"--lines must be between 0 and 1000, got {args.lines}")
-    if args.audit and not landmarks:
-        raise InputError("--audit needs landmarks (--landmark S0:S1)")
-
-    from .cli_shapes import is_shape_match, run_shape_match
-
-    if is_shape_match(args.source, args.target):  # several parts, or a chain (issue 31)
-        return run_shape_match(args, landmarks, options, timing, _check_outputs)
-    args.target = args.target[0]
-    from . import io as mio
-    from .core.curve import Curve
-
-    src = mio.load_curve(args.source)
-    tgt = mio.load_curve(args.target)
-    _check_outputs(args, inputs=(args.source, args.target))
-    if args.closed:
-        src = src if src.closed else Curve(src.points, closed=True)
-        tgt = tgt if tgt.closed else Curve(tgt.points, closed=True)
-
-    from .core.match import match
-
-    res = match(src, tgt, landmarks=landmarks, options=options)
-    summary = res.as_dict()
-    audit = None
-    if args.audit:
-        from .core.audit import audit_landmarks
-
-        audit = audit_landmarks(src, tgt, landmarks, options=options)
-        summary["audit"] = audit.as_dict()
-    from .io.strict_json import strict_json_text
-
-    if args.json == "-":
-        sys.stdout.write(strict_json_text(summary))
-    else:
-        if args.json:
-            from .io.atomic import atomic_write_text
-
-            atomic_write_text(args.json, strict_json_text(summary))
-        print(f"energy {res.energy:.6g} (elastic {res.elastic_energy:.6g} + landmark "
-              f"{res.landmark_energy:.6g}), distance {res.distance:.6g}, "
-              f"{res.seconds * 1000:.1f} ms, method {res.method}"
-              + (", closed" if res.closed else "") + (", reversed" if res.reversed else ""))
-    if audit is not None:
-        # with --json - stdout carries only the JSON
-        print(audit.table(), file=sys.stderr if args.json == "-" else sys.stdout)
-    if args.frames:
-        import numpy as np
-
-        from .gui.export import export_geodesic
-
-        schedule = timing.schedule(args.n_frames, args.fps)
-        frames = res.path_at(schedule.t)
-        written = export_geodesic(
-            frames, args.frames, fmt=args.format, params=res.frame_params, closed=res.closed,
-            landmark_params=tuple(np.asarray(res.landmarks)[:, 0]) if len(res.landmarks) else (),
-            fps=args.fps, size=args.size, transparent=args.transparent,
-            pingpong=args.pingpong, overwrite=args.overwrite, times=schedule.t,
-            correspondence_step=args.lines, loop=args.loop)
-        # with --json - stdout carries only the JSON
-        print(f"wrote {len(written)} file(s) to {args.frames}",
-              file=sys.stderr if args.json == "-" else sys.stdout)
-    return 0
-
-
 # -- examples ------------------------------------------------------------------------------
 def add_examples_parser(sub) -> argparse.ArgumentParser:
     return sub.add_parser("examples", help="list the bundled examples",
@@ -288,26 +103,26 @@ def add_examples_parser(sub) -> argparse.ArgumentParser:
 
 
 def run_examples(args) -> int:
-    from .examples import list_examples
+    from ..examples import list_examples
 
     for ex in list_examples():
         print(f"{ex.name}\t{ex.description}")
     return 0
 
 
-register_subcommand(Subcommand("match", __name__, "add_match_parser", "run_match",
+register_subcommand(Subcommand("match", "morph_app.cli.match", "add_match_parser", "run_match",
                                "match two curves headless and report or export"))
 register_subcommand(Subcommand("examples", __name__, "add_examples_parser", "run_examples",
                                "list the bundled examples"))
-register_subcommand(Subcommand("motion", "morph_app.motion.command", "add_motion_parser",
+register_subcommand(Subcommand("motion", "morph_app.cli.motion", "add_motion_parser",
                                "run_motion", "blend two BVH motions"))
-register_subcommand(Subcommand("distances", "morph_app.collections.command",
+register_subcommand(Subcommand("distances", "morph_app.cli.collections",
                                "add_distances_parser", "run_distances",
                                "elastic distances between many curves"))
-register_subcommand(Subcommand("nearest", "morph_app.collections.command",
+register_subcommand(Subcommand("nearest", "morph_app.cli.collections",
                                "add_nearest_parser", "run_nearest",
                                "the curves of a collection nearest to a query"))
-register_subcommand(Subcommand("mean", "morph_app.collections.command",
+register_subcommand(Subcommand("mean", "morph_app.cli.collections",
                                "add_mean_parser", "run_mean",
                                "the elastic (Karcher) mean of a collection of curves"))
 
@@ -354,7 +169,7 @@ def _dispatch(argv: list[str]) -> int:
     for f in args.files:
         if not Path(f).exists():
             raise InputError(f"no such file: {f}")
-    from .gui.app import run_app
+    from ..gui.app import run_app
 
     return run_app(args.files, args.example, args.screenshot)
 
@@ -459,6 +274,3 @@ def _silence_stdout() -> None:
     except (OSError, ValueError):  # stdout is not a real file (tests capture it)
         pass
 
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -13,8 +13,8 @@ import sys
 import time
 from pathlib import Path
 
-from ..cli_options import add_solver_arguments, solve_options_from_args
 from ..core.errors import InputError
+from .options import add_solver_arguments, solve_options_from_args
 
 __all__ = ["add_distances_parser", "run_distances", "add_nearest_parser", "run_nearest",
            "add_mean_parser", "run_mean", "collection_files"]
@@ -179,7 +179,7 @@ def _read_landmarks(path, names: list[str], files: list[Path]) -> list[dict]:
 
 
 def _check_jobs(args) -> None:
-    from .workers import check_jobs
+    from ..collections.workers import check_jobs
 
     if args.jobs is not None and args.scheduler:
         raise InputError("give either --jobs (local processes) or --scheduler, not both")
@@ -318,7 +318,7 @@ def _check_outputs(args, files: dict, inputs: list[Path]) -> None:
     inputs = list(inputs) + ([Path(args.landmarks)] if args.landmarks else [])
     check_outputs(files, overwrite=args.overwrite, inputs=inputs)
     if getattr(args, "cache", None):
-        from .cache import check_cache_file
+        from ..collections.cache import check_cache_file
 
         check_cache_file(args.cache, inputs=inputs, outputs=list(files.values()))
 
@@ -335,7 +335,7 @@ class _CacheSaves:
     def __enter__(self):
         import warnings
 
-        from .cache import CacheSaveWarning
+        from ..collections.cache import CacheSaveWarning
 
         self._shown = warnings.showwarning
 
@@ -363,7 +363,7 @@ def _prepare(args, files: list[Path], names: list[str]):
     """Arguments, then inputs: options, loaded items and landmarks."""
     _check_jobs(args)
     options = solve_options_from_args(args, bool(args.landmarks))
-    from .inputs import Named
+    from ..collections.inputs import Named
 
     # named by their files, so a message says "b.csv", not "curve 1"
     items = [Named(_load(f, args.closed), name) for f, name in zip(files, names, strict=True)]
@@ -398,8 +398,8 @@ def run_distances(args) -> int:
     options, items, landmarks = _prepare(args, files, names)
     _check_outputs(args, {"--out": out}, files)
 
+    from ..collections.distances import distance_matrix
     from ..io.atomic import atomic_target, atomic_write_text
-    from .distances import distance_matrix
 
     started = time.perf_counter()
     with _Client(args.scheduler) as client, _CacheSaves(args.cache) as saves:
@@ -423,7 +423,7 @@ def run_distances(args) -> int:
 # -- nearest ---------------------------------------------------------------------------------
 def run_nearest(args) -> int:
     """Run ``morph-app nearest``: arguments, inputs, output check, then the search."""
-    from .retrieval import MAX_K
+    from ..collections.retrieval import MAX_K
 
     if not 1 <= args.k <= MAX_K:
         raise InputError(f"-k must be between 1 and {MAX_K}, got {args.k}")
@@ -441,7 +441,7 @@ def run_nearest(args) -> int:
     options, items, landmarks = _prepare(args, [query_file] + files, names)
     _check_outputs(args, {"--json": args.json}, [query_file] + files)
 
-    from .retrieval import nearest
+    from ..collections.retrieval import nearest
 
     with _Client(args.scheduler) as client, _CacheSaves(args.cache) as saves:
         hits = nearest(items[0], items[1:], k=args.k,
@@ -461,8 +461,8 @@ def _nearest_from_matrix(args) -> int:
     if unused:
         raise InputError(f"--distances answers from the saved matrix; {', '.join(unused)} "
                          "would not be used")
-    from .labelled import read_distance_matrix
-    from .retrieval import nearest_in_matrix
+    from ..collections.labelled import read_distance_matrix
+    from ..collections.retrieval import nearest_in_matrix
 
     matrix = Path(args.distances)
     if not matrix.is_file():
@@ -535,9 +535,9 @@ def run_mean(args) -> int:
     options, items, landmarks = _prepare(args, files, names)
     _check_outputs(args, {"--out": out, "--json": args.json}, files)
 
+    from ..collections.mean import elastic_mean
     from ..io import save_curve
     from ..io.atomic import atomic_write_text
-    from .mean import elastic_mean
 
     started = time.perf_counter()
     shown = _MeanProgress()

@@ -6,14 +6,14 @@ outline and its holes, an icon's pieces) pairs the parts and morphs them all
 morphs through every file in turn with one correspondence
 (:func:`~morph_app.core.chain.match_chain`; files of several parts:
 :func:`~morph_app.core.shape_chain.match_shape_chain`). Frames (``--frames``) draw every
-part, holes as holes. ``cli.run_match`` hands over here when :func:`is_shape_match` says so.
+part, holes as holes. ``cli.match.run_match`` hands over here when :func:`is_shape_match` says so.
 """
 
 from __future__ import annotations
 
 import sys
 
-from .core.errors import InputError
+from ..core.errors import InputError
 
 __all__ = ["is_shape_match", "run_shape_match"]
 
@@ -22,7 +22,7 @@ def is_shape_match(source: str, targets: list[str]) -> bool:
     """Whether the files call for a shape match: more than two, or an SVG of several parts."""
     if len(targets) > 1:
         return True
-    from .io.shape_files import load_shape
+    from ..io.shape_files import load_shape
 
     return any(str(p).lower().endswith(".svg") and len(load_shape(p)) > 1
                for p in (source, *targets))
@@ -45,9 +45,9 @@ def run_shape_match(args, landmarks, options, timing, check_outputs) -> int:
 
     ``check_outputs(args, inputs)`` is the match command's output check.
     """
-    from .core.curve import Curve
-    from .io.shape_files import load_shape
-    from .io.shape_frames import SHAPE_FORMATS
+    from ..core.curve import Curve
+    from ..io.shape_files import load_shape
+    from ..io.shape_frames import SHAPE_FORMATS
 
     _refuse_curve_only_options(args, landmarks)
     files = [args.source, *args.target]
@@ -61,21 +61,21 @@ def run_shape_match(args, landmarks, options, timing, check_outputs) -> int:
               for c in s.parts] for s in shapes]
 
     if len(files) == 2:
-        from .core.parts import match_shapes
+        from ..core.parts import match_shapes
 
         res = match_shapes(parts[0], parts[1], options=options)
         closed = [(parts[0][i] if i is not None else parts[1][j]).closed for i, j in res.pairs]
         words = ", ".join(_pair_words(p) for p in res.pairs)
         line = f"{len(res.pairs)} pairs ({words}), energy {res.energy:.6g}"
     elif several:
-        from .core.shape_chain import match_shape_chain
+        from ..core.shape_chain import match_shape_chain
 
         res = match_shape_chain(parts, options=options)
         closed = res.track_closed
         line = (f"chain of {len(files)} keys, {len(res.tracks)} part tracks, "
                 f"energy {res.energy:.6g}")
     else:
-        from .core.chain import match_chain
+        from ..core.chain import match_chain
 
         res = match_chain([p[0] for p in parts], options=options)
         closed = [res.keys[0].closed]
@@ -99,13 +99,13 @@ def _pair_words(pair) -> str:
 
 
 def _report(args, summary: dict, line: str) -> None:
-    from .io.strict_json import strict_json_text
+    from ..io.strict_json import strict_json_text
 
     if args.json == "-":
         sys.stdout.write(strict_json_text(summary))
         return
     if args.json:
-        from .io.atomic import atomic_write_text
+        from ..io.atomic import atomic_write_text
 
         atomic_write_text(args.json, strict_json_text(summary))
     print(line)
@@ -114,12 +114,12 @@ def _report(args, summary: dict, line: str) -> None:
 def _export(args, res, closed, times, several: bool) -> list:
     frames = res.path_at(times)
     if several:
-        from .io.shape_frames import export_shapes
+        from ..io.shape_frames import export_shapes
 
         return export_shapes(frames, args.frames, fmt=args.format, closed=closed,
                              fps=args.fps, size=args.size, transparent=args.transparent,
                              pingpong=args.pingpong, overwrite=args.overwrite, times=times)
-    from .gui.export import export_geodesic
+    from ..gui.export import export_geodesic
 
     return export_geodesic(frames, args.frames, fmt=args.format, params=res.frame_params,
                            closed=closed[0], fps=args.fps, size=args.size,

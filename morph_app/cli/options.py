@@ -7,17 +7,17 @@ turns the parsed values into a :class:`~morph_app.core.options.SolveOptions`, an
 argparse and ``core.options`` load here, so building a parser imports neither numba nor
 scipy (tests/test_imports.py).
 
-It sits above the layers (docs/design.md §1), beside ``cli.py``: every command — the main
-CLI and the collection and motion subcommands — reads the same solver arguments, and
-argparse has no place in ``core``.
+It sits in ``morph_app/cli/``, on top of the layers (docs/design.md §1): every command —
+``match`` and the collection and motion subcommands — reads the same solver arguments, and
+argparse has no place below the command line.
 """
 
 from __future__ import annotations
 
 import argparse
 
-from .core.errors import InputError
-from .core.options import BOUNDS, SolveOptions
+from ..core.errors import InputError
+from ..core.options import BOUNDS, SolveOptions
 
 __all__ = ["OPTION_NAMES", "LANDMARK_LAM", "add_solver_arguments", "add_descent_arguments",
            "solve_options_from_args", "cli_solve_options"]
