@@ -1,8 +1,10 @@
-"""The package's floor plan holds: argparse lives only in ``morph_app/cli/`` (issue 29)."""
+"""The package's floor plan holds (issue 29): argparse lives only in ``morph_app/cli/``; a
+headless export imports the gui only to draw pixels."""
 
 from __future__ import annotations
 
 import ast
+import os
 from pathlib import Path
 
 import morph_app
@@ -34,6 +36,39 @@ def test_the_old_command_modules_are_gone():
     for name in ("morph_app.cli_options", "morph_app.cli_shapes",
                  "morph_app.motion.command", "morph_app.collections.command"):
         assert not _module_available(name), name
-    for name in ("morph_app.cli.match", "morph_app.cli.shapes", "morph_app.cli.motion",
+    for name in ("morph_app.cli.match", "morph_app.cli.motion",
                  "morph_app.cli.collections", "morph_app.cli.options"):
         assert _module_available(name), name
+
+
+def _gui_modules_after_match(tmp_path, fmt: str, out: str) -> list[str]:
+    import subprocess
+    import sys
+
+    import numpy as np
+
+    s = np.linspace(0, 1, 40)
+    np.savetxt(tmp_path / "a.csv", np.c_[s, np.sin(3 * s)], delimiter=",")
+    np.savetxt(tmp_path / "b.csv", np.c_[s, np.cos(3 * s)], delimiter=",")
+    code = ("import sys; from morph_app.cli import main; "
+            f"rc = main(['match', 'a.csv', 'b.csv', '--samples', '20', '--frames', {out!r}, "
+            f"'--format', {fmt!r}, '--n-frames', '3', '--size', '64x48']); "
+            "print(rc, sorted(m for m in sys.modules if m.startswith('morph_app.gui')))")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300, cwd=tmp_path,
+                         env={**os.environ, "QT_QPA_PLATFORM": "offscreen",
+                              "PYTHONPATH": str(PACKAGE.parent)})
+    rc, _, mods = res.stdout.strip().splitlines()[-1].partition(" ")
+    assert rc == "0", res.stderr
+    import ast
+
+    return ast.literal_eval(mods)  # the printed list of module names
+
+
+def test_a_headless_export_imports_the_gui_only_to_draw_pixels(tmp_path):
+    assert _gui_modules_after_match(tmp_path, "svg", "svgs") == []
+    assert _gui_modules_after_match(tmp_path, "lottie", "m.json") == []
+    gui = _gui_modules_after_match(tmp_path, "png", "pngs")
+    assert "morph_app.gui.render" in gui
+    assert not any(m.startswith(("morph_app.gui.app", "morph_app.gui.main_window"))
+                   for m in gui)

@@ -13,8 +13,8 @@ does the heavy work. Outputs follow :mod:`morph_app.io.atomic`: an existing file
 replaced only with ``--overwrite``, never when it is one of the command's inputs.
 
 The package sits on top of every layer (docs/design.md "Layers") and is the only place
-argparse is used: this launcher, :mod:`.match` (with :mod:`.shapes` for drawings of several
-parts and keyframe chains), :mod:`.motion`, :mod:`.collections` (``distances``, ``nearest``,
+argparse is used: this launcher, :mod:`.match` (drawings of several parts and keyframe chains
+included), :mod:`.motion`, :mod:`.collections` (``distances``, ``nearest``,
 ``mean``) and :mod:`.options`, the solver argument groups every subcommand shares.
 """
 

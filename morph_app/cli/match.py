@@ -2,8 +2,16 @@
 
 The parser quotes the bounds the library enforces; :func:`run_match` checks the arguments,
 then the input files, then every output (:func:`morph_app.io.outputs.check_outputs`), and
-only then solves and writes. Drawings of several parts and keyframe chains go on to
-:mod:`morph_app.cli.shapes`. Building the parser imports neither numba nor scipy.
+only then solves and writes. Building the parser imports neither numba nor scipy.
+
+``morph-app match b.svg 8.svg`` where a file holds several parts (subpaths or paths: an
+outline and its holes, an icon's pieces) pairs the parts and morphs them all
+(:func:`~morph_app.core.parts.match_shapes`); ``morph-app match a.svg b.svg c.svg ...``
+morphs through every file in turn with one correspondence
+(:func:`~morph_app.core.chain.match_chain`; files of several parts:
+:func:`~morph_app.core.shape_chain.match_shape_chain`). Frames (``--frames``) draw every
+part, holes as holes. :func:`run_match` hands over to :func:`run_shape_match` when
+:func:`is_shape_match` says so.
 """
 
 from __future__ import annotations
@@ -13,7 +21,8 @@ import sys
 
 from ..core.errors import InputError
 
-__all__ = ["add_match_parser", "run_match"]
+__all__ = ["add_match_parser", "run_match", "frame_renderer", "is_shape_match",
+           "run_shape_match"]
 
 
 def _landmark(text: str) -> tuple[float, float]:
@@ -110,7 +119,7 @@ def _check_outputs(args, inputs) -> None:
     files = {"--json": args.json}
     folders = {}
     if args.frames:
-        from ..gui.export import FOLDER_FORMATS, check_export_options
+        from ..export import FOLDER_FORMATS, check_export_options
         from ..io.atomic import check_name_length
         from ..io.sequence import check_n_frames
 
@@ -125,6 +134,20 @@ def _check_outputs(args, inputs) -> None:
         else:
             files["--frames"] = out
     check_outputs(files, overwrite=args.overwrite, inputs=inputs, folders=folders)
+
+
+def frame_renderer(fmt: str):
+    """The app's offscreen renderer for an image format (png, gif, mp4), else ``None``.
+
+    The one place the headless commands import the gui: to draw pixels (Qt loads here).
+    """
+    from ..export import IMAGE_FORMATS
+
+    if str(fmt).lower().lstrip(".") not in IMAGE_FORMATS:
+        return None
+    from ..gui.render import render_frames
+
+    return render_frames
 
 
 def run_match(args) -> int:
@@ -144,8 +167,6 @@ def run_match(args) -> int:
         raise InputError(f"--lines must be between 0 and 1000, got {args.lines}")
     if args.audit and not landmarks:
         raise InputError("--audit needs landmarks (--landmark S0:S1)")
-
-    from .shapes import is_shape_match, run_shape_match
 
     if is_shape_match(args.source, args.target):  # several parts, or a chain (issue 31)
         return run_shape_match(args, landmarks, options, timing, _check_outputs)
@@ -189,7 +210,7 @@ def run_match(args) -> int:
     if args.frames:
         import numpy as np
 
-        from ..gui.export import export_geodesic
+        from ..export import export_geodesic
 
         schedule = timing.schedule(args.n_frames, args.fps)
         frames = res.path_at(schedule.t)
@@ -198,8 +219,120 @@ def run_match(args) -> int:
             landmark_params=tuple(np.asarray(res.landmarks)[:, 0]) if len(res.landmarks) else (),
             fps=args.fps, size=args.size, transparent=args.transparent,
             pingpong=args.pingpong, overwrite=args.overwrite, times=schedule.t,
-            correspondence_step=args.lines, loop=args.loop)
+            correspondence_step=args.lines, loop=args.loop,
+            renderer=frame_renderer(args.format))
         # with --json - stdout carries only the JSON
         print(f"wrote {len(written)} file(s) to {args.frames}",
               file=sys.stderr if args.json == "-" else sys.stdout)
     return 0
+
+
+# -- drawings of several parts and keyframe chains (issue 31) ------------------------------
+def is_shape_match(source: str, targets: list[str]) -> bool:
+    """Whether the files call for a shape match: more than two, or an SVG of several parts."""
+    if len(targets) > 1:
+        return True
+    from ..io.shape_files import load_shape
+
+    return any(str(p).lower().endswith(".svg") and len(load_shape(p)) > 1
+               for p in (source, *targets))
+
+
+def _refuse_curve_only_options(args, landmarks) -> None:
+    """Settings that name points of one curve pair have no meaning across parts or keys."""
+    if landmarks:
+        raise InputError("--landmark pairs one curve with another; shapes of several parts "
+                         "and chains take landmarks in the library (ma.match_shapes, "
+                         "ma.match_chain)")
+    if args.audit:
+        raise InputError("--audit needs one curve pair with landmarks")
+    if args.lines:
+        raise InputError("--lines draws one curve's correspondence; not for several parts")
+
+
+def run_shape_match(args, landmarks, options, timing, check_outputs) -> int:
+    """Load every file's parts, check the outputs, solve, report and export.
+
+    ``check_outputs(args, inputs)`` is the match command's output check.
+    """
+    from ..core.curve import Curve
+    from ..io.shape_files import load_shape
+    from ..io.shape_frames import SHAPE_FORMATS
+
+    _refuse_curve_only_options(args, landmarks)
+    files = [args.source, *args.target]
+    shapes = [load_shape(p) for p in files]
+    several = any(len(s) > 1 for s in shapes)
+    if args.frames and several and args.format.lower() not in SHAPE_FORMATS:
+        raise InputError(f"--format {args.format}: a morph of several parts exports as "
+                         f"{', '.join(SHAPE_FORMATS)}")
+    check_outputs(args, inputs=files)
+    parts = [[Curve(c.points, closed=True) if args.closed and not c.closed else c
+              for c in s.parts] for s in shapes]
+
+    if len(files) == 2:
+        from ..core.parts import match_shapes
+
+        res = match_shapes(parts[0], parts[1], options=options)
+        closed = [(parts[0][i] if i is not None else parts[1][j]).closed for i, j in res.pairs]
+        words = ", ".join(_pair_words(p) for p in res.pairs)
+        line = f"{len(res.pairs)} pairs ({words}), energy {res.energy:.6g}"
+    elif several:
+        from ..core.shape_chain import match_shape_chain
+
+        res = match_shape_chain(parts, options=options)
+        closed = res.track_closed
+        line = (f"chain of {len(files)} keys, {len(res.tracks)} part tracks, "
+                f"energy {res.energy:.6g}")
+    else:
+        from ..core.chain import match_chain
+
+        res = match_chain([p[0] for p in parts], options=options)
+        closed = [res.keys[0].closed]
+        line = f"chain of {len(files)} keys, energy {res.energy:.6g}"
+    _report(args, res.as_dict(), line)
+    if args.frames:
+        schedule = timing.schedule(args.n_frames, args.fps)
+        written = _export(args, res, closed, schedule.t, several)
+        print(f"wrote {len(written)} file(s) to {args.frames}",
+              file=sys.stderr if args.json == "-" else sys.stdout)
+    return 0
+
+
+def _pair_words(pair) -> str:
+    i, j = pair
+    if j is None:
+        return f"{i} vanishes"
+    if i is None:
+        return f"{j} appears"
+    return f"{i}->{j}"
+
+
+def _report(args, summary: dict, line: str) -> None:
+    from ..io.strict_json import strict_json_text
+
+    if args.json == "-":
+        sys.stdout.write(strict_json_text(summary))
+        return
+    if args.json:
+        from ..io.atomic import atomic_write_text
+
+        atomic_write_text(args.json, strict_json_text(summary))
+    print(line)
+
+
+def _export(args, res, closed, times, several: bool) -> list:
+    frames = res.path_at(times)
+    if several:
+        from ..io.shape_frames import export_shapes
+
+        return export_shapes(frames, args.frames, fmt=args.format, closed=closed,
+                             fps=args.fps, size=args.size, transparent=args.transparent,
+                             pingpong=args.pingpong, overwrite=args.overwrite, times=times)
+    from ..export import export_geodesic
+
+    return export_geodesic(frames, args.frames, fmt=args.format, params=res.frame_params,
+                           closed=closed[0], fps=args.fps, size=args.size,
+                           transparent=args.transparent, pingpong=args.pingpong,
+                           overwrite=args.overwrite, times=times, loop=args.loop,
+                           renderer=frame_renderer(args.format))

@@ -23,10 +23,10 @@ from PySide6.QtWidgets import (
 )
 
 from ..core.timing import Timing
+from ..export import suffix_for_format
 from ..model.anchor import Anchor, anchor_frames
 from ..model.solve import SolveOutput
 from ..model.timing_state import eased_frames, timing_words
-from .export import suffix_for_format
 from .jobs import JobContext, JobRunner
 
 __all__ = ["ExportDialog", "ExportOptions", "destination_has_files", "export_job",
@@ -137,7 +137,8 @@ def export_job(output: SolveOutput, landmark_params, opts: ExportOptions,
     landmark_params = list(landmark_params)
 
     def body(ctx: JobContext) -> list[str]:
-        from .export import export_geodesic
+        from ..export import export_geodesic
+        from .render import render_frames
 
         def progress(done, total):
             ctx.check()
@@ -163,7 +164,7 @@ def export_job(output: SolveOutput, landmark_params, opts: ExportOptions,
             pingpong=opts.pingpong, overwrite=overwrite, hold_end_s=opts.hold_end_s,
             times=times, correspondence_step=int(opts.correspondence_step),
             mark_crossings=bool(opts.mark_crossings), loop=bool(opts.loop), colour_bins=bins,
-            progress=progress)
+            progress=progress, renderer=render_frames)
         return [str(p) for p in paths]
 
     return body

@@ -163,7 +163,7 @@ def export_shapes(frames, out, *, fmt: str, closed, fps: float = 25.0, size=(640
     closed : sequence of bool
         Per part: closed parts are filled (even-odd), open ones only stroked.
     fps, size, transparent, pingpong, overwrite, hold_end_s, times
-        As for :func:`morph_app.gui.export.export_geodesic`.
+        As for :func:`morph_app.export.export_geodesic`.
 
     Returns
     -------

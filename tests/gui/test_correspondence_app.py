@@ -7,9 +7,10 @@ import pytest
 
 import morph_app as ma
 from morph_app.core.options import SolveOptions
+from morph_app.export import export_geodesic
 from morph_app.gui.correspondence import MorphOverlays
-from morph_app.gui.export import export_geodesic
 from morph_app.gui.morph_view import MorphView
+from morph_app.gui.render import render_frames
 from morph_app.gui.stretch import ColouringChoice
 from morph_app.model.document import Document
 from morph_app.model.frame_overlays import stretch_bin_of, stretch_colors
@@ -150,9 +151,10 @@ def test_exported_frames_show_lines_and_crossing_marks(tmp_path):
     params = np.arange(60) / 60
     plain = tmp_path / "plain"
     marked = tmp_path / "marked"
-    export_geodesic(frames, plain, fmt="png", params=params, closed=True, size=(200, 160))
+    export_geodesic(frames, plain, fmt="png", params=params, closed=True, size=(200, 160),
+                    renderer=render_frames)
     export_geodesic(frames, marked, fmt="png", params=params, closed=True, size=(200, 160),
-                    correspondence_step=6, mark_crossings=True)
+                    correspondence_step=6, mark_crossings=True, renderer=render_frames)
     from PIL import Image
 
     a = [np.asarray(Image.open(plain / f"frame_{k:04d}.png")) for k in range(4)]
@@ -167,4 +169,4 @@ def test_exported_frames_show_lines_and_crossing_marks(tmp_path):
         assert np.any(a[k] != b[k])
     with pytest.raises(ma.InputError, match="correspondence_step"):
         export_geodesic(frames, tmp_path / "x", fmt="png", params=params, closed=True,
-                        correspondence_step=-1)
+                        correspondence_step=-1, renderer=render_frames)

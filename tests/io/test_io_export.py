@@ -8,8 +8,9 @@ import pytest
 from PIL import Image
 
 import morph_app as ma
+from morph_app.export import export_geodesic
 from morph_app.gui import palette
-from morph_app.gui.export import export_geodesic
+from morph_app.gui.render import render_frames
 from morph_app.io.encoders import gif_durations
 from morph_app.io.frame_geometry import fit_view_box, landmark_points
 
@@ -31,6 +32,7 @@ def morph():
 def export(morph, out, fmt, **kw):
     frames, s = morph
     kw.setdefault("size", SIZE)
+    kw.setdefault("renderer", render_frames)
     return export_geodesic(frames, out, fmt=fmt, params=s, closed=True, **kw)
 
 
@@ -52,7 +54,7 @@ def test_png_shows_parameter_colours_and_landmarks(tmp_path, morph):
     frames, s = morph
     lm = [0.3]
     export_geodesic(frames, tmp_path / "png", fmt="png", params=s, closed=True,
-                    landmark_params=lm, size=(400, 300))
+                    landmark_params=lm, size=(400, 300), renderer=render_frames)
     box = fit_view_box(frames, (400, 300))
     bins = palette.color_bins(s, closed=True)
     k = K // 2
@@ -101,7 +103,7 @@ def test_transparent_gif_does_not_smear(tmp_path, morph):
     frames, s = morph
     out = tmp_path / "t.gif"
     export_geodesic(frames, out, fmt="gif", params=s, closed=True, size=SIZE,
-                    transparent=True)
+                    transparent=True, renderer=render_frames)
     im = Image.open(out)
     seen = []
     for k in range(K):
@@ -112,7 +114,7 @@ def test_transparent_gif_does_not_smear(tmp_path, morph):
     # pixels drawn in frame 1 only (the overlays are on every frame) are transparent
     # again in the last frame: frames are disposed, not painted over each other
     ref = export_geodesic(frames, tmp_path / "ref", fmt="png", params=s, closed=True,
-                          size=SIZE, transparent=True)
+                          size=SIZE, transparent=True, renderer=render_frames)
     last_png = np.asarray(Image.open(ref[K - 1]))
     only_first = (first[..., 3] > 0) & (last_png[..., 3] == 0)
     assert only_first.sum() > 50
@@ -178,7 +180,7 @@ def test_existing_outputs_refused_unless_overwrite(tmp_path, morph):
         export(morph, folder, "png")
     frames, s = morph
     export_geodesic(frames[:3], folder, fmt="png", params=s, closed=True, size=SIZE,
-                    overwrite=True)
+                    overwrite=True, renderer=render_frames)
     assert len(list(folder.glob("frame_*.png"))) == 3  # no stale frames left
 
 
@@ -195,7 +197,8 @@ def test_bad_arguments_write_nothing(tmp_path, morph, kw, words):
     frames, s = morph
     args = {"frames": frames, "fmt": "png", "params": s, **kw}
     with pytest.raises(ma.InputError, match=words):
-        export_geodesic(args.pop("frames"), tmp_path / "out", closed=True, **args)
+        export_geodesic(args.pop("frames"), tmp_path / "out", closed=True,
+                        renderer=render_frames, **args)
     assert not (tmp_path / "out").exists()
 
 
@@ -218,5 +221,26 @@ def test_real_match_path(tmp_path, make_curve):
     res = ma.match(src, tgt, n_samples=40)
     frames = res.path(8)
     files = export_geodesic(frames, tmp_path / "real.gif", fmt="gif", params=res.frame_params,
-                            closed=res.closed, size=(120, 90))
+                            closed=res.closed, size=(120, 90), renderer=render_frames)
     assert Image.open(files[0]).n_frames == 8
+
+
+@pytest.mark.parametrize("fmt", ["png", "gif", "mp4"])
+def test_an_image_export_without_a_renderer_writes_nothing(tmp_path, morph, fmt):
+    frames, s = morph
+    out = tmp_path / ("png" if fmt == "png" else f"m.{fmt}")
+    with pytest.raises(ma.InputError, match="renderer"):
+        export_geodesic(frames, out, fmt=fmt, params=s, closed=True, size=SIZE)
+    assert not out.exists()
+
+
+def test_the_export_orchestration_loads_no_qt():
+    import subprocess
+    import sys
+
+    code = ("import sys, morph_app.export; "
+            "print(sorted(m for m in sys.modules if m.startswith(('PySide6', 'pyqtgraph', "
+            "'morph_app.gui'))))")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120)
+    assert res.stdout.strip() == "[]", res.stderr

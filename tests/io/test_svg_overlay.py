@@ -4,7 +4,7 @@ import re
 
 import numpy as np
 
-from morph_app.gui.export import export_geodesic
+from morph_app.export import export_geodesic
 from morph_app.model import palette
 
 

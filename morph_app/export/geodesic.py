@@ -1,16 +1,20 @@
 """Export of a geodesic: the one orchestration used by the CLI and the app.
 
 Everything is validated before anything is written (format, frames, fps, size, the
-destination); images are drawn by the gui's offscreen renderer (:mod:`.render`, Qt) and
-handed to the Qt-free encoders in :mod:`morph_app.io`. Importing this module imports no
-Qt: the renderer is imported only for the image formats, so the CLI can validate export
-options and write data or SVG without starting Qt.
+destination, the times of the schedule); data, SVG frames, Lottie and animated SVG are
+written by the Qt-free writers of :mod:`morph_app.io`. Images (png, gif, mp4) are drawn by
+a *renderer* the caller passes in — the app's offscreen renderer,
+:func:`morph_app.gui.render.render_frames`, has the signature :class:`Renderer` names — and
+handed to the encoders. This module imports no Qt and nothing of :mod:`morph_app.gui`
+(an import-linter contract), so ``morph-app match --frames`` imports the gui only to draw
+pixels.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 
@@ -28,11 +32,28 @@ from ..io.frame_geometry import check_frames, check_params, check_size
 from ..io.sequence import check_fps, existing_frames
 from ..io.svg_frames import write_svg_frames
 
-__all__ = ["export_geodesic", "EXPORT_FORMATS", "FOLDER_FORMATS", "suffix_for_format"]
+__all__ = ["export_geodesic", "check_export_options", "EXPORT_FORMATS", "FOLDER_FORMATS",
+           "IMAGE_FORMATS", "Renderer", "suffix_for_format"]
 
 EXPORT_FORMATS = ("png", "gif", "mp4", "svg", "npy", "csv", "lottie", "animated-svg")
 FOLDER_FORMATS = ("png", "svg")
+#: the formats whose frames a :class:`Renderer` draws
+IMAGE_FORMATS = ("png", "gif", "mp4")
 _WEB_SUFFIXES = {"lottie": ".json", "animated-svg": ".svg"}  # one-file web animations
+
+
+class Renderer(Protocol):
+    """Draws frames as images: :func:`morph_app.gui.render.render_frames` is one.
+
+    Called with the checked ``(K, n, 2)`` frames and returns ``K`` ``(height, width, 4)``
+    uint8 RGBA arrays of ``size`` (width, height).
+    """
+
+    def __call__(self, frames: np.ndarray, *, params: np.ndarray, closed: bool,
+                 landmark_params: np.ndarray, size: tuple[int, int], transparent: bool,
+                 correspondence_step: int, crossings: dict[int, np.ndarray] | None,
+                 colour_bins: list | None,
+                 progress: Callable[[int, int], None] | None) -> Sequence[np.ndarray]: ...
 
 
 def suffix_for_format(fmt: str) -> str:
@@ -71,7 +92,8 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
                     times=None, correspondence_step: int = 0, mark_crossings: bool = False,
                     loop: bool = False,
                     colour_bins=None,
-                    progress: Callable[[int, int], None] | None = None) -> list[Path]:
+                    progress: Callable[[int, int], None] | None = None,
+                    renderer: Renderer | None = None) -> list[Path]:
     """Write the frames of a geodesic as images, an animation or data.
 
     Parameters
@@ -112,6 +134,9 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
         stretch.
     progress : callable, optional
         ``progress(done, total)`` while frames are drawn.
+    renderer : Renderer, optional
+        Draws the frames of the image formats (png, gif, mp4), which need one:
+        :func:`morph_app.gui.render.render_frames` (Qt, offscreen). Not used otherwise.
 
     Returns
     -------
@@ -140,6 +165,9 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
             correspondence_step, int | np.integer) or not 0 <= correspondence_step <= n:
         raise InputError(f"correspondence_step must be a whole number in 0 … {n}, "
                          f"got {correspondence_step!r}")
+    if fmt in IMAGE_FORMATS and renderer is None:
+        raise InputError(f"a {fmt} export draws its frames with a renderer: pass "
+                         "renderer=morph_app.gui.render.render_frames")
 
     if fmt in ("npy", "csv"):
         return [save_path_data(out, arr, overwrite=overwrite)]
@@ -176,9 +204,8 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
                                           (arr[-1], palette.TARGET_COLOR)),
                                 lines=lines, marks=marks)
 
-    from .render import render_frames  # Qt only for the image formats
-
-    images = render_frames(arr, params=par, closed=closed, landmark_params=lms, size=size,
+    assert renderer is not None  # checked above, before anything was written
+    images = renderer(arr, params=par, closed=closed, landmark_params=lms, size=size,
                            transparent=transparent and fmt != "mp4",
                            correspondence_step=int(correspondence_step), crossings=marks,
                            colour_bins=colour_bins, progress=progress)
