@@ -163,7 +163,7 @@ def _read_landmarks(path, names: list[str], files: list[Path]) -> list[dict]:
     if not isinstance(doc, dict):
         raise InputError(f"{path}: expected a JSON object {{\"file name\": {{\"label\": "
                          "parameter}}}}")
-    lookup = {}
+    lookup: dict[str, int] = {}
     for k, (name, f) in enumerate(zip(names, files, strict=True)):
         for key in {name, f.name, str(f)}:
             lookup.setdefault(key, k)
@@ -476,7 +476,7 @@ def _nearest_from_matrix(args) -> int:
         among = [_matrix_item(D, str(m), matrix) for m in members]
     _check_outputs(args, {"--json": args.json}, [matrix])
     hits = nearest_in_matrix(D, query, among, args.k)
-    names = list(D.names)
+    names = list(D.names or ())  # a matrix read from a file always has its names
     member_names = names if among is None else [names[r] for r in among]
     return _report_hits(args, names[query], member_names, hits, lambda: None)
 

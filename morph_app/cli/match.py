@@ -18,8 +18,14 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import TYPE_CHECKING
 
 from ..core.errors import InputError
+
+if TYPE_CHECKING:
+    from ..core.chain import ChainMatch
+    from ..core.parts import ShapeMatch
+    from ..core.shape_chain import ShapeChain
 
 __all__ = ["add_match_parser", "run_match", "frame_renderer", "is_shape_match",
            "run_shape_match"]
@@ -270,6 +276,8 @@ def run_shape_match(args, landmarks, options, timing, check_outputs) -> int:
     parts = [[Curve(c.points, closed=True) if args.closed and not c.closed else c
               for c in s.parts] for s in shapes]
 
+    res: ShapeMatch | ShapeChain | ChainMatch
+    closed: list[bool]
     if len(files) == 2:
         from ..core.parts import match_shapes
 
@@ -280,15 +288,15 @@ def run_shape_match(args, landmarks, options, timing, check_outputs) -> int:
     elif several:
         from ..core.shape_chain import match_shape_chain
 
-        res = match_shape_chain(parts, options=options)
-        closed = res.track_closed
-        line = (f"chain of {len(files)} keys, {len(res.tracks)} part tracks, "
+        res = chain = match_shape_chain(parts, options=options)
+        closed = list(chain.track_closed)
+        line = (f"chain of {len(files)} keys, {len(chain.tracks)} part tracks, "
                 f"energy {res.energy:.6g}")
     else:
         from ..core.chain import match_chain
 
-        res = match_chain([p[0] for p in parts], options=options)
-        closed = [res.keys[0].closed]
+        res = keys = match_chain([p[0] for p in parts], options=options)
+        closed = [keys.keys[0].closed]
         line = f"chain of {len(files)} keys, energy {res.energy:.6g}"
     _report(args, res.as_dict(), line)
     if args.frames:

@@ -458,6 +458,7 @@ class PairCache:
                         break
                     offset = resume
                     continue
+                assert records is not None  # verify=True
                 mine = records[records["options"] == self._okey]
                 if len(mine):
                     visit(mine["source"], mine["target"], mine["distance"])

@@ -183,15 +183,15 @@ def pam(D: np.ndarray, k: int) -> tuple[np.ndarray, int]:
     n = len(D)
     # BUILD: the item with the least total distance, then each time the item that lowers
     # the total distance to the nearest medoid most
-    medoids = [int(np.argmin(D.sum(axis=1)))]
-    nearest = D[:, medoids[0]].copy()
-    while len(medoids) < k:
+    built = [int(np.argmin(D.sum(axis=1)))]
+    nearest = D[:, built[0]].copy()
+    while len(built) < k:
         gain = np.maximum(nearest[:, None] - D, 0.0).sum(axis=0)
-        gain[medoids] = -np.inf
+        gain[built] = -np.inf
         best = int(np.argmax(gain))
-        medoids.append(best)
+        built.append(best)
         nearest = np.minimum(nearest, D[:, best])
-    medoids = np.array(medoids, dtype=int)
+    medoids = np.array(built, dtype=int)
     swaps = 0
     cost = float(D[:, medoids].min(axis=1).sum())
     scale = max(cost, 1e-300)
@@ -217,7 +217,7 @@ def pam(D: np.ndarray, k: int) -> tuple[np.ndarray, int]:
     return medoids, swaps
 
 
-def cluster(D, k: int, method: str = "kmedoids") -> Clustering:
+def cluster(D, k: int, method: str | ClusterMethod = "kmedoids") -> Clustering:
     """Group the items of a distance matrix into ``k`` clusters.
 
     Parameters

@@ -71,7 +71,7 @@ class ElasticDepth:
     kind: str = "amplitude"
 
     @property
-    def names(self) -> tuple:
+    def names(self) -> tuple | None:
         return self.distances.names
 
     @property
@@ -85,10 +85,11 @@ class ElasticDepth:
         return self.ranking[:m].copy()
 
     def outlier_names(self) -> list[str]:
-        return [self.names[i] for i in self.outliers]
+        names = self.names or ()  # the n × n matrix always has its names
+        return [names[i] for i in self.outliers]
 
 
-def depth_from_distances(D, whisker: float = WHISKER, kind: str = "amplitude"
+def depth_from_distances(D, whisker: float = WHISKER, kind: str | DistanceKind = "amplitude"
                          ) -> ElasticDepth:
     """Elastic depth and outliers from a distance matrix already computed.
 
@@ -136,7 +137,7 @@ def depth_from_distances(D, whisker: float = WHISKER, kind: str = "amplitude"
 
 
 def elastic_depth(curves, landmarks=None, *, closed: bool | None = None,
-                  whisker: float = WHISKER, kind: str = "amplitude", names=None,
+                  whisker: float = WHISKER, kind: str | DistanceKind = "amplitude", names=None,
                   jobs: int | None = None, client=None,
                   cache=None, progress: Callable | None = None, cancel=None,
                   **options) -> ElasticDepth:

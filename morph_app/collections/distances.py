@@ -137,9 +137,11 @@ def solve_table(collection: Collection, options: SolveOptions, table: PairTable,
 
 
 def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
-                    rule: str = "one-way", jobs: int | None = None, client=None, cache=None,
+                    rule: str | PairRule = "one-way", jobs: int | None = None, client=None,
+                    cache=None,
                     progress: Callable | None = None, cancel=None, names=None,
-                    kind: str = "amplitude", **options) -> DistanceMatrix:
+                    kind: str | DistanceKind = "amplitude",
+                    **options) -> DistanceMatrix:
     """The elastic distance matrix of a collection of curves or motion clips.
 
     Parameters

@@ -51,7 +51,7 @@ class DistanceMatrix(np.ndarray):
     ('c', 'a')
     """
 
-    names: tuple
+    names: tuple | None  # None on a view that is not the n × n matrix
 
     def __new__(cls, values, names: Sequence[str] | None = None) -> DistanceMatrix:
         arr = check_distance_matrix(values)
@@ -101,7 +101,7 @@ class DistanceMatrix(np.ndarray):
 
     def __repr__(self) -> str:
         body = np.array2string(np.asarray(self), precision=4, separator=", ", prefix="  ")
-        return f"DistanceMatrix(names={list(self.names)!r},\n  {body})"
+        return f"DistanceMatrix(names={list(self.names or ())!r},\n  {body})"
 
     # -- the labelled views -----------------------------------------------------------
     def index(self, name: str) -> int:
@@ -125,7 +125,7 @@ class DistanceMatrix(np.ndarray):
         if any(not 0 <= r < n for r in rows):
             raise InputError(f"row indices must lie in [0, {n}), got {rows}")
         sub = np.asarray(self)[np.ix_(rows, rows)]
-        return DistanceMatrix(sub, [self.names[r] for r in rows])
+        return DistanceMatrix(sub, None if self.names is None else [self.names[r] for r in rows])
 
     def condensed(self) -> np.ndarray:
         """The ``(n (n − 1) / 2,)`` upper triangle row by row (``scipy``'s condensed form).

@@ -237,15 +237,15 @@ class _Karcher:
         out = {}
         closed = self.grid.closed
         for k in self.label_names:
-            where = []
+            found: list[float] = []
             for i, al in enumerate(state.alignments):
                 curve, _ = self._targets(i, al)
                 s = self.coll.labels[i][k]
                 if al.reversed:
                     s = (1.0 - s) % 1.0 if closed else 1.0 - s
                 warp = Warp(al.t, al.values, closed=closed)
-                where.append(float(warp.inverse()(s)))
-            where = np.array(where)
+                found.append(float(warp.inverse()(s)))
+            where = np.array(found)
             if closed:
                 base = state.labels[k]
                 out[k] = float(np.mod(base + np.mean(circle_residual(where, base)), 1.0))

@@ -115,10 +115,10 @@ class MatrixPairs(PairTable):
     def group_pairs(self, group: Sequence[int]) -> Iterator[tuple[int, int]]:
         # groups u, v are joined by a pair (i, j), i in u, j in v, i != j (and i < j unless
         # both directions are solved); the first and last members witness it
-        group = np.asarray(group, dtype=np.intp)
-        labels, first = np.unique(group, return_index=True)
-        last = self.n - 1 - np.unique(group[::-1], return_index=True)[1]
-        size = np.bincount(np.searchsorted(labels, group), minlength=len(labels))
+        members = np.asarray(group, dtype=np.intp)
+        labels, first = np.unique(members, return_index=True)
+        last = self.n - 1 - np.unique(members[::-1], return_index=True)[1]
+        size = np.bincount(np.searchsorted(labels, members), minlength=len(labels))
         for u in range(len(labels)):
             for v in range(len(labels)):
                 if u == v:

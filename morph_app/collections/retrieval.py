@@ -41,7 +41,7 @@ MAX_K = 10_000_000
 class Neighbor(NamedTuple):
     """One hit: the member's index in the collection and its distance to the query."""
 
-    index: int
+    index: int  # type: ignore[assignment]  # a field named like tuple.index (public name)
     distance: float
 
 

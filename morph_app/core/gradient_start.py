@@ -44,8 +44,8 @@ LEVEL_FACTOR = 2
 KEEP = 2
 #: the smooth starts besides the given one: ("power", a) is t**a; ("sine", k, amp) adds
 #: amp * sin(k π t) (increasing: k π amp < 1)
-START_BENDS = (("power", 0.5), ("power", 2.0), ("sine", 1, 0.12), ("sine", 1, -0.12),
-               ("sine", 2, 0.08), ("sine", 2, -0.08))
+START_BENDS: tuple[tuple, ...] = (("power", 0.5), ("power", 2.0), ("sine", 1, 0.12),
+                                  ("sine", 1, -0.12), ("sine", 2, 0.08), ("sine", 2, -0.08))
 #: nodes of a start warp
 _START_NODES = 65
 #: finest coarse level (segments): finer ones cost more than they find, the descent on the

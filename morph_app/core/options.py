@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, fields, replace
 from enum import StrEnum
+from typing import TypeVar
 
 import numpy as np
 
@@ -91,7 +92,10 @@ def check_flag(name: str, value) -> bool:
     raise InputError(f"{name} must be True or False, got {value!r}")
 
 
-def choose(kind: type[StrEnum], value, what: str):
+_Choice = TypeVar("_Choice", bound=StrEnum)
+
+
+def choose(kind: type[_Choice], value, what: str) -> _Choice:
     """``kind(value)``, or an InputError listing the choices."""
     try:
         return kind(value)

@@ -335,16 +335,16 @@ def _pins(pin, part_landmarks: dict, n_source: int, n_target: int) -> dict:
             raise InputError("a pin (None, None) names no part")
         pinned.append((None if i is None else int(i), None if j is None else int(j)))
     pinned = list(dict.fromkeys(pinned))
-    for side in (0, 1):
+    for end in (0, 1):
         seen: dict = {}
         for p in pinned:
-            if p[side] is None:
+            if p[end] is None:
                 continue
-            if p[side] in seen:
-                which = "source" if side == 0 else "target"
-                raise InputError(f"{which} part {p[side]} is pinned twice: {seen[p[side]]} "
+            if p[end] in seen:
+                which = "source" if end == 0 else "target"
+                raise InputError(f"{which} part {p[end]} is pinned twice: {seen[p[end]]} "
                                  f"and {p} (landmarks pin their parts' pairing)")
-            seen[p[side]] = p
+            seen[p[end]] = p
     return dict.fromkeys(pinned, True)
 
 

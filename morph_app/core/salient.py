@@ -186,7 +186,7 @@ def salient_points(curve: Curve, scale: float = DEFAULT_SCALE,
     h = 1.0 / (m if curve.closed else m - 1)
     half = max(1, int(round(_WINDOW * ssc.sigma / h)))
     reach = max(half + 1, int(round(_BASE_WINDOW * ssc.sigma / h)))
-    found = []  # (index, signed excess turning)
+    found: list[tuple[int, float]] = []  # (index, signed excess turning)
     for sign in (1.0, -1.0):
         found.extend((k, sign * t) for k, t in _peaks(sign * kappa, ssc.speed, h, half, reach,
                                                       curve.closed))

@@ -204,7 +204,7 @@ class EasingCurve:
 
     def as_dict(self) -> dict:
         """JSON: ``{"kind": ...}`` plus ``"points"`` for a custom curve."""
-        out = {"kind": self.kind.value}
+        out: dict[str, object] = {"kind": self.kind.value}
         if self.kind is Easing.CUSTOM:
             out["points"] = [list(p) for p in self.points]
         return out

@@ -88,7 +88,7 @@ def _to_palette(im: np.ndarray) -> Image.Image:
     if im.shape[2] == 4 and np.any(im[..., 3] < 128):
         idx = np.array(pal)
         idx[im[..., 3] < 128] = 255
-        palette = pal.getpalette()[: 255 * 3]
+        palette = (pal.getpalette() or [])[: 255 * 3]
         palette += [0] * (768 - len(palette))
         pal = Image.fromarray(idx, mode="P")
         pal.putpalette(palette)
@@ -168,11 +168,13 @@ def _run_ffmpeg(out: Path, shown: Path, size: tuple[int, int], fps: float, frame
     with tempfile.TemporaryFile() as log:
         proc = subprocess.Popen(_ffmpeg_command(out, size, fps), stdin=subprocess.PIPE,
                                 stdout=subprocess.DEVNULL, stderr=log)
+        stdin = proc.stdin
+        assert stdin is not None  # stdin=PIPE
         try:
             try:
                 for chunk in frames:
-                    proc.stdin.write(chunk)
-                proc.stdin.close()
+                    stdin.write(chunk)
+                stdin.close()
             except BrokenPipeError:  # ffmpeg stopped reading: its status says why
                 pass
             code = proc.wait()

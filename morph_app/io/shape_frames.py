@@ -144,7 +144,7 @@ def render_shape_images(frames, *, closed, size=(640, 480), transparent: bool = 
         image = Image.new("RGBA", big, background)
         image.paste(Image.new("RGBA", big, fill), (0, 0), mask.convert("L"))
         image = Image.alpha_composite(image, strokes)
-        out.append(np.asarray(image.resize((width, height), Image.LANCZOS)))
+        out.append(np.asarray(image.resize((width, height), Image.Resampling.LANCZOS)))
     return out
 
 

@@ -155,7 +155,9 @@ def shape_from_svg(data: bytes, *, samples: int = 200) -> ShapeParts:
     shapes = svg_shapes(data)
     if not shapes:
         raise InputError("no shapes (path, polyline, polygon, circle, ellipse, rect) in the SVG")
-    parts, holes, elements = [], [], []
+    parts: list = []
+    holes: list = []
+    elements: list = []
     for index, shape in enumerate(shapes):
         curves = [c for c in (_subpath_curve(segs, shape, samples)
                               for segs in _subpaths(shape)) if c is not None]
@@ -292,7 +294,7 @@ def _drawing_segments(shape) -> list:
         segs = list(se.Path(shape).segments(transformed=True))
     except Exception:  # noqa: BLE001 (a degenerate shape: skip it)
         return []
-    out = []
+    out: list = []
     point: list = []
     for s in segs:
         if isinstance(s, se.Move):
@@ -343,15 +345,16 @@ def _sample_uniform(segments: list, samples: int, closed: bool) -> np.ndarray:
     total = lengths.sum()
     if not np.isfinite(total) or total <= 0:
         raise InputError("the SVG shape has zero length")
-    seg_idx, seg_t = [], []
+    idx_parts: list[np.ndarray] = []
+    t_parts: list[np.ndarray] = []
     for k, (s, ell) in enumerate(zip(segments, lengths, strict=True)):
         m = 1 if isinstance(s, se.Linear) else int(np.clip(np.ceil(8 * samples * ell / total),
                                                            16, 4000))
-        seg_idx.append(np.full(m, k))
-        seg_t.append(np.arange(m) / m)
-    seg_idx.append([len(segments) - 1])
-    seg_t.append([1.0])
-    seg_idx, seg_t = np.concatenate(seg_idx).astype(int), np.concatenate(seg_t)
+        idx_parts.append(np.full(m, k))
+        t_parts.append(np.arange(m) / m)
+    idx_parts.append(np.array([len(segments) - 1]))
+    t_parts.append(np.array([1.0]))
+    seg_idx, seg_t = np.concatenate(idx_parts).astype(int), np.concatenate(t_parts)
     dense = _evaluate(segments, seg_idx, seg_t)
     cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
     if not (np.isfinite(cum[-1]) and cum[-1] > 0):

@@ -81,7 +81,8 @@ def clip_figure(name: str, motion, feet=None, contacts=None) -> ClipFigure:
     kin = forward_kinematics(motion)
     order, parents = figure_joints(motion, feet)
     where = {k: i for i, k in enumerate(order)}
-    note, triples, feet_joints = "", (), {}
+    note, feet_joints = "", {}
+    triples: tuple[tuple[int, int, str], ...] = ()
     try:
         legs = find_legs(motion.skeleton, feet)
         if contacts is None and motion.n_frames >= 2:

@@ -211,7 +211,8 @@ def transform_drag(ctx: CanvasContext, event: MouseEvent, role: str, mode: str) 
                     ang = math.atan2(r[1], r[0]) - math.atan2(r0[1], r0[0])
                     m, off = edits.rotation_about(c0, ang)
                 else:
-                    m, off = edits.rotation_about(c0, 0.0, np.linalg.norm(r) / np.linalg.norm(r0))
+                    m, off = edits.rotation_about(c0, 0.0,
+                                                   float(np.linalg.norm(r) / np.linalg.norm(r0)))
                 ctx.push(edits.transform_curve(ctx.doc, role, base, m, off, text, key))
         event = yield
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 import time as _time
 import warnings
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -394,7 +395,8 @@ def align_motions(a: Motion, b: Motion, method: BlendMethod | str = "features",
     if cyclic:
         na, nb = loop_frames(ta), loop_frames(tb)
         fa, fb = fa[:na], fb[:nb]
-    info = dict(cyclic=cyclic, frames=(na, nb), frame_times=(a.frame_time, b.frame_time))
+    info: dict[str, Any] = dict(cyclic=cyclic, frames=(na, nb),
+                                frame_times=(a.frame_time, b.frame_time))
     n = solver_samples(a, b, (na, nb), n_samples, feet)
 
     if method in (BlendMethod.LINEAR, BlendMethod.ELASTIC):
@@ -644,7 +646,9 @@ def _kept_features(feats: tuple[FeatureTimes, FeatureTimes], kept: list[int], tr
         return None
     warnings.warn(f"{msg}; aligning on the first {len(kept)} of {tried}", stacklevel=3)
     idx = np.asarray(kept)
-    return tuple(FeatureTimes(f.times[idx], f.params[idx]) for f in feats)
+    fa, fb = feats
+    return (FeatureTimes(fa.times[idx], fa.params[idx]),
+            FeatureTimes(fb.times[idx], fb.params[idx]))
 
 
 def _window_curve(f: np.ndarray, lo: float, hi: float, m: int) -> np.ndarray:

@@ -276,7 +276,7 @@ def parse_bvh(text: str, where: str = "BVH", position_channels: str = AUTO) -> M
     if available < n_frames:
         raise InputError(f"{where}, line {len(lines)}: the file is truncated: Frames says "
                          f"{n_frames}, but only {available} rows follow")
-    data = np.empty((n_frames, n_ch))
+    data = np.empty((int(n_frames), n_ch))
     row = 0
     while row < n_frames:
         if k >= len(lines):

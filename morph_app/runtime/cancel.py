@@ -29,11 +29,12 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Iterator
+from concurrent.futures import Future
 from contextlib import contextmanager
 
 import numpy as np
 
-__all__ = ["CancelToken", "POLL_S"]
+__all__ = ["CancelToken", "POLL_S", "TaggedFuture"]
 
 #: how often :meth:`CancelToken.wait` looks at a byte another process may have set (seconds)
 POLL_S = 0.01
@@ -137,3 +138,21 @@ def _attach(raw) -> CancelToken:
     token = CancelToken(np.frombuffer(raw, dtype=np.uint8))
     token._raw = raw
     return token
+
+
+class TaggedFuture(Future):
+    """A :class:`~concurrent.futures.Future` that carries how to stop its call.
+
+    Attributes
+    ----------
+    runtime_cancel : CancelToken or None
+        The token ``stop()`` sets.
+    runtime_cancel_name : str or None
+        A Dask call's cancel event name.
+    runtime_inner : Future or None
+        The executor's own future the outer one follows.
+    """
+
+    runtime_cancel: CancelToken | None = None
+    runtime_cancel_name: str | None = None
+    runtime_inner: Future | None = None

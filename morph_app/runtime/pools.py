@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from ..core.errors import Cancelled
-from .cancel import CancelToken
+from .cancel import CancelToken, TaggedFuture
 from .runner import Runner, WorkerStopped, WorkerUnavailable, bind_placeholders
 from .spawn import context, ignore_interrupts, require_guard, watch_parent
 
@@ -126,7 +126,7 @@ class _Progress:
 
 
 # -- local processes: inside a worker -----------------------------------------------------------
-_BYTES = None
+_BYTES: np.ndarray | None = None
 _QUEUE = None
 _INIT_VALUE = None
 
@@ -147,6 +147,7 @@ def _init_local(raw, progress_queue, parent: int, one_thread: bool, initializer,
 
 def _local_call(fn, args: tuple, kwargs: dict, slot: int, number: int, report: bool):
     """Run one call in a pool worker; ``(value, progress items sent)``."""
+    assert _BYTES is not None  # set by _init_local in every worker
     token = CancelToken(_BYTES[slot:slot + 1])
     sent = [0]
 
@@ -215,7 +216,8 @@ class LocalPool(Runner):
     def _executor_locked(self) -> ProcessPoolExecutor:
         broken = self._executor is not None and getattr(self._executor, "_broken", False)
         if self._executor is None or broken:
-            if broken:  # the one "worker died" rule: a new executor for the next call
+            if broken and self._executor is not None:
+                # the one "worker died" rule: a new executor for the next call
                 self._executor.shutdown(wait=False, cancel_futures=True)
             try:
                 self._executor = ProcessPoolExecutor(
@@ -266,7 +268,7 @@ class LocalPool(Runner):
         elif cancel is not None and cancel.is_set():
             flag[0] = 1
         self._progress.add(number, progress)
-        outer: Future = Future()
+        outer = TaggedFuture()
         outer.runtime_cancel = CancelToken(flag)  # what stop() sets
         outer.set_running_or_notify_cancel()
 
@@ -367,7 +369,7 @@ class DaskCancelToken(CancelToken):
     def __init__(self, name: str):
         super().__init__()
         self.name = name
-        self._dask_event = None
+        self._dask_event: Any = None  # a distributed.Event once asked
         self._checked = -float("inf")
 
     def is_set(self) -> bool:
@@ -462,7 +464,7 @@ class DaskPool(Runner):
         if progress is not None:
             self._start_reader()
         self._progress.add(number, progress)
-        outer: Future = Future()
+        outer = TaggedFuture()
         outer.runtime_cancel_name = name
         outer.set_running_or_notify_cancel()
         inner = self.client.submit(

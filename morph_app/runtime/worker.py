@@ -43,7 +43,7 @@ from multiprocessing.connection import wait as wait_ready_objects
 from typing import Any
 
 from ..core.errors import Cancelled, InputError, InternalError
-from .cancel import CancelToken
+from .cancel import CancelToken, TaggedFuture
 from .runner import (
     CANCEL,
     POLL_S,
@@ -411,7 +411,7 @@ class WarmWorker(Runner):
                cancel=None, progress: Callable[[tuple], Any] | None = None) -> Future:
         """:meth:`call` in a daemon thread of its own; a future of its value (calls run one
         after another: the child has one thread of work)."""
-        future: Future = Future()
+        future = TaggedFuture()
         # what stop() sets: the caller's token itself, or one of the call's own
         token = cancel if isinstance(cancel, CancelToken) else CancelToken()
         future.runtime_cancel = token
