@@ -27,7 +27,7 @@ from morph_app.core.dp_kernels import fill_uniform, fill_uniform_buffered
 from morph_app.core.sampling import matching_grid, sample_for_matching
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from mpeg7_sets import MPEG7  # noqa: E402
+from mpeg7_sets import MPEG7
 
 KERNELS = {"fused": fill_uniform, "buffered": fill_uniform_buffered}
 

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 os.environ.setdefault("MORPH_APP_NO_SETTINGS", "1")
 
-import numpy as np  # noqa: E402
+import numpy as np
 
 _WARM = []
 

@@ -42,20 +42,20 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, median_time, table  # noqa: E402
+from _common import machine, median_time, table
 
-from morph_app.motion import align_motions, blend_motions  # noqa: E402
-from morph_app.motion.bvh import read_bvh  # noqa: E402
-from morph_app.motion.contacts import detect_contacts  # noqa: E402
-from morph_app.motion.make_clips import CLIPS, FIG5, clip_path  # noqa: E402
-from morph_app.motion.metrics import (  # noqa: E402
+from morph_app.motion import align_motions, blend_motions
+from morph_app.motion.bvh import read_bvh
+from morph_app.motion.contacts import detect_contacts
+from morph_app.motion.make_clips import CLIPS, FIG5, clip_path
+from morph_app.motion.metrics import (
     acceleration_report,
     net_displacement,
     pose_difference,
 )
-from morph_app.motion.pose import align_to, pose_track, retime, sample_quats  # noqa: E402
-from morph_app.motion.skeleton import Motion  # noqa: E402
-from morph_app.motion.walkgen import generate_walk  # noqa: E402
+from morph_app.motion.pose import align_to, pose_track, retime, sample_quats
+from morph_app.motion.skeleton import Motion
+from morph_app.motion.walkgen import generate_walk
 
 METHODS = ["linear", "elastic", "reparam", "features"]
 DATA = Path(__file__).resolve().parents[1] / "tests" / "data"

@@ -13,10 +13,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
-from morph_app import motion  # noqa: E402
-from morph_app.motion.make_clips import clip_path  # noqa: E402
+from morph_app import motion
+from morph_app.motion.make_clips import clip_path
 
 a = motion.read_bvh(clip_path("walk_a"))
 b = motion.read_bvh(clip_path("walk_b_delayed"))

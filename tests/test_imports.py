@@ -139,7 +139,7 @@ def test_star_import_gives_every_listed_name():
     import morph_app as ma
 
     ns: dict = {}
-    exec("from morph_app import *", ns)  # noqa: S102 - the star import under test
+    exec("from morph_app import *", ns)  # the star import under test
     assert set(ma.__all__) <= set(ns)
 
 

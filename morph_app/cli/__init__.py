@@ -89,7 +89,7 @@ def available_subcommands() -> list[Subcommand]:
 class _Parser(argparse.ArgumentParser):
     """argparse that reports a usage mistake as one line and exit code 2."""
 
-    def error(self, message):  # noqa: D401 - argparse hook
+    def error(self, message):  # argparse hook
         # the line is printed after "morph-app: error: ": name only the subcommand
         command = self.prog.removeprefix("morph-app").strip()
         raise InputError(f"{command + ': ' if command else ''}{message} (see --help)")
@@ -259,7 +259,7 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr)
         _silence_stdout()
         return 2
-    except Exception as exc:  # noqa: BLE001 - the one place every other failure becomes exit 1
+    except Exception as exc:  # the one place every other failure becomes exit 1
         return _internal(exc, debug)
 
 

@@ -68,7 +68,7 @@ class EditViewBox(pg.ViewBox):
         q = self.mapToView(p)
         return float(q.x()), float(q.y())
 
-    def mouseDragEvent(self, ev, axis=None):  # noqa: N802 (pyqtgraph's name)
+    def mouseDragEvent(self, ev, axis=None):  # pyqtgraph's name
         if ev.button() != Qt.MouseButton.LeftButton:
             return super().mouseDragEvent(ev, axis)
         disp = self._canvas.dispatcher
@@ -85,7 +85,7 @@ class EditViewBox(pg.ViewBox):
         elif not ev.isStart():
             disp.move(MouseEvent("move", self._pos(ev.pos())))
 
-    def mouseClickEvent(self, ev):  # noqa: N802
+    def mouseClickEvent(self, ev):
         if ev.button() != Qt.MouseButton.LeftButton:
             return super().mouseClickEvent(ev)
         pos = self._pos(ev.pos())
@@ -365,7 +365,7 @@ class CanvasWidget(LabelledPlot, QWidget):
             return
         self.push(ed)
 
-    def keyPressEvent(self, ev):  # noqa: N802
+    def keyPressEvent(self, ev):
         if self.tool == "polyline" and ev.key() in (Qt.Key.Key_Return, Qt.Key.Key_Enter):
             self.dispatcher.polyline.finish()
         elif ev.key() == Qt.Key.Key_Escape:

@@ -45,10 +45,10 @@ class DocumentCommand(QUndoCommand):
     def undo(self) -> None:
         self.doc.apply(self.before)
 
-    def id(self) -> int:  # noqa: A003 (Qt's name)
+    def id(self) -> int:  # Qt's name
         return _MERGE_ID if self.merge_key is not None else -1
 
-    def mergeWith(self, other) -> bool:  # noqa: N802 (Qt's name)
+    def mergeWith(self, other) -> bool:  # Qt's name
         if not isinstance(other, DocumentCommand) or other.merge_key != self.merge_key:
             return False
         for name, value in other.before.items():

@@ -49,7 +49,7 @@ class _Handles(pg.ScatterPlotItem):
         self.on_drag = on_drag
         self._index: int | None = None
 
-    def mouseDragEvent(self, ev):  # noqa: N802 (pyqtgraph's name)
+    def mouseDragEvent(self, ev):  # pyqtgraph's name
         if ev.isStart():
             hit = self.pointsAt(ev.buttonDownPos())
             if len(hit) == 0:

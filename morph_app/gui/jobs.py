@@ -383,7 +383,7 @@ def _run(job: _Job, ctx: JobContext, bridge: _Bridge,
         bridge.failed.emit(job.id, "cancelled", True)
     except (InputError, OSError) as exc:  # what a user's input or disk can cause
         bridge.failed.emit(job.id, describe(exc), False)
-    except Exception as exc:  # noqa: BLE001 - the thread boundary: a bug, reported
+    except Exception as exc:  # the thread boundary: a bug, reported
         traceback.print_exc(file=sys.stderr)
         bridge.failed.emit(job.id, describe(exc), False)
     else:

@@ -133,7 +133,7 @@ class LabelLayer(QGraphicsObject):
     def _bounds_changed(self, *_args) -> None:
         self.prepareGeometryChange()
 
-    def boundingRect(self) -> QRectF:  # noqa: N802
+    def boundingRect(self) -> QRectF:
         return self._view_box.sceneBoundingRect()
 
     def paint(self, painter: QPainter, _option, _widget=None) -> None:

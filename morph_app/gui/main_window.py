@@ -369,16 +369,16 @@ class MainWindow(QMainWindow):
         return self.files.offer_untitled_recovery()
 
     # -- drag and drop, closing ----------------------------------------------------------
-    def dragEnterEvent(self, ev):  # noqa: N802
+    def dragEnterEvent(self, ev):
         file_actions.accept_file_drag(ev)
 
-    def dropEvent(self, ev):  # noqa: N802
+    def dropEvent(self, ev):
         paths = file_actions.dropped_paths(ev)
         if paths:
             # after the drop returns: a dialog inside a drop handler blocks the source app
             QTimer.singleShot(0, lambda: self.open_paths(paths))
 
-    def closeEvent(self, ev):  # noqa: N802
+    def closeEvent(self, ev):
         if not self.files.maybe_save():
             ev.ignore()
             return

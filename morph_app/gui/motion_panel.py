@@ -578,6 +578,6 @@ class MotionPanel(QWidget):
             except (InputError, OSError) as exc:
                 self._show_error(str(exc))
 
-    def closeEvent(self, event) -> None:  # noqa: N802 - Qt override
+    def closeEvent(self, event) -> None:  # Qt override
         self.shutdown()
         super().closeEvent(event)

@@ -213,10 +213,10 @@ class MotionTimeline(QWidget):
         lay.addWidget(self.graphics)
         self.set_clip(n_frames, fps)
 
-    def sizeHint(self) -> QSize:  # noqa: N802 - Qt override
+    def sizeHint(self) -> QSize:  # Qt override
         return QSize(640, 190)  # a strip under the views, not a panel of its own
 
-    def minimumSizeHint(self) -> QSize:  # noqa: N802 - Qt override
+    def minimumSizeHint(self) -> QSize:  # Qt override
         return QSize(240, 120)
 
     # -- data --------------------------------------------------------------------------

@@ -85,7 +85,7 @@ class OptionBar(QWidget):
         self._relayout()
         return control
 
-    def addWidget(self, control: QWidget) -> QWidget:  # noqa: N802 (QToolBar's name)
+    def addWidget(self, control: QWidget) -> QWidget:  # QToolBar's name
         return self.add_widget(control)
 
     # -- folding --------------------------------------------------------------------------
@@ -96,13 +96,13 @@ class OptionBar(QWidget):
     def controls(self) -> list[QWidget]:
         return [it.control for it in self._items]
 
-    def minimumSizeHint(self) -> QSize:  # noqa: N802
+    def minimumSizeHint(self) -> QSize:
         # never force the window wider: what does not fit folds into "»"
         m = self._lay.contentsMargins()
         return QSize(self.more.sizeHint().width() + m.left() + m.right(),
                      super().minimumSizeHint().height())
 
-    def sizeHint(self) -> QSize:  # noqa: N802
+    def sizeHint(self) -> QSize:
         sp = self._lay.spacing()
         m = self._lay.contentsMargins()
         w = sum(it.width(sp) for it in self._items) + m.left() + m.right()
@@ -110,7 +110,7 @@ class OptionBar(QWidget):
                 + [x.sizeHint().height() for it in self._items for x in it.widgets()])
         return QSize(w, h + m.top() + m.bottom())
 
-    def resizeEvent(self, ev):  # noqa: N802
+    def resizeEvent(self, ev):
         super().resizeEvent(ev)
         self._relayout()
 

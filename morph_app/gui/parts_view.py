@@ -47,7 +47,7 @@ class PairingViewBox(pg.ViewBox):
         self._owner = owner
         self._dragged: int | None = None
 
-    def mouseDragEvent(self, ev, axis=None):  # noqa: N802 (pyqtgraph's name)
+    def mouseDragEvent(self, ev, axis=None):  # pyqtgraph's name
         if ev.button() != Qt.MouseButton.LeftButton:
             return super().mouseDragEvent(ev, axis)
         if ev.isStart():
@@ -147,7 +147,7 @@ class PartsView(QWidget):
             return
         try:
             result = future.result()
-        except Exception as exc:  # noqa: BLE001 (shown to the user, the pairing stays)
+        except Exception as exc:  # shown to the user, the pairing stays
             self.status.setText(f"could not pair: {exc}")
             self.failed.emit(str(exc))
             return
@@ -280,7 +280,7 @@ class PartsView(QWidget):
             return
         self.status.setText(f"wrote {len(written)} file(s) to {name}")
 
-    def closeEvent(self, event):  # noqa: N802 (Qt's name)
+    def closeEvent(self, event):  # Qt's name
         self._poll.stop()
         self._pool.shutdown(wait=False, cancel_futures=True)
         super().closeEvent(event)

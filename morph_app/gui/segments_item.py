@@ -79,22 +79,22 @@ class ColourSegments(pg.GraphicsObject):
         return self._pens[k]
 
     # -- pyqtgraph / QGraphicsItem -----------------------------------------------------
-    def dataBounds(self, ax, frac=1.0, orthoRange=None):  # noqa: N802 (pyqtgraph's name)
+    def dataBounds(self, ax, frac=1.0, orthoRange=None):  # pyqtgraph's name
         """The data's extent along axis ``ax`` (for the view box's auto-range)."""
         if self._lo is None:
             return (None, None)
         return (float(self._lo[ax]), float(self._hi[ax]))
 
-    def pixelPadding(self) -> float:  # noqa: N802 (pyqtgraph's name)
+    def pixelPadding(self) -> float:  # pyqtgraph's name
         return max((p.widthF() for p in self._pens), default=0.0) / 2 + 1.0
 
-    def viewTransformChanged(self) -> None:  # noqa: N802 (pyqtgraph's name)
+    def viewTransformChanged(self) -> None:  # pyqtgraph's name
         # the pen padding is in pixels: its size in data units follows the zoom
         super().viewTransformChanged()
         self.prepareGeometryChange()
         self._rect = None
 
-    def boundingRect(self) -> QRectF:  # noqa: N802
+    def boundingRect(self) -> QRectF:
         if self._rect is None:
             if self._lo is None:
                 self._rect = QRectF()

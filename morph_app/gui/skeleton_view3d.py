@@ -532,7 +532,7 @@ def _gl_view_window_class():
         pyqtgraph's ``GLViewMixin`` is meant for this use."""
 
         # QWidget methods that the mixin and its items (GLTextItem) call
-        def devicePixelRatioF(self) -> float:  # noqa: N802
+        def devicePixelRatioF(self) -> float:
             return float(self.devicePixelRatio())
 
         def rect(self) -> QRect:

@@ -141,7 +141,7 @@ class SolverWarmUp(QObject):
         started = time.perf_counter()
         try:
             rest = self._prepare()
-        except Exception:  # noqa: BLE001 - the thread boundary: a bug, reported
+        except Exception:  # the thread boundary: a bug, reported
             # the solves still run (compiling on their first call): never hold them forever
             traceback.print_exc(file=sys.stderr)
             rest = None
@@ -152,7 +152,7 @@ class SolverWarmUp(QObject):
         try:
             if rest is not None:
                 rest()
-        except Exception:  # noqa: BLE001 - the thread boundary: a bug, reported
+        except Exception:  # the thread boundary: a bug, reported
             traceback.print_exc(file=sys.stderr)
         if not self._stopped.is_set():
             self._emit(self._bridge.loaded)
@@ -211,7 +211,7 @@ class SolverWarmUp(QObject):
             child = self._child = WarmWorker("warm-up compiler")
         try:
             child.call(fn, cancel=self._stopped)
-        except Exception:  # noqa: BLE001 - closed meanwhile, no child, or it failed (its
+        except Exception:  # closed meanwhile, no child, or it failed (its
             pass           # traceback is on stderr): the warm-up here compiles instead
         finally:
             child.close()
@@ -222,7 +222,7 @@ class SolverWarmUp(QObject):
             return
         try:
             proc.start()
-        except Exception:  # noqa: BLE001 - its first job reports it and runs in a thread
+        except Exception:  # its first job reports it and runs in a thread
             pass
 
     def _load_rest(self, background) -> None:

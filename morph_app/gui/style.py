@@ -43,7 +43,7 @@ class FittingAxis(pg.AxisItem):
     otherwise, so results whose labels change (0.8 → 0.105) never re-lay the plot out.
     """
 
-    def tickStrings(self, values, scale, spacing):  # noqa: N802 (pyqtgraph's name)
+    def tickStrings(self, values, scale, spacing):  # pyqtgraph's name
         strings = super().tickStrings(values, scale, spacing)
         if strings and self.orientation in ("left", "right"):
             font = self.style.get("tickFont") or self.font()
@@ -66,7 +66,7 @@ class _SlidersJump(QProxyStyle):
     there (and goes on as a drag), as the morph view's time slider always did; Qt's
     default pages towards the click, which on a 0…1000 slider reads as "nothing"."""
 
-    def styleHint(self, hint, option=None, widget=None, returnData=None):  # noqa: N802
+    def styleHint(self, hint, option=None, widget=None, returnData=None):
         if hint == QStyle.StyleHint.SH_Slider_AbsoluteSetButtons:
             return int(Qt.MouseButton.LeftButton.value)
         return super().styleHint(hint, option, widget, returnData)

@@ -36,7 +36,7 @@ class JumpSlider(QSlider):
                                               round(pos - lo), max(span, 1),
                                               opt.upsideDown)
 
-    def mousePressEvent(self, ev):  # noqa: N802 (Qt's name)
+    def mousePressEvent(self, ev):  # Qt's name
         if ev.button() == Qt.MouseButton.LeftButton:
             opt = QStyleOptionSlider()
             self.initStyleOption(opt)

@@ -200,7 +200,7 @@ def _curve_from_npy(data: bytes) -> Curve:
             raise InputError("holds pickled Python objects, which are never loaded; "
                              "save a plain numeric array") from None
         raise InputError(f"not a valid .npy array ({exc})") from None
-    except Exception as exc:  # numpy raises many kinds on corrupt headers  # noqa: BLE001
+    except Exception as exc:  # numpy raises many kinds on corrupt headers
         raise InputError(f"not a valid .npy array ({type(exc).__name__}: {exc})") from None
     if not isinstance(arr, np.ndarray):
         raise InputError("not a single .npy array")
@@ -233,7 +233,7 @@ def _check_npy_size(data: bytes) -> None:
             shape, _, dtype = fmt.read_array_header_1_0(fh)
         else:
             shape, _, dtype = fmt.read_array_header_2_0(fh)
-    except Exception as exc:  # noqa: BLE001 (numpy raises several kinds here)
+    except Exception as exc:  # numpy raises several kinds here
         raise InputError(f"corrupt .npy header ({exc})") from None
     if dtype.hasobject:
         raise InputError("holds pickled Python objects, which are never loaded; "

@@ -45,7 +45,7 @@ def svg_shapes(data: bytes) -> list:
     try:
         doc = se.SVG.parse(io.BytesIO(data), reify=True, on_error="ignore")
         shapes = [e for e in doc.elements() if isinstance(e, se.Shape)]
-    except Exception as exc:  # noqa: BLE001 (svgelements raises many kinds on bad input)
+    except Exception as exc:  # svgelements raises many kinds on bad input
         raise InputError(f"cannot read the SVG ({type(exc).__name__}: {exc})") from None
     shapes = [s for s in shapes if _drawing_segments(s)]
     if _MARKER in root.attributes:
@@ -179,7 +179,7 @@ def _subpaths(shape) -> list[list]:
     """The transformed segments of each subpath of ``shape`` (Move segments dropped)."""
     try:
         segs = list(se.Path(shape).segments(transformed=True))
-    except Exception:  # noqa: BLE001 (a degenerate shape: nothing to read)
+    except Exception:  # a degenerate shape: nothing to read
         return []
     out: list[list] = [[]]
     for s in segs:
@@ -292,7 +292,7 @@ def _drawing_segments(shape) -> list:
     without Move segments."""
     try:
         segs = list(se.Path(shape).segments(transformed=True))
-    except Exception:  # noqa: BLE001 (a degenerate shape: skip it)
+    except Exception:  # a degenerate shape: skip it
         return []
     out: list = []
     point: list = []

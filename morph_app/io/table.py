@@ -51,7 +51,7 @@ def parse_table(data: bytes) -> np.ndarray:
         rows = [r.replace(",", ".") for r in rows]
     try:
         arr = np.loadtxt(rows, delimiter=sep, dtype=float, ndmin=2, comments=None)
-    except Exception:  # noqa: BLE001 (find and explain the bad line instead)
+    except Exception:  # find and explain the bad line instead
         _explain_failure(rows, line_no, sep)
         raise InputError("could not parse the numbers") from None
     if arr.shape[1] < 2:

@@ -282,7 +282,7 @@ class LocalPool(Runner):
         def settle(inner: Future) -> None:
             try:
                 value, sent = inner.result()
-            except BaseException as exc:  # noqa: BLE001 - handed to the caller
+            except BaseException as exc:  # handed to the caller
                 self._progress.drop(number)
                 error = self._translate(exc, flag)  # before the byte serves another call
                 release()
@@ -476,7 +476,7 @@ class DaskPool(Runner):
         def settle(done) -> None:
             try:
                 value, sent = done.result()
-            except BaseException as exc:  # noqa: BLE001 - handed to the caller
+            except BaseException as exc:  # handed to the caller
                 self._progress.drop(number)
                 outer.set_exception(self._translate(exc))
                 return
@@ -509,7 +509,7 @@ class DaskPool(Runner):
         while not self._closed.wait(0.05):
             try:
                 messages = queue.get(batch=True)  # what is there now (never waits)
-            except Exception:  # noqa: BLE001 - the client went away: nothing to read
+            except Exception:  # the client went away: nothing to read
                 if self.client.status != "running":
                     return
                 continue

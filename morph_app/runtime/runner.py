@@ -184,7 +184,7 @@ class InThread(Runner):
             if cancel is not None and cancel.is_set():
                 raise Cancelled("cancelled before it started")
             value = fn(*args, **bind_placeholders(kwargs or {}, cancel, reporter(progress)))
-        except BaseException as exc:  # noqa: BLE001 - the future carries it to the caller
+        except BaseException as exc:  # the future carries it to the caller
             if not isinstance(exc, Exception):
                 raise
             future.set_exception(exc)

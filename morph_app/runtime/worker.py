@@ -117,7 +117,7 @@ def _error_message(number: int | None, exc: BaseException) -> bytes:
     InternalError."""
     try:
         return _dumps(("error", number, exc))
-    except Exception:  # noqa: BLE001 - any pickling failure: send its description instead
+    except Exception:  # any pickling failure: send its description instead
         return _dumps(("error", number, InternalError(f"{type(exc).__name__}: {exc}")))
 
 
@@ -159,7 +159,7 @@ def _child_main(conn, cancel: CancelToken, initializer, initargs: tuple) -> None
                 message = conn.recv()
             except (EOFError, OSError):
                 return  # the parent is gone
-            except Exception as exc:  # noqa: BLE001 - a call that cannot be read: say so
+            except Exception as exc:  # a call that cannot be read: say so
                 reply = _error_message(None, InternalError(f"cannot read the call: {exc}"))
             else:
                 if message[0] == "stop":
@@ -185,12 +185,12 @@ def _run_call(message: tuple, cancel: CancelToken, send_progress) -> bytes:
         value = fn(*args, **bind_placeholders(kwargs, cancel, send_progress))
     except (Cancelled, InputError, OSError) as exc:  # the caller's to report
         return _error_message(number, exc)
-    except Exception as exc:  # noqa: BLE001 - a bug: shown here, raised in the caller
+    except Exception as exc:  # a bug: shown here, raised in the caller
         traceback.print_exc(file=sys.stderr)
         return _error_message(number, exc)
     try:
         return _dumps(("done", number, value), _references(args))
-    except Exception as exc:  # noqa: BLE001 - an unpicklable value is a bug
+    except Exception as exc:  # an unpicklable value is a bug
         return _error_message(number, InternalError(f"cannot send the result back: {exc}"))
 
 
@@ -423,7 +423,7 @@ class WarmWorker(Runner):
             try:
                 future.set_result(self.call(fn, args, kwargs, cancel=either,
                                             progress=progress))
-            except Exception as exc:  # noqa: BLE001 - the future carries it to the caller
+            except Exception as exc:  # the future carries it to the caller
                 future.set_exception(exc)
 
         threading.Thread(target=run, name=f"morph-app {self.name} call", daemon=True).start()
@@ -522,7 +522,7 @@ class WarmWorker(Runner):
             self._died(conn, cancelled)
         try:
             return _RestoringUnpickler(io.BytesIO(data), args).load()
-        except Exception as exc:  # noqa: BLE001 - a reply this process cannot rebuild
+        except Exception as exc:  # a reply this process cannot rebuild
             return "error", None, InternalError(f"cannot read the {self.name} process's "
                                                 f"answer: {type(exc).__name__}: {exc}")
 

@@ -159,7 +159,7 @@ def test_a_worker_killed_under_a_call_fails_that_call_and_is_replaced():
     def run():
         try:
             w.call(time.sleep, (120,))
-        except BaseException as exc:  # noqa: BLE001 - recorded for the test
+        except BaseException as exc:  # recorded for the test
             outcome.append(exc)
 
     try:
