@@ -72,3 +72,32 @@ def test_a_headless_export_imports_the_gui_only_to_draw_pixels(tmp_path):
     assert "morph_app.gui.render" in gui
     assert not any(m.startswith(("morph_app.gui.app", "morph_app.gui.main_window"))
                    for m in gui)
+
+
+def _floor_plan() -> str:
+    text = (PACKAGE.parent / "docs" / "design.md").read_text(encoding="utf-8")
+    assert "## 9. Floor plan" in text
+    return text.split("## 9. Floor plan", 1)[1].split("\n## ", 1)[0]
+
+
+def test_the_floor_plan_names_every_module():
+    plan = _floor_plan()
+    missing = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        folder = path.parent.relative_to(PACKAGE.parent).as_posix()
+        heading = f"**`{folder}/`**"
+        assert heading in plan, f"no floor-plan folder {heading}"
+        rooms = plan.split(heading, 1)[1].split("\n**`", 1)[0]
+        if f"- `{path.name}` — " not in rooms:
+            missing.append(f"{folder}/{path.name}")
+    assert not missing, f"modules without a floor-plan line: {missing}"
+
+
+def test_the_routes_name_modules_that_exist():
+    import re
+
+    routes = _floor_plan().split("### Folders", 1)[0]
+    named = set(re.findall(r"`((?:[a-z_]+/)?[a-z_0-9]+\.py)`", routes))
+    assert len(named) > 20
+    gone = sorted(n for n in named if not (PACKAGE / n).exists())
+    assert not gone, gone

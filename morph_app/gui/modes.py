@@ -104,7 +104,8 @@ class Modes(QObject):
         widget = self.tabs.widget(index)
         motion, collection = widget is self.motion, widget is self.collection
         # Collection mode makes no edits: Undo is off there rather than undoing unseen curves
-        self.undo_group.setActiveStack(self.motion.undo_stack if motion
+        # PySide6's stubs omit that None clears the active stack
+        self.undo_group.setActiveStack(self.motion.undo_stack if motion  # type: ignore[arg-type]
                                        else None if collection else self.curves_stack)
         self.result_label.setText(self.motion.status_text if motion
                                   else self.collection.status_text if collection

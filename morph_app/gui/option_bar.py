@@ -175,22 +175,33 @@ class OptionBar(QWidget):
 
 def _proxy(c: QWidget) -> QWidget:
     """A copy of a spin box or combo box that sets the original as it changes."""
-    if isinstance(c, QDoubleSpinBox | QSpinBox):
-        p = type(c)()
-        p.setRange(c.minimum(), c.maximum())
-        p.setSingleStep(c.singleStep())
-        p.setSuffix(c.suffix())
-        p.setPrefix(c.prefix())
-        if isinstance(c, QDoubleSpinBox):
-            p.setDecimals(c.decimals())
-        p.setValue(c.value())
-        p.valueChanged.connect(c.setValue)
+    p: QWidget
+    if isinstance(c, QDoubleSpinBox):
+        d = QDoubleSpinBox()
+        d.setRange(c.minimum(), c.maximum())
+        d.setSingleStep(c.singleStep())
+        d.setSuffix(c.suffix())
+        d.setPrefix(c.prefix())
+        d.setDecimals(c.decimals())
+        d.setValue(c.value())
+        d.valueChanged.connect(c.setValue)
+        p = d
+    elif isinstance(c, QSpinBox):
+        i = QSpinBox()
+        i.setRange(c.minimum(), c.maximum())
+        i.setSingleStep(c.singleStep())
+        i.setSuffix(c.suffix())
+        i.setPrefix(c.prefix())
+        i.setValue(c.value())
+        i.valueChanged.connect(c.setValue)
+        p = i
     elif isinstance(c, QComboBox):
-        p = QComboBox()
+        box = QComboBox()
         for k in range(c.count()):
-            p.addItem(c.itemText(k), c.itemData(k))
-        p.setCurrentIndex(c.currentIndex())
-        p.currentIndexChanged.connect(c.setCurrentIndex)
+            box.addItem(c.itemText(k), c.itemData(k))
+        box.setCurrentIndex(c.currentIndex())
+        box.currentIndexChanged.connect(c.setCurrentIndex)
+        p = box
     else:
         p = QLabel(f"({type(c).__name__})")
     p.setToolTip(c.toolTip())

@@ -125,7 +125,7 @@ class SolverWarmUp(QObject):
             QTimer.singleShot(0, self, self._begin)
 
     def _begin(self) -> None:
-        if not self._stopped.is_set():
+        if not self._stopped.is_set() and self._thread is not None:
             self._thread.start()
 
     def stop(self) -> None:
