@@ -83,6 +83,7 @@ class AuditController(QObject):
             if not output.request.landmarks:
                 self._show(None)
             return None
+        remote: Callable[[JobContext], AuditView]
         if self._audit is None:
             remote = solver_pool.process_body(solver_pool.BACKGROUND, run_audit_parallel,
                                               (req,), {"cancel": solver_pool.CANCEL})

@@ -74,7 +74,9 @@ class MainWindow(QMainWindow):
         # False for --screenshot: a saved layout never changes what it renders
         self.keeps_window_state = bool(restore_window_state)
         configure_pyqtgraph()
-        use_jumping_sliders(QApplication.instance())  # the Motion slider as the morph one
+        app = QApplication.instance()
+        assert isinstance(app, QApplication)  # a window needs the QApplication
+        use_jumping_sliders(app)  # the Motion slider as the morph one
         self.doc = Document()
         self.undo_stack = QUndoStack(self)
         self.settings = settings if settings is not None else settings_store()

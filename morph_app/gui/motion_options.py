@@ -198,5 +198,5 @@ class MotionOptions(QWidget):
         for w in (self.landmark_mode, self.lam):
             w.setEnabled(s.method is BlendMethod.FEATURES)
         self.lam.setEnabled(s.method is BlendMethod.FEATURES and s.landmark_mode == "soft")
-        for w in (self.neighborhood, self.samples):
-            w.setEnabled(solved or s.free_ends or s.cyclic)
+        for box in (self.neighborhood, self.samples):
+            box.setEnabled(solved or s.free_ends or s.cyclic)

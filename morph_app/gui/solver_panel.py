@@ -78,7 +78,7 @@ class SolverPanel(QWidget):
         self.doc = doc
         self._push = push
         self._syncing = False
-        self._slider_key = None
+        self._slider_key: int | None = None
 
         self.method = QComboBox()
         self.method.addItem("DP + polish (default)", "auto")

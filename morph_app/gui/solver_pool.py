@@ -22,6 +22,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable
+from typing import TypeVar
 
 from ..model.solver_process import CANCEL, PROGRESS, ProcessUnavailable, SolverProcess
 from ..runtime.runner import InThread
@@ -39,6 +40,8 @@ _lock = threading.Lock()
 _processes: dict[str, SolverProcess] = {}
 _unavailable = False
 
+
+_T = TypeVar("_T")
 
 def enabled() -> bool:
     """Whether jobs run in solver processes (not switched off, and they can start)."""
@@ -62,10 +65,11 @@ def solver_process(name: str) -> SolverProcess | None:
         return proc
 
 
-def process_body(name: str, fn: Callable, args: tuple = (), kwargs: dict | None = None,
+def process_body(name: str, fn: Callable[..., _T], args: tuple = (),
+                 kwargs: dict | None = None,
                  progress: Callable[[JobContext, tuple], None] | None = None,
-                 local: Callable[[JobContext], object] | None = None
-                 ) -> Callable[[JobContext], object]:
+                 local: Callable[[JobContext], _T] | None = None
+                 ) -> Callable[[JobContext], _T]:
     """A job body that runs ``fn(*args, **kwargs)`` in the named process.
 
     ``kwargs`` may hold :data:`CANCEL` and :data:`PROGRESS`; ``progress(ctx, item)``
@@ -81,7 +85,7 @@ def process_body(name: str, fn: Callable, args: tuple = (), kwargs: dict | None 
     def in_thread(ctx: JobContext):
         return local(ctx) if local is not None else run_on(InThread(), ctx)
 
-    def body(ctx: JobContext):
+    def body(ctx: JobContext) -> _T:
         proc = solver_process(name)
         if proc is None:
             return in_thread(ctx)

@@ -191,7 +191,9 @@ def run_audit(request: AuditRequest, cancel=None,
               audit: Callable | None = None) -> AuditView:
     """Audit ``request`` (the job body's work); ``audit`` replaces the core's (tests)."""
     if audit is None:
-        from ..core.audit import audit_landmarks as audit
+        from ..core.audit import audit_landmarks
+
+        audit = audit_landmarks
     result = audit(request.source, request.target, np.array(request.pairs, dtype=float),
                    options=request.options, cancel=cancel)
     costs = np.array([r.cost for r in result.rows], dtype=float)
