@@ -155,10 +155,10 @@ def descend_from_identity(source: SampledCurve, target: SampledCurve, *,
             for warp in warps:
                 _check(cancel)
                 grid = level_grid(k, warp)
-                out = grid.run(np.ascontiguousarray(warp(grid.tau)), max_iter=coarse_iter,
-                               tol=coarse_tol, cancel=cancel)
-                steps += out.iterations
-                descended.append(out.warp)
+                coarse = grid.run(np.ascontiguousarray(warp(grid.tau)), max_iter=coarse_iter,
+                                  tol=coarse_tol, cancel=cancel)
+                steps += coarse.iterations
+                descended.append(coarse.warp)
             if depth == 0:
                 descended.sort(key=full.energy)
                 descended = descended[:KEEP]

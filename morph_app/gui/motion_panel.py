@@ -429,6 +429,8 @@ class MotionPanel(QWidget):
 
     def _on_clip(self, name: str) -> None:
         fig = self.model.figure(name)
+        if fig is None:  # the clip was closed again before this signal arrived
+            return
         tl = self.timelines[name]
         tl.set_clip(fig.n_frames, fig.fps)
         tl.set_contacts(fig.contacts)
@@ -502,9 +504,11 @@ class MotionPanel(QWidget):
         on the playhead's clock with each clip at the instant it contributes."""
         out = self.model.output
         figs = {n: self.model.figure(n) for n in CLIPS}
+        maps: dict[str, TimeMap | None]
         if out is not None:
-            maps = self._time_maps(out)
-            clips = [self._skeleton_clip(figs[n], n, maps[n]) for n in CLIPS]
+            maps = dict(self._time_maps(out))
+            clips = [self._skeleton_clip(f, n, maps[n]) for n, f in figs.items()
+                     if f is not None]  # a blend has both clips
             clips.append(self._skeleton_clip(out.figure, "blend", None))
             duration = out.times.duration
         else:

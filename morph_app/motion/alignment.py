@@ -471,6 +471,7 @@ def align_motions(a: Motion, b: Motion, method: BlendMethod | str = "features",
     (grid, warp, res), kept = _match_dropping(solve, marks,
                                               droppable=_auto(features) or pair_by_time)
     if kept < len(marks):
+        assert feats is not None  # the marks are the features' landmarks
         feats = _kept_features(feats, [i for i, _ in marks[:kept]], len(marks), neighborhood)
     seconds = _time.perf_counter() - start
     energy = float(getattr(res, "energy", np.nan))
