@@ -379,7 +379,12 @@ class NodeGridDescent:
         if self._operators is None:
             h = self.problem.h
             if k <= OPERATOR_MAX_PIECES and bool(np.all(np.abs(h - 1.0 / k) <= 1e-9 / k)):
-                stack = np.stack([self.smoother(i).operator for i in range(len(self.levels))])
+                ops = []
+                for i in range(len(self.levels)):
+                    op = self.smoother(i).operator
+                    assert op is not None  # a uniform grid of at most OPERATOR_MAX_PIECES
+                    ops.append(op)
+                stack = np.stack(ops)
                 self._operators = (stack, np.zeros((1, 1)), np.ones((len(self.levels), 1)))
             else:
                 basis, omega = _unit_basis(self.tau, self.closed)
@@ -801,7 +806,8 @@ class _Memory:
         self.alphas = np.empty(_MEMORY)
         self.count = 0
         self._added = 0                  # pairs ever added: names the newest one
-        self._scaled = (-1, None, 0.0)   # (pair, smoother, scale) of the last scale
+        # (pair, smoother, scale) of the last scale
+        self._scaled: tuple[int, _Smoother | None, float] = (-1, None, 0.0)
 
     def clear(self) -> None:
         self.count = 0

@@ -12,7 +12,7 @@ import time
 
 from .errors import InputError
 from .open_match import match_open
-from .options import LandmarkMode, Method, SolveOptions
+from .options import LandmarkKind, LandmarkMode, Method, SolveOptions, choose
 from .problem import MatchProblem, MatchResult, build_problem
 
 __all__ = ["match", "MatchResult", "Method", "LandmarkMode", "MatchProblem"]
@@ -87,7 +87,10 @@ def match(source, target, landmarks=None, lam: float = 0.0, method: str = "auto"
     started = time.perf_counter()
     if options is None:
         options = SolveOptions(
-            method=method, lam=lam, landmark_mode=landmark_mode, landmark_kind=landmark_kind,
+            # named choices checked as SolveOptions checks them, in its order
+            method=choose(Method, method, "method"), lam=lam,
+            landmark_mode=choose(LandmarkMode, landmark_mode, "landmark_mode"),
+            landmark_kind=choose(LandmarkKind, landmark_kind, "landmark_kind"),
             symmetric=symmetric, n_samples=n_samples, neighborhood=neighborhood,
             rotation=rotation, allow_reversal=allow_reversal, max_iter=max_iter, tol=tol,
             exact=exact)

@@ -256,7 +256,7 @@ def pairing_costs(sources, targets, *, placement_weight: float = 1.0,
     -------
     (n_source, n_target) array
     """
-    options = SolveOptions(method="dp", n_samples=64) if options is None else options
+    options = SolveOptions(method=Method.DP, n_samples=64) if options is None else options
     where_s, where_t = part_placements(sources), part_placements(targets)
     costs = np.full((len(sources), len(targets)), np.inf)
     skip = set(skip)

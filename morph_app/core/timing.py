@@ -213,7 +213,7 @@ class EasingCurve:
     def from_dict(cls, doc) -> EasingCurve:
         """The inverse of :meth:`as_dict` (a bare string is a standard easing)."""
         if isinstance(doc, str):
-            return cls(doc)
+            return cls(choose(Easing, doc, "easing"))
         if not isinstance(doc, dict) or "kind" not in doc:
             raise InputError('an easing is a name or {"kind": ..., "points": [...]}')
         unknown = sorted(set(doc) - {"kind", "points"})

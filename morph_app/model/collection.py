@@ -29,7 +29,7 @@ import numpy as np
 
 from ..core.curve import Curve
 from ..core.errors import InputError, InternalError
-from ..core.options import SolveOptions
+from ..core.options import Method, SolveOptions
 from .events import Emitter
 
 if TYPE_CHECKING:  # the collections package loads numba: only where a job runs
@@ -363,7 +363,7 @@ def run_mean(request: MeanRequest, progress: Callable | None = None,
     # the mean aligns with the plain DP ("auto"'s polish stalls its line search: mean.py)
     options = request.options
     if options.method.value == "auto":
-        options = dataclasses.replace(options, method="dp")
+        options = dataclasses.replace(options, method=Method.DP)
     mean = elastic_mean(list(request.curves), landmarks=labels, tol=request.tol,
                         max_steps=request.max_steps, jobs=1, progress=progress,
                         cancel=cancel, options=options)
@@ -712,7 +712,7 @@ class CollectionModel:
             curve = modes.along(self.mode, self.sigma)
             caption = (f"mode {self.mode + 1} ({100 * modes.explained[self.mode]:.0f}% of "
                        f"variance): {self.sigma:+.1f} σ")
-        labels = tuple(sorted(mean.landmarks, key=mean.landmarks.get))
+        labels = tuple(sorted(mean.landmarks, key=lambda k: mean.landmarks[k]))
         params = [mean.landmarks[k] for k in labels]
         pts = curve.sample(params) if labels else np.zeros((0, curve.dim))
         return ShapeView(curve=curve, labels=labels, landmarks=pts, caption=caption)

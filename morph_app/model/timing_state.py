@@ -20,6 +20,7 @@ from enum import IntEnum
 import numpy as np
 
 from ..core.errors import InputError
+from ..core.options import choose
 from ..core.timing import Easing, EasingCurve, FrameSchedule, Timing
 from .anchor import Anchor, anchor_frames
 
@@ -83,7 +84,7 @@ def timing_from_settings(settings: dict | None) -> Timing:
     kind = s.get(EASING_KEY) or Easing.LINEAR.value
     try:
         points = points_from_text(s.get(POINTS_KEY) or "") if kind == Easing.CUSTOM else ()
-        easing = EasingCurve(kind, points)
+        easing = EasingCurve(choose(Easing, kind, "easing"), points)
         return Timing(easing=easing, hold_start=s.get(HOLD_START_KEY) or 0,
                       hold_end=s.get(HOLD_END_KEY) or 0)
     except InputError as exc:
