@@ -82,7 +82,7 @@ class TimingPanel(QWidget):
         self.doc = doc
         self._push = push
         self._updating = False
-        self._drag_key = None
+        self._drag_key: int | None = None
         self.kind = QComboBox()
         for e, words in EASING_WORDS.items():
             self.kind.addItem(words, e.value)
@@ -149,7 +149,7 @@ class TimingPanel(QWidget):
         if kind is Easing.CUSTOM and old.easing.kind is not Easing.CUSTOM:
             # start from the curve chosen before, so the switch changes nothing yet
             xs = np.array([0.25, 0.5, 0.75])
-            easing = EasingCurve(kind, list(zip(xs, old.easing(xs), strict=True)))
+            easing = EasingCurve(kind, tuple(zip(xs, old.easing(xs), strict=True)))
         else:
             easing = old.easing if kind is old.easing.kind else EasingCurve(kind)
         self.set_timing(Timing(easing, old.hold_start, old.hold_end))
@@ -175,7 +175,8 @@ class TimingPanel(QWidget):
         new = list(pts)
         new[k] = (x, y)
         old = self.doc.timing
-        self.set_timing(Timing(EasingCurve(Easing.CUSTOM, new), old.hold_start, old.hold_end),
+        self.set_timing(Timing(EasingCurve(Easing.CUSTOM, tuple(new)), old.hold_start,
+                               old.hold_end),
                         merge_key)
 
     def add_point(self) -> None:
@@ -191,7 +192,8 @@ class TimingPanel(QWidget):
             return
         x = 0.5 * (xs[j] + xs[j + 1])
         pts.insert(j + 1, (float(x), float(old.easing(x))))
-        self.set_timing(Timing(EasingCurve(Easing.CUSTOM, pts), old.hold_start, old.hold_end))
+        self.set_timing(Timing(EasingCurve(Easing.CUSTOM, tuple(pts)), old.hold_start,
+                               old.hold_end))
 
     def remove_point(self) -> None:
         """Remove the last inner point of a custom curve."""
@@ -200,7 +202,8 @@ class TimingPanel(QWidget):
         if old.easing.kind is not Easing.CUSTOM or not inner:
             return
         pts = [p for p in old.easing.points if p != inner[-1]]
-        self.set_timing(Timing(EasingCurve(Easing.CUSTOM, pts), old.hold_start, old.hold_end))
+        self.set_timing(Timing(EasingCurve(Easing.CUSTOM, tuple(pts)), old.hold_start,
+                               old.hold_end))
 
     def _on_drag(self, index: int, x: float, y: float, phase: str) -> None:
         if phase == "start":

@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import tempfile
 from pathlib import Path
+from typing import Any
 
 from PySide6.QtCore import QObject, QSettings, QTimer, Signal
 from PySide6.QtGui import QUndoStack
@@ -268,7 +269,10 @@ class FilesController(QObject):
         from ..io import save_curve
 
         try:
-            save_curve(path, self.doc.curve(role))
+            curve = self.doc.curve(role)
+            if curve is None:
+                raise InputError(f"there is no {role} curve to save")
+            save_curve(path, curve)
         except (InputError, OSError) as exc:
             self.host.show_error("Cannot save curve", str(exc))
             return False
@@ -321,7 +325,7 @@ class FilesController(QObject):
 
     # -- recent files -----------------------------------------------------------------
     def recent_files(self) -> list[str]:
-        v = self.settings.value("recent", [])
+        v: Any = self.settings.value("recent", [])
         if isinstance(v, str):
             v = [v]
         return [str(p) for p in (v or [])]

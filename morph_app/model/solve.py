@@ -12,7 +12,7 @@ import hashlib
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -20,6 +20,9 @@ from ..core.curve import Curve
 from ..core.errors import Cancelled, InputError, InternalError
 from ..core.options import LandmarkMode, Method, SolveOptions
 from .frame_overlays import crossing_report
+
+if TYPE_CHECKING:
+    from ..runtime.cancel import CancelToken
 
 __all__ = [
     "SolveRequest",
@@ -228,7 +231,8 @@ def curve_digest(curve: Curve) -> bytes:
 
 
 def compute_output(request_id: int, request: SolveRequest, solve_fn: Callable = default_solve,
-                   callback: Callable | None = None, cancel: threading.Event | None = None,
+                   callback: Callable | None = None,
+                   cancel: threading.Event | CancelToken | None = None,
                    cache: ComparisonCache | None = None) -> SolveOutput:
     """Solve ``request`` and build everything the views draw (runs in the worker thread).
 
