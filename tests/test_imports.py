@@ -7,10 +7,19 @@ reports which of the heavy modules the command imported.
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
+
+import morph_app
+
+# the probes run in another folder: they import the morph_app under test (this checkout's,
+# not whichever one is installed)
+_ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(
+    [str(Path(morph_app.__file__).parent.parent), os.environ.get("PYTHONPATH", "")])}
 
 HEAVY = ("numba", "scipy", "scipy.linalg", "PySide6", "pyqtgraph")
 
@@ -56,7 +65,7 @@ _COLLECTIONS = pytest.mark.skipif(not _collections_cli_exists(),
 
 def _probe(argv, cwd) -> dict:
     proc = subprocess.run([sys.executable, "-c", _PROBE, json.dumps(argv), json.dumps(HEAVY)],
-                          capture_output=True, text=True, timeout=120, cwd=cwd)
+                          capture_output=True, text=True, timeout=120, cwd=cwd, env=_ENV)
     assert proc.returncode == 0, proc.stderr
     return json.loads(proc.stdout)
 
