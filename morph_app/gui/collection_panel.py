@@ -248,8 +248,11 @@ class CollectionPanel(QWidget):
         req = self.model.distance_request()
         self._say(f"computing {len(req.pairs)} elastic distances "
                   f"(N = {self.model.options.n_samples})…")
-        return self.runner.submit(
-            lambda ctx, r=req: run_distances(r, progress=ctx.progress, cancel=ctx.cancel))
+
+        def body(ctx):
+            return run_distances(req, progress=ctx.progress, cancel=ctx.cancel)
+
+        return self.runner.submit(body)
 
     def start_mean(self) -> int:
         req = self.model.mean_request()
@@ -390,7 +393,7 @@ class CollectionPanel(QWidget):
         ready = result is not None
         for w in (self.mode_combo, self.slider, self.play_button):
             w.setEnabled(ready)
-        if not ready:
+        if result is None:
             self.set_playing(False)
             self.mean_item.setData([], [])
             self.landmark_item.setData([], [])

@@ -489,6 +489,7 @@ class MorphView(LabelledPlot, QWidget):
         vb = self.plot.getPlotItem().getViewBox()
         r = vb.boundingRect()
         aspect = r.width() / r.height() if r.height() > 10 else 16 / 9
+        assert self.frames is not None  # set with the output
         return strobe_offsets(self.frames, k, aspect)
 
     def path_bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
@@ -533,4 +534,5 @@ class MorphView(LabelledPlot, QWidget):
             return []
         times = self.shown_times()
         offsets = self._offsets(out, len(times))
+        assert self.frames is not None  # set with the output
         return [frame_at(self.frames, t) + off for t, off in zip(times, offsets, strict=True)]
