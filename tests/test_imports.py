@@ -7,10 +7,19 @@ reports which of the heavy modules the command imported.
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
+
+import morph_app
+
+# the probes run in another folder: they import the morph_app under test (this checkout's,
+# not whichever one is installed)
+_ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(
+    [str(Path(morph_app.__file__).parent.parent), os.environ.get("PYTHONPATH", "")])}
 
 HEAVY = ("numba", "scipy", "scipy.linalg", "PySide6", "pyqtgraph")
 
@@ -33,7 +42,7 @@ print(json.dumps({"rc": rc, "heavy": heavy, "out": out.getvalue(), "err": err.ge
 def _motion_package_is_light() -> bool:
     # ``morph-app motion --help`` needs morph_app.motion's __init__ and command module to
     # defer their numerics (the motion engineer's part); until then those rows are xfail
-    code = ("import sys, morph_app.motion.command; "
+    code = ("import sys, morph_app.cli.motion; "
             f"print(any(m in sys.modules for m in {list(HEAVY)!r}))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=120)
@@ -47,16 +56,16 @@ _MOTION = pytest.mark.xfail(not _motion_package_is_light(), strict=True,
 def _collections_cli_exists() -> bool:
     from morph_app import _module_available
 
-    return _module_available("morph_app.collections.command")
+    return _module_available("morph_app.cli.collections")
 
 
 _COLLECTIONS = pytest.mark.skipif(not _collections_cli_exists(),
-                                  reason="morph_app.collections.command not present")
+                                  reason="morph_app.cli.collections not present")
 
 
 def _probe(argv, cwd) -> dict:
     proc = subprocess.run([sys.executable, "-c", _PROBE, json.dumps(argv), json.dumps(HEAVY)],
-                          capture_output=True, text=True, timeout=120, cwd=cwd)
+                          capture_output=True, text=True, timeout=120, cwd=cwd, env=_ENV)
     assert proc.returncode == 0, proc.stderr
     return json.loads(proc.stdout)
 
@@ -129,8 +138,8 @@ def test_module_available_does_not_import_parents():
     res = subprocess.run(
         [sys.executable, "-c",
          "import sys; from morph_app import _module_available as m; "
-         "print(m('morph_app.motion.command'), m('morph_app.nope.command'), "
-         "'morph_app.motion' in sys.modules)"],
+         "print(m('morph_app.cli.motion'), m('morph_app.nope.command'), "
+         "'morph_app.cli' in sys.modules)"],
         capture_output=True, text=True, timeout=120)
     assert res.stdout.split() == ["True", "False", "False"], res.stderr
 
@@ -139,7 +148,7 @@ def test_star_import_gives_every_listed_name():
     import morph_app as ma
 
     ns: dict = {}
-    exec("from morph_app import *", ns)  # noqa: S102 - the star import under test
+    exec("from morph_app import *", ns)  # the star import under test
     assert set(ma.__all__) <= set(ns)
 
 

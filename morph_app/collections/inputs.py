@@ -160,7 +160,7 @@ class Collection:
         return sorted(common)
 
 
-def curve_key(curve: Curve, labels: Mapping[str, float]) -> str:
+def curve_key(curve: Curve | PartsItem, labels: Mapping[str, float]) -> str:
     """Hash of a curve's data and labels (hex, 32 characters): equal data, equal key.
 
     A :class:`PartsItem` hashes its parts in order (with a tag of its own, so a shape of one
@@ -336,7 +336,7 @@ def _parts_collection(items, names, landmarks, closed, allow_parts: bool,
         if item.dim != first.dim:
             raise InputError(f"the {what} mixes dimensions: {names[0]} is {first.dim}-D, "
                              f"{name} is {item.dim}-D")
-    labels = tuple({} for _ in out)
+    labels: tuple[dict[str, float], ...] = tuple({} for _ in out)
     keys = tuple(curve_key(c, {}) for c in out)
     return Collection(curves=tuple(out), labels=labels, keys=keys, names=names, parts=True)
 

@@ -204,7 +204,7 @@ class EasingCurve:
 
     def as_dict(self) -> dict:
         """JSON: ``{"kind": ...}`` plus ``"points"`` for a custom curve."""
-        out = {"kind": self.kind.value}
+        out: dict[str, object] = {"kind": self.kind.value}
         if self.kind is Easing.CUSTOM:
             out["points"] = [list(p) for p in self.points]
         return out
@@ -213,7 +213,7 @@ class EasingCurve:
     def from_dict(cls, doc) -> EasingCurve:
         """The inverse of :meth:`as_dict` (a bare string is a standard easing)."""
         if isinstance(doc, str):
-            return cls(doc)
+            return cls(choose(Easing, doc, "easing"))
         if not isinstance(doc, dict) or "kind" not in doc:
             raise InputError('an easing is a name or {"kind": ..., "points": [...]}')
         unknown = sorted(set(doc) - {"kind", "points"})

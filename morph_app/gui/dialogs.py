@@ -31,7 +31,7 @@ def error_box(parent: QWidget, title: str, message: str) -> QMessageBox:
     return box
 
 
-def ask_yes_no(parent: QWidget, question: str) -> bool:
+def ask_yes_no(parent: QWidget | None, question: str) -> bool:
     ans = QMessageBox.question(parent, "morph-app", question)
     return ans == QMessageBox.StandardButton.Yes
 

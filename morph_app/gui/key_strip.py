@@ -308,7 +308,8 @@ class KeyStrip(QWidget):
         """Write the morph through every key: by the name's ending a ``.gif``, ``.mp4``,
         Lottie ``.json`` or animated ``.svg``; any other name a folder of PNG frames.
         Returns the files written."""
-        from .export import export_geodesic
+        from ..export import export_geodesic
+        from .render import render_frames
 
         if self.result is None:
             raise InputError("the chain is not morphed yet (it needs two keys)")
@@ -319,7 +320,7 @@ class KeyStrip(QWidget):
         return export_geodesic(self.result.path_at(times), out, fmt=fmt,
                                params=self.result.frame_params,
                                closed=self.result.keys[0].closed, fps=fps, size=size,
-                               overwrite=overwrite, times=times)
+                               overwrite=overwrite, times=times, renderer=render_frames)
 
     def _ask_export(self) -> None:
         name, _ = QFileDialog.getSaveFileName(

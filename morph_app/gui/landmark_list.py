@@ -180,7 +180,8 @@ class LandmarkList(QWidget):
                 it.setForeground(QBrush(QColor(150, 150, 150)))
                 it.setToolTip(STALE_WORDS)
             if col == _COST:
-                decorate_cost(it, audited, self.audit.energy if audited else 0.0, stale)
+                energy = self.audit.energy if audited and self.audit is not None else 0.0
+                decorate_cost(it, audited, energy, stale)
             self.table.setItem(i, col, it)
 
     def set_audit(self, view) -> None:

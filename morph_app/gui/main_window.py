@@ -75,7 +75,9 @@ class MainWindow(QMainWindow):
         # False for --screenshot: a saved layout never changes what it renders
         self.keeps_window_state = bool(restore_window_state)
         configure_pyqtgraph()
-        use_jumping_sliders(QApplication.instance())  # the Motion slider as the morph one
+        app = QApplication.instance()
+        assert isinstance(app, QApplication)  # a window needs the QApplication
+        use_jumping_sliders(app)  # the Motion slider as the morph one
         self.doc = Document()
         self.undo_stack = QUndoStack(self)
         self.settings = settings if settings is not None else settings_store()
@@ -375,16 +377,16 @@ class MainWindow(QMainWindow):
         return self.files.offer_untitled_recovery()
 
     # -- drag and drop, closing ----------------------------------------------------------
-    def dragEnterEvent(self, ev):  # noqa: N802
+    def dragEnterEvent(self, ev):
         file_actions.accept_file_drag(ev)
 
-    def dropEvent(self, ev):  # noqa: N802
+    def dropEvent(self, ev):
         paths = file_actions.dropped_paths(ev)
         if paths:
             # after the drop returns: a dialog inside a drop handler blocks the source app
             QTimer.singleShot(0, lambda: self.open_paths(paths))
 
-    def closeEvent(self, ev):  # noqa: N802
+    def closeEvent(self, ev):
         if not self.files.maybe_save():
             ev.ignore()
             return

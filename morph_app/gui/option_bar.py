@@ -85,7 +85,7 @@ class OptionBar(QWidget):
         self._relayout()
         return control
 
-    def addWidget(self, control: QWidget) -> QWidget:  # noqa: N802 (QToolBar's name)
+    def addWidget(self, control: QWidget) -> QWidget:  # QToolBar's name
         return self.add_widget(control)
 
     # -- folding --------------------------------------------------------------------------
@@ -96,13 +96,13 @@ class OptionBar(QWidget):
     def controls(self) -> list[QWidget]:
         return [it.control for it in self._items]
 
-    def minimumSizeHint(self) -> QSize:  # noqa: N802
+    def minimumSizeHint(self) -> QSize:
         # never force the window wider: what does not fit folds into "»"
         m = self._lay.contentsMargins()
         return QSize(self.more.sizeHint().width() + m.left() + m.right(),
                      super().minimumSizeHint().height())
 
-    def sizeHint(self) -> QSize:  # noqa: N802
+    def sizeHint(self) -> QSize:
         sp = self._lay.spacing()
         m = self._lay.contentsMargins()
         w = sum(it.width(sp) for it in self._items) + m.left() + m.right()
@@ -110,7 +110,7 @@ class OptionBar(QWidget):
                 + [x.sizeHint().height() for it in self._items for x in it.widgets()])
         return QSize(w, h + m.top() + m.bottom())
 
-    def resizeEvent(self, ev):  # noqa: N802
+    def resizeEvent(self, ev):
         super().resizeEvent(ev)
         self._relayout()
 
@@ -175,22 +175,33 @@ class OptionBar(QWidget):
 
 def _proxy(c: QWidget) -> QWidget:
     """A copy of a spin box or combo box that sets the original as it changes."""
-    if isinstance(c, QDoubleSpinBox | QSpinBox):
-        p = type(c)()
-        p.setRange(c.minimum(), c.maximum())
-        p.setSingleStep(c.singleStep())
-        p.setSuffix(c.suffix())
-        p.setPrefix(c.prefix())
-        if isinstance(c, QDoubleSpinBox):
-            p.setDecimals(c.decimals())
-        p.setValue(c.value())
-        p.valueChanged.connect(c.setValue)
+    p: QWidget
+    if isinstance(c, QDoubleSpinBox):
+        d = QDoubleSpinBox()
+        d.setRange(c.minimum(), c.maximum())
+        d.setSingleStep(c.singleStep())
+        d.setSuffix(c.suffix())
+        d.setPrefix(c.prefix())
+        d.setDecimals(c.decimals())
+        d.setValue(c.value())
+        d.valueChanged.connect(c.setValue)
+        p = d
+    elif isinstance(c, QSpinBox):
+        i = QSpinBox()
+        i.setRange(c.minimum(), c.maximum())
+        i.setSingleStep(c.singleStep())
+        i.setSuffix(c.suffix())
+        i.setPrefix(c.prefix())
+        i.setValue(c.value())
+        i.valueChanged.connect(c.setValue)
+        p = i
     elif isinstance(c, QComboBox):
-        p = QComboBox()
+        box = QComboBox()
         for k in range(c.count()):
-            p.addItem(c.itemText(k), c.itemData(k))
-        p.setCurrentIndex(c.currentIndex())
-        p.currentIndexChanged.connect(c.setCurrentIndex)
+            box.addItem(c.itemText(k), c.itemData(k))
+        box.setCurrentIndex(c.currentIndex())
+        box.currentIndexChanged.connect(c.setCurrentIndex)
+        p = box
     else:
         p = QLabel(f"({type(c).__name__})")
     p.setToolTip(c.toolTip())

@@ -108,16 +108,15 @@ class PartsWindow(QMainWindow):
 
     def _build_menu(self) -> None:
         menu = self.menuBar().addMenu("&File")
-        self.open_action = QAction("&Open…", self, shortcut=QKeySequence.StandardKey.Open)
+        self.open_action = _action("&Open…", self, QKeySequence.StandardKey.Open)
         self.open_action.triggered.connect(self.open_dialog)
-        self.save_action = QAction("&Save", self, shortcut=QKeySequence.StandardKey.Save)
+        self.save_action = _action("&Save", self, QKeySequence.StandardKey.Save)
         self.save_action.triggered.connect(self.save)
-        self.save_as_action = QAction("Save &As…", self,
-                                      shortcut=QKeySequence.StandardKey.SaveAs)
+        self.save_as_action = _action("Save &As…", self, QKeySequence.StandardKey.SaveAs)
         self.save_as_action.triggered.connect(self.save_as_dialog)
         self.export_action = QAction("&Export…", self)
         self.export_action.triggered.connect(lambda: self.view._ask_export())
-        close = QAction("&Close", self, shortcut=QKeySequence.StandardKey.Close)
+        close = _action("&Close", self, QKeySequence.StandardKey.Close)
         close.triggered.connect(self.close)
         for action in (self.open_action, self.save_action, self.save_as_action):
             menu.addAction(action)
@@ -272,6 +271,12 @@ class PartsWindow(QMainWindow):
         self.remove_autosaves()
         self.view.close()
         super().closeEvent(event)
+
+
+def _action(text: str, parent, shortcut: QKeySequence.StandardKey) -> QAction:
+    action = QAction(text, parent)
+    action.setShortcut(shortcut)
+    return action
 
 
 def _ask_yes_no(question: str) -> bool:

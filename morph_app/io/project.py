@@ -375,7 +375,7 @@ def _shapes_to_doc(shapes: ProjectShapes | None):
     if not isinstance(shapes, ProjectShapes):
         raise InputError(f"Project.shapes must be a ProjectShapes or None, got "
                          f"{type(shapes).__name__}")
-    out = {}
+    out: dict[str, list] = {}
     for key in ("source", "target"):
         side = getattr(shapes, key)
         if not isinstance(side, ShapeParts):

@@ -144,7 +144,7 @@ def render_shape_images(frames, *, closed, size=(640, 480), transparent: bool = 
         image = Image.new("RGBA", big, background)
         image.paste(Image.new("RGBA", big, fill), (0, 0), mask.convert("L"))
         image = Image.alpha_composite(image, strokes)
-        out.append(np.asarray(image.resize((width, height), Image.LANCZOS)))
+        out.append(np.asarray(image.resize((width, height), Image.Resampling.LANCZOS)))
     return out
 
 
@@ -163,7 +163,7 @@ def export_shapes(frames, out, *, fmt: str, closed, fps: float = 25.0, size=(640
     closed : sequence of bool
         Per part: closed parts are filled (even-odd), open ones only stroked.
     fps, size, transparent, pingpong, overwrite, hold_end_s, times
-        As for :func:`morph_app.gui.export.export_geodesic`.
+        As for :func:`morph_app.export.export_geodesic`.
 
     Returns
     -------

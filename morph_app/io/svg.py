@@ -45,7 +45,7 @@ def svg_shapes(data: bytes) -> list:
     try:
         doc = se.SVG.parse(io.BytesIO(data), reify=True, on_error="ignore")
         shapes = [e for e in doc.elements() if isinstance(e, se.Shape)]
-    except Exception as exc:  # noqa: BLE001 (svgelements raises many kinds on bad input)
+    except Exception as exc:  # svgelements raises many kinds on bad input
         raise InputError(f"cannot read the SVG ({type(exc).__name__}: {exc})") from None
     shapes = [s for s in shapes if _drawing_segments(s)]
     if _MARKER in root.attributes:
@@ -155,7 +155,9 @@ def shape_from_svg(data: bytes, *, samples: int = 200) -> ShapeParts:
     shapes = svg_shapes(data)
     if not shapes:
         raise InputError("no shapes (path, polyline, polygon, circle, ellipse, rect) in the SVG")
-    parts, holes, elements = [], [], []
+    parts: list = []
+    holes: list = []
+    elements: list = []
     for index, shape in enumerate(shapes):
         curves = [c for c in (_subpath_curve(segs, shape, samples)
                               for segs in _subpaths(shape)) if c is not None]
@@ -177,7 +179,7 @@ def _subpaths(shape) -> list[list]:
     """The transformed segments of each subpath of ``shape`` (Move segments dropped)."""
     try:
         segs = list(se.Path(shape).segments(transformed=True))
-    except Exception:  # noqa: BLE001 (a degenerate shape: nothing to read)
+    except Exception:  # a degenerate shape: nothing to read
         return []
     out: list[list] = [[]]
     for s in segs:
@@ -290,9 +292,9 @@ def _drawing_segments(shape) -> list:
     without Move segments."""
     try:
         segs = list(se.Path(shape).segments(transformed=True))
-    except Exception:  # noqa: BLE001 (a degenerate shape: skip it)
+    except Exception:  # a degenerate shape: skip it
         return []
-    out = []
+    out: list = []
     point: list = []
     for s in segs:
         if isinstance(s, se.Move):
@@ -343,15 +345,16 @@ def _sample_uniform(segments: list, samples: int, closed: bool) -> np.ndarray:
     total = lengths.sum()
     if not np.isfinite(total) or total <= 0:
         raise InputError("the SVG shape has zero length")
-    seg_idx, seg_t = [], []
+    idx_parts: list[np.ndarray] = []
+    t_parts: list[np.ndarray] = []
     for k, (s, ell) in enumerate(zip(segments, lengths, strict=True)):
         m = 1 if isinstance(s, se.Linear) else int(np.clip(np.ceil(8 * samples * ell / total),
                                                            16, 4000))
-        seg_idx.append(np.full(m, k))
-        seg_t.append(np.arange(m) / m)
-    seg_idx.append([len(segments) - 1])
-    seg_t.append([1.0])
-    seg_idx, seg_t = np.concatenate(seg_idx).astype(int), np.concatenate(seg_t)
+        idx_parts.append(np.full(m, k))
+        t_parts.append(np.arange(m) / m)
+    idx_parts.append(np.array([len(segments) - 1]))
+    t_parts.append(np.array([1.0]))
+    seg_idx, seg_t = np.concatenate(idx_parts).astype(int), np.concatenate(t_parts)
     dense = _evaluate(segments, seg_idx, seg_t)
     cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
     if not (np.isfinite(cum[-1]) and cum[-1] > 0):

@@ -113,8 +113,8 @@ def test_part_landmarks_pin_and_are_audited_per_pair(letter_files, capsys):
     # LANDMARK_LAM, --max-iter 200, --tol 1e-6)
     import argparse
 
-    from morph_app.cli import add_match_parser
-    from morph_app.cli_options import solve_options_from_args
+    from morph_app.cli.match import add_match_parser
+    from morph_app.cli.options import solve_options_from_args
 
     args = add_match_parser(argparse.ArgumentParser().add_subparsers()).parse_args(
         [str(b), str(eight), "--samples", "24"])
