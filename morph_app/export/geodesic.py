@@ -23,10 +23,8 @@ from ..io.atomic import check_output_file
 from ..io.encoders import (
     save_path_data,
     write_animated_svg,
-    write_gif,
+    write_images,
     write_lottie,
-    write_mp4,
-    write_png_sequence,
 )
 from ..io.frame_geometry import check_frames, check_params, check_size
 from ..io.sequence import check_fps, existing_frames
@@ -209,13 +207,8 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
                            transparent=transparent and fmt != "mp4",
                            correspondence_step=int(correspondence_step), crossings=marks,
                            colour_bins=colour_bins, progress=progress)
-    if fmt == "png":
-        return write_png_sequence(out, images, times=times, fps=fps, overwrite=overwrite)
-    if fmt == "gif":
-        return [write_gif(out, images, fps=fps, pingpong=pingpong, hold_end_s=hold_end_s,
-                          overwrite=overwrite)]
-    return [write_mp4(out, images, fps=fps, pingpong=pingpong, hold_end_s=hold_end_s,
-                      overwrite=overwrite)]
+    return write_images(out, images, fmt, times=times, fps=fps, pingpong=pingpong,
+                        hold_end_s=hold_end_s, overwrite=overwrite)
 
 
 def _check_folder(folder: Path, suffix: str, overwrite: bool) -> None:

@@ -223,17 +223,7 @@ class CanvasWidget(LabelledPlot, QWidget):
         """``(L, 2)`` parameters ``(s0, s1)`` of every pair (the predicted partner of an
         unmatched one, as :meth:`Document.pair_params`) and ``(L,)`` whether it is
         matched."""
-        doc = self.doc
-        lms = doc.landmarks
-        n = len(lms)
-        params = np.empty((n, 2))
-        params[:, 0] = np.fromiter((p.s0 for p in lms), float, n)
-        matched = np.fromiter((p.s1 is not None for p in lms), bool, n)
-        params[:, 1] = np.fromiter((p.s1 if p.s1 is not None else np.nan for p in lms),
-                                   float, n)
-        for i in np.flatnonzero(~matched).tolist():
-            params[i, 1] = doc.pair_params(i)[1]
-        return params, matched
+        return self.doc.pair_param_array()
 
     def _marker_points(self, params: np.ndarray) -> dict[int, np.ndarray]:
         """Marker points by side (0 source, 1 target, where that curve exists): ``(L, d)``

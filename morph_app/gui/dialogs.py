@@ -9,10 +9,11 @@ from __future__ import annotations
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QFileDialog, QMessageBox, QWidget
 
+from ..core.errors import InputError
 from ..model.recovery import RecoveryChoice, RecoveryOffer
 
-__all__ = ["error_box", "ask_yes_no", "ask_unsaved", "ask_recovery", "choose_open_paths",
-           "choose_curve", "choose_save_curve", "choose_save_project"]
+__all__ = ["error_box", "export_to_chosen_file", "ask_yes_no", "ask_unsaved", "ask_recovery",
+           "choose_open_paths", "choose_curve", "choose_save_curve", "choose_save_project"]
 
 CURVE_FILTER = "Curves (*.csv *.txt *.npy *.json *.svg);;All files (*)"
 PROJECT_FILTER = "morph_app projects (*.morph.json);;All files (*)"
@@ -29,6 +30,21 @@ def error_box(parent: QWidget, title: str, message: str) -> QMessageBox:
     box.setAttribute(Qt.WidgetAttribute.WA_DeleteOnClose)
     box.open()
     return box
+
+
+def export_to_chosen_file(parent: QWidget, title: str, default_name: str, filters: str,
+                          export, status) -> None:
+    """Ask for a file name, then ``export(name)`` (replacing: the dialog asked); a mistake
+    in the choice is a warning, the files written a line in the label ``status``."""
+    name, _ = QFileDialog.getSaveFileName(parent, title, default_name, filters)
+    if not name:
+        return
+    try:
+        written = export(name)
+    except InputError as exc:
+        QMessageBox.warning(parent, "Export", str(exc))
+        return
+    status.setText(f"wrote {len(written)} file(s) to {name}")
 
 
 def ask_yes_no(parent: QWidget | None, question: str) -> bool:

@@ -23,13 +23,11 @@ from PySide6.QtCore import QPointF, QSize, Qt, QTimer, Signal
 from PySide6.QtGui import QColor, QIcon, QPainter, QPen, QPixmap, QPolygonF
 from PySide6.QtWidgets import (
     QDockWidget,
-    QFileDialog,
     QHBoxLayout,
     QLabel,
     QListView,
     QListWidget,
     QListWidgetItem,
-    QMessageBox,
     QPushButton,
     QSlider,
     QVBoxLayout,
@@ -323,17 +321,12 @@ class KeyStrip(QWidget):
                                overwrite=overwrite, times=times, renderer=render_frames)
 
     def _ask_export(self) -> None:
-        name, _ = QFileDialog.getSaveFileName(
+        from .dialogs import export_to_chosen_file
+
+        export_to_chosen_file(
             self, "Export the chain", "chain.gif",
-            "GIF (*.gif);;MP4 (*.mp4);;Lottie (*.json);;Animated SVG (*.svg);;PNG frames (*)")
-        if not name:
-            return
-        try:
-            written = self.export(name, overwrite=True)  # the dialog asked about replacing
-        except InputError as exc:
-            QMessageBox.warning(self, "Export", str(exc))
-            return
-        self.status.setText(f"wrote {len(written)} file(s) to {name}")
+            "GIF (*.gif);;MP4 (*.mp4);;Lottie (*.json);;Animated SVG (*.svg);;PNG frames (*)",
+            lambda name: self.export(name, overwrite=True), self.status)
 
     def shutdown(self) -> None:
         self._poll.stop()

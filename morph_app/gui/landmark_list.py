@@ -259,15 +259,8 @@ class _RowState:
 
     @classmethod
     def of(cls, doc: Document, found, audit, stale: bool) -> _RowState:
-        lms = doc.landmarks
-        n = len(lms)
-        params = np.empty((n, 2))
-        params[:, 0] = np.fromiter((p.s0 for p in lms), float, n)
-        matched = np.fromiter((p.s1 is not None for p in lms), bool, n)
-        params[:, 1] = np.fromiter((p.s1 if p.s1 is not None else np.nan for p in lms),
-                                   float, n)
-        for i in np.flatnonzero(~matched).tolist():
-            params[i, 1] = doc.pair_params(i)[1]
+        params, matched = doc.pair_param_array()
+        n = len(params)
         crossing = np.zeros(n, dtype=bool)
         crossing[[i for i in found.indices if i < n]] = True
         if audit is None:

@@ -23,10 +23,8 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtWidgets import (
-    QFileDialog,
     QHBoxLayout,
     QLabel,
-    QMessageBox,
     QPushButton,
     QSlider,
     QVBoxLayout,
@@ -473,16 +471,11 @@ class PartsView(QWidget):
                              fps=fps, size=size, overwrite=overwrite)
 
     def _ask_export(self) -> None:
-        name, _ = QFileDialog.getSaveFileName(self, "Export the morph", "morph.gif",
-                                              "GIF (*.gif);;MP4 (*.mp4);;PNG frames (*)")
-        if not name:
-            return
-        try:
-            written = self.export(name, overwrite=True)  # the dialog asked about replacing
-        except InputError as exc:
-            QMessageBox.warning(self, "Export", str(exc))
-            return
-        self.status.setText(f"wrote {len(written)} file(s) to {name}")
+        from .dialogs import export_to_chosen_file
+
+        export_to_chosen_file(self, "Export the morph", "morph.gif",
+                              "GIF (*.gif);;MP4 (*.mp4);;PNG frames (*)",
+                              lambda name: self.export(name, overwrite=True), self.status)
 
     def closeEvent(self, event):  # Qt's name
         self._poll.stop()

@@ -19,7 +19,7 @@ from .lottie import write_lottie
 from .sequence import check_fps, check_times, write_frame_folder
 from .svg_frames import write_svg_frames
 
-__all__ = ["write_png_sequence", "write_gif", "write_mp4", "write_svg_frames",
+__all__ = ["write_images", "write_png_sequence", "write_gif", "write_mp4", "write_svg_frames",
            "write_lottie", "write_animated_svg", "save_path_data", "check_images",
            "gif_durations"]
 
@@ -115,6 +115,21 @@ def write_gif(path, images, *, fps: float, pingpong: bool = False, hold_end_s: f
         frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:],
                        duration=durations, loop=0, disposal=2, optimize=False)
     return path
+
+
+def write_images(out, images, fmt: str, *, times=None, fps: float = 25.0,
+                 pingpong: bool = False, hold_end_s: float = 0.0,
+                 overwrite: bool = False) -> list[Path]:
+    """``images`` as ``fmt``: "png" (a folder of frames, with ``frames.json``), "gif" or
+    "mp4" (one file); returns the files written (the image exports of the geodesic and of
+    shapes of several parts)."""
+    if fmt == "png":
+        return write_png_sequence(out, images, times=times, fps=fps, overwrite=overwrite)
+    if fmt == "gif":
+        return [write_gif(out, images, fps=fps, pingpong=pingpong, hold_end_s=hold_end_s,
+                          overwrite=overwrite)]
+    return [write_mp4(out, images, fps=fps, pingpong=pingpong, hold_end_s=hold_end_s,
+                      overwrite=overwrite)]
 
 
 def write_mp4(path, images, *, fps: float, pingpong: bool = False, hold_end_s: float = 0.0,

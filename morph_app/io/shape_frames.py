@@ -19,7 +19,7 @@ from PIL import Image, ImageChops, ImageDraw
 
 from ..core.errors import InputError
 from .atomic import atomic_write_text, check_output_file
-from .encoders import write_gif, write_mp4, write_png_sequence
+from .encoders import write_images
 from .frame_geometry import ViewBox, check_size, fit_view_box
 from .sequence import check_fps, check_output_folder, check_times, write_frame_folder
 
@@ -186,10 +186,5 @@ def export_shapes(frames, out, *, fmt: str, closed, fps: float = 25.0, size=(640
                                       fps=fps, overwrite=overwrite, transparent=transparent)
     images = render_shape_images(frames, closed=closed, size=size,
                                  transparent=transparent and fmt != "mp4")
-    if fmt == "png":
-        return write_png_sequence(out, images, times=times, fps=fps, overwrite=overwrite)
-    if fmt == "gif":
-        return [write_gif(out, images, fps=fps, pingpong=pingpong, hold_end_s=hold_end_s,
-                          overwrite=overwrite)]
-    return [write_mp4(out, images, fps=fps, pingpong=pingpong, hold_end_s=hold_end_s,
-                      overwrite=overwrite)]
+    return write_images(out, images, fmt, times=times, fps=fps, pingpong=pingpong,
+                        hold_end_s=hold_end_s, overwrite=overwrite)

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from ..core.curve import Curve
 from ..core.errors import InputError
 from ..core.options import SolveOptions
@@ -166,6 +168,21 @@ class Document:
         """``(s0, s1)`` of pair ``i``, with the predicted partner for an unmatched pair."""
         p = self.landmarks[i]
         return p.s0, (p.s1 if p.matched else self.partner_param(p.s0))
+
+    def pair_param_array(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(L, 2)`` parameters ``(s0, s1)`` of every pair (an unmatched pair's predicted
+        partner, as :meth:`pair_params`) and ``(L,)`` whether each is matched: the canvas's
+        markers and the landmark list's rows, as arrays (1 000 pairs stay interactive)."""
+        lms = self.landmarks
+        n = len(lms)
+        params = np.empty((n, 2))
+        params[:, 0] = np.fromiter((p.s0 for p in lms), float, n)
+        matched = np.fromiter((p.s1 is not None for p in lms), bool, n)
+        params[:, 1] = np.fromiter((p.s1 if p.s1 is not None else np.nan for p in lms),
+                                   float, n)
+        for i in np.flatnonzero(~matched).tolist():
+            params[i, 1] = self.pair_params(i)[1]
+        return params, matched
 
     def crossings(self) -> Crossings:
         """Matched pairs the core refuses as hard landmarks (indices into ``landmarks``).
