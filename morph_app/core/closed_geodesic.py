@@ -30,6 +30,7 @@ Euclidean Spaces*, IEEE PAMI 33(7), 2011.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -506,7 +507,7 @@ class ClosedGeodesic:
         self._rotation = np.asarray(rotation, dtype=float)
         self._q0 = srv_transform(normalized_shape(p0), self._grid)
         self._q1 = srv_transform(normalized_shape(p1) @ self._rotation.T, self._grid)
-        self._settings = dict(n_steps=n_steps, max_iter=max_iter, tol=tol)
+        self._settings: dict[str, Any] = dict(n_steps=n_steps, max_iter=max_iter, tol=tol)
         self._cancel = cancel
         self._path: GeodesicPath | None = None
         self._h = np.diff(self._grid)

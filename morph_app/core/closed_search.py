@@ -346,6 +346,7 @@ class Level:
                 del self._targets[next(iter(self._targets))]
             rel = self.relative_s1(seed)
             term = replace(self.term, s1=rel) if self.term is not None else None
+            assert self.forced is not None  # hard landmarks: the prepared ForcedDP
             self._targets[seed] = self.forced.target(tgt.params, tgt.points,
                                                      np.column_stack([self.s0, rel]), term)
         return self._targets[seed]
@@ -439,6 +440,7 @@ class Level:
             return self._solved[key]
         self.solves += 1
         band, guide_path = self._guide_band(seed, guide)
+        assert self.forced is not None  # only called with one (see dp)
         res = self.forced.solve(self.forced_target(tgt, seed), tgt.q @ rot.T, guide=guide_path,
                                 band=band, exact=self.problem.exact, cancel=self.problem.cancel)
         if len(self._solved) >= SOLVED_CACHE:
@@ -457,11 +459,12 @@ class Level:
                 [self.forced_target(tgt, seed) for tgt, seed in zip(tgts, seeds, strict=True)],
                 [tgt.q @ rot.T for tgt, rot in zip(tgts, rots, strict=True)],
                 cancel=self.problem.cancel)
-        terms = None
+        terms: list[LandmarkTerm | None] | None = None
         if self.term is not None:
             terms = [replace(self.term, s1=self.relative_s1(seed)) for seed in seeds]
         q1s = np.stack([tgt.q @ rot.T for tgt, rot in zip(tgts, rots, strict=True)])
         p1s = np.stack([tgt.points for tgt in tgts])
+        assert self.lean is not None  # uniform grids (no hard landmarks)
         return self.lean.solve_many(q1s, p1s, terms=terms, cancel=self.problem.cancel)
 
     def solve_many(self, indices: list[int], seeds: list[float],
@@ -484,11 +487,12 @@ class Level:
                 out[p] = cand
             return out
         tgts = rolls
-        rots = [self.start_rotation(tgt) if rot is None or not self.rotate else rot
-                for tgt, rot in zip(tgts, rots, strict=True)]
-        cands = [Solved(index=m, seed=seed, t=dp.t, u=dp.u, rotation=rot, cost=dp.cost)
-                 for m, seed, rot, dp in zip(indices, seeds, rots,
-                                             self.dp_many(tgts, seeds, rots), strict=True)]
+        start = [self.start_rotation(tgt) if rot is None or not self.rotate else rot
+                 for tgt, rot in zip(tgts, rots, strict=True)]
+        cands = [
+            Solved(index=m, seed=seed, t=dp.t, u=dp.u, rotation=rot, cost=dp.cost)
+            for m, seed, rot, dp in zip(indices, seeds, start,
+                                        self.dp_many(tgts, seeds, start), strict=True)]
         if not self.rotate:
             return [replace(c, settled_at=0.0) for c in cands]
         active = list(range(len(cands)))
@@ -523,7 +527,8 @@ class Level:
                                   cost=dp.cost, settled_at=settle if settled else np.inf)
                 if not settled:
                     active.append(p)
-        return cands
+        result: list[Solved | None] = list(cands)
+        return result
 
     def start_rotation(self, tgt: SampledCurve) -> np.ndarray:
         """The unwarped Procrustes rotation against the roll (identity without rotation)."""
@@ -728,7 +733,7 @@ class SeedSearch:
         costs = np.full(self.n, np.inf)
         for m in np.flatnonzero(self.allowed):
             self.problem.check_cancel()
-            cand = self.fine.solve(int(m), self._seed(m), self._start(m), MAX_ROUNDS)
+            cand = self.fine.solve(int(m), self._seed(int(m)), self._start(int(m)), MAX_ROUNDS)
             if cand is not None:
                 cand = self.fine.alternate(cand, MAX_ROUNDS, settle=0.0)
                 costs[m] = cand.cost
@@ -781,7 +786,8 @@ class SeedSearch:
         # seed within the margin goes on
         bottoms = (np.flatnonzero(np.isfinite(values)) if self.problem.hard
                    else _ring_minima(values))
-        basins = [solved[p] for p in bottoms] + extra
+        # a basin's bottom has a finite value: it was solved
+        basins = [c for c in (solved[p] for p in bottoms) if c is not None] + extra
         survivors = _survivors(basins, SCREEN_RATIO, SCREEN_GAP)
         if level is not self.fine:
             return survivors
@@ -794,6 +800,8 @@ class SeedSearch:
         if len(self.fine.s0) == 0:
             return []
         implied = landmark_seed(np.column_stack([self.fine.s0, self.fine.s1]))
+        if implied is None:
+            return []
         return [int(np.floor(implied * self.n)) % self.n, int(np.ceil(implied * self.n)) % self.n]
 
     def _implied(self) -> Solved | None:
@@ -801,6 +809,8 @@ class SeedSearch:
         if len(self.fine.s0) == 0:
             return None
         implied = landmark_seed(np.column_stack([self.fine.s0, self.fine.s1]))
+        if implied is None:
+            return None
         return self.fine.solve(-1, implied, None, MAX_ROUNDS)
 
     def _with_fft_seeds(self, survivors: list[Solved]) -> list[Solved]:

@@ -370,7 +370,10 @@ class ForcedDP:
                 for b, res in zip(part, self._many([tgts[b] for b in part],
                                                    [q1s[b] for b in part]), strict=True):
                     out[b] = res
-        return out
+        solved = [res for res in out if res is not None]
+        if len(solved) != len(out):
+            raise InternalError("a forced solve of the batch gave no result")
+        return solved
 
     def _many(self, tgts: list[ForcedTarget], q1s: list[np.ndarray]) -> list[DPResult]:
         """One kernel call for targets on grids of one size."""
@@ -378,13 +381,13 @@ class ForcedDP:
         n_nodes = len(tgts[0].u)
         m_nodes = len(self.t)
         d = self.q0.shape[1]
-        q1s = np.ascontiguousarray(np.stack(q1s), dtype=float)
-        if q1s.shape != (count, n_nodes - 1, d):
-            raise InternalError(f"target SRVs {q1s.shape} do not fit grids of {n_nodes}")
+        stacked = np.ascontiguousarray(np.stack(q1s), dtype=float)
+        if stacked.shape != (count, n_nodes - 1, d):
+            raise InternalError(f"target SRVs {stacked.shape} do not fit grids of {n_nodes}")
         us = np.stack([tgt.u for tgt in tgts])
         # as prepare_grids computes them (LeanDP.solve_many stacks them the same way)
         b_sums = np.zeros((count, n_nodes))
-        b_sums[:, 1:] = np.cumsum(np.sum(q1s * q1s, axis=2) * np.diff(us, axis=1), axis=1)
+        b_sums[:, 1:] = np.cumsum(np.sum(stacked * stacked, axis=2) * np.diff(us, axis=1), axis=1)
         first = tgts[0]
         steps, st_start, st_alpha, st_beta, _ = first.stencil
         marks = [tgt.lm.marks for tgt in tgts]
@@ -399,7 +402,7 @@ class ForcedDP:
         lengths = np.zeros(count, dtype=np.int64)
         fill_forced_many(
             self.t, self.q0, self.a_sum, self.p0, self.odd_t, steps, st_start, st_alpha,
-            st_beta, np.stack([tgt.stencil[4] for tgt in tgts]), us, q1s, b_sums,
+            st_beta, np.stack([tgt.stencil[4] for tgt in tgts]), us, stacked, b_sums,
             np.stack([tgt.p1 for tgt in tgts]), np.stack([tgt.odd_u for tgt in tgts]),
             first.lm.marks[0], np.stack([mk[1] for mk in marks]), first.lm.marks[4],
             np.stack([mk[5] for mk in marks]), np.stack([mk[6] for mk in marks]), flags,

@@ -144,7 +144,7 @@ class LeanDP:
         q1 = np.ascontiguousarray(q1, dtype=float)
         p1 = np.ascontiguousarray(p1, dtype=float)
         term = term if term is not None and term.active else None
-        limits = self.full
+        limits: Band | None = self.full
         if exact:
             pass  # the full grid, whatever else was asked
         elif guide is not None and band > 0:

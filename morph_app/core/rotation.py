@@ -114,9 +114,10 @@ def path_rotations(source: SampledCurve, targets: list[SampledCurve], paths: lis
     if not targets:
         return []
     grid = targets[0].params
-    nodes = [path_nodes(source.params, grid, t, u) for t, u in paths]
-    if any(n is None for n in nodes) or any(not np.array_equal(tgt.params, grid)
-                                            for tgt in targets[1:]):
+    found = [path_nodes(source.params, grid, t, u) for t, u in paths]
+    nodes = [n for n in found if n is not None]
+    if len(nodes) < len(found) or any(not np.array_equal(tgt.params, grid)
+                                      for tgt in targets[1:]):
         return [path_rotation(source, tgt, t, u)
                 for tgt, (t, u) in zip(targets, paths, strict=True)]
     lengths = np.array([len(r) for r, _ in nodes], dtype=np.int64)

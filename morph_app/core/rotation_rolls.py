@@ -73,4 +73,4 @@ def path_rotations_each(source: SampledCurve, targets: list[SampledCurve],
                         lengths, cross)
         for (b, _, _), c in zip(members, cross, strict=True):
             out[b] = kabsch(c)
-    return out
+    return [rot for rot in out if rot is not None]  # each target's, in order (all set)
