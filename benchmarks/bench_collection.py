@@ -27,8 +27,8 @@ import numpy as np
 from _common import machine, quiet, table
 
 from morph_app.collections import distance_matrix
-from morph_app.collections.workers import default_jobs
 from morph_app.core.errors import Cancelled
+from morph_app.runtime.worker_pool import default_jobs
 
 
 def closed_family(rng, n_curves, n_points=100):

@@ -20,8 +20,8 @@ from _common import machine, quiet, table
 
 from morph_app import Curve
 from morph_app.collections import elastic_mean
-from morph_app.collections.workers import default_jobs
 from morph_app.core.match import match
+from morph_app.runtime.worker_pool import default_jobs
 
 
 def family(rng, n_curves: int, n_points: int = 120):

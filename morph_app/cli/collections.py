@@ -185,7 +185,7 @@ def _read_landmarks(path, names: list[str], files: list[Path]) -> list[dict]:
 
 
 def _check_jobs(args) -> None:
-    from ..collections.workers import check_jobs
+    from ..runtime.worker_pool import check_jobs
 
     if args.jobs is not None and args.scheduler:
         raise InputError("give either --jobs (local processes) or --scheduler, not both")

@@ -18,6 +18,7 @@ import numpy as np
 from ..core.errors import Cancelled, InputError
 from ..core.options import SolveOptions, choose
 from ..core.phase import DistanceKind
+from ..runtime.worker_pool import MAX_CHUNK, WorkerPool, check_jobs
 from .cache import PairCache, options_key
 from .inputs import (
     Collection,
@@ -33,7 +34,6 @@ from .labelled import DistanceMatrix
 from .pairs import KeyIndex, MatrixPairs, PairTable, batches, take_cached
 from .progress import as_progress
 from .progress import check_callbacks as _check_callbacks
-from .workers import MAX_CHUNK, WorkerPool, check_jobs
 
 __all__ = ["PairRule", "distance_matrix", "PairProblem", "solve_pairs", "solve_table",
            "BATCH_PER_WORKER"]

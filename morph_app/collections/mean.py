@@ -32,6 +32,7 @@ from ..core.errors import Cancelled, InputError
 from ..core.landmarks import circle_residual
 from ..core.options import LandmarkMode, Method, SolveOptions, check_int, check_nonnegative
 from ..core.warp import Warp
+from ..runtime.worker_pool import WorkerPool, check_jobs
 from .inputs import Collection, as_collection, pair_landmarks, solve_options
 from .progress import MeanBar, as_progress
 from .progress import check_callbacks as _check_callbacks
@@ -47,7 +48,6 @@ from .shape_space import (
     shape_srv,
     tangent_at,
 )
-from .workers import WorkerPool, check_jobs
 
 __all__ = ["ElasticMean", "elastic_mean", "MeanNotConverged", "MEAN_BOUNDS"]
 

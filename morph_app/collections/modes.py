@@ -65,9 +65,9 @@ class ShapeModes:
 
 def _shooting(curves, mean: ElasticMean, jobs, client, cancel) -> np.ndarray:
     """Tangent vectors of ``curves`` at ``mean``: its own, or from a fresh alignment."""
+    from ..runtime.worker_pool import WorkerPool, check_jobs
     from .inputs import as_collection
     from .mean import _AlignProblem
-    from .workers import WorkerPool, check_jobs
 
     if curves is None:
         return mean.shooting

@@ -24,13 +24,13 @@ import numpy as np
 
 from ..core.errors import InputError
 from ..core.options import check_int
+from ..runtime.worker_pool import check_jobs
 from .distances import solve_table
 from .inputs import as_collection, solve_options, warn_duplicates, warn_open_outlines
 from .labelled import DistanceMatrix, read_distance_matrix
 from .pairs import RowPairs
 from .progress import as_progress
 from .progress import check_callbacks as _check_callbacks
-from .workers import check_jobs
 
 __all__ = ["Neighbor", "nearest", "nearest_in_matrix", "MAX_K"]
 

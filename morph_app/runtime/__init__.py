@@ -10,7 +10,7 @@
   initializer (the app's solver processes, the warm-up's compile child).
 - :mod:`~morph_app.runtime.pools`: :class:`LocalPool` (spawned processes) and
   :class:`DaskPool` (a ``dask.distributed`` client) for many independent calls.
-- :mod:`~morph_app.runtime.pool`: the collections' chunked jobs on any of them.
+- :mod:`~morph_app.runtime.worker_pool`: the collections' chunked jobs on any of them.
 """
 
 from .cancel import CancelToken

@@ -8,7 +8,7 @@ import pytest
 
 from morph_app import Cancelled
 from morph_app.collections import distance_matrix
-from morph_app.collections.workers import chunked
+from morph_app.runtime.worker_pool import chunked
 
 N = 30
 
@@ -97,7 +97,7 @@ def _numba_threads(shared, chunk, cancel):
 
 
 def test_kernels_are_single_threaded_inside_workers():
-    from morph_app.collections.workers import WorkerPool
+    from morph_app.runtime.worker_pool import WorkerPool
 
     seen = []
     with WorkerPool(None, jobs=2) as pool:

@@ -6,8 +6,8 @@ from __future__ import annotations
 import pytest
 
 from morph_app import InputError
-from morph_app.collections import workers
-from morph_app.collections.workers import QUEUED_PER_WORKER, WorkerPool, check_jobs, max_jobs
+from morph_app.runtime import worker_pool as workers
+from morph_app.runtime.worker_pool import QUEUED_PER_WORKER, WorkerPool, check_jobs, max_jobs
 
 
 def _square(shared, chunk, cancel):

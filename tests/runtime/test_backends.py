@@ -132,7 +132,7 @@ def test_stop_reaches_a_running_dask_task(backends):
 
 
 def test_a_collection_jobs_cancel_reaches_its_dask_tasks(client, tmp_path, monkeypatch):
-    from morph_app.runtime import pool as workers
+    from morph_app.runtime import worker_pool as workers
 
     # after the cancel the chunk may take as long as it likes: it says what it saw itself
     monkeypatch.setattr(workers, "DRAIN_SECONDS", 120.0)

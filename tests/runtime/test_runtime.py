@@ -180,7 +180,7 @@ def test_a_worker_killed_under_a_call_fails_that_call_and_is_replaced():
 
 # -- the collections' pool: the same token ----------------------------------------------------
 def test_a_pool_workers_kernels_poll_the_jobs_shared_byte():
-    from morph_app.collections.workers import WorkerPool  # the collections' name for it
+    from morph_app.runtime.worker_pool import WorkerPool
 
     seen = []
     with WorkerPool(None, jobs=2) as pool:
@@ -189,7 +189,7 @@ def test_a_pool_workers_kernels_poll_the_jobs_shared_byte():
 
 
 def test_a_callers_token_reaches_the_kernel_running_in_a_pool_worker(tmp_path, monkeypatch):
-    from morph_app.runtime import pool as workers
+    from morph_app.runtime import worker_pool as workers
 
     # after the cancel the chunk may take as long as it likes to end: whether its kernel
     # saw the cancel or ran to the end, it says so itself

@@ -1,7 +1,6 @@
 """Running chunks of independent solves: in this process, on local processes, or on Dask.
 
-One mechanism for every collection job (distance matrices, retrieval, means; re-exported as
-:mod:`morph_app.collections.workers`). A *task* is a
+One mechanism for every collection job (distance matrices, retrieval, means). A *task* is a
 module-level function ``task(shared, chunk, cancel) -> list`` returning one result per item
 of ``chunk`` in order, or fewer when ``cancel.is_set()`` stopped it early; ``shared`` is sent
 to each worker once (pool initializer, or ``Client.scatter``), chunks carry only small items.
