@@ -442,10 +442,10 @@ class MorphView(LabelledPlot, QWidget):
                 self._brush_of.clear()  # colours of long-gone pairs
             brushes = []
             for c in np.asarray(cols, dtype=float).tolist():
-                key = tuple(c)
-                brush = self._brush_of.get(key)
+                colour = tuple(c)  # not `key`: that one is the cache's, kept below
+                brush = self._brush_of.get(colour)
                 if brush is None:
-                    brush = self._brush_of[key] = pg.mkBrush(qcolor(c))
+                    brush = self._brush_of[colour] = pg.mkBrush(qcolor(c))
                 brushes.append(brush)
             self._brush_key, self._brush_list = key, brushes
         return self._brush_list * copies

@@ -170,3 +170,15 @@ def test_exported_frames_show_lines_and_crossing_marks(tmp_path):
     with pytest.raises(ma.InputError, match="correspondence_step"):
         export_geodesic(frames, tmp_path / "x", fmt="png", params=params, closed=True,
                         correspondence_step=-1, renderer=render_frames)
+
+
+def test_marker_brushes_are_kept_while_the_pairs_stay(view):
+    """The markers' brushes follow the pairs' s0 alone: asked again for the same pairs the
+    view hands back the very brush objects (a new brush object per marker re-rendered every
+    symbol), and a changed pair keeps the brushes of the colours that stayed."""
+    first = view._brushes((0.2, 0.5), False, 2)
+    again = view._brushes((0.2, 0.5), False, 2)
+    assert view._brush_key == ((0.2, 0.5), False)
+    assert len(first) == 4 and all(a is b for a, b in zip(first, again, strict=True))
+    moved = view._brushes((0.2, 0.7), False, 1)
+    assert moved[0] is first[0] and moved[1] is not first[1]
