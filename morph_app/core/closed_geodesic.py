@@ -97,32 +97,88 @@ def _add_normal(q, coef, step, base, out):
 
 
 @njit(cache=True, nogil=True)
+def _solve_small(a, rhs, work, out):
+    """``out = a⁻¹ rhs`` for a small (d, d) system, by Gaussian elimination with partial
+    pivoting in ``work`` (d, d + 1). Returns False when a pivot vanishes (singular).
+
+    ``np.linalg.solve`` would do, but its LAPACK glue and shape checks are a third of the
+    projection's compile time on an empty cache, for a 2 × 2 or 3 × 3 Gram matrix."""
+    d = a.shape[0]
+    for r in range(d):
+        for c in range(d):
+            work[r, c] = a[r, c]
+        work[r, d] = rhs[r]
+    for col in range(d):
+        piv = col
+        for r in range(col + 1, d):
+            if abs(work[r, col]) > abs(work[piv, col]):
+                piv = r
+        if work[piv, col] == 0.0:
+            return False
+        if piv != col:
+            for c in range(col, d + 1):
+                tmp = work[col, c]
+                work[col, c] = work[piv, c]
+                work[piv, c] = tmp
+        for r in range(col + 1, d):
+            f = work[r, col] / work[col, col]
+            for c in range(col, d + 1):
+                work[r, c] -= f * work[col, c]
+    for r in range(d - 1, -1, -1):
+        acc = work[r, d]
+        for c in range(r + 1, d):
+            acc -= work[r, c] * out[c]
+        out[r] = acc / work[r, r]
+    return True
+
+
+@njit(cache=True, nogil=True)
+def _norm(v):
+    acc = 0.0
+    for c in range(v.shape[0]):
+        acc += v[c] * v[c]
+    return np.sqrt(acc)
+
+
+@njit(cache=True, nogil=True)
 def _project_one(q, h, tol, max_iter, out):
     """Newton on ``G(q) = 0`` along the normal basis, with backtracking on ``|G|``.
 
-    Returns (iterations, final |G|).
+    Returns (iterations, final |G|). Copies are written as loops: an array-to-array slice
+    assignment compiles numba's shape-error formatting (seconds, on an empty cache).
     """
-    d = q.shape[1]
-    out[:, :] = q
+    n, d = q.shape
+    for k in range(n):
+        for c in range(d):
+            out[k, c] = q[k, c]
     g = np.empty(d)
+    minus_g = np.empty(d)
+    coef = np.empty(d)
     J = np.empty((d, d))
-    trial = np.empty_like(q)
+    work = np.empty((d, d + 1))
+    trial = np.empty((n, d))
     g_try = np.empty(d)
     _closure(out, h, g)
-    res = np.sqrt(np.sum(g * g))
+    res = _norm(g)
     it = 0
     while res > tol and it < max_iter:
         _gram(out, h, J)
-        coef = np.linalg.solve(J, -g)
+        for c in range(d):
+            minus_g[c] = -g[c]
+        if not _solve_small(J, minus_g, work, coef):
+            break
         step = 1.0
         accepted = False
         for _ in range(30):
             _add_normal(out, coef, step, out, trial)
             _closure(trial, h, g_try)
-            r_try = np.sqrt(np.sum(g_try * g_try))
+            r_try = _norm(g_try)
             if r_try < res:
-                out[:, :] = trial
-                g[:] = g_try
+                for k in range(n):
+                    for c in range(d):
+                        out[k, c] = trial[k, c]
+                for c in range(d):
+                    g[c] = g_try[c]
                 res = r_try
                 accepted = True
                 break
@@ -146,6 +202,8 @@ def _tangent_batch(qs, vs, h, out):
     """Remove from each ``vs[j]`` its component normal to ``M`` at ``qs[j]`` (L², weights h)."""
     n_curves, n, d = qs.shape
     J = np.empty((d, d))
+    work = np.empty((d, d + 1))
+    coef = np.empty(d)
     b = np.empty(d)
     for j in range(n_curves):
         q = qs[j]
@@ -162,7 +220,8 @@ def _tangent_batch(qs, vs, h, out):
             inv = 1.0 / r if r > _TINY else 0.0
             for c in range(d):
                 b[c] += h[k] * (r * v[k, c] + q[k, c] * qv * inv)
-        coef = np.linalg.solve(J, b)
+        if not _solve_small(J, b, work, coef):  # a degenerate curve: no normal part known
+            coef[:] = 0.0
         _add_normal(q, coef, -1.0, v, out[j])
 
 

@@ -51,12 +51,53 @@ def _band_rows(t, u, gt, gu, width, lo, hi):
     last ends at the grid's corner (one compiled pass: the closed search asks for a band
     before most of its solves)."""
     n = u.shape[0]
-    centre = np.interp(np.interp(t, gt, gu), u, np.arange(n).astype(np.float64))
     for i in range(t.shape[0]):
-        lo[i] = min(max(np.floor(centre[i]) - width, 0.0), n - 1.0)
-        hi[i] = min(max(np.ceil(centre[i]) + width, 0.0), n - 1.0)
+        centre = _interp_index(_interp(t[i], gt, gu), u)
+        lo[i] = min(max(np.floor(centre) - width, 0.0), n - 1.0)
+        hi[i] = min(max(np.ceil(centre) + width, 0.0), n - 1.0)
     lo[0] = 0
     hi[t.shape[0] - 1] = n - 1
+
+
+@njit(cache=True, nogil=True)
+def _segment(x, xp):
+    """The largest ``k < len(xp) - 1`` with ``xp[k] <= x`` (``xp`` ascending, ``x`` inside)."""
+    lo = 0
+    hi = xp.shape[0] - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if xp[mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True, nogil=True)
+def _interp(x, xp, fp):
+    """``np.interp(x, xp, fp)`` for one ``x`` (the same formula, bit for bit): numba's
+    ``np.interp`` is two seconds of an empty cache's compiling."""
+    n = xp.shape[0]
+    if x <= xp[0]:
+        return fp[0]
+    if x >= xp[n - 1]:
+        return fp[n - 1]
+    k = _segment(x, xp)
+    slope = (fp[k + 1] - fp[k]) / (xp[k + 1] - xp[k])
+    return slope * (x - xp[k]) + fp[k]
+
+
+@njit(cache=True, nogil=True)
+def _interp_index(x, xp):
+    """``np.interp(x, xp, arange(len(xp)))``: ``x`` as a fractional index of ``xp``."""
+    n = xp.shape[0]
+    if x <= xp[0]:
+        return 0.0
+    if x >= xp[n - 1]:
+        return n - 1.0
+    k = _segment(x, xp)
+    slope = 1.0 / (xp[k + 1] - xp[k])  # np.interp's (fp[k + 1] - fp[k]) / Δxp, fp = k
+    return slope * (x - xp[k]) + k
 
 
 def touches_band(pred: np.ndarray, steps: np.ndarray, band: Band) -> bool:

@@ -8,9 +8,10 @@ import numpy as np
 
 from .dp_band import Band
 from .dp_cancel import CancelFlag
-from .dp_kernels import fill_uniform
+from .dp_kernels import fill_uniform, fill_uniform_buffered
 from .dp_parallel import fill_uniform_pipelined
 from .dp_prepare import Grids, KernelLandmarks
+from .kernel_tier import quick
 
 __all__ = ["PARALLEL_MIN_WORK", "WATCH_MIN_WORK", "fill_band", "workers"]
 
@@ -46,8 +47,9 @@ def fill_band(g: Grids, stencil: tuple, lm: KernelLandmarks, band: Band,
     with CancelFlag(cancel, watch=work >= WATCH_MIN_WORK) as flag:
         args = (g.t, g.u, g.gram, g.a_sum, g.b_sum, stencil, lm.marks, lm.flags, band.lo,
                 band.hi, contract, flag.array, H, pred)
+        kernel = fill_uniform_buffered if quick() else fill_uniform
         if n_workers > 1:
-            fill_uniform_pipelined(args, len(g.t), len(g.u), n_workers)
+            fill_uniform_pipelined(args, len(g.t), len(g.u), n_workers, kernel)
         else:
-            fill_uniform(*args, 1, len(g.t), 0, len(g.u))
+            kernel(*args, 1, len(g.t), 0, len(g.u))
         flag.check()

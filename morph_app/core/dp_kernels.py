@@ -159,15 +159,25 @@ def _row_segment(i, lo, hi, t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, 
 
 
 @njit(cache=True, nogil=True)
-def _fill_tiles(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, band_hi,
-                contract, registers, flag, H, pred, i0, i1, j0, j1):
-    """:func:`fill_uniform` (``registers``: rows without a landmark term through
-    :func:`dp_kernels_block.row_fused`) or, every row buffered,
-    :func:`fill_uniform_buffered`."""
+def fill_uniform(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, band_hi,
+                 contract, flag, H, pred, i0, i1, j0, j1):
+    """Fill rows ``i0 <= i < i1`` and columns ``j0 <= j < j1`` of ``H`` (M + 1, N + 1) and
+    ``pred`` within the band ``band_lo[i] <= j <= band_hi[i]``, tile by tile in row order.
+
+    Rows before ``i0`` and, in these rows, columns before ``j0`` must be filled already.
+    ``H`` must hold ∞ and ``pred`` -1 where not filled, and ``H[0, 0] = 0``. ``stencil`` is
+    ``(steps, start, alpha, beta, weight)`` (see ``dp._stencils``); ``marks`` the landmark
+    arrays ``(s0, s1, p0, p1, ref0, ref1, col_hit)``; ``lm_flags``
+    ``(lam, point_kind, symmetric, circular)``.
+
+    Without a landmark term (and with ``contract``) each tile row is filled in at most
+    three passes a step, the sums in registers (:func:`dp_kernels_block.row_fused`): the
+    table and path of :func:`fill_uniform_buffered` bit for bit, in less time.
+    """
     acc = np.empty(TILE_COLS)
     buf = np.empty(marks[2].shape[1])
     lam = lm_flags[0]
-    fused = registers and contract and not (lam > 0.0 and marks[0].shape[0] > 0)
+    fused = contract and not (lam > 0.0 and marks[0].shape[0] > 0)
     # the fused kernel's passes cost a set-up each: wider tiles (RUN_CELLS) pay it less often
     tile_cols = RUN_CELLS if fused else TILE_COLS
     i0 = max(i0, 1)  # row 0 holds only the start node
@@ -190,34 +200,32 @@ def _fill_tiles(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, ban
                                  lm_flags, contract, H, pred, acc, buf)
 
 
-@njit(cache=True, nogil=True)
-def fill_uniform(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, band_hi,
-                 contract, flag, H, pred, i0, i1, j0, j1):
-    """Fill rows ``i0 <= i < i1`` and columns ``j0 <= j < j1`` of ``H`` (M + 1, N + 1) and
-    ``pred`` within the band ``band_lo[i] <= j <= band_hi[i]``, tile by tile in row order.
-
-    Rows before ``i0`` and, in these rows, columns before ``j0`` must be filled already.
-    ``H`` must hold ∞ and ``pred`` -1 where not filled, and ``H[0, 0] = 0``. ``stencil`` is
-    ``(steps, start, alpha, beta, weight)`` (see ``dp._stencils``); ``marks`` the landmark
-    arrays ``(s0, s1, p0, p1, ref0, ref1, col_hit)``; ``lm_flags``
-    ``(lam, point_kind, symmetric, circular)``.
-
-    Without a landmark term (and with ``contract``) each tile row is filled in at most
-    three passes a step, the sums in registers (:func:`dp_kernels_block.row_fused`): the
-    table and path of :func:`fill_uniform_buffered` bit for bit, in less time.
-    """
-    _fill_tiles(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, band_hi,
-                contract, True, flag, H, pred, i0, i1, j0, j1)
-
-
-# the reference of fill_uniform for the tests and benchmarks: not cached, as fill_general
+# Not cached: the first solves of a first run call it (core/kernel_tier.py: about a fifth of
+# fill_uniform's compiling, row_fused being most of that) while another process compiles
+# fill_uniform, and the tests and benchmarks hold the fused kernel against it; cached, the
+# warm-up's cache check (core/warmup.py) would wait for a kernel that warm solves never call.
 @njit(nogil=True)
 def fill_uniform_buffered(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo,
                           band_hi, contract, flag, H, pred, i0, i1, j0, j1):
     """:func:`fill_uniform` with every row through the buffered :func:`_row_segment` (the
-    sums in an L1 buffer, four pieces a pass): the reference of the one-pass kernel."""
-    _fill_tiles(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, band_hi,
-                contract, False, flag, H, pred, i0, i1, j0, j1)
+    sums in an L1 buffer, four pieces a pass): the same table and path bit for bit, the
+    reference of the fused kernel. It never calls :func:`dp_kernels_block.row_fused`, so
+    it compiles without it (the tile walk is therefore written twice)."""
+    acc = np.empty(TILE_COLS)
+    buf = np.empty(marks[2].shape[1])
+    i0 = max(i0, 1)
+    for r0 in range(i0, i1, TILE_ROWS):
+        r1 = min(i1, r0 + TILE_ROWS)
+        for c0 in range(j0, j1, TILE_COLS):
+            c1 = min(j1, c0 + TILE_COLS)
+            for i in range(r0, r1):
+                if flag[0] != 0:
+                    return
+                lo = max(c0, band_lo[i])
+                hi = min(c1, band_hi[i] + 1)
+                if lo < hi:
+                    _row_segment(i, lo, hi, t, u, gram, a_sum, b_sum, stencil, marks,
+                                 lm_flags, contract, H, pred, acc, buf)
 
 
 # -- any grids, hard constraints -------------------------------------------------------------

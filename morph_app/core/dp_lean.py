@@ -21,11 +21,12 @@ import numpy as np
 from .dp import DPResult, solve_dp
 from .dp_band import Band, band_around, path_touches_band
 from .dp_fill import PARALLEL_MIN_WORK, WATCH_MIN_WORK
-from .dp_kernels import backtrack, fill_uniform, gram_rows
+from .dp_kernels import backtrack, fill_uniform, fill_uniform_buffered, gram_rows
 from .dp_many import fill_many
 from .dp_multires import MULTIRES_MIN_NODES
 from .dp_prepare import Grids, is_uniform, prepare_landmarks, stencils
 from .errors import Cancelled, InternalError
+from .kernel_tier import quick
 from .landmarks import LandmarkTerm
 
 __all__ = ["LeanDP"]
@@ -113,9 +114,10 @@ class LeanDP:
         self.H.fill(np.inf)
         self.pred.fill(-1)
         self.H[0, 0] = 0.0
-        fill_uniform(g.t, g.u, g.gram, g.a_sum, g.b_sum, self.stencil, lm.marks, lm.flags,
-                     band.lo, band.hi, True, self.flag, self.H, self.pred, 1, len(g.t), 0,
-                     len(g.u))
+        kernel = fill_uniform_buffered if quick() else fill_uniform
+        kernel(g.t, g.u, g.gram, g.a_sum, g.b_sum, self.stencil, lm.marks, lm.flags,
+               band.lo, band.hi, True, self.flag, self.H, self.pred, 1, len(g.t), 0,
+               len(g.u))
         return float(self.H[-1, -1])
 
     def solve(self, q1: np.ndarray, p1: np.ndarray, term: LandmarkTerm | None = None,
@@ -219,6 +221,9 @@ class LeanDP:
         return out
 
     def _many(self, q1s: np.ndarray, p1s: np.ndarray, terms: list) -> list[DPResult]:
+        if quick():
+            return [self._one_of_many(q1, p1, term) for q1, p1, term in
+                    zip(q1s, p1s, terms, strict=True)]
         count, n_seg, d = q1s.shape
         b_sums = np.zeros((count, n_seg + 1))
         b_sums[:, 1:] = np.cumsum(np.sum(q1s * q1s, axis=2) * self.du, axis=1)
@@ -236,6 +241,17 @@ class LeanDP:
             raise InternalError("no grid path on uniform grids without hard landmarks")
         return [DPResult(t=self.t[path_i[b, :lengths[b]]], u=self.u[path_j[b, :lengths[b]]],
                          cost=float(costs[b])) for b in range(count)]
+
+    def _one_of_many(self, q1: np.ndarray, p1: np.ndarray, term) -> DPResult:
+        """One target of :meth:`_many` through the buffered fill (the quick tier,
+        :mod:`kernel_tier`): the same path and cost as ``fill_many``'s."""
+        g = self._grids(q1, p1)
+        cost = self._fill(g, self._marks(term if term is not None and term.active else None,
+                                         g), self.full)
+        ii, jj = backtrack(self.pred, self.steps)
+        if len(ii) == 0:
+            raise InternalError("no grid path on uniform grids without hard landmarks")
+        return DPResult(t=self.t[ii], u=self.u[jj], cost=cost)
 
     def _many_marks(self, q1s, p1s, terms):
         """The kernels' landmark arrays stacked over the batch (one shared ``s0``)."""

@@ -51,5 +51,7 @@ def fill_many(t, u, q0, a_sum, q1s, b_sums, stencil, lm_s0, s1s, p0, p1s, ref0, 
         costs[b] = H[-1, -1]
         ii, jj = backtrack(pred, stencil[0])
         lengths[b] = ii.shape[0]
-        path_i[b, :ii.shape[0]] = ii
-        path_j[b, :jj.shape[0]] = jj
+        # element by element: a slice assignment compiles numba's shape-error formatting
+        for k in range(ii.shape[0]):
+            path_i[b, k] = ii[k]
+            path_j[b, k] = jj[k]

@@ -45,12 +45,13 @@ def _position(nodes, pts, s, circular, out):
     """Point of the polyline (nodes, pts) at parameter s, written into ``out``."""
     if circular:
         s = s - np.floor(s)
-    if s <= nodes[0]:
-        out[:] = pts[0]
-        return
     n = nodes.shape[0]
-    if s >= nodes[n - 1]:
-        out[:] = pts[n - 1]
+    # the ends copied by loops: a row-to-row slice assignment compiles numba's shape-error
+    # formatting (a second of an empty cache's compiling)
+    if s <= nodes[0] or s >= nodes[n - 1]:
+        end = 0 if s <= nodes[0] else n - 1
+        for c in range(pts.shape[1]):
+            out[c] = pts[end, c]
         return
     lo = 0
     hi = n - 1

@@ -86,6 +86,10 @@ def warm_child(notify: Callable[[str, Any], None], warm: bool | str) -> ReadyInf
             warmup_first.warm_closed_extras()
             warmup.warm_up()
         else:
+            if cold:  # the buffered DP fill until the background has the fused one cached
+                from ..core import kernel_tier
+
+                kernel_tier.enter_quick()
             warmup_first.warm_first_solve(warm)
     return ReadyInfo(time.perf_counter() - started, cold)
 

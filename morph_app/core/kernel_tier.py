@@ -1,0 +1,60 @@
+"""Which uniform DP fill a solve calls: the fused kernels, or on a first run the buffered one.
+
+On an empty numba cache a closed first solve compiles for tens of seconds, a third of it
+:func:`~morph_app.core.dp_kernels_block.row_fused` and the layers that link it in
+(:func:`~morph_app.core.dp_kernels.fill_uniform`, :func:`~morph_app.core.dp_many.fill_many`;
+numba optimises and emits a callee's code again in every caller). The buffered fill
+(:func:`~morph_app.core.dp_kernels.fill_uniform_buffered`) gives the same table and path bit
+for bit and compiles without it. The app's solve process therefore calls :func:`enter_quick`
+when it finds the cache empty: its solves use the buffered fill (one screen target at a
+time, from Python) while the background process compiles the fused kernels into the cache,
+and :func:`quick` turns back to those as soon as their cache index exists. A solve's result
+does not depend on the tier; only its speed does (the buffered fill runs at about 0.5–0.7×).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from collections.abc import Iterator
+
+__all__ = ["enter_quick", "quick", "quick_tier"]
+
+_state = {"quick": False, "forced": False}
+
+
+def enter_quick() -> None:
+    """Use the buffered fill until the fused kernels are in the numba cache."""
+    _state["quick"] = True
+
+
+@contextlib.contextmanager
+def quick_tier() -> Iterator[None]:
+    """The buffered fill inside the block whatever the cache holds (tests, the warm-up)."""
+    before = _state["forced"]
+    _state["forced"] = True
+    try:
+        yield
+    finally:
+        _state["forced"] = before
+
+
+def quick() -> bool:
+    """Whether this solve should use the buffered fill (see the module docstring)."""
+    if _state["forced"]:
+        return True
+    if _state["quick"] and _fused_cached():
+        _state["quick"] = False  # the fused kernels load from the cache from now on
+    return _state["quick"]
+
+
+def _fused_cached() -> bool:
+    from .dp_kernels import fill_uniform
+    from .dp_many import fill_many
+
+    for kernel in (fill_uniform, fill_many):
+        index = getattr(getattr(getattr(kernel, "_cache", None), "_cache_file", None),
+                        "_index_path", None)
+        if not (isinstance(index, str) and os.path.exists(index)):
+            return False
+    return True

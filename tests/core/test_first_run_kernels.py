@@ -1,0 +1,109 @@
+"""The kernels written to compile fast on an empty numba cache (issue 30, item 1) against
+the NumPy calls they replace, and the first run's quick tier against the fused kernels."""
+
+import numpy as np
+import pytest
+
+import morph_app as ma
+from morph_app.core import dp_lean, kernel_tier
+from morph_app.core.closed_geodesic import _solve_small, project_closed
+from morph_app.core.dp_band import _band_rows
+
+
+def _ascending(rng, n, repeats=False):
+    x = np.sort(rng.random(n))
+    if repeats and n > 3:
+        x[1:3] = x[1]  # a flat stretch of a guide warp
+    x[0], x[-1] = 0.0, 1.0
+    return x
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_band_rows_equal_the_bands_np_interp_gives(seed):
+    rng = np.random.default_rng(seed)
+    for trial in range(300):
+        m, n, k = (int(v) for v in rng.integers(3, 60, size=3))
+        t = _ascending(rng, m)
+        u = np.linspace(0.0, 1.0, n) if trial % 3 == 0 else _ascending(rng, n)
+        gt, gu = _ascending(rng, k), _ascending(rng, k, repeats=trial % 4 == 0)
+        width = int(rng.integers(0, 5))
+        lo, hi = np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64)
+        _band_rows(t, u, gt, gu, width, lo, hi)
+        centre = np.interp(np.interp(t, gt, gu), u, np.arange(n, dtype=float))
+        ref_lo = np.clip(np.floor(centre) - width, 0, n - 1).astype(np.int64)
+        ref_hi = np.clip(np.ceil(centre) + width, 0, n - 1).astype(np.int64)
+        ref_lo[0], ref_hi[-1] = 0, n - 1
+        np.testing.assert_array_equal(lo, ref_lo)
+        np.testing.assert_array_equal(hi, ref_hi)
+
+
+@pytest.mark.parametrize("d", [1, 2, 3, 4])
+def test_small_solve_equals_lapack(d):
+    rng = np.random.default_rng(d)
+    work, out = np.empty((d, d + 1)), np.empty(d)
+    for _ in range(200):
+        a = rng.normal(size=(d, d))
+        if rng.random() < 0.5:
+            a = a @ a.T + 0.1 * np.eye(d)  # a Gram matrix, as the projection's
+        b = rng.normal(size=d)
+        assert _solve_small(a, b, work, out)
+        np.testing.assert_allclose(out, np.linalg.solve(a, b), rtol=1e-9, atol=1e-12)
+
+
+def test_small_solve_says_singular():
+    a = np.array([[1.0, 2.0], [2.0, 4.0]])
+    assert not _solve_small(a, np.ones(2), np.empty((2, 3)), np.empty(2))
+
+
+def test_projection_closes_a_curve():
+    rng = np.random.default_rng(9)
+    q = rng.normal(size=(80, 2)) + np.array([0.8, 0.0])  # a curve whose ends are far apart
+    t = np.linspace(0.0, 1.0, 81)
+    res = project_closed(q, t)
+    gap = (res.q * np.linalg.norm(res.q, axis=1)[:, None] * np.diff(t)[:, None]).sum(axis=0)
+    assert np.linalg.norm(gap) < 1e-9
+    assert np.linalg.norm(res.q - q) > 1e-2  # it did move
+
+
+def _blob(rng, n=60, closed=True):
+    th = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    r = 1.0 + 0.25 * np.sin(3 * th + rng.uniform(0, 6)) + 0.1 * np.cos(5 * th)
+    return ma.Curve(np.c_[r * np.cos(th), r * np.sin(th)], closed=closed)
+
+
+@pytest.mark.parametrize("landmarks", [[], [(0.2, 0.3)]])
+def test_quick_tier_gives_the_fused_kernels_result(landmarks):
+    rng = np.random.default_rng(4)
+    a, b = _blob(rng), _blob(rng)
+    full = ma.match(a, b, landmarks=landmarks, lam=1.0, method="dp", n_samples=48)
+    with kernel_tier.quick_tier():
+        quick = ma.match(a, b, landmarks=landmarks, lam=1.0, method="dp", n_samples=48)
+    assert quick.energy == full.energy
+    np.testing.assert_array_equal(quick.warp.values, full.warp.values)
+
+
+def test_quick_tier_never_calls_the_fused_kernels(monkeypatch):
+    def refuse(*_args):
+        raise AssertionError("a fused kernel was called in the quick tier")
+
+    monkeypatch.setattr(dp_lean, "fill_many", refuse)
+    monkeypatch.setattr(dp_lean, "fill_uniform", refuse)
+    rng = np.random.default_rng(5)
+    a, b = _blob(rng), _blob(rng)
+    with kernel_tier.quick_tier():
+        ma.match(a, b, method="dp", n_samples=40)
+    with pytest.raises(AssertionError, match="fused kernel"):
+        ma.match(a, b, method="dp", n_samples=40)
+
+
+def test_quick_tier_ends_once_the_fused_kernels_are_cached(monkeypatch):
+    monkeypatch.setitem(kernel_tier._state, "quick", False)
+    cached = {"yes": False}
+    monkeypatch.setattr(kernel_tier, "_fused_cached", lambda: cached["yes"])
+    assert not kernel_tier.quick()
+    kernel_tier.enter_quick()
+    assert kernel_tier.quick()
+    cached["yes"] = True
+    assert not kernel_tier.quick()
+    cached["yes"] = False
+    assert not kernel_tier.quick()  # once back on the fused kernels, it stays there
