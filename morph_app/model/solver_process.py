@@ -81,9 +81,10 @@ def warm_child(notify: Callable[[str, Any], None], warm: bool | str) -> ReadyInf
 
         if warm is True:
             # what a first solve needs besides its own DP (the solve process compiles that
-            # meanwhile), then the rest
-            warmup_first.warm_crossings()
+            # meanwhile), in the order it needs them (a closed solve's geodesic, then the
+            # frames' crossing check), then the rest
             warmup_first.warm_closed_extras()
+            warmup_first.warm_crossings()
             warmup.warm_up()
         else:
             if cold:  # the buffered DP fill until the background has the fused one cached
