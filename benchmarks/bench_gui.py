@@ -49,7 +49,7 @@ def _app():
 
         background = solver_pool.solver_process(solver_pool.BACKGROUND)
         if background is not None:
-            background.wait_ready()
+            background.wait_warm()
         _WARM.append(warm)
     return app
 

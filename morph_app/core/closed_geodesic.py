@@ -35,8 +35,8 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from .curve import Curve
-from .errors import Cancelled, InputError
+from .curve import Curve, Sampled
+from .errors import Cancelled, InputError, InternalError
 from .geodesic import normalized_shape, place_frames, placement_of
 from .srv import srv_inverse, srv_transform
 from .warp import Warp
@@ -525,7 +525,7 @@ class ClosedGeodesic:
 
     Parameters
     ----------
-    source, target : Curve
+    source, target : Curve or Sampled
         Closed curves as the user gave them (``target`` already reversed where reversal won).
     warp : Warp
         Circle map φ with ``target ∘ φ ≈ source``.
@@ -548,13 +548,17 @@ class ClosedGeodesic:
         Length of the straightened path between the unit-length source and aligned target.
     """
 
-    def __init__(self, source: Curve, target: Curve, warp: Warp, rotation: np.ndarray,
+    def __init__(self, source: Sampled, target: Sampled, warp: Warp, rotation: np.ndarray,
                  frame_params: np.ndarray, *, target_params: np.ndarray | None = None,
                  n_steps: int = 16, max_iter: int = 300, tol: float = 1e-9, cancel=None):
         self.frame_params = np.asarray(frame_params, dtype=float)
         frames = np.append(self.frame_params, 1.0)
-        tpar = (np.asarray(target_params, dtype=float) if target_params is not None
-                else target.nodes()[1])
+        if target_params is not None:
+            tpar = np.asarray(target_params, dtype=float)
+        elif isinstance(target, Curve):
+            tpar = target.nodes()[1]
+        else:
+            raise InternalError("a closed geodesic of sampled ends needs target_params")
         self._grid = _merged_grid(frames, tpar, warp)
         self._frame_index = np.searchsorted(self._grid, frames)
         p0 = _polyline_at(source.sample(frames), frames, self._grid)

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import numpy as np
 
 from .errors import InputError
 from .warp import Warp
 
-__all__ = ["Curve", "uniform_params", "MIN_EXTENT", "MAX_EXTENT"]
+__all__ = ["Curve", "Sampled", "uniform_params", "MIN_EXTENT", "MAX_EXTENT"]
 
 
 def uniform_params(n: int, closed: bool) -> np.ndarray:
@@ -17,6 +19,15 @@ def uniform_params(n: int, closed: bool) -> np.ndarray:
     ``(n - 1) / n`` to 1 ≡ 0).
     """
     return np.arange(n) / (n if closed else n - 1)
+
+
+class Sampled(Protocol):
+    """What a geodesic reads of its ends: the points at parameters ``s`` (a :class:`Curve`,
+    or a keyframe chain's key seen through the chain's correspondence)."""
+
+    def sample(self, s) -> np.ndarray:
+        """(len(s), d) array: the points at parameters ``s``."""
+        ...
 
 
 class Curve:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .curve import Curve
+from .curve import Sampled
 from .errors import InputError
 from .rotation import rotation_power
 from .srv import srv_inverse, srv_transform
@@ -73,7 +73,7 @@ class OpenGeodesic:
 
     Parameters
     ----------
-    source, target : Curve
+    source, target : Curve or Sampled
         The curves as the user gave them.
     warp : Warp
         φ with ``target ∘ φ ≈ source``.
@@ -83,7 +83,7 @@ class OpenGeodesic:
         Source reference parameters at which every frame is sampled.
     """
 
-    def __init__(self, source: Curve, target: Curve, warp: Warp, rotation: np.ndarray,
+    def __init__(self, source: Sampled, target: Sampled, warp: Warp, rotation: np.ndarray,
                  frame_params: np.ndarray):
         self.frame_params = np.asarray(frame_params, dtype=float)
         p0 = source.sample(self.frame_params)

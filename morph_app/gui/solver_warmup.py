@@ -186,7 +186,7 @@ class SolverWarmUp(QObject):
                     self._start_quietly(background)
 
             try:
-                info = proc.wait_ready(cancel=self._stopped, on_compiling=compiling)
+                info = proc.wait_warm(cancel=self._stopped, on_compiling=compiling)
             except InternalError:  # it could not start, or died: compile here instead
                 solver_pool.disable()
             else:
@@ -233,7 +233,7 @@ class SolverWarmUp(QObject):
 
         if background is not None and not self._stopped.is_set():
             try:
-                background.wait_ready(cancel=self._stopped)
+                background.wait_warm(cancel=self._stopped)
             except InternalError:
                 pass  # its first job says so and runs in a thread
         if not self._stopped.is_set():

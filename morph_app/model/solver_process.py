@@ -128,10 +128,11 @@ class SolverProcess(WarmWorker):
         """Set once the child has loaded its kernels."""
         return self.ready_value
 
-    def wait_ready(self, timeout: float | None = None,
-                   cancel: threading.Event | None = None,
-                   on_compiling: Callable[[], Any] | None = None) -> ReadyInfo | None:
-        """Start the child if needed and wait until it has loaded its kernels.
+    def wait_warm(self, timeout: float | None = None,
+                  cancel: threading.Event | None = None,
+                  on_compiling: Callable[[], Any] | None = None) -> ReadyInfo | None:
+        """Start the child if needed and wait until it has loaded its kernels (the runtime's
+        ``wait_ready``, with the child's :class:`ReadyInfo` and its "compiling" notice).
 
         Returns its :class:`ReadyInfo`, or None if ``timeout`` passed, ``cancel`` was set
         or the process was closed meanwhile. ``on_compiling()`` is called (in this

@@ -302,8 +302,15 @@ def parse_bvh(text: str, where: str = "BVH", position_channels: str = AUTO) -> M
         if lines[rest].strip():
             raise InputError(f"{where}, line {rest + 1}: more rows than the {n_frames} "
                              "that Frames declares")
-    convention = detect_position_channels(skeleton, data) if position_channels == AUTO \
-        else position_channels
+    if position_channels == AUTO:
+        convention = detect_position_channels(skeleton, data)
+    else:
+        try:
+            convention = PositionChannels(position_channels)
+        except ValueError:
+            raise InputError(f"position_channels must be {AUTO!r} or one of "
+                             f"{[c.value for c in PositionChannels]}, got "
+                             f"{position_channels!r}") from None
     return Motion(Skeleton(skeleton.joints, convention), data, frame_time)
 
 

@@ -98,7 +98,7 @@ def test_abort_kills_a_call_that_ignores_cancel():
             outcome.append(exc)
 
     try:
-        p.wait_ready()
+        p.wait_warm()
         th = threading.Thread(target=run)
         th.start()
         time.sleep(0.3)
@@ -114,7 +114,7 @@ def test_abort_kills_a_call_that_ignores_cancel():
 
 def test_close_ends_the_child():
     p = SolverProcess("close", warm=False)
-    p.wait_ready()
+    p.wait_warm()
     assert p.alive
     p.close()
     assert not p.alive
@@ -136,7 +136,7 @@ def test_a_call_given_up_before_its_answer_never_answers_the_next(proc):
 def test_a_call_waiting_for_its_turn_can_be_cancelled():
     p = SolverProcess("queue", warm=False)
     try:
-        p.wait_ready()
+        p.wait_warm()
         th = threading.Thread(target=p.call, args=(time.sleep, (3,)))
         th.start()
         time.sleep(0.3)
@@ -153,9 +153,9 @@ def test_a_call_waiting_for_its_turn_can_be_cancelled():
 
 def test_no_child_starts_after_close():
     p = SolverProcess("closed", warm=False)
-    p.wait_ready()
+    p.wait_warm()
     p.close()
-    assert p.wait_ready(timeout=1.0) is None
+    assert p.wait_warm(timeout=1.0) is None
     with pytest.raises(Cancelled):
         p.call(operator.add, (1, 1))
     assert not p.alive and p.starts == 1
@@ -168,7 +168,7 @@ def test_a_child_on_an_empty_numba_cache_says_it_compiles_before_it_is_ready(tmp
     p = SolverProcess("cold", warm=True)
     said = []
     try:
-        info = p.wait_ready(on_compiling=lambda: said.append(p.ready_info))
+        info = p.wait_warm(on_compiling=lambda: said.append(p.ready_info))
         assert said == [None]  # told before the child was ready
         assert info.cold and p.compiling
         assert any(tmp_path.rglob("*.nbi"))  # it filled the cache it was given
@@ -178,7 +178,7 @@ def test_a_child_on_an_empty_numba_cache_says_it_compiles_before_it_is_ready(tmp
     again = SolverProcess("warm again", warm=True)
     said = []
     try:
-        info = again.wait_ready(on_compiling=lambda: said.append(1))
+        info = again.wait_warm(on_compiling=lambda: said.append(1))
         assert said == [] and not info.cold
     finally:
         again.close()
@@ -191,7 +191,7 @@ def test_a_child_on_a_warm_cache_never_says_it_compiles():
     p = SolverProcess("warm", warm=True)
     said = []
     try:
-        info = p.wait_ready(on_compiling=lambda: said.append(1))
+        info = p.wait_warm(on_compiling=lambda: said.append(1))
         assert said == [] and not info.cold and not p.compiling
     finally:
         p.close()
@@ -225,7 +225,7 @@ def test_a_child_warmed_for_a_first_solve_is_ready_and_solves_any_kind():
         SolverProcess("bad", warm="spiral").start()
     p = SolverProcess("first", warm="open")
     try:
-        assert p.wait_ready() is not None
+        assert p.wait_warm() is not None
         th = np.linspace(0, 2 * np.pi, 40, endpoint=False)
         a = ma.Curve(np.c_[np.cos(th), np.sin(th)], closed=True)
         b = ma.Curve(np.c_[1.5 * np.cos(th), np.sin(th)], closed=True)
@@ -238,7 +238,7 @@ def test_a_child_warmed_for_a_first_solve_is_ready_and_solves_any_kind():
 def test_closing_ends_a_ready_child_by_itself_and_kills_one_still_warming(tmp_path,
                                                                           monkeypatch):
     ready = SolverProcess("ready", warm=False)
-    ready.wait_ready()
+    ready.wait_warm()
     proc = ready.process
     ready.close(timeout=30.0)
     assert proc.exitcode == 0  # it left on the stop request (no kill, no teardown wait)

@@ -83,6 +83,8 @@ def test_explicit_reading_and_bad_names():
     assert m.skeleton.position_channels is PositionChannels.TRANSLATION
     with pytest.raises(InputError, match="position channels"):
         Skeleton(m.skeleton.joints, "sideways")
+    with pytest.raises(InputError, match="position_channels must be 'auto' or one of"):
+        bandai(BN_RUN, position_channels="sideways")
 
 
 def test_clips_read_two_ways_do_not_blend():
