@@ -14,6 +14,7 @@ import numpy as np
 from numba import njit
 
 from .dp_kernels import backtrack
+from .dp_pieces import segment_of
 
 __all__ = ["Band", "CoarseGrid", "band_around", "coarse_grid", "path_touches_band",
            "touches_band"]
@@ -60,20 +61,6 @@ def _band_rows(t, u, gt, gu, width, lo, hi):
 
 
 @njit(cache=True, nogil=True)
-def _segment(x, xp):
-    """The largest ``k < len(xp) - 1`` with ``xp[k] <= x`` (``xp`` ascending, ``x`` inside)."""
-    lo = 0
-    hi = xp.shape[0] - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if xp[mid] <= x:
-            lo = mid
-        else:
-            hi = mid
-    return lo
-
-
-@njit(cache=True, nogil=True)
 def _interp(x, xp, fp):
     """``np.interp(x, xp, fp)`` for one ``x`` (the same formula, bit for bit): numba's
     ``np.interp`` is two seconds of an empty cache's compiling."""
@@ -82,7 +69,7 @@ def _interp(x, xp, fp):
         return fp[0]
     if x >= xp[n - 1]:
         return fp[n - 1]
-    k = _segment(x, xp)
+    k = segment_of(x, xp)
     slope = (fp[k + 1] - fp[k]) / (xp[k + 1] - xp[k])
     return slope * (x - xp[k]) + fp[k]
 
@@ -95,7 +82,7 @@ def _interp_index(x, xp):
         return 0.0
     if x >= xp[n - 1]:
         return n - 1.0
-    k = _segment(x, xp)
+    k = segment_of(x, xp)
     slope = 1.0 / (xp[k + 1] - xp[k])  # np.interp's (fp[k + 1] - fp[k]) / Δxp, fp = k
     return slope * (x - xp[k]) + k
 

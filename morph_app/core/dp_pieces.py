@@ -41,6 +41,21 @@ def cross_term(t, u, gram, k, l, i, j, slope):
 
 
 @njit(cache=True, nogil=True)
+def segment_of(x, xp):
+    """The largest ``k < len(xp) - 1`` with ``xp[k] <= x``, by bisection (``xp`` ascending,
+    ``xp[0] < x < xp[-1]``)."""
+    lo = 0
+    hi = xp.shape[0] - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if xp[mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True, nogil=True)
 def _position(nodes, pts, s, circular, out):
     """Point of the polyline (nodes, pts) at parameter s, written into ``out``."""
     if circular:
@@ -53,14 +68,8 @@ def _position(nodes, pts, s, circular, out):
         for c in range(pts.shape[1]):
             out[c] = pts[end, c]
         return
-    lo = 0
-    hi = n - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if nodes[mid] <= s:
-            lo = mid
-        else:
-            hi = mid
+    lo = segment_of(s, nodes)
+    hi = lo + 1
     w = (s - nodes[lo]) / (nodes[hi] - nodes[lo])
     for c in range(pts.shape[1]):
         out[c] = pts[lo, c] + w * (pts[hi, c] - pts[lo, c])
