@@ -403,12 +403,21 @@ class Level:
         rel = self.relative_s1(seed)
         term = replace(self.term, s1=rel) if self.term is not None else None
         hard_pairs = np.column_stack([self.s0, rel]) if self.hard else None
+        if self.lean is not None:
+            # a solve asked for again (same seed, rotation and guide: about 6 % of a closed
+            # MPEG-7 pair's) is taken from the last ones
+            key = self._solve_key(seed, rot, guide)
+            if key in self._solved:
+                return self._solved[key]
+            self.solves += 1
+            band, guide_path = self._guide_band(seed, guide)
+            res = self.lean.solve(tgt.q @ rot.T, tgt.points, term=term, guide=guide_path,
+                                  band=band, exact=self.problem.exact,
+                                  cancel=self.problem.cancel)
+            self._keep(key, res)
+            return res
         self.solves += 1
         band, guide_path = self._guide_band(seed, guide)
-        if self.lean is not None:
-            return self.lean.solve(tgt.q @ rot.T, tgt.points, term=term, guide=guide_path,
-                                   band=band, exact=self.problem.exact,
-                                   cancel=self.problem.cancel)
         return solve_dp(self.src.params, tgt.params, self.src.q, tgt.q @ rot.T,
                         neighborhood=self.problem.neighborhood, landmarks=term,
                         hard_pairs=hard_pairs, p0=self.src.points, p1=tgt.points,
@@ -433,9 +442,7 @@ class Level:
         for the same solve again (a climb's neighbour, then the settle's: about a third of
         its requests on the hands and the hard family), so the result of one seed,
         rotation and guide is kept (``solves`` counts the solves run)."""
-        used = guide if guide is not None and self.band else None
-        key = (seed, rot.tobytes(), None if used is None else
-               (used.seed, used.t.tobytes(), used.u.tobytes()))
+        key = self._solve_key(seed, rot, guide)
         if key in self._solved:
             return self._solved[key]
         self.solves += 1
@@ -443,10 +450,20 @@ class Level:
         assert self.forced is not None  # only called with one (see dp)
         res = self.forced.solve(self.forced_target(tgt, seed), tgt.q @ rot.T, guide=guide_path,
                                 band=band, exact=self.problem.exact, cancel=self.problem.cancel)
+        self._keep(key, res)
+        return res
+
+    def _solve_key(self, seed: float, rot: np.ndarray, guide: Solved | None) -> tuple:
+        """What decides a solve on this level: the seed, the rotation and the guide (only
+        where bands are used)."""
+        used = guide if guide is not None and self.band else None
+        return (seed, rot.tobytes(), None if used is None else
+                (used.seed, used.t.tobytes(), used.u.tobytes()))
+
+    def _keep(self, key: tuple, res: DPResult) -> None:
         if len(self._solved) >= SOLVED_CACHE:
             del self._solved[next(iter(self._solved))]
         self._solved[key] = res
-        return res
 
     def dp_many(self, tgts: list[SampledCurve], seeds: list[float],
                 rots: list[np.ndarray]) -> list[DPResult]:
