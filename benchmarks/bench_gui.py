@@ -7,7 +7,7 @@ window under 3 s from launch, with the numba cache as it is and with an empty on
 the solvers compile in the background behind a "preparing solvers" note).
 
 The in-process measures start after the solvers are prepared, as the app's background
-warm-up leaves them (:class:`morph_app.gui.solver_warmup.SolverWarmUp`: the solver
+warm-up leaves them (:class:`morph_app.gui.common.solver_warmup.SolverWarmUp`: the solver
 processes started and warm, the heap settled).
 
 The drag is simulated at 120 mouse moves per second through the canvas's interaction
@@ -38,14 +38,14 @@ def _app():
 
     app = make_app()
     if not _WARM:  # what the app's background warm-up does before the first solve
-        from morph_app.gui.solver_warmup import SolverWarmUp
+        from morph_app.gui.common.solver_warmup import SolverWarmUp
 
         warm = SolverWarmUp()
         warm.start()
         while not warm.done:
             app.processEvents()
             time.sleep(0.005)
-        from morph_app.gui import solver_pool
+        from morph_app.gui.common import solver_pool
 
         background = solver_pool.solver_process(solver_pool.BACKGROUND)
         if background is not None:
@@ -57,7 +57,7 @@ def _app():
 def _window(**settings):
     from morph_app.examples import load_example
     from morph_app.gui.main_window import MainWindow
-    from morph_app.model import edits
+    from morph_app.model.curves import edits
 
     win = MainWindow()
     win.ask_unsaved = lambda: "discard"
@@ -97,7 +97,7 @@ def drag_rate(duration_s=3.0, moves_per_s=120.0, preview_samples="app",
     ``preview_samples``: the grid used during the drag ("app": the app's default, None:
     the full grid throughout).
     """
-    from morph_app.model.mouse import MouseEvent
+    from morph_app.model.curves.mouse import MouseEvent
 
     app = _app()
     win, p = _window(**settings)
@@ -143,7 +143,7 @@ def longest_block(example="hands-fingertips", repeats=3, after_s=0.5, **settings
     the result: the solve, the result's handling and painting, and the landmark audit that
     starts after it. Each repeat starts from a settled window (no audit running)."""
     from morph_app.gui.main_window import MainWindow
-    from morph_app.model import edits
+    from morph_app.model.curves import edits
 
     app = _app()
     win = MainWindow()
@@ -201,8 +201,8 @@ def longest_block_export(fmt="gif", n_frames=60, repeats=2):
     the hands example (the export dialog's job, on its own runner)."""
     import tempfile
 
-    from morph_app.gui.export_dialog import ExportOptions, export_job
-    from morph_app.gui.jobs import JobRunner
+    from morph_app.gui.common.jobs import JobRunner
+    from morph_app.gui.curves.export_dialog import ExportOptions, export_job
     from morph_app.gui.main_window import MainWindow
 
     app = _app()
@@ -234,7 +234,7 @@ def longest_block_export(fmt="gif", n_frames=60, repeats=2):
 def longest_block_motion(repeats=3):
     """Largest UI-thread gap (ms) while the Motion panel aligns and blends the Fig. 5 pair
     (elastic method, a new blend factor each repeat)."""
-    from morph_app.gui.motion_panel import MotionPanel
+    from morph_app.gui.motion.panel import MotionPanel
 
     app = _app()
     panel = MotionPanel()
@@ -406,7 +406,7 @@ def main() -> None:
     _app()
     rows = []
     from morph_app.gui.main_window import DRAG_PREVIEW_SAMPLES as prev
-    from morph_app.model.solve import PREVIEW_FRAMES as frames
+    from morph_app.model.curves.solve import PREVIEW_FRAMES as frames
 
     d = drag_rate(n_samples=200)
     rows.append((f"drag: results/s, DP 200 samples (app: {prev}-sample, {frames}-frame preview)",

@@ -101,7 +101,7 @@ def main(argv=None) -> int:
 
     from morph_app.gui.app import make_app
     from morph_app.gui.main_window import MainWindow
-    from morph_app.model import edits
+    from morph_app.model.curves import edits
 
     app = make_app()
     win = MainWindow()

@@ -16,9 +16,9 @@ from curve_factory import smooth_random_curve
 @pytest.fixture(autouse=True)
 def _collect_on_the_main_thread():
     """Once a window exists, Python collects only on the UI thread, from its timer (see
-    morph_app/gui/heap.py); tests that run no event loop get the same collections here."""
+    morph_app/gui/common/heap.py); tests that run no event loop get the same collections here."""
     yield
-    heap = sys.modules.get("morph_app.gui.heap")
+    heap = sys.modules.get("morph_app.gui.common.heap")
     if heap is not None:
         heap.collect_if_due()
 

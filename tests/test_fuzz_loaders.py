@@ -280,7 +280,7 @@ def test_predicted_landmarks_setting(text):
         path.write_bytes(data)
         try:
             project = load_project(path)
-            from morph_app.model.document import Document
+            from morph_app.model.curves.document import Document
 
             Document().project_changes(project)
         except ma.InputError as exc:

@@ -2,7 +2,7 @@
 
 numba compiles (first run) or loads from its cache (later runs) each kernel when it is first
 called, holding the GIL meanwhile. The app runs :func:`warm_up` in the background as its
-window shows (``morph_app.gui.solver_warmup``), so that the first solve of each kind never
+window shows (``morph_app.gui.common.solver_warmup``), so that the first solve of each kind never
 freezes the window mid-interaction (napari warms its kernels the same way). On an empty
 cache (:func:`cache_is_cold`) it first compiles in a child process, whose GIL is not the
 window's.

@@ -128,7 +128,7 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
         The animated SVG repeats forever (a Lottie player loops by its own setting).
     colour_bins : list of (colour, segment indices), optional
         The curve's colours (png, gif, mp4, svg): default by parameter; the app passes
-        :func:`~morph_app.model.frame_overlays.stretch_bins` when its morph view colours by
+        :func:`~morph_app.model.curves.frame_overlays.stretch_bins` when its morph view colours by
         stretch.
     progress : callable, optional
         ``progress(done, total)`` while frames are drawn.
@@ -177,7 +177,7 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
                       overwrite=overwrite, **extra)]
     marks = None
     if mark_crossings:
-        from ..model.frame_overlays import crossing_report
+        from ..model.curves.frame_overlays import crossing_report
 
         report = crossing_report(arr, closed, times)
         marks = {f: np.array([c.point for c in found]) for f, found in report.frames.items()}
@@ -186,7 +186,7 @@ def export_geodesic(frames, out, *, fmt: str, params, closed: bool, landmark_par
 
         lines = None
         if correspondence_step:
-            from ..model.frame_overlays import correspondence_segments
+            from ..model.curves.frame_overlays import correspondence_segments
 
             lines = [correspondence_segments(np.stack([arr[0], f, arr[-1]]),
                                              int(correspondence_step)) for f in arr]

@@ -37,13 +37,13 @@ def make_app():
     app = QApplication.instance()
     if app is None:
         _quiet_qt_noise()
-        from .skeleton_view3d import share_gl_contexts
+        from .motion.skeleton_view3d import share_gl_contexts
 
         share_gl_contexts()  # before the QApplication, or only the first 3-D view draws
         app = QApplication(sys.argv[:1])
         app.setApplicationName("morph-app")
         app.setOrganizationName("morph_app")
-    from .heap import collect_on_ui_thread
+    from .common.heap import collect_on_ui_thread
 
     collect_on_ui_thread()
     return app
@@ -81,7 +81,7 @@ def run_app(files: list[str], example: str | None = None, screenshot: str | None
                          "of curve files or --example NAME")
     app = make_app()
     if not screenshot and not example:  # two drawings of several parts (issue 31)
-        from .parts_window import open_parts_window
+        from .parts.window import open_parts_window
 
         parts_window = open_parts_window(files)
         if parts_window is not None:

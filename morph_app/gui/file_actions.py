@@ -13,11 +13,11 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..core.errors import InputError
-from ..model import edits
-from ..model.collection import shared_landmarks
-from . import dialogs
-from .collection_panel import choose_folder
-from .motion_panel import is_motion_file
+from ..model.collection.state import shared_landmarks
+from ..model.curves import edits
+from .collection.panel import choose_folder
+from .common import dialogs
+from .motion.panel import is_motion_file
 
 __all__ = ["open_paths", "open_parts", "open_parts_project", "open_folder", "open_motion",
            "open_pair_in_curves", "open_dialog", "open_curve_dialog", "open_folder_dialog",
@@ -43,7 +43,7 @@ def open_paths(win, paths, role: str | None = None) -> bool:
 def open_parts(win, paths) -> bool:
     """Two drawings of which one has several parts open in a parts window beside ``win``
     (False when they are not such drawings: they open as curves)."""
-    from .parts_window import open_parts_window
+    from .parts.window import open_parts_window
 
     parts = open_parts_window(paths, ask=None if win.no_prompts else win.ask)
     if parts is None:
@@ -57,7 +57,7 @@ def open_parts(win, paths) -> bool:
 
 def open_parts_project(win, project, path) -> bool:
     """A project that keeps shapes of several parts, in a parts window beside ``win``."""
-    from .parts_window import parts_window_for_project
+    from .parts.window import parts_window_for_project
 
     try:
         parts = parts_window_for_project(project, path,

@@ -18,10 +18,10 @@ from PySide6.QtGui import QUndoStack
 
 from ..core.errors import InputError
 from ..io.project import PROJECT_SUFFIX
-from ..model import edits
-from ..model.document import Document
+from ..model.curves import edits
+from ..model.curves.document import Document
 from ..model.recovery import RecoveryChoice, RecoveryOffer, find_recovery
-from .commands import push_edit
+from .curves.commands import push_edit
 
 __all__ = ["FilesController", "settings_store", "AUTOSAVE_MS", "MAX_RECENT", "is_project"]
 
@@ -223,7 +223,7 @@ class FilesController(QObject):
             return False
         from ..core.options import SolveOptions
         from ..core.timing import Timing
-        from ..model.key_chain import KeyChain
+        from ..model.curves.key_chain import KeyChain
 
         self._load({"source": None, "target": None, "landmarks": (),
                     "settings": SolveOptions(), "timing": Timing(), "chain": KeyChain()}, None)

@@ -1,8 +1,8 @@
 """The main window: it wires the views to the document, the files and the solver.
 
-The :class:`~morph_app.model.document.Document` is the model, the ``QUndoStack`` records
+The :class:`~morph_app.model.curves.document.Document` is the model, the ``QUndoStack`` records
 every edit, :class:`~morph_app.gui.files.FilesController` opens, saves, autosaves and offers
-recovery, :class:`~morph_app.gui.scheduler.SolveScheduler` decides when to solve,
+recovery, :class:`~morph_app.gui.curves.scheduler.SolveScheduler` decides when to solve,
 :class:`~morph_app.gui.modes.Modes` follows the mode tabs and :func:`~morph_app.gui.docks.lay_out`
 places the views. The window owns no shape state and asks the user the questions the
 controllers raise.
@@ -17,36 +17,37 @@ from PySide6.QtGui import QUndoStack
 from PySide6.QtWidgets import QApplication, QMainWindow
 
 from ..core.errors import InputError
-from ..model import edits
-from ..model.document import Document
+from ..model.curves import edits
+from ..model.curves.document import Document
 from ..model.recovery import RecoveryOffer
-from . import dialogs, file_actions
-from .canvas import CanvasWidget
-from .collection_panel import CollectionPanel
-from .commands import push_edit
-from .convergence_plot import ConvergencePlot
-from .correspondence import MorphOverlays
+from . import file_actions
+from .collection.panel import CollectionPanel
+from .common import dialogs
+from .common.drag_throttle import DragThrottle
+from .common.heap import IdleHeap, collect_on_ui_thread
+from .common.solver_warmup import PREPARING_TEXT, STARTING_TEXT, preparing_label
+from .common.style import configure_pyqtgraph, plain_axes_in, use_jumping_sliders
+from .curves.canvas import CanvasWidget
+from .curves.commands import push_edit
+from .curves.convergence_plot import ConvergencePlot
+from .curves.correspondence import MorphOverlays
+from .curves.easing_editor import TimingPanel
+from .curves.export_dialog import ExportDialog, finish_exports, open_export_dialog
+from .curves.key_strip import install_key_strip
+from .curves.landmark_audit import AuditController
+from .curves.landmark_list import LandmarkList
+from .curves.morph_view import MorphView
+from .curves.scheduler import DRAG_PREVIEW_SAMPLES, SolveScheduler
+from .curves.seed_strip import SeedStrip
+from .curves.solver_panel import SolverPanel
+from .curves.stretch import ColouringChoice
+from .curves.suggestions import GhostPairs, SuggestionPanel
+from .curves.warp_plot import WarpPlot
 from .docks import CurveDockWidgets, lay_out
-from .drag_throttle import DragThrottle
-from .easing_editor import TimingPanel
-from .export_dialog import ExportDialog, finish_exports, open_export_dialog
 from .files import AUTOSAVE_MS, FilesController, settings_store
-from .heap import IdleHeap, collect_on_ui_thread
-from .key_strip import install_key_strip
-from .landmark_audit import AuditController
-from .landmark_list import LandmarkList
 from .menus import install_menus, rebuild_recent
 from .modes import NO_RESULT, Modes
-from .morph_view import MorphView
-from .motion_panel import MotionPanel
-from .scheduler import DRAG_PREVIEW_SAMPLES, SolveScheduler
-from .seed_strip import SeedStrip
-from .solver_panel import SolverPanel
-from .solver_warmup import PREPARING_TEXT, STARTING_TEXT, preparing_label
-from .stretch import ColouringChoice
-from .style import configure_pyqtgraph, plain_axes_in, use_jumping_sliders
-from .suggestions import GhostPairs, SuggestionPanel
-from .warp_plot import WarpPlot
+from .motion.panel import MotionPanel
 from .window_state import WindowStates
 
 __all__ = ["MainWindow", "settings_store", "AUTOSAVE_MS", "DRAG_PREVIEW_SAMPLES"]
@@ -183,7 +184,7 @@ class MainWindow(QMainWindow):
 
     @property
     def controller(self):
-        """The solver worker (:class:`~morph_app.gui.worker.SolveController`)."""
+        """The solver worker (:class:`~morph_app.gui.curves.worker.SolveController`)."""
         return self.scheduler.controller
 
     @property
@@ -326,7 +327,7 @@ class MainWindow(QMainWindow):
         return self.suggestions.suggest()
 
     def export_dialog(self) -> ExportDialog | None:
-        """File ▸ Export (see :func:`~morph_app.gui.export_dialog.open_export_dialog`)."""
+        """File ▸ Export (see :func:`~morph_app.gui.curves.export_dialog.open_export_dialog`)."""
         return open_export_dialog(self)
 
     # -- files (see files.py and file_actions.py) -------------------------------------------------

@@ -11,7 +11,7 @@ from PySide6.QtCore import QObject, Signal
 from PySide6.QtGui import QUndoGroup, QUndoStack
 from PySide6.QtWidgets import QLabel, QStatusBar, QTabWidget, QWidget
 
-from .style import plain_axes_in
+from .common.style import plain_axes_in
 
 __all__ = ["Modes", "NO_RESULT"]
 

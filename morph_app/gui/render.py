@@ -100,11 +100,11 @@ def render_frames(frames, *, params, closed: bool, landmark_params=(), size=(640
         material point of the source to the same point of the frame and on to the target.
     crossings : dict, optional
         Frame index → (m, 2) points where that frame crosses itself: drawn as red markers
-        (see :func:`~morph_app.model.frame_overlays.crossing_report`).
+        (see :func:`~morph_app.model.curves.frame_overlays.crossing_report`).
     colour_bins : list of (colour, segment indices), optional
         The curve's colours, segments grouped by colour; default by parameter
         (:func:`~morph_app.model.palette.color_bins`), or by stretch
-        (:func:`~morph_app.model.frame_overlays.stretch_bins`), as the morph view.
+        (:func:`~morph_app.model.curves.frame_overlays.stretch_bins`), as the morph view.
     progress : callable, optional
         ``progress(done, total)`` after each frame.
 
@@ -126,7 +126,7 @@ def render_frames(frames, *, params, closed: bool, landmark_params=(), size=(640
     if overlay_target:
         overlays.append((box.to_pixels(arr[-1]), palette.TARGET_COLOR))
     if correspondence_step:
-        from ..model.frame_overlays import correspondence_segments
+        from ..model.curves.frame_overlays import correspondence_segments
     crossings = crossings or {}
     out = []
     for k, frame in enumerate(arr):

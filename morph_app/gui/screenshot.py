@@ -89,7 +89,7 @@ def window_image(widget, view=None):
     from PySide6.QtCore import QPoint
     from PySide6.QtGui import QPainter
 
-    from .skeleton_view3d import SkeletonView3D
+    from .motion.skeleton_view3d import SkeletonView3D
 
     hide_stale_tab_bars(widget)
     image = widget.grab().toImage()

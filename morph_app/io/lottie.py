@@ -29,7 +29,7 @@ from .sequence import check_times
 
 __all__ = ["write_lottie", "lottie_document", "STROKE_COLOR", "STROKE_WIDTH"]
 
-# the morph view's plain (uncoloured) curve: gui/morph_view.py's pen
+# the morph view's plain (uncoloured) curve: gui/curves/morph_view.py's pen
 STROKE_COLOR = (0.1, 0.1, 0.1)
 STROKE_WIDTH = 2.5
 LOTTIE_VERSION = "5.7.4"

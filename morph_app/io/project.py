@@ -495,7 +495,7 @@ def _landmarks(items) -> list[tuple[float, float]]:
     return out
 
 
-# the app's list of unmatched pairs (model/document.py reads it): ASCII digits and commas
+# the app's list of unmatched pairs (model/curves/document.py reads it): ASCII digits and commas
 PREDICTED_SETTING = "predicted_landmarks"
 _INDEX_LIST = re.compile(r"\s*(\d+\s*(,\s*\d+\s*)*)?", re.ASCII)
 

@@ -6,16 +6,19 @@ widgets in :mod:`morph_app.gui` observe these models and push edits on an undo s
 
 Modules
 -------
-events       a minimal signal (:class:`Emitter`)
-document     :class:`Document`: two curves, landmark pairs, solver options, the last result
-edits        undoable changes of the document as values (:class:`Edit`)
-mouse        interaction generators: drawing, placing and dragging landmarks, transforms
-stroke       a drawn stroke as a curve (:func:`stroke_to_curve`)
-crossing     which landmark pairs the core refuses as hard landmarks, and why
-solve        solve requests, what a solve hands the views, the comparison cache
-palette      colours shared by the views, the renderer and SVG export
-anchor       where the in-betweens of a morph sit (centroid, first point, both ends)
-labels       label placement that covers no marker and no other label
-words        human words for settings and methods (Edit menu, status bar)
-motion       Motion mode: two clips, feature times, blend settings, playhead, result
+events             a minimal signal (:class:`Emitter`)
+palette            colours shared by the views, the renderer and SVG export
+labels             label placement that covers no marker and no other label
+words              human words for settings and methods (Edit menu, status bar)
+recovery           which autosave to offer when a project is opened
+solver_process     the warm solver processes every mode uses
+curves.document    :class:`Document`: two curves, landmark pairs, solver options, the last result
+curves.edits       undoable changes of the document as values (:class:`Edit`)
+curves.mouse       interaction generators: drawing, placing and dragging landmarks, transforms
+curves.stroke      a drawn stroke as a curve (:func:`stroke_to_curve`)
+curves.crossing    which landmark pairs the core refuses as hard landmarks, and why
+curves.solve       solve requests, what a solve hands the views, the comparison cache
+curves.anchor      where the in-betweens of a morph sit (centroid, first point, both ends)
+motion.state       Motion mode: two clips, feature times, blend settings, playhead, result
+collection.state   Collection mode: a folder of shapes, its distance matrix, map and mean
 """

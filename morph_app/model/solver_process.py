@@ -11,7 +11,7 @@ empty cache compiles, the kernels before it says it is ready; see :mod:`morph_ap
 for calls, cancel, progress and the "worker died" rule.
 
 Nothing here imports Qt: the GUI owns the processes' lifetime
-(:mod:`morph_app.gui.solver_pool`).
+(:mod:`morph_app.gui.common.solver_pool`).
 """
 
 from __future__ import annotations
@@ -101,7 +101,7 @@ class SolverProcess(WarmWorker):
         Load (or compile) every numba kernel before the first call (True), none (False),
         or only those of a first solve of curves of that kind (the others load, or
         compile, on their first call; the app's solve process, see
-        :mod:`morph_app.gui.solver_warmup`). May be changed before :meth:`start`.
+        :mod:`morph_app.gui.common.solver_warmup`). May be changed before :meth:`start`.
     """
 
     def __init__(self, name: str = "solver", warm: bool | str = True):

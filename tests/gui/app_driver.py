@@ -6,7 +6,7 @@ from PySide6.QtCore import QEvent, QPoint, QPointF, Qt
 from PySide6.QtGui import QMouseEvent
 from PySide6.QtWidgets import QApplication
 
-from morph_app.model import edits
+from morph_app.model.curves import edits
 
 __all__ = ["SOLVE_MS", "settle", "load_pair", "mouse", "click", "to_data", "to_pixel"]
 

@@ -17,7 +17,7 @@ def _no_thread_left(request):
     from PySide6.QtCore import QThreadPool
     from PySide6.QtWidgets import QApplication
 
-    from morph_app.gui.jobs import live_jobs
+    from morph_app.gui.common.jobs import live_jobs
 
     app = QApplication.instance()
     if app is not None:

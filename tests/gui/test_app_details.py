@@ -71,7 +71,7 @@ def _open_audited(window, qtbot, name):
 
 
 def test_pairs_that_cost_nothing_read_0_and_draw_no_bar(window, qtbot):
-    from morph_app.gui.landmark_audit import BAR_ROLE
+    from morph_app.gui.curves.landmark_audit import BAR_ROLE
 
     _open_audited(window, qtbot, "fig3-first-to-middle")  # the 5.55e-17 bars
     table = window.landmark_list.table
@@ -82,8 +82,8 @@ def test_pairs_that_cost_nothing_read_0_and_draw_no_bar(window, qtbot):
 
 
 def test_stale_verdicts_are_greyed_until_the_new_audit_lands(window, qtbot):
-    from morph_app.gui.landmark_audit import STALE_ROLE
-    from morph_app.model import edits
+    from morph_app.gui.curves.landmark_audit import STALE_ROLE
+    from morph_app.model.curves import edits
 
     _open_audited(window, qtbot, "fig3-merge-last")
     table = window.landmark_list.table
@@ -138,7 +138,7 @@ def test_the_convergence_plots_top_tick_stays_clear_of_its_title(qtbot):
     import numpy as np
 
     from morph_app.core.options import Method
-    from morph_app.gui.convergence_plot import ConvergencePlot
+    from morph_app.gui.curves.convergence_plot import ConvergencePlot
 
     plot = ConvergencePlot()
     qtbot.addWidget(plot)
@@ -174,7 +174,7 @@ def test_png_and_gif_exports_follow_the_stretch_colouring(window, qtbot, tmp_pat
     import numpy as np
     from PIL import Image
 
-    from morph_app.model.frame_overlays import stretch_bins
+    from morph_app.model.curves.frame_overlays import stretch_bins
 
     with qtbot.waitSignal(window.sigSolved, timeout=SOLVE_MS):
         window.open_example("hands-wrong")  # strong stretches and compressions

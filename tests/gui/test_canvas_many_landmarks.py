@@ -5,9 +5,10 @@ import numpy as np
 from app_driver import load_pair, settle
 from PySide6.QtCore import Qt
 
-from morph_app.gui.label_layer import LEADER_FROM
-from morph_app.model import edits, palette
-from morph_app.model.document import LandmarkPair
+from morph_app.gui.common.label_layer import LEADER_FROM
+from morph_app.model import palette
+from morph_app.model.curves import edits
+from morph_app.model.curves.document import LandmarkPair
 from morph_app.model.labels import boxes_overlap
 
 

@@ -21,7 +21,7 @@ def folder(tmp_path):
 
 @pytest.fixture
 def panel(qtbot):
-    from morph_app.gui.collection_panel import CollectionPanel
+    from morph_app.gui.collection.panel import CollectionPanel
 
     p = CollectionPanel()
     qtbot.addWidget(p, before_close_func=lambda w: w.shutdown(5.0))
@@ -31,7 +31,7 @@ def panel(qtbot):
 
 
 def test_outlier_ringed_and_clusters_coloured(qtbot, panel, folder):
-    from morph_app.gui.collection_map import CLUSTER_COLORS, OUTLIER_COLOR
+    from morph_app.gui.collection.map import CLUSTER_COLORS, OUTLIER_COLOR
 
     panel.open_folder(folder, n_samples=N)
     qtbot.waitUntil(lambda: panel.model.depth is not None, timeout=120000)

@@ -5,12 +5,12 @@ import json
 
 import numpy as np
 import pytest
+from morph_app.model.collection.state import thumbnail_points
 
 import morph_app as ma
 from morph_app.core.synthetic import random_smooth_curve
 from morph_app.io import save_curve
-from morph_app.model import edits
-from morph_app.model.collection import thumbnail_points
+from morph_app.model.curves import edits
 
 N = 24  # small grids: the test is about the panel, the entries are checked in the model
 
@@ -27,7 +27,7 @@ def folder(tmp_path):
 
 @pytest.fixture
 def panel(qtbot):
-    from morph_app.gui.collection_panel import CollectionPanel
+    from morph_app.gui.collection.panel import CollectionPanel
 
     p = CollectionPanel()
     # before pytest-qt closes and deletes the panel: its jobs stop while it exists

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from morph_app.model.collection.state import load_folder, solve_pair, thumbnail_parts
 
 import morph_app as ma
 from morph_app.io.svg import shape_to_svg
-from morph_app.model.collection import load_folder, solve_pair, thumbnail_parts
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "core"))
 from letter_shapes import digit_8, letter_b, letter_o  # noqa: E402
@@ -42,7 +42,7 @@ def test_the_folder_loads_shapes_of_several_parts(folder):
     assert [s.name for s in shapes] == ["B.svg", "O.svg", "eight.svg", "ring.json"]
     assert [len(s.parts) for s in shapes] == [3, 2, 3, 1]
     assert [s.several for s in shapes] == [True, True, True, False]
-    from morph_app.model.collection import CollectionModel
+    from morph_app.model.collection.state import CollectionModel
 
     model = CollectionModel()
     model.set_shapes(shapes, n_samples=N)

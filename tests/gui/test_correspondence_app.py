@@ -8,13 +8,13 @@ import pytest
 import morph_app as ma
 from morph_app.core.options import SolveOptions
 from morph_app.export import export_geodesic
-from morph_app.gui.correspondence import MorphOverlays
-from morph_app.gui.morph_view import MorphView
+from morph_app.gui.curves.correspondence import MorphOverlays
+from morph_app.gui.curves.morph_view import MorphView
+from morph_app.gui.curves.stretch import ColouringChoice
 from morph_app.gui.render import render_frames
-from morph_app.gui.stretch import ColouringChoice
-from morph_app.model.document import Document
-from morph_app.model.frame_overlays import stretch_bin_of, stretch_colors
-from morph_app.model.solve import SolveOutput, SolveRequest, compute_output
+from morph_app.model.curves.document import Document
+from morph_app.model.curves.frame_overlays import stretch_bin_of, stretch_colors
+from morph_app.model.curves.solve import SolveOutput, SolveRequest, compute_output
 
 
 def _circle(n=60, r=1.0):

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from app_driver import load_pair, settle
 
-from morph_app.gui.drag_throttle import DragThrottle
-from morph_app.model.mouse import MouseEvent
+from morph_app.gui.common.drag_throttle import DragThrottle
+from morph_app.model.curves.mouse import MouseEvent
 
 
 def test_without_a_drag_every_call_runs_at_once(qtbot):
@@ -53,7 +53,7 @@ def test_the_throttle_spaces_calls_by_its_interval(qtbot):
 def test_the_landmark_table_follows_a_drag_and_shows_its_end_at_once(window, qtbot, curves):
     src, tgt = curves
     load_pair(qtbot, window, src, tgt, lam=1000.0)
-    from morph_app.model import edits
+    from morph_app.model.curves import edits
     window.push(edits.add_landmark(window.doc, 0.5, 0.5))
     settle(qtbot, window)
     table = window.landmark_list.table

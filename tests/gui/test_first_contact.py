@@ -10,9 +10,9 @@ from PySide6.QtWidgets import QCheckBox, QDoubleSpinBox, QWidgetAction
 
 from morph_app import Curve
 from morph_app.core.options import Method
-from morph_app.gui.canvas import EMPTY_BOX
-from morph_app.model import edits
-from morph_app.model.document import LandmarkPair
+from morph_app.gui.curves.canvas import EMPTY_BOX
+from morph_app.model.curves import edits
+from morph_app.model.curves.document import LandmarkPair
 
 
 # -- 1: the first stroke on an empty canvas keeps its shape ------------------------------
@@ -446,7 +446,7 @@ def test_morph_view_labels_cover_no_dot_of_any_shape(window, qtbot, curves):
 
 
 def test_the_busy_indicator_animates_only_for_a_solve_that_takes_a_while(window, qtbot):
-    from morph_app.gui.solver_panel import BUSY_AFTER_MS, DONE_AFTER_MS
+    from morph_app.gui.curves.solver_panel import BUSY_AFTER_MS, DONE_AFTER_MS
 
     panel = window.solver_panel
     panel.set_busy(True)

@@ -10,7 +10,7 @@ from PySide6.QtGui import QDropEvent
 from PySide6.QtWidgets import QMessageBox
 
 from morph_app.examples import list_examples, load_example
-from morph_app.model import edits
+from morph_app.model.curves import edits
 
 
 def test_every_example_opens_and_solves(window, qtbot):

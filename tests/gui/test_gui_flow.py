@@ -6,8 +6,8 @@ from app_driver import SOLVE_MS, load_pair, mouse, settle, to_data
 from PySide6.QtCore import QEvent, QPoint, Qt
 
 import morph_app as ma
-from morph_app.model import edits
-from morph_app.model.mouse import MouseEvent
+from morph_app.model.curves import edits
+from morph_app.model.curves.mouse import MouseEvent
 
 
 def test_draw_a_curve_with_real_mouse_events(window, qtbot):
@@ -190,7 +190,7 @@ def test_dragging_keeps_results_coming_and_ends_on_the_final_state(window, qtbot
 
 
 def test_close_during_a_solve_stops_the_thread(qtbot, curves, bare_window):
-    from morph_app.gui.jobs import live_jobs
+    from morph_app.gui.common.jobs import live_jobs
 
     win = bare_window
     src, tgt = curves
@@ -226,8 +226,8 @@ def test_motion_mode_hides_the_curve_docks_and_curves_mode_restores_them(window)
 
 def test_landmark_free_comparison_is_solved_once_while_landmarks_change():
     import morph_app as ma
-    from morph_app.model.document import Document, LandmarkPair
-    from morph_app.model.solve import ComparisonCache, compute_output
+    from morph_app.model.curves.document import Document, LandmarkPair
+    from morph_app.model.curves.solve import ComparisonCache, compute_output
 
     calls = []
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from PySide6.QtWidgets import QApplication
 
-from morph_app.gui.skeleton_view3d import bone_segments, opengl_available, share_gl_contexts
+from morph_app.gui.motion.skeleton_view3d import bone_segments, opengl_available, share_gl_contexts
 from morph_app.motion import (
     analyze_gait,
     blend_motions,
@@ -31,7 +31,7 @@ FIG5 = "Fig. 5: walk_a + walk_b_delayed"
 
 @pytest.fixture
 def panel(qtbot):
-    from morph_app.gui.motion_panel import MotionPanel
+    from morph_app.gui.motion.panel import MotionPanel
 
     def finish(w):  # before pytest-qt closes and deletes the panel: a blend may still run
         w.set_playing(False)
@@ -168,7 +168,7 @@ def test_one_playhead_drives_every_view(qtbot, loaded):
 
 def _check_drawn(view, k, pose):
     """Clip ``k`` is drawn in ``pose`` (as laid out) by either view."""
-    from morph_app.gui.skeleton_view3d import SkeletonSideView, to_gl
+    from morph_app.gui.motion.skeleton_view3d import SkeletonSideView, to_gl
 
     if isinstance(view, SkeletonSideView):
         seg = bone_segments(pose + view.offsets[k], view.clips[k].parents)
@@ -206,7 +206,7 @@ def test_options_panel_writes_the_settings(qtbot, loaded):
 
 
 def test_side_view_switch_keeps_the_clips(qtbot, loaded):
-    from morph_app.gui.skeleton_view3d import SkeletonSideView
+    from morph_app.gui.motion.skeleton_view3d import SkeletonSideView
 
     panel = loaded
     if not opengl_available():
@@ -228,7 +228,7 @@ def _needs_opengl():
 
 def test_3d_view_updates_on_play(qtbot, loaded):
     _needs_opengl()
-    from morph_app.gui.skeleton_view3d import SkeletonView3D, to_gl
+    from morph_app.gui.motion.skeleton_view3d import SkeletonView3D, to_gl
 
     panel = loaded
     view = panel.skeleton_view

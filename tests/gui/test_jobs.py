@@ -6,7 +6,7 @@ import time
 import pytest
 
 from morph_app import Cancelled, InputError
-from morph_app.gui.jobs import JobRunner, live_jobs
+from morph_app.gui.common.jobs import JobRunner, live_jobs
 
 
 @pytest.fixture
@@ -112,7 +112,7 @@ def test_shutdown_joins_and_refuses_new_jobs(qtbot, runner):
 
 
 def test_check_raises_cancelled():
-    from morph_app.gui.jobs import JobContext
+    from morph_app.gui.common.jobs import JobContext
 
     ev = threading.Event()
     ctx = JobContext(1, ev, lambda batch: None)
@@ -144,7 +144,7 @@ def test_the_idle_thread_runs_the_next_job_and_the_runner_reports_idle_between(q
 
 
 def test_an_idle_thread_ends_after_its_linger_time_and_at_shutdown(qtbot, monkeypatch):
-    from morph_app.gui import jobs
+    from morph_app.gui.common import jobs
 
     monkeypatch.setattr(jobs, "LINGER_S", 0.15)
     a, b = JobRunner("linger-a"), JobRunner("linger-b")

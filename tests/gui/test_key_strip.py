@@ -8,7 +8,7 @@ from app_driver import SOLVE_MS, load_pair
 from PySide6.QtCore import Qt
 
 import morph_app as ma
-from morph_app.model import edits
+from morph_app.model.curves import edits
 
 T = np.linspace(0, 1, 50)
 

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import morph_app as ma
-from morph_app.gui.landmark_audit import BAR_ROLE, FLAG_ROLE, AuditController
-from morph_app.model.document import Document, LandmarkPair
-from morph_app.model.solve import compute_output
+from morph_app.gui.curves.landmark_audit import BAR_ROLE, FLAG_ROLE, AuditController
+from morph_app.model.curves.document import Document, LandmarkPair
+from morph_app.model.curves.solve import compute_output
 
 SOLVE_MS = 60000
 
@@ -28,7 +28,7 @@ def _true(s0):
 def _load(window, qtbot, pairs):
     a, b = _pair()
     doc = window.doc
-    window.push(ma.model.edits.Edit("project", "load", {
+    window.push(ma.model.curves.edits.Edit("project", "load", {
         "source": a, "target": b, "landmarks": tuple(pairs),
         "settings": doc.settings.replace(lam=20.0, n_samples=80)}))
 
@@ -57,7 +57,7 @@ def test_cost_bars_show_the_audit_numbers(window, qtbot):
     assert "costs far more" in table.item(2, 3).text()
     assert "3× the median" in table.item(2, col).toolTip()
     # moving a pair makes the bars stale until its own audit arrives
-    window.push(ma.model.edits.move_landmark(window.doc, 2, 1, 0.5))
+    window.push(ma.model.curves.edits.move_landmark(window.doc, 2, 1, 0.5))
     assert table.item(2, col).data(BAR_ROLE) is None
     qtbot.waitUntil(lambda: window.audit.view is not None and window.scheduler.idle
                     and window.audit.runner.idle, timeout=SOLVE_MS)
@@ -114,7 +114,7 @@ def test_suggest_accept_adds_a_landmark_and_undo_removes_it(window, qtbot):
     window.undo_stack.undo()
     assert window.doc.landmarks == ()
     # a changed curve makes the suggestions stale
-    window.push(ma.model.edits.reverse_curve(window.doc, "target"))
+    window.push(ma.model.curves.edits.reverse_curve(window.doc, "target"))
     assert len(panel.pending) == 0 and len(panel.ghosts.shown()) == 0
     qtbot.waitUntil(lambda: window.scheduler.idle and window.audit.runner.idle,
                     timeout=SOLVE_MS)

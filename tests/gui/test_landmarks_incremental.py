@@ -12,11 +12,12 @@ import pytest
 from app_driver import load_pair, settle
 from PySide6.QtCore import Qt
 
-from morph_app.gui.canvas import MARKER_SIZE
-from morph_app.gui.label_layer import ViewToScene
-from morph_app.gui.landmark_list import LandmarkList
-from morph_app.model import edits, palette
-from morph_app.model.document import LandmarkPair
+from morph_app.gui.common.label_layer import ViewToScene
+from morph_app.gui.curves.canvas import MARKER_SIZE
+from morph_app.gui.curves.landmark_list import LandmarkList
+from morph_app.model import palette
+from morph_app.model.curves import edits
+from morph_app.model.curves.document import LandmarkPair
 from morph_app.model.labels import KERNEL_FROM, place_labels
 
 N_PAIRS = 150  # 300 labels: the kernel's (and its update's) side of place_labels

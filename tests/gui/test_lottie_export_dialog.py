@@ -4,9 +4,9 @@ import json
 
 from morph_app.core.timing import Timing
 from morph_app.examples import load_example
-from morph_app.gui.export_dialog import ExportDialog, name_for_format
-from morph_app.model.document import Document
-from morph_app.model.solve import compute_output
+from morph_app.gui.curves.export_dialog import ExportDialog, name_for_format
+from morph_app.model.curves.document import Document
+from morph_app.model.curves.solve import compute_output
 
 EXPORT_MS = 60000
 

@@ -12,7 +12,7 @@ from PySide6.QtCore import QMimeData, QPointF, Qt, QUrl
 from PySide6.QtGui import QDropEvent
 from PySide6.QtWidgets import QApplication
 
-from morph_app.gui.skeleton_view3d import share_gl_contexts
+from morph_app.gui.motion.skeleton_view3d import share_gl_contexts
 
 if QApplication.instance() is None:  # before pytest-qt makes it: GL views share shaders
     share_gl_contexts()
@@ -118,7 +118,7 @@ def _colour_pixels(path, rgb, tol=40):
 
 
 def test_screenshot_of_motion_mode(tmp_path):
-    from morph_app.gui.motion_panel import CLIP_COLORS
+    from morph_app.gui.motion.panel import CLIP_COLORS
 
     out = tmp_path / "motion.png"
     proc = _run_cli([A, B, "--screenshot", out], tmp_path)
@@ -144,7 +144,7 @@ def test_screenshot_with_the_3d_view(tmp_path):
     """Under X (``DISPLAY`` set, xcb): the 3-D view's picture is painted into the window's."""
     if not os.environ.get("DISPLAY"):
         pytest.skip("needs an X display with OpenGL (e.g. Xvfb); offscreen has no GL")
-    from morph_app.gui.motion_panel import CLIP_COLORS
+    from morph_app.gui.motion.panel import CLIP_COLORS
 
     out = tmp_path / "motion3d.png"
     proc = _run_cli([A, B, "--screenshot", out], tmp_path, platform="xcb")

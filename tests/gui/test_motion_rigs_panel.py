@@ -19,7 +19,7 @@ pytestmark = needs_bandai
 
 @pytest.fixture
 def panel(qtbot):
-    from morph_app.gui.motion_panel import MotionPanel
+    from morph_app.gui.motion.panel import MotionPanel
 
     def finish(w):
         w.set_playing(False)

@@ -8,7 +8,8 @@ from PySide6.QtGui import QMouseEvent, QUndoStack
 from PySide6.QtWidgets import QApplication
 
 from morph_app import InputError
-from morph_app.gui.motion_timeline import (
+from morph_app.gui.motion.playhead import Playhead, TimeMap
+from morph_app.gui.motion.timeline import (
     Contact,
     FeatureTimesCommand,
     FeatureTimesEdit,
@@ -16,7 +17,6 @@ from morph_app.gui.motion_timeline import (
     contact_intervals,
     foot_color,
 )
-from morph_app.gui.playhead import Playhead, TimeMap
 
 FPS = 30.0
 N = 91  # 3 s

@@ -27,7 +27,7 @@ SETTINGS = dict(n_samples=24, lam=5.0)
 
 @pytest.fixture
 def view(qtbot):
-    from morph_app.gui.parts_view import PartsView
+    from morph_app.gui.parts.view import PartsView
 
     v = PartsView(eight(), eight(1.2), ROWS, **SETTINGS)
     qtbot.addWidget(v)
@@ -70,7 +70,7 @@ def test_re_pairing_a_part_drops_the_landmarks_of_its_old_pair(view, qtbot):
 
 
 def test_a_view_without_landmarks_has_nothing_to_audit(qtbot):
-    from morph_app.gui.parts_view import PartsView
+    from morph_app.gui.parts.view import PartsView
 
     v = PartsView(eight(), eight(1.1), n_samples=16)
     qtbot.addWidget(v)
@@ -107,7 +107,7 @@ def _drag(view, src, dst, modifiers=Qt.KeyboardModifier.NoModifier):
 
 @pytest.mark.parametrize("how", ["button", "shift"])
 def test_a_drag_in_landmark_mode_adds_a_part_landmark(qtbot, how):
-    from morph_app.gui.parts_view import PartsView
+    from morph_app.gui.parts.view import PartsView
 
     v = PartsView(eight(), eight(1.2), n_samples=24)
     qtbot.addWidget(v)

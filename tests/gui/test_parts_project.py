@@ -38,8 +38,8 @@ def solved(qtbot, win):
 
 @pytest.fixture
 def parts_window(qtbot):
-    from morph_app.gui.parts_view import PartsView
-    from morph_app.gui.parts_window import PartsWindow
+    from morph_app.gui.parts.view import PartsView
+    from morph_app.gui.parts.window import PartsWindow
 
     view = PartsView(eight_like(), eight_like(1.2, holes_lower_first=True),
                      [((0, 0.0), (0, 0.25))], source_holes=[False, True, True],
@@ -88,7 +88,7 @@ def test_save_as_then_open_gives_the_same_parts_pins_and_pairing(parts_window, q
     assert project.settings == {"n_samples": 24, "lam": 2.0}
 
     # File ▸ Open in a fresh window: the same parts, pins and pairing
-    from morph_app.gui.parts_window import open_parts_window
+    from morph_app.gui.parts.window import open_parts_window
 
     other = open_parts_window([str(path)])
     other.no_prompts = True
@@ -213,7 +213,7 @@ def test_landmarks_added_in_the_window_are_saved(parts_window, qtbot, tmp_path):
 
 def test_unsaved_work_is_autosaved_and_offered_back(parts_window, qtbot, tmp_path,
                                                      monkeypatch):
-    from morph_app.gui.parts_window import parts_window_for_project
+    from morph_app.gui.parts.window import parts_window_for_project
     from morph_app.io.project import recovery_path
 
     monkeypatch.setenv("MORPH_APP_RECOVERY_DIR", str(tmp_path / "state"))

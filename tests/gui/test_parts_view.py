@@ -26,7 +26,7 @@ def eight_like(scale=1.0, holes_lower_first=False):
 
 @pytest.fixture
 def view(qtbot):
-    from morph_app.gui.parts_view import PartsView
+    from morph_app.gui.parts.view import PartsView
 
     v = PartsView(eight_like(), eight_like(1.2, holes_lower_first=True), n_samples=32)
     qtbot.addWidget(v)
@@ -113,7 +113,7 @@ def test_export_draws_every_part(view, tmp_path):
 
 
 def test_the_app_opens_two_drawings_of_several_parts_in_the_parts_view(qtbot, tmp_path):
-    from morph_app.gui.parts_window import open_parts_window
+    from morph_app.gui.parts.window import open_parts_window
     from morph_app.io.svg import shape_to_svg
 
     (tmp_path / "a.svg").write_text(shape_to_svg(eight_like()))

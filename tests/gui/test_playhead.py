@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from morph_app import InputError
-from morph_app.gui.playhead import (
+from morph_app.gui.motion.playhead import (
     MAX_SPEED,
     MIN_SPEED,
     SPEEDS,

@@ -144,7 +144,7 @@ _CLOSE_CHILD = textwrap.dedent("""
 
     app = QApplication([])
     from morph_app import Curve
-    from morph_app.gui.jobs import live_jobs
+    from morph_app.gui.common.jobs import live_jobs
     from morph_app.gui.main_window import MainWindow
     from morph_app.model import edits
 
@@ -183,8 +183,8 @@ def test_closing_during_a_large_solve_exits_cleanly(tmp_path, child_env):
 
 def test_close_cancels_and_joins_the_solve_thread(qtbot, curves, bare_window):
     """No solve thread outlives the window (the core stops within its cancel latency)."""
-    from morph_app.gui.jobs import live_jobs
-    from morph_app.model import edits
+    from morph_app.gui.common.jobs import live_jobs
+    from morph_app.model.curves import edits
 
     win = bare_window
     src, tgt = curves

@@ -7,13 +7,13 @@ import threading
 import numpy as np
 
 import morph_app as ma
-from morph_app.gui.jobs import JobRunner, live_jobs
-from morph_app.gui.scheduler import describe_result
-from morph_app.gui.solver_warmup import PREPARING_TEXT, STARTING_TEXT, SolverWarmUp
-from morph_app.model import edits
-from morph_app.model.document import Document, LandmarkPair
-from morph_app.model.frame_overlays import crossing_report
-from morph_app.model.solve import PREVIEW_FRAMES, compute_output, preview_request
+from morph_app.gui.common.jobs import JobRunner, live_jobs
+from morph_app.gui.common.solver_warmup import PREPARING_TEXT, STARTING_TEXT, SolverWarmUp
+from morph_app.gui.curves.scheduler import describe_result
+from morph_app.model.curves import edits
+from morph_app.model.curves.document import Document, LandmarkPair
+from morph_app.model.curves.frame_overlays import crossing_report
+from morph_app.model.curves.solve import PREVIEW_FRAMES, compute_output, preview_request
 
 SOLVE_MS = 20000
 
@@ -197,7 +197,7 @@ def _solve_pair(window, qtbot, n_samples=60):
 
 
 def test_the_window_solves_in_the_solver_process(window, qtbot):
-    from morph_app.gui import solver_pool
+    from morph_app.gui.common import solver_pool
 
     proc = solver_pool.solver_process(solver_pool.SOLVE)
     out = _solve_pair(window, qtbot)
@@ -213,7 +213,7 @@ def test_a_solver_process_that_died_is_replaced_by_the_next_solve(window, qtbot)
     import os
     import signal
 
-    from morph_app.gui import solver_pool
+    from morph_app.gui.common import solver_pool
 
     _solve_pair(window, qtbot)
     proc = solver_pool.solver_process(solver_pool.SOLVE)
@@ -225,7 +225,7 @@ def test_a_solver_process_that_died_is_replaced_by_the_next_solve(window, qtbot)
 
 
 def test_with_solver_processes_off_the_window_solves_in_a_thread(window, qtbot, monkeypatch):
-    from morph_app.gui import solver_pool
+    from morph_app.gui.common import solver_pool
 
     monkeypatch.setenv("MORPH_APP_SOLVER_PROCESS", "0")
     assert solver_pool.solver_process(solver_pool.SOLVE) is None
@@ -234,7 +234,7 @@ def test_with_solver_processes_off_the_window_solves_in_a_thread(window, qtbot, 
 
 
 def test_closing_during_a_long_process_solve_stops_it(bare_window, qtbot):
-    from morph_app.gui import solver_pool
+    from morph_app.gui.common import solver_pool
 
     win = bare_window
     a, b = _pair()
@@ -252,7 +252,7 @@ def test_the_heap_is_settled_only_once_the_window_is_idle(qtbot):
     import gc
     import weakref
 
-    from morph_app.gui.heap import IdleHeap
+    from morph_app.gui.common.heap import IdleHeap
 
     class Node:
         pass
@@ -287,7 +287,7 @@ def test_a_change_after_a_quiet_spell_solves_at_once_and_a_burst_is_one_solve(wi
                                                                                monkeypatch):
     from PySide6.QtWidgets import QApplication
 
-    from morph_app.gui import scheduler
+    from morph_app.gui.curves import scheduler
 
     monkeypatch.setattr(scheduler, "_THROTTLE_MS", 400)
     a, b = _pair()
@@ -346,7 +346,7 @@ def test_the_first_solve_of_the_documents_kind_goes_first(window, qtbot):
 
 def test_on_an_empty_cache_the_status_bar_says_the_rest_compiles_after_the_first_solve(
         window, qtbot):
-    from morph_app.gui.solver_warmup import REST_TEXT
+    from morph_app.gui.common.solver_warmup import REST_TEXT
 
     gate = threading.Event()
     warm = SolverWarmUp(window.scheduler, warm_up=lambda: gate.wait(10),

@@ -9,7 +9,7 @@ from app_driver import SOLVE_MS, load_pair, settle
 from PySide6.QtCore import QPoint, QPointF, Qt
 
 import morph_app as ma
-from morph_app.model import edits
+from morph_app.model.curves import edits
 
 
 def _blobs():

@@ -5,8 +5,8 @@ import pyqtgraph as pg
 import pytest
 from PySide6.QtCore import QPointF
 
-from morph_app.gui.segments_item import ColourSegments
-from morph_app.gui.style import make_plot, pen
+from morph_app.gui.common.segments_item import ColourSegments
+from morph_app.gui.common.style import make_plot, pen
 
 RED, BLUE = (0.9, 0.05, 0.05, 1.0), (0.05, 0.1, 0.9, 1.0)
 

@@ -8,8 +8,8 @@ import pytest
 from PySide6.QtWidgets import QApplication
 
 from morph_app import InputError
-from morph_app.gui.playhead import Playhead, TimeMap
-from morph_app.gui.skeleton_view3d import (
+from morph_app.gui.motion.playhead import Playhead, TimeMap
+from morph_app.gui.motion.skeleton_view3d import (
     FigureLayout,
     SkeletonClip,
     SkeletonSideView,
@@ -150,7 +150,7 @@ def test_clip_frame_follows_its_time_map():
 @pytest.fixture
 def gl_scene(qtbot):
     pytest.importorskip("OpenGL", reason="PyOpenGL is not installed (pip install PyOpenGL)")
-    from morph_app.gui.skeleton_view3d import SkeletonGLScene
+    from morph_app.gui.motion.skeleton_view3d import SkeletonGLScene
 
     scene = SkeletonGLScene()
     removed, added = scene.set_clips([clip("A"), clip("B", lateral=0.5)])
@@ -276,7 +276,7 @@ def _needs_gl(qtbot):
 def test_3d_view_unavailable_is_a_clear_error(qtbot):
     if opengl_available():
         pytest.skip("OpenGL works here")
-    from morph_app.gui.skeleton_view3d import OpenGLUnavailable, SkeletonView3D
+    from morph_app.gui.motion.skeleton_view3d import OpenGLUnavailable, SkeletonView3D
 
     with pytest.raises(OpenGLUnavailable, match="SkeletonSideView"):
         SkeletonView3D()
@@ -285,7 +285,7 @@ def test_3d_view_unavailable_is_a_clear_error(qtbot):
 @pytest.fixture
 def view3d(qtbot):
     _needs_gl(qtbot)
-    from morph_app.gui.skeleton_view3d import SkeletonView3D
+    from morph_app.gui.motion.skeleton_view3d import SkeletonView3D
 
     view = SkeletonView3D()
     qtbot.addWidget(view)
@@ -335,7 +335,7 @@ def pg_vector(values):
 
 
 def test_one_playhead_drives_the_views_and_the_timelines(side_view, qtbot):
-    from morph_app.gui.motion_timeline import MotionTimeline
+    from morph_app.gui.motion.timeline import MotionTimeline
 
     ta = np.linspace(0.0, 59 / FPS, 30)
     warp = TimeMap.from_warp(ta, 0.5 * ta)  # B plays at half speed in A's time

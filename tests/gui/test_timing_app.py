@@ -8,13 +8,13 @@ import pytest
 
 import morph_app as ma
 from morph_app.core.timing import EasingCurve, Timing
-from morph_app.gui.easing_editor import TimingPanel
-from morph_app.gui.export_dialog import ExportOptions, export_job
-from morph_app.gui.morph_view import MorphView
-from morph_app.model import edits
-from morph_app.model.document import Document
-from morph_app.model.solve import compute_output
-from morph_app.model.timing_state import MORPH_SECONDS, PLAYBACK_FPS
+from morph_app.gui.curves.easing_editor import TimingPanel
+from morph_app.gui.curves.export_dialog import ExportOptions, export_job
+from morph_app.gui.curves.morph_view import MorphView
+from morph_app.model.curves import edits
+from morph_app.model.curves.document import Document
+from morph_app.model.curves.solve import compute_output
+from morph_app.model.curves.timing_state import MORPH_SECONDS, PLAYBACK_FPS
 
 SOLVE_MS = 60000
 

@@ -7,7 +7,7 @@ An automatic collection in a worker thread that frees Qt wrappers deadlocked the
 import gc
 import threading
 
-from morph_app.gui.heap import collect_if_due, collect_on_ui_thread
+from morph_app.gui.common.heap import collect_if_due, collect_on_ui_thread
 
 
 class _Cycle:

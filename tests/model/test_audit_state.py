@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 import morph_app as ma
-from morph_app.model.audit_state import audit_request, costliest_outlier, run_audit
-from morph_app.model.document import Document, LandmarkPair
-from morph_app.model.solve import compute_output
-from morph_app.model.suggestion_state import Pending
+from morph_app.model.curves.audit_state import audit_request, costliest_outlier, run_audit
+from morph_app.model.curves.document import Document, LandmarkPair
+from morph_app.model.curves.solve import compute_output
+from morph_app.model.curves.suggestion_state import Pending
 
 
 def test_outlier_rule():

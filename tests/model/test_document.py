@@ -6,16 +6,16 @@ import pytest
 from fake_canvas import FakeCanvas, line
 
 from morph_app import Curve, InputError, SolveOptions
-from morph_app.model import edits
-from morph_app.model.document import (
+from morph_app.model.curves import edits
+from morph_app.model.curves.document import (
     Document,
     LandmarkPair,
     settings_from_project,
     settings_to_project,
 )
-from morph_app.model.mouse import MouseDispatcher, MouseEvent
+from morph_app.model.curves.mouse import MouseDispatcher, MouseEvent
+from morph_app.model.curves.stroke import stroke_to_curve
 from morph_app.model.palette import label_for
-from morph_app.model.stroke import stroke_to_curve
 
 
 def test_the_model_imports_no_qt():
@@ -95,7 +95,7 @@ def test_solve_request_needs_two_compatible_curves_and_passes_matched_pairs_only
 
 def test_unmatched_partner_is_predicted_by_the_warp():
     from morph_app import Warp
-    from morph_app.model.solve import SolveOutput
+    from morph_app.model.curves.solve import SolveOutput
 
     class Res:
         warp = Warp([0, 0.5, 1], [0, 0.8, 1])

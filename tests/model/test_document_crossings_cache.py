@@ -3,9 +3,9 @@
 import numpy as np
 
 from morph_app.core.curve import Curve
-from morph_app.model import document as document_module
-from morph_app.model import edits
-from morph_app.model.document import Document, LandmarkPair
+from morph_app.model.curves import document as document_module
+from morph_app.model.curves import edits
+from morph_app.model.curves.document import Document, LandmarkPair
 
 
 def _circle(closed: bool) -> Curve:

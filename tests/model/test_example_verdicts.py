@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from morph_app.examples import load_example
-from morph_app.model.audit_state import AuditRequest, run_audit
-from morph_app.model.document import settings_from_project
-from morph_app.model.solve import SolveRequest, request_options
+from morph_app.model.curves.audit_state import AuditRequest, run_audit
+from morph_app.model.curves.document import settings_from_project
+from morph_app.model.curves.solve import SolveRequest, request_options
 
 # what each description promises, pair by pair: "far more" (the costliest-pair flag),
 # "contradictory" (the core's rule), "" (nothing to say)

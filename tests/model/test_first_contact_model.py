@@ -7,12 +7,12 @@ from fake_canvas import FakeCanvas, line
 
 from morph_app import Curve, InputError, SolveOptions
 from morph_app.core.options import Method
-from morph_app.model import edits
-from morph_app.model.anchor import Anchor, anchor_frames
-from morph_app.model.document import Document, LandmarkPair, predicted_from_text
+from morph_app.model.curves import edits
+from morph_app.model.curves.anchor import Anchor, anchor_frames
+from morph_app.model.curves.document import Document, LandmarkPair, predicted_from_text
+from morph_app.model.curves.mouse import MouseDispatcher, MouseEvent
+from morph_app.model.curves.solve import method_run
 from morph_app.model.labels import boxes_overlap, place_labels
-from morph_app.model.mouse import MouseDispatcher, MouseEvent
-from morph_app.model.solve import method_run
 from morph_app.model.words import SETTING_WORDS
 
 

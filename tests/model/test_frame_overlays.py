@@ -5,7 +5,7 @@ import pytest
 
 import morph_app as ma
 from morph_app.core.warp import Warp
-from morph_app.model.frame_overlays import (
+from morph_app.model.curves.frame_overlays import (
     STRETCH_BINS,
     correspondence_segments,
     crossing_report,

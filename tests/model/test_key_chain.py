@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import morph_app as ma
-from morph_app.model.key_chain import KeyChain
+from morph_app.model.curves.key_chain import KeyChain
 
 T = np.linspace(0, 1, 40)
 

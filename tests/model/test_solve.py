@@ -11,8 +11,8 @@ from morph_app import Cancelled, Curve
 from morph_app.core.energy import evaluate_energy
 from morph_app.core.options import Method
 from morph_app.core.sampling import sample_for_matching
-from morph_app.model.document import Document, LandmarkPair
-from morph_app.model.solve import (
+from morph_app.model.curves.document import Document, LandmarkPair
+from morph_app.model.curves.solve import (
     ComparisonCache,
     compute_output,
     describe_error,

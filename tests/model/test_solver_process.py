@@ -11,8 +11,8 @@ import pytest
 from morph_app import Cancelled, InputError
 from morph_app.core.errors import InternalError
 from morph_app.examples import load_example
-from morph_app.model.document import Document
-from morph_app.model.solve import compute_output, solve_in_process
+from morph_app.model.curves.document import Document
+from morph_app.model.curves.solve import compute_output, solve_in_process
 from morph_app.model.solver_process import CANCEL, PROGRESS, SolverProcess
 
 
@@ -200,7 +200,7 @@ def test_a_child_on_a_warm_cache_never_says_it_compiles():
 def test_a_killed_child_is_said_as_the_solver_stopped_not_an_internal_error():
     import signal
 
-    from morph_app.model.solve import describe_error
+    from morph_app.model.curves.solve import describe_error
     from morph_app.model.solver_process import SolverStopped
 
     p = SolverProcess("killed", warm=False)

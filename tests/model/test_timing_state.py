@@ -6,10 +6,10 @@ import pytest
 
 import morph_app as ma
 from morph_app.core.timing import EasingCurve, Timing
-from morph_app.model import edits
-from morph_app.model.anchor import Anchor, anchor_frames
-from morph_app.model.document import Document
-from morph_app.model.timing_state import (
+from morph_app.model.curves import edits
+from morph_app.model.curves.anchor import Anchor, anchor_frames
+from morph_app.model.curves.document import Document
+from morph_app.model.curves.timing_state import (
     MORPH_SECONDS,
     PLAYBACK_FPS,
     Loop,

@@ -173,8 +173,8 @@ def test_a_pool_worker_killed_under_a_call_fails_it_and_the_next_call_gets_a_new
 
 # -- the warm-up's compile child --------------------------------------------------------------
 def _warm_up(monkeypatch, tmp_path, child):
-    from morph_app.gui import solver_pool
-    from morph_app.gui.solver_warmup import SolverWarmUp
+    from morph_app.gui.common import solver_pool
+    from morph_app.gui.common.solver_warmup import SolverWarmUp
 
     monkeypatch.setenv("MORPH_APP_SOLVER_PROCESS", "0")  # compile in a throwaway child
     monkeypatch.setattr(solver_pool, "_unavailable", False)

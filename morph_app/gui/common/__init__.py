@@ -1,0 +1,1 @@
+"""What every mode shares: look and feel, dialogs, jobs, solver processes, small widgets."""

@@ -1,0 +1,1 @@
+"""Shapes of several parts: the pairing view and the window around it."""

@@ -1,0 +1,785 @@
+"""Collection mode's model: a folder of shapes, their growing distance matrix, its map,
+a selection of two, the Karcher mean with its principal modes, and once the matrix is
+complete the elastic depth of every shape (its outliers marked) and, when asked, clusters.
+
+Qt-free, like the curves :class:`~morph_app.model.curves.document.Document`: the Collection panel
+observes a :class:`CollectionModel` through its events and changes it through its methods;
+:func:`run_distances` and :func:`run_mean` are the job bodies the app's worker runs.
+
+Distances follow ``ma.distance_matrix``'s default rule (``"one-way"``): for ``i < j``,
+``D[i, j] = D[j, i] = match(curves[i], curves[j]).distance``, with the labels both curves
+carry as landmarks. Pairs are solved row by row (row ``k`` = the pairs ``(i, k)``, ``i < k``),
+so shapes join the map one at a time.
+
+Progressive map, the stated rule: a shape is *placed* once its distances to every placed
+shape before it are known (in row order: once its row is done); unknown entries are never
+guessed. The map is the classical MDS of the placed shapes' matrix, turned and shifted
+(never scaled) onto the previous map so the points do not jump or flip as shapes join.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ...core.curve import Curve
+from ...core.errors import InputError, InternalError
+from ...core.options import Method, SolveOptions
+from ..events import Emitter
+
+if TYPE_CHECKING:  # the collections package loads numba: only where a job runs
+    from ...collections.clustering import Clustering
+    from ...collections.depth import ElasticDepth
+    from ...collections.mean import ElasticMean
+    from ...collections.modes import ShapeModes
+
+__all__ = [
+    "COLLECTION_SAMPLES", "LANDMARKS_FILE", "MAX_MODES", "MODE_SIGMA",
+    "Shape", "load_folder", "collection_options", "shared_landmarks",
+    "MdsResult", "classical_mds", "align_coords", "row_pairs",
+    "PairDistance", "DistanceRequest", "DistanceOutput", "run_distances",
+    "MeanRequest", "MeanOutput", "run_mean", "ShapeView", "thumbnail_points",
+    "CollectionEvents", "CollectionModel", "MAX_CLUSTERS", "CLUSTER_METHODS",
+]
+
+#: grid size of the collection's matches: n² / 2 pairs must finish while the user watches
+COLLECTION_SAMPLES = 64
+#: a file of this name in the folder holds the shapes' landmarks (``morph-app distances``'
+#: ``--landmarks`` format: ``{"file name": {"label": parameter}}``), not a shape
+LANDMARKS_FILE = "landmarks.json"
+#: most principal modes shown
+MAX_MODES = 3
+#: the mode slider runs from -MODE_SIGMA to +MODE_SIGMA standard deviations
+MODE_SIGMA = 2.0
+#: landmark weight when the folder has landmarks (as ``morph-app distances --landmarks``)
+LANDMARK_LAM = 10.0
+#: the mean's iteration limit and gradient tolerance (radians) in the app
+MEAN_STEPS = 30
+MEAN_TOL = 1e-3
+#: most clusters the map colours (one colour each)
+MAX_CLUSTERS = 8
+#: the clustering methods offered, as ``ma.cluster`` names them (the first is the default)
+CLUSTER_METHODS = ("kmedoids", "average", "complete")
+
+
+# -- loading ------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Shape:
+    """One member of the collection.
+
+    Attributes
+    ----------
+    name : str
+        The file name (what the map and messages call it).
+    path : Path or None
+        Where it was read from (None for shapes made in code).
+    curve : Curve
+        The shape's curve; for a shape of several parts, its first part (the outline).
+    labels : dict
+        Label → reference parameter of ``curve`` (possibly empty).
+    parts : tuple of Curve
+        Every part of a shape of several parts (a multi-part SVG); empty for a curve.
+    """
+
+    name: str
+    path: Path | None
+    curve: Curve
+    labels: dict = field(default_factory=dict)
+    parts: tuple = ()
+
+    @property
+    def several(self) -> bool:
+        """Whether the shape has several parts."""
+        return len(self.parts) > 1
+
+
+def _read_landmarks(path: Path, names: list[str]) -> list[dict]:
+    from ...io.curve_files import parse_json_bytes, read_input_bytes
+
+    doc = parse_json_bytes(read_input_bytes(path, "landmarks file"))
+    if not isinstance(doc, dict):
+        raise InputError(f'{path}: expected a JSON object {{"file name": {{"label": '
+                         "parameter}}")
+    out: list[dict] = [{} for _ in names]
+    for key, labels in doc.items():
+        if key not in names:
+            raise InputError(f"{path}: landmarks for {key!r}, which is not a shape of this "
+                             "folder")
+        if not isinstance(labels, dict):
+            raise InputError(f'{path}: landmarks of {key!r} must be an object '
+                             '{"label": parameter}')
+        out[names.index(key)] = labels
+    return out
+
+
+def load_folder(folder) -> list[Shape]:
+    """The curve files of ``folder`` (by name), with ``landmarks.json`` if it has one.
+
+    Raises
+    ------
+    InputError
+        Not a folder, fewer than two curve files, a file that does not read, mixed open
+        and closed curves or dimensions, bad landmarks — naming the file.
+    """
+    from ...collections.inputs import as_collection
+    from ...io import CURVE_SUFFIXES
+
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise InputError(f"{folder}: not a folder")
+    files = sorted(p for p in folder.iterdir()
+                   if p.is_file() and not p.name.startswith(".")
+                   and p.suffix.lower() in CURVE_SUFFIXES and p.name != LANDMARKS_FILE)
+    if len(files) < 2:
+        raise InputError(f"{folder}: a collection needs at least two curve files "
+                         f"({', '.join(CURVE_SUFFIXES)}), found {len(files)}")
+    items = []
+    for f in files:
+        try:
+            items.append(_load_item(f))
+        except InputError as exc:
+            raise InputError(f"{f.name}: {exc}") from None
+    names = [f.name for f in files]
+    lm_file = folder / LANDMARKS_FILE
+    labels = _read_landmarks(lm_file, names) if lm_file.is_file() else [{} for _ in files]
+    # one validation with the library's words (mixed kinds, dimensions, label ranges)
+    coll = as_collection(items, landmarks=labels, min_size=2, names=names,
+                         what=f"collection {folder.name}", allow_parts=True)
+    if coll.parts:  # shapes of several parts: every pair by match_shapes
+        return [Shape(name=n, path=f, curve=c.parts[0], parts=tuple(c.parts))
+                for n, f, c in zip(names, files, coll.curves, strict=True)]
+    return [Shape(name=n, path=f, curve=c, labels=dict(lab))
+            for n, f, c, lab in zip(names, files, coll.curves, coll.labels, strict=True)]
+
+
+def _load_item(path: Path):
+    """A curve, or the list of parts of a multi-part SVG (issue 31)."""
+    from ...io import load_curve, load_shape
+
+    if path.suffix.lower() == ".svg":
+        shape = load_shape(path)
+        if len(shape) > 1:
+            return list(shape.parts)
+    return load_curve(path)
+
+
+def shared_landmarks(source: Shape, target: Shape) -> np.ndarray:
+    """``(L, 2)`` pairs ``(s_source, s_target)`` of the labels both shapes carry, by
+    ``s_source`` (what the distance of the pair used)."""
+    from ...collections.inputs import pair_landmarks
+
+    return pair_landmarks(source.labels, target.labels)
+
+
+def collection_options(shapes, **settings) -> SolveOptions:
+    """The collection's solver settings: ``COLLECTION_SAMPLES``, λ = 10 with landmarks.
+
+    ``settings`` (any of :class:`SolveOptions`) override the defaults.
+    """
+    has_labels = any(s.labels for s in shapes)
+    base = {"n_samples": COLLECTION_SAMPLES, "lam": LANDMARK_LAM if has_labels else 0.0}
+    base.update(settings)
+    return SolveOptions.from_mapping(base, strict=True)
+
+
+# -- classical MDS --------------------------------------------------------------------------
+@dataclass(frozen=True)
+class MdsResult:
+    """Classical (Torgerson) MDS of a distance matrix.
+
+    Attributes
+    ----------
+    coords : (n, dims) array
+        Centred at the origin, axes by decreasing eigenvalue.
+    eigenvalues : (dims,) array
+        Of the double-centred matrix ``B = -J D² J / 2``; negative ones (a matrix that is
+        not Euclidean) are clipped to 0 in ``coords``.
+    """
+
+    coords: np.ndarray
+    eigenvalues: np.ndarray
+
+
+def classical_mds(D, dims: int = 2) -> MdsResult:
+    """Points whose distances best match ``D``: double centring, top eigenvectors.
+
+    Parameters
+    ----------
+    D : (n, n) array_like
+        Symmetric, zero diagonal, finite.
+    dims : int
+
+    Returns
+    -------
+    MdsResult
+        For a Euclidean ``D`` of points in ``dims`` dimensions, ``coords`` equal those
+        points up to a rigid motion.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> xy = np.array([[0.0, 0.0], [3.0, 0.0], [0.0, 4.0]])
+    >>> D = np.linalg.norm(xy[:, None] - xy[None], axis=-1)
+    >>> got = classical_mds(D).coords
+    >>> bool(np.allclose(np.linalg.norm(got[:, None] - got[None], axis=-1), D))
+    True
+    """
+    D = np.asarray(D, dtype=float)
+    if D.ndim != 2 or D.shape[0] != D.shape[1]:
+        raise InputError(f"a distance matrix must be square, got shape {D.shape}")
+    if not np.all(np.isfinite(D)):
+        raise InputError("the distance matrix has unknown (NaN) or infinite entries")
+    if not np.allclose(D, D.T, rtol=1e-9, atol=1e-12):
+        raise InputError("the distance matrix is not symmetric")
+    n = D.shape[0]
+    if n == 0:
+        return MdsResult(np.zeros((0, dims)), np.zeros(dims))
+    J = np.eye(n) - 1.0 / n
+    B = -0.5 * J @ (D ** 2) @ J
+    w, V = np.linalg.eigh(0.5 * (B + B.T))
+    order = np.argsort(w)[::-1][:dims]
+    w_top, V_top = w[order], V[:, order]
+    if len(order) < dims:  # fewer points than axes
+        w_top = np.r_[w_top, np.zeros(dims - len(order))]
+        V_top = np.c_[V_top, np.zeros((n, dims - len(order)))]
+    coords = V_top * np.sqrt(np.clip(w_top, 0.0, None))
+    return MdsResult(coords=coords - coords.mean(axis=0), eigenvalues=w_top)
+
+
+def align_coords(reference, coords) -> np.ndarray:
+    """``coords`` turned (or mirrored) and shifted onto ``reference``, never scaled.
+
+    Orthogonal Procrustes over the rows both give (rows of ``reference`` that are NaN are
+    left out). Returns an array like ``coords``.
+    """
+    ref = np.asarray(reference, dtype=float)
+    X = np.asarray(coords, dtype=float)
+    rows = np.all(np.isfinite(ref), axis=1)
+    if rows.sum() < 2:
+        return X.copy()
+    a, b = ref[rows], X[rows]
+    ca, cb = a.mean(axis=0), b.mean(axis=0)
+    U, _, Vt = np.linalg.svd((b - cb).T @ (a - ca))
+    return (X - cb) @ (U @ Vt) + ca
+
+
+def row_pairs(n: int) -> list[list[tuple[int, int]]]:
+    """Rows of pairs in the order they are solved: row ``k`` is ``[(0, k), …, (k-1, k)]``."""
+    return [[(i, k) for i in range(k)] for k in range(1, n)]
+
+
+# -- the distance job ---------------------------------------------------------------------
+@dataclass(frozen=True)
+class PairDistance:
+    """One solved entry: ``match(curves[i], curves[j]).distance`` with ``i < j``."""
+
+    i: int
+    j: int
+    distance: float
+
+
+@dataclass(frozen=True)
+class DistanceRequest:
+    """A snapshot of what to solve (immutable: the worker reads it freely).
+
+    Attributes
+    ----------
+    curves : tuple of Curve
+    labels : tuple of dict
+    options : SolveOptions
+    pairs : tuple of (i, j)
+        The pairs still to solve, ``i < j``, in row order.
+    """
+
+    curves: tuple
+    labels: tuple
+    options: SolveOptions
+    pairs: tuple
+
+
+@dataclass(frozen=True)
+class DistanceOutput:
+    """Every pair the job solved."""
+
+    pairs: tuple
+
+
+def solve_pair(request: DistanceRequest, i: int, j: int, cancel=None) -> float:
+    """``match(curves[i], curves[j]).distance`` with the labels both carry; for shapes of
+    several parts (:class:`~morph_app.collections.inputs.PartsItem`),
+    ``match_shapes(...).distance``."""
+    from ...collections.inputs import PartsItem, pair_landmarks
+    from ...core.match import match
+
+    a, b = request.curves[i], request.curves[j]
+    if isinstance(a, PartsItem):
+        from ...core.parts import match_shapes
+
+        return float(match_shapes(a.parts, b.parts, options=request.options,
+                                  cancel=cancel).distance)
+
+    lm = pair_landmarks(request.labels[i], request.labels[j])
+    return float(match(request.curves[i], request.curves[j], landmarks=lm,
+                       options=request.options, cancel=cancel).distance)
+
+
+def run_distances(request: DistanceRequest, progress: Callable[[PairDistance], None] | None
+                  = None, cancel=None) -> DistanceOutput:
+    """The job body: solve ``request.pairs`` in order, reporting each as it finishes.
+
+    Raises :class:`~morph_app.Cancelled` (from ``match``) once ``cancel`` is set.
+    """
+    from ...core.errors import Cancelled
+
+    done = []
+    for i, j in request.pairs:
+        if cancel is not None and cancel.is_set():
+            raise Cancelled("cancelled")
+        item = PairDistance(i, j, solve_pair(request, i, j, cancel))
+        done.append(item)
+        if progress is not None:
+            progress(item)
+    return DistanceOutput(pairs=tuple(done))
+
+
+# -- the mean job -----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class MeanRequest:
+    """What the mean job needs (immutable)."""
+
+    curves: tuple
+    labels: tuple
+    options: SolveOptions
+    max_steps: int = MEAN_STEPS
+    tol: float = MEAN_TOL
+
+
+@dataclass(frozen=True)
+class MeanOutput:
+    """The Karcher mean and its principal modes.
+
+    Attributes
+    ----------
+    mean : morph_app.collections.ElasticMean
+    modes : morph_app.collections.ShapeModes
+    dropped : tuple of str
+        Labels left out of the mean because some shape lacks them.
+    """
+
+    mean: ElasticMean
+    modes: ShapeModes
+    dropped: tuple = ()
+
+
+def run_mean(request: MeanRequest, progress: Callable | None = None,
+             cancel=None) -> MeanOutput:
+    """The job body: ``elastic_mean`` then ``shape_modes`` (serial, in the job's thread).
+
+    ``progress(evaluations, F)`` after each pass of alignments.
+    """
+    from ...collections.mean import elastic_mean
+    from ...collections.modes import shape_modes
+
+    # the mean carries the labels every shape has; the others are said, not warned about
+    common = set.intersection(*(set(lab) for lab in request.labels))
+    dropped = tuple(sorted(set().union(*request.labels) - common))
+    labels = ([{k: v for k, v in lab.items() if k in common} for lab in request.labels]
+              if common else None)
+    # not converging is said in the result's message (the panel shows it) and warned as a
+    # MeanNotConverged; catch_warnings is not used: it changes global state from a thread
+    # the mean aligns with the plain DP ("auto"'s polish stalls its line search: mean.py)
+    options = request.options
+    if options.method.value == "auto":
+        options = dataclasses.replace(options, method=Method.DP)
+    mean = elastic_mean(list(request.curves), landmarks=labels, tol=request.tol,
+                        max_steps=request.max_steps, jobs=1, progress=progress,
+                        cancel=cancel, options=options)
+    k = min(MAX_MODES, len(request.curves) - 1)
+    modes = shape_modes(mean=mean, k=k, jobs=1, cancel=cancel)
+    return MeanOutput(mean=mean, modes=modes, dropped=dropped)
+
+
+# -- what the views draw ----------------------------------------------------------------------
+@dataclass(frozen=True)
+class ShapeView:
+    """The shape the mean view shows: the mean, or a shape along a mode.
+
+    Attributes
+    ----------
+    curve : Curve
+    labels : tuple of str
+    landmarks : (L, d) array
+        Points of ``curve`` at the mean's label parameters.
+    caption : str
+    """
+
+    curve: Curve
+    labels: tuple
+    landmarks: np.ndarray
+    caption: str
+
+
+def thumbnail_parts(parts, center, size: float) -> list[np.ndarray]:
+    """Every part's first two coordinates, the whole shape centred at ``center`` with
+    largest extent ``size`` (one ``(N, 2)`` array per part, closed parts closed)."""
+    pts = [c.nodes()[0][:, :2] if c.closed else c.points[:, :2] for c in parts]
+    everything = np.vstack(pts)
+    lo, hi = everything.min(axis=0), everything.max(axis=0)
+    extent = float(np.max(hi - lo))
+    scale = size / extent if extent > 0 else 0.0
+    mid = 0.5 * (lo + hi)
+    return [(p - mid) * scale + np.asarray(center, dtype=float)[:2] for p in pts]
+
+
+def thumbnail_points(curve: Curve, center, size: float) -> np.ndarray:
+    """``curve``'s first two coordinates, centred at ``center``, largest extent ``size``.
+
+    Returns an ``(N, 2)`` array (closed curves repeat their first point).
+    """
+    pts = curve.nodes()[0][:, :2] if curve.closed else curve.points[:, :2]
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    extent = float(np.max(hi - lo))
+    scale = size / extent if extent > 0 else 0.0
+    return (pts - 0.5 * (lo + hi)) * scale + np.asarray(center, dtype=float)[:2]
+
+
+# -- the model ------------------------------------------------------------------------------
+class CollectionEvents:
+    """``loaded`` (folder), ``distances`` (entries added), ``map`` (coords changed),
+    ``selection`` (tuple of indices), ``mean`` (MeanOutput or None), ``mode`` (ShapeView),
+    ``groups`` (the model, after its depth or clusters changed)."""
+
+    def __init__(self):
+        self.groups = Emitter()
+        self.loaded = Emitter()
+        self.distances = Emitter()
+        self.map = Emitter()
+        self.selection = Emitter()
+        self.mean = Emitter()
+        self.mode = Emitter()
+
+
+class CollectionModel:
+    """The collection, its distance matrix as far as it is known, and what is shown.
+
+    Attributes
+    ----------
+    shapes : list of Shape
+    folder : Path or None
+    options : SolveOptions
+    distances : (n, n) array
+        Known entries; NaN where a pair is not solved yet (the diagonal is 0).
+    coords : (n, 2) array
+        Map positions; NaN rows for shapes not placed yet.
+    selection : tuple of int
+        At most two shape indices, the newest last.
+    result : MeanOutput or None
+    mode, sigma : int, float
+        The mode shown and how far along it (standard deviations).
+    depth : ElasticDepth or None
+        Every shape's elastic depth and the outliers, once the matrix is complete.
+    clusters : Clustering or None
+        The clusters the map is coloured by (``set_clusters``), once the matrix is complete.
+    n_clusters : int
+        Clusters asked for (0: none); ``cluster_method`` how.
+    """
+
+    def __init__(self):
+        self.events = CollectionEvents()
+        self.shapes: list[Shape] = []
+        self.folder: Path | None = None
+        self.options = SolveOptions(n_samples=COLLECTION_SAMPLES)
+        self.distances = np.zeros((0, 0))
+        self.coords = np.zeros((0, 2))
+        self.selection: tuple[int, ...] = ()
+        self.result: MeanOutput | None = None
+        self.mode = 0
+        self.sigma = 0.0
+        self.depth: ElasticDepth | None = None
+        self.clusters: Clustering | None = None
+        self.n_clusters = 0
+        self.cluster_method = CLUSTER_METHODS[0]
+
+    # -- loading ----------------------------------------------------------------------
+    def open_folder(self, folder, **settings) -> None:
+        """Load ``folder``'s shapes (see :func:`load_folder`); the matrix starts empty."""
+        shapes = load_folder(folder)
+        self.set_shapes(shapes, folder=Path(folder), **settings)
+
+    def set_shapes(self, shapes, folder: Path | None = None, **settings) -> None:
+        """Replace the collection (at least two shapes); ``settings`` as for
+        :func:`collection_options`."""
+        shapes = list(shapes)
+        if len(shapes) < 2:
+            raise InputError(f"a collection needs at least two shapes, got {len(shapes)}")
+        options = collection_options(shapes, **settings)
+        n = len(shapes)
+        self.shapes, self.folder, self.options = shapes, folder, options
+        self.distances = np.full((n, n), np.nan)
+        np.fill_diagonal(self.distances, 0.0)
+        self.coords = np.full((n, 2), np.nan)
+        self.selection = ()
+        self.result = None
+        self.mode, self.sigma = 0, 0.0
+        self.depth, self.clusters = None, None
+        self._place()
+        self.events.loaded.emit(self.folder)
+        self.events.map.emit(self.coords)
+        self.events.selection.emit(self.selection)
+        self.events.mean.emit(None)
+
+    def __len__(self) -> int:
+        return len(self.shapes)
+
+    @property
+    def names(self) -> list[str]:
+        return [s.name for s in self.shapes]
+
+    # -- distances --------------------------------------------------------------------
+    @property
+    def n_pairs(self) -> int:
+        n = len(self.shapes)
+        return n * (n - 1) // 2
+
+    @property
+    def n_known(self) -> int:
+        iu = np.triu_indices(len(self.shapes), 1)
+        return int(np.isfinite(self.distances[iu]).sum())
+
+    @property
+    def complete(self) -> bool:
+        return bool(self.shapes) and self.n_known == self.n_pairs
+
+    def distance_request(self) -> DistanceRequest:
+        """The pairs not solved yet, in row order."""
+        todo = tuple(p for row in row_pairs(len(self.shapes)) for p in row
+                     if not np.isfinite(self.distances[p]))
+        return DistanceRequest(curves=self._items(),
+                               labels=tuple(s.labels for s in self.shapes),
+                               options=self.options, pairs=todo)
+
+    @property
+    def has_parts(self) -> bool:
+        """Whether a shape has several parts (then every pair is a shape match)."""
+        return any(s.several for s in self.shapes)
+
+    def _items(self) -> tuple:
+        if not self.has_parts:
+            return tuple(s.curve for s in self.shapes)
+        from ...collections.inputs import PartsItem
+
+        return tuple(PartsItem(parts=s.parts or (s.curve,)) for s in self.shapes)
+
+    def add_distances(self, items) -> None:
+        """Enter solved pairs (:class:`PairDistance`); the map follows when shapes join."""
+        items = list(items)
+        n = len(self.shapes)
+        for it in items:
+            if not (0 <= it.i < it.j < n):
+                raise InternalError(f"pair ({it.i}, {it.j}) is not of this collection "
+                                    f"({n} shapes)")
+            self.distances[it.i, it.j] = self.distances[it.j, it.i] = it.distance
+        if items:
+            self.events.distances.emit(self.n_known)
+            if self._place():
+                self.events.map.emit(self.coords)
+            if self.complete and self.depth is None:
+                self._analyse()
+
+    # -- depth and clusters (from the complete matrix, in the calling thread: numpy only)
+    def _analyse(self) -> None:
+        from ...collections.depth import depth_from_distances
+
+        if len(self.shapes) >= 3:
+            self.depth = depth_from_distances(self.labelled_distances())
+        self.clusters = self._clustering()
+        self.events.groups.emit(self)
+
+    def labelled_distances(self):
+        """The complete matrix as a :class:`~morph_app.collections.DistanceMatrix` named
+        by the files."""
+        from ...collections.labelled import DistanceMatrix
+
+        if not self.complete:
+            raise InputError(f"the distances are not all known yet ({self.n_known} of "
+                             f"{self.n_pairs})")
+        return DistanceMatrix(self.distances, self.names)
+
+    def _clustering(self):
+        if self.n_clusters < 2 or not self.complete:
+            return None
+        from ...collections.clustering import cluster
+
+        return cluster(self.labelled_distances(), min(self.n_clusters, len(self.shapes)),
+                       method=self.cluster_method)
+
+    def set_clusters(self, k: int, method: str | None = None) -> None:
+        """Colour the map by ``k`` clusters (0 or 1: no clusters), computed once the matrix
+        is complete (at once if it is).
+
+        Raises
+        ------
+        InputError
+            ``k`` outside ``0 … MAX_CLUSTERS``, an unknown method, or a hierarchy with no
+            cut into ``k`` clusters (the clusters are then left off).
+        """
+        method = self.cluster_method if method is None else str(method)
+        if method not in CLUSTER_METHODS:
+            raise InputError(f"unknown clustering method {method!r}; choose one of "
+                             f"{', '.join(CLUSTER_METHODS)}")
+        if isinstance(k, bool) or not isinstance(k, int | np.integer) or not (
+                0 <= k <= MAX_CLUSTERS):
+            raise InputError(f"the number of clusters must be a whole number in 0 … "
+                             f"{MAX_CLUSTERS}, got {k!r}")
+        self.n_clusters, self.cluster_method = int(k), method
+        try:
+            self.clusters = self._clustering()
+        except InputError:
+            self.clusters = None
+            self.events.groups.emit(self)
+            raise
+        self.events.groups.emit(self)
+
+    def duplicates(self) -> list[tuple[str, ...]]:
+        """Names of shapes that are the same curve (their distances are 0), in groups."""
+        from ...collections.inputs import as_collection, duplicate_groups
+
+        if not self.shapes:
+            return []
+        coll = as_collection([s.curve for s in self.shapes], names=self.names, min_size=1)
+        return duplicate_groups(coll)
+
+    def outliers(self) -> list[int]:
+        """Shapes flagged by their elastic depth (least deep first; empty until known)."""
+        return [] if self.depth is None else [int(i) for i in self.depth.outliers]
+
+    def placed(self) -> list[int]:
+        """Shapes on the map: each has known distances to every placed shape before it."""
+        out: list[int] = []
+        for k in range(len(self.shapes)):
+            if all(np.isfinite(self.distances[k, s]) for s in out):
+                out.append(k)
+            else:
+                break  # in row order a later shape cannot be complete before this one
+        return out
+
+    def _place(self) -> bool:
+        """Recompute the map from the placed shapes; True if it changed."""
+        members = self.placed()
+        placed_before = np.all(np.isfinite(self.coords), axis=1)
+        if placed_before.sum() == len(members) and len(members) != 1:
+            return False
+        new = np.full_like(self.coords, np.nan)
+        if len(members) == 1:
+            new[members[0]] = 0.0
+        elif members:
+            sub = self.distances[np.ix_(members, members)]
+            xy = classical_mds(sub).coords
+            xy = align_coords(self.coords[members], xy)
+            new[members] = xy
+        changed = not np.array_equal(np.isfinite(new), np.isfinite(self.coords)) or (
+            not np.allclose(np.nan_to_num(new), np.nan_to_num(self.coords)))
+        self.coords = new
+        return changed
+
+    def map_size(self) -> float:
+        """The diameter of the placed points (1 while fewer than two are placed)."""
+        xy = self.coords[np.all(np.isfinite(self.coords), axis=1)]
+        if len(xy) < 2:
+            return 1.0
+        span = float(np.max(xy.max(axis=0) - xy.min(axis=0)))
+        return span if span > 0 else 1.0
+
+    # -- selection --------------------------------------------------------------------
+    def toggle(self, index: int) -> tuple[int, ...]:
+        """Select shape ``index`` (the oldest of two is dropped) or deselect it."""
+        if not 0 <= index < len(self.shapes):
+            raise InputError(f"no shape {index}: the collection has {len(self.shapes)}")
+        if index in self.selection:
+            sel = tuple(i for i in self.selection if i != index)
+        else:
+            sel = (self.selection + (index,))[-2:]
+        self.selection = sel
+        self.events.selection.emit(sel)
+        return sel
+
+    def clear_selection(self) -> None:
+        self.selection = ()
+        self.events.selection.emit(self.selection)
+
+    def selected_pair(self) -> tuple[Shape, Shape]:
+        """The two selected shapes, first picked first (source, target)."""
+        if len(self.selection) != 2:
+            raise InputError("pick two shapes on the map (click one, then another)")
+        a, b = self.selection
+        return self.shapes[a], self.shapes[b]
+
+    # -- mean and modes ---------------------------------------------------------------
+    def mean_request(self) -> MeanRequest:
+        if not self.shapes:
+            raise InputError("open a folder of shapes first")
+        if self.has_parts:
+            several = next(s.name for s in self.shapes if s.several)
+            raise InputError(f"{several} is a shape of several parts: the map and the "
+                             "distances hold, the mean and its modes are for single curves")
+        return MeanRequest(curves=tuple(s.curve for s in self.shapes),
+                           labels=tuple(s.labels for s in self.shapes), options=self.options)
+
+    def set_result(self, result: MeanOutput | None) -> None:
+        self.result = result
+        self.mode = 0
+        self.sigma = 0.0
+        self.events.mean.emit(result)
+        if result is not None:
+            self.events.mode.emit(self.view())
+
+    @property
+    def n_modes(self) -> int:
+        return 0 if self.result is None else len(self.result.modes.variances)
+
+    def set_mode(self, mode: int, sigma: float | None = None) -> ShapeView:
+        """Show ``sigma`` standard deviations (default: the current) along ``mode``."""
+        if self.result is None:
+            raise InputError("the mean is not computed yet")
+        if not 0 <= int(mode) < self.n_modes:
+            raise InputError(f"mode {mode} is not one of the {self.n_modes} modes")
+        sigma = self.sigma if sigma is None else float(sigma)
+        if not np.isfinite(sigma) or abs(sigma) > MODE_SIGMA:
+            raise InputError(f"sigma must lie in [-{MODE_SIGMA:g}, {MODE_SIGMA:g}], "
+                             f"got {sigma!r}")
+        self.mode, self.sigma = int(mode), sigma
+        view = self.view()
+        self.events.mode.emit(view)
+        return view
+
+    def set_sigma(self, sigma: float) -> ShapeView:
+        return self.set_mode(self.mode, sigma)
+
+    def view(self) -> ShapeView:
+        """The mean (``sigma`` = 0) or the shape ``sigma`` σ along ``mode``, landmarks on it."""
+        if self.result is None:
+            raise InputError("the mean is not computed yet")
+        mean, modes = self.result.mean, self.result.modes
+        if self.sigma == 0.0:
+            curve = mean.mean
+            caption = f"mean of {len(self.shapes)} shapes"
+        else:
+            curve = modes.along(self.mode, self.sigma)
+            caption = (f"mode {self.mode + 1} ({100 * modes.explained[self.mode]:.0f}% of "
+                       f"variance): {self.sigma:+.1f} σ")
+        labels = tuple(sorted(mean.landmarks, key=lambda k: mean.landmarks[k]))
+        params = [mean.landmarks[k] for k in labels]
+        pts = curve.sample(params) if labels else np.zeros((0, curve.dim))
+        return ShapeView(curve=curve, labels=labels, landmarks=pts, caption=caption)
+
+    def explained(self) -> list[float]:
+        return [] if self.result is None else [float(x) for x in
+                                               self.result.modes.explained]
+
+    def mean_labels(self) -> Mapping[str, float]:
+        return {} if self.result is None else dict(self.result.mean.landmarks)
