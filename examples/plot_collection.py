@@ -21,11 +21,11 @@ if len(sys.argv) > 1:  # run as a script into a folder (the test suite): no wind
     matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from morph_app.model.collection.state import classical_mds
 
 import morph_app as ma
 from morph_app.collections import depth_from_distances, distance_matrix, shape_modes
 from morph_app.examples import load_example
+from morph_app.model.collection.state import classical_mds
 
 rng = np.random.default_rng(1)
 N = 32  # grid of the matches: enough to tell these shapes apart

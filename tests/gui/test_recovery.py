@@ -28,7 +28,7 @@ _CHILD = textwrap.dedent("""
 
     app = QApplication([])
     from morph_app.gui.main_window import MainWindow
-    from morph_app.model import edits
+    from morph_app.model.curves import edits
 
     win = MainWindow()
     win.show()
@@ -146,7 +146,7 @@ _CLOSE_CHILD = textwrap.dedent("""
     from morph_app import Curve
     from morph_app.gui.common.jobs import live_jobs
     from morph_app.gui.main_window import MainWindow
-    from morph_app.model import edits
+    from morph_app.model.curves import edits
 
     win = MainWindow()
     win.ask_unsaved = lambda: "discard"

@@ -4,6 +4,12 @@ import json
 
 import numpy as np
 import pytest
+
+import morph_app as ma
+from morph_app import InputError
+from morph_app.collections import distance_matrix
+from morph_app.core.synthetic import random_smooth_curve
+from morph_app.io import save_curve
 from morph_app.model.collection.state import (
     LANDMARKS_FILE,
     CollectionModel,
@@ -18,12 +24,6 @@ from morph_app.model.collection.state import (
     run_mean,
     thumbnail_points,
 )
-
-import morph_app as ma
-from morph_app import InputError
-from morph_app.collections import distance_matrix
-from morph_app.core.synthetic import random_smooth_curve
-from morph_app.io import save_curve
 
 N = 32  # grid size: small, the entries are compared with match at the same settings
 

@@ -3,6 +3,11 @@ equal to the library's on the same matrix, cleared by a new folder."""
 
 import numpy as np
 import pytest
+
+import morph_app as ma
+from morph_app import InputError
+from morph_app.collections import cluster, depth_from_distances
+from morph_app.core.synthetic import random_smooth_curve
 from morph_app.model.collection.state import (
     MAX_CLUSTERS,
     CollectionModel,
@@ -10,11 +15,6 @@ from morph_app.model.collection.state import (
     Shape,
     row_pairs,
 )
-
-import morph_app as ma
-from morph_app import InputError
-from morph_app.collections import cluster, depth_from_distances
-from morph_app.core.synthetic import random_smooth_curve
 
 
 def _model(n):

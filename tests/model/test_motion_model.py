@@ -4,11 +4,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
+from morph_app import InputError
 from morph_app.model.motion.settings import MotionSettings
 from morph_app.model.motion.state import MotionModel, run_blend
 from morph_app.model.motion.views import contact_triples, playback_times
-
-from morph_app import InputError
 from morph_app.motion import (
     BlendMethod,
     blend_motions,

@@ -4,10 +4,10 @@ warnings for the status bar), and draws the figure from the body's carrier."""
 import numpy as np
 import pytest
 from bandai_clips import BN_RUN, BN_WALK, bandai, needs_bandai
-from morph_app.model.motion.state import MotionModel, run_blend
-from morph_app.model.motion.views import clip_figure
 from real_clips import DATA
 
+from morph_app.model.motion.state import MotionModel, run_blend
+from morph_app.model.motion.views import clip_figure
 from morph_app.motion import blend_motions, read_bvh
 from morph_app.motion.kinematics import forward_kinematics
 
