@@ -114,24 +114,9 @@ def add_mean_parser(sub) -> argparse.ArgumentParser:
 def collection_files(inputs) -> list[Path]:
     """Files of a collection: listed files as given, folders' curve or clip files by name."""
     from ..io import CURVE_SUFFIXES
+    from ..io.collection_files import collection_files as files_of
 
-    suffixes = tuple(CURVE_SUFFIXES) + (CLIP_SUFFIX,)
-    files: list[Path] = []
-    for item in inputs:
-        path = Path(item)
-        if path.is_dir():
-            found = sorted(p for p in path.iterdir()
-                           if p.is_file() and not p.name.startswith(".")
-                           and p.suffix.lower() in suffixes)
-            if not found:
-                raise InputError(f"{path}: no curve files ({', '.join(suffixes)}) in this "
-                                 "folder")
-            files.extend(found)
-        elif path.exists():
-            files.append(path)
-        else:
-            raise InputError(f"{path}: no such file or folder")
-    return files
+    return files_of(inputs, tuple(CURVE_SUFFIXES) + (CLIP_SUFFIX,))
 
 
 def _names(files: list[Path]) -> list[str]:
@@ -142,46 +127,13 @@ def _names(files: list[Path]) -> list[str]:
 
 
 def _load(path: Path, closed: bool):
-    from ..core.curve import Curve
-
     if path.suffix.lower() == CLIP_SUFFIX:
         from ..motion.bvh import read_bvh
 
         return read_bvh(path)
-    from ..io import load_curve
+    from ..io.collection_files import load_item
 
-    if path.suffix.lower() == ".svg":  # a drawing of several parts is one item of parts
-        from ..io import load_shape
-
-        shape = load_shape(path)
-        if len(shape) > 1:
-            return list(shape.parts)
-    curve = load_curve(path)
-    if closed and not curve.closed:
-        curve = Curve(curve.points, closed=True)
-    return curve
-
-
-def _read_landmarks(path, names: list[str], files: list[Path]) -> list[dict]:
-    from ..io.curve_files import parse_json_bytes, read_input_bytes
-
-    doc = parse_json_bytes(read_input_bytes(path, "landmarks file"))
-    if not isinstance(doc, dict):
-        raise InputError(f"{path}: expected a JSON object {{\"file name\": {{\"label\": "
-                         "parameter}}}}")
-    lookup: dict[str, int] = {}
-    for k, (name, f) in enumerate(zip(names, files, strict=True)):
-        for key in {name, f.name, str(f)}:
-            lookup.setdefault(key, k)
-    out: list[dict] = [{} for _ in files]
-    for key, labels in doc.items():
-        if key not in lookup:
-            raise InputError(f"{path}: landmarks for {key!r}, which is not one of the inputs")
-        if not isinstance(labels, dict):
-            raise InputError(f"{path}: landmarks of {key!r} must be an object "
-                             "{\"label\": parameter}")
-        out[lookup[key]] = labels
-    return out
+    return load_item(path, closed)
 
 
 def _check_jobs(args) -> None:
@@ -373,7 +325,11 @@ def _prepare(args, files: list[Path], names: list[str]):
 
     # named by their files, so a message says "b.csv", not "curve 1"
     items = [Named(_load(f, args.closed), name) for f, name in zip(files, names, strict=True)]
-    landmarks = _read_landmarks(args.landmarks, names, files) if args.landmarks else None
+    landmarks = None
+    if args.landmarks:
+        from ..io.collection_files import read_landmarks
+
+        landmarks = read_landmarks(args.landmarks, files, names)
     return options, items, landmarks
 
 

@@ -30,6 +30,7 @@ import numpy as np
 from ...core.curve import Curve
 from ...core.errors import InputError, InternalError
 from ...core.options import Method, SolveOptions
+from ...io.collection_files import LANDMARKS_FILE
 from ..events import Emitter
 
 if TYPE_CHECKING:  # the collections package loads numba: only where a job runs
@@ -49,9 +50,6 @@ __all__ = [
 
 #: grid size of the collection's matches: n² / 2 pairs must finish while the user watches
 COLLECTION_SAMPLES = 64
-#: a file of this name in the folder holds the shapes' landmarks (``morph-app distances``'
-#: ``--landmarks`` format: ``{"file name": {"label": parameter}}``), not a shape
-LANDMARKS_FILE = "landmarks.json"
 #: most principal modes shown
 MAX_MODES = 3
 #: the mode slider runs from -MODE_SIGMA to +MODE_SIGMA standard deviations
@@ -98,25 +96,6 @@ class Shape:
         return len(self.parts) > 1
 
 
-def _read_landmarks(path: Path, names: list[str]) -> list[dict]:
-    from ...io.curve_files import parse_json_bytes, read_input_bytes
-
-    doc = parse_json_bytes(read_input_bytes(path, "landmarks file"))
-    if not isinstance(doc, dict):
-        raise InputError(f'{path}: expected a JSON object {{"file name": {{"label": '
-                         "parameter}}")
-    out: list[dict] = [{} for _ in names]
-    for key, labels in doc.items():
-        if key not in names:
-            raise InputError(f"{path}: landmarks for {key!r}, which is not a shape of this "
-                             "folder")
-        if not isinstance(labels, dict):
-            raise InputError(f'{path}: landmarks of {key!r} must be an object '
-                             '{"label": parameter}')
-        out[names.index(key)] = labels
-    return out
-
-
 def load_folder(folder) -> list[Shape]:
     """The curve files of ``folder`` (by name), with ``landmarks.json`` if it has one.
 
@@ -128,25 +107,25 @@ def load_folder(folder) -> list[Shape]:
     """
     from ...collections.inputs import as_collection
     from ...io import CURVE_SUFFIXES
+    from ...io.collection_files import folder_files, load_item, read_landmarks
 
     folder = Path(folder)
     if not folder.is_dir():
         raise InputError(f"{folder}: not a folder")
-    files = sorted(p for p in folder.iterdir()
-                   if p.is_file() and not p.name.startswith(".")
-                   and p.suffix.lower() in CURVE_SUFFIXES and p.name != LANDMARKS_FILE)
+    files = folder_files(folder, skip=(LANDMARKS_FILE,))
     if len(files) < 2:
         raise InputError(f"{folder}: a collection needs at least two curve files "
                          f"({', '.join(CURVE_SUFFIXES)}), found {len(files)}")
     items = []
     for f in files:
         try:
-            items.append(_load_item(f))
+            items.append(load_item(f))
         except InputError as exc:
             raise InputError(f"{f.name}: {exc}") from None
     names = [f.name for f in files]
     lm_file = folder / LANDMARKS_FILE
-    labels = _read_landmarks(lm_file, names) if lm_file.is_file() else [{} for _ in files]
+    labels = (read_landmarks(lm_file, files, member="a shape of this folder")
+              if lm_file.is_file() else [{} for _ in files])
     # one validation with the library's words (mixed kinds, dimensions, label ranges)
     coll = as_collection(items, landmarks=labels, min_size=2, names=names,
                          what=f"collection {folder.name}", allow_parts=True)
@@ -155,17 +134,6 @@ def load_folder(folder) -> list[Shape]:
                 for n, f, c in zip(names, files, coll.curves, strict=True)]
     return [Shape(name=n, path=f, curve=c, labels=dict(lab))
             for n, f, c, lab in zip(names, files, coll.curves, coll.labels, strict=True)]
-
-
-def _load_item(path: Path):
-    """A curve, or the list of parts of a multi-part SVG (issue 31)."""
-    from ...io import load_curve, load_shape
-
-    if path.suffix.lower() == ".svg":
-        shape = load_shape(path)
-        if len(shape) > 1:
-            return list(shape.parts)
-    return load_curve(path)
 
 
 def shared_landmarks(source: Shape, target: Shape) -> np.ndarray:
