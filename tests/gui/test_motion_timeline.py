@@ -10,13 +10,12 @@ from PySide6.QtWidgets import QApplication
 from morph_app import InputError
 from morph_app.gui.motion.playhead import Playhead, TimeMap
 from morph_app.gui.motion.timeline import (
-    Contact,
     FeatureTimesCommand,
     FeatureTimesEdit,
     MotionTimeline,
-    contact_intervals,
     foot_color,
 )
+from morph_app.model.motion.views import Contact, contact_intervals
 
 FPS = 30.0
 N = 91  # 3 s

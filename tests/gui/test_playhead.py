@@ -13,8 +13,8 @@ from morph_app.gui.motion.playhead import (
     PlayheadBar,
     PlayheadState,
     TimeMap,
-    frame_at,
 )
+from morph_app.model.motion.views import frame_at
 
 
 # -- PlayheadState (no Qt) ---------------------------------------------------------------

@@ -11,7 +11,6 @@ from morph_app import InputError
 from morph_app.gui.motion.playhead import Playhead, TimeMap
 from morph_app.gui.motion.skeleton_view3d import (
     FigureLayout,
-    SkeletonClip,
     SkeletonSideView,
     bone_segments,
     contact_marks,
@@ -23,6 +22,7 @@ from morph_app.gui.motion.skeleton_view3d import (
     stacked_offsets,
     to_gl,
 )
+from morph_app.model.motion.views import ClipFigure
 
 # before pytest-qt makes the QApplication (collection imports every test module first);
 # every GL test gets its own view, and pyqtgraph caches shaders per process
@@ -54,7 +54,7 @@ def walker(n=60, lateral=0.0, speed=1.0, rng=None):
 
 def clip(name="A", n=60, lateral=0.0, contacts=((0, 14, "L"), (30, 44, "L"), (15, 29, "R")),
          time_map=None, color=(0.2, 0.4, 0.8, 1.0)):
-    return SkeletonClip(name, walker(n, lateral), PARENTS, FPS, contacts, FEET, color, time_map)
+    return ClipFigure(name, walker(n, lateral), PARENTS, FPS, contacts, FEET, color, time_map)
 
 
 # -- plain data and geometry (no Qt) --------------------------------------------------------
@@ -77,11 +77,11 @@ def test_clip_validation_messages():
         kw = dict(name="A", positions=good, parents=PARENTS, fps=FPS, contacts=[], feet=FEET)
         kw.update(change)
         with pytest.raises(InputError, match=msg):
-            SkeletonClip(**kw)
+            ClipFigure(**kw)
 
 
 def test_clip_colour_gets_an_alpha():
-    c = SkeletonClip("A", walker(5), PARENTS, FPS, color=(0.1, 0.2, 0.3))
+    c = ClipFigure("A", walker(5), PARENTS, FPS, color=(0.1, 0.2, 0.3))
     assert c.color == (0.1, 0.2, 0.3, 1.0)
 
 

@@ -29,6 +29,7 @@ sigStatus(str)
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -59,7 +60,6 @@ from ..common.style import configure_pyqtgraph, pen
 from .options import MotionOptions
 from .playhead import Playhead, PlayheadBar, TimeMap
 from .skeleton_view3d import (
-    SkeletonClip,
     SkeletonSideView,
     SkeletonView3D,
     make_skeleton_view,
@@ -494,10 +494,10 @@ class MotionPanel(QWidget):
                 "B": TimeMap(tm.shared, tm.b, tm.period_b)}
 
     def _skeleton_clip(self, fig: ClipFigure, color_key: str,
-                       time_map: TimeMap | None) -> SkeletonClip:
+                       time_map: TimeMap | None) -> ClipFigure:
         contacts = fig.contacts if fig.feet else ()
-        return SkeletonClip(fig.name, fig.positions, fig.parents, fig.fps, contacts,
-                            fig.feet or {}, CLIP_COLORS[color_key], time_map)
+        return dataclasses.replace(fig, contacts=contacts, color=CLIP_COLORS[color_key],
+                                   time_map=time_map)
 
     def _show_clips(self) -> None:
         """Hand the views and the playhead what they show now: the clips, and the blend

@@ -8,7 +8,8 @@ holds one state, advances it from a ``QTimer`` by the wall-clock time that reall
 and emits a signal per field that changed (napari's habit: an event per field).
 
 A view shows its own clip at the playhead's time through a :class:`TimeMap` (identity by
-default; a time warp maps the shared time onto clip B's time) and :func:`frame_at`.
+default; a time warp maps the shared time onto clip B's time) and
+:func:`~morph_app.model.motion.views.frame_at`.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from PySide6.QtWidgets import (
 
 from ...core.errors import InputError
 
-__all__ = ["PlayheadState", "Playhead", "PlayheadBar", "TimeMap", "frame_at", "MIN_SPEED",
+__all__ = ["PlayheadState", "Playhead", "PlayheadBar", "TimeMap", "MIN_SPEED",
            "MAX_SPEED", "SPEEDS"]
 
 MIN_SPEED = 0.05  # slower than 1/20 looks frozen
@@ -138,24 +139,6 @@ class PlayheadState:
     def with_duration(self, duration: float) -> PlayheadState:
         """A new length; the time is clamped into it."""
         return replace(self, duration=duration)
-
-
-def frame_at(time: float, fps: float, n_frames: int) -> int:
-    """The frame shown at ``time`` seconds of a clip: the last frame that has started.
-
-    Frame ``k`` starts at ``k / fps``; times before 0 show frame 0 and times past the end
-    the last frame. A tiny tolerance keeps ``k / fps`` itself on frame ``k`` despite
-    rounding.
-
-    >>> frame_at(0.1, 30.0, 100), frame_at(99.0, 30.0, 100), frame_at(-1.0, 30.0, 100)
-    (3, 99, 0)
-    """
-    if n_frames < 1:
-        raise InputError("a clip needs at least one frame")
-    if not fps > 0:
-        raise InputError(f"fps must be > 0, got {fps}")
-    k = int(np.floor(float(time) * fps + 1e-6))
-    return min(max(k, 0), n_frames - 1)
 
 
 @dataclass(frozen=True, eq=False)

@@ -3,7 +3,8 @@
 Both show several clips (A, B and the blend) at the shared playhead's time, side by side or
 overlaid (toggle), over the ground with each foot's contact marks: one footprint per
 contact interval, drawn bright while the foot is down. They take plain arrays
-(:class:`SkeletonClip`), never a ``Motion``, so they serve any source of poses.
+(:class:`~morph_app.model.motion.views.ClipFigure`), never a ``Motion``, so they serve any
+source of poses.
 
 * :class:`SkeletonView3D` orbits (left drag), pans (middle drag or Ctrl + left drag) and
   zooms (wheel) around a ground grid. Its GL items live in a :class:`SkeletonGLScene`,
@@ -32,8 +33,8 @@ sigLayoutChanged(object)
 from __future__ import annotations
 
 import functools
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Sequence
+from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
@@ -42,13 +43,13 @@ from PySide6.QtCore import QCoreApplication, QRect, Qt, Signal
 from PySide6.QtGui import QColor, QOffscreenSurface, QOpenGLContext
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QToolButton, QVBoxLayout, QWidget
 
-from ...core.errors import InputError, InternalError
+from ...core.errors import InternalError
+from ...model.motion.views import ClipFigure, Contact
 from ..common.style import configure_pyqtgraph, pen, qcolor
-from .playhead import Playhead, TimeMap, frame_at
-from .timeline import Contact, contact_intervals
+from .playhead import Playhead
 
 __all__ = [
-    "FigureLayout", "SkeletonClip", "ContactMarks", "bone_segments", "to_gl", "floor_height",
+    "FigureLayout", "ContactMarks", "bone_segments", "to_gl", "floor_height",
     "lateral_offsets", "stacked_offsets", "contact_marks", "opengl_available",
     "OpenGLUnavailable", "share_gl_contexts", "SkeletonGLScene", "make_gl_view_window",
     "SkeletonView3D",
@@ -80,86 +81,6 @@ class FigureLayout(Enum):
 
 class OpenGLUnavailable(RuntimeError):
     """The 3-D view was asked for where no OpenGL context can be made (use the side view)."""
-
-
-@dataclass(frozen=True, eq=False)
-class SkeletonClip:
-    """One figure to draw, as plain arrays.
-
-    Parameters
-    ----------
-    name : str
-        Shown next to the figure, e.g. ``"A"``, ``"B"``, ``"blend"``.
-    positions : (F, J, 3) array
-        Joint positions per frame, BVH axes (y up, z forward).
-    parents : (J,) int array
-        Parent of each joint, ``-1`` for the root(s); parents come before children.
-    fps : float
-        Frames per second.
-    contacts : sequence of (start_frame, end_frame, foot_name)
-        Foot contact intervals (frames inclusive).
-    feet : mapping of str to int
-        The joint that marks each foot named in ``contacts`` (e.g. the ankle).
-    color : (3,) or (4,) RGB(A) floats in [0, 1]
-        Stored as RGBA.
-    time_map : TimeMap, optional
-        Playhead time to this clip's time (identity when omitted).
-    """
-
-    name: str
-    positions: np.ndarray
-    parents: np.ndarray
-    fps: float
-    contacts: Sequence = ()
-    feet: Mapping[str, int] = field(default_factory=dict)
-    color: tuple = (0.25, 0.25, 0.30, 1.0)
-    time_map: TimeMap | None = None
-
-    def __post_init__(self):
-        pos = np.asarray(self.positions, dtype=float)
-        if pos.ndim != 3 or pos.shape[2] != 3 or pos.shape[0] < 1 or pos.shape[1] < 1:
-            raise InputError(f"clip {self.name!r}: positions must be (frames, joints, 3), "
-                             f"got shape {pos.shape}")
-        if not np.all(np.isfinite(pos)):
-            raise InputError(f"clip {self.name!r}: positions must be finite")
-        par = np.asarray(self.parents)
-        n_j = pos.shape[1]
-        if par.shape != (n_j,) or not np.issubdtype(par.dtype, np.integer):
-            raise InputError(f"clip {self.name!r}: parents must be {n_j} integers, "
-                             f"got {par.shape} {par.dtype}")
-        if np.any((par >= np.arange(n_j)) | (par < -1)):
-            raise InputError(f"clip {self.name!r}: each parent must be -1 or an earlier joint")
-        if not (np.isfinite(self.fps) and self.fps > 0):
-            raise InputError(f"clip {self.name!r}: fps must be > 0, got {self.fps}")
-        contacts = contact_intervals(self.contacts, pos.shape[0])
-        feet = {str(k): int(v) for k, v in dict(self.feet).items()}
-        for c in contacts:
-            if c.foot not in feet:
-                raise InputError(f"clip {self.name!r}: contact foot {c.foot!r} has no joint "
-                                 f"in feet {sorted(feet)}")
-        for foot, j in feet.items():
-            if not 0 <= j < n_j:
-                raise InputError(f"clip {self.name!r}: foot {foot!r} joint {j} is not one of "
-                                 f"the {n_j} joints")
-        object.__setattr__(self, "positions", pos)
-        object.__setattr__(self, "parents", par.astype(int))
-        object.__setattr__(self, "fps", float(self.fps))
-        object.__setattr__(self, "contacts", tuple(contacts))
-        object.__setattr__(self, "feet", feet)
-        color = np.asarray(self.color, dtype=float).reshape(-1)
-        if len(color) not in (3, 4) or np.any((color < 0) | (color > 1)):
-            raise InputError(f"clip {self.name!r}: color must be RGB or RGBA floats in "
-                             f"[0, 1], got {self.color!r}")
-        object.__setattr__(self, "color", tuple(np.append(color, 1.0)[:4].tolist()))
-
-    @property
-    def n_frames(self) -> int:
-        return self.positions.shape[0]
-
-    def frame_at(self, time: float) -> int:
-        """The frame shown at playhead ``time`` (seconds)."""
-        local = time if self.time_map is None else self.time_map(time)
-        return frame_at(local, self.fps, self.n_frames)
 
 
 @dataclass(frozen=True, eq=False)
@@ -204,17 +125,17 @@ def to_gl(points: np.ndarray) -> np.ndarray:
     return np.asarray(points)[..., [2, 0, 1]]
 
 
-def floor_height(clips: Sequence[SkeletonClip]) -> float:
+def floor_height(clips: Sequence[ClipFigure]) -> float:
     """The ground: the lowest joint height over all clips and frames."""
     return float(min(c.positions[..., 1].min() for c in clips)) if clips else 0.0
 
 
-def _height(clips: Sequence[SkeletonClip]) -> float:
+def _height(clips: Sequence[ClipFigure]) -> float:
     floor = floor_height(clips)
     return max(float(max(c.positions[..., 1].max() for c in clips)) - floor, 1e-9)
 
 
-def lateral_offsets(clips: Sequence[SkeletonClip], layout: FigureLayout) -> np.ndarray:
+def lateral_offsets(clips: Sequence[ClipFigure], layout: FigureLayout) -> np.ndarray:
     """(n, 3) shifts (BVH axes) that place the clips in parallel lanes.
 
     Side by side, clip ``k``'s mean root lateral position lands at
@@ -232,7 +153,7 @@ def lateral_offsets(clips: Sequence[SkeletonClip], layout: FigureLayout) -> np.n
     return out
 
 
-def stacked_offsets(clips: Sequence[SkeletonClip], layout: FigureLayout) -> np.ndarray:
+def stacked_offsets(clips: Sequence[ClipFigure], layout: FigureLayout) -> np.ndarray:
     """(n, 3) upward shifts for the side view: side by side, clip 0 on top and each next
     clip ``_STACK_GAP`` figure heights lower, the last at its own height; overlaid, none."""
     out = np.zeros((len(clips), 3))
@@ -241,7 +162,7 @@ def stacked_offsets(clips: Sequence[SkeletonClip], layout: FigureLayout) -> np.n
     return out
 
 
-def contact_marks(clip: SkeletonClip, floor: float) -> ContactMarks:
+def contact_marks(clip: ClipFigure, floor: float) -> ContactMarks:
     """One footprint per contact of ``clip``, at the foot's mean position, on ``floor``."""
     pts = np.zeros((len(clip.contacts), 3))
     for m, c in enumerate(clip.contacts):
@@ -250,7 +171,7 @@ def contact_marks(clip: SkeletonClip, floor: float) -> ContactMarks:
     return ContactMarks(pts, tuple(clip.contacts))
 
 
-def _footprint_colors(clip: SkeletonClip, marks: ContactMarks, active: np.ndarray
+def _footprint_colors(clip: ClipFigure, marks: ContactMarks, active: np.ndarray
                       ) -> np.ndarray:
     """(M, 4): the clip's colour, the right foot lightened; faint unless the foot is down."""
     base = np.array(clip.color, dtype=float)
@@ -333,7 +254,7 @@ class SkeletonGLScene:
         import pyqtgraph.opengl as gl
 
         self._gl = gl
-        self.clips: list[SkeletonClip] = []
+        self.clips: list[ClipFigure] = []
         self.layout = FigureLayout.SIDE_BY_SIDE
         self.offsets = np.zeros((0, 3))
         self.marks: list[ContactMarks] = []
@@ -350,7 +271,7 @@ class SkeletonGLScene:
     def items(self) -> list:
         return [self.grid, *self.footprints, *self.bones, *self.joints, *self.labels]
 
-    def set_clips(self, clips: Sequence[SkeletonClip]) -> tuple[list, list]:
+    def set_clips(self, clips: Sequence[ClipFigure]) -> tuple[list, list]:
         """New clips; returns ``(removed, added)`` items for the view to take out and in
         (the same items are reused when the clip count stays)."""
         gl = self._gl
@@ -436,7 +357,7 @@ class _SkeletonViewBase(QWidget):
 
     def __init__(self, parent=None):
         super().__init__(parent)
-        self.clips: list[SkeletonClip] = []
+        self.clips: list[ClipFigure] = []
         self.layout_mode = FigureLayout.SIDE_BY_SIDE
         self.time = 0.0
         self._playhead: Playhead | None = None
@@ -458,7 +379,7 @@ class _SkeletonViewBase(QWidget):
         self._layout.setContentsMargins(0, 0, 0, 0)
         self._layout.addLayout(self._bar)
 
-    def set_clips(self, clips: Sequence[SkeletonClip], reset_camera: bool = True) -> None:
+    def set_clips(self, clips: Sequence[ClipFigure], reset_camera: bool = True) -> None:
         """Show these clips (A, B, the blend, …) at the current time; the camera is reset
         unless ``reset_camera`` is false (a new blend of the same clips keeps the view)."""
         self.clips = list(clips)

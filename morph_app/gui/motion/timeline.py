@@ -33,11 +33,12 @@ from PySide6.QtGui import QUndoCommand
 from PySide6.QtWidgets import QVBoxLayout, QWidget
 
 from ...core.errors import InputError
+from ...model.motion.views import Contact, contact_intervals
 from ..common.style import configure_pyqtgraph, pen, qcolor
 from .playhead import Playhead, TimeMap
 
 __all__ = [
-    "Contact", "contact_intervals", "foot_color", "FeatureTimesEdit", "FeatureTimesCommand",
+    "foot_color", "FeatureTimesEdit", "FeatureTimesCommand",
     "MotionTimeline",
 ]
 
@@ -48,47 +49,6 @@ _PLAYHEAD_COLOR = (0.0, 0.60, 0.0, 1.0)
 _WARP_COLOR = (0.16, 0.44, 0.80, 1.0)
 _AXIS_WIDTH = 48  # px
 _LANE_HEIGHT = 0.7  # of a lane's unit height: a gap keeps the feet apart
-
-
-@dataclass(frozen=True)
-class Contact:
-    """A foot on the ground from frame ``start`` through frame ``end`` (inclusive)."""
-
-    start: int
-    end: int
-    foot: str
-
-
-def contact_intervals(contacts: Sequence, n_frames: int) -> list[Contact]:
-    """Validated contacts from plain ``(start_frame, end_frame, foot_name)`` triples.
-
-    Parameters
-    ----------
-    contacts : sequence of (int, int, str) or of Contact
-        Frames are inclusive, ``0 <= start <= end < n_frames``.
-    n_frames : int
-        Frames of the clip.
-
-    Returns
-    -------
-    list of Contact
-    """
-    out = []
-    for item in contacts:
-        if isinstance(item, Contact):  # already a Contact: still checked against n_frames
-            item = (item.start, item.end, item.foot)
-        try:
-            start, end, foot = item
-        except (TypeError, ValueError):
-            raise InputError(f"a contact is (start_frame, end_frame, foot), got {item!r}"
-                             ) from None
-        if int(start) != start or int(end) != end:
-            raise InputError(f"contact frames must be whole numbers, got {item!r}")
-        if not 0 <= start <= end < n_frames:
-            raise InputError(f"contact {item!r} is not within frames 0..{n_frames - 1} "
-                             "(start <= end, both inclusive)")
-        out.append(Contact(int(start), int(end), str(foot)))
-    return out
 
 
 def foot_color(foot: str) -> tuple[float, float, float, float]:

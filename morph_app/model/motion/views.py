@@ -1,41 +1,111 @@
 """What Motion mode's views draw, as plain arrays (Qt-free): figures, contacts, time warps.
 
 A :class:`ClipFigure` is one clip's joint positions, hierarchy, frame rate and foot
-contacts (``(start_frame, end_frame, foot)`` triples, frames inclusive), the shape the
-skeleton views and timelines take. :class:`PlaybackTimes` says, for every frame of a
-blend, which instant of clip A and of clip B it blends: the maps from the shared
-playhead (the blend's clock) to each clip's own time, and the time warp the timelines
-plot.
+contacts (``(start_frame, end_frame, foot)`` triples, frames inclusive), with its colour and
+time map: the one type the skeleton views and timelines take, validated once.
+:class:`PlaybackTimes` says, for every frame of a blend, which instant of clip A and of
+clip B it blends: the maps from the shared playhead (the blend's clock) to each clip's own
+time, and the time warp the timelines plot.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from ...core.errors import InputError
 
-__all__ = ["ClipFigure", "clip_figure", "figure_joints", "contact_triples", "PlaybackTimes",
+__all__ = ["Contact", "contact_intervals", "frame_at", "ClipFigure", "clip_figure",
+           "figure_joints", "contact_triples", "PlaybackTimes",
            "playback_times", "WarpCurve", "warp_curve"]
+
+
+class Contact(NamedTuple):
+    """A foot on the ground from frame ``start`` through frame ``end`` (inclusive)."""
+
+    start: int
+    end: int
+    foot: str
+
+
+def contact_intervals(contacts: Sequence, n_frames: int) -> list[Contact]:
+    """Validated contacts from plain ``(start_frame, end_frame, foot_name)`` triples.
+
+    Parameters
+    ----------
+    contacts : sequence of (int, int, str) or of Contact
+        Frames are inclusive, ``0 <= start <= end < n_frames``.
+    n_frames : int
+        Frames of the clip.
+
+    Returns
+    -------
+    list of Contact
+    """
+    out = []
+    for item in contacts:
+        try:
+            start, end, foot = item
+        except (TypeError, ValueError):
+            raise InputError(f"a contact is (start_frame, end_frame, foot), got {item!r}"
+                             ) from None
+        if int(start) != start or int(end) != end:
+            raise InputError(f"contact frames must be whole numbers, got {item!r}")
+        if not 0 <= start <= end < n_frames:
+            raise InputError(f"contact {item!r} is not within frames 0..{n_frames - 1} "
+                             "(start <= end, both inclusive)")
+        out.append(Contact(int(start), int(end), str(foot)))
+    return out
+
+
+def frame_at(time: float, fps: float, n_frames: int) -> int:
+    """The frame shown at ``time`` seconds of a clip: the last frame that has started.
+
+    Frame ``k`` starts at ``k / fps``; times before 0 show frame 0 and times past the end
+    the last frame. A tiny tolerance keeps ``k / fps`` itself on frame ``k`` despite
+    rounding.
+
+    >>> frame_at(0.1, 30.0, 100), frame_at(99.0, 30.0, 100), frame_at(-1.0, 30.0, 100)
+    (3, 99, 0)
+    """
+    if n_frames < 1:
+        raise InputError("a clip needs at least one frame")
+    if not fps > 0:
+        raise InputError(f"fps must be > 0, got {fps}")
+    k = int(np.floor(float(time) * fps + 1e-6))
+    return min(max(k, 0), n_frames - 1)
 
 
 @dataclass(frozen=True, eq=False)
 class ClipFigure:
-    """One clip as the views draw it.
+    """One clip as the views draw it (the skeleton views, the timelines), as plain arrays.
 
-    Attributes
+    Parameters
     ----------
     name : str
+        Shown next to the figure, e.g. ``"A"``, ``"B"``, ``"blend"``.
     positions : (F, J, 3) array
-        World joint positions, BVH axes (y up), the body's carrier first (joints above it,
-        a static reference root, are not drawn: :func:`figure_joints`).
+        World joint positions per frame, BVH axes (y up, z forward), the body's carrier
+        first (joints above it, a static reference root, are not drawn:
+        :func:`figure_joints`).
     parents : (J,) int array
+        Parent of each joint, ``-1`` for the root(s); parents come before children.
     fps : float
-    contacts : tuple of (int, int, str)
-        Foot contacts, frames inclusive; empty where the rig's feet are not known.
-    feet : dict
-        ``{"L": joint, "R": joint}``, the ankle of each foot (empty without feet).
+        Frames per second.
+    contacts : sequence of (start_frame, end_frame, foot_name)
+        Foot contacts, frames inclusive; empty where the rig's feet are not known. Stored
+        as a tuple of :class:`Contact`.
+    feet : mapping of str to int
+        The joint that marks each foot named in ``contacts`` (the ankle), e.g.
+        ``{"L": joint, "R": joint}``; empty without feet.
+    color : (3,) or (4,) RGB(A) floats in [0, 1]
+        Stored as RGBA.
+    time_map : callable, optional
+        Playhead time to this clip's time (identity when omitted), e.g. a
+        :class:`~morph_app.gui.motion.playhead.TimeMap`.
     contact_note : str
         Why there are no contacts (empty when there are).
     """
@@ -44,9 +114,48 @@ class ClipFigure:
     positions: np.ndarray
     parents: np.ndarray
     fps: float
-    contacts: tuple = ()
-    feet: dict | None = None
+    contacts: Sequence = ()
+    feet: Mapping[str, int] = field(default_factory=dict)
+    color: tuple = (0.25, 0.25, 0.30, 1.0)
+    time_map: Callable[[float], float] | None = None
     contact_note: str = ""
+
+    def __post_init__(self):
+        pos = np.asarray(self.positions, dtype=float)
+        if pos.ndim != 3 or pos.shape[2] != 3 or pos.shape[0] < 1 or pos.shape[1] < 1:
+            raise InputError(f"clip {self.name!r}: positions must be (frames, joints, 3), "
+                             f"got shape {pos.shape}")
+        if not np.all(np.isfinite(pos)):
+            raise InputError(f"clip {self.name!r}: positions must be finite")
+        par = np.asarray(self.parents)
+        n_j = pos.shape[1]
+        if par.shape != (n_j,) or not np.issubdtype(par.dtype, np.integer):
+            raise InputError(f"clip {self.name!r}: parents must be {n_j} integers, "
+                             f"got {par.shape} {par.dtype}")
+        if np.any((par >= np.arange(n_j)) | (par < -1)):
+            raise InputError(f"clip {self.name!r}: each parent must be -1 or an earlier joint")
+        if not (np.isfinite(self.fps) and self.fps > 0):
+            raise InputError(f"clip {self.name!r}: fps must be > 0, got {self.fps}")
+        contacts = contact_intervals(self.contacts, pos.shape[0])
+        feet = {str(k): int(v) for k, v in dict(self.feet or {}).items()}
+        for c in contacts:
+            if c.foot not in feet:
+                raise InputError(f"clip {self.name!r}: contact foot {c.foot!r} has no joint "
+                                 f"in feet {sorted(feet)}")
+        for foot, j in feet.items():
+            if not 0 <= j < n_j:
+                raise InputError(f"clip {self.name!r}: foot {foot!r} joint {j} is not one of "
+                                 f"the {n_j} joints")
+        object.__setattr__(self, "positions", pos)
+        object.__setattr__(self, "parents", par.astype(int))
+        object.__setattr__(self, "fps", float(self.fps))
+        object.__setattr__(self, "contacts", tuple(contacts))
+        object.__setattr__(self, "feet", feet)
+        color = np.asarray(self.color, dtype=float).reshape(-1)
+        if len(color) not in (3, 4) or np.any((color < 0) | (color > 1)):
+            raise InputError(f"clip {self.name!r}: color must be RGB or RGBA floats in "
+                             f"[0, 1], got {self.color!r}")
+        object.__setattr__(self, "color", tuple(np.append(color, 1.0)[:4].tolist()))
 
     @property
     def n_frames(self) -> int:
@@ -55,6 +164,11 @@ class ClipFigure:
     @property
     def duration(self) -> float:
         return (self.n_frames - 1) / self.fps
+
+    def frame_at(self, time: float) -> int:
+        """The frame shown at playhead ``time`` (seconds)."""
+        local = time if self.time_map is None else self.time_map(time)
+        return frame_at(local, self.fps, self.n_frames)
 
 
 def contact_triples(contacts) -> tuple[tuple[int, int, str], ...]:
@@ -93,7 +207,7 @@ def clip_figure(name: str, motion, feet=None, contacts=None) -> ClipFigure:
     except InputError as exc:  # a rig without recognisable feet still plays
         note = str(exc)
     return ClipFigure(name, kin.positions[:, order], parents, 1.0 / motion.frame_time,
-                      triples, feet_joints, note)
+                      triples, feet_joints, contact_note=note)
 
 
 def figure_joints(motion, feet=None) -> tuple[list[int], np.ndarray]:
