@@ -21,7 +21,7 @@ import numpy as np
 
 from ..core.curve import Curve
 from ..core.energy import merged_breakpoints
-from ..core.sampling import SampledCurve, matching_grid, normalized_samples, sample_for_matching
+from ..core.sampling import SampledCurve, matching_grid, sample_for_matching
 from ..core.srv import srv_inverse
 from ..core.warp import Warp
 
@@ -171,7 +171,3 @@ def sampled_like_match(curve: Curve, grid_size: int, extra=()) -> SampledCurve:
     """The target as ``match`` samples it (its matching grid, unit length)."""
     return sample_for_matching(curve, matching_grid(grid_size, curve.closed, extra))
 
-
-def unit_samples(points: np.ndarray, grid: Grid) -> SampledCurve:
-    """Points on ``grid`` normalized like ``match`` does (start at origin, unit length)."""
-    return normalized_samples(points, grid.params, grid.closed)

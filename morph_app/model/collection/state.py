@@ -20,7 +20,7 @@ guessed. The map is the classical MDS of the placed shapes' matrix, turned and s
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -655,14 +655,6 @@ class CollectionModel:
         self.coords = new
         return changed
 
-    def map_size(self) -> float:
-        """The diameter of the placed points (1 while fewer than two are placed)."""
-        xy = self.coords[np.all(np.isfinite(self.coords), axis=1)]
-        if len(xy) < 2:
-            return 1.0
-        span = float(np.max(xy.max(axis=0) - xy.min(axis=0)))
-        return span if span > 0 else 1.0
-
     # -- selection --------------------------------------------------------------------
     def toggle(self, index: int) -> tuple[int, ...]:
         """Select shape ``index`` (the oldest of two is dropped) or deselect it."""
@@ -675,10 +667,6 @@ class CollectionModel:
         self.selection = sel
         self.events.selection.emit(sel)
         return sel
-
-    def clear_selection(self) -> None:
-        self.selection = ()
-        self.events.selection.emit(self.selection)
 
     def selected_pair(self) -> tuple[Shape, Shape]:
         """The two selected shapes, first picked first (source, target)."""
@@ -748,6 +736,3 @@ class CollectionModel:
     def explained(self) -> list[float]:
         return [] if self.result is None else [float(x) for x in
                                                self.result.modes.explained]
-
-    def mean_labels(self) -> Mapping[str, float]:
-        return {} if self.result is None else dict(self.result.mean.landmarks)
