@@ -19,7 +19,7 @@ Examples
   (rotation off): with the rotation search the purely elastic match turns the Y so that
   the arm ends land elsewhere, and the audit rightly calls the pairs contradictory.
 
-Each description says what the landmark audit finds (tests/model/test_example_verdicts.py
+Each description says what the landmark audit finds (tests/model/curves/test_example_verdicts.py
 checks it): a flagged pair is named, "the right landmarks" are never flagged.
 """
 

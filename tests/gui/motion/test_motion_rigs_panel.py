@@ -7,12 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "motion"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "motion"))
 from bandai_clips import BN_RUN, BN_WALK, needs_bandai
 
 from morph_app.motion import forward_kinematics, read_bvh
 
-CMU_WALK = Path(__file__).resolve().parents[1] / "data" / "cmu_07_01_walk_30fps.bvh"
+CMU_WALK = Path(__file__).resolve().parents[2] / "data" / "cmu_07_01_walk_30fps.bvh"
 
 pytestmark = needs_bandai
 

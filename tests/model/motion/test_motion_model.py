@@ -18,9 +18,9 @@ from morph_app.motion import (
     read_bvh,
 )
 
-RES = Path(__file__).resolve().parents[2] / "resources" / "motion"
+RES = Path(__file__).resolve().parents[3] / "resources" / "motion"
 A, B = RES / "walk_a.bvh", RES / "walk_b_delayed.bvh"
-CMU = Path(__file__).resolve().parents[1] / "data" / "cmu_07_01_walk_30fps.bvh"
+CMU = Path(__file__).resolve().parents[2] / "data" / "cmu_07_01_walk_30fps.bvh"
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,7 @@
 """Skeleton views: the geometry handed to the items (checked against plain loops), the GL
 items without a GL context, the 2-D side view offscreen, and the 3-D widget itself where a
 GL context can be made (not offscreen: run ``xvfb-run -a python3 -m pytest
-tests/gui/test_skeleton_view3d.py`` with ``QT_QPA_PLATFORM=xcb`` to include it)."""
+tests/gui/motion/test_skeleton_view3d.py`` with ``QT_QPA_PLATFORM=xcb`` to include it)."""
 
 import numpy as np
 import pytest

@@ -13,7 +13,7 @@ import morph_app as ma
 from morph_app.io.svg import shape_to_svg
 from morph_app.model.collection.state import load_folder, solve_pair, thumbnail_parts
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "core"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "core"))
 from letter_shapes import digit_8, letter_b, letter_o  # noqa: E402
 
 N = 24

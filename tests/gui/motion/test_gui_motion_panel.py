@@ -2,7 +2,7 @@
 feature edits, one playhead for every view, options, export.
 
 Offscreen there is no OpenGL: the panel shows the 2-D side view and the 3-D tests skip
-(run ``DISPLAY=:98 QT_QPA_PLATFORM=xcb python3 -m pytest tests/gui/test_gui_motion_panel.py``
+(run ``DISPLAY=:98 QT_QPA_PLATFORM=xcb python3 -m pytest tests/gui/motion/test_gui_motion_panel.py``
 under Xvfb to include them)."""
 
 from pathlib import Path
@@ -24,7 +24,7 @@ from morph_app.motion import (
 if QApplication.instance() is None:  # before pytest-qt makes it: GL views share shaders
     share_gl_contexts()
 
-RES = Path(__file__).resolve().parents[2] / "resources" / "motion"
+RES = Path(__file__).resolve().parents[3] / "resources" / "motion"
 A, B = RES / "walk_a.bvh", RES / "walk_b_delayed.bvh"
 FIG5 = "Fig. 5: walk_a + walk_b_delayed"
 

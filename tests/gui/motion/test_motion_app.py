@@ -17,7 +17,7 @@ from morph_app.gui.motion.skeleton_view3d import share_gl_contexts
 if QApplication.instance() is None:  # before pytest-qt makes it: GL views share shaders
     share_gl_contexts()
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 A = ROOT / "resources" / "motion" / "walk_a.bvh"
 B = ROOT / "resources" / "motion" / "walk_b_delayed.bvh"
 CMU = ROOT / "tests" / "data" / "cmu_07_01_walk_30fps.bvh"
