@@ -25,7 +25,7 @@ import numpy as np
 import morph_app as ma
 from morph_app.collections import depth_from_distances, distance_matrix, shape_modes
 from morph_app.examples import load_example
-from morph_app.model.collection.state import classical_mds
+from morph_app.model.collection.map import classical_mds
 
 rng = np.random.default_rng(1)
 N = 32  # grid of the matches: enough to tell these shapes apart

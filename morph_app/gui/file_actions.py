@@ -13,7 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..core.errors import InputError
-from ..model.collection.state import shared_landmarks
+from ..model.collection.shapes import shared_landmarks
 from ..model.curves import edits
 from .collection.panel import choose_folder
 from .common import dialogs

@@ -1,7 +1,7 @@
 """Collection folders: the files of a collection and its ``landmarks.json``, read once.
 
 The one reader of a collection on disk, for the app's Collection mode
-(:func:`morph_app.model.collection.state.load_folder`) and the ``morph-app distances``,
+(:func:`morph_app.model.collection.shapes.load_folder`) and the ``morph-app distances``,
 ``nearest`` and ``mean`` commands (:mod:`morph_app.cli.collections`). A landmarks file is a
 JSON object ``{"file name": {"label": parameter, ...}, ...}``; files it does not name carry
 no labels.

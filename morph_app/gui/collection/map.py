@@ -16,7 +16,8 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtGui import QPainterPath
 
-from ...model.collection.state import CollectionModel, thumbnail_parts, thumbnail_points
+from ...model.collection.map import thumbnail_parts, thumbnail_points
+from ...model.collection.state import CollectionModel
 from ...model.palette import SOURCE_COLOR, TARGET_COLOR
 from ..common.style import make_plot, pen
 

@@ -38,17 +38,19 @@ from PySide6.QtWidgets import (
 )
 
 from ...core.errors import InputError
+from ...model.collection.jobs import (
+    DistanceOutput,
+    MeanOutput,
+    PairDistance,
+    run_distances,
+    run_mean,
+)
 from ...model.collection.state import (
     CLUSTER_METHODS,
     MAX_CLUSTERS,
     MODE_SIGMA,
     CollectionModel,
-    DistanceOutput,
-    MeanOutput,
-    PairDistance,
     ShapeView,
-    run_distances,
-    run_mean,
 )
 from ...model.palette import LANDMARK_COLOR, LANDMARK_EDGE, SOURCE_COLOR
 from ..common.jobs import JobRunner
@@ -83,7 +85,7 @@ class CollectionPanel(QWidget):
 
     Signals
     -------
-    sigOpenPair(object, object) : two :class:`~morph_app.model.collection.state.Shape` to open
+    sigOpenPair(object, object) : two :class:`~morph_app.model.collection.shapes.Shape` to open
         in Curves mode (source, target).
     sigStatus(str) : a line for the status bar.
     sigError(str) : a job failed (the message).
@@ -232,7 +234,7 @@ class CollectionPanel(QWidget):
         Raises
         ------
         InputError
-            The folder holds no collection (see ``model.collection.state.load_folder``).
+            The folder holds no collection (see ``model.collection.shapes.load_folder``).
         """
         self.set_playing(False)
         self.model.open_folder(folder, **settings)

@@ -2,9 +2,11 @@
 a selection of two, the Karcher mean with its principal modes, and once the matrix is
 complete the elastic depth of every shape (its outliers marked) and, when asked, clusters.
 
-Qt-free, like the curves :class:`~morph_app.model.curves.document.Document`: the Collection panel
-observes a :class:`CollectionModel` through its events and changes it through its methods;
-:func:`run_distances` and :func:`run_mean` are the job bodies the app's worker runs.
+Qt-free, like the curves :class:`~morph_app.model.curves.document.Document`: the Collection
+panel observes a :class:`CollectionModel` through its events and changes it through its
+methods. Beside it: the shapes read from a folder (:mod:`.shapes`), the map's geometry
+(:mod:`.map`) and the job bodies the app's worker runs (:mod:`.jobs`: ``run_distances``,
+``run_mean``).
 
 Distances follow ``ma.distance_matrix``'s default rule (``"one-way"``): for ``i < j``,
 ``D[i, j] = D[j, i] = match(curves[i], curves[j]).distance``, with the labels both curves
@@ -19,9 +21,7 @@ guessed. The map is the classical MDS of the placed shapes' matrix, turned and s
 
 from __future__ import annotations
 
-import dataclasses
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -29,347 +29,25 @@ import numpy as np
 
 from ...core.curve import Curve
 from ...core.errors import InputError, InternalError
-from ...core.options import Method, SolveOptions
-from ...io.collection_files import LANDMARKS_FILE
+from ...core.options import SolveOptions
 from ..events import Emitter
+from .jobs import DistanceRequest, MeanOutput, MeanRequest, row_pairs
+from .map import align_coords, classical_mds
+from .shapes import COLLECTION_SAMPLES, Shape, collection_options, load_folder
 
 if TYPE_CHECKING:  # the collections package loads numba: only where a job runs
     from ...collections.clustering import Clustering
     from ...collections.depth import ElasticDepth
-    from ...collections.mean import ElasticMean
-    from ...collections.modes import ShapeModes
 
-__all__ = [
-    "COLLECTION_SAMPLES", "LANDMARKS_FILE", "MAX_MODES", "MODE_SIGMA",
-    "Shape", "load_folder", "collection_options", "shared_landmarks",
-    "MdsResult", "classical_mds", "align_coords", "row_pairs",
-    "PairDistance", "DistanceRequest", "DistanceOutput", "run_distances",
-    "MeanRequest", "MeanOutput", "run_mean", "ShapeView", "thumbnail_points",
-    "CollectionEvents", "CollectionModel", "MAX_CLUSTERS", "CLUSTER_METHODS",
-]
+__all__ = ["MODE_SIGMA", "MAX_CLUSTERS", "CLUSTER_METHODS", "ShapeView", "CollectionEvents",
+           "CollectionModel"]
 
-#: grid size of the collection's matches: n² / 2 pairs must finish while the user watches
-COLLECTION_SAMPLES = 64
-#: most principal modes shown
-MAX_MODES = 3
 #: the mode slider runs from -MODE_SIGMA to +MODE_SIGMA standard deviations
 MODE_SIGMA = 2.0
-#: landmark weight when the folder has landmarks (as ``morph-app distances --landmarks``)
-LANDMARK_LAM = 10.0
-#: the mean's iteration limit and gradient tolerance (radians) in the app
-MEAN_STEPS = 30
-MEAN_TOL = 1e-3
 #: most clusters the map colours (one colour each)
 MAX_CLUSTERS = 8
 #: the clustering methods offered, as ``ma.cluster`` names them (the first is the default)
 CLUSTER_METHODS = ("kmedoids", "average", "complete")
-
-
-# -- loading ------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Shape:
-    """One member of the collection.
-
-    Attributes
-    ----------
-    name : str
-        The file name (what the map and messages call it).
-    path : Path or None
-        Where it was read from (None for shapes made in code).
-    curve : Curve
-        The shape's curve; for a shape of several parts, its first part (the outline).
-    labels : dict
-        Label → reference parameter of ``curve`` (possibly empty).
-    parts : tuple of Curve
-        Every part of a shape of several parts (a multi-part SVG); empty for a curve.
-    """
-
-    name: str
-    path: Path | None
-    curve: Curve
-    labels: dict = field(default_factory=dict)
-    parts: tuple = ()
-
-    @property
-    def several(self) -> bool:
-        """Whether the shape has several parts."""
-        return len(self.parts) > 1
-
-
-def load_folder(folder) -> list[Shape]:
-    """The curve files of ``folder`` (by name), with ``landmarks.json`` if it has one.
-
-    Raises
-    ------
-    InputError
-        Not a folder, fewer than two curve files, a file that does not read, mixed open
-        and closed curves or dimensions, bad landmarks — naming the file.
-    """
-    from ...collections.inputs import as_collection
-    from ...io import CURVE_SUFFIXES
-    from ...io.collection_files import folder_files, load_item, read_landmarks
-
-    folder = Path(folder)
-    if not folder.is_dir():
-        raise InputError(f"{folder}: not a folder")
-    files = folder_files(folder, skip=(LANDMARKS_FILE,))
-    if len(files) < 2:
-        raise InputError(f"{folder}: a collection needs at least two curve files "
-                         f"({', '.join(CURVE_SUFFIXES)}), found {len(files)}")
-    items = []
-    for f in files:
-        try:
-            items.append(load_item(f))
-        except InputError as exc:
-            raise InputError(f"{f.name}: {exc}") from None
-    names = [f.name for f in files]
-    lm_file = folder / LANDMARKS_FILE
-    labels = (read_landmarks(lm_file, files, member="a shape of this folder")
-              if lm_file.is_file() else [{} for _ in files])
-    # one validation with the library's words (mixed kinds, dimensions, label ranges)
-    coll = as_collection(items, landmarks=labels, min_size=2, names=names,
-                         what=f"collection {folder.name}", allow_parts=True)
-    if coll.parts:  # shapes of several parts: every pair by match_shapes
-        return [Shape(name=n, path=f, curve=c.parts[0], parts=tuple(c.parts))
-                for n, f, c in zip(names, files, coll.curves, strict=True)]
-    return [Shape(name=n, path=f, curve=c, labels=dict(lab))
-            for n, f, c, lab in zip(names, files, coll.curves, coll.labels, strict=True)]
-
-
-def shared_landmarks(source: Shape, target: Shape) -> np.ndarray:
-    """``(L, 2)`` pairs ``(s_source, s_target)`` of the labels both shapes carry, by
-    ``s_source`` (what the distance of the pair used)."""
-    from ...collections.inputs import pair_landmarks
-
-    return pair_landmarks(source.labels, target.labels)
-
-
-def collection_options(shapes, **settings) -> SolveOptions:
-    """The collection's solver settings: ``COLLECTION_SAMPLES``, λ = 10 with landmarks.
-
-    ``settings`` (any of :class:`SolveOptions`) override the defaults.
-    """
-    has_labels = any(s.labels for s in shapes)
-    base = {"n_samples": COLLECTION_SAMPLES, "lam": LANDMARK_LAM if has_labels else 0.0}
-    base.update(settings)
-    return SolveOptions.from_mapping(base, strict=True)
-
-
-# -- classical MDS --------------------------------------------------------------------------
-@dataclass(frozen=True)
-class MdsResult:
-    """Classical (Torgerson) MDS of a distance matrix.
-
-    Attributes
-    ----------
-    coords : (n, dims) array
-        Centred at the origin, axes by decreasing eigenvalue.
-    eigenvalues : (dims,) array
-        Of the double-centred matrix ``B = -J D² J / 2``; negative ones (a matrix that is
-        not Euclidean) are clipped to 0 in ``coords``.
-    """
-
-    coords: np.ndarray
-    eigenvalues: np.ndarray
-
-
-def classical_mds(D, dims: int = 2) -> MdsResult:
-    """Points whose distances best match ``D``: double centring, top eigenvectors.
-
-    Parameters
-    ----------
-    D : (n, n) array_like
-        Symmetric, zero diagonal, finite.
-    dims : int
-
-    Returns
-    -------
-    MdsResult
-        For a Euclidean ``D`` of points in ``dims`` dimensions, ``coords`` equal those
-        points up to a rigid motion.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> xy = np.array([[0.0, 0.0], [3.0, 0.0], [0.0, 4.0]])
-    >>> D = np.linalg.norm(xy[:, None] - xy[None], axis=-1)
-    >>> got = classical_mds(D).coords
-    >>> bool(np.allclose(np.linalg.norm(got[:, None] - got[None], axis=-1), D))
-    True
-    """
-    D = np.asarray(D, dtype=float)
-    if D.ndim != 2 or D.shape[0] != D.shape[1]:
-        raise InputError(f"a distance matrix must be square, got shape {D.shape}")
-    if not np.all(np.isfinite(D)):
-        raise InputError("the distance matrix has unknown (NaN) or infinite entries")
-    if not np.allclose(D, D.T, rtol=1e-9, atol=1e-12):
-        raise InputError("the distance matrix is not symmetric")
-    n = D.shape[0]
-    if n == 0:
-        return MdsResult(np.zeros((0, dims)), np.zeros(dims))
-    J = np.eye(n) - 1.0 / n
-    B = -0.5 * J @ (D ** 2) @ J
-    w, V = np.linalg.eigh(0.5 * (B + B.T))
-    order = np.argsort(w)[::-1][:dims]
-    w_top, V_top = w[order], V[:, order]
-    if len(order) < dims:  # fewer points than axes
-        w_top = np.r_[w_top, np.zeros(dims - len(order))]
-        V_top = np.c_[V_top, np.zeros((n, dims - len(order)))]
-    coords = V_top * np.sqrt(np.clip(w_top, 0.0, None))
-    return MdsResult(coords=coords - coords.mean(axis=0), eigenvalues=w_top)
-
-
-def align_coords(reference, coords) -> np.ndarray:
-    """``coords`` turned (or mirrored) and shifted onto ``reference``, never scaled.
-
-    Orthogonal Procrustes over the rows both give (rows of ``reference`` that are NaN are
-    left out). Returns an array like ``coords``.
-    """
-    ref = np.asarray(reference, dtype=float)
-    X = np.asarray(coords, dtype=float)
-    rows = np.all(np.isfinite(ref), axis=1)
-    if rows.sum() < 2:
-        return X.copy()
-    a, b = ref[rows], X[rows]
-    ca, cb = a.mean(axis=0), b.mean(axis=0)
-    U, _, Vt = np.linalg.svd((b - cb).T @ (a - ca))
-    return (X - cb) @ (U @ Vt) + ca
-
-
-def row_pairs(n: int) -> list[list[tuple[int, int]]]:
-    """Rows of pairs in the order they are solved: row ``k`` is ``[(0, k), …, (k-1, k)]``."""
-    return [[(i, k) for i in range(k)] for k in range(1, n)]
-
-
-# -- the distance job ---------------------------------------------------------------------
-@dataclass(frozen=True)
-class PairDistance:
-    """One solved entry: ``match(curves[i], curves[j]).distance`` with ``i < j``."""
-
-    i: int
-    j: int
-    distance: float
-
-
-@dataclass(frozen=True)
-class DistanceRequest:
-    """A snapshot of what to solve (immutable: the worker reads it freely).
-
-    Attributes
-    ----------
-    curves : tuple of Curve
-    labels : tuple of dict
-    options : SolveOptions
-    pairs : tuple of (i, j)
-        The pairs still to solve, ``i < j``, in row order.
-    """
-
-    curves: tuple
-    labels: tuple
-    options: SolveOptions
-    pairs: tuple
-
-
-@dataclass(frozen=True)
-class DistanceOutput:
-    """Every pair the job solved."""
-
-    pairs: tuple
-
-
-def solve_pair(request: DistanceRequest, i: int, j: int, cancel=None) -> float:
-    """``match(curves[i], curves[j]).distance`` with the labels both carry; for shapes of
-    several parts (:class:`~morph_app.collections.inputs.PartsItem`),
-    ``match_shapes(...).distance``."""
-    from ...collections.inputs import PartsItem, pair_landmarks
-    from ...core.match import match
-
-    a, b = request.curves[i], request.curves[j]
-    if isinstance(a, PartsItem):
-        from ...core.parts import match_shapes
-
-        return float(match_shapes(a.parts, b.parts, options=request.options,
-                                  cancel=cancel).distance)
-
-    lm = pair_landmarks(request.labels[i], request.labels[j])
-    return float(match(request.curves[i], request.curves[j], landmarks=lm,
-                       options=request.options, cancel=cancel).distance)
-
-
-def run_distances(request: DistanceRequest, progress: Callable[[PairDistance], None] | None
-                  = None, cancel=None) -> DistanceOutput:
-    """The job body: solve ``request.pairs`` in order, reporting each as it finishes.
-
-    Raises :class:`~morph_app.Cancelled` (from ``match``) once ``cancel`` is set.
-    """
-    from ...core.errors import Cancelled
-
-    done = []
-    for i, j in request.pairs:
-        if cancel is not None and cancel.is_set():
-            raise Cancelled("cancelled")
-        item = PairDistance(i, j, solve_pair(request, i, j, cancel))
-        done.append(item)
-        if progress is not None:
-            progress(item)
-    return DistanceOutput(pairs=tuple(done))
-
-
-# -- the mean job -----------------------------------------------------------------------------
-@dataclass(frozen=True)
-class MeanRequest:
-    """What the mean job needs (immutable)."""
-
-    curves: tuple
-    labels: tuple
-    options: SolveOptions
-    max_steps: int = MEAN_STEPS
-    tol: float = MEAN_TOL
-
-
-@dataclass(frozen=True)
-class MeanOutput:
-    """The Karcher mean and its principal modes.
-
-    Attributes
-    ----------
-    mean : morph_app.collections.ElasticMean
-    modes : morph_app.collections.ShapeModes
-    dropped : tuple of str
-        Labels left out of the mean because some shape lacks them.
-    """
-
-    mean: ElasticMean
-    modes: ShapeModes
-    dropped: tuple = ()
-
-
-def run_mean(request: MeanRequest, progress: Callable | None = None,
-             cancel=None) -> MeanOutput:
-    """The job body: ``elastic_mean`` then ``shape_modes`` (serial, in the job's thread).
-
-    ``progress(evaluations, F)`` after each pass of alignments.
-    """
-    from ...collections.mean import elastic_mean
-    from ...collections.modes import shape_modes
-
-    # the mean carries the labels every shape has; the others are said, not warned about
-    common = set.intersection(*(set(lab) for lab in request.labels))
-    dropped = tuple(sorted(set().union(*request.labels) - common))
-    labels = ([{k: v for k, v in lab.items() if k in common} for lab in request.labels]
-              if common else None)
-    # not converging is said in the result's message (the panel shows it) and warned as a
-    # MeanNotConverged; catch_warnings is not used: it changes global state from a thread
-    # the mean aligns with the plain DP ("auto"'s polish stalls its line search: mean.py)
-    options = request.options
-    if options.method.value == "auto":
-        options = dataclasses.replace(options, method=Method.DP)
-    mean = elastic_mean(list(request.curves), landmarks=labels, tol=request.tol,
-                        max_steps=request.max_steps, jobs=1, progress=progress,
-                        cancel=cancel, options=options)
-    k = min(MAX_MODES, len(request.curves) - 1)
-    modes = shape_modes(mean=mean, k=k, jobs=1, cancel=cancel)
-    return MeanOutput(mean=mean, modes=modes, dropped=dropped)
 
 
 # -- what the views draw ----------------------------------------------------------------------
@@ -390,30 +68,6 @@ class ShapeView:
     labels: tuple
     landmarks: np.ndarray
     caption: str
-
-
-def thumbnail_parts(parts, center, size: float) -> list[np.ndarray]:
-    """Every part's first two coordinates, the whole shape centred at ``center`` with
-    largest extent ``size`` (one ``(N, 2)`` array per part, closed parts closed)."""
-    pts = [c.nodes()[0][:, :2] if c.closed else c.points[:, :2] for c in parts]
-    everything = np.vstack(pts)
-    lo, hi = everything.min(axis=0), everything.max(axis=0)
-    extent = float(np.max(hi - lo))
-    scale = size / extent if extent > 0 else 0.0
-    mid = 0.5 * (lo + hi)
-    return [(p - mid) * scale + np.asarray(center, dtype=float)[:2] for p in pts]
-
-
-def thumbnail_points(curve: Curve, center, size: float) -> np.ndarray:
-    """``curve``'s first two coordinates, centred at ``center``, largest extent ``size``.
-
-    Returns an ``(N, 2)`` array (closed curves repeat their first point).
-    """
-    pts = curve.nodes()[0][:, :2] if curve.closed else curve.points[:, :2]
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    extent = float(np.max(hi - lo))
-    scale = size / extent if extent > 0 else 0.0
-    return (pts - 0.5 * (lo + hi)) * scale + np.asarray(center, dtype=float)[:2]
 
 
 # -- the model ------------------------------------------------------------------------------

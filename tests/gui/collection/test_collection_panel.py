@@ -9,7 +9,7 @@ import pytest
 import morph_app as ma
 from morph_app.core.synthetic import random_smooth_curve
 from morph_app.io import save_curve
-from morph_app.model.collection.state import thumbnail_points
+from morph_app.model.collection.map import thumbnail_points
 from morph_app.model.curves import edits
 
 N = 24  # small grids: the test is about the panel, the entries are checked in the model

@@ -11,7 +11,9 @@ import pytest
 
 import morph_app as ma
 from morph_app.io.svg import shape_to_svg
-from morph_app.model.collection.state import load_folder, solve_pair, thumbnail_parts
+from morph_app.model.collection.jobs import solve_pair
+from morph_app.model.collection.map import thumbnail_parts
+from morph_app.model.collection.shapes import load_folder
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "core"))
 from letter_shapes import digit_8, letter_b, letter_o  # noqa: E402

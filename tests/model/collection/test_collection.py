@@ -10,20 +10,16 @@ from morph_app import InputError
 from morph_app.collections import distance_matrix
 from morph_app.core.synthetic import random_smooth_curve
 from morph_app.io import save_curve
-from morph_app.model.collection.state import (
-    LANDMARKS_FILE,
-    CollectionModel,
+from morph_app.model.collection.jobs import (
     MeanOutput,
     PairDistance,
-    Shape,
-    align_coords,
-    classical_mds,
-    load_folder,
     row_pairs,
     run_distances,
     run_mean,
-    thumbnail_points,
 )
+from morph_app.model.collection.map import align_coords, classical_mds, thumbnail_points
+from morph_app.model.collection.shapes import LANDMARKS_FILE, Shape, load_folder
+from morph_app.model.collection.state import CollectionModel
 
 N = 32  # grid size: small, the entries are compared with match at the same settings
 

@@ -8,13 +8,9 @@ import morph_app as ma
 from morph_app import InputError
 from morph_app.collections import cluster, depth_from_distances
 from morph_app.core.synthetic import random_smooth_curve
-from morph_app.model.collection.state import (
-    MAX_CLUSTERS,
-    CollectionModel,
-    PairDistance,
-    Shape,
-    row_pairs,
-)
+from morph_app.model.collection.jobs import PairDistance, row_pairs
+from morph_app.model.collection.shapes import Shape
+from morph_app.model.collection.state import MAX_CLUSTERS, CollectionModel
 
 
 def _model(n):
