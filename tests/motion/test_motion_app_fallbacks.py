@@ -6,8 +6,8 @@ import pytest
 from bandai_clips import BN_RUN, BN_WALK, bandai, needs_bandai
 from real_clips import DATA
 
-from morph_app.model.motion import MotionModel, run_blend
-from morph_app.model.motion_views import clip_figure
+from morph_app.model.motion.state import MotionModel, run_blend
+from morph_app.model.motion.views import clip_figure
 from morph_app.motion import blend_motions, read_bvh
 from morph_app.motion.kinematics import forward_kinematics
 
