@@ -116,7 +116,7 @@ class CollectionPanel(QWidget):
         self.open_button = QPushButton("Open Folder…")
         self.folder_label = QLabel("no folder")
         self.progress = QProgressBar()
-        self.progress.setFormat("%v / %m pairs")
+        self.progress.setFormat("no shapes yet")  # not "0 / 1 pairs" before any folder
         self.progress.setRange(0, 1)
         self.progress.setValue(0)
         self.cancel_button = QPushButton("Cancel")
@@ -241,6 +241,7 @@ class CollectionPanel(QWidget):
         same = self.model.duplicates()
         said = f" · identical: {'; '.join(' = '.join(g) for g in same)}" if same else ""
         self.folder_label.setText(f"{Path(folder).name}/ · {len(self.model)} shapes{said}")
+        self.progress.setFormat("%v / %m pairs")
         self.progress.setRange(0, self.model.n_pairs)
         self.progress.setValue(self.model.n_known)
         self.start_distances()

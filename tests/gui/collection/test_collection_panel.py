@@ -47,8 +47,9 @@ def test_the_map_fills_in_progressively_then_the_mean_shows(qtbot, panel, folder
     # after the map's own handler: thumbnails drawn while pairs were still unknown
     panel.model.events.map.connect(lambda _xy: drawn.append((_placed(panel),
                                                              panel.model.n_known)))
+    assert panel.progress.text() == "no shapes yet"  # not "0 / 1 pairs" before a folder
     panel.open_folder(folder, n_samples=N)
-    assert panel.progress.maximum() == 10
+    assert panel.progress.maximum() == 10 and panel.progress.format() == "%v / %m pairs"
     qtbot.waitUntil(lambda: _placed(panel) >= 3, timeout=60000)
     qtbot.waitUntil(lambda: panel.model.result is not None and not panel.busy,
                     timeout=120000)
