@@ -72,7 +72,7 @@ from .dp_lean import LeanDP
 from .errors import InputError
 from .landmarks import LandmarkTerm, circle_residual
 from .problem import MatchProblem, SeedCosts
-from .rotation import optimal_rotation, path_rotation, path_rotations
+from .rotation import kabsch, optimal_rotation, path_rotation, path_rotations
 from .rotation_rolls import path_rotations_each
 from .sampling import (
     SampledCurve,
@@ -178,15 +178,8 @@ def seed_scores(q0: np.ndarray, q1: np.ndarray, rotation: bool = True) -> SeedSc
     if not rotation or d == 1:
         rot = np.broadcast_to(np.eye(d), (n, d, d)).copy()
         return SeedScores(cross=cross, score=np.trace(cross, axis1=1, axis2=2), rotation=rot)
-    u, s, vt = np.linalg.svd(cross)
-    sign = np.sign(np.linalg.det(u) * np.linalg.det(vt))
-    sign[sign == 0] = 1.0
-    fix = np.ones((n, d))
-    fix[:, -1] = sign
-    score = np.sum(s * fix, axis=1)
-    # trace(O C) with C = U S Vᵀ is maximised by O = V diag(fix) Uᵀ
-    rot = np.einsum("nji,nj,nkj->nik", vt, fix, u)
-    return SeedScores(cross=cross, score=score, rotation=rot)
+    rot = kabsch(cross)  # every shift's rotation at once
+    return SeedScores(cross=cross, score=np.einsum("nij,nji->n", rot, cross), rotation=rot)
 
 
 def sample_rolled(curve: Curve, start: float, grid: np.ndarray) -> SampledCurve:

@@ -14,25 +14,39 @@ __all__ = ["kabsch", "optimal_rotation", "path_nodes", "path_rotation", "path_ro
            "rotation_power"]
 
 
-def kabsch(cross: np.ndarray) -> np.ndarray:
-    """The rotation ``O`` (det +1) maximising ``trace(O @ cross)``.
+def kabsch(cross: np.ndarray, proper: bool = True) -> np.ndarray:
+    """The orthogonal ``O`` maximising ``trace(O @ cross)``: a rotation (det +1) when
+    ``proper``, else a rotation or a reflection. The one Procrustes solver of the package
+    (the closed search, the seed scores' every shift at once, the collection map's
+    alignment).
 
     Parameters
     ----------
-    cross : (d, d) array
-        ``∫ q1 q0ᵀ``-type cross-covariance (target first, source second).
+    cross : (..., d, d) array
+        ``∫ q1 q0ᵀ``-type cross-covariance (target first, source second), or a batch of them.
+    proper : bool
+        Fix the determinant to +1 (the shapes' rotations); False also allows a reflection.
+
+    Returns
+    -------
+    (..., d, d) array
     """
-    if cross.shape == (2, 2):
+    cross = np.asarray(cross, dtype=float)
+    d = cross.shape[-1]
+    if proper and d == 2:
         # trace(R(θ) C) = cos θ (C00 + C11) + sin θ (C01 − C10): the maximiser in closed
         # form (the closed-curve search calls this hundreds of times per match)
-        ang = np.arctan2(cross[0, 1] - cross[1, 0], cross[0, 0] + cross[1, 1])
+        ang = np.arctan2(cross[..., 0, 1] - cross[..., 1, 0], cross[..., 0, 0] + cross[..., 1, 1])
         c, si = np.cos(ang), np.sin(ang)
-        return np.array([[c, -si], [si, c]])
+        return np.stack([np.stack([c, -si], axis=-1), np.stack([si, c], axis=-1)], axis=-2)
     u, _, vt = np.linalg.svd(cross)
     # trace(O C) with C = U S Vᵀ is maximised by O = V Uᵀ (sign-fixed for det = +1)
-    fix = np.eye(cross.shape[0])
-    fix[-1, -1] = np.sign(np.linalg.det(vt.T @ u.T)) or 1.0
-    return vt.T @ fix @ u.T
+    v, ut = np.swapaxes(vt, -1, -2), np.swapaxes(u, -1, -2)
+    if proper:
+        sign = np.sign(np.linalg.det(v @ ut))
+        v = v.copy()
+        v[..., :, -1] *= np.where(sign == 0, 1.0, sign)[..., None]
+    return v @ ut
 
 
 def optimal_rotation(source: SampledCurve, target: SampledCurve, warp: Warp) -> np.ndarray:

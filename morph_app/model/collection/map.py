@@ -10,6 +10,7 @@ import numpy as np
 
 from ...core.curve import Curve
 from ...core.errors import InputError
+from ...core.rotation import kabsch
 
 __all__ = ["MdsResult", "classical_mds", "align_coords", "thumbnail_parts",
            "thumbnail_points"]
@@ -92,8 +93,9 @@ def align_coords(reference, coords) -> np.ndarray:
         return X.copy()
     a, b = ref[rows], X[rows]
     ca, cb = a.mean(axis=0), b.mean(axis=0)
-    U, _, Vt = np.linalg.svd((b - cb).T @ (a - ca))
-    return (X - cb) @ (U @ Vt) + ca
+    # the orthogonal R maximising trace(Rᵀ (b - cb)ᵀ (a - ca)): kabsch's O transposed
+    turn = kabsch((b - cb).T @ (a - ca), proper=False).T
+    return (X - cb) @ turn + ca
 
 
 # -- what the map draws ------------------------------------------------------------------------
