@@ -22,8 +22,8 @@ import sys
 import numpy as np
 from _common import machine, median_time, quiet, smooth_curve, table
 
+from morph_app.animation.crossings import self_crossings
 from morph_app.core.audit import audit_landmarks
-from morph_app.core.crossings import self_crossings
 from morph_app.core.curve import Curve
 from morph_app.core.match import match
 from morph_app.core.options import SolveOptions

@@ -36,9 +36,9 @@ import numpy as np
 from _common import machine, median_time, quiet, table
 
 import morph_app as ma
-from morph_app.core import closed as closed_module
-from morph_app.core.closed_geodesic import path_straighten
-from morph_app.core.closed_search import SeedSearch
+from morph_app.core.closed import match as closed_module
+from morph_app.core.closed.geodesic import path_straighten
+from morph_app.core.closed.search import SeedSearch
 from morph_app.core.energy import evaluate_energy
 from morph_app.core.sampling import matching_grid, sample_for_matching
 

@@ -32,7 +32,7 @@ import numpy as np
 from _common import machine, quiet, smooth_curve, table
 
 import morph_app as ma
-from morph_app.core.dp import solve_dp
+from morph_app.core.dp.solve import solve_dp
 from morph_app.core.energy import evaluate_energy
 from morph_app.core.sampling import matching_grid, sample_for_matching
 
@@ -222,7 +222,7 @@ def peak_memory(sizes=(1000, 4000, 10000), dp2_max=4000) -> str:
 
 def _lean_times(src, tgt, band, reps):
     """Seconds per solve of solve_dp, LeanDP.solve and LeanDP.solve_many (48 at once)."""
-    from morph_app.core.dp_lean import LeanDP
+    from morph_app.core.dp.lean import LeanDP
 
     res = solve_dp(src.params, tgt.params, src.q, tgt.q, exact=True)
     guide = (res.t, res.u) if band else None

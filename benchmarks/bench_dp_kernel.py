@@ -21,9 +21,9 @@ import numpy as np
 from _common import machine, table
 
 import morph_app as ma
-from morph_app.core import dp_prepare
-from morph_app.core.dp_band import Band
-from morph_app.core.dp_kernels import fill_uniform, fill_uniform_buffered
+from morph_app.core.dp import prepare as dp_prepare
+from morph_app.core.dp.band import Band
+from morph_app.core.dp.kernels import fill_uniform, fill_uniform_buffered
 from morph_app.core.sampling import matching_grid, sample_for_matching
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))

@@ -12,7 +12,7 @@ random shapes (where any local method, fdasrsf's RBFGS included, can stop in a l
 minimum and the DP start matters). Medians over problems and repeats; the last column is the
 worst ratio to our DP over the problems (``gradient`` from the identity: at most 1.05 on
 distinct shapes, issue 11, thanks to the several-starts coarse-to-fine schedule of
-``core/gradient_start.py``).
+``core/gradient/start.py``).
 
 Ratios are medians over the problems of the per-problem ratios (``time / RBFGS`` and
 ``energy / RBFGS``: ours against fdasrsf's RBFGS on the same pair, in the same process).

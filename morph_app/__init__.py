@@ -28,7 +28,7 @@ _OPTIONAL = {
     "match_chain": ".core.chain",
     "match_shape_chain": ".core.shape_chain",
     "suggest_landmarks": ".core.suggest",
-    "self_crossings": ".core.crossings",
+    "self_crossings": ".animation.crossings",
     "distance_matrix": ".collections",
     "nearest": ".collections",
     "elastic_mean": ".collections",

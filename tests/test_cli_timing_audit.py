@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
+from morph_app.animation.timing import Timing
 from morph_app.cli import main
-from morph_app.core.timing import Timing
 
 
 @pytest.fixture

@@ -125,7 +125,7 @@ def test_every_public_name_of_morph_app_still_resolves():
     assert ma.Curve is ma.core.Curve and ma.io.load_curve is not None
     assert ma.motion.__name__ == "morph_app.motion"
     optional = {"audit_landmarks": ".core.audit", "suggest_landmarks": ".core.suggest",
-                "self_crossings": ".core.crossings", "distance_matrix": ".collections",
+                "self_crossings": ".animation.crossings", "distance_matrix": ".collections",
                 "nearest": ".collections", "elastic_mean": ".collections",
                 "shape_modes": ".collections"}
     for name, module in optional.items():
@@ -173,10 +173,10 @@ print(json.dumps({"modules": sorted(sys.modules), "kernels": loaded}))
 """
 
 # what the closed-curve match, the collections and the FFT smoother of closed warps bring
-_NOT_FOR_OPEN = ("morph_app.core.closed", "morph_app.core.closed_search",
-                 "morph_app.core.closed_geodesic", "morph_app.core.dp_lean",
-                 "morph_app.core.dp_many", "morph_app.core.dp_forced_many",
-                 "morph_app.core.rotation_rolls", "morph_app.collections", "scipy.fft",
+_NOT_FOR_OPEN = ("morph_app.core.closed.match", "morph_app.core.closed.search",
+                 "morph_app.core.closed.geodesic", "morph_app.core.dp.lean",
+                 "morph_app.core.dp.many", "morph_app.core.dp.forced_many",
+                 "morph_app.core.closed.rotation_rolls", "morph_app.collections", "scipy.fft",
                  "scipy.special")
 
 
@@ -197,11 +197,11 @@ def test_an_open_match_imports_no_closed_curve_code_and_no_fft(method):
 def test_an_open_dp_match_loads_only_the_kernels_it_calls():
     res = _match_probe("dp", closed=False)
     # the banded fill and its backtrack (the Gram entries per tile, inside the fill)
-    assert res["kernels"] == ["morph_app.core.dp_band_fill._backtrack_banded",
-                              "morph_app.core.dp_band_fill.fill_banded"]
+    assert res["kernels"] == ["morph_app.core.dp.band_fill._backtrack_banded",
+                              "morph_app.core.dp.band_fill.fill_banded"]
 
 
 def test_a_closed_match_does_load_the_closed_search():
     # the probe would notice: the same script on closed curves imports what open ones do not
     res = _match_probe("dp", closed=True)
-    assert "morph_app.core.closed_search" in res["modules"]
+    assert "morph_app.core.closed.search" in res["modules"]

@@ -107,7 +107,7 @@ def add_match_parser(sub) -> argparse.ArgumentParser:
 
 def _timing(args):
     """The --easing/--hold-* settings as a Timing (checked before any solve)."""
-    from ..core.timing import Timing
+    from ..animation.timing import Timing
 
     if args.easing == "custom":
         raise InputError("--easing custom needs control points: edit it in the app")

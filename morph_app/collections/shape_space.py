@@ -150,7 +150,7 @@ def tangent_at(mu: np.ndarray, v: np.ndarray, grid: Grid) -> np.ndarray:
     for closed curves, off the normal space of Theorem 2 (``U_i(μ)``, orthogonal to μ)."""
     v = v - inner(mu, v, grid) * mu
     if grid.closed:
-        from ..core.closed_geodesic import tangent_project
+        from ..core.closed.geodesic import tangent_project
 
         v = tangent_project(mu, v, grid.params)
     return v
@@ -160,7 +160,7 @@ def project_shape(q: np.ndarray, grid: Grid) -> np.ndarray:
     """Back onto the shape space: closed curves onto ``M`` (Theorem 2), then unit norm
     (scaling keeps ``∫ q|q| = 0``)."""
     if grid.closed:
-        from ..core.closed_geodesic import project_closed
+        from ..core.closed.geodesic import project_closed
 
         q = project_closed(q, grid.params).q
     r = norm(q, grid)

@@ -200,7 +200,7 @@ def _segment_geodesic(a, b, params_a, params_b, result: MatchResult, grid, cance
     src, tgt = _Resampled(a, grid, params_a), _Resampled(b, grid, params_b)
     if not result.closed:
         return OpenGeodesic(src, tgt, Warp.identity(), result.rotation, grid)
-    from .closed_geodesic import ClosedGeodesic
+    from .closed.geodesic import ClosedGeodesic
 
     # the resampled target is known on the material grid only (its closing node included)
     return ClosedGeodesic(src, tgt, Warp.identity(closed=True), result.rotation, grid,

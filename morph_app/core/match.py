@@ -107,4 +107,4 @@ def _closed_driver():
     """``closed.match_closed``, imported on the first closed match: an open match never loads
     the closed-curve search, its kernels or ``scipy.special`` (issue 27, a cheap first call;
     ``tests/test_imports.py`` holds it)."""
-    return importlib.import_module(".closed", __package__).match_closed
+    return importlib.import_module(".closed.match", __package__).match_closed

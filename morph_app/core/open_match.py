@@ -13,11 +13,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .curve import Curve
-from .dp import solve_dp
+from .dp.solve import solve_dp
 from .energy import EnergyParts, evaluate_energy
 from .geodesic import OpenGeodesic
-from .gradient import gradient_descent
-from .gradient_start import descend_from_identity
+from .gradient.descent import gradient_descent
+from .gradient.start import descend_from_identity
 from .landmarks import LandmarkTerm, crossing_pairs
 from .options import Method
 from .polish import polish

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from .energy import evaluate_energy
-from .gradient import GradientResult, gradient_descent
+from .gradient.descent import GradientResult, gradient_descent
 from .landmarks import LandmarkTerm
 from .sampling import SampledCurve
 from .warp import Warp
@@ -57,7 +57,7 @@ def polish(source: SampledCurve, target: SampledCurve, warp: Warp, *, rotation=N
     warp : Warp
         The DP warp.
     rotation, landmarks, max_iter, tol, callback, cancel
-        As for :func:`~morph_app.core.gradient.gradient_descent`.
+        As for :func:`~morph_app.core.gradient.descent.gradient_descent`.
 
     Returns
     -------

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .dp_pieces import path_cross, path_cross_many
+from .dp.pieces import path_cross, path_cross_many
 from .energy import merged_breakpoints
 from .sampling import SampledCurve
 from .warp import Warp

@@ -1,6 +1,6 @@
 """The Timing panel: the morph's easing (a small editable plot) and held frames.
 
-The choice is the document's :class:`~morph_app.core.timing.Timing`, changed by undoable
+The choice is the document's :class:`~morph_app.animation.timing.Timing`, changed by undoable
 :func:`~morph_app.model.edits.set_timing` edits, saved in the project, and used by playback
 (:class:`~morph_app.model.timing_state.PlaybackClock`) and by every export. The plot shows
 ``t = e(u)``: clock time across, geodesic time up. A custom curve's inner control points
@@ -25,8 +25,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from ..animation.timing import MIN_SPACING, Easing, EasingCurve, Timing
 from ..core.errors import InputError
-from ..core.timing import MIN_SPACING, Easing, EasingCurve, Timing
 from ..model import edits
 from ..model.document import Document
 from .style import make_plot, pen

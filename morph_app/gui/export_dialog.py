@@ -22,7 +22,7 @@ from PySide6.QtWidgets import (
     QVBoxLayout,
 )
 
-from ..core.timing import Timing
+from ..animation.timing import Timing
 from ..export import suffix_for_format
 from ..model.anchor import Anchor, anchor_frames
 from ..model.solve import SolveOutput

@@ -221,8 +221,8 @@ class FilesController(QObject):
         """
         if not self.maybe_save():
             return False
+        from ..animation.timing import Timing
         from ..core.options import SolveOptions
-        from ..core.timing import Timing
         from ..model.key_chain import KeyChain
 
         self._load({"source": None, "target": None, "landmarks": (),

@@ -2,7 +2,7 @@
 
 :class:`SolverWarmUp` starts the app's solve process (:mod:`morph_app.gui.solver_pool`)
 and waits in a daemon thread until it has loaded the kernels of a first solve of the
-document's kind of curves (:func:`morph_app.core.warmup_first.warm_first_solve`); the
+document's kind of curves (:func:`morph_app.runtime.warmup_first.warm_first_solve`); the
 scheduler holds the solve requests made meanwhile and runs the newest then. On an empty
 numba cache (the first run after installing) the child compiles them, seconds of CPU
 instead of the tens that every kernel takes, none of it holding the window's GIL; then the
@@ -97,7 +97,7 @@ class SolverWarmUp(QObject):
         says which curves the first solve will have, "open" (the default) or "closed"
         (called in the warm-up thread, as the solve process starts). ``compile_child``, a
         module-level function, replaces what the throwaway compile child runs (tests; by
-        default :func:`morph_app.core.warmup.warm_up`, and no child runs when ``warm_up``
+        default :func:`morph_app.runtime.warmup.warm_up`, and no child runs when ``warm_up``
         is replaced without it)."""
         super().__init__(parent)
         self._warm_fn = warm_up
@@ -167,8 +167,8 @@ class SolverWarmUp(QObject):
 
     def _prepare(self) -> Callable[[], None] | None:
         """Make the first solve possible; returns what loads the rest (after sigDone)."""
-        from ..core import warmup
         from ..core.errors import InternalError
+        from ..runtime import warmup
         from . import solver_pool
 
         proc = None if self._warm_fn else solver_pool.solver_process(solver_pool.SOLVE)
@@ -228,8 +228,8 @@ class SolverWarmUp(QObject):
     def _load_rest(self, background) -> None:
         """After the first solve's kernels: the background process compiles (or loads)
         every kernel; then this process loads them from the cache it filled."""
-        from ..core import warmup
         from ..core.errors import InternalError
+        from ..runtime import warmup
 
         if background is not None and not self._stopped.is_set():
             try:

@@ -13,10 +13,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..animation.timing import Timing
 from ..core.curve import Curve
 from ..core.errors import InputError
 from ..core.options import SolveOptions
-from ..core.timing import Timing
 from .crossing import Crossings, find_crossings
 from .events import Emitter
 from .key_chain import KeyChain

@@ -247,11 +247,11 @@ def change_settings(doc: Document, merge_key=None, **changes) -> Edit:
 
 
 def set_timing(doc: Document, timing, merge_key=None) -> Edit:
-    """New easing and holds (a :class:`~morph_app.core.timing.Timing`); never re-solves.
+    """New easing and holds (a :class:`~morph_app.animation.timing.Timing`); never re-solves.
 
     A drag of a custom easing curve's point passes one ``merge_key``: one undo step.
     """
-    from ..core.timing import Timing
+    from ..animation.timing import Timing
 
     if not isinstance(timing, Timing):
         raise InputError(f"timing must be a Timing, got {type(timing).__name__}")

@@ -6,7 +6,7 @@
   consecutive shapes traces where that point goes.
 - **Self-crossing warnings** (:func:`crossing_report`): in-between frames that cross
   themselves while neither key does (the core's
-  :func:`~morph_app.core.crossings.in_between_crossings`), with the note for the status bar.
+  :func:`~morph_app.animation.crossings.in_between_crossings`), with the note for the status bar.
 - **Stretch colouring** (:func:`segment_stretch`, :func:`stretch_bins`): ``|φ′|`` per
   segment on a diverging scale centred on 1 — compressed (< 1) blue, stretched (> 1) red,
   on a log₂ scale clipped at ``STRETCH_RANGE`` octaves either way.
@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..core.crossings import in_between_crossings, self_crossings
+from ..animation.crossings import in_between_crossings, self_crossings
 from ..core.errors import InputError
 
 __all__ = [
@@ -85,7 +85,7 @@ class CrossingReport:
     Attributes
     ----------
     frames : dict
-        Frame index → list of :class:`~morph_app.core.crossings.Crossing`.
+        Frame index → list of :class:`~morph_app.animation.crossings.Crossing`.
     times : (K,) array
         The path time of each crossing frame, ascending.
     keys_cross : bool

@@ -55,7 +55,7 @@ class ReadyInfo:
 def _check_warm(warm: bool | str) -> None:
     if warm is True or warm is False:
         return
-    from ..core.warmup_first import FIRST_SOLVE_KINDS
+    from ..runtime.warmup_first import FIRST_SOLVE_KINDS
 
     if warm not in FIRST_SOLVE_KINDS:
         raise ValueError(f"warm must be True, False or one of {FIRST_SOLVE_KINDS}, "
@@ -66,18 +66,18 @@ def warm_child(notify: Callable[[str, Any], None], warm: bool | str) -> ReadyInf
     """The solver process's initializer: load (or compile) the kernels ``warm`` names.
 
     ``warm``: False (none), True (every kernel) or "open"/"closed" (only those of a first
-    solve of that kind: :func:`morph_app.core.warmup_first.warm_first_solve`). Says
+    solve of that kind: :func:`morph_app.runtime.warmup_first.warm_first_solve`). Says
     ``notify("compiling")`` first when the numba cache is empty.
     """
     started = time.perf_counter()
     cold = False
     if warm:
-        from ..core import warmup
+        from ..runtime import warmup
 
         cold = warmup.cache_is_cold()
         if cold:  # the window says so while the kernels compile (tens of seconds)
             notify("compiling", None)
-        from ..core import warmup_first
+        from ..runtime import warmup_first
 
         if warm is True:
             # what a first solve needs besides its own DP (the solve process compiles that

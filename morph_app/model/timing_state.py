@@ -1,6 +1,6 @@
 """The morph's timing in the app: project keys, eased frames and the playback clock.
 
-:class:`~morph_app.core.timing.Timing` (easing plus held frames) is a document field; this
+:class:`~morph_app.animation.timing.Timing` (easing plus held frames) is a document field; this
 module keeps the app's side of it Qt-free:
 
 - :func:`timing_to_settings` / :func:`timing_from_settings`: the timing as JSON scalars
@@ -19,9 +19,9 @@ from enum import IntEnum
 
 import numpy as np
 
+from ..animation.timing import Easing, EasingCurve, FrameSchedule, Timing
 from ..core.errors import InputError
 from ..core.options import choose
-from ..core.timing import Easing, EasingCurve, FrameSchedule, Timing
 from .anchor import Anchor, anchor_frames
 
 __all__ = [

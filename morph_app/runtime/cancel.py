@@ -3,7 +3,7 @@
 A kernel runs without the GIL and cannot call ``cancel.is_set()``; it polls ``flag[0]`` (a
 (1,) uint8 array) once per tile row and returns early. A :class:`CancelToken` *is* that
 byte: :meth:`~CancelToken.set` writes it, :meth:`~CancelToken.is_set` reads it, and
-:class:`morph_app.core.dp_cancel.CancelFlag` hands ``token.flag`` to the kernels instead of
+:class:`morph_app.core.dp.cancel.CancelFlag` hands ``token.flag`` to the kernels instead of
 copying an event into an array of its own with a watcher thread. So a cancel reaches the
 kernel in one step:
 

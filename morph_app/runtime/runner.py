@@ -172,7 +172,7 @@ class InThread(Runner):
     """Runs calls right there, in the calling thread (``submit`` returns a finished
     future). The caller's cancel goes to ``fn`` as it is: a ``CancelToken``'s byte is what
     the kernels poll; a plain ``threading.Event`` gets
-    :class:`morph_app.core.dp_cancel.CancelFlag`'s watcher, the one place it remains."""
+    :class:`morph_app.core.dp.cancel.CancelFlag`'s watcher, the one place it remains."""
 
     name = "calling thread"
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 import morph_app as ma
-from morph_app.core.dp import solve_dp
+from morph_app.core.dp.solve import solve_dp
 from morph_app.core.errors import InputError
 from morph_app.core.landmarks import LandmarkTerm
 from morph_app.core.rotation import optimal_rotation

@@ -5,8 +5,8 @@ import pytest
 from curve_factory import smooth_random_curve
 
 import morph_app as ma
-from morph_app.core.closed import landmark_seed, seed_scores
-from morph_app.core.dp import solve_dp
+from morph_app.core.closed.match import landmark_seed, seed_scores
+from morph_app.core.dp.solve import solve_dp
 from morph_app.core.energy import evaluate_energy
 from morph_app.core.landmarks import circle_residual
 from morph_app.core.rotation import kabsch, optimal_rotation

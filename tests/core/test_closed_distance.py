@@ -12,7 +12,7 @@ from closed_families import mpeg7_outlines, mpeg7_pairs, rot2
 
 import morph_app as ma
 from morph_app.collections import distance_matrix
-from morph_app.core.closed import great_circle_distance
+from morph_app.core.closed.match import great_circle_distance
 
 N = 100  # the outlines' own sampling
 
@@ -101,7 +101,7 @@ def test_geodesic_runs_between_the_matched_polylines_and_is_no_shorter_than_the_
 
 
 def test_the_geodesic_grid_carries_its_srvs_for_a_new_straightening():
-    from morph_app.core.closed_geodesic import path_straighten
+    from morph_app.core.closed.geodesic import path_straighten
 
     th = np.linspace(0.0, 2.0 * np.pi, 60, endpoint=False)
     a = ma.Curve(np.c_[np.cos(th), 0.6 * np.sin(th)], closed=True)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import morph_app as ma
-from morph_app.core.closed_geodesic import (
+from morph_app.core.closed.geodesic import (
     ClosedGeodesic,
     closure_residual,
     path_energy,

@@ -7,9 +7,9 @@ import pytest
 from closed_families import exhaustive, family, hard_grid_problem
 
 import morph_app as ma
-from morph_app.core import dp_prepare
-from morph_app.core.dp import solve_dp, step_set
-from morph_app.core.dp_kernels import backtrack, fill_forced, fill_general
+from morph_app.core.dp import prepare as dp_prepare
+from morph_app.core.dp.kernels import backtrack, fill_forced, fill_general
+from morph_app.core.dp.solve import solve_dp, step_set
 from morph_app.core.landmarks import LandmarkKind, LandmarkTerm
 from morph_app.core.sampling import matching_grid
 

@@ -11,20 +11,22 @@ from closed_families import CountingCancel, family, hard_grid_problem, moved_cop
 from dp_reference import reference_dp
 
 import morph_app as ma
-from morph_app.core import closed, closed_search, dp_prepare
-from morph_app.core.closed_search import Level, SeedSearch, sample_rolled
-from morph_app.core.dp import solve_dp
-from morph_app.core.dp_band import band_around
-from morph_app.core.dp_forced import ForcedDP, forced_layout
-from morph_app.core.dp_forced_fill import fill_forced_fast
-from morph_app.core.dp_kernels import backtrack, fill_forced
+from morph_app.core.closed import match as closed
+from morph_app.core.closed import search as closed_search
+from morph_app.core.closed.rotation_rolls import path_rotations_each
+from morph_app.core.closed.search import Level, SeedSearch, sample_rolled
+from morph_app.core.dp import prepare as dp_prepare
+from morph_app.core.dp.band import band_around
+from morph_app.core.dp.forced import ForcedDP, forced_layout
+from morph_app.core.dp.forced_fill import fill_forced_fast
+from morph_app.core.dp.kernels import backtrack, fill_forced
+from morph_app.core.dp.solve import solve_dp
 from morph_app.core.energy import evaluate_energy
 from morph_app.core.errors import Cancelled, InputError
 from morph_app.core.landmarks import LandmarkKind, LandmarkTerm
 from morph_app.core.options import SolveOptions
 from morph_app.core.problem import build_problem
 from morph_app.core.rotation import path_rotation
-from morph_app.core.rotation_rolls import path_rotations_each
 from morph_app.core.sampling import matching_grid, sample_for_matching
 from morph_app.core.synthetic import random_smooth_function
 from morph_app.core.warp import Warp

@@ -10,37 +10,49 @@ import pytest
 import morph_app
 
 CORE = Path(morph_app.__file__).parent / "core"
-# the matching pipeline: match -> drivers -> search, solvers, geodesics
-PIPELINE = {"match", "problem", "open_match", "closed", "closed_search", "closed_geodesic",
-            "geodesic", "gradient", "gradient_start", "gradient_terms", "rotation",
-            "sampling", "tolerances", "warmup"}
+# the matching pipeline: match -> drivers -> search, solvers, geodesics (names relative to core)
+PIPELINE = {"match", "problem", "open_match", "closed.match", "closed.search", "closed.geodesic",
+            "geodesic", "gradient.descent", "gradient.start", "gradient.terms", "rotation",
+            "sampling", "tolerances"}
+
+
+def _name(path: Path) -> str:
+    """``closed/search.py`` -> ``closed.search`` (a package's ``__init__.py``: ``closed``)."""
+    parts = path.relative_to(CORE).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
 def _core_imports(path: Path) -> tuple[set[str], list[int]]:
-    """Core modules a module imports at its top level, and the lines of imports of core
-    modules inside functions or classes."""
+    """Core modules a module imports at its top level (relative to core: ``dp.solve``), and
+    the lines of imports of core modules inside functions or classes."""
     tree = ast.parse(path.read_text())
+    package = list(path.relative_to(CORE).parent.parts)
     top, nested = set(), []
     for node in ast.walk(tree):
-        if isinstance(node, ast.ImportFrom) and node.level == 1:
-            names = ([node.module.split(".")[0]] if node.module
-                     else [alias.name for alias in node.names])
-            if node in tree.body:
-                top.update(names)
-            else:
-                nested.append(node.lineno)
+        if not isinstance(node, ast.ImportFrom) or node.level == 0:
+            continue
+        if node.level - 1 > len(package):
+            continue  # above core (``morph_app._lazy``)
+        base = package[:len(package) - (node.level - 1)]
+        names = ([".".join(base + node.module.split("."))] if node.module
+                 else [".".join(base + [alias.name]) for alias in node.names])
+        if node in tree.body:
+            top.update(names)
+        else:
+            nested.append(node.lineno)
     return top, nested
 
 
 def test_core_import_graph_has_no_cycles_and_no_function_level_imports():
     graph = {}
-    for path in sorted(CORE.glob("*.py")):
+    for path in sorted(CORE.rglob("*.py")):
         if path.name == "__init__.py":
             continue
         top, nested = _core_imports(path)
-        if path.stem in PIPELINE:
-            assert not nested, f"{path.name} imports core modules inside functions: {nested}"
-        graph[path.stem] = top
+        if _name(path) in PIPELINE:
+            assert not nested, f"{_name(path)} imports core modules inside functions: {nested}"
+        graph[_name(path)] = top
+    assert PIPELINE <= set(graph)
     state = {}
 
     def visit(node, trail):
@@ -54,7 +66,7 @@ def test_core_import_graph_has_no_cycles_and_no_function_level_imports():
 
     for node in graph:
         visit(node, [])
-    assert "match" not in graph["closed"] and "match" not in graph["open_match"]
+    assert "match" not in graph["closed.match"] and "match" not in graph["open_match"]
 
 
 def _modules_after(code: str) -> set[str]:
@@ -70,7 +82,7 @@ def test_errors_and_options_import_neither_numba_nor_scipy():
 
 
 def test_scipy_linalg_waits_for_a_rotation_interpolation():
-    mods = _modules_after("import morph_app, morph_app.core.match, morph_app.core.closed\n"
+    mods = _modules_after("import morph_app, morph_app.core.match, morph_app.core.closed.match\n"
                           "import morph_app.core.rotation as r")
     assert "scipy.linalg" not in mods
     mods = _modules_after("import numpy as np\nfrom morph_app.core.rotation import "

@@ -7,9 +7,9 @@ import pytest
 from closed_families import FAMILIES, CountingCancel, exhaustive, family, rot2, star
 
 import morph_app as ma
-from morph_app.core import closed_search
-from morph_app.core.closed_search import _ring_minima, hard_path_exists
-from morph_app.core.dp import step_set
+from morph_app.core.closed import search as closed_search
+from morph_app.core.closed.search import _ring_minima, hard_path_exists
+from morph_app.core.dp.solve import step_set
 from morph_app.core.errors import Cancelled
 from morph_app.core.options import SolveOptions
 from morph_app.core.problem import build_problem

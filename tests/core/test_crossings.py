@@ -5,7 +5,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from morph_app.core.crossings import in_between_crossings, self_crossings
+from morph_app.animation.crossings import in_between_crossings, self_crossings
 from morph_app.core.curve import Curve
 from morph_app.core.errors import InputError
 from morph_app.core.match import match

@@ -11,19 +11,19 @@ import numpy as np
 import pytest
 
 import morph_app as ma
-from morph_app.core import dp_band_fill
-from morph_app.core.dp import solve_dp
-from morph_app.core.dp_band import Band, band_around
-from morph_app.core.dp_band_fill import CELL_BYTES, fill_band_table
-from morph_app.core.dp_fill import fill_band
-from morph_app.core.dp_kernels import backtrack
-from morph_app.core.dp_prepare import (
+from morph_app.core.dp import band_fill as dp_band_fill
+from morph_app.core.dp.band import Band, band_around
+from morph_app.core.dp.band_fill import CELL_BYTES, fill_band_table
+from morph_app.core.dp.fill import fill_band
+from morph_app.core.dp.kernels import backtrack
+from morph_app.core.dp.prepare import (
     new_tables,
     prepare_grids,
     prepare_landmarks,
     stencils,
     step_set,
 )
+from morph_app.core.dp.solve import solve_dp
 from morph_app.core.errors import InputError
 from morph_app.core.landmarks import LandmarkKind, LandmarkTerm
 from morph_app.core.sampling import matching_grid, sample_for_matching

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import morph_app as ma
-from morph_app.core import dp_fill
-from morph_app.core.dp import solve_dp
+from morph_app.core.dp import fill as dp_fill
+from morph_app.core.dp.solve import solve_dp
 from morph_app.core.errors import Cancelled
 from morph_app.core.sampling import matching_grid, sample_for_matching
 

@@ -11,10 +11,12 @@ import pytest
 from dp_reference import all_paths, reference_dp
 
 import morph_app as ma
-from morph_app.core import dp_fill, dp_parallel, dp_prepare
-from morph_app.core.dp import solve_dp, step_set
-from morph_app.core.dp_band import Band
-from morph_app.core.dp_kernels import backtrack
+from morph_app.core.dp import fill as dp_fill
+from morph_app.core.dp import parallel as dp_parallel
+from morph_app.core.dp import prepare as dp_prepare
+from morph_app.core.dp.band import Band
+from morph_app.core.dp.kernels import backtrack
+from morph_app.core.dp.solve import solve_dp, step_set
 from morph_app.core.energy import evaluate_energy
 from morph_app.core.landmarks import LandmarkKind, LandmarkTerm
 from morph_app.core.sampling import matching_grid, sample_for_matching

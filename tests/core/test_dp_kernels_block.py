@@ -12,10 +12,11 @@ import pytest
 from dp_reference import reference_dp
 
 import morph_app as ma
-from morph_app.core import dp_fill, dp_prepare
-from morph_app.core.dp_band import Band, band_around
-from morph_app.core.dp_kernels import backtrack, fill_uniform, fill_uniform_buffered
-from morph_app.core.dp_parallel import fill_uniform_pipelined
+from morph_app.core.dp import fill as dp_fill
+from morph_app.core.dp import prepare as dp_prepare
+from morph_app.core.dp.band import Band, band_around
+from morph_app.core.dp.kernels import backtrack, fill_uniform, fill_uniform_buffered
+from morph_app.core.dp.parallel import fill_uniform_pipelined
 from morph_app.core.energy import evaluate_energy
 from morph_app.core.sampling import matching_grid, sample_for_matching
 

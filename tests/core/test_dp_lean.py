@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 import morph_app as ma
-from morph_app.core.dp import solve_dp
-from morph_app.core.dp_lean import LeanDP
+from morph_app.core.dp.lean import LeanDP
+from morph_app.core.dp.solve import solve_dp
 from morph_app.core.energy import evaluate_energy
 from morph_app.core.landmarks import LandmarkKind, LandmarkTerm
 from morph_app.core.rotation import optimal_rotation, path_rotation, path_rotations
@@ -119,7 +119,7 @@ def test_solve_many_equals_one_by_one(terms, monkeypatch):
     # small chunks too: the batch is cut by work, each chunk one kernel call
     for limit in (None, 3 * lean.full.cells() * lean.piece_work):
         if limit is not None:
-            monkeypatch.setattr("morph_app.core.dp_lean.LEAN_MAX_WORK", limit)
+            monkeypatch.setattr("morph_app.core.dp.lean.LEAN_MAX_WORK", limit)
         many = lean.solve_many(np.array(q1s), np.array(p1s), terms=batch_terms)
         for k, got in enumerate(many):
             term = None if batch_terms is None else batch_terms[k]

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 import morph_app as ma
-from morph_app.core import dp_multires
-from morph_app.core.dp import solve_dp
-from morph_app.core.dp_band import coarse_grid
+from morph_app.core.dp import multires as dp_multires
+from morph_app.core.dp.band import coarse_grid
+from morph_app.core.dp.solve import solve_dp
 from morph_app.core.landmarks import LandmarkKind, LandmarkTerm
 from morph_app.core.sampling import matching_grid, sample_for_matching
 from morph_app.core.synthetic import random_smooth_curve
@@ -60,8 +60,8 @@ def test_exact_and_small_grids_never_use_a_band(monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("coarse pass used")
 
-    monkeypatch.setattr("morph_app.core.dp.coarse_band", refuse)
-    monkeypatch.setattr("morph_app.core.dp.band_around", refuse)
+    monkeypatch.setattr("morph_app.core.dp.solve.coarse_band", refuse)
+    monkeypatch.setattr("morph_app.core.dp.solve.band_around", refuse)
     rng = np.random.default_rng(5)
     src, tgt = _pair(rng, 450)
     _solve(src, tgt, None, exact=True)

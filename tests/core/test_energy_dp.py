@@ -6,7 +6,7 @@ import pytest
 from dp_reference import all_paths, reference_dp
 
 import morph_app as ma
-from morph_app.core.dp import solve_dp, step_set
+from morph_app.core.dp.solve import solve_dp, step_set
 from morph_app.core.energy import evaluate_energy
 from morph_app.core.landmarks import LandmarkKind, LandmarkTerm
 from morph_app.core.sampling import matching_grid, sample_for_matching

@@ -8,7 +8,7 @@ import pytest
 from morph_app.core.curve import Curve
 from morph_app.core.energy import evaluate_energy
 from morph_app.core.errors import Cancelled, InputError
-from morph_app.core.gradient import (
+from morph_app.core.gradient.descent import (
     gradient_descent,
     psi_gradient,
     warp_from_psi,
@@ -353,8 +353,8 @@ def test_bad_inputs_raise_input_error(make_curve):
 def test_fast_smoother_matches_explicit_basis(rng, closed, pieces, monkeypatch):
     """The cached operator and the DCT / FFT preconditioner both equal Σ_k w_k <g, b_k> b_k
     with an explicit basis."""
-    from morph_app.core import gradient
-    from morph_app.core.gradient import _Smoother
+    from morph_app.core.gradient import descent as gradient
+    from morph_app.core.gradient.descent import _Smoother
 
     tau = np.linspace(0.0, 1.0, pieces + 1)
     matrix = _Smoother(tau, closed, True, 0.05)
@@ -382,7 +382,7 @@ def test_numpy_dcts_are_scipys_unnormalised_dcts(k):
     # the smoother's DCTs on NumPy's FFT (scipy.fft stays unimported for open matches)
     from scipy.fft import dct
 
-    from morph_app.core.dct import dct2, dct3
+    from morph_app.core.gradient.dct import dct2, dct3
 
     x = np.random.default_rng(k).normal(size=k)
     np.testing.assert_allclose(dct2(x), dct(x, type=2), atol=1e-12 * k)
@@ -392,7 +392,7 @@ def test_numpy_dcts_are_scipys_unnormalised_dcts(k):
 
 # -- the fused numba kernels of the descent (gradient_terms._psi_elastic[_grad]) --------------
 def _kernel_problem(rng, make_curve, closed, kind, symmetric, uneven):
-    from morph_app.core.gradient_terms import _make_problem
+    from morph_app.core.gradient.terms import _make_problem
 
     src, tgt, warp = random_problem(rng, make_curve, closed, pieces=31)
     tau = warp.t
@@ -467,7 +467,7 @@ def test_compiled_iteration_follows_the_python_loop(rng, closed, uneven, level_t
     NumPy smoother and L-BFGS): same iterates and energies over the first steps, through the
     coarse-to-fine level changes (forced early with a large level tolerance) and across the
     end of one compiled call (_CHUNK steps)."""
-    from morph_app.core import gradient
+    from morph_app.core.gradient import descent as gradient
 
     monkeypatch.setattr(gradient, "_LEVEL_TOL", level_tol)
     n = 40
@@ -501,7 +501,7 @@ def test_compiled_landmark_term_matches_the_python_one(rng, make_curve, closed):
     """gradient_terms._landmark_terms (compiled) equals _Problem.landmarks (NumPy) in value
     and node forces: parameter and point kinds, one-sided and symmetric, circular or not,
     with a flat piece in φ."""
-    from morph_app.core.gradient_terms import _landmark_terms, _make_problem
+    from morph_app.core.gradient.terms import _landmark_terms, _make_problem
 
     src = sampled(make_curve(n=90, closed=closed), 37, closed)
     tgt = sampled(make_curve(n=90, closed=closed), 29, closed)

@@ -5,8 +5,8 @@ import pytest
 
 import morph_app as ma
 from morph_app.core.energy import evaluate_energy
-from morph_app.core.gradient import gradient_descent
-from morph_app.core.gradient_start import (
+from morph_app.core.gradient.descent import gradient_descent
+from morph_app.core.gradient.start import (
     FINEST_COARSE,
     coarse_levels,
     descend_from_identity,

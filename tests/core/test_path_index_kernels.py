@@ -5,7 +5,7 @@
 import numpy as np
 import pytest
 
-from morph_app.core.dp_band import Band, band_around, path_touches_band
+from morph_app.core.dp.band import Band, band_around, path_touches_band
 from morph_app.core.rotation import path_nodes
 
 

@@ -7,8 +7,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from morph_app.core.errors import InputError
-from morph_app.core.timing import (
+from morph_app.animation.timing import (
     MAX_HOLD,
     MIN_SPACING,
     Easing,
@@ -16,6 +15,7 @@ from morph_app.core.timing import (
     Timing,
     frame_schedule,
 )
+from morph_app.core.errors import InputError
 
 pytestmark = pytest.mark.filterwarnings("error::RuntimeWarning")
 

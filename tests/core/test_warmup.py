@@ -6,8 +6,9 @@ import pkgutil
 
 from numba.core.registry import CPUDispatcher
 
+import morph_app.animation as animation
 import morph_app.core as core
-from morph_app.core import warmup
+from morph_app.runtime import warmup
 
 
 def _kernels(module):
@@ -17,18 +18,19 @@ def _kernels(module):
 
 def test_every_core_module_with_kernels_is_warmed_up():
     missing = []
-    for info in pkgutil.iter_modules(core.__path__):
-        module = importlib.import_module(f"morph_app.core.{info.name}")
-        if _kernels(module) and info.name not in warmup.KERNEL_MODULES:
-            missing.append(info.name)
+    for package in (core, animation):
+        for info in pkgutil.walk_packages(package.__path__, f"{package.__name__}."):
+            module = importlib.import_module(info.name)
+            if _kernels(module) and info.name not in warmup.KERNEL_MODULES:
+                missing.append(info.name)
     assert missing == []
 
 
 def test_the_warm_up_compiles_the_closed_hard_landmark_kernels():
     warmup.warm_up()
-    for name, kernel in (("dp_forced", "forced_layout"), ("dp_forced_fill", "fill_forced_fast"),
-                         ("dp_forced_many", "fill_forced_many"),
-                         ("rotation_rolls", "path_cross_each")):
+    for name, kernel in (("dp.forced", "forced_layout"), ("dp.forced_fill", "fill_forced_fast"),
+                         ("dp.forced_many", "fill_forced_many"),
+                         ("closed.rotation_rolls", "path_cross_each")):
         module = importlib.import_module(f"morph_app.core.{name}")
         assert _kernels(module)[kernel].signatures, f"{name}.{kernel} was not compiled"
 

@@ -2,7 +2,7 @@
 
 import json
 
-from morph_app.core.timing import Timing
+from morph_app.animation.timing import Timing
 from morph_app.examples import load_example
 from morph_app.gui.export_dialog import ExportDialog, name_for_format
 from morph_app.model.document import Document

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import morph_app as ma
-from morph_app.core.timing import EasingCurve, Timing
+from morph_app.animation.timing import EasingCurve, Timing
 from morph_app.gui.easing_editor import TimingPanel
 from morph_app.gui.export_dialog import ExportOptions, export_job
 from morph_app.gui.morph_view import MorphView

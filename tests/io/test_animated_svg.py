@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from web_animation import FPS, N, analytic_t, bezier_y, hands_result, linear_morph, path_points
 
+from morph_app.animation.timing import Timing
 from morph_app.cli import main
 from morph_app.core.errors import InputError
-from morph_app.core.timing import Timing
 from morph_app.export import export_geodesic
 from morph_app.io.animated_svg import animated_svg, write_animated_svg
 from morph_app.io.frame_geometry import fit_view_box

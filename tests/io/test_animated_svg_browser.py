@@ -16,7 +16,7 @@ from PIL import Image
 from scipy.spatial import cKDTree
 from web_animation import FPS, analytic_t, hands_result, linear_morph, path_points
 
-from morph_app.core.timing import Timing
+from morph_app.animation.timing import Timing
 from morph_app.export import export_geodesic
 from morph_app.io.animated_svg import write_animated_svg
 from morph_app.io.frame_geometry import fit_view_box

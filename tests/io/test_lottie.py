@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from web_animation import FPS, N, analytic_t, hands_result, linear_morph, path_points
 
+from morph_app.animation.timing import Timing
 from morph_app.cli import main
 from morph_app.core.errors import InputError
-from morph_app.core.timing import Timing
 from morph_app.export import export_geodesic
 from morph_app.io.frame_geometry import fit_view_box
 from morph_app.io.lottie import STROKE_WIDTH, write_lottie

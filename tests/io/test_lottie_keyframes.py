@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from web_animation import bezier_y
 
+from morph_app.animation.timing import EasingCurve, Timing
 from morph_app.core.errors import InputError
-from morph_app.core.timing import EasingCurve, Timing
 from morph_app.io.keyframes import MAX_SPEED, keyframe_timeline
 
 FPS = 25.0

@@ -8,7 +8,7 @@ import json
 import pytest
 from web_animation import FPS, hands_result, linear_morph
 
-from morph_app.core.timing import Timing
+from morph_app.animation.timing import Timing
 from morph_app.io.lottie import lottie_document, write_lottie
 
 jsonschema = pytest.importorskip("jsonschema")

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from web_animation import FPS, N, analytic_t, linear_morph, path_points
 
-from morph_app.core.timing import Timing
+from morph_app.animation.timing import Timing
 from morph_app.io.frame_geometry import fit_view_box
 from morph_app.io.lottie import write_lottie
 

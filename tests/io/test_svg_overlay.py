@@ -30,7 +30,7 @@ def test_every_svg_frame_has_the_source_and_target_overlay(tmp_path):
 
 
 def test_svg_frames_carry_correspondence_lines_and_crossing_marks(tmp_path):
-    from morph_app.core.crossings import self_crossings
+    from morph_app.animation.crossings import self_crossings
 
     # a loop that folds over itself in the middle frame only: keys simple, in-between crossing
     t = np.linspace(0, 1, 40)

@@ -9,7 +9,7 @@ from functools import lru_cache
 import numpy as np
 
 import morph_app as ma
-from morph_app.core.timing import Timing
+from morph_app.animation.timing import Timing
 from morph_app.examples import load_example
 
 N = 48

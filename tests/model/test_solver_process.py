@@ -185,7 +185,7 @@ def test_a_child_on_an_empty_numba_cache_says_it_compiles_before_it_is_ready(tmp
 
 
 def test_a_child_on_a_warm_cache_never_says_it_compiles():
-    from morph_app.core.warmup import warm_up
+    from morph_app.runtime.warmup import warm_up
 
     warm_up()  # the cache is warm (on a fresh checkout this compiles, once)
     p = SolverProcess("warm", warm=True)
@@ -217,7 +217,7 @@ def test_a_killed_child_is_said_as_the_solver_stopped_not_an_internal_error():
 
 def test_a_child_warmed_for_a_first_solve_is_ready_and_solves_any_kind():
     import morph_app as ma
-    from morph_app.core.warmup_first import warm_first_solve
+    from morph_app.runtime.warmup_first import warm_first_solve
 
     with pytest.raises(ValueError):
         warm_first_solve("spiral")
@@ -251,8 +251,9 @@ def test_closing_ends_a_ready_child_by_itself_and_kills_one_still_warming(tmp_pa
 
 
 def test_the_closed_extras_warm_up_runs_the_kernels_a_closed_first_solve_needs():
-    from morph_app.core import closed_geodesic, dp_pieces
-    from morph_app.core.warmup_first import warm_closed_extras
+    from morph_app.core.closed import geodesic as closed_geodesic
+    from morph_app.core.dp import pieces as dp_pieces
+    from morph_app.runtime.warmup_first import warm_closed_extras
 
     assert warm_closed_extras() >= 0.0
     for kernel in (dp_pieces.path_cross, dp_pieces.path_cross_many,

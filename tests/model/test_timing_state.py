@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import morph_app as ma
-from morph_app.core.timing import EasingCurve, Timing
+from morph_app.animation.timing import EasingCurve, Timing
 from morph_app.model import edits
 from morph_app.model.anchor import Anchor, anchor_frames
 from morph_app.model.document import Document

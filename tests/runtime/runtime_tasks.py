@@ -3,8 +3,8 @@
 import numpy as np
 
 import morph_app as ma
-from morph_app.core.dp import solve_dp
-from morph_app.core.dp_cancel import CancelFlag
+from morph_app.core.dp.cancel import CancelFlag
+from morph_app.core.dp.solve import solve_dp
 from morph_app.core.sampling import matching_grid, sample_for_matching
 
 #: set by a test in its own process; a spawned worker imports this module afresh

@@ -10,7 +10,7 @@ import pytest
 import runtime_tasks
 
 from morph_app import Cancelled
-from morph_app.core.dp import solve_dp
+from morph_app.core.dp.solve import solve_dp
 from morph_app.runtime import CANCEL, PROGRESS, CancelToken, InThread, WarmWorker, WorkerStopped
 from morph_app.runtime.spawn import context
 

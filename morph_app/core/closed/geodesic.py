@@ -35,11 +35,11 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from .curve import Curve
-from .errors import Cancelled, InputError
-from .geodesic import normalized_shape, place_frames, placement_of
-from .srv import srv_inverse, srv_transform
-from .warp import Warp
+from ..curve import Curve
+from ..errors import Cancelled, InputError
+from ..geodesic import normalized_shape, place_frames, placement_of
+from ..srv import srv_inverse, srv_transform
+from ..warp import Warp
 
 __all__ = ["ProjectionResult", "GeodesicPath", "closure_residual", "project_closed",
            "tangent_project", "straight_line_path", "path_straighten", "path_energy",

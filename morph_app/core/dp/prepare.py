@@ -13,9 +13,9 @@ from math import gcd
 
 import numpy as np
 
-from .dp_kernels import gram_rows
-from .errors import InputError, InternalError
-from .landmarks import LandmarkKind, LandmarkTerm
+from ..errors import InputError, InternalError
+from ..landmarks import LandmarkKind, LandmarkTerm
+from .kernels import gram_rows
 
 _BLOCK = 1 << 18  # cells per block of the big arrays (a cancel is honoured between blocks)
 

@@ -27,11 +27,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import Cancelled
-from .gradient import GradientResult, NodeGridDescent, gradient_descent
-from .landmarks import LandmarkTerm
-from .sampling import SampledCurve, normalized_samples
-from .warp import Warp
+from ..errors import Cancelled
+from ..landmarks import LandmarkTerm
+from ..sampling import SampledCurve, normalized_samples
+from ..warp import Warp
+from .descent import GradientResult, NodeGridDescent, gradient_descent
 
 __all__ = ["descend_from_identity", "coarse_levels", "start_warps", "resampled", "on_grid"]
 
@@ -108,7 +108,7 @@ def descend_from_identity(source: SampledCurve, target: SampledCurve, *,
     init : Warp, optional
         The main start (a circle map with a seed for closed curves).
     rotation, landmarks, max_iter, tol, cancel, free_seed
-        As for :func:`~morph_app.core.gradient.gradient_descent`, on the full problem; the
+        As for :func:`~morph_app.core.gradient.descent.gradient_descent`, on the full problem; the
         coarse levels use at most ``COARSE_ITER`` steps and at least ``COARSE_TOL``.
     callback : callable, optional
         ``callback(step, energy)`` on the full problem only (the coarse levels minimise

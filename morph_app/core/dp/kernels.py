@@ -31,8 +31,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .dp_kernels_block import RUN_CELLS, row_fused
-from .dp_pieces import cross_term, landmark_cost, residual2
+from .kernels_block import RUN_CELLS, row_fused
+from .pieces import cross_term, landmark_cost, residual2
 
 TILE_ROWS = 32
 TILE_COLS = 128  # a tile row's buffers (acc, H and gram slices) stay in L1
@@ -222,7 +222,7 @@ def fill_uniform_buffered(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, ba
 
 # -- any grids, hard constraints -------------------------------------------------------------
 # the reference of fill_forced for the tests (the app never calls it): not cached, so the
-# warm-up's cache check (core/warmup.py) never waits for a kernel no solve compiles
+# warm-up's cache check (runtime/warmup.py) never waits for a kernel no solve compiles
 @njit(nogil=True)
 def fill_general(t, u, gram, a_sum, b_sum, steps, marks, lm_flags, row_forced, col_forced,
                  row_bar, col_bar, band_lo, band_hi, flag, H, pred):

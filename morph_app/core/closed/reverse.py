@@ -23,11 +23,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .closed_search import Level, Solved
-from .curve import Curve
-from .problem import MatchProblem
-from .tolerances import SEAM
-from .warp import Warp
+from ..curve import Curve
+from ..problem import MatchProblem
+from ..tolerances import SEAM
+from ..warp import Warp
+from .search import Level, Solved
 
 __all__ = ["inverse_circle_map", "ReverseCheck", "reverse_check"]
 

@@ -16,22 +16,23 @@ import time
 
 import numpy as np
 
-from .crossings import in_between_crossings, self_crossings
-from .curve import Curve
-from .landmarks import pairs_to_move
-from .match import match
+from ..animation.crossings import in_between_crossings, self_crossings
+from ..core.curve import Curve
+from ..core.landmarks import pairs_to_move
+from ..core.match import match
 from .warmup_first import warm_band
 
 __all__ = ["warm_up", "cache_is_cold", "KERNEL_MODULES"]
 
 # the modules whose kernels a solve, its frames and the crossing check call
-KERNEL_MODULES = ("closed", "closed_geodesic", "closed_search", "crossings", "dp_band",
-                  "dp_band_fill", "dp_cancel", "dp_fill", "dp_forced", "dp_forced_fill",
-                  "dp_forced_many", "dp_kernels", "dp_kernels_block", "dp_lean", "dp_many",
-                  "dp_multires", "dp_parallel", "dp_pieces", "dp_prepare", "energy",
-                  "geodesic", "gradient", "gradient_terms", "order_kernels", "rotation",
-                  "rotation_rolls", "srv",
-                  "warp")
+KERNEL_MODULES = tuple(f"morph_app.{name}" for name in (
+    "animation.crossings", "core.closed.geodesic", "core.closed.match",
+    "core.closed.rotation_rolls", "core.closed.search", "core.dp.band", "core.dp.band_fill",
+    "core.dp.cancel", "core.dp.fill", "core.dp.forced", "core.dp.forced_fill",
+    "core.dp.forced_many", "core.dp.kernels", "core.dp.kernels_block", "core.dp.lean",
+    "core.dp.many", "core.dp.multires", "core.dp.parallel", "core.dp.pieces", "core.dp.prepare",
+    "core.energy", "core.geodesic", "core.gradient.descent", "core.gradient.terms",
+    "core.order_kernels", "core.rotation", "core.srv", "core.warp"))
 
 
 def warm_up() -> float:
@@ -67,7 +68,7 @@ def cache_is_cold() -> bool:
     first call, in the caller's process (slower, never wrong).
     """
     for name in KERNEL_MODULES:
-        module = importlib.import_module(f"{__package__}.{name}")
+        module = importlib.import_module(name)
         for value in vars(module).values():
             cache = getattr(value, "_cache", None)
             index = getattr(getattr(cache, "_cache_file", None), "_index_path", None)

@@ -6,11 +6,11 @@ import os
 
 import numpy as np
 
-from .dp_band import Band
-from .dp_cancel import CancelFlag
-from .dp_kernels import fill_uniform
-from .dp_parallel import fill_uniform_pipelined
-from .dp_prepare import Grids, KernelLandmarks
+from .band import Band
+from .cancel import CancelFlag
+from .kernels import fill_uniform
+from .parallel import fill_uniform_pipelined
+from .prepare import Grids, KernelLandmarks
 
 __all__ = ["PARALLEL_MIN_WORK", "WATCH_MIN_WORK", "fill_band", "workers"]
 

@@ -3,7 +3,7 @@
 Paper eq. (22) with docs/design.md §2–3: φ is a circle map stored unwrapped,
 ``φ(0) ∈ [0, 1)`` is the seed and ``φ(1) = φ(0) + 1``. For a fixed seed ``u0`` the problem
 is the open one against the target rolled to start at ``u0``;
-:class:`~morph_app.core.closed_search.SeedSearch` finds the seed and rotation (at least as
+:class:`~morph_app.core.closed.search.SeedSearch` finds the seed and rotation (at least as
 good as the exhaustive search over the grid's seeds, see its notes), gradient descent
 refines where asked, and the geodesic and the distance come from ``closed_geodesic.py``.
 """
@@ -14,21 +14,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .closed_geodesic import ClosedGeodesic
-from .closed_reverse import reverse_check
-from .closed_search import SeedSearch, Solved, landmark_seed, sample_rolled, seed_scores
-from .curve import Curve
-from .energy import EnergyParts, evaluate_energy
-from .errors import InputError
-from .gradient import gradient_descent
-from .gradient_start import descend_from_identity
-from .landmarks import LandmarkTerm
-from .options import Method
-from .problem import MatchProblem, MatchResult
-from .rotation import optimal_rotation
-from .sampling import SampledCurve, matching_grid, sample_for_matching
-from .tolerances import ENERGY_TIE, SEAM
-from .warp import Warp
+from ..curve import Curve
+from ..energy import EnergyParts, evaluate_energy
+from ..errors import InputError
+from ..gradient.descent import gradient_descent
+from ..gradient.start import descend_from_identity
+from ..landmarks import LandmarkTerm
+from ..options import Method
+from ..problem import MatchProblem, MatchResult
+from ..rotation import optimal_rotation
+from ..sampling import SampledCurve, matching_grid, sample_for_matching
+from ..tolerances import ENERGY_TIE, SEAM
+from ..warp import Warp
+from .geodesic import ClosedGeodesic
+from .reverse import reverse_check
+from .search import SeedSearch, Solved, landmark_seed, sample_rolled, seed_scores
 
 __all__ = ["match_closed", "great_circle_distance", "seed_scores", "landmark_seed", "sample_rolled"]
 
@@ -93,7 +93,7 @@ def _gradient(problem: MatchProblem, src: SampledCurve, tgt: SampledCurve,
     """Gradient descent with the seed free (docs/design.md §3), alternating with Procrustes.
 
     ``from_identity``: the start is a seed without a warp, descended coarse to fine
-    (:func:`~morph_app.core.gradient_start.descend_from_identity`).
+    (:func:`~morph_app.core.gradient.start.descend_from_identity`).
     """
     warp, rot = start.warp(), start.rotation
     if from_identity:
@@ -144,7 +144,7 @@ def _reverse_checked(problem: MatchProblem) -> bool:
 
 def _take_reverse(problem: MatchProblem, out: _Outcome) -> None:
     """Replace ``out``'s warp and rotation by the reverse check's where that is lower
-    (:func:`~morph_app.core.closed_reverse.reverse_check`)."""
+    (:func:`~morph_app.core.closed.reverse.reverse_check`)."""
     check = reverse_check(problem, out.target, out.warp, out.rotation)
     if check is None:
         return
@@ -176,7 +176,7 @@ def match_closed(problem: MatchProblem) -> MatchResult:
     rotation; with ``problem.allow_reversal`` the reversed target is tried too. The distance
     is the great-circle angle of the aligned pair, :func:`great_circle_distance` of its
     elastic energy (docs/design.md §2); the path-straightened geodesic
-    (:class:`~morph_app.core.closed_geodesic.ClosedGeodesic`) is straightened only when its
+    (:class:`~morph_app.core.closed.geodesic.ClosedGeodesic`) is straightened only when its
     frames or length are asked for.
 
     Returns

@@ -29,12 +29,12 @@ from functools import partial
 
 import numpy as np
 
-from .dp_band import Band, coarse_grid
-from .dp_band_fill import BandedTable, fill_band_table
-from .dp_cancel import CancelFlag
-from .dp_fill import workers
-from .dp_prepare import prepare_curves, prepare_landmarks, stencils, step_set
-from .landmarks import LandmarkTerm
+from ..landmarks import LandmarkTerm
+from .band import Band, coarse_grid
+from .band_fill import BandedTable, fill_band_table
+from .cancel import CancelFlag
+from .fill import workers
+from .prepare import prepare_curves, prepare_landmarks, stencils, step_set
 
 __all__ = ["MULTIRES_FACTOR", "MULTIRES_MIN_NODES", "coarse_band"]
 

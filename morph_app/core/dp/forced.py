@@ -2,11 +2,11 @@
 
 ``solve_dp`` with ``hard_pairs`` prepares everything on every call (grids, forced nodes,
 their rectangles, the common spacings, stencils, landmark arrays) and fills with
-:func:`~morph_app.core.dp_kernels.fill_forced`; the closed search calls it hundreds of times
+:func:`~morph_app.core.dp.kernels.fill_forced`; the closed search calls it hundreds of times
 per match on small grids, where that preparation and the per-cell checks of the fill are
 most of the time. :class:`ForcedDP` prepares the source once per grid and each roll of the
 target once (:class:`ForcedTarget`: everything but the rotated SRV, which changes with each
-Procrustes round), fills with :func:`~morph_app.core.dp_forced_fill.fill_forced_fast` (the
+Procrustes round), fills with :func:`~morph_app.core.dp.forced_fill.fill_forced_fast` (the
 same table, bit for bit) and solves a batch of rolls in one kernel call
 (:meth:`ForcedDP.solve_many`, :mod:`dp_forced_many`). Each solve is ``solve_dp``'s forced
 branch step by step: the same costs, paths and ``band_bound``
@@ -21,14 +21,15 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .dp import DPResult, solve_dp
-from .dp_band import Band, band_around, touches_band
-from .dp_cancel import CancelFlag
-from .dp_fill import WATCH_MIN_WORK
-from .dp_forced_fill import fill_forced_fast
-from .dp_forced_many import fill_forced_many
-from .dp_kernels import backtrack, gram_rows
-from .dp_prepare import (
+from ..errors import Cancelled, InputError, InternalError
+from ..landmarks import LandmarkTerm
+from .band import Band, band_around, touches_band
+from .cancel import CancelFlag
+from .fill import WATCH_MIN_WORK
+from .forced_fill import fill_forced_fast
+from .forced_many import fill_forced_many
+from .kernels import backtrack, gram_rows
+from .prepare import (
     Grids,
     KernelLandmarks,
     common_spacing,
@@ -40,8 +41,7 @@ from .dp_prepare import (
     stencils,
     step_set,
 )
-from .errors import Cancelled, InputError, InternalError
-from .landmarks import LandmarkTerm
+from .solve import DPResult, solve_dp
 
 __all__ = ["ForcedDP", "ForcedTarget", "NO_WARP"]
 
@@ -279,7 +279,7 @@ class ForcedDP:
         q1 : (N, d) array
             The (rotated) target SRV segments on ``tgt.u``.
         guide, band, exact, cancel
-            As for :func:`~morph_app.core.dp.solve_dp`.
+            As for :func:`~morph_app.core.dp.solve.solve_dp`.
 
         Returns
         -------

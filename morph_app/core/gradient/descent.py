@@ -27,10 +27,13 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
+from ..energy import EnergyParts, evaluate_energy
+from ..errors import Cancelled, InputError
+from ..landmarks import LandmarkTerm
+from ..sampling import SampledCurve
+from ..warp import Warp
 from .dct import dct2, dct3
-from .energy import EnergyParts, evaluate_energy
-from .errors import Cancelled, InputError
-from .gradient_terms import (
+from .terms import (
     PsiGradient,
     WarpGradient,
     _landmark_terms,
@@ -43,9 +46,6 @@ from .gradient_terms import (
     warp_from_psi,
     warp_gradient,
 )
-from .landmarks import LandmarkTerm
-from .sampling import SampledCurve
-from .warp import Warp
 
 __all__ = ["GradientResult", "WarpGradient", "PsiGradient", "gradient_descent",
            "NodeGridDescent", "NodeGridResult",

@@ -5,7 +5,7 @@ with hard landmarks every roll of the closed search has its own grid (the rolled
 targets are nodes), and there it takes :func:`~morph_app.core.rotation.path_rotation` one
 by one (finding each path's nodes twice). :func:`path_rotations_each` finds them once and
 runs the integrals of all paths on grids of one size in one kernel call
-(:func:`path_cross_each`, :func:`~morph_app.core.dp_pieces.path_cross` per path): the same
+(:func:`path_cross_each`, :func:`~morph_app.core.dp.pieces.path_cross` per path): the same
 matrices, so the same rotations as ``path_rotation``.
 """
 
@@ -14,16 +14,16 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .dp_pieces import path_cross
-from .rotation import kabsch, path_nodes, path_rotation
-from .sampling import SampledCurve
+from ..dp.pieces import path_cross
+from ..rotation import kabsch, path_nodes, path_rotation
+from ..sampling import SampledCurve
 
 __all__ = ["path_cross_each", "path_rotations_each"]
 
 
 @njit(cache=True, nogil=True)
 def path_cross_each(t, us, q0, q1s, rows, cols, lengths, out):
-    """:func:`~morph_app.core.dp_pieces.path_cross` for ``B`` paths, each on its own target
+    """:func:`~morph_app.core.dp.pieces.path_cross` for ``B`` paths, each on its own target
     grid: ``us`` (B, N + 1), ``q1s`` (B, N, d), the path ``rows[b, :lengths[b]]``,
     ``cols[b, :lengths[b]]`` (B, P); ``t`` (M + 1,), ``q0`` (M, d); ``out`` (B, d, d)."""
     for b in range(us.shape[0]):

@@ -22,13 +22,13 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .dp_band import Band
-from .dp_cancel import CancelFlag
-from .dp_fill import MAX_WORKERS, PARALLEL_MIN_WORK, WATCH_MIN_WORK, workers
-from .dp_kernels import TILE_COLS, TILE_ROWS, _add_pieces_exact, _add_pieces_fma, _parameter_marks
-from .dp_parallel import fill_uniform_pipelined
-from .dp_pieces import landmark_cost
-from .errors import InputError
+from ..errors import InputError
+from .band import Band
+from .cancel import CancelFlag
+from .fill import MAX_WORKERS, PARALLEL_MIN_WORK, WATCH_MIN_WORK, workers
+from .kernels import TILE_COLS, TILE_ROWS, _add_pieces_exact, _add_pieces_fma, _parameter_marks
+from .parallel import fill_uniform_pipelined
+from .pieces import landmark_cost
 
 __all__ = ["BandedTable", "CELL_BYTES", "available_bytes", "check_fits", "fill_banded",
            "banded_table"]

@@ -25,7 +25,7 @@ import threading
 
 import numpy as np
 
-from .errors import Cancelled
+from ..errors import Cancelled
 
 __all__ = ["CancelFlag", "kernel_flag"]
 

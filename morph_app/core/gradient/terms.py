@@ -27,11 +27,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from .energy import EnergyParts
-from .errors import InputError
-from .landmarks import LandmarkKind, LandmarkTerm, circle_residual
-from .sampling import SampledCurve
-from .warp import Warp
+from ..energy import EnergyParts
+from ..errors import InputError
+from ..landmarks import LandmarkKind, LandmarkTerm, circle_residual
+from ..sampling import SampledCurve
+from ..warp import Warp
 
 __all__ = ["WarpGradient", "PsiGradient", "warp_gradient", "psi_gradient", "warp_from_psi"]
 

@@ -18,15 +18,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from .dp import DPResult, solve_dp
-from .dp_band import Band, band_around, path_touches_band
-from .dp_fill import PARALLEL_MIN_WORK, WATCH_MIN_WORK
-from .dp_kernels import backtrack, fill_uniform, gram_rows
-from .dp_many import fill_many
-from .dp_multires import MULTIRES_MIN_NODES
-from .dp_prepare import Grids, is_uniform, prepare_landmarks, stencils
-from .errors import Cancelled, InternalError
-from .landmarks import LandmarkTerm
+from ..errors import Cancelled, InternalError
+from ..landmarks import LandmarkTerm
+from .band import Band, band_around, path_touches_band
+from .fill import PARALLEL_MIN_WORK, WATCH_MIN_WORK
+from .kernels import backtrack, fill_uniform, gram_rows
+from .many import fill_many
+from .multires import MULTIRES_MIN_NODES
+from .prepare import Grids, is_uniform, prepare_landmarks, stencils
+from .solve import DPResult, solve_dp
 
 __all__ = ["LeanDP"]
 
@@ -132,7 +132,7 @@ class LeanDP:
         term : LandmarkTerm, optional
             Soft feature term relative to these grids.
         guide, band, exact
-            As for :func:`~morph_app.core.dp.solve_dp`.
+            As for :func:`~morph_app.core.dp.solve.solve_dp`.
         cancel : object with ``is_set()``, optional
             Passed on where the solve goes to ``solve_dp``; the lean fill itself is short
             and checks nothing (the caller checks between solves).

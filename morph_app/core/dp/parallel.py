@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import threading
 
-from .dp_kernels import TILE_ROWS, fill_uniform
+from .kernels import TILE_ROWS, fill_uniform
 
 __all__ = ["fill_uniform_pipelined"]
 

@@ -3,10 +3,10 @@ with hard landmarks).
 
 Each seed of a screen rolls the target to its own grid (the rolled landmark targets are grid
 nodes), with its own forced nodes; one call here fills them all, seed after seed, with the
-kernels a single solve uses (Gram rows, :func:`~morph_app.core.dp_forced_fill.fill_forced_fast`
+kernels a single solve uses (Gram rows, :func:`~morph_app.core.dp.forced_fill.fill_forced_fast`
 within the rectangles between forced nodes, the backtrack), so the per-seed cost is the fill
 alone. A batch holds targets on grids of one size (the caller groups them);
-:meth:`morph_app.core.dp_forced.ForcedDP.solve_many` is the Python side.
+:meth:`morph_app.core.dp.forced.ForcedDP.solve_many` is the Python side.
 """
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .dp_forced_fill import fill_forced_fast
-from .dp_kernels import backtrack, gram_rows
+from .forced_fill import fill_forced_fast
+from .kernels import backtrack, gram_rows
 
 __all__ = ["fill_forced_many"]
 

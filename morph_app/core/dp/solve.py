@@ -19,13 +19,15 @@ from functools import lru_cache
 
 import numpy as np
 
-from .dp_band import Band, band_around, path_touches_band, touches_band
-from .dp_band_fill import BandedTable, check_fits, fill_band_table
-from .dp_cancel import CancelFlag
-from .dp_fill import WATCH_MIN_WORK
-from .dp_kernels import backtrack, fill_forced
-from .dp_multires import MULTIRES_MIN_NODES, coarse_band
-from .dp_prepare import (
+from ..errors import InputError, InternalError
+from ..landmarks import LandmarkTerm
+from .band import Band, band_around, path_touches_band, touches_band
+from .band_fill import BandedTable, check_fits, fill_band_table
+from .cancel import CancelFlag
+from .fill import WATCH_MIN_WORK
+from .kernels import backtrack, fill_forced
+from .multires import MULTIRES_MIN_NODES, coarse_band
+from .prepare import (
     common_spacing,
     forced_limits,
     hard_nodes,
@@ -37,8 +39,6 @@ from .dp_prepare import (
     stencils,
     step_set,
 )
-from .errors import InputError, InternalError
-from .landmarks import LandmarkTerm
 
 __all__ = ["DPResult", "solve_dp", "step_set"]
 

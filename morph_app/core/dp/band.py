@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .dp_kernels import backtrack
+from .kernels import backtrack
 
 __all__ = ["Band", "CoarseGrid", "band_around", "coarse_grid", "path_touches_band",
            "touches_band"]

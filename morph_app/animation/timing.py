@@ -18,8 +18,8 @@ from enum import StrEnum
 
 import numpy as np
 
-from .errors import InputError
-from .options import check_int, check_nonnegative, choose
+from ..core.errors import InputError
+from ..core.options import check_int, check_nonnegative, choose
 
 __all__ = ["Easing", "EasingCurve", "Timing", "FrameSchedule", "frame_schedule",
            "MAX_HOLD", "MAX_CONTROL_POINTS", "MIN_SPACING", "monotone_slopes"]

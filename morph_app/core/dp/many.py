@@ -2,8 +2,8 @@
 
 The screen of :mod:`closed_search` solves the same small source grid against dozens of rolls
 of the target; one call here fills them all with the kernels of :mod:`dp_kernels` (Gram
-rows, :func:`~morph_app.core.dp_kernels.fill_uniform` on the full grid, the backtrack), so
-the per-solve cost is the fill alone. :meth:`morph_app.core.dp_lean.LeanDP.solve_many` is
+rows, :func:`~morph_app.core.dp.kernels.fill_uniform` on the full grid, the backtrack), so
+the per-solve cost is the fill alone. :meth:`morph_app.core.dp.lean.LeanDP.solve_many` is
 the Python side.
 """
 
@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .dp_kernels import backtrack, fill_uniform, gram_rows
+from .kernels import backtrack, fill_uniform, gram_rows
 
 __all__ = ["fill_many"]
 

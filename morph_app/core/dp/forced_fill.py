@@ -1,4 +1,4 @@
-"""The forced-node DP table of :func:`~morph_app.core.dp_kernels.fill_forced`, filled faster.
+"""The forced-node DP table of :func:`~morph_app.core.dp.kernels.fill_forced`, filled faster.
 
 ``fill_forced`` runs a per-cell loop with every check for every step of every cell (the
 predecessor finite, a forced column, a forced column jumped over, a segment of another
@@ -20,8 +20,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .dp_kernels import _add_pieces_fma
-from .dp_pieces import cross_term, landmark_cost
+from .kernels import _add_pieces_fma
+from .pieces import cross_term, landmark_cost
 
 __all__ = ["fill_forced_fast", "special_columns"]
 
@@ -77,7 +77,7 @@ def special_columns(steps, odd_u, col_forced, col_bar, col_hit, symmetric_marks)
 @njit(cache=True, nogil=True)
 def fill_forced_fast(t, u, gram, a_sum, b_sum, stencil, odd_t, odd_u, marks, lm_flags,
                      row_forced, col_forced, row_bar, col_bar, band_lo, band_hi, flag, H, pred):
-    """:func:`~morph_app.core.dp_kernels.fill_forced` with the same arguments and table.
+    """:func:`~morph_app.core.dp.kernels.fill_forced` with the same arguments and table.
 
     ``H`` (M + 1, N + 1) ∞ but ``H[0, 0] = 0`` and ``pred`` -1 on entry; returns early
     (the table unfinished) when ``flag[0]`` is set, polled per step of a row.

@@ -1,6 +1,6 @@
 """Load the numba kernels of a first solve before the others.
 
-:func:`morph_app.core.warmup.warm_up` loads every kernel; on an empty numba cache that is
+:func:`morph_app.runtime.warmup.warm_up` loads every kernel; on an empty numba cache that is
 tens of seconds of compiling, most of it for kernels the first solve never calls
 (gradient descent, hard landmarks, point landmarks, the other kind of curve). The app's
 solve process runs :func:`warm_first_solve` instead, for the kind of curves the document
@@ -8,7 +8,7 @@ holds, and is ready as soon as those are compiled; a second process compiles the
 meanwhile: first what a first solve needs besides its DP (:func:`warm_crossings`: the frames'
 crossing check; :func:`warm_closed_extras`: the closed geodesic and the rotation search's
 path integrals, about 40 % of a closed first solve's compiling), then all of
-:func:`~morph_app.core.warmup.warm_up`.
+:func:`~morph_app.runtime.warmup.warm_up`.
 """
 
 from __future__ import annotations
@@ -17,9 +17,9 @@ import time
 
 import numpy as np
 
-from .crossings import in_between_crossings, self_crossings
-from .curve import Curve
-from .match import match
+from ..animation.crossings import in_between_crossings, self_crossings
+from ..core.curve import Curve
+from ..core.match import match
 
 __all__ = ["warm_first_solve", "warm_band", "warm_crossings", "warm_closed_extras",
            "FIRST_SOLVE_KINDS"]
@@ -59,7 +59,7 @@ def warm_first_solve(kind: str) -> float:
 def warm_band() -> None:
     """The band around a nearby solution and its edge check, which fine grids search first
     (the warm-ups' tiny solves never do)."""
-    from .dp_band import band_around, path_touches_band
+    from ..core.dp.band import band_around, path_touches_band
 
     nodes = np.linspace(0.0, 1.0, 4)
     band = band_around(nodes, nodes, (nodes, nodes), 1)
@@ -80,9 +80,9 @@ def warm_closed_extras() -> float:
     """Run the closed-curve kernels of a first solve that are not its DP: the rotation
     search's path integrals (one target and many) and the closed geodesic (projection and
     path straightening), on tiny curves. Returns the seconds it took."""
-    from .closed_geodesic import path_straighten, project_closed
-    from .rotation import path_rotation, path_rotations
-    from .sampling import matching_grid, sample_for_matching
+    from ..core.closed.geodesic import path_straighten, project_closed
+    from ..core.rotation import path_rotation, path_rotations
+    from ..core.sampling import matching_grid, sample_for_matching
 
     started = time.perf_counter()
     a, b = _pair("closed")

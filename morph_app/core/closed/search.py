@@ -43,15 +43,15 @@ decided before any DP. Every loop checks the cancel flag before each DP (which c
 while it fills its grid), so a cancelled solve stops within one DP.
 
 Speed, without changing a single value: on uniform grids (no hard landmarks) each level
-keeps one :class:`~morph_app.core.dp_lean.LeanDP` (stencils, prefix sums and tables
+keeps one :class:`~morph_app.core.dp.lean.LeanDP` (stencils, prefix sums and tables
 prepared once; the same kernels as ``solve_dp``, so the same costs and paths), samples each
 roll once, and the screen runs each round of its alternations for all seeds as one batch
 (:meth:`Level.solve_many`: one kernel call for the DPs, one for the Procrustes integrals).
 A batch is a few milliseconds of work, so the cancel flag is checked between batches.
 Hard landmarks give every roll its own grid (the rolled targets are nodes) and forced
-nodes: each level keeps one :class:`~morph_app.core.dp_forced.ForcedDP` (the source side
+nodes: each level keeps one :class:`~morph_app.core.dp.forced.ForcedDP` (the source side
 prepared once, each roll's grid side once per seed, the fill
-:func:`~morph_app.core.dp_forced_fill.fill_forced_fast`: ``fill_forced``'s table bit for
+:func:`~morph_app.core.dp.forced_fill.fill_forced_fast`: ``fill_forced``'s table bit for
 bit, only the rectangles between forced nodes, banded around the guide on fine grids as
 above), the screen batches its rounds there too (one kernel call per grid size), and a
 solve asked for again (same seed, rotation and guide: a climb's neighbour, then the
@@ -65,24 +65,24 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .curve import Curve, uniform_params
-from .dp import DPResult, solve_dp
-from .dp_forced import ForcedDP, ForcedTarget
-from .dp_lean import LeanDP
-from .errors import InputError
-from .landmarks import LandmarkTerm, circle_residual
-from .problem import MatchProblem, SeedCosts
-from .rotation import optimal_rotation, path_rotation, path_rotations
-from .rotation_rolls import path_rotations_each
-from .sampling import (
+from ..curve import Curve, uniform_params
+from ..dp.forced import ForcedDP, ForcedTarget
+from ..dp.lean import LeanDP
+from ..dp.solve import DPResult, solve_dp
+from ..errors import InputError
+from ..landmarks import LandmarkTerm, circle_residual
+from ..problem import MatchProblem, SeedCosts
+from ..rotation import optimal_rotation, path_rotation, path_rotations
+from ..sampling import (
     SampledCurve,
     matching_grid,
     normalized_many,
     normalized_samples,
     sample_for_matching,
 )
-from .tolerances import COST_TIE, ROTATION_SAME, SEAM, SETTLED
-from .warp import Warp
+from ..tolerances import COST_TIE, ROTATION_SAME, SEAM, SETTLED
+from ..warp import Warp
+from .rotation_rolls import path_rotations_each
 
 __all__ = ["SeedScores", "seed_scores", "sample_rolled", "landmark_seed", "Solved", "Level",
            "SeedSearch", "hard_path_exists"]
@@ -289,7 +289,7 @@ class Level:
         landmarks the general kernel searches the band too).
     per_seed : bool
         Hard landmarks: solve each seed on its own through ``solve_dp`` (the reference the
-        tests hold the prepared and batched :class:`~morph_app.core.dp_forced.ForcedDP`
+        tests hold the prepared and batched :class:`~morph_app.core.dp.forced.ForcedDP`
         path to; the same values).
     """
 
@@ -451,7 +451,7 @@ class Level:
     def dp_many(self, tgts: list[SampledCurve], seeds: list[float],
                 rots: list[np.ndarray]) -> list[DPResult]:
         """:meth:`dp` without a guide for many seeds in one batch (uniform grids, or hard
-        landmarks through :class:`~morph_app.core.dp_forced.ForcedDP`)."""
+        landmarks through :class:`~morph_app.core.dp.forced.ForcedDP`)."""
         self.problem.check_cancel()
         self.solves += len(tgts)
         if self.forced is not None:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .errors import InputError
+from ..core.errors import InputError
 
 __all__ = ["Crossing", "self_crossings", "in_between_crossings", "MAX_POINTS"]
 
