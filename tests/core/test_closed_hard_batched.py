@@ -8,7 +8,7 @@ import itertools
 import numpy as np
 import pytest
 from closed_families import CountingCancel, family, hard_grid_problem, moved_copy
-from dp_reference import reference_dp
+from reference.dp import reference_dp
 
 import morph_app as ma
 from morph_app.core.closed import match as closed

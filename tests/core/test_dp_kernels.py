@@ -8,7 +8,7 @@ sided and symmetric; and the contracted (FMA) piece sums against the uncontracte
 
 import numpy as np
 import pytest
-from dp_reference import all_paths, reference_dp
+from reference.dp import all_paths, reference_dp
 
 import morph_app as ma
 from morph_app.core.dp import fill as dp_fill

@@ -9,7 +9,7 @@ tile (a row split over two tile columns) and bands that start inside a tile.
 
 import numpy as np
 import pytest
-from dp_reference import reference_dp
+from reference.dp import reference_dp
 
 import morph_app as ma
 from morph_app.core.dp import fill as dp_fill
@@ -160,7 +160,7 @@ def test_fused_fill_matches_a_plain_python_dp(closed, n, nbhd, width):
 @pytest.mark.parametrize("closed", [False, True])
 def test_fused_fill_reaches_the_merged_reference_energy(closed):
     """Against the independent reference (pieces integrated by merging the grids,
-    dp_reference.py) and the energy evaluator on the path found."""
+    reference/dp.py) and the energy evaluator on the path found."""
     rng = np.random.default_rng(3 + closed)
     src, tgt, g, st, lm = _problem(rng, 14, 4, closed)
     H, pred = _fill(fill_uniform, g, st, lm, Band.full(len(g.t), len(g.u)))

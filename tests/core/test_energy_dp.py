@@ -3,7 +3,7 @@
 
 import numpy as np
 import pytest
-from dp_reference import all_paths, reference_dp
+from reference.dp import all_paths, reference_dp
 
 import morph_app as ma
 from morph_app.core.dp.solve import solve_dp, step_set

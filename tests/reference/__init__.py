@@ -1,0 +1,8 @@
+"""The references the tests compare the kernels against: plain Python (or plain numba loops),
+written for clarity, never for speed, and never used by the package.
+
+- :mod:`reference.dp` — a DP by merging and loops, and a brute force over all paths
+
+Tests import them as ``from reference.dp import reference_dp`` (``tests/`` is on the path, as
+for ``curve_factory``).
+"""
