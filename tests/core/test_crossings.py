@@ -4,6 +4,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
+from reference.crossings import reference_crossings, segments_meet
 
 from morph_app.animation.crossings import in_between_crossings, self_crossings
 from morph_app.core.curve import Curve
@@ -12,57 +13,6 @@ from morph_app.core.match import match
 from morph_app.core.synthetic import random_smooth_curve
 
 pytestmark = pytest.mark.filterwarnings("error::RuntimeWarning")
-
-
-# -- the plain reference: every pair of segments, exact rational arithmetic ----------------
-def _orient(p, q, r):
-    return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
-
-
-def _sign(x):
-    return (x > 0) - (x < 0)
-
-
-def _on_segment(p, q, r):
-    """r, collinear with pq, lies on the segment pq."""
-    return min(p[0], q[0]) <= r[0] <= max(p[0], q[0]) and min(p[1], q[1]) <= r[1] <= max(p[1], q[1])
-
-
-def _meet(p, q, r, s):
-    d1, d2 = _sign(_orient(p, q, r)), _sign(_orient(p, q, s))
-    d3, d4 = _sign(_orient(r, s, p)), _sign(_orient(r, s, q))
-    if d1 * d2 < 0 and d3 * d4 < 0:
-        return True
-    return ((d1 == 0 and _on_segment(p, q, r)) or (d2 == 0 and _on_segment(p, q, s))
-            or (d3 == 0 and _on_segment(r, s, p)) or (d4 == 0 and _on_segment(r, s, q)))
-
-
-def reference_crossings(points, closed):
-    """All pairs, in Fractions; same definition as ``self_crossings``."""
-    pts = [tuple(Fraction(float(c)) for c in p) for p in np.asarray(points, dtype=float)]
-    n = len(pts)
-    segs = []  # (input index, start, end) of the nonzero segments
-    last = n if closed else n - 1
-    for k in range(last):
-        a, b = pts[k], pts[(k + 1) % n]
-        if a != b:
-            segs.append((k, a, b))
-    m = len(segs)
-    out = []
-    for u in range(m):
-        for v in range(u + 1, m):
-            (i, p, q), (j, r, s) = segs[u], segs[v]
-            if v == u + 1 or (closed and m > 2 and u == 0 and v == m - 1):
-                # neighbours share a point: only a fold back counts
-                first, second = (segs[u], segs[v]) if v == u + 1 else (segs[v], segs[u])
-                a, b, c = first[1], first[2], second[2]
-                fold = _orient(a, b, c) == 0 and (
-                    (a[0] - b[0]) * (c[0] - b[0]) + (a[1] - b[1]) * (c[1] - b[1]) > 0)
-                if fold:
-                    out.append((i, j))
-            elif _meet(p, q, r, s):
-                out.append((i, j))
-    return sorted(out)
 
 
 def pairs_of(crossings):
@@ -177,7 +127,7 @@ def test_large_simple_curve_is_fast_enough_to_be_routine():
             if abs(int(m) - k) <= 1:
                 continue  # the neighbours share an end point, and do not fold back here
             p, q = (tuple(Fraction(float(c)) for c in spiral[m + d]) for d in (0, 1))
-            if _meet(a, b, p, q):
+            if segments_meet(a, b, p, q):
                 expected.add((min(k, int(m)), max(k, int(m))))
     assert len(expected) > 20  # about fifteen turns, crossed on the way in and out
     assert found == sorted(expected)
