@@ -201,7 +201,9 @@ def bench_table1():
 def bench_exhaustive(n_pairs=10):
     """Worst ratio of our energy to the exhaustive search's, per family (N = 48 and 64)."""
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "core"))
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
     import closed_families as fam
+    from reference.closed import exhaustive
 
     rows = []
     for name in fam.FAMILIES:
@@ -214,7 +216,7 @@ def bench_exhaustive(n_pairs=10):
                 lambda src=src, tgt=tgt, lm=lm, kw=kw, n=n: ma.match(
                     src, tgt, landmarks=lm, n_samples=n, **kw), repeats=1)
             ref_seconds, ref = median_time(
-                lambda src=src, tgt=tgt, lm=lm, kw=kw, n=n: fam.exhaustive(
+                lambda src=src, tgt=tgt, lm=lm, kw=kw, n=n: exhaustive(
                     src, tgt, n, lm, kw.get("lam", 0.0), kw.get("landmark_mode", "soft")),
                 repeats=1)
             ratios.append(res.energy / ref)

@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 from curve_factory import smooth_random_curve
+from reference.closed import exhaustive_from_kabsch
 
 import morph_app as ma
 from morph_app.core.closed.match import landmark_seed, seed_scores
-from morph_app.core.dp.solve import solve_dp
 from morph_app.core.energy import evaluate_energy
 from morph_app.core.landmarks import circle_residual
-from morph_app.core.rotation import kabsch, optimal_rotation
+from morph_app.core.rotation import kabsch
 from morph_app.core.sampling import matching_grid, sample_for_matching
 
 pytestmark = pytest.mark.filterwarnings("error::RuntimeWarning")
@@ -43,33 +43,6 @@ def related_pair(rng, n):
     noise = smooth_random_curve(rng, n=n, d=2, modes=3, closed=True)
     b = np.roll(a, int(rng.integers(n)), axis=0) @ rot2(rng.uniform(-90, 90)).T + 0.15 * noise
     return ma.Curve(a, closed=True), ma.Curve(b, closed=True)
-
-
-def exhaustive(source, target, n, landmarks=(), lam=0.0, neighborhood=7):
-    """The plain reference: every seed k/n, full DP and Procrustes alternation at each."""
-    grid = matching_grid(n, True)
-    src = sample_for_matching(source, grid)
-    pairs = np.asarray(landmarks, dtype=float).reshape(-1, 2)
-    best = np.inf
-    for m in range(n):
-        u0 = m / n
-        tgt = sample_for_matching(target.with_start(u0), grid)
-        term = None
-        if len(pairs) and lam > 0:
-            term = ma.core.landmarks.LandmarkTerm(pairs[:, 0], np.mod(pairs[:, 1] - u0, 1.0),
-                                                  lam=lam, circular=True)
-        rot = kabsch((tgt.q * np.diff(grid)[:, None]).T @ src.q)
-        dp = solve_dp(grid, grid, src.q, tgt.q @ rot.T, neighborhood=neighborhood,
-                      landmarks=term)
-        for _ in range(10):
-            new_rot = optimal_rotation(src, tgt, ma.Warp(dp.t, dp.u))
-            new = solve_dp(grid, grid, src.q, tgt.q @ new_rot.T, neighborhood=neighborhood,
-                           landmarks=term)
-            if new.cost >= dp.cost - 1e-13:
-                break
-            dp, rot = new, new_rot
-        best = min(best, dp.cost)
-    return best
 
 
 # -- seed scores -----------------------------------------------------------------------------
@@ -160,7 +133,7 @@ def test_fast_seed_search_equals_exhaustive(trial):
     if trial >= 3:
         landmarks, lam = [[rng.uniform(), rng.uniform()]], 10.0
     res = ma.match(src, tgt, landmarks=landmarks, lam=lam, n_samples=n)
-    ref = exhaustive(src, tgt, n, landmarks, lam)
+    ref = exhaustive_from_kabsch(src, tgt, n, landmarks, lam)
     assert res.energy <= ref + 1e-9 * max(ref, 1.0)
 
 
@@ -301,7 +274,7 @@ def test_fast_seed_search_equals_exhaustive_on_unrelated_shapes(trial):
     src = ma.Curve(smooth_random_curve(rng, n=n, closed=True), closed=True)
     tgt = ma.Curve(smooth_random_curve(rng, n=n, closed=True), closed=True)
     res = ma.match(src, tgt, n_samples=n)
-    ref = exhaustive(src, tgt, n)
+    ref = exhaustive_from_kabsch(src, tgt, n)
     assert res.energy <= ref + 1e-9 * max(ref, 1.0)
 
 

@@ -4,7 +4,8 @@ grids fine enough for that band against the exhaustive reference."""
 
 import numpy as np
 import pytest
-from closed_families import exhaustive, family, hard_grid_problem
+from closed_families import family, hard_grid_problem
+from reference.closed import exhaustive
 
 import morph_app as ma
 from morph_app.core.dp import prepare as dp_prepare

@@ -4,7 +4,8 @@ import itertools
 
 import numpy as np
 import pytest
-from closed_families import FAMILIES, CountingCancel, exhaustive, family, rot2, star
+from closed_families import FAMILIES, CountingCancel, family, rot2, star
+from reference.closed import exhaustive
 
 import morph_app as ma
 from morph_app.core.closed import search as closed_search

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from closed_families import exhaustive, mpeg7_pairs
+from closed_families import mpeg7_pairs
+from reference.closed import exhaustive
 
 import morph_app as ma
 

@@ -8,7 +8,8 @@ import pickle
 
 import numpy as np
 import pytest
-from closed_families import exhaustive, mpeg7_outlines
+from closed_families import mpeg7_outlines
+from reference.closed import exhaustive
 
 import morph_app as ma
 
