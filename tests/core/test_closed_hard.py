@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 from closed_families import family, hard_grid_problem
 from reference.closed import exhaustive
+from reference.dp import fill_general
 
 import morph_app as ma
 from morph_app.core.dp import prepare as dp_prepare
-from morph_app.core.dp.kernels import backtrack, fill_forced, fill_general
+from morph_app.core.dp.kernels import backtrack, fill_forced
 from morph_app.core.dp.solve import solve_dp, step_set
 from morph_app.core.landmarks import LandmarkKind, LandmarkTerm
 from morph_app.core.sampling import matching_grid

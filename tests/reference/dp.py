@@ -1,14 +1,18 @@
 """A plain-Python DP (merging and loops, no numba) and a brute force, the references the
-numba kernels are tested against (test_dp_kernels.py, test_energy_dp.py)."""
+numba kernels are tested against (test_dp_kernels.py, test_energy_dp.py), and
+:func:`fill_general`, the general-grid fill with every piece merged (plain numba loops, not
+cached), the reference of ``morph_app.core.dp.kernels.fill_forced`` (test_closed_hard.py)."""
 
 import itertools
 from math import gcd
 
 import numpy as np
+from numba import njit
 
+from morph_app.core.dp.pieces import cross_term, landmark_cost
 from morph_app.core.landmarks import LandmarkKind
 
-__all__ = ["at", "elastic_piece", "landmark_piece", "reference_dp", "all_paths"]
+__all__ = ["at", "elastic_piece", "landmark_piece", "reference_dp", "all_paths", "fill_general"]
 
 
 def at(params, pts, s):
@@ -99,3 +103,57 @@ def all_paths(m, n, steps):
 
     walk(0, 0, [(0, 0)])
     return out
+
+
+@njit(nogil=True)
+def fill_general(t, u, gram, a_sum, b_sum, steps, marks, lm_flags, row_forced, col_forced,
+                 row_bar, col_bar, band_lo, band_hi, flag, H, pred):
+    """Fill ``H`` and ``pred`` on any grids with hard constraints (prepared as for
+    :func:`fill_uniform`).
+
+    ``row_forced[i]``: the only column row ``i`` may use (-1: any), ``col_forced`` likewise;
+    ``row_bar``, ``col_bar``: running counts of forced rows and columns, so that a piece that
+    would jump over a hard landmark's row or column is refused. Row ``i`` fills only columns
+    ``band_lo[i] <= j <= band_hi[i]`` (each (M + 1,); the rest stay ∞).
+    """
+    lm_s0, lm_s1, p0, p1, ref0, ref1, _ = marks
+    lam, point_kind, symmetric, circular = lm_flags
+    m_nodes = t.shape[0]
+    n_nodes = u.shape[0]
+    buf = np.zeros(p0.shape[1])
+    use_lm = lam > 0.0 and lm_s0.shape[0] > 0
+    n_steps = steps.shape[0]
+    for i in range(1, m_nodes):
+        rf = row_forced[i]
+        for j in range(max(1, band_lo[i]), min(n_nodes - 1, band_hi[i]) + 1):
+            if flag[0] != 0:  # a row at 6000 samples, neighbourhood 30, takes ~0.2 s
+                return
+            if rf >= 0 and rf != j:
+                continue
+            cf = col_forced[j]
+            if cf >= 0 and cf != i:
+                continue
+            best = np.inf
+            arg = -1
+            for s_idx in range(n_steps):
+                k = i - steps[s_idx, 0]
+                l = j - steps[s_idx, 1]
+                if k < 0 or l < 0:
+                    continue
+                h_prev = H[k, l]
+                if h_prev == np.inf:
+                    continue
+                if row_bar[i - 1] - row_bar[k] != 0 or col_bar[j - 1] - col_bar[l] != 0:
+                    continue
+                cost = h_prev + (a_sum[i] - a_sum[k]) + (b_sum[j] - b_sum[l])
+                slope = (u[j] - u[l]) / (t[i] - t[k])
+                cost -= 2.0 * np.sqrt(slope) * cross_term(t, u, gram, k, l, i, j, slope)
+                if use_lm:
+                    cost += landmark_cost(t, u, k, l, i, j, slope, lm_s0, lm_s1, lam,
+                                          point_kind, symmetric, circular, p0, p1, ref0,
+                                          ref1, buf)
+                if cost < best:
+                    best = cost
+                    arg = s_idx
+            H[i, j] = best
+            pred[i, j] = arg

@@ -12,11 +12,11 @@ Two fills of ``H[i, j]`` (the least cost of a grid path from (0, 0) to (i, j)) a
   table is walked in tiles (``TILE_ROWS`` × ``TILE_COLS``) so that the rows of ``gram`` and
   ``H`` a tile reads stay in cache; any rectangle whose upper and left neighbours are filled
   can be filled, which is what :mod:`dp_parallel` uses.
-* :func:`fill_general` — any grids, hard landmark rows and columns: each piece is found by
-  merging the grids (:func:`dp_pieces.cross_term`). :func:`fill_forced` fills the same
-  table row by row with the uniform stencil wherever a piece covers only segments of the
-  grids' common spacing (hard-landmark grids: all but the segments next to a landmark
-  node), merging the rest; ``solve_dp`` uses it, ``fill_general`` is its reference.
+* :func:`fill_forced` — any grids, hard landmark rows and columns: row by row with the
+  uniform stencil wherever a piece covers only segments of the grids' common spacing
+  (hard-landmark grids: all but the segments next to a landmark node), every other piece
+  found by merging the grids (:func:`pieces.cross_term`); ``solve_dp`` uses it. Its
+  reference, ``fill_general`` (every piece merged), is the tests' (``tests/reference/dp.py``).
 
 Every fill polls ``flag[0]`` (set by :class:`dp_cancel.CancelFlag`) once per row of a tile
 (per cell in the general fill) and returns early when it is set; the caller then raises
@@ -221,73 +221,18 @@ def fill_uniform_buffered(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, ba
 
 
 # -- any grids, hard constraints -------------------------------------------------------------
-# the reference of fill_forced for the tests (the app never calls it): not cached, so the
-# warm-up's cache check (runtime/warmup.py) never waits for a kernel no solve compiles
-@njit(nogil=True)
-def fill_general(t, u, gram, a_sum, b_sum, steps, marks, lm_flags, row_forced, col_forced,
-                 row_bar, col_bar, band_lo, band_hi, flag, H, pred):
-    """Fill ``H`` and ``pred`` on any grids with hard constraints (prepared as for
-    :func:`fill_uniform`).
-
-    ``row_forced[i]``: the only column row ``i`` may use (-1: any), ``col_forced`` likewise;
-    ``row_bar``, ``col_bar``: running counts of forced rows and columns, so that a piece that
-    would jump over a hard landmark's row or column is refused. Row ``i`` fills only columns
-    ``band_lo[i] <= j <= band_hi[i]`` (each (M + 1,); the rest stay ∞).
-    """
-    lm_s0, lm_s1, p0, p1, ref0, ref1, _ = marks
-    lam, point_kind, symmetric, circular = lm_flags
-    m_nodes = t.shape[0]
-    n_nodes = u.shape[0]
-    buf = np.zeros(p0.shape[1])
-    use_lm = lam > 0.0 and lm_s0.shape[0] > 0
-    n_steps = steps.shape[0]
-    for i in range(1, m_nodes):
-        rf = row_forced[i]
-        for j in range(max(1, band_lo[i]), min(n_nodes - 1, band_hi[i]) + 1):
-            if flag[0] != 0:  # a row at 6000 samples, neighbourhood 30, takes ~0.2 s
-                return
-            if rf >= 0 and rf != j:
-                continue
-            cf = col_forced[j]
-            if cf >= 0 and cf != i:
-                continue
-            best = _INF
-            arg = -1
-            for s_idx in range(n_steps):
-                k = i - steps[s_idx, 0]
-                l = j - steps[s_idx, 1]
-                if k < 0 or l < 0:
-                    continue
-                h_prev = H[k, l]
-                if h_prev == _INF:
-                    continue
-                if row_bar[i - 1] - row_bar[k] != 0 or col_bar[j - 1] - col_bar[l] != 0:
-                    continue
-                cost = h_prev + (a_sum[i] - a_sum[k]) + (b_sum[j] - b_sum[l])
-                slope = (u[j] - u[l]) / (t[i] - t[k])
-                cost -= 2.0 * np.sqrt(slope) * cross_term(t, u, gram, k, l, i, j, slope)
-                if use_lm:
-                    cost += landmark_cost(t, u, k, l, i, j, slope, lm_s0, lm_s1, lam,
-                                          point_kind, symmetric, circular, p0, p1, ref0,
-                                          ref1, buf)
-                if cost < best:
-                    best = cost
-                    arg = s_idx
-            H[i, j] = best
-            pred[i, j] = arg
-
-
 @njit(cache=True, nogil=True)
 def fill_forced(t, u, gram, a_sum, b_sum, stencil, odd_t, odd_u, marks, lm_flags, row_forced,
                 col_forced, row_bar, col_bar, band_lo, band_hi, flag, H, pred):
-    """:func:`fill_general` row by row and step by step, with the stencil where it applies.
+    """The general-grid fill (``tests/reference/dp.py``'s ``fill_general``: every piece
+    merged) row by row and step by step, with the stencil where it applies.
 
     The same table (to rounding) and the same tie-breaking (steps in order, strict ``<``):
     grids with a few hard-landmark nodes have one common spacing almost everywhere, so a
     step's pieces over a run of columns are the uniform stencil's (``stencil`` for the
     common spacings, :func:`_add_pieces_fma`); a piece over a segment of another width
     (``odd_t`` (M + 1,), ``odd_u`` (N + 1,): running counts of those) is merged instead.
-    Arguments otherwise as :func:`fill_general`.
+    Arguments otherwise as ``fill_general``.
     """
     steps, st_start, st_alpha, st_beta, st_w = stencil
     lm_s0, lm_s1, p0, p1, ref0, ref1, col_hit = marks
