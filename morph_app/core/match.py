@@ -2,7 +2,7 @@
 
 ``match`` validates its settings (:class:`~morph_app.core.options.SolveOptions`) and the
 inputs (:func:`~morph_app.core.problem.build_problem`), then hands the problem to the
-open-curve driver (``open_match.py``) or the closed-curve one (``closed.py``).
+open-curve driver (``open_match.py``) or the closed-curve one (``closed/match.py``).
 """
 
 from __future__ import annotations
@@ -61,7 +61,7 @@ def match(source, target, landmarks=None, lam: float = 0.0, method: str = "auto"
     exact : bool
         Force the full DP grid (no coarse-to-fine band); for closed curves also the
         exhaustive seed search (every seed of the grid at full resolution) instead of the
-        screened one of ``closed_search.py``.
+        screened one of ``closed/search.py``.
     callback : callable, optional
         ``callback(step, energy)`` after each accepted step (DP: once, at the end).
     cancel : object with ``is_set()``, optional

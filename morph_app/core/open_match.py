@@ -1,7 +1,7 @@
 """The open-curve driver: warp (and optionally rotation) for a validated problem.
 
-For a fixed rotation the warp comes from the DP (``dp.py``), from gradient descent
-(``gradient.py``), or from both in turn; with ``problem.rotation`` Procrustes and the warp
+For a fixed rotation the warp comes from the DP (``dp/solve.py``), from gradient descent
+(``gradient/descent.py``), or from both in turn; with ``problem.rotation`` Procrustes and the warp
 solve alternate until the functional settles. ``allow_reversal`` also tries the target
 traversed backwards and keeps the better result.
 """

@@ -4,7 +4,7 @@ The DP optimum is a path on the grid with slopes from the step set; on smooth pa
 smooth warp off the grid is often a little lower (fdasrsf's RBFGS found up to 4 % lower
 energies than the plain DP at N = 200, issue 27). Gradient descent from the DP warp itself
 stalls on its kinks (every vertex of the path sits on a kink of the discrete functional,
-``gradient.py``). The polish starts instead from the DP warp sampled at a few even nodes
+``gradient/descent.py``). The polish starts instead from the DP warp sampled at a few even nodes
 (about one per ``POLISH_SPACING`` samples, within ``POLISH_NODES``) and joined linearly: the
 large-scale shape of the DP's answer without its grid kinks, from which the descent (on the
 source grid, as ``method="gradient"``) reaches the smooth basin nearby.

@@ -1,7 +1,7 @@
 """The validated matching problem and the result type, shared by both drivers.
 
 ``match.py`` builds a :class:`MatchProblem` (``build_problem``) and hands it to the
-open-curve driver (``open_match.py``) or the closed-curve driver (``closed.py``); both return
+open-curve driver (``open_match.py``) or the closed-curve driver (``closed/match.py``); both return
 a :class:`MatchResult`. Neither driver imports ``match.py``, so the core has no import loop.
 """
 

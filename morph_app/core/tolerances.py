@@ -1,7 +1,7 @@
 """Numerical tolerances of the solvers, defined once.
 
 Each is a plain float, named for what it decides; the drivers (``open_match.py``,
-``closed.py``, ``closed_search.py``) and the geodesics read them from here.
+``closed/match.py``, ``closed/search.py``) and the geodesics read them from here.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ Paper eq. (22) with docs/design.md §2–3: φ is a circle map stored unwrapped,
 is the open one against the target rolled to start at ``u0``;
 :class:`~morph_app.core.closed.search.SeedSearch` finds the seed and rotation (at least as
 good as the exhaustive search over the grid's seeds, see its notes), gradient descent
-refines where asked, and the geodesic and the distance come from ``closed_geodesic.py``.
+refines where asked, and the geodesic and the distance come from ``closed/geodesic.py``.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The uniform-grid DP table stored only where the band is, the Gram matrix per tile.
 
-:func:`dp_kernels.fill_uniform` keeps ``H`` and ``pred`` as full (M + 1) × (N + 1) arrays and
+:func:`kernels.fill_uniform` keeps ``H`` and ``pred`` as full (M + 1) × (N + 1) arrays and
 reads a full (M × N) Gram matrix: 18 bytes a cell, 1.8 GB at N = 10 000 even where the band
 of the coarse-to-fine pass keeps a tenth of the cells. Here row ``i`` of the table holds only
 its band's columns ``lo[i] .. hi[i]``, one after another in flat arrays (``offsets[i]`` is
@@ -8,7 +8,7 @@ where row ``i`` starts), and the Gram entries a tile of the fill reads are compu
 tile-sized buffer as the tile starts (a few thousand products against the tile's million
 piece terms). That is 10 bytes a band cell and nothing per grid cell.
 
-The sums are :func:`dp_kernels.fill_uniform`'s, in the same order (the same piece kernels
+The sums are :func:`kernels.fill_uniform`'s, in the same order (the same piece kernels
 on Gram entries computed the same way), so the table is the dense fill's within the band,
 bit for bit (``tests/core/test_dp_band_fill.py``). A cell whose predecessor row holds no
 column ``j - b`` is skipped, as the dense fill finds it ∞ there.
@@ -66,7 +66,7 @@ def check_fits(band: Band, what: str) -> None:
 @njit(cache=True, nogil=True)
 def _gram_tile(q0, q1t, a0, a1, b0, b1, out):
     """``out[a - a0, b - b0] = <q0[a], q1[b]>`` for ``a0 <= a < a1``, ``b0 <= b < b1``, summed
-    as :func:`dp_kernels.gram_rows` does (``q1t`` is ``q1`` transposed, (d, N))."""
+    as :func:`kernels.gram_rows` does (``q1t`` is ``q1`` transposed, (d, N))."""
     d = q0.shape[1]
     for a in range(a0, a1):
         row = out[a - a0]
@@ -142,7 +142,7 @@ def fill_banded(t, u, q0, q1t, a_sum, b_sum, stencil, marks, lm_flags, lo, hi, o
                 contract, flag, H, pred, i0, i1, j0, j1):
     """Fill rows ``i0 <= i < i1``, columns ``j0 <= j < j1`` of the banded table ``H``,
     ``pred`` (flat, row ``i`` at ``offsets[i]`` holding columns ``lo[i] .. hi[i]``), tile by
-    tile in row order; arguments otherwise as :func:`dp_kernels.fill_uniform`'s, with the
+    tile in row order; arguments otherwise as :func:`kernels.fill_uniform`'s, with the
     SRVs ``q0`` (M, d) and ``q1t`` (d, N) instead of the Gram matrix."""
     steps = stencil[0]
     max_a = 1
@@ -273,7 +273,7 @@ def fill_band_table(g, stencil: tuple, lm, band: Band, parallel: bool | None, ca
     g : dp_prepare.Grids
         Grids, SRVs and prefix sums (its Gram matrix is not read and may be empty).
     stencil, lm
-        As for :func:`dp_fill.fill_band`.
+        As for :func:`fill.fill_band`.
     band : Band
         Columns ``lo[i] .. hi[i]`` of each row (``lo[0] == 0``, ``hi[-1] == N``).
     parallel : bool, optional

@@ -31,7 +31,7 @@ def workers() -> int:
 def fill_band(g: Grids, stencil: tuple, lm: KernelLandmarks, band: Band,
               parallel: bool | None, cancel, H: np.ndarray, pred: np.ndarray,
               contract: bool = True) -> None:
-    """Fill ``H``, ``pred`` (M + 1, N + 1), fresh from :func:`dp_prepare.new_tables`, within
+    """Fill ``H``, ``pred`` (M + 1, N + 1), fresh from :func:`prepare.new_tables`, within
     ``band`` on uniform grids.
 
     The full grid runs on all cores where it pays (``parallel=None``) or where asked; a band

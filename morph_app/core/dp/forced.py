@@ -8,7 +8,7 @@ most of the time. :class:`ForcedDP` prepares the source once per grid and each r
 target once (:class:`ForcedTarget`: everything but the rotated SRV, which changes with each
 Procrustes round), fills with :func:`~morph_app.core.dp.forced_fill.fill_forced_fast` (the
 same table, bit for bit) and solves a batch of rolls in one kernel call
-(:meth:`ForcedDP.solve_many`, :mod:`dp_forced_many`). Each solve is ``solve_dp``'s forced
+(:meth:`ForcedDP.solve_many`, :mod:`forced_many`). Each solve is ``solve_dp``'s forced
 branch step by step: the same costs, paths and ``band_bound``
 (``tests/core/test_closed_hard_batched.py``). A roll without interior forced nodes (pairs
 only at the ends) goes to ``solve_dp`` itself.

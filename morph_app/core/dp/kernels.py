@@ -8,17 +8,17 @@ Two fills of ``H[i, j]`` (the least cost of a grid path from (0, 0) to (i, j)) a
   of ``gram``: contiguous slices (no per-element index arithmetic), four pieces per pass,
   accumulated in an L1-sized buffer and folded into the running minimum and argmin right
   after, step by step (:func:`fill_uniform_buffered`; without a landmark term
-  :func:`fill_uniform` fuses those passes, :mod:`dp_kernels_block`, the same table). The
+  :func:`fill_uniform` fuses those passes, :mod:`kernels_block`, the same table). The
   table is walked in tiles (``TILE_ROWS`` × ``TILE_COLS``) so that the rows of ``gram`` and
   ``H`` a tile reads stay in cache; any rectangle whose upper and left neighbours are filled
-  can be filled, which is what :mod:`dp_parallel` uses.
+  can be filled, which is what :mod:`parallel` uses.
 * :func:`fill_forced` — any grids, hard landmark rows and columns: row by row with the
   uniform stencil wherever a piece covers only segments of the grids' common spacing
   (hard-landmark grids: all but the segments next to a landmark node), every other piece
   found by merging the grids (:func:`pieces.cross_term`); ``solve_dp`` uses it. Its
   reference, ``fill_general`` (every piece merged), is the tests' (``tests/reference/dp.py``).
 
-Every fill polls ``flag[0]`` (set by :class:`dp_cancel.CancelFlag`) once per row of a tile
+Every fill polls ``flag[0]`` (set by :class:`cancel.CancelFlag`) once per row of a tile
 (per cell in the general fill) and returns early when it is set; the caller then raises
 ``Cancelled``. Only the multiply-adds of the piece sums may be contracted to FMAs
 (:func:`_add_pieces_fma`, ``fastmath={"contract"}``, nothing else of fastmath);
@@ -162,7 +162,7 @@ def _row_segment(i, lo, hi, t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, 
 def _fill_tiles(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, band_hi,
                 contract, registers, flag, H, pred, i0, i1, j0, j1):
     """:func:`fill_uniform` (``registers``: rows without a landmark term through
-    :func:`dp_kernels_block.row_fused`) or, every row buffered,
+    :func:`kernels_block.row_fused`) or, every row buffered,
     :func:`fill_uniform_buffered`."""
     acc = np.empty(TILE_COLS)
     buf = np.empty(marks[2].shape[1])
@@ -203,7 +203,7 @@ def fill_uniform(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, ba
     ``(lam, point_kind, symmetric, circular)``.
 
     Without a landmark term (and with ``contract``) each tile row is filled in at most
-    three passes a step, the sums in registers (:func:`dp_kernels_block.row_fused`): the
+    three passes a step, the sums in registers (:func:`kernels_block.row_fused`): the
     table and path of :func:`fill_uniform_buffered` bit for bit, in less time.
     """
     _fill_tiles(t, u, gram, a_sum, b_sum, stencil, marks, lm_flags, band_lo, band_hi,

@@ -1,8 +1,8 @@
 """The uniform fill's row kernel in at most three passes a step (no landmark term).
 
-:func:`dp_kernels._row_segment` sums a step's pieces over a run of columns into a buffer in
+:func:`kernels._row_segment` sums a step's pieces over a run of columns into a buffer in
 memory: the step's start (``base + Δb_sum``) in one pass, then four pieces a pass
-(:func:`dp_kernels._add_pieces_fma`), then each remaining piece in a pass of its own, and
+(:func:`kernels._add_pieces_fma`), then each remaining piece in a pass of its own, and
 folds the buffer into the row's running minimum in a last one: ``groups + remainder + 2``
 passes, each loading and storing the buffer. :func:`row_fused` computes the same sums, term
 for term and in the same order, in one pass for a step of up to seven pieces (start, a
@@ -19,12 +19,12 @@ the running sum's live on the stack (a non-escaping ``alloca`` of ``RUN_CELLS`` 
 fused fill's tile width), which LLVM knows no Gram or table row can alias: the loops are
 vectorised without run-time overlap checks. Each pass costs a set-up (its slices, the loop's
 prologue and scalar tail), so the fused fill walks tiles twice as wide as the buffered one
-(``RUN_CELLS`` = 256 columns against ``dp_kernels.TILE_COLS`` = 128): a row of a grid up to
+(``RUN_CELLS`` = 256 columns against ``kernels.TILE_COLS`` = 128): a row of a grid up to
 256 nodes is one run. Measured (``benchmarks/bench_dp_kernel.py``, closed MPEG-7 pairs,
 neighbourhood 7, full grid, 2-core AMD EPYC): about 1.5× the buffered fill's speed at
 N = 100, 1.9× at N = 200, 1.75× at N = 400.
 
-The sums being :func:`dp_kernels._add_pieces_fma`'s in the same order, and the minimum
+The sums being :func:`kernels._add_pieces_fma`'s in the same order, and the minimum
 keeping the first step of the least value (strict ``<``), the table and the path are the
 buffered kernel's bit for bit (``tests/core/test_dp_kernels_block.py``).
 """
@@ -66,7 +66,7 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
 
     ``gram`` (M, N) is the Gram matrix of the segments, ``a_sum`` (M + 1,), ``b_sum``
     (N + 1,) the prefix sums, ``steps`` (S, 2) and ``st_*`` the stencil
-    (:func:`dp_prepare.stencils`). ``H`` and ``pred`` (M + 1, N + 1) hold the values so far
+    (:func:`prepare.stencils`). ``H`` and ``pred`` (M + 1, N + 1) hold the values so far
     (∞ and -1 where none), rows before ``i`` filled; ``hi - lo <= RUN_CELLS``.
     """
     scratch = carray(_stack_doubles(), (3, RUN_CELLS))

@@ -6,7 +6,7 @@ solves per match) that overhead is most of the time. :class:`LeanDP` prepares on
 source grid — stencil, prefix sums, tables and Gram buffers reused — and fills only the
 target's part per solve. It is the same solve: the same kernels in the same order, so the
 same cost and path as ``solve_dp`` (``tests/core/test_dp_lean.py``). :meth:`LeanDP.solve_many`
-solves a batch of targets on the full grid in one kernel call (:mod:`dp_many`).
+solves a batch of targets on the full grid in one kernel call (:mod:`many`).
 
 It runs the serial fill without a cancel watcher, so it takes only solves below
 ``WATCH_MIN_WORK`` (about 10 ms; the caller checks the cancel event between solves) and

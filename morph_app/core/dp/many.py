@@ -1,7 +1,7 @@
 """Many full-grid DP solves of one source in one kernel call (the closed search's screen).
 
-The screen of :mod:`closed_search` solves the same small source grid against dozens of rolls
-of the target; one call here fills them all with the kernels of :mod:`dp_kernels` (Gram
+The screen of :mod:`closed.search` solves the same small source grid against dozens of rolls
+of the target; one call here fills them all with the kernels of :mod:`kernels` (Gram
 rows, :func:`~morph_app.core.dp.kernels.fill_uniform` on the full grid, the backtrack), so
 the per-solve cost is the fill alone. :meth:`morph_app.core.dp.lean.LeanDP.solve_many` is
 the Python side.

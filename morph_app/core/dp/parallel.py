@@ -64,9 +64,9 @@ def fill_uniform_pipelined(args: tuple, n_rows: int, n_cols: int, n_workers: int
                            kernel=fill_uniform) -> None:
     """Fill the whole table with ``n_workers`` threads (the caller's thread is worker 0).
 
-    ``args`` are :func:`dp_kernels.fill_uniform`'s arguments up to ``pred``; the column
+    ``args`` are :func:`kernels.fill_uniform`'s arguments up to ``pred``; the column
     blocks are equal, since every cell of a full uniform grid costs the same. ``kernel`` is
-    any fill with that signature (``dp_band_fill.fill_banded`` for banded storage).
+    any fill with that signature (``band_fill.fill_banded`` for banded storage).
     """
     n_workers = max(1, min(n_workers, n_cols // MIN_BLOCK_COLS))
     edges = [round(c * n_cols / n_workers) for c in range(n_workers + 1)]

@@ -1,6 +1,6 @@
 """Per-piece terms of the DP (paper §3.2, eq. 28): the exact cross term and the landmark term.
 
-Shared by the uniform-grid and the general kernels in :mod:`dp_kernels`. Each function is a
+Shared by the uniform-grid and the general kernels in :mod:`kernels`. Each function is a
 small numba kernel over plain arrays; ``t`` (M + 1,) and ``u`` (N + 1,) are the grids,
 ``gram[a, b] = <q0[a], q1[b]>`` (M, N).
 """

@@ -1,6 +1,6 @@
 """Preparing a DP solve: step set, uniform-grid stencils, prefix sums, landmark arrays, tables.
 
-Everything here is plain NumPy run once per solve; the kernels in :mod:`dp_kernels` take the
+Everything here is plain NumPy run once per solve; the kernels in :mod:`kernels` take the
 arrays it builds.
 """
 
@@ -124,7 +124,7 @@ def _row_blocks(n_rows: int, n_cols: int, check):
 
 def prepare_curves(t, u, q0, q1, p0, p1) -> Grids:
     """Contiguous float arrays, positions (zeros where not given) and prefix sums; the Gram
-    matrix left empty (0, 0): the banded fill (:mod:`dp_band_fill`) computes it per tile."""
+    matrix left empty (0, 0): the banded fill (:mod:`band_fill`) computes it per tile."""
     t = np.ascontiguousarray(t, dtype=float)
     u = np.ascontiguousarray(u, dtype=float)
     q0 = np.ascontiguousarray(q0, dtype=float)

@@ -7,9 +7,9 @@ takes ``s0 = 0``), evaluated at the exact φ(s0). Summed along a path this is ex
 functional of ``energy.py``, so the DP optimum is the minimum of the reported number over all
 piecewise-linear warps with vertices on the grid and slopes in the step set.
 
-This module chooses the path of a solve; the arrays are built in :mod:`dp_prepare`, the
-tables filled in :mod:`dp_kernels` (through :mod:`dp_fill` on uniform grids), bands and the
-coarse-to-fine pass are in :mod:`dp_band` and :mod:`dp_multires`.
+This module chooses the path of a solve; the arrays are built in :mod:`prepare`, the
+tables filled in :mod:`kernels` (through :mod:`fill` on uniform grids), bands and the
+coarse-to-fine pass are in :mod:`band` and :mod:`multires`.
 """
 
 from __future__ import annotations
@@ -119,7 +119,7 @@ def solve_dp(t: np.ndarray, u: np.ndarray, q0: np.ndarray, q1: np.ndarray, *,
     exact : bool
         Always search the full grid (no band, even with a guide). Otherwise uniform grids of
         at least ``MULTIRES_MIN_NODES`` nodes each, without hard pairs or a guide, are solved
-        coarse to fine (:mod:`dp_multires`), with the full grid as the fallback where the
+        coarse to fine (:mod:`multires`), with the full grid as the fallback where the
         band binds.
     parallel : bool, optional
         Fill full uniform grids on all cores (True), on the calling thread only (False, for

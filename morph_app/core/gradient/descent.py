@@ -2,7 +2,7 @@
 
 :func:`gradient_descent` minimises the functional exactly as ``core/energy.py`` evaluates it,
 in the ψ = √φ' representation on the unit sphere of ``L²`` (φ stays increasing with
-``φ(1) = φ(0) + 1``), using the exact discrete gradient of ``gradient_terms.py``, smoothed in
+``φ(1) = φ(0) + 1``), using the exact discrete gradient of ``gradient/terms.py``, smoothed in
 a Fourier basis under a Sobolev weight, with limited-memory quasi-Newton corrections on top
 of that preconditioner and an Armijo backtracking line search (halving). Every accepted step
 lowers the energy.
@@ -326,10 +326,10 @@ def gradient_descent(source: SampledCurve, target: SampledCurve, init: Warp, *, 
 
 class NodeGridDescent:
     """One problem's descent on a fixed node grid ``tau``, built once and run from several
-    starts (the coarse levels of ``gradient_start.py`` descend 7 starts on one grid).
+    starts (the coarse levels of ``gradient/start.py`` descend 7 starts on one grid).
 
     Inputs are not validated (:func:`gradient_descent` does); energies are the discrete
-    functional of ``gradient_terms.py``, which equals ``evaluate_energy`` for a warp with
+    functional of ``gradient/terms.py``, which equals ``evaluate_energy`` for a warp with
     nodes ``tau`` (to rounding).
 
     Parameters

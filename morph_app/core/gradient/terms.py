@@ -17,7 +17,7 @@ finite sum gives the exact gradient of the reported number:
   and ``φ_k = φ_0 + Σ_{j<k} h_j ψ_j² / Z`` with ``Z = Σ h_j ψ_j²``, so ``φ(1) = φ(0) + 1``
   holds for every ψ and φ is nondecreasing by construction.
 
-The descent that uses them is ``gradient.py``.
+The descent that uses them is ``gradient/descent.py``.
 """
 
 from __future__ import annotations
