@@ -8,53 +8,17 @@ a marker or another label.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
+from reference.labels import reference_labels
 
 from morph_app.model.labels import (
-    _ANGLES,
     _CANDIDATES,
-    _RINGS,
     _place_kernel,
     _place_python,
     boxes_overlap,
     place_labels,
 )
-
-
-def _reference(points, sizes, r, gap=2.0, others=None):
-    pts = np.asarray(points, float).reshape(-1, 2)
-    sz = np.asarray(sizes, float).reshape(-1, 2)
-    others = np.zeros((0, 2)) if others is None else np.asarray(others, float).reshape(-1, 2)
-    boxes = [(x - r - gap / 2, y - r - gap / 2, 2 * r + gap, 2 * r + gap)
-             for x, y in np.vstack([pts, others]).tolist()]
-    right = max((b[0] + b[2] for b in boxes), default=-math.inf)
-    out = np.zeros_like(pts)
-    for i, ((px, py), (w, h)) in enumerate(zip(pts.tolist(), sz.tolist(), strict=True)):
-        spot = None
-        for ring in range(_RINGS):
-            d = r + gap + ring * (h + gap)
-            for deg in _ANGLES:
-                a = math.radians(deg)
-                ux, uy = math.cos(a), -math.sin(a)
-                sx = 0.0 if abs(ux) < 1e-9 else math.copysign(1.0, ux)
-                sy = 0.0 if abs(uy) < 1e-9 else math.copysign(1.0, uy)
-                x = px + ux * d + sx * w / 2 - w / 2
-                y = py + uy * d + sy * h / 2 - h / 2
-                if not any(boxes_overlap((x, y, w, h), b) for b in boxes):
-                    spot = (x, y)
-                    break
-            if spot is not None:
-                break
-        if spot is None:
-            spot = (right + gap, py - h / 2)
-        box = (spot[0] - gap / 2, spot[1] - gap / 2, w + gap, h + gap)
-        boxes.append(box)
-        right = max(right, box[0] + box[2])
-        out[i] = spot
-    return out
 
 
 @pytest.mark.parametrize("seed, m, spread", [(0, 5, 200), (1, 60, 300), (2, 200, 150),
@@ -64,7 +28,7 @@ def test_the_kernel_is_the_greedy_rule(seed, m, spread):
     pts = rng.uniform(0, spread, (m, 2))
     sizes = rng.uniform(4, 30, (m, 2))
     others = rng.uniform(0, spread, (3, 2))
-    expected = _reference(pts, sizes, 4.0, others=others)
+    expected = reference_labels(pts, sizes, 4.0, others=others)
     markers = np.vstack([pts, others])
     # both ways place_labels takes (plain Python for a few labels, the kernel for many)
     np.testing.assert_array_equal(

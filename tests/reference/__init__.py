@@ -4,6 +4,7 @@ written for clarity, never for speed, and never used by the package.
 - :mod:`reference.dp` — a DP by merging and loops, and a brute force over all paths
 - :mod:`reference.crossings` — self-crossings by testing every pair of segments, in fractions
 - :mod:`reference.closed` — the closed-curve seed search by trying every seed
+- :mod:`reference.labels` — the app's greedy label placement, every spot against every box
 
 Tests import them as ``from reference.dp import reference_dp`` (``tests/`` is on the path, as
 for ``curve_factory``).
