@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from closed_families import FAMILIES, CountingCancel, family, rot2, star
 from reference.closed import exhaustive
+from reference.paths import hard_path_reachable
 
 import morph_app as ma
 from morph_app.core.closed import search as closed_search
 from morph_app.core.closed.search import _ring_minima, hard_path_exists
-from morph_app.core.dp.solve import step_set
 from morph_app.core.errors import Cancelled
 from morph_app.core.options import SolveOptions
 from morph_app.core.problem import build_problem
@@ -97,20 +97,6 @@ def test_seed_invariance_of_the_result(rng):
 
 
 # -- pieces -----------------------------------------------------------------------------------
-def _brute_reachable(di, dj, k):
-    steps = {tuple(s) for s in step_set(k)}
-    reach = {(0, 0)}
-    frontier = [(0, 0)]
-    while frontier:
-        a, b = frontier.pop()
-        for s, t in steps:
-            nxt = (a + s, b + t)
-            if nxt[0] <= di and nxt[1] <= dj and nxt not in reach:
-                reach.add(nxt)
-                frontier.append(nxt)
-    return (di, dj) in reach
-
-
 @pytest.mark.parametrize("k", [1, 2, 3, 5])
 def test_hard_path_exists_matches_brute_force(k):
     for di in range(0, 9):
@@ -119,7 +105,7 @@ def test_hard_path_exists_matches_brute_force(k):
                 continue
             # one forced interior node at (di, dj), the end far enough to be reachable
             got = hard_path_exists([di], [dj], di + 2, dj + 2, k)
-            assert got == _brute_reachable(di, dj, k), (di, dj, k)
+            assert got == hard_path_reachable(di, dj, k), (di, dj, k)
 
 
 def test_ring_minima():

@@ -3,40 +3,10 @@ in the same order."""
 
 import numpy as np
 import pytest
+from reference.landmarks import naive_crossing_pairs
 
 from morph_app.core import landmarks
 from morph_app.core.landmarks import crossing_pairs
-
-
-def naive_crossing_pairs(pairs, closed=False):
-    """The former pure-Python implementation, kept verbatim as the reference."""
-    pairs = np.asarray(pairs, dtype=float).reshape(-1, 2)
-    out = []
-    n = len(pairs)
-    if not closed:
-        for i in range(n):
-            for j in range(i + 1, n):
-                d0 = pairs[j, 0] - pairs[i, 0]
-                d1 = pairs[j, 1] - pairs[i, 1]
-                if d0 * d1 < 0 or (d0 == 0) != (d1 == 0):
-                    out.append((i, j))
-        return out
-    for i in range(n):
-        for j in range(i + 1, n):
-            if (pairs[i, 0] == pairs[j, 0]) != (pairs[i, 1] == pairs[j, 1]):
-                out.append((i, j))
-    if n < 3:
-        return out
-    order = np.argsort(pairs[:, 0], kind="stable")
-    s1 = pairs[order, 1]
-    rel = np.mod(s1 - s1[0], 1.0)
-    for a in range(1, n):
-        for b in range(a + 1, n):
-            pair = tuple(sorted((int(order[a]), int(order[b]))))
-            if rel[b] <= rel[a] and pair not in out and rel[a] > 0 and rel[b] > 0:
-                out.append(pair)
-    return out
-
 
 KINDS = ["continuous", "ties", "nearly ordered", "cyclic"]
 

@@ -4,27 +4,12 @@ rule as the oracle), and the kernels against a plain longest-run reference."""
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 import pytest
+from reference.landmarks import pairs_to_move_brute_force
 
 from morph_app.core.landmarks import crossing_pairs, pairs_to_move
 from morph_app.core.order_kernels import lis_lengths
-
-
-def _brute_force(pairs, closed):
-    """Union of the complements of every largest subset that crossing_pairs accepts
-    (equal pairs counted once: they are one pair)."""
-    uniq, inverse = np.unique(pairs, axis=0, return_inverse=True)
-    n = len(uniq)
-    for size in range(n, 0, -1):
-        best = [set(c) for c in itertools.combinations(range(n), size)
-                if not crossing_pairs(uniq[list(c)], closed=closed)]
-        if best:
-            out = set(range(n)) - set.intersection(*best)
-            break
-    return {i for i, u in enumerate(inverse.reshape(-1).tolist()) if u in out}
 
 
 @pytest.mark.parametrize("closed", [False, True])
@@ -44,7 +29,7 @@ def test_against_every_subset_on_random_pairs(closed):
             if closed:
                 pairs = np.mod(pairs, 1.0)  # 1 is 0 on the circle
         got = set(np.flatnonzero(pairs_to_move(pairs, closed=closed)).tolist())
-        assert got == _brute_force(pairs, closed), (pairs, closed)
+        assert got == pairs_to_move_brute_force(pairs, closed), (pairs, closed)
         assert (not got) == (not crossing_pairs(pairs, closed=closed))
 
 

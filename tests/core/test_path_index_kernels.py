@@ -4,29 +4,10 @@
 
 import numpy as np
 import pytest
+from reference.paths import path_nodes_reference, path_touches_band_reference
 
 from morph_app.core.dp.band import Band, band_around, path_touches_band
 from morph_app.core.rotation import path_nodes
-
-
-def _nodes_reference(t_grid, u_grid, t, u):
-    rows = np.searchsorted(t_grid, t)
-    cols = np.searchsorted(u_grid, u)
-    if rows.max(initial=0) >= len(t_grid) or cols.max(initial=0) >= len(u_grid):
-        return None
-    if not (np.array_equal(t_grid[rows], t) and np.array_equal(u_grid[cols], u)):
-        return None
-    if np.any(np.diff(rows) <= 0) or np.any(np.diff(cols) <= 0):
-        return None
-    return rows, cols
-
-
-def _touches_reference(ii, jj, band, n_cols):
-    if len(ii) == 0:
-        return True
-    i, j = ii[1:-1], jj[1:-1]
-    lo, hi = band.lo[i], band.hi[i]
-    return bool(np.any(((j <= lo) & (lo > 0)) | ((j >= hi) & (hi < n_cols - 1))))
 
 
 def _random_path(rng, m, n):
@@ -51,7 +32,7 @@ def test_path_nodes_matches_the_reference(seed):
         u[1] = u[2]
     elif case == 3:  # past the grid's end
         u[-1] = 1.5
-    got, want = path_nodes(t_grid, u_grid, t, u), _nodes_reference(t_grid, u_grid, t, u)
+    got, want = path_nodes(t_grid, u_grid, t, u), path_nodes_reference(t_grid, u_grid, t, u)
     if want is None:
         assert got is None
     else:
@@ -71,7 +52,8 @@ def test_path_touches_band_matches_the_reference(seed):
     guide = (t[rows], np.clip(u[cols] + rng.normal(0, 0.1, len(cols)), 0, 1))
     guide = (guide[0], np.maximum.accumulate(guide[1]))
     band = band_around(t, u, guide, int(rng.integers(0, 4)))
-    assert path_touches_band(rows, cols, band, n) == _touches_reference(rows, cols, band, n)
+    expected = path_touches_band_reference(rows, cols, band, n)
+    assert path_touches_band(rows, cols, band, n) == expected
     assert path_touches_band(rows[:0], cols[:0], band, n)  # no path: the full grid decides
 
 
