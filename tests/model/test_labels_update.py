@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_labels_kernel import _reference
+from reference.labels import reference_labels
 
 from morph_app.core.errors import InputError
 from morph_app.model.labels import (
@@ -90,7 +90,7 @@ def test_the_update_is_the_plain_greedy_rule():
         k = int(rng.integers(len(pts)))
         pts[k] = pts[int(rng.integers(len(pts)))] + rng.normal(0, 3, 2)  # into a crowd
         np.testing.assert_array_equal(placer.place(pts, sizes, 4.0),
-                                      _reference(pts, sizes, 4.0))
+                                      reference_labels(pts, sizes, 4.0))
 
 
 def test_a_marker_dragged_into_a_crowd_and_back_restores_the_labels():
