@@ -1,8 +1,8 @@
 """CPU seconds a first solve compiles on an empty numba cache (issue 30, item 1).
 
 Each row is a fresh process with its own empty ``NUMBA_CACHE_DIR`` that runs
-:func:`morph_app.core.warmup_first.warm_first_solve` for one kind of curves, either on the
-app's first-run quick tier (:mod:`morph_app.core.kernel_tier`: the buffered DP fill, what the
+:func:`morph_app.runtime.warmup_first.warm_first_solve` for one kind of curves, either on the
+app's first-run quick tier (:mod:`morph_app.core.dp.kernel_tier`: the buffered DP fill, what the
 app's solve process compiles on a fresh install) or on the fused kernels (what a library
 caller's first ``match`` compiles). CPU time of that process (``time.process_time``), so the
 figures hold on a busy machine too; the wall time beside it is what this run took. The
@@ -25,7 +25,8 @@ from _common import machine, table
 _CODE = """
 import sys, time
 c0, w0 = time.process_time(), time.perf_counter()
-from morph_app.core import kernel_tier, warmup_first
+from morph_app.core.dp import kernel_tier
+from morph_app.runtime import warmup_first
 kind, tier = sys.argv[1], sys.argv[2]
 c1 = time.process_time()
 if tier == "background":

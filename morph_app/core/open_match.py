@@ -1,7 +1,7 @@
 """The open-curve driver: warp (and optionally rotation) for a validated problem.
 
-For a fixed rotation the warp comes from the DP (``dp.py``), from gradient descent
-(``gradient.py``), or from both in turn; with ``problem.rotation`` Procrustes and the warp
+For a fixed rotation the warp comes from the DP (``dp/solve.py``), from gradient descent
+(``gradient/descent.py``), or from both in turn; with ``problem.rotation`` Procrustes and the warp
 solve alternate until the functional settles. ``allow_reversal`` also tries the target
 traversed backwards and keeps the better result.
 """
@@ -13,11 +13,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .curve import Curve
-from .dp import solve_dp
+from .dp.solve import solve_dp
 from .energy import EnergyParts, evaluate_energy
 from .geodesic import OpenGeodesic
-from .gradient import gradient_descent
-from .gradient_start import descend_from_identity
+from .gradient.descent import gradient_descent
+from .gradient.start import descend_from_identity
 from .landmarks import LandmarkTerm, crossing_pairs
 from .options import Method
 from .polish import polish

@@ -9,13 +9,14 @@ tile (a row split over two tile columns) and bands that start inside a tile.
 
 import numpy as np
 import pytest
-from dp_reference import reference_dp
+from reference.dp import reference_dp
 
 import morph_app as ma
-from morph_app.core import dp_fill, dp_prepare
-from morph_app.core.dp_band import Band, band_around
-from morph_app.core.dp_kernels import backtrack, fill_uniform, fill_uniform_buffered
-from morph_app.core.dp_parallel import fill_uniform_pipelined
+from morph_app.core.dp import fill as dp_fill
+from morph_app.core.dp import prepare as dp_prepare
+from morph_app.core.dp.band import Band, band_around
+from morph_app.core.dp.kernels import backtrack, fill_uniform, fill_uniform_buffered
+from morph_app.core.dp.parallel import fill_uniform_pipelined
 from morph_app.core.energy import evaluate_energy
 from morph_app.core.sampling import matching_grid, sample_for_matching
 
@@ -159,7 +160,7 @@ def test_fused_fill_matches_a_plain_python_dp(closed, n, nbhd, width):
 @pytest.mark.parametrize("closed", [False, True])
 def test_fused_fill_reaches_the_merged_reference_energy(closed):
     """Against the independent reference (pieces integrated by merging the grids,
-    dp_reference.py) and the energy evaluator on the path found."""
+    reference/dp.py) and the energy evaluator on the path found."""
     rng = np.random.default_rng(3 + closed)
     src, tgt, g, st, lm = _problem(rng, 14, 4, closed)
     H, pred = _fill(fill_uniform, g, st, lm, Band.full(len(g.t), len(g.u)))

@@ -16,7 +16,7 @@ import numpy as np
 from ...core.curve import Curve
 from ...core.errors import InputError
 from ...core.options import SolveOptions
-from ...core.timing import Timing
+from ...animation.timing import Timing
 from ..events import Emitter
 from .crossing import Crossings, find_crossings
 from .key_chain import KeyChain

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import morph_app as ma
-from morph_app.core.timing import EasingCurve, Timing
+from morph_app.animation.timing import EasingCurve, Timing
 from morph_app.model.curves import edits
 from morph_app.model.curves.anchor import Anchor, anchor_frames
 from morph_app.model.curves.document import Document
