@@ -97,7 +97,7 @@ def test_the_routes_name_modules_that_exist():
     import re
 
     routes = _floor_plan().split("### Folders", 1)[0]
-    named = set(re.findall(r"`((?:[a-z_]+/)?[a-z_0-9]+\.py)`", routes))
+    named = set(re.findall(r"`((?:[a-z_]+/)*[a-z_0-9]+\.py)`", routes))
     assert len(named) > 20
     gone = sorted(n for n in named if not (PACKAGE / n).exists())
     assert not gone, gone

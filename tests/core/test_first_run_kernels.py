@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 
 import morph_app as ma
-from morph_app.core.dp import kernel_tier, lean as dp_lean
 from morph_app.core.closed.geodesic import _solve_small, project_closed
+from morph_app.core.dp import kernel_tier
+from morph_app.core.dp import lean as dp_lean
 from morph_app.core.dp.band import _band_rows
 
 

@@ -167,8 +167,8 @@ class SolverWarmUp(QObject):
 
     def _prepare(self) -> Callable[[], None] | None:
         """Make the first solve possible; returns what loads the rest (after sigDone)."""
-        from ...runtime import warmup
         from ...core.errors import InternalError
+        from ...runtime import warmup
         from . import solver_pool
 
         proc = None if self._warm_fn else solver_pool.solver_process(solver_pool.SOLVE)
@@ -228,8 +228,8 @@ class SolverWarmUp(QObject):
     def _load_rest(self, background) -> None:
         """After the first solve's kernels: the background process compiles (or loads)
         every kernel; then this process loads them from the cache it filled."""
-        from ...runtime import warmup
         from ...core.errors import InternalError
+        from ...runtime import warmup
 
         if background is not None and not self._stopped.is_set():
             try:

@@ -25,8 +25,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from ...core.errors import InputError
 from ...animation.timing import MIN_SPACING, Easing, EasingCurve, Timing
+from ...core.errors import InputError
 from ...model.curves import edits
 from ...model.curves.document import Document
 from ..common.style import make_plot, pen

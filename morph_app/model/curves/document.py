@@ -13,10 +13,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ...animation.timing import Timing
 from ...core.curve import Curve
 from ...core.errors import InputError
 from ...core.options import SolveOptions
-from ...animation.timing import Timing
 from ..events import Emitter
 from .crossing import Crossings, find_crossings
 from .key_chain import KeyChain

@@ -19,9 +19,9 @@ from enum import IntEnum
 
 import numpy as np
 
+from ...animation.timing import Easing, EasingCurve, FrameSchedule, Timing
 from ...core.errors import InputError
 from ...core.options import choose
-from ...animation.timing import Easing, EasingCurve, FrameSchedule, Timing
 from .anchor import Anchor, anchor_frames
 
 __all__ = [
