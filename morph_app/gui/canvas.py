@@ -31,6 +31,7 @@ from ..model.document import Document
 from ..model.mouse import MouseDispatcher, MouseEvent
 from .label_layer import LabelLayer, LabelledPlot, ViewToScene
 from .option_bar import OptionBar
+from .scatter_points import set_points
 from .style import make_plot, pen, qcolor
 
 __all__ = ["CanvasWidget", "EditViewBox", "EMPTY_BOX"]
@@ -536,15 +537,9 @@ class CanvasWidget(LabelledPlot, QWidget):
             if drawn is not None and np.array_equal(drawn[0], idx) and \
                     np.array_equal(drawn[1], at[idx]):
                 continue  # this look's markers did not change (the other side moved)
-            item = self._marker_item(key)
-            k = 0 if drawn is None else len(drawn[0])
-            if drawn is not None and np.array_equal(drawn[0], idx) and len(idx):
-                _move_points(item, at[idx], idx)  # the same markers, some elsewhere
-            elif 0 < k < len(idx) and np.array_equal(drawn[0], idx[:k]) and \
-                    np.array_equal(drawn[1], at[idx[:k]]):
-                item.addPoints(pos=at[idx[k:]], data=idx[k:])  # a pair added at the end
-            else:
-                item.setData(pos=at[idx], data=idx)
+            # only the points of a new look are looked up again (a pair added, deleted
+            # or moved keeps the others' atlas entries)
+            set_points(self._marker_item(key), at[idx], data=idx)
             self._marker_drawn[key] = (idx, at[idx])
         self._layout_labels()
         if self.show_lines and 0 in pts and 1 in pts and n:
@@ -588,26 +583,3 @@ class CanvasWidget(LabelledPlot, QWidget):
                                   else palette.TARGET_COLOR)) if matched
                 else pg.mkBrush(255, 255, 255, 200))
         return self._marker_styles[pen_key], self._marker_styles[brush_key]
-
-
-def _move_points(item: pg.ScatterPlotItem, pos: np.ndarray, idx: np.ndarray) -> None:
-    """Put the points of ``item`` (the markers ``idx``, as now) at ``pos``, keeping their
-    styles.
-
-    ``setData`` would rebuild every point and look its symbol up again (1.5-3 ms for a
-    thousand markers, on every edit); only the coordinates change here, then what
-    ``addPoints`` does after it stores new points (bounds, the cached picture, the
-    signal). A pyqtgraph without those fields gets ``setData`` instead.
-    """
-    data = getattr(item, "data", None)
-    if data is None or data.dtype.names is None or not {"x", "y"} <= set(data.dtype.names) \
-            or len(data) != len(pos) or not hasattr(item, "bounds"):
-        item.setData(pos=pos, data=idx)
-        return
-    data["x"] = pos[:, 0]
-    data["y"] = pos[:, 1]
-    item.prepareGeometryChange()
-    item.informViewBoundsChanged()
-    item.bounds = [None, None]
-    item.invalidate()
-    item.sigPlotChanged.emit(item)
