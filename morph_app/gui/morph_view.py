@@ -34,6 +34,7 @@ from ..model.solve import SolveOutput
 from ..model.timing_state import Loop, PlaybackClock
 from .label_layer import LabelLayer, LabelledPlot, ViewToScene
 from .option_bar import OptionBar
+from .scatter_points import set_points
 from .segments_item import ColourSegments
 from .style import make_plot, pen, qcolor
 from .time_slider import JumpSlider
@@ -247,6 +248,7 @@ class MorphView(LabelledPlot, QWidget):
         doc.events.landmarks.connect(self._on_landmarks)
         doc.events.changed.connect(lambda _names: self._update_empty())
         self._s0s: tuple = ()
+        self._shapes: list[np.ndarray] = []  # the shapes drawn (the markers sit on them)
 
     def add_strip(self, widget: QWidget) -> None:
         """Put ``widget`` (the start-point strip) between the morph and its controls."""
@@ -356,7 +358,9 @@ class MorphView(LabelledPlot, QWidget):
         # dragging a target marker leaves every s0 alone: nothing on the morph moves
         s0s = tuple(p.s0 for p in pairs)
         if s0s != self._s0s:
-            self.redraw()
+            # the shapes stay as they are until the result: only the markers and labels
+            # change (what :meth:`redraw` would draw, without redrawing the rest)
+            self._draw_landmarks()
 
     def shown_times(self) -> np.ndarray:
         if self.strobe.isChecked():
@@ -371,9 +375,8 @@ class MorphView(LabelledPlot, QWidget):
                        self._plain):
                 it.setData([], [])
             self.segments.clear()
-            self._landmarks.setData([])
-            self._marker_pts = np.zeros((0, 2))
-            self._set_labels(np.zeros((0, 2)))
+            self._shapes = []
+            self._draw_landmarks()
             self.sigRedrawn.emit()
             return
         closed = out.request.source.closed
@@ -415,23 +418,34 @@ class MorphView(LabelledPlot, QWidget):
             self._src_overlay.setData([], [])
             self._tgt_overlay.setData([], [])
 
-        s0s = [p.s0 for p in self.doc.landmarks]
-        self._s0s = tuple(s0s)
-        if s0s:
-            pts = np.vstack([landmark_points(s, out.frame_params, s0s, closed) for s in shapes])
-            self._landmarks.setData(pos=pts, brush=self._brushes(tuple(s0s), closed,
-                                                                 len(shapes)))
-            self._marker_pts = pts
-            self._set_labels(pts[:len(s0s)])  # labels on the first shape shown
-        else:
-            self._landmarks.setData([])
-            self._marker_pts = np.zeros((0, 2))
-            self._set_labels(np.zeros((0, 2)))
-        if self._landmarks.scene() is None:
-            self.plot.getPlotItem().addItem(self._landmarks)
+        self._shapes = shapes
+        self._draw_landmarks()
         if fit:
             self.fit_view()
         self.sigRedrawn.emit()
+
+    def _draw_landmarks(self) -> None:
+        """The markers of every pair on each shape drawn (``_shapes``, kept by
+        :meth:`redraw`), and their labels on the first one."""
+        out = self.output
+        s0s = tuple(p.s0 for p in self.doc.landmarks)
+        self._s0s = s0s
+        shown = out is not None and self.frames is not None
+        shapes = self._shapes if shown else []
+        if s0s and shapes:
+            assert out is not None
+            closed = out.request.source.closed
+            pts = np.vstack([landmark_points(s, out.frame_params, s0s, closed)
+                             for s in shapes])
+            set_points(self._landmarks, pts, brush=self._brushes(s0s, closed, len(shapes)))
+            self._marker_pts = pts
+            self._set_labels(pts[:len(s0s)])  # labels on the first shape shown
+        else:
+            set_points(self._landmarks, np.zeros((0, 2)))
+            self._marker_pts = np.zeros((0, 2))
+            self._set_labels(np.zeros((0, 2)))
+        if shown and self._landmarks.scene() is None:
+            self.plot.getPlotItem().addItem(self._landmarks)
 
     def _brushes(self, s0s: tuple, closed: bool, copies: int) -> list:
         # the markers' colours follow s0 alone: a drag of their partners keeps the brushes

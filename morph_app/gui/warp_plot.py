@@ -10,6 +10,7 @@ from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 from ..core.warp import Warp
 from ..model import palette
 from ..model.document import Document
+from .scatter_points import set_points
 from .style import make_plot, pen
 
 __all__ = ["WarpPlot", "unwrapped_targets", "LEGEND_HTML"]
@@ -113,10 +114,8 @@ class WarpPlot(QWidget):
                 self.baseline.setData(np.asarray(b.t), vals)
             else:
                 self.baseline.setData([], [])
-        matched = [(p.s0, p.s1) for p in self.doc.landmarks if p.matched]
-        pts = unwrapped_targets(warp, matched, closed)
-        self.targets.setData(pos=pts if len(pts) else np.zeros((0, 2)))
-        unmatched = [self.doc.pair_params(i) for i, p in enumerate(self.doc.landmarks)
-                     if not p.matched]
-        upts = unwrapped_targets(warp, unmatched, closed)
-        self.predicted.setData(pos=upts if len(upts) else np.zeros((0, 2)))
+        # the document's arrays (shared with the canvas and the list), and the points
+        # updated in place: a thousand crosses are not rebuilt on every edit
+        params, matched = self.doc.pair_param_array()
+        set_points(self.targets, unwrapped_targets(warp, params[matched], closed))
+        set_points(self.predicted, unwrapped_targets(warp, params[~matched], closed))

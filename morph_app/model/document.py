@@ -104,6 +104,7 @@ class Document:
         self.events = DocumentEvents()
         self.revision = 0  # bumps on every change that affects the solve
         self._crossings = None  # (landmarks, closed, Crossings) of the last crossings()
+        self._pair_params = None  # (landmarks, output, arrays) of the last pair_param_array
 
     # -- read access ------------------------------------------------------------------
     source = property(lambda self: self._s.source)
@@ -172,8 +173,14 @@ class Document:
     def pair_param_array(self) -> tuple[np.ndarray, np.ndarray]:
         """``(L, 2)`` parameters ``(s0, s1)`` of every pair (an unmatched pair's predicted
         partner, as :meth:`pair_params`) and ``(L,)`` whether each is matched: the canvas's
-        markers and the landmark list's rows, as arrays (1 000 pairs stay interactive)."""
+        markers and the landmark list's rows, as arrays (1 000 pairs stay interactive).
+
+        Computed once per state (the landmark tuple and the output are immutable; the
+        views that ask after one edit share the arrays, which are read-only)."""
         lms = self.landmarks
+        cached = self._pair_params
+        if cached is not None and cached[0] is lms and cached[1] is self.output:
+            return cached[2]
         n = len(lms)
         params = np.empty((n, 2))
         params[:, 0] = np.fromiter((p.s0 for p in lms), float, n)
@@ -182,6 +189,9 @@ class Document:
                                    float, n)
         for i in np.flatnonzero(~matched).tolist():
             params[i, 1] = self.pair_params(i)[1]
+        params.setflags(write=False)
+        matched.setflags(write=False)
+        self._pair_params = (lms, self.output, (params, matched))
         return params, matched
 
     def crossings(self) -> Crossings:
