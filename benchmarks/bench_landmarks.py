@@ -1,7 +1,8 @@
 """A project with many landmarks in the app: the time to open it, and to edit one pair.
 
 Run by hand (``python benchmarks/bench_landmarks.py [--pairs 1000] [--closed]
-[--edits 3] [--kinds move,add,remove] [--profile open|edit]``).
+[--edits 3] [--kinds move,add,remove,undo,redo,select] [--profile open|edit]``;
+``PYTHONPATH=.`` from a checkout, or the installed ``morph_app`` is measured).
 Target (issue 33 item 7): 1 000 landmark pairs (the documented limit) open in under 3 s and
 every edit takes under 100 ms of the UI thread; the last lines print each against it.
 
@@ -12,9 +13,14 @@ Measures, with the window shown offscreen:
 - *edit*: one edit pushed and the events it queues, until the queue is empty (the solve it
   starts runs in the solver process): ``move`` drags a target marker between its
   neighbours (a drag's release, or a typed number), ``add`` adds a pair with the landmark
-  tool (unmatched, at the end), ``remove`` deletes a pair from the middle. Each is given as
+  tool (unmatched, at the end), ``remove`` deletes a pair from the middle, ``undo`` and
+  ``redo`` take the last of those back and redo it (Ctrl+Z, Ctrl+Shift+Z), ``select``
+  selects a row of the landmark list (the canvas's selected pair). Each is given as
   wall-clock time and, in brackets, the CPU time of the UI thread (what the edit costs
   itself; on a loaded machine the wall-clock time also waits for a core);
+- the edits start once the window has settled its heap after opening (it does 2 s after
+  a result when nothing runs: :class:`morph_app.gui.heap.IdleHeap`), as when a user
+  looks at the project before editing it; a collection due during an edit is counted;
 - *longest block*: the largest gap between firings of a 1 ms timer from the edit until the
   solve's result is shown (the result's handling: predicted partners, list, labels).
 """
@@ -125,6 +131,7 @@ def main(argv=None) -> int:
         assert len(win.doc.landmarks) == args.pairs
         _wait_idle(app, win)
         _drain(app, 0.3)
+        _wait_settled(app, win)
         kinds = [k for k in args.kinds.split(",") if k]
         if not set(kinds) <= set(EDIT_KINDS):
             ap.error(f"--kinds: one of {', '.join(EDIT_KINDS)}")
@@ -132,12 +139,12 @@ def main(argv=None) -> int:
         probe = BlockProbe()
         for k in range(args.edits):
             for kind in kinds:
-                edit = _edit(win, kind, k, edits)
+                action = _action(win, kind, k, edits)
                 if prof_edit:
                     prof_edit.enable()
                 probe.start()
                 t0, c0 = time.perf_counter(), time.thread_time()
-                win.push(edit)
+                action()
                 _drain(app)
                 wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
                 if prof_edit:
@@ -176,8 +183,22 @@ OPEN_TARGET_S = 3.0  # issue 33 item 7
 EDIT_TARGET_S = 0.1
 
 #: the edits measured: a landmark dragged (its release), a pair added with the landmark
-#: tool (unmatched, at the end), a pair deleted from the middle of the list
-EDIT_KINDS = ("move", "add", "remove")
+#: tool (unmatched, at the end), a pair deleted from the middle of the list, the last
+#: edit undone and redone, a row of the landmark list selected
+EDIT_KINDS = ("move", "add", "remove", "undo", "redo", "select")
+
+
+def _action(win, kind: str, k: int, edits):
+    """What the ``k``-th edit of ``kind`` does, as a function of no arguments."""
+    if kind == "undo":
+        return win.undo_stack.undo
+    if kind == "redo":
+        return win.undo_stack.redo
+    if kind == "select":
+        row = (k * 211 + 17) % len(win.doc.landmarks)
+        return lambda: win.landmark_list.table.selectRow(row)
+    edit = _edit(win, kind, k, edits)
+    return lambda: win.push(edit)
 
 
 def _edit(win, kind: str, k: int, edits):
@@ -196,6 +217,15 @@ def _edit(win, kind: str, k: int, edits):
     hi = p.s1 if hi is None else hi
     s = lo + (hi - lo) * (0.3 if p.s1 > 0.5 * (lo + hi) else 0.7)
     return edits.move_landmark(doc, i, 1, s)
+
+
+def _wait_settled(app, win, timeout: float = 30.0) -> None:
+    """Until the window's :class:`~morph_app.gui.heap.IdleHeap` has settled once more."""
+    settled = win.heap.settled
+    t0 = time.perf_counter()
+    while win.heap.settled == settled and time.perf_counter() - t0 < timeout:
+        app.processEvents()
+        time.sleep(0.005)
 
 
 def _wait_idle(app, win, timeout: float = 120.0) -> None:

@@ -143,12 +143,34 @@ class LandmarkList(QWidget):
             changed = shown.changed_from(self._shown)
             if redo:
                 changed = np.union1d(changed, [i for i in redo if 0 <= i < n]).astype(int)
-            for i in changed.tolist():
-                self._set_row(i, shown, found)
+            self._set_rows(changed.tolist(), shown, found)
             self._shown = shown
             self._pairs = lms
         finally:
             self._updating = False
+
+    def _set_rows(self, rows: list[int], shown: _RowState, found) -> None:
+        """Build the cells of ``rows``, then tell the views once.
+
+        Each cell's change told the table's views on its own (a repaint request and the
+        header's look at the column): 0.25 ms a cell, 1.4 s when an edit greys or clears
+        a thousand audited rows. The model is quiet while the cells are set, then says
+        once that the rows from the first to the last changed (what the views do for
+        every cell, done once for the range).
+        """
+        if len(rows) <= 1:
+            for i in rows:
+                self._set_row(i, shown, found)
+            return
+        model = self.table.model()
+        quiet = model.blockSignals(True)
+        try:
+            for i in rows:
+                self._set_row(i, shown, found)
+        finally:
+            model.blockSignals(quiet)
+        model.dataChanged.emit(model.index(min(rows), 0),
+                               model.index(max(rows), self.table.columnCount() - 1))
 
     def _set_row(self, i: int, shown: _RowState, found) -> None:
         """Build row ``i``'s cells."""
