@@ -127,15 +127,19 @@ class LandmarkList(QWidget):
             lms = doc.landmarks
             n = len(lms)
             gone = _removed_at(self._pairs, lms)
+            came = None if gone is not None else _removed_at(lms, self._pairs)
             if gone is not None and self.table.rowCount() == n + 1:
                 # one pair deleted: its row goes, the later rows move up with their
                 # pairs and only their names (by index) change
                 self.table.removeRow(gone)
                 self._shown = self._shown.without(gone)
-                for k in range(gone, n):
-                    item = self.table.item(k, 0)
-                    if item is not None:
-                        item.setText(palette.label_for(k))
+                self._rename(gone, n)
+            elif came is not None and came < n - 1 and self.table.rowCount() == n - 1:
+                # one pair put back in the middle (undo of a deletion): a new row, the
+                # later ones move down with their pairs and are renamed
+                self.table.insertRow(came)
+                self._shown = self._shown.with_new_row(came)
+                self._rename(came + 1, n)
             if self.table.rowCount() != n:
                 self.table.setRowCount(n)
             found = doc.crossings()  # exactly what the core refuses as hard landmarks
@@ -148,6 +152,21 @@ class LandmarkList(QWidget):
             self._pairs = lms
         finally:
             self._updating = False
+
+    def _rename(self, start: int, stop: int) -> None:
+        """Name rows ``start`` to ``stop - 1`` by their index, telling the views once."""
+        if start >= stop:
+            return
+        model = self.table.model()
+        quiet = model.blockSignals(True)
+        try:
+            for k in range(start, stop):
+                item = self.table.item(k, 0)
+                if item is not None:
+                    item.setText(palette.label_for(k))
+        finally:
+            model.blockSignals(quiet)
+        model.dataChanged.emit(model.index(start, 0), model.index(stop - 1, 0))
 
     def _set_rows(self, rows: list[int], shown: _RowState, found) -> None:
         """Build the cells of ``rows``, then tell the views once.
@@ -299,6 +318,14 @@ class _RowState:
         return _RowState(np.delete(self.params, i, axis=0), np.delete(self.matched, i),
                          np.delete(self.crossing, i), self.audited[:i] + self.audited[i + 1:],
                          np.delete(self.ids, i), self.stale, self.message)
+
+    def with_new_row(self, i: int) -> _RowState:
+        """The rows with an empty row ``i`` before the others from ``i`` on (a pair put
+        back): it differs from every row state, so it is built."""
+        return _RowState(np.insert(self.params, i, np.nan, axis=0),
+                         np.insert(self.matched, i, False), np.insert(self.crossing, i, False),
+                         self.audited[:i] + [None] + self.audited[i:],
+                         np.insert(self.ids, i, -1), self.stale, self.message)
 
     def changed_from(self, old: _RowState) -> np.ndarray:
         """Indices of the rows that show something else than in ``old``."""
