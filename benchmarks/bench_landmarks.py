@@ -219,7 +219,7 @@ def _edit(win, kind: str, k: int, edits):
     return edits.move_landmark(doc, i, 1, s)
 
 
-def _wait_settled(app, win, timeout: float = 30.0) -> None:
+def _wait_settled(app, win, timeout: float = 120.0) -> None:
     """Until the window's :class:`~morph_app.gui.heap.IdleHeap` has settled once more."""
     settled = win.heap.settled
     t0 = time.perf_counter()

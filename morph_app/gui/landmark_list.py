@@ -205,10 +205,7 @@ class LandmarkList(QWidget):
         stale = self.audit_stale and audited is not None
         for col, text in enumerate(cells):
             it = QTableWidgetItem(text)
-            flags = Qt.ItemFlag.ItemIsSelectable | Qt.ItemFlag.ItemIsEnabled
-            if col in (1, 2):
-                flags |= Qt.ItemFlag.ItemIsEditable
-            it.setFlags(flags)
+            it.setFlags(_EDITABLE if col in (1, 2) else _SHOWN)
             if crossing:
                 it.setForeground(QBrush(QColor(200, 0, 0)))
                 it.setToolTip(f"{found.message}: no increasing warp honours "
@@ -278,6 +275,11 @@ class LandmarkList(QWidget):
             self._push(edits.clear_landmarks(self.doc))
 
 
+# a cell's flags, made once (enum arithmetic cost a fifth of building a row)
+_SHOWN = Qt.ItemFlag.ItemIsSelectable | Qt.ItemFlag.ItemIsEnabled
+_EDITABLE = _SHOWN | Qt.ItemFlag.ItemIsEditable
+
+
 @dataclass(frozen=True)
 class _RowState:
     """What the rows show, as arrays: ``params`` (n, 2) (the predicted partner of an
@@ -302,6 +304,12 @@ class _RowState:
     def of(cls, doc: Document, found, audit, stale: bool) -> _RowState:
         params, matched = doc.pair_param_array()
         n = len(params)
+        if audit is not None and audit.pairs != tuple((p.s0, p.s1) for p in doc.landmarks
+                                                      if p.matched):
+            # the audit of other pairs: its rows name pairs by their former indices, and
+            # the audit controller drops it in the same event (an edit's first refresh
+            # shows what its second shows, instead of rebuilding a thousand rows twice)
+            audit = None
         crossing = np.zeros(n, dtype=bool)
         crossing[[i for i in found.indices if i < n]] = True
         if audit is None:

@@ -191,3 +191,20 @@ def test_the_list_greys_and_clears_every_audited_row_at_once(many, qtbot):
         assert _rows(lst.table) == _rows(fresh.table)
         # the views were told once, of every row (every one is audited)
         assert changes == [(0, N_PAIRS - 1, lst.table.columnCount() - 1)]
+
+
+def test_an_edit_that_drops_the_audit_builds_each_row_once(many, qtbot, monkeypatch):
+    window = many
+    lst, doc = window.landmark_list, window.doc
+    window.audit._show(_audit(doc))  # what a finished audit does
+    assert lst.audit is not None
+    built = []
+    original = lst._set_row
+    monkeypatch.setattr(lst, "_set_row", lambda i, *a: (built.append(i), original(i, *a)))
+    window.push(edits.remove_landmark(doc, 40))  # the audited pairs change: bars go
+    lst.flush()
+    assert lst.audit is None
+    fresh = LandmarkList(doc, lambda _edit: None)
+    qtbot.addWidget(fresh)
+    assert _rows(lst.table) == _rows(fresh.table)
+    assert len(built) == len(set(built)) <= len(doc.landmarks)
