@@ -166,12 +166,18 @@ def main(argv=None) -> int:
                                          for w, c in zip(walls, cpus, strict=True))
               + " ms | " + ", ".join(f"{1000 * b:.0f}" for b in blocks) + " ms")
     walls = [w for ws, _c, _b in results.values() for w in ws]
-    print("target: open < 3 s, every edit < 100 ms")
+    cpus = [c for _w, cs, _b in results.values() for c in cs]
+    print("target: open < 3 s, every edit < 100 ms (of the UI thread; wall-clock on an "
+          "idle machine)")
     print(f"  open  {t_open:.2f} s: {'met' if t_open < OPEN_TARGET_S else 'MISSED'}")
+    for what, values in (("edits, UI-thread CPU", cpus), ("edits, wall-clock", walls)):
+        if values:
+            slow = sum(v >= EDIT_TARGET_S for v in values)
+            print(f"  {what} {1000 * min(values):.0f}-{1000 * max(values):.0f} ms: "
+                  + ("met" if not slow else f"MISSED by {slow} of {len(values)}"))
     if walls:
-        slow = sum(w >= EDIT_TARGET_S for w in walls)
-        print(f"  edits {1000 * min(walls):.0f}-{1000 * max(walls):.0f} ms: "
-              + ("met" if not slow else f"MISSED by {slow} of {len(walls)}"))
+        print(f"  (wall-clock waits for a core where the load, {os.getloadavg()[0]:.1f}, "
+              f"exceeds the {os.cpu_count()} cores; per kind, take the smallest)")
     if prof:
         stats = pstats.Stats(prof)
         stats.sort_stats("cumulative").print_stats(30)
