@@ -11,6 +11,8 @@ compares the records).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pyqtgraph as pg
 
@@ -34,7 +36,7 @@ def set_points(item: pg.ScatterPlotItem, pos: np.ndarray, data=None, brush=None)
         Each point's brush; None: the item's brush for all.
     """
     pos = np.asarray(pos, dtype=float).reshape(-1, 2)
-    old = getattr(item, "data", None)
+    old: Any = getattr(item, "data", None)
     if not _reusable(item, old, brush):
         kwargs = {} if brush is None else {"brush": brush}
         if data is not None:
@@ -44,7 +46,7 @@ def set_points(item: pg.ScatterPlotItem, pos: np.ndarray, data=None, brush=None)
     m = len(pos)
     # zeros, then None in the object fields: what np.empty gives (setData's), 20 times
     # quicker (np.empty fills a record array with object fields element by element)
-    new = np.zeros(m, dtype=old.dtype)
+    new: Any = np.zeros(m, dtype=old.dtype)
     for name in _OBJECT_FIELDS:
         new[name] = None
     new["x"] = pos[:, 0]
@@ -87,7 +89,7 @@ def set_points(item: pg.ScatterPlotItem, pos: np.ndarray, data=None, brush=None)
 _OBJECT_FIELDS = ("symbol", "pen", "brush", "data", "item")
 
 
-def _reusable(item, old, brush) -> bool:
+def _reusable(item, old: Any, brush) -> bool:
     """Whether the item's records are those :func:`set_points` knows how to keep."""
     if old is None or old.dtype.names is None or not hasattr(item, "fragmentAtlas"):
         return False
@@ -100,8 +102,12 @@ def _reusable(item, old, brush) -> bool:
         return False
     if not len(old):
         return True
-    if not (np.all(old["size"] == -1) and np.all(np.equal(old["symbol"], None))
-            and np.all(np.equal(old["pen"], None))):
+    if not (np.all(old["size"] == -1) and _all_none(old["symbol"])
+            and _all_none(old["pen"])):
         return False
     # the points had brushes of their own exactly when they get them now
-    return bool(np.all(np.equal(old["brush"], None)) == (brush is None))
+    return _all_none(old["brush"]) == (brush is None)
+
+
+def _all_none(values: Any) -> bool:
+    return all(v is None for v in values.tolist())
