@@ -249,6 +249,7 @@ class MorphView(LabelledPlot, QWidget):
         doc.events.changed.connect(lambda _names: self._update_empty())
         self._s0s: tuple = ()
         self._shapes: list[np.ndarray] = []  # the shapes drawn (the markers sit on them)
+        self._names: list[str] = []  # the labels' texts by pair index
 
     def add_strip(self, widget: QWidget) -> None:
         """Put ``widget`` (the start-point strip) between the morph and its controls."""
@@ -506,7 +507,10 @@ class MorphView(LabelledPlot, QWidget):
             else None
         if not np.all(np.isfinite(px)):
             return  # no size yet
-        texts = [palette.label_for(i) for i in range(len(pts))]
+        names = self._names  # palette.label_for(i), kept between layouts
+        if len(names) < len(pts):
+            names.extend(palette.label_for(i) for i in range(len(names), len(pts)))
+        texts = names[:len(pts)]
         self._label_layer.place(texts, px, _MARKER_SIZE / 2, other_markers=others)
 
 
