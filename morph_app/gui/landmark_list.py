@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,6 +36,8 @@ __all__ = ["LandmarkList"]
 _COLS = ("pair", "source s0", "target s1", "state", "cost")
 _COST = _COLS.index("cost")
 _STATE = _COLS.index("state")
+_ALL_COLS = tuple(range(len(_COLS)))
+_AUDIT_COLS = (_STATE, _COST)  # what the audit changes in a row
 COST_COLUMN_PX = 76
 
 
@@ -145,9 +148,13 @@ class LandmarkList(QWidget):
             found = doc.crossings()  # exactly what the core refuses as hard landmarks
             shown = _RowState.of(doc, found, self.audit, self.audit_stale)
             changed = shown.changed_from(self._shown)
+            # rows whose audit alone changed (bars that came, went or greyed) get their
+            # state and cost cells again, the other three stay
+            audit_only = set(np.intersect1d(changed, shown.audit_only_from(self._shown))
+                             .tolist()) - set(redo)
             if redo:
                 changed = np.union1d(changed, [i for i in redo if 0 <= i < n]).astype(int)
-            self._set_rows(changed.tolist(), shown, found)
+            self._set_rows(changed.tolist(), shown, found, audit_only)
             self._shown = shown
             self._pairs = lms
         finally:
@@ -168,7 +175,8 @@ class LandmarkList(QWidget):
             model.blockSignals(quiet)
         model.dataChanged.emit(model.index(start, 0), model.index(stop - 1, 0))
 
-    def _set_rows(self, rows: list[int], shown: _RowState, found) -> None:
+    def _set_rows(self, rows: list[int], shown: _RowState, found,
+                  audit_only: AbstractSet[int] = frozenset()) -> None:
         """Build the cells of ``rows``, then tell the views once.
 
         Each cell's change told the table's views on its own (a repaint request and the
@@ -179,20 +187,21 @@ class LandmarkList(QWidget):
         """
         if len(rows) <= 1:
             for i in rows:
-                self._set_row(i, shown, found)
+                self._set_row(i, shown, found, _AUDIT_COLS if i in audit_only else _ALL_COLS)
             return
         model = self.table.model()
         quiet = model.blockSignals(True)
         try:
             for i in rows:
-                self._set_row(i, shown, found)
+                self._set_row(i, shown, found, _AUDIT_COLS if i in audit_only else _ALL_COLS)
         finally:
             model.blockSignals(quiet)
         model.dataChanged.emit(model.index(min(rows), 0),
                                model.index(max(rows), self.table.columnCount() - 1))
 
-    def _set_row(self, i: int, shown: _RowState, found) -> None:
-        """Build row ``i``'s cells."""
+    def _set_row(self, i: int, shown: _RowState, found,
+                 cols: tuple[int, ...] = _ALL_COLS) -> None:
+        """Build row ``i``'s cells (those of the columns ``cols``)."""
         pair = self.doc.landmarks[i]
         s0, s1 = shown.params[i]
         crossing = bool(shown.crossing[i])
@@ -203,8 +212,8 @@ class LandmarkList(QWidget):
             state = "crossing!"
         cells = [palette.label_for(i), f"{s0:.4f}", f"{s1:.4f}", state, cost_text(audited)]
         stale = self.audit_stale and audited is not None
-        for col, text in enumerate(cells):
-            it = QTableWidgetItem(text)
+        for col in cols:
+            it = QTableWidgetItem(cells[col])
             it.setFlags(_EDITABLE if col in (1, 2) else _SHOWN)
             if crossing:
                 it.setForeground(QBrush(QColor(200, 0, 0)))
@@ -334,6 +343,17 @@ class _RowState:
                          np.insert(self.matched, i, False), np.insert(self.crossing, i, False),
                          self.audited[:i] + [None] + self.audited[i:],
                          np.insert(self.ids, i, -1), self.stale, self.message)
+
+    def audit_only_from(self, old: _RowState) -> np.ndarray:
+        """Indices of the rows that show what they showed in ``old`` but for the audit
+        (its row, greyed): only their state and cost cells differ."""
+        k = min(len(self.matched), len(old.matched))
+        same = (np.all(self.params[:k] == old.params[:k], axis=1)
+                & (self.matched[:k] == old.matched[:k])
+                & (self.crossing[:k] == old.crossing[:k]))
+        if self.message != old.message:
+            same &= ~self.crossing[:k]  # their tooltip names the crossing
+        return np.flatnonzero(same)
 
     def changed_from(self, old: _RowState) -> np.ndarray:
         """Indices of the rows that show something else than in ``old``."""
