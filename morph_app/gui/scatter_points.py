@@ -110,4 +110,5 @@ def _reusable(item, old: Any, brush) -> bool:
 
 
 def _all_none(values: Any) -> bool:
-    return all(v is None for v in values.tolist())
+    """Whether every entry of an object array is None."""
+    return values.tolist().count(None) == len(values)
