@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,6 +37,8 @@ __all__ = ["LandmarkList"]
 _COLS = ("pair", "source s0", "target s1", "state", "cost")
 _COST = _COLS.index("cost")
 _STATE = _COLS.index("state")
+_ALL_COLS = tuple(range(len(_COLS)))
+_AUDIT_COLS = (_STATE, _COST)  # what the audit changes in a row
 COST_COLUMN_PX = 76
 
 
@@ -128,31 +131,78 @@ class LandmarkList(QWidget):
             lms = doc.landmarks
             n = len(lms)
             gone = _removed_at(self._pairs, lms)
+            came = None if gone is not None else _removed_at(lms, self._pairs)
             if gone is not None and self.table.rowCount() == n + 1:
                 # one pair deleted: its row goes, the later rows move up with their
                 # pairs and only their names (by index) change
                 self.table.removeRow(gone)
                 self._shown = self._shown.without(gone)
-                for k in range(gone, n):
-                    item = self.table.item(k, 0)
-                    if item is not None:
-                        item.setText(palette.label_for(k))
+                self._rename(gone, n)
+            elif came is not None and came < n - 1 and self.table.rowCount() == n - 1:
+                # one pair put back in the middle (undo of a deletion): a new row, the
+                # later ones move down with their pairs and are renamed
+                self.table.insertRow(came)
+                self._shown = self._shown.with_new_row(came)
+                self._rename(came + 1, n)
             if self.table.rowCount() != n:
                 self.table.setRowCount(n)
             found = doc.crossings()  # exactly what the core refuses as hard landmarks
             shown = _RowState.of(doc, found, self.audit, self.audit_stale)
             changed = shown.changed_from(self._shown)
+            # rows whose audit alone changed (bars that came, went or greyed) get their
+            # state and cost cells again, the other three stay
+            audit_only = set(np.intersect1d(changed, shown.audit_only_from(self._shown))
+                             .tolist()) - set(redo)
             if redo:
                 changed = np.union1d(changed, [i for i in redo if 0 <= i < n]).astype(int)
-            for i in changed.tolist():
-                self._set_row(i, shown, found)
+            self._set_rows(changed.tolist(), shown, found, audit_only)
             self._shown = shown
             self._pairs = lms
         finally:
             self._updating = False
 
-    def _set_row(self, i: int, shown: _RowState, found) -> None:
-        """Build row ``i``'s cells."""
+    def _rename(self, start: int, stop: int) -> None:
+        """Name rows ``start`` to ``stop - 1`` by their index, telling the views once."""
+        if start >= stop:
+            return
+        model = self.table.model()
+        quiet = model.blockSignals(True)
+        try:
+            for k in range(start, stop):
+                item = self.table.item(k, 0)
+                if item is not None:
+                    item.setText(palette.label_for(k))
+        finally:
+            model.blockSignals(quiet)
+        model.dataChanged.emit(model.index(start, 0), model.index(stop - 1, 0))
+
+    def _set_rows(self, rows: list[int], shown: _RowState, found,
+                  audit_only: AbstractSet[int] = frozenset()) -> None:
+        """Build the cells of ``rows``, then tell the views once.
+
+        Each cell's change told the table's views on its own (a repaint request and the
+        header's look at the column): 0.25 ms a cell, 1.4 s when an edit greys or clears
+        a thousand audited rows. The model is quiet while the cells are set, then says
+        once that the rows from the first to the last changed (what the views do for
+        every cell, done once for the range).
+        """
+        if len(rows) <= 1:
+            for i in rows:
+                self._set_row(i, shown, found, _AUDIT_COLS if i in audit_only else _ALL_COLS)
+            return
+        model = self.table.model()
+        quiet = model.blockSignals(True)
+        try:
+            for i in rows:
+                self._set_row(i, shown, found, _AUDIT_COLS if i in audit_only else _ALL_COLS)
+        finally:
+            model.blockSignals(quiet)
+        model.dataChanged.emit(model.index(min(rows), 0),
+                               model.index(max(rows), self.table.columnCount() - 1))
+
+    def _set_row(self, i: int, shown: _RowState, found,
+                 cols: tuple[int, ...] = _ALL_COLS) -> None:
+        """Build row ``i``'s cells (those of the columns ``cols``)."""
         pair = self.doc.landmarks[i]
         s0, s1 = shown.params[i]
         crossing = bool(shown.crossing[i])
@@ -163,12 +213,9 @@ class LandmarkList(QWidget):
             state = "crossing!"
         cells = [palette.label_for(i), f"{s0:.4f}", f"{s1:.4f}", state, cost_text(audited)]
         stale = self.audit_stale and audited is not None
-        for col, text in enumerate(cells):
-            it = QTableWidgetItem(text)
-            flags = Qt.ItemFlag.ItemIsSelectable | Qt.ItemFlag.ItemIsEnabled
-            if col in (1, 2):
-                flags |= Qt.ItemFlag.ItemIsEditable
-            it.setFlags(flags)
+        for col in cols:
+            it = QTableWidgetItem(cells[col])
+            it.setFlags(_EDITABLE if col in (1, 2) else _SHOWN)
             if crossing:
                 it.setForeground(QBrush(QColor(200, 0, 0)))
                 it.setToolTip(f"{found.message}: no increasing warp honours "
@@ -238,6 +285,11 @@ class LandmarkList(QWidget):
             self._push(edits.clear_landmarks(self.doc))
 
 
+# a cell's flags, made once (enum arithmetic cost a fifth of building a row)
+_SHOWN = Qt.ItemFlag.ItemIsSelectable | Qt.ItemFlag.ItemIsEnabled
+_EDITABLE = _SHOWN | Qt.ItemFlag.ItemIsEditable
+
+
 @dataclass(frozen=True)
 class _RowState:
     """What the rows show, as arrays: ``params`` (n, 2) (the predicted partner of an
@@ -262,6 +314,12 @@ class _RowState:
     def of(cls, doc: Document, found, audit, stale: bool) -> _RowState:
         params, matched = doc.pair_param_array()
         n = len(params)
+        if audit is not None and audit.pairs != tuple((p.s0, p.s1) for p in doc.landmarks
+                                                      if p.matched):
+            # the audit of other pairs: its rows name pairs by their former indices, and
+            # the audit controller drops it in the same event (an edit's first refresh
+            # shows what its second shows, instead of rebuilding a thousand rows twice)
+            audit = None
         crossing = np.zeros(n, dtype=bool)
         crossing[[i for i in found.indices if i < n]] = True
         if audit is None:
@@ -278,6 +336,25 @@ class _RowState:
         return _RowState(np.delete(self.params, i, axis=0), np.delete(self.matched, i),
                          np.delete(self.crossing, i), self.audited[:i] + self.audited[i + 1:],
                          np.delete(self.ids, i), self.stale, self.message)
+
+    def with_new_row(self, i: int) -> _RowState:
+        """The rows with an empty row ``i`` before the others from ``i`` on (a pair put
+        back): it differs from every row state, so it is built."""
+        return _RowState(np.insert(self.params, i, np.nan, axis=0),
+                         np.insert(self.matched, i, False), np.insert(self.crossing, i, False),
+                         self.audited[:i] + [None] + self.audited[i:],
+                         np.insert(self.ids, i, -1), self.stale, self.message)
+
+    def audit_only_from(self, old: _RowState) -> np.ndarray:
+        """Indices of the rows that show what they showed in ``old`` but for the audit
+        (its row, greyed): only their state and cost cells differ."""
+        k = min(len(self.matched), len(old.matched))
+        same = (np.all(self.params[:k] == old.params[:k], axis=1)
+                & (self.matched[:k] == old.matched[:k])
+                & (self.crossing[:k] == old.crossing[:k]))
+        if self.message != old.message:
+            same &= ~self.crossing[:k]  # their tooltip names the crossing
+        return np.flatnonzero(same)
 
     def changed_from(self, old: _RowState) -> np.ndarray:
         """Indices of the rows that show something else than in ``old``."""
