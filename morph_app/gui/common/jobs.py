@@ -330,8 +330,7 @@ def _job_thread(ref: weakref.ReferenceType) -> None:
             bridge = runner._bridge
             if not job.announced:
                 bridge.started.emit(job.id)
-            ctx = JobContext(job.id, job.cancel,
-                             lambda batch, rid=job.id, b=bridge: b.progress.emit(rid, batch),
+            ctx = JobContext(job.id, job.cancel, _reporter(bridge, job.id),
                              runner.progress_interval)
             try:
                 _run(job, ctx, bridge, runner.describe)
@@ -359,8 +358,16 @@ def _job_thread(ref: weakref.ReferenceType) -> None:
         if job is not None:
             job.finished.set()  # it never counts as running for ever
         with lock:
-            runner._job = runner._pending = None
-            runner._thread = None
+            if runner is not None:  # bound and alive wherever a signal can raise
+                runner._job = runner._pending = None
+                runner._thread = None
+
+
+def _reporter(bridge, job_id: int) -> Callable[[list], None]:
+    """A job's ``report(batch)``: its progress items to the UI thread, with its id."""
+    def report(batch: list) -> None:
+        bridge.progress.emit(job_id, batch)
+    return report
 
 
 def describe_failure(exc: BaseException) -> str:

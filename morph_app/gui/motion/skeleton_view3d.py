@@ -586,7 +586,7 @@ class SkeletonSideView(_SkeletonViewBase):
         self.offsets = np.zeros((0, 3))
         self.marks: list[ContactMarks] = []
         self.floor = 0.0
-        self.height = 1.0
+        self.figure_height = 1.0  # the clips' height (not QWidget.height, the pixels)
         self.bones: list[pg.PlotDataItem] = []
         self.grounds: list[pg.PlotDataItem] = []
         self.footprints: list[pg.ScatterPlotItem] = []  # every footprint, faint, static
@@ -600,7 +600,7 @@ class SkeletonSideView(_SkeletonViewBase):
             return
         pts = np.concatenate([(c.positions + o).reshape(-1, 3)
                               for c, o in zip(self.clips, self.offsets, strict=True)])
-        top = pts[:, 1].max() + _LABEL_LIFT * (len(self.clips) + 1) * self.height
+        top = pts[:, 1].max() + _LABEL_LIFT * (len(self.clips) + 1) * self.figure_height
         # one call: with the aspect locked, a second range call would undo the first
         self.plot.getPlotItem().getViewBox().setRange(
             xRange=(pts[:, 2].min(), pts[:, 2].max()),
@@ -626,7 +626,7 @@ class SkeletonSideView(_SkeletonViewBase):
             self.bones[k].setPen(pen(clip.color, 3.0))
             self.labels[k].setText(clip.name)
         self.floor = floor_height(self.clips)
-        self.height = _height(self.clips) if self.clips else 1.0
+        self.figure_height = _height(self.clips) if self.clips else 1.0
         self.marks = [contact_marks(c, self.floor) for c in self.clips]
         self._down_brushes = [
             [pg.mkBrush(qcolor(c)) for c in _footprint_colors(clip, marks,
@@ -658,7 +658,7 @@ class SkeletonSideView(_SkeletonViewBase):
             pts = self.marks[k].positions[active] + off
             self.down[k].setData(x=pts[:, 2], y=pts[:, 1],
                                  brush=[self._down_brushes[k][m] for m in active])
-            anchor = _label_anchor(pose, k, self.layout_mode, self.height)
+            anchor = _label_anchor(pose, k, self.layout_mode, self.figure_height)
             self.labels[k].setPos(anchor[2], anchor[1])
 
 

@@ -162,10 +162,10 @@ class MotionTimeline(QWidget):
         self.warp_curve = self.warp_plot.plot([], [], pen=pen(_WARP_COLOR, 2.0))
         self.identity = self.warp_plot.plot([], [], pen=pen((0.5, 0.5, 0.5, 1.0), 1.0,
                                                             dash=True))
-        self.cursor = pg.InfiniteLine(angle=90, movable=False, pen=pen(_PLAYHEAD_COLOR, 2.0))
+        self.playhead_line = pg.InfiniteLine(angle=90, movable=False, pen=pen(_PLAYHEAD_COLOR, 2.0))
         self.warp_cursor = pg.InfiniteLine(angle=90, movable=False,
                                            pen=pen(_PLAYHEAD_COLOR, 1.5))
-        self.track.addItem(self.cursor)
+        self.track.addItem(self.playhead_line)
         self.warp_plot.addItem(self.warp_cursor)
         self.track.scene().sigMouseClicked.connect(self._on_scene_click)
         lay = QVBoxLayout(self)
@@ -282,7 +282,7 @@ class MotionTimeline(QWidget):
 
     def show_time(self, time: float) -> None:
         """Put the cursor at ``time`` seconds of this clip."""
-        self.cursor.setValue(float(time))
+        self.playhead_line.setValue(float(time))
         self.warp_cursor.setValue(float(time))
 
     def move_feature(self, index: int, time: float) -> None:

@@ -373,6 +373,8 @@ class PartsView(QWidget):
             item.removeItem(it)
         self._part_items = []
         res = self.result
+        if res is None:  # nothing matched yet: the parts' items are cleared
+            return
         counts = _landmark_counts(self.landmarks)
         words = []
         for entry, (i, j) in enumerate(res.pairs):

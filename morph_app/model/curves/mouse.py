@@ -54,14 +54,34 @@ class MouseEvent:
 
 
 class CanvasContext(Protocol):
-    doc: Document
-    tool: str
-    role: str  # the curve being drawn/edited: "source" or "target"
-    closed: bool  # whether newly drawn curves are closed
-    n_points: int
-    smoothing: float
-    pick_radius: float  # in data units
-    selected_landmark: int | None  # the pair selected in the list, if any
+    # read-only here (the canvas may compute them): the interactions never set them
+    @property
+    def doc(self) -> Document: ...
+
+    @property
+    def tool(self) -> str: ...
+
+    @property
+    def role(self) -> str:  # the curve being drawn/edited: "source" or "target"
+        ...
+
+    @property
+    def closed(self) -> bool:  # whether newly drawn curves are closed
+        ...
+
+    @property
+    def n_points(self) -> int: ...
+
+    @property
+    def smoothing(self) -> float: ...
+
+    @property
+    def pick_radius(self) -> float:  # in data units
+        ...
+
+    @property
+    def selected_landmark(self) -> int | None:  # the pair selected in the list, if any
+        ...
 
     def push(self, edit: edits.Edit) -> None: ...
 

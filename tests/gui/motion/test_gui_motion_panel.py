@@ -154,7 +154,7 @@ def test_one_playhead_drives_every_view(qtbot, loaded):
         clip = view.clips[k]
         frame = clip.frame_at(t)
         assert frame == int(np.floor(times[name] / motion.frame_time + 1e-6))
-        assert panel.timelines[name].cursor.value() == pytest.approx(times[name])
+        assert panel.timelines[name].playhead_line.value() == pytest.approx(times[name])
     # play: the blend moves on its own clock, the same items get new data
     panel.set_playing(True)
     qtbot.waitUntil(lambda: panel.playhead.time > t + 0.3 or panel.playhead.time < t,

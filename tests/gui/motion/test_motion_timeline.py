@@ -197,11 +197,11 @@ def test_cursor_follows_the_playhead_through_the_time_map(timeline):
     tb = np.array([0.0, 0.5, 1.0, 3.0])
     timeline.attach_playhead(ph, TimeMap.from_warp(ta, tb))
     ph.seek(1.5)
-    assert timeline.cursor.value() == pytest.approx(0.75)
+    assert timeline.playhead_line.value() == pytest.approx(0.75)
     assert timeline.warp_cursor.value() == pytest.approx(0.75)
     timeline.attach_playhead(None)
     ph.seek(2.0)
-    assert timeline.cursor.value() == pytest.approx(0.75)  # detached
+    assert timeline.playhead_line.value() == pytest.approx(0.75)  # detached
 
 
 def test_clicking_the_track_seeks_the_playhead(timeline, qtbot):

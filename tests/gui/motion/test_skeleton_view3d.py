@@ -350,7 +350,7 @@ def test_one_playhead_drives_the_views_and_the_timelines(side_view, qtbot):
     assert [c.frame_at(ph.time) for c in side_view.clips] == [30, 15]
     x, _ = side_view.bones[1].getData()
     assert np.allclose(x, bone_segments(side_view.clips[1].positions[15], PARENTS)[:, 2])
-    assert [tl.cursor.value() for tl in timelines] == pytest.approx([1.0, 0.5])
+    assert [tl.playhead_line.value() for tl in timelines] == pytest.approx([1.0, 0.5])
 
 
 def test_new_clips_keep_the_view_when_asked(side_view):
