@@ -7,6 +7,7 @@ import pytest
 import morph_app as ma
 from morph_app.core.closed.geodesic import _solve_small, project_closed
 from morph_app.core.dp import kernel_tier
+from morph_app.core.dp import kernels as dp_kernels
 from morph_app.core.dp import lean as dp_lean
 from morph_app.core.dp.band import _band_rows
 
@@ -88,7 +89,7 @@ def test_quick_tier_never_calls_the_fused_kernels(monkeypatch):
         raise AssertionError("a fused kernel was called in the quick tier")
 
     monkeypatch.setattr(dp_lean, "fill_many", refuse)
-    monkeypatch.setattr(dp_lean, "fill_uniform", refuse)
+    monkeypatch.setattr(dp_kernels, "fill_uniform", refuse)  # what uniform_fill() hands out
     rng = np.random.default_rng(5)
     a, b = _blob(rng), _blob(rng)
     with kernel_tier.quick_tier():

@@ -8,8 +8,7 @@ import numpy as np
 
 from .band import Band
 from .cancel import CancelFlag
-from .kernel_tier import quick
-from .kernels import fill_uniform, fill_uniform_buffered
+from .kernel_tier import uniform_fill
 from .parallel import fill_uniform_pipelined
 from .prepare import Grids, KernelLandmarks
 
@@ -47,7 +46,7 @@ def fill_band(g: Grids, stencil: tuple, lm: KernelLandmarks, band: Band,
     with CancelFlag(cancel, watch=work >= WATCH_MIN_WORK) as flag:
         args = (g.t, g.u, g.gram, g.a_sum, g.b_sum, stencil, lm.marks, lm.flags, band.lo,
                 band.hi, contract, flag.array, H, pred)
-        kernel = fill_uniform_buffered if quick() else fill_uniform
+        kernel = uniform_fill()
         if n_workers > 1:
             fill_uniform_pipelined(args, len(g.t), len(g.u), n_workers, kernel)
         else:

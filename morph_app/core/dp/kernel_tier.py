@@ -18,7 +18,7 @@ import contextlib
 import os
 from collections.abc import Iterator
 
-__all__ = ["enter_quick", "quick", "quick_tier"]
+__all__ = ["enter_quick", "quick", "quick_tier", "uniform_fill"]
 
 _state = {"quick": False, "forced": False}
 
@@ -46,6 +46,14 @@ def quick() -> bool:
     if _state["quick"] and _fused_cached():
         _state["quick"] = False  # the fused kernels load from the cache from now on
     return _state["quick"]
+
+
+def uniform_fill():
+    """The uniform fill a solve calls now: ``fill_uniform_buffered`` on the quick tier, else
+    ``fill_uniform`` (the same arguments, table and path)."""
+    from .kernels import fill_uniform, fill_uniform_buffered
+
+    return fill_uniform_buffered if quick() else fill_uniform
 
 
 def _fused_cached() -> bool:

@@ -22,8 +22,8 @@ from ..errors import Cancelled, InternalError
 from ..landmarks import LandmarkTerm
 from .band import Band, band_around, path_touches_band
 from .fill import PARALLEL_MIN_WORK, WATCH_MIN_WORK
-from .kernel_tier import quick
-from .kernels import backtrack, fill_uniform, fill_uniform_buffered, gram_rows
+from .kernel_tier import quick, uniform_fill
+from .kernels import backtrack, gram_rows
 from .many import fill_many
 from .multires import MULTIRES_MIN_NODES
 from .prepare import Grids, is_uniform, prepare_landmarks, stencils
@@ -114,7 +114,7 @@ class LeanDP:
         self.H.fill(np.inf)
         self.pred.fill(-1)
         self.H[0, 0] = 0.0
-        kernel = fill_uniform_buffered if quick() else fill_uniform
+        kernel = uniform_fill()
         kernel(g.t, g.u, g.gram, g.a_sum, g.b_sum, self.stencil, lm.marks, lm.flags,
                band.lo, band.hi, True, self.flag, self.H, self.pred, 1, len(g.t), 0,
                len(g.u))

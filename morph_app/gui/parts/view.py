@@ -373,7 +373,8 @@ class PartsView(QWidget):
             item.removeItem(it)
         self._part_items = []
         res = self.result
-        if res is None:  # nothing matched yet: the parts' items are cleared
+        if res is None:  # nothing matched yet: the parts' items (and landmarks) cleared
+            self._draw_landmarks()
             return
         counts = _landmark_counts(self.landmarks)
         words = []
