@@ -3,6 +3,7 @@ the NumPy calls they replace, and the first run's quick tier against the fused k
 
 import numpy as np
 import pytest
+from closed_families import mpeg7_pairs
 
 import morph_app as ma
 from morph_app.core.closed.geodesic import _solve_small, project_closed
@@ -82,6 +83,16 @@ def test_quick_tier_gives_the_fused_kernels_result(landmarks):
         quick = ma.match(a, b, landmarks=landmarks, lam=1.0, method="dp", n_samples=48)
     assert quick.energy == full.energy
     np.testing.assert_array_equal(quick.warp.values, full.warp.values)
+
+
+def test_quick_tier_gives_the_fused_kernels_result_on_real_outlines():
+    # MPEG-7 CE-Shape-1 outlines (../shared/data/mpeg7), of one class and of two
+    for src, tgt, _ in mpeg7_pairs(np.random.default_rng(3), 3):
+        full = ma.match(src, tgt, n_samples=100)
+        with kernel_tier.quick_tier():
+            quick = ma.match(src, tgt, n_samples=100)
+        assert quick.energy == full.energy
+        np.testing.assert_array_equal(quick.warp.values, full.warp.values)
 
 
 def test_quick_tier_never_calls_the_fused_kernels(monkeypatch):
