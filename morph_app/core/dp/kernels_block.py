@@ -31,7 +31,7 @@ buffered kernel's bit for bit (``tests/core/test_dp_kernels_block.py``).
 
 from __future__ import annotations
 
-from numba import carray, njit, types
+from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
@@ -43,20 +43,54 @@ RUN_CELLS = 256
 
 @intrinsic
 def _stack_doubles(typingctx):
-    """A pointer to ``3 * RUN_CELLS`` float64 on the calling function's stack."""
+    """A pointer to ``RUN_CELLS`` float64 on the calling function's stack (one buffer per
+    call site: LLVM knows no two of them, and no argument, alias)."""
     def codegen(context, builder, signature, args):
         return cgutils.alloca_once(builder, context.get_value_type(types.float64),
-                                   size=3 * RUN_CELLS)
+                                   size=RUN_CELLS)
     return types.CPointer(types.float64)(), codegen
 
 
 @intrinsic
 def _stack_ints(typingctx):
-    """A pointer to ``2 * RUN_CELLS`` int64 on the calling function's stack."""
+    """A pointer to ``RUN_CELLS`` int64 on the calling function's stack."""
     def codegen(context, builder, signature, args):
         return cgutils.alloca_once(builder, context.get_value_type(types.int64),
-                                   size=2 * RUN_CELLS)
+                                   size=RUN_CELLS)
     return types.CPointer(types.int64)(), codegen
+
+
+@intrinsic
+def _at2(typingctx, arr, row, col):
+    """A pointer to ``arr[row, col]`` of a C-contiguous 2-D array.
+
+    A slice ``arr[row, col:]`` is an array view: numba counts a reference to its owner on
+    making it and on dropping it (two atomic operations) and normalises the negative
+    start; the fill makes about 14 of them per step of a row, which cost more than the
+    sums of a narrow band. The kernels only read ahead of such a pointer within the row.
+    """
+    def codegen(context, builder, signature, args):
+        ary = context.make_array(signature.args[0])(context, builder, args[0])
+        n_cols = builder.extract_value(ary.shape, 1)
+        return builder.gep(ary.data, [builder.add(builder.mul(args[1], n_cols), args[2])])
+    return types.CPointer(arr.dtype)(arr, types.intp, types.intp), codegen
+
+
+@intrinsic
+def _at1(typingctx, arr, index):
+    """A pointer to ``arr[index]`` of a contiguous 1-D array (see :func:`_at2`)."""
+    def codegen(context, builder, signature, args):
+        ary = context.make_array(signature.args[0])(context, builder, args[0])
+        return builder.gep(ary.data, [args[1]])
+    return types.CPointer(arr.dtype)(arr, types.intp), codegen
+
+
+@intrinsic
+def _shift(typingctx, ptr, count):
+    """``ptr + count`` elements."""
+    def codegen(context, builder, signature, args):
+        return builder.gep(args[0], [args[1]])
+    return ptr(ptr, types.intp), codegen
 
 
 @njit(cache=True, nogil=True, fastmath={"contract"})
@@ -69,14 +103,17 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
     (:func:`prepare.stencils`). ``H`` and ``pred`` (M + 1, N + 1) hold the values so far
     (∞ and -1 where none), rows before ``i`` filled; ``hi - lo <= RUN_CELLS``.
     """
-    scratch = carray(_stack_doubles(), (3, RUN_CELLS))
-    acc = scratch[2]
-    best_buf = scratch[:2]
-    arg_buf = carray(_stack_ints(), (2, RUN_CELLS))
+    acc = _stack_doubles()
+    best_a = _stack_doubles()
+    best_b = _stack_doubles()
+    arg_a = _stack_ints()
+    arg_b = _stack_ints()
     n_run = hi - lo
+    h_row = _at2(H, i, lo)
+    p_row = _at2(pred, i, lo)
     for jj in range(n_run):
-        best_buf[0, jj] = H[i, lo + jj]
-        arg_buf[0, jj] = pred[i, lo + jj]
+        best_a[jj] = h_row[jj]
+        arg_a[jj] = p_row[jj]
     cur = 0
     a_i = a_sum[i]
     for s in range(steps.shape[0]):
@@ -90,28 +127,31 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
         width = hi - jl
         l0 = jl - b
         base = a_i - a_sum[k]
-        b_hi = b_sum[jl:]
-        b_lo = b_sum[l0:]
-        prev = H[k, l0:]
+        b_hi = _at1(b_sum, jl)
+        b_lo = _at1(b_sum, l0)
+        prev = _at2(H, k, l0)
         off = jl - lo
-        nxt = 1 - cur
+        best_from = best_a if cur == 0 else best_b
+        arg_from = arg_a if cur == 0 else arg_b
+        best_into = best_b if cur == 0 else best_a
+        arg_into = arg_b if cur == 0 else arg_a
         for jj in range(off):  # the columns this step does not reach
-            best_buf[nxt, jj] = best_buf[cur, jj]
-            arg_buf[nxt, jj] = arg_buf[cur, jj]
-        best = best_buf[cur, off:]
-        arg = arg_buf[cur, off:]
-        best_to = best_buf[nxt, off:]
-        arg_to = arg_buf[nxt, off:]
-        cur = nxt
+            best_into[jj] = best_from[jj]
+            arg_into[jj] = arg_from[jj]
+        best = _shift(best_from, off)
+        arg = _shift(arg_from, off)
+        best_to = _shift(best_into, off)
+        arg_to = _shift(arg_into, off)
+        cur = 1 - cur
         p = st_start[s]
         p_hi = st_start[s + 1]
         from_acc = p_hi - p >= 8
         if from_acc:
             # the start and the first group into the buffer, the middle groups onto it
-            g0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
-            g1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
-            g2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
-            g3 = gram[k + st_alpha[p + 3], l0 + st_beta[p + 3]:]
+            g0 = _at2(gram, k + st_alpha[p], l0 + st_beta[p])
+            g1 = _at2(gram, k + st_alpha[p + 1], l0 + st_beta[p + 1])
+            g2 = _at2(gram, k + st_alpha[p + 2], l0 + st_beta[p + 2])
+            g3 = _at2(gram, k + st_alpha[p + 3], l0 + st_beta[p + 3])
             w0 = st_w[p]
             w1 = st_w[p + 1]
             w2 = st_w[p + 2]
@@ -122,10 +162,10 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
                 acc[jj] = c
             p += 4
             while p + 8 <= p_hi:
-                g0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
-                g1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
-                g2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
-                g3 = gram[k + st_alpha[p + 3], l0 + st_beta[p + 3]:]
+                g0 = _at2(gram, k + st_alpha[p], l0 + st_beta[p])
+                g1 = _at2(gram, k + st_alpha[p + 1], l0 + st_beta[p + 1])
+                g2 = _at2(gram, k + st_alpha[p + 2], l0 + st_beta[p + 2])
+                g3 = _at2(gram, k + st_alpha[p + 3], l0 + st_beta[p + 3])
                 w0 = st_w[p]
                 w1 = st_w[p + 1]
                 w2 = st_w[p + 2]
@@ -138,10 +178,10 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
         group = p_hi - p >= 4
         rest = p_hi - p - 4 if group else p_hi - p
         if from_acc and rest == 0:
-            e0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
-            e1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
-            e2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
-            e3 = gram[k + st_alpha[p + 3], l0 + st_beta[p + 3]:]
+            e0 = _at2(gram, k + st_alpha[p], l0 + st_beta[p])
+            e1 = _at2(gram, k + st_alpha[p + 1], l0 + st_beta[p + 1])
+            e2 = _at2(gram, k + st_alpha[p + 2], l0 + st_beta[p + 2])
+            e3 = _at2(gram, k + st_alpha[p + 3], l0 + st_beta[p + 3])
             w0 = st_w[p]
             w1 = st_w[p + 1]
             w2 = st_w[p + 2]
@@ -156,11 +196,11 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
                 best_to[jj] = c if take else old
                 arg_to[jj] = s if take else old_s
         elif from_acc and rest == 1:
-            e0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
-            e1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
-            e2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
-            e3 = gram[k + st_alpha[p + 3], l0 + st_beta[p + 3]:]
-            r0 = gram[k + st_alpha[p + 4], l0 + st_beta[p + 4]:]
+            e0 = _at2(gram, k + st_alpha[p], l0 + st_beta[p])
+            e1 = _at2(gram, k + st_alpha[p + 1], l0 + st_beta[p + 1])
+            e2 = _at2(gram, k + st_alpha[p + 2], l0 + st_beta[p + 2])
+            e3 = _at2(gram, k + st_alpha[p + 3], l0 + st_beta[p + 3])
+            r0 = _at2(gram, k + st_alpha[p + 4], l0 + st_beta[p + 4])
             w0 = st_w[p]
             w1 = st_w[p + 1]
             w2 = st_w[p + 2]
@@ -177,12 +217,12 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
                 best_to[jj] = c if take else old
                 arg_to[jj] = s if take else old_s
         elif from_acc and rest == 2:
-            e0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
-            e1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
-            e2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
-            e3 = gram[k + st_alpha[p + 3], l0 + st_beta[p + 3]:]
-            r0 = gram[k + st_alpha[p + 4], l0 + st_beta[p + 4]:]
-            r1 = gram[k + st_alpha[p + 5], l0 + st_beta[p + 5]:]
+            e0 = _at2(gram, k + st_alpha[p], l0 + st_beta[p])
+            e1 = _at2(gram, k + st_alpha[p + 1], l0 + st_beta[p + 1])
+            e2 = _at2(gram, k + st_alpha[p + 2], l0 + st_beta[p + 2])
+            e3 = _at2(gram, k + st_alpha[p + 3], l0 + st_beta[p + 3])
+            r0 = _at2(gram, k + st_alpha[p + 4], l0 + st_beta[p + 4])
+            r1 = _at2(gram, k + st_alpha[p + 5], l0 + st_beta[p + 5])
             w0 = st_w[p]
             w1 = st_w[p + 1]
             w2 = st_w[p + 2]
@@ -201,13 +241,13 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
                 best_to[jj] = c if take else old
                 arg_to[jj] = s if take else old_s
         elif from_acc and rest == 3:
-            e0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
-            e1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
-            e2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
-            e3 = gram[k + st_alpha[p + 3], l0 + st_beta[p + 3]:]
-            r0 = gram[k + st_alpha[p + 4], l0 + st_beta[p + 4]:]
-            r1 = gram[k + st_alpha[p + 5], l0 + st_beta[p + 5]:]
-            r2 = gram[k + st_alpha[p + 6], l0 + st_beta[p + 6]:]
+            e0 = _at2(gram, k + st_alpha[p], l0 + st_beta[p])
+            e1 = _at2(gram, k + st_alpha[p + 1], l0 + st_beta[p + 1])
+            e2 = _at2(gram, k + st_alpha[p + 2], l0 + st_beta[p + 2])
+            e3 = _at2(gram, k + st_alpha[p + 3], l0 + st_beta[p + 3])
+            r0 = _at2(gram, k + st_alpha[p + 4], l0 + st_beta[p + 4])
+            r1 = _at2(gram, k + st_alpha[p + 5], l0 + st_beta[p + 5])
+            r2 = _at2(gram, k + st_alpha[p + 6], l0 + st_beta[p + 6])
             w0 = st_w[p]
             w1 = st_w[p + 1]
             w2 = st_w[p + 2]
@@ -228,10 +268,10 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
                 best_to[jj] = c if take else old
                 arg_to[jj] = s if take else old_s
         elif group and rest == 0:
-            e0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
-            e1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
-            e2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
-            e3 = gram[k + st_alpha[p + 3], l0 + st_beta[p + 3]:]
+            e0 = _at2(gram, k + st_alpha[p], l0 + st_beta[p])
+            e1 = _at2(gram, k + st_alpha[p + 1], l0 + st_beta[p + 1])
+            e2 = _at2(gram, k + st_alpha[p + 2], l0 + st_beta[p + 2])
+            e3 = _at2(gram, k + st_alpha[p + 3], l0 + st_beta[p + 3])
             w0 = st_w[p]
             w1 = st_w[p + 1]
             w2 = st_w[p + 2]
@@ -246,11 +286,11 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
                 best_to[jj] = c if take else old
                 arg_to[jj] = s if take else old_s
         elif group and rest == 1:
-            e0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
-            e1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
-            e2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
-            e3 = gram[k + st_alpha[p + 3], l0 + st_beta[p + 3]:]
-            r0 = gram[k + st_alpha[p + 4], l0 + st_beta[p + 4]:]
+            e0 = _at2(gram, k + st_alpha[p], l0 + st_beta[p])
+            e1 = _at2(gram, k + st_alpha[p + 1], l0 + st_beta[p + 1])
+            e2 = _at2(gram, k + st_alpha[p + 2], l0 + st_beta[p + 2])
+            e3 = _at2(gram, k + st_alpha[p + 3], l0 + st_beta[p + 3])
+            r0 = _at2(gram, k + st_alpha[p + 4], l0 + st_beta[p + 4])
             w0 = st_w[p]
             w1 = st_w[p + 1]
             w2 = st_w[p + 2]
@@ -267,12 +307,12 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
                 best_to[jj] = c if take else old
                 arg_to[jj] = s if take else old_s
         elif group and rest == 2:
-            e0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
-            e1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
-            e2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
-            e3 = gram[k + st_alpha[p + 3], l0 + st_beta[p + 3]:]
-            r0 = gram[k + st_alpha[p + 4], l0 + st_beta[p + 4]:]
-            r1 = gram[k + st_alpha[p + 5], l0 + st_beta[p + 5]:]
+            e0 = _at2(gram, k + st_alpha[p], l0 + st_beta[p])
+            e1 = _at2(gram, k + st_alpha[p + 1], l0 + st_beta[p + 1])
+            e2 = _at2(gram, k + st_alpha[p + 2], l0 + st_beta[p + 2])
+            e3 = _at2(gram, k + st_alpha[p + 3], l0 + st_beta[p + 3])
+            r0 = _at2(gram, k + st_alpha[p + 4], l0 + st_beta[p + 4])
+            r1 = _at2(gram, k + st_alpha[p + 5], l0 + st_beta[p + 5])
             w0 = st_w[p]
             w1 = st_w[p + 1]
             w2 = st_w[p + 2]
@@ -291,13 +331,13 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
                 best_to[jj] = c if take else old
                 arg_to[jj] = s if take else old_s
         elif group and rest == 3:
-            e0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
-            e1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
-            e2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
-            e3 = gram[k + st_alpha[p + 3], l0 + st_beta[p + 3]:]
-            r0 = gram[k + st_alpha[p + 4], l0 + st_beta[p + 4]:]
-            r1 = gram[k + st_alpha[p + 5], l0 + st_beta[p + 5]:]
-            r2 = gram[k + st_alpha[p + 6], l0 + st_beta[p + 6]:]
+            e0 = _at2(gram, k + st_alpha[p], l0 + st_beta[p])
+            e1 = _at2(gram, k + st_alpha[p + 1], l0 + st_beta[p + 1])
+            e2 = _at2(gram, k + st_alpha[p + 2], l0 + st_beta[p + 2])
+            e3 = _at2(gram, k + st_alpha[p + 3], l0 + st_beta[p + 3])
+            r0 = _at2(gram, k + st_alpha[p + 4], l0 + st_beta[p + 4])
+            r1 = _at2(gram, k + st_alpha[p + 5], l0 + st_beta[p + 5])
+            r2 = _at2(gram, k + st_alpha[p + 6], l0 + st_beta[p + 6])
             w0 = st_w[p]
             w1 = st_w[p + 1]
             w2 = st_w[p + 2]
@@ -318,7 +358,7 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
                 best_to[jj] = c if take else old
                 arg_to[jj] = s if take else old_s
         elif rest == 1:
-            r0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
+            r0 = _at2(gram, k + st_alpha[p], l0 + st_beta[p])
             v0 = st_w[p]
             for jj in range(width):
                 c = base + (b_hi[jj] - b_lo[jj])
@@ -330,8 +370,8 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
                 best_to[jj] = c if take else old
                 arg_to[jj] = s if take else old_s
         elif rest == 2:
-            r0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
-            r1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
+            r0 = _at2(gram, k + st_alpha[p], l0 + st_beta[p])
+            r1 = _at2(gram, k + st_alpha[p + 1], l0 + st_beta[p + 1])
             v0 = st_w[p]
             v1 = st_w[p + 1]
             for jj in range(width):
@@ -345,9 +385,9 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
                 best_to[jj] = c if take else old
                 arg_to[jj] = s if take else old_s
         elif rest == 3:
-            r0 = gram[k + st_alpha[p], l0 + st_beta[p]:]
-            r1 = gram[k + st_alpha[p + 1], l0 + st_beta[p + 1]:]
-            r2 = gram[k + st_alpha[p + 2], l0 + st_beta[p + 2]:]
+            r0 = _at2(gram, k + st_alpha[p], l0 + st_beta[p])
+            r1 = _at2(gram, k + st_alpha[p + 1], l0 + st_beta[p + 1])
+            r2 = _at2(gram, k + st_alpha[p + 2], l0 + st_beta[p + 2])
             v0 = st_w[p]
             v1 = st_w[p + 1]
             v2 = st_w[p + 2]
@@ -362,6 +402,8 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
                 take = c < old
                 best_to[jj] = c if take else old
                 arg_to[jj] = s if take else old_s
+    best_end = best_a if cur == 0 else best_b
+    arg_end = arg_a if cur == 0 else arg_b
     for jj in range(n_run):
-        H[i, lo + jj] = best_buf[cur, jj]
-        pred[i, lo + jj] = arg_buf[cur, jj]
+        h_row[jj] = best_end[jj]
+        p_row[jj] = arg_end[jj]
