@@ -11,7 +11,7 @@ from .sampling import SampledCurve
 from .warp import Warp
 
 __all__ = ["kabsch", "optimal_rotation", "path_nodes", "path_rotation", "path_rotations",
-           "rotation_power"]
+           "rotate_rows", "rotation_power", "turned"]
 
 
 def kabsch(cross: np.ndarray, proper: bool = True) -> np.ndarray:
@@ -47,6 +47,27 @@ def kabsch(cross: np.ndarray, proper: bool = True) -> np.ndarray:
         v = v.copy()
         v[..., :, -1] *= np.where(sign == 0, 1.0, sign)[..., None]
     return v @ ut
+
+
+@njit(cache=True, nogil=True)
+def rotate_rows(q, rot, out):
+    """``out[j] = rot @ q[j]`` for the rows of ``q`` (N, d) (``q @ rot.T``, summed in order)."""
+    n, d = q.shape
+    for j in range(n):
+        for a in range(d):
+            s = 0.0
+            for c in range(d):
+                s += rot[a, c] * q[j, c]
+            out[j, a] = s
+
+
+def turned(q: np.ndarray, rot: np.ndarray) -> np.ndarray:
+    """``q @ rot.T`` for SRV rows ``q`` (N, d) through :func:`rotate_rows`: the closed search
+    turns its targets this one way, in Python and in its compiled alternation alike."""
+    q = np.ascontiguousarray(q, dtype=float)
+    out = np.empty_like(q)
+    rotate_rows(q, np.ascontiguousarray(rot, dtype=float), out)
+    return out
 
 
 def optimal_rotation(source: SampledCurve, target: SampledCurve, warp: Warp) -> np.ndarray:

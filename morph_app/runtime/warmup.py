@@ -26,7 +26,7 @@ __all__ = ["warm_up", "cache_is_cold", "KERNEL_MODULES"]
 
 # the modules whose kernels a solve, its frames and the crossing check call
 KERNEL_MODULES = tuple(f"morph_app.{name}" for name in (
-    "animation.crossings", "core.closed.geodesic", "core.closed.match",
+    "animation.crossings", "core.closed.alternation", "core.closed.geodesic", "core.closed.match",
     "core.closed.rotation_rolls", "core.closed.search", "core.dp.band", "core.dp.band_fill",
     "core.dp.cancel", "core.dp.fill", "core.dp.forced", "core.dp.forced_fill",
     "core.dp.forced_many", "core.dp.kernels", "core.dp.kernels_block", "core.dp.lean",

@@ -10,7 +10,7 @@ from morph_app.core.closed.geodesic import _solve_small, project_closed
 from morph_app.core.dp import kernel_tier
 from morph_app.core.dp import kernels as dp_kernels
 from morph_app.core.dp import lean as dp_lean
-from morph_app.core.dp.band import _band_rows
+from morph_app.core.dp.band import band_rows
 
 
 def _ascending(rng, n, repeats=False):
@@ -31,7 +31,7 @@ def test_band_rows_equal_the_bands_np_interp_gives(seed):
         gt, gu = _ascending(rng, k), _ascending(rng, k, repeats=trial % 4 == 0)
         width = int(rng.integers(0, 5))
         lo, hi = np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64)
-        _band_rows(t, u, gt, gu, width, lo, hi)
+        band_rows(t, u, gt, gu, width, lo, hi)
         centre = np.interp(np.interp(t, gt, gu), u, np.arange(n, dtype=float))
         ref_lo = np.clip(np.floor(centre) - width, 0, n - 1).astype(np.int64)
         ref_hi = np.clip(np.ceil(centre) + width, 0, n - 1).astype(np.int64)

@@ -40,7 +40,9 @@ full-grid DP), exact by construction.
 Infeasible seeds (hard landmarks the roll would put out of order, or that the step set
 cannot reach, :func:`hard_path_exists`) are plain ``None`` results of :meth:`Level.solve`,
 decided before any DP. Every loop checks the cancel flag before each DP (which checks it
-while it fills its grid), so a cancelled solve stops within one DP.
+while it fills its grid), so a cancelled solve stops within one DP; a compiled alternation
+(below) checks it before it starts and runs at most ``MAX_ROUNDS`` banded DPs of a
+millisecond or less.
 
 Speed, without changing a single value: on uniform grids (no hard landmarks) each level
 keeps one :class:`~morph_app.core.dp.lean.LeanDP` (stencils, prefix sums and tables
@@ -55,8 +57,12 @@ prepared once, each roll's grid side once per seed, the fill
 bit, only the rectangles between forced nodes, banded around the guide on fine grids as
 above), the screen batches its rounds there too (one kernel call per grid size), and a
 solve asked for again (same seed, rotation and guide: a climb's neighbour, then the
-settle's) is not run again. ``per_seed=True`` keeps the old seed-by-seed path through
-``solve_dp``, the reference of ``tests/core/test_closed_hard_batched.py``: the same values.
+settle's) is not run again. On plane curves without a landmark term each alternation of
+Procrustes and DP is one compiled call (:mod:`alternation`: the same rounds, bands and fills
+as the loop in :meth:`Level.alternate`, which serves every other case; about a third of a
+closed MPEG-7 pair's time was that loop's Python). ``per_seed=True`` keeps the old
+seed-by-seed path through ``solve_dp``, the reference of
+``tests/core/test_closed_hard_batched.py``: the same values.
 """
 
 from __future__ import annotations
@@ -72,7 +78,14 @@ from ..dp.solve import DPResult, solve_dp
 from ..errors import InputError
 from ..landmarks import LandmarkTerm, circle_residual
 from ..problem import MatchProblem, SeedCosts
-from ..rotation import kabsch, optimal_rotation, path_rotation, path_rotations
+from ..rotation import (
+    kabsch,
+    optimal_rotation,
+    path_nodes,
+    path_rotation,
+    path_rotations,
+    turned,
+)
 from ..sampling import (
     SampledCurve,
     matching_grid,
@@ -82,6 +95,7 @@ from ..sampling import (
 )
 from ..tolerances import COST_TIE, ROTATION_SAME, SEAM, SETTLED
 from ..warp import Warp
+from .alternation import ENDED_SETTLED, ENDED_STILL, alternate_plane, plane_alternation_fits
 from .rotation_rolls import path_rotations_each
 
 __all__ = ["SeedScores", "seed_scores", "sample_rolled", "landmark_seed", "Solved", "Level",
@@ -311,6 +325,7 @@ class Level:
         self._rolls: dict[float, SampledCurve] = {}
         self._targets: dict[float, ForcedTarget] = {}
         self._solved: dict[tuple, DPResult] = {}
+        self._alternated: dict[tuple, Solved] = {}
         self._feasible: dict[float, bool] = {}
 
     def relative_s1(self, seed: float) -> np.ndarray:
@@ -404,14 +419,14 @@ class Level:
                 return self._solved[key]
             self.solves += 1
             band, guide_path = self._guide_band(seed, guide)
-            res = self.lean.solve(tgt.q @ rot.T, tgt.points, term=term, guide=guide_path,
+            res = self.lean.solve(turned(tgt.q, rot), tgt.points, term=term, guide=guide_path,
                                   band=band, exact=self.problem.exact,
                                   cancel=self.problem.cancel)
             self._keep(key, res)
             return res
         self.solves += 1
         band, guide_path = self._guide_band(seed, guide)
-        return solve_dp(self.src.params, tgt.params, self.src.q, tgt.q @ rot.T,
+        return solve_dp(self.src.params, tgt.params, self.src.q, turned(tgt.q, rot),
                         neighborhood=self.problem.neighborhood, landmarks=term,
                         hard_pairs=hard_pairs, p0=self.src.points, p1=tgt.points,
                         guide=guide_path, band=band, cancel=self.problem.cancel,
@@ -441,7 +456,7 @@ class Level:
         self.solves += 1
         band, guide_path = self._guide_band(seed, guide)
         assert self.forced is not None  # only called with one (see dp)
-        res = self.forced.solve(self.forced_target(tgt, seed), tgt.q @ rot.T, guide=guide_path,
+        res = self.forced.solve(self.forced_target(tgt, seed), turned(tgt.q, rot), guide=guide_path,
                                 band=band, exact=self.problem.exact, cancel=self.problem.cancel)
         self._keep(key, res)
         return res
@@ -467,12 +482,12 @@ class Level:
         if self.forced is not None:
             return self.forced.solve_many(
                 [self.forced_target(tgt, seed) for tgt, seed in zip(tgts, seeds, strict=True)],
-                [tgt.q @ rot.T for tgt, rot in zip(tgts, rots, strict=True)],
+                [turned(tgt.q, rot) for tgt, rot in zip(tgts, rots, strict=True)],
                 cancel=self.problem.cancel)
         terms: list[LandmarkTerm | None] | None = None
         if self.term is not None:
             terms = [replace(self.term, s1=self.relative_s1(seed)) for seed in seeds]
-        q1s = np.stack([tgt.q @ rot.T for tgt, rot in zip(tgts, rots, strict=True)])
+        q1s = np.stack([turned(tgt.q, rot) for tgt, rot in zip(tgts, rots, strict=True)])
         p1s = np.stack([tgt.points for tgt in tgts])
         assert self.lean is not None  # uniform grids (no hard landmarks)
         return self.lean.solve_many(q1s, p1s, terms=terms, cancel=self.problem.cancel)
@@ -566,6 +581,11 @@ class Level:
         if not self.rotate or cand.settled_at <= settle:
             return replace(cand, settled_at=0.0) if not self.rotate else cand
         tgt = self.rolled(cand.seed) if tgt is None else tgt
+        if self.term is None and plane_alternation_fits(self.lean, self.src.q.shape[1],
+                                                        self.band, self.problem.exact):
+            nodes = path_nodes(self.src.params, tgt.params, cand.t, cand.u)
+            if nodes is not None:
+                return self._alternate_compiled(cand, rounds, tgt, settle, nodes)
         for _ in range(rounds):
             new_rot = path_rotation(self.src, tgt, cand.t, cand.u)
             if np.max(np.abs(new_rot - cand.rotation)) <= ROTATION_SAME:
@@ -580,6 +600,31 @@ class Level:
             if settled:
                 break
         return cand
+
+    def _alternate_compiled(self, cand: Solved, rounds: int, tgt: SampledCurve, settle: float,
+                            nodes: tuple[np.ndarray, np.ndarray]) -> Solved:
+        """:meth:`alternate` in one kernel call (:mod:`alternation`: the same rounds, bands
+        and fills as the loop, for plane curves on uniform grids without a landmark term).
+        An alternation asked for again (the same candidate: a climb's neighbour, then the
+        settle's) is taken from the last ones."""
+        key = ("alternate", cand.seed, cand.cost, cand.rotation.tobytes(), cand.t.tobytes(),
+               cand.u.tobytes(), rounds, settle)
+        if key in self._alternated:
+            return self._alternated[key]
+        self.problem.check_cancel()
+        assert self.lean is not None  # plane_alternation_fits checked it
+        # the guide is the candidate itself (same seed): the band is BAND_SAMPLES wide
+        got = alternate_plane(self.lean, tgt.q, nodes[0], nodes[1], cand.rotation, cand.cost,
+                              rounds, settle, BAND_SAMPLES if self.band else 0)
+        self.solves += got.solves
+        settled_at = {ENDED_STILL: 0.0, ENDED_SETTLED: settle}.get(got.ended, np.inf)
+        out = Solved(index=cand.index, seed=cand.seed, t=self.src.params[got.rows],
+                     u=tgt.params[got.cols], rotation=got.rotation, cost=got.cost,
+                     settled_at=settled_at)
+        if len(self._alternated) >= SOLVED_CACHE:
+            del self._alternated[next(iter(self._alternated))]
+        self._alternated[key] = out
+        return out
 
 
 # -- the search ------------------------------------------------------------------------------

@@ -16,8 +16,8 @@ from numba import njit
 from .kernels import backtrack
 from .pieces import segment_of
 
-__all__ = ["Band", "CoarseGrid", "band_around", "coarse_grid", "path_touches_band",
-           "touches_band"]
+__all__ = ["Band", "CoarseGrid", "band_around", "band_rows", "coarse_grid", "on_band_edge",
+           "path_touches_band", "touches_band"]
 
 
 @dataclass(frozen=True)
@@ -40,13 +40,13 @@ def band_around(t: np.ndarray, u: np.ndarray, guide, width: int) -> Band:
     gt, gu = (np.ascontiguousarray(g, dtype=float) for g in guide)
     lo = np.empty(len(t), dtype=np.int64)
     hi = np.empty(len(t), dtype=np.int64)
-    _band_rows(np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(u, dtype=float),
+    band_rows(np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(u, dtype=float),
                gt, gu, int(width), lo, hi)
     return Band(lo, hi)
 
 
 @njit(cache=True, nogil=True)
-def _band_rows(t, u, gt, gu, width, lo, hi):
+def band_rows(t, u, gt, gu, width, lo, hi):
     """Row ``i``'s band: the guide's target column at ``t[i]`` (as a fractional index of
     ``u``), ``width`` columns either side, clipped to the grid; the first row starts and the
     last ends at the grid's corner (one compiled pass: the closed search asks for a band
@@ -100,12 +100,12 @@ def path_touches_band(ii: np.ndarray, jj: np.ndarray, band: Band, n_cols: int) -
     if len(ii) == 0:
         return True
     as_int = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
-    return bool(_on_band_edge(as_int(ii), as_int(jj), as_int(band.lo), as_int(band.hi),
+    return bool(on_band_edge(as_int(ii), as_int(jj), as_int(band.lo), as_int(band.hi),
                               n_cols))
 
 
 @njit(cache=True, nogil=True)
-def _on_band_edge(ii, jj, lo, hi, n_cols):
+def on_band_edge(ii, jj, lo, hi, n_cols):
     """Whether an interior vertex ``(ii[p], jj[p])`` lies on an edge of the band ``lo``,
     ``hi`` (per row) that is not the grid's edge."""
     for p in range(1, ii.shape[0] - 1):

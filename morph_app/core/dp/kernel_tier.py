@@ -18,9 +18,19 @@ import contextlib
 import os
 from collections.abc import Iterator
 
-__all__ = ["enter_quick", "quick", "quick_tier", "uniform_fill"]
+__all__ = ["enter_quick", "links_fused_fill", "quick", "quick_tier", "uniform_fill"]
 
 _state = {"quick": False, "forced": False}
+#: kernels beyond the fills that call the fused fill (numba compiles it into each of them):
+#: the quick tier lasts until each of them is in the cache too
+_linked: list = []
+
+
+def links_fused_fill(kernel):
+    """Register a kernel that calls the fused fill (a decorator; returns ``kernel``): a
+    solve uses it only off the quick tier, which lasts until it is cached."""
+    _linked.append(kernel)
+    return kernel
 
 
 def enter_quick() -> None:
@@ -60,7 +70,7 @@ def _fused_cached() -> bool:
     from .kernels import fill_uniform
     from .many import fill_many
 
-    for kernel in (fill_uniform, fill_many):
+    for kernel in (fill_uniform, fill_many, *_linked):
         index = getattr(getattr(getattr(kernel, "_cache", None), "_cache_file", None),
                         "_index_path", None)
         if not (isinstance(index, str) and os.path.exists(index)):

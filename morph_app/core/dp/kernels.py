@@ -329,6 +329,20 @@ def gram_rows(q0, q1, r0, r1, out):
                 row[b] += x * col[b]
 
 
+@njit(cache=True, nogil=True)
+def prefix_norms(q, dx, out):
+    """``out[0] = 0``, ``out[j + 1] = out[j] + |q[j]|² dx[j]``: the DP's prefix sums of
+    ``∫ |q|²`` on a grid of spacings ``dx`` (N,); ``q`` (N, d), ``out`` (N + 1,)."""
+    out[0] = 0.0
+    acc = 0.0
+    for j in range(q.shape[0]):
+        s = 0.0
+        for c in range(q.shape[1]):
+            s += q[j, c] * q[j, c]
+        acc += s * dx[j]
+        out[j + 1] = acc
+
+
 # -- path ------------------------------------------------------------------------------------
 @njit(cache=True, nogil=True)
 def backtrack(pred, steps):

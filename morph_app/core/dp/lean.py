@@ -23,7 +23,7 @@ from ..landmarks import LandmarkTerm
 from .band import Band, band_around, path_touches_band
 from .fill import PARALLEL_MIN_WORK, WATCH_MIN_WORK
 from .kernel_tier import quick, uniform_fill
-from .kernels import backtrack, gram_rows
+from .kernels import backtrack, gram_rows, prefix_norms
 from .many import fill_many
 from .multires import MULTIRES_MIN_NODES
 from .prepare import Grids, is_uniform, prepare_landmarks, stencils
@@ -81,6 +81,16 @@ class LeanDP:
             self.steps, True)
 
     @property
+    def no_marks(self):
+        """The kernels' (empty) landmark arrays of a solve without a landmark term."""
+        return self._no_marks
+
+    def fills_full_grid(self) -> bool:
+        """Whether a full-grid solve stays lean (below ``LEAN_MAX_WORK``; larger ones go to
+        ``solve_dp``)."""
+        return self.full.cells() * self.piece_work < LEAN_MAX_WORK
+
+    @property
     def gram(self) -> np.ndarray:
         return self._tables()[0]
 
@@ -101,7 +111,8 @@ class LeanDP:
 
     def _grids(self, q1: np.ndarray, p1: np.ndarray) -> Grids:
         gram_rows(self.q0, q1, 0, len(self.q0), self.gram)
-        b_sum = np.concatenate([[0.0], np.cumsum(np.sum(q1 * q1, axis=1) * self.du)])
+        b_sum = np.empty(len(self.u))
+        prefix_norms(q1, self.du, b_sum)
         return Grids(t=self.t, u=self.u, q0=self.q0, q1=q1, p0=self.p0, p1=p1,
                      gram=self.gram, a_sum=self.a_sum, b_sum=b_sum)
 

@@ -1,0 +1,225 @@
+"""Procrustes and DP alternated in one compiled call (uniform grids, plane curves).
+
+:meth:`~morph_app.core.closed.search.Level.alternate` improves a solved seed by turning the
+target to the path's Procrustes rotation and solving the DP again in a band around the path,
+while a round gains. From Python each round is about ten numpy and numba calls around a
+banded fill of a few tenths of a millisecond (on a closed MPEG-7 pair at N = 100 that
+overhead was about as long as the fills); :func:`alternate_lean` runs the whole loop in one
+kernel: the path's cross-covariance (:func:`~morph_app.core.dp.pieces.path_cross`), its
+rotation, the turned target's Gram matrix and prefix sums, the band around the path, the
+fused fill (:func:`~morph_app.core.dp.kernels.fill_uniform`), the path and, where the path
+touches the band, the full grid, exactly as :class:`~morph_app.core.dp.lean.LeanDP` solves
+it.
+
+The turned target and its prefix sums come from
+:func:`~morph_app.core.rotation.rotate_rows` and :func:`~morph_app.core.dp.kernels.prefix_norms`,
+which the lean DP's callers use too, so both routes compute the same numbers.
+
+It serves plane curves (``d = 2``: the rotation in closed form, as
+:func:`~morph_app.core.rotation.kabsch`) without a landmark term, on grids whose full fill
+the lean DP takes itself; everything else alternates in Python.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ..dp.band import band_rows, on_band_edge
+from ..dp.kernel_tier import links_fused_fill, quick
+from ..dp.kernels import backtrack, fill_uniform, gram_rows, prefix_norms
+from ..dp.lean import LeanDP
+from ..dp.multires import MULTIRES_MIN_NODES
+from ..dp.pieces import path_cross
+from ..rotation import rotate_rows
+from ..tolerances import COST_TIE, ROTATION_SAME
+
+__all__ = ["ENDED_ROUNDS", "ENDED_SETTLED", "ENDED_STILL", "Alternated", "alternate_lean",
+           "alternate_plane", "plane_alternation_fits"]
+
+#: how an alternation ended: no round gained (or the rotation stood still)
+ENDED_STILL = 0
+#: the last round gained less than ``settle`` of the value
+ENDED_SETTLED = 1
+#: the rounds ran out while it still gained
+ENDED_ROUNDS = 2
+
+
+@njit(cache=True, nogil=True)
+def _plane_rotation(cross, out):
+    """``out`` (2, 2): the rotation maximising ``trace(out @ cross)`` (kabsch's closed form)."""
+    ang = np.arctan2(cross[0, 1] - cross[1, 0], cross[0, 0] + cross[1, 1])
+    c = np.cos(ang)
+    s = np.sin(ang)
+    out[0, 0] = c
+    out[0, 1] = -s
+    out[1, 0] = s
+    out[1, 1] = c
+
+
+@njit(cache=True, nogil=True)
+def _fill_path(t, u, gram, a_sum, b_sum, stencil, marks, flags, lo, hi, flag, H, pred):
+    """One lean fill within ``lo``/``hi`` and its path: (cost, rows, cols)."""
+    H[:, :] = np.inf
+    pred[:, :] = -1
+    H[0, 0] = 0.0
+    fill_uniform(t, u, gram, a_sum, b_sum, stencil, marks, flags, lo, hi, True, flag, H, pred,
+                 1, t.shape[0], 0, u.shape[0])
+    rows, cols = backtrack(pred, stencil[0])
+    return H[t.shape[0] - 1, u.shape[0] - 1], rows, cols
+
+
+@links_fused_fill
+@njit(cache=True, nogil=True)
+def alternate_lean(t, u, q0, a_sum, du, q1, stencil, marks, flags, band_width, rows, cols,
+                   rot, cost, rounds, settle, cost_tie, rot_same, flag, gram, H, pred):
+    """Alternate Procrustes and DP from the solved path ``rows``, ``cols`` (node indices).
+
+    Each round: the path's rotation of the target; nothing more when it equals ``rot`` to
+    ``rot_same``; else the DP of the turned target in a band of ``band_width`` samples
+    around the path (the full grid where its path touches the band, or where ``band_width``
+    is 0); nothing more unless it beats ``cost`` by ``cost_tie``; it ends once a round gains
+    at most ``settle`` of the value.
+
+    Parameters
+    ----------
+    t, u : (M + 1,), (N + 1,) arrays
+        Uniform grids; ``q0`` (M, 2) the source SRV, ``a_sum`` (M + 1,) its prefix sums,
+        ``du`` (N,) the target spacings, ``q1`` (N, 2) the unturned target SRV.
+    stencil, marks, flags
+        The lean DP's stencil and its (empty) landmark arrays.
+    rows, cols : (P,) int arrays
+        The solved path; ``rot`` (2, 2) its rotation, ``cost`` its value.
+    gram, H, pred
+        Work tables (M, N), (M + 1, N + 1), (M + 1, N + 1).
+
+    Returns
+    -------
+    rows, cols : (P',) int arrays
+    rot : (2, 2) array
+    cost : float
+    ended : int
+        ``ENDED_STILL``, ``ENDED_SETTLED`` or ``ENDED_ROUNDS``.
+    solves : int
+        DPs run.
+    """
+    m_nodes = t.shape[0]
+    n_nodes = u.shape[0]
+    cur_rot = rot.copy()
+    new_rot = np.empty((2, 2))
+    cross = np.empty((2, 2))
+    q1r = np.empty_like(q1)
+    b_sum = np.empty(n_nodes)
+    lo = np.empty(m_nodes, dtype=np.int64)
+    hi = np.empty(m_nodes, dtype=np.int64)
+    full_lo = np.zeros(m_nodes, dtype=np.int64)
+    full_hi = np.full(m_nodes, n_nodes - 1, dtype=np.int64)
+    ended = ENDED_ROUNDS
+    solves = 0
+    for _ in range(rounds):
+        path_cross(t, u, q0, q1, rows, cols, cross)
+        _plane_rotation(cross, new_rot)
+        moved = 0.0
+        for a in range(2):
+            for c in range(2):
+                moved = max(moved, abs(new_rot[a, c] - cur_rot[a, c]))
+        if moved <= rot_same:
+            return rows, cols, cur_rot, cost, ENDED_STILL, solves
+        rotate_rows(q1, new_rot, q1r)
+        gram_rows(q0, q1r, 0, q0.shape[0], gram)
+        prefix_norms(q1r, du, b_sum)
+        solves += 1
+        if band_width > 0:
+            band_rows(t, u, t[rows], u[cols], band_width, lo, hi)
+            new_cost, new_rows, new_cols = _fill_path(t, u, gram, a_sum, b_sum, stencil, marks,
+                                                      flags, lo, hi, flag, H, pred)
+            if new_rows.shape[0] == 0 or on_band_edge(new_rows, new_cols, lo, hi, n_nodes):
+                new_cost, new_rows, new_cols = _fill_path(t, u, gram, a_sum, b_sum, stencil,
+                                                          marks, flags, full_lo, full_hi, flag,
+                                                          H, pred)
+        else:
+            new_cost, new_rows, new_cols = _fill_path(t, u, gram, a_sum, b_sum, stencil, marks,
+                                                      flags, full_lo, full_hi, flag, H, pred)
+        if new_rows.shape[0] == 0 or new_cost >= cost - cost_tie:
+            return rows, cols, cur_rot, cost, ENDED_STILL, solves
+        settled = cost - new_cost <= settle * max(new_cost, 1e-12)
+        rows, cols, cost = new_rows, new_cols, new_cost
+        cur_rot[:, :] = new_rot
+        if settled:
+            ended = ENDED_SETTLED
+            break
+    return rows, cols, cur_rot, cost, ended, solves
+
+
+# -- the Python side ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Alternated:
+    """Where :func:`alternate_plane` ended.
+
+    Attributes
+    ----------
+    rows, cols : (P,) int arrays
+        The path's node indices on the lean DP's grids.
+    rotation : (2, 2) array
+    cost : float
+    ended : int
+        ``ENDED_STILL`` (no round gained, or the rotation stood still), ``ENDED_SETTLED``
+        (the last round gained less than ``settle``) or ``ENDED_ROUNDS``.
+    solves : int
+        DPs run.
+    """
+
+    rows: np.ndarray
+    cols: np.ndarray
+    rotation: np.ndarray
+    cost: float
+    ended: int
+    solves: int
+
+
+def plane_alternation_fits(lean: LeanDP | None, dim: int, banded: bool, exact: bool) -> bool:
+    """Whether :func:`alternate_plane` solves what the lean DP would: plane curves, the fused
+    fill (not the first run's quick tier), and every DP of the loop a lean one (a band, or
+    the full grid where the lean DP fills it in full rather than coarse to fine)."""
+    if lean is None or dim != 2 or quick() or not lean.fills_full_grid():
+        return False
+    return banded or exact or min(len(lean.t), len(lean.u)) < MULTIRES_MIN_NODES
+
+
+def alternate_plane(lean: LeanDP, q1: np.ndarray, rows: np.ndarray, cols: np.ndarray,
+                    rot: np.ndarray, cost: float, rounds: int, settle: float,
+                    band_width: int) -> Alternated:
+    """:func:`alternate_lean` on the lean DP's grids and tables.
+
+    Parameters
+    ----------
+    lean : LeanDP
+        The level's prepared DP (source side, stencil, tables).
+    q1 : (N, 2) array
+        The unturned target SRV on ``lean.u``.
+    rows, cols : (P,) int arrays
+        The solved path's node indices; ``rot`` (2, 2) its rotation, ``cost`` its value.
+    rounds : int
+        Alternations at most.
+    settle : float
+        A round gaining at most this share of the value ends the loop.
+    band_width : int
+        Band half-width around the path (0: the full grid).
+
+    Returns
+    -------
+    Alternated
+    """
+    gram, table, pred = lean.gram, lean.H, lean.pred
+    marks = lean.no_marks
+    got = alternate_lean(lean.t, lean.u, lean.q0, lean.a_sum, lean.du,
+                         np.ascontiguousarray(q1, dtype=float), lean.stencil, marks.marks,
+                         marks.flags, int(band_width), np.ascontiguousarray(rows, dtype=np.int64),
+                         np.ascontiguousarray(cols, dtype=np.int64),
+                         np.ascontiguousarray(rot, dtype=float), float(cost), int(rounds),
+                         float(settle), COST_TIE, ROTATION_SAME, lean.flag, gram, table, pred)
+    out_rows, out_cols, out_rot, out_cost, ended, solves = got
+    return Alternated(rows=out_rows, cols=out_cols, rotation=out_rot, cost=float(out_cost),
+                      ended=int(ended), solves=int(solves))

@@ -1,0 +1,110 @@
+"""The compiled alternation of Procrustes and DP (core/closed/alternation.py) against the
+Python loop it replaces, on real MPEG-7 outlines and on synthetic closed curves."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from closed_families import mpeg7_pairs, rot2
+
+import morph_app as ma
+from morph_app.core.closed import search
+from morph_app.core.closed.alternation import plane_alternation_fits
+from morph_app.core.dp.kernel_tier import quick_tier
+from morph_app.core.options import SolveOptions
+from morph_app.core.problem import build_problem
+from morph_app.core.rotation import turned
+
+
+def python_loop(monkeypatch):
+    """Make every Level alternate in Python (the reference)."""
+    monkeypatch.setattr(search, "plane_alternation_fits", lambda *a, **k: False)
+
+
+def level_for(source, target, n, exact=False):
+    problem = build_problem(source, target, None, SolveOptions(n_samples=n, exact=exact))
+    return search.Level(problem, target, np.zeros(0), n, None)
+
+
+def rough_start(level, seed, angle):
+    """A solved seed turned ``angle`` degrees away from its unwarped rotation."""
+    tgt = level.rolled(seed)
+    rot = level.start_rotation(tgt) @ rot2(angle)
+    dp = level.dp(tgt, seed, rot)
+    return search.Solved(index=0, seed=seed, t=dp.t, u=dp.u, rotation=rot, cost=dp.cost)
+
+
+def same_solved(a, b):
+    assert a.cost == pytest.approx(b.cost, rel=1e-12, abs=1e-15)
+    np.testing.assert_allclose(a.rotation, b.rotation, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(a.t, b.t)
+    np.testing.assert_array_equal(a.u, b.u)
+    assert a.settled_at == b.settled_at
+
+
+@pytest.mark.parametrize("exact", [False, True])
+@pytest.mark.parametrize("rounds,settle", [(1, 1e-6), (10, 0.0), (10, 1e-2)])
+def test_the_compiled_alternation_ends_where_the_python_loop_does(monkeypatch, exact, rounds,
+                                                                   settle):
+    pairs = mpeg7_pairs(np.random.default_rng(11), 4)
+    for source, target, _ in pairs:
+        for seed, angle in [(0.0, 25.0), (0.37, -40.0), (0.81, 5.0)]:
+            fast = level_for(source, target, 100, exact=exact)
+            assert plane_alternation_fits(fast.lean, 2, fast.band, exact)
+            start = rough_start(fast, seed, angle)
+            got = fast.alternate(start, rounds, settle=settle)
+            with monkeypatch.context() as m:
+                python_loop(m)
+                slow = level_for(source, target, 100, exact=exact)
+                want = slow.alternate(rough_start(slow, seed, angle), rounds, settle=settle)
+            same_solved(got, want)
+            assert fast.solves == slow.solves
+
+
+def test_it_lowers_the_value_and_keeps_a_valid_warp():
+    source, target, _ = mpeg7_pairs(np.random.default_rng(5), 2)[1]
+    level = level_for(source, target, 100)
+    start = rough_start(level, 0.5, 60.0)
+    got = level.alternate(start, 10, settle=0.0)
+    assert got.cost < start.cost
+    assert got.t[0] == 0.0 and got.u[0] == 0.0 and got.t[-1] == 1.0 and got.u[-1] == 1.0
+    assert np.all(np.diff(got.t) > 0) and np.all(np.diff(got.u) > 0)
+    np.testing.assert_allclose(got.rotation @ got.rotation.T, np.eye(2), atol=1e-12)
+    assert np.linalg.det(got.rotation) == pytest.approx(1.0)
+    # its path is a grid path at its rotation: the full grid's optimum there is no higher
+    tgt = level.rolled(0.5)
+    check = level.lean.solve(turned(tgt.q, got.rotation), tgt.points, exact=True)
+    assert check.cost <= got.cost + 1e-12
+
+
+def test_a_repeated_alternation_is_not_solved_again():
+    source, target, _ = mpeg7_pairs(np.random.default_rng(3), 1)[0]
+    level = level_for(source, target, 100)
+    start = rough_start(level, 0.2, 30.0)
+    first = level.alternate(start, 10, settle=0.0)
+    solves = level.solves
+    again = level.alternate(start, 10, settle=0.0)
+    assert level.solves == solves
+    same_solved(first, again)
+
+
+def test_whole_matches_are_those_of_the_python_loop(monkeypatch):
+    for source, target, _ in mpeg7_pairs(np.random.default_rng(21), 6):
+        fast = ma.match(source, target, n_samples=100)
+        with monkeypatch.context() as m:
+            python_loop(m)
+            slow = ma.match(source, target, n_samples=100)
+        assert fast.energy == pytest.approx(slow.energy, rel=1e-12)
+        np.testing.assert_allclose(fast.warp(np.linspace(0, 1, 257)),
+                                   slow.warp(np.linspace(0, 1, 257)), atol=1e-12)
+
+
+def test_it_steps_aside_where_it_does_not_apply():
+    source, target, _ = mpeg7_pairs(np.random.default_rng(2), 1)[0]
+    level = level_for(source, target, 100)
+    assert not plane_alternation_fits(level.lean, 3, level.band, False)   # not plane
+    assert not plane_alternation_fits(None, 2, True, False)               # hard landmarks
+    with quick_tier():
+        assert not plane_alternation_fits(level.lean, 2, level.band, False)  # first run
+    big = level_for(source, target, 420)
+    assert not plane_alternation_fits(big.lean, 2, big.band, False)       # solve_dp's size
