@@ -17,15 +17,19 @@ result at least as good as that, much faster:
 2. **Keep every basin within a generous margin**: the local minima of the screened values
    around the circle of seeds whose value is at most ``best + max(SCREEN_RATIO * best,
    SCREEN_GAP)``, and refine each on a ladder of finer grids (halving down from the full
-   one): solved at its seed, guided by its coarser warp, then moved by single samples of
-   the level while a neighbour is better, pruned by the (narrowing) margin at each level.
-   The deepest ``FFT_SEEDS`` basins of the unwarped score at full resolution (and the
-   deepest one's neighbours) join the survivors there, solved as the exhaustive search
-   solves them (from their unwarped Procrustes rotation, alternated to the end).
-3. **Settle at full resolution**: each survivor alternates Procrustes and DP until no round
-   gains; the winner's neighbours ``±1`` are solved from its rotation, and it and they
-   from their unwarped Procrustes rotations (the exhaustive search's start), moving on
-   while one is better.
+   one): solved at its seed, guided by its coarser warp; those within half the level's
+   margin (``CLIMB_MARGIN``) then move by single samples of the level while a neighbour is
+   better, and the (narrowing) margin prunes at each level. The deepest ``FFT_SEEDS``
+   basins of the unwarped score at full resolution (and the deepest one's neighbours) join
+   the survivors there, solved from their unwarped Procrustes rotation (the exhaustive
+   search's start) with ``FFT_ROUNDS`` alternations.
+3. **Settle at full resolution**: each survivor within half the full level's margin
+   (``SETTLE_MARGIN``) alternates Procrustes and DP until no round gains; the winner's
+   neighbours ``±1`` are solved from its rotation, and the winner from its unwarped
+   Procrustes rotation, moving on while one is better. (The halved margins, the two FFT
+   rounds and the one unwarped restart cut a closed MPEG-7 pair's full-resolution DPs
+   from about 81 to 57 without changing the result on the 70 pairs checked against the
+   exhaustive search, worst 0.31 % above it, nor on the test families.)
 
 The bound, stated plainly: the result is at least as good as the exhaustive optimum
 whenever the basin of the exhaustive optimal seed screens within the margin of the best
@@ -126,6 +130,17 @@ LEVEL_GAP = 0.07
 FFT_SEEDS = 3
 #: neighbours (samples either side) of the deepest unwarped basin also solved there
 FFT_NEAR = 1
+#: a level's solved candidates climb only within this share of the level's margin of the
+#: best (each climb costs a few DPs; the full margin prunes again after the climbs)
+CLIMB_MARGIN = 0.5
+#: alternations of the FFT seeds at full resolution before the settle (which alternates every
+#: survivor to the end)
+FFT_ROUNDS = 2
+#: the candidates reaching the settle are those within this share of the full level's margin
+SETTLE_MARGIN = 0.5
+#: the settle restarts this many of (winner, its neighbours) from the unwarped Procrustes
+#: rotation, the exhaustive search's start (the neighbours from it added nothing measurable)
+SETTLE_UNWARPED = 1
 #: smallest intermediate grid of the ladder
 LADDER_MIN = 64
 #: alternations of Procrustes and DP at full resolution (stops earlier once no round gains)
@@ -750,6 +765,8 @@ class SeedSearch:
         survivors = self._with_fft_seeds(survivors)
         self.refined = np.array(sorted(self._seed(c.index) for c in survivors
                                        if c.index >= 0))
+        shrink = np.sqrt(SCREEN_SAMPLES / self.n) * SETTLE_MARGIN
+        survivors = _survivors(survivors, LEVEL_RATIO * shrink, LEVEL_GAP * shrink)
         return self._settle(survivors) if survivors else self._implied()
 
     @property
@@ -890,7 +907,7 @@ class SeedSearch:
             self.problem.check_cancel()
             guide = Solved(index=m, seed=self._seed(m), t=identity, u=identity,
                            rotation=self.scores.rotation[m], cost=np.inf)
-            got = self.fine.solve(m, self._seed(m), self._start(m), MAX_ROUNDS, guide=guide,
+            got = self.fine.solve(m, self._seed(m), self._start(m), FFT_ROUNDS, guide=guide,
                                   settle=0.0)
             if got is not None:
                 have[m] = got
@@ -913,12 +930,15 @@ class SeedSearch:
         the margin prunes."""
         step = max(1, int(round(self.n / level.n))) if step is None else step
         out: dict[int, Solved] = {}
+        solved = []
         for cand in cands:
             self.problem.check_cancel()
             here = cand if solved_here else level.solve(cand.index, cand.seed, cand.rotation,
                                                         1, guide=cand)
-            if here is None:
-                continue
+            if here is not None:
+                solved.append(here)
+        solved = _survivors(solved, ratio * CLIMB_MARGIN, gap * CLIMB_MARGIN)
+        for here in solved:
             if here.index >= 0:
                 here = self._climb(level, here, step)
             if here.index not in out or here.cost < out[here.index].cost:
@@ -958,7 +978,7 @@ class SeedSearch:
             centre = best
             near = [(centre.index + off) % self.n for off in (0, -1, 1)]
             tries = [(m, False) for m in near[1:]]
-            tries += [(m, True) for m in near] if self.fine.rotate else []
+            tries += [(m, True) for m in near[:SETTLE_UNWARPED]] if self.fine.rotate else []
             for m, unwarped in tries:
                 if (m, unwarped) in tried or not self.allowed[m]:
                     continue
