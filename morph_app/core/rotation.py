@@ -38,7 +38,12 @@ def kabsch(cross: np.ndarray, proper: bool = True) -> np.ndarray:
         # form (the closed-curve search calls this hundreds of times per match)
         ang = np.arctan2(cross[..., 0, 1] - cross[..., 1, 0], cross[..., 0, 0] + cross[..., 1, 1])
         c, si = np.cos(ang), np.sin(ang)
-        return np.stack([np.stack([c, -si], axis=-1), np.stack([si, c], axis=-1)], axis=-2)
+        out = np.empty(cross.shape)
+        out[..., 0, 0] = c
+        out[..., 0, 1] = -si
+        out[..., 1, 0] = si
+        out[..., 1, 1] = c
+        return out
     u, _, vt = np.linalg.svd(cross)
     # trace(O C) with C = U S Vᵀ is maximised by O = V Uᵀ (sign-fixed for det = +1)
     v, ut = np.swapaxes(vt, -1, -2), np.swapaxes(u, -1, -2)
@@ -166,7 +171,7 @@ def path_rotations(source: SampledCurve, targets: list[SampledCurve], paths: lis
     path_cross_many(source.params, grid, np.ascontiguousarray(source.q),
                     np.ascontiguousarray(np.stack([tgt.q for tgt in targets])), rows, cols,
                     lengths, cross)
-    return [kabsch(c) for c in cross]
+    return list(kabsch(cross))
 
 
 def rotation_power(rot: np.ndarray, s: float) -> np.ndarray:

@@ -32,3 +32,14 @@ def test_default_search_matches_exhaustive_on_real_outlines_at_their_sampling():
     excess = _excess(np.random.default_rng(34), 40, 100)
     assert np.max(excess) <= 0.02, excess
     assert np.mean(excess <= 0.005) >= 0.95, excess
+
+
+def test_the_first_level_after_the_screen_is_not_held_to_a_band_around_the_screens_warp():
+    # a real pair (bird against another class) where a band around the 50-sample screen's
+    # warp kept the full-resolution solve of the optimal seed in a worse path wholly inside
+    # the band: +3.3 % above the exhaustive search until that solve ran on the full grid
+    src, tgt, same = mpeg7_pairs(np.random.default_rng(2026), 10)[9]
+    assert not same
+    ref = exhaustive(src, tgt, 100)
+    got = ma.match(src, tgt, n_samples=100)
+    assert got.energy <= ref * 1.005, (got.energy, ref)

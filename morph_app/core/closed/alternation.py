@@ -6,14 +6,13 @@ while a round gains. From Python each round is about ten numpy and numba calls a
 banded fill of a few tenths of a millisecond (on a closed MPEG-7 pair at N = 100 that
 overhead was about as long as the fills); :func:`alternate_lean` runs the whole loop in one
 kernel: the path's cross-covariance (:func:`~morph_app.core.dp.pieces.path_cross`), its
-rotation, the turned target's Gram matrix and prefix sums, the band around the path, the
-fused fill (:func:`~morph_app.core.dp.kernels.fill_uniform`), the path and, where the path
-touches the band, the full grid, exactly as :class:`~morph_app.core.dp.lean.LeanDP` solves
-it.
+rotation, the turned target, the band around the path and the lean DP's own compiled solve
+(:func:`~morph_app.core.dp.lean.solve_in_band`: Gram matrix, prefix sums, fused fill, path
+and, where the path touches the band, the full grid).
 
-The turned target and its prefix sums come from
-:func:`~morph_app.core.rotation.rotate_rows` and :func:`~morph_app.core.dp.kernels.prefix_norms`,
-which the lean DP's callers use too, so both routes compute the same numbers.
+The target is turned by :func:`~morph_app.core.rotation.rotate_rows`, as the search's
+Python side turns it (:func:`~morph_app.core.rotation.turned`), so both routes compute the
+same numbers.
 
 It serves plane curves (``d = 2``: the rotation in closed form, as
 :func:`~morph_app.core.rotation.kabsch`) without a landmark term, on grids whose full fill
@@ -27,10 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..dp.band import band_rows, on_band_edge
+from ..dp.band import band_rows
 from ..dp.kernel_tier import links_fused_fill, quick
-from ..dp.kernels import backtrack, fill_uniform, gram_rows, prefix_norms
-from ..dp.lean import LeanDP
+from ..dp.lean import LeanDP, solve_in_band
 from ..dp.multires import MULTIRES_MIN_NODES
 from ..dp.pieces import path_cross
 from ..rotation import rotate_rows
@@ -57,18 +55,6 @@ def _plane_rotation(cross, out):
     out[0, 1] = -s
     out[1, 0] = s
     out[1, 1] = c
-
-
-@njit(cache=True, nogil=True)
-def _fill_path(t, u, gram, a_sum, b_sum, stencil, marks, flags, lo, hi, flag, H, pred):
-    """One lean fill within ``lo``/``hi`` and its path: (cost, rows, cols)."""
-    H[:, :] = np.inf
-    pred[:, :] = -1
-    H[0, 0] = 0.0
-    fill_uniform(t, u, gram, a_sum, b_sum, stencil, marks, flags, lo, hi, True, flag, H, pred,
-                 1, t.shape[0], 0, u.shape[0])
-    rows, cols = backtrack(pred, stencil[0])
-    return H[t.shape[0] - 1, u.shape[0] - 1], rows, cols
 
 
 @links_fused_fill
@@ -111,7 +97,6 @@ def alternate_lean(t, u, q0, a_sum, du, q1, stencil, marks, flags, band_width, r
     new_rot = np.empty((2, 2))
     cross = np.empty((2, 2))
     q1r = np.empty_like(q1)
-    b_sum = np.empty(n_nodes)
     lo = np.empty(m_nodes, dtype=np.int64)
     hi = np.empty(m_nodes, dtype=np.int64)
     full_lo = np.zeros(m_nodes, dtype=np.int64)
@@ -128,20 +113,16 @@ def alternate_lean(t, u, q0, a_sum, du, q1, stencil, marks, flags, band_width, r
         if moved <= rot_same:
             return rows, cols, cur_rot, cost, ENDED_STILL, solves
         rotate_rows(q1, new_rot, q1r)
-        gram_rows(q0, q1r, 0, q0.shape[0], gram)
-        prefix_norms(q1r, du, b_sum)
         solves += 1
         if band_width > 0:
             band_rows(t, u, t[rows], u[cols], band_width, lo, hi)
-            new_cost, new_rows, new_cols = _fill_path(t, u, gram, a_sum, b_sum, stencil, marks,
-                                                      flags, lo, hi, flag, H, pred)
-            if new_rows.shape[0] == 0 or on_band_edge(new_rows, new_cols, lo, hi, n_nodes):
-                new_cost, new_rows, new_cols = _fill_path(t, u, gram, a_sum, b_sum, stencil,
-                                                          marks, flags, full_lo, full_hi, flag,
-                                                          H, pred)
+            new_cost, new_rows, new_cols, _ = solve_in_band(
+                t, u, q0, a_sum, du, q1r, stencil, marks, flags, lo, hi, True, flag, gram, H,
+                pred)
         else:
-            new_cost, new_rows, new_cols = _fill_path(t, u, gram, a_sum, b_sum, stencil, marks,
-                                                      flags, full_lo, full_hi, flag, H, pred)
+            new_cost, new_rows, new_cols, _ = solve_in_band(
+                t, u, q0, a_sum, du, q1r, stencil, marks, flags, full_lo, full_hi, False, flag,
+                gram, H, pred)
         if new_rows.shape[0] == 0 or new_cost >= cost - cost_tie:
             return rows, cols, cur_rot, cost, ENDED_STILL, solves
         settled = cost - new_cost <= settle * max(new_cost, 1e-12)

@@ -17,9 +17,12 @@ result at least as good as that, much faster:
 2. **Keep every basin within a generous margin**: the local minima of the screened values
    around the circle of seeds whose value is at most ``best + max(SCREEN_RATIO * best,
    SCREEN_GAP)``, and refine each on a ladder of finer grids (halving down from the full
-   one): solved at its seed, guided by its coarser warp; those within half the level's
-   margin (``CLIMB_MARGIN``) then move by single samples of the level while a neighbour is
-   better, and the (narrowing) margin prunes at each level. The deepest ``FFT_SEEDS``
+   one): solved at its seed, on the first level after the screen on the full grid (a band
+   around the screen's warp missed a real pair's optimum by 3 %: the band-edge check cannot
+   see a better path lying wholly outside the band), on finer ones in a band around the
+   coarser warp; those within half the level's margin (``CLIMB_MARGIN``) then move by
+   single samples of the level while a neighbour is better, and the (narrowing) margin
+   prunes at each level. The deepest ``FFT_SEEDS``
    basins of the unwarped score at full resolution (and the deepest one's neighbours) join
    the survivors there, solved from their unwarped Procrustes rotation (the exhaustive
    search's start) with ``FFT_ROUNDS`` alternations.
@@ -755,9 +758,10 @@ class SeedSearch:
         if self.problem.exact:
             return self._exhaustive()
         survivors = self._screen(self._screen_level())
-        for level in self._ladder() if survivors else []:
+        for k, level in enumerate(self._ladder() if survivors else []):
             shrink = np.sqrt(SCREEN_SAMPLES / level.n)
-            survivors = self._refine(level, survivors, LEVEL_RATIO * shrink, LEVEL_GAP * shrink)
+            survivors = self._refine(level, survivors, LEVEL_RATIO * shrink, LEVEL_GAP * shrink,
+                                     guided=k > 0)
         if not survivors and self.problem.hard and self.n > SCREEN_SAMPLES:
             # hard landmarks that the coarse grids cannot place (pairs closer than their
             # spacing): screen every admissible seed on the full grid instead
@@ -924,17 +928,19 @@ class SeedSearch:
         return [self._level(k) for k in reversed(sizes[1:])] + [self.fine]
 
     def _refine(self, level: Level, cands: list[Solved], ratio: float, gap: float,
-                step: int | None = None, solved_here: bool = False) -> list[Solved]:
-        """Each candidate on ``level``: solved at its seed (guided by its coarser solution,
-        unless ``solved_here``), moved by ``step`` samples while a neighbour is better; then
-        the margin prunes."""
+                step: int | None = None, solved_here: bool = False,
+                guided: bool = True) -> list[Solved]:
+        """Each candidate on ``level``: solved at its seed (in a band around its coarser
+        solution where ``guided``, else on the full grid; not at all where ``solved_here``),
+        those within ``CLIMB_MARGIN`` of the margin moved by ``step`` samples while a
+        neighbour is better; then the margin prunes."""
         step = max(1, int(round(self.n / level.n))) if step is None else step
         out: dict[int, Solved] = {}
         solved = []
         for cand in cands:
             self.problem.check_cancel()
             here = cand if solved_here else level.solve(cand.index, cand.seed, cand.rotation,
-                                                        1, guide=cand)
+                                                        1, guide=cand if guided else None)
             if here is not None:
                 solved.append(here)
         solved = _survivors(solved, ratio * CLIMB_MARGIN, gap * CLIMB_MARGIN)

@@ -17,22 +17,58 @@ hands anything larger, and unguided grids large enough for the coarse-to-fine pa
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from ..errors import Cancelled, InternalError
 from ..landmarks import LandmarkTerm
-from .band import Band, band_around, path_touches_band
+from .band import Band, band_around, on_band_edge, path_touches_band
 from .fill import PARALLEL_MIN_WORK, WATCH_MIN_WORK
-from .kernel_tier import quick, uniform_fill
-from .kernels import backtrack, gram_rows, prefix_norms
+from .kernel_tier import links_fused_fill, quick, uniform_fill
+from .kernels import backtrack, fill_uniform, gram_rows, prefix_norms
 from .many import fill_many
 from .multires import MULTIRES_MIN_NODES
 from .prepare import Grids, is_uniform, prepare_landmarks, stencils
 from .solve import DPResult, solve_dp
 
-__all__ = ["LeanDP"]
+__all__ = ["LeanDP", "solve_in_band"]
 
 #: above this work (piece terms summed) a solve goes to ``solve_dp`` (watcher, all cores)
 LEAN_MAX_WORK = min(WATCH_MIN_WORK, PARALLEL_MIN_WORK)
+
+
+@links_fused_fill
+@njit(cache=True, nogil=True)
+def solve_in_band(t, u, q0, a_sum, du, q1, stencil, marks, flags, lo, hi, banded, flag, gram,
+                  H, pred):
+    """One lean solve without a landmark term: the Gram matrix and prefix sums of ``q1``
+    (N, d), the fused fill within ``lo``/``hi`` and its path; where ``banded`` and that
+    path touches the band, the full grid. Returns ``(cost, rows, cols, band_bound)``."""
+    n_nodes = u.shape[0]
+    gram_rows(q0, q1, np.int64(0), q0.shape[0], gram)
+    b_sum = np.empty(n_nodes)
+    prefix_norms(q1, du, b_sum)
+    cost, rows, cols = _fill_path(t, u, gram, a_sum, b_sum, stencil, marks, flags, lo, hi,
+                                  flag, H, pred)
+    if not banded or (rows.shape[0] > 0 and not on_band_edge(rows, cols, lo, hi, n_nodes)):
+        return cost, rows, cols, False
+    full_lo = np.zeros(t.shape[0], dtype=np.int64)
+    full_hi = np.full(t.shape[0], n_nodes - 1, dtype=np.int64)
+    cost, rows, cols = _fill_path(t, u, gram, a_sum, b_sum, stencil, marks, flags, full_lo,
+                                  full_hi, flag, H, pred)
+    return cost, rows, cols, True
+
+
+@njit(cache=True, nogil=True)
+def _fill_path(t, u, gram, a_sum, b_sum, stencil, marks, flags, lo, hi, flag, H, pred):
+    """One fused fill within ``lo``/``hi`` and its path: ``(cost, rows, cols)``."""
+    H[:, :] = np.inf
+    pred[:, :] = -1
+    H[0, 0] = 0.0
+    # typed constants, as in many.fill_many: literal ones would compile the fill again
+    fill_uniform(t, u, gram, a_sum, b_sum, stencil, marks, flags, lo, hi, np.bool_(True), flag,
+                 H, pred, np.int64(1), t.shape[0], np.int64(0), u.shape[0])
+    rows, cols = backtrack(pred, stencil[0])
+    return H[t.shape[0] - 1, u.shape[0] - 1], rows, cols
 
 
 class LeanDP:
@@ -166,6 +202,16 @@ class LeanDP:
             limits = None  # the coarse-to-fine pass: solve_dp's
         if limits is None or limits.cells() * self.piece_work >= LEAN_MAX_WORK:
             return self._delegate(q1, p1, term, guide, band, exact, cancel)
+        if term is None and not quick() and self.fills_full_grid():
+            # one compiled call: Gram, prefix sums, the banded fill, its path and, where the
+            # path touches the band, the full grid (the same kernels in the same order)
+            cost, ii, jj, band_bound = solve_in_band(
+                self.t, self.u, self.q0, self.a_sum, self.du, q1, self.stencil,
+                self._no_marks.marks, self._no_marks.flags, limits.lo, limits.hi,
+                limits is not self.full, self.flag, self.gram, self.H, self.pred)
+            if len(ii) == 0:
+                raise InternalError("no grid path on uniform grids without hard landmarks")
+            return DPResult(t=self.t[ii], u=self.u[jj], cost=float(cost), band_bound=band_bound)
         g = self._grids(q1, p1)
         lm = self._marks(term, g)
         cost = self._fill(g, lm, limits)
