@@ -43,3 +43,14 @@ def test_the_first_level_after_the_screen_is_not_held_to_a_band_around_the_scree
     ref = exhaustive(src, tgt, 100)
     got = ma.match(src, tgt, n_samples=100)
     assert got.energy <= ref * 1.005, (got.energy, ref)
+
+
+def test_settled_runners_up_climb_to_their_neighbours():
+    # a real pair whose optimal seed's basin reached the settle as a runner-up 1.3 % above
+    # the winner, two seeds from the optimum: +2.3 % above the exhaustive search until
+    # runners-up within SETTLE_CLIMB climbed too
+    src, tgt, same = mpeg7_pairs(np.random.default_rng(4242), 20)[19]
+    assert not same
+    ref = exhaustive(src, tgt, 100)
+    got = ma.match(src, tgt, n_samples=100)
+    assert got.energy <= ref * 1.005, (got.energy, ref)

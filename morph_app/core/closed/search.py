@@ -27,12 +27,13 @@ result at least as good as that, much faster:
    the survivors there, solved from their unwarped Procrustes rotation (the exhaustive
    search's start) with ``FFT_ROUNDS`` alternations.
 3. **Settle at full resolution**: each survivor within half the full level's margin
-   (``SETTLE_MARGIN``) alternates Procrustes and DP until no round gains; the winner's
-   neighbours ``±1`` are solved from its rotation, and the winner from its unwarped
-   Procrustes rotation, moving on while one is better. (The halved margins, the two FFT
-   rounds and the one unwarped restart cut a closed MPEG-7 pair's full-resolution DPs
-   from about 81 to 57 without changing the result on the 70 pairs checked against the
-   exhaustive search, worst 0.31 % above it, nor on the test families.)
+   (``SETTLE_MARGIN``) alternates Procrustes and DP until no round gains; from the winner
+   and from each settled runner-up within ``SETTLE_CLIMB`` of it, the neighbours ``±1``
+   are solved from its rotation, and it from its unwarped Procrustes rotation, moving on
+   while one is better. (Against the exhaustive search on 170 real MPEG-7 pairs at
+   N = 100 — the 70 the margins were set on and 100 held out — the worst is 0.65 % above
+   it and 98 % are within 0.5 %; the halved margins, the two FFT rounds and the single
+   unwarped restart save about a fifth of a pair's full-resolution DPs at no loss there.)
 
 The bound, stated plainly: the result is at least as good as the exhaustive optimum
 whenever the basin of the exhaustive optimal seed screens within the margin of the best
@@ -144,6 +145,10 @@ SETTLE_MARGIN = 0.5
 #: the settle restarts this many of (winner, its neighbours) from the unwarped Procrustes
 #: rotation, the exhaustive search's start (the neighbours from it added nothing measurable)
 SETTLE_UNWARPED = 1
+#: settled candidates within this share of the best value climb to their neighbours too (a
+#: survivor 1.3 % above the winner on a real pair climbed two seeds to the optimum, 2.3 %
+#: below the winner)
+SETTLE_CLIMB = 0.015
 #: smallest intermediate grid of the ladder
 LADDER_MIN = 64
 #: alternations of Procrustes and DP at full resolution (stops earlier once no round gains)
@@ -971,15 +976,28 @@ class SeedSearch:
         return best
 
     def _settle(self, cands: list[Solved]) -> Solved | None:
-        """Full resolution: each survivor alternated until no round gains; then, from the
-        winner, its neighbours ``±1`` from its rotation, and it and they from their unwarped
-        Procrustes rotations (the exhaustive search's start), settled the same way, moving
-        on while one is better; the best of all."""
+        """Full resolution: each survivor alternated until no round gains; then from each
+        settled one within ``SETTLE_CLIMB`` of the best (best first), its neighbours ``±1``
+        from its rotation, and it from its unwarped Procrustes rotation (the exhaustive
+        search's start), settled the same way, moving on while one is better; the best of
+        all."""
         settled = [self.fine.alternate(c, MAX_ROUNDS, settle=0.0) for c in cands]
         if not settled:
             return None
-        best = min(settled, key=lambda c: c.cost)
+        lowest = min(c.cost for c in settled)
+        limit = lowest + SETTLE_CLIMB * max(lowest, 0.0)
         tried: set[tuple[int, bool]] = set()
+        best = min(settled, key=lambda c: c.cost)
+        for start in sorted((c for c in settled if c.cost <= limit), key=lambda c: c.cost):
+            got = self._settle_climb(start, tried)
+            if got.cost < best.cost - COST_TIE:
+                best = got
+        return best
+
+    def _settle_climb(self, best: Solved, tried: set[tuple[int, bool]]) -> Solved:
+        """From a settled candidate: its neighbours ``±1`` (from its rotation) and the
+        unwarped restarts of ``SETTLE_UNWARPED`` of (it, its neighbours), each alternated
+        to the end, moving on while one is better (``tried``: the starts run already)."""
         while best.index >= 0:
             centre = best
             near = [(centre.index + off) % self.n for off in (0, -1, 1)]
