@@ -106,6 +106,7 @@ class LeanDP:
         self.du = np.diff(self.u)
         self.full = Band.full(m, n)
         self.piece_work = len(self.stencil[2]) + 2 * len(self.steps)
+        self.full_work = m * n * self.piece_work  # the full grid's cells times pieces
         self.flag = np.zeros(1, dtype=np.uint8)
         # Gram matrix and tables, allocated on the first lean solve and dropped before a
         # solve goes to solve_dp (which allocates its own: no doubled peak on large grids)
@@ -121,10 +122,15 @@ class LeanDP:
         """The kernels' (empty) landmark arrays of a solve without a landmark term."""
         return self._no_marks
 
+    def _work(self, limits: Band) -> int:
+        # the full band's count is known (summing a band costs as much as a small solve's
+        # Python)
+        return self.full_work if limits is self.full else limits.cells() * self.piece_work
+
     def fills_full_grid(self) -> bool:
         """Whether a full-grid solve stays lean (below ``LEAN_MAX_WORK``; larger ones go to
         ``solve_dp``)."""
-        return self.full.cells() * self.piece_work < LEAN_MAX_WORK
+        return self.full_work < LEAN_MAX_WORK
 
     @property
     def gram(self) -> np.ndarray:
@@ -200,7 +206,7 @@ class LeanDP:
             limits = band_around(self.t, self.u, guide, int(band))
         elif min(len(self.t), len(self.u)) >= MULTIRES_MIN_NODES:
             limits = None  # the coarse-to-fine pass: solve_dp's
-        if limits is None or limits.cells() * self.piece_work >= LEAN_MAX_WORK:
+        if limits is None or self._work(limits) >= LEAN_MAX_WORK:
             return self._delegate(q1, p1, term, guide, band, exact, cancel)
         if term is None and not quick() and self.fills_full_grid():
             # one compiled call: Gram, prefix sums, the banded fill, its path and, where the
@@ -219,7 +225,7 @@ class LeanDP:
         ii, jj = backtrack(self.pred, self.steps)
         if limits is not self.full and path_touches_band(ii, jj, limits, len(self.u)):
             band_bound = True
-            if self.full.cells() * self.piece_work >= LEAN_MAX_WORK:
+            if self.full_work >= LEAN_MAX_WORK:
                 return self._delegate(q1, p1, term, None, 0, True, cancel, band_bound=True)
             cost = self._fill(g, lm, self.full)
             ii, jj = backtrack(self.pred, self.steps)
@@ -263,7 +269,7 @@ class LeanDP:
         terms = [None] * count if terms is None else list(terms)
         if p1s.shape[:1] != (count,) or len(terms) != count:
             raise InternalError(f"{count} targets, {len(p1s)} positions, {len(terms)} terms")
-        work = self.full.cells() * self.piece_work
+        work = self.full_work
         chunk = max(1, int(LEAN_MAX_WORK // work))
         out: list[DPResult] = []
         for c0 in range(0, count, chunk):
