@@ -4,7 +4,8 @@
    one class): ``ma.match(a, b, n_samples=100)`` — match plus the distance that
    ``distance_matrix`` reports (the great-circle angle of the aligned pair, docs/design.md
    §2) — against fdasrsf's ``elastic_distance_curve(beta1, beta2, closed=1)`` on the same
-   pairs in the same run: wall and CPU seconds per pair, and their ratio.
+   pairs in the same run, pair by pair interleaved: wall and CPU seconds per pair, and
+   their ratio.
 2. **Throughput.** Pairs per second on one core (section 1's pairs, serial) and on all cores
    (``distance_matrix(..., jobs=cores)`` on a sub-database of ``--classes`` classes × 20
    shapes); the projected time of all 844 350 pairs of the 1 300 shapes from each.
@@ -98,18 +99,17 @@ def main() -> None:
         i, j = rng.choice(per, 2, replace=False)
         pairs.append((curves[c0, i], curves[c1, j]))
     ours(*pairs[0])  # compiled kernels loaded
-    wall, cpu = [], []
-    for a, b in pairs:
+    fda_distance(pairs[0])  # fdasrsf imported and its kernels loaded
+    wall, cpu, fda_wall, fda_cpu = [], [], [], []
+    for k, (a, b) in enumerate(pairs):
         t0, c0 = time.perf_counter(), time.process_time()
         ours(a, b)
         wall.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
-    fda_distance(pairs[0])  # fdasrsf imported and its kernels loaded
-    fda_wall, fda_cpu = [], []
-    for a, b in pairs[:args.fda_pairs]:
-        t0 = time.perf_counter()
-        fda_cpu.append(fda_distance((a, b))[1])
-        fda_wall.append(time.perf_counter() - t0)
+        if k < args.fda_pairs:  # interleaved: a change of load falls on both alike
+            t0 = time.perf_counter()
+            fda_cpu.append(fda_distance((a, b))[1])
+            fda_wall.append(time.perf_counter() - t0)
     ours_pair = float(np.mean(wall))
     fda_pair = float(np.mean(fda_wall))
     rows = [["ours: match + distance (mean)", f"{1e3 * np.mean(wall):.1f}",
