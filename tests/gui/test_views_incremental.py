@@ -193,18 +193,24 @@ def test_the_list_greys_and_clears_every_audited_row_at_once(many, qtbot):
         assert changes == [(0, N_PAIRS - 1, lst.table.columnCount() - 1)]
 
 
-def test_an_edit_that_drops_the_audit_builds_each_row_once(many, qtbot, monkeypatch):
+def test_an_edit_that_drops_the_audit_removes_one_row_and_tells_the_views_once(many, qtbot):
     window = many
     lst, doc = window.landmark_list, window.doc
     window.audit._show(_audit(doc))  # what a finished audit does
     assert lst.audit is not None
-    built = []
-    original = lst._set_row
-    monkeypatch.setattr(lst, "_set_row", lambda i, *a: (built.append(i), original(i, *a)))
+    model = lst.table.model()
+    removed, changes = [], []
+    model.rowsRemoved.connect(lambda _parent, first, last: removed.append((first, last)))
+    model.dataChanged.connect(
+        lambda tl, br, _roles=(): changes.append((tl.row(), br.row(), tl.column(),
+                                                  br.column())))
     window.push(edits.remove_landmark(doc, 40))  # the audited pairs change: bars go
     lst.flush()
     assert lst.audit is None
     fresh = LandmarkList(doc, lambda _edit: None)
     qtbot.addWidget(fresh)
     assert _rows(lst.table) == _rows(fresh.table)
-    assert len(built) == len(set(built)) <= len(doc.landmarks)
+    # the deleted pair's row goes (no other row is removed or rebuilt); the views hear of
+    # the renamed rows' names and of the rows whose bars went, once each
+    assert removed == [(40, 40)]
+    assert changes == [(40, N_PAIRS - 2, 0, 0), (0, N_PAIRS - 2, 0, 4)]

@@ -18,11 +18,12 @@ from PySide6.QtWidgets import QStyledItemDelegate
 
 from ...model.curves.audit_state import AuditView, audit_request, run_audit, run_audit_parallel
 from ...model.curves.document import Document
+from ...model.curves.landmark_rows import STALE_WORDS, cost_text, state_words
 from ..common import solver_pool
 from ..common.jobs import JobContext, JobRunner
 
 __all__ = ["AuditController", "CostBarDelegate", "BAR_ROLE", "FLAG_ROLE", "STALE_ROLE",
-           "STALE_WORDS", "cost_text", "decorate_cost", "state_words", "AUDIT_DELAY_S"]
+           "STALE_WORDS", "cost_text", "state_words", "AUDIT_DELAY_S"]
 
 BAR_ROLE = int(Qt.ItemDataRole.UserRole) + 1    # float in [0, 1], or None: no bar
 FLAG_ROLE = int(Qt.ItemDataRole.UserRole) + 2   # bool: the flagged pair
@@ -136,41 +137,3 @@ class CostBarDelegate(QStyledItemDelegate):
             painter.fillRect(r, QColor(colour.red(), colour.green(), colour.blue(), 110))
             painter.restore()
         super().paint(painter, option, index)
-
-
-def decorate_cost(item, row, energy: float, stale: bool = False) -> None:
-    """Put an :class:`~morph_app.model.curves.audit_state.AuditRow` (or None) on a cost cell;
-    ``stale``: it is the audit of a superseded solve (greyed, and the tooltip says so)."""
-    item.setData(STALE_ROLE, bool(stale))
-    if row is None:
-        item.setData(BAR_ROLE, None)
-        item.setData(FLAG_ROLE, False)
-        item.setToolTip("The cost bar appears after the audit of the current solve (a "
-                        "background job after each solve)")
-        return
-    item.setData(BAR_ROLE, row.fraction if row.fraction > 0.0 else None)
-    item.setData(FLAG_ROLE, row.flagged)
-    tip = row.tooltip(energy)
-    item.setToolTip((STALE_WORDS + "\n\n" + tip) if stale else tip)
-
-
-STALE_WORDS = ("the audit of the previous solve (greyed): the audit of the current one is "
-               "on its way")
-
-
-def cost_text(row) -> str:
-    """The cost cell's text ("" before the audit; "0" for a pair that costs nothing)."""
-    if row is None:
-        return ""
-    return "0" if row.cost == 0.0 else f"{row.cost:.3g}"
-
-
-def state_words(row) -> str | None:
-    """What the state column says about an audited pair, or None (nothing to add)."""
-    if row is None:
-        return None
-    if row.flagged:
-        return "costs far more!"
-    if row.contradictory:
-        return "contradictory?"
-    return None

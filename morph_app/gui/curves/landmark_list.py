@@ -1,21 +1,24 @@
-"""The side list of landmark pairs: parameters (editable), matched state, crossings."""
+"""The side list of landmark pairs: parameters (editable), matched state, crossings.
+
+The rows come from a :class:`~morph_app.model.curves.landmark_rows.LandmarkRows` snapshot
+through a Qt table model (:class:`LandmarkTableModel`): a cell is computed when a view
+asks for it, so an edit among a thousand pairs builds no row (a deleted pair is one
+``beginRemoveRows``/``endRemoveRows``; the views redraw the rows in sight).
+"""
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from collections.abc import Set as AbstractSet
-from dataclasses import dataclass
 
 import numpy as np
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import QAbstractTableModel, QModelIndex, Qt, Signal
 from PySide6.QtGui import QBrush, QColor
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QHBoxLayout,
     QHeaderView,
     QPushButton,
-    QTableWidget,
-    QTableWidgetItem,
+    QTableView,
     QVBoxLayout,
     QWidget,
 )
@@ -23,22 +26,22 @@ from PySide6.QtWidgets import (
 from ...model import palette
 from ...model.curves import edits
 from ...model.curves.document import Document
-from ..common.drag_throttle import DragThrottle
-from .landmark_audit import (
-    STALE_WORDS,
-    CostBarDelegate,
-    cost_text,
-    decorate_cost,
-    state_words,
+from ...model.curves.landmark_rows import (
+    COLUMNS,
+    COST,
+    EDITABLE,
+    STATE,
+    LandmarkRows,
+    removed_at,
 )
+from ..common.drag_throttle import DragThrottle
+from .landmark_audit import BAR_ROLE, FLAG_ROLE, STALE_ROLE, CostBarDelegate
 
-__all__ = ["LandmarkList"]
+__all__ = ["LandmarkList", "LandmarkTable", "LandmarkTableModel"]
 
-_COLS = ("pair", "source s0", "target s1", "state", "cost")
-_COST = _COLS.index("cost")
-_STATE = _COLS.index("state")
-_ALL_COLS = tuple(range(len(_COLS)))
-_AUDIT_COLS = (_STATE, _COST)  # what the audit changes in a row
+_COLS = COLUMNS
+_COST = COST
+_STATE = STATE
 COST_COLUMN_PX = 76
 
 
@@ -64,13 +67,12 @@ class LandmarkList(QWidget):
         super().__init__(parent)
         self.doc = doc
         self._push = push
-        self._updating = False
-        self._shown = _RowState.empty()  # what the rows show now
-        self._pairs: tuple = ()  # the pairs they show
+        self._pairs: tuple = ()  # the pairs the rows show
         self.audit = None  # the AuditView shown in the cost column (None: not audited)
         self.audit_stale = False  # it is the audit of a superseded solve (greyed)
-        self.table = QTableWidget(0, len(_COLS), self)
-        self.table.setHorizontalHeaderLabels(list(_COLS))
+        self.model = LandmarkTableModel(self._on_cell_edited, self)
+        self.table = LandmarkTable(self)
+        self.table.setModel(self.model)
         # numbers and labels as wide as they need, the state words the rest; one line a
         # row (a wrapped "costs far more!" doubled the rows: 2.5 showed at 1280×800)
         header = self.table.horizontalHeader()
@@ -92,8 +94,8 @@ class LandmarkList(QWidget):
         self.table.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)
         self.table.setToolTip("Landmark pairs in the curves' reference parameters [0, 1]; "
                               "double-click a number to type a new one")
-        self.table.itemChanged.connect(self._on_item_changed)
-        self.table.itemSelectionChanged.connect(self.sigSelectionChanged)
+        self.table.selectionModel().selectionChanged.connect(
+            lambda *_args: self.sigSelectionChanged.emit())
         self.table.setItemDelegateForColumn(_COST, CostBarDelegate(self.table))
         self.delete_btn = QPushButton("Delete")
         self.delete_btn.setToolTip("Delete the selected pair (Del)")
@@ -119,118 +121,32 @@ class LandmarkList(QWidget):
         self._follow.flush()
 
     def _refresh(self, _value=None, redo: tuple[int, ...] = ()) -> None:
-        """Show the document's pairs, rebuilding only the rows that changed (and ``redo``).
+        """Show the document's pairs, telling the views of the rows that changed (and
+        ``redo``).
 
         What each row shows is compared as arrays (parameters, matched, crossing, the audit
-        row, greyed) with what was shown: an edit of one pair among a thousand rebuilds
-        one row, and the comparison costs no Python loop over the pairs.
+        row, greyed) with what was shown; the views are told once, of the rows from the
+        first changed to the last. A pair deleted (or put back) in the middle removes (or
+        inserts) its row: the later rows move with their pairs, and only their names (by
+        index) change.
         """
-        self._updating = True
-        try:
-            doc = self.doc
-            lms = doc.landmarks
-            n = len(lms)
-            gone = _removed_at(self._pairs, lms)
-            came = None if gone is not None else _removed_at(lms, self._pairs)
-            if gone is not None and self.table.rowCount() == n + 1:
-                # one pair deleted: its row goes, the later rows move up with their
-                # pairs and only their names (by index) change
-                self.table.removeRow(gone)
-                self._shown = self._shown.without(gone)
-                self._rename(gone, n)
-            elif came is not None and came < n - 1 and self.table.rowCount() == n - 1:
-                # one pair put back in the middle (undo of a deletion): a new row, the
-                # later ones move down with their pairs and are renamed
-                self.table.insertRow(came)
-                self._shown = self._shown.with_new_row(came)
-                self._rename(came + 1, n)
-            if self.table.rowCount() != n:
-                self.table.setRowCount(n)
-            found = doc.crossings()  # exactly what the core refuses as hard landmarks
-            shown = _RowState.of(doc, found, self.audit, self.audit_stale)
-            changed = shown.changed_from(self._shown)
-            # rows whose audit alone changed (bars that came, went or greyed) get their
-            # state and cost cells again, the other three stay
-            audit_only = set(np.intersect1d(changed, shown.audit_only_from(self._shown))
-                             .tolist()) - set(redo)
-            if redo:
-                changed = np.union1d(changed, [i for i in redo if 0 <= i < n]).astype(int)
-            self._set_rows(changed.tolist(), shown, found, audit_only)
-            self._shown = shown
-            self._pairs = lms
-        finally:
-            self._updating = False
-
-    def _rename(self, start: int, stop: int) -> None:
-        """Name rows ``start`` to ``stop - 1`` by their index, telling the views once."""
-        if start >= stop:
-            return
-        model = self.table.model()
-        quiet = model.blockSignals(True)
-        try:
-            for k in range(start, stop):
-                item = self.table.item(k, 0)
-                if item is not None:
-                    item.setText(palette.label_for(k))
-        finally:
-            model.blockSignals(quiet)
-        model.dataChanged.emit(model.index(start, 0), model.index(stop - 1, 0))
-
-    def _set_rows(self, rows: list[int], shown: _RowState, found,
-                  audit_only: AbstractSet[int] = frozenset()) -> None:
-        """Build the cells of ``rows``, then tell the views once.
-
-        Each cell's change told the table's views on its own (a repaint request and the
-        header's look at the column): 0.25 ms a cell, 1.4 s when an edit greys or clears
-        a thousand audited rows. The model is quiet while the cells are set, then says
-        once that the rows from the first to the last changed (what the views do for
-        every cell, done once for the range).
-        """
-        if len(rows) <= 1:
-            for i in rows:
-                self._set_row(i, shown, found, _AUDIT_COLS if i in audit_only else _ALL_COLS)
-            return
-        model = self.table.model()
-        quiet = model.blockSignals(True)
-        try:
-            for i in rows:
-                self._set_row(i, shown, found, _AUDIT_COLS if i in audit_only else _ALL_COLS)
-        finally:
-            model.blockSignals(quiet)
-        model.dataChanged.emit(model.index(min(rows), 0),
-                               model.index(max(rows), self.table.columnCount() - 1))
-
-    def _set_row(self, i: int, shown: _RowState, found,
-                 cols: tuple[int, ...] = _ALL_COLS) -> None:
-        """Build row ``i``'s cells (those of the columns ``cols``)."""
-        pair = self.doc.landmarks[i]
-        s0, s1 = shown.params[i]
-        crossing = bool(shown.crossing[i])
-        audited = shown.audited[i]
-        state = "matched" if pair.matched else "unmatched (predicted)"
-        state = state_words(audited) or state
-        if crossing:
-            state = "crossing!"
-        cells = [palette.label_for(i), f"{s0:.4f}", f"{s1:.4f}", state, cost_text(audited)]
-        stale = self.audit_stale and audited is not None
-        for col in cols:
-            it = QTableWidgetItem(cells[col])
-            it.setFlags(_EDITABLE if col in (1, 2) else _SHOWN)
-            if crossing:
-                it.setForeground(QBrush(QColor(200, 0, 0)))
-                it.setToolTip(f"{found.message}: no increasing warp honours "
-                              "them all (soft landmarks pull as far as they can)")
-            elif col == 2 and not pair.matched:
-                it.setForeground(QBrush(QColor(130, 130, 130)))
-                it.setToolTip("Predicted by the current match; drag the marker or "
-                              "type a value to match it")
-            if stale and col in (_STATE, _COST):
-                it.setForeground(QBrush(QColor(150, 150, 150)))
-                it.setToolTip(STALE_WORDS)
-            if col == _COST:
-                energy = self.audit.energy if audited and self.audit is not None else 0.0
-                decorate_cost(it, audited, energy, stale)
-            self.table.setItem(i, col, it)
+        doc = self.doc
+        model = self.model
+        lms = doc.landmarks
+        n = len(lms)
+        gone = removed_at(self._pairs, lms)
+        came = None if gone is not None else removed_at(lms, self._pairs)
+        if gone is not None and model.rowCount() == n + 1:
+            model.remove_row(gone)
+        elif came is not None and came < n - 1 and model.rowCount() == n - 1:
+            model.insert_row(came)
+        found = doc.crossings()  # exactly what the core refuses as hard landmarks
+        rows = LandmarkRows.of(doc, found, self.audit, self.audit_stale)
+        changed = rows.changed_from(model.rows)
+        if redo:
+            changed = np.union1d(changed, [i for i in redo if 0 <= i < n]).astype(int)
+        model.show_rows(rows, changed)
+        self._pairs = lms
 
     def set_audit(self, view) -> None:
         """Show an :class:`~morph_app.model.curves.audit_state.AuditView` (None clears the bars)."""
@@ -243,16 +159,14 @@ class LandmarkList(QWidget):
             self.audit_stale = bool(stale)
             self._refresh()
 
-    def _on_item_changed(self, item: QTableWidgetItem) -> None:
-        if self._updating:
-            return
-        i, col = item.row(), item.column()
-        if i >= len(self.doc.landmarks) or col not in (1, 2):
+    def _on_cell_edited(self, i: int, col: int, text: str) -> None:
+        """A number typed in row ``i``'s ``s0`` or ``s1`` cell."""
+        if i >= len(self.doc.landmarks) or col not in EDITABLE:
             return
         try:
-            value = float(item.text())
+            value = float(text)
         except ValueError:
-            self.sigMessage.emit(f"landmark {palette.label_for(i)}: {item.text()!r} is not a "
+            self.sigMessage.emit(f"landmark {palette.label_for(i)}: {text!r} is not a "
                                  "number")
             self._refresh(redo=(i,))  # the cell goes back
             return
@@ -262,7 +176,7 @@ class LandmarkList(QWidget):
             self._refresh(redo=(i,))
             return
         s0, s1 = self.doc.pair_params(i)
-        if col == 1:
+        if col == EDITABLE[0]:
             s0 = value
             s1 = self.doc.landmarks[i].s1  # editing s0 keeps an unmatched pair unmatched
         else:
@@ -285,98 +199,168 @@ class LandmarkList(QWidget):
             self._push(edits.clear_landmarks(self.doc))
 
 
-# a cell's flags, made once (enum arithmetic cost a fifth of building a row)
+# a cell's flags, made once
 _SHOWN = Qt.ItemFlag.ItemIsSelectable | Qt.ItemFlag.ItemIsEnabled
 _EDITABLE = _SHOWN | Qt.ItemFlag.ItemIsEditable
+_DISPLAY = int(Qt.ItemDataRole.DisplayRole)
+_EDIT = int(Qt.ItemDataRole.EditRole)
+_TOOLTIP = int(Qt.ItemDataRole.ToolTipRole)
+_FOREGROUND = int(Qt.ItemDataRole.ForegroundRole)
+_ROLES = frozenset((_DISPLAY, _EDIT, _TOOLTIP, _FOREGROUND, BAR_ROLE, FLAG_ROLE, STALE_ROLE))
+_HEADER = {k: name for k, name in enumerate(_COLS)}
 
 
-@dataclass(frozen=True)
-class _RowState:
-    """What the rows show, as arrays: ``params`` (n, 2) (the predicted partner of an
-    unmatched pair), ``matched`` and ``crossing`` (n,), ``audited`` (each row's audit row
-    or None) with their ``ids`` (0 for None), ``stale`` (the audit greyed) and
-    ``message`` (the crossing rows' tooltip)."""
+class LandmarkTableModel(QAbstractTableModel):
+    """The landmark list's rows as a Qt model of a
+    :class:`~morph_app.model.curves.landmark_rows.LandmarkRows` snapshot.
 
-    params: np.ndarray
-    matched: np.ndarray
-    crossing: np.ndarray
-    audited: list
-    ids: np.ndarray
-    stale: bool
-    message: str | None
+    Each cell is computed when a view asks for it (text, tooltip, colour, and the cost
+    column's bar roles ``BAR_ROLE``, ``FLAG_ROLE``, ``STALE_ROLE``), so showing new rows
+    costs the rows in sight. A number typed in an ``s0``/``s1`` cell goes to
+    ``edited(row, column, text)``; the cell shows the snapshot, so a refused number
+    goes back by itself.
 
-    @classmethod
-    def empty(cls) -> _RowState:
-        return cls(np.zeros((0, 2)), np.zeros(0, bool), np.zeros(0, bool), [],
-                   np.zeros(0, dtype=np.int64), False, None)
+    Parameters
+    ----------
+    edited : callable
+        ``edited(row, column, text)``, called for text typed in an editable cell.
+    """
 
-    @classmethod
-    def of(cls, doc: Document, found, audit, stale: bool) -> _RowState:
-        params, matched = doc.pair_param_array()
-        n = len(params)
-        if audit is not None and audit.pairs != tuple((p.s0, p.s1) for p in doc.landmarks
-                                                      if p.matched):
-            # the audit of other pairs: its rows name pairs by their former indices, and
-            # the audit controller drops it in the same event (an edit's first refresh
-            # shows what its second shows, instead of rebuilding a thousand rows twice)
-            audit = None
-        crossing = np.zeros(n, dtype=bool)
-        crossing[[i for i in found.indices if i < n]] = True
-        if audit is None:
-            audited = [None] * n
-            ids = np.zeros(n, dtype=np.int64)
-        else:
-            audited = [audit.row(i) for i in range(n)]
-            ids = np.fromiter((0 if a is None else id(a) for a in audited), np.int64, n)
-        return cls(params, matched, crossing, audited, ids, bool(stale),
-                   found.message if crossing.any() else None)
+    def __init__(self, edited: Callable[[int, int, str], None], parent=None):
+        super().__init__(parent)
+        self._edited = edited
+        self.rows = LandmarkRows.empty()  # what the rows show
+        self._brushes: dict[tuple[int, int, int], QBrush] = {}
 
-    def without(self, i: int) -> _RowState:
-        """The rows but row ``i`` (a deleted pair)."""
-        return _RowState(np.delete(self.params, i, axis=0), np.delete(self.matched, i),
-                         np.delete(self.crossing, i), self.audited[:i] + self.audited[i + 1:],
-                         np.delete(self.ids, i), self.stale, self.message)
+    # -- changes --------------------------------------------------------------------------
+    def remove_row(self, i: int) -> None:
+        """Row ``i`` goes (its pair was deleted); the later rows move up and are renamed."""
+        n = len(self.rows)
+        self.beginRemoveRows(QModelIndex(), i, i)
+        self.rows = self.rows.without(i)
+        self.endRemoveRows()
+        if i < n - 1:
+            self.dataChanged.emit(self.index(i, 0), self.index(n - 2, 0))
 
-    def with_new_row(self, i: int) -> _RowState:
-        """The rows with an empty row ``i`` before the others from ``i`` on (a pair put
-        back): it differs from every row state, so it is built."""
-        return _RowState(np.insert(self.params, i, np.nan, axis=0),
-                         np.insert(self.matched, i, False), np.insert(self.crossing, i, False),
-                         self.audited[:i] + [None] + self.audited[i:],
-                         np.insert(self.ids, i, -1), self.stale, self.message)
+    def insert_row(self, i: int) -> None:
+        """An empty row ``i`` before the others from ``i`` on (a pair put back), which
+        :meth:`show_rows` fills; the later rows move down and are renamed."""
+        n = len(self.rows)
+        self.beginInsertRows(QModelIndex(), i, i)
+        self.rows = self.rows.with_new_row(i)
+        self.endInsertRows()
+        if i < n:
+            self.dataChanged.emit(self.index(i + 1, 0), self.index(n, 0))
 
-    def audit_only_from(self, old: _RowState) -> np.ndarray:
-        """Indices of the rows that show what they showed in ``old`` but for the audit
-        (its row, greyed): only their state and cost cells differ."""
-        k = min(len(self.matched), len(old.matched))
-        same = (np.all(self.params[:k] == old.params[:k], axis=1)
-                & (self.matched[:k] == old.matched[:k])
-                & (self.crossing[:k] == old.crossing[:k]))
-        if self.message != old.message:
-            same &= ~self.crossing[:k]  # their tooltip names the crossing
-        return np.flatnonzero(same)
+    def show_rows(self, rows: LandmarkRows, changed) -> None:
+        """Show ``rows``: rows past the end are added or removed there, and the views are
+        told once of the rows from the first to the last of ``changed``."""
+        old, n = len(self.rows), len(rows)
+        if n > old:
+            self.beginInsertRows(QModelIndex(), old, n - 1)
+            self.rows = rows
+            self.endInsertRows()
+        elif n < old:
+            self.beginRemoveRows(QModelIndex(), n, old - 1)
+            self.rows = rows
+            self.endRemoveRows()
+        self.rows = rows
+        changed = [i for i in np.asarray(changed, dtype=int).tolist() if i < min(old, n)]
+        if changed:
+            self.dataChanged.emit(self.index(min(changed), 0),
+                                  self.index(max(changed), len(_COLS) - 1))
 
-    def changed_from(self, old: _RowState) -> np.ndarray:
-        """Indices of the rows that show something else than in ``old``."""
-        n, k = len(self.matched), min(len(self.matched), len(old.matched))
-        diff = np.ones(n, dtype=bool)
-        a, b = self.params[:k], old.params[:k]
-        diff[:k] = (np.any(a != b, axis=1) | (self.matched[:k] != old.matched[:k])
-                    | (self.crossing[:k] != old.crossing[:k]) | (self.ids[:k] != old.ids[:k]))
-        if self.stale != old.stale:
-            diff[:k] |= self.ids[:k] != 0  # the audited rows turn grey or back
-        if self.message != old.message:
-            diff[:k] |= self.crossing[:k]  # their tooltip
-        return np.flatnonzero(diff)
+    # -- QAbstractTableModel --------------------------------------------------------------
+    def rowCount(self, parent=QModelIndex()) -> int:  # noqa: B008 (Qt's signature)
+        return 0 if parent.isValid() else len(self.rows)
 
+    def columnCount(self, parent=QModelIndex()) -> int:  # noqa: B008
+        return 0 if parent.isValid() else len(_COLS)
 
-def _removed_at(old: tuple, new: tuple) -> int | None:
-    """The index of the one pair of ``old`` missing from ``new`` (the others the same
-    objects in the same order), or None."""
-    if len(new) != len(old) - 1:
+    def headerData(self, section, orientation, role=Qt.ItemDataRole.DisplayRole):
+        if orientation == Qt.Orientation.Horizontal and int(role) == _DISPLAY:
+            return _HEADER.get(section)
         return None
-    i = next((k for k, (a, b) in enumerate(zip(old, new, strict=False)) if a is not b),
-             len(new))
-    if all(a is b for a, b in zip(old[i + 1:], new[i:], strict=True)):
-        return i
-    return None
+
+    def flags(self, index):
+        return _EDITABLE if index.column() in EDITABLE else _SHOWN
+
+    def data(self, index, role=Qt.ItemDataRole.DisplayRole):
+        role = int(role)
+        if role not in _ROLES:
+            return None
+        i, col = index.row(), index.column()
+        rows = self.rows
+        if not 0 <= i < len(rows):
+            return None
+        if role == _DISPLAY or role == _EDIT:
+            return rows.text(i, col)
+        if role == _TOOLTIP:
+            return rows.tooltip(i, col) or None
+        if role == _FOREGROUND:
+            rgb = rows.colour(i, col)
+            if rgb is None:
+                return None
+            brush = self._brushes.get(rgb)
+            if brush is None:
+                brush = self._brushes[rgb] = QBrush(QColor(*rgb))
+            return brush
+        if col != _COST:
+            return None
+        bar, flagged, stale = rows.cost_bar(i)
+        return bar if role == BAR_ROLE else flagged if role == FLAG_ROLE else stale
+
+    def setData(self, index, value, role=Qt.ItemDataRole.EditRole) -> bool:
+        if int(role) != _EDIT or index.column() not in EDITABLE:
+            return False
+        self._edited(index.row(), index.column(), str(value))
+        return True
+
+
+class LandmarkTable(QTableView):
+    """The landmark list's view, with the calls of a ``QTableWidget`` that scripts and
+    tests read it by: :meth:`rowCount`, :meth:`columnCount`, :meth:`item`."""
+
+    def rowCount(self) -> int:
+        return self.model().rowCount()
+
+    def columnCount(self) -> int:
+        return self.model().columnCount()
+
+    def item(self, row: int, column: int) -> LandmarkCell | None:
+        """The cell at ``row``, ``column`` (None outside the table)."""
+        index = self.model().index(row, column)
+        return LandmarkCell(index) if index.isValid() else None
+
+
+class LandmarkCell:
+    """One cell of a :class:`LandmarkTable`, read as a ``QTableWidgetItem`` (``text``,
+    ``toolTip``, ``foreground``, ``flags``, ``data``; ``setText`` types a value)."""
+
+    def __init__(self, index):
+        self._index = index
+
+    def row(self) -> int:
+        return self._index.row()
+
+    def column(self) -> int:
+        return self._index.column()
+
+    def text(self) -> str:
+        return self._index.data(Qt.ItemDataRole.DisplayRole) or ""
+
+    def toolTip(self) -> str:
+        return self._index.data(Qt.ItemDataRole.ToolTipRole) or ""
+
+    def foreground(self) -> QBrush:
+        brush = self._index.data(Qt.ItemDataRole.ForegroundRole)
+        return QBrush() if brush is None else QBrush(brush)
+
+    def flags(self):
+        return self._index.flags()
+
+    def data(self, role):
+        return self._index.data(role)
+
+    def setText(self, text: str) -> None:
+        self._index.model().setData(self._index, text, Qt.ItemDataRole.EditRole)
