@@ -12,8 +12,9 @@ every text can still be read as its marker's.
 from __future__ import annotations
 
 import numpy as np
-from PySide6.QtCore import QLineF, QPointF, QRectF
-from PySide6.QtGui import QColor, QFontMetricsF, QPainter, QPen, QStaticText
+import pyqtgraph as pg
+from PySide6.QtCore import QPointF, QRectF
+from PySide6.QtGui import QColor, QFontMetricsF, QPainter, QPainterPath, QPen, QStaticText
 from PySide6.QtWidgets import QGraphicsObject
 
 from ...model.labels import LabelPlacer
@@ -45,8 +46,9 @@ class LabelLayer(QGraphicsObject):
         self._corners = np.zeros((0, 2))
         self._leaders = np.zeros((0, 4))
         self._lines_of = np.zeros((0, 4))  # each label's leader line, NaN where none
-        self._qlines: list[QLineF | None] = []  # the same as Qt lines, made once each
-        self._leader_lines: list[QLineF] = []  # those drawn (built per layout, not paint)
+        # the leaders cut to the view box, as one path (built at the first paint after a
+        # layout, for the view box's rectangle then): see _leader_path_in
+        self._leader_path: tuple[tuple[float, float, float, float], QPainterPath] | None = None
         self._sizes_of: tuple[list[str], np.ndarray] = ([], np.zeros((0, 2)))
         self._leader_pen = QPen(QColor(120, 120, 120, 110), 0)  # cosmetic: 1 pixel wide
         self._static: dict[str, QStaticText] = {}
@@ -69,15 +71,12 @@ class LabelLayer(QGraphicsObject):
         """``(m, 2)`` pixel width and height of each text's box (margin included)."""
         if texts == self._sizes_of[0]:  # every edit and repaint asks for the same texts
             return self._sizes_of[1]
-        out = np.empty((len(texts), 2))
-        for k, text in enumerate(texts):
-            size = self._sizes.get(text)
-            if size is None:
-                r = self._metrics.boundingRect(text)
-                size = (max(self._metrics.horizontalAdvance(text), r.width())
-                        + 2 * LABEL_MARGIN, self._metrics.height() + 2 * LABEL_MARGIN)
-                self._sizes[text] = size
-            out[k] = size
+        known = self._sizes
+        for text in set(texts).difference(known):
+            r = self._metrics.boundingRect(text)
+            known[text] = (max(self._metrics.horizontalAdvance(text), r.width())
+                           + 2 * LABEL_MARGIN, self._metrics.height() + 2 * LABEL_MARGIN)
+        out = np.array([known[text] for text in texts], dtype=float).reshape(-1, 2)
         out.setflags(write=False)
         self._sizes_of = (list(texts), out)
         return out
@@ -105,24 +104,28 @@ class LabelLayer(QGraphicsObject):
             return  # a pan that moved nothing: no repaint
         self._texts = list(texts)
         self._corners = corners.copy()
-        self._update_leaders(lines)
+        if not np.array_equal(lines, self._lines_of, equal_nan=True):
+            self._lines_of = lines
+            self._leaders = lines[~np.isnan(lines[:, 0])]
+            self._leader_path = None
         self.update()
 
-    def _update_leaders(self, lines: np.ndarray) -> None:
-        """Keep each label's leader ``lines`` (m, 4; NaN rows: none), making Qt lines only
-        for the labels whose leader changed (an edit changes a few of a thousand)."""
-        old = self._lines_of
-        qlines = self._qlines
-        if len(old) != len(lines):  # labels came or went: keep the common start and end
-            old, qlines = _aligned(old, qlines, lines)
-        changed = np.flatnonzero(np.any((old != lines) & ~(np.isnan(old) & np.isnan(lines)),
-                                        axis=1))
-        for k, line in zip(changed.tolist(), lines[changed].tolist(), strict=True):
-            qlines[k] = None if np.isnan(line[0]) else QLineF(*line)
-        self._qlines = qlines
-        self._lines_of = lines
-        self._leaders = lines[~np.isnan(lines[:, 0])]
-        self._leader_lines = [q for q in qlines if q is not None]
+    def _leader_path_in(self, clip: QRectF) -> QPainterPath:
+        """The leaders cut to ``clip`` (a pixel beyond it) as one path of line pairs.
+
+        Crowded labels go beyond everything, thousands of pixels away: their leaders are
+        long, and the raster engine took twice as long to draw them as to draw the part in
+        view. The cut is made once a layout (and view box size), not at every paint.
+        """
+        key = (clip.left(), clip.top(), clip.right(), clip.bottom())
+        if self._leader_path is None or self._leader_path[0] != key:
+            x0, y0, x1, y1 = key
+            cut = _cut_lines(self._leaders, x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0)
+            xy = cut.reshape(-1, 2)
+            path = (pg.arrayToQPath(xy[:, 0], xy[:, 1], connect="pairs") if len(xy)
+                    else QPainterPath())
+            self._leader_path = (key, path)
+        return self._leader_path[1]
 
     def place(self, texts: list[str], anchors: np.ndarray, marker_radius: float,
               other_markers: np.ndarray | None = None) -> None:
@@ -168,7 +171,7 @@ class LabelLayer(QGraphicsObject):
             hints = painter.renderHints()
             painter.setRenderHint(QPainter.RenderHint.Antialiasing, False)
             painter.setPen(self._leader_pen)
-            painter.drawLines(self._leader_lines)
+            painter.drawPath(self._leader_path_in(clip))
             painter.setRenderHints(hints)
         painter.setPen(self._pen_color)
         painter.setFont(self.font())
@@ -215,21 +218,25 @@ def _leader_lines(anchors: np.ndarray, corners: np.ndarray, sizes: np.ndarray) -
     return out
 
 
-def _aligned(old: np.ndarray, qlines: list, lines: np.ndarray) -> tuple[np.ndarray, list]:
-    """``old`` lines (and their Qt lines) laid against ``lines``, of another length: the
-    common start in place, the rest aligned from the end (a deleted or added label shifts
-    the later ones), NaN where nothing is known."""
-    m, m_old = len(lines), len(old)
-    k = min(m, m_old)
-    same = np.all((old[:k] == lines[:k]) | (np.isnan(old[:k]) & np.isnan(lines[:k])), axis=1)
-    a = k if same.all() else int(np.argmin(same))
-    out = np.full(lines.shape, np.nan)
-    q: list = [None] * m
-    out[:a], q[:a] = old[:a], qlines[:a]
-    b = min(m, m_old) - a  # the rest, from the end
-    if b > 0:
-        out[m - b:], q[m - b:] = old[m_old - b:], qlines[m_old - b:]
-    return out, q
+def _cut_lines(lines: np.ndarray, x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
+    """The parts of ``lines`` (k, 4: ``x0, y0, x1, y1``) inside the box ``[x0, x1] ×
+    [y0, y1]`` (Liang–Barsky), lines wholly outside it dropped: (j, 4), j <= k."""
+    lines = np.asarray(lines, dtype=float).reshape(-1, 4)
+    p, d = lines[:, :2], lines[:, 2:] - lines[:, :2]
+    t0, t1 = np.zeros(len(lines)), np.ones(len(lines))
+    for k, lo, hi in ((0, x0, x1), (1, y0, y1)):
+        pk, dk = p[:, k], d[:, k]
+        flat = dk == 0.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ta, tb = (lo - pk) / dk, (hi - pk) / dk
+        inside = (pk >= lo) & (pk <= hi)
+        t0 = np.maximum(t0, np.where(flat, np.where(inside, -np.inf, np.inf),
+                                     np.minimum(ta, tb)))
+        t1 = np.minimum(t1, np.where(flat, np.where(inside, np.inf, -np.inf),
+                                     np.maximum(ta, tb)))
+    keep = t0 <= t1
+    t0, t1, p, d = t0[keep, None], t1[keep, None], p[keep], d[keep]
+    return np.hstack([p + t0 * d, p + t1 * d])
 
 
 class ViewToScene:

@@ -280,9 +280,8 @@ class SolverPanel(QWidget):
         self._preparing = text
         if text is None and self.cancel_btn.isEnabled():
             return  # a solve has started: its words stay
-        self.progress.setRange(0, 1)  # (a busy bar would hide the words)
-        self.progress.setValue(0)
-        self.progress.setFormat("idle" if text is None else text)
+        # (a busy bar would hide the words)
+        _set_bar(self.progress, 1, 0, "idle" if text is None else text)
 
     def set_busy(self, busy: bool) -> None:
         if busy:
@@ -291,9 +290,7 @@ class SolverPanel(QWidget):
             # many times a second, a cost a drag's quick previews would pay all along
             self._done_later.stop()
             if not self._busy_later.isActive() and self.progress.maximum() != 0:
-                self.progress.setRange(0, 1)
-                self.progress.setValue(0)
-                self.progress.setFormat(f"solving ({method_words(self.method_run())})…")
+                _set_bar(self.progress, 1, 0, f"solving ({method_words(self.method_run())})…")
                 self._busy_later.start()
         else:
             # "done" once no solve follows at once: a drag's previews, one after another,
@@ -303,9 +300,7 @@ class SolverPanel(QWidget):
 
     def _show_done(self) -> None:
         self.cancel_btn.setEnabled(False)
-        self.progress.setRange(0, 1)
-        self.progress.setValue(1)
-        self.progress.setFormat("done")
+        _set_bar(self.progress, 1, 1, "done")
 
     def _show_busy(self) -> None:
         if self.cancel_btn.isEnabled() and self.progress.maximum() == 1:  # no steps yet
@@ -325,7 +320,22 @@ class SolverPanel(QWidget):
             self.progress.setFormat(f"solving ({method_words(ran)})…")
             return
         total = max(self.doc.settings.max_iter, 1)
-        self.progress.setRange(0, total)
-        self.progress.setValue(min(step, total))
         what = "polish" if ran is Method.AUTO else "gradient"
-        self.progress.setFormat(f"{what} step {step}/{total}  E = {energy:.5g}")
+        _set_bar(self.progress, total, min(step, total),
+                 f"{what} step {step}/{total}  E = {energy:.5g}")
+
+
+def _set_bar(bar: QProgressBar, maximum: int, value: int, text: str) -> None:
+    """Show ``value`` of ``0..maximum`` and ``text`` on ``bar``, drawn with the next paint.
+
+    ``QProgressBar.setValue`` repaints the bar at once (a paint and a flush of its own, a
+    few milliseconds of every edit that starts a solve); with updates off meanwhile the
+    bar is drawn once, with whatever else the edit changed.
+    """
+    bar.setUpdatesEnabled(False)
+    try:
+        bar.setRange(0, maximum)
+        bar.setValue(value)
+        bar.setFormat(text)
+    finally:
+        bar.setUpdatesEnabled(True)  # (asks for a paint)
