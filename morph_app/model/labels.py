@@ -72,7 +72,8 @@ class LabelPlacer:
     """
 
     def __init__(self):
-        self._last = None  # (r, gap, markers, sizes, corners, choice) of the last call
+        # (r, gap, markers, sizes, corners, choice, witness) of the last call
+        self._last = None
 
     def reset(self) -> None:
         """Forget the last placement (the next one is from scratch)."""
@@ -95,18 +96,21 @@ class LabelPlacer:
             return place_labels(pts, sz, r, gap=gap, other_markers=markers[m:])
         update = _update_of(self._last, pts, sz, markers, r, gap)
         if update is not None:
-            corners, choice = _place_core(pts, sz, markers, r, gap, _CANDIDATES, *update)
+            corners, choice, witness = _place_witnessed(pts, sz, markers, r, gap,
+                                                        _CANDIDATES, *update)
         else:
             none = np.zeros((0, 2))
-            corners, choice = _place_core(pts, sz, markers, r, gap, _CANDIDATES, none,
-                                          none, none, np.zeros(0, dtype=np.int64), True)
-        self._last = (r, gap, markers, sz.copy(), corners, choice)
+            corners, choice, witness = _place_witnessed(pts, sz, markers, r, gap,
+                                                        _CANDIDATES, none, none, none,
+                                                        np.zeros(0, dtype=np.int64), True)
+        self._last = (r, gap, markers, sz.copy(), corners, choice, witness)
         return corners.copy()
 
 
 def _update_of(last, pts, sz, markers, r, gap):
-    """The arguments of :func:`_place_core` after its placement ``last`` (a
-    :class:`LabelPlacer`'s), or None where from scratch is better.
+    """The arguments of :func:`_place_witnessed` after its placement ``last`` (a
+    :class:`LabelPlacer`'s; the witnesses of its spots renumbered to the boxes now, see
+    :func:`_place_update`), or None where from scratch is better.
 
     Labels are matched to the last call's in order: by index when there are as many, else
     by their markers' positions (a pair deleted or added keeps the others where they were;
@@ -115,14 +119,15 @@ def _update_of(last, pts, sz, markers, r, gap):
     """
     if last is None or last[0] != r or last[1] != gap:
         return None
-    old_markers, old_sz, old_corners, old_choice = last[2:]
+    old_markers, old_sz, old_corners, old_choice, old_witness = last[2:]
     m, m_old = len(pts), len(old_sz)
     if len(markers) - m != len(old_markers) - m_old:
         return None  # other markers came or went
     if m == m_old:
         if np.count_nonzero(np.any(old_markers != markers, axis=1)) > UPDATE_UP_TO:
             return None
-        return old_markers, old_sz, old_corners, old_choice, False
+        return (old_markers, old_sz, old_corners, old_choice, False, None, None, None,
+                None, old_witness)
     src = _match_in_order(old_markers[:m_old], pts)
     kept = src >= 0
     gone = np.ones(m_old, dtype=bool)
@@ -139,9 +144,18 @@ def _update_of(last, pts, sz, markers, r, gap):
     al_choice = np.full(m, -1, dtype=np.int64)
     al_choice[kept] = old_choice[src[kept]]
     gone_boxes = np.ascontiguousarray(np.hstack([old_corners[gone], old_sz[gone]]))
+    # the witnesses name boxes (the markers, then the labels) by their index: renumbered,
+    # those of markers and labels that went dropped (-1; index -1 is the last entry)
+    n_old, now = len(old_markers), np.flatnonzero(kept)
+    renumber = np.full(n_old + m_old + 1, -1, dtype=old_witness.dtype)
+    renumber[src[kept]] = now
+    renumber[m_old:n_old] = np.arange(m, len(markers))
+    renumber[n_old + src[kept]] = len(markers) + now
+    al_witness = np.full((m, old_witness.shape[1]), -1, dtype=old_witness.dtype)
+    al_witness[kept] = renumber[old_witness[src[kept]]]
     return (al_markers, al_sz, al_corners, al_choice, False, ~kept,
             np.ascontiguousarray(old_markers[:m_old][gone]), gone_boxes,
-            np.ascontiguousarray(old_choice[gone]))
+            np.ascontiguousarray(old_choice[gone]), al_witness)
 
 
 def _match_in_order(old: np.ndarray, new: np.ndarray) -> np.ndarray:
@@ -288,6 +302,8 @@ _DIRTY_UP_TO = 256
 # a grid of at most this many cells a side: far-away markers (a zoomed-in view maps them
 # to huge pixel coordinates) make the cells larger, never the grid
 _MAX_CELLS = 1024
+# the strip right of the grid (see _place_update) has at most about this many cells
+_MAX_STRIP_CELLS = 1 << 18
 
 
 @njit(cache=True, nogil=True)
@@ -304,33 +320,52 @@ def _place_kernel(pts, sz, markers, r, gap, dirs):
     ``tests/model/test_labels_kernel.py`` checks it against a naive reference.
     """
     none = np.zeros((0, 2))
-    corners, _choice = _place_update(pts, sz, markers, r, gap, dirs, none, none, none,
-                                     np.zeros(0, dtype=np.int64), True,
-                                     np.zeros(pts.shape[0], dtype=np.bool_), none,
-                                     np.zeros((0, 4)), np.zeros(0, dtype=np.int64))
+    corners, _choice, _witness = _place_update(
+        pts, sz, markers, r, gap, dirs, none, none, none, np.zeros(0, dtype=np.int64), True,
+        np.zeros(pts.shape[0], dtype=np.bool_), none, np.zeros((0, 4)),
+        np.zeros(0, dtype=np.int64), np.zeros((0, _RINGS * dirs.shape[0]), dtype=np.int32))
     return corners
 
 
 def _place_core(pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corners,
                 old_choice, full, fresh=None, gone_markers=None, gone_boxes=None,
                 gone_choice=None):
-    """:func:`_place_update` with no new and no gone labels unless given."""
+    """:func:`_place_update`'s corners and spots, with no new and no gone labels unless
+    given (and no witnesses)."""
+    corners, choice, _witness = _place_witnessed(
+        pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corners, old_choice, full,
+        fresh, gone_markers, gone_boxes, gone_choice)
+    return corners, choice
+
+
+def _place_witnessed(pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corners,
+                     old_choice, full, fresh=None, gone_markers=None, gone_boxes=None,
+                     gone_choice=None, old_witness=None):
+    """:func:`_place_update` with no new and no gone labels, and no witnesses, unless
+    given."""
     m = len(pts)
+    n_spots = _RINGS * len(dirs)
+    if old_witness is None or full:
+        old_witness = np.full((0 if full else m, n_spots), -1, dtype=np.int32)
     return _place_update(
         pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corners, old_choice,
         full, np.zeros(m, dtype=np.bool_) if fresh is None else fresh,
         np.zeros((0, 2)) if gone_markers is None else gone_markers,
         np.zeros((0, 4)) if gone_boxes is None else gone_boxes,
-        np.zeros(0, dtype=np.int64) if gone_choice is None else gone_choice)
+        np.zeros(0, dtype=np.int64) if gone_choice is None else gone_choice,
+        np.ascontiguousarray(old_witness, dtype=np.int32))
 
 
 @njit(cache=True, nogil=True)
 def _place_update(pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corners,
-                  old_choice, full, fresh, gone_markers, gone_boxes, gone_choice):
+                  old_choice, full, fresh, gone_markers, gone_boxes, gone_choice,
+                  old_witness):
     """The greedy placement, from scratch (``full``) or as an update of a previous one.
 
-    Returns the corners ``(m, 2)`` and, for each label, the index of the spot it took
-    (``ring * len(dirs) + direction``; -1: beyond everything). An update takes the previous
+    Returns the corners ``(m, 2)``, for each label the index of the spot it took
+    (``ring * len(dirs) + direction``; -1: beyond everything), and the witnesses
+    ``(m, n_spots)``: for each spot a label tried and found taken, a box that overlapped
+    it (-1 for the others). An update takes the previous
     placement (``old_*``: the markers, sizes, corners and spots of the same labels) and
     searches again only for a label whose result can differ: its marker or size changed,
     a box that appeared (a marker or an earlier label where it is now) overlaps the spot
@@ -339,6 +374,14 @@ def _place_update(pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corne
     still free, so the greedy rule gives it the same spot again (a label beyond everything
     goes beyond the right edge of what lies before it, as now); an update is therefore
     exactly the placement from scratch.
+
+    A label searched again first asks its last witnesses (``old_witness``, renumbered to
+    the boxes now): a witness that is a box before the label and overlaps the spot where
+    it is now proves the spot taken without a look at the grid. A crowded view's labels
+    try many spots (those that found no room, all of them), and a pair deleted renames
+    every later label, so most of them are searched again; the witnesses make that
+    search a few comparisons a spot. A witness never decides a spot free: the result is
+    the greedy rule's.
     """
     m = pts.shape[0]
     n_dirs = dirs.shape[0]
@@ -373,20 +416,34 @@ def _place_update(pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corne
     cy = max(base, (y1 - y0) / _MAX_CELLS)
     nx = int((x1 - x0) / cx) + 1
     ny = int((y1 - y0) / cy) + 1
-    grid = np.array([x0, y0, cx, cy])
-    head = np.full(nx * ny, -1, dtype=np.int64)
+    # right of the grid, a strip of wider cells for the labels put beyond everything:
+    # each goes right of all before it, so together they reach about as far as their
+    # widths add up (a crowded view puts most labels there; as boxes outside the grid,
+    # checked one by one, every spot near the right edge looked at all of them)
+    span = 4.0 * (wmax + gap) + 64.0
+    for i in range(m):
+        w_i = sz[i, 0]
+        if not full and not fresh[i]:
+            w_i = max(w_i, old_sz[i, 0])
+        span += 1.5 * (w_i + 2.0 * gap)
+    cxs = max(base, span / _MAX_CELLS, span * ny / _MAX_STRIP_CELLS)
+    nxs = int(span / cxs) + 1
+    grid = np.array([x0, y0, cx, cy, x0 + nx * cx, cxs])
+    head = np.full((nx + nxs) * ny, -1, dtype=np.int64)
     # each box lies in at most 3 x 3 cells (no box is more than twice a cell wide); an
     # update adds a box again where it moved (the old entries then look at the box where
     # it is now: a wasted test, never a wrong one)
     cap = 9 * (n_boxes + m) + 9
     entry_box = np.empty(cap, dtype=np.int64)
     entry_next = np.empty(cap, dtype=np.int64)
-    # boxes outside the grid (labels put beyond everything) are checked one by one
+    # boxes outside the grid and its strip are checked one by one
     outside = np.empty(n_boxes + m, dtype=np.int64)
-    state = np.array([0, 0, nx, ny], dtype=np.int64)  # entries, boxes outside; grid size
+    # entries, boxes outside; the grid's columns (then the strip's too) and rows
+    state = np.array([0, 0, nx, ny, nx + nxs], dtype=np.int64)
     bounds = np.array([np.inf])  # left of the boxes outside
     out = np.empty((m, 2))
     choice = np.empty(m, dtype=np.int64)
+    witness = np.full((m, n_spots), -1, dtype=np.int32)
     half = gap / 2
     # the markers, with a little margin, as in the plain description
     for k in range(n_markers):
@@ -468,12 +525,20 @@ def _place_update(pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corne
             c = -1
             for j in range(n_spots):
                 qx, qy = _spot(px, py, w, h, r, gap, dirs, j)
-                if not _hits(qx, qy, w, h, bx, by, bw, bh, head, entry_box, entry_next,
-                             outside, state, bounds, grid, n):
+                if not full:
+                    b = old_witness[i, j]
+                    if 0 <= b < n and _overlap(qx, qy, w, h, bx[b], by[b], bw[b], bh[b]):
+                        witness[i, j] = b
+                        continue
+                b = _hit_box(qx, qy, w, h, bx, by, bw, bh, head, entry_box, entry_next,
+                             outside, state, bounds, grid, n)
+                if b < 0:
                     c = j
                     break
+                witness[i, j] = b
         else:
             c = old_choice[i]
+            witness[i, :] = old_witness[i, :]
         if c < 0:  # everything near is taken: to the right of all of it
             qx = right + gap
             qy = py - h / 2
@@ -500,7 +565,7 @@ def _place_update(pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corne
             _add_box(n, bx, by, bw, bh, head, entry_box, entry_next, outside, state,
                      bounds, grid)
         right = max(right, bx[n] + bw[n])
-    return out, choice
+    return out, choice, witness
 
 
 @njit(cache=True, nogil=True)
@@ -590,15 +655,24 @@ def _may_differ(px, py, w, h, r, gap, dirs, c, dirty, n_dirty, bx, by, bw, bh, h
 
 
 @njit(cache=True, nogil=True)
+def _column(x, grid, nx) -> int:
+    """The grid column of ``x`` (``nx`` columns of ``grid[2]``, then the strip's of
+    ``grid[5]`` from ``grid[4]`` on): increasing with ``x``."""
+    if x < grid[4]:
+        return min(int(math.floor((x - grid[0]) / grid[2])), nx - 1)
+    return nx + int(math.floor((x - grid[4]) / grid[5]))
+
+
+@njit(cache=True, nogil=True)
 def _add_box(n, bx, by, bw, bh, head, entry_box, entry_next, outside, state, bounds, grid):
     """Put box ``n`` in the grid cells it covers, or in the list of boxes outside it."""
-    x0, y0, cx, cy = grid[0], grid[1], grid[2], grid[3]
-    nx, ny = state[2], state[3]
-    i0 = int(math.floor((bx[n] - x0) / cx))
-    i1 = int(math.floor((bx[n] + bw[n] - x0) / cx))
+    y0, cy = grid[1], grid[3]
+    nx, ny, ncols = state[2], state[3], state[4]
+    i0 = _column(bx[n], grid, nx)
+    i1 = _column(bx[n] + bw[n], grid, nx)
     j0 = int(math.floor((by[n] - y0) / cy))
     j1 = int(math.floor((by[n] + bh[n] - y0) / cy))
-    if i0 < 0 or j0 < 0 or i1 >= nx or j1 >= ny or (i1 - i0 + 1) * (j1 - j0 + 1) > 9:
+    if i0 < 0 or j0 < 0 or i1 >= ncols or j1 >= ny or (i1 - i0 + 1) * (j1 - j0 + 1) > 9:
         outside[state[1]] = n
         state[1] += 1
         bounds[0] = min(bounds[0], bx[n])
@@ -613,18 +687,18 @@ def _add_box(n, bx, by, bw, bh, head, entry_box, entry_next, outside, state, bou
 
 
 @njit(cache=True, nogil=True)
-def _hits(qx, qy, w, h, bx, by, bw, bh, head, entry_box, entry_next, outside, state,
-          bounds, grid, limit) -> bool:
-    """Whether the box ``(qx, qy, w, h)`` overlaps one of the boxes before ``limit``."""
+def _hit_box(qx, qy, w, h, bx, by, bw, bh, head, entry_box, entry_next, outside, state,
+             bounds, grid, limit) -> int:
+    """A box before ``limit`` that the box ``(qx, qy, w, h)`` overlaps, -1 if none."""
     if qx + w > bounds[0]:  # the boxes outside the grid lie right of bounds[0]
         for k in range(state[1]):
             b = outside[k]
             if b < limit and _overlap(qx, qy, w, h, bx[b], by[b], bw[b], bh[b]):
-                return True
-    x0, y0, cx, cy = grid[0], grid[1], grid[2], grid[3]
-    nx, ny = state[2], state[3]
-    i0 = max(int(math.floor((qx - x0) / cx)), 0)
-    i1 = min(int(math.floor((qx + w - x0) / cx)), nx - 1)
+                return b
+    y0, cy = grid[1], grid[3]
+    nx, ny, ncols = state[2], state[3], state[4]
+    i0 = max(_column(qx, grid, nx), 0)
+    i1 = min(_column(qx + w, grid, nx), ncols - 1)
     j0 = max(int(math.floor((qy - y0) / cy)), 0)
     j1 = min(int(math.floor((qy + h - y0) / cy)), ny - 1)
     for ii in range(i0, i1 + 1):
@@ -633,6 +707,14 @@ def _hits(qx, qy, w, h, bx, by, bw, bh, head, entry_box, entry_next, outside, st
             while e >= 0:
                 b = entry_box[e]
                 if b < limit and _overlap(qx, qy, w, h, bx[b], by[b], bw[b], bh[b]):
-                    return True
+                    return b
                 e = entry_next[e]
-    return False
+    return -1
+
+
+@njit(cache=True, nogil=True)
+def _hits(qx, qy, w, h, bx, by, bw, bh, head, entry_box, entry_next, outside, state,
+          bounds, grid, limit) -> bool:
+    """Whether the box ``(qx, qy, w, h)`` overlaps one of the boxes before ``limit``."""
+    return _hit_box(qx, qy, w, h, bx, by, bw, bh, head, entry_box, entry_next, outside,
+                    state, bounds, grid, limit) >= 0

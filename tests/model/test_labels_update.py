@@ -190,3 +190,46 @@ def test_markers_matched_in_order():
     old = np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 1.0], [2.0, 2.0]])
     new = np.array([[1.0, 1.0], [1.0, 1.0], [5.0, 5.0], [2.0, 2.0], [0.0, 0.0]])
     np.testing.assert_array_equal(_match_in_order(old, new), [1, 2, -1, 3, -1])
+
+
+def test_the_witnesses_are_hints_a_wrong_one_changes_nothing():
+    """Each spot a label tried and found taken names a box that overlaps it; an update
+    asks those boxes first, and witnesses that name the wrong boxes (or none) give the
+    same placement, the one from scratch."""
+    pts, sizes = _crowd(600, seed=11)
+    placer = LabelPlacer()
+    corners = placer.place(pts, sizes, 6.5)
+    *_rest, choice, witness = placer._last
+    markers = placer._last[2]
+    n_markers = len(markers)
+    r, half = 6.5, 1.0
+    box = np.r_[markers[:, 0] - r - half, markers[:, 1] - r - half]
+    assert (choice < 0).sum() > len(pts) // 4  # many go beyond everything
+    from morph_app.model.labels import _spot
+
+    tried = 0
+    for i in range(0, len(pts), 7):
+        for j in np.flatnonzero(witness[i] >= 0).tolist():
+            b = int(witness[i, j])
+            assert b < n_markers + i  # a box before the label
+            qx, qy = _spot(pts[i, 0], pts[i, 1], sizes[i, 0], sizes[i, 1], r, 2.0,
+                           _CANDIDATES, j)
+            if b < n_markers:
+                other = (box[b], box[n_markers + b], 2 * r + 2.0, 2 * r + 2.0)
+            else:
+                k = b - n_markers
+                other = (corners[k, 0] - half, corners[k, 1] - half, sizes[k, 0] + 2.0,
+                         sizes[k, 1] + 2.0)
+            assert boxes_overlap((qx, qy, sizes[i, 0], sizes[i, 1]), other)
+            tried += 1
+    assert tried > 1000
+    rng = np.random.default_rng(2)
+    for wrong in (np.full_like(witness, -1),
+                  rng.integers(-1, n_markers + len(pts), witness.shape).astype(witness.dtype)):
+        placer._last = placer._last[:-1] + (wrong,)
+        moved = np.delete(pts, [300, 301], axis=0)
+        renamed = np.delete(sizes, [300, 301], axis=0)
+        renamed[300::2, 0] = np.maximum(renamed[300::2, 0] - 4.0, 6.0)  # narrower names
+        got = placer.place(moved, renamed, 6.5)
+        np.testing.assert_array_equal(got, place_labels(moved, renamed, 6.5))
+        placer.place(pts, sizes, 6.5)  # back (an undo)
