@@ -515,7 +515,7 @@ def _place_update(pts, sz, markers, r, gap, dirs, old_markers, old_sz, old_corne
         if not search:
             search = _may_differ(px, py, w, h, r, gap, dirs, old_choice[i], dirty,
                                  n_dirty, bx, by, bw, bh, head, entry_box, entry_next,
-                                 outside, state, bounds, grid, n)
+                                 outside, state, bounds, grid, n, old_witness[i])
         if not search and grown[i] and old_choice[i] >= 0:
             # the spot it took is larger now: is it still free of everything?
             qx, qy = _spot(px, py, w, h, r, gap, dirs, old_choice[i])
@@ -610,9 +610,11 @@ def _add_dirty(dirty, n_dirty, kind, x, y, w, h):
 
 @njit(cache=True, nogil=True)
 def _may_differ(px, py, w, h, r, gap, dirs, c, dirty, n_dirty, bx, by, bw, bh, head,
-                entry_box, entry_next, outside, state, bounds, grid, limit) -> bool:
+                entry_box, entry_next, outside, state, bounds, grid, limit,
+                witness) -> bool:
     """Whether the greedy rule may put a label elsewhere than spot ``c`` (-1: beyond
-    everything) now that the boxes in ``dirty`` changed (see :func:`_place_core`)."""
+    everything) now that the boxes in ``dirty`` changed (see :func:`_place_core`);
+    ``witness``: the label's witnesses (see :func:`_place_update`)."""
     n_spots = _RINGS * dirs.shape[0]
     last = n_spots - 1 if c < 0 else c
     ring = last // dirs.shape[0]
@@ -647,9 +649,13 @@ def _may_differ(px, py, w, h, r, gap, dirs, c, dirty, n_dirty, bx, by, bw, bh, h
                 return True
             for j in range(last + 1 if c < 0 else c):
                 qx, qy = _spot(px, py, w, h, r, gap, dirs, j)
-                if _overlap(qx, qy, w, h, ex, ey, ew, eh) and not _hits(
-                        qx, qy, w, h, bx, by, bw, bh, head, entry_box, entry_next,
-                        outside, state, bounds, grid, limit):
+                if not _overlap(qx, qy, w, h, ex, ey, ew, eh):
+                    continue
+                b = witness[j]  # a box that still takes the spot: it stays taken
+                if 0 <= b < limit and _overlap(qx, qy, w, h, bx[b], by[b], bw[b], bh[b]):
+                    continue
+                if not _hits(qx, qy, w, h, bx, by, bw, bh, head, entry_box, entry_next,
+                             outside, state, bounds, grid, limit):
                     return True
     return False
 
