@@ -93,6 +93,22 @@ def _check_views(window):
         assert state(window) == incremental, scratch.__name__
 
 
+def _check_morph_colours(window):
+    """The morph view's markers in their pairs' parameter colours, computed afresh (the
+    view keeps each s0's brush from edit to edit)."""
+    from morph_app.gui.common.style import qcolor
+    from morph_app.model import palette
+
+    view = window.morph_view
+    s0s = [p.s0 for p in window.doc.landmarks]
+    brushes = view._landmarks.data["brush"].tolist()
+    if not brushes:
+        return
+    expected = [qcolor(c).name() for c in palette.parameter_colors(s0s, False)]
+    assert len(brushes) % len(s0s) == 0
+    assert [b.color().name() for b in brushes] == expected * (len(brushes) // len(s0s))
+
+
 def _expected_warp_points(doc):
     params = np.array([doc.pair_params(i) for i in range(len(doc.landmarks))])
     matched = np.array([p.matched for p in doc.landmarks])
@@ -137,6 +153,7 @@ def test_each_edit_kind_draws_what_drawing_from_scratch_draws(many, qtbot):
         np.testing.assert_allclose(window.warp_plot.predicted.data[["x", "y"]].tolist()
                                    or np.zeros((0, 2)), hi.reshape(-1, 2))
         assert window.morph_view._s0s == tuple(p.s0 for p in doc.landmarks)
+        _check_morph_colours(window)
         settle(qtbot, window)
         qtbot.wait(20)
         _check_views(window)  # and after the result

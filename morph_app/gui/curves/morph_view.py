@@ -162,6 +162,7 @@ class MorphView(LabelledPlot, QWidget):
         # so new brushes for unchanged colours re-rendered a thousand symbols (0.4 s) when
         # a pair was added, deleted or its source marker moved
         self._brush_of: dict[tuple, object] = {}
+        self._brush_by_s0: tuple[bool, dict[float, object]] = (False, {})  # closed, brushes
         self._bins_value: list = []
         self._label_layer = LabelLayer(item.getViewBox())  # every pair's label, one item
         self._label_pts = np.zeros((0, 2))
@@ -449,20 +450,26 @@ class MorphView(LabelledPlot, QWidget):
             self.plot.getPlotItem().addItem(self._landmarks)
 
     def _brushes(self, s0s: tuple, closed: bool, copies: int) -> list:
-        # the markers' colours follow s0 alone: a drag of their partners keeps the brushes
+        # the markers' colours follow s0 alone: a drag of their partners keeps the brushes,
+        # and a pair added or deleted keeps the others' (each s0's brush is kept)
         key = (s0s, closed)
         if self._brush_key != key:
-            cols = palette.parameter_colors(list(s0s), closed)
-            if len(self._brush_of) > 8 * max(len(cols), 256):
-                self._brush_of.clear()  # colours of long-gone pairs
-            brushes = []
-            for c in np.asarray(cols, dtype=float).tolist():
-                colour = tuple(c)  # not `key`: that one is the cache's, kept below
-                brush = self._brush_of.get(colour)
-                if brush is None:
-                    brush = self._brush_of[colour] = pg.mkBrush(qcolor(c))
-                brushes.append(brush)
-            self._brush_key, self._brush_list = key, brushes
+            by_s0 = self._brush_by_s0
+            if by_s0[0] != closed or len(self._brush_of) > 8 * max(len(s0s), 256):
+                # colours of long-gone pairs, or of the other closedness
+                self._brush_of.clear()
+                by_s0 = self._brush_by_s0 = (closed, {})
+            known = by_s0[1]
+            new = sorted(set(s0s).difference(known))
+            if new:
+                cols = palette.parameter_colors(new, closed)
+                for s0, c in zip(new, np.asarray(cols, dtype=float).tolist(), strict=True):
+                    colour = tuple(c)  # not `key`: that one is the cache's, kept below
+                    brush = self._brush_of.get(colour)
+                    if brush is None:
+                        brush = self._brush_of[colour] = pg.mkBrush(qcolor(c))
+                    known[s0] = brush
+            self._brush_key, self._brush_list = key, [known[s0] for s0 in s0s]
         return self._brush_list * copies
 
     def _cached_bins(self, output: SolveOutput) -> list[tuple[np.ndarray, np.ndarray]]:
