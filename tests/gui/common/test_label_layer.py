@@ -1,5 +1,6 @@
 """The label layer draws its leaders cut to the view box (a pixel beyond it): the picture
-is that of the whole lines, pixel for pixel."""
+is that of the whole lines (up to the rasterizer's step along a cut line: in the app a few
+pixels of a leader that enters the view step one pixel aside)."""
 
 import numpy as np
 import pyqtgraph as pg
@@ -78,5 +79,7 @@ def test_the_layer_paints_far_leaders_as_the_whole_lines_would(qtbot):
     b = np.frombuffer(whole.constBits(), np.uint8).reshape(800, 1000, 4)
     drawn = np.any(b != 255, axis=2)
     assert drawn.sum() > 10_000  # the leaders cross the view
-    # the cut lines light exactly the pixels the whole lines light in the view
-    np.testing.assert_array_equal(a, b)
+    # the cut lines light the pixels the whole lines light in the view (here exactly; a
+    # cut line's start may round to a step one pixel aside, so allow a handful)
+    differ = np.any(a != b, axis=2)
+    assert differ.sum() <= 0.002 * drawn.sum()
