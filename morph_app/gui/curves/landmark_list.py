@@ -208,6 +208,8 @@ _TOOLTIP = int(Qt.ItemDataRole.ToolTipRole)
 _FOREGROUND = int(Qt.ItemDataRole.ForegroundRole)
 _ROLES = frozenset((_DISPLAY, _EDIT, _TOOLTIP, _FOREGROUND, BAR_ROLE, FLAG_ROLE, STALE_ROLE))
 _HEADER = {k: name for k, name in enumerate(_COLS)}
+_N_COLS = len(_COLS)
+_HORIZONTAL = Qt.Orientation.Horizontal
 
 
 class LandmarkTableModel(QAbstractTableModel):
@@ -272,13 +274,13 @@ class LandmarkTableModel(QAbstractTableModel):
 
     # -- QAbstractTableModel --------------------------------------------------------------
     def rowCount(self, parent=QModelIndex()) -> int:  # noqa: B008 (Qt's signature)
-        return 0 if parent.isValid() else len(self.rows)
+        return 0 if parent.isValid() else len(self.rows.matched)
 
     def columnCount(self, parent=QModelIndex()) -> int:  # noqa: B008
-        return 0 if parent.isValid() else len(_COLS)
+        return 0 if parent.isValid() else _N_COLS
 
     def headerData(self, section, orientation, role=Qt.ItemDataRole.DisplayRole):
-        if orientation == Qt.Orientation.Horizontal and int(role) == _DISPLAY:
+        if orientation == _HORIZONTAL and int(role) == _DISPLAY:
             return _HEADER.get(section)
         return None
 
@@ -291,7 +293,7 @@ class LandmarkTableModel(QAbstractTableModel):
             return None
         i, col = index.row(), index.column()
         rows = self.rows
-        if not 0 <= i < len(rows):
+        if not 0 <= i < len(rows.matched):
             return None
         if role == _DISPLAY or role == _EDIT:
             return rows.text(i, col)
