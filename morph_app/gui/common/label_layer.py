@@ -52,7 +52,8 @@ class LabelLayer(QGraphicsObject):
         self._sizes_of: tuple[list[str], np.ndarray] = ([], np.zeros((0, 2)))
         self._leader_pen = QPen(QColor(120, 120, 120, 110), 0)  # cosmetic: 1 pixel wide
         self._static: dict[str, QStaticText] = {}
-        self._sizes: dict[str, tuple[float, float]] = {}
+        self._sizes: dict[str, int] = {}  # each text's row of _size_table
+        self._size_table = np.zeros((0, 2))  # width and height of each text measured
         self._metrics = QFontMetricsF(self.font())
         # an edit moves a marker or two: the placer updates the last placement (exactly
         # the placement from scratch, at a fraction of the time)
@@ -71,12 +72,18 @@ class LabelLayer(QGraphicsObject):
         """``(m, 2)`` pixel width and height of each text's box (margin included)."""
         if texts == self._sizes_of[0]:  # every edit and repaint asks for the same texts
             return self._sizes_of[1]
-        known = self._sizes
-        for text in set(texts).difference(known):
-            r = self._metrics.boundingRect(text)
-            known[text] = (max(self._metrics.horizontalAdvance(text), r.width())
-                           + 2 * LABEL_MARGIN, self._metrics.height() + 2 * LABEL_MARGIN)
-        out = np.array([known[text] for text in texts], dtype=float).reshape(-1, 2)
+        known = self._sizes  # text -> its row of self._size_table
+        new = set(texts).difference(known)
+        if new:
+            rows = [self._size_table]
+            for text in sorted(new):
+                r = self._metrics.boundingRect(text)
+                known[text] = len(known)
+                rows.append([[max(self._metrics.horizontalAdvance(text), r.width())
+                              + 2 * LABEL_MARGIN, self._metrics.height() + 2 * LABEL_MARGIN]])
+            self._size_table = np.vstack(rows)
+        out = self._size_table[np.fromiter(map(known.__getitem__, texts), np.intp,
+                                           len(texts))]
         out.setflags(write=False)
         self._sizes_of = (list(texts), out)
         return out
