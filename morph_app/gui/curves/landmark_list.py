@@ -96,6 +96,10 @@ class LandmarkList(QWidget):
                               "double-click a number to type a new one")
         self.table.selectionModel().selectionChanged.connect(
             lambda *_args: self.sigSelectionChanged.emit())
+        # a row removed or inserted above the selected ones moves them without a
+        # selectionChanged: the selected pairs' indices changed all the same
+        self.model.rowsRemoved.connect(self._rows_moved)
+        self.model.rowsInserted.connect(self._rows_moved)
         self.table.setItemDelegateForColumn(_COST, CostBarDelegate(self.table))
         self.delete_btn = QPushButton("Delete")
         self.delete_btn.setToolTip("Delete the selected pair (Del)")
@@ -119,6 +123,10 @@ class LandmarkList(QWidget):
     def flush(self) -> None:
         """Show the document as it is now (the end of a drag)."""
         self._follow.flush()
+
+    def _rows_moved(self, _parent, first: int, _last: int) -> None:
+        if any(ix.row() >= first for ix in self.table.selectionModel().selectedRows()):
+            self.sigSelectionChanged.emit()
 
     def _refresh(self, _value=None, redo: tuple[int, ...] = ()) -> None:
         """Show the document's pairs, telling the views of the rows that changed (and

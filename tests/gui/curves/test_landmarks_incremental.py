@@ -147,3 +147,40 @@ def test_a_refused_number_puts_the_cell_back(many, qtbot):
     table.item(12, 1).setText("1.5")
     assert "lie in [0, 1]" in messages[-1]
     assert table.item(12, 1).text() == f"{window.doc.landmarks[12].s0:.4f}"
+
+
+def test_the_selected_row_moves_with_its_pair_and_the_list_follows_every_edit(many, qtbot):
+    """The selection stays on its pair when a row above it goes or comes back (a removed
+    or inserted model row, as QTableWidget's removeRow and insertRow did), and the rows
+    equal a fresh list's through a delete-all, its undo, an edit typed in a cell and a
+    pair added to an empty list."""
+    window = many
+    doc, lst = window.doc, window.landmark_list
+    lst.table.selectRow(50)
+    assert lst.selected_rows() == [50] and window.canvas.selected_landmark == 50
+    window.push(edits.remove_landmark(doc, 10))
+    _drawn(qtbot, window)
+    assert lst.selected_rows() == [49] and window.canvas.selected_landmark == 49
+    window.undo_stack.undo()
+    _drawn(qtbot, window)
+    assert lst.selected_rows() == [50]
+    _check_list(window, qtbot)
+    lst.table.item(7, 1).setText("0.0")  # s0 of pair h typed: it moves before pair a
+    _drawn(qtbot, window)
+    assert doc.landmarks[7].s0 == 0.0
+    _check_list(window, qtbot)
+    assert lst.table.item(7, 3).text() == "crossing!"
+    lst._clear()
+    _drawn(qtbot, window)
+    assert lst.table.rowCount() == 0 and lst.selected_rows() == []
+    _check_list(window, qtbot)
+    window.undo_stack.undo()
+    _drawn(qtbot, window)
+    assert lst.table.rowCount() == N_PAIRS
+    _check_list(window, qtbot)
+    lst._clear()
+    window.push(edits.add_landmark(doc, 0.4))
+    _drawn(qtbot, window)
+    assert lst.table.rowCount() == 1
+    assert lst.table.item(0, 3).text() == "unmatched (predicted)"
+    _check_list(window, qtbot)
