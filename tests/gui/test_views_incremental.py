@@ -93,6 +93,22 @@ def _check_views(window):
         assert state(window) == incremental, scratch.__name__
 
 
+def _check_morph_colours(window):
+    """The morph view's markers in their pairs' parameter colours, computed afresh (the
+    view keeps each s0's brush from edit to edit)."""
+    from morph_app.gui.common.style import qcolor
+    from morph_app.model import palette
+
+    view = window.morph_view
+    s0s = [p.s0 for p in window.doc.landmarks]
+    brushes = view._landmarks.data["brush"].tolist()
+    if not brushes:
+        return
+    expected = [qcolor(c).name() for c in palette.parameter_colors(s0s, False)]
+    assert len(brushes) % len(s0s) == 0
+    assert [b.color().name() for b in brushes] == expected * (len(brushes) // len(s0s))
+
+
 def _expected_warp_points(doc):
     params = np.array([doc.pair_params(i) for i in range(len(doc.landmarks))])
     matched = np.array([p.matched for p in doc.landmarks])
@@ -137,6 +153,7 @@ def test_each_edit_kind_draws_what_drawing_from_scratch_draws(many, qtbot):
         np.testing.assert_allclose(window.warp_plot.predicted.data[["x", "y"]].tolist()
                                    or np.zeros((0, 2)), hi.reshape(-1, 2))
         assert window.morph_view._s0s == tuple(p.s0 for p in doc.landmarks)
+        _check_morph_colours(window)
         settle(qtbot, window)
         qtbot.wait(20)
         _check_views(window)  # and after the result
@@ -193,18 +210,24 @@ def test_the_list_greys_and_clears_every_audited_row_at_once(many, qtbot):
         assert changes == [(0, N_PAIRS - 1, lst.table.columnCount() - 1)]
 
 
-def test_an_edit_that_drops_the_audit_builds_each_row_once(many, qtbot, monkeypatch):
+def test_an_edit_that_drops_the_audit_removes_one_row_and_tells_the_views_once(many, qtbot):
     window = many
     lst, doc = window.landmark_list, window.doc
     window.audit._show(_audit(doc))  # what a finished audit does
     assert lst.audit is not None
-    built = []
-    original = lst._set_row
-    monkeypatch.setattr(lst, "_set_row", lambda i, *a: (built.append(i), original(i, *a)))
+    model = lst.table.model()
+    removed, changes = [], []
+    model.rowsRemoved.connect(lambda _parent, first, last: removed.append((first, last)))
+    model.dataChanged.connect(
+        lambda tl, br, _roles=(): changes.append((tl.row(), br.row(), tl.column(),
+                                                  br.column())))
     window.push(edits.remove_landmark(doc, 40))  # the audited pairs change: bars go
     lst.flush()
     assert lst.audit is None
     fresh = LandmarkList(doc, lambda _edit: None)
     qtbot.addWidget(fresh)
     assert _rows(lst.table) == _rows(fresh.table)
-    assert len(built) == len(set(built)) <= len(doc.landmarks)
+    # the deleted pair's row goes (no other row is removed or rebuilt); the views hear of
+    # the renamed rows' names and of the rows whose bars went, once each
+    assert removed == [(40, 40)]
+    assert changes == [(40, N_PAIRS - 2, 0, 0), (0, N_PAIRS - 2, 0, 4)]
