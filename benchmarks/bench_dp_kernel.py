@@ -2,12 +2,15 @@
 three passes a step) against the buffered reference (``fill_uniform_buffered``).
 
 Closed pairs of real MPEG-7 outlines (``../shared/data/mpeg7``, see tests/mpeg7_sets.py),
-resampled to ``N`` nodes as ``match(..., closed=True, n_samples=N)`` does, full grid,
-neighbourhood 7, no landmarks: the fill alone (Gram matrix and prefix sums prepared once).
+resampled to ``N`` nodes as ``match(..., closed=True, n_samples=N)`` does, full grid (or a
+band), neighbourhood 7, no landmarks: the fill alone (Gram matrix and prefix sums prepared
+once).
 The two kernels alternate in one process, pair by pair and repeat by repeat, so a loaded
 machine slows both alike; each kernel's time per pair is its minimum over the repeats (wall
 and this thread's CPU time), and the tables are checked equal bit for bit.
-Run: ``python benchmarks/bench_dp_kernel.py [--n 100 200] [--pairs 6] [--repeats 7]``.
+Run: ``python benchmarks/bench_dp_kernel.py [--n 100 200] [--pairs 6] [--repeats 7]
+[--band 12]`` (``--band``: a band of that half-width around the identity, as the closed
+search's fine solves fill one).
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from _common import machine, table
 
 import morph_app as ma
 from morph_app.core.dp import prepare as dp_prepare
-from morph_app.core.dp.band import Band
+from morph_app.core.dp.band import Band, band_around
 from morph_app.core.dp.kernels import fill_uniform, fill_uniform_buffered
 from morph_app.core.sampling import matching_grid, sample_for_matching
 
@@ -32,14 +35,18 @@ from mpeg7_sets import MPEG7
 KERNELS = {"fused": fill_uniform, "buffered": fill_uniform_buffered}
 
 
-def _problem(c0, c1, n, nbhd):
+def _problem(c0, c1, n, nbhd, band):
     grid = matching_grid(n, True)
     src = sample_for_matching(ma.Curve(c0, closed=True), grid)
     tgt = sample_for_matching(ma.Curve(c1, closed=True), grid)
     g = dp_prepare.prepare_grids(src.params, tgt.params, src.q, tgt.q, src.points, tgt.points)
     st = dp_prepare.stencils(nbhd, float(g.t[1] - g.t[0]), float(g.u[1] - g.u[0]))
     lm = dp_prepare.prepare_landmarks(None, g, st[0], True)
-    return g, st, lm, Band.full(len(g.t), len(g.u))
+    if band <= 0:
+        return g, st, lm, Band.full(len(g.t), len(g.u))
+    # a band around the identity warp, as the closed search's fine solves use one
+    ends = np.array([0.0, 1.0])
+    return g, st, lm, band_around(g.t, g.u, (ends, ends), band)
 
 
 def _fill(kernel, g, st, lm, band):
@@ -57,6 +64,8 @@ def main() -> None:
     ap.add_argument("--pairs", type=int, default=6)
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--nbhd", type=int, default=7)
+    ap.add_argument("--band", type=int, default=0,
+                    help="half-width of a band around the identity (0: the full grid)")
     args = ap.parse_args()
     curves = np.load(MPEG7)["curves"]
     rng = np.random.default_rng(0)
@@ -67,7 +76,7 @@ def main() -> None:
     for n in args.n:
         best = {name: np.full((args.pairs, 2), np.inf) for name in KERNELS}
         for p, (a, b) in enumerate(picks):
-            prob = _problem(curves[a], curves[b], n, args.nbhd)
+            prob = _problem(curves[a], curves[b], n, args.nbhd, args.band)
             tables = {}
             for _ in range(args.repeats + 1):  # the first round compiles / warms
                 for name, kernel in KERNELS.items():
@@ -82,7 +91,8 @@ def main() -> None:
                      f"{np.median(old[:, 0] / new[:, 0]):.2f}",
                      f"{np.min(old[:, 0] / new[:, 0]):.2f}–{np.max(old[:, 0] / new[:, 0]):.2f}",
                      f"{np.median(old[:, 1] / new[:, 1]):.2f}"])
-    print(f"{args.pairs} closed MPEG-7 pairs, neighbourhood {args.nbhd}, full grid, "
+    where = f"a band of ±{args.band}" if args.band > 0 else "full grid"
+    print(f"{args.pairs} closed MPEG-7 pairs, neighbourhood {args.nbhd}, {where}, "
           f"min of {args.repeats} interleaved repeats; tables equal bit for bit")
     print(table(["N", "buffered ms", "fused ms", "speed-up (wall, median)",
                  "range", "speed-up (CPU)"], rows))
