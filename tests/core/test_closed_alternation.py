@@ -108,3 +108,29 @@ def test_it_steps_aside_where_it_does_not_apply():
         assert not plane_alternation_fits(level.lean, 2, level.band, False)  # first run
     big = level_for(source, target, 420)
     assert not plane_alternation_fits(big.lean, 2, big.band, False)       # solve_dp's size
+
+
+@pytest.mark.parametrize("rounds", [0, 1, 10])
+def test_a_whole_solve_in_one_call_is_the_python_solve(monkeypatch, rounds):
+    # Level.solve: the DP (full grid, or a band around a guide from a coarser grid or a
+    # neighbouring seed) and its alternation, compiled in one call against the Python path
+    for source, target, _ in mpeg7_pairs(np.random.default_rng(8), 3):
+        def run(level, source=source, target=target):
+            coarse = level_for(source, target, 50)
+            guide_far = rough_start(coarse, 0.4, 10.0)
+            near = level.solve(40, 0.4, None, 1)
+            out = [level.solve(40, 0.4, None, rounds),                     # full grid
+                   level.solve(41, 0.41, near.rotation, rounds, guide=near),  # neighbour
+                   level.solve(40, 0.4, guide_far.rotation, rounds, guide=guide_far)]
+            before = level.solves
+            out.append(level.solve(40, 0.4, None, rounds))                 # asked again
+            return out, level.solves - before
+        got, again = run(level_for(source, target, 100))
+        with monkeypatch.context() as m:
+            python_loop(m)
+            want, _ = run(level_for(source, target, 100))
+        for a, b in zip(got, want, strict=True):
+            same_solved(a, b)
+        # the same solve asked again is remembered, its alternation too (the Python loop
+        # remembers each DP of it; the compiled call the whole)
+        assert again == 0

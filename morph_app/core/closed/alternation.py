@@ -34,8 +34,9 @@ from ..dp.pieces import path_cross
 from ..rotation import rotate_rows
 from ..tolerances import COST_TIE, ROTATION_SAME
 
-__all__ = ["ENDED_ROUNDS", "ENDED_SETTLED", "ENDED_STILL", "Alternated", "alternate_lean",
-           "alternate_plane", "plane_alternation_fits"]
+__all__ = ["ENDED_ROUNDS", "ENDED_SETTLED", "ENDED_STILL", "Alternated", "PlaneSolve",
+           "alternate_lean", "alternate_plane", "plane_alternation_fits", "solve_plane",
+           "solve_then_alternate"]
 
 #: how an alternation ended: no round gained (or the rotation stood still)
 ENDED_STILL = 0
@@ -204,3 +205,78 @@ def alternate_plane(lean: LeanDP, q1: np.ndarray, rows: np.ndarray, cols: np.nda
     out_rows, out_cols, out_rot, out_cost, ended, solves = got
     return Alternated(rows=out_rows, cols=out_cols, rotation=out_rot, cost=float(out_cost),
                       ended=int(ended), solves=int(solves))
+
+
+@links_fused_fill
+@njit(cache=True, nogil=True)
+def solve_then_alternate(t, u, q0, a_sum, du, q1, stencil, marks, flags, lo, hi, banded,
+                         band_width, rot, rounds, settle, cost_tie, rot_same, flag, gram, H,
+                         pred):
+    """The DP of ``q1`` turned by ``rot`` within ``lo``/``hi`` (the full grid where its path
+    touches a ``banded`` limit), then :func:`alternate_lean` from it: one compiled call for
+    a whole :meth:`~morph_app.core.closed.search.Level.solve`.
+
+    Returns the first DP's ``(rows, cols, cost, band_bound)`` and :func:`alternate_lean`'s
+    results, its solve count including the first DP.
+    """
+    q1r = np.empty_like(q1)
+    rotate_rows(q1, rot, q1r)
+    cost0, rows0, cols0, bound0 = solve_in_band(t, u, q0, a_sum, du, q1r, stencil, marks,
+                                                flags, lo, hi, banded, flag, gram, H, pred)
+    rows, cols, out_rot, cost, ended, solves = alternate_lean(
+        t, u, q0, a_sum, du, q1, stencil, marks, flags, band_width, rows0, cols0, rot, cost0,
+        rounds, settle, cost_tie, rot_same, flag, gram, H, pred)
+    return rows0, cols0, cost0, bound0, rows, cols, out_rot, cost, ended, solves + 1
+
+
+@dataclass(frozen=True)
+class PlaneSolve:
+    """What :func:`solve_plane` found: the first DP and the alternation after it.
+
+    Attributes
+    ----------
+    rows, cols : (P,) int arrays
+        The first DP's path (node indices); ``cost`` its value, ``band_bound`` whether its
+        path touched the band (and the full grid was solved).
+    alternated : Alternated
+        Where the alternation from it ended (``solves`` counts the first DP too).
+    """
+
+    rows: np.ndarray
+    cols: np.ndarray
+    cost: float
+    band_bound: bool
+    alternated: Alternated
+
+
+def solve_plane(lean: LeanDP, q1: np.ndarray, rot: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                banded: bool, rounds: int, settle: float, band_width: int) -> PlaneSolve:
+    """:func:`solve_then_alternate` on the lean DP's grids and tables.
+
+    Parameters
+    ----------
+    lean : LeanDP
+    q1 : (N, 2) array
+        The unturned target SRV on ``lean.u``; ``rot`` (2, 2) the first DP's rotation.
+    lo, hi : (M + 1,) int arrays
+        The first DP's column limits per row; ``banded`` whether they are a band (else the
+        full grid).
+    rounds, settle, band_width
+        As for :func:`alternate_plane`.
+
+    Returns
+    -------
+    PlaneSolve
+    """
+    marks = lean.no_marks
+    got = solve_then_alternate(
+        lean.t, lean.u, lean.q0, lean.a_sum, lean.du, np.ascontiguousarray(q1, dtype=float),
+        lean.stencil, marks.marks, marks.flags, np.ascontiguousarray(lo, dtype=np.int64),
+        np.ascontiguousarray(hi, dtype=np.int64), bool(banded), int(band_width),
+        np.ascontiguousarray(rot, dtype=float), int(rounds), float(settle), COST_TIE,
+        ROTATION_SAME, lean.flag, lean.gram, lean.H, lean.pred)
+    rows0, cols0, cost0, bound0, rows, cols, out_rot, cost, ended, solves = got
+    return PlaneSolve(rows=rows0, cols=cols0, cost=float(cost0), band_bound=bool(bound0),
+                      alternated=Alternated(rows=rows, cols=cols, rotation=out_rot,
+                                            cost=float(cost), ended=int(ended),
+                                            solves=int(solves)))

@@ -81,6 +81,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..curve import Curve, uniform_params
+from ..dp.band import band_around
 from ..dp.forced import ForcedDP, ForcedTarget
 from ..dp.lean import LeanDP
 from ..dp.solve import DPResult, solve_dp
@@ -104,7 +105,14 @@ from ..sampling import (
 )
 from ..tolerances import COST_TIE, ROTATION_SAME, SEAM, SETTLED
 from ..warp import Warp
-from .alternation import ENDED_SETTLED, ENDED_STILL, alternate_plane, plane_alternation_fits
+from .alternation import (
+    ENDED_SETTLED,
+    ENDED_STILL,
+    Alternated,
+    alternate_plane,
+    plane_alternation_fits,
+    solve_plane,
+)
 from .rotation_rolls import path_rotations_each
 
 __all__ = ["SeedScores", "seed_scores", "sample_rolled", "landmark_seed", "Solved", "Level",
@@ -597,9 +605,42 @@ class Level:
             return None
         if rot is None or not self.rotate:
             rot = self.start_rotation(tgt)
+        if self._plane_compiled():
+            key = self._solve_key(seed, rot, guide)
+            if key not in self._solved:
+                return self._solve_compiled(index, seed, rot, rounds, guide, settle, tgt, key)
         dp = self.dp(tgt, seed, rot, guide)
         cand = Solved(index=index, seed=seed, t=dp.t, u=dp.u, rotation=rot, cost=dp.cost)
         return self.alternate(cand, rounds, tgt, settle=settle)
+
+    def _plane_compiled(self) -> bool:
+        """Whether a solve and its alternation run as one compiled call (:mod:`alternation`:
+        plane curves, uniform grids, no landmark term, the rotation free)."""
+        return (self.term is None and self.rotate
+                and plane_alternation_fits(self.lean, self.src.q.shape[1], self.band,
+                                           self.problem.exact))
+
+    def _solve_compiled(self, index: int, seed: float, rot: np.ndarray, rounds: int,
+                        guide: Solved | None, settle: float, tgt: SampledCurve,
+                        key: tuple) -> Solved:
+        """:meth:`solve` in one kernel call: the DP as :meth:`dp` solves it (its band, the
+        full grid where the path touches it), then :meth:`alternate`; both remembered as
+        those methods remember them."""
+        self.problem.check_cancel()
+        lean = self.lean
+        assert lean is not None  # _plane_compiled checked it
+        band, guide_path = self._guide_band(seed, guide)
+        banded = not self.problem.exact and guide_path is not None and band > 0
+        limits = band_around(lean.t, lean.u, guide_path, band) if banded else lean.full
+        got = solve_plane(lean, tgt.q, rot, limits.lo, limits.hi, banded, rounds, settle,
+                          BAND_SAMPLES if self.band else 0)
+        self.solves += got.alternated.solves
+        first = DPResult(t=lean.t[got.rows], u=lean.u[got.cols], cost=got.cost,
+                         band_bound=got.band_bound)
+        self._keep(key, first)
+        start = Solved(index=index, seed=seed, t=first.t, u=first.u, rotation=rot,
+                       cost=first.cost)
+        return self._alternated_solved(start, rounds, settle, tgt, got.alternated)
 
     def alternate(self, cand: Solved, rounds: int, tgt: SampledCurve | None = None,
                   settle: float = SETTLED) -> Solved:
@@ -634,8 +675,7 @@ class Level:
         and fills as the loop, for plane curves on uniform grids without a landmark term).
         An alternation asked for again (the same candidate: a climb's neighbour, then the
         settle's) is taken from the last ones."""
-        key = ("alternate", cand.seed, cand.cost, cand.rotation.tobytes(), cand.t.tobytes(),
-               cand.u.tobytes(), rounds, settle)
+        key = self._alternation_key(cand, rounds, settle)
         if key in self._alternated:
             return self._alternated[key]
         self.problem.check_cancel()
@@ -644,10 +684,22 @@ class Level:
         got = alternate_plane(self.lean, tgt.q, nodes[0], nodes[1], cand.rotation, cand.cost,
                               rounds, settle, BAND_SAMPLES if self.band else 0)
         self.solves += got.solves
+        return self._alternated_solved(cand, rounds, settle, tgt, got)
+
+    @staticmethod
+    def _alternation_key(cand: Solved, rounds: int, settle: float) -> tuple:
+        return ("alternate", cand.seed, cand.cost, cand.rotation.tobytes(), cand.t.tobytes(),
+                cand.u.tobytes(), rounds, settle)
+
+    def _alternated_solved(self, cand: Solved, rounds: int, settle: float,
+                           tgt: SampledCurve, got: Alternated) -> Solved:
+        """The Solved where a compiled alternation from ``cand`` ended, remembered under
+        the key :meth:`_alternate_compiled` looks up."""
         settled_at = {ENDED_STILL: 0.0, ENDED_SETTLED: settle}.get(got.ended, np.inf)
         out = Solved(index=cand.index, seed=cand.seed, t=self.src.params[got.rows],
                      u=tgt.params[got.cols], rotation=got.rotation, cost=got.cost,
                      settled_at=settled_at)
+        key = self._alternation_key(cand, rounds, settle)
         if len(self._alternated) >= SOLVED_CACHE:
             del self._alternated[next(iter(self._alternated))]
         self._alternated[key] = out
