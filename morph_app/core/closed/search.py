@@ -555,6 +555,11 @@ class Level:
                                         self.dp_many(tgts, seeds, start), strict=True)]
         if not self.rotate:
             return [replace(c, settled_at=0.0) for c in cands]
+        if self._plane_compiled():
+            # each seed's rounds in one compiled call: the same rounds as the batch below
+            # with less Python around them
+            return [self.alternate(c, rounds, tgt, settle=settle)
+                    for c, tgt in zip(cands, tgts, strict=True)]
         active = list(range(len(cands)))
         for _ in range(rounds):
             # one alternation of every seed still gaining, as in alternate()
@@ -565,9 +570,13 @@ class Level:
             else:
                 found = path_rotations(self.src, [tgts[p] for p in active],
                                        [(cands[p].t, cands[p].u) for p in active])
-            for p, new_rot in zip(active, found, strict=True):
+            # how far each rotation moved, the whole round at once
+            moved = np.max(np.abs(np.asarray(found) - np.asarray([cands[p].rotation
+                                                                   for p in active])),
+                           axis=(1, 2))
+            for p, new_rot, step in zip(active, found, moved, strict=True):
                 c = cands[p]
-                if np.max(np.abs(new_rot - c.rotation)) <= ROTATION_SAME:
+                if step <= ROTATION_SAME:
                     cands[p] = replace(c, settled_at=0.0)
                 else:
                     moving.append(p)
