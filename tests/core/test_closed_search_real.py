@@ -34,23 +34,18 @@ def test_default_search_matches_exhaustive_on_real_outlines_at_their_sampling():
     assert np.mean(excess <= 0.005) >= 0.95, excess
 
 
-def test_the_first_level_after_the_screen_is_not_held_to_a_band_around_the_screens_warp():
-    # a real pair (bird against another class) where a band around the 50-sample screen's
-    # warp kept the full-resolution solve of the optimal seed in a worse path wholly inside
-    # the band: +3.3 % above the exhaustive search until that solve ran on the full grid
-    src, tgt, same = mpeg7_pairs(np.random.default_rng(2026), 10)[9]
-    assert not same
-    ref = exhaustive(src, tgt, 100)
-    got = ma.match(src, tgt, n_samples=100)
-    assert got.energy <= ref * 1.005, (got.energy, ref)
-
-
-def test_settled_runners_up_climb_to_their_neighbours():
-    # a real pair whose optimal seed's basin reached the settle as a runner-up 1.3 % above
-    # the winner, two seeds from the optimum: +2.3 % above the exhaustive search until
-    # runners-up within SETTLE_CLIMB climbed too
-    src, tgt, same = mpeg7_pairs(np.random.default_rng(4242), 20)[19]
-    assert not same
+@pytest.mark.parametrize("seed, count, which", [
+    # a band around the 50-sample screen's warp kept the full-resolution solve of the optimal
+    # seed in a worse path wholly inside the band (+3.3 % above the exhaustive search until
+    # the first level after the screen solved on the full grid)
+    (2026, 10, 9),
+    # the optimal seed's basin reached the settle as a runner-up 1.3 % above the winner, two
+    # seeds from the optimum (+2.3 % until runners-up within SETTLE_CLIMB climbed too)
+    (4242, 20, 19),
+])
+def test_held_out_real_pairs_the_search_once_missed(seed, count, which):
+    src, tgt, same = mpeg7_pairs(np.random.default_rng(seed), count)[which]
+    assert not same  # both are pairs of two classes
     ref = exhaustive(src, tgt, 100)
     got = ma.match(src, tgt, n_samples=100)
     assert got.energy <= ref * 1.005, (got.energy, ref)

@@ -20,9 +20,13 @@ fused fill's tile width), which LLVM knows no Gram or table row can alias: the l
 vectorised without run-time overlap checks. Each pass costs a set-up (its slices, the loop's
 prologue and scalar tail), so the fused fill walks tiles twice as wide as the buffered one
 (``RUN_CELLS`` = 256 columns against ``kernels.TILE_COLS`` = 128): a row of a grid up to
-256 nodes is one run. Measured (``benchmarks/bench_dp_kernel.py``, closed MPEG-7 pairs,
-neighbourhood 7, full grid, 2-core AMD EPYC): about 1.5× the buffered fill's speed at
-N = 100, 1.9× at N = 200, 1.75× at N = 400.
+256 nodes is one run. The rows of ``gram``, ``H`` and the prefix sums are read through raw
+pointers (:func:`_at2`, :func:`_at1`), not array views: numba counts references to a view's
+owner atomically and normalises its start, which at about 14 views a step cost more than a
+narrow band's sums. Measured (``benchmarks/bench_dp_kernel.py``, 6 closed MPEG-7 pairs,
+neighbourhood 7, 2-core AMD EPYC, quiet): full grid 2.14× the buffered fill's speed at
+N = 100 and 2.61× at N = 200 (with views: 1.53× and 1.99×); a band of ±12, as the closed
+search fills, 1.9× and 2.4× (with views: 1.0× and 1.15×).
 
 The sums being :func:`kernels._add_pieces_fma`'s in the same order, and the minimum
 keeping the first step of the least value (strict ``<``), the table and the path are the
