@@ -45,6 +45,9 @@ def warm_up() -> float:
     c = Curve(np.c_[np.cos(th), 0.5 * np.sin(th)], closed=True)
     d = Curve(np.c_[0.7 * np.cos(th), np.sin(th)], closed=True)
     lm = [(0.5, 0.5)]
+    # closed, no landmark term: the compiled solve and alternation (core/closed/alternation),
+    # which the quick tier of a first run waits for (kernel_tier.links_fused_fill)
+    match(c, d, n_samples=12)
     for method in ("auto", "dp", "gradient", "dp+gradient"):
         match(a, b, landmarks=lm, lam=1.0, method=method, n_samples=12).path(3)
         match(c, d, landmarks=lm, lam=1.0, method=method, n_samples=12).path(3)
@@ -53,6 +56,7 @@ def warm_up() -> float:
     match(c, d, landmarks=[(0.3, 0.35), (0.6, 0.62)], landmark_mode="hard", n_samples=12)
     match(a, b, landmarks=lm, lam=1.0, landmark_kind="point", symmetric=True, n_samples=12)
     warm_band()
+    match(c, d, n_samples=12, rotation=False)  # the lean DP's compiled solve on its own
     bow = np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]])
     for closed in (False, True):
         self_crossings(bow, closed)

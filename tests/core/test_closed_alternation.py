@@ -134,3 +134,32 @@ def test_a_whole_solve_in_one_call_is_the_python_solve(monkeypatch, rounds):
         # the same solve asked again is remembered, its alternation too (the Python loop
         # remembers each DP of it; the compiled call the whole)
         assert again == 0
+
+
+@pytest.mark.slow
+def test_the_lean_solve_from_python_after_the_compiled_alternation(tmp_path):
+    # in one fresh process on an empty cache: plane closed solves (the compiled alternation,
+    # whose kernels call the lean DP's compiled solve), then solves that call it from Python
+    # (no free rotation; 3-D curves). Once, with a cache holding that kernel compiled as a
+    # callee, this failed ("'descr' is NULL"); the kernels are now never both
+    import subprocess
+    import sys
+
+    code = (
+        "import numpy as np, morph_app as ma\n"
+        "th = np.linspace(0, 2 * np.pi, 40, endpoint=False)\n"
+        "a = ma.Curve(np.c_[np.cos(th), 0.5 * np.sin(th)], closed=True)\n"
+        "b = ma.Curve(np.c_[0.7 * np.cos(th + 0.3), np.sin(th + 0.3)], closed=True)\n"
+        "ma.match(a, b, n_samples=24)\n"
+        "r = ma.match(a, b, n_samples=24, rotation=False)\n"
+        "z = np.sin(2 * th)[:, None] * 0.1\n"
+        "s = ma.match(ma.Curve(np.c_[a.points, z], closed=True),\n"
+        "             ma.Curve(np.c_[b.points, z], closed=True), n_samples=24)\n"
+        "print(np.isfinite(r.energy) and np.isfinite(s.energy))\n")
+    import os
+
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))  # compiled in this order
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=900, cwd=tmp_path, env=env)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == "True"

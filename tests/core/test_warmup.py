@@ -34,3 +34,14 @@ def test_the_warm_up_compiles_the_closed_hard_landmark_kernels():
         module = importlib.import_module(f"morph_app.core.{name}")
         assert _kernels(module)[kernel].signatures, f"{name}.{kernel} was not compiled"
 
+
+
+def test_the_warm_up_compiles_every_kernel_the_quick_tier_waits_for():
+    # the app's solve process leaves the quick tier once these are cached
+    from morph_app.core.dp import kernel_tier
+    from morph_app.core.dp.kernels import fill_uniform
+    from morph_app.core.dp.many import fill_many
+
+    warmup.warm_up()
+    for kernel in (fill_uniform, fill_many, *kernel_tier._linked):
+        assert kernel.signatures, f"{kernel.__name__} was not compiled"

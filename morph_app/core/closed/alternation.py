@@ -7,7 +7,7 @@ banded fill of a few tenths of a millisecond (on a closed MPEG-7 pair at N = 100
 overhead was about as long as the fills); :func:`alternate_lean` runs the whole loop in one
 kernel: the path's cross-covariance (:func:`~morph_app.core.dp.pieces.path_cross`), its
 rotation, the turned target, the band around the path and the lean DP's own compiled solve
-(:func:`~morph_app.core.dp.lean.solve_in_band`: Gram matrix, prefix sums, fused fill, path
+(:func:`~morph_app.core.dp.lean.band_solve`: Gram matrix, prefix sums, fused fill, path
 and, where the path touches the band, the full grid).
 
 The target is turned by :func:`~morph_app.core.rotation.rotate_rows`, as the search's
@@ -28,15 +28,15 @@ from numba import njit
 
 from ..dp.band import band_rows
 from ..dp.kernel_tier import links_fused_fill, quick
-from ..dp.lean import LeanDP, solve_in_band
+from ..dp.lean import LeanDP, band_solve
 from ..dp.multires import MULTIRES_MIN_NODES
 from ..dp.pieces import path_cross
 from ..rotation import rotate_rows
 from ..tolerances import COST_TIE, ROTATION_SAME
 
 __all__ = ["ENDED_ROUNDS", "ENDED_SETTLED", "ENDED_STILL", "Alternated", "PlaneSolve",
-           "alternate_lean", "alternate_plane", "plane_alternation_fits", "solve_plane",
-           "solve_then_alternate"]
+           "alternate_lean", "alternate_plane", "alternate_rounds", "plane_alternation_fits",
+           "solve_plane", "solve_then_alternate"]
 
 #: how an alternation ended: no round gained (or the rotation stood still)
 ENDED_STILL = 0
@@ -62,6 +62,16 @@ def _plane_rotation(cross, out):
 @njit(cache=True, nogil=True)
 def alternate_lean(t, u, q0, a_sum, du, q1, stencil, marks, flags, band_width, rows, cols,
                    rot, cost, rounds, settle, cost_tie, rot_same, flag, gram, H, pred):
+    """:func:`alternate_rounds` called from Python (kernels call that one: see
+    :func:`~morph_app.core.dp.lean.solve_in_band` on why a kernel is not both)."""
+    return alternate_rounds(t, u, q0, a_sum, du, q1, stencil, marks, flags, band_width, rows,
+                            cols, rot, cost, rounds, settle, cost_tie, rot_same, flag, gram, H,
+                            pred)
+
+
+@njit(cache=True, nogil=True)
+def alternate_rounds(t, u, q0, a_sum, du, q1, stencil, marks, flags, band_width, rows, cols,
+                     rot, cost, rounds, settle, cost_tie, rot_same, flag, gram, H, pred):
     """Alternate Procrustes and DP from the solved path ``rows``, ``cols`` (node indices).
 
     Each round: the path's rotation of the target; nothing more when it equals ``rot`` to
@@ -117,11 +127,11 @@ def alternate_lean(t, u, q0, a_sum, du, q1, stencil, marks, flags, band_width, r
         solves += 1
         if band_width > 0:
             band_rows(t, u, t[rows], u[cols], band_width, lo, hi)
-            new_cost, new_rows, new_cols, _ = solve_in_band(
+            new_cost, new_rows, new_cols, _ = band_solve(
                 t, u, q0, a_sum, du, q1r, stencil, marks, flags, lo, hi, True, flag, gram, H,
                 pred)
         else:
-            new_cost, new_rows, new_cols, _ = solve_in_band(
+            new_cost, new_rows, new_cols, _ = band_solve(
                 t, u, q0, a_sum, du, q1r, stencil, marks, flags, full_lo, full_hi, False, flag,
                 gram, H, pred)
         if new_rows.shape[0] == 0 or new_cost >= cost - cost_tie:
@@ -213,17 +223,17 @@ def solve_then_alternate(t, u, q0, a_sum, du, q1, stencil, marks, flags, lo, hi,
                          band_width, rot, rounds, settle, cost_tie, rot_same, flag, gram, H,
                          pred):
     """The DP of ``q1`` turned by ``rot`` within ``lo``/``hi`` (the full grid where its path
-    touches a ``banded`` limit), then :func:`alternate_lean` from it: one compiled call for
+    touches a ``banded`` limit), then :func:`alternate_rounds` from it: one compiled call for
     a whole :meth:`~morph_app.core.closed.search.Level.solve`.
 
-    Returns the first DP's ``(rows, cols, cost, band_bound)`` and :func:`alternate_lean`'s
+    Returns the first DP's ``(rows, cols, cost, band_bound)`` and :func:`alternate_rounds`'s
     results, its solve count including the first DP.
     """
     q1r = np.empty_like(q1)
     rotate_rows(q1, rot, q1r)
-    cost0, rows0, cols0, bound0 = solve_in_band(t, u, q0, a_sum, du, q1r, stencil, marks,
-                                                flags, lo, hi, banded, flag, gram, H, pred)
-    rows, cols, out_rot, cost, ended, solves = alternate_lean(
+    cost0, rows0, cols0, bound0 = band_solve(t, u, q0, a_sum, du, q1r, stencil, marks, flags,
+                                             lo, hi, banded, flag, gram, H, pred)
+    rows, cols, out_rot, cost, ended, solves = alternate_rounds(
         t, u, q0, a_sum, du, q1, stencil, marks, flags, band_width, rows0, cols0, rot, cost0,
         rounds, settle, cost_tie, rot_same, flag, gram, H, pred)
     return rows0, cols0, cost0, bound0, rows, cols, out_rot, cost, ended, solves + 1

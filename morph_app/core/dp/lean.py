@@ -23,26 +23,41 @@ from ..errors import Cancelled, InternalError
 from ..landmarks import LandmarkTerm
 from .band import Band, band_around, on_band_edge, path_touches_band
 from .fill import PARALLEL_MIN_WORK, WATCH_MIN_WORK
-from .kernel_tier import links_fused_fill, quick, uniform_fill
+from .kernel_tier import quick, uniform_fill
 from .kernels import backtrack, fill_uniform, gram_rows, prefix_norms
 from .many import fill_many
 from .multires import MULTIRES_MIN_NODES
 from .prepare import Grids, is_uniform, prepare_landmarks, stencils
 from .solve import DPResult, solve_dp
 
-__all__ = ["LeanDP", "solve_in_band"]
+__all__ = ["LeanDP", "band_solve", "solve_in_band"]
 
 #: above this work (piece terms summed) a solve goes to ``solve_dp`` (watcher, all cores)
 LEAN_MAX_WORK = min(WATCH_MIN_WORK, PARALLEL_MIN_WORK)
 
 
-@links_fused_fill
+# not among the kernels the quick tier waits for (kernel_tier.links_fused_fill): plane closed
+# solves call it inlined in the compiled alternation; alone it serves rarer ones (no free
+# rotation, 3-D curves), whose first call off the quick tier may compile it
 @njit(cache=True, nogil=True)
 def solve_in_band(t, u, q0, a_sum, du, q1, stencil, marks, flags, lo, hi, banded, flag, gram,
                   H, pred):
     """One lean solve without a landmark term: the Gram matrix and prefix sums of ``q1``
     (N, d), the fused fill within ``lo``/``hi`` and its path; where ``banded`` and that
-    path touches the band, the full grid. Returns ``(cost, rows, cols, band_bound)``."""
+    path touches the band, the full grid. Returns ``(cost, rows, cols, band_bound)``.
+
+    Called from Python only; kernels call :func:`band_solve`. (Once, with a numba cache
+    that held this kernel compiled as the alternation's callee, boxing its returned arrays
+    for Python failed with "'descr' is NULL"; a kernel that is never both cannot.)
+    """
+    return band_solve(t, u, q0, a_sum, du, q1, stencil, marks, flags, lo, hi, banded, flag,
+                      gram, H, pred)
+
+
+@njit(cache=True, nogil=True)
+def band_solve(t, u, q0, a_sum, du, q1, stencil, marks, flags, lo, hi, banded, flag, gram, H,
+               pred):
+    """:func:`solve_in_band` for kernels to call."""
     n_nodes = u.shape[0]
     gram_rows(q0, q1, np.int64(0), q0.shape[0], gram)
     b_sum = np.empty(n_nodes)
