@@ -137,6 +137,19 @@ class LeanDP:
         """The kernels' (empty) landmark arrays of a solve without a landmark term."""
         return self._no_marks
 
+    def limits(self, guide: tuple[np.ndarray, np.ndarray] | None, band: int,
+               exact: bool) -> Band | None:
+        """The cells a solve with these arguments fills: the full grid when ``exact``, the
+        band around ``guide`` when one is given with ``band > 0``, else the full grid, or
+        None where ``solve_dp``'s coarse-to-fine pass takes the solve (large grids)."""
+        if exact:
+            return self.full  # whatever else was asked
+        if guide is not None and band > 0:
+            return band_around(self.t, self.u, guide, int(band))
+        if min(len(self.t), len(self.u)) >= MULTIRES_MIN_NODES:
+            return None
+        return self.full
+
     def _work(self, limits: Band) -> int:
         # the full band's count is known (summing a band costs as much as a small solve's
         # Python)
@@ -214,13 +227,7 @@ class LeanDP:
         q1 = np.ascontiguousarray(q1, dtype=float)
         p1 = np.ascontiguousarray(p1, dtype=float)
         term = term if term is not None and term.active else None
-        limits: Band | None = self.full
-        if exact:
-            pass  # the full grid, whatever else was asked
-        elif guide is not None and band > 0:
-            limits = band_around(self.t, self.u, guide, int(band))
-        elif min(len(self.t), len(self.u)) >= MULTIRES_MIN_NODES:
-            limits = None  # the coarse-to-fine pass: solve_dp's
+        limits = self.limits(guide, band, exact)
         if limits is None or self._work(limits) >= LEAN_MAX_WORK:
             return self._delegate(q1, p1, term, guide, band, exact, cancel)
         if term is None and not quick() and self.fills_full_grid():
