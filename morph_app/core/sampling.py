@@ -11,7 +11,7 @@ from .errors import InternalError
 from .srv import srv_transform
 
 __all__ = ["SampledCurve", "sample_for_matching", "normalized_samples", "normalized_many",
-           "matching_grid"]
+           "matching_grid", "rolled_samples"]
 
 
 @dataclass(frozen=True)
@@ -94,6 +94,23 @@ def normalized_samples(pts: np.ndarray, grid: np.ndarray, closed: bool) -> Sampl
     return SampledCurve(params=np.asarray(grid, dtype=float), points=pts,
                         q=srv_transform(pts, grid), scale=scale, offset=offset,
                         closed=closed)
+
+
+def rolled_samples(base: SampledCurve, shift: int) -> SampledCurve:
+    """The closed ``base`` (sampled on the uniform grid ``k / n``) started at its node
+    ``shift`` instead: what :func:`normalized_samples` makes of the curve sampled at
+    ``shift / n + k / n``, without sampling it again.
+
+    The segments, their SRVs and the length are ``base``'s, cyclically shifted; only the
+    translation to the new first point is new (equal to sampling afresh up to rounding).
+    """
+    n = len(base.q)
+    shift = int(shift) % n
+    order = (np.arange(n + 1) + shift) % n
+    start = base.points[shift]
+    return SampledCurve(params=base.params, points=base.points[order] - start,
+                        q=np.roll(base.q, -shift, axis=0), scale=base.scale,
+                        offset=base.offset + base.scale * start, closed=True)
 
 
 def normalized_many(pts: np.ndarray, grid: np.ndarray, closed: bool) -> list[SampledCurve]:

@@ -172,3 +172,31 @@ def test_batched_screen_equals_seed_by_seed(name):
         assert got.cost == ref.cost and got.settled_at == ref.settled_at
         np.testing.assert_array_equal(got.rotation, ref.rotation)
         np.testing.assert_array_equal(got.u, ref.u)
+
+
+@pytest.mark.parametrize("n", [50, 100, 137])
+def test_a_roll_to_a_grid_node_is_the_target_sampled_there_again(rng, n):
+    # Level.rolled shifts one sampling for seeds on the grid; sampling afresh is the
+    # reference (equal up to rounding)
+    from morph_app.core.closed.search import Level, sample_rolled
+    from morph_app.core.sampling import matching_grid
+
+    pts = np.c_[np.cos(np.linspace(0, 2 * np.pi, 83, endpoint=False)),
+                0.5 * np.sin(np.linspace(0, 2 * np.pi, 83, endpoint=False))]
+    pts = pts * (1.0 + 0.2 * rng.random((83, 1))) + [3.0, -2.0]
+    target = ma.Curve(pts, closed=True)
+    source = ma.Curve(star(5)(np.arange(90) / 90), closed=True)
+    problem = build_problem(source, target, None, SolveOptions(n_samples=n))
+    level = Level(problem, target, np.zeros(0), n, None)
+    grid = matching_grid(n, True)
+    for m in [0, 1, n // 3, n - 1]:
+        got, want = level.rolled(m / n), sample_rolled(target, m / n, grid)
+        np.testing.assert_array_equal(got.params, want.params)
+        np.testing.assert_allclose(got.points, want.points, atol=1e-13)
+        np.testing.assert_allclose(got.q, want.q, atol=1e-12)
+        np.testing.assert_allclose(got.offset, want.offset, atol=1e-12)
+        assert got.scale == pytest.approx(want.scale, rel=1e-14)
+    # a seed between the nodes is sampled there
+    off = level.rolled(0.5 / n)
+    np.testing.assert_allclose(off.points, sample_rolled(target, 0.5 / n, grid).points,
+                               atol=1e-15)

@@ -100,6 +100,7 @@ from ..sampling import (
     matching_grid,
     normalized_many,
     normalized_samples,
+    rolled_samples,
     sample_for_matching,
 )
 from ..tolerances import COST_TIE, ROTATION_SAME, SEAM, SETTLED
@@ -361,6 +362,7 @@ class Level:
         self._solved: dict[tuple, DPResult] = {}
         self._alternated: dict[tuple, Solved] = {}
         self._feasible: dict[float, bool] = {}
+        self._unrolled: SampledCurve | None = None  # uniform grids: the roll to 0
 
     def relative_s1(self, seed: float) -> np.ndarray:
         rel = np.mod(self.s1 - seed, 1.0)
@@ -372,9 +374,29 @@ class Level:
             return sample_rolled(self.target, seed,
                                  matching_grid(self.n, True, self.relative_s1(seed)))
         if seed not in self._rolls:
-            grid = matching_grid(self.n, True, self.relative_s1(seed)) if self.hard else self.grid
-            self._remember(seed, sample_rolled(self.target, seed, grid))
+            if self.hard:
+                grid = matching_grid(self.n, True, self.relative_s1(seed))
+                self._remember(seed, sample_rolled(self.target, seed, grid))
+            else:
+                self._remember(seed, self._uniform_roll(seed))
         return self._rolls[seed]
+
+    def _grid_shift(self, seed: float) -> int | None:
+        """The node ``seed`` is on this level's uniform grid (None: between nodes)."""
+        at = seed * self.n
+        node = round(at)
+        return node % self.n if abs(at - node) < SEAM * self.n else None
+
+    def _uniform_roll(self, seed: float) -> SampledCurve:
+        """The roll to ``seed`` on the uniform grid: at a grid node, the roll to 0 shifted
+        (:func:`~morph_app.core.sampling.rolled_samples`: a full level's seeds always are
+        nodes, and sampling each afresh was a tenth of a closed pair's time)."""
+        shift = self._grid_shift(seed)
+        if shift is None:
+            return sample_rolled(self.target, seed, self.grid)
+        if self._unrolled is None:
+            self._unrolled = sample_rolled(self.target, 0.0, self.grid)
+        return rolled_samples(self._unrolled, shift)
 
     def _remember(self, seed: float, rolled: SampledCurve) -> None:
         if len(self._rolls) >= ROLL_CACHE:  # the exhaustive search visits every seed
@@ -397,7 +419,9 @@ class Level:
         """Sample the rolls to ``seeds`` at once (uniform grids only; others on demand)."""
         if self.hard:
             return
-        seeds = [s for s in dict.fromkeys(float(s) for s in seeds) if s not in self._rolls]
+        # seeds at grid nodes are shifts of one sampling (see rolled): the others at once
+        seeds = [s for s in dict.fromkeys(float(s) for s in seeds)
+                 if s not in self._rolls and self._grid_shift(s) is None]
         if not seeds:
             return
         where = (np.asarray(seeds)[:, None] + self.grid[None, :]).ravel()
