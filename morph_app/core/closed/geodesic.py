@@ -559,6 +559,19 @@ class ClosedGeodesic:
             tpar = target.nodes()[1]
         else:
             raise InternalError("a closed geodesic of sampled ends needs target_params")
+        self._rotation = np.asarray(rotation, dtype=float)
+        # the ends are laid out on first use: a match reports the great-circle distance
+        # and, in a distance matrix, never looks at its geodesic
+        self._inputs: tuple | None = (source, target, warp, frames, tpar)
+        self._settings: dict[str, Any] = dict(n_steps=n_steps, max_iter=max_iter, tol=tol)
+        self._cancel = cancel
+        self._path: GeodesicPath | None = None
+
+    def _lay_out(self) -> None:
+        """The merged grid, the ends' SRVs on it and their placements (once)."""
+        if self._inputs is None:
+            return
+        source, target, warp, frames, tpar = self._inputs
         self._grid = _merged_grid(frames, tpar, warp)
         self._frame_index = np.searchsorted(self._grid, frames)
         p0 = _polyline_at(source.sample(frames), frames, self._grid)
@@ -567,18 +580,16 @@ class ClosedGeodesic:
         # frames show the polylines through the frame points: placed by those
         self._start = placement_of(p0[self._frame_index])
         self._end = placement_of(p1[self._frame_index])
-        self._rotation = np.asarray(rotation, dtype=float)
         self._q0 = srv_transform(normalized_shape(p0), self._grid)
         self._q1 = srv_transform(normalized_shape(p1) @ self._rotation.T, self._grid)
-        self._settings: dict[str, Any] = dict(n_steps=n_steps, max_iter=max_iter, tol=tol)
-        self._cancel = cancel
-        self._path: GeodesicPath | None = None
         self._h = np.diff(self._grid)
+        self._inputs = None
 
     @property
     def path(self) -> GeodesicPath:
         """The straightened path (computed on first use; a cancelled straightening raises
         :class:`~morph_app.Cancelled` and is not kept)."""
+        self._lay_out()
         if self._path is None:
             path = path_straighten(self._q0, self._q1, self._grid, cancel=self._cancel,
                                    **self._settings)
@@ -590,8 +601,9 @@ class ClosedGeodesic:
     def __getstate__(self) -> dict:
         # a result sent to another process carries its path (frames there cost nothing) and
         # not the cancel flag of the solve
+        path = self.path  # straightened, and so the ends laid out, before the state is taken
         state = dict(self.__dict__)
-        state["_path"] = self.path
+        state["_path"] = path
         state["_cancel"] = None
         return state
 
@@ -608,6 +620,7 @@ class ClosedGeodesic:
     @property
     def endpoint_srvs(self) -> tuple[np.ndarray, np.ndarray]:
         """SRVs of the unit-length source and aligned target on the merged grid (M, d)."""
+        self._lay_out()
         return self._q0, self._q1
 
     def srvs(self, taus) -> np.ndarray:
