@@ -163,3 +163,25 @@ def test_the_lean_solve_from_python_after_the_compiled_alternation(tmp_path):
                          timeout=900, cwd=tmp_path, env=env)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip() == "True"
+
+
+def test_a_screen_in_one_call_is_the_python_batch(monkeypatch):
+    # Level.solve_many on the screen's grid: every seed's DP and rounds in one compiled call
+    # against the Python batches (one kernel call per round for the DPs)
+    for source, target, _ in mpeg7_pairs(np.random.default_rng(13), 3):
+        def screen(source=source, target=target):
+            problem = build_problem(source, target, None, SolveOptions(n_samples=100))
+            found = search.SeedSearch(problem, problem.target, np.zeros(0))
+            level = found._screen_level()
+            ms = list(range(0, 100, 7))
+            got = level.solve_many(ms, [m / 100 for m in ms],
+                                   [found.scores.rotation[m] for m in ms], 2,
+                                   settle=search.SCREEN_SETTLED)
+            return got, level.solves
+        got, solves = screen()
+        with monkeypatch.context() as m:
+            python_loop(m)
+            want, want_solves = screen()
+        for a, b in zip(got, want, strict=True):
+            same_solved(a, b)
+        assert solves == want_solves

@@ -31,12 +31,13 @@ from ..dp.kernel_tier import links_fused_fill, quick
 from ..dp.lean import LeanDP, band_solve
 from ..dp.multires import MULTIRES_MIN_NODES
 from ..dp.pieces import path_cross
+from ..errors import InternalError
 from ..rotation import rotate_rows
 from ..tolerances import COST_TIE, ROTATION_SAME
 
 __all__ = ["ENDED_ROUNDS", "ENDED_SETTLED", "ENDED_STILL", "Alternated", "PlaneSolve",
            "alternate_lean", "alternate_plane", "alternate_rounds", "plane_alternation_fits",
-           "solve_plane", "solve_then_alternate"]
+           "solve_plane", "solve_plane_many", "solve_then_alternate"]
 
 #: how an alternation ended: no round gained (or the rotation stood still)
 ENDED_STILL = 0
@@ -219,24 +220,63 @@ def alternate_plane(lean: LeanDP, q1: np.ndarray, rows: np.ndarray, cols: np.nda
 
 @links_fused_fill
 @njit(cache=True, nogil=True)
-def solve_then_alternate(t, u, q0, a_sum, du, q1, stencil, marks, flags, lo, hi, banded,
-                         band_width, rot, rounds, settle, cost_tie, rot_same, flag, gram, H,
+def solve_then_alternate(t, u, q0, a_sum, du, q1s, stencil, marks, flags, los, his, banded,
+                         band_width, rots, rounds, settle, cost_tie, rot_same, flag, gram, H,
                          pred):
-    """The DP of ``q1`` turned by ``rot`` within ``lo``/``hi`` (the full grid where its path
-    touches a ``banded`` limit), then :func:`alternate_rounds` from it: one compiled call for
-    a whole :meth:`~morph_app.core.closed.search.Level.solve`.
+    """For each target ``b`` of ``q1s`` (B, N, 2): the DP of it turned by ``rots[b]`` within
+    ``los[b]``/``his[b]`` (the full grid where its path touches a ``banded[b]`` limit), then
+    :func:`alternate_rounds` from it. One compiled call for a whole
+    :meth:`~morph_app.core.closed.search.Level.solve` (B = 1), or for every seed of a
+    screen's round.
 
-    Returns the first DP's ``(rows, cols, cost, band_bound)`` and :func:`alternate_rounds`'s
-    results, its solve count including the first DP.
+    Returns per target, paths padded to ``M + N + 1`` nodes: the first DP's ``rows0``,
+    ``cols0``, ``len0``, ``cost0``, ``bound0``, and :func:`alternate_rounds`'s ``rows``,
+    ``cols``, ``lens``, ``rot``, ``cost``, ``ended``, ``solves`` (the first DP included).
+    Targets after a set ``flag`` are left with ``len0`` 0.
     """
-    q1r = np.empty_like(q1)
-    rotate_rows(q1, rot, q1r)
-    cost0, rows0, cols0, bound0 = band_solve(t, u, q0, a_sum, du, q1r, stencil, marks, flags,
-                                             lo, hi, banded, flag, gram, H, pred)
-    rows, cols, out_rot, cost, ended, solves = alternate_rounds(
-        t, u, q0, a_sum, du, q1, stencil, marks, flags, band_width, rows0, cols0, rot, cost0,
-        rounds, settle, cost_tie, rot_same, flag, gram, H, pred)
-    return rows0, cols0, cost0, bound0, rows, cols, out_rot, cost, ended, solves + 1
+    count = q1s.shape[0]
+    width = t.shape[0] + u.shape[0] - 1
+    rows0 = np.zeros((count, width), dtype=np.int64)
+    cols0 = np.zeros((count, width), dtype=np.int64)
+    len0 = np.zeros(count, dtype=np.int64)
+    cost0 = np.full(count, np.inf)
+    bound0 = np.zeros(count, dtype=np.bool_)
+    rows_out = np.zeros((count, width), dtype=np.int64)
+    cols_out = np.zeros((count, width), dtype=np.int64)
+    lens = np.zeros(count, dtype=np.int64)
+    rot_out = np.zeros((count, 2, 2))
+    cost_out = np.full(count, np.inf)
+    ended_out = np.zeros(count, dtype=np.int64)
+    solves_out = np.zeros(count, dtype=np.int64)
+    q1r = np.empty_like(q1s[0])
+    for b in range(count):
+        if flag[0] != 0:
+            break
+        rotate_rows(q1s[b], rots[b], q1r)
+        cost, rows, cols, bound = band_solve(t, u, q0, a_sum, du, q1r, stencil, marks, flags,
+                                             los[b], his[b], banded[b], flag, gram, H, pred)
+        cost0[b] = cost
+        bound0[b] = bound
+        len0[b] = rows.shape[0]
+        # element by element: a slice assignment compiles numba's shape-error formatting
+        for k in range(rows.shape[0]):
+            rows0[b, k] = rows[k]
+            cols0[b, k] = cols[k]
+        rows, cols, rot, cost, ended, solves = alternate_rounds(
+            t, u, q0, a_sum, du, q1s[b], stencil, marks, flags, band_width, rows, cols,
+            rots[b], cost, rounds, settle, cost_tie, rot_same, flag, gram, H, pred)
+        lens[b] = rows.shape[0]
+        for k in range(rows.shape[0]):
+            rows_out[b, k] = rows[k]
+            cols_out[b, k] = cols[k]
+        for a in range(2):
+            for c in range(2):
+                rot_out[b, a, c] = rot[a, c]
+        cost_out[b] = cost
+        ended_out[b] = ended
+        solves_out[b] = solves + 1
+    return (rows0, cols0, len0, cost0, bound0, rows_out, cols_out, lens, rot_out, cost_out,
+            ended_out, solves_out)
 
 
 @dataclass(frozen=True)
@@ -261,7 +301,7 @@ class PlaneSolve:
 
 def solve_plane(lean: LeanDP, q1: np.ndarray, rot: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                 banded: bool, rounds: int, settle: float, band_width: int) -> PlaneSolve:
-    """:func:`solve_then_alternate` on the lean DP's grids and tables.
+    """:func:`solve_then_alternate` on the lean DP's grids and tables, for one target.
 
     Parameters
     ----------
@@ -278,15 +318,43 @@ def solve_plane(lean: LeanDP, q1: np.ndarray, rot: np.ndarray, lo: np.ndarray, h
     -------
     PlaneSolve
     """
+    return solve_plane_many(lean, np.asarray(q1)[None], np.asarray(rot)[None],
+                            np.asarray(lo)[None], np.asarray(hi)[None], [banded], rounds,
+                            settle, band_width)[0]
+
+
+def solve_plane_many(lean: LeanDP, q1s: np.ndarray, rots: np.ndarray, los: np.ndarray,
+                     his: np.ndarray, banded, rounds: int, settle: float,
+                     band_width: int) -> list[PlaneSolve]:
+    """:func:`solve_plane` for ``B`` targets in one kernel call.
+
+    Parameters
+    ----------
+    lean : LeanDP
+    q1s : (B, N, 2) array
+        Unturned target SRVs on ``lean.u``; ``rots`` (B, 2, 2) their first DPs' rotations.
+    los, his : (B, M + 1) int arrays
+        The first DPs' column limits; ``banded`` (B,) whether each is a band.
+    rounds, settle, band_width
+        As for :func:`alternate_plane`.
+
+    Returns
+    -------
+    list of PlaneSolve
+    """
     marks = lean.no_marks
     got = solve_then_alternate(
-        lean.t, lean.u, lean.q0, lean.a_sum, lean.du, np.ascontiguousarray(q1, dtype=float),
-        lean.stencil, marks.marks, marks.flags, np.ascontiguousarray(lo, dtype=np.int64),
-        np.ascontiguousarray(hi, dtype=np.int64), bool(banded), int(band_width),
-        np.ascontiguousarray(rot, dtype=float), int(rounds), float(settle), COST_TIE,
-        ROTATION_SAME, lean.flag, lean.gram, lean.H, lean.pred)
-    rows0, cols0, cost0, bound0, rows, cols, out_rot, cost, ended, solves = got
-    return PlaneSolve(rows=rows0, cols=cols0, cost=float(cost0), band_bound=bool(bound0),
-                      alternated=Alternated(rows=rows, cols=cols, rotation=out_rot,
-                                            cost=float(cost), ended=int(ended),
-                                            solves=int(solves)))
+        lean.t, lean.u, lean.q0, lean.a_sum, lean.du, np.ascontiguousarray(q1s, dtype=float),
+        lean.stencil, marks.marks, marks.flags, np.ascontiguousarray(los, dtype=np.int64),
+        np.ascontiguousarray(his, dtype=np.int64), np.asarray(banded, dtype=np.bool_),
+        int(band_width), np.ascontiguousarray(rots, dtype=float), int(rounds), float(settle),
+        COST_TIE, ROTATION_SAME, lean.flag, lean.gram, lean.H, lean.pred)
+    rows0, cols0, len0, cost0, bound0, rows, cols, lens, rot, cost, ended, solves = got
+    if np.any(len0 == 0):  # the lean DP's flag is its own: never set, so no path at all
+        raise InternalError("no grid path on uniform grids without hard landmarks")
+    return [PlaneSolve(rows=rows0[b, :len0[b]], cols=cols0[b, :len0[b]], cost=float(cost0[b]),
+                       band_bound=bool(bound0[b]),
+                       alternated=Alternated(rows=rows[b, :lens[b]], cols=cols[b, :lens[b]],
+                                             rotation=rot[b], cost=float(cost[b]),
+                                             ended=int(ended[b]), solves=int(solves[b])))
+            for b in range(len(q1s))]

@@ -69,7 +69,8 @@ solve asked for again (same seed, rotation and guide: a climb's neighbour, then 
 settle's) is not run again. On plane curves without a landmark term each alternation of
 Procrustes and DP is one compiled call (:mod:`alternation`: the same rounds, bands and fills
 as the loop in :meth:`Level.alternate`, which serves every other case; with it a closed
-MPEG-7 pair took about 55 ms of CPU instead of 100, under load). ``per_seed=True`` keeps the old
+MPEG-7 pair took about 55 ms of CPU instead of 100, under load), and so is a solve with its
+alternation, and the screen's every seed with its rounds (:meth:`Level.solve_many`). ``per_seed=True`` keeps the old
 seed-by-seed path through ``solve_dp``, the reference of
 ``tests/core/test_closed_hard_batched.py``: the same values.
 """
@@ -112,6 +113,7 @@ from .alternation import (
     alternate_plane,
     plane_alternation_fits,
     solve_plane,
+    solve_plane_many,
 )
 from .rotation_rolls import path_rotations_each
 
@@ -572,17 +574,16 @@ class Level:
         tgts = rolls
         start = [self.start_rotation(tgt) if rot is None or not self.rotate else rot
                  for tgt, rot in zip(tgts, rots, strict=True)]
+        if self._plane_compiled():
+            # every seed's DP and rounds in one compiled call: the same DPs and rounds as
+            # the batches below
+            return self._solve_many_compiled(indices, seeds, start, tgts, rounds, settle)
         cands = [
             Solved(index=m, seed=seed, t=dp.t, u=dp.u, rotation=rot, cost=dp.cost)
             for m, seed, rot, dp in zip(indices, seeds, start,
                                         self.dp_many(tgts, seeds, start), strict=True)]
         if not self.rotate:
             return [replace(c, settled_at=0.0) for c in cands]
-        if self._plane_compiled():
-            # each seed's rounds in one compiled call: the same rounds as the batch below
-            # with less Python around them
-            return [self.alternate(c, rounds, tgt, settle=settle)
-                    for c, tgt in zip(cands, tgts, strict=True)]
         active = list(range(len(cands)))
         for _ in range(rounds):
             # one alternation of every seed still gaining, as in alternate()
@@ -621,6 +622,29 @@ class Level:
                     active.append(p)
         result: list[Solved | None] = list(cands)
         return result
+
+    def _solve_many_compiled(self, indices: list[int], seeds: list[float],
+                             rots: list[np.ndarray], tgts: list[SampledCurve], rounds: int,
+                             settle: float) -> list[Solved | None]:
+        """:meth:`solve_many` in one kernel call (:func:`~.alternation.solve_plane_many`):
+        each seed's full-grid DP from its rotation, then its rounds, unbanded as this
+        level's (:meth:`_plane_compiled` holds and the level has no band)."""
+        self.problem.check_cancel()
+        lean = self.lean
+        assert lean is not None and not self.band  # solve_many and _plane_compiled checked
+        count = len(tgts)
+        got = solve_plane_many(lean, np.stack([tgt.q for tgt in tgts]), np.stack(rots),
+                               np.broadcast_to(lean.full.lo, (count, len(lean.t))),
+                               np.broadcast_to(lean.full.hi, (count, len(lean.t))),
+                               np.zeros(count, dtype=bool), rounds, settle, 0)
+        out: list[Solved | None] = []
+        for m, seed, tgt, one in zip(indices, seeds, tgts, got, strict=True):
+            alt = one.alternated
+            self.solves += alt.solves
+            out.append(Solved(index=m, seed=seed, t=self.src.params[alt.rows],
+                              u=tgt.params[alt.cols], rotation=alt.rotation, cost=alt.cost,
+                              settled_at=_settled_at(alt, settle)))
+        return out
 
     def start_rotation(self, tgt: SampledCurve) -> np.ndarray:
         """The unwarped Procrustes rotation against the roll (identity without rotation)."""
@@ -726,15 +750,19 @@ class Level:
                            tgt: SampledCurve, got: Alternated) -> Solved:
         """The Solved where a compiled alternation from ``cand`` ended, remembered under
         the key :meth:`_alternate_compiled` looks up."""
-        settled_at = {ENDED_STILL: 0.0, ENDED_SETTLED: settle}.get(got.ended, np.inf)
         out = Solved(index=cand.index, seed=cand.seed, t=self.src.params[got.rows],
                      u=tgt.params[got.cols], rotation=got.rotation, cost=got.cost,
-                     settled_at=settled_at)
+                     settled_at=_settled_at(got, settle))
         key = self._alternation_key(cand, rounds, settle)
         if len(self._alternated) >= SOLVED_CACHE:
             del self._alternated[next(iter(self._alternated))]
         self._alternated[key] = out
         return out
+
+
+def _settled_at(got: Alternated, settle: float) -> float:
+    """:attr:`Solved.settled_at` of where a compiled alternation ended."""
+    return {ENDED_STILL: 0.0, ENDED_SETTLED: settle}.get(got.ended, np.inf)
 
 
 # -- the search ------------------------------------------------------------------------------
