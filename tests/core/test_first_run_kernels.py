@@ -4,13 +4,15 @@ the NumPy calls they replace, and the first run's quick tier against the fused k
 import numpy as np
 import pytest
 from closed_families import mpeg7_pairs
+from reference.paths import band_reference
 
 import morph_app as ma
+from morph_app.core.closed import alternation
 from morph_app.core.closed.geodesic import _solve_small, project_closed
 from morph_app.core.dp import kernel_tier
 from morph_app.core.dp import kernels as dp_kernels
 from morph_app.core.dp import lean as dp_lean
-from morph_app.core.dp.band import band_rows
+from morph_app.core.dp.band import VECTOR_CELLS, band_rows
 
 
 def _ascending(rng, n, repeats=False):
@@ -32,10 +34,7 @@ def test_band_rows_equal_the_bands_np_interp_gives(seed):
         width = int(rng.integers(0, 5))
         lo, hi = np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64)
         band_rows(t, u, gt, gu, width, lo, hi)
-        centre = np.interp(np.interp(t, gt, gu), u, np.arange(n, dtype=float))
-        ref_lo = np.clip(np.floor(centre) - width, 0, n - 1).astype(np.int64)
-        ref_hi = np.clip(np.ceil(centre) + width, 0, n - 1).astype(np.int64)
-        ref_lo[0], ref_hi[-1] = 0, n - 1
+        ref_lo, ref_hi = band_reference(t, u, (gt, gu), width, VECTOR_CELLS)
         np.testing.assert_array_equal(lo, ref_lo)
         np.testing.assert_array_equal(hi, ref_hi)
 
@@ -101,6 +100,9 @@ def test_quick_tier_never_calls_the_fused_kernels(monkeypatch):
 
     monkeypatch.setattr(dp_lean, "fill_many", refuse)
     monkeypatch.setattr(dp_kernels, "fill_uniform", refuse)  # what uniform_fill() hands out
+    # and the compiled closed solves, which link the fused fill in
+    monkeypatch.setattr(alternation, "solve_then_alternate", refuse)
+    monkeypatch.setattr(alternation, "alternate_lean", refuse)
     rng = np.random.default_rng(5)
     a, b = _blob(rng), _blob(rng)
     with kernel_tier.quick_tier():

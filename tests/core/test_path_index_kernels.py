@@ -4,9 +4,9 @@
 
 import numpy as np
 import pytest
-from reference.paths import path_nodes_reference, path_touches_band_reference
+from reference.paths import band_reference, path_nodes_reference, path_touches_band_reference
 
-from morph_app.core.dp.band import Band, band_around, path_touches_band
+from morph_app.core.dp.band import VECTOR_CELLS, Band, band_around, path_touches_band
 from morph_app.core.rotation import path_nodes
 
 
@@ -65,15 +65,6 @@ def test_a_path_inside_the_band_does_not_touch_it():
     assert path_touches_band(ii, ii, narrow, 5)    # (1, 1) sits on row 1's lower edge
 
 
-def _band_reference(t, u, guide, width):
-    gt, gu = (np.asarray(g, dtype=float) for g in guide)
-    centre = np.interp(np.interp(t, gt, gu), u, np.arange(len(u)))
-    lo = np.clip(np.floor(centre) - width, 0, len(u) - 1).astype(np.int64)
-    hi = np.clip(np.ceil(centre) + width, 0, len(u) - 1).astype(np.int64)
-    lo[0], hi[-1] = 0, len(u) - 1
-    return lo, hi
-
-
 @pytest.mark.parametrize("seed", range(60))
 def test_band_around_matches_the_reference(seed):
     rng = np.random.default_rng(300 + seed)
@@ -91,6 +82,6 @@ def test_band_around_matches_the_reference(seed):
         guide = (gt, gu)
     width = int(rng.integers(0, 15))
     band = band_around(t, u, guide, width)
-    lo, hi = _band_reference(t, u, guide, width)
+    lo, hi = band_reference(t, u, guide, width, VECTOR_CELLS)
     np.testing.assert_array_equal(band.lo, lo)
     np.testing.assert_array_equal(band.hi, hi)

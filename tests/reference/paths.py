@@ -7,7 +7,27 @@ import numpy as np
 
 from morph_app.core.dp.solve import step_set
 
-__all__ = ["path_nodes_reference", "path_touches_band_reference", "hard_path_reachable"]
+__all__ = ["band_reference", "path_nodes_reference", "path_touches_band_reference",
+           "hard_path_reachable"]
+
+
+def band_reference(t, u, guide, width, vector=4):
+    """The band of ``morph_app.core.dp.band.band_rows`` by numpy: ``width`` columns either
+    side of the guide's column (``np.interp``), clipped, the corners pinned, then each row
+    widened one column at a time to a multiple of ``vector`` columns (up while the grid
+    allows, then down). Returns ``(lo, hi)``."""
+    gt, gu = (np.asarray(g, dtype=float) for g in guide)
+    n = len(u)
+    centre = np.interp(np.interp(t, gt, gu), u, np.arange(n, dtype=float))
+    lo = np.clip(np.floor(centre) - width, 0, n - 1).astype(np.int64)
+    hi = np.clip(np.ceil(centre) + width, 0, n - 1).astype(np.int64)
+    lo[0], hi[-1] = 0, n - 1
+    for i in range(len(t)):
+        while (hi[i] - lo[i] + 1) % vector and hi[i] < n - 1:
+            hi[i] += 1
+        while (hi[i] - lo[i] + 1) % vector and lo[i] > 0:
+            lo[i] -= 1
+    return lo, hi
 
 
 def path_nodes_reference(t_grid, u_grid, t, u):

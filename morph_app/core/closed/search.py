@@ -70,8 +70,8 @@ settle's) is not run again. On plane curves without a landmark term each alterna
 Procrustes and DP is one compiled call (:mod:`alternation`: the same rounds, bands and fills
 as the loop in :meth:`Level.alternate`, which serves every other case; with it a closed
 MPEG-7 pair took about 55 ms of CPU instead of 100, under load), and so is a solve with its
-alternation, and the screen's every seed with its rounds (:meth:`Level.solve_many`). ``per_seed=True`` keeps the old
-seed-by-seed path through ``solve_dp``, the reference of
+alternation, and the screen's every seed with its rounds (:meth:`Level.solve_many`).
+``per_seed=True`` keeps the old seed-by-seed path through ``solve_dp``, the reference of
 ``tests/core/test_closed_hard_batched.py``: the same values.
 """
 

@@ -16,8 +16,8 @@ from numba import njit
 from .kernels import backtrack
 from .pieces import segment_of
 
-__all__ = ["Band", "CoarseGrid", "band_around", "band_rows", "coarse_grid", "on_band_edge",
-           "path_touches_band", "touches_band"]
+__all__ = ["VECTOR_CELLS", "Band", "CoarseGrid", "band_around", "band_rows", "coarse_grid",
+           "on_band_edge", "path_touches_band", "touches_band"]
 
 
 @dataclass(frozen=True)
@@ -45,12 +45,17 @@ def band_around(t: np.ndarray, u: np.ndarray, guide, width: int) -> Band:
     return Band(lo, hi)
 
 
+#: a band row's width is rounded up to a multiple of this (the fills' vector length)
+VECTOR_CELLS = 4
+
+
 @njit(cache=True, nogil=True)
 def band_rows(t, u, gt, gu, width, lo, hi):
     """Row ``i``'s band: the guide's target column at ``t[i]`` (as a fractional index of
-    ``u``), ``width`` columns either side, clipped to the grid; the first row starts and the
-    last ends at the grid's corner (one compiled pass: the closed search asks for a band
-    before most of its solves)."""
+    ``u``), ``width`` columns either side, clipped to the grid, then widened (up, else down)
+    to a multiple of ``VECTOR_CELLS`` columns where the grid has them; the first row starts
+    and the last ends at the grid's corner (one compiled pass: the closed search asks for a
+    band before most of its solves)."""
     n = u.shape[0]
     for i in range(t.shape[0]):
         centre = _interp_index(_interp(t[i], gt, gu), u)
@@ -58,6 +63,14 @@ def band_rows(t, u, gt, gu, width, lo, hi):
         hi[i] = min(max(np.ceil(centre) + width, 0.0), n - 1.0)
     lo[0] = 0
     hi[t.shape[0] - 1] = n - 1
+    for i in range(t.shape[0]):
+        # widened to whole vectors: a run of a row whose length is not a multiple of four
+        # ends in scalar iterations, each dearer than a vector of four (measured at N = 100,
+        # neighbourhood 7: a band 27 wide filled in 213 µs, one 28 wide in 175)
+        extra = (-(hi[i] - lo[i] + 1)) % VECTOR_CELLS
+        up = min(extra, n - 1 - hi[i])
+        hi[i] += up
+        lo[i] = max(lo[i] - (extra - up), 0)
 
 
 @njit(cache=True, nogil=True)
