@@ -106,10 +106,11 @@ def rolled_samples(base: SampledCurve, shift: int) -> SampledCurve:
     """
     n = len(base.q)
     shift = int(shift) % n
-    order = (np.arange(n + 1) + shift) % n
+    order = np.arange(shift, shift + n + 1)
+    order[n - shift:] -= n
     start = base.points[shift]
     return SampledCurve(params=base.params, points=base.points[order] - start,
-                        q=np.roll(base.q, -shift, axis=0), scale=base.scale,
+                        q=base.q[order[:-1]], scale=base.scale,
                         offset=base.offset + base.scale * start, closed=True)
 
 

@@ -115,6 +115,26 @@ def test_ring_minima():
     assert _ring_minima(np.array([2.0, 2.0, 2.0])) == [0]        # flat: one basin
 
 
+def _ring_minima_reference(values):
+    # position by position: a strict drop from the left, no drop to the right (a plateau
+    # counts at its first position; one across the start at 0)
+    n = len(values)
+    out = [i for i in range(n) if np.isfinite(values[i]) and (
+        n == 1 or values[i] < values[i - 1] and values[i] <= values[(i + 1) % n]
+        or i == 0 and values[0] == values[-1] and values[0] <= values[1 % n])]
+    if not out:
+        out = [int(i) for i in np.flatnonzero(np.isfinite(values))[:1]]
+    return out
+
+
+def test_ring_minima_equal_the_loop_on_random_rings(rng):
+    for _ in range(500):
+        n = int(rng.integers(1, 12))
+        values = rng.integers(0, 4, n).astype(float)  # many ties and plateaus
+        values[rng.random(n) < 0.2] = np.inf
+        assert _ring_minima(values) == _ring_minima_reference(values), values
+
+
 def test_cancel_is_checked_before_every_dp(monkeypatch):
     # between two DP solves of the search there is always a cancel check, so a set flag
     # stops the search within one DP (the DP itself checks it while filling its grid)

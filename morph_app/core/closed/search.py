@@ -781,21 +781,19 @@ def _admissible(seeds: np.ndarray, s0: np.ndarray, s1: np.ndarray) -> np.ndarray
 def _ring_minima(values: np.ndarray) -> list[int]:
     """Positions of the finite local minima of ``values`` around the circle (plateaus
     count once, at their first position)."""
+    values = np.asarray(values, dtype=float)
     n = len(values)
     if n == 0:
         return []
-    out = []
-    for i in range(n):
-        v = values[i]
-        if not np.isfinite(v):
-            continue
-        left, right = values[(i - 1) % n], values[(i + 1) % n]
-        if v < left and v <= right or (n == 1) or (v == left and v <= right and i == 0):
-            out.append(i)
-    if not out:  # every value equal (a circle): any seed is a basin
-        finite = np.flatnonzero(np.isfinite(values))
-        out = [int(finite[0])] if len(finite) else []
-    return out
+    left, right = np.roll(values, 1), np.roll(values, -1)
+    bottom = (values < left) & (values <= right)
+    bottom[0] |= values[0] == left[0] and values[0] <= right[0]  # a plateau across the start
+    if n == 1:
+        bottom[:] = True
+    out = np.flatnonzero(bottom & np.isfinite(values))
+    if not len(out):  # every value equal (a circle): any seed is a basin
+        out = np.flatnonzero(np.isfinite(values))[:1]
+    return [int(i) for i in out]
 
 
 def _survivors(cands: list[Solved], ratio: float, gap: float) -> list[Solved]:
