@@ -29,12 +29,13 @@ result at least as good as that, much faster:
 3. **Settle at full resolution**: each survivor within half the full level's margin
    (``SETTLE_MARGIN``) alternates Procrustes and DP until no round gains; from the winner
    and from each settled runner-up within ``SETTLE_CLIMB`` of it, the neighbours ``±1``
-   are solved from its rotation, and it from its unwarped Procrustes rotation, moving on
-   while one is better. (Against the exhaustive search on 170 real MPEG-7 pairs at
-   N = 100 — the 70 the margins were set on and 100 held out — the worst is 0.65 % above
-   it and 98 % are within 0.5 %; the halved margins, the single rounds of the FFT seeds
-   and of the climbs' neighbours and the single unwarped restart take a pair from about 81
-   full-resolution DPs to about 55 at no loss there.)
+   are solved from its rotation, and (the winner's climb only) it from its unwarped
+   Procrustes rotation, moving on while one is better. (Against the exhaustive search on
+   170 real MPEG-7 pairs at N = 100 — the 70 the margins were set on and 100 held out —
+   the worst is 0.65 % above it and 98 % are within 0.5 %; the halved margins, the single
+   rounds of the FFT seeds and of the climbs' neighbours, the single unwarped restart and
+   none for the runners-up take a pair from about 81 full-resolution DPs to about 54 at no
+   loss there.)
 
 The bound, stated plainly: the result is at least as good as the exhaustive optimum
 whenever the basin of the exhaustive optimal seed screens within the margin of the best
@@ -1095,9 +1096,9 @@ class SeedSearch:
     def _settle(self, cands: list[Solved]) -> Solved | None:
         """Full resolution: each survivor alternated until no round gains; then from each
         settled one within ``SETTLE_CLIMB`` of the best (best first), its neighbours ``±1``
-        from its rotation, and it from its unwarped Procrustes rotation (the exhaustive
-        search's start), settled the same way, moving on while one is better; the best of
-        all."""
+        from its rotation, and, from the best, it from its unwarped Procrustes rotation (the
+        exhaustive search's start), settled the same way, moving on while one is better; the
+        best of all."""
         settled = [self.fine.alternate(c, MAX_ROUNDS, settle=0.0) for c in cands]
         if not settled:
             return None
@@ -1105,21 +1106,27 @@ class SeedSearch:
         limit = lowest + SETTLE_CLIMB * max(lowest, 0.0)
         tried: set[tuple[int, bool]] = set()
         best = min(settled, key=lambda c: c.cost)
-        for start in sorted((c for c in settled if c.cost <= limit), key=lambda c: c.cost):
-            got = self._settle_climb(start, tried)
+        for k, start in enumerate(sorted((c for c in settled if c.cost <= limit),
+                                         key=lambda c: c.cost)):
+            # the runners-up climb to their neighbours only (their unwarped restarts changed
+            # none of 170 real pairs nor of the test families: 4 DPs a pair)
+            got = self._settle_climb(start, tried, unwarped=k == 0)
             if got.cost < best.cost - COST_TIE:
                 best = got
         return best
 
-    def _settle_climb(self, best: Solved, tried: set[tuple[int, bool]]) -> Solved:
-        """From a settled candidate: its neighbours ``±1`` (from its rotation) and the
-        unwarped restarts of ``SETTLE_UNWARPED`` of (it, its neighbours), each alternated
-        to the end, moving on while one is better (``tried``: the starts run already)."""
+    def _settle_climb(self, best: Solved, tried: set[tuple[int, bool]],
+                      unwarped: bool = True) -> Solved:
+        """From a settled candidate: its neighbours ``±1`` (from its rotation) and, where
+        ``unwarped``, the unwarped restarts of ``SETTLE_UNWARPED`` of (it, its neighbours),
+        each alternated to the end, moving on while one is better (``tried``: the starts run
+        already)."""
         while best.index >= 0:
             centre = best
             near = [(centre.index + off) % self.n for off in (0, -1, 1)]
             tries = [(m, False) for m in near[1:]]
-            tries += [(m, True) for m in near[:SETTLE_UNWARPED]] if self.fine.rotate else []
+            tries += ([(m, True) for m in near[:SETTLE_UNWARPED]]
+                      if self.fine.rotate and unwarped else [])
             for m, unwarped in tries:
                 if (m, unwarped) in tried or not self.allowed[m]:
                     continue
