@@ -25,17 +25,17 @@ result at least as good as that, much faster:
    prunes at each level. The deepest ``FFT_SEEDS``
    basins of the unwarped score at full resolution (and the deepest one's neighbours) join
    the survivors there, solved from their unwarped Procrustes rotation (the exhaustive
-   search's start) with ``FFT_ROUNDS`` alternation.
+   search's start) with ``FFT_ROUNDS`` alternations (none: the settle alternates).
 3. **Settle at full resolution**: each survivor within half the full level's margin
    (``SETTLE_MARGIN``) alternates Procrustes and DP until no round gains; from the winner
    and from each settled runner-up within ``SETTLE_CLIMB`` of it, the neighbours ``±1``
    are solved from its rotation, and (the winner's climb only) it from its unwarped
    Procrustes rotation, moving on while one is better. (Against the exhaustive search on
    170 real MPEG-7 pairs at N = 100 — the 70 the margins were set on and 100 held out —
-   the worst is 0.65 % above it and 98 % are within 0.5 %; the halved margins, the single
-   rounds of the FFT seeds and of the climbs' neighbours, the single unwarped restart and
-   none for the runners-up take a pair from about 81 full-resolution DPs to about 54 at no
-   loss there.)
+   the worst is 0.65 % above it and 98 % are within 0.5 %; the halved margins, no
+   alternation of the FFT seeds, of the ladder's solves or of the climbs' neighbours before
+   the settle, the single unwarped restart and none for the runners-up take a pair from
+   about 81 full-resolution DPs to about 48 at no loss there.)
 
 The bound, stated plainly: the result is at least as good as the exhaustive optimum
 whenever the basin of the exhaustive optimal seed screens within the margin of the best
@@ -128,9 +128,10 @@ SCREEN_NEIGHBORHOOD = 4
 #: seeds screened (every seed of the target grid when it has at most this many)
 SCREEN_SEEDS = 48
 #: alternations of Procrustes and DP per screened seed (fewer once a round gains less
-#: than SCREEN_SETTLED of the value)
+#: than SCREEN_SETTLED of the value: 2 % changed no result on 170 real pairs and the test
+#: families, 3 % lost 1 % on one real pair)
 SCREEN_ROUNDS = 2
-SCREEN_SETTLED = 1e-2
+SCREEN_SETTLED = 2e-2
 #: a screened basin survives when its value is at most best + max(RATIO * best, GAP).
 #: On the test families (tests/core/closed_families.py, 200 pairs at N = 40-80) the
 #: exhaustive optimum's basin needed at most 0.034 above the best screened value (sharp,
@@ -150,8 +151,8 @@ FFT_NEAR = 1
 #: best (each climb costs a few DPs; the full margin prunes again after the climbs)
 CLIMB_MARGIN = 0.5
 #: alternations of the FFT seeds at full resolution before the settle (which alternates every
-#: survivor to the end; on 170 real pairs a second round changed no result)
-FFT_ROUNDS = 1
+#: survivor to the end; on 170 real pairs and the test families one round changed no result)
+FFT_ROUNDS = 0
 #: the candidates reaching the settle are those within this share of the full level's margin
 SETTLE_MARGIN = 0.5
 #: the settle restarts this many of (winner, its neighbours) from the unwarped Procrustes
@@ -164,6 +165,10 @@ SETTLE_CLIMB = 0.015
 #: alternations of a climb's neighbour before it is compared (its DP starts from the current
 #: seed's rotation, already adapted: on 170 real pairs one more round changed no result)
 CLIMB_ROUNDS = 0
+#: alternations of a candidate solved on a level of the ladder before the margin prunes (its
+#: climb and the settle alternate; on 170 real pairs and the test families one round here
+#: changed no result)
+REFINE_ROUNDS = 0
 #: smallest intermediate grid of the ladder
 LADDER_MIN = 64
 #: alternations of Procrustes and DP at full resolution (stops earlier once no round gains)
@@ -587,6 +592,8 @@ class Level:
             return [replace(c, settled_at=0.0) for c in cands]
         active = list(range(len(cands)))
         for _ in range(rounds):
+            if not active:  # every seed settled in the last round
+                break
             # one alternation of every seed still gaining, as in alternate()
             moving, new_rots = [], []
             if self.hard:  # a grid per roll
@@ -1059,7 +1066,8 @@ class SeedSearch:
         for cand in cands:
             self.problem.check_cancel()
             here = cand if solved_here else level.solve(cand.index, cand.seed, cand.rotation,
-                                                        1, guide=cand if guided else None)
+                                                        REFINE_ROUNDS,
+                                                        guide=cand if guided else None)
             if here is not None:
                 solved.append(here)
         solved = _survivors(solved, ratio * CLIMB_MARGIN, gap * CLIMB_MARGIN)
