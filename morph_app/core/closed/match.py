@@ -34,6 +34,9 @@ __all__ = ["match_closed", "great_circle_distance", "seed_scores", "landmark_see
 
 #: alternations of gradient descent and Procrustes
 GRADIENT_ROUNDS = 6
+#: a reverse check whose DP value is above the forward energy by more than this share is
+#: not evaluated (it cannot be lower)
+REVERSE_SURE = 1e-9
 
 
 @dataclass
@@ -68,8 +71,9 @@ def _orientation(problem: MatchProblem, target: Curve, s1: np.ndarray,
     that no seed can honour in this orientation)."""
     search = SeedSearch(problem, target, s1)
     fine = search.fine
-    tgt = sample_for_matching(target, matching_grid(problem.n_samples, True,
-                                                    fine.s1 if problem.hard else ()))
+    # the target on the fine grid (without hard landmarks the fine level's roll to 0)
+    tgt = (sample_for_matching(target, matching_grid(problem.n_samples, True, fine.s1))
+           if problem.hard else fine.rolled(0.0))
     gradient_only = problem.method is Method.GRADIENT and not problem.hard
     start = search.gradient_start() if gradient_only else search.run()
     if start is None:
@@ -149,6 +153,10 @@ def _take_reverse(problem: MatchProblem, out: _Outcome) -> None:
     if check is None:
         return
     out.solves += check.solves
+    if check.cost > out.parts.total * (1.0 + REVERSE_SURE):
+        # its DP value is the forward functional at its warp (the symmetry is exact, the
+        # DP's sums agree with the evaluation to about 1e-12): clearly no lower
+        return
     parts = evaluate_energy(out.src, out.tgt, check.warp, rotation=check.rotation)
     if parts.total < out.parts.total - ENERGY_TIE * max(out.parts.total, 1e-12):
         out.warp, out.rotation, out.parts = check.warp, check.rotation, parts

@@ -844,8 +844,11 @@ class SeedSearch:
         self.fine = Level(problem, target, self.s1, self.n, self.term, per_seed=per_seed)
         self.levels: list[Level] = [self.fine]
         uniform = uniform_params(self.n, True)
-        src_u = sample_for_matching(problem.source, np.append(uniform, 1.0))
-        tgt_u = sample_for_matching(target, np.append(uniform, 1.0))
+        if problem.hard:  # the fine grid has the landmarks as nodes: sample uniformly here
+            src_u = sample_for_matching(problem.source, np.append(uniform, 1.0))
+            tgt_u = sample_for_matching(target, np.append(uniform, 1.0))
+        else:  # the fine level's own samples (the same uniform grid)
+            src_u, tgt_u = self.fine.src, self.fine.rolled(0.0)
         self.scores = seed_scores(src_u.q, tgt_u.q, rotation=self.fine.rotate)
         self.allowed = (_admissible(uniform, self.fine.s0, self.fine.s1) if problem.hard
                         else np.ones(self.n, dtype=bool))
