@@ -165,10 +165,12 @@ SETTLE_CLIMB = 0.015
 #: alternations of a climb's neighbour before it is compared (its DP starts from the current
 #: seed's rotation, already adapted: on 170 real pairs one more round changed no result)
 CLIMB_ROUNDS = 0
-#: alternations of a candidate solved on a level of the ladder before the margin prunes (its
-#: climb and the settle alternate; on 170 real pairs and the test families one round here
-#: changed no result)
-REFINE_ROUNDS = 0
+#: alternations of a candidate solved on a coarser level of the ladder before the margin
+#: prunes (unalternated, more candidates reached the full grid: at N = 400 three times its DPs)
+REFINE_ROUNDS = 1
+#: ... and on the full grid, whose survivors the settle alternates to the end (on 170 real
+#: pairs and the test families one round there changed no result)
+REFINE_ROUNDS_FULL = 0
 #: smallest intermediate grid of the ladder
 LADDER_MIN = 64
 #: alternations of Procrustes and DP at full resolution (stops earlier once no round gains)
@@ -1068,9 +1070,9 @@ class SeedSearch:
         solved = []
         for cand in cands:
             self.problem.check_cancel()
+            rounds = REFINE_ROUNDS_FULL if level is self.fine else REFINE_ROUNDS
             here = cand if solved_here else level.solve(cand.index, cand.seed, cand.rotation,
-                                                        REFINE_ROUNDS,
-                                                        guide=cand if guided else None)
+                                                        rounds, guide=cand if guided else None)
             if here is not None:
                 solved.append(here)
         solved = _survivors(solved, ratio * CLIMB_MARGIN, gap * CLIMB_MARGIN)
