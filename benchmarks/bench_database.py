@@ -15,10 +15,16 @@
    full fdasrsf matrix is out of reach: about 2 s a pair), ours on the same rows.
    A sub-database's bullseye is higher than the full set's (fewer classes to confuse).
 
+4. **All pairs, measured** (``--all``, hours): ``distance_matrix`` of all 1 300 shapes on
+   ``--jobs`` processes, its wall time and the bullseye of all 1 300 rows (the set's
+   standard retrieval score); ``--cache FILE`` keeps the solved pairs, so a stopped run
+   resumes (its time is then only the last part's).
+
 Run: ``python benchmarks/bench_database.py [--pairs 30] [--classes 4] [--fda-rows 4]
-[--jobs 2]``. Needs ``../shared/data/mpeg7/mpeg7_65x20x100.npz`` (or ``--data PATH``);
-falls back to the test subset ``tests/data/mpeg7_13x6x100.npz`` (6 shapes a class, so the
-bullseye there counts the 12 nearest). Timings need a quiet machine; say when it was not.
+[--jobs 2] [--all [--cache FILE]]``. Needs ``../shared/data/mpeg7/mpeg7_65x20x100.npz``
+(or ``--data PATH``); falls back to the test subset ``tests/data/mpeg7_13x6x100.npz``
+(6 shapes a class, so the bullseye there counts the 12 nearest). Timings need a quiet
+machine; say when it was not.
 """
 
 from __future__ import annotations
@@ -84,6 +90,8 @@ def main() -> None:
     ap.add_argument("--classes", type=int, default=4)
     ap.add_argument("--fda-rows", type=int, default=4)
     ap.add_argument("--jobs", type=int, default=os.cpu_count())
+    ap.add_argument("--all", action="store_true", help="also all pairs of the set (hours)")
+    ap.add_argument("--cache", type=Path, help="resumable store of --all's pairs")
     args = ap.parse_args()
     curves = load(args.data)
     n_cls, per = curves.shape[:2]
@@ -166,7 +174,33 @@ def main() -> None:
                   f"{100 * bullseye(D, labels, sample, top):.1f} %"],
                  ["fdasrsf elastic_distance_curve", f"sample of {len(sample)}",
                   f"{100 * bullseye(F, labels, sample, top):.1f} %"]]))
+    if args.all:
+        all_pairs(curves, args.jobs, args.cache)
     print(f"\nload average at end {os.getloadavg()[0]:.1f}")
+
+
+def all_pairs(curves: np.ndarray, jobs: int, cache: Path | None) -> None:
+    """Section 4: the whole set's distance matrix, timed, and its bullseye."""
+    n_cls, per = curves.shape[:2]
+    shapes = [ma.Curve(c, closed=True) for c in curves.reshape(-1, curves.shape[2], 2)]
+    labels = np.repeat(np.arange(n_cls), per)
+    shown = [-1]
+
+    def progress(done, total):
+        step = int(20 * done / total)  # a line every 5 %
+        if step > shown[0]:
+            shown[0] = step
+            print(f"  {done} of {total} pairs, {time.perf_counter() - t0:.0f} s", flush=True)
+
+    t0 = time.perf_counter()
+    D = distance_matrix(shapes, n_samples=N, jobs=jobs, cache=cache, progress=progress)
+    seconds = time.perf_counter() - t0
+    n_pairs = len(shapes) * (len(shapes) - 1) // 2
+    print(f"\n4. All {n_pairs} pairs of {len(shapes)} shapes on {jobs} processes: {seconds:.0f} s "
+          f"({seconds / 3600:.2f} h) measured ({n_pairs / seconds:.1f} pairs/s); bullseye of "
+          f"all rows "
+          f"({2 * per} nearest, itself included): "
+          f"{100 * bullseye(np.asarray(D), labels, range(len(shapes)), 2 * per):.1f} %")
 
 
 if __name__ == "__main__":

@@ -32,7 +32,7 @@ result at least as good as that, much faster:
    are solved from its rotation, and (the winner's climb only) it from its unwarped
    Procrustes rotation, moving on while one is better. (Against the exhaustive search on
    170 real MPEG-7 pairs at N = 100 — the 70 the margins were set on and 100 held out —
-   the worst is 0.65 % above it and 98 % are within 0.5 %; the halved margins, no
+   the worst is 0.65 % above it and 169 are within 0.5 %; the halved margins, no
    alternation of the FFT seeds, of the ladder's solves or of the climbs' neighbours before
    the settle, the single unwarped restart and none for the runners-up take a pair from
    about 81 full-resolution DPs to about 48 at no loss there.)
