@@ -107,7 +107,8 @@ def test_the_geodesic_grid_carries_its_srvs_for_a_new_straightening():
     a = ma.Curve(np.c_[np.cos(th), 0.6 * np.sin(th)], closed=True)
     b = ma.Curve(np.c_[(1.0 + 0.2 * np.cos(3 * th)) * np.cos(th), np.sin(th)], closed=True)
     geo = ma.match(a, b, n_samples=60).geodesic
+    grid = geo.grid  # read first: the ends are laid out on first use, whatever it is
     q0, q1 = geo.endpoint_srvs
-    assert geo.grid.shape == (len(q0) + 1,) and np.all(np.diff(geo.grid) > 0)
+    assert grid.shape == (len(q0) + 1,) and np.all(np.diff(grid) > 0)
     again = path_straighten(q0, q1, geo.grid, n_steps=8)
     assert again.length == pytest.approx(geo.length, rel=0.02)

@@ -611,6 +611,7 @@ class ClosedGeodesic:
     def grid(self) -> np.ndarray:
         """(M + 1,) array: the merged grid the path's SRVs live on (source nodes and the
         preimages of the target's)."""
+        self._lay_out()
         return self._grid
 
     @property

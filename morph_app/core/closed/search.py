@@ -33,9 +33,10 @@ result at least as good as that, much faster:
    Procrustes rotation, moving on while one is better. (Against the exhaustive search on
    170 real MPEG-7 pairs at N = 100 — the 70 the margins were set on and 100 held out —
    the worst is 0.65 % above it and 169 are within 0.5 %; the halved margins, no
-   alternation of the FFT seeds, of the ladder's solves or of the climbs' neighbours before
-   the settle, the single unwarped restart and none for the runners-up take a pair from
-   about 81 full-resolution DPs to about 48 at no loss there.)
+   alternation of the FFT seeds, of the full grid's solves or of the climbs' neighbours
+   before the settle (the coarser levels of the ladder alternate once), the single unwarped
+   restart and none for the runners-up take a pair from about 81 full-resolution DPs to
+   about 48 at no loss there.)
 
 The bound, stated plainly: the result is at least as good as the exhaustive optimum
 whenever the basin of the exhaustive optimal seed screens within the margin of the best
@@ -643,9 +644,11 @@ class Level:
         lean = self.lean
         assert lean is not None and not self.band  # solve_many and _plane_compiled checked
         count = len(tgts)
+        # tiled, not broadcast: a broadcast batch of one is a read-only contiguous array,
+        # which numba would compile the kernel for again
         got = solve_plane_many(lean, np.stack([tgt.q for tgt in tgts]), np.stack(rots),
-                               np.broadcast_to(lean.full.lo, (count, len(lean.t))),
-                               np.broadcast_to(lean.full.hi, (count, len(lean.t))),
+                               np.tile(lean.full.lo, (count, 1)),
+                               np.tile(lean.full.hi, (count, 1)),
                                np.zeros(count, dtype=bool), rounds, settle, 0)
         out: list[Solved | None] = []
         for m, seed, tgt, one in zip(indices, seeds, tgts, got, strict=True):
@@ -1140,12 +1143,12 @@ class SeedSearch:
             tries = [(m, False) for m in near[1:]]
             tries += ([(m, True) for m in near[:SETTLE_UNWARPED]]
                       if self.fine.rotate and unwarped else [])
-            for m, unwarped in tries:
-                if (m, unwarped) in tried or not self.allowed[m]:
+            for m, restart in tries:
+                if (m, restart) in tried or not self.allowed[m]:
                     continue
-                tried.add((m, unwarped))
+                tried.add((m, restart))
                 self.problem.check_cancel()
-                rot = self._start(m) if unwarped else centre.rotation
+                rot = self._start(m) if restart else centre.rotation
                 got = self.fine.solve(m, self._seed(m), rot, MAX_ROUNDS, guide=centre,
                                       settle=0.0)
                 if got is None:
