@@ -130,7 +130,7 @@ SCREEN_NEIGHBORHOOD = 4
 SCREEN_SEEDS = 48
 #: alternations of Procrustes and DP per screened seed (fewer once a round gains less
 #: than SCREEN_SETTLED of the value: 2 % changed no result on 170 real pairs and the test
-#: families, 3 % lost 1 % on one real pair)
+#: families, 3 % lost 1 % on one real pair in an earlier trial)
 SCREEN_ROUNDS = 2
 SCREEN_SETTLED = 2e-2
 #: a screened basin survives when its value is at most best + max(RATIO * best, GAP).

@@ -66,7 +66,7 @@ def band_rows(t, u, gt, gu, width, lo, hi):
     for i in range(t.shape[0]):
         # widened to whole vectors: a run of a row whose length is not a multiple of four
         # ends in scalar iterations, each dearer than a vector of four (measured at N = 100,
-        # neighbourhood 7: a band 27 wide filled in 213 µs, one 28 wide in 175)
+        # neighbourhood 7: a band solve 27 columns wide took 213 µs, one 28 wide 175)
         extra = (-(hi[i] - lo[i] + 1)) % VECTOR_CELLS
         up = min(extra, n - 1 - hi[i])
         hi[i] += up
