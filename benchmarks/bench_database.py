@@ -18,10 +18,13 @@
 4. **All pairs, measured** (``--all``, hours): ``distance_matrix`` of all 1 300 shapes on
    ``--jobs`` processes, its wall time and the bullseye of all 1 300 rows (the set's
    standard retrieval score); ``--cache FILE`` keeps the solved pairs, so a stopped run
-   resumes (its time is then only the last part's).
+   (Ctrl-C, or a session's end) resumes. Each part's wall time, pairs and library version
+   (the git tree of ``morph_app/``) go to the ledger ``FILE.parts.json`` beside the cache;
+   the measured time is the sum of the parts, and a ledger whose parts ran different
+   library code says so instead of summing. ``--all-only`` skips sections 1–3.
 
 Run: ``python benchmarks/bench_database.py [--pairs 30] [--classes 4] [--fda-rows 4]
-[--jobs 2] [--all [--cache FILE]]``. Needs ``../shared/data/mpeg7/mpeg7_65x20x100.npz``
+[--jobs 2] [--all [--all-only] [--cache FILE]]``. Needs ``../shared/data/mpeg7/mpeg7_65x20x100.npz``
 (or ``--data PATH``); falls back to the test subset ``tests/data/mpeg7_13x6x100.npz``
 (6 shapes a class, so the bullseye there counts the 12 nearest). Timings need a quiet
 machine; say when it was not.
@@ -30,8 +33,11 @@ machine; say when it was not.
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import subprocess
 import time
+from datetime import UTC, datetime
 from multiprocessing import get_context
 from pathlib import Path
 
@@ -91,14 +97,25 @@ def main() -> None:
     ap.add_argument("--fda-rows", type=int, default=4)
     ap.add_argument("--jobs", type=int, default=os.cpu_count())
     ap.add_argument("--all", action="store_true", help="also all pairs of the set (hours)")
+    ap.add_argument("--all-only", action="store_true", help="with --all: skip sections 1-3")
     ap.add_argument("--cache", type=Path, help="resumable store of --all's pairs")
     args = ap.parse_args()
+    if args.all_only and not args.all:
+        ap.error("--all-only needs --all")
     curves = load(args.data)
+    print(machine(), f"load average at start {os.getloadavg()[0]:.1f}")
+    if not args.all_only:
+        side_by_side(args, curves)
+    if args.all:
+        all_pairs(curves, args.jobs, args.cache)
+    print(f"\nload average at end {os.getloadavg()[0]:.1f}")
+
+
+def side_by_side(args, curves: np.ndarray) -> None:
+    """Sections 1-3: a pair beside fdasrsf's, throughput, bullseye on a sub-database."""
     n_cls, per = curves.shape[:2]
     top = 2 * per
     rng = np.random.default_rng(34)
-    print(machine(), f"load average at start {os.getloadavg()[0]:.1f}")
-
     # 1. a pair, side by side
     pairs = []
     for k in range(args.pairs):
@@ -174,9 +191,29 @@ def main() -> None:
                   f"{100 * bullseye(D, labels, sample, top):.1f} %"],
                  ["fdasrsf elastic_distance_curve", f"sample of {len(sample)}",
                   f"{100 * bullseye(F, labels, sample, top):.1f} %"]]))
-    if args.all:
-        all_pairs(curves, args.jobs, args.cache)
-    print(f"\nload average at end {os.getloadavg()[0]:.1f}")
+
+
+def library_version() -> str:
+    """The git tree of ``morph_app/`` (``+dirty`` with uncommitted changes there): parts of
+    a run with the same version ran the same library code."""
+    def git(*cmd):
+        return subprocess.run(["git", *cmd], cwd=ROOT, capture_output=True, text=True,
+                              check=False).stdout.strip()
+    tree = git("rev-parse", "HEAD:morph_app") or "unknown"
+    return tree + ("+dirty" if git("status", "--porcelain", "--", "morph_app") else "")
+
+
+def read_ledger(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    return json.loads(path.read_text())["parts"]
+
+
+def write_ledger(path: Path, parts: list[dict]) -> None:
+    """Atomically: a stopped run must not leave a half-written ledger."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps({"parts": parts}, indent=1) + "\n")
+    os.replace(tmp, path)
 
 
 def all_pairs(curves: np.ndarray, jobs: int, cache: Path | None) -> None:
@@ -184,22 +221,47 @@ def all_pairs(curves: np.ndarray, jobs: int, cache: Path | None) -> None:
     n_cls, per = curves.shape[:2]
     shapes = [ma.Curve(c, closed=True) for c in curves.reshape(-1, curves.shape[2], 2)]
     labels = np.repeat(np.arange(n_cls), per)
+    n_pairs = len(shapes) * (len(shapes) - 1) // 2
+    ledger = cache.with_name(cache.name + ".parts.json") if cache is not None else None
+    parts = read_ledger(ledger) if ledger is not None else []
     shown = [-1]
+    done = {"first": None, "last": 0}
 
-    def progress(done, total):
-        step = int(20 * done / total)  # a line every 5 %
+    def progress(n_done, total):
+        if done["first"] is None:
+            done["first"] = n_done  # the pairs the cache held already
+        done["last"] = n_done
+        step = int(20 * n_done / total)  # a line every 5 %
         if step > shown[0]:
             shown[0] = step
-            print(f"  {done} of {total} pairs, {time.perf_counter() - t0:.0f} s", flush=True)
+            print(f"  {n_done} of {total} pairs, {time.perf_counter() - t0:.0f} s", flush=True)
 
+    part = {"library": library_version(), "machine": machine(), "jobs": jobs,
+            "started": datetime.now(UTC).isoformat(timespec="seconds"),
+            "load_at_start": round(os.getloadavg()[0], 2)}
     t0 = time.perf_counter()
-    D = distance_matrix(shapes, n_samples=N, jobs=jobs, cache=cache, progress=progress)
-    seconds = time.perf_counter() - t0
-    n_pairs = len(shapes) * (len(shapes) - 1) // 2
-    print(f"\n4. All {n_pairs} pairs of {len(shapes)} shapes on {jobs} processes: {seconds:.0f} s "
-          f"({seconds / 3600:.2f} h) measured ({n_pairs / seconds:.1f} pairs/s); bullseye of "
-          f"all rows "
-          f"({2 * per} nearest, itself included): "
+    try:
+        D = distance_matrix(shapes, n_samples=N, jobs=jobs, cache=cache, progress=progress)
+    finally:  # a stopped part is recorded too: its pairs are in the cache
+        seconds = time.perf_counter() - t0
+        part.update(seconds=round(seconds, 1), pairs_before=done["first"] or 0,
+                    pairs_after=done["last"], load_at_end=round(os.getloadavg()[0], 2))
+        if ledger is not None and part["pairs_after"] > part["pairs_before"]:
+            parts.append(part)
+            write_ledger(ledger, parts)
+            print(f"  part {len(parts)}: {part['pairs_after'] - part['pairs_before']} pairs in "
+                  f"{seconds:.0f} s, ledger {ledger}", flush=True)
+    if not parts:  # no cache, or every pair cached and nothing solved
+        parts = [part]
+    versions = {p["library"] for p in parts}
+    total = sum(p["seconds"] for p in parts)
+    solved = sum(p["pairs_after"] - p["pairs_before"] for p in parts)
+    how = (f"{total:.0f} s ({total / 3600:.2f} h) measured in {len(parts)} part(s), "
+           f"{solved} pairs solved ({solved / max(total, 1e-9):.1f} pairs/s)"
+           if len(versions) == 1 else
+           f"not summed: its {len(parts)} parts ran different library code ({sorted(versions)})")
+    print(f"\n4. All {n_pairs} pairs of {len(shapes)} shapes on {jobs} processes: {how}; "
+          f"bullseye of all rows ({2 * per} nearest, itself included): "
           f"{100 * bullseye(np.asarray(D), labels, range(len(shapes)), 2 * per):.1f} %")
 
 
