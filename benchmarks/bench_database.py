@@ -35,7 +35,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import subprocess
+import sys
 import time
 from datetime import UTC, datetime
 from multiprocessing import get_context
@@ -103,6 +105,10 @@ def main() -> None:
     if args.all_only and not args.all:
         ap.error("--all-only needs --all")
     curves = load(args.data)
+    # a stop saves the cache and the ledger (their finally blocks): SIGTERM exits, and SIGINT
+    # interrupts even where the shell started the run in the background with it ignored
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     print(machine(), f"load average at start {os.getloadavg()[0]:.1f}")
     if not args.all_only:
         side_by_side(args, curves)
