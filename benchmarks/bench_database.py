@@ -48,6 +48,7 @@ from _common import machine, quiet, table
 
 import morph_app as ma
 from morph_app.collections import distance_matrix
+from morph_app.io.atomic import atomic_target
 
 ROOT = Path(__file__).resolve().parent.parent
 FULL = [up / "shared" / "data" / "mpeg7" / "mpeg7_65x20x100.npz"
@@ -216,10 +217,9 @@ def read_ledger(path: Path) -> list[dict]:
 
 
 def write_ledger(path: Path, parts: list[dict]) -> None:
-    """Atomically: a stopped run must not leave a half-written ledger."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps({"parts": parts}, indent=1) + "\n")
-    os.replace(tmp, path)
+    """Atomically (a stopped run must not leave a half-written ledger)."""
+    with atomic_target(path) as tmp:
+        tmp.write_text(json.dumps({"parts": parts}, indent=1) + "\n")
 
 
 def all_pairs(curves: np.ndarray, jobs: int, cache: Path | None) -> None:
