@@ -22,12 +22,15 @@
    (the git tree of ``morph_app/``) go to the ledger ``FILE.parts.json`` beside the cache;
    the measured time is the sum of the parts, and a ledger whose parts ran different
    library code says so instead of summing. ``--all-only`` skips sections 1–3.
+   ``--all-fda-rows K`` puts fdasrsf's bullseye on ``K`` random rows of the whole set
+   beside ours on the same rows (each row is 1 299 fdasrsf pairs, about 17 min on two
+   cores); with ``--cache FILE`` its distances are kept in ``FILE.fda_rows.npz``.
 
 Run: ``python benchmarks/bench_database.py [--pairs 30] [--classes 4] [--fda-rows 4]
-[--jobs 2] [--all [--all-only] [--cache FILE]]``. Needs ``../shared/data/mpeg7/mpeg7_65x20x100.npz``
-(or ``--data PATH``); falls back to the test subset ``tests/data/mpeg7_13x6x100.npz``
-(6 shapes a class, so the bullseye there counts the 12 nearest). Timings need a quiet
-machine; say when it was not.
+[--jobs 2] [--all [--all-only] [--cache FILE] [--all-fda-rows K]]``. Needs
+``../shared/data/mpeg7/mpeg7_65x20x100.npz`` (or ``--data PATH``); falls back to the test
+subset ``tests/data/mpeg7_13x6x100.npz`` (6 shapes a class, so the bullseye there counts the
+12 nearest). Timings need a quiet machine; say when it was not.
 """
 
 from __future__ import annotations
@@ -102,9 +105,11 @@ def main() -> None:
     ap.add_argument("--all", action="store_true", help="also all pairs of the set (hours)")
     ap.add_argument("--all-only", action="store_true", help="with --all: skip sections 1-3")
     ap.add_argument("--cache", type=Path, help="resumable store of --all's pairs")
+    ap.add_argument("--all-fda-rows", type=int, default=0,
+                    help="with --all: fdasrsf's bullseye on this many rows of the whole set")
     args = ap.parse_args()
-    if args.all_only and not args.all:
-        ap.error("--all-only needs --all")
+    if (args.all_only or args.all_fda_rows) and not args.all:
+        ap.error("--all-only and --all-fda-rows need --all")
     curves = load(args.data)
     # a stop saves the cache and the ledger (their finally blocks): SIGTERM exits, and SIGINT
     # interrupts even where the shell started the run in the background with it ignored
@@ -114,8 +119,26 @@ def main() -> None:
     if not args.all_only:
         side_by_side(args, curves)
     if args.all:
-        all_pairs(curves, args.jobs, args.cache)
+        D, labels = all_pairs(curves, args.jobs, args.cache)
+        if args.all_fda_rows > 0:
+            fda_rows_of_all(curves, D, labels, args.all_fda_rows, args.jobs, args.cache)
     print(f"\nload average at end {os.getloadavg()[0]:.1f}")
+
+
+def fda_rows(sub: np.ndarray, sample, jobs: int) -> tuple[np.ndarray, float]:
+    """fdasrsf's distances of the rows ``sample`` against every shape of ``sub`` (other
+    rows ∞) and the wall seconds they took on ``jobs`` processes."""
+    pairs = [(sub[i], sub[j]) for i in sample for j in range(len(sub)) if j != i]
+    t0 = time.perf_counter()
+    with get_context("spawn").Pool(jobs) as pool:
+        got = iter(pool.map(fda_distance, pairs))
+    F = np.full((len(sub), len(sub)), np.inf)
+    for i in sample:
+        F[i, i] = 0.0
+        for j in range(len(sub)):
+            if j != i:
+                F[i, j] = next(got)[0]
+    return F, time.perf_counter() - t0
 
 
 def side_by_side(args, curves: np.ndarray) -> None:
@@ -176,21 +199,9 @@ def side_by_side(args, curves: np.ndarray) -> None:
                   f"{ALL_PAIRS * fda_pair / 3600:.0f} h"]]))
 
     sample = rng.choice(len(sub), min(args.fda_rows, len(sub)), replace=False)
-    jobs = [(sub[i], sub[j]) for i in sample for j in range(len(sub)) if j != i]
-    t0 = time.perf_counter()
-    with get_context("spawn").Pool(args.jobs) as pool:
-        got = pool.map(fda_distance, jobs)
-    fda_s = time.perf_counter() - t0
-    F = np.full((len(sub), len(sub)), np.inf)
-    k = 0
-    for i in sample:
-        F[i, i] = 0.0
-        for j in range(len(sub)):
-            if j != i:
-                F[i, j] = got[k][0]
-                k += 1
+    F, fda_s = fda_rows(sub, sample, args.jobs)
     print(f"\n3. Bullseye ({top} nearest, itself included; fdasrsf: {len(sample)} rows, "
-          f"{len(jobs)} pairs in {fda_s:.0f} s on {args.jobs} processes)")
+          f"{len(sample) * (len(sub) - 1)} pairs in {fda_s:.0f} s on {args.jobs} processes)")
     print(table(["distance", "rows", "bullseye"],
                 [["ours (great-circle, match)", f"all {len(sub)}",
                   f"{100 * bullseye(D, labels, range(len(sub)), top):.1f} %"],
@@ -222,8 +233,9 @@ def write_ledger(path: Path, parts: list[dict]) -> None:
         tmp.write_text(json.dumps({"parts": parts}, indent=1) + "\n")
 
 
-def all_pairs(curves: np.ndarray, jobs: int, cache: Path | None) -> None:
-    """Section 4: the whole set's distance matrix, timed, and its bullseye."""
+def all_pairs(curves: np.ndarray, jobs: int, cache: Path | None) -> tuple[np.ndarray, np.ndarray]:
+    """Section 4: the whole set's distance matrix, timed, and its bullseye; returns the
+    matrix and the shapes' class labels."""
     n_cls, per = curves.shape[:2]
     shapes = [ma.Curve(c, closed=True) for c in curves.reshape(-1, curves.shape[2], 2)]
     labels = np.repeat(np.arange(n_cls), per)
@@ -269,6 +281,30 @@ def all_pairs(curves: np.ndarray, jobs: int, cache: Path | None) -> None:
     print(f"\n4. All {n_pairs} pairs of {len(shapes)} shapes on {jobs} processes: {how}; "
           f"bullseye of all rows ({2 * per} nearest, itself included): "
           f"{100 * bullseye(np.asarray(D), labels, range(len(shapes)), 2 * per):.1f} %")
+    return np.asarray(D), labels
+
+
+def fda_rows_of_all(curves: np.ndarray, D: np.ndarray, labels: np.ndarray, k: int, jobs: int,
+                    cache: Path | None) -> None:
+    """fdasrsf's bullseye on ``k`` random rows of the whole set beside ours on them."""
+    per = curves.shape[1]
+    shapes = curves.reshape(-1, curves.shape[2], 2)
+    sample = np.sort(np.random.default_rng(1300).choice(len(shapes), k, replace=False))
+    print(f"  fdasrsf on rows {sample.tolist()} "
+          f"(classes {sorted(set(labels[sample].tolist()))}) ...", flush=True)
+    F, fda_s = fda_rows(shapes, sample, jobs)
+    if cache is not None:
+        with atomic_target(cache.with_name(cache.name + ".fda_rows.npz")) as tmp:
+            with open(tmp, "wb") as fh:
+                np.savez(fh, rows=sample, distances=F[sample])
+    top = 2 * per
+    each = [f"{100 * bullseye(D, labels, [i], top):.0f}/{100 * bullseye(F, labels, [i], top):.0f}"
+            for i in sample]
+    print(f"  the same {k} rows of all {len(shapes)} shapes ({k * (len(shapes) - 1)} fdasrsf "
+          f"pairs in {fda_s:.0f} s on {jobs} processes): bullseye ours "
+          f"{100 * bullseye(D, labels, sample, top):.1f} %, fdasrsf "
+          f"{100 * bullseye(F, labels, sample, top):.1f} % (each row, ours/fdasrsf: "
+          f"{', '.join(each)} %)")
 
 
 if __name__ == "__main__":
