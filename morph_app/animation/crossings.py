@@ -13,9 +13,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from ..core.errors import InputError
+from ..core.kernel_cache import njit
 
 __all__ = ["Crossing", "self_crossings", "in_between_crossings", "MAX_POINTS"]
 

@@ -9,7 +9,8 @@ out.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from .kernel_cache import njit
 
 __all__ = ["lis_lengths", "to_move_linear", "to_move_cyclic"]
 

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from .dp.pieces import path_cross, path_cross_many
 from .energy import merged_breakpoints
+from .kernel_cache import njit
 from .sampling import SampledCurve
 from .warp import Warp
 

@@ -13,9 +13,9 @@ import math
 import threading
 
 import numpy as np
-from numba import njit
 
 from ..core.errors import InputError
+from ..core.kernel_cache import njit
 
 __all__ = ["place_labels", "boxes_overlap", "LabelPlacer"]
 

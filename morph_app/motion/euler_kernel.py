@@ -10,7 +10,8 @@ of at least :data:`rotations.COMPILED_FROM` frames, so short clips never load nu
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from ..core.kernel_cache import njit
 
 __all__ = ["continuous_branch"]
 

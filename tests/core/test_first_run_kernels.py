@@ -122,3 +122,38 @@ def test_quick_tier_ends_once_the_fused_kernels_are_cached(monkeypatch):
     assert not kernel_tier.quick()
     cached["yes"] = False
     assert not kernel_tier.quick()  # once back on the fused kernels, it stays there
+
+
+class _CacheFile:
+    """What kernel_tier reads of a kernel's numba cache file."""
+
+    def __init__(self, index_path, entries):
+        self._index_path = str(index_path)
+        self.entries = entries
+
+    def _load_index(self):
+        return self.entries
+
+
+class _Kernel:
+    def __init__(self, cache_file):
+        self._cache = type("Cache", (), {"_cache_file": cache_file})()
+
+
+def test_an_index_of_other_code_does_not_count_as_cached(monkeypatch, tmp_path):
+    """After an edit or an upgrade the kernels' index files are still there, stamped for
+    the old code (kernel_cache): numba loads nothing from them, so the quick tier stays."""
+    from morph_app.core.dp import many as dp_many
+
+    index = tmp_path / "fill.nbi"
+    index.write_bytes(b"index")
+    fresh = [_CacheFile(index, {"sig": "fill.1.nbc"}) for _ in range(2)]
+    monkeypatch.setattr(dp_kernels, "fill_uniform", _Kernel(fresh[0]))
+    monkeypatch.setattr(dp_many, "fill_many", _Kernel(fresh[1]))
+    monkeypatch.setattr(kernel_tier, "_linked", [])
+    assert kernel_tier._fused_cached()
+    fresh[1].entries = {}  # the index's stamp is another code's: _load_index finds nothing
+    assert not kernel_tier._fused_cached()
+    fresh[1].entries = {"sig": "fill.1.nbc"}
+    index.unlink()
+    assert not kernel_tier._fused_cached()

@@ -24,7 +24,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from ..dp.band import band_rows
 from ..dp.kernel_tier import links_fused_fill, quick
@@ -32,6 +31,7 @@ from ..dp.lean import LeanDP, band_solve
 from ..dp.multires import MULTIRES_MIN_NODES
 from ..dp.pieces import path_cross
 from ..errors import InternalError
+from ..kernel_cache import njit
 from ..rotation import rotate_rows
 from ..tolerances import COST_TIE, ROTATION_SAME
 

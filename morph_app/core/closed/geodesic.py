@@ -33,11 +33,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from ..curve import Curve, Sampled
 from ..errors import Cancelled, InputError, InternalError
 from ..geodesic import normalized_shape, place_frames, placement_of
+from ..kernel_cache import njit
 from ..srv import srv_inverse, srv_transform
 from ..warp import Warp
 

@@ -12,9 +12,9 @@ matrices, so the same rotations as ``path_rotation``.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from ..dp.pieces import path_cross
+from ..kernel_cache import njit
 from ..rotation import kabsch, path_nodes, path_rotation
 from ..sampling import SampledCurve
 

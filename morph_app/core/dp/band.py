@@ -11,8 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from ..kernel_cache import njit
 from .kernels import backtrack
 from .pieces import segment_of
 

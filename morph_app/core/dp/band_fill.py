@@ -20,9 +20,9 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from ..errors import InputError
+from ..kernel_cache import njit
 from .band import Band
 from .cancel import CancelFlag
 from .fill import MAX_WORKERS, PARALLEL_MIN_WORK, WATCH_MIN_WORK, workers

@@ -19,9 +19,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from ..errors import Cancelled, InputError, InternalError
+from ..kernel_cache import njit
 from ..landmarks import LandmarkTerm
 from .band import Band, band_around, touches_band
 from .cancel import CancelFlag

@@ -18,8 +18,8 @@ same table and predecessors, bit for bit (``tests/core/test_closed_hard_batched.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from ..kernel_cache import njit
 from .kernels import _add_pieces_fma
 from .pieces import cross_term, landmark_cost
 

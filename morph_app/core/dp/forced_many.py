@@ -12,8 +12,8 @@ alone. A batch holds targets on grids of one size (the caller groups them);
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from ..kernel_cache import njit
 from .forced_fill import fill_forced_fast
 from .kernels import backtrack, gram_rows
 

@@ -71,8 +71,13 @@ def _fused_cached() -> bool:
     from .many import fill_many
 
     for kernel in (fill_uniform, fill_many, *_linked):
-        index = getattr(getattr(getattr(kernel, "_cache", None), "_cache_file", None),
-                        "_index_path", None)
+        cache_file = getattr(getattr(kernel, "_cache", None), "_cache_file", None)
+        index = getattr(cache_file, "_index_path", None)
         if not (isinstance(index, str) and os.path.exists(index)):
+            return False
+        # an index of other code (its stamp is not this code's, kernel_cache) holds nothing
+        # numba would load: the kernel compiles on its first call
+        load = getattr(cache_file, "_load_index", None)
+        if load is not None and not load():
             return False
     return True

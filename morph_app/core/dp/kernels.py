@@ -29,8 +29,8 @@ Every fill polls ``flag[0]`` (set by :class:`cancel.CancelFlag`) once per row of
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from ..kernel_cache import njit
 from .kernels_block import RUN_CELLS, row_fused
 from .pieces import cross_term, landmark_cost, residual2
 

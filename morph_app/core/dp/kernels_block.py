@@ -35,9 +35,11 @@ buffered kernel's bit for bit (``tests/core/test_dp_kernels_block.py``).
 
 from __future__ import annotations
 
-from numba import njit, types
+from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
+
+from ..kernel_cache import njit
 
 __all__ = ["RUN_CELLS", "row_fused"]
 

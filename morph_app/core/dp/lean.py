@@ -17,9 +17,9 @@ hands anything larger, and unguided grids large enough for the coarse-to-fine pa
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from ..errors import Cancelled, InternalError
+from ..kernel_cache import njit
 from ..landmarks import LandmarkTerm
 from .band import Band, band_around, on_band_edge, path_touches_band
 from .fill import PARALLEL_MIN_WORK, WATCH_MIN_WORK

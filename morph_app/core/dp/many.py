@@ -10,8 +10,8 @@ the Python side.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from ..kernel_cache import njit
 from .kernels import backtrack, fill_uniform, gram_rows
 
 __all__ = ["fill_many"]

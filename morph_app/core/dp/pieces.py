@@ -8,7 +8,8 @@ small numba kernel over plain arrays; ``t`` (M + 1,) and ``u`` (N + 1,) are the 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from ..kernel_cache import njit
 
 _EPS = 1e-13
 

@@ -25,10 +25,10 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from numba import njit
 
 from ..energy import EnergyParts, evaluate_energy
 from ..errors import Cancelled, InputError
+from ..kernel_cache import njit
 from ..landmarks import LandmarkTerm
 from ..sampling import SampledCurve
 from ..warp import Warp

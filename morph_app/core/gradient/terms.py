@@ -25,10 +25,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
 from ..energy import EnergyParts
 from ..errors import InputError
+from ..kernel_cache import njit
 from ..landmarks import LandmarkKind, LandmarkTerm, circle_residual
 from ..sampling import SampledCurve
 from ..warp import Warp
