@@ -23,7 +23,7 @@
    the measured time is the sum of the parts, and a ledger whose parts ran different
    library code says so instead of summing. ``--all-only`` skips sections 1–3.
    ``--all-fda-rows K`` puts fdasrsf's bullseye on ``K`` random rows of the whole set
-   beside ours on the same rows (each row is 1 299 fdasrsf pairs, about 17 min on two
+   beside ours on the same rows (each row is 1 299 fdasrsf pairs, about 20 min on two
    cores); with ``--cache FILE`` its distances are kept in ``FILE.fda_rows.npz``.
 
 Run: ``python benchmarks/bench_database.py [--pairs 30] [--classes 4] [--fda-rows 4]

@@ -33,7 +33,8 @@ from pathlib import Path
 
 from numba import njit
 
-__all__ = ["njit", "install", "package_digest", "PACKAGE_ROOT", "OUTSIDE_KERNELS"]
+__all__ = ["njit", "install", "is_cached", "package_digest", "PACKAGE_ROOT",
+           "OUTSIDE_KERNELS"]
 
 #: the package whose kernels this module's locator stamps
 PACKAGE_ROOT = Path(__file__).resolve().parents[1]
@@ -56,6 +57,19 @@ def package_digest(root: Path, outside: tuple[str, ...] = ()) -> str:
         digest.update(rel.as_posix().encode() + b"\0")
         digest.update(path.read_bytes() + b"\0")
     return digest.hexdigest()
+
+
+def is_cached(kernel) -> bool:
+    """Whether numba would load ``kernel`` (a dispatcher) from its cache: its index exists
+    and is stamped for this code (an index of older code loads nothing: the kernel compiles
+    on its first call). An index can exist for other argument types; then the kernel still
+    compiles, slower, never wrong."""
+    cache_file = getattr(getattr(kernel, "_cache", None), "_cache_file", None)
+    index = getattr(cache_file, "_index_path", None)
+    if not (isinstance(index, str) and os.path.exists(index)):
+        return False
+    load = getattr(cache_file, "_load_index", None)
+    return load is None or bool(load())
 
 
 def _root_of(py_file: str) -> str | None:

@@ -11,13 +11,13 @@ window's.
 from __future__ import annotations
 
 import importlib
-import os
 import time
 
 import numpy as np
 
 from ..animation.crossings import in_between_crossings, self_crossings
 from ..core.curve import Curve
+from ..core.kernel_cache import is_cached
 from ..core.landmarks import pairs_to_move
 from ..core.match import match
 from .warmup_first import warm_band
@@ -66,16 +66,12 @@ def warm_up() -> float:
 
 
 def cache_is_cold() -> bool:
-    """Whether some kernel has no numba cache index yet (its first call would compile).
-
-    An index can exist for other argument types; then that kernel still compiles on its
-    first call, in the caller's process (slower, never wrong).
-    """
+    """Whether some kernel has no numba cache index of this code yet (its first call would
+    compile; :func:`~morph_app.core.kernel_cache.is_cached`)."""
     for name in KERNEL_MODULES:
         module = importlib.import_module(name)
         for value in vars(module).values():
-            cache = getattr(value, "_cache", None)
-            index = getattr(getattr(cache, "_cache_file", None), "_index_path", None)
-            if isinstance(index, str) and not os.path.exists(index):
+            cache_file = getattr(getattr(value, "_cache", None), "_cache_file", None)
+            if cache_file is not None and not is_cached(value):  # a kernel with cache=True
                 return True
     return False

@@ -98,3 +98,19 @@ def test_a_changed_callee_is_compiled_afresh_into_its_caller(tmp_path, stamped):
         pytest.skip("this numba restamps a caller whose callee changed: the locator could go")
     else:
         assert got == 11  # stale: the premise of kernel_cache
+
+
+def test_an_index_of_older_code_is_not_cached(monkeypatch):
+    """After an edit the index files are still there, stamped for the old code: numba loads
+    nothing from them, so neither the app's cold-cache check nor the quick tier counts them."""
+    import numpy as np
+
+    from morph_app.runtime import warmup
+
+    q = np.ones((4, 2))
+    kernels.prefix_norms(q, np.full(4, 0.25), np.empty(5))  # compiled or loaded: indexed
+    assert kernel_cache.is_cached(kernels.prefix_norms)
+    cache_file = kernels.prefix_norms._cache._cache_file
+    monkeypatch.setattr(cache_file, "_source_stamp", ("older code",))
+    assert not kernel_cache.is_cached(kernels.prefix_norms)
+    assert warmup.cache_is_cold()

@@ -8,14 +8,15 @@ numba optimises and emits a callee's code again in every caller). The buffered f
 for bit and compiles without it. The app's solve process therefore calls :func:`enter_quick`
 when it finds the cache empty: its solves use the buffered fill (one screen target at a
 time, from Python) while the background process compiles the fused kernels into the cache,
-and :func:`quick` turns back to those as soon as their cache index exists. A solve's result
-does not depend on the tier; only its speed does (the buffered fill runs at about 0.5–0.7×).
+and :func:`quick` turns back to those as soon as their cache index exists and is this
+code's (an index of older code, :mod:`~morph_app.core.kernel_cache`, loads nothing). A
+solve's result does not depend on the tier; only its speed does (the buffered fill runs at
+about 0.5–0.7×).
 """
 
 from __future__ import annotations
 
 import contextlib
-import os
 from collections.abc import Iterator
 
 __all__ = ["enter_quick", "links_fused_fill", "quick", "quick_tier", "uniform_fill"]
@@ -67,17 +68,8 @@ def uniform_fill():
 
 
 def _fused_cached() -> bool:
+    from ..kernel_cache import is_cached
     from .kernels import fill_uniform
     from .many import fill_many
 
-    for kernel in (fill_uniform, fill_many, *_linked):
-        cache_file = getattr(getattr(kernel, "_cache", None), "_cache_file", None)
-        index = getattr(cache_file, "_index_path", None)
-        if not (isinstance(index, str) and os.path.exists(index)):
-            return False
-        # an index of other code (its stamp is not this code's, kernel_cache) holds nothing
-        # numba would load: the kernel compiles on its first call
-        load = getattr(cache_file, "_load_index", None)
-        if load is not None and not load():
-            return False
-    return True
+    return all(is_cached(kernel) for kernel in (fill_uniform, fill_many, *_linked))
