@@ -13,6 +13,16 @@ import pytest
 from curve_factory import smooth_random_curve
 
 
+def pytest_xdist_auto_num_workers(config):
+    """``-n auto``: one worker a core, at most four (each takes up to about 1.7 GB, and the
+    kernels each worker compiles on a cold cache are compiled once per worker at worst)."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # macOS, Windows
+        cores = os.cpu_count() or 1
+    return max(1, min(cores, 4))
+
+
 @pytest.fixture(autouse=True)
 def _collect_on_the_main_thread():
     """Once a window exists, Python collects only on the UI thread, from its timer (see

@@ -14,6 +14,15 @@ N = 30
 
 
 @pytest.fixture
+def no_new_children():
+    """Asserts that no process started during the test outlives it (a solver process another
+    test file's window left running is not this call's worker)."""
+    before = set(multiprocessing.active_children())
+    yield
+    assert set(multiprocessing.active_children()) <= before
+
+
+@pytest.fixture
 def curves(make_curve):
     return [make_curve(n=40, modes=3, closed=True) for _ in range(6)]
 
@@ -26,14 +35,14 @@ def test_chunks_cover_every_item_once():
         assert max(len(c) for c in chunks) <= 16
 
 
-def test_processes_give_the_serial_matrix(curves):
+def test_processes_give_the_serial_matrix(curves, no_new_children):
     serial = distance_matrix(curves, closed=True, n_samples=N, jobs=1)
     parallel = distance_matrix(curves, closed=True, n_samples=N, jobs=2)
     np.testing.assert_array_equal(serial, parallel)
-    assert multiprocessing.active_children() == []
 
 
 def test_cancel_stops_every_worker_and_keeps_finished_pairs(curves, tmp_path):
+    before = set(multiprocessing.active_children())
     path = tmp_path / "d.cache"
     cancel = threading.Event()
     seen = []
@@ -46,7 +55,7 @@ def test_cancel_stops_every_worker_and_keeps_finished_pairs(curves, tmp_path):
     with pytest.raises(Cancelled):
         distance_matrix(curves, closed=True, n_samples=N, jobs=2, cache=path,
                         progress=progress, cancel=cancel)
-    assert multiprocessing.active_children() == []  # no worker outlives the call
+    assert set(multiprocessing.active_children()) <= before  # no worker outlives the call
     assert 1 <= seen[-1] < 15
     resumed = []
     D = distance_matrix(curves, closed=True, n_samples=N, jobs=1, cache=path,
@@ -63,13 +72,12 @@ def test_cancel_before_start_solves_nothing(curves):
         distance_matrix(curves, closed=True, n_samples=N, jobs=1, cancel=cancel)
 
 
-def test_mean_on_processes_is_the_serial_mean(curves):
+def test_mean_on_processes_is_the_serial_mean(curves, no_new_children):
     from morph_app.collections import elastic_mean
 
     here = elastic_mean(curves[:4], closed=True, n_samples=N, jobs=1, tol=1e-3)
     there = elastic_mean(curves[:4], closed=True, n_samples=N, jobs=2, tol=1e-3)
     np.testing.assert_array_equal(here.srv, there.srv)
-    assert multiprocessing.active_children() == []
 
 
 def test_plain_script_without_main_guard_still_works(tmp_path):

@@ -30,11 +30,13 @@ def test_cut_lines_keep_the_part_inside_the_box():
             continue
         c = cut[k]
         k += 1
-        for p in pts[inside]:
-            d = c[2:] - c[:2]
-            u = float(np.dot(p - c[:2], d) / max(np.dot(d, d), 1e-300))
-            assert -1e-9 <= u <= 1 + 1e-9 or np.allclose(p, c[:2], atol=1e-6)
-            np.testing.assert_allclose(c[:2] + np.clip(u, 0, 1) * d, p, atol=1e-6)
+        p = pts[inside]
+        d = c[2:] - c[:2]
+        u = (p - c[:2]) @ d / max(np.dot(d, d), 1e-300)
+        off_ends = (u < -1e-9) | (u > 1 + 1e-9)
+        np.testing.assert_allclose(p[off_ends], np.broadcast_to(c[:2], p[off_ends].shape),
+                                   atol=1e-6)
+        np.testing.assert_allclose(c[:2] + np.clip(u, 0, 1)[:, None] * d, p, atol=1e-6)
         assert np.all(c[[0, 2]] >= box[0] - 1e-9) and np.all(c[[0, 2]] <= box[2] + 1e-9)
         assert np.all(c[[1, 3]] >= box[1] - 1e-9) and np.all(c[[1, 3]] <= box[3] + 1e-9)
     assert k == len(cut)
