@@ -17,6 +17,14 @@ ROOT = Path(__file__).resolve().parents[2]
 pytestmark = pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads /proc")
 
 
+# ``python -m morph_app`` as a terminal starts it: Ctrl-C raises KeyboardInterrupt. A child
+# inherits an ignored SIGINT (pytest started as a background job of a script, where the
+# shell ignores it), and Python then leaves it ignored.
+_AS_FROM_A_TERMINAL = ("import runpy, signal; "
+                       "signal.signal(signal.SIGINT, signal.default_int_handler); "
+                       "runpy.run_module('morph_app', run_name='__main__', alter_sys=True)")
+
+
 def _children(pid: int) -> list[int]:
     out = []
     for d in os.listdir("/proc"):
@@ -52,7 +60,7 @@ def test_a_signal_leaves_no_worker_behind(tmp_path, how):
     out = tmp_path / "out"
     out.mkdir()
     proc = subprocess.Popen(
-        [sys.executable, "-m", "morph_app", "distances", str(tmp_path), "--out",
+        [sys.executable, "-c", _AS_FROM_A_TERMINAL, "distances", str(tmp_path), "--out",
          str(out / "D.csv"), "--jobs", "2", "--samples", "300", "--cache", str(out / "c")],
         cwd=ROOT, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True,
         start_new_session=group)

@@ -31,6 +31,18 @@ def load_pair(qtbot, win, src, tgt, **settings):
     qtbot.wait(20)
 
 
+def load_pair_with_ramp(qtbot, win, src, tgt, n_pairs):
+    """:func:`load_pair`, then ``n_pairs`` landmark pairs in one edit, ``s1 = s0 ** 1.1``
+    for ``s0`` evenly from 0.02 to 0.98 (many pairs: the label kernel's side of the views)."""
+    from morph_app.model.curves.document import LandmarkPair
+
+    load_pair(qtbot, win, src, tgt)
+    s = np.linspace(0.02, 0.98, n_pairs)
+    win.push(edits.Edit("add_landmark", "Set landmarks",
+                        {"landmarks": tuple(LandmarkPair(float(a), float(a) ** 1.1)
+                                            for a in s)}))
+
+
 def mouse(widget, kind, pos, buttons):
     """Send one mouse event of ``kind`` at pixel ``pos`` of ``widget``."""
     button = (Qt.MouseButton.NoButton if kind == QEvent.Type.MouseMove

@@ -10,13 +10,12 @@ items and a fresh label placement, and the two must be equal.
 
 import numpy as np
 import pytest
-from app_driver import load_pair, settle
+from app_driver import load_pair_with_ramp, settle
 
 from morph_app.gui.curves.landmark_audit import BAR_ROLE, FLAG_ROLE, STALE_ROLE
 from morph_app.gui.curves.landmark_list import LandmarkList
 from morph_app.model.curves import edits
 from morph_app.model.curves.audit_state import AuditRow, AuditView
-from morph_app.model.curves.document import LandmarkPair
 
 N_PAIRS = 150
 
@@ -117,11 +116,7 @@ def _expected_warp_points(doc):
 
 @pytest.fixture
 def many(window, qtbot, curves):
-    load_pair(qtbot, window, *curves)
-    s = np.linspace(0.02, 0.98, N_PAIRS)
-    window.push(edits.Edit("add_landmark", "Set landmarks",
-                           {"landmarks": tuple(LandmarkPair(float(a), float(a) ** 1.1)
-                                               for a in s)}))
+    load_pair_with_ramp(qtbot, window, *curves, N_PAIRS)
     settle(qtbot, window)
     qtbot.waitUntil(lambda: window.doc.output is not None
                     and len(window.morph_view._s0s) == N_PAIRS, timeout=10000)

@@ -9,7 +9,7 @@ document, and the list's rows with those of a list built afresh on the same docu
 
 import numpy as np
 import pytest
-from app_driver import load_pair, settle
+from app_driver import load_pair_with_ramp, settle
 from PySide6.QtCore import Qt
 
 from morph_app.gui.common.label_layer import ViewToScene
@@ -17,7 +17,6 @@ from morph_app.gui.curves.canvas import MARKER_SIZE
 from morph_app.gui.curves.landmark_list import LandmarkList
 from morph_app.model import palette
 from morph_app.model.curves import edits
-from morph_app.model.curves.document import LandmarkPair
 from morph_app.model.labels import KERNEL_FROM, place_labels
 
 N_PAIRS = 150  # 300 labels: the kernel's (and its update's) side of place_labels
@@ -97,11 +96,7 @@ def _check_list(window, qtbot):
 
 @pytest.fixture
 def many(window, qtbot, curves):
-    load_pair(qtbot, window, *curves)
-    s = np.linspace(0.02, 0.98, N_PAIRS)
-    window.push(edits.Edit("add_landmark", "Set landmarks",
-                           {"landmarks": tuple(LandmarkPair(float(a), float(a) ** 1.1)
-                                               for a in s)}))
+    load_pair_with_ramp(qtbot, window, *curves, N_PAIRS)
     _drawn(qtbot, window)
     assert 2 * N_PAIRS >= KERNEL_FROM
     return window
