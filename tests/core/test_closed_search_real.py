@@ -34,18 +34,24 @@ def test_default_search_matches_exhaustive_on_real_outlines_at_their_sampling():
     assert np.mean(excess <= 0.005) >= 0.95, excess
 
 
-@pytest.mark.parametrize("seed, count, which", [
+@pytest.mark.parametrize("seed, count, which, one_class", [
     # a band around the 50-sample screen's warp kept the full-resolution solve of the optimal
     # seed in a worse path wholly inside the band (+3.3 % above the exhaustive search until
     # the first level after the screen solved on the full grid)
-    (2026, 10, 9),
+    (2026, 10, 9, False),
     # the optimal seed's basin reached the settle as a runner-up 1.3 % above the winner, two
     # seeds from the optimum (+2.3 % until runners-up within SETTLE_CLIMB climbed too)
-    (4242, 20, 19),
+    (4242, 20, 19, False),
+    # 100 fresh pairs (session of 24 Dec, evening): the optimal seed two samples from the
+    # winner, the seed between them worse than both (+4.95 % until the winner's settle
+    # climb reached ±2), and a winner whose banded rounds stopped short of the full-grid
+    # rounds' rotation at the same seed (+2.32 % until the full-grid polish)
+    (777, 7, 6, True),
+    (777, 93, 92, True),
 ])
-def test_held_out_real_pairs_the_search_once_missed(seed, count, which):
+def test_held_out_real_pairs_the_search_once_missed(seed, count, which, one_class):
     src, tgt, same = mpeg7_pairs(np.random.default_rng(seed), count)[which]
-    assert not same  # both are pairs of two classes
+    assert same == one_class  # the pair drawn is the one described
     ref = exhaustive(src, tgt, 100)
     got = ma.match(src, tgt, n_samples=100)
     assert got.energy <= ref * 1.005, (got.energy, ref)

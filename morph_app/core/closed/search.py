@@ -28,15 +28,18 @@ result at least as good as that, much faster:
    search's start) with ``FFT_ROUNDS`` alternations (none: the settle alternates).
 3. **Settle at full resolution**: each survivor within half the full level's margin
    (``SETTLE_MARGIN``) alternates Procrustes and DP until no round gains; from the winner
-   and from each settled runner-up within ``SETTLE_CLIMB`` of it, the neighbours ``±1``
-   are solved from its rotation, and (the winner's climb only) it from its unwarped
-   Procrustes rotation, moving on while one is better. (Against the exhaustive search on
-   170 real MPEG-7 pairs at N = 100 — the 70 the margins were set on and 100 held out —
-   the worst is 0.65 % above it and 169 are within 0.5 %; the halved margins, no
+   and from each settled runner-up within ``SETTLE_CLIMB`` of it, the neighbours
+   (``±1``, ``±SETTLE_REACH`` from the winner) are solved from its rotation, and (the
+   winner's climb only) it from its unwarped Procrustes rotation, moving on while one is
+   better; the winner then alternates once more with full-grid DPs (``SETTLE_POLISH``).
+   (Against the exhaustive search on 170 real MPEG-7 pairs at N = 100 — the 70 the margins
+   were set on and 100 held out — the worst is 0.24 % above it and all are within 0.5 %;
+   on 200 fresh pairs the worst is 2.26 % and 196 are within 0.5 %. The halved margins, no
    alternation of the FFT seeds, of the full grid's solves or of the climbs' neighbours
    before the settle (the coarser levels of the ladder alternate once), the single unwarped
-   restart and none for the runners-up take a pair from about 81 full-resolution DPs to
-   about 48 at no loss there.)
+   restart and none for the runners-up took a pair from about 81 full-resolution DPs to
+   about 48 at no loss on the 170; the winner's ±2 climb and the full-grid polish, added for
+   the fresh pairs, bring it to about 54.)
 
 The bound, stated plainly: the result is at least as good as the exhaustive optimum
 whenever the basin of the exhaustive optimal seed screens within the margin of the best
@@ -163,6 +166,15 @@ SETTLE_UNWARPED = 1
 #: survivor 1.3 % above the winner on a real pair climbed two seeds to the optimum, 2.3 %
 #: below the winner)
 SETTLE_CLIMB = 0.015
+#: the settle's winner is solved and alternated on the full grid at the end, kept where
+#: lower (grids the lean DP fills in full): on 100 fresh real pairs a winner's banded rounds
+#: had stopped 2.3 % above the exhaustive search's full-grid rounds at the same seed
+SETTLE_POLISH = True
+#: the winner's settle climb tries the seeds up to this many samples either side (the
+#: runners-up's up to SETTLE_REACH_RUNNERS): on a real pair the optimal seed was two samples
+#: from the winner, the seed between them worse than both (+5 % with the ±1 climb)
+SETTLE_REACH = 2
+SETTLE_REACH_RUNNERS = 1
 #: alternations of a climb's neighbour before it is compared (its DP starts from the current
 #: seed's rotation, already adapted: on 170 real pairs one more round changed no result)
 CLIMB_ROUNDS = 0
@@ -1129,7 +1141,26 @@ class SeedSearch:
             got = self._settle_climb(start, tried, unwarped=k == 0)
             if got.cost < best.cost - COST_TIE:
                 best = got
+        if SETTLE_POLISH:
+            best = self._polish(best)
         return best
+
+    def _polish(self, best: Solved) -> Solved:
+        """The settled winner solved again on the full grid from its rotation and alternated
+        with full-grid DPs to the end; kept where lower. The settle's banded rounds follow
+        a rotation that moves little at a time: on a real pair the exhaustive search's
+        full-grid rounds turned the target 15 degrees in three rounds to a path the band never
+        held (4 % lower). Only where the lean DP fills the full grid itself (small grids)."""
+        level = self.fine
+        if (best.index < 0 or not level.band or level.lean is None
+                or not level.lean.fills_full_grid()):
+            return best
+        level.band = False  # the full grid for the first DP and every round
+        try:
+            got = level.solve(best.index, best.seed, best.rotation, MAX_ROUNDS, settle=0.0)
+        finally:
+            level.band = True
+        return got if got is not None and got.cost < best.cost - COST_TIE else best
 
     def _settle_climb(self, best: Solved, tried: set[tuple[int, bool]],
                       unwarped: bool = True) -> Solved:
@@ -1139,7 +1170,9 @@ class SeedSearch:
         already)."""
         while best.index >= 0:
             centre = best
-            near = [(centre.index + off) % self.n for off in (0, -1, 1)]
+            reach = SETTLE_REACH if unwarped else SETTLE_REACH_RUNNERS
+            near = [(centre.index + off) % self.n
+                    for off in (0, *(o for r in range(1, reach + 1) for o in (-r, r)))]
             tries = [(m, False) for m in near[1:]]
             tries += ([(m, True) for m in near[:SETTLE_UNWARPED]]
                       if self.fine.rotate and unwarped else [])
