@@ -1149,8 +1149,9 @@ class SeedSearch:
         """The settled winner solved again on the full grid from its rotation and alternated
         with full-grid DPs to the end; kept where lower. The settle's banded rounds follow
         a rotation that moves little at a time: on a real pair the exhaustive search's
-        full-grid rounds turned the target 15 degrees in three rounds to a path the band never
-        held (4 % lower). Only where the lean DP fills the full grid itself (small grids)."""
+        full-grid rounds at the winner's seed turned the target 15 degrees in three rounds to
+        a path 3 % lower than where the banded rounds had stopped. Only where the lean DP
+        fills the full grid itself (small grids)."""
         level = self.fine
         if (best.index < 0 or not level.band or level.lean is None
                 or not level.lean.fills_full_grid()):
