@@ -59,17 +59,38 @@ def package_digest(root: Path, outside: tuple[str, ...] = ()) -> str:
     return digest.hexdigest()
 
 
+#: is_cached's verdicts: index path -> (its size, mtime and the stamp read against, verdict)
+_verdicts: dict[str, tuple[tuple, bool]] = {}
+
+
 def is_cached(kernel) -> bool:
     """Whether numba would load ``kernel`` (a dispatcher) from its cache: its index exists
     and is stamped for this code (an index of older code loads nothing: the kernel compiles
     on its first call). An index can exist for other argument types; then the kernel still
-    compiles, slower, never wrong."""
+    compiles, slower, never wrong.
+
+    The first-run tier asks before every DP (:func:`~morph_app.core.dp.kernel_tier.quick`);
+    reading and unpickling the index each time cost about 0.1 ms a kernel, so the verdict is
+    kept until the index file (numba rewrites it on every save) or the stamp changes.
+    """
     cache_file = getattr(getattr(kernel, "_cache", None), "_cache_file", None)
     index = getattr(cache_file, "_index_path", None)
-    if not (isinstance(index, str) and os.path.exists(index)):
+    if not isinstance(index, str):
+        return False
+    try:
+        st = os.stat(index)
+    except OSError:
         return False
     load = getattr(cache_file, "_load_index", None)
-    return load is None or bool(load())
+    if load is None:
+        return True
+    key = (st.st_size, st.st_mtime_ns, getattr(cache_file, "_source_stamp", None))
+    known = _verdicts.get(index)
+    if known is not None and known[0] == key:
+        return known[1]
+    verdict = bool(load())
+    _verdicts[index] = (key, verdict)
+    return verdict
 
 
 def _root_of(py_file: str) -> str | None:

@@ -145,15 +145,41 @@ def test_an_index_of_other_code_does_not_count_as_cached(monkeypatch, tmp_path):
     the old code (kernel_cache): numba loads nothing from them, so the quick tier stays."""
     from morph_app.core.dp import many as dp_many
 
-    index = tmp_path / "fill.nbi"
-    index.write_bytes(b"index")
-    fresh = [_CacheFile(index, {"sig": "fill.1.nbc"}) for _ in range(2)]
+    indices = [tmp_path / f"fill{k}.nbi" for k in range(2)]  # one index a kernel
+    for index in indices:
+        index.write_bytes(b"index")
+    fresh = [_CacheFile(index, {"sig": "fill.1.nbc"}) for index in indices]
     monkeypatch.setattr(dp_kernels, "fill_uniform", _Kernel(fresh[0]))
     monkeypatch.setattr(dp_many, "fill_many", _Kernel(fresh[1]))
     monkeypatch.setattr(kernel_tier, "_linked", [])
     assert kernel_tier._fused_cached()
-    fresh[1].entries = {}  # the index's stamp is another code's: _load_index finds nothing
+    # the index saved again, stamped for another code's: _load_index finds nothing
+    fresh[1].entries = {}
+    indices[1].write_bytes(b"an index of other code")
     assert not kernel_tier._fused_cached()
     fresh[1].entries = {"sig": "fill.1.nbc"}
-    index.unlink()
+    indices[1].unlink()
     assert not kernel_tier._fused_cached()
+
+
+def test_an_unchanged_index_is_read_once(tmp_path):
+    """The quick tier asks before every DP: an index file is read again only once numba
+    has saved it anew (or the stamp changed), not on every question."""
+    from morph_app.core import kernel_cache
+
+    index = tmp_path / "k.nbi"
+    index.write_bytes(b"index")
+    reads = []
+
+    class Counting(_CacheFile):
+        def _load_index(self):
+            reads.append(1)
+            return self.entries
+
+    kernel = _Kernel(Counting(index, {"sig": "k.1.nbc"}))
+    assert all(kernel_cache.is_cached(kernel) for _ in range(5))
+    assert len(reads) == 1
+    kernel._cache._cache_file.entries = {}
+    index.write_bytes(b"an index saved again")
+    assert not kernel_cache.is_cached(kernel)
+    assert len(reads) == 2

@@ -39,7 +39,7 @@ result at least as good as that, much faster:
    before the settle (the coarser levels of the ladder alternate once), the single unwarped
    restart and none for the runners-up took a pair from about 81 full-resolution DPs to
    about 48 at no loss on the 170; the winner's ±2 climb and the full-grid polish, added for
-   the fresh pairs, bring it to about 54.)
+   the fresh pairs, bring it to about 55.)
 
 The bound, stated plainly: the result is at least as good as the exhaustive optimum
 whenever the basin of the exhaustive optimal seed screens within the margin of the best
@@ -82,6 +82,8 @@ alternation, and the screen's every seed with its rounds (:meth:`Level.solve_man
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -386,6 +388,18 @@ class Level:
         self._alternated: dict[tuple, Solved] = {}
         self._feasible: dict[float, bool] = {}
         self._unrolled: SampledCurve | None = None  # uniform grids: the roll to 0
+
+    @contextmanager
+    def on_full_grid(self) -> Iterator[None]:
+        """Inside the block every DP of this level, first solves and alternation rounds,
+        fills the full grid (``band`` off). The results it remembers (keyed without the
+        band) are then full-grid ones: as good as a banded solve of the same key or better."""
+        before = self.band
+        self.band = False
+        try:
+            yield
+        finally:
+            self.band = before
 
     def relative_s1(self, seed: float) -> np.ndarray:
         rel = np.mod(self.s1 - seed, 1.0)
@@ -1156,11 +1170,8 @@ class SeedSearch:
         if (best.index < 0 or not level.band or level.lean is None
                 or not level.lean.fills_full_grid()):
             return best
-        level.band = False  # the full grid for the first DP and every round
-        try:
+        with level.on_full_grid():
             got = level.solve(best.index, best.seed, best.rotation, MAX_ROUNDS, settle=0.0)
-        finally:
-            level.band = True
         return got if got is not None and got.cost < best.cost - COST_TIE else best
 
     def _settle_climb(self, best: Solved, tried: set[tuple[int, bool]],
