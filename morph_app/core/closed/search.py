@@ -92,7 +92,7 @@ from ..curve import Curve, uniform_params
 from ..dp.forced import ForcedDP, ForcedTarget
 from ..dp.lean import LeanDP
 from ..dp.solve import DPResult, solve_dp
-from ..errors import InputError
+from ..errors import InputError, InternalError
 from ..landmarks import LandmarkTerm, circle_residual
 from ..problem import MatchProblem, SeedCosts
 from ..rotation import (
@@ -117,6 +117,7 @@ from .alternation import (
     ENDED_SETTLED,
     ENDED_STILL,
     Alternated,
+    PlaneSolve,
     alternate_plane,
     plane_alternation_fits,
     solve_plane,
@@ -194,6 +195,18 @@ MAX_ROUNDS = 10
 BAND_SAMPLES = 12
 #: grids at least this fine use the band (coarser ones are cheap in full)
 BAND_MIN_SAMPLES = 96
+#: the largest DP step of the search at full resolution (refine, FFT seeds, settle) where
+#: the problem's is larger: a DP of steps up to 5 sums 91 piece terms a cell against 237 of
+#: steps up to 7 (the default), and ranks the seeds and rotations the same way nearly
+#: always; its best candidates are then solved again with the problem's own steps
+#: (``PROXY_MARGIN``). None: the search runs on the problem's steps throughout
+PROXY_NEIGHBORHOOD: int | None = 6
+#: the search's settled candidates within this share of its best value (at most
+#: ``PROXY_KEEP`` seeds) are solved again with the problem's steps from their rotation, in a
+#: band around their path, alternated to the end; the best of them climbs ``±PROXY_REACH``
+PROXY_MARGIN = 0.02
+PROXY_KEEP = 3
+PROXY_REACH = 1
 #: rolled targets kept per level (a screen's seeds; bounded for the exhaustive search)
 ROLL_CACHE = 2 * SCREEN_SEEDS
 #: hard-landmark DP results kept per level for a repeated request
@@ -715,6 +728,43 @@ class Level:
                 and plane_alternation_fits(self.lean, self.src.q.shape[1], self.band,
                                            self.problem.exact))
 
+    def solve_each(self, asks: list[tuple[int, float, np.ndarray | None, Solved | None]],
+                   rounds: int, settle: float = SETTLED) -> list[Solved | None]:
+        """:meth:`solve` for each ``(index, seed, rotation, guide)`` of ``asks``: the same
+        results, the compiled solves of them in one kernel call (a climb's neighbours, a
+        level's candidates: one call instead of one each)."""
+        if not self._plane_compiled():
+            return [self.solve(m, seed, rot, rounds, guide=guide, settle=settle)
+                    for m, seed, rot, guide in asks]
+        out: list[Solved | None] = [None] * len(asks)
+        todo = []
+        for p, (m, seed, rot, guide) in enumerate(asks):
+            tgt = self.rolled(seed)  # compiled: uniform grids, every seed feasible
+            rot = self.start_rotation(tgt) if rot is None else rot
+            key = self._solve_key(seed, rot, guide)
+            if key in self._solved:  # asked for before: as solve() answers it
+                out[p] = self.solve(m, seed, rot, rounds, guide=guide, settle=settle)
+            else:
+                todo.append((p, m, seed, rot, guide, tgt, key))
+        if todo:
+            self.problem.check_cancel()
+            lean = self.lean
+            assert lean is not None  # _plane_compiled checked it
+            limits = []
+            for _, _, seed, _, guide, _, _ in todo:
+                band, guide_path = self._guide_band(seed, guide)
+                one = lean.limits(guide_path, band, self.problem.exact)
+                assert one is not None  # plane_alternation_fits: no coarse-to-fine grid
+                limits.append(one)
+            got = solve_plane_many(
+                lean, np.stack([ask[5].q for ask in todo]), np.stack([ask[3] for ask in todo]),
+                np.stack([one.lo for one in limits]), np.stack([one.hi for one in limits]),
+                [one is not lean.full for one in limits], rounds, settle,
+                BAND_SAMPLES if self.band else 0)
+            for (p, m, seed, rot, _, tgt, key), one_got in zip(todo, got, strict=True):
+                out[p] = self._compiled_solved(m, seed, rot, rounds, settle, tgt, key, one_got)
+        return out
+
     def _solve_compiled(self, index: int, seed: float, rot: np.ndarray, rounds: int,
                         guide: Solved | None, settle: float, tgt: SampledCurve,
                         key: tuple) -> Solved:
@@ -729,6 +779,15 @@ class Level:
         assert limits is not None  # plane_alternation_fits: no coarse-to-fine grid
         got = solve_plane(lean, tgt.q, rot, limits.lo, limits.hi, limits is not lean.full,
                           rounds, settle, BAND_SAMPLES if self.band else 0)
+        return self._compiled_solved(index, seed, rot, rounds, settle, tgt, key, got)
+
+    def _compiled_solved(self, index: int, seed: float, rot: np.ndarray, rounds: int,
+                         settle: float, tgt: SampledCurve, key: tuple,
+                         got: PlaneSolve) -> Solved:
+        """Where a compiled solve ended; its first DP and its alternation remembered as
+        :meth:`dp` and :meth:`alternate` remember theirs."""
+        lean = self.lean
+        assert lean is not None  # compiled: the lean DP solved it
         self.solves += got.alternated.solves
         first = DPResult(t=lean.t[got.rows], u=lean.u[got.cols], cost=got.cost,
                          band_bound=got.band_bound)
@@ -874,6 +933,9 @@ class SeedSearch:
         self.per_seed = per_seed
         self.fine = Level(problem, target, self.s1, self.n, self.term, per_seed=per_seed)
         self.levels: list[Level] = [self.fine]
+        #: the level the full-resolution stages search on: the full grid with fewer steps
+        #: where that is cheaper (``PROXY_NEIGHBORHOOD``), else the fine level itself
+        self.top = self._proxy_level() or self.fine
         uniform = uniform_params(self.n, True)
         if problem.hard:  # the fine grid has the landmarks as nodes: sample uniformly here
             src_u = sample_for_matching(problem.source, np.append(uniform, 1.0))
@@ -960,6 +1022,19 @@ class SeedSearch:
 
     def _level(self, n: int) -> Level:
         level = Level(self.problem, self.target, self.s1, n, self.term, per_seed=self.per_seed)
+        self.levels.append(level)
+        return level
+
+    def _proxy_level(self) -> Level | None:
+        """The full grid with steps up to ``PROXY_NEIGHBORHOOD`` (None: the fine level
+        searches itself: no smaller step set, hard landmarks, ``exact``, or a grid the
+        screen covers)."""
+        steps = PROXY_NEIGHBORHOOD
+        if (steps is None or self.problem.hard or self.problem.exact
+                or self.problem.neighborhood <= steps or self.n <= SCREEN_SAMPLES):
+            return None
+        problem = replace(self.problem, neighborhood=steps)
+        level = Level(problem, self.target, self.s1, self.n, self.term, per_seed=self.per_seed)
         self.levels.append(level)
         return level
 
@@ -1065,14 +1140,11 @@ class SeedSearch:
             minima += [m for m in near if m not in minima and self.allowed[m]]
         have = {c.index: c for c in survivors}
         identity = np.array([0.0, 1.0])
-        for m in minima:
-            if m in have:  # refined from the screen already
-                continue
-            self.problem.check_cancel()
-            guide = Solved(index=m, seed=self._seed(m), t=identity, u=identity,
-                           rotation=self.scores.rotation[m], cost=np.inf)
-            got = self.fine.solve(m, self._seed(m), self._start(m), FFT_ROUNDS, guide=guide,
-                                  settle=0.0)
+        new = [m for m in minima if m not in have]  # the others refined from the screen
+        asks = [(m, self._seed(m), self._start(m),
+                 Solved(index=m, seed=self._seed(m), t=identity, u=identity,
+                        rotation=self.scores.rotation[m], cost=np.inf)) for m in new]
+        for m, got in zip(new, self.top.solve_each(asks, FFT_ROUNDS, settle=0.0), strict=True):
             if got is not None:
                 have[m] = got
         return list(have.values())
@@ -1085,7 +1157,7 @@ class SeedSearch:
         sizes = [self.n]
         while sizes[-1] // 2 >= max(LADDER_MIN, SCREEN_SAMPLES + 1):
             sizes.append(sizes[-1] // 2)
-        return [self._level(k) for k in reversed(sizes[1:])] + [self.fine]
+        return [self._level(k) for k in reversed(sizes[1:])] + [self.top]
 
     def _refine(self, level: Level, cands: list[Solved], ratio: float, gap: float,
                 step: int | None = None, solved_here: bool = False,
@@ -1096,14 +1168,10 @@ class SeedSearch:
         neighbour is better; then the margin prunes."""
         step = max(1, int(round(self.n / level.n))) if step is None else step
         out: dict[int, Solved] = {}
-        solved = []
-        for cand in cands:
-            self.problem.check_cancel()
-            rounds = REFINE_ROUNDS_FULL if level is self.fine else REFINE_ROUNDS
-            here = cand if solved_here else level.solve(cand.index, cand.seed, cand.rotation,
-                                                        rounds, guide=cand if guided else None)
-            if here is not None:
-                solved.append(here)
+        rounds = REFINE_ROUNDS_FULL if level is self.top else REFINE_ROUNDS
+        got = cands if solved_here else level.solve_each(
+            [(c.index, c.seed, c.rotation, c if guided else None) for c in cands], rounds)
+        solved = [here for here in got if here is not None]
         solved = _survivors(solved, ratio * CLIMB_MARGIN, gap * CLIMB_MARGIN)
         for here in solved:
             if here.index >= 0:
@@ -1141,20 +1209,25 @@ class SeedSearch:
         from its rotation, and, from the best, it from its unwarped Procrustes rotation (the
         exhaustive search's start), settled the same way, moving on while one is better; the
         best of all."""
-        settled = [self.fine.alternate(c, MAX_ROUNDS, settle=0.0) for c in cands]
+        level = self.top
+        settled = [level.alternate(c, MAX_ROUNDS, settle=0.0) for c in cands]
         if not settled:
             return None
         lowest = min(c.cost for c in settled)
         limit = lowest + SETTLE_CLIMB * max(lowest, 0.0)
         tried: set[tuple[int, bool]] = set()
         best = min(settled, key=lambda c: c.cost)
+        found = list(settled)
         for k, start in enumerate(sorted((c for c in settled if c.cost <= limit),
                                          key=lambda c: c.cost)):
             # the runners-up climb to their neighbours only (their unwarped restarts changed
             # none of 170 real pairs nor of the test families: 4 DPs a pair)
-            got = self._settle_climb(start, tried, unwarped=k == 0)
+            got = self._settle_climb(level, start, tried, unwarped=k == 0)
+            found.append(got)
             if got.cost < best.cost - COST_TIE:
                 best = got
+        if level is not self.fine:
+            best = self._confirm([best] + sorted(found, key=lambda c: c.cost))
         if SETTLE_POLISH:
             best = self._polish(best)
         return best
@@ -1174,31 +1247,49 @@ class SeedSearch:
             got = level.solve(best.index, best.seed, best.rotation, MAX_ROUNDS, settle=0.0)
         return got if got is not None and got.cost < best.cost - COST_TIE else best
 
-    def _settle_climb(self, best: Solved, tried: set[tuple[int, bool]],
-                      unwarped: bool = True) -> Solved:
-        """From a settled candidate: its neighbours ``±1`` (from its rotation) and, where
-        ``unwarped``, the unwarped restarts of ``SETTLE_UNWARPED`` of (it, its neighbours),
-        each alternated to the end, moving on while one is better (``tried``: the starts run
-        already)."""
+    def _confirm(self, found: list[Solved]) -> Solved:
+        """The search's best candidates on the proxy level (``found``, best first), solved
+        again with the problem's own steps: the distinct seeds within ``PROXY_MARGIN`` of
+        the best (at most ``PROXY_KEEP``), each from its rotation in a band around its path
+        and alternated to the end; the best of them climbs ``±PROXY_REACH`` there."""
+        limit = found[0].cost + PROXY_MARGIN * max(found[0].cost, 0.0)
+        picks: dict[int, Solved] = {}
+        for cand in found:
+            if cand.cost <= limit and cand.index not in picks and len(picks) < PROXY_KEEP:
+                picks[cand.index] = cand
+        best: Solved | None = None
+        asks = [(c.index, c.seed, c.rotation, c) for c in picks.values()]
+        for got in self.fine.solve_each(asks, MAX_ROUNDS, settle=0.0):
+            if got is not None and (best is None or got.cost < best.cost - COST_TIE):
+                best = got
+        if best is None:  # the same seeds, a larger step set: never without hard landmarks
+            raise InternalError("a seed the proxy solved has no path with more steps")
+        return self._settle_climb(self.fine, best, set(), unwarped=False, reach=PROXY_REACH)
+
+    def _settle_climb(self, level: Level, best: Solved, tried: set[tuple[int, bool]],
+                      unwarped: bool = True, reach: int | None = None) -> Solved:
+        """From a settled candidate on ``level``: its neighbours up to ``reach`` samples
+        either side (from its rotation; default ``SETTLE_REACH`` where ``unwarped``, else
+        ``SETTLE_REACH_RUNNERS``) and, where ``unwarped``, the unwarped restarts of
+        ``SETTLE_UNWARPED`` of (it, its neighbours), each alternated to the end, moving on
+        while one is better (``tried``: the starts run already)."""
+        if reach is None:
+            reach = SETTLE_REACH if unwarped else SETTLE_REACH_RUNNERS
         while best.index >= 0:
             centre = best
-            reach = SETTLE_REACH if unwarped else SETTLE_REACH_RUNNERS
             near = [(centre.index + off) % self.n
                     for off in (0, *(o for r in range(1, reach + 1) for o in (-r, r)))]
             tries = [(m, False) for m in near[1:]]
             tries += ([(m, True) for m in near[:SETTLE_UNWARPED]]
-                      if self.fine.rotate and unwarped else [])
-            for m, restart in tries:
-                if (m, restart) in tried or not self.allowed[m]:
-                    continue
-                tried.add((m, restart))
-                self.problem.check_cancel()
-                rot = self._start(m) if restart else centre.rotation
-                got = self.fine.solve(m, self._seed(m), rot, MAX_ROUNDS, guide=centre,
-                                      settle=0.0)
-                if got is None:
-                    continue
-                if got.cost < best.cost - COST_TIE:
+                      if level.rotate and unwarped else [])
+            tries = [(m, restart) for m, restart in tries
+                     if (m, restart) not in tried and self.allowed[m]]
+            tried.update(tries)
+            # every try starts from the centre: one batch, compared in order
+            for got in level.solve_each(
+                    [(m, self._seed(m), self._start(m) if restart else centre.rotation, centre)
+                     for m, restart in tries], MAX_ROUNDS, settle=0.0):
+                if got is not None and got.cost < best.cost - COST_TIE:
                     best = got
             if best is centre:
                 break
