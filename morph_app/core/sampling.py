@@ -106,11 +106,11 @@ def rolled_samples(base: SampledCurve, shift: int) -> SampledCurve:
     """
     n = len(base.q)
     shift = int(shift) % n
-    order = np.arange(shift, shift + n + 1)
-    order[n - shift:] -= n
     start = base.points[shift]
-    return SampledCurve(params=base.params, points=base.points[order] - start,
-                        q=base.q[order[:-1]], scale=base.scale,
+    # nodes shift .. n - 1, then 0 .. shift (node n is node 0 again)
+    points = np.concatenate((base.points[shift:n], base.points[:shift + 1])) - start
+    return SampledCurve(params=base.params, points=points,
+                        q=np.concatenate((base.q[shift:], base.q[:shift])), scale=base.scale,
                         offset=base.offset + base.scale * start, closed=True)
 
 

@@ -414,6 +414,13 @@ class Level:
         finally:
             self.band = before
 
+    def share_rolls(self, other: Level) -> None:
+        """Keep the rolled targets in ``other``'s store (the same target on the same uniform
+        grid: the proxy level beside the fine one)."""
+        if other.n != self.n or other.target is not self.target or other.hard or self.hard:
+            raise InternalError("only levels of one target on one uniform grid share rolls")
+        self._rolls = other._rolls
+
     def relative_s1(self, seed: float) -> np.ndarray:
         rel = np.mod(self.s1 - seed, 1.0)
         # a pair whose target is the seed itself sits at the seam: relative s1 is 0, not 1
@@ -1035,6 +1042,7 @@ class SeedSearch:
             return None
         problem = replace(self.problem, neighborhood=steps)
         level = Level(problem, self.target, self.s1, self.n, self.term, per_seed=self.per_seed)
+        level.share_rolls(self.fine)
         self.levels.append(level)
         return level
 
