@@ -162,13 +162,17 @@ CLIMB_MARGIN = 0.5
 FFT_ROUNDS = 0
 #: the candidates reaching the settle are those within this share of the full level's margin
 SETTLE_MARGIN = 0.5
-#: the settle restarts this many of (winner, its neighbours) from the unwarped Procrustes
-#: rotation, the exhaustive search's start (the neighbours from it added nothing measurable)
-SETTLE_UNWARPED = 1
+#: the settle restarts the winner (offset 0) from the unwarped Procrustes rotation, the
+#: exhaustive search's start (its neighbours from it added nothing measurable) ...
+SETTLE_RESTARTS = (0,)
+#: ... and each climbing runner-up's seeds at these offsets (on a fresh real pair the
+#: optimum, 2.3 % below the winner, was the neighbour of a runner-up 2.6 % above it, reached
+#: from its own unwarped rotation only)
+SETTLE_RESTARTS_RUNNERS = (-1, 1)
 #: settled candidates within this share of the best value climb to their neighbours too (a
 #: survivor 1.3 % above the winner on a real pair climbed two seeds to the optimum, 2.3 %
-#: below the winner)
-SETTLE_CLIMB = 0.015
+#: below the winner; the runner-up above, 2.6 %)
+SETTLE_CLIMB = 0.03
 #: the settle's winner is solved and alternated on the full grid at the end, kept where
 #: lower (grids the lean DP fills in full): on 100 fresh real pairs a winner's banded rounds
 #: had stopped 2.3 % above the exhaustive search's full-grid rounds at the same seed
@@ -1230,7 +1234,10 @@ class SeedSearch:
                                          key=lambda c: c.cost)):
             # the runners-up climb to their neighbours only (their unwarped restarts changed
             # none of 170 real pairs nor of the test families: 4 DPs a pair)
-            got = self._settle_climb(level, start, tried, unwarped=k == 0)
+            got = (self._settle_climb(level, start, tried, SETTLE_REACH, SETTLE_RESTARTS)
+                   if k == 0 else
+                   self._settle_climb(level, start, tried, SETTLE_REACH_RUNNERS,
+                                      SETTLE_RESTARTS_RUNNERS))
             found.append(got)
             if got.cost < best.cost - COST_TIE:
                 best = got
@@ -1272,24 +1279,20 @@ class SeedSearch:
                 best = got
         if best is None:  # the same seeds, a larger step set: never without hard landmarks
             raise InternalError("a seed the proxy solved has no path with more steps")
-        return self._settle_climb(self.fine, best, set(), unwarped=False, reach=PROXY_REACH)
+        return self._settle_climb(self.fine, best, set(), PROXY_REACH, ())
 
     def _settle_climb(self, level: Level, best: Solved, tried: set[tuple[int, bool]],
-                      unwarped: bool = True, reach: int | None = None) -> Solved:
+                      reach: int, restarts: tuple[int, ...]) -> Solved:
         """From a settled candidate on ``level``: its neighbours up to ``reach`` samples
-        either side (from its rotation; default ``SETTLE_REACH`` where ``unwarped``, else
-        ``SETTLE_REACH_RUNNERS``) and, where ``unwarped``, the unwarped restarts of
-        ``SETTLE_UNWARPED`` of (it, its neighbours), each alternated to the end, moving on
+        either side (from its rotation) and the seeds at the offsets ``restarts`` from it
+        from their unwarped Procrustes rotation, each alternated to the end, moving on
         while one is better (``tried``: the starts run already)."""
-        if reach is None:
-            reach = SETTLE_REACH if unwarped else SETTLE_REACH_RUNNERS
         while best.index >= 0:
             centre = best
-            near = [(centre.index + off) % self.n
-                    for off in (0, *(o for r in range(1, reach + 1) for o in (-r, r)))]
-            tries = [(m, False) for m in near[1:]]
-            tries += ([(m, True) for m in near[:SETTLE_UNWARPED]]
-                      if level.rotate and unwarped else [])
+            tries = [((centre.index + o) % self.n, False)
+                     for r in range(1, reach + 1) for o in (-r, r)]
+            tries += ([((centre.index + o) % self.n, True) for o in restarts]
+                      if level.rotate else [])
             tries = [(m, restart) for m, restart in tries
                      if (m, restart) not in tried and self.allowed[m]]
             tried.update(tries)
