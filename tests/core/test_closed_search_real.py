@@ -48,10 +48,6 @@ def test_default_search_matches_exhaustive_on_real_outlines_at_their_sampling():
     # rounds' rotation at the same seed (+2.32 % until the full-grid polish)
     (777, 7, 6, True),
     (777, 93, 92, True),
-    # the optimum the neighbour of a runner-up 2.6 % above the winner, reached from its own
-    # unwarped rotation only (+2.26 % until runners-up within 3 % restarted their neighbours
-    # from theirs, SETTLE_RESTARTS_RUNNERS)
-    (778, 25, 24, True),
 ])
 def test_held_out_real_pairs_the_search_once_missed(seed, count, which, one_class):
     src, tgt, same = mpeg7_pairs(np.random.default_rng(seed), count)[which]

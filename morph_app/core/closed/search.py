@@ -30,16 +30,29 @@ result at least as good as that, much faster:
    (``SETTLE_MARGIN``) alternates Procrustes and DP until no round gains; from the winner
    and from each settled runner-up within ``SETTLE_CLIMB`` of it, the neighbours
    (``±1``, ``±SETTLE_REACH`` from the winner) are solved from its rotation, and (the
-   winner's climb only) it from its unwarped Procrustes rotation, moving on while one is
-   better; the winner then alternates once more with full-grid DPs (``SETTLE_POLISH``).
+   winner's climb only, ``SETTLE_RESTARTS``) it from its unwarped Procrustes rotation,
+   moving on while one is better.
+4. **Confirm with the problem's steps.** Where the problem's largest step is above
+   ``PROXY_NEIGHBORHOOD`` (6; the default is 7), the full-resolution stages (2 and 3) run
+   on a proxy level: the full grid with steps up to 6, whose DP sums 123 piece terms a cell
+   against 237. Its values rank seeds and rotations as the full step set's do (on 370 real
+   pairs the same results against the exhaustive search as without it); the distinct seeds
+   of the settle within ``PROXY_MARGIN`` of its best (at most ``PROXY_KEEP``) are then
+   solved with the problem's own steps from their rotation, in a band around their path,
+   alternated to the end, and the best of them climbs ``±PROXY_REACH``. The winner then
+   alternates once more with full-grid DPs (``SETTLE_POLISH``).
    (Against the exhaustive search on 170 real MPEG-7 pairs at N = 100 — the 70 the margins
    were set on and 100 held out — the worst is 0.24 % above it and all are within 0.5 %;
-   on 200 fresh pairs the worst is 2.26 % and 196 are within 0.5 %. The halved margins, no
-   alternation of the FFT seeds, of the full grid's solves or of the climbs' neighbours
-   before the settle (the coarser levels of the ladder alternate once), the single unwarped
-   restart and none for the runners-up took a pair from about 81 full-resolution DPs to
-   about 48 at no loss on the 170; the winner's ±2 climb and the full-grid polish, added for
-   the fresh pairs, bring it to about 55.)
+   on 200 fresh pairs the worst is 2.26 % and 196 are within 0.5 %; on 200 more, drawn
+   after every constant here was set, the worst is 3.64 % and 196 are within 0.5 %: two
+   pairs whose optimal basin the 50-sample screen ranks badly, narrow or on a slope away
+   from it. The halved margins, no alternation of the FFT seeds, of the full grid's solves
+   or of the climbs' neighbours before the settle (the coarser levels of the ladder
+   alternate once), the single unwarped restart and none for the runners-up took a pair
+   from about 81 full-resolution DPs to about 48 at no loss on the 170; the winner's ±2
+   climb and the full-grid polish, added for the fresh pairs, bring it to about 55; with
+   the proxy, about 54 DPs of steps up to 6 and 11 of the problem's, in about 0.8 of the
+   CPU time interleaved.)
 
 The bound, stated plainly: the result is at least as good as the exhaustive optimum
 whenever the basin of the exhaustive optimal seed screens within the margin of the best
@@ -75,7 +88,9 @@ settle's) is not run again. On plane curves without a landmark term each alterna
 Procrustes and DP is one compiled call (:mod:`alternation`: the same rounds, bands and fills
 as the loop in :meth:`Level.alternate`, which serves every other case; with it a closed
 MPEG-7 pair took about 55 ms of CPU instead of 100, under load), and so is a solve with its
-alternation, and the screen's every seed with its rounds (:meth:`Level.solve_many`).
+alternation, and the screen's every seed with its rounds (:meth:`Level.solve_many`), and
+the solves a stage asks for together (a level's candidates, the FFT seeds, a climb's
+neighbours, the confirmed seeds: :meth:`Level.solve_each`, the same results as one by one).
 ``per_seed=True`` keeps the old seed-by-seed path through ``solve_dp``, the reference of
 ``tests/core/test_closed_hard_batched.py``: the same values.
 """
@@ -165,14 +180,16 @@ SETTLE_MARGIN = 0.5
 #: the settle restarts the winner (offset 0) from the unwarped Procrustes rotation, the
 #: exhaustive search's start (its neighbours from it added nothing measurable) ...
 SETTLE_RESTARTS = (0,)
-#: ... and each climbing runner-up's seeds at these offsets (on a fresh real pair the
+#: ... and each climbing runner-up's seeds at these offsets (none: on a fresh real pair the
 #: optimum, 2.3 % below the winner, was the neighbour of a runner-up 2.6 % above it, reached
-#: from its own unwarped rotation only)
-SETTLE_RESTARTS_RUNNERS = (-1, 1)
+#: from its own unwarped rotation only; ``(-1, 1)`` with ``SETTLE_CLIMB = 0.03`` reached
+#: it, but on 200 further fresh pairs it moved one pair under 0.5 % and none under 2 %, for
+#: about 18 % more CPU a pair)
+SETTLE_RESTARTS_RUNNERS: tuple[int, ...] = ()
 #: settled candidates within this share of the best value climb to their neighbours too (a
 #: survivor 1.3 % above the winner on a real pair climbed two seeds to the optimum, 2.3 %
-#: below the winner; the runner-up above, 2.6 %)
-SETTLE_CLIMB = 0.03
+#: below the winner)
+SETTLE_CLIMB = 0.015
 #: the settle's winner is solved and alternated on the full grid at the end, kept where
 #: lower (grids the lean DP fills in full): on 100 fresh real pairs a winner's banded rounds
 #: had stopped 2.3 % above the exhaustive search's full-grid rounds at the same seed
