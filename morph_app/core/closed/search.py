@@ -97,7 +97,7 @@ neighbours, the confirmed seeds: :meth:`Level.solve_each`, the same results as o
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
 
@@ -756,7 +756,7 @@ class Level:
                 and plane_alternation_fits(self.lean, self.src.q.shape[1], self.band,
                                            self.problem.exact))
 
-    def solve_each(self, asks: list[tuple[int, float, np.ndarray | None, Solved | None]],
+    def solve_each(self, asks: Sequence[tuple[int, float, np.ndarray | None, Solved | None]],
                    rounds: int, settle: float = SETTLED) -> list[Solved | None]:
         """:meth:`solve` for each ``(index, seed, rotation, guide)`` of ``asks``: the same
         results, the compiled solves of them in one kernel call (a climb's neighbours, a
