@@ -11,6 +11,7 @@ from closed_families import mpeg7_pairs, star
 import morph_app as ma
 from morph_app.core.closed import search as closed_search
 from morph_app.core.closed.search import Level, SeedSearch
+from morph_app.core.dp import kernel_tier
 from morph_app.core.dp.solve import solve_dp
 from morph_app.core.errors import InternalError
 from morph_app.core.options import SolveOptions
@@ -29,7 +30,12 @@ def _pair(k=0):
     return src, tgt
 
 
-def test_the_search_settles_with_fewer_steps_and_returns_the_problems_own_solve():
+@pytest.mark.parametrize("polish", [True, False])
+def test_the_search_settles_with_fewer_steps_and_returns_the_problems_own_solve(polish,
+                                                                             monkeypatch):
+    # without the polish the result is the confirmation's (the banded solve with the
+    # problem's steps); with it, the full grid's at the result's rotation
+    monkeypatch.setattr(closed_search, "SETTLE_POLISH", polish)
     src, tgt = _pair(3)
     search = _search(src, tgt, n_samples=100)
     assert search.top is not search.fine
@@ -37,21 +43,54 @@ def test_the_search_settles_with_fewer_steps_and_returns_the_problems_own_solve(
     assert search.fine.problem.neighborhood == 7
     best = search.run()
     assert best is not None and best.index >= 0
-    # the value is the problem's step set's: the full-grid DP with steps up to 7 at the
-    # winner's seed and rotation is its value (the polish alternated it on the full grid,
-    # or its banded path was the full grid's optimum already)
     roll = search.fine.rolled(best.seed)
     full = solve_dp(search.fine.src.params, roll.params, search.fine.src.q,
                     turned(roll.q, best.rotation), neighborhood=7, exact=True)
-    assert full.cost == pytest.approx(best.cost, rel=1e-12, abs=1e-13)
-    # the steps up to 6 alone do worse there: the result is not the proxy's own
+    if polish:
+        assert full.cost == pytest.approx(best.cost, rel=1e-12, abs=1e-13)
+    else:
+        assert full.cost <= best.cost + 1e-13
+    # the steps up to 6 alone do worse at that seed and rotation, even on the full grid: the
+    # result is not the proxy level's own
     fewer = solve_dp(search.fine.src.params, roll.params, search.fine.src.q,
                      turned(roll.q, best.rotation), neighborhood=6, exact=True)
     assert fewer.cost > best.cost
 
 
+def test_the_batched_solves_are_the_solves_one_by_one(monkeypatch):
+    # Level.solve_each against Level.solve on two fresh levels: the same paths, rotations,
+    # values and DP counts, an ask solved before answered from the remembered solves, the
+    # others in one kernel call (the fused kernels, whatever tier the run is on)
+    monkeypatch.setitem(kernel_tier._state, "quick", False)
+    calls = []
+    batch = closed_search.solve_plane_many
+    monkeypatch.setattr(closed_search, "solve_plane_many",
+                        lambda lean, q1s, *a: calls.append(len(q1s)) or batch(lean, q1s, *a))
+    src, tgt = _pair(1)
+    problem = build_problem(src, tgt, None, SolveOptions(n_samples=100))
+    levels = [Level(problem, problem.target, np.zeros(0), 100, None) for _ in range(2)]
+    guide = levels[0].solve(10, 0.10, None, 0)
+    twin = levels[1].solve(10, 0.10, None, 0)
+    assert guide is not None and twin is not None
+    asks = [(m, m / 100, guide.rotation, guide) for m in (9, 11, 12)]
+    asks += [(30, 0.30, None, None), (10, 0.10, None, None)]  # the last one asked before
+    one_by_one = [levels[0].solve(m, seed, rot, 10, guide=g, settle=0.0)
+                  for m, seed, rot, g in asks]
+    calls.clear()
+    batched = levels[1].solve_each(asks, 10, settle=0.0)
+    assert calls == [4]
+    assert levels[0].solves == levels[1].solves
+    for a, b in zip(one_by_one, batched, strict=True):
+        assert a is not None and b is not None
+        assert (a.index, a.seed, a.cost, a.settled_at) == (b.index, b.seed, b.cost, b.settled_at)
+        np.testing.assert_array_equal(a.t, b.t)
+        np.testing.assert_array_equal(a.u, b.u)
+        np.testing.assert_array_equal(a.rotation, b.rotation)
+
+
 @pytest.mark.parametrize("k", range(6))
-def test_the_proxy_loses_nothing_against_the_search_on_the_problems_steps(k, monkeypatch):
+def test_the_proxy_search_is_within_half_a_percent_of_the_search_on_the_problems_steps(
+        k, monkeypatch):
     # the same pair searched with the proxy and without it: the proxy's result is within
     # 0.5 % of the other's (on 370 real pairs the worst excess over the exhaustive search was
     # the same with it and without it)

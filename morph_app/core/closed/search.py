@@ -34,12 +34,14 @@ result at least as good as that, much faster:
    moving on while one is better.
 4. **Confirm with the problem's steps.** Where the problem's largest step is above
    ``PROXY_NEIGHBORHOOD`` (6; the default is 7), the full-resolution stages (2 and 3) run
-   on a proxy level: the full grid with steps up to 6, whose DP sums 123 piece terms a cell
-   against 237. Its values rank seeds and rotations as the full step set's do (on 370 real
-   pairs the same results against the exhaustive search as without it); the distinct seeds
+   on a proxy level (not with hard landmarks, ``exact`` or grids the screen covers): the full
+   grid with steps up to 6, whose DP sums 123 stencil pieces a cell against 237. Its values
+   rank seeds and rotations nearly always as the full step set's do (on 370 real pairs the
+   same results against the exhaustive search as without it); the distinct seeds
    of the settle within ``PROXY_MARGIN`` of its best (at most ``PROXY_KEEP``) are then
    solved with the problem's own steps from their rotation, in a band around their path,
-   alternated to the end, and the best of them climbs ``±PROXY_REACH``. The winner then
+   alternated to the end, and the best of them climbs ``±PROXY_REACH`` and restarts from its
+   unwarped rotation (``PROXY_RESTARTS``). The winner then
    alternates once more with full-grid DPs (``SETTLE_POLISH``).
    (Against the exhaustive search on 170 real MPEG-7 pairs at N = 100 — the 70 the margins
    were set on and 100 held out — the worst is 0.24 % above it and all are within 0.5 %;
@@ -51,8 +53,8 @@ result at least as good as that, much faster:
    alternate once), the single unwarped restart and none for the runners-up took a pair
    from about 81 full-resolution DPs to about 48 at no loss on the 170; the winner's ±2
    climb and the full-grid polish, added for the fresh pairs, bring it to about 55; with
-   the proxy, about 54 DPs of steps up to 6 and 11 of the problem's, in about 0.8 of the
-   CPU time interleaved.)
+   the proxy, about 52 DPs of steps up to 6 and 16 of the problem's, in about 0.87 of the
+   CPU time, interleaved.)
 
 The bound, stated plainly: the result is at least as good as the exhaustive optimum
 whenever the basin of the exhaustive optimal seed screens within the margin of the best
@@ -69,7 +71,8 @@ cannot reach, :func:`hard_path_exists`) are plain ``None`` results of :meth:`Lev
 decided before any DP. Every loop checks the cancel flag before each DP (which checks it
 while it fills its grid), so a cancelled solve stops within one DP; a compiled alternation
 (below) checks it before it starts and runs at most ``MAX_ROUNDS`` banded DPs of a
-millisecond or less.
+millisecond or less, and a compiled batch (:meth:`Level.solve_each`, :meth:`Level.solve_many`)
+checks it before the batch: a few milliseconds of work at N = 100.
 
 Speed, without changing a single value: on uniform grids (no hard landmarks) each level
 keeps one :class:`~morph_app.core.dp.lean.LeanDP` (stencils, prefix sums and tables
@@ -178,14 +181,12 @@ FFT_ROUNDS = 0
 #: the candidates reaching the settle are those within this share of the full level's margin
 SETTLE_MARGIN = 0.5
 #: the settle restarts the winner (offset 0) from the unwarped Procrustes rotation, the
-#: exhaustive search's start (its neighbours from it added nothing measurable) ...
+#: exhaustive search's start (its neighbours from it added nothing measurable; the runners-up
+#: restart none: on a fresh real pair the optimum, 2.3 % below the winner, was the neighbour
+#: of a runner-up 2.6 % above it, reached from its own unwarped rotation only, and restarting
+#: the ±1 neighbours of runners-up within 3 % reached it, but on 200 further fresh pairs moved
+#: one pair under 0.5 % and none under 2 %, for about 18 % more CPU a pair)
 SETTLE_RESTARTS = (0,)
-#: ... and each climbing runner-up's seeds at these offsets (none: on a fresh real pair the
-#: optimum, 2.3 % below the winner, was the neighbour of a runner-up 2.6 % above it, reached
-#: from its own unwarped rotation only; ``(-1, 1)`` with ``SETTLE_CLIMB = 0.03`` reached
-#: it, but on 200 further fresh pairs it moved one pair under 0.5 % and none under 2 %, for
-#: about 18 % more CPU a pair)
-SETTLE_RESTARTS_RUNNERS: tuple[int, ...] = ()
 #: settled candidates within this share of the best value climb to their neighbours too (a
 #: survivor 1.3 % above the winner on a real pair climbed two seeds to the optimum, 2.3 %
 #: below the winner)
@@ -217,9 +218,11 @@ BAND_SAMPLES = 12
 #: grids at least this fine use the band (coarser ones are cheap in full)
 BAND_MIN_SAMPLES = 96
 #: the largest DP step of the search at full resolution (refine, FFT seeds, settle) where
-#: the problem's is larger: a DP of steps up to 5 sums 91 piece terms a cell against 237 of
-#: steps up to 7 (the default), and ranks the seeds and rotations the same way nearly
-#: always; its best candidates are then solved again with the problem's own steps
+#: the problem's is larger (not with hard landmarks, ``exact``, or grids the screen covers):
+#: a DP of steps up to 6 sums 123 stencil pieces a cell against 237 of steps up to 7 (the
+#: default), and ranks the seeds and rotations the same way nearly always (on 370 real pairs
+#: the same results against the exhaustive search; steps up to 5: 8 pairs above 0.5 % instead
+#: of 4); its best candidates are then solved again with the problem's own steps
 #: (``PROXY_MARGIN``). None: the search runs on the problem's steps throughout
 PROXY_NEIGHBORHOOD: int | None = 6
 #: the search's settled candidates within this share of its best value (at most
@@ -228,6 +231,10 @@ PROXY_NEIGHBORHOOD: int | None = 6
 PROXY_MARGIN = 0.02
 PROXY_KEEP = 3
 PROXY_REACH = 1
+#: ... and restarts these offsets from it from their unwarped Procrustes rotation (on a test
+#: family's pair the problem's steps alternated from the proxy's rotation stopped 0.012 %
+#: above the exhaustive search's rounds from the unwarped one at the same seed)
+PROXY_RESTARTS = (0,)
 #: rolled targets kept per level (a screen's seeds; bounded for the exhaustive search)
 ROLL_CACHE = 2 * SCREEN_SEEDS
 #: hard-landmark DP results kept per level for a repeated request
@@ -758,38 +765,46 @@ class Level:
 
     def solve_each(self, asks: Sequence[tuple[int, float, np.ndarray | None, Solved | None]],
                    rounds: int, settle: float = SETTLED) -> list[Solved | None]:
-        """:meth:`solve` for each ``(index, seed, rotation, guide)`` of ``asks``: the same
-        results, the compiled solves of them in one kernel call (a climb's neighbours, a
-        level's candidates: one call instead of one each)."""
+        """:meth:`solve` for each ``(index, seed, rotation, guide)`` of ``asks``, the compiled
+        solves of them in one kernel call (a climb's neighbours, a level's candidates: one call
+        instead of one each).
+
+        The same values as one by one: the asks found in the remembered solves are answered
+        as :meth:`solve` answers them, the others solved and remembered in the batch. (One by
+        one, an early ask's result could push a later ask's out of the bounded store and have
+        it solved again: ``solves`` may then count fewer here.)
+        """
         if not self._plane_compiled():
             return [self.solve(m, seed, rot, rounds, guide=guide, settle=settle)
                     for m, seed, rot, guide in asks]
         out: list[Solved | None] = [None] * len(asks)
-        todo = []
+        where, rots, tgts, keys, limits = [], [], [], [], []
+        lean = self.lean
+        assert lean is not None  # _plane_compiled checked it
         for p, (m, seed, rot, guide) in enumerate(asks):
             tgt = self.rolled(seed)  # compiled: uniform grids, every seed feasible
             rot = self.start_rotation(tgt) if rot is None else rot
             key = self._solve_key(seed, rot, guide)
             if key in self._solved:  # asked for before: as solve() answers it
                 out[p] = self.solve(m, seed, rot, rounds, guide=guide, settle=settle)
-            else:
-                todo.append((p, m, seed, rot, guide, tgt, key))
-        if todo:
+                continue
+            band, guide_path = self._guide_band(seed, guide)
+            one = lean.limits(guide_path, band, self.problem.exact)
+            assert one is not None  # plane_alternation_fits: no coarse-to-fine grid
+            where.append(p)
+            rots.append(rot)
+            tgts.append(tgt)
+            keys.append(key)
+            limits.append(one)
+        if where:
             self.problem.check_cancel()
-            lean = self.lean
-            assert lean is not None  # _plane_compiled checked it
-            limits = []
-            for _, _, seed, _, guide, _, _ in todo:
-                band, guide_path = self._guide_band(seed, guide)
-                one = lean.limits(guide_path, band, self.problem.exact)
-                assert one is not None  # plane_alternation_fits: no coarse-to-fine grid
-                limits.append(one)
             got = solve_plane_many(
-                lean, np.stack([ask[5].q for ask in todo]), np.stack([ask[3] for ask in todo]),
+                lean, np.stack([tgt.q for tgt in tgts]), np.stack(rots),
                 np.stack([one.lo for one in limits]), np.stack([one.hi for one in limits]),
                 [one is not lean.full for one in limits], rounds, settle,
                 BAND_SAMPLES if self.band else 0)
-            for (p, m, seed, rot, _, tgt, key), one_got in zip(todo, got, strict=True):
+            for p, rot, tgt, key, one_got in zip(where, rots, tgts, keys, got, strict=True):
+                m, seed = asks[p][0], asks[p][1]
                 out[p] = self._compiled_solved(m, seed, rot, rounds, settle, tgt, key, one_got)
         return out
 
@@ -1233,11 +1248,13 @@ class SeedSearch:
         return best
 
     def _settle(self, cands: list[Solved]) -> Solved | None:
-        """Full resolution: each survivor alternated until no round gains; then from each
-        settled one within ``SETTLE_CLIMB`` of the best (best first), its neighbours ``±1``
-        from its rotation, and, from the best, it from its unwarped Procrustes rotation (the
-        exhaustive search's start), settled the same way, moving on while one is better; the
-        best of all."""
+        """Full resolution (on the proxy level where there is one): each survivor alternated
+        until no round gains; then from each settled one within ``SETTLE_CLIMB`` of the best
+        (best first), its neighbours (``±SETTLE_REACH`` from the best, ``±SETTLE_REACH_RUNNERS``
+        from the others) from its rotation, and, from the best, it from its unwarped Procrustes
+        rotation (the exhaustive search's start), settled the same way, moving on while one is
+        better; on a proxy level its best confirmed with the problem's steps
+        (:meth:`_confirm`); then the polish (``SETTLE_POLISH``)."""
         level = self.top
         settled = [level.alternate(c, MAX_ROUNDS, settle=0.0) for c in cands]
         if not settled:
@@ -1249,12 +1266,10 @@ class SeedSearch:
         found = list(settled)
         for k, start in enumerate(sorted((c for c in settled if c.cost <= limit),
                                          key=lambda c: c.cost)):
-            # the runners-up climb to their neighbours only (their unwarped restarts changed
-            # none of 170 real pairs nor of the test families: 4 DPs a pair)
-            got = (self._settle_climb(level, start, tried, SETTLE_REACH, SETTLE_RESTARTS)
-                   if k == 0 else
-                   self._settle_climb(level, start, tried, SETTLE_REACH_RUNNERS,
-                                      SETTLE_RESTARTS_RUNNERS))
+            # the runners-up climb to their neighbours only (SETTLE_RESTARTS)
+            reach, restarts = (SETTLE_REACH, SETTLE_RESTARTS) if k == 0 else (
+                SETTLE_REACH_RUNNERS, ())
+            got = self._settle_climb(level, start, tried, reach, restarts)
             found.append(got)
             if got.cost < best.cost - COST_TIE:
                 best = got
@@ -1283,11 +1298,14 @@ class SeedSearch:
         """The search's best candidates on the proxy level (``found``, best first), solved
         again with the problem's own steps: the distinct seeds within ``PROXY_MARGIN`` of
         the best (at most ``PROXY_KEEP``), each from its rotation in a band around its path
-        and alternated to the end; the best of them climbs ``±PROXY_REACH`` there."""
+        and alternated to the end; the best of them climbs ``±PROXY_REACH`` there and
+        restarts from its unwarped rotation (``PROXY_RESTARTS``)."""
         limit = found[0].cost + PROXY_MARGIN * max(found[0].cost, 0.0)
         picks: dict[int, Solved] = {}
         for cand in found:
-            if cand.cost <= limit and cand.index not in picks and len(picks) < PROXY_KEEP:
+            if len(picks) == PROXY_KEEP:
+                break
+            if cand.cost <= limit and cand.index not in picks:
                 picks[cand.index] = cand
         best: Solved | None = None
         asks = [(c.index, c.seed, c.rotation, c) for c in picks.values()]
@@ -1296,7 +1314,7 @@ class SeedSearch:
                 best = got
         if best is None:  # the same seeds, a larger step set: never without hard landmarks
             raise InternalError("a seed the proxy solved has no path with more steps")
-        return self._settle_climb(self.fine, best, set(), PROXY_REACH, ())
+        return self._settle_climb(self.fine, best, set(), PROXY_REACH, PROXY_RESTARTS)
 
     def _settle_climb(self, level: Level, best: Solved, tried: set[tuple[int, bool]],
                       reach: int, restarts: tuple[int, ...]) -> Solved:
@@ -1310,7 +1328,8 @@ class SeedSearch:
                      for r in range(1, reach + 1) for o in (-r, r)]
             tries += ([((centre.index + o) % self.n, True) for o in restarts]
                       if level.rotate else [])
-            tries = [(m, restart) for m, restart in tries
+            # (on grids of up to four samples two offsets can be one seed)
+            tries = [(m, restart) for m, restart in dict.fromkeys(tries)
                      if (m, restart) not in tried and self.allowed[m]]
             tried.update(tries)
             # every try starts from the centre: one batch, compared in order
