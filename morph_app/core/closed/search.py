@@ -1063,8 +1063,11 @@ class SeedSearch:
         # on its own grid, as hard-landmark grids are not uniform)
         return None if self.problem.hard else self.scores.rotation[m % self.n]
 
-    def _level(self, n: int) -> Level:
-        level = Level(self.problem, self.target, self.s1, n, self.term, per_seed=self.per_seed)
+    def _level(self, n: int, neighborhood: int | None = None) -> Level:
+        """A level of ``n`` samples, with steps up to ``neighborhood`` (None: the problem's)."""
+        problem = (self.problem if neighborhood is None else
+                   replace(self.problem, neighborhood=neighborhood))
+        level = Level(problem, self.target, self.s1, n, self.term, per_seed=self.per_seed)
         self.levels.append(level)
         return level
 
@@ -1076,10 +1079,8 @@ class SeedSearch:
         if (steps is None or self.problem.hard or self.problem.exact
                 or self.problem.neighborhood <= steps or self.n <= SCREEN_SAMPLES):
             return None
-        problem = replace(self.problem, neighborhood=steps)
-        level = Level(problem, self.target, self.s1, self.n, self.term, per_seed=self.per_seed)
+        level = self._level(self.n, steps)
         level.share_rolls(self.fine)
-        self.levels.append(level)
         return level
 
     def _exhaustive(self) -> Solved | None:
@@ -1104,11 +1105,7 @@ class SeedSearch:
             return self._level(SCREEN_SAMPLES)
         # a coarse grid's values only rank the seeds: the smaller step set is enough there
         # and several times cheaper (the finer levels use the problem's own)
-        problem = replace(self.problem, neighborhood=SCREEN_NEIGHBORHOOD)
-        level = Level(problem, self.target, self.s1, SCREEN_SAMPLES, self.term,
-                      per_seed=self.per_seed)
-        self.levels.append(level)
-        return level
+        return self._level(SCREEN_SAMPLES, SCREEN_NEIGHBORHOOD)
 
     def _screen(self, level: Level) -> list[Solved]:
         """DP on ``level`` at every screening seed (every seed on the full grid); the basins
