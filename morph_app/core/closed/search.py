@@ -48,7 +48,9 @@ result at least as good as that, much faster:
    on 200 fresh pairs the worst is 2.26 % and 196 are within 0.5 %; on 200 more, drawn
    after every constant here was set, the worst is 3.64 % and 196 are within 0.5 %: two
    pairs whose optimal basin the 50-sample screen ranks badly, narrow or on a slope away
-   from it. The halved margins, no alternation of the FFT seeds, of the full grid's solves
+   from it; on a third 200, 6.61 % and 196 (``benchmarks/bench_search_exactness.py``; why
+   the misses are the exhaustive search's rotation needles, docs/design.md §3). The halved
+   margins, no alternation of the FFT seeds, of the full grid's solves
    or of the climbs' neighbours before the settle (the coarser levels of the ladder
    alternate once), the single unwarped restart and none for the runners-up took a pair
    from about 81 full-resolution DPs to about 48 at no loss on the 170; the winner's ±2
