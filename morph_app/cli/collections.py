@@ -51,6 +51,13 @@ def _collection_arguments(p: argparse.ArgumentParser, overwrite: str,
     p.add_argument("--overwrite", action="store_true", help=overwrite)
 
 
+def _sampling_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--sampling", choices=("as-given", "arc-length"), default="as-given",
+                   help="as-given (default): each curve as its file samples it; arc-length: "
+                        "every curve resampled evenly in arc length to --samples points "
+                        "first, for collections sampled unevenly (not for .bvh clips)")
+
+
 def add_distances_parser(sub) -> argparse.ArgumentParser:
     """Add ``distances FILES_OR_FOLDER... --out D.csv|D.npy [options]``."""
     p = sub.add_parser(
@@ -63,6 +70,7 @@ def add_distances_parser(sub) -> argparse.ArgumentParser:
                    help="curve files, .bvh clips or folders of them")
     p.add_argument("--out", required=True, metavar="D.csv|D.npy", help="the matrix")
     _collection_arguments(p, "replace an existing output file (never an input)")
+    _sampling_argument(p)
     return p
 
 
@@ -86,6 +94,7 @@ def add_nearest_parser(sub) -> argparse.ArgumentParser:
                         "(the solver options, --landmarks, --cache and --scheduler do not "
                         "apply)")
     _collection_arguments(p, "replace an existing --json file (never an input)")
+    _sampling_argument(p)
     return p
 
 
@@ -368,7 +377,7 @@ def run_distances(args) -> int:
         D = distance_matrix(items, landmarks=landmarks, closed=args.closed or None, names=names,
                             jobs=args.jobs if client is None else None, client=client,
                             cache=args.cache, progress=_ProgressBar("distances"),
-                            options=options)
+                            sampling=args.sampling, options=options)
         seconds = time.perf_counter() - started
         if out.suffix.lower() == ".csv":
             atomic_write_text(out, _matrix_csv(D, names))
@@ -411,7 +420,7 @@ def run_nearest(args) -> int:
                        query_landmarks=landmarks[0] if landmarks else None,
                        closed=args.closed or None, jobs=args.jobs if client is None else None,
                        client=client, cache=args.cache, progress=_ProgressBar("nearest"),
-                       options=options)
+                       sampling=args.sampling, options=options)
     return _report_hits(args, names[0], names[1:], hits, saves.check)
 
 
@@ -419,7 +428,9 @@ def _nearest_from_matrix(args) -> int:
     """``nearest QUERY [MEMBERS...] --distances D.csv``: ranked from the saved matrix."""
     unused = [flag for flag, value in (("--cache", getattr(args, "cache", None)),
                                        ("--landmarks", args.landmarks),
-                                       ("--scheduler", args.scheduler)) if value]
+                                       ("--scheduler", args.scheduler),
+                                       ("--sampling", args.sampling != "as-given"))
+              if value]
     if unused:
         raise InputError(f"--distances answers from the saved matrix; {', '.join(unused)} "
                          "would not be used")

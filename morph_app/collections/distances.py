@@ -34,6 +34,7 @@ from .labelled import DistanceMatrix
 from .pairs import KeyIndex, MatrixPairs, PairTable, batches, take_cached
 from .progress import as_progress
 from .progress import check_callbacks as _check_callbacks
+from .sampling import Sampling, resample_collection
 
 __all__ = ["PairRule", "distance_matrix", "PairProblem", "solve_pairs", "solve_table",
            "BATCH_PER_WORKER"]
@@ -151,6 +152,7 @@ def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
                     cache=None,
                     progress: Callable | None = None, cancel=None, names=None,
                     kind: str | DistanceKind = "amplitude",
+                    sampling: str | Sampling = "as-given",
                     **options) -> DistanceMatrix:
     """The elastic distance matrix of a collection of curves or motion clips.
 
@@ -190,6 +192,13 @@ def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
     kind : {"amplitude", "phase"}
         ``MatchResult.distance`` (the shape), or ``phase_distance`` (the warp's
         Fisher–Rao distance from the identity, ``core/phase.py``).
+    sampling : {"as-given", "arc-length"}
+        ``"as-given"``: each curve as given (its reference parameter, docs/design.md §2:
+        zero on a moved, turned, scaled and re-seeded copy). ``"arc-length"``: every curve
+        first resampled to ``n_samples`` points evenly in arc length, landmark labels moved
+        with their points, for collections sampled unevenly (two samplings of one outline
+        then read as near, not as a third of the way to another shape); not for clips
+        (``collections/sampling.py``).
     **options
         The settings of :func:`morph_app.match` (``n_samples``, ``method``, ``lam``,
         ``landmark_mode``, ``rotation``, …), validated by ``SolveOptions`` before any work.
@@ -224,8 +233,10 @@ def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
     workers = check_jobs(jobs, client)
     progress = as_progress(progress, "distances")  # True / in a notebook: a tqdm bar
     _check_callbacks(progress, cancel)
+    sampling = choose(Sampling, sampling, "sampling")
     coll = as_collection(curves, landmarks=landmarks, closed=closed, min_size=2, names=names,
                          allow_parts=True)
+    coll = resample_collection(coll, sampling, opts.n_samples)
     warn_duplicates(coll)
     if closed is None:  # closedness not said: outlines taken as open curves are warned of
         warn_open_outlines(coll)

@@ -23,7 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..core.errors import InputError
-from ..core.options import check_int
+from ..core.options import check_int, choose
 from ..runtime.worker_pool import check_jobs
 from .distances import solve_table
 from .inputs import as_collection, solve_options, warn_duplicates, warn_open_outlines
@@ -31,6 +31,7 @@ from .labelled import DistanceMatrix, read_distance_matrix
 from .pairs import RowPairs
 from .progress import as_progress
 from .progress import check_callbacks as _check_callbacks
+from .sampling import Sampling, resample_collection
 
 __all__ = ["Neighbor", "nearest", "nearest_in_matrix", "MAX_K"]
 
@@ -53,7 +54,7 @@ def _ranked(distances: np.ndarray, k: int) -> list[Neighbor]:
 def nearest(query, collection=None, k: int = 5, *, landmarks=None, query_landmarks=None,
             closed: bool | None = None, jobs: int | None = None, client=None, cache=None,
             distances=None, progress: Callable | None = None, cancel=None,
-            **options) -> list[Neighbor]:
+            sampling: str = "as-given", **options) -> list[Neighbor]:
     """The ``k`` members nearest to ``query`` in elastic distance, nearest first.
 
     Parameters
@@ -77,8 +78,9 @@ def nearest(query, collection=None, k: int = 5, *, landmarks=None, query_landmar
     cache : str or Path, optional
         As for :func:`~morph_app.collections.distance_matrix`; a pair stored in either
         direction is read, not solved.
-    closed, jobs, client, progress, cancel, **options
-        As for :func:`~morph_app.collections.distance_matrix`.
+    closed, jobs, client, progress, cancel, sampling, **options
+        As for :func:`~morph_app.collections.distance_matrix` (``sampling="arc-length"``
+        resamples the query and the members alike).
 
     Returns
     -------
@@ -90,7 +92,9 @@ def nearest(query, collection=None, k: int = 5, *, landmarks=None, query_landmar
     if distances is not None:
         given = [name for name, value in (("landmarks", landmarks), ("cache", cache),
                                           ("client", client), ("query_landmarks",
-                                                               query_landmarks))
+                                                               query_landmarks),
+                                          ("sampling", None if sampling == "as-given"
+                                           else sampling))
                  if value is not None] + sorted(options)
         if given:
             raise InputError(f"nearest(distances=...) answers from the matrix; "
@@ -99,6 +103,7 @@ def nearest(query, collection=None, k: int = 5, *, landmarks=None, query_landmar
     if collection is None:
         raise InputError("nearest needs a collection (or distances=, a saved matrix)")
     opts = solve_options(options)
+    sampling = choose(Sampling, sampling, "sampling")
     workers = check_jobs(jobs, client)
     progress = as_progress(progress, "nearest")  # True / in a notebook: a tqdm bar
     _check_callbacks(progress, cancel)
@@ -110,6 +115,7 @@ def nearest(query, collection=None, k: int = 5, *, landmarks=None, query_landmar
     names = ("query",) + members.names
     coll = as_collection(items, landmarks=[query_landmarks] + member_labels, closed=closed,
                          names=names, min_size=2, allow_parts=True)
+    coll = resample_collection(coll, sampling, opts.n_samples)
     warn_duplicates(members)
     if closed is None:  # closedness not said: outlines taken as open curves are warned of
         warn_open_outlines(coll)

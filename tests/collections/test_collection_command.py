@@ -11,7 +11,7 @@ import pytest
 
 from morph_app import Curve, InputError
 from morph_app.cli import collections as command
-from morph_app.collections import distance_matrix
+from morph_app.collections import distance_matrix, nearest
 from morph_app.core.match import match
 
 N = 30
@@ -58,6 +58,25 @@ def test_distances_csv(folder, tmp_path, capsys):
     want = distance_matrix(curves, closed=True, n_samples=N, jobs=1)
     np.testing.assert_allclose(D, want, rtol=1e-12, atol=1e-15)
     assert "4 curves, 6 pairs" in capsys.readouterr().out
+
+
+def test_distances_and_nearest_in_arc_length(folder, tmp_path, capsys):
+    d, curves = folder
+    out = tmp_path / "D.npy"
+    assert _main(["distances", str(d), "--closed", "--samples", str(N), "--jobs", "1",
+                  "--sampling", "arc-length", "--out", str(out)]) == 0
+    want = distance_matrix(curves, closed=True, n_samples=N, jobs=1, sampling="arc-length")
+    np.testing.assert_array_equal(np.load(out), want)
+    assert not np.allclose(want, distance_matrix(curves, closed=True, n_samples=N, jobs=1))
+    capsys.readouterr()
+    assert _main(["nearest", str(d / "s1.csv"), str(d), "--closed", "--samples", str(N),
+                  "--jobs", "1", "--sampling", "arc-length", "--json", "-"]) == 0
+    hits = json.loads(capsys.readouterr().out)["hits"]
+    assert hits[0]["name"] == "s1.csv" and hits[0]["distance"] < 1e-6
+    lib = nearest(curves[1], curves, k=5, closed=True, n_samples=N, jobs=1,
+                  sampling="arc-length")
+    assert [(h["name"], h["distance"]) for h in hits] == [(f"s{h.index}.csv", h.distance)
+                                                          for h in lib]
 
 
 def test_distances_npy_cache_and_overwrite(folder, tmp_path, capsys):
@@ -228,6 +247,7 @@ def test_nearest_from_a_saved_matrix(folder, tmp_path, capsys, monkeypatch):
 @pytest.mark.parametrize("extra, words", [
     (["--distances", "{t}/nope.csv"], "no such file"),
     (["--distances", "{t}/D.csv", "--cache", "{t}/d.cache"], "--cache would not be used"),
+    (["--distances", "{t}/D.csv", "--sampling", "arc-length"], "--sampling would not be used"),
     (["--distances", "{t}/bad.csv"], "row 3 is not the row of"),
     (["--distances", "{t}/notes.txt"], ".csv or .npy"),
     ([], "needs the collection"),
