@@ -91,8 +91,8 @@ def add_nearest_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="OUT|-", help="write the hits as JSON ('-' = stdout)")
     p.add_argument("--distances", metavar="D.csv|D.npy",
                    help="answer from a matrix 'morph-app distances' saved: nothing is solved "
-                        "(the solver options, --landmarks, --cache and --scheduler do not "
-                        "apply)")
+                        "(the solver options, --landmarks, --sampling, --cache and --scheduler "
+                        "do not apply)")
     _collection_arguments(p, "replace an existing --json file (never an input)")
     _sampling_argument(p)
     return p

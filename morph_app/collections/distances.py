@@ -236,10 +236,10 @@ def distance_matrix(curves, *, landmarks=None, closed: bool | None = None,
     sampling = choose(Sampling, sampling, "sampling")
     coll = as_collection(curves, landmarks=landmarks, closed=closed, min_size=2, names=names,
                          allow_parts=True)
-    coll = resample_collection(coll, sampling, opts.n_samples)
     warn_duplicates(coll)
     if closed is None:  # closedness not said: outlines taken as open curves are warned of
-        warn_open_outlines(coll)
+        warn_open_outlines(coll)  # (as given: resampled, the closing gap is more steps)
+    coll = resample_collection(coll, sampling, opts.n_samples)
     table = MatrixPairs(len(coll), both=rule is not PairRule.ONE_WAY)
     solve_table(coll, opts, table, jobs=workers, client=client, cache=cache,
                 progress=progress, cancel=cancel, kind=kind)

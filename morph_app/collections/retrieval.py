@@ -54,7 +54,7 @@ def _ranked(distances: np.ndarray, k: int) -> list[Neighbor]:
 def nearest(query, collection=None, k: int = 5, *, landmarks=None, query_landmarks=None,
             closed: bool | None = None, jobs: int | None = None, client=None, cache=None,
             distances=None, progress: Callable | None = None, cancel=None,
-            sampling: str = "as-given", **options) -> list[Neighbor]:
+            sampling: str | Sampling = "as-given", **options) -> list[Neighbor]:
     """The ``k`` members nearest to ``query`` in elastic distance, nearest first.
 
     Parameters
@@ -115,10 +115,10 @@ def nearest(query, collection=None, k: int = 5, *, landmarks=None, query_landmar
     names = ("query",) + members.names
     coll = as_collection(items, landmarks=[query_landmarks] + member_labels, closed=closed,
                          names=names, min_size=2, allow_parts=True)
-    coll = resample_collection(coll, sampling, opts.n_samples)
     warn_duplicates(members)
     if closed is None:  # closedness not said: outlines taken as open curves are warned of
-        warn_open_outlines(coll)
+        warn_open_outlines(coll)  # (as given: resampled, the closing gap is more steps)
+    coll = resample_collection(coll, sampling, opts.n_samples)
     table = RowPairs(len(members), reverse=True)
     solve_table(coll, opts, table, jobs=workers, client=client, cache=cache,
                 progress=progress, cancel=cancel)

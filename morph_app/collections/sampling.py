@@ -5,9 +5,9 @@ samplings of one outline are two curves to it: the DP's nodes are material point
 and where those of one fall between those of the other no grid path is exact. On MPEG-7
 outlines with a point inserted on every edge — halfway on one copy, anywhere between 15 and
 85 % on the other, the same polyline twice — the distance at the outlines' own 200 samples
-is a median 0.165 (two different outlines of one class: 0.34; ``bench_sampling.py``).
+is a median 0.172 (two different outlines of one class: 0.34; ``bench_sampling.py``).
 ``"arc-length"`` resamples every curve evenly in arc length to the grid's ``n_samples``
-first (0.078 there) and carries each landmark label to the same material point; what it
+first (0.083 there) and carries each landmark label to the same material point; what it
 gives up is the exact invariance under a re-seeded copy (rolled points sample the outline
 at other arc positions), so it is a choice, not the default.
 """
@@ -16,8 +16,6 @@ from __future__ import annotations
 
 from dataclasses import replace
 from enum import StrEnum
-
-import numpy as np
 
 from ..core.curve import Curve
 from ..core.errors import InputError
@@ -41,6 +39,7 @@ def resample_collection(coll: Collection, sampling: Sampling, n: int) -> Collect
     coll : Collection
         Validated by :func:`~morph_app.collections.inputs.as_collection`.
     sampling : Sampling
+        ``AS_GIVEN`` (the collection itself) or ``ARC_LENGTH``.
     n : int
         Points per resampled curve (the grid's ``n_samples``, so the grid's nodes are the
         resampled points).
@@ -56,13 +55,13 @@ def resample_collection(coll: Collection, sampling: Sampling, n: int) -> Collect
     ------
     InputError
         ``ARC_LENGTH`` on motion clips (their parameter is time, which the alignment
-        warps) or on a curve of zero length.
+        warps), or where a curve cannot be resampled (named).
     """
     if sampling is Sampling.AS_GIVEN:
         return coll
     if coll.clips:
-        raise InputError("sampling='arc-length' is for curves; motion clips are sampled in "
-                         "time, which their alignment warps (use sampling='as-given')")
+        raise InputError("arc-length sampling is for curves: motion clips are sampled in "
+                         "time, which their alignment warps (sample them as given)")
     curves = tuple(_resampled_item(item, n, name)
                    for item, name in zip(coll.curves, coll.names, strict=True))
     labels = tuple(_moved_labels(item, lab)
@@ -78,9 +77,10 @@ def _resampled_item(item, n: int, name: str):
 
 
 def _resampled_curve(curve: Curve, n: int, name: str) -> Curve:
-    if not np.sum(curve.segment_lengths()) > 0.0:
-        raise InputError(f"{name} has zero length: it cannot be resampled in arc length")
-    return curve.resampled(n)
+    try:
+        return curve.resampled(n)
+    except InputError as err:  # say which item
+        raise InputError(f"{name}: {err}") from None
 
 
 def _moved_labels(item, labels: dict[str, float]) -> dict[str, float]:

@@ -14,7 +14,7 @@ import pytest
 
 from morph_app import Curve, InputError
 from morph_app.collections import distance_matrix, nearest
-from morph_app.collections.inputs import as_collection
+from morph_app.collections.inputs import OpenOutlinesWarning, PartsItem, as_collection
 from morph_app.collections.sampling import Sampling, resample_collection
 from morph_app.core.match import match
 from morph_app.motion import generate_walk
@@ -99,6 +99,43 @@ def test_labels_stay_on_their_points():
     assert resample_collection(coll, Sampling.AS_GIVEN, 400) is coll
 
 
+def test_labels_on_explicit_parameters():
+    # a curve whose reference parameter is not even in its points: a label is a parameter
+    # of the user's, moved to the arc fraction of its material point
+    points = mpeg7_outlines()[5, 2][:60]
+    params = np.sort(np.random.default_rng(8).uniform(0.0, 1.0, 58))
+    curve = Curve(points, params=np.r_[0.0, params, 1.0])
+    labels = {"a": 0.05, "b": 0.41, "c": 0.77}
+    got = resample_collection(as_collection([curve, curve], landmarks=[labels, labels]),
+                              Sampling.ARC_LENGTH, 300)
+    for label, s in labels.items():
+        assert got.labels[0][label] == pytest.approx(arc_fraction(curve, s), abs=1e-12)
+        assert got.labels[1][label] == got.labels[0][label]
+
+
+def test_shapes_of_several_parts_resample_each_part():
+    shapes = mpeg7_outlines()
+    outline = Curve(shapes[1, 0], closed=True)
+    stroke = Curve(shapes[7, 2][:40])  # an open part
+    coll = as_collection([[outline, stroke], [outline, stroke]], allow_parts=True)
+    got = resample_collection(coll, Sampling.ARC_LENGTH, 80)
+    item = got.curves[0]
+    assert isinstance(item, PartsItem)
+    assert [(len(c.points), c.closed) for c in item.parts] == [(80, True), (80, False)]
+    # each part resampled as a curve of its own
+    assert np.allclose(item.parts[1].points, stroke.resampled(80).points)
+    assert set(got.keys).isdisjoint(coll.keys)
+
+
+def test_open_outline_warning_reads_the_curves_as_given():
+    # 40-point ellipses left open, their closing gap one step: resampled to 200 points the
+    # gap would be five steps, and the warning must not depend on the resampling
+    t = np.arange(40) / 40 * 2 * np.pi
+    ellipses = [np.c_[(2 + k) * np.cos(t), np.sin(t)] for k in range(3)]
+    with pytest.warns(OpenOutlinesWarning):
+        distance_matrix(ellipses, n_samples=200, jobs=1, sampling="arc-length")
+
+
 def test_a_cache_keeps_the_samplings_apart(two_samplings, tmp_path):
     # at 100 samples of a 200-point outline the even copy's grid is its vertices: a copy
     # rolled by an even count is the same 100 points, so as given the pair is at 0
@@ -109,6 +146,8 @@ def test_a_cache_keeps_the_samplings_apart(two_samplings, tmp_path):
     arc = distance_matrix([even, rolled], n_samples=100, jobs=1, cache=cache,
                           sampling="arc-length")
     assert given[0, 1] < 1e-6
+    # resampled, the rolled copy's points lie elsewhere on the outline: not a cache hit
+    assert arc[0, 1] > 1e-3
     assert arc[0, 1] == match(even.resampled(100), rolled.resampled(100),
                               n_samples=100).distance
     hits = nearest(even, [rolled], k=1, n_samples=100, jobs=1, sampling="arc-length")
@@ -120,7 +159,7 @@ def test_bad_sampling_and_clips_are_input_errors(two_samplings):
     with pytest.raises(InputError, match="unknown sampling 'arc'"):
         distance_matrix([even, uneven], jobs=1, sampling="arc")
     walks = [generate_walk(n_steps=2, seed=k).motion for k in range(2)]
-    with pytest.raises(InputError, match="motion clips are sampled in time"):
+    with pytest.raises(InputError, match="arc-length sampling is for curves"):
         distance_matrix(walks, n_samples=20, jobs=1, sampling="arc-length")
     D = distance_matrix([even, uneven], n_samples=40, jobs=1)
     with pytest.raises(InputError, match="sampling"):
