@@ -11,7 +11,7 @@ from .sampling import SampledCurve
 from .warp import Warp
 
 __all__ = ["kabsch", "optimal_rotation", "path_nodes", "path_rotation", "path_rotations",
-           "rotate_rows", "rotation_power", "turned"]
+           "plane_rotation", "plane_rotations", "rotate_rows", "rotation_power", "turned"]
 
 
 def kabsch(cross: np.ndarray, proper: bool = True) -> np.ndarray:
@@ -34,16 +34,10 @@ def kabsch(cross: np.ndarray, proper: bool = True) -> np.ndarray:
     cross = np.asarray(cross, dtype=float)
     d = cross.shape[-1]
     if proper and d == 2:
-        # trace(R(θ) C) = cos θ (C00 + C11) + sin θ (C01 − C10): the maximiser in closed
-        # form (the closed-curve search calls this hundreds of times per match)
-        ang = np.arctan2(cross[..., 0, 1] - cross[..., 1, 0], cross[..., 0, 0] + cross[..., 1, 1])
-        c, si = np.cos(ang), np.sin(ang)
-        out = np.empty(cross.shape)
-        out[..., 0, 0] = c
-        out[..., 0, 1] = -si
-        out[..., 1, 0] = si
-        out[..., 1, 1] = c
-        return out
+        flat = np.ascontiguousarray(cross.reshape(-1, 2, 2))
+        out = np.empty_like(flat)
+        plane_rotations(flat, out)
+        return out.reshape(cross.shape)
     u, _, vt = np.linalg.svd(cross)
     # trace(O C) with C = U S Vᵀ is maximised by O = V Uᵀ (sign-fixed for det = +1)
     v, ut = np.swapaxes(vt, -1, -2), np.swapaxes(u, -1, -2)
@@ -52,6 +46,32 @@ def kabsch(cross: np.ndarray, proper: bool = True) -> np.ndarray:
         v = v.copy()
         v[..., :, -1] *= np.where(sign == 0, 1.0, sign)[..., None]
     return v @ ut
+
+
+@njit(cache=True, nogil=True)
+def plane_rotation(cross, out):
+    """``out`` (2, 2): the rotation maximising ``trace(out @ cross)`` for ``cross`` (2, 2).
+
+    trace(R(θ) C) = cos θ (C00 + C11) + sin θ (C01 − C10): the maximiser in closed form. The
+    one 2-D Procrustes step of the package, compiled: the kernels' alternations call it, and
+    :func:`kabsch` through :func:`plane_rotations`, so a rotation is the same to the last bit
+    whichever tier computed it (NumPy's own SIMD ``arctan2``/``cos``/``sin`` differ from the
+    kernels' in the last bit on some CPUs).
+    """
+    ang = np.arctan2(cross[0, 1] - cross[1, 0], cross[0, 0] + cross[1, 1])
+    c = np.cos(ang)
+    s = np.sin(ang)
+    out[0, 0] = c
+    out[0, 1] = -s
+    out[1, 0] = s
+    out[1, 1] = c
+
+
+@njit(cache=True, nogil=True)
+def plane_rotations(cross, out):
+    """:func:`plane_rotation` of each ``cross[b]`` (B, 2, 2) into ``out[b]`` (B, 2, 2)."""
+    for b in range(cross.shape[0]):
+        plane_rotation(cross[b], out[b])
 
 
 @njit(cache=True, nogil=True)

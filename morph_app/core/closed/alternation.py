@@ -32,7 +32,7 @@ from ..dp.multires import MULTIRES_MIN_NODES
 from ..dp.pieces import path_cross
 from ..errors import InternalError
 from ..kernel_cache import njit
-from ..rotation import rotate_rows
+from ..rotation import plane_rotation, rotate_rows
 from ..tolerances import COST_TIE, ROTATION_SAME
 
 __all__ = ["ENDED_ROUNDS", "ENDED_SETTLED", "ENDED_STILL", "Alternated", "PlaneSolve",
@@ -45,18 +45,6 @@ ENDED_STILL = 0
 ENDED_SETTLED = 1
 #: the rounds ran out while it still gained
 ENDED_ROUNDS = 2
-
-
-@njit(cache=True, nogil=True)
-def _plane_rotation(cross, out):
-    """``out`` (2, 2): the rotation maximising ``trace(out @ cross)`` (kabsch's closed form)."""
-    ang = np.arctan2(cross[0, 1] - cross[1, 0], cross[0, 0] + cross[1, 1])
-    c = np.cos(ang)
-    s = np.sin(ang)
-    out[0, 0] = c
-    out[0, 1] = -s
-    out[1, 0] = s
-    out[1, 1] = c
 
 
 @links_fused_fill
@@ -117,7 +105,7 @@ def alternate_rounds(t, u, q0, a_sum, du, q1, stencil, marks, flags, band_width,
     solves = 0
     for _ in range(rounds):
         path_cross(t, u, q0, q1, rows, cols, cross)
-        _plane_rotation(cross, new_rot)
+        plane_rotation(cross, new_rot)
         moved = 0.0
         for a in range(2):
             for c in range(2):
