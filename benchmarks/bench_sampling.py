@@ -42,7 +42,7 @@ from morph_app.collections import distance_matrix
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests" / "core"))
 
-from closed_families import mpeg7_outlines  # noqa: E402
+from closed_families import mpeg7_outlines, with_a_point_on_each_edge  # noqa: E402
 
 
 def resampled_copy(points: np.ndarray, rng: np.random.Generator, count: int = 100):
@@ -56,14 +56,8 @@ def resampled_copy(points: np.ndarray, rng: np.random.Generator, count: int = 10
     return np.column_stack([np.interp(g, s, closed[:, d]) for d in range(points.shape[1])])
 
 
-def with_a_point_on_each_edge(points: np.ndarray, fractions: np.ndarray) -> np.ndarray:
-    """The closed polyline through ``points`` with a point at ``fractions[i]`` of edge i."""
-    following = np.roll(points, -1, axis=0)
-    inserted = points + fractions[:, None] * (following - points)
-    return np.stack([points, inserted], axis=1).reshape(-1, points.shape[1])
-
-
 def halfway(points: np.ndarray) -> np.ndarray:
+    """The closed polyline through ``points`` (N, d) with every edge halved: (2N, d)."""
     return with_a_point_on_each_edge(points, np.full(len(points), 0.5))
 
 
@@ -122,6 +116,7 @@ def fdasrsf_distance(p: np.ndarray, q: np.ndarray) -> float:
 
 
 def ours(p: np.ndarray, q: np.ndarray, n: int, sampling: str = "as-given") -> float:
+    """``distance_matrix``'s distance of the closed curves ``p`` and ``q`` at ``n`` samples."""
     curves = [ma.Curve(p, closed=True), ma.Curve(q, closed=True)]
     return float(distance_matrix(curves, n_samples=n, jobs=1, sampling=sampling)[0, 1])
 
@@ -134,9 +129,9 @@ class Rows:
         self.fda, self.exact = fda, exact
         self.rows: list[list[str]] = []
 
-    def add(self, name: str, distances, seconds: float | None = None, ours: bool = True):
+    def add(self, name: str, distances, seconds: float | None = None, counted: bool = True):
         d = np.asarray(distances)
-        counts = [f"{int(np.sum(d <= ref))}/{len(d)}" if ours and ref is not None else ""
+        counts = [f"{int(np.sum(d <= ref))}/{len(d)}" if counted and ref is not None else ""
                   for ref in (self.fda, self.exact)]
         self.rows.append([name, f"{np.median(d):.4f}", f"{d.max():.4f}", *counts,
                           f"{1e3 * seconds / len(d):.0f} ms" if seconds is not None else ""])
@@ -186,12 +181,12 @@ def main(argv=None):
         for n in arc_sizes:
             rows.timed(f'ours, sampling="arc-length", n_samples={n}', pairs,
                        lambda p, q, n=n: ours(p, q, n, "arc-length"))
-        rows.add("fdasrsf `elastic_distance_curve(closed=1)`", fda, ours=False)
+        rows.add("fdasrsf `elastic_distance_curve(closed=1)`", fda, counted=False)
         rows.add("fdasrsf's alignment, evaluated exactly on the two polylines", exact,
-                 ours=False)
+                 counted=False)
         if args.refined and pairs is copies:
             rows.add("fdasrsf on the same polylines with every edge halved",
-                     [fdasrsf_distance(halfway(p), halfway(q)) for p, q in pairs], ours=False)
+                     [fdasrsf_distance(halfway(p), halfway(q)) for p, q in pairs], counted=False)
         rows.print(title)
 
     turn = np.array([[0.6, -0.8], [0.8, 0.6]])
@@ -199,12 +194,12 @@ def main(argv=None):
              for k, p in enumerate(outlines)]
     rows = Rows(np.array([fdasrsf_distance(p, q) for p, q in moved]))
     rows.timed("ours, n_samples=100", moved, lambda p, q: ours(p, q, 100))
-    rows.add("fdasrsf `elastic_distance_curve(closed=1)`", rows.fda, ours=False)
+    rows.add("fdasrsf `elastic_distance_curve(closed=1)`", rows.fda, counted=False)
     rows.print("3. A moved, turned, scaled copy re-seeded by an odd count (100 points)")
 
     other = [ours(shapes[c, 0], shapes[c, 3], 100) for c in range(len(shapes))]
-    print(f"Two different outlines of one class (ours, n_samples=100): median "
-          f"{np.median(other):.4f}.")
+    print(f"Two different outlines of one class (shapes 0 and 3 of each of the {len(shapes)} "
+          f"classes; ours, n_samples=100): median {np.median(other):.4f}.")
 
 
 if __name__ == "__main__":

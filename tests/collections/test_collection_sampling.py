@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from morph_app import Curve, InputError
-from morph_app.collections import distance_matrix, nearest
+from morph_app.collections import distance_matrix, elastic_depth, nearest
 from morph_app.collections.inputs import OpenOutlinesWarning, PartsItem, as_collection
 from morph_app.collections.sampling import Sampling, resample_collection
 from morph_app.core.match import match
@@ -21,15 +21,7 @@ from morph_app.motion import generate_walk
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "core"))
 
-from closed_families import mpeg7_outlines  # noqa: E402
-
-
-def with_a_point_on_each_edge(points: np.ndarray, fractions: np.ndarray) -> np.ndarray:
-    """The closed polyline through ``points`` with a point at ``fractions[i]`` of edge i:
-    the same polyline, sampled at twice as many points."""
-    following = np.roll(points, -1, axis=0)
-    inserted = points + fractions[:, None] * (following - points)
-    return np.stack([points, inserted], axis=1).reshape(-1, points.shape[1])
+from closed_families import mpeg7_outlines, with_a_point_on_each_edge  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -134,6 +126,16 @@ def test_open_outline_warning_reads_the_curves_as_given():
     ellipses = [np.c_[(2 + k) * np.cos(t), np.sin(t)] for k in range(3)]
     with pytest.warns(OpenOutlinesWarning):
         distance_matrix(ellipses, n_samples=200, jobs=1, sampling="arc-length")
+
+
+def test_elastic_depth_passes_the_sampling_on(two_samplings):
+    even, uneven, other = two_samplings[1]
+    curves = [even, uneven, other, two_samplings[2][2]]
+    arc = elastic_depth(curves, n_samples=100, jobs=1, sampling="arc-length")
+    np.testing.assert_array_equal(
+        arc.distances, distance_matrix(curves, n_samples=100, jobs=1, sampling="arc-length"))
+    given = elastic_depth(curves, n_samples=100, jobs=1)
+    assert not np.allclose(arc.depth, given.depth)
 
 
 def test_a_cache_keeps_the_samplings_apart(two_samplings, tmp_path):

@@ -173,3 +173,11 @@ def mpeg7_pairs(rng, count):
         out.append((ma.Curve(shapes[c0, i], closed=True), ma.Curve(shapes[c1, j], closed=True),
                     c0 == c1))
     return out
+
+
+def with_a_point_on_each_edge(points: np.ndarray, fractions: np.ndarray) -> np.ndarray:
+    """The closed polyline through ``points`` (N, d) with a point at ``fractions[i]`` (N,) of
+    edge i: the same polyline, sampled at 2N points (the sampling tests and benchmark)."""
+    following = np.roll(points, -1, axis=0)
+    inserted = points + fractions[:, None] * (following - points)
+    return np.stack([points, inserted], axis=1).reshape(-1, points.shape[1])
