@@ -20,14 +20,15 @@ from ..core.curve import Curve
 from ..core.kernel_cache import is_cached
 from ..core.landmarks import pairs_to_move
 from ..core.match import match
-from .warmup_first import warm_band
+from .warmup_first import warm_band, warm_ring
 
 __all__ = ["warm_up", "cache_is_cold", "KERNEL_MODULES"]
 
 # the modules whose kernels a solve, its frames and the crossing check call
 KERNEL_MODULES = tuple(f"morph_app.{name}" for name in (
     "animation.crossings", "core.closed.alternation", "core.closed.geodesic", "core.closed.match",
-    "core.closed.rotation_rolls", "core.closed.search", "core.dp.band", "core.dp.band_fill",
+    "core.closed.rotation_ring", "core.closed.rotation_rolls", "core.closed.search",
+    "core.dp.band", "core.dp.band_fill",
     "core.dp.cancel", "core.dp.fill", "core.dp.forced", "core.dp.forced_fill",
     "core.dp.forced_many", "core.dp.kernels", "core.dp.kernels_block", "core.dp.lean",
     "core.dp.many", "core.dp.multires", "core.dp.parallel", "core.dp.pieces", "core.dp.prepare",
@@ -56,6 +57,7 @@ def warm_up() -> float:
     match(c, d, landmarks=[(0.3, 0.35), (0.6, 0.62)], landmark_mode="hard", n_samples=12)
     match(a, b, landmarks=lm, lam=1.0, landmark_kind="point", symmetric=True, n_samples=12)
     warm_band()
+    warm_ring()
     match(c, d, n_samples=12, rotation=False)  # the lean DP's compiled solve on its own
     bow = np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]])
     for closed in (False, True):

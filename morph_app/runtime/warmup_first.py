@@ -22,7 +22,7 @@ from ..core.curve import Curve
 from ..core.match import match
 
 __all__ = ["warm_first_solve", "warm_band", "warm_crossings", "warm_closed_extras",
-           "FIRST_SOLVE_KINDS"]
+           "warm_ring", "FIRST_SOLVE_KINDS"]
 
 FIRST_SOLVE_KINDS = ("open", "closed")
 
@@ -93,4 +93,20 @@ def warm_closed_extras() -> float:
     path_rotations(sa, [sb, sb], [(t, u), (t, u)])
     q0, q1 = project_closed(sa.q, t).q, project_closed(sb.q, u).q
     path_straighten(q0, q1, t, n_steps=3, max_iter=2)
+    warm_ring()
     return time.perf_counter() - started
+
+
+def warm_ring() -> None:
+    """The closed search's rotation ring (its screen on grids above 50 samples, which the
+    tiny warm-up solves never reach): about 4 s of compiling on an empty cache."""
+    from ..core.closed.rotation_ring import ring_targets, ring_values
+    from ..core.dp.lean import LeanDP
+    from ..core.sampling import matching_grid, sample_for_matching
+
+    a, b = _pair("closed")
+    grid = matching_grid(12, True)
+    sa, sb = sample_for_matching(a, grid), sample_for_matching(b, grid)
+    lean = LeanDP(sa.params, sa.q, sa.points, grid, 4)
+    targets = ring_targets(np.array([0.0, 0.5 / 12]), 12, lambda at: sb.q)
+    ring_values(lean.q0, lean.a_sum, float(lean.du[0]), targets, lean.stencil)

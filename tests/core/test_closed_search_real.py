@@ -48,6 +48,13 @@ def test_default_search_matches_exhaustive_on_real_outlines_at_their_sampling():
     # rounds' rotation at the same seed (+2.32 % until the full-grid polish)
     (777, 7, 6, True),
     (777, 93, 92, True),
+    # pairs of two classes whose optimum the screen of each seed's own unwarped Procrustes
+    # rotation missed and the rotation ring finds (session of 25 Dec; +6.61 %, +3.64 % and
+    # +4.63 % above the exhaustive search before): the last one only through a second
+    # rotation basin of a seed whose best rotation lost to its neighbour's
+    (781, 90, 89, False),
+    (780, 76, 75, False),
+    (783, 36, 35, False),
 ])
 def test_held_out_real_pairs_the_search_once_missed(seed, count, which, one_class):
     src, tgt, same = mpeg7_pairs(np.random.default_rng(seed), count)[which]

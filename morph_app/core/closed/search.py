@@ -143,6 +143,7 @@ from .alternation import (
     solve_plane,
     solve_plane_many,
 )
+from .rotation_ring import RING_MAX_NODES, ring_targets, ring_turns, ring_values
 from .rotation_rolls import path_rotations_each
 
 __all__ = ["SeedScores", "seed_scores", "sample_rolled", "landmark_seed", "Solved", "Level",
@@ -150,6 +151,18 @@ __all__ = ["SeedScores", "seed_scores", "sample_rolled", "landmark_seed", "Solve
 
 #: grid size of the screening DP
 SCREEN_SAMPLES = 50
+#: how the screen scores a seed where the rotation ring fits (:meth:`Level.ring_fits`):
+#: "ring" (its DP at each of the ring's fixed rotations, :mod:`rotation_ring`), "union" (the
+#: lower of that and the alternated screen) or "off" (the alternated screen alone). On the
+#: 1 070 real MPEG-7 pairs of ``bench_search_exactness.py`` "ring" gave 2 pairs over 2 %
+#: above the exhaustive search against 9, 1 061 within 0.5 % against 1 054, in 0.94 of the
+#: CPU time; "union" the same pairs at 1.25 of it
+RING_MODE = "ring"
+#: the (seed, rotation) torus's other local minima join the candidates when they are within
+#: this share of the screen's margin of the best (0.25 and 0.1: 1 059 within 0.5 %)
+RING_BASIN_SHARE = 0.5
+#: alternations of Procrustes and DP of the ring's candidates on the screen's grid
+RING_ROUNDS = 2
 #: largest DP step of the screening grid (the problem's own where smaller)
 SCREEN_NEIGHBORHOOD = 4
 #: seeds screened (every seed of the target grid when it has at most this many)
@@ -758,6 +771,14 @@ class Level:
         cand = Solved(index=index, seed=seed, t=dp.t, u=dp.u, rotation=rot, cost=dp.cost)
         return self.alternate(cand, rounds, tgt, settle=settle)
 
+    def ring_fits(self) -> bool:
+        """Whether the rotation ring (:mod:`rotation_ring`) screens this level: plane curves,
+        uniform grids, no landmark term, the rotation free, a grid it takes (whatever the
+        kernel tier: the ring does not call the fused fill)."""
+        return (self.lean is not None and self.term is None and self.rotate
+                and self.src.q.shape[1] == 2 and self.n + 1 <= RING_MAX_NODES
+                and not self.problem.exact)
+
     def _plane_compiled(self) -> bool:
         """Whether a solve and its alternation run as one compiled call (:mod:`alternation`:
         plane curves, uniform grids, no landmark term, the rotation free)."""
@@ -937,6 +958,18 @@ def _ring_minima(values: np.ndarray) -> list[int]:
     if not len(out):  # every value equal (a circle): any seed is a basin
         out = np.flatnonzero(np.isfinite(values))[:1]
     return [int(i) for i in out]
+
+
+def _distinct(cands: list[Solved]) -> list[Solved]:
+    """``cands`` without repeats (the same seed and rotation), in order."""
+    seen: set[tuple[int, bytes]] = set()
+    out = []
+    for c in cands:
+        key = (c.index, c.rotation.tobytes())
+        if key not in seen:
+            seen.add(key)
+            out.append(c)
+    return out
 
 
 def _survivors(cands: list[Solved], ratio: float, gap: float) -> list[Solved]:
@@ -1122,9 +1155,20 @@ class SeedSearch:
             ring + [m for m in dict.fromkeys(self._implied_indices()) if m not in ring])
             if self.allowed[m]]
         self.problem.check_cancel()
-        got = level.solve_many([m for _, m in todo], [self._seed(m) for _, m in todo],
-                               [self._start(m) for _, m in todo], SCREEN_ROUNDS,
-                               settle=SCREEN_SETTLED)
+        ring_on = RING_MODE != "off" and level is not self.fine and level.ring_fits()
+        got: list[Solved | None]
+        if ring_on and RING_MODE == "ring":
+            got = [None] * len(todo)
+        else:
+            got = level.solve_many([m for _, m in todo], [self._seed(m) for _, m in todo],
+                                   [self._start(m) for _, m in todo], SCREEN_ROUNDS,
+                                   settle=SCREEN_SETTLED)
+        ring_made: set[int] = set()  # id() of the candidates the ring made
+        if ring_on:
+            got, turned_basins = self._with_ring(level, todo, got, len(ring))
+            extra.extend(turned_basins)
+            ring_made = {id(c) for c in got + turned_basins
+                         if c is not None and c.t.shape[0] == 2}
         for (pos, _), cand in zip(todo, got, strict=True):
             if cand is None:
                 continue
@@ -1141,13 +1185,76 @@ class SeedSearch:
         bottoms = (np.flatnonzero(np.isfinite(values)) if self.problem.hard
                    else _ring_minima(values))
         # a basin's bottom has a finite value: it was solved
-        basins = [c for c in (solved[p] for p in bottoms) if c is not None] + extra
+        basins = _distinct([c for c in (solved[p] for p in bottoms) if c is not None] + extra)
+        if ring_on and RING_ROUNDS > 0:
+            basins = self._alternate_ring(level, basins, ring_made)
         survivors = _survivors(basins, SCREEN_RATIO, SCREEN_GAP)
         if level is not self.fine:
             return survivors
         # the screen ran at full size: climb between the screened seeds there
         return self._refine(level, survivors, SCREEN_RATIO, SCREEN_GAP, step=1,
                             solved_here=True)
+
+    def _alternate_ring(self, level: Level, basins: list[Solved],
+                        ring_made: set[int]) -> list[Solved]:
+        """The ring's candidates (``id`` in ``ring_made``) within the screen's margin
+        alternated ``RING_ROUNDS`` times from their ring rotation on ``level``, kept where
+        lower; the others as they are. (The ring's 15° steps leave a rotation up to 7.5°
+        off: on two nearly symmetric test-family pairs the full-resolution solves from the
+        ring's rotations ended 0.2 % and 6 % above the exhaustive search.)"""
+        keep = _survivors(basins, SCREEN_RATIO, SCREEN_GAP)
+        from_ring = [c for c in keep if id(c) in ring_made]
+        if not from_ring:
+            return basins
+        got = level.solve_many([c.index for c in from_ring], [c.seed for c in from_ring],
+                               [c.rotation for c in from_ring], RING_ROUNDS,
+                               settle=SCREEN_SETTLED)
+        better = {id(c): g for c, g in zip(from_ring, got, strict=True)
+                  if g is not None and g.cost < c.cost}
+        return [better.get(id(c), c) for c in basins]
+
+    def _with_ring(self, level: Level, todo: list[tuple[int, int]], got: list[Solved | None],
+                   n_ring: int) -> tuple[list[Solved | None], list[Solved]]:
+        """Each seed of ``todo`` (its first ``n_ring`` the ring of screened seeds) at the
+        ring's fixed rotations (one kernel call, :mod:`rotation_ring`): a seed's candidate
+        is the ring's best where that is lower than ``got``'s; and the local minima of the
+        (seed, rotation) torus as further candidates."""
+        lean = level.lean
+        assert lean is not None
+        seeds = [self._seed(m) for _, m in todo]
+        targets = ring_targets(np.array(seeds), level.n, lambda at: level.rolled(at).q)
+        turns = ring_turns()
+        values = ring_values(lean.q0, lean.a_sum, float(lean.du[0]), targets, lean.stencil)
+        level.solves += len(seeds)
+        identity = np.array([0.0, 1.0])
+
+        def cand(p: int, r: int) -> Solved:
+            return Solved(index=todo[p][1], seed=seeds[p], t=identity, u=identity,
+                          rotation=turns[r].copy(), cost=float(values[p, r]))
+
+        out = list(got)
+        for p in range(len(seeds)):
+            r = int(np.argmin(values[p]))
+            here = out[p]
+            if here is None or values[p, r] < here.cost - COST_TIE:
+                out[p] = cand(p, r)
+        torus = values[:sum(1 for pos, _ in todo if pos < n_ring)]
+        if len(torus) < 3:
+            return out, []
+        # every local minimum of the (seed, rotation) torus near the best is a candidate
+        # too (the basins' bottoms among them once more: the screen drops the repeats): the
+        # coarse values jump from seed to seed, so a seed whose best rotation loses to a
+        # neighbour's can hold the optimum, in that basin or a second one
+        lowest = np.ones_like(torus, dtype=bool)
+        for dp in (-1, 0, 1):
+            for dr in (-1, 0, 1):
+                if dp or dr:
+                    lowest &= torus <= np.roll(np.roll(torus, dp, axis=0), dr, axis=1)
+        best = min(c.cost for c in out if c is not None)
+        limit = best + RING_BASIN_SHARE * max(SCREEN_RATIO * best, SCREEN_GAP)
+        basins = [cand(int(p), int(r)) for p, r in zip(*np.nonzero(lowest), strict=True)
+                  if torus[p, r] <= limit]
+        return out, basins
 
     def _implied_indices(self) -> list[int]:
         """Grid seeds next to the seed the landmark pairs imply."""
