@@ -10,10 +10,17 @@ result at least as good as that, much faster:
    with the DP on a coarse grid (``SCREEN_SAMPLES``, steps up to ``SCREEN_NEIGHBORHOOD``:
    32 samples aliased the corners of real 100-point outlines so that the optimal basin
    screened outside the margin, 50 with the smaller step set costs about the same and did
-   not on 110 MPEG-7 pairs) and ``SCREEN_ROUNDS`` alternations of
-   Procrustes and DP from each seed's unwarped Procrustes rotation (scored for all shifts
-   at once by FFT, :func:`seed_scores`). Unlike the unwarped score, this value follows the
-   warp, so a strong reparametrization cannot hide the right seed.
+   not on 110 MPEG-7 pairs). On plane curves without a landmark term
+   (:meth:`Level.ring_fits`, ``RING_MODE``) each seed is solved at the 24 fixed rotations
+   of the rotation ring in one kernel call (:mod:`rotation_ring`); the candidates are the
+   basins' bottoms of each seed's best value and the local minima of the (seed, rotation)
+   torus within ``RING_BASIN_SHARE`` of the margin, each alternated ``RING_ROUNDS`` times
+   on the coarse grid from its ring rotation (on 1 070 real MPEG-7 pairs 2 over 2 % above
+   the exhaustive search instead of 9, docs/design.md §3). Elsewhere each seed's DP starts
+   from its unwarped Procrustes rotation (scored for all shifts at once by FFT,
+   :func:`seed_scores`) with ``SCREEN_ROUNDS`` alternations of Procrustes and DP. Unlike
+   the unwarped score, either value follows the warp, so a strong reparametrization cannot
+   hide the right seed.
 2. **Keep every basin within a generous margin**: the local minima of the screened values
    around the circle of seeds whose value is at most ``best + max(SCREEN_RATIO * best,
    SCREEN_GAP)``, and refine each on a ladder of finer grids (halving down from the full
@@ -41,7 +48,8 @@ result at least as good as that, much faster:
    of the settle within ``PROXY_MARGIN`` of its best (at most ``PROXY_KEEP``) are then
    solved with the problem's own steps from their rotation, in a band around their path,
    alternated to the end, and the best of them climbs ``±PROXY_REACH`` and restarts from its
-   unwarped rotation (``PROXY_RESTARTS``). The winner then
+   unwarped rotation (``PROXY_RESTARTS``), the others within ``PROXY_RUNNERS`` of it
+   climb ``±PROXY_REACH``. The winner then
    alternates once more with full-grid DPs (``SETTLE_POLISH``).
    (Against the exhaustive search on 170 real MPEG-7 pairs at N = 100 — the 70 the margins
    were set on and 100 held out — the worst is 0.24 % above it and all are within 0.5 %;
@@ -155,8 +163,9 @@ SCREEN_SAMPLES = 50
 #: "ring" (its DP at each of the ring's fixed rotations, :mod:`rotation_ring`), "union" (the
 #: lower of that and the alternated screen) or "off" (the alternated screen alone). On the
 #: 1 070 real MPEG-7 pairs of ``bench_search_exactness.py`` "ring" gave 2 pairs over 2 %
-#: above the exhaustive search against 9, 1 061 within 0.5 % against 1 054, in 0.94 of the
-#: CPU time; "union" the same pairs at 1.25 of it
+#: above the exhaustive search against 9, 1 059 within 0.5 % against 1 054, in 0.97 of the
+#: CPU time; "union" the same pairs at 1.25 of it; on 300 fresh pairs (with SETTLE_CLIMB
+#: and PROXY_RUNNERS as now) 3 over 2 % against 4
 RING_MODE = "ring"
 #: the (seed, rotation) torus's other local minima join the candidates when they are within
 #: this share of the screen's margin of the best (0.25 and 0.1: 1 059 within 0.5 %)
@@ -204,8 +213,9 @@ SETTLE_MARGIN = 0.5
 SETTLE_RESTARTS = (0,)
 #: settled candidates within this share of the best value climb to their neighbours too (a
 #: survivor 1.3 % above the winner on a real pair climbed two seeds to the optimum, 2.3 %
-#: below the winner)
-SETTLE_CLIMB = 0.015
+#: below the winner; with the rotation ring, 0.03 instead of 0.015 brought (778, 13) of
+#: bench_search_exactness.py from +3.45 % to +1.0 %, at 1.02 of the CPU time)
+SETTLE_CLIMB = 0.03
 #: the settle's winner is solved and alternated on the full grid at the end, kept where
 #: lower (grids the lean DP fills in full): on 100 fresh real pairs a winner's banded rounds
 #: had stopped 2.3 % above the exhaustive search's full-grid rounds at the same seed
@@ -250,6 +260,11 @@ PROXY_REACH = 1
 #: family's pair the problem's steps alternated from the proxy's rotation stopped 0.012 %
 #: above the exhaustive search's rounds from the unwarped one at the same seed)
 PROXY_RESTARTS = (0,)
+#: the other confirmed seeds within this share of the best climb ±PROXY_REACH too: the
+#: proxy's steps can miss a seed's optimum at the foot of a cliff ((782, 98): seed 56 at
+#: 0.2057 with steps up to 7, its neighbour 57 at 0.456; the proxy settled at 55, which
+#: confirmed 3.2 % above the winner, and the winner ended 2.11 % above the optimum)
+PROXY_RUNNERS = 0.05
 #: rolled targets kept per level (a screen's seeds; bounded for the exhaustive search)
 ROLL_CACHE = 2 * SCREEN_SEEDS
 #: hard-landmark DP results kept per level for a repeated request
@@ -1405,7 +1420,8 @@ class SeedSearch:
         again with the problem's own steps: the distinct seeds within ``PROXY_MARGIN`` of
         the best (at most ``PROXY_KEEP``), each from its rotation in a band around its path
         and alternated to the end; the best of them climbs ``±PROXY_REACH`` there and
-        restarts from its unwarped rotation (``PROXY_RESTARTS``)."""
+        restarts from its unwarped rotation (``PROXY_RESTARTS``), the others within
+        ``PROXY_RUNNERS`` of it climb ``±PROXY_REACH``."""
         limit = found[0].cost + PROXY_MARGIN * max(found[0].cost, 0.0)
         picks: dict[int, Solved] = {}
         for cand in found:
@@ -1413,14 +1429,21 @@ class SeedSearch:
                 break
             if cand.cost <= limit and cand.index not in picks:
                 picks[cand.index] = cand
-        best: Solved | None = None
         asks = [(c.index, c.seed, c.rotation, c) for c in picks.values()]
-        for got in self.fine.solve_each(asks, MAX_ROUNDS, settle=0.0):
-            if got is not None and (best is None or got.cost < best.cost - COST_TIE):
-                best = got
-        if best is None:  # the same seeds, a larger step set: never without hard landmarks
+        confirmed = sorted((got for got in self.fine.solve_each(asks, MAX_ROUNDS, settle=0.0)
+                            if got is not None), key=lambda c: c.cost)
+        if not confirmed:  # the same seeds, a larger step set: never without hard landmarks
             raise InternalError("a seed the proxy solved has no path with more steps")
-        return self._settle_climb(self.fine, best, set(), PROXY_REACH, PROXY_RESTARTS)
+        tried: set[tuple[int, bool]] = set()
+        best = self._settle_climb(self.fine, confirmed[0], tried, PROXY_REACH, PROXY_RESTARTS)
+        runners = confirmed[0].cost * (1.0 + PROXY_RUNNERS)
+        for other in confirmed[1:]:
+            if other.cost > runners:
+                break
+            got = self._settle_climb(self.fine, other, tried, PROXY_REACH, ())
+            if got.cost < best.cost - COST_TIE:
+                best = got
+        return best
 
     def _settle_climb(self, level: Level, best: Solved, tried: set[tuple[int, bool]],
                       reach: int, restarts: tuple[int, ...]) -> Solved:
