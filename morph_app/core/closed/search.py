@@ -164,8 +164,8 @@ SCREEN_SAMPLES = 50
 #: lower of that and the alternated screen) or "off" (the alternated screen alone). On the
 #: 1 070 real MPEG-7 pairs of ``bench_search_exactness.py`` "ring" gave 2 pairs over 2 %
 #: above the exhaustive search against 9, 1 059 within 0.5 % against 1 054, in 0.97 of the
-#: CPU time; "union" the same pairs at 1.25 of it; on 300 fresh pairs (with SETTLE_CLIMB
-#: and PROXY_RUNNERS as now) 3 over 2 % against 4
+#: CPU time; "union" the same pairs at 1.25 of it; on 600 fresh pairs (with SETTLE_CLIMB
+#: and PROXY_RUNNERS as now) 5 over 2 % against 8
 RING_MODE = "ring"
 #: the (seed, rotation) torus's other local minima join the candidates when they are within
 #: this share of the screen's margin of the best (0.25 and 0.1: 1 059 within 0.5 %)
