@@ -1180,10 +1180,8 @@ class SeedSearch:
                                    settle=SCREEN_SETTLED)
         ring_made: set[int] = set()  # id() of the candidates the ring made
         if ring_on:
-            got, turned_basins = self._with_ring(level, todo, got, len(ring))
+            got, turned_basins, ring_made = self._with_ring(level, todo, got, len(ring))
             extra.extend(turned_basins)
-            ring_made = {id(c) for c in got + turned_basins
-                         if c is not None and c.t.shape[0] == 2}
         for (pos, _), cand in zip(todo, got, strict=True):
             if cand is None:
                 continue
@@ -1229,11 +1227,12 @@ class SeedSearch:
         return [better.get(id(c), c) for c in basins]
 
     def _with_ring(self, level: Level, todo: list[tuple[int, int]], got: list[Solved | None],
-                   n_ring: int) -> tuple[list[Solved | None], list[Solved]]:
+                   n_ring: int) -> tuple[list[Solved | None], list[Solved], set[int]]:
         """Each seed of ``todo`` (its first ``n_ring`` the ring of screened seeds) at the
         ring's fixed rotations (one kernel call, :mod:`rotation_ring`): a seed's candidate
         is the ring's best where that is lower than ``got``'s; and the local minima of the
-        (seed, rotation) torus as further candidates."""
+        (seed, rotation) torus as further candidates. Returns those two lists and the
+        ``id`` of every candidate the ring made."""
         lean = level.lean
         assert lean is not None
         seeds = [self._seed(m) for _, m in todo]
@@ -1243,9 +1242,13 @@ class SeedSearch:
         level.solves += len(seeds)
         identity = np.array([0.0, 1.0])
 
+        made: set[int] = set()
+
         def cand(p: int, r: int) -> Solved:
-            return Solved(index=todo[p][1], seed=seeds[p], t=identity, u=identity,
-                          rotation=turns[r].copy(), cost=float(values[p, r]))
+            one = Solved(index=todo[p][1], seed=seeds[p], t=identity, u=identity,
+                         rotation=turns[r].copy(), cost=float(values[p, r]))
+            made.add(id(one))
+            return one
 
         out = list(got)
         for p in range(len(seeds)):
@@ -1255,7 +1258,7 @@ class SeedSearch:
                 out[p] = cand(p, r)
         torus = values[:sum(1 for pos, _ in todo if pos < n_ring)]
         if len(torus) < 3:
-            return out, []
+            return out, [], made
         # every local minimum of the (seed, rotation) torus near the best is a candidate
         # too (the basins' bottoms among them once more: the screen drops the repeats): the
         # coarse values jump from seed to seed, so a seed whose best rotation loses to a
@@ -1269,7 +1272,7 @@ class SeedSearch:
         limit = best + RING_BASIN_SHARE * max(SCREEN_RATIO * best, SCREEN_GAP)
         basins = [cand(int(p), int(r)) for p, r in zip(*np.nonzero(lowest), strict=True)
                   if torus[p, r] <= limit]
-        return out, basins
+        return out, basins, made
 
     def _implied_indices(self) -> list[int]:
         """Grid seeds next to the seed the landmark pairs imply."""
