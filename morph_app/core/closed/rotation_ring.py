@@ -8,7 +8,9 @@ piece sums over a cell are two numbers for all rotations at once, and the DPs of
 keeps side by side (the rotation innermost: three AVX-512 vectors). A target rolled by a
 whole number of samples has the same piece sums with its columns shifted, so the sums are
 computed once per *base* (a seed's offset within one sample) on two turns of columns and
-every seed of that base reads them at its shift.
+every seed of that base reads them at its shift: two bases for the 48 screened seeds at
+N = 100 on 50 samples (about 4 ms), one per seed where N is not a multiple of the screen's
+grid (N = 97 or 101: 48 bases, about 8 ms).
 
 This is the closed search's fixed-rotation screen (``core/closed/search.py``, docs/design.md
 §3): every screened seed at every rotation of the ring follows the warp, where a seed's own
@@ -120,13 +122,19 @@ def ring_values(q0: np.ndarray, a_sum: np.ndarray, du: float, targets: RingTarge
     Returns
     -------
     (E, RING_TURNS) array
-        Seed by rotation (:func:`ring_turns`).
+        Seed by rotation (:func:`ring_turns`); ∞ where the grids have no path.
     """
     n = targets.bases.shape[1]
     if q0.shape[1] != 2 or targets.bases.shape[2] != 2:
         raise InternalError("the rotation ring is for plane curves")
     if max(q0.shape[0], n) + 1 > RING_MAX_NODES:
         raise InternalError(f"the rotation ring takes grids of up to {RING_MAX_NODES} nodes")
+    # the kernel reads through raw pointers: the shapes must agree before it runs
+    if a_sum.shape != (q0.shape[0] + 1,) or len(targets.base) != len(targets.shift):
+        raise InternalError("the rotation ring's prefix sums or seeds do not fit its grids")
+    if len(targets.base) and (targets.base.min() < 0 or targets.base.max() >= len(targets.bases)
+                              or targets.shift.min() < 0 or targets.shift.max() >= n):
+        raise InternalError("a seed of the rotation ring names no base or shift")
     turns = ring_turns()
     out = np.empty((len(targets.base), RING_TURNS))
     steps, st_start, st_alpha, st_beta, st_w = stencil

@@ -14,9 +14,11 @@ result at least as good as that, much faster:
    (:meth:`Level.ring_fits`, ``RING_MODE``) each seed is solved at the 24 fixed rotations
    of the rotation ring in one kernel call (:mod:`rotation_ring`); the candidates are the
    basins' bottoms of each seed's best value and the local minima of the (seed, rotation)
-   torus within ``RING_BASIN_SHARE`` of the margin, each alternated ``RING_ROUNDS`` times
-   on the coarse grid from its ring rotation (on 1 070 real MPEG-7 pairs 2 over 2 % above
-   the exhaustive search instead of 9, docs/design.md §3). Elsewhere each seed's DP starts
+   torus within ``RING_BASIN_SHARE`` of the margin, the lowest of each seed within the
+   margin alternated ``RING_ROUNDS`` times on the coarse grid from its ring rotation (on
+   1 670 real MPEG-7 pairs, with ``SETTLE_CLIMB`` and ``PROXY_RUNNERS`` as set with it, 5
+   over 2 % above the exhaustive search instead of 17, docs/design.md §3). Elsewhere each
+   seed's DP starts
    from its unwarped Procrustes rotation (scored for all shifts at once by FFT,
    :func:`seed_scores`) with ``SCREEN_ROUNDS`` alternations of Procrustes and DP. Unlike
    the unwarped score, either value follows the warp, so a strong reparametrization cannot
@@ -162,10 +164,11 @@ SCREEN_SAMPLES = 50
 #: how the screen scores a seed where the rotation ring fits (:meth:`Level.ring_fits`):
 #: "ring" (its DP at each of the ring's fixed rotations, :mod:`rotation_ring`), "union" (the
 #: lower of that and the alternated screen) or "off" (the alternated screen alone). On the
-#: 1 070 real MPEG-7 pairs of ``bench_search_exactness.py`` "ring" gave 2 pairs over 2 %
-#: above the exhaustive search against 9, 1 059 within 0.5 % against 1 054, in 0.97 of the
-#: CPU time; "union" the same pairs at 1.25 of it; on 600 fresh pairs (with SETTLE_CLIMB
-#: and PROXY_RUNNERS as now) 5 over 2 % against 8
+#: 1 070 real MPEG-7 pairs of ``bench_search_exactness.py`` "ring" alone (SETTLE_CLIMB and
+#: PROXY_RUNNERS as before it) gave 2 pairs over 2 % above the exhaustive search against 9,
+#: 1 059 within 0.5 % against 1 054, in 0.97 of the CPU time; "union" the same pairs at 1.25
+#: of it; with SETTLE_CLIMB and PROXY_RUNNERS as now, none of the 1 070 and 5 of 600 fresh
+#: pairs over 2 %, against 8 of the 600 for the search before the ring
 RING_MODE = "ring"
 #: the (seed, rotation) torus's other local minima join the candidates when they are within
 #: this share of the screen's margin of the best (0.25 and 0.1: 1 059 within 0.5 %)
@@ -788,8 +791,8 @@ class Level:
 
     def ring_fits(self) -> bool:
         """Whether the rotation ring (:mod:`rotation_ring`) screens this level: plane curves,
-        uniform grids, no landmark term, the rotation free, a grid it takes (whatever the
-        kernel tier: the ring does not call the fused fill)."""
+        uniform grids, no landmark term, the rotation free, a grid it takes, not ``exact``
+        (whatever the kernel tier: the ring does not call the fused fill)."""
         return (self.lean is not None and self.term is None and self.rotate
                 and self.src.q.shape[1] == 2 and self.n + 1 <= RING_MAX_NODES
                 and not self.problem.exact)
@@ -1170,6 +1173,8 @@ class SeedSearch:
             ring + [m for m in dict.fromkeys(self._implied_indices()) if m not in ring])
             if self.allowed[m]]
         self.problem.check_cancel()
+        if RING_MODE not in ("ring", "union", "off"):
+            raise InternalError(f"RING_MODE is {RING_MODE!r}: ring, union or off")
         ring_on = RING_MODE != "off" and level is not self.fine and level.ring_fits()
         got: list[Solved | None]
         if ring_on and RING_MODE == "ring":
@@ -1210,11 +1215,12 @@ class SeedSearch:
 
     def _alternate_ring(self, level: Level, basins: list[Solved],
                         ring_made: set[int]) -> list[Solved]:
-        """The ring's candidates (``id`` in ``ring_made``) within the screen's margin
-        alternated ``RING_ROUNDS`` times from their ring rotation on ``level``, kept where
-        lower; the others as they are. (The ring's 15° steps leave a rotation up to 7.5°
-        off: on two nearly symmetric test-family pairs the full-resolution solves from the
-        ring's rotations ended 0.2 % and 6 % above the exhaustive search.)"""
+        """The ring's candidates (``id`` in ``ring_made``) that the screen's margin keeps
+        (:func:`_survivors`: the lowest of each seed) solved at their ring rotation on
+        ``level`` and alternated ``RING_ROUNDS`` times; the others as they are. (The ring's
+        15° steps leave a rotation up to 7.5° off: on two nearly symmetric test-family pairs
+        the full-resolution solves from the ring's rotations ended 0.2 % and 6 % above the
+        exhaustive search.)"""
         keep = _survivors(basins, SCREEN_RATIO, SCREEN_GAP)
         from_ring = [c for c in keep if id(c) in ring_made]
         if not from_ring:
@@ -1222,9 +1228,11 @@ class SeedSearch:
         got = level.solve_many([c.index for c in from_ring], [c.seed for c in from_ring],
                                [c.rotation for c in from_ring], RING_ROUNDS,
                                settle=SCREEN_SETTLED)
-        better = {id(c): g for c, g in zip(from_ring, got, strict=True)
-                  if g is not None and g.cost < c.cost}
-        return [better.get(id(c), c) for c in basins]
+        # the alternated solve replaces the ring's candidate even where it does not gain: its
+        # first DP is the ring's at that rotation (up to rounding: the ring rolls a base, the
+        # level samples the seed) and it has a path, where the ring's candidate has none
+        solved = {id(c): g for c, g in zip(from_ring, got, strict=True) if g is not None}
+        return [solved.get(id(c), c) for c in basins]
 
     def _with_ring(self, level: Level, todo: list[tuple[int, int]], got: list[Solved | None],
                    n_ring: int) -> tuple[list[Solved | None], list[Solved], set[int]]:
@@ -1260,9 +1268,9 @@ class SeedSearch:
         if len(torus) < 3:
             return out, [], made
         # every local minimum of the (seed, rotation) torus near the best is a candidate
-        # too (the basins' bottoms among them once more: the screen drops the repeats): the
-        # coarse values jump from seed to seed, so a seed whose best rotation loses to a
-        # neighbour's can hold the optimum, in that basin or a second one
+        # too (the basins' bottoms among them once more: the screen drops the repeats, and
+        # its margin keeps the lowest of each seed): the coarse values jump from seed to
+        # seed, so a seed whose best rotation loses to a neighbour's can hold the optimum
         lowest = np.ones_like(torus, dtype=bool)
         for dp in (-1, 0, 1):
             for dr in (-1, 0, 1):
