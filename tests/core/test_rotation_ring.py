@@ -121,3 +121,32 @@ def test_refuses_what_it_cannot_fill():
     targets = ring_targets(np.array([0.0]), RING_MAX_NODES, lambda at: src.q)
     with pytest.raises(InternalError, match="up to"):
         ring_values(lean.q0, lean.a_sum, float(lean.du[0]), targets, lean.stencil)
+
+
+def test_the_ring_leaves_the_shared_kernels_uncontracted(tmp_path):
+    # numba compiles a kernel's callees with its fastmath flags and keeps that version as
+    # theirs: a contracting ring once made gram_rows differ from the banded fill's Gram in
+    # the last bit. In a fresh process with an empty cache, the ring first, then both Grams.
+    import os
+    import subprocess
+    import sys
+
+    code = """
+import numpy as np
+from morph_app.runtime.warmup_first import warm_ring
+from morph_app.core.dp.kernels import gram_rows
+from morph_app.core.dp.band_fill import _gram_tile
+warm_ring()
+rng = np.random.default_rng(3)
+q0, q1 = rng.normal(size=(37, 2)), rng.normal(size=(41, 2))
+dense = np.empty((37, 41))
+gram_rows(q0, q1, np.int64(0), 37, dense)
+tile = np.empty((37, 41))
+_gram_tile(q0, np.ascontiguousarray(q1.T), 0, 37, 0, 41, tile)
+print(int(np.array_equal(dense, tile)))
+"""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "1"

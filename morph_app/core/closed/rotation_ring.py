@@ -5,8 +5,9 @@ For plane curves the Gram entry of the source SRV segment ``a`` and the target's
 turn), and the rest of a DP step's cost (the two norms) does not depend on θ. So a step's
 piece sums over a cell are two numbers for all rotations at once, and the DPs of the
 ``RING_TURNS`` rotations differ only in their running minima, which :func:`ring_values`
-keeps side by side (the rotation innermost: three AVX-512 vectors). A target rolled by a
-whole number of samples has the same piece sums with its columns shifted, so the sums are
+keeps side by side (the rotation innermost: three vectors where the CPU has AVX-512). A
+target rolled by a whole number of samples has the same piece sums with its columns
+shifted, so the sums are
 computed once per *base* (a seed's offset within one sample) on two turns of columns and
 every seed of that base reads them at its shift: two bases for the 48 screened seeds at
 N = 100 on 50 samples (about 4 ms), one per seed where N is not a multiple of the screen's
@@ -27,7 +28,7 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from ..dp.kernels import gram_rows
+from ..dp.kernels import gram_rows, prefix_norms
 from ..dp.kernels_block import _at1, _at2, _shift
 from ..errors import InternalError
 from ..kernel_cache import njit
@@ -55,7 +56,9 @@ def _stack_lanes(typingctx):
 def _least(typingctx, a, b):
     """``min(a, b)`` as LLVM's ``minnum`` (no NaN here): a running minimum ``m[r] =
     min(m[r], v)`` stays a plain ``vminpd`` and store, where the select ``v if v < m[r] else
-    m[r]`` becomes a masked store (slower on AMD cores: 9.0 against 6.2 ms for 48 seeds)."""
+    m[r]`` becomes a masked store (on this project's AMD machine 9.0 against 6.2 ms for 48
+    seeds on random curves, but the same time on real outlines: kept as the simpler code
+    for the vectoriser, not as a measured gain)."""
     def codegen(context, builder, signature, args):
         double = ir.DoubleType()
         fn = cgutils.get_or_insert_function(
@@ -145,7 +148,7 @@ def ring_values(q0: np.ndarray, a_sum: np.ndarray, du: float, targets: RingTarge
     return out
 
 
-@njit(cache=True, nogil=True, fastmath={"contract"})
+@njit(cache=True, nogil=True)
 def _base_sums(q0, q1, du, steps, st_start, st_alpha, st_beta, st_w, b_two, sum_c, sum_s):
     """The piece sums of every step and cell against ``q1`` (n, 2) on two turns of columns:
     ``sum_c[i, s, l]``, ``sum_s[i, s, l]`` (the Gram and the quarter-turned Gram parts of
@@ -153,26 +156,19 @@ def _base_sums(q0, q1, du, steps, st_start, st_alpha, st_beta, st_w, b_two, sum_
     of ``|q1|² du`` over two turns."""
     m = q0.shape[0]
     n = q1.shape[0]
-    quarter = np.empty((n, 2))
-    for j in range(n):
-        quarter[j, 0] = -q1[j, 1]
-        quarter[j, 1] = q1[j, 0]
-    g_one = np.empty((m, n))
-    c_one = np.empty((m, n))
-    gram_rows(q0, q1, np.int64(0), m, g_one)
-    gram_rows(q0, quarter, np.int64(0), m, c_one)
+    # the target and its quarter turn over two turns, so a roll reads whole rows
+    q_two = np.empty((2 * n, 2))
+    quarter_two = np.empty((2 * n, 2))
+    for j in range(2 * n):
+        q_two[j, 0] = q1[j % n, 0]
+        q_two[j, 1] = q1[j % n, 1]
+        quarter_two[j, 0] = -q1[j % n, 1]
+        quarter_two[j, 1] = q1[j % n, 0]
     gram = np.empty((m, 2 * n))
     cross = np.empty((m, 2 * n))
-    for a in range(m):
-        for b in range(2 * n):
-            gram[a, b] = g_one[a, b % n]
-            cross[a, b] = c_one[a, b % n]
-    acc = 0.0
-    b_two[0] = 0.0
-    for b in range(2 * n):
-        bb = b % n
-        acc += (q1[bb, 0] * q1[bb, 0] + q1[bb, 1] * q1[bb, 1]) * du
-        b_two[b + 1] = acc
+    gram_rows(q0, q_two, np.int64(0), m, gram)
+    gram_rows(q0, quarter_two, np.int64(0), m, cross)
+    prefix_norms(q_two, np.full(2 * n, du), b_two)
     for i in range(1, m + 1):
         for s in range(steps.shape[0]):
             k = i - steps[s, 0]
@@ -193,7 +189,11 @@ def _base_sums(q0, q1, du, steps, st_start, st_alpha, st_beta, st_w, b_two, sum_
                     into_s[l] += w * c_row[l]
 
 
-@njit(cache=True, nogil=True, fastmath={"contract"})
+# Only the leaf _base_seeds is compiled with fastmath: numba compiles a kernel's callees with
+# its fastmath flags and keeps that version as the callee's own, so a contracting caller of
+# gram_rows or prefix_norms made the dense fill's Gram differ from the banded fill's in the
+# last bit (tests/core/test_dp_band_fill.py failed in the next process).
+@njit(cache=True, nogil=True)
 def _ring_fill(q0, a_sum, du, bases, base, shift, steps, st_start, st_alpha, st_beta, st_w,
                cos_t, sin_t, out):
     """:func:`ring_values`' kernel: ``out[e, r]`` for seed ``e`` and rotation ``r``."""
@@ -220,45 +220,58 @@ def _ring_fill(q0, a_sum, du, bases, base, shift, steps, st_start, st_alpha, st_
     H = np.full((m_nodes, n_nodes * RING_TURNS), np.inf)
     for r in range(RING_TURNS):
         H[0, r] = 0.0
-    best = _stack_lanes()
-    cos_p = _at1(cos_t, 0)
-    sin_p = _at1(sin_t, 0)
     for p in range(bases.shape[0]):
         _base_sums(q0, bases[p], du, steps, st_start, st_alpha, st_beta, st_w, b_two, sum_c,
                    sum_s)
-        for e in range(base.shape[0]):
-            if base[e] != p:
-                continue
-            sh = shift[e]
-            b_at = _at1(b_two, sh)
-            for i in range(1, m_nodes):
-                a_i = a_sum[i]
-                j_lo = max(lo[i], 1)
-                j_hi = hi[i] + 1
-                for x in range(j_lo * RING_TURNS, j_hi * RING_TURNS):
-                    best[x] = np.inf
-                for s in range(n_steps):
-                    k = i - steps[s, 0]
-                    if k < 0:
-                        continue
-                    b = steps[s, 1]
-                    base_cost = a_i - a_sum[k]
-                    c_at = _at2(sum_c[i], s, sh)
-                    s_at = _at2(sum_s[i], s, sh)
-                    # columns j of row i whose predecessor l = j - b lies in row k's cells
-                    l_lo = max(j_lo - b, lo[k])
-                    l_hi = min(j_hi - b, hi[k] + 1)
-                    for l in range(l_lo, l_hi):
-                        c0 = base_cost + (b_at[l + b] - b_at[l])
-                        sc = c_at[l]
-                        ss = s_at[l]
-                        prev = _at2(H, k, l * RING_TURNS)
-                        cur = _shift(best, (l + b) * RING_TURNS)
-                        for r in range(RING_TURNS):
-                            v = prev[r] + (c0 + (cos_p[r] * sc + sin_p[r] * ss))
-                            cur[r] = _least(cur[r], v)
-                h_i = _at2(H, i, 0)
-                for x in range(j_lo * RING_TURNS, j_hi * RING_TURNS):
-                    h_i[x] = best[x]
-            for r in range(RING_TURNS):
-                out[e, r] = H[m, n * RING_TURNS + r]
+        _base_seeds(p, base, shift, a_sum, lo, hi, steps, b_two, sum_c, sum_s, cos_t, sin_t,
+                    H, out)
+
+
+@njit(cache=True, nogil=True, fastmath={"contract"})
+def _base_seeds(p, base, shift, a_sum, lo, hi, steps, b_two, sum_c, sum_s, cos_t, sin_t, H,
+                out):
+    """The ring's DP of every seed of base ``p`` from its sums (:func:`_base_sums`) into
+    ``out[e]``; ``H`` (M + 1, (N + 1) * RING_TURNS) is ∞ outside ``lo``/``hi``. Calls no
+    other kernel (see above)."""
+    m_nodes = H.shape[0]
+    n = H.shape[1] // RING_TURNS - 1
+    n_steps = steps.shape[0]
+    best = _stack_lanes()
+    cos_p = _at1(cos_t, 0)
+    sin_p = _at1(sin_t, 0)
+    for e in range(base.shape[0]):
+        if base[e] != p:
+            continue
+        sh = shift[e]
+        b_at = _at1(b_two, sh)
+        for i in range(1, m_nodes):
+            a_i = a_sum[i]
+            j_lo = max(lo[i], 1)
+            j_hi = hi[i] + 1
+            for x in range(j_lo * RING_TURNS, j_hi * RING_TURNS):
+                best[x] = np.inf
+            for s in range(n_steps):
+                k = i - steps[s, 0]
+                if k < 0:
+                    continue
+                b = steps[s, 1]
+                base_cost = a_i - a_sum[k]
+                c_at = _at2(sum_c[i], s, sh)
+                s_at = _at2(sum_s[i], s, sh)
+                # columns j of row i whose predecessor l = j - b lies in row k's cells
+                l_lo = max(j_lo - b, lo[k])
+                l_hi = min(j_hi - b, hi[k] + 1)
+                for l in range(l_lo, l_hi):
+                    c0 = base_cost + (b_at[l + b] - b_at[l])
+                    sc = c_at[l]
+                    ss = s_at[l]
+                    prev = _at2(H, k, l * RING_TURNS)
+                    cur = _shift(best, (l + b) * RING_TURNS)
+                    for r in range(RING_TURNS):
+                        v = prev[r] + (c0 + (cos_p[r] * sc + sin_p[r] * ss))
+                        cur[r] = _least(cur[r], v)
+            h_i = _at2(H, i, 0)
+            for x in range(j_lo * RING_TURNS, j_hi * RING_TURNS):
+                h_i[x] = best[x]
+        for r in range(RING_TURNS):
+            out[e, r] = H[m_nodes - 1, n * RING_TURNS + r]
