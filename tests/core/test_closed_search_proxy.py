@@ -16,7 +16,8 @@ from morph_app.core.dp.solve import solve_dp
 from morph_app.core.errors import InternalError
 from morph_app.core.options import SolveOptions
 from morph_app.core.problem import build_problem
-from morph_app.core.rotation import turned
+from morph_app.core.rotation import path_rotation, turned
+from morph_app.core.tolerances import COST_TIE, ROTATION_SAME
 
 
 def _search(src, tgt, landmarks=None, **options) -> SeedSearch:
@@ -124,3 +125,21 @@ def test_only_levels_of_one_target_on_one_grid_share_rolls():
     other = Level(problem, problem.target, np.zeros(0), 100, None)
     other.share_rolls(fine)
     assert other.rolled(0.25) is fine.rolled(0.25)
+
+
+@pytest.mark.parametrize("k", [0, 3, 5])
+def test_the_winner_alternates_to_the_end_whatever_the_candidates_stopped_at(k, monkeypatch):
+    # every candidate stops after a round gaining up to half its value (SETTLE_GAIN); the
+    # winner must still be a fixed point of the alternation: a Procrustes step from its path
+    # and the DP at that rotation (banded around it, as the rounds solve) gain nothing
+    monkeypatch.setattr(closed_search, "SETTLE_GAIN", 0.5)
+    monkeypatch.setattr(closed_search, "SETTLE_POLISH", False)
+    src, tgt = _pair(k)
+    search = _search(src, tgt, n_samples=100)
+    best = search.run()
+    fine = search.fine
+    rolled = fine.rolled(best.seed)
+    rot = path_rotation(fine.src, rolled, best.t, best.u)
+    if np.max(np.abs(rot - best.rotation)) > ROTATION_SAME:
+        again = fine.dp(rolled, best.seed, rot, best)
+        assert again.cost >= best.cost - COST_TIE, (again.cost, best.cost)

@@ -55,6 +55,10 @@ def test_default_search_matches_exhaustive_on_real_outlines_at_their_sampling():
     (781, 90, 89, False),
     (780, 76, 75, False),
     (783, 36, 35, False),
+    # a pair of one class (drawn again as (789, 54)) whose optimum sat next to a settled
+    # runner-up 7.7 % above the winner, which climbed only within 3 % (+5.39 % until the
+    # runners-up within 10 % climbed, SETTLE_CLIMB; session of 25 Dec, morning)
+    (788, 61, 60, True),
 ])
 def test_held_out_real_pairs_the_search_once_missed(seed, count, which, one_class):
     src, tgt, same = mpeg7_pairs(np.random.default_rng(seed), count)[which]

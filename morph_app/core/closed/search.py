@@ -36,7 +36,8 @@ result at least as good as that, much faster:
    the survivors there, solved from their unwarped Procrustes rotation (the exhaustive
    search's start) with ``FFT_ROUNDS`` alternations (none: the settle alternates).
 3. **Settle at full resolution**: each survivor within half the full level's margin
-   (``SETTLE_MARGIN``) alternates Procrustes and DP until no round gains; from the winner
+   (``SETTLE_MARGIN``) alternates Procrustes and DP until a round gains at most
+   ``SETTLE_GAIN`` of the value; from the winner
    and from each settled runner-up within ``SETTLE_CLIMB`` of it, the neighbours
    (``±1``, ``±SETTLE_REACH`` from the winner) are solved from its rotation, and (the
    winner's climb only, ``SETTLE_RESTARTS``) it from its unwarped Procrustes rotation,
@@ -49,10 +50,10 @@ result at least as good as that, much faster:
    same results against the exhaustive search as without it); the distinct seeds
    of the settle within ``PROXY_MARGIN`` of its best (at most ``PROXY_KEEP``) are then
    solved with the problem's own steps from their rotation, in a band around their path,
-   alternated to the end, and the best of them climbs ``±PROXY_REACH`` and restarts from its
+   alternated (``SETTLE_GAIN``), and the best of them climbs ``±PROXY_REACH`` and restarts from its
    unwarped rotation (``PROXY_RESTARTS``), the others within ``PROXY_RUNNERS`` of it
-   climb ``±PROXY_REACH``. The winner then
-   alternates once more with full-grid DPs (``SETTLE_POLISH``).
+   climb ``±PROXY_REACH``. The winner then alternates to the end (no round gains) and
+   once more with full-grid DPs (``SETTLE_POLISH``).
    (Against the exhaustive search on 170 real MPEG-7 pairs at N = 100 — the 70 the margins
    were set on and 100 held out — the worst is 0.24 % above it and all are within 0.5 %;
    on 200 fresh pairs the worst is 2.26 % and 196 are within 0.5 %; on 200 more, drawn
@@ -217,12 +218,21 @@ SETTLE_RESTARTS = (0,)
 #: settled candidates within this share of the best value climb to their neighbours too (a
 #: survivor 1.3 % above the winner on a real pair climbed two seeds to the optimum, 2.3 %
 #: below the winner; with the rotation ring, 0.03 instead of 0.015 brought (778, 13) of
-#: bench_search_exactness.py from +3.45 % to +1.0 %, at 1.02 of the CPU time)
-SETTLE_CLIMB = 0.03
+#: bench_search_exactness.py from +3.45 % to +1.0 %, at 1.02 of the CPU time; 0.1 with
+#: SETTLE_GAIN brought (788, 60), whose optimum sat next to a runner-up 7.7 % above the
+#: winner, from +5.39 % to +0.04 %: on 2 270 real pairs 4 over 2 % instead of 6, at 0.97–1.0
+#: of the CPU time)
+SETTLE_CLIMB = 0.1
 #: the settle's winner is solved and alternated on the full grid at the end, kept where
 #: lower (grids the lean DP fills in full): on 100 fresh real pairs a winner's banded rounds
 #: had stopped 2.3 % above the exhaustive search's full-grid rounds at the same seed
 SETTLE_POLISH = True
+#: the settle's survivors, its climbs' tries and the proxy's confirmed seeds stop alternating
+#: once a round gains at most this share of the value, and the winner then alternates to the
+#: end (most rounds after the first gain less; the time saved pays for SETTLE_CLIMB's wider
+#: climbs). 1e-2 left a test-family pair 8e-7 above the exhaustive search at its seed (the
+#: winner's rounds ended at another fixed point), 3e-3 and 1e-3 none
+SETTLE_GAIN = 3e-3
 #: the winner's settle climb tries the seeds up to this many samples either side (the
 #: runners-up's up to SETTLE_REACH_RUNNERS): on a real pair the optimal seed was two samples
 #: from the winner, the seed between them worse than both (+5 % with the ±1 climb)
@@ -255,7 +265,7 @@ BAND_MIN_SAMPLES = 96
 PROXY_NEIGHBORHOOD: int | None = 6
 #: the search's settled candidates within this share of its best value (at most
 #: ``PROXY_KEEP`` seeds) are solved again with the problem's steps from their rotation, in a
-#: band around their path, alternated to the end; the best of them climbs ``±PROXY_REACH``
+#: band around their path, alternated (``SETTLE_GAIN``); the best of them climbs ``±PROXY_REACH``
 PROXY_MARGIN = 0.02
 PROXY_KEEP = 3
 PROXY_REACH = 1
@@ -1381,14 +1391,15 @@ class SeedSearch:
 
     def _settle(self, cands: list[Solved]) -> Solved | None:
         """Full resolution (on the proxy level where there is one): each survivor alternated
-        until no round gains; then from each settled one within ``SETTLE_CLIMB`` of the best
+        until a round gains at most ``SETTLE_GAIN``; then from each settled one within
+        ``SETTLE_CLIMB`` of the best
         (best first), its neighbours (``±SETTLE_REACH`` from the best, ``±SETTLE_REACH_RUNNERS``
         from the others) from its rotation, and, from the best, it from its unwarped Procrustes
         rotation (the exhaustive search's start), settled the same way, moving on while one is
         better; on a proxy level its best confirmed with the problem's steps
         (:meth:`_confirm`); then the polish (``SETTLE_POLISH``)."""
         level = self.top
-        settled = [level.alternate(c, MAX_ROUNDS, settle=0.0) for c in cands]
+        settled = [level.alternate(c, MAX_ROUNDS, settle=SETTLE_GAIN) for c in cands]
         if not settled:
             return None
         lowest = min(c.cost for c in settled)
@@ -1407,6 +1418,9 @@ class SeedSearch:
                 best = got
         if level is not self.fine:
             best = self._confirm([best] + sorted(found, key=lambda c: c.cost))
+        # the candidates stopped once a round gained at most SETTLE_GAIN: the winner goes on
+        # to the end (a round at most where it has settled, none where it stood still)
+        best = self.fine.alternate(best, MAX_ROUNDS, settle=0.0)
         if SETTLE_POLISH:
             best = self._polish(best)
         return best
@@ -1430,7 +1444,7 @@ class SeedSearch:
         """The search's best candidates on the proxy level (``found``, best first), solved
         again with the problem's own steps: the distinct seeds within ``PROXY_MARGIN`` of
         the best (at most ``PROXY_KEEP``), each from its rotation in a band around its path
-        and alternated to the end; the best of them climbs ``±PROXY_REACH`` there and
+        and alternated (``SETTLE_GAIN``); the best of them climbs ``±PROXY_REACH`` there and
         restarts from its unwarped rotation (``PROXY_RESTARTS``), the others within
         ``PROXY_RUNNERS`` of it climb ``±PROXY_REACH``."""
         limit = found[0].cost + PROXY_MARGIN * max(found[0].cost, 0.0)
@@ -1441,8 +1455,8 @@ class SeedSearch:
             if cand.cost <= limit and cand.index not in picks:
                 picks[cand.index] = cand
         asks = [(c.index, c.seed, c.rotation, c) for c in picks.values()]
-        confirmed = sorted((got for got in self.fine.solve_each(asks, MAX_ROUNDS, settle=0.0)
-                            if got is not None), key=lambda c: c.cost)
+        got_all = self.fine.solve_each(asks, MAX_ROUNDS, settle=SETTLE_GAIN)
+        confirmed = sorted((got for got in got_all if got is not None), key=lambda c: c.cost)
         if not confirmed:  # the same seeds, a larger step set: never without hard landmarks
             raise InternalError("a seed the proxy solved has no path with more steps")
         tried: set[tuple[int, bool]] = set()
@@ -1460,8 +1474,8 @@ class SeedSearch:
                       reach: int, restarts: tuple[int, ...]) -> Solved:
         """From a settled candidate on ``level``: its neighbours up to ``reach`` samples
         either side (from its rotation) and the seeds at the offsets ``restarts`` from it
-        from their unwarped Procrustes rotation, each alternated to the end, moving on
-        while one is better (``tried``: the starts run already)."""
+        from their unwarped Procrustes rotation, each alternated (``SETTLE_GAIN``), moving
+        on while one is better (``tried``: the starts run already)."""
         while best.index >= 0:
             centre = best
             tries = [((centre.index + o) % self.n, False)
@@ -1475,7 +1489,7 @@ class SeedSearch:
             # every try starts from the centre: one batch, compared in order
             for got in level.solve_each(
                     [(m, self._seed(m), self._start(m) if restart else centre.rotation, centre)
-                     for m, restart in tries], MAX_ROUNDS, settle=0.0):
+                     for m, restart in tries], MAX_ROUNDS, settle=SETTLE_GAIN):
                 if got is not None and got.cost < best.cost - COST_TIE:
                     best = got
             if best is centre:
