@@ -50,8 +50,8 @@ result at least as good as that, much faster:
    same results against the exhaustive search as without it); the distinct seeds
    of the settle within ``PROXY_MARGIN`` of its best (at most ``PROXY_KEEP``) are then
    solved with the problem's own steps from their rotation, in a band around their path,
-   alternated (``SETTLE_GAIN``), and the best of them climbs ``±PROXY_REACH`` and restarts from its
-   unwarped rotation (``PROXY_RESTARTS``), the others within ``PROXY_RUNNERS`` of it
+   alternated (``SETTLE_GAIN``), and the best of them climbs ``±PROXY_REACH`` and restarts
+   from its unwarped rotation (``PROXY_RESTARTS``), the others within ``PROXY_RUNNERS`` of it
    climb ``±PROXY_REACH``. The winner then alternates to the end (no round gains) and
    once more with full-grid DPs (``SETTLE_POLISH``).
    (Against the exhaustive search on 170 real MPEG-7 pairs at N = 100 — the 70 the margins
@@ -168,8 +168,8 @@ SCREEN_SAMPLES = 50
 #: 1 070 real MPEG-7 pairs of ``bench_search_exactness.py`` "ring" alone (SETTLE_CLIMB and
 #: PROXY_RUNNERS as before it) gave 2 pairs over 2 % above the exhaustive search against 9,
 #: 1 059 within 0.5 % against 1 054, in 0.97 of the CPU time; "union" the same pairs at 1.25
-#: of it; with SETTLE_CLIMB and PROXY_RUNNERS as now, none of the 1 070 and 5 of 600 fresh
-#: pairs over 2 %, against 8 of the 600 for the search before the ring
+#: of it; with PROXY_RUNNERS and SETTLE_CLIMB as set with the ring (0.03), none of the 1 070
+#: and 5 of 600 fresh pairs over 2 %, against 8 of the 600 for the search before the ring
 RING_MODE = "ring"
 #: the (seed, rotation) torus's other local minima join the candidates when they are within
 #: this share of the screen's margin of the best (0.25 and 0.1: 1 059 within 0.5 %)
@@ -1419,7 +1419,7 @@ class SeedSearch:
         if level is not self.fine:
             best = self._confirm([best] + sorted(found, key=lambda c: c.cost))
         # the candidates stopped once a round gained at most SETTLE_GAIN: the winner goes on
-        # to the end (a round at most where it has settled, none where it stood still)
+        # while a round gains (no round where its last one stood still)
         best = self.fine.alternate(best, MAX_ROUNDS, settle=0.0)
         if SETTLE_POLISH:
             best = self._polish(best)
