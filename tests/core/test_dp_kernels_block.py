@@ -98,6 +98,22 @@ def test_fused_fill_equals_buffered_fill_bit_for_bit(closed, n, nbhd):
         assert np.isfinite(fused[0][-1, -1])
 
 
+@pytest.mark.parametrize(("n", "nbhd"), [(100, 6), (300, 7)])
+def test_fused_fill_equals_buffered_fill_for_every_run_width(n, nbhd):
+    """Straight bands of every half-width 0-12: every tail length of the vector loop, run
+    as a padded vector (tails over ``LANE_TAIL``) or scalar, padding refused at the grid's
+    right edge and (N = 300, a tile column of ``RUN_CELLS``) at the tile's end."""
+    rng = np.random.default_rng(n + nbhd)
+    _, _, g, st, lm = _problem(rng, n, nbhd, closed=True)
+    m, n_cols = len(g.t), len(g.u)
+    centre = np.round(np.arange(m) * (n_cols - 1) / (m - 1)).astype(np.int64)
+    for half in range(13):
+        band = Band(lo=np.maximum(centre - half, 0), hi=np.minimum(centre + half, n_cols - 1))
+        fused = _fill(fill_uniform, g, st, lm, band)
+        _assert_bitwise(fused, _fill(fill_uniform_buffered, g, st, lm, band))
+        assert np.isfinite(fused[0][-1, -1])
+
+
 def test_fused_fill_on_column_blocks_equals_buffered_fill(monkeypatch):
     """Pipelined over column blocks (three threads, even on one core): blocks start and end
     inside tiles, rows that a step reaches only in part."""

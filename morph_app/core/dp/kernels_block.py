@@ -45,6 +45,10 @@ __all__ = ["RUN_CELLS", "row_fused"]
 
 #: longest run of a row one call fills (a tile row of the fused uniform fill)
 RUN_CELLS = 256
+#: the vector loop's columns an iteration (LLVM's on this kernel: its time rises in steps of
+#: 8 columns), and the longest scalar tail left to run as one (longer ones run as a vector)
+LANE_PAD = 8
+LANE_TAIL = 2
 
 
 @intrinsic
@@ -115,6 +119,7 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
     arg_a = _stack_ints()
     arg_b = _stack_ints()
     n_run = hi - lo
+    n_cols = H.shape[1]
     h_row = _at2(H, i, lo)
     p_row = _at2(pred, i, lo)
     for jj in range(n_run):
@@ -131,12 +136,20 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
         if jl >= hi:
             continue
         width = hi - jl
+        off = jl - lo
+        # a tail of more than LANE_TAIL columns runs as one more whole vector where the rows
+        # hold that many columns: its extra lanes compute sums that are never stored (each
+        # lane is its own column), and a vector costs about two scalar columns
+        lanes = width
+        tail = width % LANE_PAD
+        if tail > LANE_TAIL and jl + width - tail + LANE_PAD <= n_cols \
+                and off + width - tail + LANE_PAD <= RUN_CELLS:
+            lanes = width - tail + LANE_PAD
         l0 = jl - b
         base = a_i - a_sum[k]
         b_hi = _at1(b_sum, jl)
         b_lo = _at1(b_sum, l0)
         prev = _at2(H, k, l0)
-        off = jl - lo
         best_from = best_a if cur == 0 else best_b
         arg_from = arg_a if cur == 0 else arg_b
         best_into = best_b if cur == 0 else best_a
@@ -162,7 +175,7 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
             w1 = st_w[p + 1]
             w2 = st_w[p + 2]
             w3 = st_w[p + 3]
-            for jj in range(width):
+            for jj in range(lanes):
                 c = base + (b_hi[jj] - b_lo[jj])
                 c += w0 * g0[jj] + w1 * g1[jj] + w2 * g2[jj] + w3 * g3[jj]
                 acc[jj] = c
@@ -176,7 +189,7 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
                 w1 = st_w[p + 1]
                 w2 = st_w[p + 2]
                 w3 = st_w[p + 3]
-                for jj in range(width):
+                for jj in range(lanes):
                     acc[jj] += w0 * g0[jj] + w1 * g1[jj] + w2 * g2[jj] + w3 * g3[jj]
                 p += 4
         # the last pass: the last group of four (if any), the remainder piece by piece, the
@@ -192,7 +205,7 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
             w1 = st_w[p + 1]
             w2 = st_w[p + 2]
             w3 = st_w[p + 3]
-            for jj in range(width):
+            for jj in range(lanes):
                 c = acc[jj]
                 c += w0 * e0[jj] + w1 * e1[jj] + w2 * e2[jj] + w3 * e3[jj]
                 c = prev[jj] + c
@@ -212,7 +225,7 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
             w2 = st_w[p + 2]
             w3 = st_w[p + 3]
             v0 = st_w[p + 4]
-            for jj in range(width):
+            for jj in range(lanes):
                 c = acc[jj]
                 c += w0 * e0[jj] + w1 * e1[jj] + w2 * e2[jj] + w3 * e3[jj]
                 c += v0 * r0[jj]
@@ -235,7 +248,7 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
             w3 = st_w[p + 3]
             v0 = st_w[p + 4]
             v1 = st_w[p + 5]
-            for jj in range(width):
+            for jj in range(lanes):
                 c = acc[jj]
                 c += w0 * e0[jj] + w1 * e1[jj] + w2 * e2[jj] + w3 * e3[jj]
                 c += v0 * r0[jj]
@@ -261,7 +274,7 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
             v0 = st_w[p + 4]
             v1 = st_w[p + 5]
             v2 = st_w[p + 6]
-            for jj in range(width):
+            for jj in range(lanes):
                 c = acc[jj]
                 c += w0 * e0[jj] + w1 * e1[jj] + w2 * e2[jj] + w3 * e3[jj]
                 c += v0 * r0[jj]
@@ -282,7 +295,7 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
             w1 = st_w[p + 1]
             w2 = st_w[p + 2]
             w3 = st_w[p + 3]
-            for jj in range(width):
+            for jj in range(lanes):
                 c = base + (b_hi[jj] - b_lo[jj])
                 c += w0 * e0[jj] + w1 * e1[jj] + w2 * e2[jj] + w3 * e3[jj]
                 c = prev[jj] + c
@@ -302,7 +315,7 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
             w2 = st_w[p + 2]
             w3 = st_w[p + 3]
             v0 = st_w[p + 4]
-            for jj in range(width):
+            for jj in range(lanes):
                 c = base + (b_hi[jj] - b_lo[jj])
                 c += w0 * e0[jj] + w1 * e1[jj] + w2 * e2[jj] + w3 * e3[jj]
                 c += v0 * r0[jj]
@@ -325,7 +338,7 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
             w3 = st_w[p + 3]
             v0 = st_w[p + 4]
             v1 = st_w[p + 5]
-            for jj in range(width):
+            for jj in range(lanes):
                 c = base + (b_hi[jj] - b_lo[jj])
                 c += w0 * e0[jj] + w1 * e1[jj] + w2 * e2[jj] + w3 * e3[jj]
                 c += v0 * r0[jj]
@@ -351,7 +364,7 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
             v0 = st_w[p + 4]
             v1 = st_w[p + 5]
             v2 = st_w[p + 6]
-            for jj in range(width):
+            for jj in range(lanes):
                 c = base + (b_hi[jj] - b_lo[jj])
                 c += w0 * e0[jj] + w1 * e1[jj] + w2 * e2[jj] + w3 * e3[jj]
                 c += v0 * r0[jj]
@@ -366,7 +379,7 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
         elif rest == 1:
             r0 = _at2(gram, k + st_alpha[p], l0 + st_beta[p])
             v0 = st_w[p]
-            for jj in range(width):
+            for jj in range(lanes):
                 c = base + (b_hi[jj] - b_lo[jj])
                 c += v0 * r0[jj]
                 c = prev[jj] + c
@@ -380,7 +393,7 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
             r1 = _at2(gram, k + st_alpha[p + 1], l0 + st_beta[p + 1])
             v0 = st_w[p]
             v1 = st_w[p + 1]
-            for jj in range(width):
+            for jj in range(lanes):
                 c = base + (b_hi[jj] - b_lo[jj])
                 c += v0 * r0[jj]
                 c += v1 * r1[jj]
@@ -397,7 +410,7 @@ def row_fused(i, lo, hi, gram, a_sum, b_sum, steps, st_start, st_alpha, st_beta,
             v0 = st_w[p]
             v1 = st_w[p + 1]
             v2 = st_w[p + 2]
-            for jj in range(width):
+            for jj in range(lanes):
                 c = base + (b_hi[jj] - b_lo[jj])
                 c += v0 * r0[jj]
                 c += v1 * r1[jj]
