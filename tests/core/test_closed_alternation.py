@@ -185,3 +185,31 @@ def test_a_screen_in_one_call_is_the_python_batch(monkeypatch):
         for a, b in zip(got, want, strict=True):
             same_solved(a, b)
         assert solves == want_solves
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_asks_above_their_limit_are_not_alternated(monkeypatch, compiled):
+    # Level.solve_each with ``tops`` (the settle climb's TRY_MARGIN): an ask whose first DP
+    # is above its limit is answered as a solve without rounds, the others as a full solve;
+    # and the unalternated answer is not remembered as the alternation, so the same ask
+    # without a limit, asked next, is alternated (compiled and Python paths alike)
+    if not compiled:
+        python_loop(monkeypatch)
+    for source, target, _ in mpeg7_pairs(np.random.default_rng(13), 3):
+        centre = level_for(source, target, 100).solve(40, 0.4, None, 10, settle=0.0)
+        asks = [(m, m / 100, centre.rotation, centre) for m in (38, 39, 41, 42)]
+        ref = level_for(source, target, 100)
+        firsts = [ref.solve(*ask[:3], 0, guide=ask[3]) for ask in asks]
+        fulls = [ref.solve(*ask[:3], 10, guide=ask[3], settle=3e-3) for ask in asks]
+        assert any(f.cost < g.cost for f, g in zip(fulls, firsts, strict=True))  # rounds gain
+        # limits between the first DPs' values: some asks above, some below
+        top = float(np.median([f.cost for f in firsts]))
+        level = level_for(source, target, 100)
+        got = level.solve_each(asks, 10, settle=3e-3, tops=[top] * len(asks))
+        above = [f.cost > top for f in firsts]
+        assert any(above) and not all(above)
+        for g, f, full, up in zip(got, firsts, fulls, above, strict=True):
+            same_solved(g, f if up else full)
+        again = level.solve_each(asks, 10, settle=3e-3)
+        for g, full in zip(again, fulls, strict=True):
+            same_solved(g, full)

@@ -66,7 +66,8 @@ def test_the_batched_solves_are_the_solves_one_by_one(monkeypatch):
     calls = []
     batch = closed_search.solve_plane_many
     monkeypatch.setattr(closed_search, "solve_plane_many",
-                        lambda lean, q1s, *a: calls.append(len(q1s)) or batch(lean, q1s, *a))
+                        lambda lean, q1s, *a, **k: calls.append(len(q1s))
+                        or batch(lean, q1s, *a, **k))
     src, tgt = _pair(1)
     problem = build_problem(src, tgt, None, SolveOptions(n_samples=100))
     levels = [Level(problem, problem.target, np.zeros(0), 100, None) for _ in range(2)]

@@ -35,9 +35,9 @@ from ..kernel_cache import njit
 from ..rotation import plane_rotation, rotate_rows
 from ..tolerances import COST_TIE, ROTATION_SAME
 
-__all__ = ["ENDED_ROUNDS", "ENDED_SETTLED", "ENDED_STILL", "Alternated", "PlaneSolve",
-           "alternate_lean", "alternate_plane", "alternate_rounds", "plane_alternation_fits",
-           "solve_plane", "solve_plane_many", "solve_then_alternate"]
+__all__ = ["ENDED_ABOVE", "ENDED_ROUNDS", "ENDED_SETTLED", "ENDED_STILL", "Alternated",
+           "PlaneSolve", "alternate_lean", "alternate_plane", "alternate_rounds",
+           "plane_alternation_fits", "solve_plane", "solve_plane_many", "solve_then_alternate"]
 
 #: how an alternation ended: no round gained (or the rotation stood still)
 ENDED_STILL = 0
@@ -45,6 +45,8 @@ ENDED_STILL = 0
 ENDED_SETTLED = 1
 #: the rounds ran out while it still gained
 ENDED_ROUNDS = 2
+#: no round ran: the first DP's value was above the target's ``tops`` limit
+ENDED_ABOVE = 3
 
 
 @links_fused_fill
@@ -209,11 +211,12 @@ def alternate_plane(lean: LeanDP, q1: np.ndarray, rows: np.ndarray, cols: np.nda
 @links_fused_fill
 @njit(cache=True, nogil=True)
 def solve_then_alternate(t, u, q0, a_sum, du, q1s, stencil, marks, flags, los, his, banded,
-                         band_width, rots, rounds, settle, cost_tie, rot_same, flag, gram, H,
-                         pred):
+                         band_width, rots, tops, rounds, settle, cost_tie, rot_same, flag,
+                         gram, H, pred):
     """For each target ``b`` of ``q1s`` (B, N, 2): the DP of it turned by ``rots[b]`` within
     ``los[b]``/``his[b]`` (the full grid where its path touches a ``banded[b]`` limit), then
-    :func:`alternate_rounds` from it. One compiled call for a whole
+    :func:`alternate_rounds` from it where its value is at most ``tops[b]`` (else no round,
+    ``ENDED_ABOVE``). One compiled call for a whole
     :meth:`~morph_app.core.closed.search.Level.solve` (B = 1), or for every seed of a
     screen's round.
 
@@ -250,9 +253,14 @@ def solve_then_alternate(t, u, q0, a_sum, du, q1s, stencil, marks, flags, los, h
         for k in range(rows.shape[0]):
             rows0[b, k] = rows[k]
             cols0[b, k] = cols[k]
-        rows, cols, rot, cost, ended, solves = alternate_rounds(
-            t, u, q0, a_sum, du, q1s[b], stencil, marks, flags, band_width, rows, cols,
-            rots[b], cost, rounds, settle, cost_tie, rot_same, flag, gram, H, pred)
+        if cost > tops[b]:
+            rot = rots[b]
+            ended = ENDED_ABOVE
+            solves = 0
+        else:
+            rows, cols, rot, cost, ended, solves = alternate_rounds(
+                t, u, q0, a_sum, du, q1s[b], stencil, marks, flags, band_width, rows, cols,
+                rots[b], cost, rounds, settle, cost_tie, rot_same, flag, gram, H, pred)
         lens[b] = rows.shape[0]
         for k in range(rows.shape[0]):
             rows_out[b, k] = rows[k]
@@ -313,7 +321,7 @@ def solve_plane(lean: LeanDP, q1: np.ndarray, rot: np.ndarray, lo: np.ndarray, h
 
 def solve_plane_many(lean: LeanDP, q1s: np.ndarray, rots: np.ndarray, los: np.ndarray,
                      his: np.ndarray, banded, rounds: int, settle: float,
-                     band_width: int) -> list[PlaneSolve]:
+                     band_width: int, tops=None) -> list[PlaneSolve]:
     """:func:`solve_plane` for ``B`` targets in one kernel call.
 
     Parameters
@@ -325,18 +333,23 @@ def solve_plane_many(lean: LeanDP, q1s: np.ndarray, rots: np.ndarray, los: np.nd
         The first DPs' column limits; ``banded`` (B,) whether each is a band.
     rounds, settle, band_width
         As for :func:`alternate_plane`.
+    tops : (B,) array, optional
+        A target whose first DP's value is above its limit runs no round (``ENDED_ABOVE``;
+        none: every target alternates).
 
     Returns
     -------
     list of PlaneSolve
     """
     marks = lean.no_marks
+    tops = (np.full(len(q1s), np.inf) if tops is None
+            else np.ascontiguousarray(tops, dtype=float))
     got = solve_then_alternate(
         lean.t, lean.u, lean.q0, lean.a_sum, lean.du, np.ascontiguousarray(q1s, dtype=float),
         lean.stencil, marks.marks, marks.flags, np.ascontiguousarray(los, dtype=np.int64),
         np.ascontiguousarray(his, dtype=np.int64), np.asarray(banded, dtype=np.bool_),
-        int(band_width), np.ascontiguousarray(rots, dtype=float), int(rounds), float(settle),
-        COST_TIE, ROTATION_SAME, lean.flag, lean.gram, lean.H, lean.pred)
+        int(band_width), np.ascontiguousarray(rots, dtype=float), tops, int(rounds),
+        float(settle), COST_TIE, ROTATION_SAME, lean.flag, lean.gram, lean.H, lean.pred)
     rows0, cols0, len0, cost0, bound0, rows, cols, lens, rot, cost, ended, solves = got
     if np.any(len0 == 0):  # the lean DP's flag is its own: never set, so no path at all
         raise InternalError("no grid path on uniform grids without hard landmarks")

@@ -39,7 +39,8 @@ result at least as good as that, much faster:
    (``SETTLE_MARGIN``) alternates Procrustes and DP until a round gains at most
    ``SETTLE_GAIN`` of the value; from the winner
    and from each settled runner-up within ``SETTLE_CLIMB`` of it, the neighbours
-   (``±1``, ``±SETTLE_REACH`` from the winner) are solved from its rotation, and (the
+   (``±1``, ``±SETTLE_REACH`` from the winner) are solved from its rotation (alternated only
+   where the first DP is within ``TRY_MARGIN`` of the seed they climb from), and (the
    winner's climb only, ``SETTLE_RESTARTS``) it from its unwarped Procrustes rotation,
    moving on while one is better.
 4. **Confirm with the problem's steps.** Where the problem's largest step is above
@@ -145,6 +146,7 @@ from ..sampling import (
 from ..tolerances import COST_TIE, ROTATION_SAME, SEAM, SETTLED
 from ..warp import Warp
 from .alternation import (
+    ENDED_ABOVE,
     ENDED_SETTLED,
     ENDED_STILL,
     Alternated,
@@ -238,6 +240,11 @@ SETTLE_GAIN = 3e-3
 #: from the winner, the seed between them worse than both (+5 % with the ±1 climb)
 SETTLE_REACH = 2
 SETTLE_REACH_RUNNERS = 1
+#: a settle climb's neighbour (not a restart) is alternated only where its first DP, from
+#: the centre's rotation, is within this share of the centre's value (on 100 real pairs the
+#: neighbours that won had first DPs at most 1.7 % above it; on 2 570 the same results as
+#: alternating every one, 1e9, at 0.98 of the CPU time)
+TRY_MARGIN = 0.05
 #: alternations of a climb's neighbour before it is compared (its DP starts from the current
 #: seed's rotation, already adapted: on 170 real pairs one more round changed no result)
 CLIMB_ROUNDS = 0
@@ -815,7 +822,8 @@ class Level:
                                            self.problem.exact))
 
     def solve_each(self, asks: Sequence[tuple[int, float, np.ndarray | None, Solved | None]],
-                   rounds: int, settle: float = SETTLED) -> list[Solved | None]:
+                   rounds: int, settle: float = SETTLED,
+                   tops: Sequence[float] | None = None) -> list[Solved | None]:
         """:meth:`solve` for each ``(index, seed, rotation, guide)`` of ``asks``, the compiled
         solves of them in one kernel call (a climb's neighbours, a level's candidates: one call
         instead of one each).
@@ -823,11 +831,14 @@ class Level:
         The same values as one by one: the asks found in the remembered solves are answered
         as :meth:`solve` answers them, the others solved and remembered in the batch. (One by
         one, an early ask's result could push a later ask's out of the bounded store and have
-        it solved again: ``solves`` may then count fewer here.)
+        it solved again: ``solves`` may then count fewer here.) With ``tops`` an ask whose
+        first DP's value is above its limit is not alternated (as :meth:`solve` with no
+        rounds answers it).
         """
+        tops = [np.inf] * len(asks) if tops is None else list(tops)
         if not self._plane_compiled():
-            return [self.solve(m, seed, rot, rounds, guide=guide, settle=settle)
-                    for m, seed, rot, guide in asks]
+            return [self._solve_below(m, seed, rot, rounds, guide, settle, top)
+                    for (m, seed, rot, guide), top in zip(asks, tops, strict=True)]
         out: list[Solved | None] = [None] * len(asks)
         where, rots, tgts, keys, limits = [], [], [], [], []
         lean = self.lean
@@ -837,7 +848,7 @@ class Level:
             rot = self.start_rotation(tgt) if rot is None else rot
             key = self._solve_key(seed, rot, guide)
             if key in self._solved:  # asked for before: as solve() answers it
-                out[p] = self.solve(m, seed, rot, rounds, guide=guide, settle=settle)
+                out[p] = self._solve_below(m, seed, rot, rounds, guide, settle, tops[p])
                 continue
             band, guide_path = self._guide_band(seed, guide)
             one = lean.limits(guide_path, band, self.problem.exact)
@@ -853,11 +864,21 @@ class Level:
                 lean, np.stack([tgt.q for tgt in tgts]), np.stack(rots),
                 np.stack([one.lo for one in limits]), np.stack([one.hi for one in limits]),
                 [one is not lean.full for one in limits], rounds, settle,
-                BAND_SAMPLES if self.band else 0)
+                BAND_SAMPLES if self.band else 0, tops=[tops[p] for p in where])
             for p, rot, tgt, key, one_got in zip(where, rots, tgts, keys, got, strict=True):
                 m, seed = asks[p][0], asks[p][1]
                 out[p] = self._compiled_solved(m, seed, rot, rounds, settle, tgt, key, one_got)
         return out
+
+    def _solve_below(self, index: int, seed: float, rot: np.ndarray | None, rounds: int,
+                     guide: Solved | None, settle: float, top: float) -> Solved | None:
+        """:meth:`solve`, its rounds only where the first DP's value is at most ``top``."""
+        if top == np.inf:
+            return self.solve(index, seed, rot, rounds, guide=guide, settle=settle)
+        first = self.solve(index, seed, rot, 0, guide=guide, settle=settle)
+        if first is None or first.cost > top:
+            return first
+        return self.alternate(first, rounds, settle=settle)
 
     def _solve_compiled(self, index: int, seed: float, rot: np.ndarray, rounds: int,
                         guide: Solved | None, settle: float, tgt: SampledCurve,
@@ -945,6 +966,8 @@ class Level:
         out = Solved(index=cand.index, seed=cand.seed, t=self.src.params[got.rows],
                      u=tgt.params[got.cols], rotation=got.rotation, cost=got.cost,
                      settled_at=_settled_at(got, settle))
+        if got.ended == ENDED_ABOVE:  # no round ran: not the alternation of that key
+            return out
         key = self._alternation_key(cand, rounds, settle)
         if len(self._alternated) >= SOLVED_CACHE:
             del self._alternated[next(iter(self._alternated))]
@@ -1486,10 +1509,13 @@ class SeedSearch:
             tries = [(m, restart) for m, restart in dict.fromkeys(tries)
                      if (m, restart) not in tried and self.allowed[m]]
             tried.update(tries)
-            # every try starts from the centre: one batch, compared in order
+            # every try starts from the centre: one batch, compared in order; a neighbour
+            # whose first DP is far above the centre is not alternated (TRY_MARGIN)
+            top = centre.cost + TRY_MARGIN * max(centre.cost, 0.0)
             for got in level.solve_each(
                     [(m, self._seed(m), self._start(m) if restart else centre.rotation, centre)
-                     for m, restart in tries], MAX_ROUNDS, settle=SETTLE_GAIN):
+                     for m, restart in tries], MAX_ROUNDS, settle=SETTLE_GAIN,
+                    tops=[np.inf if restart else top for _, restart in tries]):
                 if got is not None and got.cost < best.cost - COST_TIE:
                     best = got
             if best is centre:
