@@ -26,8 +26,8 @@
    beside ours on the same rows (each row is 1 299 fdasrsf pairs, about 20 min on two
    cores); with ``--cache FILE`` its distances are kept in ``FILE.fda_rows.npz``.
 
-Run: ``python benchmarks/bench_database.py [--pairs 30] [--classes 4] [--fda-rows 4]
-[--jobs 2] [--all [--all-only] [--cache FILE] [--all-fda-rows K]]``. Needs
+Run: ``python benchmarks/bench_database.py [--pairs 60] [--fda-pairs 60] [--classes 4]
+[--fda-rows 4] [--jobs 2] [--all [--all-only] [--cache FILE] [--all-fda-rows K]]``. Needs
 ``../shared/data/mpeg7/mpeg7_65x20x100.npz`` (or ``--data PATH``); falls back to the test
 subset ``tests/data/mpeg7_13x6x100.npz`` (6 shapes a class, so the bullseye there counts the
 12 nearest). Timings need a quiet machine; say when it was not.
@@ -97,8 +97,9 @@ def main() -> None:
     quiet()
     ap = argparse.ArgumentParser()
     ap.add_argument("--data", type=Path)
-    ap.add_argument("--pairs", type=int, default=30)
-    ap.add_argument("--fda-pairs", type=int, default=8)
+    ap.add_argument("--pairs", type=int, default=60)
+    # fdasrsf on every pair by default: the ratio of 10 pairs moved with the pairs drawn
+    ap.add_argument("--fda-pairs", type=int, default=60)
     ap.add_argument("--classes", type=int, default=4)
     ap.add_argument("--fda-rows", type=int, default=4)
     ap.add_argument("--jobs", type=int, default=os.cpu_count())
