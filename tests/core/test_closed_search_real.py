@@ -66,3 +66,17 @@ def test_held_out_real_pairs_the_search_once_missed(seed, count, which, one_clas
     ref = exhaustive(src, tgt, 100)
     got = ma.match(src, tgt, n_samples=100)
     assert got.energy <= ref * 1.005, (got.energy, ref)
+
+
+def test_runners_up_restart_from_their_unwarped_rotation_where_asked(monkeypatch):
+    # (786, 1): the optimal seed settles as a runner-up 0.6 % above the winner, 14 degrees
+    # off the optimum's rotation, and its banded rounds do not turn it (+3.82 % by default);
+    # with SETTLE_RESTARTS_RUNNERS (off by default: on fresh pairs it bought nothing, at
+    # 1.05 of the CPU time) its restart from the unwarped rotation reaches the optimum
+    from morph_app.core.closed import search as closed_search
+
+    src, tgt, same = mpeg7_pairs(np.random.default_rng(786), 2)[1]
+    assert not same
+    ref = exhaustive(src, tgt, 100)
+    monkeypatch.setattr(closed_search, "SETTLE_RESTARTS_RUNNERS", (0,))
+    assert ma.match(src, tgt, n_samples=100).energy <= ref * 1.005

@@ -41,8 +41,9 @@ result at least as good as that, much faster:
    and from each settled runner-up within ``SETTLE_CLIMB`` of it, the neighbours
    (``±1``, ``±SETTLE_REACH`` from the winner) are solved from its rotation (alternated only
    where the first DP is within ``TRY_MARGIN`` of the seed they climb from), and (the
-   winner's climb only, ``SETTLE_RESTARTS``) it from its unwarped Procrustes rotation,
-   moving on while one is better.
+   winner's climb only, ``SETTLE_RESTARTS``; ``SETTLE_RESTARTS_RUNNERS`` for runners-up
+   within ``RUNNER_RESTART_MARGIN``, none by default) it from its unwarped Procrustes
+   rotation, moving on while one is better.
 4. **Confirm with the problem's steps.** Where the problem's largest step is above
    ``PROXY_NEIGHBORHOOD`` (6; the default is 7), the full-resolution stages (2 and 3) run
    on a proxy level (not with hard landmarks, ``exact`` or grids the screen covers): the full
@@ -211,12 +212,21 @@ FFT_ROUNDS = 0
 #: the candidates reaching the settle are those within this share of the full level's margin
 SETTLE_MARGIN = 0.5
 #: the settle restarts the winner (offset 0) from the unwarped Procrustes rotation, the
-#: exhaustive search's start (its neighbours from it added nothing measurable; the runners-up
-#: restart none: on a fresh real pair the optimum, 2.3 % below the winner, was the neighbour
-#: of a runner-up 2.6 % above it, reached from its own unwarped rotation only, and restarting
-#: the ±1 neighbours of runners-up within 3 % reached it, but on 200 further fresh pairs moved
-#: one pair under 0.5 % and none under 2 %, for about 18 % more CPU a pair)
+#: exhaustive search's start (its neighbours from it added nothing measurable; for the
+#: runners-up see below: on a fresh real pair the optimum, 2.3 % below the winner, was the
+#: neighbour of a runner-up 2.6 % above it, reached from its own unwarped rotation only, and
+#: restarting the ±1 neighbours of runners-up within 3 % reached it, but on 200 further fresh
+#: pairs moved one pair under 0.5 % and none under 2 %, for about 18 % more CPU a pair)
 SETTLE_RESTARTS = (0,)
+#: ... and the runners-up within RUNNER_RESTART_MARGIN of the lowest settled value these
+#: offsets from theirs (none: measured, not adopted. On (786, 1) of bench_search_exactness.py
+#: the optimal seed settled as a runner-up 0.6 % above the winner at a rotation 14° off,
+#: which its banded rounds did not turn; (0,) within 2 % mends it, +3.82 % to +0.00 %, and on
+#: the 2 570 pairs gives 3 over 2 % instead of 4 at 1.02 of the CPU time, but on 300 pairs
+#: drawn afterwards (seeds 801-803) the same results at 1.05 of it; all runners-up within
+#: SETTLE_CLIMB restarting cost 1.18 in an earlier session)
+SETTLE_RESTARTS_RUNNERS: tuple[int, ...] = ()
+RUNNER_RESTART_MARGIN = 0.02
 #: settled candidates within this share of the best value climb to their neighbours too (a
 #: survivor 1.3 % above the winner on a real pair climbed two seeds to the optimum, 2.3 %
 #: below the winner; with the rotation ring, 0.03 instead of 0.015 brought (778, 13) of
@@ -1417,9 +1427,10 @@ class SeedSearch:
         until a round gains at most ``SETTLE_GAIN``; then from each settled one within
         ``SETTLE_CLIMB`` of the best
         (best first), its neighbours (``±SETTLE_REACH`` from the best, ``±SETTLE_REACH_RUNNERS``
-        from the others) from its rotation, and, from the best, it from its unwarped Procrustes
-        rotation (the exhaustive search's start), settled the same way, moving on while one is
-        better; on a proxy level its best confirmed with the problem's steps
+        from the others) from its rotation, and, from the best (and the runners-up within
+        ``RUNNER_RESTART_MARGIN``, ``SETTLE_RESTARTS_RUNNERS``), it from its unwarped
+        Procrustes rotation (the exhaustive search's start), settled the same way, moving on
+        while one is better; on a proxy level its best confirmed with the problem's steps
         (:meth:`_confirm`); then the polish (``SETTLE_POLISH``)."""
         level = self.top
         settled = [level.alternate(c, MAX_ROUNDS, settle=SETTLE_GAIN) for c in cands]
@@ -1432,9 +1443,10 @@ class SeedSearch:
         found = list(settled)
         for k, start in enumerate(sorted((c for c in settled if c.cost <= limit),
                                          key=lambda c: c.cost)):
-            # the runners-up climb to their neighbours only (SETTLE_RESTARTS)
+            # the runners-up climb less far, and restart only near the winner (none by default)
+            near = start.cost <= lowest + RUNNER_RESTART_MARGIN * max(lowest, 0.0)
             reach, restarts = (SETTLE_REACH, SETTLE_RESTARTS) if k == 0 else (
-                SETTLE_REACH_RUNNERS, ())
+                SETTLE_REACH_RUNNERS, SETTLE_RESTARTS_RUNNERS if near else ())
             got = self._settle_climb(level, start, tried, reach, restarts)
             found.append(got)
             if got.cost < best.cost - COST_TIE:
