@@ -253,7 +253,8 @@ SETTLE_REACH_RUNNERS = 1
 #: a settle climb's neighbour (not a restart) is alternated only where its first DP, from
 #: the centre's rotation, is within this share of the centre's value (on 100 real pairs the
 #: neighbours that won had first DPs at most 1.7 % above it; on 2 570 the same results as
-#: alternating every one, 1e9, at 0.98 of the CPU time)
+#: alternating every one, 1e9, at 0.98 of the CPU time). Not with landmarks: on a soft-
+#: landmark family pair of the slow sweep it ended 1.1 % above the exhaustive search
 TRY_MARGIN = 0.05
 #: alternations of a climb's neighbour before it is compared (its DP starts from the current
 #: seed's rotation, already adapted: on 170 real pairs one more round changed no result)
@@ -1522,8 +1523,10 @@ class SeedSearch:
                      if (m, restart) not in tried and self.allowed[m]]
             tried.update(tries)
             # every try starts from the centre: one batch, compared in order; a neighbour
-            # whose first DP is far above the centre is not alternated (TRY_MARGIN)
-            top = centre.cost + TRY_MARGIN * max(centre.cost, 0.0)
+            # whose first DP is far above the centre is not alternated (TRY_MARGIN; not with
+            # landmarks, whose term the rounds also move)
+            top = (centre.cost + TRY_MARGIN * max(centre.cost, 0.0)
+                   if level.term is None and not level.hard else np.inf)
             for got in level.solve_each(
                     [(m, self._seed(m), self._start(m) if restart else centre.rotation, centre)
                      for m, restart in tries], MAX_ROUNDS, settle=SETTLE_GAIN,
