@@ -12,21 +12,26 @@ the buffer, the middle groups onto it (one pass each), the last group, the remai
 comparison. Each remainder count has its own loop (no padded pieces).
 
 The running minimum and its step are kept in two ping-pong buffers (read one, write the
-other, swapped every step) rather than updated in place: a ``best[j] = c if c < best[j]
-else best[j]`` in place is turned by LLVM into a masked store, microcoded on AMD cores,
-while the ping-pong form compiles to a plain ``vminpd``/blend and store. These buffers and
-the running sum's live on the stack (a non-escaping ``alloca`` of ``RUN_CELLS`` cells, the
-fused fill's tile width), which LLVM knows no Gram or table row can alias: the loops are
-vectorised without run-time overlap checks. Each pass costs a set-up (its slices, the loop's
-prologue and scalar tail), so the fused fill walks tiles twice as wide as the buffered one
-(``RUN_CELLS`` = 256 columns against ``kernels.TILE_COLS`` = 128): a row of a grid up to
-256 nodes is one run. The rows of ``gram``, ``H`` and the prefix sums are read through raw
-pointers (:func:`_at2`, :func:`_at1`), not array views: numba counts references to a view's
-owner atomically and normalises its start, which at about 14 views a step cost more than a
-narrow band's sums. Measured (``benchmarks/bench_dp_kernel.py``, 6 closed MPEG-7 pairs,
-neighbourhood 7, 2-core AMD EPYC, quiet): full grid 2.14× the buffered fill's speed at
-N = 100 and 2.61× at N = 200 (with views: 1.53× and 1.99×); a band of ±12, as the closed
-search fills, 1.9× and 2.4× (with views: 1.0× and 1.15×).
+other, swapped every step) rather than updated in place: a ``best[j] = c if c < best[j] else
+best[j]`` in place is turned by LLVM into a masked store, microcoded on AMD cores, while the
+ping-pong form compiles to a plain ``vminpd``/blend and store. These buffers and the running
+sum's live on the stack (a non-escaping ``alloca`` of ``RUN_CELLS`` cells, the fused fill's
+tile width), which LLVM knows no Gram or table row can alias: the loops are vectorised
+without run-time overlap checks. Each pass costs a set-up (its slices, the loop's prologue
+and scalar tail), so the fused fill walks tiles twice as wide as the buffered one
+(``RUN_CELLS`` = 256 columns against ``kernels.TILE_COLS`` = 128): a row of a grid up to 256
+nodes is one run. A step's scalar tail of more than ``LANE_TAIL`` columns runs as one more
+vector of ``LANE_PAD`` where the rows hold those columns and the run fits the buffers: a
+band's time rose in steps of 8 columns, a scalar column costing about half a vector (bands
+of 15, 21 and 31 columns then took 0.75-0.84 of the time; stack buffers 8 cells longer, to
+pad every run, made the fill 1.35-2.1x slower by themselves). The rows of ``gram``, ``H``
+and the prefix sums are read through raw pointers (:func:`_at2`, :func:`_at1`), not array
+views: numba counts references to a view's owner atomically and normalises its start, which
+at about 14 views a step cost more than a narrow band's sums. Measured
+(``benchmarks/bench_dp_kernel.py``, 6 closed MPEG-7 pairs, neighbourhood 7, 2-core AMD EPYC,
+quiet): full grid 2.14× the buffered fill's speed at N = 100 and 2.61× at N = 200 (with
+views: 1.53× and 1.99×); a band of ±12, as the closed search fills, 1.9× and 2.4× (with
+views: 1.0× and 1.15×).
 
 The sums being :func:`kernels._add_pieces_fma`'s in the same order, and the minimum
 keeping the first step of the least value (strict ``<``), the table and the path are the
