@@ -67,7 +67,7 @@ class Curve:
     0.75
     """
 
-    __slots__ = ("_points", "_params", "_closed")
+    __slots__ = ("_points", "_params", "_closed", "_polyline")
 
     def __init__(self, points, closed: bool = False, params=None):
         try:
@@ -110,8 +110,19 @@ class Curve:
         self._closed = closed
         self._points.setflags(write=False)
         self._params.setflags(write=False)
+        self._polyline: tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...]] | None = None
         if not self.length() > 0.0:
             raise InputError("the curve has zero length (all points coincide)")
+
+    def __getstate__(self) -> tuple[np.ndarray, np.ndarray, bool]:
+        # without the polyline made for sampling: a pickled curve (a Dask task's) stays small
+        return self._points, self._params, self._closed
+
+    def __setstate__(self, state: tuple[np.ndarray, np.ndarray, bool]) -> None:
+        self._points, self._params, self._closed = state
+        self._points.setflags(write=False)
+        self._params.setflags(write=False)
+        self._polyline = None
 
     # -- basic properties -------------------------------------------------------------
     @property
@@ -144,10 +155,23 @@ class Curve:
 
         For a closed curve the first point is repeated at parameter 1.
         """
-        if self._closed:
-            return (np.vstack([self._points, self._points[:1]]),
-                    np.append(self._params, 1.0))
-        return self._points, self._params
+        pts, par, _ = self._nodes_once()
+        return pts, par
+
+    def _nodes_once(self) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
+        """:meth:`nodes` and the points' columns (contiguous), made once: the curve is
+        immutable, and the closed search samples each curve a dozen times a match."""
+        if self._polyline is None:
+            if self._closed:
+                pts = np.vstack([self._points, self._points[:1]])
+                par = np.append(self._params, 1.0)
+            else:
+                pts, par = self._points, self._params
+            pts.setflags(write=False)
+            par.setflags(write=False)
+            columns = tuple(np.ascontiguousarray(pts[:, k]) for k in range(pts.shape[1]))
+            self._polyline = (pts, par, columns)
+        return self._polyline
 
     def segment_lengths(self) -> np.ndarray:
         """(M,) lengths of the polyline's segments (M = N, or N - 1 when open)."""
@@ -172,12 +196,12 @@ class Curve:
         Closed curves take ``s`` modulo 1. Returns an ``(len(s), d)`` array.
         """
         s = np.asarray(s, dtype=float)
-        pts, par = self.nodes()
+        _, par, columns = self._nodes_once()
         if self._closed:
             s = np.mod(s, 1.0)
         else:
             s = np.clip(s, 0.0, 1.0)
-        return np.stack([np.interp(s, par, pts[:, k]) for k in range(self.dim)], axis=-1)
+        return np.stack([np.interp(s, par, col) for col in columns], axis=-1)
 
     def resampled_at(self, s) -> Curve:
         """A new curve through the points at parameters ``s``, with those parameters."""

@@ -59,10 +59,11 @@ def warm_first_solve(kind: str) -> float:
 def warm_band() -> None:
     """The band around a nearby solution and its edge check, which fine grids search first
     (the warm-ups' tiny solves never do)."""
-    from ..core.dp.band import band_around, path_touches_band
+    from ..core.dp.band import band_around, band_around_shifted, path_touches_band
 
     nodes = np.linspace(0.0, 1.0, 4)
     band = band_around(nodes, nodes, (nodes, nodes), 1)
+    band_around_shifted(nodes, nodes, nodes, nodes, 0.25, 1)
     path_touches_band(np.arange(4), np.arange(4), band, 4)
 
 

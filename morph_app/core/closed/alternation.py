@@ -353,9 +353,11 @@ def solve_plane_many(lean: LeanDP, q1s: np.ndarray, rots: np.ndarray, los: np.nd
     rows0, cols0, len0, cost0, bound0, rows, cols, lens, rot, cost, ended, solves = got
     if np.any(len0 == 0):  # the lean DP's flag is its own: never set, so no path at all
         raise InternalError("no grid path on uniform grids without hard landmarks")
-    return [PlaneSolve(rows=rows0[b, :len0[b]], cols=cols0[b, :len0[b]], cost=float(cost0[b]),
-                       band_bound=bool(bound0[b]),
-                       alternated=Alternated(rows=rows[b, :lens[b]], cols=cols[b, :lens[b]],
-                                             rotation=rot[b], cost=float(cost[b]),
-                                             ended=int(ended[b]), solves=int(solves[b])))
-            for b in range(len(q1s))]
+    # the scalars as Python numbers in one conversion each (a batch's results are read
+    # dozens of times a pair)
+    return [PlaneSolve(rows=rows0[b, :n0], cols=cols0[b, :n0], cost=c0, band_bound=b0,
+                       alternated=Alternated(rows=rows[b, :n], cols=cols[b, :n], rotation=rot[b],
+                                             cost=c, ended=e, solves=k))
+            for b, (n0, c0, b0, n, c, e, k) in enumerate(zip(
+                len0.tolist(), cost0.tolist(), bound0.tolist(), lens.tolist(), cost.tolist(),
+                ended.tolist(), solves.tolist(), strict=True))]

@@ -95,15 +95,19 @@ class RingTargets:
         return np.roll(self.bases[self.base[e]], -int(self.shift[e]), axis=0)
 
 
-def ring_targets(seeds: np.ndarray, n: int, sample) -> RingTargets:
+def ring_targets(seeds: np.ndarray, n: int, sample, prefetch=None) -> RingTargets:
     """Group ``seeds`` (E,) in [0, 1) by their offset within one sample of an ``n``-sample
-    grid; ``sample(offset)`` gives the (n, 2) SRV samples of the target started there."""
+    grid; ``sample(offset)`` gives the (n, 2) SRV samples of the target started there
+    (``prefetch(offsets)``, where given, is told every offset first: the caller samples
+    them at once)."""
     seeds = np.mod(np.asarray(seeds, dtype=float), 1.0)
     steps = seeds * n
     shift = np.floor(steps + 1e-9).astype(np.int64)
     offset = (steps - shift) / n
     # seeds whose offsets agree to rounding share a base, sampled at the first one's
     _, first, base = np.unique(np.round(offset, 12), return_index=True, return_inverse=True)
+    if prefetch is not None:
+        prefetch([float(offset[k]) for k in first])
     bases = np.stack([sample(float(offset[k])) for k in first])
     return RingTargets(bases, base.reshape(-1), np.mod(shift, n))
 

@@ -122,6 +122,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..curve import Curve, uniform_params
+from ..dp.band import Band
 from ..dp.forced import ForcedDP, ForcedTarget
 from ..dp.lean import LeanDP
 from ..dp.solve import DPResult, solve_dp
@@ -648,6 +649,23 @@ class Level:
         gu = np.clip(guide.u + circle_residual(guide.seed, seed), 0.0, 1.0)
         return band, (guide.t, np.maximum.accumulate(gu))
 
+    def _limits(self, seed: float, guide: Solved | None) -> Band:
+        """The lean DP's cells for a solve at ``seed`` near ``guide``: ``lean.limits`` of
+        :meth:`_guide_band`'s band and path, the guide's re-expression and its band in one
+        compiled pass (the same band; uniform grids the compiled solves take)."""
+        lean = self.lean
+        assert lean is not None  # the compiled solves: uniform grids
+        if guide is None or not self.band:
+            one = lean.limits(None, 0, self.problem.exact)
+        else:
+            # _guide_band's widths and shift, in float arithmetic (circle_residual's formula)
+            apart = (seed - guide.seed + 0.5) % 1.0 - 0.5
+            band = BAND_SAMPLES + int(round(abs(apart) * self.n))
+            one = lean.limits_near(guide.t, guide.u, (guide.seed - seed + 0.5) % 1.0 - 0.5,
+                                   band, self.problem.exact)
+        assert one is not None  # plane_alternation_fits: no coarse-to-fine grid
+        return one
+
     def _forced_dp(self, tgt: SampledCurve, seed: float, rot: np.ndarray,
                    guide: Solved | None) -> DPResult:
         """:meth:`dp` with hard landmarks through the prepared ForcedDP. The search asks
@@ -861,9 +879,7 @@ class Level:
             if key in self._solved:  # asked for before: as solve() answers it
                 out[p] = self._solve_below(m, seed, rot, rounds, guide, settle, tops[p])
                 continue
-            band, guide_path = self._guide_band(seed, guide)
-            one = lean.limits(guide_path, band, self.problem.exact)
-            assert one is not None  # plane_alternation_fits: no coarse-to-fine grid
+            one = self._limits(seed, guide)
             where.append(p)
             rots.append(rot)
             tgts.append(tgt)
@@ -900,9 +916,7 @@ class Level:
         self.problem.check_cancel()
         lean = self.lean
         assert lean is not None  # _plane_compiled checked it
-        band, guide_path = self._guide_band(seed, guide)
-        limits = lean.limits(guide_path, band, self.problem.exact)
-        assert limits is not None  # plane_alternation_fits: no coarse-to-fine grid
+        limits = self._limits(seed, guide)
         got = solve_plane(lean, tgt.q, rot, limits.lo, limits.hi, limits is not lean.full,
                           rounds, settle, BAND_SAMPLES if self.band else 0)
         return self._compiled_solved(index, seed, rot, rounds, settle, tgt, key, got)
@@ -1288,7 +1302,8 @@ class SeedSearch:
         lean = level.lean
         assert lean is not None
         seeds = [self._seed(m) for _, m in todo]
-        targets = ring_targets(np.array(seeds), level.n, lambda at: level.rolled(at).q)
+        targets = ring_targets(np.array(seeds), level.n, lambda at: level.rolled(at).q,
+                               prefetch=level.prefetch)
         turns = ring_turns()
         values = ring_values(lean.q0, lean.a_sum, float(lean.du[0]), targets, lean.stencil)
         level.solves += len(seeds)
@@ -1303,10 +1318,11 @@ class SeedSearch:
             return one
 
         out = list(got)
-        for p in range(len(seeds)):
-            r = int(np.argmin(values[p]))
+        rows = np.argmin(values, axis=1)
+        lows = values[np.arange(len(seeds)), rows]
+        for p, (r, low) in enumerate(zip(rows.tolist(), lows.tolist(), strict=True)):
             here = out[p]
-            if here is None or values[p, r] < here.cost - COST_TIE:
+            if here is None or low < here.cost - COST_TIE:
                 out[p] = cand(p, r)
         torus = values[:sum(1 for pos, _ in todo if pos < n_ring)]
         if len(torus) < 3:
@@ -1316,10 +1332,12 @@ class SeedSearch:
         # its margin keeps the lowest of each seed): the coarse values jump from seed to
         # seed, so a seed whose best rotation loses to a neighbour's can hold the optimum
         lowest = np.ones_like(torus, dtype=bool)
+        wrapped = np.pad(torus, 1, mode="wrap")  # [1 - dp + p, 1 - dr + r]: the roll by (dp, dr)
+        n_p, n_r = torus.shape
         for dp in (-1, 0, 1):
             for dr in (-1, 0, 1):
                 if dp or dr:
-                    lowest &= torus <= np.roll(np.roll(torus, dp, axis=0), dr, axis=1)
+                    lowest &= torus <= wrapped[1 - dp:1 - dp + n_p, 1 - dr:1 - dr + n_r]
         best = min(c.cost for c in out if c is not None)
         limit = best + RING_BASIN_SHARE * max(SCREEN_RATIO * best, SCREEN_GAP)
         basins = [cand(int(p), int(r)) for p, r in zip(*np.nonzero(lowest), strict=True)

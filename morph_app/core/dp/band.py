@@ -16,8 +16,8 @@ from ..kernel_cache import njit
 from .kernels import backtrack
 from .pieces import segment_of
 
-__all__ = ["VECTOR_CELLS", "Band", "CoarseGrid", "band_around", "band_rows", "coarse_grid",
-           "on_band_edge", "path_touches_band", "touches_band"]
+__all__ = ["VECTOR_CELLS", "Band", "CoarseGrid", "band_around", "band_around_shifted",
+           "band_rows", "coarse_grid", "on_band_edge", "path_touches_band", "touches_band"]
 
 
 @dataclass(frozen=True)
@@ -43,6 +43,31 @@ def band_around(t: np.ndarray, u: np.ndarray, guide, width: int) -> Band:
     band_rows(np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(u, dtype=float),
                gt, gu, int(width), lo, hi)
     return Band(lo, hi)
+
+
+def band_around_shifted(t: np.ndarray, u: np.ndarray, gt: np.ndarray, gu: np.ndarray,
+                        shift: float, width: int) -> Band:
+    """:func:`band_around` the guide ``(gt, running max of clip(gu + shift, 0, 1))``: a
+    neighbouring seed's warp re-expressed relative to this one, in one compiled pass (the
+    closed search asks for one before most of its solves; the same arrays as building the
+    guide with numpy first, bit for bit)."""
+    lo = np.empty(len(t), dtype=np.int64)
+    hi = np.empty(len(t), dtype=np.int64)
+    shifted_band_rows(t, u, np.ascontiguousarray(gt, dtype=float),
+                      np.ascontiguousarray(gu, dtype=float), float(shift), int(width), lo, hi)
+    return Band(lo, hi)
+
+
+@njit(cache=True, nogil=True)
+def shifted_band_rows(t, u, gt, gu, shift, width, lo, hi):
+    """:func:`band_rows` of the guide ``gt``, ``gu + shift`` clipped to [0, 1] and made
+    non-decreasing (``np.maximum.accumulate(np.clip(gu + shift, 0, 1))``)."""
+    g = np.empty(gu.shape[0])
+    top = -np.inf
+    for k in range(gu.shape[0]):
+        top = max(top, min(max(gu[k] + shift, 0.0), 1.0))
+        g[k] = top
+    band_rows(t, u, gt, g, width, lo, hi)
 
 
 #: a band row's width is rounded up to a multiple of this (the fills' vector length)

@@ -21,7 +21,7 @@ import numpy as np
 from ..errors import Cancelled, InternalError
 from ..kernel_cache import njit
 from ..landmarks import LandmarkTerm
-from .band import Band, band_around, on_band_edge, path_touches_band
+from .band import Band, band_around, band_around_shifted, on_band_edge, path_touches_band
 from .fill import PARALLEL_MIN_WORK, WATCH_MIN_WORK
 from .kernel_tier import quick, uniform_fill
 from .kernels import backtrack, fill_uniform, gram_rows, prefix_norms
@@ -149,6 +149,14 @@ class LeanDP:
         if min(len(self.t), len(self.u)) >= MULTIRES_MIN_NODES:
             return None
         return self.full
+
+    def limits_near(self, gt: np.ndarray, gu: np.ndarray, shift: float, band: int,
+                    exact: bool) -> Band:
+        """:meth:`limits` for the guide ``(gt, running max of clip(gu + shift, 0, 1))``
+        and ``band > 0`` (a neighbouring seed's warp, :func:`band_around_shifted`)."""
+        if exact:
+            return self.full
+        return band_around_shifted(self.t, self.u, gt, gu, shift, int(band))
 
     def _work(self, limits: Band) -> int:
         # the full band's count is known (summing a band costs as much as a small solve's
