@@ -154,3 +154,25 @@ def test_path_rotations_equal_one_by_one():
     many = path_rotations(src, targets, paths)
     for tgt, (t, u), got in zip(targets, paths, many, strict=True):
         np.testing.assert_array_equal(got, path_rotation(src, tgt, t, u))
+
+
+@pytest.mark.parametrize("steps", [3, 6, 7])
+def test_lean_with_other_steps_equals_a_fresh_one(steps):
+    """A LeanDP made from another one's grids and sums (``with_steps``) solves as one made
+    afresh with those steps: the same costs and paths, banded and on the full grid, and the
+    tables of each its own."""
+    rng = np.random.default_rng(steps)
+    src, tgt = _pair(rng, 100)
+    first = LeanDP(src.params, src.q, src.points, tgt.params, 7)
+    shared = first.with_steps(steps)
+    fresh = LeanDP(src.params, src.q, src.points, tgt.params, steps)
+    assert shared.neighborhood == steps and len(shared.steps) == len(fresh.steps)
+    guide = (np.array([0.0, 0.4, 1.0]), np.array([0.0, 0.55, 1.0]))
+    for kw in (dict(), dict(guide=guide, band=6)):
+        got, ref = shared.solve(tgt.q, tgt.points, **kw), fresh.solve(tgt.q, tgt.points, **kw)
+        assert got.cost == ref.cost
+        np.testing.assert_array_equal(got.t, ref.t)
+        np.testing.assert_array_equal(got.u, ref.u)
+    assert shared.H is not first.H  # scratch tables are not shared
+    if steps != 7:
+        assert shared.solve(tgt.q, tgt.points).cost != first.solve(tgt.q, tgt.points).cost

@@ -461,18 +461,27 @@ class Level:
         Hard landmarks: solve each seed on its own through ``solve_dp`` (the reference the
         tests hold the prepared and batched :class:`~morph_app.core.dp.forced.ForcedDP`
         path to; the same values).
+    like : Level, optional
+        A level of the same pair on the same uniform grid whose samples (and prepared
+        source) this one shares (the proxy level beside the fine one).
     """
 
     def __init__(self, problem: MatchProblem, target: Curve, s1: np.ndarray, n: int,
-                 term: LandmarkTerm | None, band: bool = True, per_seed: bool = False):
+                 term: LandmarkTerm | None, band: bool = True, per_seed: bool = False,
+                 like: Level | None = None):
         self.problem = problem
         self.target = target
         self.n = n
         self.s0 = np.mod(problem.pairs[:, 0], 1.0)
         self.s1 = np.mod(s1, 1.0)
         self.hard = problem.hard
-        self.grid = matching_grid(n, True, self.s0 if self.hard else ())
-        self.src = sample_for_matching(problem.source, self.grid)
+        if like is not None and (like.n != n or like.target is not target or self.hard
+                                 or like.problem.source is not problem.source):
+            raise InternalError("only levels of one pair on one uniform grid share samples")
+        self.grid = (like.grid if like is not None else
+                     matching_grid(n, True, self.s0 if self.hard else ()))
+        self.src = (like.src if like is not None else
+                    sample_for_matching(problem.source, self.grid))
         self.term = term
         self.rotate = problem.rotation and problem.source.dim > 1
         self.band = band and n >= BAND_MIN_SAMPLES and not problem.exact
@@ -480,6 +489,8 @@ class Level:
         # uniform grids (no hard landmarks): one prepared DP for every solve of this level,
         # and each roll sampled once
         self.lean = (None if self.hard else
+                     like.lean.with_steps(problem.neighborhood)
+                     if like is not None and like.lean is not None else
                      LeanDP(self.src.params, self.src.q, self.src.points, self.grid,
                             problem.neighborhood))
         # hard landmarks: the source prepared once, each roll's grid side once per seed
@@ -1025,7 +1036,9 @@ def _ring_minima(values: np.ndarray) -> list[int]:
     n = len(values)
     if n == 0:
         return []
-    left, right = np.roll(values, 1), np.roll(values, -1)
+    # np.roll's neighbours, by slices (np.roll is most of this function's time)
+    left = np.concatenate((values[-1:], values[:-1]))
+    right = np.concatenate((values[1:], values[:1]))
     bottom = (values < left) & (values <= right)
     bottom[0] |= values[0] == left[0] and values[0] <= right[0]  # a plateau across the start
     if n == 1:
@@ -1033,7 +1046,7 @@ def _ring_minima(values: np.ndarray) -> list[int]:
     out = np.flatnonzero(bottom & np.isfinite(values))
     if not len(out):  # every value equal (a circle): any seed is a basin
         out = np.flatnonzero(np.isfinite(values))[:1]
-    return [int(i) for i in out]
+    return out.tolist()
 
 
 def _distinct(cands: list[Solved]) -> list[Solved]:
@@ -1174,11 +1187,14 @@ class SeedSearch:
         # on its own grid, as hard-landmark grids are not uniform)
         return None if self.problem.hard else self.scores.rotation[m % self.n]
 
-    def _level(self, n: int, neighborhood: int | None = None) -> Level:
-        """A level of ``n`` samples, with steps up to ``neighborhood`` (None: the problem's)."""
+    def _level(self, n: int, neighborhood: int | None = None,
+               like: Level | None = None) -> Level:
+        """A level of ``n`` samples, with steps up to ``neighborhood`` (None: the problem's),
+        sharing ``like``'s samples where given."""
         problem = (self.problem if neighborhood is None else
                    replace(self.problem, neighborhood=neighborhood))
-        level = Level(problem, self.target, self.s1, n, self.term, per_seed=self.per_seed)
+        level = Level(problem, self.target, self.s1, n, self.term, per_seed=self.per_seed,
+                      like=like)
         self.levels.append(level)
         return level
 
@@ -1190,7 +1206,7 @@ class SeedSearch:
         if (steps is None or self.problem.hard or self.problem.exact
                 or self.problem.neighborhood <= steps or self.n <= SCREEN_SAMPLES):
             return None
-        level = self._level(self.n, steps)
+        level = self._level(self.n, steps, like=self.fine)
         level.share_rolls(self.fine)
         return level
 

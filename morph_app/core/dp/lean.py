@@ -111,15 +111,30 @@ class LeanDP:
         self.p0 = np.ascontiguousarray(p0, dtype=float)
         if not (is_uniform(self.t) and is_uniform(self.u)) or len(self.q0) != len(self.t) - 1:
             raise InternalError("LeanDP needs uniform grids and one SRV row per segment")
-        self.neighborhood = int(neighborhood)
-        self.stencil = stencils(self.neighborhood, float(self.t[1] - self.t[0]),
-                                float(self.u[1] - self.u[0]))
-        self.steps = self.stencil[0]
         m, n = len(self.t), len(self.u)
         self.a_sum = np.concatenate([[0.0], np.cumsum(np.sum(self.q0 * self.q0, axis=1)
                                                       * np.diff(self.t))])
         self.du = np.diff(self.u)
         self.full = Band.full(m, n)
+        self._set_steps(neighborhood)
+
+    def with_steps(self, neighborhood: int) -> LeanDP:
+        """The same grids and source with steps up to ``neighborhood``: the grids' checks
+        and the source's sums are this one's (the closed search's proxy level beside its
+        fine one)."""
+        other = object.__new__(LeanDP)
+        other.t, other.u, other.q0, other.p0 = self.t, self.u, self.q0, self.p0
+        other.a_sum, other.du, other.full = self.a_sum, self.du, self.full
+        other._set_steps(neighborhood)
+        return other
+
+    def _set_steps(self, neighborhood: int) -> None:
+        """The stencil of steps up to ``neighborhood`` and what depends on it."""
+        m, n = len(self.t), len(self.u)
+        self.neighborhood = int(neighborhood)
+        self.stencil = stencils(self.neighborhood, float(self.t[1] - self.t[0]),
+                                float(self.u[1] - self.u[0]))
+        self.steps = self.stencil[0]
         self.piece_work = len(self.stencil[2]) + 2 * len(self.steps)
         self.full_work = m * n * self.piece_work  # the full grid's cells times pieces
         self.flag = np.zeros(1, dtype=np.uint8)
