@@ -140,3 +140,24 @@ def test_circle_warp_inverse_with_a_flat_piece_at_the_seam():
     inv = w.inverse()
     s = np.linspace(0, 1, 11)
     np.testing.assert_allclose(np.mod(w(inv(s)) - s + 0.5, 1) - 0.5, 0, atol=1e-9)
+
+
+def test_sampling_polyline_is_made_once_read_only_and_not_pickled():
+    import pickle
+
+    rng = np.random.default_rng(5)
+    pts = rng.normal(size=(12, 2)).cumsum(axis=0)
+    c = ma.Curve(pts, closed=True)
+    s = rng.uniform(-0.5, 1.5, 40)
+    # a closed curve's samples: linear between nodes, the closing segment back to the start
+    ext = np.vstack([pts, pts[:1]])
+    par = np.append(np.arange(12) / 12, 1.0)
+    ref = np.stack([np.interp(np.mod(s, 1.0), par, ext[:, k]) for k in range(2)], axis=-1)
+    np.testing.assert_array_equal(c.sample(s), ref)
+    nodes, params = c.nodes()
+    assert nodes is c.nodes()[0] and not nodes.flags.writeable and not params.flags.writeable
+    size = len(pickle.dumps(ma.Curve(pts, closed=True)))
+    assert len(pickle.dumps(c)) == size  # the sampled curve pickles as small as a fresh one
+    back = pickle.loads(pickle.dumps(c))
+    assert back.closed and not back.points.flags.writeable
+    np.testing.assert_array_equal(back.sample(s), ref)
