@@ -478,21 +478,22 @@ class Level:
         if like is not None and (like.n != n or like.target is not target or self.hard
                                  or like.problem.source is not problem.source):
             raise InternalError("only levels of one pair on one uniform grid share samples")
-        self.grid = (like.grid if like is not None else
-                     matching_grid(n, True, self.s0 if self.hard else ()))
-        self.src = (like.src if like is not None else
-                    sample_for_matching(problem.source, self.grid))
+        self.grid: np.ndarray = (like.grid if like is not None else
+                                 matching_grid(n, True, self.s0 if self.hard else ()))
+        self.src: SampledCurve = (like.src if like is not None else
+                                  sample_for_matching(problem.source, self.grid))
         self.term = term
         self.rotate = problem.rotation and problem.source.dim > 1
         self.band = band and n >= BAND_MIN_SAMPLES and not problem.exact
         self.solves = 0
         # uniform grids (no hard landmarks): one prepared DP for every solve of this level,
         # and each roll sampled once
-        self.lean = (None if self.hard else
-                     like.lean.with_steps(problem.neighborhood)
-                     if like is not None and like.lean is not None else
-                     LeanDP(self.src.params, self.src.q, self.src.points, self.grid,
-                            problem.neighborhood))
+        self.lean: LeanDP | None = (
+            None if self.hard else
+            like.lean.with_steps(problem.neighborhood)
+            if like is not None and like.lean is not None else
+            LeanDP(self.src.params, self.src.q, self.src.points, self.grid,
+                   problem.neighborhood))
         # hard landmarks: the source prepared once, each roll's grid side once per seed
         self.forced = (ForcedDP(self.src.params, self.src.q, self.src.points,
                                 problem.neighborhood) if self.hard and not per_seed else None)
