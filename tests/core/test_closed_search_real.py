@@ -68,15 +68,33 @@ def test_held_out_real_pairs_the_search_once_missed(seed, count, which, one_clas
     assert got.energy <= ref * 1.005, (got.energy, ref)
 
 
-def test_runners_up_restart_from_their_unwarped_rotation_where_asked(monkeypatch):
+def test_runners_up_near_the_winner_restart_from_their_unwarped_rotation(monkeypatch):
     # (786, 1): the optimal seed settles as a runner-up 0.6 % above the winner, 14 degrees
-    # off the optimum's rotation, and its banded rounds do not turn it (+3.82 % by default);
-    # with SETTLE_RESTARTS_RUNNERS (off by default: on fresh pairs it bought nothing, at
-    # 1.05 of the CPU time) its restart from the unwarped rotation reaches the optimum
+    # off the optimum's rotation, and its banded rounds do not turn it: without the
+    # runners-up's restarts 3.82 % above the exhaustive search, with them at its value
     from morph_app.core.closed import search as closed_search
 
     src, tgt, same = mpeg7_pairs(np.random.default_rng(786), 2)[1]
     assert not same
     ref = exhaustive(src, tgt, 100)
-    monkeypatch.setattr(closed_search, "SETTLE_RESTARTS_RUNNERS", (0,))
     assert ma.match(src, tgt, n_samples=100).energy <= ref * 1.005
+    monkeypatch.setattr(closed_search, "SETTLE_RESTARTS_RUNNERS", ())
+    assert ma.match(src, tgt, n_samples=100).energy > ref * 1.02
+
+
+def test_fft_seeds_near_the_best_alternate_before_the_settle(monkeypatch):
+    # (787, 27): the optimal seed is an FFT seed whose settle rounds stop short of the
+    # optimum's rotation (+3.00 % without early rounds); its first DP is within
+    # FFT_TRY_MARGIN of the best survivor, so it alternates first and reaches the optimum. A
+    # limit below every first DP (-1: none alternates) gives what no early rounds give.
+    from morph_app.core.closed import search as closed_search
+
+    src, tgt, same = mpeg7_pairs(np.random.default_rng(787), 28)[27]
+    ref = exhaustive(src, tgt, 100)
+    assert ma.match(src, tgt, n_samples=100).energy <= ref * 1.005
+    monkeypatch.setattr(closed_search, "FFT_TRY_MARGIN", -1.0)
+    gated = ma.match(src, tgt, n_samples=100)
+    monkeypatch.setattr(closed_search, "FFT_ROUNDS", 0)
+    plain = ma.match(src, tgt, n_samples=100)
+    assert gated.energy == plain.energy > ref * 1.02
+    np.testing.assert_array_equal(gated.warp.values, plain.warp.values)

@@ -34,7 +34,8 @@ result at least as good as that, much faster:
    prunes at each level. The deepest ``FFT_SEEDS``
    basins of the unwarped score at full resolution (and the deepest one's neighbours) join
    the survivors there, solved from their unwarped Procrustes rotation (the exhaustive
-   search's start) with ``FFT_ROUNDS`` alternations (none: the settle alternates).
+   search's start), those whose first DP is within ``FFT_TRY_MARGIN`` of the best survivor
+   with ``FFT_ROUNDS`` alternations (none with a landmark term: the settle alternates).
 3. **Settle at full resolution**: each survivor within half the full level's margin
    (``SETTLE_MARGIN``) alternates Procrustes and DP until a round gains at most
    ``SETTLE_GAIN`` of the value; from the winner
@@ -42,7 +43,7 @@ result at least as good as that, much faster:
    (``±1``, ``±SETTLE_REACH`` from the winner) are solved from its rotation (alternated only
    where the first DP is within ``TRY_MARGIN`` of the seed they climb from), and (the
    winner's climb only, ``SETTLE_RESTARTS``; ``SETTLE_RESTARTS_RUNNERS`` for runners-up
-   within ``RUNNER_RESTART_MARGIN``, none by default) it from its unwarped Procrustes
+   within ``RUNNER_RESTART_MARGIN``) it from its unwarped Procrustes
    rotation, moving on while one is better.
 4. **Confirm with the problem's steps.** Where the problem's largest step is above
    ``PROXY_NEIGHBORHOOD`` (6; the default is 7), the full-resolution stages (2 and 3) run
@@ -208,8 +209,16 @@ FFT_NEAR = 1
 #: best (each climb costs a few DPs; the full margin prunes again after the climbs)
 CLIMB_MARGIN = 0.5
 #: alternations of the FFT seeds at full resolution before the settle (which alternates every
-#: survivor to the end; on 170 real pairs and the test families one round changed no result)
-FFT_ROUNDS = 0
+#: survivor to the end; on 170 real pairs and the test families one round changed no result),
+#: without a landmark term (with one: none, as measured). On (787, 27) of
+#: bench_search_exactness.py the optimal seed was an FFT seed whose settle rounds stopped
+#: short of the optimum's rotation (+3.00 %); 4 rounds first reach it (+0.00 %), 2 do not
+#: (session of 25 Dec, 10:40 UTC)
+FFT_ROUNDS = 4
+#: ... only for the FFT seeds whose first DP is within this share of the best survivor (None:
+#: all of them): 10 % keeps (787, 27) mended (5 % does not) at about 1.01 of the CPU time a
+#: pair, all of them cost 1.07
+FFT_TRY_MARGIN: float | None = 0.1
 #: the candidates reaching the settle are those within this share of the full level's margin
 SETTLE_MARGIN = 0.5
 #: the settle restarts the winner (offset 0) from the unwarped Procrustes rotation, the
@@ -220,14 +229,14 @@ SETTLE_MARGIN = 0.5
 #: pairs moved one pair under 0.5 % and none under 2 %, for about 18 % more CPU a pair)
 SETTLE_RESTARTS = (0,)
 #: ... and the runners-up within RUNNER_RESTART_MARGIN of the lowest settled value these
-#: offsets from theirs (none: measured, not adopted. On (786, 1) of bench_search_exactness.py
-#: the optimal seed settled as a runner-up 0.6 % above the winner at a rotation 14° off,
-#: which its banded rounds did not turn; (0,) within 2 % mends it, +3.82 % to +0.00 %, and on
-#: the 2 570 pairs gives 3 over 2 % instead of 4 at 1.02 of the CPU time, but on 300 pairs
-#: drawn afterwards (seeds 801-803) the same results at 1.05 of it; all runners-up within
-#: SETTLE_CLIMB restarting cost 1.18 in an earlier session)
-SETTLE_RESTARTS_RUNNERS: tuple[int, ...] = ()
-RUNNER_RESTART_MARGIN = 0.02
+#: offsets from theirs. On (786, 1) of bench_search_exactness.py the optimal seed settled as a
+#: runner-up 0.6 % above the winner at a rotation 14° off, which its banded rounds did not
+#: turn; (0,) within 2 % mends it, +3.82 % to +0.00 %, at 1.02-1.05 of the CPU time (on 300
+#: pairs drawn afterwards, seeds 801-803, the same results as without it); within 1 % it
+#: still does, at about 1.01 (session of 25 Dec, 10:40 UTC); all runners-up within
+#: SETTLE_CLIMB restarting cost 1.18 in an earlier session
+SETTLE_RESTARTS_RUNNERS: tuple[int, ...] = (0,)
+RUNNER_RESTART_MARGIN = 0.01
 #: settled candidates within this share of the best value climb to their neighbours too (a
 #: survivor 1.3 % above the winner on a real pair climbed two seeds to the optimum, 2.3 %
 #: below the winner; with the rotation ring, 0.03 instead of 0.015 brought (778, 13) of
@@ -1384,8 +1393,10 @@ class SeedSearch:
         shift at once, :func:`seed_scores`; the deepest with its ``FFT_NEAR`` neighbours)
         solved at full resolution from their unwarped
         Procrustes rotation, in a band around the identity (the exhaustive search's start
-        at those seeds). The coarse screen aliases sharp outlines differently at each seed;
-        the unwarped score at full resolution does not."""
+        at those seeds), and those whose first DP is within ``FFT_TRY_MARGIN`` of the best
+        survivor alternated ``FFT_ROUNDS`` times (without a landmark term). The coarse
+        screen aliases sharp outlines differently at each seed; the unwarped score at full
+        resolution does not."""
         if self.problem.hard or FFT_SEEDS == 0:
             return survivors
         energy = np.where(self.allowed, self.scores.energy, np.inf)
@@ -1399,7 +1410,12 @@ class SeedSearch:
         asks = [(m, self._seed(m), self._start(m),
                  Solved(index=m, seed=self._seed(m), t=identity, u=identity,
                         rotation=self.scores.rotation[m], cost=np.inf)) for m in new]
-        for m, got in zip(new, self.top.solve_each(asks, FFT_ROUNDS, settle=0.0), strict=True):
+        # early rounds only for those near the best survivor, without a landmark term
+        rounds = FFT_ROUNDS if self.term is None else 0
+        best = min((c.cost for c in survivors), default=np.inf)
+        top = np.inf if FFT_TRY_MARGIN is None else best + FFT_TRY_MARGIN * max(best, 0.0)
+        for m, got in zip(new, self.top.solve_each(asks, rounds, settle=0.0,
+                                                   tops=[top] * len(asks)), strict=True):
             if got is not None:
                 have[m] = got
         return list(have.values())
@@ -1479,7 +1495,7 @@ class SeedSearch:
         found = list(settled)
         for k, start in enumerate(sorted((c for c in settled if c.cost <= limit),
                                          key=lambda c: c.cost)):
-            # the runners-up climb less far, and restart only near the winner (none by default)
+            # the runners-up climb less far, and restart only near the winner
             near = start.cost <= lowest + RUNNER_RESTART_MARGIN * max(lowest, 0.0)
             reach, restarts = (SETTLE_REACH, SETTLE_RESTARTS) if k == 0 else (
                 SETTLE_REACH_RUNNERS, SETTLE_RESTARTS_RUNNERS if near else ())
