@@ -98,3 +98,21 @@ def test_fft_seeds_near_the_best_alternate_before_the_settle(monkeypatch):
     plain = ma.match(src, tgt, n_samples=100)
     assert gated.energy == plain.energy > ref * 1.02
     np.testing.assert_array_equal(gated.warp.values, plain.warp.values)
+
+
+def test_the_winners_second_neighbour_restarts_where_its_first_dp_is_near(monkeypatch):
+    # (789, 9): the optimal seed is the winner's +2 neighbour, which the settle climb tries
+    # from the winner's rotation, 17 degrees off (+2.76 % without the restart); restarted
+    # from its unwarped rotation and alternated (its first DP within RESTART_TRY_MARGIN of
+    # the winner's) it reaches the optimum. Closing the limit (0: never alternated) or
+    # dropping the restart gives the miss back.
+    from morph_app.core.closed import search as closed_search
+
+    src, tgt, _ = mpeg7_pairs(np.random.default_rng(789), 10)[9]
+    ref = exhaustive(src, tgt, 100)
+    assert ma.match(src, tgt, n_samples=100).energy <= ref * 1.005
+    monkeypatch.setattr(closed_search, "RESTART_TRY_MARGIN", 0.0)
+    assert ma.match(src, tgt, n_samples=100).energy > ref * 1.02
+    monkeypatch.setattr(closed_search, "RESTART_TRY_MARGIN", None)
+    monkeypatch.setattr(closed_search, "SETTLE_RESTARTS", (0,))
+    assert ma.match(src, tgt, n_samples=100).energy > ref * 1.02

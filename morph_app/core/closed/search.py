@@ -42,9 +42,10 @@ result at least as good as that, much faster:
    and from each settled runner-up within ``SETTLE_CLIMB`` of it, the neighbours
    (``±1``, ``±SETTLE_REACH`` from the winner) are solved from its rotation (alternated only
    where the first DP is within ``TRY_MARGIN`` of the seed they climb from), and (the
-   winner's climb only, ``SETTLE_RESTARTS``; ``SETTLE_RESTARTS_RUNNERS`` for runners-up
-   within ``RUNNER_RESTART_MARGIN``) it from its unwarped Procrustes
-   rotation, moving on while one is better.
+   winner's climb only, ``SETTLE_RESTARTS``: itself and, on plane pairs without landmarks,
+   its +2 neighbour, alternated only within ``RESTART_TRY_MARGIN``;
+   ``SETTLE_RESTARTS_RUNNERS`` for runners-up within ``RUNNER_RESTART_MARGIN``) it from its
+   unwarped Procrustes rotation, moving on while one is better.
 4. **Confirm with the problem's steps.** Where the problem's largest step is above
    ``PROXY_NEIGHBORHOOD`` (6; the default is 7), the full-resolution stages (2 and 3) run
    on a proxy level (not with hard landmarks, ``exact`` or grids the screen covers): the full
@@ -227,7 +228,14 @@ SETTLE_MARGIN = 0.5
 #: neighbour of a runner-up 2.6 % above it, reached from its own unwarped rotation only, and
 #: restarting the ±1 neighbours of runners-up within 3 % reached it, but on 200 further fresh
 #: pairs moved one pair under 0.5 % and none under 2 %, for about 18 % more CPU a pair)
-SETTLE_RESTARTS = (0,)
+SETTLE_RESTARTS = (0, 2)
+#: ... the restart at an offset other than 0 (plane pairs without landmarks only; with them
+#: the winner restarts at its own seed alone) alternated only where its first DP is within
+#: this share of the centre's value (None: always). On (789, 9) of bench_search_exactness.py
+#: the optimal seed was the winner's +2 neighbour, tried from the winner's rotation 17° off
+#: (+2.76 %); its restart from the unwarped rotation reaches the optimum (-0.40 %): 1.03 of
+#: the CPU time alternated always, 1.016 within 5 % (session of 25 Dec, 10:40 UTC)
+RESTART_TRY_MARGIN: float | None = 0.05
 #: ... and the runners-up within RUNNER_RESTART_MARGIN of the lowest settled value these
 #: offsets from theirs. On (786, 1) of bench_search_exactness.py the optimal seed settled as a
 #: runner-up 0.6 % above the winner at a rotation 14° off, which its banded rounds did not
@@ -1563,6 +1571,9 @@ class SeedSearch:
         either side (from its rotation) and the seeds at the offsets ``restarts`` from it
         from their unwarped Procrustes rotation, each alternated (``SETTLE_GAIN``), moving
         on while one is better (``tried``: the starts run already)."""
+        plane = level.term is None and not level.hard
+        if not plane:  # offset restarts were measured on plane pairs without landmarks
+            restarts = tuple(o for o in restarts if o == 0)
         while best.index >= 0:
             centre = best
             tries = [((centre.index + o) % self.n, False)
@@ -1576,12 +1587,15 @@ class SeedSearch:
             # every try starts from the centre: one batch, compared in order; a neighbour
             # whose first DP is far above the centre is not alternated (TRY_MARGIN; not with
             # landmarks, whose term the rounds also move)
-            top = (centre.cost + TRY_MARGIN * max(centre.cost, 0.0)
-                   if level.term is None and not level.hard else np.inf)
+            top = centre.cost + TRY_MARGIN * max(centre.cost, 0.0) if plane else np.inf
+            # (a restart at another seed: RESTART_TRY_MARGIN; at the centre's own: always)
+            far = (np.inf if RESTART_TRY_MARGIN is None or not plane
+                   else centre.cost + RESTART_TRY_MARGIN * max(centre.cost, 0.0))
             for got in level.solve_each(
                     [(m, self._seed(m), self._start(m) if restart else centre.rotation, centre)
                      for m, restart in tries], MAX_ROUNDS, settle=SETTLE_GAIN,
-                    tops=[np.inf if restart else top for _, restart in tries]):
+                    tops=[(np.inf if m == centre.index else far) if restart else top
+                          for m, restart in tries]):
                 if got is not None and got.cost < best.cost - COST_TIE:
                     best = got
             if best is centre:
