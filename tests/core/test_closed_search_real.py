@@ -100,7 +100,7 @@ def test_fft_seeds_near_the_best_alternate_before_the_settle(monkeypatch):
     np.testing.assert_array_equal(gated.warp.values, plain.warp.values)
 
 
-def test_the_winners_second_neighbour_restarts_where_its_first_dp_is_near(monkeypatch):
+def test_the_winners_second_neighbours_restart_where_their_first_dp_is_near(monkeypatch):
     # (789, 9): the optimal seed is the winner's +2 neighbour, which the settle climb tries
     # from the winner's rotation, 17 degrees off (+2.76 % without the restart); restarted
     # from its unwarped rotation and alternated (its first DP within RESTART_TRY_MARGIN of

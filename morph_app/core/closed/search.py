@@ -43,7 +43,7 @@ result at least as good as that, much faster:
    (``±1``, ``±SETTLE_REACH`` from the winner) are solved from its rotation (alternated only
    where the first DP is within ``TRY_MARGIN`` of the seed they climb from), and (the
    winner's climb only, ``SETTLE_RESTARTS``: itself and, on plane pairs without landmarks,
-   its +2 neighbour, alternated only within ``RESTART_TRY_MARGIN``;
+   its ±2 neighbours, alternated only within ``RESTART_TRY_MARGIN``;
    ``SETTLE_RESTARTS_RUNNERS`` for runners-up within ``RUNNER_RESTART_MARGIN``) it from its
    unwarped Procrustes rotation, moving on while one is better.
 4. **Confirm with the problem's steps.** Where the problem's largest step is above
@@ -228,13 +228,15 @@ SETTLE_MARGIN = 0.5
 #: neighbour of a runner-up 2.6 % above it, reached from its own unwarped rotation only, and
 #: restarting the ±1 neighbours of runners-up within 3 % reached it, but on 200 further fresh
 #: pairs moved one pair under 0.5 % and none under 2 %, for about 18 % more CPU a pair)
-SETTLE_RESTARTS = (0, 2)
-#: ... the restart at an offset other than 0 (plane pairs without landmarks only; with them
-#: the winner restarts at its own seed alone) alternated only where its first DP is within
+SETTLE_RESTARTS = (0, -2, 2)
+#: ... the restarts at offsets other than 0 (plane pairs without landmarks only; with them
+#: the winner restarts at its own seed alone) alternated only where their first DP is within
 #: this share of the centre's value (None: always). On (789, 9) of bench_search_exactness.py
 #: the optimal seed was the winner's +2 neighbour, tried from the winner's rotation 17° off
-#: (+2.76 %); its restart from the unwarped rotation reaches the optimum (-0.40 %): 1.03 of
-#: the CPU time alternated always, 1.016 within 5 % (session of 25 Dec, 10:40 UTC)
+#: (+2.76 %); its restart from the unwarped rotation reaches the optimum (-0.40 %). The +2
+#: restart alone cost 1.03 of the CPU time alternated always, 1.011-1.016 within 5 %; both
+#: ±2 within 5 %, 1.022 on 3 170 real pairs with the same results as +2 alone (the −2 for
+#: symmetry: nothing in the data prefers one side; session of 25 Dec, 10:40 UTC)
 RESTART_TRY_MARGIN: float | None = 0.05
 #: ... and the runners-up within RUNNER_RESTART_MARGIN of the lowest settled value these
 #: offsets from theirs. On (786, 1) of bench_search_exactness.py the optimal seed settled as a
