@@ -223,8 +223,8 @@ FFT_TRY_MARGIN: float | None = 0.1
 #: the candidates reaching the settle are those within this share of the full level's margin
 SETTLE_MARGIN = 0.5
 #: the settle restarts the winner (offset 0) and its ±2 neighbours (below) from their
-#: unwarped Procrustes rotation, the exhaustive search's start (its ±1 neighbours from it
-#: added nothing measurable in an earlier session; for the
+#: unwarped Procrustes rotation, the exhaustive search's start (an earlier session found its
+#: neighbours' restarts, alternated always, added nothing measurable; for the
 #: runners-up see below: on a fresh real pair the optimum, 2.3 % below the winner, was the
 #: neighbour of a runner-up 2.6 % above it, reached from its own unwarped rotation only, and
 #: restarting the ±1 neighbours of runners-up within 3 % reached it, but on 200 further fresh
