@@ -677,9 +677,17 @@ class Level:
         # a nearby solution (coarser grid or neighbouring seed): search a band around it,
         # re-expressed relative to this seed (the DP widens to the full grid where the band
         # binds)
-        band = BAND_SAMPLES + int(round(abs(circle_residual(seed, guide.seed)) * self.n))
-        gu = np.clip(guide.u + circle_residual(guide.seed, seed), 0.0, 1.0)
+        band, shift = self._band_and_shift(seed, guide)
+        gu = np.clip(guide.u + shift, 0.0, 1.0)
         return band, (guide.t, np.maximum.accumulate(gu))
+
+    def _band_and_shift(self, seed: float, guide: Solved) -> tuple[int, float]:
+        """The band half-width around ``guide`` at ``seed`` (wider by the seeds' distance)
+        and the shift that re-expresses the guide's warp relative to ``seed``
+        (:func:`circle_residual`'s formula in float arithmetic: the same numbers)."""
+        apart = (seed - guide.seed + 0.5) % 1.0 - 0.5
+        return (BAND_SAMPLES + int(round(abs(apart) * self.n)),
+                (guide.seed - seed + 0.5) % 1.0 - 0.5)
 
     def _limits(self, seed: float, guide: Solved | None) -> Band:
         """The lean DP's cells for a solve at ``seed`` near ``guide``: ``lean.limits`` of
@@ -690,11 +698,8 @@ class Level:
         if guide is None or not self.band:
             one = lean.limits(None, 0, self.problem.exact)
         else:
-            # _guide_band's widths and shift, in float arithmetic (circle_residual's formula)
-            apart = (seed - guide.seed + 0.5) % 1.0 - 0.5
-            band = BAND_SAMPLES + int(round(abs(apart) * self.n))
-            one = lean.limits_near(guide.t, guide.u, (guide.seed - seed + 0.5) % 1.0 - 0.5,
-                                   band, self.problem.exact)
+            band, shift = self._band_and_shift(seed, guide)
+            one = lean.limits_near(guide.t, guide.u, shift, band, self.problem.exact)
         assert one is not None  # plane_alternation_fits: no coarse-to-fine grid
         return one
 
