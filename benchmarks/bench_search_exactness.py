@@ -11,6 +11,11 @@ in all: the worst excess of the default over the exhaustive value, how many pair
 0.5 % and how many above 2 % (the issue asks for at least 95 % and none), the worst pairs,
 and the CPU time a pair of each.
 
+``--data PATH`` draws the pairs, by the same rule, from the outlines of another file of
+that layout: ``--data ../shared/data/mpeg7/mpeg7_65x20x100.npz``, the whole database (1 300
+outlines, of which the search's constants met only the subset's 78), for pairs held out from
+every tuning; its values are cached under the file's name.
+
 ``--variant NAME=EXPR[;NAME=EXPR...]`` (repeatable) runs the default match again with
 constants of ``morph_app.core.closed.search`` set (Python literals), interleaved pair by
 pair with the default, so that a change of the search is measured on the same pairs in the
@@ -69,6 +74,16 @@ def parse_variant(text: str) -> dict[str, object]:
     return constants
 
 
+def load_outlines(path: Path) -> np.ndarray:
+    """The ``curves`` array (classes, shapes, points, 2) of an .npz file."""
+    if not path.exists():
+        raise SystemExit(f"no such file: {path}")
+    shapes = np.load(path)["curves"]
+    if shapes.ndim != 4 or shapes.shape[-1] != 2 or shapes.shape[1] < 2:
+        raise SystemExit(f"{path}: 'curves' is {shapes.shape}, not (classes, shapes, points, 2)")
+    return shapes
+
+
 def exhaustive_value(src, tgt, n: int, reference: str) -> float:
     if reference == "plain":
         from reference.closed import exhaustive
@@ -106,23 +121,30 @@ def main(argv=None):
     parser.add_argument("--variant", action="append", default=[],
                         metavar="NAME=EXPR[;NAME=EXPR...]")
     parser.add_argument("--cache", type=Path, help="JSON file of exhaustive values")
+    parser.add_argument("--data", type=Path,
+                        help="outlines (classes, shapes, points, 2) in an .npz 'curves' array "
+                             "(default: the test subset)")
     args = parser.parse_args(argv)
     quiet()
     sets = parse_sets(QUICK_SETS if args.quick else args.sets)
     runs = {"default": {}} | {v: parse_variant(v) for v in args.variant}
     cache = json.loads(args.cache.read_text()) if args.cache and args.cache.exists() else {}
-    warm = mpeg7_pairs(np.random.default_rng(0), 1)[0]
+    shapes = None if args.data is None else load_outlines(args.data)
+    prefix = "" if args.data is None else f"{args.data.stem}:"
+    warm = mpeg7_pairs(np.random.default_rng(0), 1, shapes)[0]
     ma.match(warm[0], warm[1], n_samples=args.n)  # kernels loaded (compiled on a first run)
+    drawn = "the test subset" if args.data is None else f"{args.data.name}"
     print(f"# The closed search against the exhaustive one ({machine()}, N = {args.n}, "
-          f"reference: {args.reference})\n")
+          f"reference: {args.reference}, pairs from {drawn})\n")
     rows_by_run = {name: [] for name in runs}
     every = {name: ([], []) for name in runs}
     ref_time: list[float] = []
     time_by_run: dict[str, list[float]] = {name: [] for name in runs}
     for seed, count in sets:
         got = {name: ([], []) for name in runs}
-        for k, (src, tgt, _) in enumerate(mpeg7_pairs(np.random.default_rng(seed), count)):
-            key = f"{seed}:{k}:{args.n}:{args.reference}"
+        for k, (src, tgt, _) in enumerate(mpeg7_pairs(np.random.default_rng(seed), count,
+                                                      shapes)):
+            key = f"{prefix}{seed}:{k}:{args.n}:{args.reference}"
             if key not in cache:
                 t0 = time.process_time()
                 cache[key] = exhaustive_value(src, tgt, args.n, args.reference)

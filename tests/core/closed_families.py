@@ -161,10 +161,11 @@ def mpeg7_outlines() -> np.ndarray:
     return np.load(MPEG7_SUBSET)["curves"]
 
 
-def mpeg7_pairs(rng, count):
+def mpeg7_pairs(rng, count, shapes=None):
     """``count`` pairs of MPEG-7 outlines as closed Curves, alternately of one class and of
-    two different classes: a list of ``(source, target, same_class)``."""
-    shapes = mpeg7_outlines()
+    two different classes: a list of ``(source, target, same_class)``; ``shapes`` (classes,
+    shapes, points, 2) the outlines to draw from (default: the test subset)."""
+    shapes = mpeg7_outlines() if shapes is None else shapes
     out = []
     for k in range(count):
         c0 = int(rng.integers(len(shapes)))
