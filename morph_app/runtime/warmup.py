@@ -30,7 +30,8 @@ KERNEL_MODULES = tuple(f"morph_app.{name}" for name in (
     "core.closed.rotation_ring", "core.closed.rotation_rolls", "core.closed.search",
     "core.dp.band", "core.dp.band_fill",
     "core.dp.cancel", "core.dp.fill", "core.dp.forced", "core.dp.forced_fill",
-    "core.dp.forced_many", "core.dp.kernels", "core.dp.kernels_block", "core.dp.lean",
+    "core.dp.forced_many", "core.dp.kernels", "core.dp.kernels_block",
+    "core.dp.kernels_narrow", "core.dp.lean",
     "core.dp.many", "core.dp.multires", "core.dp.parallel", "core.dp.pieces", "core.dp.prepare",
     "core.energy", "core.geodesic", "core.gradient.descent", "core.gradient.terms",
     "core.order_kernels", "core.rotation", "core.srv", "core.warp"))

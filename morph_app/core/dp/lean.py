@@ -24,7 +24,8 @@ from ..landmarks import LandmarkTerm
 from .band import Band, band_around, band_around_shifted, on_band_edge, path_touches_band
 from .fill import PARALLEL_MIN_WORK, WATCH_MIN_WORK
 from .kernel_tier import quick, uniform_fill
-from .kernels import backtrack, fill_uniform, gram_rows, prefix_norms
+from .kernels import backtrack, gram_rows, prefix_norms
+from .kernels_narrow import fill_narrow
 from .many import fill_many
 from .multires import MULTIRES_MIN_NODES
 from .prepare import Grids, is_uniform, prepare_landmarks, stencils
@@ -75,13 +76,14 @@ def band_solve(t, u, q0, a_sum, du, q1, stencil, marks, flags, lo, hi, banded, f
 
 @njit(cache=True, nogil=True)
 def _fill_path(t, u, gram, a_sum, b_sum, stencil, marks, flags, lo, hi, flag, H, pred):
-    """One fused fill within ``lo``/``hi`` and its path: ``(cost, rows, cols)``."""
+    """One fill within ``lo``/``hi`` and its path: ``(cost, rows, cols)``; the straight-line
+    narrow fill (:mod:`kernels_narrow`: ``fill_uniform``'s table bit for bit)."""
     H[:, :] = np.inf
     pred[:, :] = -1
     H[0, 0] = 0.0
     # typed constants, as in many.fill_many: literal ones would compile the fill again
-    fill_uniform(t, u, gram, a_sum, b_sum, stencil, marks, flags, lo, hi, np.bool_(True), flag,
-                 H, pred, np.int64(1), t.shape[0], np.int64(0), u.shape[0])
+    fill_narrow(t, u, gram, a_sum, b_sum, stencil, marks, flags, lo, hi, np.bool_(True), flag,
+                H, pred, np.int64(1), t.shape[0], np.int64(0), u.shape[0])
     rows, cols = backtrack(pred, stencil[0])
     return H[t.shape[0] - 1, u.shape[0] - 1], rows, cols
 
