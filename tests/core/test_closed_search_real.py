@@ -71,9 +71,11 @@ def test_held_out_real_pairs_the_search_once_missed(seed, count, which, one_clas
 def test_runners_up_near_the_winner_restart_from_their_unwarped_rotation(monkeypatch):
     # (786, 1): the optimal seed settles as a runner-up 0.6 % above the winner, 14 degrees
     # off the optimum's rotation, and its banded rounds do not turn it: without the
-    # runners-up's restarts 3.82 % above the exhaustive search, with them at its value
+    # runners-up's restarts 3.82 % above the exhaustive search, with them at its value. On
+    # the 48-seed screen it was found on (64 seeds reach it without the restart)
     from morph_app.core.closed import search as closed_search
 
+    monkeypatch.setattr(closed_search, "SCREEN_SEEDS", 48)
     src, tgt, same = mpeg7_pairs(np.random.default_rng(786), 2)[1]
     assert not same
     ref = exhaustive(src, tgt, 100)
@@ -86,9 +88,11 @@ def test_fft_seeds_near_the_best_alternate_before_the_settle(monkeypatch):
     # (787, 27): the optimal seed is an FFT seed whose settle rounds stop short of the
     # optimum's rotation (+3.00 % without early rounds); its first DP is within
     # FFT_TRY_MARGIN of the best survivor, so it alternates first and reaches the optimum. A
-    # limit below every first DP (-1: none alternates) gives what no early rounds give.
+    # limit below every first DP (-1: none alternates) gives what no early rounds give. On
+    # the 48-seed screen it was found on (64 seeds reach it without the early rounds)
     from morph_app.core.closed import search as closed_search
 
+    monkeypatch.setattr(closed_search, "SCREEN_SEEDS", 48)
     src, tgt, same = mpeg7_pairs(np.random.default_rng(787), 28)[27]
     ref = exhaustive(src, tgt, 100)
     assert ma.match(src, tgt, n_samples=100).energy <= ref * 1.005
@@ -105,9 +109,11 @@ def test_the_winners_second_neighbours_restart_where_their_first_dp_is_near(monk
     # from the winner's rotation, 17 degrees off (+2.76 % without the restart); restarted
     # from its unwarped rotation and alternated (its first DP within RESTART_TRY_MARGIN of
     # the winner's) it reaches the optimum. Closing the limit (0: never alternated) or
-    # dropping the restart gives the miss back.
+    # dropping the restart gives the miss back. On the 48-seed screen it was found on (64
+    # seeds reach it without the restart)
     from morph_app.core.closed import search as closed_search
 
+    monkeypatch.setattr(closed_search, "SCREEN_SEEDS", 48)
     src, tgt, _ = mpeg7_pairs(np.random.default_rng(789), 10)[9]
     ref = exhaustive(src, tgt, 100)
     assert ma.match(src, tgt, n_samples=100).energy <= ref * 1.005

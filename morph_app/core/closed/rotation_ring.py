@@ -9,9 +9,9 @@ keeps side by side (the rotation innermost: three vectors where the CPU has AVX-
 target rolled by a whole number of samples has the same piece sums with its columns
 shifted, so the sums are
 computed once per *base* (a seed's offset within one sample) on two turns of columns and
-every seed of that base reads them at its shift: two bases for the 48 screened seeds at
-N = 100 on 50 samples (about 4 ms), one per seed where N is not a multiple of the screen's
-grid (N = 97 or 101: 48 bases, about 8 ms).
+every seed of that base reads them at its shift: two bases for the screened seeds at
+N = 100 on 50 samples (48 seeds: about 4 ms), one per seed where N is not a multiple of the
+screen's grid (N = 97 or 101, 48 seeds: 48 bases, about 8 ms).
 
 This is the closed search's fixed-rotation screen (``core/closed/search.py``, docs/design.md
 §3): every screened seed at every rotation of the ring follows the warp, where a seed's own

@@ -6,7 +6,8 @@ start at ``u0``. The exhaustive search on the discrete problem solves it at ever
 alternated with the DP while it gains) and keeps the best. :class:`SeedSearch` returns a
 result at least as good as that, much faster:
 
-1. **Screen** ``SCREEN_SEEDS`` evenly spaced seeds (every seed of grids up to that size)
+1. **Screen** ``SCREEN_SEEDS`` evenly spaced seeds (``SCREEN_SEEDS_OTHER`` where the ring
+   does not screen; every seed of grids up to that size)
    with the DP on a coarse grid (``SCREEN_SAMPLES``, steps up to ``SCREEN_NEIGHBORHOOD``:
    32 samples aliased the corners of real 100-point outlines so that the optimal basin
    screened outside the margin, 50 with the smaller step set costs about the same and did
@@ -184,8 +185,18 @@ RING_BASIN_SHARE = 0.5
 RING_ROUNDS = 2
 #: largest DP step of the screening grid (the problem's own where smaller)
 SCREEN_NEIGHBORHOOD = 4
-#: seeds screened (every seed of the target grid when it has at most this many)
-SCREEN_SEEDS = 48
+#: seeds screened (every seed of the target grid when it has at most this many). On 3 000
+#: pairs of the whole MPEG-7 database, held out from every other constant (seeds 901-930 of
+#: bench_search_exactness.py --data), 48 left 6 over 2 % above the exhaustive search and
+#: 2 974 within 0.5 %; 56: 3 and 2 978; 64: 1 and 2 985, at 1.16 of the CPU time a pair
+#: (after the narrow fill, kernels_narrow, had cut it to 0.70); every seed (100): 1 and
+#: 2 992 at 1.61; 48 seeds on a 64-sample screen: 2 and 2 980 at 1.36. The misses 64 mends
+#: are basins that the 50-sample screen aliases between screened seeds (session of 25 Dec,
+#: 13:36 UTC). Measured where the rotation ring screens (plane pairs without landmarks);
+#: other screens keep SCREEN_SEEDS_OTHER, the count their tests were set on (with 64 a
+#: hard-landmark family pair of the slow sweep ended 0.09 % above the exhaustive search)
+SCREEN_SEEDS = 64
+SCREEN_SEEDS_OTHER = 48
 #: alternations of Procrustes and DP per screened seed (fewer once a round gains less
 #: than SCREEN_SETTLED of the value: 2 % changed no result on 170 real pairs and the test
 #: families, 3 % lost 1 % on one real pair in an earlier trial)
@@ -1263,7 +1274,9 @@ class SeedSearch:
     def _screen(self, level: Level) -> list[Solved]:
         """DP on ``level`` at every screening seed (every seed on the full grid); the basins
         within the margin."""
-        count = self.n if level is self.fine else min(self.n, SCREEN_SEEDS)
+        ring_on = RING_MODE != "off" and level is not self.fine and level.ring_fits()
+        seeds = SCREEN_SEEDS if ring_on else SCREEN_SEEDS_OTHER
+        count = self.n if level is self.fine else min(self.n, seeds)
         ring = list(dict.fromkeys(int(round(k * self.n / count)) % self.n
                                   for k in range(count)))
         values = np.full(len(ring), np.inf)
@@ -1275,7 +1288,6 @@ class SeedSearch:
         self.problem.check_cancel()
         if RING_MODE not in ("ring", "union", "off"):
             raise InternalError(f"RING_MODE is {RING_MODE!r}: ring, union or off")
-        ring_on = RING_MODE != "off" and level is not self.fine and level.ring_fits()
         got: list[Solved | None]
         if ring_on and RING_MODE == "ring":
             got = [None] * len(todo)
