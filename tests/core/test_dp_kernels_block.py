@@ -78,6 +78,22 @@ def reference_fill(g, st, band):
     return H, pred, gap
 
 
+def assert_near_reference(H, pred, g, st, band):
+    """``H`` within 1e-12 of :func:`reference_fill`'s values (relative to the cells' terms)
+    and ``pred`` its steps wherever the two least values are not within rounding of each
+    other; returns those cells and the reference's steps."""
+    H_ref, pred_ref, gap = reference_fill(g, st, band)
+    finite = np.isfinite(H_ref)
+    np.testing.assert_array_equal(np.isfinite(H), finite)
+    terms = g.a_sum[:, None] + g.b_sum[None, :]
+    finite[0, 0] = False
+    scale = np.maximum(np.abs(H_ref), terms)[finite]
+    assert np.max(np.abs(H[finite] - H_ref[finite]) / scale) < 1e-12
+    clear = finite & (gap > 1e-9 * np.maximum(terms, 1.0))
+    np.testing.assert_array_equal(pred[clear], pred_ref[clear])
+    return clear, pred_ref
+
+
 def _assert_bitwise(a, b):
     np.testing.assert_array_equal(a[0], b[0])
     np.testing.assert_array_equal(a[1], b[1])
@@ -155,17 +171,8 @@ def test_fused_fill_matches_a_plain_python_dp(closed, n, nbhd, width):
     _, _, g, st, lm = _problem(rng, n, nbhd, closed)
     band = Band.full(len(g.t), len(g.u)) if width == 0 else _band(g, rng, width)
     H, pred = _fill(fill_uniform, g, st, lm, band)
-    H_ref, pred_ref, gap = reference_fill(g, st, band)
-    finite = np.isfinite(H_ref)
-    np.testing.assert_array_equal(np.isfinite(H), finite)
-    terms = g.a_sum[:, None] + g.b_sum[None, :]
-    finite[0, 0] = False
-    scale = np.maximum(np.abs(H_ref), terms)[finite]
-    assert np.max(np.abs(H[finite] - H_ref[finite]) / scale) < 1e-12
-    # the same step wherever the two least values are not within rounding of each other
-    clear = finite & (gap > 1e-9 * np.maximum(terms, 1.0))
-    assert clear.sum() > 0.9 * finite.sum()
-    np.testing.assert_array_equal(pred[clear], pred_ref[clear])
+    clear, pred_ref = assert_near_reference(H, pred, g, st, band)
+    assert clear.sum() > 0.9 * np.isfinite(H[1:]).sum()
     ii, jj = backtrack(pred, st[0])
     assert clear[ii[1:], jj[1:]].all()  # no near-tie on the optimal path: the same path
     ii_ref, jj_ref = backtrack(pred_ref.astype(np.int16), st[0])

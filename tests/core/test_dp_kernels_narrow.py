@@ -14,7 +14,7 @@ uncontracted sums).
 import numpy as np
 import pytest
 from closed_families import mpeg7_outlines
-from test_dp_kernels_block import _fill, _problem, reference_fill
+from test_dp_kernels_block import _fill, _problem, assert_near_reference
 
 import morph_app as ma
 from morph_app.core.dp import prepare as dp_prepare
@@ -113,15 +113,8 @@ def test_narrow_fill_matches_a_plain_python_dp(closed, n, nbhd, width):
     else:
         band = Band.full(len(g.t), len(g.u))
     H, pred = _same(g, st, lm, band)
-    H_ref, pred_ref, gap = reference_fill(g, st, band)
-    finite = np.isfinite(H_ref)
-    np.testing.assert_array_equal(np.isfinite(H), finite)
-    terms = g.a_sum[:, None] + g.b_sum[None, :]
-    finite[0, 0] = False
-    scale = np.maximum(np.abs(H_ref), terms)[finite]
-    assert np.max(np.abs(H[finite] - H_ref[finite]) / scale) < 1e-12
-    clear = finite & (gap > 1e-9 * np.maximum(terms, 1.0))
-    np.testing.assert_array_equal(pred[clear], pred_ref[clear])
+    clear, _ = assert_near_reference(H, pred, g, st, band)
+    assert clear.sum() > 0.9 * np.isfinite(H[1:]).sum()
 
 
 def test_narrow_fill_hands_a_landmark_term_and_exact_sums_to_the_uniform_fill():

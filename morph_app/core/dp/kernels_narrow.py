@@ -123,19 +123,23 @@ def _splat(builder, x, ty=_VEC):
                                                           [0] * LANES))
 
 
+def _stack_block(elem, align, n):
+    """The codegen of ``n * LANES`` elements of ``elem`` on the caller's stack."""
+    def codegen(context, builder, signature, args):
+        with builder.goto_entry_block():
+            buf = builder.alloca(elem, size=ir.Constant(ir.IntType(64), n * LANES))
+            buf.align = align
+        return buf
+    return codegen
+
+
 @intrinsic
 def _vbuf(typingctx, nvec):
     """``nvec * LANES`` float64 on the caller's stack (64-byte aligned)."""
     n = _count(nvec)
     if n is None:
         return None
-
-    def codegen(context, builder, signature, args):
-        with builder.goto_entry_block():
-            buf = builder.alloca(_F64, size=ir.Constant(ir.IntType(64), n * LANES))
-            buf.align = 64
-        return buf
-    return types.CPointer(types.float64)(nvec), codegen
+    return types.CPointer(types.float64)(nvec), _stack_block(_F64, 64, n)
 
 
 @intrinsic
@@ -144,13 +148,7 @@ def _ibuf(typingctx, nvec):
     n = _count(nvec)
     if n is None:
         return None
-
-    def codegen(context, builder, signature, args):
-        with builder.goto_entry_block():
-            buf = builder.alloca(_I16, size=ir.Constant(ir.IntType(64), n * LANES))
-            buf.align = 16
-        return buf
-    return types.CPointer(types.int16)(nvec), codegen
+    return types.CPointer(types.int16)(nvec), _stack_block(_I16, 16, n)
 
 
 @intrinsic
