@@ -190,12 +190,14 @@ SCREEN_NEIGHBORHOOD = 4
 #: bench_search_exactness.py --data), 48 left 6 over 2 % above the exhaustive search and
 #: 2 974 within 0.5 %; 56: 3 and 2 978; 64: 1 and 2 985, at 1.16 of the CPU time a pair
 #: (after the narrow fill, kernels_narrow, had cut it to 0.70); every seed (100): 1 and
-#: 2 992 at 1.61; 48 seeds on a 64-sample screen: 2 and 2 980 at 1.36. The misses 64 mends
-#: are basins that the 50-sample screen aliases between screened seeds (session of 25 Dec,
-#: 13:36 UTC). Measured where the rotation ring screens (plane pairs without landmarks);
-#: other screens keep SCREEN_SEEDS_OTHER, the count their tests were set on (with 64 a
-#: hard-landmark family pair of the slow sweep ended 0.09 % above the exhaustive search)
+#: 2 992 at 1.61; 48 seeds on a 64-sample screen: 2 and 2 980 at 1.36. On 1 000 pairs drawn
+#: after the choice (seeds 931-940): 64 seeds 994 and 3, 48 seeds 988 and 3; one of the
+#: three, (940, 11), only 64 misses (48, 72 and 100 reach it): fixed seeds alias each basin
+#: at their own phase (session of 25 Dec, 13:36 UTC). Measured where the rotation ring
+#: screens (plane pairs without landmarks)
 SCREEN_SEEDS = 64
+#: ... and where it does not: the count the other screens' tests were set on (with 64 a
+#: hard-landmark family pair of the slow sweep ended 0.09 % above the exhaustive search)
 SCREEN_SEEDS_OTHER = 48
 #: alternations of Procrustes and DP per screened seed (fewer once a round gains less
 #: than SCREEN_SETTLED of the value: 2 % changed no result on 170 real pairs and the test
