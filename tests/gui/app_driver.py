@@ -10,8 +10,10 @@ from morph_app.model.curves import edits
 
 __all__ = ["SOLVE_MS", "settle", "load_pair", "mouse", "click", "to_data", "to_pixel"]
 
-# generous: the machine running the tests may be busy
-SOLVE_MS = 30000
+# generous: the machine running the tests may be busy, and on an empty numba cache the app's
+# solve and warm-up processes compile while the first solves wait (run alone on an empty
+# cache, test_gui_flow.py had 2 tests past 30 s before the narrow fill, 4 with it)
+SOLVE_MS = 60000
 
 
 def settle(qtbot, win):
