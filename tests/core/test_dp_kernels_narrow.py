@@ -42,8 +42,9 @@ def _outline_problem(rng, n, nbhd):
 
 def _same(g, st, lm, band):
     narrow = _fill(fill_narrow, g, st, lm, band)
-    np.testing.assert_array_equal(narrow[0], _fill(fill_uniform, g, st, lm, band)[0])
-    np.testing.assert_array_equal(narrow[1], _fill(fill_uniform, g, st, lm, band)[1])
+    fused = _fill(fill_uniform, g, st, lm, band)
+    np.testing.assert_array_equal(narrow[0], fused[0])
+    np.testing.assert_array_equal(narrow[1], fused[1])
     buffered = _fill(fill_uniform_buffered, g, st, lm, band)
     np.testing.assert_array_equal(narrow[0], buffered[0])
     np.testing.assert_array_equal(narrow[1], buffered[1])

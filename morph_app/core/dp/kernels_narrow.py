@@ -25,12 +25,13 @@ contraction ``row_fused`` gets on a CPU with FMA; without one, ``fill_narrow`` r
 compiler that contracted otherwise).
 
 The closed search's lean solves (:func:`lean.band_solve`: its bands of about ±12 columns
-around a neighbouring warp, and full grids) fill through it. Measured in one process on 4
-MPEG-7 pairs at N = 100 (2-core AMD EPYC with AVX-512, median of 800 fills): a ±12 band in
-20.6 µs against ``fill_uniform``'s 61.1 (steps up to 6) and 36.8 against 98.2 (up to 7), a
-full grid 64.5 against 127.3 and 125 against 215; a closed MPEG-7 pair at N = 100 in
-0.69–0.72 of the CPU time, the same results. Its first compile takes about 10 s more (every
-neighbourhood's block widths are generated at once). On a CPU without AVX-512 the 8-lane
+around a neighbouring warp, and full grids) fill through it. Measured in one process
+(``benchmarks/bench_narrow_fill.py 100 4``, two runs, 2-core AMD EPYC with AVX-512): a ±12
+band around the optimal path 2.56–2.70× faster than ``fill_uniform`` with steps up to 6 and
+2.49–2.50× up to 7, a full grid 1.64–1.75× and 1.51–1.59×; a closed MPEG-7 pair at
+N = 100 in 0.69–0.72 of the CPU time, the same results. Its cost is compile time: it is
+inlined in every kernel that calls it, and a closed library call's first compile on an
+empty numba cache took 51–53 s instead of 34–35 s. On a CPU without AVX-512 the 8-lane
 vectors split in two or four, and the int16 masked stores are emulated: the same tables,
 not timed here.
 """
